@@ -1,0 +1,59 @@
+//! Command-line parsing and the subcommands.
+
+mod track;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Review vehicle and pedestrian tracking in traffic video.
+#[derive(Debug, Parser)]
+#[command(name = "trafficscope", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the method on a clip: tracks.txt, counts.json and optionally the masks.
+    Track(track::TrackArgs),
+    /// Print the default parameters as JSON (a file for --params may give any subset).
+    Params(ParamsArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ParamsArgs {
+    /// Also describe each parameter (stage, unit, range, the paper's value).
+    #[arg(long)]
+    pub describe: bool,
+}
+
+pub fn run() -> anyhow::Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Track(args)) => track::run(args),
+        Some(Command::Params(args)) => {
+            if args.describe {
+                for s in trafficscope::params::SPECS {
+                    let paper = s.paper.map(|v| format!(", paper {v}")).unwrap_or_default();
+                    println!("{:<26} {:<12?} {} .. {} {}{}  {}", s.key, s.stage, s.min, s.max, s.unit, paper, s.doc);
+                }
+            } else {
+                println!("{}", trafficscope::Params::default().to_json_pretty());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        None => {
+            // The GUI will be the default; until then, the main job on the bundled clip.
+            let clip = trafficscope::assets::sample_clip_path()?;
+            track::run(track::TrackArgs {
+                source: Some(clip),
+                out: std::path::PathBuf::from("trafficscope-out"),
+                params: None,
+                masks: false,
+                max_frames: None,
+                quiet: false,
+            })
+        }
+    }
+}

@@ -1,0 +1,113 @@
+//! `trafficscope track SOURCE --out DIR [--params FILE] [--masks]`
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use trafficscope::output::{self, CountsFile};
+use trafficscope::{video, Params};
+
+#[derive(Debug, clap::Args)]
+pub struct TrackArgs {
+    /// A video file or a folder of numbered images (default: the bundled highway clip).
+    pub source: Option<PathBuf>,
+    /// Output folder (created if missing).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Parameter file (JSON, any subset of the keys `trafficscope params` prints).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Also write the final foreground masks as DIR/masks/bin000001.png … (CDnet layout).
+    #[arg(long)]
+    pub masks: bool,
+    /// Process only the first N frames.
+    #[arg(long, value_name = "N")]
+    pub max_frames: Option<usize>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
+    let params = match &args.params {
+        Some(p) => Params::from_file(p)?,
+        None => Params::default(),
+    };
+    let source_path = match &args.source {
+        Some(p) => p.clone(),
+        None => trafficscope::assets::sample_clip_path()?,
+    };
+    let source = video::open(&source_path)?;
+    let info = source.info().clone();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating the output folder {}", args.out.display()))?;
+    let masks_dir = args.out.join("masks");
+    if args.masks {
+        std::fs::create_dir_all(&masks_dir).with_context(|| format!("creating {}", masks_dir.display()))?;
+    }
+    let total = args.max_frames.map_or(info.frame_count, |m| m.min(info.frame_count)) as u64;
+    let terminal = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = if terminal {
+        let b = ProgressBar::new(total);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} {bar:40} {pos}/{len} frames  {per_sec}  eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    if !args.quiet {
+        eprintln!(
+            "tracking {} ({}x{}, {} frames{})",
+            info.path.display(),
+            info.width,
+            info.height,
+            info.frame_count,
+            info.fps.map(|f| format!(", {f:.2} fps")).unwrap_or_default()
+        );
+    }
+    let mut tracks = String::new();
+    let mut done = 0u64;
+    let quiet = args.quiet;
+    let summary = trafficscope::run::run(source, &params, args.max_frames, |r| {
+        output::mot_lines(r, &mut tracks);
+        if args.masks {
+            output::write_mask_png(&masks_dir.join(output::mask_file_name(r.frame_idx)), &r.mask)?;
+        }
+        done += 1;
+        match &bar {
+            Some(b) => b.set_position(done),
+            None if !quiet && done % 100 == 0 => eprintln!("frame {done}/{total}"),
+            None => {}
+        }
+        Ok(())
+    })
+    .with_context(|| format!("tracking {}", source_path.display()))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let tracks_path = args.out.join("tracks.txt");
+    output::write_atomic(&tracks_path, tracks.as_bytes())?;
+    let counts = CountsFile::new(info.path.display().to_string(), summary.frames, summary.counts, &params, &summary.objects);
+    let counts_path = args.out.join("counts.json");
+    output::write_atomic(&counts_path, serde_json::to_string_pretty(&counts)?.as_bytes())?;
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
+    let c = summary.counts;
+    let mut err = std::io::stderr().lock();
+    writeln!(
+        err,
+        "{} frames in {:.2} s ({:.1} fps); counted {} cars, {} bikes, {} pedestrians ({} objects); wrote {}",
+        summary.frames,
+        summary.seconds,
+        summary.fps(),
+        c.car,
+        c.bike,
+        c.pedestrian,
+        c.total(),
+        args.out.display()
+    )?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,1 @@
+//! Evaluation: matching, the A–L table, CLEAR-MOT and identity scores, CDnet pixel scores.

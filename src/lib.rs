@@ -1,0 +1,27 @@
+//! Trafficscope: the method of Bansal & Mullur, "Vehicle Detection & Tracking", as a library.
+//!
+//! Adaptive background subtraction → morphology → connected components → Kalman tracking →
+//! aspect-ratio recognition → counting, plus ground truth and evaluation. Nothing here knows
+//! about a user interface: the GUI and the CLI are thin layers over these modules.
+//!
+//! # Conventions
+//! - Frame numbers shown to users and written to files are **1-based** (as in MOTChallenge and
+//!   CDnet). Inside the library, `frame_idx` values are 0-based; `frame_no` values are 1-based.
+//! - Pixel coordinates: x to the right, y down, origin at the top-left corner of the image.
+//! - Colour images are 8-bit BGR, interleaved (OpenCV's order).
+
+pub mod assets;
+pub mod class;
+pub mod error;
+pub mod eval;
+pub mod ground_truth;
+pub mod image;
+pub mod output;
+pub mod params;
+pub mod pipeline;
+pub mod run;
+pub mod synth;
+pub mod video;
+
+pub use error::{Error, Result};
+pub use params::Params;

@@ -1,0 +1,139 @@
+//! The files `track` writes: `tracks.txt` (MOTChallenge results), `counts.json`, and the
+//! CDnet-layout masks `masks/bin000001.png …`.
+
+use crate::class::Class;
+use crate::image::Mask;
+use crate::pipeline::{Counts, FrameResult, ObjectRecord};
+use crate::{Error, Result};
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// The MOTChallenge results lines of one frame: one per object detected in it,
+/// `frame,id,left,top,width,height,conf,class,-1,-1`, 1-based frame and id, MOT16 class ids.
+pub fn mot_lines(result: &FrameResult, out: &mut String) {
+    use std::fmt::Write as _;
+    for o in result.objects.iter().filter(|o| o.detected) {
+        let b = o.bbox;
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},1,{},-1,-1",
+            result.frame_idx + 1,
+            o.id,
+            round2(b.x),
+            round2(b.y),
+            round2(b.w),
+            round2(b.h),
+            o.class.mot_id()
+        );
+    }
+}
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+/// Totals per class in `counts.json`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct Totals {
+    pub car: u32,
+    pub bike: u32,
+    pub pedestrian: u32,
+    pub total: u32,
+}
+
+impl From<Counts> for Totals {
+    fn from(c: Counts) -> Self {
+        Totals { car: c.car, bike: c.bike, pedestrian: c.pedestrian, total: c.total() }
+    }
+}
+
+/// One trajectory point in `counts.json` (1-based frame).
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct PointOut {
+    pub frame: usize,
+    pub x: f64,
+    pub y: f64,
+    pub detected: bool,
+}
+
+/// One object in `counts.json`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct ObjectOut {
+    pub id: u32,
+    pub class: Class,
+    /// 1-based frames of the first and last detection.
+    pub first_frame: usize,
+    pub last_frame: usize,
+    pub is_group: bool,
+    pub children: Vec<u32>,
+    pub parents: Vec<u32>,
+    pub trajectory: Vec<PointOut>,
+}
+
+/// The whole of `counts.json`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct CountsFile {
+    pub source: String,
+    pub frames: usize,
+    pub totals: Totals,
+    pub params: crate::Params,
+    pub objects: Vec<ObjectOut>,
+}
+
+impl CountsFile {
+    pub fn new(source: String, frames: usize, counts: Counts, params: &crate::Params, objects: &[ObjectRecord]) -> Self {
+        let objects = objects
+            .iter()
+            .map(|r| ObjectOut {
+                id: r.id,
+                class: r.class,
+                first_frame: r.first_frame_idx + 1,
+                last_frame: r.last_frame_idx + 1,
+                is_group: r.is_group,
+                children: r.children.clone(),
+                parents: r.parents.clone(),
+                trajectory: r
+                    .trajectory
+                    .iter()
+                    .map(|p| PointOut { frame: p.frame_idx + 1, x: round2(p.x), y: round2(p.y), detected: p.detected })
+                    .collect(),
+            })
+            .collect();
+        Self { source, frames, totals: counts.into(), params: params.clone(), objects }
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed and
+/// synced, then renamed over the target. A crash leaves the old file or the new one, whole.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let res = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io("writing", path, e));
+    }
+    Ok(())
+}
+
+/// Writes a mask as an 8-bit PNG (0 and 255).
+pub fn write_mask_png(path: &Path, mask: &Mask) -> Result<()> {
+    let m = mask.as_mat()?;
+    let ok = opencv::imgcodecs::imwrite(path, &m, &opencv::core::Vector::new())?;
+    if !ok {
+        return Err(Error::io("writing", path, std::io::Error::other("OpenCV could not write the PNG")));
+    }
+    Ok(())
+}
+
+/// The CDnet file name of a 0-based frame's mask: `bin000001.png` for frame index 0.
+pub fn mask_file_name(frame_idx: usize) -> String {
+    format!("bin{:06}.png", frame_idx + 1)
+}

@@ -1,0 +1,371 @@
+//! Every tunable constant of the method, with its default, its range and its unit.
+//!
+//! The same validated [`Params`] drives the CLI (`track --params FILE`) and the GUI. A parameter
+//! file is JSON: an object with any subset of the keys below; missing keys take their defaults,
+//! unknown keys, wrong types and out-of-range values are refused with the key, the value and the
+//! allowed range in the message.
+//!
+//! Values the paper (Bansal & Mullur) gives are marked "paper"; the others are our documented
+//! choices, picked to generalise across clips rather than to fit one.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The pipeline stage a parameter belongs to (what a change of it invalidates).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Background model and foreground test (per pixel).
+    Background,
+    /// Morphology, connected components and the area filter.
+    Detection,
+    /// Kalman tracking, gating, deletion, merges and splits.
+    Tracking,
+    /// Recognition by aspect ratio and counting.
+    Recognition,
+}
+
+/// The kind of value a parameter holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Float,
+    Int,
+    Bool,
+}
+
+/// Description of one parameter: everything a slider, a validator or a sweep needs.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamSpec {
+    /// The JSON key.
+    pub key: &'static str,
+    pub stage: Stage,
+    pub kind: Kind,
+    /// Inclusive range of allowed values (booleans: 0..=1).
+    pub min: f64,
+    pub max: f64,
+    /// The unit, for display ("px", "frames", "" for none).
+    pub unit: &'static str,
+    /// The paper's value, where it gives one.
+    pub paper: Option<f64>,
+    /// One line of documentation.
+    pub doc: &'static str,
+}
+
+/// All parameters of the method. See the module documentation and [`SPECS`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    /// Foreground threshold factor: a pixel is foreground when |I − mean| > c·std on any channel.
+    pub c: f64,
+    /// Frames whose per-pixel median is the initial mean image (paper: 100).
+    pub init_frames: u32,
+    /// A pixel foreground for more than this many consecutive frames is absorbed into the
+    /// background (paper: 15).
+    pub absorb_frames: u32,
+    /// Running-average rate of the mean and std update on background pixels (paper: not given).
+    pub alpha: f64,
+    /// Floor of the std image, in grey levels, so that perfectly static pixels (std 0) do not
+    /// turn foreground at the least change (paper: not given).
+    pub min_std: f64,
+    /// Radius of the elliptical structuring element of the closing (0 = no closing).
+    pub close_radius: u32,
+    /// Radius of the elliptical structuring element of the opening (0 = no opening).
+    pub open_radius: u32,
+    /// Connected components with a smaller area (pixels) are removed (paper: 200).
+    pub min_area: u32,
+    /// Half-size of the square search window around each Kalman prediction, in pixels.
+    pub search_window: f64,
+    /// An object not detected for this many consecutive frames is deleted (paper: 5).
+    pub max_missed: u32,
+    /// Spectral density q of the white-noise acceleration model: Q = q·[[T⁴/4, T³/2], [T³/2, T²]]
+    /// per axis, in px²/frame⁴·frame.
+    pub process_noise: f64,
+    /// Variance of the measured centre, R = r·I₂, in px².
+    pub measurement_noise: f64,
+    /// Initial variance of each velocity component of a new object, in (px/frame)².
+    pub initial_velocity_variance: f64,
+    /// Merge and split handling of occlusions (the paper's final system had it off).
+    pub merge_split: bool,
+    /// Distance between predicted and blob centroids for a merge or split, in pixels (paper: 15).
+    pub merge_distance: f64,
+    /// Height < car_max_ratio·width → car (paper: 1.2).
+    pub car_max_ratio: f64,
+    /// Height > pedestrian_min_ratio·width → pedestrian; between the two → bike (paper: 1.5).
+    pub pedestrian_min_ratio: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            c: 2.1,
+            init_frames: 100,
+            absorb_frames: 15,
+            alpha: 0.05,
+            min_std: 2.0,
+            close_radius: 2,
+            open_radius: 1,
+            min_area: 200,
+            search_window: 30.0,
+            max_missed: 5,
+            process_noise: 1.0,
+            measurement_noise: 4.0,
+            initial_velocity_variance: 25.0,
+            merge_split: false,
+            merge_distance: 15.0,
+            car_max_ratio: 1.2,
+            pedestrian_min_ratio: 1.5,
+        }
+    }
+}
+
+use Kind::*;
+use Stage::*;
+
+/// Every parameter, in display order (grouped by stage).
+#[rustfmt::skip]
+pub const SPECS: &[ParamSpec] = &[
+    ParamSpec { key: "c", stage: Background, kind: Float, min: 0.1, max: 20.0, unit: "σ", paper: Some(2.1),
+        doc: "foreground when |I − mean| > c·std on any channel" },
+    ParamSpec { key: "init_frames", stage: Background, kind: Int, min: 1.0, max: 10_000.0, unit: "frames", paper: Some(100.0),
+        doc: "frames whose per-pixel median initialises the mean image" },
+    ParamSpec { key: "absorb_frames", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: Some(15.0),
+        doc: "a pixel foreground for longer is absorbed into the background" },
+    ParamSpec { key: "alpha", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "", paper: None,
+        doc: "running-average rate of the background update" },
+    ParamSpec { key: "min_std", stage: Background, kind: Float, min: 0.0, max: 255.0, unit: "grey levels", paper: None,
+        doc: "floor of the std image" },
+    ParamSpec { key: "close_radius", stage: Detection, kind: Int, min: 0.0, max: 50.0, unit: "px", paper: None,
+        doc: "radius of the closing's elliptical element (0 = off)" },
+    ParamSpec { key: "open_radius", stage: Detection, kind: Int, min: 0.0, max: 50.0, unit: "px", paper: None,
+        doc: "radius of the opening's elliptical element (0 = off)" },
+    ParamSpec { key: "min_area", stage: Detection, kind: Int, min: 0.0, max: 10_000_000.0, unit: "px²", paper: Some(200.0),
+        doc: "smaller connected components are removed" },
+    ParamSpec { key: "search_window", stage: Tracking, kind: Float, min: 1.0, max: 10_000.0, unit: "px", paper: None,
+        doc: "half-size of the search window around a prediction" },
+    ParamSpec { key: "max_missed", stage: Tracking, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: Some(5.0),
+        doc: "an object not detected this many frames in a row is deleted" },
+    ParamSpec { key: "process_noise", stage: Tracking, kind: Float, min: 1e-6, max: 1e6, unit: "px²/frame³", paper: None,
+        doc: "spectral density q of the Kalman process noise Q" },
+    ParamSpec { key: "measurement_noise", stage: Tracking, kind: Float, min: 1e-6, max: 1e6, unit: "px²", paper: None,
+        doc: "variance r of the measured centre, R = r·I" },
+    ParamSpec { key: "initial_velocity_variance", stage: Tracking, kind: Float, min: 1e-6, max: 1e6, unit: "(px/frame)²", paper: None,
+        doc: "initial variance of a new object's velocity" },
+    ParamSpec { key: "merge_split", stage: Tracking, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
+        doc: "handle occlusions by merging and splitting objects" },
+    ParamSpec { key: "merge_distance", stage: Tracking, kind: Float, min: 0.0, max: 10_000.0, unit: "px", paper: Some(15.0),
+        doc: "centroid distance for a merge or a split" },
+    ParamSpec { key: "car_max_ratio", stage: Recognition, kind: Float, min: 0.01, max: 100.0, unit: "h/w", paper: Some(1.2),
+        doc: "height < ratio·width → car" },
+    ParamSpec { key: "pedestrian_min_ratio", stage: Recognition, kind: Float, min: 0.01, max: 100.0, unit: "h/w", paper: Some(1.5),
+        doc: "height > ratio·width → pedestrian; in between → bike" },
+];
+
+/// The spec of a parameter by its JSON key.
+pub fn spec(key: &str) -> Option<&'static ParamSpec> {
+    SPECS.iter().find(|s| s.key == key)
+}
+
+fn err(msg: String) -> crate::Error {
+    crate::Error::Params(msg)
+}
+
+impl Params {
+    /// The value of a parameter as a number (booleans: 0 or 1).
+    pub fn get(&self, key: &str) -> Option<f64> {
+        Some(match key {
+            "c" => self.c,
+            "init_frames" => self.init_frames as f64,
+            "absorb_frames" => self.absorb_frames as f64,
+            "alpha" => self.alpha,
+            "min_std" => self.min_std,
+            "close_radius" => self.close_radius as f64,
+            "open_radius" => self.open_radius as f64,
+            "min_area" => self.min_area as f64,
+            "search_window" => self.search_window,
+            "max_missed" => self.max_missed as f64,
+            "process_noise" => self.process_noise,
+            "measurement_noise" => self.measurement_noise,
+            "initial_velocity_variance" => self.initial_velocity_variance,
+            "merge_split" => f64::from(u8::from(self.merge_split)),
+            "merge_distance" => self.merge_distance,
+            "car_max_ratio" => self.car_max_ratio,
+            "pedestrian_min_ratio" => self.pedestrian_min_ratio,
+            _ => return None,
+        })
+    }
+
+    /// Sets a parameter from a number, validating its type and range.
+    pub fn set(&mut self, key: &str, value: f64) -> crate::Result<()> {
+        let spec = spec(key).ok_or_else(|| unknown_key(key))?;
+        check_value(spec, value)?;
+        let v = value;
+        match key {
+            "c" => self.c = v,
+            "init_frames" => self.init_frames = v as u32,
+            "absorb_frames" => self.absorb_frames = v as u32,
+            "alpha" => self.alpha = v,
+            "min_std" => self.min_std = v,
+            "close_radius" => self.close_radius = v as u32,
+            "open_radius" => self.open_radius = v as u32,
+            "min_area" => self.min_area = v as u32,
+            "search_window" => self.search_window = v,
+            "max_missed" => self.max_missed = v as u32,
+            "process_noise" => self.process_noise = v,
+            "measurement_noise" => self.measurement_noise = v,
+            "initial_velocity_variance" => self.initial_velocity_variance = v,
+            "merge_split" => self.merge_split = v != 0.0,
+            "merge_distance" => self.merge_distance = v,
+            "car_max_ratio" => self.car_max_ratio = v,
+            "pedestrian_min_ratio" => self.pedestrian_min_ratio = v,
+            _ => return Err(unknown_key(key)),
+        }
+        Ok(())
+    }
+
+    /// Checks every value against its range, and the cross-parameter rule
+    /// `car_max_ratio <= pedestrian_min_ratio`.
+    pub fn validate(&self) -> crate::Result<()> {
+        for s in SPECS {
+            let v = self.get(s.key).ok_or_else(|| unknown_key(s.key))?;
+            check_value(s, v)?;
+        }
+        if self.car_max_ratio > self.pedestrian_min_ratio {
+            return Err(err(format!(
+                "car_max_ratio ({}) must not exceed pedestrian_min_ratio ({})",
+                self.car_max_ratio, self.pedestrian_min_ratio
+            )));
+        }
+        Ok(())
+    }
+
+    /// Parses a JSON parameter set: any subset of the keys, the rest default.
+    pub fn from_json_str(text: &str) -> crate::Result<Self> {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            err(format!("not valid JSON at line {} column {}: {e}", e.line(), e.column()))
+        })?;
+        let map = value
+            .as_object()
+            .ok_or_else(|| err("a parameter file must be a JSON object of key: value".into()))?;
+        let mut p = Params::default();
+        for (key, v) in map {
+            let spec = spec(key).ok_or_else(|| unknown_key(key))?;
+            let number = match (spec.kind, v) {
+                (Bool, serde_json::Value::Bool(b)) => f64::from(u8::from(*b)),
+                (Float, serde_json::Value::Number(n)) => n.as_f64().unwrap_or(f64::NAN),
+                (Int, serde_json::Value::Number(n)) => match n.as_f64() {
+                    Some(f) if f.fract() == 0.0 => f,
+                    _ => {
+                        return Err(err(format!(
+                            "parameter `{key}`: expected a whole number in {}, got {v}",
+                            range_text(spec)
+                        )))
+                    }
+                },
+                _ => {
+                    let expected = match spec.kind {
+                        Bool => "true or false".to_string(),
+                        Int => format!("a whole number in {}", range_text(spec)),
+                        Float => format!("a number in {}", range_text(spec)),
+                    };
+                    return Err(err(format!("parameter `{key}`: expected {expected}, got {v}")));
+                }
+            };
+            p.set(key, number)?;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Reads and validates a parameter file; errors name the file.
+    pub fn from_file(path: &Path) -> crate::Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io("reading", path, e))?;
+        Self::from_json_str(&text).map_err(|e| err(format!("{e} (in {})", path.display())))
+    }
+
+    /// The parameters as pretty JSON (every key).
+    pub fn to_json_pretty(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+}
+
+fn range_text(s: &ParamSpec) -> String {
+    match s.kind {
+        Bool => "true/false".into(),
+        Int => format!("{}..={}", s.min, s.max),
+        Float => format!("[{}, {}]", s.min, s.max),
+    }
+}
+
+fn unknown_key(key: &str) -> crate::Error {
+    let known: Vec<&str> = SPECS.iter().map(|s| s.key).collect();
+    err(format!("unknown parameter `{key}`; known parameters: {}", known.join(", ")))
+}
+
+fn check_value(s: &ParamSpec, v: f64) -> crate::Result<()> {
+    if !v.is_finite() || v < s.min || v > s.max || (s.kind != Float && v.fract() != 0.0) {
+        return Err(err(format!(
+            "parameter `{}` = {v} is out of range: allowed {} ({})",
+            s.key,
+            range_text(s),
+            s.doc
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_every_spec_has_a_field() {
+        let p = Params::default();
+        p.validate().unwrap();
+        for s in SPECS {
+            assert!(p.get(s.key).is_some(), "{}", s.key);
+            if let Some(paper) = s.paper {
+                assert_eq!(p.get(s.key).unwrap(), paper, "default of {} differs from the paper", s.key);
+            }
+        }
+        // Every serialised key has a spec, and the other way round.
+        let json: serde_json::Value = serde_json::to_value(&p).unwrap();
+        let keys: Vec<_> = json.as_object().unwrap().keys().cloned().collect();
+        assert_eq!(keys.len(), SPECS.len());
+        for k in keys {
+            assert!(spec(&k).is_some(), "{k}");
+        }
+    }
+
+    #[test]
+    fn partial_file_takes_defaults() {
+        let p = Params::from_json_str(r#"{"c": 3.0, "merge_split": true}"#).unwrap();
+        assert_eq!(p.c, 3.0);
+        assert!(p.merge_split);
+        assert_eq!(p.init_frames, 100);
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_key_value_and_range() {
+        let e = Params::from_json_str(r#"{"c": -1}"#).unwrap_err().to_string();
+        assert!(e.contains("`c`") && e.contains("-1") && e.contains("[0.1, 20]"), "{e}");
+        let e = Params::from_json_str(r#"{"min_area": "big"}"#).unwrap_err().to_string();
+        assert!(e.contains("min_area") && e.contains("\"big\"") && e.contains("whole number"), "{e}");
+        let e = Params::from_json_str(r#"{"min_area": 2.5}"#).unwrap_err().to_string();
+        assert!(e.contains("min_area") && e.contains("2.5"), "{e}");
+        let e = Params::from_json_str(r#"{"colour": 1}"#).unwrap_err().to_string();
+        assert!(e.contains("unknown parameter `colour`"), "{e}");
+        let e = Params::from_json_str(r#"{"c": 2.1,"#).unwrap_err().to_string();
+        assert!(e.contains("line 1"), "{e}");
+        let e = Params::from_json_str(r#"[1,2]"#).unwrap_err().to_string();
+        assert!(e.contains("JSON object"), "{e}");
+        let e = Params::from_json_str(r#"{"car_max_ratio": 2.0}"#).unwrap_err().to_string();
+        assert!(e.contains("car_max_ratio"), "{e}");
+    }
+
+    #[test]
+    fn round_trip_through_json() {
+        let mut p = Params::default();
+        p.set("alpha", 0.01).unwrap();
+        let back = Params::from_json_str(&p.to_json_pretty()).unwrap();
+        assert_eq!(p, back);
+    }
+}

@@ -1,0 +1,101 @@
+//! Runs a frame source through the whole pipeline: decoding on its own thread, results handed
+//! to a callback frame by frame. The CLI's `track` and `bench` and the GUI's analysis use it.
+
+use crate::pipeline::{Counts, FrameResult, ObjectRecord, Pipeline};
+use crate::video::FrameSource;
+use crate::{Params, Result};
+use std::sync::mpsc;
+use std::time::Instant;
+
+/// What a whole run produced.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    pub frames: usize,
+    pub seconds: f64,
+    pub objects: Vec<ObjectRecord>,
+    pub counts: Counts,
+    /// Problems that did not stop the run (for example a video that ended early).
+    pub warnings: Vec<String>,
+}
+
+impl RunSummary {
+    pub fn fps(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.frames as f64 / self.seconds
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Runs the pipeline over up to `max_frames` frames of `source`. `on_result` sees every frame's
+/// result in order; it may fail (for example on a write error), which stops the run.
+pub fn run(
+    mut source: Box<dyn FrameSource>,
+    params: &Params,
+    max_frames: Option<usize>,
+    mut on_result: impl FnMut(&FrameResult) -> Result<()>,
+) -> Result<RunSummary> {
+    let start = Instant::now();
+    let info = source.info().clone();
+    let limit = max_frames.unwrap_or(usize::MAX);
+    let mut pipeline = Pipeline::new(params.clone())?;
+    let (tx, rx) = mpsc::sync_channel(8);
+    let decoder = std::thread::Builder::new()
+        .name("decode".into())
+        .spawn(move || {
+            let mut n = 0;
+            while n < limit {
+                match source.next_frame() {
+                    Ok(Some(f)) => {
+                        n += 1;
+                        if tx.send(Ok(f)).is_err() {
+                            return;
+                        }
+                    }
+                    Ok(None) => return,
+                    Err(e) => {
+                        let _ = tx.send(Err(e));
+                        return;
+                    }
+                }
+            }
+        })
+        .map_err(|e| crate::Error::Invalid(format!("cannot start the decoding thread: {e}")))?;
+    let mut frames = 0;
+    let mut warnings = Vec::new();
+    let mut outcome: Result<()> = Ok(());
+    for item in rx.iter() {
+        let frame = match item {
+            Ok(f) => f,
+            Err(e) => {
+                if frames == 0 {
+                    outcome = Err(e);
+                } else {
+                    warnings.push(format!("decoding stopped at frame {}: {e}", frames + 1));
+                }
+                break;
+            }
+        };
+        frames += 1;
+        let step = pipeline.push(frame).and_then(|results| results.iter().try_for_each(&mut on_result));
+        if let Err(e) = step {
+            outcome = Err(e);
+            break;
+        }
+    }
+    drop(rx);
+    let _ = decoder.join();
+    outcome?;
+    for r in pipeline.finish()? {
+        on_result(&r)?;
+    }
+    if max_frames.is_none() && info.kind == crate::video::SourceKind::VideoFile && frames < info.frame_count {
+        warnings.push(format!(
+            "the video says it has {} frames but decoding stopped after frame {frames}",
+            info.frame_count
+        ));
+    }
+    let (objects, counts) = pipeline.into_objects();
+    Ok(RunSummary { frames, seconds: start.elapsed().as_secs_f64(), objects, counts, warnings })
+}

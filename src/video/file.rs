@@ -1,0 +1,173 @@
+//! Video files through OpenCV's FFmpeg backend, with frame-exact random access.
+
+use super::{check_size, FrameSource, SourceInfo, SourceKind};
+use crate::image::ColorImage;
+use crate::{Error, Result};
+use opencv::core::Mat;
+use opencv::prelude::*;
+use opencv::videoio::{self, VideoCapture};
+use std::path::Path;
+
+/// Seeking backwards, or forwards by more than this, uses a (verified) container seek;
+/// shorter forward moves decode through.
+const DECODE_THROUGH: usize = 48;
+/// How far before the target a container seek aims, to leave room for the B-frame offset.
+const SEEK_MARGIN: usize = 12;
+
+/// A video file. Keeps the hash of every frame decoded in order from the start, so that a
+/// container seek can be checked: after seeking, the frame that comes out is looked up among
+/// the known hashes near the aimed position, and decoding goes forward from where it really is.
+pub struct VideoFileSource {
+    info: SourceInfo,
+    cap: VideoCapture,
+    /// Index of the frame the next `cap.read` returns, when known.
+    pos: Option<usize>,
+    /// `hashes[i]` is the hash of frame i, for the frames 0..hashes.len() decoded in order.
+    hashes: Vec<u64>,
+    buf: Mat,
+}
+
+fn hash(img: &ColorImage) -> u64 {
+    xxhash_rust::xxh3::xxh3_64(&img.data)
+}
+
+fn open_capture(path: &Path) -> Result<VideoCapture> {
+    let cap = VideoCapture::from_file(path, videoio::CAP_FFMPEG).map_err(|e| Error::Source {
+        path: path.into(),
+        reason: format!("OpenCV could not open it: {}", e.message),
+    })?;
+    if !cap.is_opened()? {
+        return Err(Error::Source {
+            path: path.into(),
+            reason: "not a video that OpenCV's FFmpeg backend can read (unknown format or damaged file)".into(),
+        });
+    }
+    Ok(cap)
+}
+
+impl VideoFileSource {
+    /// Opens the file and decodes its first frame to learn the frame size.
+    pub fn open(path: &Path) -> Result<Self> {
+        let cap = open_capture(path)?;
+        let count = cap.get(videoio::CAP_PROP_FRAME_COUNT)?;
+        let fps = cap.get(videoio::CAP_PROP_FPS)?;
+        let mut src = Self {
+            info: SourceInfo {
+                path: path.to_path_buf(),
+                kind: SourceKind::VideoFile,
+                frame_count: if count.is_finite() && count > 0.0 { count as usize } else { 0 },
+                width: 0,
+                height: 0,
+                fps: (fps.is_finite() && fps > 0.0).then_some(fps),
+            },
+            cap,
+            pos: Some(0),
+            hashes: Vec::new(),
+            buf: Mat::default(),
+        };
+        let first = src.decode()?.ok_or_else(|| Error::Source {
+            path: path.into(),
+            reason: "the video has no frame that can be decoded".into(),
+        })?;
+        check_size(path, first.width, first.height)?;
+        src.info.width = first.width;
+        src.info.height = first.height;
+        if src.info.frame_count == 0 {
+            src.info.frame_count = 1;
+        }
+        // Back to the start, without trusting a seek: reopen.
+        src.rewind()?;
+        Ok(src)
+    }
+
+    fn rewind(&mut self) -> Result<()> {
+        self.cap = open_capture(&self.info.path)?;
+        self.pos = Some(0);
+        Ok(())
+    }
+
+    /// Decodes the next frame, records its hash when it extends the known prefix.
+    fn decode(&mut self) -> Result<Option<ColorImage>> {
+        if !self.cap.read(&mut self.buf)? || self.buf.empty() {
+            return Ok(None);
+        }
+        let img = ColorImage::from_mat(&self.buf)?;
+        if let Some(p) = self.pos {
+            if p == self.hashes.len() {
+                self.hashes.push(hash(&img));
+            }
+            self.pos = Some(p + 1);
+        }
+        Ok(Some(img))
+    }
+
+    /// Container seek near `target` (which must be in the known prefix), then finds out by the
+    /// hashes which frame came out. Returns that frame's index and pixels, or `None` if the
+    /// landing frame could not be identified.
+    fn seek_verified(&mut self, target: usize) -> Result<Option<(usize, ColorImage)>> {
+        let aim = target.saturating_sub(SEEK_MARGIN);
+        self.pos = None;
+        self.cap.set(videoio::CAP_PROP_POS_FRAMES, aim as f64)?;
+        let Some(img) = self.decode()? else { return Ok(None) };
+        let h = hash(&img);
+        let lo = aim.saturating_sub(4 * SEEK_MARGIN);
+        let hi = (aim + 4 * SEEK_MARGIN + 1).min(self.hashes.len());
+        let hits: Vec<usize> = (lo..hi).filter(|&i| self.hashes[i] == h).collect();
+        // A repeated frame (same hash twice nearby) is ambiguous: do not guess.
+        if hits.len() == 1 && hits[0] <= target {
+            self.pos = Some(hits[0] + 1);
+            return Ok(Some((hits[0], img)));
+        }
+        Ok(None)
+    }
+
+    /// Number of frames whose hashes are known (decoded in order from the start).
+    pub fn indexed_frames(&self) -> usize {
+        self.hashes.len()
+    }
+}
+
+impl FrameSource for VideoFileSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+
+    fn next_frame(&mut self) -> Result<Option<ColorImage>> {
+        if self.pos.is_none() {
+            return Err(Error::Invalid("the video position is unknown after a failed seek".into()));
+        }
+        self.decode()
+    }
+
+    /// Frame `frame_idx`, exactly: decodes forward when the target is a little ahead, otherwise
+    /// seeks (verified against the hash index), and when a seek cannot be verified, decodes from
+    /// the start — slower, never wrong.
+    fn read_frame(&mut self, frame_idx: usize) -> Result<ColorImage> {
+        let out_of_range = |count| Error::FrameOutOfRange { frame_no: frame_idx + 1, frame_count: count };
+        let ahead = matches!(self.pos, Some(p) if p <= frame_idx && frame_idx - p <= DECODE_THROUGH);
+        if !ahead {
+            let known = self.hashes.len();
+            let mut landed = None;
+            if known > SEEK_MARGIN && frame_idx > SEEK_MARGIN {
+                landed = self.seek_verified(frame_idx.min(known - 1))?;
+            }
+            match landed {
+                Some((i, img)) if i == frame_idx => return Ok(img),
+                Some(_) => {}
+                None => {
+                    let p = self.pos;
+                    if !matches!(p, Some(p) if p <= frame_idx) {
+                        self.rewind()?;
+                    }
+                }
+            }
+        }
+        loop {
+            let p = self.pos.unwrap_or(0);
+            let img = self.decode()?.ok_or_else(|| out_of_range(p))?;
+            if p == frame_idx {
+                return Ok(img);
+            }
+        }
+    }
+}
