@@ -100,7 +100,7 @@ impl Default for Params {
             init_frames: 100,
             absorb_frames: 15,
             alpha: 0.05,
-            min_std: 2.0,
+            min_std: 10.0,
             close_radius: 2,
             open_radius: 1,
             min_area: 200,

@@ -57,34 +57,56 @@ pub fn open(mask: &Mask, radius: u32) -> Result<Mask> {
 mod tests {
     use super::*;
 
+    // A radius-1 element is OpenCV's 3×3 ellipse, the cross [[0,1,0],[1,1,1],[0,1,0]].
+
     #[test]
     fn closing_fills_a_hole() {
         let m = Mask::from_ascii(&[
-            ".......",
-            ".#####.",
-            ".##.##.",
-            ".#####.",
-            ".......",
+            ".........",
+            ".........",
+            "..#####..",
+            "..##.##..",
+            "..#####..",
+            ".........",
+            ".........",
         ]);
         let c = close(&m, 1).unwrap();
-        assert!(c.get(3, 2), "{c:?}");
-        assert_eq!(c.count(), 15, "{c:?}");
+        // Dilation by the cross, then erosion, gives back the rectangle with its hole filled.
+        let expected = Mask::from_ascii(&[
+            ".........",
+            ".........",
+            "..#####..",
+            "..#####..",
+            "..#####..",
+            ".........",
+            ".........",
+        ]);
+        assert_eq!(c, expected, "{c:?}");
     }
 
     #[test]
     fn opening_removes_noise_and_thin_bridges() {
         let m = Mask::from_ascii(&[
-            "#..........",
-            "...###.###.",
-            "...#######.",
-            "...###.###.",
-            "...........",
+            "#................",
+            ".................",
+            ".................",
+            "..#####...#####..",
+            "..#####...#####..",
+            "..#############..",
+            "..#####...#####..",
+            "..#####...#####..",
+            ".................",
         ]);
         let o = open(&m, 1).unwrap();
         assert!(!o.get(0, 0), "isolated pixel survives: {o:?}");
-        assert_eq!(o.count(), 18, "{o:?}");
-        let both = close_open(&m, 1, 1).unwrap();
-        assert!(!both.get(0, 0));
+        assert!(!o.get(8, 5), "the bridge survives: {o:?}");
+        // Each square loses its corners (5×5 − 4) and keeps the bridge pixel next to it,
+        // whose four neighbours were all set.
+        assert!(o.get(7, 5) && !o.get(2, 3));
+        assert_eq!(o.count(), 2 * 22, "{o:?}");
+        let (_, blobs) = crate::pipeline::blobs::components(&o, 0).unwrap();
+        assert_eq!(blobs.len(), 2);
+        assert!(!close_open(&m, 1, 1).unwrap().get(0, 0));
     }
 
     #[test]
