@@ -1,1 +1,187 @@
-//! Synthetic scenes with exact truth (placeholder, filled below).
+//! Synthetic scenes with exact truth, for tests and benchmarks.
+//!
+//! A textured static background, rectangles of known size moving at known constant velocity,
+//! uniform pixel noise, and an optional one-frame camera jerk (the whole frame shifted). Every
+//! frame and every true box is a pure function of the [`SceneSpec`] and the frame index, so
+//! frames can be generated in any order.
+
+use crate::image::ColorImage;
+use crate::pipeline::BBox;
+use crate::video::{FrameSource, SourceInfo, SourceKind};
+use crate::{Error, Result};
+
+/// One moving rectangle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthObject {
+    /// Top-left corner at `start_frame`.
+    pub x: f64,
+    pub y: f64,
+    pub w: f64,
+    pub h: f64,
+    /// Velocity, px/frame.
+    pub vx: f64,
+    pub vy: f64,
+    /// First frame (0-based) and one past the last frame the object is in the scene.
+    pub start_frame: usize,
+    pub end_frame: usize,
+    /// BGR colour.
+    pub color: [u8; 3],
+}
+
+impl SynthObject {
+    /// Its box in frame `k` (unclipped), if it is in the scene then.
+    pub fn bbox_at(&self, k: usize) -> Option<BBox> {
+        if k < self.start_frame || k >= self.end_frame {
+            return None;
+        }
+        let t = (k - self.start_frame) as f64;
+        Some(BBox::new(self.x + self.vx * t, self.y + self.vy * t, self.w, self.h))
+    }
+}
+
+/// A whole synthetic clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneSpec {
+    pub width: usize,
+    pub height: usize,
+    pub frames: usize,
+    pub objects: Vec<SynthObject>,
+    /// Uniform noise in ±`noise` grey levels, per pixel and channel.
+    pub noise: u8,
+    pub seed: u64,
+    /// A one-frame camera jerk: (frame, dx, dy) shifts that whole frame by (dx, dy) pixels.
+    pub jerk: Option<(usize, i32, i32)>,
+}
+
+fn mix(mut z: u64) -> u64 {
+    // splitmix64 finaliser: a cheap, well-distributed hash.
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl SceneSpec {
+    /// The background's colour at (x, y): smooth gradients plus a fine texture, 40..200.
+    fn background(&self, x: i64, y: i64) -> [u8; 3] {
+        let (xf, yf) = (x as f64, y as f64);
+        let base = 120.0 + 40.0 * (xf / 23.0).sin() * (yf / 31.0).cos();
+        let tex = ((mix(self.seed ^ ((x as u64) << 32) ^ (y as u64 & 0xffff_ffff)) % 41) as f64) - 20.0;
+        let v = (base + tex).clamp(40.0, 200.0);
+        [v as u8, (v * 0.9 + 10.0) as u8, (v * 0.8 + 20.0) as u8]
+    }
+
+    /// Frame `k`.
+    pub fn frame(&self, k: usize) -> ColorImage {
+        let (dx, dy) = match self.jerk {
+            Some((f, dx, dy)) if f == k => (dx, dy),
+            _ => (0, 0),
+        };
+        let mut img = ColorImage::new(self.width, self.height);
+        for y in 0..self.height {
+            for x in 0..self.width {
+                // The camera moved by (dx, dy): the scene point seen at (x, y) is (x − dx, y − dy).
+                let (sx, sy) = (x as i64 - i64::from(dx), y as i64 - i64::from(dy));
+                let mut c = self.background(sx, sy);
+                for o in &self.objects {
+                    if let Some(b) = o.bbox_at(k) {
+                        let (fx, fy) = (sx as f64 + 0.5, sy as f64 + 0.5);
+                        if fx >= b.x && fx < b.x + b.w && fy >= b.y && fy < b.y + b.h {
+                            c = o.color;
+                        }
+                    }
+                }
+                if self.noise > 0 {
+                    let n = i64::from(self.noise);
+                    for (ch, v) in c.iter_mut().enumerate() {
+                        let r = mix(self.seed.wrapping_add(((k as u64) << 40) ^ ((y as u64) << 20) ^ x as u64) ^ ch as u64);
+                        let d = (r % (2 * n as u64 + 1)) as i64 - n;
+                        *v = (i64::from(*v) + d).clamp(0, 255) as u8;
+                    }
+                }
+                img.set_pixel(x, y, c);
+            }
+        }
+        img
+    }
+
+    /// The true boxes of frame `k`: (object index, box clipped to the image), for objects at
+    /// least partly inside.
+    pub fn truth(&self, k: usize) -> Vec<(usize, BBox)> {
+        let (w, h) = (self.width as f64, self.height as f64);
+        self.objects
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| {
+                let b = o.bbox_at(k)?;
+                let (x0, y0) = (b.x.max(0.0), b.y.max(0.0));
+                let (x1, y1) = ((b.x + b.w).min(w), (b.y + b.h).min(h));
+                (x1 > x0 && y1 > y0).then(|| (i, BBox::new(x0, y0, x1 - x0, y1 - y0)))
+            })
+            .collect()
+    }
+
+    /// A frame source over this scene.
+    pub fn source(&self) -> SynthSource {
+        SynthSource {
+            info: SourceInfo {
+                path: "synthetic".into(),
+                kind: SourceKind::ImageFolder,
+                frame_count: self.frames,
+                width: self.width,
+                height: self.height,
+                fps: Some(25.0),
+            },
+            spec: self.clone(),
+            next: 0,
+        }
+    }
+}
+
+/// A [`FrameSource`] that generates a [`SceneSpec`]'s frames.
+pub struct SynthSource {
+    info: SourceInfo,
+    spec: SceneSpec,
+    next: usize,
+}
+
+impl FrameSource for SynthSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+
+    fn next_frame(&mut self) -> Result<Option<ColorImage>> {
+        if self.next >= self.spec.frames {
+            return Ok(None);
+        }
+        self.read_frame(self.next).map(Some)
+    }
+
+    fn read_frame(&mut self, frame_idx: usize) -> Result<ColorImage> {
+        if frame_idx >= self.spec.frames {
+            return Err(Error::FrameOutOfRange { frame_no: frame_idx + 1, frame_count: self.spec.frames });
+        }
+        self.next = frame_idx + 1;
+        Ok(self.spec.frame(frame_idx))
+    }
+}
+
+/// A standard test scene: 320x240, 220 frames, a car, a bike and a pedestrian, each appearing
+/// whole inside the frame (so its first box has its true shape), noise ±3.
+pub fn three_objects_scene(jerk: Option<(usize, i32, i32)>) -> SceneSpec {
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 220,
+        objects: vec![
+            // Car: 48x24 (h/w 0.5), left to right.
+            SynthObject { x: 10.0, y: 40.0, w: 48.0, h: 24.0, vx: 2.0, vy: 0.0, start_frame: 0, end_frame: 220, color: [20, 20, 230] },
+            // Bike: 20x27 (h/w 1.35), right to left.
+            SynthObject { x: 300.0, y: 120.0, w: 20.0, h: 27.0, vx: -1.5, vy: 0.2, start_frame: 30, end_frame: 220, color: [230, 30, 30] },
+            // Pedestrian: 12x36 (h/w 3), top to bottom.
+            SynthObject { x: 200.0, y: 10.0, w: 12.0, h: 36.0, vx: 0.0, vy: 1.0, start_frame: 10, end_frame: 220, color: [250, 250, 250] },
+        ],
+        noise: 3,
+        seed: 7,
+        jerk,
+    }
+}
