@@ -1,5 +1,6 @@
 //! Command-line parsing and the subcommands.
 
+mod eval;
 mod track;
 
 use clap::{Parser, Subcommand};
@@ -19,6 +20,12 @@ pub enum Command {
     Track(track::TrackArgs),
     /// Print the default parameters as JSON (a file for --params may give any subset).
     Params(ParamsArgs),
+    /// Score tracks against ground truth: the A–L table, CLEAR MOT and identity scores.
+    Eval(eval::EvalArgs),
+    /// CDnet pixel scores of foreground masks against CDnet ground truth.
+    EvalMasks(eval::EvalMasksArgs),
+    /// Convert ground truth between JSON, MOTChallenge, CVAT XML (and from CDnet masks).
+    Convert(eval::ConvertArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -32,6 +39,9 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Some(Command::Track(args)) => track::run(args),
+        Some(Command::Eval(args)) => eval::run_eval(args),
+        Some(Command::EvalMasks(args)) => eval::run_eval_masks(args),
+        Some(Command::Convert(args)) => eval::run_convert(args),
         Some(Command::Params(args)) => {
             if args.describe {
                 for s in trafficscope::params::SPECS {

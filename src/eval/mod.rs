@@ -1,3 +1,305 @@
 //! Evaluation: matching, the A–L table, CLEAR-MOT and identity scores, CDnet pixel scores.
+//!
+//! [`evaluate`] scores predictions against ground truth over a window of frames:
+//! - every frame is matched ([`matching`]) class-agnostically, and the paper's A–L columns
+//!   ([`Columns`]) are counted from that matching: A, D, G — detections of car, bike,
+//!   pedestrian matched to an object of the same class; B, E, H — detections of that class
+//!   matched to an object of another class or to nothing; C, F, I — ground-truth objects of the
+//!   class; J — all detections (those dropped on ignore regions excluded); K — all ground-truth
+//!   objects (ignore regions excluded); L = A + D + G; and TP, FP, FN;
+//! - CLEAR MOT and identity scores ([`clear`]) overall (class-agnostic) and per class (the
+//!   detections of the class against the objects of the class, ignore regions shared).
+//!
+//! [`masks`] scores foreground masks against CDnet ground truth ([`pixel`]).
 
+pub mod assign;
+pub mod clear;
+pub mod masks;
+pub mod matching;
 pub mod pixel;
+pub mod report;
+
+pub use clear::ClearMetrics;
+pub use matching::Continuity;
+pub use report::{Report, ReportFormat};
+
+use crate::class::Class;
+use crate::ground_truth::{FrameRange, GroundTruth, Predictions};
+use crate::{Error, Result};
+use matching::{Frame, GtItem, PredItem};
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// How to evaluate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalOptions {
+    /// A match needs IoU ≥ this (default 0.5).
+    pub iou_threshold: f64,
+    pub continuity: Continuity,
+    /// The frames to score (default: the ground truth's annotated frames, else its box range).
+    pub window: Option<FrameRange>,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            iou_threshold: 0.5,
+            continuity: Continuity::PreviousFrame,
+            window: None,
+        }
+    }
+}
+
+/// The paper's A–L columns with TP, FP and FN, for one frame (counts), a total or a mean.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Columns<T> {
+    #[serde(rename = "A")]
+    pub a: T,
+    #[serde(rename = "B")]
+    pub b: T,
+    #[serde(rename = "C")]
+    pub c: T,
+    #[serde(rename = "D")]
+    pub d: T,
+    #[serde(rename = "E")]
+    pub e: T,
+    #[serde(rename = "F")]
+    pub f: T,
+    #[serde(rename = "G")]
+    pub g: T,
+    #[serde(rename = "H")]
+    pub h: T,
+    #[serde(rename = "I")]
+    pub i: T,
+    #[serde(rename = "J")]
+    pub j: T,
+    #[serde(rename = "K")]
+    pub k: T,
+    #[serde(rename = "L")]
+    pub l: T,
+    pub tp: T,
+    pub fp: T,
+    #[serde(rename = "fn")]
+    pub fn_: T,
+}
+
+impl<T: Copy> Columns<T> {
+    /// The values in column order A … L, TP, FP, FN.
+    pub fn values(&self) -> [T; 15] {
+        [
+            self.a, self.b, self.c, self.d, self.e, self.f, self.g, self.h, self.i, self.j, self.k,
+            self.l, self.tp, self.fp, self.fn_,
+        ]
+    }
+
+    fn from_values(v: [T; 15]) -> Self {
+        Columns {
+            a: v[0],
+            b: v[1],
+            c: v[2],
+            d: v[3],
+            e: v[4],
+            f: v[5],
+            g: v[6],
+            h: v[7],
+            i: v[8],
+            j: v[9],
+            k: v[10],
+            l: v[11],
+            tp: v[12],
+            fp: v[13],
+            fn_: v[14],
+        }
+    }
+}
+
+/// The column names in order.
+pub const COLUMN_NAMES: [&str; 15] = [
+    "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN",
+];
+
+/// The A–L columns of one matched frame.
+pub fn frame_columns(frame: &Frame, outcome: &clear::FrameOutcome) -> Columns<u64> {
+    let mut c = Columns::<u64>::default();
+    let mut matched_gt: Vec<Option<usize>> = vec![None; frame.pred.len()];
+    for p in &outcome.pairs {
+        matched_gt[p.pred] = Some(p.gt);
+    }
+    for (j, p) in frame.pred.iter().enumerate() {
+        if outcome.ignored.get(j).copied().unwrap_or(false) {
+            continue;
+        }
+        c.j += 1;
+        let Some(class) = p.class else { continue };
+        let right = matched_gt[j].is_some_and(|g| frame.gt[g].class == Some(class));
+        let (hit, miss) = match class {
+            Class::Car => (&mut c.a, &mut c.b),
+            Class::Bike => (&mut c.d, &mut c.e),
+            Class::Pedestrian => (&mut c.g, &mut c.h),
+        };
+        if right {
+            *hit += 1;
+        } else {
+            *miss += 1;
+        }
+    }
+    for g in &frame.gt {
+        c.k += 1;
+        match g.class {
+            Some(Class::Car) => c.c += 1,
+            Some(Class::Bike) => c.f += 1,
+            Some(Class::Pedestrian) => c.i += 1,
+            None => {}
+        }
+    }
+    c.l = c.a + c.d + c.g;
+    c.tp = outcome.pairs.len() as u64;
+    c.fp = c.j - c.tp;
+    c.fn_ = c.k - c.tp;
+    c
+}
+
+/// Builds the per-frame inputs of the window: real boxes, ignore regions and predictions,
+/// each sorted by id (so results do not depend on the order of lines in the files).
+pub fn build_frames(gt: &GroundTruth, pred: &Predictions, window: FrameRange) -> Vec<Frame> {
+    let mut frames: Vec<Frame> = window
+        .frames()
+        .map(|f| Frame {
+            frame: f,
+            ..Default::default()
+        })
+        .collect();
+    let at = |f: usize| f.checked_sub(window.first).filter(|&i| i < frames.len());
+    let mut index: HashMap<usize, usize> = HashMap::new();
+    for f in window.frames() {
+        if let Some(i) = at(f) {
+            index.insert(f, i);
+        }
+    }
+    for o in &gt.objects {
+        for b in &o.boxes {
+            let Some(&i) = index.get(&b.frame) else {
+                continue;
+            };
+            if o.is_ignore(b) {
+                frames[i].ignore.push(b.bbox);
+            } else {
+                frames[i].gt.push(GtItem {
+                    id: o.id,
+                    class: o.label.class(),
+                    bbox: b.bbox,
+                });
+            }
+        }
+    }
+    for d in &pred.detections {
+        if let Some(&i) = index.get(&d.frame) {
+            frames[i].pred.push(PredItem {
+                id: d.id,
+                class: d.class,
+                bbox: d.bbox,
+            });
+        }
+    }
+    for f in &mut frames {
+        f.gt.sort_by_key(|g| g.id);
+        f.pred.sort_by_key(|p| p.id);
+    }
+    frames
+}
+
+/// The frames of one class: its objects, all ignore regions, and its predictions.
+fn class_frames(frames: &[Frame], class: Class) -> Vec<Frame> {
+    frames
+        .iter()
+        .map(|f| Frame {
+            frame: f.frame,
+            gt: f
+                .gt
+                .iter()
+                .copied()
+                .filter(|g| g.class == Some(class))
+                .collect(),
+            ignore: f.ignore.clone(),
+            pred: f
+                .pred
+                .iter()
+                .copied()
+                .filter(|p| p.class == Some(class))
+                .collect(),
+        })
+        .collect()
+}
+
+/// Scores `pred` against `gt` (see the module docs).
+pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Result<Report> {
+    if !(opts.iou_threshold > 0.0 && opts.iou_threshold <= 1.0) {
+        return Err(Error::Invalid(format!(
+            "the IoU threshold must be in (0, 1], got {}",
+            opts.iou_threshold
+        )));
+    }
+    if let (Some(a), Some(b)) = (&gt.clip, &pred.clip) {
+        a.check_same(b)?;
+    }
+    if let (Some(c), Some(last)) = (&gt.clip, pred.last_frame()) {
+        if last > c.frame_count {
+            return Err(Error::Invalid(format!(
+                "the predictions reach frame {last}, but the ground truth's clip {} has {} frames: they belong to another clip",
+                c.file_name, c.frame_count
+            )));
+        }
+    }
+    let window = match opts.window.or_else(|| gt.default_window()) {
+        Some(w) => w,
+        None => {
+            return Err(Error::Invalid("the ground truth has no boxes and no annotated frames: give the frames to score (--frames A..B)".into()))
+        }
+    };
+    let frames = build_frames(gt, pred, window);
+    let (outcomes, overall) = clear::evaluate_frames(&frames, opts.iou_threshold, opts.continuity);
+    let per_frame: Vec<report::FrameRow> = frames
+        .iter()
+        .zip(&outcomes)
+        .map(|(f, o)| report::FrameRow {
+            frame: f.frame,
+            columns: frame_columns(f, o),
+        })
+        .collect();
+    let mut total = [0u64; 15];
+    for r in &per_frame {
+        for (t, v) in total.iter_mut().zip(r.columns.values()) {
+            *t += v;
+        }
+    }
+    let n = per_frame.len() as f64;
+    let mean = Columns::from_values(total.map(|t| t as f64 / n));
+    let per_class = Class::ALL
+        .iter()
+        .map(|&c| {
+            (
+                c.name().to_string(),
+                clear::evaluate_frames(
+                    &class_frames(&frames, c),
+                    opts.iou_threshold,
+                    opts.continuity,
+                )
+                .1,
+            )
+        })
+        .collect();
+    Ok(Report {
+        window: report::Window {
+            first: window.first,
+            last: window.last,
+            frames: window.len(),
+        },
+        iou_threshold: opts.iou_threshold,
+        continuity: opts.continuity,
+        per_frame,
+        total: Columns::from_values(total),
+        mean,
+        clear: overall,
+        per_class,
+    })
+}

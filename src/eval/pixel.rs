@@ -80,7 +80,11 @@ impl PixelCounts {
             fnr: ratio(fn_, tp + fn_),
             pwc: 100.0 * ratio(fn_ + fp, tp + fn_ + fp + tn),
             precision,
-            f_measure: if precision + recall > 0.0 { 2.0 * precision * recall / (precision + recall) } else { 0.0 },
+            f_measure: if precision + recall > 0.0 {
+                2.0 * precision * recall / (precision + recall)
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -97,7 +101,15 @@ mod tests {
         let gt = [255, 0, 255, 0, 50, 85, 170, 255];
         let mut c = PixelCounts::default();
         c.add_frame(&pred, &gt, None);
-        assert_eq!(c, PixelCounts { tp: 2, fp: 2, tn: 1, fn_: 1 });
+        assert_eq!(
+            c,
+            PixelCounts {
+                tp: 2,
+                fp: 2,
+                tn: 1,
+                fn_: 1
+            }
+        );
         let s = c.scores();
         assert!((s.recall - 2.0 / 3.0).abs() < 1e-12);
         assert!((s.precision - 0.5).abs() < 1e-12);
@@ -108,6 +120,14 @@ mod tests {
         let roi = [0, 0, 255, 255, 255, 255, 255, 255];
         let mut c = PixelCounts::default();
         c.add_frame(&pred, &gt, Some(&roi));
-        assert_eq!(c, PixelCounts { tp: 1, fp: 1, tn: 1, fn_: 1 });
+        assert_eq!(
+            c,
+            PixelCounts {
+                tp: 1,
+                fp: 1,
+                tn: 1,
+                fn_: 1
+            }
+        );
     }
 }

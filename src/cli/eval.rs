@@ -1,0 +1,254 @@
+//! `trafficscope eval`, `eval-masks` and `convert`.
+
+use anyhow::{anyhow, bail, Context};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use trafficscope::class::Class;
+use trafficscope::eval::{self, masks, Continuity, EvalOptions, ReportFormat};
+use trafficscope::ground_truth::{self, ClipInfo, Format, FrameRange, ReadOptions};
+
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// Ground truth: the project's JSON, MOTChallenge text (MOT16/17 9 columns; MOT15 10
+    /// columns with --class), CVAT XML or a CDnet groundtruth folder (recognised by content).
+    #[arg(long)]
+    pub gt: PathBuf,
+    /// Predictions: MOTChallenge results (tracks.txt) or any ground-truth format.
+    #[arg(long)]
+    pub pred: PathBuf,
+    /// Frames to score, 1-based inclusive (default: the ground truth's annotated frames).
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<String>,
+    /// IoU a match needs.
+    #[arg(long, default_value_t = 0.5)]
+    pub iou: f64,
+    /// The class of ground-truth files that have none (MOT15, CDnet masks): car, bike, pedestrian.
+    #[arg(long)]
+    pub class: Option<String>,
+    /// md (the paper's table), csv, latex or json.
+    #[arg(long, default_value = "md")]
+    pub format: String,
+    /// Which earlier match the matching prefers: trackeval (the previous frame's) or
+    /// motmetrics (the object's last match).
+    #[arg(long, default_value = "trackeval")]
+    pub continuity: String,
+    /// Write the report to FILE instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Score even when counts.json beside the predictions names another clip.
+    #[arg(long)]
+    pub ignore_clip: bool,
+    /// CDnet ground truth: smallest component kept, in pixels.
+    #[arg(long, default_value_t = ground_truth::cdnet::DEFAULT_MIN_AREA)]
+    pub min_area: u32,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct EvalMasksArgs {
+    /// CDnet ground-truth folder (gt000001.png …).
+    #[arg(long)]
+    pub gt: PathBuf,
+    /// Folder of foreground masks (bin000001.png …, as `track --masks` writes).
+    #[arg(long)]
+    pub pred: PathBuf,
+    /// Frames to score (default: temporalROI.txt beside the ground-truth folder).
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<String>,
+    /// Region of interest (default: ROI.bmp beside the ground-truth folder, if present).
+    #[arg(long, value_name = "FILE")]
+    pub roi: Option<PathBuf>,
+    /// md, csv, latex or json.
+    #[arg(long, default_value = "md")]
+    pub format: String,
+    /// Write the report to FILE instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// Input: JSON, MOTChallenge text, CVAT XML or a CDnet groundtruth folder.
+    pub input: PathBuf,
+    /// Output file.
+    pub output: PathBuf,
+    /// Output format: json, mot16, mot15, results, cvat (default from the extension:
+    /// .json, .xml, .txt → mot16).
+    #[arg(long)]
+    pub to: Option<String>,
+    /// The class of inputs that have none (MOT15, CDnet masks): car, bike, pedestrian.
+    #[arg(long)]
+    pub class: Option<String>,
+    /// The clip the ground truth belongs to (a video file or image folder): its file name,
+    /// frame count and size are recorded.
+    #[arg(long, value_name = "VIDEO")]
+    pub clip: Option<PathBuf>,
+    /// The clip's file name, when --clip is not given.
+    #[arg(long, requires_all = ["clip_frames", "clip_size"])]
+    pub clip_name: Option<String>,
+    /// The clip's frame count, with --clip-name.
+    #[arg(long, requires = "clip_name")]
+    pub clip_frames: Option<usize>,
+    /// The clip's frame size WxH, with --clip-name.
+    #[arg(long, requires = "clip_name", value_name = "WxH")]
+    pub clip_size: Option<String>,
+    /// CDnet input: the frames to read (default: temporalROI.txt beside the folder).
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<String>,
+    /// CDnet input: smallest component kept, in pixels.
+    #[arg(long, default_value_t = ground_truth::cdnet::DEFAULT_MIN_AREA)]
+    pub min_area: u32,
+    /// Text recorded as the ground truth's provenance (JSON output).
+    #[arg(long)]
+    pub provenance: Option<String>,
+}
+
+fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
+    name.map(|n| {
+        Class::from_name(n).ok_or_else(|| anyhow!("--class {n}: expected car, bike or pedestrian"))
+    })
+    .transpose()
+}
+
+fn parse_frames(text: Option<&str>) -> anyhow::Result<Option<FrameRange>> {
+    Ok(text
+        .map(FrameRange::parse)
+        .transpose()
+        .context("--frames")?)
+}
+
+fn parse_format(name: &str) -> anyhow::Result<ReportFormat> {
+    ReportFormat::from_name(name)
+        .ok_or_else(|| anyhow!("--format {name}: expected md, csv, latex or json"))
+}
+
+fn emit(text: &str, out: Option<&Path>) -> anyhow::Result<()> {
+    match out {
+        Some(p) => trafficscope::output::write_atomic(p, text.as_bytes())?,
+        None => print!("{text}"),
+    }
+    Ok(())
+}
+
+/// The clip file name in `counts.json` beside a `tracks.txt`, if there is one.
+fn clip_of_tracks(pred: &Path) -> Option<String> {
+    let counts = pred.parent()?.join("counts.json");
+    let text = std::fs::read_to_string(counts).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let source = v.get("source")?.as_str()?;
+    Path::new(source)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+}
+
+pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
+    let format = parse_format(&args.format)?;
+    let continuity = match args.continuity.as_str() {
+        "trackeval" | "previous-frame" => Continuity::PreviousFrame,
+        "motmetrics" | "last-match" => Continuity::LastMatch,
+        other => bail!("--continuity {other}: expected trackeval or motmetrics"),
+    };
+    let read = ReadOptions {
+        class: parse_class(args.class.as_deref())?,
+        min_area: args.min_area,
+        frames: None,
+    };
+    let gt = ground_truth::read_ground_truth(&args.gt, &read)?;
+    let pred = ground_truth::read_predictions(
+        &args.pred,
+        &ReadOptions {
+            class: None,
+            ..read.clone()
+        },
+    )?;
+    if let (Some(clip), Some(source)) = (&gt.clip, clip_of_tracks(&args.pred)) {
+        if !args.ignore_clip && source != clip.file_name {
+            bail!(
+                "the predictions were made on {source} (counts.json beside them) but the ground truth belongs to {} ({} frames, {}x{}); give --ignore-clip to score them anyway",
+                clip.file_name,
+                clip.frame_count,
+                clip.width,
+                clip.height
+            );
+        }
+    }
+    let opts = EvalOptions {
+        iou_threshold: args.iou,
+        continuity,
+        window: parse_frames(args.frames.as_deref())?,
+    };
+    let report = eval::evaluate(&gt, &pred, &opts)?;
+    emit(&eval::report::render(&report, format), args.out.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_eval_masks(args: EvalMasksArgs) -> anyhow::Result<ExitCode> {
+    let format = parse_format(&args.format)?;
+    let frames = parse_frames(args.frames.as_deref())?;
+    let report = masks::evaluate_masks(&args.gt, &args.pred, frames, args.roi.as_deref())?;
+    emit(&masks::render_masks(&report, format), args.out.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_convert(args: ConvertArgs) -> anyhow::Result<ExitCode> {
+    let to = match &args.to {
+        Some(name) => Format::from_name(name)
+            .ok_or_else(|| anyhow!("--to {name}: expected json, mot16, mot15, results or cvat"))?,
+        None => Format::from_extension(&args.output).ok_or_else(|| {
+            anyhow!(
+                "cannot tell the output format from {}: give --to json|mot16|mot15|results|cvat",
+                args.output.display()
+            )
+        })?,
+    };
+    let read = ReadOptions {
+        class: parse_class(args.class.as_deref())?,
+        min_area: args.min_area,
+        frames: parse_frames(args.frames.as_deref())?,
+    };
+    let mut gt = ground_truth::read_ground_truth(&args.input, &read)?;
+    let clip = if let Some(path) = &args.clip {
+        Some(ClipInfo::of_source(path)?)
+    } else if let (Some(name), Some(frames), Some(size)) =
+        (&args.clip_name, args.clip_frames, &args.clip_size)
+    {
+        let (w, h) = size
+            .split_once(['x', 'X'])
+            .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)))
+            .ok_or_else(|| anyhow!("--clip-size {size}: expected WxH, e.g. 320x240"))?;
+        Some(ClipInfo {
+            file_name: name.clone(),
+            frame_count: frames,
+            width: w,
+            height: h,
+        })
+    } else {
+        None
+    };
+    if let Some(c) = clip {
+        if let Some(old) = &gt.clip {
+            if (old.width, old.height) != (c.width, c.height) {
+                bail!(
+                    "the input's frames are {}x{} but the clip {} is {}x{}",
+                    old.width,
+                    old.height,
+                    c.file_name,
+                    c.width,
+                    c.height
+                );
+            }
+        }
+        gt.clip = Some(c);
+        gt.normalize()?;
+    }
+    if let Some(p) = &args.provenance {
+        gt.provenance = Some(p.clone());
+    }
+    ground_truth::write_ground_truth(&args.output, &gt, to)?;
+    eprintln!(
+        "wrote {} objects, {} boxes to {}",
+        gt.objects.len(),
+        gt.box_count(),
+        args.output.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,210 @@
+//! The evaluation report and its exports: Markdown (the paper's table), CSV, LaTeX and JSON.
+//!
+//! JSON keys (scripts read them): `window` (`first`, `last`, `frames`), `iou_threshold`,
+//! `continuity`, `per_frame` (a list of `frame`, `A` … `L`, `tp`, `fp`, `fn`), `total` and
+//! `mean` (each `A` … `L`, `tp`, `fp`, `fn`), `clear` (`mota`, `motp`, `moda`, `idf1`, `idp`,
+//! `idr`, `precision`, `recall`, `tp`, `fp`, `fn`, `idsw`, `frag`, `gt`, `detections`, `objects`,
+//! `mt`, `pt`, `ml`, `idtp`, `idfp`, `idfn`) and `per_class` (`car`, `bike`, `pedestrian`, each
+//! like `clear`). Undefined ratios (zero denominators) are `null`.
+
+use super::clear::ClearMetrics;
+use super::matching::Continuity;
+use super::{Columns, COLUMN_NAMES};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// The scored frames.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Window {
+    pub first: usize,
+    pub last: usize,
+    pub frames: usize,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FrameRow {
+    pub frame: usize,
+    #[serde(flatten)]
+    pub columns: Columns<u64>,
+}
+
+/// Everything `eval` reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub window: Window,
+    pub iou_threshold: f64,
+    pub continuity: Continuity,
+    pub per_frame: Vec<FrameRow>,
+    pub total: Columns<u64>,
+    pub mean: Columns<f64>,
+    pub clear: ClearMetrics,
+    pub per_class: BTreeMap<String, ClearMetrics>,
+}
+
+/// An export format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReportFormat {
+    Markdown,
+    Csv,
+    Latex,
+    Json,
+}
+
+impl ReportFormat {
+    /// `md` (`markdown`), `csv`, `latex` (`tex`), `json`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match name.trim().to_ascii_lowercase().as_str() {
+            "md" | "markdown" => Self::Markdown,
+            "csv" => Self::Csv,
+            "latex" | "tex" => Self::Latex,
+            "json" => Self::Json,
+            _ => return None,
+        })
+    }
+}
+
+/// A ratio for people: 4 decimals, `n/a` when undefined.
+pub(crate) fn fmt_ratio(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4}")
+    } else {
+        "n/a".into()
+    }
+}
+
+/// The rows of the CLEAR summary: name and a value per column (overall, car, bike, pedestrian).
+fn clear_rows(r: &Report) -> (Vec<String>, Vec<(&'static str, Vec<String>)>) {
+    let mut cols: Vec<(String, &ClearMetrics)> = vec![("overall".into(), &r.clear)];
+    for (k, v) in &r.per_class {
+        cols.push((k.clone(), v));
+    }
+    let header = cols.iter().map(|c| c.0.clone()).collect();
+    type Getter = fn(&ClearMetrics) -> String;
+    let specs: [(&'static str, Getter); 21] = [
+        ("MOTA", |m| fmt_ratio(m.mota)),
+        ("MOTP", |m| fmt_ratio(m.motp)),
+        ("MODA", |m| fmt_ratio(m.moda)),
+        ("IDF1", |m| fmt_ratio(m.idf1)),
+        ("IDP", |m| fmt_ratio(m.idp)),
+        ("IDR", |m| fmt_ratio(m.idr)),
+        ("Precision", |m| fmt_ratio(m.precision)),
+        ("Recall", |m| fmt_ratio(m.recall)),
+        ("TP", |m| m.tp.to_string()),
+        ("FP", |m| m.fp.to_string()),
+        ("FN", |m| m.fn_.to_string()),
+        ("IDSW", |m| m.idsw.to_string()),
+        ("Frag", |m| m.frag.to_string()),
+        ("GT boxes", |m| m.gt.to_string()),
+        ("Detections", |m| m.detections.to_string()),
+        ("GT objects", |m| m.objects.to_string()),
+        ("MT", |m| m.mt.to_string()),
+        ("PT", |m| m.pt.to_string()),
+        ("ML", |m| m.ml.to_string()),
+        ("IDTP", |m| m.idtp.to_string()),
+        ("IDFN", |m| m.idfn.to_string()),
+    ];
+    let rows = specs
+        .iter()
+        .map(|(name, get)| (*name, cols.iter().map(|c| get(c.1)).collect()))
+        .collect();
+    (header, rows)
+}
+
+fn mean_cells(r: &Report) -> Vec<String> {
+    r.mean.values().iter().map(|v| format!("{v:.2}")).collect()
+}
+
+/// The report in `format`.
+pub fn render(r: &Report, format: ReportFormat) -> String {
+    match format {
+        ReportFormat::Markdown => markdown(r),
+        ReportFormat::Csv => csv(r),
+        ReportFormat::Latex => latex(r),
+        ReportFormat::Json => {
+            let mut s = serde_json::to_string_pretty(r)
+                .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+            s.push('\n');
+            s
+        }
+    }
+}
+
+fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Frames {}–{} ({} frames), IoU ≥ {}. A/D/G: cars/bikes/pedestrians recognised correctly; B/E/H: recognised as that class but another object or none; C/F/I: actual cars/bikes/pedestrians; J: detected; K: actual; L = A + D + G.\n",
+        r.window.first, r.window.last, r.window.frames, r.iou_threshold
+    );
+    let _ = writeln!(s, "| Frame | {} |", COLUMN_NAMES.join(" | "));
+    let _ = writeln!(s, "|---:|{}", "---:|".repeat(COLUMN_NAMES.len()));
+    for row in &r.per_frame {
+        let cells: Vec<String> = row.columns.values().iter().map(u64::to_string).collect();
+        let _ = writeln!(s, "| {} | {} |", row.frame, cells.join(" | "));
+    }
+    let total: Vec<String> = r.total.values().iter().map(u64::to_string).collect();
+    let _ = writeln!(s, "| **Total** | {} |", total.join(" | "));
+    let _ = writeln!(s, "| **Mean** | {} |", mean_cells(r).join(" | "));
+    let (header, rows) = clear_rows(r);
+    let _ = writeln!(
+        s,
+        "\nCLEAR MOT and identity scores (MOTP = mean IoU of the matches):\n"
+    );
+    let _ = writeln!(s, "| Metric | {} |", header.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---:|".repeat(header.len()));
+    for (name, cells) in rows {
+        let _ = writeln!(s, "| {name} | {} |", cells.join(" | "));
+    }
+    s
+}
+
+fn csv(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "frame,{}", COLUMN_NAMES.join(","));
+    for row in &r.per_frame {
+        let cells: Vec<String> = row.columns.values().iter().map(u64::to_string).collect();
+        let _ = writeln!(s, "{},{}", row.frame, cells.join(","));
+    }
+    let total: Vec<String> = r.total.values().iter().map(u64::to_string).collect();
+    let _ = writeln!(s, "total,{}", total.join(","));
+    let mean: Vec<String> = r.mean.values().iter().map(|v| format!("{v}")).collect();
+    let _ = writeln!(s, "mean,{}", mean.join(","));
+    let (header, rows) = clear_rows(r);
+    let _ = writeln!(s, "\nmetric,{}", header.join(","));
+    for (name, cells) in rows {
+        let _ = writeln!(s, "{name},{}", cells.join(","));
+    }
+    s
+}
+
+fn latex(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "% Frames {}--{}, IoU >= {}",
+        r.window.first, r.window.last, r.iou_threshold
+    );
+    let _ = writeln!(s, "\\begin{{tabular}}{{r|rrr|rrr|rrr|rrr|rrr}}");
+    let _ = writeln!(s, "Frame & {} \\\\\n\\hline", COLUMN_NAMES.join(" & "));
+    for row in &r.per_frame {
+        let cells: Vec<String> = row.columns.values().iter().map(u64::to_string).collect();
+        let _ = writeln!(s, "{} & {} \\\\", row.frame, cells.join(" & "));
+    }
+    let total: Vec<String> = r.total.values().iter().map(u64::to_string).collect();
+    let _ = writeln!(s, "\\hline\nTotal & {} \\\\", total.join(" & "));
+    let _ = writeln!(
+        s,
+        "Mean & {} \\\\\n\\end{{tabular}}\n",
+        mean_cells(r).join(" & ")
+    );
+    let (header, rows) = clear_rows(r);
+    let _ = writeln!(s, "\\begin{{tabular}}{{l{}}}", "r".repeat(header.len()));
+    let _ = writeln!(s, "Metric & {} \\\\\n\\hline", header.join(" & "));
+    for (name, cells) in rows {
+        let _ = writeln!(s, "{name} & {} \\\\", cells.join(" & "));
+    }
+    let _ = writeln!(s, "\\end{{tabular}}");
+    s
+}
