@@ -1,0 +1,94 @@
+//! CLEAR MOT and identity scores agree with py-motmetrics (1.4) to 1e-6 on committed fixtures
+//! (generated once by scripts/motmetrics_fixtures.py; no Python needed here).
+
+use std::path::{Path, PathBuf};
+use trafficscope::eval::{evaluate, ClearMetrics, Continuity, EvalOptions};
+use trafficscope::ground_truth::{mot, FrameRange};
+
+fn dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/eval/motmetrics")
+}
+
+fn expected() -> serde_json::Value {
+    let text = std::fs::read_to_string(dir().join("expected.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn score(name: &str, continuity: Continuity) -> ClearMetrics {
+    let gt = mot::read_ground_truth(&dir().join(format!("{name}.gt.txt")), None).unwrap();
+    let pred = mot::read_predictions(&dir().join(format!("{name}.pred.txt"))).unwrap();
+    let last = gt.box_range().unwrap().last.max(pred.last_frame().unwrap());
+    let opts = EvalOptions {
+        iou_threshold: 0.5,
+        continuity,
+        window: Some(FrameRange::new(1, last).unwrap()),
+    };
+    evaluate(&gt, &pred, &opts).unwrap().clear
+}
+
+fn check(name: &str, got: &ClearMetrics, want: &serde_json::Value) {
+    let floats = [
+        ("mota", got.mota),
+        ("motp", got.motp),
+        ("moda", got.moda),
+        ("idf1", got.idf1),
+        ("idp", got.idp),
+        ("idr", got.idr),
+        ("precision", got.precision),
+        ("recall", got.recall),
+    ];
+    for (k, v) in floats {
+        let w = want[k].as_f64().unwrap();
+        assert!((v - w).abs() < 1e-6, "{name}: {k} = {v}, py-motmetrics {w}");
+    }
+    let ints = [
+        ("tp", got.tp),
+        ("fp", got.fp),
+        ("fn", got.fn_),
+        ("idsw", got.idsw),
+        ("frag", got.frag),
+        ("mt", got.mt),
+        ("pt", got.pt),
+        ("ml", got.ml),
+        ("gt", got.gt),
+        ("objects", got.objects),
+        ("idtp", got.idtp),
+        ("idfp", got.idfp),
+        ("idfn", got.idfn),
+    ];
+    for (k, v) in ints {
+        assert_eq!(v, want[k].as_u64().unwrap(), "{name}: {k}");
+    }
+}
+
+#[test]
+fn agrees_with_py_motmetrics_in_its_continuity_mode() {
+    let e = expected();
+    let fixtures = e["fixtures"].as_object().unwrap();
+    assert_eq!(fixtures.len(), 4);
+    for (name, want) in fixtures {
+        check(name, &score(name, Continuity::LastMatch), want);
+    }
+}
+
+#[test]
+fn trackeval_continuity_agrees_on_these_fixtures_too() {
+    // On these sequences no object's last match is older than the previous frame when it
+    // matters, so TrackEval's preference (previous frame) gives the same numbers.
+    let e = expected();
+    for (name, want) in e["fixtures"].as_object().unwrap() {
+        check(name, &score(name, Continuity::PreviousFrame), want);
+    }
+}
+
+#[test]
+fn fixtures_are_not_trivial() {
+    let e = expected();
+    let f = &e["fixtures"];
+    let total_idsw: u64 = ["easy", "switches", "crowded", "sparse"]
+        .iter()
+        .map(|n| f[n]["idsw"].as_u64().unwrap())
+        .sum();
+    assert!(total_idsw >= 10, "the fixtures exercise id switches");
+    assert!(f["crowded"]["frag"].as_u64().unwrap() > 0 && f["sparse"]["pt"].as_u64().unwrap() > 0);
+}
