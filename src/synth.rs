@@ -166,19 +166,21 @@ impl FrameSource for SynthSource {
 }
 
 /// A standard test scene: 320x240, 220 frames, a car, a bike and a pedestrian, each appearing
-/// whole inside the frame (so its first box has its true shape), noise ±3.
+/// whole inside the frame (so its first box has its true shape), noise ±3. Each is fast enough
+/// to cover a pixel for fewer than `absorb_frames` (15) frames, so none is absorbed.
 pub fn three_objects_scene(jerk: Option<(usize, i32, i32)>) -> SceneSpec {
     SceneSpec {
         width: 320,
         height: 240,
         frames: 220,
         objects: vec![
-            // Car: 48x24 (h/w 0.5), left to right.
-            SynthObject { x: 10.0, y: 40.0, w: 48.0, h: 24.0, vx: 2.0, vy: 0.0, start_frame: 0, end_frame: 220, color: [20, 20, 230] },
+            // Car: 48x24 (h/w 0.5), left to right, in view during the background's initialisation.
+            SynthObject { x: 10.0, y: 40.0, w: 48.0, h: 24.0, vx: 4.0, vy: 0.0, start_frame: 0, end_frame: 220, color: [20, 20, 230] },
             // Bike: 20x27 (h/w 1.35), right to left.
             SynthObject { x: 300.0, y: 120.0, w: 20.0, h: 27.0, vx: -1.5, vy: 0.2, start_frame: 30, end_frame: 220, color: [230, 30, 30] },
-            // Pedestrian: 12x36 (h/w 3), top to bottom.
-            SynthObject { x: 200.0, y: 10.0, w: 12.0, h: 36.0, vx: 0.0, vy: 1.0, start_frame: 10, end_frame: 220, color: [250, 250, 250] },
+            // Pedestrian: 12x36 (h/w 3), top to bottom, appearing after the initialisation (a slow
+            // object in view during it inflates the std image where it walks: the paper's model).
+            SynthObject { x: 200.0, y: 10.0, w: 12.0, h: 36.0, vx: 0.0, vy: 3.0, start_frame: 100, end_frame: 220, color: [250, 250, 250] },
         ],
         noise: 3,
         seed: 7,

@@ -57,7 +57,7 @@ fn objects_are_found_keep_their_ids_get_their_class_and_are_counted_once() {
     for i in 0..spec.objects.len() {
         let (hit, total) = found[&i];
         assert!(total > 50, "object {i} is in view long enough");
-        assert!(hit as f64 >= 0.97 * total as f64, "object {i} found in {hit} of {total} frames");
+        assert_eq!(hit, total, "object {i} found in {hit} of the {total} frames where it is whole");
         assert_eq!(ids[&i].len(), 1, "object {i} keeps one id: {:?}", ids[&i]);
     }
     let class_of = |i: usize| {
@@ -101,13 +101,14 @@ fn a_one_frame_camera_jerk_does_not_break_the_tracks() {
     // The jerk makes the whole textured background foreground for that frame (the paper's
     // known weakness) ...
     let r = &out.results[jerk_frame];
-    assert!(r.mask.count() > spec.width * spec.height / 4, "the jerk frame is mostly foreground");
+    let true_area: f64 = spec.truth(jerk_frame).iter().map(|(_, b)| b.area()).sum();
+    assert!(r.mask.count() as f64 > 3.0 * true_area, "the jerk frame has false foreground");
     // ... but the objects are only missed once: before and after, the same ids.
     let (ids, found) = match_truth(&spec, &out);
     for i in 0..spec.objects.len() {
         assert_eq!(ids[&i].len(), 1, "object {i} keeps its id across the jerk: {:?}", ids[&i]);
         let (hit, total) = found[&i];
-        assert!(hit + 2 >= total - (total / 30), "object {i}: {hit}/{total}");
+        assert!(total - hit <= 1, "object {i} missed in more than the jerk frame: {hit}/{total}");
     }
     // The false objects of the jerk frame are gone max_missed frames later.
     let p = Params::default();

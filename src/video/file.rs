@@ -25,6 +25,20 @@ pub struct VideoFileSource {
     /// `hashes[i]` is the hash of frame i, for the frames 0..hashes.len() decoded in order.
     hashes: Vec<u64>,
     buf: Mat,
+    stats: SeekStats,
+}
+
+/// How random access was served (for tests and benchmarks).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SeekStats {
+    /// Container seeks whose landing frame was identified by its hash.
+    pub verified_seeks: usize,
+    /// Container seeks that could not be verified (then decoding restarted from the start).
+    pub unverified_seeks: usize,
+    /// Times the file was reopened to decode from the first frame.
+    pub rewinds: usize,
+    /// Frames decoded in all.
+    pub decoded_frames: usize,
 }
 
 fn hash(img: &ColorImage) -> u64 {
@@ -64,6 +78,7 @@ impl VideoFileSource {
             pos: Some(0),
             hashes: Vec::new(),
             buf: Mat::default(),
+            stats: SeekStats::default(),
         };
         let first = src.decode()?.ok_or_else(|| Error::Source {
             path: path.into(),
@@ -77,12 +92,14 @@ impl VideoFileSource {
         }
         // Back to the start, without trusting a seek: reopen.
         src.rewind()?;
+        src.stats = SeekStats::default();
         Ok(src)
     }
 
     fn rewind(&mut self) -> Result<()> {
         self.cap = open_capture(&self.info.path)?;
         self.pos = Some(0);
+        self.stats.rewinds += 1;
         Ok(())
     }
 
@@ -92,6 +109,7 @@ impl VideoFileSource {
             return Ok(None);
         }
         let img = ColorImage::from_mat(&self.buf)?;
+        self.stats.decoded_frames += 1;
         if let Some(p) = self.pos {
             if p == self.hashes.len() {
                 self.hashes.push(hash(&img));
@@ -116,9 +134,16 @@ impl VideoFileSource {
         // A repeated frame (same hash twice nearby) is ambiguous: do not guess.
         if hits.len() == 1 && hits[0] <= target {
             self.pos = Some(hits[0] + 1);
+            self.stats.verified_seeks += 1;
             return Ok(Some((hits[0], img)));
         }
+        self.stats.unverified_seeks += 1;
         Ok(None)
+    }
+
+    /// How random access has been served so far.
+    pub fn seek_stats(&self) -> SeekStats {
+        self.stats
     }
 
     /// Number of frames whose hashes are known (decoded in order from the start).

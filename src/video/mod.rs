@@ -10,7 +10,7 @@
 mod folder;
 mod file;
 
-pub use file::VideoFileSource;
+pub use file::{SeekStats, VideoFileSource};
 pub use folder::ImageFolderSource;
 
 use crate::image::ColorImage;
