@@ -63,33 +63,6 @@ fn seeking_is_frame_exact_on_h264_with_b_frames() {
     assert!(err.contains("frame 701"), "{err}");
 }
 
-/// OpenCV's own seek on this file is not exact, which is why the source verifies seeks.
-/// (Informative: prints what a naive seek gives; asserts only that our answer is right.)
-#[test]
-fn naive_opencv_seek_compared() {
-    use opencv::prelude::*;
-    use opencv::videoio;
-    let path = repo("assets/highway.mp4");
-    let mut src = VideoFileSource::open(&path).unwrap();
-    let mut sequential = Vec::new();
-    while let Some(f) = src.next_frame().unwrap() {
-        sequential.push(hash(&f));
-    }
-    let mut cap = videoio::VideoCapture::from_file(path.to_str().unwrap(), videoio::CAP_FFMPEG).unwrap();
-    let mut wrong = 0;
-    for k in [100usize, 237, 401, 555] {
-        cap.set(videoio::CAP_PROP_POS_FRAMES, k as f64).unwrap();
-        let mut m = opencv::core::Mat::default();
-        cap.read(&mut m).unwrap();
-        let f = trafficscope::image::ColorImage::from_mat(&m).unwrap();
-        if hash(&f) != sequential[k] {
-            wrong += 1;
-        }
-        assert_eq!(hash(&src.read_frame(k).unwrap()), sequential[k]);
-    }
-    eprintln!("naive CAP_PROP_POS_FRAMES seeks that landed on the wrong frame: {wrong} of 4");
-}
-
 #[test]
 fn image_folder_in_numeric_order() {
     let dir = tempfile::tempdir().unwrap();

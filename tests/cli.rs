@@ -1,0 +1,162 @@
+//! The `trafficscope` binary, run as a user would, in temporary folders.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_trafficscope"));
+    c.env("XDG_CACHE_HOME", std::env::temp_dir().join("trafficscope-test-cache"));
+    c
+}
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn track_writes_mot_tracks_counts_and_masks() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("result");
+    let o = run(&["track", repo("assets/highway.mp4").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--masks", "--max-frames", "160"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("160 frames"), "{}", stderr(&o));
+
+    let tracks = std::fs::read_to_string(dir.join("tracks.txt")).unwrap();
+    let mut ids = std::collections::BTreeSet::new();
+    let mut lines = 0;
+    for line in tracks.lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 10, "{line}");
+        let frame: usize = f[0].parse().unwrap();
+        assert!((1..=160).contains(&frame), "1-based frame in range: {line}");
+        let id: u32 = f[1].parse().unwrap();
+        assert!(id >= 1);
+        ids.insert(id);
+        let b: Vec<f64> = f[2..6].iter().map(|v| v.parse().unwrap()).collect();
+        // A detection's box holds its blob, which has at least min_area (200) pixels.
+        assert!(b[2] * b[3] >= 200.0, "{line}");
+        assert!(b[0] >= 0.0 && b[1] >= 0.0 && b[0] + b[2] <= 320.0 && b[1] + b[3] <= 240.0, "{line}");
+        assert!(["1", "3", "4"].contains(&f[7]), "MOT16 class id: {line}");
+        assert_eq!(&f[8..], &["-1", "-1"]);
+        lines += 1;
+    }
+    assert!(lines > 50, "cars are tracked on the highway: {lines} lines");
+
+    let counts: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap()).unwrap();
+    let totals = &counts["totals"];
+    let sum = totals["car"].as_u64().unwrap() + totals["bike"].as_u64().unwrap() + totals["pedestrian"].as_u64().unwrap();
+    assert_eq!(totals["total"].as_u64().unwrap(), sum);
+    let objects = counts["objects"].as_array().unwrap();
+    let counted = objects.iter().filter(|o| !o["is_group"].as_bool().unwrap()).count() as u64;
+    assert_eq!(counted, sum, "every object counted once");
+    for o in objects {
+        let id = o["id"].as_u64().unwrap() as u32;
+        assert!(ids.contains(&id), "object {id} of counts.json appears in tracks.txt");
+        let traj = o["trajectory"].as_array().unwrap();
+        assert_eq!(traj[0]["frame"].as_u64(), o["first_frame"].as_u64());
+        assert_eq!(traj.last().unwrap()["frame"].as_u64(), o["last_frame"].as_u64());
+    }
+    assert_eq!(counts["frames"].as_u64(), Some(160));
+
+    let masks: Vec<_> = std::fs::read_dir(dir.join("masks")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(masks.len(), 160);
+    let m = opencv::imgcodecs::imread(dir.join("masks/bin000160.png").to_str().unwrap(), opencv::imgcodecs::IMREAD_UNCHANGED).unwrap();
+    use opencv::prelude::*;
+    assert_eq!((m.cols(), m.rows(), m.channels()), (320, 240, 1));
+    assert!(m.data_bytes().unwrap().iter().all(|&v| v == 0 || v == 255));
+    assert!(m.data_bytes().unwrap().iter().any(|&v| v == 255), "frame 160 has moving cars");
+}
+
+#[test]
+fn same_input_gives_byte_identical_outputs() {
+    let out = tempfile::tempdir().unwrap();
+    let mut texts = Vec::new();
+    for (i, threads) in ["1", "2"].iter().enumerate() {
+        let dir = out.path().join(format!("r{i}"));
+        let o = bin()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["track", repo("assets/highway.mp4").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--max-frames", "130", "-q"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        texts.push((std::fs::read(dir.join("tracks.txt")).unwrap(), std::fs::read(dir.join("counts.json")).unwrap()));
+    }
+    assert!(texts[0] == texts[1]);
+}
+
+#[test]
+fn source_defaults_to_the_bundled_clip_from_anywhere() {
+    let out = tempfile::tempdir().unwrap();
+    let o = bin().current_dir(out.path()).args(["track", "--out", "o", "--max-frames", "110", "-q"]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.path().join("o/tracks.txt").exists());
+}
+
+#[test]
+fn params_prints_defaults_that_read_back() {
+    let o = run(&["params"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in [
+        "c", "init_frames", "absorb_frames", "alpha", "min_area", "open_radius", "close_radius", "search_window",
+        "max_missed", "merge_distance", "merge_split", "car_max_ratio", "pedestrian_min_ratio", "process_noise",
+        "measurement_noise",
+    ] {
+        assert!(v.get(key).is_some(), "key {key} missing");
+    }
+    assert_eq!(v["c"], 2.1);
+    assert_eq!(v["init_frames"], 100);
+    assert_eq!(v["absorb_frames"], 15);
+    assert_eq!(v["min_area"], 200);
+    assert_eq!(v["max_missed"], 5);
+    assert_eq!(v["merge_distance"], 15.0);
+    assert_eq!(v["merge_split"], false);
+    assert_eq!(v["car_max_ratio"], 1.2);
+    assert_eq!(v["pedestrian_min_ratio"], 1.5);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("p.json");
+    std::fs::write(&file, &o.stdout).unwrap();
+    let o = run(&["track", "--params", file.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap(), "--max-frames", "105", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_inputs_fail_with_a_message_and_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let out_s = out.to_str().unwrap();
+    let check = |o: Output, needles: &[&str]| {
+        let e = stderr(&o);
+        assert!(!o.status.success(), "should fail: {e}");
+        assert!(!e.contains("panicked"), "{e}");
+        for n in needles {
+            assert!(e.contains(n), "message lacks {n:?}: {e}");
+        }
+    };
+    check(run(&["track", "/no/such/clip.mp4", "--out", out_s]), &["/no/such/clip.mp4", "no such file"]);
+    let junk = dir.path().join("random.mp4");
+    std::fs::write(&junk, vec![0x5au8; 4096]).unwrap();
+    check(run(&["track", junk.to_str().unwrap(), "--out", out_s]), &["random.mp4"]);
+
+    let params = dir.path().join("bad.json");
+    for (text, needles) in [
+        (r#"{"c": 99}"#, vec!["`c`", "99", "[0.1, 20]"]),
+        (r#"{"min_area": "x"}"#, vec!["min_area", "whole number"]),
+        (r#"{"speed": 1}"#, vec!["unknown parameter `speed`"]),
+        (r#"{"c": "#, vec!["bad.json", "line 1"]),
+    ] {
+        std::fs::write(&params, text).unwrap();
+        let o = run(&["track", repo("assets/highway.mp4").to_str().unwrap(), "--out", out_s, "--params", params.to_str().unwrap()]);
+        check(o, &needles);
+    }
+    check(run(&["track", "--out", out_s, "--params", "/no/params.json"]), &["/no/params.json"]);
+    check(run(&["track", "--bogus"]), &["--bogus"]);
+}
