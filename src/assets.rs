@@ -18,7 +18,10 @@ pub fn sample_clip_path() -> crate::Result<PathBuf> {
     if let Ok(exe) = std::env::current_exe() {
         for dir in exe.ancestors().skip(1).take(4) {
             let p = dir.join("assets").join(SAMPLE_NAME);
-            if p.metadata().map(|m| m.len() == SAMPLE_CLIP.len() as u64).unwrap_or(false) {
+            if p.metadata()
+                .map(|m| m.len() == SAMPLE_CLIP.len() as u64)
+                .unwrap_or(false)
+            {
                 return Ok(p);
             }
         }
@@ -29,8 +32,13 @@ pub fn sample_clip_path() -> crate::Result<PathBuf> {
         .unwrap_or_else(std::env::temp_dir)
         .join("trafficscope");
     let path = base.join(SAMPLE_NAME);
-    let fresh = path.metadata().map(|m| m.len() == SAMPLE_CLIP.len() as u64).unwrap_or(false)
-        && std::fs::read(&path).map(|b| b == SAMPLE_CLIP).unwrap_or(false);
+    let fresh = path
+        .metadata()
+        .map(|m| m.len() == SAMPLE_CLIP.len() as u64)
+        .unwrap_or(false)
+        && std::fs::read(&path)
+            .map(|b| b == SAMPLE_CLIP)
+            .unwrap_or(false);
     if !fresh {
         std::fs::create_dir_all(&base).map_err(|e| crate::Error::io("creating", &base, e))?;
         let tmp = base.join(format!(".{SAMPLE_NAME}.{}.tmp", std::process::id()));

@@ -20,7 +20,11 @@ pub enum Error {
     /// A file whose contents could not be parsed: the file, the line (1-based, 0 when the
     /// problem is not on one line) and what was wrong.
     #[error("{}{}: {message}", path.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
-    Parse { path: PathBuf, line: usize, message: String },
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
 
     /// Input that is well-formed but cannot be used (for example ground truth made for another clip).
     #[error("{0}")]
@@ -35,6 +39,10 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    /// The work was cancelled (a re-run replaced it, or the clip was closed).
+    #[error("cancelled")]
+    Cancelled,
+
     /// An error reported by OpenCV.
     #[error("OpenCV: {0}")]
     OpenCv(#[from] opencv::Error),
@@ -46,6 +54,10 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// An I/O error with the action ("reading", "writing", …) and the path it concerns.
     pub fn io(action: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { action, path: path.into(), source }
+        Error::Io {
+            action,
+            path: path.into(),
+            source,
+        }
     }
 }

@@ -25,7 +25,11 @@ impl std::fmt::Debug for ColorImage {
 impl ColorImage {
     /// A black image.
     pub fn new(width: usize, height: usize) -> Self {
-        Self { width, height, data: vec![0; width * height * 3] }
+        Self {
+            width,
+            height,
+            data: vec![0; width * height * 3],
+        }
     }
 
     /// An image filled with one BGR colour.
@@ -34,7 +38,11 @@ impl ColorImage {
         for _ in 0..width * height {
             data.extend_from_slice(&bgr);
         }
-        Self { width, height, data }
+        Self {
+            width,
+            height,
+            data,
+        }
     }
 
     /// The BGR value at (x, y).
@@ -53,16 +61,28 @@ impl ColorImage {
     pub fn from_mat(mat: &Mat) -> crate::Result<Self> {
         let width = mat.cols() as usize;
         let height = mat.rows() as usize;
-        let mat = if mat.is_continuous() { mat.clone() } else { mat.try_clone()? };
+        let mat = if mat.is_continuous() {
+            mat.clone()
+        } else {
+            mat.try_clone()?
+        };
         match mat.typ() {
-            t if t == CV_8UC3 => Ok(Self { width, height, data: mat.data_bytes()?.to_vec() }),
+            t if t == CV_8UC3 => Ok(Self {
+                width,
+                height,
+                data: mat.data_bytes()?.to_vec(),
+            }),
             t if t == CV_8UC1 => {
                 let grey = mat.data_bytes()?;
                 let mut data = Vec::with_capacity(grey.len() * 3);
                 for &v in grey {
                     data.extend_from_slice(&[v, v, v]);
                 }
-                Ok(Self { width, height, data })
+                Ok(Self {
+                    width,
+                    height,
+                    data,
+                })
             }
             t => Err(crate::Error::Invalid(format!(
                 "unsupported pixel format (OpenCV type {t}); expected 8-bit grey or BGR"
@@ -73,12 +93,20 @@ impl ColorImage {
     /// A borrowed OpenCV view of this image (no copy).
     pub fn as_mat(&self) -> crate::Result<opencv::boxed_ref::BoxedRef<'_, Mat>> {
         let len = self.width * self.height;
-        assert_eq!(self.data.len(), len * 3, "ColorImage data does not match its size");
+        assert_eq!(
+            self.data.len(),
+            len * 3,
+            "ColorImage data does not match its size"
+        );
         // SAFETY: `Vec3b` is `#[repr(C)]` over `[u8; 3]`: same size and alignment as three bytes,
         // and the slice covers exactly `len * 3` initialised bytes borrowed from `self`.
         let pixels: &[opencv::core::Vec3b] =
             unsafe { std::slice::from_raw_parts(self.data.as_ptr().cast(), len) };
-        Ok(Mat::new_rows_cols_with_data(self.height as i32, self.width as i32, pixels)?)
+        Ok(Mat::new_rows_cols_with_data(
+            self.height as i32,
+            self.width as i32,
+            pixels,
+        )?)
     }
 }
 
@@ -95,7 +123,10 @@ impl std::fmt::Debug for Mask {
         writeln!(f, "Mask({}x{})", self.width, self.height)?;
         if self.width <= 40 && self.height <= 40 {
             for row in self.data.chunks(self.width.max(1)) {
-                let line: String = row.iter().map(|&v| if v != 0 { '#' } else { '.' }).collect();
+                let line: String = row
+                    .iter()
+                    .map(|&v| if v != 0 { '#' } else { '.' })
+                    .collect();
                 writeln!(f, "{line}")?;
             }
         }
@@ -106,7 +137,11 @@ impl std::fmt::Debug for Mask {
 impl Mask {
     /// An all-background mask.
     pub fn new(width: usize, height: usize) -> Self {
-        Self { width, height, data: vec![0; width * height] }
+        Self {
+            width,
+            height,
+            data: vec![0; width * height],
+        }
     }
 
     /// A mask from rows of text, `#` (or any non-`.` character) foreground and `.` background.
@@ -119,7 +154,11 @@ impl Mask {
             assert_eq!(r.len(), width, "all rows must have the same length");
             data.extend(r.bytes().map(|b| if b == b'.' { 0 } else { 255 }));
         }
-        Self { width, height, data }
+        Self {
+            width,
+            height,
+            data,
+        }
     }
 
     /// Whether (x, y) is foreground.
@@ -139,7 +178,11 @@ impl Mask {
 
     /// A borrowed OpenCV view (CV_8UC1, no copy).
     pub fn as_mat(&self) -> crate::Result<opencv::boxed_ref::BoxedRef<'_, Mat>> {
-        Ok(Mat::new_rows_cols_with_data(self.height as i32, self.width as i32, &self.data)?)
+        Ok(Mat::new_rows_cols_with_data(
+            self.height as i32,
+            self.width as i32,
+            &self.data,
+        )?)
     }
 
     /// Copies an 8-bit single-channel OpenCV `Mat`; any non-zero value becomes 255.
@@ -150,8 +193,20 @@ impl Mask {
                 mat.typ()
             )));
         }
-        let mat = if mat.is_continuous() { mat.clone() } else { mat.try_clone()? };
-        let data = mat.data_bytes()?.iter().map(|&v| if v != 0 { 255 } else { 0 }).collect();
-        Ok(Self { width: mat.cols() as usize, height: mat.rows() as usize, data })
+        let mat = if mat.is_continuous() {
+            mat.clone()
+        } else {
+            mat.try_clone()?
+        };
+        let data = mat
+            .data_bytes()?
+            .iter()
+            .map(|&v| if v != 0 { 255 } else { 0 })
+            .collect();
+        Ok(Self {
+            width: mat.cols() as usize,
+            height: mat.rows() as usize,
+            data,
+        })
     }
 }

@@ -10,15 +10,18 @@
 //! - Pixel coordinates: x to the right, y down, origin at the top-left corner of the image.
 //! - Colour images are 8-bit BGR, interleaved (OpenCV's order).
 
+pub mod analysis;
 pub mod assets;
 pub mod class;
 pub mod error;
 pub mod eval;
+pub mod frames;
 pub mod ground_truth;
 pub mod image;
 pub mod output;
 pub mod params;
 pub mod pipeline;
+pub mod playback;
 pub mod run;
 pub mod synth;
 pub mod video;

@@ -1,5 +1,6 @@
 //! The `trafficscope` binary: thin shells over the library.
 
+mod app;
 mod cli;
 
 use std::process::ExitCode;

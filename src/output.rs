@@ -44,7 +44,12 @@ pub struct Totals {
 
 impl From<Counts> for Totals {
     fn from(c: Counts) -> Self {
-        Totals { car: c.car, bike: c.bike, pedestrian: c.pedestrian, total: c.total() }
+        Totals {
+            car: c.car,
+            bike: c.bike,
+            pedestrian: c.pedestrian,
+            total: c.total(),
+        }
     }
 }
 
@@ -82,7 +87,13 @@ pub struct CountsFile {
 }
 
 impl CountsFile {
-    pub fn new(source: String, frames: usize, counts: Counts, params: &crate::Params, objects: &[ObjectRecord]) -> Self {
+    pub fn new(
+        source: String,
+        frames: usize,
+        counts: Counts,
+        params: &crate::Params,
+        objects: &[ObjectRecord],
+    ) -> Self {
         let objects = objects
             .iter()
             .map(|r| ObjectOut {
@@ -96,19 +107,36 @@ impl CountsFile {
                 trajectory: r
                     .trajectory
                     .iter()
-                    .map(|p| PointOut { frame: p.frame_idx + 1, x: round2(p.x), y: round2(p.y), detected: p.detected })
+                    .map(|p| PointOut {
+                        frame: p.frame_idx + 1,
+                        x: round2(p.x),
+                        y: round2(p.y),
+                        detected: p.detected,
+                    })
                     .collect(),
             })
             .collect();
-        Self { source, frames, totals: counts.into(), params: params.clone(), objects }
+        Self {
+            source,
+            frames,
+            totals: counts.into(),
+            params: params.clone(),
+            objects,
+        }
     }
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed and
 /// synced, then renamed over the target. A crash leaves the old file or the new one, whole.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let res = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
@@ -128,7 +156,11 @@ pub fn write_mask_png(path: &Path, mask: &Mask) -> Result<()> {
     let m = mask.as_mat()?;
     let ok = opencv::imgcodecs::imwrite(path, &m, &opencv::core::Vector::new())?;
     if !ok {
-        return Err(Error::io("writing", path, std::io::Error::other("OpenCV could not write the PNG")));
+        return Err(Error::io(
+            "writing",
+            path,
+            std::io::Error::other("OpenCV could not write the PNG"),
+        ));
     }
     Ok(())
 }

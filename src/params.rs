@@ -240,7 +240,11 @@ impl Params {
     /// Parses a JSON parameter set: any subset of the keys, the rest default.
     pub fn from_json_str(text: &str) -> crate::Result<Self> {
         let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            err(format!("not valid JSON at line {} column {}: {e}", e.line(), e.column()))
+            err(format!(
+                "not valid JSON at line {} column {}: {e}",
+                e.line(),
+                e.column()
+            ))
         })?;
         let map = value
             .as_object()
@@ -266,7 +270,9 @@ impl Params {
                         Int => format!("a whole number in {}", range_text(spec)),
                         Float => format!("a number in {}", range_text(spec)),
                     };
-                    return Err(err(format!("parameter `{key}`: expected {expected}, got {v}")));
+                    return Err(err(format!(
+                        "parameter `{key}`: expected {expected}, got {v}"
+                    )));
                 }
             };
             p.set(key, number)?;
@@ -277,7 +283,8 @@ impl Params {
 
     /// Reads and validates a parameter file; errors name the file.
     pub fn from_file(path: &Path) -> crate::Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io("reading", path, e))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| crate::Error::io("reading", path, e))?;
         Self::from_json_str(&text).map_err(|e| err(format!("{e} (in {})", path.display())))
     }
 
@@ -297,7 +304,10 @@ fn range_text(s: &ParamSpec) -> String {
 
 fn unknown_key(key: &str) -> crate::Error {
     let known: Vec<&str> = SPECS.iter().map(|s| s.key).collect();
-    err(format!("unknown parameter `{key}`; known parameters: {}", known.join(", ")))
+    err(format!(
+        "unknown parameter `{key}`; known parameters: {}",
+        known.join(", ")
+    ))
 }
 
 fn check_value(s: &ParamSpec, v: f64) -> crate::Result<()> {
@@ -323,7 +333,12 @@ mod tests {
         for s in SPECS {
             assert!(p.get(s.key).is_some(), "{}", s.key);
             if let Some(paper) = s.paper {
-                assert_eq!(p.get(s.key).unwrap(), paper, "default of {} differs from the paper", s.key);
+                assert_eq!(
+                    p.get(s.key).unwrap(),
+                    paper,
+                    "default of {} differs from the paper",
+                    s.key
+                );
             }
         }
         // Every serialised key has a spec, and the other way round.
@@ -345,19 +360,37 @@ mod tests {
 
     #[test]
     fn bad_values_are_refused_with_key_value_and_range() {
-        let e = Params::from_json_str(r#"{"c": -1}"#).unwrap_err().to_string();
-        assert!(e.contains("`c`") && e.contains("-1") && e.contains("[0.1, 20]"), "{e}");
-        let e = Params::from_json_str(r#"{"min_area": "big"}"#).unwrap_err().to_string();
-        assert!(e.contains("min_area") && e.contains("\"big\"") && e.contains("whole number"), "{e}");
-        let e = Params::from_json_str(r#"{"min_area": 2.5}"#).unwrap_err().to_string();
+        let e = Params::from_json_str(r#"{"c": -1}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`c`") && e.contains("-1") && e.contains("[0.1, 20]"),
+            "{e}"
+        );
+        let e = Params::from_json_str(r#"{"min_area": "big"}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("min_area") && e.contains("\"big\"") && e.contains("whole number"),
+            "{e}"
+        );
+        let e = Params::from_json_str(r#"{"min_area": 2.5}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("min_area") && e.contains("2.5"), "{e}");
-        let e = Params::from_json_str(r#"{"colour": 1}"#).unwrap_err().to_string();
+        let e = Params::from_json_str(r#"{"colour": 1}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown parameter `colour`"), "{e}");
-        let e = Params::from_json_str(r#"{"c": 2.1,"#).unwrap_err().to_string();
+        let e = Params::from_json_str(r#"{"c": 2.1,"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 1"), "{e}");
         let e = Params::from_json_str(r#"[1,2]"#).unwrap_err().to_string();
         assert!(e.contains("JSON object"), "{e}");
-        let e = Params::from_json_str(r#"{"car_max_ratio": 2.0}"#).unwrap_err().to_string();
+        let e = Params::from_json_str(r#"{"car_max_ratio": 2.0}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("car_max_ratio"), "{e}");
     }
 

@@ -78,7 +78,9 @@ pub fn run(
             }
         };
         frames += 1;
-        let step = pipeline.push(frame).and_then(|results| results.iter().try_for_each(&mut on_result));
+        let step = pipeline
+            .push(frame)
+            .and_then(|results| results.iter().try_for_each(&mut on_result));
         if let Err(e) = step {
             outcome = Err(e);
             break;
@@ -90,12 +92,21 @@ pub fn run(
     for r in pipeline.finish()? {
         on_result(&r)?;
     }
-    if max_frames.is_none() && info.kind == crate::video::SourceKind::VideoFile && frames < info.frame_count {
+    if max_frames.is_none()
+        && info.kind == crate::video::SourceKind::VideoFile
+        && frames < info.frame_count
+    {
         warnings.push(format!(
             "the video says it has {} frames but decoding stopped after frame {frames}",
             info.frame_count
         ));
     }
     let (objects, counts) = pipeline.into_objects();
-    Ok(RunSummary { frames, seconds: start.elapsed().as_secs_f64(), objects, counts, warnings })
+    Ok(RunSummary {
+        frames,
+        seconds: start.elapsed().as_secs_f64(),
+        objects,
+        counts,
+        warnings,
+    })
 }

@@ -35,7 +35,12 @@ impl SynthObject {
             return None;
         }
         let t = (k - self.start_frame) as f64;
-        Some(BBox::new(self.x + self.vx * t, self.y + self.vy * t, self.w, self.h))
+        Some(BBox::new(
+            self.x + self.vx * t,
+            self.y + self.vy * t,
+            self.w,
+            self.h,
+        ))
     }
 }
 
@@ -65,7 +70,8 @@ impl SceneSpec {
     fn background(&self, x: i64, y: i64) -> [u8; 3] {
         let (xf, yf) = (x as f64, y as f64);
         let base = 120.0 + 40.0 * (xf / 23.0).sin() * (yf / 31.0).cos();
-        let tex = ((mix(self.seed ^ ((x as u64) << 32) ^ (y as u64 & 0xffff_ffff)) % 41) as f64) - 20.0;
+        let tex =
+            ((mix(self.seed ^ ((x as u64) << 32) ^ (y as u64 & 0xffff_ffff)) % 41) as f64) - 20.0;
         let v = (base + tex).clamp(40.0, 200.0);
         [v as u8, (v * 0.9 + 10.0) as u8, (v * 0.8 + 20.0) as u8]
     }
@@ -93,7 +99,10 @@ impl SceneSpec {
                 if self.noise > 0 {
                     let n = i64::from(self.noise);
                     for (ch, v) in c.iter_mut().enumerate() {
-                        let r = mix(self.seed.wrapping_add(((k as u64) << 40) ^ ((y as u64) << 20) ^ x as u64) ^ ch as u64);
+                        let r = mix(self
+                            .seed
+                            .wrapping_add(((k as u64) << 40) ^ ((y as u64) << 20) ^ x as u64)
+                            ^ ch as u64);
                         let d = (r % (2 * n as u64 + 1)) as i64 - n;
                         *v = (i64::from(*v) + d).clamp(0, 255) as u8;
                     }
@@ -158,7 +167,10 @@ impl FrameSource for SynthSource {
 
     fn read_frame(&mut self, frame_idx: usize) -> Result<ColorImage> {
         if frame_idx >= self.spec.frames {
-            return Err(Error::FrameOutOfRange { frame_no: frame_idx + 1, frame_count: self.spec.frames });
+            return Err(Error::FrameOutOfRange {
+                frame_no: frame_idx + 1,
+                frame_count: self.spec.frames,
+            });
         }
         self.next = frame_idx + 1;
         Ok(self.spec.frame(frame_idx))
@@ -175,12 +187,42 @@ pub fn three_objects_scene(jerk: Option<(usize, i32, i32)>) -> SceneSpec {
         frames: 220,
         objects: vec![
             // Car: 48x24 (h/w 0.5), left to right, in view during the background's initialisation.
-            SynthObject { x: 10.0, y: 40.0, w: 48.0, h: 24.0, vx: 4.0, vy: 0.0, start_frame: 0, end_frame: 220, color: [20, 20, 230] },
+            SynthObject {
+                x: 10.0,
+                y: 40.0,
+                w: 48.0,
+                h: 24.0,
+                vx: 4.0,
+                vy: 0.0,
+                start_frame: 0,
+                end_frame: 220,
+                color: [20, 20, 230],
+            },
             // Bike: 20x27 (h/w 1.35), right to left.
-            SynthObject { x: 300.0, y: 120.0, w: 20.0, h: 27.0, vx: -1.5, vy: 0.2, start_frame: 30, end_frame: 220, color: [230, 30, 30] },
+            SynthObject {
+                x: 300.0,
+                y: 120.0,
+                w: 20.0,
+                h: 27.0,
+                vx: -1.5,
+                vy: 0.2,
+                start_frame: 30,
+                end_frame: 220,
+                color: [230, 30, 30],
+            },
             // Pedestrian: 12x36 (h/w 3), top to bottom, appearing after the initialisation (a slow
             // object in view during it inflates the std image where it walks: the paper's model).
-            SynthObject { x: 200.0, y: 10.0, w: 12.0, h: 36.0, vx: 0.0, vy: 3.0, start_frame: 100, end_frame: 220, color: [250, 250, 250] },
+            SynthObject {
+                x: 200.0,
+                y: 10.0,
+                w: 12.0,
+                h: 36.0,
+                vx: 0.0,
+                vy: 3.0,
+                start_frame: 100,
+                end_frame: 220,
+                color: [250, 250, 250],
+            },
         ],
         noise: 3,
         seed: 7,

@@ -5,7 +5,10 @@ use std::process::{Command, Output};
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_trafficscope"));
-    c.env("XDG_CACHE_HOME", std::env::temp_dir().join("trafficscope-test-cache"));
+    c.env(
+        "XDG_CACHE_HOME",
+        std::env::temp_dir().join("trafficscope-test-cache"),
+    );
     c
 }
 
@@ -25,7 +28,15 @@ fn stderr(o: &Output) -> String {
 fn track_writes_mot_tracks_counts_and_masks() {
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().join("result");
-    let o = run(&["track", repo("assets/highway.mp4").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--masks", "--max-frames", "160"]);
+    let o = run(&[
+        "track",
+        repo("assets/highway.mp4").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--masks",
+        "--max-frames",
+        "160",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("160 frames"), "{}", stderr(&o));
 
@@ -43,36 +54,61 @@ fn track_writes_mot_tracks_counts_and_masks() {
         let b: Vec<f64> = f[2..6].iter().map(|v| v.parse().unwrap()).collect();
         // A detection's box holds its blob, which has at least min_area (200) pixels.
         assert!(b[2] * b[3] >= 200.0, "{line}");
-        assert!(b[0] >= 0.0 && b[1] >= 0.0 && b[0] + b[2] <= 320.0 && b[1] + b[3] <= 240.0, "{line}");
+        assert!(
+            b[0] >= 0.0 && b[1] >= 0.0 && b[0] + b[2] <= 320.0 && b[1] + b[3] <= 240.0,
+            "{line}"
+        );
         assert!(["1", "3", "4"].contains(&f[7]), "MOT16 class id: {line}");
         assert_eq!(&f[8..], &["-1", "-1"]);
         lines += 1;
     }
     assert!(lines > 50, "cars are tracked on the highway: {lines} lines");
 
-    let counts: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap()).unwrap();
+    let counts: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap()).unwrap();
     let totals = &counts["totals"];
-    let sum = totals["car"].as_u64().unwrap() + totals["bike"].as_u64().unwrap() + totals["pedestrian"].as_u64().unwrap();
+    let sum = totals["car"].as_u64().unwrap()
+        + totals["bike"].as_u64().unwrap()
+        + totals["pedestrian"].as_u64().unwrap();
     assert_eq!(totals["total"].as_u64().unwrap(), sum);
     let objects = counts["objects"].as_array().unwrap();
-    let counted = objects.iter().filter(|o| !o["is_group"].as_bool().unwrap()).count() as u64;
+    let counted = objects
+        .iter()
+        .filter(|o| !o["is_group"].as_bool().unwrap())
+        .count() as u64;
     assert_eq!(counted, sum, "every object counted once");
     for o in objects {
         let id = o["id"].as_u64().unwrap() as u32;
-        assert!(ids.contains(&id), "object {id} of counts.json appears in tracks.txt");
+        assert!(
+            ids.contains(&id),
+            "object {id} of counts.json appears in tracks.txt"
+        );
         let traj = o["trajectory"].as_array().unwrap();
         assert_eq!(traj[0]["frame"].as_u64(), o["first_frame"].as_u64());
-        assert_eq!(traj.last().unwrap()["frame"].as_u64(), o["last_frame"].as_u64());
+        assert_eq!(
+            traj.last().unwrap()["frame"].as_u64(),
+            o["last_frame"].as_u64()
+        );
     }
     assert_eq!(counts["frames"].as_u64(), Some(160));
 
-    let masks: Vec<_> = std::fs::read_dir(dir.join("masks")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let masks: Vec<_> = std::fs::read_dir(dir.join("masks"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(masks.len(), 160);
-    let m = opencv::imgcodecs::imread(dir.join("masks/bin000160.png").to_str().unwrap(), opencv::imgcodecs::IMREAD_UNCHANGED).unwrap();
+    let m = opencv::imgcodecs::imread(
+        dir.join("masks/bin000160.png").to_str().unwrap(),
+        opencv::imgcodecs::IMREAD_UNCHANGED,
+    )
+    .unwrap();
     use opencv::prelude::*;
     assert_eq!((m.cols(), m.rows(), m.channels()), (320, 240, 1));
     assert!(m.data_bytes().unwrap().iter().all(|&v| v == 0 || v == 255));
-    assert!(m.data_bytes().unwrap().iter().any(|&v| v == 255), "frame 160 has moving cars");
+    assert!(
+        m.data_bytes().unwrap().iter().any(|&v| v == 255),
+        "frame 160 has moving cars"
+    );
 }
 
 #[test]
@@ -83,11 +119,22 @@ fn same_input_gives_byte_identical_outputs() {
         let dir = out.path().join(format!("r{i}"));
         let o = bin()
             .env("RAYON_NUM_THREADS", threads)
-            .args(["track", repo("assets/highway.mp4").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--max-frames", "130", "-q"])
+            .args([
+                "track",
+                repo("assets/highway.mp4").to_str().unwrap(),
+                "--out",
+                dir.to_str().unwrap(),
+                "--max-frames",
+                "130",
+                "-q",
+            ])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
-        texts.push((std::fs::read(dir.join("tracks.txt")).unwrap(), std::fs::read(dir.join("counts.json")).unwrap()));
+        texts.push((
+            std::fs::read(dir.join("tracks.txt")).unwrap(),
+            std::fs::read(dir.join("counts.json")).unwrap(),
+        ));
     }
     assert!(texts[0] == texts[1]);
 }
@@ -95,7 +142,11 @@ fn same_input_gives_byte_identical_outputs() {
 #[test]
 fn source_defaults_to_the_bundled_clip_from_anywhere() {
     let out = tempfile::tempdir().unwrap();
-    let o = bin().current_dir(out.path()).args(["track", "--out", "o", "--max-frames", "110", "-q"]).output().unwrap();
+    let o = bin()
+        .current_dir(out.path())
+        .args(["track", "--out", "o", "--max-frames", "110", "-q"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.path().join("o/tracks.txt").exists());
 }
@@ -106,8 +157,20 @@ fn params_prints_defaults_that_read_back() {
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     for key in [
-        "c", "init_frames", "absorb_frames", "alpha", "min_area", "open_radius", "close_radius", "search_window",
-        "max_missed", "merge_distance", "merge_split", "car_max_ratio", "pedestrian_min_ratio", "process_noise",
+        "c",
+        "init_frames",
+        "absorb_frames",
+        "alpha",
+        "min_area",
+        "open_radius",
+        "close_radius",
+        "search_window",
+        "max_missed",
+        "merge_distance",
+        "merge_split",
+        "car_max_ratio",
+        "pedestrian_min_ratio",
+        "process_noise",
         "measurement_noise",
     ] {
         assert!(v.get(key).is_some(), "key {key} missing");
@@ -124,7 +187,16 @@ fn params_prints_defaults_that_read_back() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("p.json");
     std::fs::write(&file, &o.stdout).unwrap();
-    let o = run(&["track", "--params", file.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap(), "--max-frames", "105", "-q"]);
+    let o = run(&[
+        "track",
+        "--params",
+        file.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+        "--max-frames",
+        "105",
+        "-q",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -141,10 +213,16 @@ fn bad_inputs_fail_with_a_message_and_no_panic() {
             assert!(e.contains(n), "message lacks {n:?}: {e}");
         }
     };
-    check(run(&["track", "/no/such/clip.mp4", "--out", out_s]), &["/no/such/clip.mp4", "no such file"]);
+    check(
+        run(&["track", "/no/such/clip.mp4", "--out", out_s]),
+        &["/no/such/clip.mp4", "no such file"],
+    );
     let junk = dir.path().join("random.mp4");
     std::fs::write(&junk, vec![0x5au8; 4096]).unwrap();
-    check(run(&["track", junk.to_str().unwrap(), "--out", out_s]), &["random.mp4"]);
+    check(
+        run(&["track", junk.to_str().unwrap(), "--out", out_s]),
+        &["random.mp4"],
+    );
 
     let params = dir.path().join("bad.json");
     for (text, needles) in [
@@ -154,9 +232,19 @@ fn bad_inputs_fail_with_a_message_and_no_panic() {
         (r#"{"c": "#, vec!["bad.json", "line 1"]),
     ] {
         std::fs::write(&params, text).unwrap();
-        let o = run(&["track", repo("assets/highway.mp4").to_str().unwrap(), "--out", out_s, "--params", params.to_str().unwrap()]);
+        let o = run(&[
+            "track",
+            repo("assets/highway.mp4").to_str().unwrap(),
+            "--out",
+            out_s,
+            "--params",
+            params.to_str().unwrap(),
+        ]);
         check(o, &needles);
     }
-    check(run(&["track", "--out", out_s, "--params", "/no/params.json"]), &["/no/params.json"]);
+    check(
+        run(&["track", "--out", out_s, "--params", "/no/params.json"]),
+        &["/no/params.json"],
+    );
     check(run(&["track", "--bogus"]), &["--bogus"]);
 }

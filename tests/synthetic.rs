@@ -23,13 +23,26 @@ fn run(spec: &SceneSpec, params: &Params) -> Outcome {
 
 /// For each true object: the ids of the detected objects that overlap it (IoU ≥ 0.6), and in
 /// how many of the frames where it is fully inside the image it was found.
-fn match_truth(spec: &SceneSpec, out: &Outcome) -> (HashMap<usize, BTreeSet<u32>>, HashMap<usize, (usize, usize)>) {
+fn match_truth(
+    spec: &SceneSpec,
+    out: &Outcome,
+) -> (
+    HashMap<usize, BTreeSet<u32>>,
+    HashMap<usize, (usize, usize)>,
+) {
     let mut ids: HashMap<usize, BTreeSet<u32>> = HashMap::new();
     let mut found: HashMap<usize, (usize, usize)> = HashMap::new();
     for r in &out.results {
         for (i, b) in spec.truth(r.frame_idx) {
-            let whole = spec.objects[i].bbox_at(r.frame_idx).map(|u| (u.w * u.h - b.w * b.h).abs() < 1e-9).unwrap_or(false);
-            let hit = r.objects.iter().filter(|o| o.detected).find(|o| o.bbox.iou(&b) >= 0.6);
+            let whole = spec.objects[i]
+                .bbox_at(r.frame_idx)
+                .map(|u| (u.w * u.h - b.w * b.h).abs() < 1e-9)
+                .unwrap_or(false);
+            let hit = r
+                .objects
+                .iter()
+                .filter(|o| o.detected)
+                .find(|o| o.bbox.iou(&b) >= 0.6);
             if let Some(o) = hit {
                 ids.entry(i).or_default().insert(o.id);
             }
@@ -49,7 +62,11 @@ fn match_truth(spec: &SceneSpec, out: &Outcome) -> (HashMap<usize, BTreeSet<u32>
 fn objects_are_found_keep_their_ids_get_their_class_and_are_counted_once() {
     let spec = three_objects_scene(None);
     let out = run(&spec, &Params::default());
-    assert_eq!(out.results.len(), spec.frames, "every frame gets a result, the first init_frames too");
+    assert_eq!(
+        out.results.len(),
+        spec.frames,
+        "every frame gets a result, the first init_frames too"
+    );
     for (k, r) in out.results.iter().enumerate() {
         assert_eq!(r.frame_idx, k);
     }
@@ -57,23 +74,40 @@ fn objects_are_found_keep_their_ids_get_their_class_and_are_counted_once() {
     for i in 0..spec.objects.len() {
         let (hit, total) = found[&i];
         assert!(total > 50, "object {i} is in view long enough");
-        assert_eq!(hit, total, "object {i} found in {hit} of the {total} frames where it is whole");
+        assert_eq!(
+            hit, total,
+            "object {i} found in {hit} of the {total} frames where it is whole"
+        );
         assert_eq!(ids[&i].len(), 1, "object {i} keeps one id: {:?}", ids[&i]);
     }
     let class_of = |i: usize| {
         let id = *ids[&i].iter().next().unwrap();
-        out.summary.objects.iter().find(|o| o.id == id).unwrap().class
+        out.summary
+            .objects
+            .iter()
+            .find(|o| o.id == id)
+            .unwrap()
+            .class
     };
     assert_eq!(class_of(0), Class::Car);
     assert_eq!(class_of(1), Class::Bike);
     assert_eq!(class_of(2), Class::Pedestrian);
     let c = out.summary.counts;
-    assert_eq!((c.car, c.bike, c.pedestrian), (1, 1, 1), "each object counted once, nothing else: {c:?}");
+    assert_eq!(
+        (c.car, c.bike, c.pedestrian),
+        (1, 1, 1),
+        "each object counted once, nothing else: {c:?}"
+    );
     // No false positives anywhere: every detection overlaps a true object.
     for r in &out.results {
         let truth = spec.truth(r.frame_idx);
         for d in &r.detections {
-            assert!(truth.iter().any(|(_, b)| b.iou(&d.bbox) > 0.3), "frame {}: false detection {:?}", r.frame_idx + 1, d.bbox);
+            assert!(
+                truth.iter().any(|(_, b)| b.iou(&d.bbox) > 0.3),
+                "frame {}: false detection {:?}",
+                r.frame_idx + 1,
+                d.bbox
+            );
         }
     }
 }
@@ -88,7 +122,11 @@ fn trajectories_follow_the_true_centres() {
     for p in car.trajectory.iter().filter(|p| p.detected) {
         if let Some((_, b)) = spec.truth(p.frame_idx).into_iter().find(|(i, _)| *i == 0) {
             let (cx, cy) = b.center();
-            assert!((p.x - cx).abs() <= 1.0 && (p.y - cy).abs() <= 1.0, "frame {}: {p:?} vs ({cx}, {cy})", p.frame_idx + 1);
+            assert!(
+                (p.x - cx).abs() <= 1.0 && (p.y - cy).abs() <= 1.0,
+                "frame {}: {p:?} vs ({cx}, {cy})",
+                p.frame_idx + 1
+            );
         }
     }
 }
@@ -102,18 +140,32 @@ fn a_one_frame_camera_jerk_does_not_break_the_tracks() {
     // known weakness) ...
     let r = &out.results[jerk_frame];
     let true_area: f64 = spec.truth(jerk_frame).iter().map(|(_, b)| b.area()).sum();
-    assert!(r.mask.count() as f64 > 3.0 * true_area, "the jerk frame has false foreground");
+    assert!(
+        r.mask.count() as f64 > 3.0 * true_area,
+        "the jerk frame has false foreground"
+    );
     // ... but the objects are only missed once: before and after, the same ids.
     let (ids, found) = match_truth(&spec, &out);
     for i in 0..spec.objects.len() {
-        assert_eq!(ids[&i].len(), 1, "object {i} keeps its id across the jerk: {:?}", ids[&i]);
+        assert_eq!(
+            ids[&i].len(),
+            1,
+            "object {i} keeps its id across the jerk: {:?}",
+            ids[&i]
+        );
         let (hit, total) = found[&i];
-        assert!(total - hit <= 1, "object {i} missed in more than the jerk frame: {hit}/{total}");
+        assert!(
+            total - hit <= 1,
+            "object {i} missed in more than the jerk frame: {hit}/{total}"
+        );
     }
     // The false objects of the jerk frame are gone max_missed frames later.
     let p = Params::default();
     let later = &out.results[jerk_frame + p.max_missed as usize + 1];
-    assert_eq!(later.objects.len(), spec.truth(jerk_frame + p.max_missed as usize + 1).len());
+    assert_eq!(
+        later.objects.len(),
+        spec.truth(jerk_frame + p.max_missed as usize + 1).len()
+    );
 }
 
 #[test]
@@ -128,8 +180,17 @@ fn a_clip_shorter_than_init_frames_still_gets_every_frame() {
 fn results_do_not_depend_on_the_number_of_threads() {
     let spec = three_objects_scene(None);
     let masks = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| run(&spec, &Params::default()).results.into_iter().map(|r| r.mask.data).collect::<Vec<_>>())
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            run(&spec, &Params::default())
+                .results
+                .into_iter()
+                .map(|r| r.mask.data)
+                .collect::<Vec<_>>()
+        })
     };
     assert!(masks(1) == masks(3));
 }

@@ -46,17 +46,32 @@ fn seeking_is_frame_exact_on_h264_with_b_frames() {
     // Consecutive frames differ (otherwise the test could not tell frames apart).
     assert!(sequential.windows(2).all(|w| w[0] != w[1]));
     // Backwards, far forwards, near forwards, repeats, the ends.
-    let order = [699, 0, 350, 351, 349, 600, 120, 121, 690, 5, 480, 479, 250, 699, 1, 433, 434, 300];
+    let order = [
+        699, 0, 350, 351, 349, 600, 120, 121, 690, 5, 480, 479, 250, 699, 1, 433, 434, 300,
+    ];
     for &k in &order {
         let f = src.read_frame(k).unwrap();
-        assert_eq!(hash(&f), sequential[k], "frame {} differs when reached by seeking", k + 1);
+        assert_eq!(
+            hash(&f),
+            sequential[k],
+            "frame {} differs when reached by seeking",
+            k + 1
+        );
     }
     let stats = src.seek_stats();
-    assert!(stats.verified_seeks >= 8, "the container-seek path was exercised: {stats:?}");
+    assert!(
+        stats.verified_seeks >= 8,
+        "the container-seek path was exercised: {stats:?}"
+    );
     // Without an index (a fresh source), random access is exact too.
     let mut fresh = VideoFileSource::open(&path).unwrap();
     for &k in &[500, 20, 650] {
-        assert_eq!(hash(&fresh.read_frame(k).unwrap()), sequential[k], "fresh source, frame {}", k + 1);
+        assert_eq!(
+            hash(&fresh.read_frame(k).unwrap()),
+            sequential[k],
+            "fresh source, frame {}",
+            k + 1
+        );
     }
     // Past the end: an error, not a panic.
     let err = src.read_frame(700).unwrap_err().to_string();
@@ -72,7 +87,8 @@ fn image_folder_in_numeric_order() {
         img.set_pixel(0, 0, [k as u8, 0, 0]);
         let m = img.as_mat().unwrap();
         let name = dir.path().join(format!("in{k}.png"));
-        opencv::imgcodecs::imwrite(name.to_str().unwrap(), &m, &opencv::core::Vector::new()).unwrap();
+        opencv::imgcodecs::imwrite(name.to_str().unwrap(), &m, &opencv::core::Vector::new())
+            .unwrap();
     }
     std::fs::write(dir.path().join("notes.txt"), "not an image").unwrap();
     let mut src = video::open(dir.path()).unwrap();
@@ -90,11 +106,17 @@ fn image_folder_in_numeric_order() {
 fn cdnet_folder_and_pets_video_open() {
     if let Some(dir) = shared("cdnet-highway/input") {
         let src = video::open(&dir).unwrap();
-        assert_eq!((src.info().width, src.info().height, src.info().frame_count), (320, 240, 700));
+        assert_eq!(
+            (src.info().width, src.info().height, src.info().frame_count),
+            (320, 240, 700)
+        );
     }
     if let Some(file) = shared("pets2009-s2l1/vtest.avi") {
         let src = video::open(&file).unwrap();
-        assert_eq!((src.info().width, src.info().height, src.info().frame_count), (768, 576, 795));
+        assert_eq!(
+            (src.info().width, src.info().height, src.info().frame_count),
+            (768, 576, 795)
+        );
     }
 }
 
@@ -106,7 +128,13 @@ fn bad_sources_give_clear_errors() {
     assert!(e.contains("no such file") && e.contains("nope.mp4"), "{e}");
 
     let junk = dir.path().join("junk.mp4");
-    std::fs::write(&junk, (0..5000u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect::<Vec<_>>()).unwrap();
+    std::fs::write(
+        &junk,
+        (0..5000u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
     let e = video::open(&junk).err().unwrap().to_string();
     assert!(e.contains("junk.mp4"), "{e}");
 
@@ -121,5 +149,8 @@ fn bad_sources_give_clear_errors() {
 
     std::fs::write(empty_dir.join("in000001.jpg"), b"garbage").unwrap();
     let e = video::open(&empty_dir).err().unwrap().to_string();
-    assert!(e.contains("in000001.jpg") && e.contains("not a readable image"), "{e}");
+    assert!(
+        e.contains("in000001.jpg") && e.contains("not a readable image"),
+        "{e}"
+    );
 }

@@ -16,6 +16,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Open the desktop app on a clip (the default, with the bundled clip, when no command is given).
+    Open(OpenArgs),
     /// Run the method on a clip: tracks.txt, counts.json and optionally the masks.
     Track(track::TrackArgs),
     /// Print the default parameters as JSON (a file for --params may give any subset).
@@ -29,6 +31,21 @@ pub enum Command {
 }
 
 #[derive(Debug, clap::Args)]
+pub struct OpenArgs {
+    /// A video file or a folder of numbered images (default: the bundled highway clip).
+    pub source: Option<std::path::PathBuf>,
+    /// Ground truth to show (project JSON, MOTChallenge text or CVAT XML).
+    #[arg(long)]
+    pub gt: Option<std::path::PathBuf>,
+    /// Parameter file (JSON, as for `track --params`).
+    #[arg(long)]
+    pub params: Option<std::path::PathBuf>,
+    /// The 1-based frame to show first.
+    #[arg(long, value_name = "N")]
+    pub frame: Option<usize>,
+}
+
+#[derive(Debug, clap::Args)]
 pub struct ParamsArgs {
     /// Also describe each parameter (stage, unit, range, the paper's value).
     #[arg(long)]
@@ -38,6 +55,7 @@ pub struct ParamsArgs {
 pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
+        Some(Command::Open(args)) => open(args),
         Some(Command::Track(args)) => track::run(args),
         Some(Command::Eval(args)) => eval::run_eval(args),
         Some(Command::EvalMasks(args)) => eval::run_eval_masks(args),
@@ -46,24 +64,39 @@ pub fn run() -> anyhow::Result<ExitCode> {
             if args.describe {
                 for s in trafficscope::params::SPECS {
                     let paper = s.paper.map(|v| format!(", paper {v}")).unwrap_or_default();
-                    println!("{:<26} {:<12?} {} .. {} {}{}  {}", s.key, s.stage, s.min, s.max, s.unit, paper, s.doc);
+                    println!(
+                        "{:<26} {:<12?} {} .. {} {}{}  {}",
+                        s.key, s.stage, s.min, s.max, s.unit, paper, s.doc
+                    );
                 }
             } else {
                 println!("{}", trafficscope::Params::default().to_json_pretty());
             }
             Ok(ExitCode::SUCCESS)
         }
-        None => {
-            // The GUI will be the default; until then, the main job on the bundled clip.
-            let clip = trafficscope::assets::sample_clip_path()?;
-            track::run(track::TrackArgs {
-                source: Some(clip),
-                out: std::path::PathBuf::from("trafficscope-out"),
-                params: None,
-                masks: false,
-                max_frames: None,
-                quiet: false,
-            })
-        }
+        None => open(OpenArgs {
+            source: None,
+            gt: None,
+            params: None,
+            frame: None,
+        }),
     }
+}
+
+fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
+    let params = match &args.params {
+        Some(p) => Some(trafficscope::Params::from_file(p)?),
+        None => None,
+    };
+    if let Some(0) = args.frame {
+        anyhow::bail!("--frame is 1-based: the first frame is 1");
+    }
+    crate::app::run(crate::app::StartOptions {
+        source: args.source,
+        ground_truth: args.gt,
+        params,
+        frame_no: args.frame,
+        fresh_settings: false,
+    })?;
+    Ok(ExitCode::SUCCESS)
 }

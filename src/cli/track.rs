@@ -40,18 +40,24 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     };
     let source = video::open(&source_path)?;
     let info = source.info().clone();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating the output folder {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating the output folder {}", args.out.display()))?;
     let masks_dir = args.out.join("masks");
     if args.masks {
-        std::fs::create_dir_all(&masks_dir).with_context(|| format!("creating {}", masks_dir.display()))?;
+        std::fs::create_dir_all(&masks_dir)
+            .with_context(|| format!("creating {}", masks_dir.display()))?;
     }
-    let total = args.max_frames.map_or(info.frame_count, |m| m.min(info.frame_count)) as u64;
+    let total = args
+        .max_frames
+        .map_or(info.frame_count, |m| m.min(info.frame_count)) as u64;
     let terminal = std::io::stderr().is_terminal() && !args.quiet;
     let bar = if terminal {
         let b = ProgressBar::new(total);
         b.set_style(
-            ProgressStyle::with_template("{spinner} {bar:40} {pos}/{len} frames  {per_sec}  eta {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template(
+                "{spinner} {bar:40} {pos}/{len} frames  {per_sec}  eta {eta}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         Some(b)
     } else {
@@ -64,7 +70,9 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
             info.width,
             info.height,
             info.frame_count,
-            info.fps.map(|f| format!(", {f:.2} fps")).unwrap_or_default()
+            info.fps
+                .map(|f| format!(", {f:.2} fps"))
+                .unwrap_or_default()
         );
     }
     let mut tracks = String::new();
@@ -73,7 +81,10 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let summary = trafficscope::run::run(source, &params, args.max_frames, |r| {
         output::mot_lines(r, &mut tracks);
         if args.masks {
-            output::write_mask_png(&masks_dir.join(output::mask_file_name(r.frame_idx)), &r.mask)?;
+            output::write_mask_png(
+                &masks_dir.join(output::mask_file_name(r.frame_idx)),
+                &r.mask,
+            )?;
         }
         done += 1;
         match &bar {
@@ -89,9 +100,18 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     }
     let tracks_path = args.out.join("tracks.txt");
     output::write_atomic(&tracks_path, tracks.as_bytes())?;
-    let counts = CountsFile::new(info.path.display().to_string(), summary.frames, summary.counts, &params, &summary.objects);
+    let counts = CountsFile::new(
+        info.path.display().to_string(),
+        summary.frames,
+        summary.counts,
+        &params,
+        &summary.objects,
+    );
     let counts_path = args.out.join("counts.json");
-    output::write_atomic(&counts_path, serde_json::to_string_pretty(&counts)?.as_bytes())?;
+    output::write_atomic(
+        &counts_path,
+        serde_json::to_string_pretty(&counts)?.as_bytes(),
+    )?;
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }

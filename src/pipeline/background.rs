@@ -52,18 +52,27 @@ fn median_of(values: &mut [u8]) -> f32 {
 impl BackgroundModel {
     /// Builds the model from the initialisation frames (all of the same size, at least one).
     pub fn from_frames(frames: &[ColorImage], _params: &Params) -> Result<Self> {
-        let first = frames.first().ok_or_else(|| Error::Invalid("no frames to build the background from".into()))?;
+        let first = frames
+            .first()
+            .ok_or_else(|| Error::Invalid("no frames to build the background from".into()))?;
         let (width, height) = (first.width, first.height);
-        if frames.iter().any(|f| f.width != width || f.height != height) {
-            return Err(Error::Invalid("initialisation frames differ in size".into()));
+        if frames
+            .iter()
+            .any(|f| f.width != width || f.height != height)
+        {
+            return Err(Error::Invalid(
+                "initialisation frames differ in size".into(),
+            ));
         }
         let len = width * height * 3;
         let mut mean = vec![0f32; len];
         let mut std = vec![0f32; len];
         let n = frames.len();
         let chunk = width * 3 * ROWS_PER_TASK;
-        mean.par_chunks_mut(chunk).zip(std.par_chunks_mut(chunk)).enumerate().for_each(
-            |(task, (mean, std))| {
+        mean.par_chunks_mut(chunk)
+            .zip(std.par_chunks_mut(chunk))
+            .enumerate()
+            .for_each(|(task, (mean, std))| {
                 let base = task * chunk;
                 let mut values = vec![0u8; n];
                 for i in 0..mean.len() {
@@ -71,13 +80,22 @@ impl BackgroundModel {
                         *v = f.data[base + i];
                     }
                     let m = median_of(&mut values);
-                    let mad = values.iter().map(|&v| (f32::from(v) - m).abs()).sum::<f32>() / n as f32;
+                    let mad = values
+                        .iter()
+                        .map(|&v| (f32::from(v) - m).abs())
+                        .sum::<f32>()
+                        / n as f32;
                     mean[i] = m;
                     std[i] = mad;
                 }
-            },
-        );
-        Ok(Self { width, height, mean, std, counter: vec![0; width * height] })
+            });
+        Ok(Self {
+            width,
+            height,
+            mean,
+            std,
+            counter: vec![0; width * height],
+        })
     }
 
     /// Judges one frame: returns its foreground mask (after absorption) and updates the model.
@@ -144,7 +162,10 @@ mod tests {
     #[test]
     fn median_and_mean_absolute_deviation() {
         // One pixel over 4 frames: 10, 20, 30, 100 → median 25, MAD (15+5+5+75)/4 = 25.
-        let frames: Vec<_> = [10u8, 20, 30, 100].iter().map(|&v| grey(1, 1, &[v])).collect();
+        let frames: Vec<_> = [10u8, 20, 30, 100]
+            .iter()
+            .map(|&v| grey(1, 1, &[v]))
+            .collect();
         let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
         assert_eq!(m.mean, vec![25.0; 3]);
         assert_eq!(m.std, vec![25.0; 3]);
@@ -157,7 +178,12 @@ mod tests {
 
     #[test]
     fn any_channel_test_with_c() {
-        let p = Params { c: 2.0, min_std: 0.0, alpha: 0.0, ..Params::default() };
+        let p = Params {
+            c: 2.0,
+            min_std: 0.0,
+            alpha: 0.0,
+            ..Params::default()
+        };
         let mut m = BackgroundModel {
             width: 3,
             height: 1,
@@ -174,8 +200,20 @@ mod tests {
 
     #[test]
     fn absorption_after_absorb_frames_and_selective_update() {
-        let p = Params { c: 2.0, min_std: 1.0, alpha: 0.5, absorb_frames: 3, ..Params::default() };
-        let mut m = BackgroundModel { width: 2, height: 1, mean: vec![0.0; 6], std: vec![1.0; 6], counter: vec![0; 2] };
+        let p = Params {
+            c: 2.0,
+            min_std: 1.0,
+            alpha: 0.5,
+            absorb_frames: 3,
+            ..Params::default()
+        };
+        let mut m = BackgroundModel {
+            width: 2,
+            height: 1,
+            mean: vec![0.0; 6],
+            std: vec![1.0; 6],
+            counter: vec![0; 2],
+        };
         let img = grey(2, 1, &[50, 1]);
         // Pixel 0 is foreground for frames 1..=3 and the model does not move there.
         for _ in 0..3 {
@@ -197,7 +235,10 @@ mod tests {
     #[test]
     fn std_floor_keeps_static_pixels_quiet() {
         let frames: Vec<_> = (0..5).map(|_| grey(1, 1, &[80])).collect();
-        let mut p = Params { min_std: 2.0, ..Params::default() };
+        let mut p = Params {
+            min_std: 2.0,
+            ..Params::default()
+        };
         let mut m = BackgroundModel::from_frames(&frames, &p).unwrap();
         assert_eq!(m.std[0], 0.0);
         assert_eq!(m.apply(&grey(1, 1, &[83]), &p).unwrap().data[0], 0); // 3 < 2.1·2

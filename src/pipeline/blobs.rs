@@ -28,7 +28,12 @@ impl BBox {
 
     /// The box of the same size centred on (cx, cy).
     pub fn centered_at(&self, cx: f64, cy: f64) -> BBox {
-        BBox { x: cx - self.w / 2.0, y: cy - self.h / 2.0, w: self.w, h: self.h }
+        BBox {
+            x: cx - self.w / 2.0,
+            y: cy - self.h / 2.0,
+            w: self.w,
+            h: self.h,
+        }
     }
 
     pub fn area(&self) -> f64 {
@@ -71,7 +76,14 @@ pub fn components(mask: &Mask, min_area: u32) -> Result<(Mask, Vec<Blob>)> {
     let mut labels = Mat::default();
     let mut stats = Mat::default();
     let mut centroids = Mat::default();
-    let n = imgproc::connected_components_with_stats(&src, &mut labels, &mut stats, &mut centroids, 8, CV_32S)?;
+    let n = imgproc::connected_components_with_stats(
+        &src,
+        &mut labels,
+        &mut stats,
+        &mut centroids,
+        8,
+        CV_32S,
+    )?;
     let mut keep = vec![false; n.max(0) as usize];
     let mut blobs = Vec::new();
     for label in 1..n {
@@ -108,12 +120,7 @@ mod tests {
 
     #[test]
     fn components_with_area_box_centroid_and_filter() {
-        let m = Mask::from_ascii(&[
-            "##.....",
-            "##...#.",
-            ".....##",
-            "#......",
-        ]);
+        let m = Mask::from_ascii(&["##.....", "##...#.", ".....##", "#......"]);
         let (kept, blobs) = components(&m, 3).unwrap();
         assert_eq!(blobs.len(), 2, "{blobs:?}");
         assert_eq!(blobs[0].area, 4);

@@ -74,7 +74,12 @@ impl KalmanModel {
 
     /// The model of a parameter set (T = 1 frame).
     pub fn from_params(p: &crate::Params) -> Self {
-        Self::new(1.0, p.process_noise, p.measurement_noise, p.initial_velocity_variance)
+        Self::new(
+            1.0,
+            p.process_noise,
+            p.measurement_noise,
+            p.initial_velocity_variance,
+        )
     }
 
     /// A new estimate at a measured centre, at rest.
@@ -89,7 +94,10 @@ impl KalmanModel {
 
     /// Prediction: state⁻ = A·state, P⁻ = A·P·Aᵀ + Q.
     pub fn predict(&self, e: &Estimate) -> Estimate {
-        Estimate { state: self.A * e.state, covariance: self.A * e.covariance * self.A.transpose() + self.Q }
+        Estimate {
+            state: self.A * e.state,
+            covariance: self.A * e.covariance * self.A.transpose() + self.Q,
+        }
     }
 
     /// Update with a measured centre z (Eqs. 8–11): Gain = P⁻Hᵀ(HP⁻Hᵀ + R)⁻¹,
@@ -115,7 +123,10 @@ mod tests {
     #[test]
     fn predict_moves_by_velocity_and_grows_covariance() {
         let m = KalmanModel::new(1.0, 1.0, 4.0, 25.0);
-        let e = Estimate { state: Vector4::new(10.0, 20.0, 2.0, -1.0), covariance: Matrix4::identity() };
+        let e = Estimate {
+            state: Vector4::new(10.0, 20.0, 2.0, -1.0),
+            covariance: Matrix4::identity(),
+        };
         let p = m.predict(&e);
         assert_eq!(p.state, Vector4::new(12.0, 19.0, 2.0, -1.0));
         // P⁻ = A I Aᵀ + Q: [0,0] = 1 + T² + T⁴/4·q = 2.25; [0,2] = T + T³/2 = 1.5; [2,2] = 1 + 1 = 2.
@@ -151,7 +162,9 @@ mod tests {
         let m = KalmanModel::new(1.0, 0.01, 1.0, 25.0);
         let mut e = m.initial(0.0, 100.0);
         for k in 1..=30 {
-            e = m.update(&m.predict(&e), (3.0 * f64::from(k), 100.0)).unwrap();
+            e = m
+                .update(&m.predict(&e), (3.0 * f64::from(k), 100.0))
+                .unwrap();
         }
         let (vx, vy) = e.velocity();
         assert!((vx - 3.0).abs() < 0.05, "{vx}");

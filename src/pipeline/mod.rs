@@ -56,7 +56,13 @@ impl Pipeline {
     /// A pipeline with validated parameters.
     pub fn new(params: Params) -> Result<Self> {
         params.validate()?;
-        Ok(Self { tracker: Tracker::new(&params), params, init: Vec::new(), model: None, next_idx: 0 })
+        Ok(Self {
+            tracker: Tracker::new(&params),
+            params,
+            init: Vec::new(),
+            model: None,
+            next_idx: 0,
+        })
     }
 
     /// The parameters in use.
@@ -100,19 +106,30 @@ impl Pipeline {
     }
 
     fn flush_init(&mut self) -> Result<Vec<FrameResult>> {
-        self.model = Some(background::BackgroundModel::from_frames(&self.init, &self.params)?);
+        self.model = Some(background::BackgroundModel::from_frames(
+            &self.init,
+            &self.params,
+        )?);
         let frames = std::mem::take(&mut self.init);
         frames.iter().map(|f| self.process(f)).collect()
     }
 
     fn process(&mut self, frame: &ColorImage) -> Result<FrameResult> {
-        let model = self.model.as_mut().ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+        let model = self
+            .model
+            .as_mut()
+            .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
         let raw = model.apply(frame, &self.params)?;
         let (mask, detections) = detect(&raw, &self.params)?;
         let frame_idx = self.next_idx;
         self.next_idx += 1;
         let objects = self.tracker.step(frame_idx, &detections);
-        Ok(FrameResult { frame_idx, mask, detections, objects })
+        Ok(FrameResult {
+            frame_idx,
+            mask,
+            detections,
+            objects,
+        })
     }
 
     /// The tracker (live objects, counts).

@@ -13,7 +13,11 @@ use opencv::prelude::*;
 
 fn element(radius: u32) -> Result<Mat> {
     let d = 2 * radius as i32 + 1;
-    Ok(imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, Size::new(d, d), Point::new(-1, -1))?)
+    Ok(imgproc::get_structuring_element(
+        imgproc::MORPH_ELLIPSE,
+        Size::new(d, d),
+        Point::new(-1, -1),
+    )?)
 }
 
 fn morph(src: &Mat, op: i32, radius: u32) -> Result<Mat> {

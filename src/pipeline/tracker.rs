@@ -168,7 +168,11 @@ fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
 
 /// Optimal one-to-one assignment: `feasible(i, j)` gives a cost or `None`; returns pairs that
 /// maximise the number of matches and then minimise the total cost.
-pub fn assign(rows: usize, cols: usize, cost: impl Fn(usize, usize) -> Option<f64>) -> Vec<(usize, usize)> {
+pub fn assign(
+    rows: usize,
+    cols: usize,
+    cost: impl Fn(usize, usize) -> Option<f64>,
+) -> Vec<(usize, usize)> {
     if rows == 0 || cols == 0 {
         return Vec::new();
     }
@@ -240,7 +244,9 @@ impl Tracker {
 
         // Association inside the search windows.
         let rows: Vec<usize> = (0..self.live.len())
-            .filter(|&i| self.live[i].hidden_in.is_none() && !detected_ids.contains(&self.live[i].id()))
+            .filter(|&i| {
+                self.live[i].hidden_in.is_none() && !detected_ids.contains(&self.live[i].id())
+            })
             .collect();
         let cols: Vec<usize> = (0..detections.len()).filter(|&j| !det_used[j]).collect();
         let w = self.search_window;
@@ -328,7 +334,12 @@ impl Tracker {
                 first_frame_idx: frame_idx,
                 last_frame_idx: frame_idx,
                 first_bbox: d.bbox,
-                trajectory: vec![TrajectoryPoint { frame_idx, x: cx, y: cy, detected: true }],
+                trajectory: vec![TrajectoryPoint {
+                    frame_idx,
+                    x: cx,
+                    y: cy,
+                    detected: true,
+                }],
                 is_group,
                 children: Vec::new(),
                 parents: Vec::new(),
@@ -345,17 +356,31 @@ impl Tracker {
     fn apply_detection(&mut self, i: usize, frame_idx: usize, d: &Blob) {
         let c = d.bbox.center();
         let t = &mut self.live[i];
-        t.est = self.model.update(&t.est, c).unwrap_or_else(|| self.model.initial(c.0, c.1));
+        t.est = self
+            .model
+            .update(&t.est, c)
+            .unwrap_or_else(|| self.model.initial(c.0, c.1));
         t.bbox = d.bbox;
         t.area = d.area;
         t.missed = 0;
         t.record.last_frame_idx = frame_idx;
-        t.record.trajectory.push(TrajectoryPoint { frame_idx, x: c.0, y: c.1, detected: true });
+        t.record.trajectory.push(TrajectoryPoint {
+            frame_idx,
+            x: c.0,
+            y: c.1,
+            detected: true,
+        });
     }
 
     /// Merges: two or more visible objects whose predictions are within `merge_distance` of a
     /// bigger blob's centroid, that blob being the nearest for each of them.
-    fn merges(&mut self, frame_idx: usize, dets: &[Blob], det_used: &mut [bool], detected: &mut Vec<u32>) {
+    fn merges(
+        &mut self,
+        frame_idx: usize,
+        dets: &[Blob],
+        det_used: &mut [bool],
+        detected: &mut Vec<u32>,
+    ) {
         for (j, d) in dets.iter().enumerate() {
             if det_used[j] {
                 continue;
@@ -371,7 +396,10 @@ impl Tracker {
                     }
                     // d must be the nearest unused blob to this prediction.
                     let dj = dist(t.predicted, d.centroid);
-                    !dets.iter().enumerate().any(|(k, o)| k != j && !det_used[k] && dist(t.predicted, o.centroid) < dj)
+                    !dets
+                        .iter()
+                        .enumerate()
+                        .any(|(k, o)| k != j && !det_used[k] && dist(t.predicted, o.centroid) < dj)
                 })
                 .collect();
             if members.len() < 2 {
@@ -430,19 +458,37 @@ impl Tracker {
     }
 
     /// Splits: two or more smaller blobs within `merge_distance` of a group's prediction.
-    fn splits(&mut self, frame_idx: usize, dets: &[Blob], det_used: &mut [bool], detected: &mut Vec<u32>) {
-        let groups: Vec<u32> =
-            self.live.iter().filter(|t| t.record.is_group && t.hidden_in.is_none()).map(|t| t.id()).collect();
+    fn splits(
+        &mut self,
+        frame_idx: usize,
+        dets: &[Blob],
+        det_used: &mut [bool],
+        detected: &mut Vec<u32>,
+    ) {
+        let groups: Vec<u32> = self
+            .live
+            .iter()
+            .filter(|t| t.record.is_group && t.hidden_in.is_none())
+            .map(|t| t.id())
+            .collect();
         for gid in groups {
-            let Some(gi) = self.live.iter().position(|t| t.id() == gid) else { continue };
+            let Some(gi) = self.live.iter().position(|t| t.id() == gid) else {
+                continue;
+            };
             let (gp, garea) = (self.live[gi].predicted, self.live[gi].area);
             let blobs: Vec<usize> = (0..dets.len())
-                .filter(|&j| !det_used[j] && dets[j].area < garea && dist(gp, dets[j].centroid) <= self.merge_distance)
+                .filter(|&j| {
+                    !det_used[j]
+                        && dets[j].area < garea
+                        && dist(gp, dets[j].centroid) <= self.merge_distance
+                })
                 .collect();
             if blobs.len() < 2 {
                 continue;
             }
-            let children: Vec<usize> = (0..self.live.len()).filter(|&i| self.live[i].hidden_in == Some(gid)).collect();
+            let children: Vec<usize> = (0..self.live.len())
+                .filter(|&i| self.live[i].hidden_in == Some(gid))
+                .collect();
             // The area metric of the paper; the distance to the child's own prediction breaks ties.
             let pairs = assign(children.len(), blobs.len(), |c, b| {
                 let (child, blob) = (&self.live[children[c]], &dets[blobs[b]]);
@@ -465,7 +511,12 @@ impl Tracker {
                 t.area = d.area;
                 t.missed = 0;
                 t.record.last_frame_idx = frame_idx;
-                t.record.trajectory.push(TrajectoryPoint { frame_idx, x: cx, y: cy, detected: true });
+                t.record.trajectory.push(TrajectoryPoint {
+                    frame_idx,
+                    x: cx,
+                    y: cy,
+                    detected: true,
+                });
                 detected.push(t.id());
             }
             // Children without a blob reappear as missed objects.
@@ -509,7 +560,11 @@ mod tests {
     use super::*;
 
     fn blob(x: f64, y: f64, w: f64, h: f64) -> Blob {
-        Blob { area: (w * h) as u32, bbox: BBox::new(x, y, w, h), centroid: (x + w / 2.0, y + h / 2.0) }
+        Blob {
+            area: (w * h) as u32,
+            bbox: BBox::new(x, y, w, h),
+            centroid: (x + w / 2.0, y + h / 2.0),
+        }
     }
 
     #[test]
@@ -518,13 +573,26 @@ mod tests {
         let mut t = Tracker::new(&p);
         for k in 0..20 {
             let f = f64::from(k);
-            let obs = t.step(k as usize, &[blob(10.0 + 5.0 * f, 50.0, 40.0, 20.0), blob(200.0, 10.0 + 2.0 * f, 10.0, 30.0)]);
+            let obs = t.step(
+                k as usize,
+                &[
+                    blob(10.0 + 5.0 * f, 50.0, 40.0, 20.0),
+                    blob(200.0, 10.0 + 2.0 * f, 10.0, 30.0),
+                ],
+            );
             assert_eq!(obs.len(), 2);
             assert!(obs.iter().all(|o| o.detected));
             let ids: Vec<u32> = obs.iter().map(|o| o.id).collect();
             assert!(ids.contains(&1) && ids.contains(&2), "{ids:?}");
         }
-        assert_eq!(t.counts(), Counts { car: 1, bike: 0, pedestrian: 1 });
+        assert_eq!(
+            t.counts(),
+            Counts {
+                car: 1,
+                bike: 0,
+                pedestrian: 1
+            }
+        );
         let (objects, _) = t.finish();
         assert_eq!(objects.len(), 2);
         assert_eq!(objects[0].class, Class::Car);
@@ -535,7 +603,10 @@ mod tests {
 
     #[test]
     fn deleted_after_max_missed_and_recounted_when_back() {
-        let p = Params { max_missed: 5, ..Params::default() };
+        let p = Params {
+            max_missed: 5,
+            ..Params::default()
+        };
         let mut t = Tracker::new(&p);
         t.step(0, &[blob(100.0, 100.0, 30.0, 10.0)]);
         for k in 1..=4 {
@@ -554,16 +625,26 @@ mod tests {
         assert_eq!(t.live_count(), 0, "deleted after 5 consecutive misses");
         let obs = t.step(11, &[blob(100.0, 100.0, 30.0, 10.0)]);
         assert_eq!(obs[0].id, 2);
-        assert_eq!(t.counts().car, 2, "a lost object is counted again (as in the paper)");
+        assert_eq!(
+            t.counts().car,
+            2,
+            "a lost object is counted again (as in the paper)"
+        );
         let (objects, _) = t.finish();
         // The record of object 1 spans frames 0..=5, gaps predicted.
         assert_eq!(objects[0].trajectory.len(), 6);
-        assert_eq!(objects[0].trajectory.iter().filter(|p| p.detected).count(), 2);
+        assert_eq!(
+            objects[0].trajectory.iter().filter(|p| p.detected).count(),
+            2
+        );
     }
 
     #[test]
     fn detection_outside_the_search_window_starts_a_new_object() {
-        let p = Params { search_window: 10.0, ..Params::default() };
+        let p = Params {
+            search_window: 10.0,
+            ..Params::default()
+        };
         let mut t = Tracker::new(&p);
         t.step(0, &[blob(0.0, 0.0, 20.0, 10.0)]);
         let obs = t.step(1, &[blob(11.0, 0.0, 20.0, 10.0)]);
@@ -583,12 +664,22 @@ mod tests {
 
     #[test]
     fn two_merge_then_split_keep_their_ids() {
-        let p = Params { merge_split: true, merge_distance: 15.0, ..Params::default() };
+        let p = Params {
+            merge_split: true,
+            merge_distance: 15.0,
+            ..Params::default()
+        };
         let mut t = Tracker::new(&p);
         // Two pedestrians walking towards each other.
         for k in 0..5 {
             let f = f64::from(k);
-            t.step(k as usize, &[blob(100.0 + 3.0 * f, 100.0, 10.0, 30.0), blob(130.0 - 3.0 * f, 100.0, 10.0, 30.0)]);
+            t.step(
+                k as usize,
+                &[
+                    blob(100.0 + 3.0 * f, 100.0, 10.0, 30.0),
+                    blob(130.0 - 3.0 * f, 100.0, 10.0, 30.0),
+                ],
+            );
         }
         // Merged blob at the middle.
         let obs = t.step(5, &[blob(110.0, 100.0, 25.0, 30.0)]);
@@ -598,7 +689,13 @@ mod tests {
         assert_eq!(obs.len(), 1, "children hidden while merged");
         t.step(6, &[blob(110.0, 100.0, 25.0, 30.0)]);
         // Split: two blobs near the group's centre; child 1 was the one on the left.
-        let obs = t.step(7, &[blob(106.0, 100.0, 10.0, 30.0), blob(120.0, 100.0, 12.0, 30.0)]);
+        let obs = t.step(
+            7,
+            &[
+                blob(106.0, 100.0, 10.0, 30.0),
+                blob(120.0, 100.0, 12.0, 30.0),
+            ],
+        );
         let ids: Vec<u32> = obs.iter().filter(|o| o.detected).map(|o| o.id).collect();
         assert!(ids.contains(&1) && ids.contains(&2), "{obs:?}");
         assert_eq!(t.counts().pedestrian, 2, "groups are not counted");

@@ -53,7 +53,9 @@ fn open_capture(path: &Path) -> Result<VideoCapture> {
     if !cap.is_opened()? {
         return Err(Error::Source {
             path: path.into(),
-            reason: "not a video that OpenCV's FFmpeg backend can read (unknown format or damaged file)".into(),
+            reason:
+                "not a video that OpenCV's FFmpeg backend can read (unknown format or damaged file)"
+                    .into(),
         });
     }
     Ok(cap)
@@ -69,7 +71,11 @@ impl VideoFileSource {
             info: SourceInfo {
                 path: path.to_path_buf(),
                 kind: SourceKind::VideoFile,
-                frame_count: if count.is_finite() && count > 0.0 { count as usize } else { 0 },
+                frame_count: if count.is_finite() && count > 0.0 {
+                    count as usize
+                } else {
+                    0
+                },
                 width: 0,
                 height: 0,
                 fps: (fps.is_finite() && fps > 0.0).then_some(fps),
@@ -126,7 +132,9 @@ impl VideoFileSource {
         let aim = target.saturating_sub(SEEK_MARGIN);
         self.pos = None;
         self.cap.set(videoio::CAP_PROP_POS_FRAMES, aim as f64)?;
-        let Some(img) = self.decode()? else { return Ok(None) };
+        let Some(img) = self.decode()? else {
+            return Ok(None);
+        };
         let h = hash(&img);
         let lo = aim.saturating_sub(4 * SEEK_MARGIN);
         let hi = (aim + 4 * SEEK_MARGIN + 1).min(self.hashes.len());
@@ -159,7 +167,9 @@ impl FrameSource for VideoFileSource {
 
     fn next_frame(&mut self) -> Result<Option<ColorImage>> {
         if self.pos.is_none() {
-            return Err(Error::Invalid("the video position is unknown after a failed seek".into()));
+            return Err(Error::Invalid(
+                "the video position is unknown after a failed seek".into(),
+            ));
         }
         self.decode()
     }
@@ -168,8 +178,12 @@ impl FrameSource for VideoFileSource {
     /// seeks (verified against the hash index), and when a seek cannot be verified, decodes from
     /// the start — slower, never wrong.
     fn read_frame(&mut self, frame_idx: usize) -> Result<ColorImage> {
-        let out_of_range = |count| Error::FrameOutOfRange { frame_no: frame_idx + 1, frame_count: count };
-        let ahead = matches!(self.pos, Some(p) if p <= frame_idx && frame_idx - p <= DECODE_THROUGH);
+        let out_of_range = |count| Error::FrameOutOfRange {
+            frame_no: frame_idx + 1,
+            frame_count: count,
+        };
+        let ahead =
+            matches!(self.pos, Some(p) if p <= frame_idx && frame_idx - p <= DECODE_THROUGH);
         if !ahead {
             let known = self.hashes.len();
             let mut landed = None;

@@ -7,7 +7,9 @@ use opencv::imgcodecs;
 use opencv::prelude::*;
 use std::path::{Path, PathBuf};
 
-const EXTENSIONS: &[&str] = &["jpg", "jpeg", "png", "bmp", "tif", "tiff", "webp", "pgm", "ppm"];
+const EXTENSIONS: &[&str] = &[
+    "jpg", "jpeg", "png", "bmp", "tif", "tiff", "webp", "pgm", "ppm",
+];
 
 /// Image files of a folder, in the order of the number in their names (then by name).
 pub struct ImageFolderSource {
@@ -40,7 +42,9 @@ impl ImageFolderSource {
             .filter(|p| {
                 p.is_file()
                     && p.extension()
-                        .map(|x| EXTENSIONS.contains(&x.to_string_lossy().to_ascii_lowercase().as_str()))
+                        .map(|x| {
+                            EXTENSIONS.contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
+                        })
                         .unwrap_or(false)
             })
             .collect();
@@ -50,7 +54,9 @@ impl ImageFolderSource {
                 reason: format!("the folder holds no images ({})", EXTENSIONS.join(", ")),
             });
         }
-        files.sort_by(|a, b| (frame_number(a), a.file_name()).cmp(&(frame_number(b), b.file_name())));
+        files.sort_by(|a, b| {
+            (frame_number(a), a.file_name()).cmp(&(frame_number(b), b.file_name()))
+        });
         let first = read_image(&files[0])?;
         check_size(&files[0], first.width, first.height)?;
         let info = SourceInfo {
@@ -61,7 +67,11 @@ impl ImageFolderSource {
             height: first.height,
             fps: None,
         };
-        Ok(Self { info, files, next: 0 })
+        Ok(Self {
+            info,
+            files,
+            next: 0,
+        })
     }
 
     /// The image files, in frame order.
@@ -73,7 +83,10 @@ impl ImageFolderSource {
 fn read_image(path: &Path) -> Result<ColorImage> {
     let mat = imgcodecs::imread(path, imgcodecs::IMREAD_COLOR)?;
     if mat.empty() {
-        return Err(Error::Source { path: path.into(), reason: "not a readable image (corrupt or unknown format)".into() });
+        return Err(Error::Source {
+            path: path.into(),
+            reason: "not a readable image (corrupt or unknown format)".into(),
+        });
     }
     ColorImage::from_mat(&mat)
 }

@@ -7,8 +7,8 @@
 //! decoded in order and verifies where a seek really landed before decoding forward to the
 //! target (see [`VideoFileSource::read_frame`]).
 
-mod folder;
 mod file;
+mod folder;
 
 pub use file::{SeekStats, VideoFileSource};
 pub use folder::ImageFolderSource;
@@ -83,7 +83,10 @@ pub fn open(path: &Path) -> Result<Box<dyn FrameSource>> {
 
 fn check_size(path: &Path, width: usize, height: usize) -> Result<()> {
     if width == 0 || height == 0 {
-        return Err(Error::Source { path: path.into(), reason: format!("frames have no pixels ({width}x{height})") });
+        return Err(Error::Source {
+            path: path.into(),
+            reason: format!("frames have no pixels ({width}x{height})"),
+        });
     }
     if width > MAX_DIMENSION || height > MAX_DIMENSION {
         return Err(Error::Source {

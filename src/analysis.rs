@@ -1,0 +1,474 @@
+//! Whole-clip analysis in the background, and the compact per-frame store the viewer reads.
+//!
+//! [`AnalysisHandle::start`] runs the pipeline over a clip on a named worker thread and sends
+//! [`AnalysisEvent`]s; [`AnalysisStore::apply`] turns them into per-frame records (masks
+//! run-length encoded, so a one-hour clip fits in memory), an index of all objects with their
+//! trajectories, and per-frame counts. Nothing here knows about a user interface: the caller
+//! passes a `notify` callback (the GUI's "request repaint").
+
+use crate::class::Class;
+use crate::image::Mask;
+use crate::pipeline::{Blob, Counts, ObjectRecord, TrackObservation};
+use crate::video::{FrameSource, SourceInfo};
+use crate::{Error, Params};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{self, Receiver};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+/// A binary mask as runs of foreground pixels over the row-major pixel order.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RleMask {
+    pub width: u32,
+    pub height: u32,
+    /// (start, length) of each run of foreground pixels, in increasing order.
+    pub runs: Vec<(u32, u32)>,
+}
+
+impl RleMask {
+    /// Encodes a mask.
+    pub fn encode(mask: &Mask) -> Self {
+        let mut runs = Vec::new();
+        let mut start = None;
+        for (i, &v) in mask.data.iter().enumerate() {
+            match (v != 0, start) {
+                (true, None) => start = Some(i as u32),
+                (false, Some(s)) => {
+                    runs.push((s, i as u32 - s));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            runs.push((s, mask.data.len() as u32 - s));
+        }
+        Self {
+            width: mask.width as u32,
+            height: mask.height as u32,
+            runs,
+        }
+    }
+
+    /// Decodes back to a mask.
+    pub fn decode(&self) -> Mask {
+        let mut m = Mask::new(self.width as usize, self.height as usize);
+        for &(s, l) in &self.runs {
+            m.data[s as usize..(s + l) as usize].fill(255);
+        }
+        m
+    }
+
+    /// Number of foreground pixels.
+    pub fn count(&self) -> u64 {
+        self.runs.iter().map(|&(_, l)| u64::from(l)).sum()
+    }
+
+    /// Bytes used on the heap.
+    pub fn heap_bytes(&self) -> usize {
+        self.runs.capacity() * std::mem::size_of::<(u32, u32)>()
+    }
+}
+
+/// What the pipeline found in one frame, kept compactly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameRecord {
+    pub frame_idx: usize,
+    pub mask: RleMask,
+    pub detections: Vec<Blob>,
+    pub objects: Vec<TrackObservation>,
+}
+
+/// Messages from the analysis worker.
+#[derive(Debug, Clone)]
+pub enum AnalysisEvent {
+    /// The clip opened.
+    Started { info: SourceInfo, params: Params },
+    /// The results of one frame (frames arrive in order).
+    Frame(FrameRecord),
+    /// The whole clip is done.
+    Finished {
+        objects: Vec<ObjectRecord>,
+        counts: Counts,
+        seconds: f64,
+        warnings: Vec<String>,
+    },
+    /// The clip could not be analysed.
+    Failed(String),
+}
+
+/// A running (or finished) analysis.
+pub struct AnalysisHandle {
+    rx: Receiver<AnalysisEvent>,
+    cancel: Arc<AtomicBool>,
+    frames_done: Arc<AtomicUsize>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl AnalysisHandle {
+    /// Opens `path` on a worker thread named `analysis` and analyses the whole clip.
+    pub fn start(
+        path: std::path::PathBuf,
+        params: Params,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::spawn(move || crate::video::open(&path), params, notify)
+    }
+
+    /// Analyses an already opened source (tests, synthetic clips).
+    pub fn start_with_source(
+        source: Box<dyn FrameSource>,
+        params: Params,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::spawn(move || Ok(source), params, notify)
+    }
+
+    fn spawn(
+        open: impl FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send + 'static,
+        params: Params,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        let (tx, rx) = mpsc::channel();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let frames_done = Arc::new(AtomicUsize::new(0));
+        let (c, done) = (cancel.clone(), frames_done.clone());
+        let worker = move || {
+            let source = match open() {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = tx.send(AnalysisEvent::Failed(e.to_string()));
+                    notify();
+                    return;
+                }
+            };
+            let _ = tx.send(AnalysisEvent::Started {
+                info: source.info().clone(),
+                params: params.clone(),
+            });
+            notify();
+            let result = crate::run::run(source, &params, None, |r| {
+                if c.load(Ordering::Relaxed) {
+                    return Err(Error::Cancelled);
+                }
+                let record = FrameRecord {
+                    frame_idx: r.frame_idx,
+                    mask: RleMask::encode(&r.mask),
+                    detections: r.detections.clone(),
+                    objects: r.objects.clone(),
+                };
+                done.fetch_add(1, Ordering::Relaxed);
+                tx.send(AnalysisEvent::Frame(record))
+                    .map_err(|_| Error::Cancelled)?;
+                notify();
+                Ok(())
+            });
+            let event = match result {
+                Ok(s) => AnalysisEvent::Finished {
+                    objects: s.objects,
+                    counts: s.counts,
+                    seconds: s.seconds,
+                    warnings: s.warnings,
+                },
+                Err(Error::Cancelled) => return,
+                Err(e) => AnalysisEvent::Failed(e.to_string()),
+            };
+            let _ = tx.send(event);
+            notify();
+        };
+        match std::thread::Builder::new()
+            .name("analysis".into())
+            .spawn(worker)
+        {
+            Ok(t) => Self {
+                rx,
+                cancel,
+                frames_done,
+                thread: Some(t),
+            },
+            Err(e) => {
+                // Could not start a thread: say so through a channel of our own.
+                let (tx, rx) = mpsc::channel();
+                let _ = tx.send(AnalysisEvent::Failed(format!(
+                    "cannot start the analysis thread: {e}"
+                )));
+                Self {
+                    rx,
+                    cancel,
+                    frames_done,
+                    thread: None,
+                }
+            }
+        }
+    }
+
+    /// The events that arrived since the last call.
+    pub fn drain(&self) -> Vec<AnalysisEvent> {
+        self.rx.try_iter().collect()
+    }
+
+    /// Frames analysed so far.
+    pub fn frames_done(&self) -> usize {
+        self.frames_done.load(Ordering::Relaxed)
+    }
+
+    /// Asks the worker to stop; it stops before its next frame.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Waits for the worker to end (after [`AnalysisHandle::cancel`] or at the end of the clip).
+    pub fn join(mut self) {
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for AnalysisHandle {
+    fn drop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+/// One point of an object's path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPoint {
+    pub frame_idx: usize,
+    pub x: f64,
+    pub y: f64,
+    pub detected: bool,
+}
+
+/// An object as known so far.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectSummary {
+    pub id: u32,
+    pub class: Class,
+    pub is_group: bool,
+    /// First and last frame it was detected in (0-based).
+    pub first_frame_idx: usize,
+    pub last_frame_idx: usize,
+    pub path: Vec<PathPoint>,
+}
+
+impl ObjectSummary {
+    /// The points from `from` to `to` (inclusive, 0-based frames).
+    pub fn path_between(&self, from: usize, to: usize) -> &[PathPoint] {
+        let a = self.path.partition_point(|p| p.frame_idx < from);
+        let b = self.path.partition_point(|p| p.frame_idx <= to);
+        &self.path[a..b.max(a)]
+    }
+}
+
+/// Per-class numbers of one frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameCounts {
+    /// Objects detected in this frame, per class (car, bike, pedestrian), groups excluded.
+    pub visible: [u32; 3],
+    /// Objects counted up to and including this frame, per class.
+    pub cumulative: [u32; 3],
+}
+
+fn class_index(c: Class) -> usize {
+    match c {
+        Class::Car => 0,
+        Class::Bike => 1,
+        Class::Pedestrian => 2,
+    }
+}
+
+/// Everything the viewer shows, built from [`AnalysisEvent`]s.
+#[derive(Debug, Default)]
+pub struct AnalysisStore {
+    pub info: Option<SourceInfo>,
+    pub params: Option<Params>,
+    pub records: Vec<FrameRecord>,
+    pub frame_counts: Vec<FrameCounts>,
+    pub objects: BTreeMap<u32, ObjectSummary>,
+    pub totals: Counts,
+    pub finished: bool,
+    pub error: Option<String>,
+    pub warnings: Vec<String>,
+    pub seconds: f64,
+}
+
+impl AnalysisStore {
+    /// Takes in one event.
+    pub fn apply(&mut self, event: AnalysisEvent) {
+        match event {
+            AnalysisEvent::Started { info, params } => {
+                *self = AnalysisStore {
+                    info: Some(info),
+                    params: Some(params),
+                    ..Default::default()
+                };
+            }
+            AnalysisEvent::Frame(r) => self.add_frame(r),
+            AnalysisEvent::Finished {
+                counts,
+                seconds,
+                warnings,
+                ..
+            } => {
+                self.totals = counts;
+                self.finished = true;
+                self.seconds = seconds;
+                self.warnings = warnings;
+            }
+            AnalysisEvent::Failed(e) => self.error = Some(e),
+        }
+    }
+
+    fn add_frame(&mut self, r: FrameRecord) {
+        let k = r.frame_idx;
+        let mut counts = FrameCounts {
+            cumulative: self
+                .frame_counts
+                .last()
+                .map(|c| c.cumulative)
+                .unwrap_or_default(),
+            ..Default::default()
+        };
+        for o in &r.objects {
+            let entry = self.objects.entry(o.id).or_insert_with(|| {
+                if !o.is_group {
+                    counts.cumulative[class_index(o.class)] += 1;
+                    match o.class {
+                        Class::Car => self.totals.car += 1,
+                        Class::Bike => self.totals.bike += 1,
+                        Class::Pedestrian => self.totals.pedestrian += 1,
+                    }
+                }
+                ObjectSummary {
+                    id: o.id,
+                    class: o.class,
+                    is_group: o.is_group,
+                    first_frame_idx: k,
+                    last_frame_idx: k,
+                    path: Vec::new(),
+                }
+            });
+            let (cx, cy) = o.bbox.center();
+            if o.detected {
+                entry.last_frame_idx = k;
+                if !o.is_group {
+                    counts.visible[class_index(o.class)] += 1;
+                }
+            }
+            entry.path.push(PathPoint {
+                frame_idx: k,
+                x: cx,
+                y: cy,
+                detected: o.detected,
+            });
+        }
+        self.frame_counts.push(counts);
+        self.records.push(r);
+    }
+
+    /// Frames analysed so far.
+    pub fn frames_done(&self) -> usize {
+        self.records.len()
+    }
+
+    /// The record of a frame, if analysed.
+    pub fn record(&self, frame_idx: usize) -> Option<&FrameRecord> {
+        self.records.get(frame_idx)
+    }
+
+    /// Approximate memory held by the per-frame records, in bytes.
+    pub fn heap_bytes(&self) -> usize {
+        self.records
+            .iter()
+            .map(|r| {
+                std::mem::size_of::<FrameRecord>()
+                    + r.mask.heap_bytes()
+                    + r.detections.capacity() * std::mem::size_of::<Blob>()
+                    + r.objects.capacity() * std::mem::size_of::<TrackObservation>()
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rle_round_trip() {
+        let m = Mask::from_ascii(&["##..#", ".....", "....#", "#...."]);
+        let r = RleMask::encode(&m);
+        assert_eq!(r.runs, vec![(0, 2), (4, 1), (14, 2)]);
+        assert_eq!(r.decode(), m);
+        assert_eq!(r.count(), 4);
+        let full = Mask::from_ascii(&["###", "###"]);
+        assert_eq!(RleMask::encode(&full).runs, vec![(0, 6)]);
+        assert_eq!(RleMask::encode(&Mask::new(3, 2)).runs, vec![]);
+    }
+
+    #[test]
+    fn analysis_of_a_synthetic_clip_fills_the_store() {
+        let spec = crate::synth::three_objects_scene(None);
+        let h =
+            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});
+        let mut store = AnalysisStore::default();
+        let start = std::time::Instant::now();
+        while !store.finished {
+            for e in h.drain() {
+                store.apply(e);
+            }
+            assert!(store.error.is_none(), "{:?}", store.error);
+            assert!(start.elapsed().as_secs() < 120, "analysis finishes");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert_eq!(store.frames_done(), spec.frames);
+        assert_eq!(
+            (store.totals.car, store.totals.bike, store.totals.pedestrian),
+            (1, 1, 1)
+        );
+        assert_eq!(store.objects.len(), 3);
+        let last = store.frame_counts.last().unwrap();
+        assert_eq!(last.cumulative, [1, 1, 1]);
+        // The mask of a frame decodes to the pipeline's mask: it holds the objects' pixels.
+        let r = store.record(120).unwrap();
+        assert!(r.mask.count() > 500);
+        let ped = store
+            .objects
+            .values()
+            .find(|o| o.class == Class::Pedestrian)
+            .unwrap();
+        assert_eq!(ped.first_frame_idx, 100);
+        assert!(!ped.path_between(110, 120).is_empty());
+    }
+
+    #[test]
+    fn a_missing_clip_fails_with_its_name() {
+        let h = AnalysisHandle::start("/no/such/clip.avi".into(), Params::default(), || {});
+        let t = std::time::Instant::now();
+        loop {
+            let events = h.drain();
+            if let Some(AnalysisEvent::Failed(e)) = events
+                .into_iter()
+                .find(|e| matches!(e, AnalysisEvent::Failed(_)))
+            {
+                assert!(e.contains("/no/such/clip.avi"), "{e}");
+                break;
+            }
+            assert!(t.elapsed().as_secs() < 10);
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    }
+
+    #[test]
+    fn cancel_stops_the_worker() {
+        let spec = crate::synth::three_objects_scene(None);
+        let h =
+            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});
+        h.cancel();
+        let t = std::time::Instant::now();
+        h.join();
+        assert!(t.elapsed().as_secs() < 30);
+    }
+}

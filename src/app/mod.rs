@@ -1,0 +1,563 @@
+//! The desktop app: an eframe application over the library.
+//!
+//! Layout follows egui's conventions: `logic()` drains the workers (analysis, frames) and
+//! advances playback; `ui()` lays out the menu bar, the timeline at the bottom, the side panel and
+//! the frame view last. UI code records what the user asked for as [`Command`]s, applied by one
+//! function at the end of the frame.
+
+mod panels;
+pub mod settings;
+mod theme;
+mod timeline;
+mod view;
+
+#[cfg(test)]
+mod tests;
+
+use settings::{Overlay, Settings};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
+use trafficscope::frames::FrameServer;
+use trafficscope::ground_truth::{self, GroundTruth};
+use trafficscope::image::ColorImage;
+use trafficscope::playback::{TimeCommand, TimeControl};
+use trafficscope::video::SourceInfo;
+use trafficscope::Params;
+
+const SETTINGS_KEY: &str = "trafficscope-settings";
+
+/// How the app is started.
+#[derive(Debug, Clone, Default)]
+pub struct StartOptions {
+    /// The clip to open (None: the bundled clip).
+    pub source: Option<PathBuf>,
+    pub ground_truth: Option<PathBuf>,
+    pub params: Option<Params>,
+    /// 1-based frame to show first.
+    pub frame_no: Option<usize>,
+    /// Ignore persisted settings (tests).
+    pub fresh_settings: bool,
+}
+
+/// Everything the user can ask for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    Open(PathBuf),
+    OpenFileDialog,
+    OpenFolderDialog,
+    LoadGroundTruth(PathBuf),
+    LoadGroundTruthDialog,
+    Time(TimeCommand),
+    /// Go to a 1-based frame typed by the user.
+    GoTo(usize),
+    Select(Option<u32>),
+    /// Select an object and show its first frame.
+    JumpToObject(u32),
+    ToggleOverlay(Overlay),
+    ToggleHelp,
+    /// Put the keyboard focus in the "go to frame" field.
+    FocusGoTo,
+    ResetView,
+    DismissError,
+    Quit,
+}
+
+/// Which objects the list shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ClassFilter {
+    #[default]
+    All,
+    Only(trafficscope::class::Class),
+    Groups,
+}
+
+/// Zoom and pan of the frame view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewTransform {
+    /// 1 = the frame fits the view.
+    pub zoom: f32,
+    /// Offset of the frame's centre from the view's centre, in screen points.
+    pub pan: egui::Vec2,
+}
+
+impl Default for ViewTransform {
+    fn default() -> Self {
+        Self {
+            zoom: 1.0,
+            pan: egui::Vec2::ZERO,
+        }
+    }
+}
+
+/// An open clip and everything derived from it.
+pub struct Clip {
+    pub path: PathBuf,
+    pub info: SourceInfo,
+    pub frames: FrameServer,
+    pub analysis: Option<AnalysisHandle>,
+    pub store: AnalysisStore,
+    pub time: TimeControl,
+    pub params: Params,
+    /// The frame on screen (its index and pixels): overlays are drawn for this frame, which is
+    /// the requested one as soon as it is decoded.
+    pub shown: Option<(usize, Arc<ColorImage>)>,
+    pub texture: Option<egui::TextureHandle>,
+    texture_frame: Option<usize>,
+    pub mask_texture: Option<egui::TextureHandle>,
+    mask_frame: Option<usize>,
+    pub selected: Option<u32>,
+    pub hovered: Option<u32>,
+    pub view: ViewTransform,
+    /// Where the frame was drawn last, in screen points.
+    pub image_rect: Option<egui::Rect>,
+    pub ground_truth: Option<GroundTruth>,
+    pub ground_truth_path: Option<PathBuf>,
+}
+
+impl Clip {
+    /// Whether the frame on screen is the current frame of the timeline.
+    pub fn is_current_shown(&self) -> bool {
+        self.shown.as_ref().map(|(k, _)| *k) == Some(self.time.frame_idx)
+    }
+}
+
+/// The application.
+pub struct TrafficscopeApp {
+    pub settings: Settings,
+    pub clip: Option<Clip>,
+    /// The message shown in the error banner.
+    pub error: Option<String>,
+    pub help_open: bool,
+    pub object_filter: ClassFilter,
+    pub goto_text: String,
+    pub focus_goto: bool,
+    commands: Vec<Command>,
+    default_params: Params,
+    egui_ctx: egui::Context,
+}
+
+impl TrafficscopeApp {
+    /// Creates the app and opens the start clip.
+    pub fn new(cc: &eframe::CreationContext<'_>, start: StartOptions) -> Self {
+        let settings = if start.fresh_settings {
+            Settings::default()
+        } else {
+            cc.storage
+                .and_then(|s| eframe::get_value(s, SETTINGS_KEY))
+                .unwrap_or_default()
+        };
+        let mut app = Self {
+            settings,
+            clip: None,
+            error: None,
+            help_open: false,
+            object_filter: ClassFilter::All,
+            goto_text: String::new(),
+            focus_goto: false,
+            commands: Vec::new(),
+            default_params: start.params.clone().unwrap_or_default(),
+            egui_ctx: cc.egui_ctx.clone(),
+        };
+        let source = match start.source {
+            Some(p) => Some(p),
+            None => match trafficscope::assets::sample_clip_path() {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    app.error = Some(format!("The bundled clip is not available: {e}"));
+                    None
+                }
+            },
+        };
+        if let Some(p) = source {
+            app.open(&p);
+        }
+        if let Some(gt) = start.ground_truth {
+            app.load_ground_truth(&gt);
+        }
+        if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
+            clip.time.apply(TimeCommand::Seek(k.saturating_sub(1)));
+        }
+        app
+    }
+
+    /// Queues a command (applied at the end of the frame).
+    pub fn command(&mut self, c: Command) {
+        self.commands.push(c);
+    }
+
+    /// Opens a clip: the viewer's frame server and the background analysis. On failure the
+    /// message is shown and the current clip stays.
+    pub fn open(&mut self, path: &Path) {
+        let source = match trafficscope::video::open(path) {
+            Ok(s) => s,
+            Err(e) => {
+                self.error = Some(format!("Cannot open the clip: {e}"));
+                return;
+            }
+        };
+        let info = source.info().clone();
+        let ctx = self.egui_ctx.clone();
+        let frames = FrameServer::new(
+            source,
+            self.settings.frame_cache_mib * 1024 * 1024,
+            move || ctx.request_repaint(),
+        );
+        let params = self.default_params.clone();
+        let ctx = self.egui_ctx.clone();
+        let analysis = AnalysisHandle::start(path.to_path_buf(), params.clone(), move || {
+            ctx.request_repaint()
+        });
+        self.clip = Some(Clip {
+            path: path.to_path_buf(),
+            time: TimeControl::new(info.frame_count, info.fps),
+            info,
+            frames,
+            analysis: Some(analysis),
+            store: AnalysisStore::default(),
+            params,
+            shown: None,
+            texture: None,
+            texture_frame: None,
+            mask_texture: None,
+            mask_frame: None,
+            selected: None,
+            hovered: None,
+            view: ViewTransform::default(),
+            image_rect: None,
+            ground_truth: None,
+            ground_truth_path: None,
+        });
+        self.settings.remember(path);
+        self.error = None;
+        // Ground truth kept next to the project for this clip, if any.
+        if let Some(clip) = &self.clip {
+            let name = clip.info.file_name();
+            let stem = Path::new(&name)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or(name);
+            for dir in [
+                Some(PathBuf::from("ground_truth")),
+                clip.path.parent().map(|p| p.join("ground_truth")),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let candidate = dir.join(format!("{stem}.json"));
+                if candidate.is_file() {
+                    self.load_ground_truth(&candidate);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
+    pub fn load_ground_truth(&mut self, path: &Path) {
+        let Some(clip) = self.clip.as_mut() else {
+            self.error = Some("Open a clip before loading its ground truth.".into());
+            return;
+        };
+        let opts = ground_truth::ReadOptions::default();
+        match ground_truth::read_ground_truth(path, &opts) {
+            Ok(gt) => {
+                if let Some(c) = &gt.clip {
+                    let here = ground_truth::ClipInfo {
+                        file_name: clip.info.file_name(),
+                        frame_count: clip.info.frame_count,
+                        width: clip.info.width as u32,
+                        height: clip.info.height as u32,
+                    };
+                    if let Err(e) = c.check_same(&here) {
+                        self.error = Some(format!(
+                            "Ground truth {} is for another clip: {e}",
+                            path.display()
+                        ));
+                        return;
+                    }
+                }
+                clip.ground_truth = Some(gt);
+                clip.ground_truth_path = Some(path.to_path_buf());
+            }
+            Err(e) => self.error = Some(format!("Cannot load ground truth: {e}")),
+        }
+    }
+
+    fn apply_commands(&mut self, ctx: &egui::Context) {
+        for c in std::mem::take(&mut self.commands) {
+            match c {
+                Command::Open(p) => self.open(&p),
+                Command::OpenFileDialog => {
+                    if let Some(p) = rfd::FileDialog::new()
+                        .add_filter(
+                            "Video",
+                            &[
+                                "mp4", "avi", "mkv", "mov", "webm", "m4v", "mpg", "mpeg", "wmv",
+                            ],
+                        )
+                        .add_filter("All files", &["*"])
+                        .pick_file()
+                    {
+                        self.open(&p);
+                    }
+                }
+                Command::OpenFolderDialog => {
+                    if let Some(p) = rfd::FileDialog::new().pick_folder() {
+                        self.open(&p);
+                    }
+                }
+                Command::LoadGroundTruth(p) => self.load_ground_truth(&p),
+                Command::LoadGroundTruthDialog => {
+                    if let Some(p) = rfd::FileDialog::new()
+                        .add_filter("Ground truth", &["json", "txt", "xml"])
+                        .add_filter("All files", &["*"])
+                        .pick_file()
+                    {
+                        self.load_ground_truth(&p);
+                    }
+                }
+                Command::Time(t) => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.time.apply(t);
+                    }
+                }
+                Command::GoTo(n) => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        if n == 0 || n > clip.info.frame_count {
+                            self.error = Some(format!(
+                                "There is no frame {n}: the clip has frames 1 to {}.",
+                                clip.info.frame_count
+                            ));
+                        } else {
+                            clip.time.apply(TimeCommand::Seek(n - 1));
+                        }
+                    }
+                }
+                Command::Select(id) => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.selected = id;
+                    }
+                }
+                Command::JumpToObject(id) => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.selected = Some(id);
+                        if let Some(o) = clip.store.objects.get(&id) {
+                            clip.time.apply(TimeCommand::Pause);
+                            clip.time.apply(TimeCommand::Seek(o.first_frame_idx));
+                        }
+                    }
+                }
+                Command::ToggleOverlay(o) => self.settings.overlays.toggle(o),
+                Command::ToggleHelp => self.help_open = !self.help_open,
+                Command::FocusGoTo => self.focus_goto = true,
+                Command::ResetView => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.view = ViewTransform::default();
+                    }
+                }
+                Command::DismissError => self.error = None,
+                Command::Quit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
+            }
+        }
+    }
+
+    /// Keyboard shortcuts (see [`SHORTCUTS`]). Ignored while a text field has focus.
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        use egui::{Key, Modifiers};
+        let mut cmds = Vec::new();
+        ctx.input_mut(|i| {
+            let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
+            if press(Modifiers::COMMAND, Key::G) {
+                cmds.push(Command::FocusGoTo);
+            }
+            if press(Modifiers::COMMAND, Key::O) {
+                cmds.push(Command::OpenFileDialog);
+            }
+            if press(Modifiers::NONE, Key::Space) {
+                cmds.push(Command::Time(TimeCommand::TogglePlay));
+            }
+            if press(Modifiers::SHIFT, Key::ArrowRight) {
+                cmds.push(Command::Time(TimeCommand::Step(10)));
+            }
+            if press(Modifiers::SHIFT, Key::ArrowLeft) {
+                cmds.push(Command::Time(TimeCommand::Step(-10)));
+            }
+            if press(Modifiers::NONE, Key::ArrowRight) {
+                cmds.push(Command::Time(TimeCommand::Step(1)));
+            }
+            if press(Modifiers::NONE, Key::ArrowLeft) {
+                cmds.push(Command::Time(TimeCommand::Step(-1)));
+            }
+            if press(Modifiers::NONE, Key::Home) {
+                cmds.push(Command::Time(TimeCommand::First));
+            }
+            if press(Modifiers::NONE, Key::End) {
+                cmds.push(Command::Time(TimeCommand::Last));
+            }
+            if press(Modifiers::NONE, Key::CloseBracket)
+                || press(Modifiers::NONE, Key::Plus)
+                || press(Modifiers::NONE, Key::Equals)
+            {
+                cmds.push(Command::Time(TimeCommand::Faster));
+            }
+            if press(Modifiers::NONE, Key::OpenBracket) || press(Modifiers::NONE, Key::Minus) {
+                cmds.push(Command::Time(TimeCommand::Slower));
+            }
+            if press(Modifiers::NONE, Key::L) {
+                cmds.push(Command::Time(TimeCommand::ToggleLoop));
+            }
+            for (key, o) in [
+                (Key::M, Overlay::Mask),
+                (Key::B, Overlay::Boxes),
+                (Key::T, Overlay::Trajectories),
+                (Key::K, Overlay::Predictions),
+                (Key::J, Overlay::Links),
+                (Key::G, Overlay::GroundTruth),
+            ] {
+                if press(Modifiers::NONE, key) {
+                    cmds.push(Command::ToggleOverlay(o));
+                }
+            }
+            if press(Modifiers::NONE, Key::F1)
+                || press(Modifiers::NONE, Key::H)
+                || press(Modifiers::SHIFT, Key::Slash)
+            {
+                cmds.push(Command::ToggleHelp);
+            }
+            if press(Modifiers::NONE, Key::Num0) {
+                cmds.push(Command::ResetView);
+            }
+            if press(Modifiers::NONE, Key::Escape) {
+                cmds.push(Command::Select(None));
+            }
+        });
+        if cmds.contains(&Command::Select(None)) && self.help_open {
+            cmds.retain(|c| c != &Command::Select(None));
+            cmds.push(Command::ToggleHelp);
+        }
+        self.commands.extend(cmds);
+    }
+
+    /// Drains the workers, advances playback, keeps the frame on screen up to date.
+    fn update_clip(&mut self, ctx: &egui::Context) {
+        let dt = ctx.input(|i| i.stable_dt).min(0.25) as f64;
+        let Some(clip) = self.clip.as_mut() else {
+            return;
+        };
+        if let Some(a) = &clip.analysis {
+            for e in a.drain() {
+                clip.store.apply(e);
+            }
+        }
+        if let Some(e) = clip.store.error.take() {
+            self.error = Some(format!("Analysis failed: {e}"));
+        }
+        for (k, e) in clip.frames.take_errors() {
+            self.error = Some(format!("Cannot decode frame {}: {e}", k + 1));
+        }
+        // Advance only once the current frame is on screen, so no frame is skipped unseen.
+        if clip.time.playing && clip.is_current_shown() {
+            clip.time.advance(dt, 1);
+        }
+        let ahead = if clip.time.playing {
+            (clip.time.fps * clip.time.speed).ceil() as usize + 8
+        } else {
+            4
+        };
+        if let Some(img) = clip.frames.get(clip.time.frame_idx, ahead) {
+            clip.shown = Some((clip.time.frame_idx, img));
+        }
+        if clip.time.playing || (clip.analysis.is_some() && !clip.store.finished) {
+            ctx.request_repaint();
+        }
+    }
+}
+
+/// The shortcuts, for the help overlay (and the README).
+pub const SHORTCUTS: &[(&str, &str)] = &[
+    ("Space", "play / pause"),
+    ("Left / Right", "previous / next frame"),
+    ("Shift+Left / Shift+Right", "10 frames back / forward"),
+    ("Home / End", "first / last frame"),
+    ("[ / ]  (or - / +)", "slower / faster (0.25× … 8×)"),
+    ("L", "loop on / off"),
+    ("Ctrl+G", "go to a frame (type its number)"),
+    ("M", "foreground mask overlay"),
+    ("B", "boxes and ids"),
+    ("T", "trajectories"),
+    ("K", "Kalman predictions and search windows"),
+    ("J", "merge / split links"),
+    ("G", "ground-truth boxes"),
+    ("0", "reset zoom and pan"),
+    (
+        "Mouse wheel / drag",
+        "zoom / pan the frame; double-click resets",
+    ),
+    ("Click", "select the object under the pointer"),
+    ("Esc", "clear the selection / close this help"),
+    ("Ctrl+O", "open a video"),
+    ("F1, H or ?", "this help"),
+];
+
+impl eframe::App for TrafficscopeApp {
+    fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        // Files dropped on the window.
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .filter_map(|f| Some(f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()))
+                .collect()
+        });
+        if let Some(p) = dropped.into_iter().next() {
+            self.command(Command::Open(p));
+        }
+        self.shortcuts(ctx);
+        self.apply_commands(ctx);
+        self.update_clip(ctx);
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        panels::menu_bar_ui(self, ui);
+        if let Some(msg) = self.error.clone() {
+            panels::error_banner_ui(self, ui, &msg);
+        }
+        timeline::timeline_ui(self, ui);
+        if self.settings.show_side_panel {
+            panels::side_panel_ui(self, ui);
+        }
+        view::central_ui(self, ui);
+        if self.help_open {
+            panels::help_ui(self, ui);
+        }
+        let ctx = ui.ctx().clone();
+        self.apply_commands(&ctx);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, SETTINGS_KEY, &self.settings);
+    }
+}
+
+/// Runs the app in a native window.
+pub fn run(start: StartOptions) -> anyhow::Result<()> {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("Trafficscope")
+            .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([640.0, 400.0])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "trafficscope",
+        options,
+        Box::new(move |cc| Ok(Box::new(TrafficscopeApp::new(cc, start)))),
+    )
+    .map_err(|e| anyhow::anyhow!("cannot start the window: {e}"))
+}

@@ -1,0 +1,323 @@
+//! Menu bar, error banner, side panel (selection, counts, objects) and the help overlay.
+
+use super::settings::Overlay;
+use super::{theme, ClassFilter, Command, TrafficscopeApp, SHORTCUTS};
+use trafficscope::class::Class;
+
+pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    egui::Panel::top("menu_bar").show(ui, |ui| {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                if ui.button("Open video…").clicked() {
+                    app.command(Command::OpenFileDialog);
+                }
+                if ui.button("Open image folder…").clicked() {
+                    app.command(Command::OpenFolderDialog);
+                }
+                if ui.button("Load ground truth…").clicked() {
+                    app.command(Command::LoadGroundTruthDialog);
+                }
+                ui.menu_button("Recent", |ui| {
+                    if app.settings.recent.is_empty() {
+                        ui.label("(none)");
+                    }
+                    for p in app.settings.recent.clone() {
+                        if ui.button(p.display().to_string()).clicked() {
+                            app.command(Command::Open(p));
+                        }
+                    }
+                });
+                ui.separator();
+                if ui.button("Quit").clicked() {
+                    app.command(Command::Quit);
+                }
+            });
+            ui.menu_button("View", |ui| {
+                let o = &mut app.settings.overlays;
+                ui.checkbox(&mut o.mask, "Foreground mask (M)");
+                ui.add(egui::Slider::new(&mut o.mask_opacity, 0.05..=1.0).text("Mask opacity"));
+                ui.checkbox(&mut o.boxes, "Boxes and ids (B)");
+                ui.checkbox(&mut o.trajectories, "Trajectories (T)");
+                ui.add(
+                    egui::Slider::new(&mut o.trajectory_len, 2..=500)
+                        .text("Trajectory length (frames)"),
+                );
+                ui.checkbox(&mut o.predictions, "Kalman predictions (K)");
+                ui.checkbox(&mut o.links, "Merge/split links (J)");
+                ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
+                ui.separator();
+                ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
+                ui.checkbox(&mut app.settings.show_plot, "Counts plot");
+                if ui.button("Reset zoom (0)").clicked() {
+                    app.command(Command::ResetView);
+                }
+            });
+            ui.menu_button("Help", |ui| {
+                if ui.button("Keyboard shortcuts (F1)").clicked() {
+                    app.command(Command::ToggleHelp);
+                }
+            });
+            if let Some(clip) = &app.clip {
+                ui.separator();
+                ui.label(format!(
+                    "{}  {}×{}  {} frames{}",
+                    clip.info.file_name(),
+                    clip.info.width,
+                    clip.info.height,
+                    clip.info.frame_count,
+                    clip.info
+                        .fps
+                        .map(|f| format!("  {f:.2} fps"))
+                        .unwrap_or_default()
+                ));
+                if let Some(p) = &clip.ground_truth_path {
+                    ui.label(format!(
+                        "  GT: {}",
+                        p.file_name()
+                            .map(|n| n.to_string_lossy())
+                            .unwrap_or_default()
+                    ));
+                }
+            }
+        });
+    });
+}
+
+pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
+    egui::Panel::top("error_banner")
+        .frame(
+            egui::Frame::default()
+                .fill(theme::ERROR_BG)
+                .inner_margin(6.0),
+        )
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.colored_label(egui::Color32::WHITE, format!("Error: {message}"));
+                if ui.button("Dismiss").clicked() {
+                    app.command(Command::DismissError);
+                }
+            });
+        });
+}
+
+fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3]) {
+    ui.label(name);
+    for v in values {
+        ui.label(v.to_string());
+    }
+    ui.end_row();
+}
+
+pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    egui::Panel::right("side_panel")
+        .resizable(true)
+        .default_size(300.0)
+        .show(ui, |ui| {
+            let Some(clip) = app.clip.as_ref() else {
+                ui.label("No clip open.");
+                return;
+            };
+            let k = clip
+                .shown
+                .as_ref()
+                .map(|(k, _)| *k)
+                .unwrap_or(clip.time.frame_idx);
+
+            ui.heading("Counts");
+            let fc = clip.store.frame_counts.get(k).copied().unwrap_or_default();
+            let t = clip.store.totals;
+            egui::Grid::new("counts")
+                .num_columns(4)
+                .striped(true)
+                .show(ui, |ui| {
+                    ui.label("");
+                    ui.label("cars");
+                    ui.label("bikes");
+                    ui.label("pedestrians");
+                    ui.end_row();
+                    class_row(ui, "in this frame", fc.visible);
+                    class_row(ui, "counted so far", fc.cumulative);
+                    class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian]);
+                });
+            if !clip.store.finished {
+                ui.label(format!(
+                    "(analysis at frame {} of {})",
+                    clip.store.frames_done(),
+                    clip.info.frame_count
+                ));
+            }
+
+            ui.separator();
+            ui.heading("Selection");
+            match clip.selected.or(clip.hovered) {
+                None => {
+                    ui.label("Click an object (or pick one below).");
+                }
+                Some(id) => selection_ui(app, ui, id, k),
+            }
+
+            ui.separator();
+            objects_ui(app, ui);
+        });
+}
+
+fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let Some(summary) = clip.store.objects.get(&id) else {
+        ui.label(format!("Object {id} (not analysed yet)"));
+        return;
+    };
+    let obs = clip
+        .store
+        .record(k)
+        .and_then(|r| r.objects.iter().find(|o| o.id == id));
+    egui::Grid::new("selection").num_columns(2).show(ui, |ui| {
+        ui.label("id");
+        ui.label(id.to_string());
+        ui.end_row();
+        ui.label("class");
+        ui.colored_label(
+            theme::class_color(summary.class),
+            if summary.is_group {
+                "group".to_string()
+            } else {
+                summary.class.to_string()
+            },
+        );
+        ui.end_row();
+        ui.label("first frame");
+        ui.label((summary.first_frame_idx + 1).to_string());
+        ui.end_row();
+        ui.label("last frame");
+        ui.label((summary.last_frame_idx + 1).to_string());
+        ui.end_row();
+        match obs {
+            Some(o) => {
+                ui.label("area");
+                ui.label(format!("{} px", o.area));
+                ui.end_row();
+                ui.label("aspect ratio h/w");
+                ui.label(format!("{:.2}", o.bbox.h / o.bbox.w.max(1e-9)));
+                ui.end_row();
+                ui.label("velocity");
+                ui.label(format!(
+                    "({:.1}, {:.1}) px/frame",
+                    o.velocity.0, o.velocity.1
+                ));
+                ui.end_row();
+                ui.label("missed frames");
+                ui.label(o.missed.to_string());
+                ui.end_row();
+                if !o.children.is_empty() {
+                    ui.label("children");
+                    ui.label(
+                        o.children
+                            .iter()
+                            .map(|c| c.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    );
+                    ui.end_row();
+                }
+            }
+            None => {
+                ui.label("in this frame");
+                ui.label("no");
+                ui.end_row();
+            }
+        }
+    });
+}
+
+fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    ui.heading(format!("Objects ({})", clip.store.objects.len()));
+    ui.horizontal_wrapped(|ui| {
+        for (label, f) in [
+            ("All", ClassFilter::All),
+            ("Cars", ClassFilter::Only(Class::Car)),
+            ("Bikes", ClassFilter::Only(Class::Bike)),
+            ("Pedestrians", ClassFilter::Only(Class::Pedestrian)),
+            ("Groups", ClassFilter::Groups),
+        ] {
+            ui.selectable_value(&mut app.object_filter, f, label);
+        }
+    });
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let filter = app.object_filter;
+    let ids: Vec<u32> = clip
+        .store
+        .objects
+        .values()
+        .filter(|o| match filter {
+            ClassFilter::All => true,
+            ClassFilter::Only(c) => !o.is_group && o.class == c,
+            ClassFilter::Groups => o.is_group,
+        })
+        .map(|o| o.id)
+        .collect();
+    let row_height = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
+    let mut jump = None;
+    egui::ScrollArea::vertical()
+        .auto_shrink([false, false])
+        .show_rows(ui, row_height, ids.len(), |ui, range| {
+            for id in &ids[range] {
+                let o = &clip.store.objects[id];
+                let kind = if o.is_group {
+                    "group".to_string()
+                } else {
+                    o.class.to_string()
+                };
+                let text = format!(
+                    "#{id} {kind}  frames {}–{}",
+                    o.first_frame_idx + 1,
+                    o.last_frame_idx + 1
+                );
+                let selected = clip.selected == Some(*id);
+                if ui
+                    .selectable_label(
+                        selected,
+                        egui::RichText::new(text).color(theme::class_color(o.class)),
+                    )
+                    .clicked()
+                {
+                    jump = Some(*id);
+                }
+            }
+        });
+    if let Some(id) = jump {
+        app.command(Command::JumpToObject(id));
+    }
+}
+
+pub fn help_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let mut open = true;
+    egui::Window::new("Keyboard shortcuts")
+        .open(&mut open)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+        .show(ui.ctx(), |ui| {
+            egui::Grid::new("shortcuts")
+                .num_columns(2)
+                .striped(true)
+                .show(ui, |ui| {
+                    for (k, what) in SHORTCUTS {
+                        ui.monospace(*k);
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                });
+            ui.label("Overlays can also be switched in the View menu.");
+        });
+    if !open {
+        app.command(Command::ToggleHelp);
+    }
+    let _ = Overlay::Mask;
+}

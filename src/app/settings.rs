@@ -1,0 +1,111 @@
+//! What the app remembers between runs (saved by eframe's persistence).
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Which overlays are drawn over the frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Overlays {
+    pub mask: bool,
+    pub mask_opacity: f32,
+    pub boxes: bool,
+    pub trajectories: bool,
+    /// Frames of path drawn behind each object.
+    pub trajectory_len: usize,
+    pub predictions: bool,
+    pub links: bool,
+    pub ground_truth: bool,
+}
+
+impl Default for Overlays {
+    fn default() -> Self {
+        Self {
+            mask: true,
+            mask_opacity: 0.45,
+            boxes: true,
+            trajectories: true,
+            trajectory_len: 50,
+            predictions: false,
+            links: true,
+            ground_truth: true,
+        }
+    }
+}
+
+/// One overlay, for commands and shortcuts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overlay {
+    Mask,
+    Boxes,
+    Trajectories,
+    Predictions,
+    Links,
+    GroundTruth,
+}
+
+impl Overlays {
+    pub fn toggle(&mut self, o: Overlay) {
+        let flag = match o {
+            Overlay::Mask => &mut self.mask,
+            Overlay::Boxes => &mut self.boxes,
+            Overlay::Trajectories => &mut self.trajectories,
+            Overlay::Predictions => &mut self.predictions,
+            Overlay::Links => &mut self.links,
+            Overlay::GroundTruth => &mut self.ground_truth,
+        };
+        *flag = !*flag;
+    }
+
+    pub fn get(&self, o: Overlay) -> bool {
+        match o {
+            Overlay::Mask => self.mask,
+            Overlay::Boxes => self.boxes,
+            Overlay::Trajectories => self.trajectories,
+            Overlay::Predictions => self.predictions,
+            Overlay::Links => self.links,
+            Overlay::GroundTruth => self.ground_truth,
+        }
+    }
+}
+
+/// Everything persisted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    pub overlays: Overlays,
+    pub last_clip: Option<PathBuf>,
+    /// Most recent first.
+    pub recent: Vec<PathBuf>,
+    pub show_side_panel: bool,
+    pub show_plot: bool,
+    /// Memory budget of the decoded-frame cache, MiB.
+    pub frame_cache_mib: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            overlays: Overlays::default(),
+            last_clip: None,
+            recent: Vec::new(),
+            show_side_panel: true,
+            show_plot: true,
+            frame_cache_mib: 512,
+        }
+    }
+}
+
+/// Most recent files kept.
+pub const MAX_RECENT: usize = 10;
+
+impl Settings {
+    /// Puts `path` first in the recent list.
+    pub fn remember(&mut self, path: &std::path::Path) {
+        let p = path.to_path_buf();
+        self.recent.retain(|r| r != &p);
+        self.recent.insert(0, p.clone());
+        self.recent.truncate(MAX_RECENT);
+        self.last_clip = Some(p);
+    }
+}

@@ -1,0 +1,278 @@
+//! egui_kittest scenarios driving the real app on the bundled clip: each asserts on the app's
+//! state (and a few render small snapshots headless on lavapipe).
+
+use super::settings::Overlay;
+use super::*;
+use egui::{Key, Modifiers};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::time::{Duration, Instant};
+
+fn bundled() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")
+}
+
+fn harness(source: PathBuf) -> Harness<'static, TrafficscopeApp> {
+    Harness::builder()
+        .with_size(egui::Vec2::new(1100.0, 720.0))
+        .build_eframe(move |cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(source),
+                    fresh_settings: true,
+                    ..Default::default()
+                },
+            )
+        })
+}
+
+/// Steps the app (with a little wall time for the workers) until `done` holds.
+fn step_until(
+    h: &mut Harness<'static, TrafficscopeApp>,
+    what: &str,
+    mut done: impl FnMut(&TrafficscopeApp) -> bool,
+) {
+    let start = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            start.elapsed() < Duration::from_secs(180),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+        h.step();
+    }
+}
+
+fn clip<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h Clip {
+    h.state().clip.as_ref().expect("a clip is open")
+}
+
+fn analysed(h: &mut Harness<'static, TrafficscopeApp>) {
+    step_until(h, "the analysis", |a| {
+        a.clip.as_ref().map(|c| c.store.finished).unwrap_or(false)
+    });
+}
+
+fn shown(h: &mut Harness<'static, TrafficscopeApp>) {
+    step_until(h, "the current frame on screen", |a| {
+        a.clip
+            .as_ref()
+            .map(|c| c.is_current_shown())
+            .unwrap_or(false)
+    });
+}
+
+#[test]
+fn opens_the_bundled_clip_and_analyses_it_in_the_background() {
+    let mut h = harness(bundled());
+    h.step();
+    // The UI runs while the analysis is still going.
+    assert_eq!(clip(&h).info.frame_count, 700);
+    analysed(&mut h);
+    let c = clip(&h);
+    assert_eq!(c.store.frames_done(), 700);
+    assert!(
+        c.store.totals.car > 10,
+        "cars are counted: {:?}",
+        c.store.totals
+    );
+    assert!(!c.store.objects.is_empty());
+    h.get_by_label_contains("Analysed 700 frames");
+}
+
+#[test]
+fn play_pause_step_and_scrub_are_frame_exact() {
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    shown(&mut h);
+    h.get_by_label("Play").click();
+    h.step();
+    assert!(clip(&h).time.playing);
+    step_until(&mut h, "playback to advance", |a| {
+        a.clip.as_ref().unwrap().time.frame_idx >= 5
+    });
+    h.get_by_label("Pause").click();
+    h.step();
+    assert!(!clip(&h).time.playing);
+    let k = clip(&h).time.frame_idx;
+    h.key_press(Key::ArrowRight);
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, k + 1);
+    h.key_press_modifiers(Modifiers::SHIFT, Key::ArrowRight);
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, k + 11);
+    h.key_press(Key::ArrowLeft);
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, k + 10);
+    h.get_by_label("+10").click();
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, k + 20);
+    h.key_press(Key::End);
+    h.step();
+    assert_eq!(clip(&h).time.frame_no(), 700);
+    h.key_press(Key::Home);
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, 0);
+    // Type a frame number.
+    let field = h.get_by_label("Go to:");
+    field.click();
+    field.type_text("437");
+    h.step();
+    h.key_press(Key::Enter);
+    h.step();
+    h.step();
+    assert_eq!(clip(&h).time.frame_no(), 437);
+    // Scrub backwards and forwards; whatever the path, the pixels on screen are the frame's.
+    let mut reference = trafficscope::video::VideoFileSource::open(&bundled()).unwrap();
+    use trafficscope::video::FrameSource;
+    for k in [436usize, 600, 12, 13, 350, 699] {
+        h.state_mut().command(Command::Time(TimeCommand::Seek(k)));
+        h.step();
+        shown(&mut h);
+        let (idx, img) = clip(&h).shown.clone().unwrap();
+        assert_eq!(idx, k);
+        assert!(
+            *img == reference.read_frame(k).unwrap(),
+            "frame {} on screen differs from the decoded frame",
+            k + 1
+        );
+    }
+    // Speed and loop.
+    h.key_press(Key::CloseBracket);
+    h.step();
+    assert_eq!(clip(&h).time.speed, 2.0);
+    h.key_press(Key::L);
+    h.step();
+    assert!(clip(&h).time.looping);
+}
+
+#[test]
+fn each_overlay_toggles_by_key_and_menu() {
+    let mut h = harness(bundled());
+    h.step();
+    for (key, o) in [
+        (Key::M, Overlay::Mask),
+        (Key::B, Overlay::Boxes),
+        (Key::T, Overlay::Trajectories),
+        (Key::K, Overlay::Predictions),
+        (Key::J, Overlay::Links),
+        (Key::G, Overlay::GroundTruth),
+    ] {
+        let before = h.state().settings.overlays.get(o);
+        h.key_press(key);
+        h.step();
+        assert_eq!(h.state().settings.overlays.get(o), !before, "{o:?}");
+    }
+    h.get_by_label("View").click();
+    h.run_steps(3);
+    h.get_by_label("Trajectories (T)").click();
+    h.step();
+    assert!(
+        h.state().settings.overlays.trajectories,
+        "menu checkbox toggles it back on"
+    );
+    h.key_press(Key::F1);
+    h.step();
+    assert!(h.state().help_open);
+    h.get_by_label("Keyboard shortcuts");
+    h.key_press(Key::Escape);
+    h.step();
+    assert!(!h.state().help_open);
+}
+
+#[test]
+fn selecting_an_object_by_click_and_from_the_list() {
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    // A frame with a detected car, and the car's position on screen.
+    let (k, id, centre) = {
+        let c = clip(&h);
+        let r = c
+            .store
+            .records
+            .iter()
+            .find(|r| r.objects.iter().any(|o| o.detected && o.area > 800))
+            .unwrap();
+        let o = r
+            .objects
+            .iter()
+            .find(|o| o.detected && o.area > 800)
+            .unwrap();
+        (r.frame_idx, o.id, o.bbox.center())
+    };
+    h.state_mut().command(Command::Time(TimeCommand::Seek(k)));
+    h.step();
+    shown(&mut h);
+    h.step();
+    let rect = clip(&h).image_rect.unwrap();
+    let scale = rect.width() / 320.0;
+    let pos = rect.min + egui::Vec2::new(centre.0 as f32 * scale, centre.1 as f32 * scale);
+    h.hover_at(pos);
+    h.step();
+    assert_eq!(clip(&h).hovered, Some(id));
+    h.drag_at(pos);
+    h.step();
+    h.drop_at(pos);
+    h.step();
+    h.step();
+    assert_eq!(clip(&h).selected, Some(id), "clicking the car selects it");
+    h.get_by_label_contains("aspect ratio");
+    // The object list: pick the first pedestrian-or-other object and jump to its first frame.
+    let (other, first) = {
+        let c = clip(&h);
+        let o = c.store.objects.values().find(|o| o.id != id).unwrap();
+        (o.id, o.first_frame_idx)
+    };
+    h.get_by_label_contains(&format!("#{other} ")).click();
+    h.step();
+    h.step();
+    assert_eq!(clip(&h).selected, Some(other));
+    assert_eq!(clip(&h).time.frame_idx, first);
+    h.key_press(Key::Escape);
+    h.step();
+    assert_eq!(clip(&h).selected, None);
+}
+
+#[test]
+fn a_clip_that_cannot_be_opened_shows_an_error_and_the_app_keeps_running() {
+    let mut h = harness(PathBuf::from("/no/such/clip.mp4"));
+    h.step();
+    let err = h.state().error.clone().expect("an error is shown");
+    assert!(err.contains("/no/such/clip.mp4"), "{err}");
+    h.get_by_label_contains("no such file");
+    assert!(h.state().clip.is_none());
+    // Not a video.
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("notes.mp4");
+    std::fs::write(&junk, b"this is not a video").unwrap();
+    h.state_mut().command(Command::Open(junk));
+    h.step();
+    h.step();
+    assert!(h.state().error.as_ref().unwrap().contains("notes.mp4"));
+    h.get_by_label("Dismiss").click();
+    h.step();
+    h.step();
+    assert!(h.state().error.is_none());
+    // And a good clip still opens afterwards.
+    h.state_mut().command(Command::Open(bundled()));
+    h.step();
+    h.step();
+    assert!(h.state().clip.is_some());
+    assert!(h.state().error.is_none());
+}
+
+#[test]
+fn going_to_a_frame_outside_the_clip_is_refused() {
+    let mut h = harness(bundled());
+    h.step();
+    h.state_mut().command(Command::GoTo(701));
+    h.step();
+    assert!(h
+        .state()
+        .error
+        .as_ref()
+        .unwrap()
+        .contains("frames 1 to 700"));
+    assert_eq!(clip(&h).time.frame_idx, 0);
+}

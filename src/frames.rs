@@ -1,0 +1,271 @@
+//! Decoded frames for a viewer: a worker thread that decodes requested frames (frame-exact,
+//! through [`FrameSource::read_frame`]) and prefetches the ones that come next, into a cache
+//! with a memory budget. The viewer looks frames up without waiting; a miss becomes a request.
+
+use crate::image::ColorImage;
+use crate::video::{FrameSource, SourceInfo};
+use std::collections::HashMap;
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Frames kept by recency of use within a byte budget.
+#[derive(Debug)]
+pub struct FrameCache {
+    budget_bytes: usize,
+    used_bytes: usize,
+    tick: u64,
+    frames: HashMap<usize, (Arc<ColorImage>, u64)>,
+}
+
+impl FrameCache {
+    pub fn new(budget_bytes: usize) -> Self {
+        Self {
+            budget_bytes,
+            used_bytes: 0,
+            tick: 0,
+            frames: HashMap::new(),
+        }
+    }
+
+    /// The frame, marking it used.
+    pub fn get(&mut self, frame_idx: usize) -> Option<Arc<ColorImage>> {
+        self.tick += 1;
+        let tick = self.tick;
+        self.frames.get_mut(&frame_idx).map(|(img, t)| {
+            *t = tick;
+            img.clone()
+        })
+    }
+
+    pub fn contains(&self, frame_idx: usize) -> bool {
+        self.frames.contains_key(&frame_idx)
+    }
+
+    /// Adds a frame, evicting the least recently used ones beyond the budget (the newest frame
+    /// always stays, even when it alone is over the budget).
+    pub fn insert(&mut self, frame_idx: usize, img: Arc<ColorImage>) {
+        self.tick += 1;
+        let bytes = img.data.len();
+        if let Some((old, _)) = self.frames.insert(frame_idx, (img, self.tick)) {
+            self.used_bytes -= old.data.len();
+        }
+        self.used_bytes += bytes;
+        while self.used_bytes > self.budget_bytes && self.frames.len() > 1 {
+            let Some((&oldest, _)) = self
+                .frames
+                .iter()
+                .filter(|(&k, _)| k != frame_idx)
+                .min_by_key(|(_, (_, t))| *t)
+            else {
+                break;
+            };
+            if let Some((img, _)) = self.frames.remove(&oldest) {
+                self.used_bytes -= img.data.len();
+            }
+        }
+    }
+
+    pub fn used_bytes(&self) -> usize {
+        self.used_bytes
+    }
+
+    pub fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+
+    pub fn set_budget(&mut self, budget_bytes: usize) {
+        self.budget_bytes = budget_bytes;
+    }
+}
+
+struct Request {
+    frame_idx: usize,
+    /// Frames after it to prefetch (playing forward).
+    ahead: usize,
+}
+
+/// Serves frames of one source from a worker thread named `frames`.
+pub struct FrameServer {
+    info: SourceInfo,
+    cache: Arc<Mutex<FrameCache>>,
+    tx: Sender<Request>,
+    errors: Receiver<(usize, String)>,
+    last_request: Option<usize>,
+}
+
+impl FrameServer {
+    /// Starts serving `source`; `notify` is called whenever a requested frame becomes available.
+    pub fn new(
+        mut source: Box<dyn FrameSource>,
+        budget_bytes: usize,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        let info = source.info().clone();
+        let cache = Arc::new(Mutex::new(FrameCache::new(budget_bytes)));
+        let (tx, rx) = mpsc::channel::<Request>();
+        let (etx, errors) = mpsc::channel();
+        let c = cache.clone();
+        let frame_count = info.frame_count;
+        let worker = move || {
+            let mut pending: Option<Request> = None;
+            loop {
+                let req = match pending.take() {
+                    Some(r) => r,
+                    None => match rx.recv() {
+                        Ok(r) => r,
+                        Err(_) => return,
+                    },
+                };
+                // Only the latest request matters.
+                let mut req = req;
+                while let Ok(r) = rx.try_recv() {
+                    req = r;
+                }
+                let end = (req.frame_idx + 1 + req.ahead).min(frame_count.max(req.frame_idx + 1));
+                for k in req.frame_idx..end {
+                    if k > req.frame_idx {
+                        // Prefetching: give way to a newer request at once.
+                        if let Ok(r) = rx.try_recv() {
+                            pending = Some(r);
+                            break;
+                        }
+                    }
+                    let cached = c.lock().map(|c| c.contains(k)).unwrap_or(false);
+                    if cached {
+                        continue;
+                    }
+                    match source.read_frame(k) {
+                        Ok(img) => {
+                            if let Ok(mut c) = c.lock() {
+                                c.insert(k, Arc::new(img));
+                            }
+                            if k == req.frame_idx {
+                                notify();
+                            }
+                        }
+                        Err(e) => {
+                            let _ = etx.send((k, e.to_string()));
+                            notify();
+                            break;
+                        }
+                    }
+                }
+            }
+        };
+        // If the thread cannot start, requests go nowhere and `errors` reports nothing; the
+        // viewer then shows "loading": acceptable for a failure this rare.
+        let _ = std::thread::Builder::new()
+            .name("frames".into())
+            .spawn(worker);
+        Self {
+            info,
+            cache,
+            tx,
+            errors,
+            last_request: None,
+        }
+    }
+
+    pub fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+
+    /// The frame if it is decoded; otherwise `None`, and it is requested (with `ahead` frames
+    /// after it to prefetch).
+    pub fn get(&mut self, frame_idx: usize, ahead: usize) -> Option<Arc<ColorImage>> {
+        let hit = self.cache.lock().ok().and_then(|mut c| c.get(frame_idx));
+        let need_prefetch = ahead > 0
+            && self
+                .cache
+                .lock()
+                .map(|c| {
+                    !(frame_idx + 1
+                        ..=(frame_idx + ahead / 2).min(self.info.frame_count.saturating_sub(1)))
+                        .all(|k| c.contains(k))
+                })
+                .unwrap_or(false);
+        if (hit.is_none() || need_prefetch) && self.last_request != Some(frame_idx) {
+            let _ = self.tx.send(Request { frame_idx, ahead });
+            self.last_request = Some(frame_idx);
+        }
+        hit
+    }
+
+    /// Waits (up to `timeout`) for a frame: for tests, benchmarks and exports, not the UI.
+    pub fn get_blocking(&mut self, frame_idx: usize, timeout: Duration) -> Option<Arc<ColorImage>> {
+        let start = Instant::now();
+        self.last_request = None;
+        loop {
+            if let Some(f) = self.get(frame_idx, 0) {
+                return Some(f);
+            }
+            if start.elapsed() > timeout || self.take_errors().iter().any(|(k, _)| *k == frame_idx)
+            {
+                return None;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+
+    /// Decoding errors since the last call: (frame index, message).
+    pub fn take_errors(&self) -> Vec<(usize, String)> {
+        self.errors.try_iter().collect()
+    }
+
+    /// Bytes of decoded frames held.
+    pub fn cache_bytes(&self) -> usize {
+        self.cache.lock().map(|c| c.used_bytes()).unwrap_or(0)
+    }
+
+    /// Changes the memory budget.
+    pub fn set_budget(&self, budget_bytes: usize) {
+        if let Ok(mut c) = self.cache.lock() {
+            c.set_budget(budget_bytes);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cache_keeps_within_budget_by_recency() {
+        let img = || Arc::new(ColorImage::new(10, 10)); // 300 bytes
+        let mut c = FrameCache::new(1000);
+        for k in 0..3 {
+            c.insert(k, img());
+        }
+        assert_eq!(c.len(), 3);
+        assert!(c.get(0).is_some()); // 0 is now the most recent
+        c.insert(3, img());
+        assert_eq!(c.len(), 3);
+        assert!(c.contains(0) && !c.contains(1) && c.contains(2) && c.contains(3));
+        assert!(c.used_bytes() <= 1000);
+        let mut tiny = FrameCache::new(10);
+        tiny.insert(5, img());
+        assert!(
+            tiny.contains(5),
+            "the newest frame stays even alone over budget"
+        );
+    }
+
+    #[test]
+    fn server_gives_the_exact_frames_of_the_source() {
+        let spec = crate::synth::three_objects_scene(None);
+        let mut server = FrameServer::new(Box::new(spec.source()), 50 * 320 * 240 * 3, || {});
+        for k in [5usize, 150, 3, 219, 100] {
+            let f = server
+                .get_blocking(k, Duration::from_secs(20))
+                .expect("frame arrives");
+            assert!(*f == spec.frame(k), "frame {k}");
+        }
+        assert!(server.get_blocking(500, Duration::from_secs(5)).is_none());
+        assert!(server.cache_bytes() <= 50 * 320 * 240 * 3);
+    }
+}
