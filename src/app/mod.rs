@@ -513,8 +513,15 @@ impl eframe::App for TrafficscopeApp {
                 .filter_map(|f| Some(f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()))
                 .collect()
         });
-        if let Some(p) = dropped.into_iter().next() {
-            self.command(Command::Open(p));
+        for p in dropped {
+            // Ground-truth files load onto the open clip; anything else is opened as a clip.
+            let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+            if self.clip.is_some() && p.is_file() && matches!(ext.as_str(), "json" | "txt" | "xml") {
+                self.command(Command::LoadGroundTruth(p));
+            } else {
+                self.command(Command::Open(p));
+                break;
+            }
         }
         self.shortcuts(ctx);
         self.apply_commands(ctx);

@@ -57,6 +57,7 @@ impl Overlays {
         *flag = !*flag;
     }
 
+    #[cfg(test)]
     pub fn get(&self, o: Overlay) -> bool {
         match o {
             Overlay::Mask => self.mask,

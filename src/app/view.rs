@@ -220,7 +220,13 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     let rect = to_screen(&o.bbox);
                     let color = if o.is_group { theme::GROUP } else { theme::class_color(o.class) };
                     let width = if Some(o.id) == clip.selected { 3.0 } else if Some(o.id) == hovered { 2.5 } else { 1.5 };
-                    let color = if Some(o.id) == clip.selected { theme::SELECTED } else { color };
+                    let color = if Some(o.id) == clip.selected {
+                        theme::SELECTED
+                    } else if Some(o.id) == hovered {
+                        theme::HOVERED
+                    } else {
+                        color
+                    };
                     if o.detected {
                         painter.rect_stroke(rect, 0.0, Stroke::new(width, color), StrokeKind::Outside);
                     } else {
