@@ -62,13 +62,6 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
     let mut version: Option<String> = None;
     let mut saw_root = false;
     loop {
-        let pos = reader.buffer_position() as usize;
-        let line = line_of(text, pos);
-        let err = |message: String| Error::Parse {
-            path: path.to_path_buf(),
-            line,
-            message,
-        };
         let event = reader.read_event().map_err(|e| {
             let at = line_of(text, reader.error_position() as usize);
             Error::Parse {
@@ -77,6 +70,17 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
                 message: format!("not well-formed XML: {e}"),
             }
         })?;
+        // The line where the event starts: the last '<' before the reader's position.
+        let end = (reader.buffer_position() as usize).min(text.len());
+        let line = line_of(
+            text,
+            text.get(..end).and_then(|t| t.rfind('<')).unwrap_or(0),
+        );
+        let err = |message: String| Error::Parse {
+            path: path.to_path_buf(),
+            line,
+            message,
+        };
         match event {
             Event::Start(ref e) | Event::Empty(ref e) => {
                 let is_empty = matches!(event, Event::Empty(_));
