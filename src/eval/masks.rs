@@ -4,7 +4,8 @@
 //! The frames default to `temporalROI.txt` beside the ground-truth folder (clipped to the
 //! files present); the region of interest to `ROI.bmp` beside it, when present. The overall
 //! scores are CDnet's: computed from the confusion counts summed over the frames. The mean row
-//! averages the per-frame scores (frames where a score is undefined count as 0, see [`pixel`]).
+//! averages the per-frame scores over the frames where each is defined (a frame with no
+//! foreground in the ground truth has no recall, for example).
 
 use super::pixel::{PixelCounts, PixelScores};
 use super::report::fmt_ratio;
@@ -82,6 +83,7 @@ pub fn evaluate_masks(
     let mut per_frame = Vec::with_capacity(window.len());
     let mut total = PixelCounts::default();
     let mut sums = [0.0f64; 7];
+    let mut defined = [0u64; 7];
     for f in window.frames() {
         let gt_path = gt_files.get(&f).ok_or_else(|| Error::Source {
             path: gt_dir.join(format!("gt{f:06}.png")),
@@ -126,13 +128,24 @@ pub fn evaluate_masks(
         );
         total.add(&c);
         let row = MaskRow::from(c);
-        for (s, v) in sums.iter_mut().zip(score_values(&row.scores)) {
-            *s += v;
+        for ((s, n), (v, ok)) in sums
+            .iter_mut()
+            .zip(defined.iter_mut())
+            .zip(score_values(&row.scores).into_iter().zip(is_defined(&c)))
+        {
+            if ok {
+                *s += v;
+                *n += 1;
+            }
         }
         per_frame.push(MaskFrameRow { frame: f, row });
     }
-    let n = per_frame.len().max(1) as f64;
-    let m = sums.map(|s| s / n);
+    let mut m = [f64::NAN; 7];
+    for k in 0..7 {
+        if defined[k] > 0 {
+            m[k] = sums[k] / defined[k] as f64;
+        }
+    }
     Ok(MaskReport {
         window: super::report::Window {
             first: window.first,
@@ -152,6 +165,14 @@ pub fn evaluate_masks(
             f_measure: m[6],
         },
     })
+}
+
+/// Which of the seven scores have a non-zero denominator in `c`.
+fn is_defined(c: &PixelCounts) -> [bool; 7] {
+    let pos = c.tp + c.fn_ > 0;
+    let neg = c.tn + c.fp > 0;
+    let det = c.tp + c.fp > 0;
+    [pos, neg, neg, pos, pos || neg, det, pos && det]
 }
 
 fn score_values(s: &PixelScores) -> [f64; 7] {

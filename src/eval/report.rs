@@ -77,8 +77,11 @@ pub(crate) fn fmt_ratio(v: f64) -> String {
 /// The rows of the CLEAR summary: name and a value per column (overall, car, bike, pedestrian).
 fn clear_rows(r: &Report) -> (Vec<String>, Vec<(&'static str, Vec<String>)>) {
     let mut cols: Vec<(String, &ClearMetrics)> = vec![("overall".into(), &r.clear)];
-    for (k, v) in &r.per_class {
-        cols.push((k.clone(), v));
+    // Classes in the order of the A–L table (car, bike, pedestrian).
+    for c in crate::class::Class::ALL {
+        if let Some(v) = r.per_class.get(c.name()) {
+            cols.push((c.name().to_string(), v));
+        }
     }
     let header = cols.iter().map(|c| c.0.clone()).collect();
     type Getter = fn(&ClearMetrics) -> String;
