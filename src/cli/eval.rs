@@ -110,10 +110,7 @@ fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
 }
 
 fn parse_frames(text: Option<&str>) -> anyhow::Result<Option<FrameRange>> {
-    Ok(text
-        .map(FrameRange::parse)
-        .transpose()
-        .context("--frames")?)
+    text.map(FrameRange::parse).transpose().context("--frames")
 }
 
 fn parse_format(name: &str) -> anyhow::Result<ReportFormat> {

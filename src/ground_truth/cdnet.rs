@@ -256,8 +256,8 @@ pub fn read(dir: &Path, opts: &CdnetOptions) -> Result<GroundTruth> {
         clip: Some(ClipInfo { file_name: video.clone(), frame_count, width: w as u32, height: h as u32 }),
         annotated: Some(range),
         provenance: Some(format!(
-            "derived from CDnet ground-truth masks ({}): boxes of the 8-connected components of label 255 with at least {} pixels, frames {}..{}, ids linked between consecutive frames by IoU >= {}; class {} for all",
-            format!("{video}/{}", super::file_name_of(dir)),
+            "derived from CDnet ground-truth masks ({video}/{}): boxes of the 8-connected components of label 255 with at least {} pixels, frames {}..{}, ids linked between consecutive frames by IoU >= {}; class {} for all",
+            super::file_name_of(dir),
             opts.min_area,
             range.first,
             range.last,
