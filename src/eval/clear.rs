@@ -152,8 +152,8 @@ pub fn evaluate_frames(
         m.frag += runs.saturating_sub(1);
     }
     m.idtp = identity_tp(&potential);
-    m.idfn = m.gt - m.idtp;
-    m.idfp = m.detections - m.idtp;
+    m.idfn = m.gt.saturating_sub(m.idtp);
+    m.idfp = m.detections.saturating_sub(m.idtp);
     let (tp, fp, fn_, gt) = (m.tp as f64, m.fp as f64, m.fn_ as f64, m.gt as f64);
     m.mota = 1.0 - ratio(fn_ + fp + m.idsw as f64, gt);
     m.moda = 1.0 - ratio(fn_ + fp, gt);

@@ -256,6 +256,11 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
             return Err(Error::Invalid("the ground truth has no boxes and no annotated frames: give the frames to score (--frames A..B)".into()))
         }
     };
+    if window.first == 0 || window.first > window.last {
+        return Err(Error::Invalid(format!(
+            "frame window {window}: frames are 1-based and the first must not be after the last"
+        )));
+    }
     let frames = build_frames(gt, pred, window);
     let (outcomes, overall) = clear::evaluate_frames(&frames, opts.iou_threshold, opts.continuity);
     let per_frame: Vec<report::FrameRow> = frames

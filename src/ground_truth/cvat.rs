@@ -442,7 +442,7 @@ fn write_box(s: &mut String, b: &GtBox, outside: bool) {
     let _ = write!(
         s,
         "    <box frame=\"{}\" keyframe=\"{}\" outside=\"{}\" occluded=\"{}\" xtl=\"{}\" ytl=\"{}\" xbr=\"{}\" ybr=\"{}\" z_order=\"0\"",
-        b.frame - 1,
+        b.frame.saturating_sub(1),
         u8::from(b.kind == BoxKind::Keyframe),
         u8::from(outside),
         u8::from(b.occluded),

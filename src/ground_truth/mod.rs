@@ -280,7 +280,7 @@ impl FrameRange {
 
     /// Number of frames in the range.
     pub fn len(&self) -> usize {
-        self.last + 1 - self.first
+        (self.last + 1).saturating_sub(self.first)
     }
 
     /// Always false: a range holds at least one frame.
