@@ -515,8 +515,12 @@ impl eframe::App for TrafficscopeApp {
         });
         for p in dropped {
             // Ground-truth files load onto the open clip; anything else is opened as a clip.
-            let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-            if self.clip.is_some() && p.is_file() && matches!(ext.as_str(), "json" | "txt" | "xml") {
+            let ext = p
+                .extension()
+                .map(|e| e.to_string_lossy().to_ascii_lowercase())
+                .unwrap_or_default();
+            if self.clip.is_some() && p.is_file() && matches!(ext.as_str(), "json" | "txt" | "xml")
+            {
                 self.command(Command::LoadGroundTruth(p));
             } else {
                 self.command(Command::Open(p));

@@ -276,3 +276,41 @@ fn going_to_a_frame_outside_the_clip_is_refused() {
         .contains("frames 1 to 700"));
     assert_eq!(clip(&h).time.frame_idx, 0);
 }
+
+/// Small snapshots of the view, rendered headless with wgpu (lavapipe here). Regenerate with
+/// `UPDATE_SNAPSHOTS=1 cargo test --bin trafficscope snapshot`.
+#[test]
+fn snapshot_of_the_view_with_overlays() {
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(760.0, 520.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(bundled()),
+                    ground_truth: Some(
+                        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json"),
+                    ),
+                    frame_no: Some(630),
+                    fresh_settings: true,
+                    ..Default::default()
+                },
+            )
+        });
+    analysed(&mut h);
+    shown(&mut h);
+    {
+        let app = h.state_mut();
+        app.settings.overlays.predictions = true;
+        app.settings.show_side_panel = false;
+        // The analysis time varies from run to run; the picture should not.
+        app.clip.as_mut().unwrap().store.seconds = 0.0;
+    }
+    assert!(clip(&h).ground_truth.is_some(), "{:?}", h.state().error);
+    h.run_steps(3);
+    h.snapshot("view_frame_630_overlays");
+    h.key_press(Key::F1);
+    h.run_steps(3);
+    h.snapshot("help_overlay");
+}

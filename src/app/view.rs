@@ -234,7 +234,10 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     }
                     let label = if o.is_group { format!("{} group", o.id) } else { format!("{} {}", o.id, o.class) };
                     let galley = painter.layout_no_wrap(label, font.clone(), Color32::BLACK);
-                    let bg = Rect::from_min_size(rect.left_top() - Vec2::new(0.0, galley.size().y), galley.size() + Vec2::new(4.0, 0.0));
+                    // Above the box, or inside it when the box touches the top of the view.
+                    let above = rect.top() - galley.size().y >= area.top();
+                    let top = if above { rect.top() - galley.size().y } else { rect.top() };
+                    let bg = Rect::from_min_size(Pos2::new(rect.left(), top), galley.size() + Vec2::new(4.0, 0.0));
                     painter.rect_filled(bg, 0.0, color);
                     painter.galley(bg.min + Vec2::new(2.0, 0.0), galley, Color32::BLACK);
                 }
