@@ -1,26 +1,42 @@
-//! How long a seek to a random analysed frame takes to be ready for the screen: the frame
-//! server's decode (frame-exact) plus the conversion to an egui image. Prints JSON.
+//! How long a seek to a random analysed frame takes to be ready for the screen, as in the app:
+//! the viewer's frame server (frame-exact decoding, a cache with a memory budget that the
+//! analysis fills with the frames it decodes anyway), plus the conversion to an RGB image.
+//! Prints JSON.
 //!
-//!     cargo run --release --example seek_latency -- [SOURCE] [SEEKS]
+//!     cargo run --release --example seek_latency -- [SOURCE] [SEEKS] [CACHE_MIB]
 use std::time::{Duration, Instant};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
 use trafficscope::frames::FrameServer;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    let path = args
-        .get(1)
-        .map(std::path::PathBuf::from)
-        .unwrap_or(trafficscope::assets::sample_clip_path()?);
+    let path = match args.get(1) {
+        Some(p) => std::path::PathBuf::from(p),
+        None => trafficscope::assets::sample_clip_path()?,
+    };
     let seeks: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
+    let budget_mib: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1024);
     let source = trafficscope::video::open(&path)?;
     let n = source.info().frame_count;
-    // A small cache, so that most seeks really decode.
-    let mut server = FrameServer::new(source, 64 << 20, || {});
-    // The analysis has decoded the clip once in order: the viewer's source has too after a pass.
-    for k in 0..n {
-        server.get_blocking(k, Duration::from_secs(30));
+    let mut server = FrameServer::new(source, budget_mib << 20, || {});
+    let analysis = AnalysisHandle::start_filling(
+        path.clone(),
+        trafficscope::Params::default(),
+        server.cache(),
+        || {},
+    );
+    let mut store = AnalysisStore::default();
+    while !store.finished {
+        for e in analysis.drain() {
+            store.apply(e);
+        }
+        if let Some(e) = &store.error {
+            anyhow::bail!("analysis failed: {e}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
     }
-    let mut rng = 0x9e3779b97f4a7c15u64;
+    let cached_mib = server.cache_bytes() >> 20;
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
     let mut times = Vec::new();
     for _ in 0..seeks {
         rng ^= rng << 13;
@@ -41,9 +57,8 @@ fn main() -> anyhow::Result<()> {
     times.sort_by(|a, b| a.total_cmp(b));
     let q = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
     println!(
-        "{{\"source\": {:?}, \"seeks\": {}, \"median_ms\": {:.2}, \"p90_ms\": {:.2}, \"max_ms\": {:.2}}}",
+        "{{\"source\": {:?}, \"frames\": {n}, \"budget_mib\": {budget_mib}, \"cached_mib\": {cached_mib}, \"seeks\": {seeks}, \"median_ms\": {:.2}, \"p90_ms\": {:.2}, \"max_ms\": {:.2}}}",
         path.display().to_string(),
-        seeks,
         q(0.5),
         q(0.9),
         q(1.0)

@@ -116,6 +116,30 @@ impl AnalysisHandle {
         Self::spawn(move || crate::video::open(&path), params, notify)
     }
 
+    /// Like [`AnalysisHandle::start`], and every decoded frame is also offered to `cache` (the
+    /// viewer's), which keeps it while it has room: the analysis decodes every frame anyway.
+    pub fn start_filling(
+        path: std::path::PathBuf,
+        params: Params,
+        cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::spawn(
+            move || {
+                crate::video::open(&path).map(|s| {
+                    Box::new(TeeSource {
+                        inner: s,
+                        cache,
+                        next: 0,
+                        full: false,
+                    }) as Box<dyn FrameSource>
+                })
+            },
+            params,
+            notify,
+        )
+    }
+
     /// Analyses an already opened source (tests, synthetic clips).
     pub fn start_with_source(
         source: Box<dyn FrameSource>,
@@ -229,6 +253,36 @@ impl AnalysisHandle {
 impl Drop for AnalysisHandle {
     fn drop(&mut self) {
         self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+/// A source that offers each frame it decodes in order to a frame cache.
+struct TeeSource {
+    inner: Box<dyn FrameSource>,
+    cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+    next: usize,
+    full: bool,
+}
+
+impl FrameSource for TeeSource {
+    fn info(&self) -> &SourceInfo {
+        self.inner.info()
+    }
+
+    fn next_frame(&mut self) -> crate::Result<Option<crate::image::ColorImage>> {
+        let f = self.inner.next_frame()?;
+        if let (Some(img), false) = (&f, self.full) {
+            if let Ok(mut c) = self.cache.lock() {
+                self.full = !c.insert_if_room(self.next, Arc::new(img.clone()));
+            }
+        }
+        self.next += 1;
+        Ok(f)
+    }
+
+    fn read_frame(&mut self, frame_idx: usize) -> crate::Result<crate::image::ColorImage> {
+        self.next = frame_idx + 1;
+        self.inner.read_frame(frame_idx)
     }
 }
 

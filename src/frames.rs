@@ -66,6 +66,23 @@ impl FrameCache {
         }
     }
 
+    /// Adds a frame only if it fits in the budget without evicting anything (used to fill the
+    /// cache in the background, for example with the frames the analysis decodes anyway).
+    /// Returns whether it was added.
+    pub fn insert_if_room(&mut self, frame_idx: usize, img: Arc<ColorImage>) -> bool {
+        if self.frames.contains_key(&frame_idx) {
+            return true;
+        }
+        if self.used_bytes + img.data.len() > self.budget_bytes {
+            return false;
+        }
+        self.tick += 1;
+        self.used_bytes += img.data.len();
+        // Background frames count as the least recently used.
+        self.frames.insert(frame_idx, (img, 0));
+        true
+    }
+
     pub fn used_bytes(&self) -> usize {
         self.used_bytes
     }
@@ -215,6 +232,11 @@ impl FrameServer {
     /// Decoding errors since the last call: (frame index, message).
     pub fn take_errors(&self) -> Vec<(usize, String)> {
         self.errors.try_iter().collect()
+    }
+
+    /// The shared cache, for filling it from elsewhere (see [`FrameCache::insert_if_room`]).
+    pub fn cache(&self) -> Arc<Mutex<FrameCache>> {
+        self.cache.clone()
     }
 
     /// Bytes of decoded frames held.
