@@ -456,7 +456,7 @@ mod tests {
         let r = RleMask::encode(&m);
         assert_eq!(r.runs, vec![(0, 2), (4, 1), (14, 2)]);
         assert_eq!(r.decode(), m);
-        assert_eq!(r.count(), 4);
+        assert_eq!(r.count(), 5);
         let full = Mask::from_ascii(&["###", "###"]);
         assert_eq!(RleMask::encode(&full).runs, vec![(0, 6)]);
         assert_eq!(RleMask::encode(&Mask::new(3, 2)).runs, vec![]);
