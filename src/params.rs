@@ -31,6 +31,42 @@ pub enum Kind {
     Float,
     Int,
     Bool,
+    /// One of these names, in JSON as a string; as a number, its index.
+    Choice(&'static [&'static str]),
+}
+
+/// The background models one can choose (`background_model`).
+pub const BACKGROUND_MODELS: &[&str] = &["paper", "mog2", "knn"];
+
+/// Which background model finds the foreground.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackgroundModelKind {
+    /// The paper's median/MAD model with absorption and selective update.
+    #[default]
+    Paper,
+    /// OpenCV's `BackgroundSubtractorMOG2`.
+    Mog2,
+    /// OpenCV's `BackgroundSubtractorKNN`.
+    Knn,
+}
+
+impl BackgroundModelKind {
+    fn index(self) -> f64 {
+        match self {
+            Self::Paper => 0.0,
+            Self::Mog2 => 1.0,
+            Self::Knn => 2.0,
+        }
+    }
+
+    fn from_index(i: f64) -> Self {
+        match i as u32 {
+            1 => Self::Mog2,
+            2 => Self::Knn,
+            _ => Self::Paper,
+        }
+    }
 }
 
 /// Description of one parameter: everything a slider, a validator or a sweep needs.
@@ -91,6 +127,18 @@ pub struct Params {
     pub car_max_ratio: f64,
     /// Height > pedestrian_min_ratio·width → pedestrian; between the two → bike (paper: 1.5).
     pub pedestrian_min_ratio: f64,
+    /// The background model: the paper's (default), or OpenCV's MOG2 or KNN for comparison.
+    pub background_model: BackgroundModelKind,
+    /// MOG2: frames of history.
+    pub mog2_history: u32,
+    /// MOG2: squared Mahalanobis distance threshold (OpenCV's default 16, i.e. 4σ).
+    pub mog2_var_threshold: f64,
+    /// KNN: frames of history.
+    pub knn_history: u32,
+    /// KNN: squared distance threshold (OpenCV's default 400).
+    pub knn_dist2_threshold: f64,
+    /// MOG2/KNN: learning rate, or −1 for OpenCV's automatic rate (1/history).
+    pub learning_rate: f64,
 }
 
 impl Default for Params {
@@ -113,6 +161,12 @@ impl Default for Params {
             merge_distance: 15.0,
             car_max_ratio: 1.2,
             pedestrian_min_ratio: 1.5,
+            background_model: BackgroundModelKind::Paper,
+            mog2_history: 500,
+            mog2_var_threshold: 16.0,
+            knn_history: 500,
+            knn_dist2_threshold: 400.0,
+            learning_rate: -1.0,
         }
     }
 }
@@ -153,6 +207,18 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "handle occlusions by merging and splitting objects" },
     ParamSpec { key: "merge_distance", stage: Tracking, kind: Float, min: 0.0, max: 10_000.0, unit: "px", paper: Some(15.0),
         doc: "centroid distance for a merge or a split" },
+    ParamSpec { key: "background_model", stage: Background, kind: Choice(BACKGROUND_MODELS), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
+        doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
+    ParamSpec { key: "mog2_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
+        doc: "MOG2: frames of history" },
+    ParamSpec { key: "mog2_var_threshold", stage: Background, kind: Float, min: 0.1, max: 1000.0, unit: "σ²", paper: None,
+        doc: "MOG2: squared Mahalanobis distance threshold" },
+    ParamSpec { key: "knn_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
+        doc: "KNN: frames of history" },
+    ParamSpec { key: "knn_dist2_threshold", stage: Background, kind: Float, min: 1.0, max: 100_000.0, unit: "grey²", paper: None,
+        doc: "KNN: squared distance threshold" },
+    ParamSpec { key: "learning_rate", stage: Background, kind: Float, min: -1.0, max: 1.0, unit: "", paper: None,
+        doc: "MOG2/KNN learning rate (−1: automatic)" },
     ParamSpec { key: "car_max_ratio", stage: Recognition, kind: Float, min: 0.01, max: 100.0, unit: "h/w", paper: Some(1.2),
         doc: "height < ratio·width → car" },
     ParamSpec { key: "pedestrian_min_ratio", stage: Recognition, kind: Float, min: 0.01, max: 100.0, unit: "h/w", paper: Some(1.5),
@@ -189,6 +255,12 @@ impl Params {
             "merge_distance" => self.merge_distance,
             "car_max_ratio" => self.car_max_ratio,
             "pedestrian_min_ratio" => self.pedestrian_min_ratio,
+            "background_model" => self.background_model.index(),
+            "mog2_history" => self.mog2_history as f64,
+            "mog2_var_threshold" => self.mog2_var_threshold,
+            "knn_history" => self.knn_history as f64,
+            "knn_dist2_threshold" => self.knn_dist2_threshold,
+            "learning_rate" => self.learning_rate,
             _ => return None,
         })
     }
@@ -216,9 +288,31 @@ impl Params {
             "merge_distance" => self.merge_distance = v,
             "car_max_ratio" => self.car_max_ratio = v,
             "pedestrian_min_ratio" => self.pedestrian_min_ratio = v,
+            "background_model" => self.background_model = BackgroundModelKind::from_index(v),
+            "mog2_history" => self.mog2_history = v as u32,
+            "mog2_var_threshold" => self.mog2_var_threshold = v,
+            "knn_history" => self.knn_history = v as u32,
+            "knn_dist2_threshold" => self.knn_dist2_threshold = v,
+            "learning_rate" => self.learning_rate = v,
             _ => return Err(unknown_key(key)),
         }
         Ok(())
+    }
+
+    /// The earliest pipeline stage whose parameters differ between `self` and `other` (what a
+    /// change from one to the other invalidates), or `None` when they are equal.
+    pub fn first_changed_stage(&self, other: &Params) -> Option<Stage> {
+        SPECS.iter().filter(|s| self.get(s.key) != other.get(s.key)).map(|s| s.stage).min()
+    }
+
+    /// The value of a parameter as text for display (choices by name).
+    pub fn display_value(&self, key: &str) -> String {
+        match (spec(key), self.get(key)) {
+            (Some(ParamSpec { kind: Choice(names), .. }), Some(v)) => names.get(v as usize).copied().unwrap_or("?").to_string(),
+            (Some(ParamSpec { kind: Bool, .. }), Some(v)) => (v != 0.0).to_string(),
+            (_, Some(v)) => format!("{v}"),
+            _ => String::new(),
+        }
     }
 
     /// Checks every value against its range, and the cross-parameter rule
@@ -254,6 +348,15 @@ impl Params {
             let spec = spec(key).ok_or_else(|| unknown_key(key))?;
             let number = match (spec.kind, v) {
                 (Bool, serde_json::Value::Bool(b)) => f64::from(u8::from(*b)),
+                (Choice(names), serde_json::Value::String(name)) => match names.iter().position(|n| n == name) {
+                    Some(i) => i as f64,
+                    None => {
+                        return Err(err(format!(
+                            "parameter `{key}`: \"{name}\" is not one of {}",
+                            names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
+                        )))
+                    }
+                },
                 (Float, serde_json::Value::Number(n)) => n.as_f64().unwrap_or(f64::NAN),
                 (Int, serde_json::Value::Number(n)) => match n.as_f64() {
                     Some(f) if f.fract() == 0.0 => f,
@@ -267,6 +370,7 @@ impl Params {
                 _ => {
                     let expected = match spec.kind {
                         Bool => "true or false".to_string(),
+                        Choice(names) => format!("one of {}", names.join(", ")),
                         Int => format!("a whole number in {}", range_text(spec)),
                         Float => format!("a number in {}", range_text(spec)),
                     };
@@ -297,6 +401,7 @@ impl Params {
 fn range_text(s: &ParamSpec) -> String {
     match s.kind {
         Bool => "true/false".into(),
+        Choice(names) => names.join(" | "),
         Int => format!("{}..={}", s.min, s.max),
         Float => format!("[{}, {}]", s.min, s.max),
     }
