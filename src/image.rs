@@ -53,7 +53,14 @@ impl ColorImage {
     pub fn from_mat(mat: &Mat) -> crate::Result<Self> {
         let width = mat.cols() as usize;
         let height = mat.rows() as usize;
-        let mat = if mat.is_continuous() { mat.clone() } else { mat.try_clone()? };
+        // `Mat::clone` is a deep copy: copy only when the rows are not contiguous.
+        let owned;
+        let mat = if mat.is_continuous() {
+            mat
+        } else {
+            owned = mat.try_clone()?;
+            &owned
+        };
         match mat.typ() {
             t if t == CV_8UC3 => Ok(Self { width, height, data: mat.data_bytes()?.to_vec() }),
             t if t == CV_8UC1 => {
@@ -150,7 +157,13 @@ impl Mask {
                 mat.typ()
             )));
         }
-        let mat = if mat.is_continuous() { mat.clone() } else { mat.try_clone()? };
+        let owned;
+        let mat = if mat.is_continuous() {
+            mat
+        } else {
+            owned = mat.try_clone()?;
+            &owned
+        };
         let data = mat.data_bytes()?.iter().map(|&v| if v != 0 { 255 } else { 0 }).collect();
         Ok(Self { width: mat.cols() as usize, height: mat.rows() as usize, data })
     }

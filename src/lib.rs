@@ -11,6 +11,7 @@
 //! - Colour images are 8-bit BGR, interleaved (OpenCV's order).
 
 pub mod assets;
+pub mod bench;
 pub mod class;
 pub mod error;
 pub mod eval;

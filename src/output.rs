@@ -133,6 +133,63 @@ pub fn write_mask_png(path: &Path, mask: &Mask) -> Result<()> {
     Ok(())
 }
 
+/// Writes masks as PNGs (as [`write_mask_png`], into a folder, CDnet names) on a thread of its
+/// own, in order; at most a few masks wait in the queue. The first error stops the writing and
+/// comes back from the next [`MaskWriter::write`] or from [`MaskWriter::finish`].
+pub struct MaskWriter {
+    tx: Option<std::sync::mpsc::SyncSender<(usize, Mask)>>,
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
+}
+
+impl MaskWriter {
+    /// Starts the writer thread for the folder `dir` (which must exist).
+    pub fn spawn(dir: std::path::PathBuf) -> Result<Self> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Mask)>(16);
+        let thread = std::thread::Builder::new()
+            .name("mask-writer".into())
+            .spawn(move || -> Result<()> {
+                for (frame_idx, mask) in rx {
+                    write_mask_png(&dir.join(mask_file_name(frame_idx)), &mask)?;
+                }
+                Ok(())
+            })
+            .map_err(|e| Error::Invalid(format!("cannot start the mask writer thread: {e}")))?;
+        Ok(Self {
+            tx: Some(tx),
+            thread: Some(thread),
+        })
+    }
+
+    /// Queues the mask of a 0-based frame.
+    pub fn write(&mut self, frame_idx: usize, mask: Mask) -> Result<()> {
+        let Some(tx) = &self.tx else {
+            return Err(Error::Invalid("the mask writer has stopped".into()));
+        };
+        if tx.send((frame_idx, mask)).is_err() {
+            // The writer stopped on an error: report it.
+            self.tx = None;
+            self.join()?;
+            return Err(Error::Invalid("the mask writer has stopped".into()));
+        }
+        Ok(())
+    }
+
+    fn join(&mut self) -> Result<()> {
+        match self.thread.take() {
+            Some(t) => t
+                .join()
+                .unwrap_or_else(|_| Err(Error::Invalid("the mask writer thread panicked".into()))),
+            None => Ok(()),
+        }
+    }
+
+    /// Waits until every queued mask is written.
+    pub fn finish(mut self) -> Result<()> {
+        self.tx = None;
+        self.join()
+    }
+}
+
 /// The CDnet file name of a 0-based frame's mask: `bin000001.png` for frame index 0.
 pub fn mask_file_name(frame_idx: usize) -> String {
     format!("bin{:06}.png", frame_idx + 1)

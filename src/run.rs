@@ -78,7 +78,7 @@ pub fn run(
             }
         };
         frames += 1;
-        let step = pipeline.push(frame).and_then(|results| results.iter().try_for_each(&mut on_result));
+        let step = pipeline.push_with(frame, &mut |r| on_result(&r));
         if let Err(e) = step {
             outcome = Err(e);
             break;
@@ -87,9 +87,7 @@ pub fn run(
     drop(rx);
     let _ = decoder.join();
     outcome?;
-    for r in pipeline.finish()? {
-        on_result(&r)?;
-    }
+    pipeline.finish_with(&mut |r| on_result(&r))?;
     if max_frames.is_none() && info.kind == crate::video::SourceKind::VideoFile && frames < info.frame_count {
         warnings.push(format!(
             "the video says it has {} frames but decoding stopped after frame {frames}",

@@ -1,5 +1,6 @@
 //! Command-line parsing and the subcommands.
 
+mod bench;
 mod eval;
 mod track;
 
@@ -26,6 +27,8 @@ pub enum Command {
     EvalMasks(eval::EvalMasksArgs),
     /// Convert ground truth between JSON, MOTChallenge, CVAT XML (and from CDnet masks).
     Convert(eval::ConvertArgs),
+    /// Time each stage (ms per frame, decode included) and the whole run (fps); prints JSON.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -42,6 +45,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Eval(args)) => eval::run_eval(args),
         Some(Command::EvalMasks(args)) => eval::run_eval_masks(args),
         Some(Command::Convert(args)) => eval::run_convert(args),
+        Some(Command::Bench(args)) => bench::run(args),
         Some(Command::Params(args)) => {
             if args.describe {
                 for s in trafficscope::params::SPECS {

@@ -70,10 +70,12 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let mut tracks = String::new();
     let mut done = 0u64;
     let quiet = args.quiet;
+    // PNG encoding on a thread of its own, so that it overlaps the pipeline.
+    let mut writer = if args.masks { Some(output::MaskWriter::spawn(masks_dir.clone())?) } else { None };
     let summary = trafficscope::run::run(source, &params, args.max_frames, |r| {
         output::mot_lines(r, &mut tracks);
-        if args.masks {
-            output::write_mask_png(&masks_dir.join(output::mask_file_name(r.frame_idx)), &r.mask)?;
+        if let Some(w) = writer.as_mut() {
+            w.write(r.frame_idx, r.mask.clone())?;
         }
         done += 1;
         match &bar {
@@ -83,7 +85,10 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         }
         Ok(())
     })
-    .with_context(|| format!("tracking {}", source_path.display()))?;
+    .with_context(|| format!("tracking {}", source_path.display()));
+    let written = writer.map(|w| w.finish()).transpose();
+    let summary = summary?;
+    written.with_context(|| format!("writing the masks into {}", masks_dir.display()))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

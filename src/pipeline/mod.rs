@@ -6,6 +6,7 @@
 //! recognition and counting ([`classify`]).
 
 pub mod background;
+pub mod bitmask;
 pub mod blobs;
 pub mod classify;
 pub mod kalman;
@@ -34,8 +35,44 @@ pub struct FrameResult {
 /// Detection of one frame: the raw background-subtraction mask through morphology and
 /// connected components. Pure; reused by the pipeline and by re-runs of later stages.
 pub fn detect(raw: &Mask, params: &Params) -> Result<(Mask, Vec<Blob>)> {
-    let cleaned = morphology::close_open(raw, params.close_radius, params.open_radius)?;
-    blobs::components(&cleaned, params.min_area)
+    detect_with(raw, params, &mut DetectScratch::default())
+}
+
+/// Reusable buffers of [`detect_with`] (a stream of frames then allocates almost nothing).
+#[derive(Default)]
+pub struct DetectScratch {
+    bits: bitmask::BitImage,
+    morph: morphology::MorphScratch,
+    comp: blobs::ComponentScratch,
+}
+
+/// [`detect`] with reusable buffers: the mask is packed to bits once, closed, opened and
+/// labelled packed, and only the final mask is unpacked. The same result as
+/// [`morphology::close_open`] then [`blobs::components`].
+pub fn detect_with(
+    raw: &Mask,
+    params: &Params,
+    scratch: &mut DetectScratch,
+) -> Result<(Mask, Vec<Blob>)> {
+    if raw.data.len() != raw.width * raw.height || raw.width == 0 || raw.height == 0 {
+        let cleaned = morphology::close_open(raw, params.close_radius, params.open_radius)?;
+        return blobs::components(&cleaned, params.min_area);
+    }
+    scratch.bits.pack(raw);
+    if !morphology::close_open_bits(
+        &mut scratch.bits,
+        params.close_radius,
+        params.open_radius,
+        &mut scratch.morph,
+    )? {
+        let cleaned = morphology::close_open_opencv(raw, params.close_radius, params.open_radius)?;
+        return blobs::components_with(&cleaned, params.min_area, &mut scratch.comp);
+    }
+    Ok(blobs::components_bits(
+        &scratch.bits,
+        params.min_area,
+        &mut scratch.comp,
+    ))
 }
 
 /// The whole method over a stream of frames.
@@ -50,13 +87,21 @@ pub struct Pipeline {
     model: Option<background::BackgroundModel>,
     tracker: Tracker,
     next_idx: usize,
+    scratch: DetectScratch,
 }
 
 impl Pipeline {
     /// A pipeline with validated parameters.
     pub fn new(params: Params) -> Result<Self> {
         params.validate()?;
-        Ok(Self { tracker: Tracker::new(&params), params, init: Vec::new(), model: None, next_idx: 0 })
+        Ok(Self {
+            tracker: Tracker::new(&params),
+            params,
+            init: Vec::new(),
+            model: None,
+            next_idx: 0,
+            scratch: DetectScratch::default(),
+        })
     }
 
     /// The parameters in use.
@@ -66,7 +111,24 @@ impl Pipeline {
 
     /// Feeds the next frame; returns the results that became available.
     pub fn push(&mut self, frame: ColorImage) -> Result<Vec<FrameResult>> {
-        if let Some(first) = self.init.first().or(None) {
+        let mut out = Vec::new();
+        self.push_with(frame, &mut |r| {
+            out.push(r);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// Feeds the next frame; hands each result that became available to `on_result`, in order.
+    /// Unlike [`Pipeline::push`] this never holds the results of the initialisation frames all
+    /// at once, and frees each buffered frame as soon as it has been judged (that is the peak
+    /// of a run's memory: `init_frames` frames).
+    pub fn push_with(
+        &mut self,
+        frame: ColorImage,
+        on_result: &mut dyn FnMut(FrameResult) -> Result<()>,
+    ) -> Result<()> {
+        if let Some(first) = self.init.first() {
             if first.width != frame.width || first.height != frame.height {
                 return Err(crate::Error::Invalid(format!(
                     "frame {} is {}x{}, earlier frames are {}x{}",
@@ -79,13 +141,13 @@ impl Pipeline {
             }
         }
         match self.model {
-            Some(_) => Ok(vec![self.process(&frame)?]),
+            Some(_) => on_result(self.process(&frame)?),
             None => {
                 self.init.push(frame);
                 if self.init.len() >= self.params.init_frames as usize {
-                    self.flush_init()
+                    self.flush_init(on_result)
                 } else {
-                    Ok(Vec::new())
+                    Ok(())
                 }
             }
         }
@@ -93,26 +155,70 @@ impl Pipeline {
 
     /// Ends the stream: results for frames still buffered (a clip shorter than `init_frames`).
     pub fn finish(&mut self) -> Result<Vec<FrameResult>> {
-        if self.model.is_none() && !self.init.is_empty() {
-            return self.flush_init();
-        }
-        Ok(Vec::new())
+        let mut out = Vec::new();
+        self.finish_with(&mut |r| {
+            out.push(r);
+            Ok(())
+        })?;
+        Ok(out)
     }
 
-    fn flush_init(&mut self) -> Result<Vec<FrameResult>> {
-        self.model = Some(background::BackgroundModel::from_frames(&self.init, &self.params)?);
-        let frames = std::mem::take(&mut self.init);
-        frames.iter().map(|f| self.process(f)).collect()
+    /// [`Pipeline::finish`], handing the results to `on_result`.
+    pub fn finish_with(
+        &mut self,
+        on_result: &mut dyn FnMut(FrameResult) -> Result<()>,
+    ) -> Result<()> {
+        if self.model.is_none() && !self.init.is_empty() {
+            return self.flush_init(on_result);
+        }
+        Ok(())
+    }
+
+    fn flush_init(&mut self, on_result: &mut dyn FnMut(FrameResult) -> Result<()>) -> Result<()> {
+        self.model = Some(background::BackgroundModel::from_frames(
+            &self.init,
+            &self.params,
+        )?);
+        // Each frame is dropped right after it has been judged.
+        for f in std::mem::take(&mut self.init) {
+            let r = self.process(&f)?;
+            drop(f);
+            on_result(r)?;
+        }
+        Ok(())
     }
 
     fn process(&mut self, frame: &ColorImage) -> Result<FrameResult> {
-        let model = self.model.as_mut().ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
-        let raw = model.apply(frame, &self.params)?;
-        let (mask, detections) = detect(&raw, &self.params)?;
+        let model = self
+            .model
+            .as_mut()
+            .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+        let (mask, detections) = {
+            let s = &mut self.scratch;
+            model.apply_bits(frame, &self.params, &mut s.bits)?;
+            let p = &self.params;
+            if morphology::close_open_bits(
+                &mut s.bits,
+                p.close_radius,
+                p.open_radius,
+                &mut s.morph,
+            )? {
+                blobs::components_bits(&s.bits, p.min_area, &mut s.comp)
+            } else {
+                let raw = s.bits.to_mask();
+                let cleaned = morphology::close_open_opencv(&raw, p.close_radius, p.open_radius)?;
+                blobs::components_with(&cleaned, p.min_area, &mut s.comp)?
+            }
+        };
         let frame_idx = self.next_idx;
         self.next_idx += 1;
         let objects = self.tracker.step(frame_idx, &detections);
-        Ok(FrameResult { frame_idx, mask, detections, objects })
+        Ok(FrameResult {
+            frame_idx,
+            mask,
+            detections,
+            objects,
+        })
     }
 
     /// The tracker (live objects, counts).

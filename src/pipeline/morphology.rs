@@ -5,6 +5,7 @@
 //! (`close_radius`, `open_radius`; an element of radius r is a (2r+1)×(2r+1) ellipse, r = 0 skips
 //! the operation). Pixels outside the image count as neutral (they neither grow nor erode).
 
+use super::bitmask::{self, BitImage};
 use crate::image::Mask;
 use crate::Result;
 use opencv::core::{Mat, Point, Size, BORDER_CONSTANT};
@@ -13,10 +14,35 @@ use opencv::prelude::*;
 
 fn element(radius: u32) -> Result<Mat> {
     let d = 2 * radius as i32 + 1;
-    Ok(imgproc::get_structuring_element(imgproc::MORPH_ELLIPSE, Size::new(d, d), Point::new(-1, -1))?)
+    Ok(imgproc::get_structuring_element(
+        imgproc::MORPH_ELLIPSE,
+        Size::new(d, d),
+        Point::new(-1, -1),
+    )?)
 }
 
-fn morph(src: &Mat, op: i32, radius: u32) -> Result<Mat> {
+/// OpenCV's elliptical element of a radius as rows `(dy, half_width)`: row `dy` of the element
+/// covers `dx` in `−half_width..=half_width`. `None` if a row is not one run centred on the
+/// anchor (OpenCV's ellipses always are; then the OpenCV path is used).
+fn element_rows(radius: u32) -> Result<Option<Vec<(isize, usize)>>> {
+    let el = element(radius)?;
+    let d = 2 * radius as usize + 1;
+    let bytes = el.data_bytes()?;
+    let mut rows = Vec::with_capacity(d);
+    for (y, row) in bytes.chunks_exact(d).enumerate() {
+        let set: Vec<usize> = (0..d).filter(|&x| row[x] != 0).collect();
+        let Some((&lo, &hi)) = set.first().zip(set.last()) else {
+            continue;
+        };
+        if hi - lo + 1 != set.len() || lo + hi != d - 1 {
+            return Ok(None);
+        }
+        rows.push((y as isize - radius as isize, radius as usize - lo));
+    }
+    Ok(Some(rows))
+}
+
+fn morph_opencv(src: &Mat, op: i32, radius: u32) -> Result<Mat> {
     let mut dst = Mat::default();
     imgproc::morphology_ex(
         src,
@@ -31,16 +57,106 @@ fn morph(src: &Mat, op: i32, radius: u32) -> Result<Mat> {
     Ok(dst)
 }
 
-/// Closing with radius `close_radius`, then opening with radius `open_radius`.
-pub fn close_open(mask: &Mask, close_radius: u32, open_radius: u32) -> Result<Mask> {
+/// The reference: OpenCV's `morphologyEx` (closing, then opening). [`close_open`] gives the
+/// same masks, faster; tests and benchmarks compare the two.
+pub fn close_open_opencv(mask: &Mask, close_radius: u32, open_radius: u32) -> Result<Mask> {
     let mut cur: Mat = mask.as_mat()?.try_clone()?;
     if close_radius > 0 {
-        cur = morph(&cur, imgproc::MORPH_CLOSE, close_radius)?;
+        cur = morph_opencv(&cur, imgproc::MORPH_CLOSE, close_radius)?;
     }
     if open_radius > 0 {
-        cur = morph(&cur, imgproc::MORPH_OPEN, open_radius)?;
+        cur = morph_opencv(&cur, imgproc::MORPH_OPEN, open_radius)?;
     }
     Mask::from_mat(&cur)
+}
+
+/// Reusable buffers for [`close_open_with`], so that a stream of frames allocates nothing.
+#[derive(Default)]
+pub struct MorphScratch {
+    bits: BitImage,
+    a: BitImage,
+    tmp: BitImage,
+    rows: Vec<Vec<u64>>,
+    elements: Vec<(u32, Option<Vec<(isize, usize)>>)>,
+}
+
+impl MorphScratch {
+    fn rows_of(&mut self, radius: u32) -> Result<Option<Vec<(isize, usize)>>> {
+        if let Some((_, r)) = self.elements.iter().find(|(r, _)| *r == radius) {
+            return Ok(r.clone());
+        }
+        // The packed dilation shifts within one word and the next: half-widths below 64.
+        let r = element_rows(radius)?.filter(|rows| rows.iter().all(|&(_, hw)| hw < 64));
+        self.elements.push((radius, r.clone()));
+        Ok(r)
+    }
+}
+
+/// Closing, then opening, of a packed mask in place. Returns `false` (and leaves `img` as it
+/// was) when an element is not one that the packed path handles; see [`close_open_opencv`].
+pub fn close_open_bits(
+    img: &mut BitImage,
+    close_radius: u32,
+    open_radius: u32,
+    scratch: &mut MorphScratch,
+) -> Result<bool> {
+    let close = if close_radius > 0 {
+        Some(scratch.rows_of(close_radius)?)
+    } else {
+        None
+    };
+    let open = if open_radius > 0 {
+        Some(scratch.rows_of(open_radius)?)
+    } else {
+        None
+    };
+    if matches!(close, Some(None)) || matches!(open, Some(None)) {
+        return Ok(false);
+    }
+    let MorphScratch { a, tmp, rows, .. } = scratch;
+    // Closing = dilation then erosion; opening = erosion then dilation. Outside the image is
+    // neutral for both, as with OpenCV's default morphology border.
+    if let Some(Some(el)) = &close {
+        bitmask::dilate(img, el, a, rows);
+        bitmask::erode(a, el, img, tmp, rows);
+    }
+    if let Some(Some(el)) = &open {
+        bitmask::erode(img, el, a, tmp, rows);
+        bitmask::dilate(a, el, img, rows);
+    }
+    Ok(true)
+}
+
+/// Closing with radius `close_radius`, then opening with radius `open_radius`.
+pub fn close_open(mask: &Mask, close_radius: u32, open_radius: u32) -> Result<Mask> {
+    close_open_with(
+        mask,
+        close_radius,
+        open_radius,
+        &mut MorphScratch::default(),
+    )
+}
+
+/// [`close_open`] with reusable buffers. The same masks as [`close_open_opencv`].
+pub fn close_open_with(
+    mask: &Mask,
+    close_radius: u32,
+    open_radius: u32,
+    scratch: &mut MorphScratch,
+) -> Result<Mask> {
+    if mask.width == 0 || mask.height == 0 || mask.data.len() != mask.width * mask.height {
+        return close_open_opencv(mask, close_radius, open_radius);
+    }
+    let mut bits = std::mem::take(&mut scratch.bits);
+    bits.pack(mask);
+    let done = close_open_bits(&mut bits, close_radius, open_radius, scratch);
+    let out = match done {
+        Ok(true) => Ok(bits.to_mask()),
+        Ok(false) => close_open_opencv(mask, close_radius, open_radius),
+        Err(e) => Err(e),
+    };
+    scratch.bits = bits;
+    out
 }
 
 /// Closing alone.
@@ -107,6 +223,56 @@ mod tests {
         let (_, blobs) = crate::pipeline::blobs::components(&o, 0).unwrap();
         assert_eq!(blobs.len(), 2);
         assert!(!close_open(&m, 1, 1).unwrap().get(0, 0));
+    }
+
+    fn random_mask(seed: u64, w: usize, h: usize, density: u64) -> Mask {
+        let mut x = seed | 1;
+        let mut m = Mask::new(w, h);
+        for v in &mut m.data {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            if x % 100 < density {
+                *v = 255;
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn packed_morphology_equals_opencv() {
+        let sizes = [
+            (1, 1),
+            (1, 9),
+            (9, 1),
+            (63, 2),
+            (64, 5),
+            (65, 7),
+            (130, 40),
+            (200, 33),
+        ];
+        for (i, &(w, h)) in sizes.iter().enumerate() {
+            for density in [3, 20, 50, 80, 97] {
+                let m = random_mask(i as u64 * 1000 + density, w, h, density);
+                for (c, o) in [
+                    (0, 0),
+                    (1, 0),
+                    (0, 1),
+                    (2, 1),
+                    (1, 2),
+                    (3, 3),
+                    (5, 2),
+                    (0, 7),
+                ] {
+                    let want = close_open_opencv(&m, c, o).unwrap();
+                    assert_eq!(
+                        close_open(&m, c, o).unwrap(),
+                        want,
+                        "{w}x{h} density {density} close {c} open {o}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use super::{check_size, FrameSource, SourceInfo, SourceKind};
 use crate::image::ColorImage;
 use crate::{Error, Result};
-use opencv::core::Mat;
+use opencv::core::{Mat, Mat_AUTO_STEP, CV_8UC3};
 use opencv::prelude::*;
 use opencv::videoio::{self, VideoCapture};
 use std::path::Path;
@@ -105,10 +105,7 @@ impl VideoFileSource {
 
     /// Decodes the next frame, records its hash when it extends the known prefix.
     fn decode(&mut self) -> Result<Option<ColorImage>> {
-        if !self.cap.read(&mut self.buf)? || self.buf.empty() {
-            return Ok(None);
-        }
-        let img = ColorImage::from_mat(&self.buf)?;
+        let Some(img) = self.read_into_new_image()? else { return Ok(None) };
         self.stats.decoded_frames += 1;
         if let Some(p) = self.pos {
             if p == self.hashes.len() {
@@ -117,6 +114,47 @@ impl VideoFileSource {
             self.pos = Some(p + 1);
         }
         Ok(Some(img))
+    }
+
+    /// Reads the next frame straight into a new image's pixels when its size is known (OpenCV
+    /// writes into a `Mat` of the right size and type in place), which saves a copy of every
+    /// frame; otherwise, or if OpenCV chose another buffer, copies out of the `Mat`.
+    fn read_into_new_image(&mut self) -> Result<Option<ColorImage>> {
+        let (w, h) = (self.info.width, self.info.height);
+        if w == 0 || h == 0 {
+            if !self.cap.read(&mut self.buf)? || self.buf.empty() {
+                return Ok(None);
+            }
+            return ColorImage::from_mat(&self.buf).map(Some);
+        }
+        let mut img = ColorImage::new(w, h);
+        let copied = {
+            // SAFETY: the header borrows `img.data` (exactly h·w·3 bytes, CV_8UC3, contiguous)
+            // and is dropped at the end of this block, before `img` is used or moved; OpenCV
+            // either writes into it in place or allocates a buffer of its own for the header.
+            let mut m = unsafe {
+                Mat::new_rows_cols_with_data_unsafe(
+                    h as i32,
+                    w as i32,
+                    CV_8UC3,
+                    img.data.as_mut_ptr().cast(),
+                    Mat_AUTO_STEP,
+                )?
+            };
+            if !self.cap.read(&mut m)? || m.empty() {
+                return Ok(None);
+            }
+            let in_place = m.data() == img.data.as_ptr()
+                && m.rows() == h as i32
+                && m.cols() == w as i32
+                && m.typ() == CV_8UC3;
+            if in_place {
+                None
+            } else {
+                Some(ColorImage::from_mat(&m)?)
+            }
+        };
+        Ok(Some(copied.unwrap_or(img)))
     }
 
     /// Container seek near `target` (which must be in the known prefix), then finds out by the
@@ -189,6 +227,16 @@ impl FrameSource for VideoFileSource {
         }
         loop {
             let p = self.pos.unwrap_or(0);
+            if p < frame_idx && p < self.hashes.len() {
+                // A frame already indexed, on the way to the target: decode it without
+                // converting it to BGR (about half the cost of a full read).
+                if !self.cap.grab()? {
+                    return Err(out_of_range(p));
+                }
+                self.stats.decoded_frames += 1;
+                self.pos = Some(p + 1);
+                continue;
+            }
             let img = self.decode()?.ok_or_else(|| out_of_range(p))?;
             if p == frame_idx {
                 return Ok(img);

@@ -1,0 +1,218 @@
+//! Timing of the pipeline, stage by stage and end to end (`trafficscope bench`, and the numbers
+//! in the README's speed table).
+//!
+//! Two passes over the same frames of a source:
+//! 1. **Stages**: one thread decodes a frame, then runs each step on it in turn, each timed on
+//!    its own — decode (including the copy out of OpenCV and the frame hash), background (the
+//!    per-pixel test and update; the median that initialises the model is reported apart, once),
+//!    morphology, components (with the area filter and the
+//!    final mask), tracking (predict, associate, update, delete,
+//!    create) and recognition/counting (the aspect-ratio rule on every detection and the class
+//!    counter; the tracker applies it to new objects only, so this is an upper bound). The
+//!    per-pixel steps use all threads of the rayon pool, as in a real run.
+//! 2. **End to end**: [`crate::run::run`], exactly what `track` does (decoding on its own
+//!    thread), with the wall-clock time from opening the source to the last result.
+
+use crate::image::ColorImage;
+use crate::pipeline::{
+    background::BackgroundModel, bitmask, blobs, classify::classify, morphology, Tracker,
+};
+use crate::video::FrameSource;
+use crate::{Params, Result};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// Milliseconds per frame of each stage.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct StageMs {
+    pub decode: f64,
+    pub background: f64,
+    pub morphology: f64,
+    pub components: f64,
+    pub tracking: f64,
+    pub recognition: f64,
+}
+
+impl StageMs {
+    /// The sum of all stages.
+    pub fn total(&self) -> f64 {
+        self.decode
+            + self.background
+            + self.morphology
+            + self.components
+            + self.tracking
+            + self.recognition
+    }
+}
+
+/// The end-to-end figure.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct EndToEnd {
+    pub frames: usize,
+    pub seconds: f64,
+    pub fps: f64,
+}
+
+/// Everything `trafficscope bench` prints.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BenchReport {
+    pub source: String,
+    pub width: usize,
+    pub height: usize,
+    pub frames: usize,
+    /// Threads of the rayon pool that runs the per-pixel work.
+    pub threads: usize,
+    /// Whether the AVX2 per-pixel kernels ran (else the portable ones; the results are the same).
+    pub avx2: bool,
+    /// Milliseconds per frame of each stage, timed one at a time on one thread of control.
+    pub ms_per_frame: StageMs,
+    /// The sum of the stages, ms per frame.
+    pub sum_ms_per_frame: f64,
+    /// The sum of the stages as frames per second.
+    pub sum_fps: f64,
+    /// Frames that built the background model, and the time of that median, once, in ms.
+    pub init_frames: usize,
+    pub init_median_ms: f64,
+    /// The whole run as `track` does it (decoding on its own thread).
+    pub end_to_end: EndToEnd,
+}
+
+fn ms(d: Duration, n: usize) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        d.as_secs_f64() * 1000.0 / n as f64
+    }
+}
+
+/// Times the stages over up to `max_frames` frames of a source and the end-to-end run over the
+/// same frames. `open` opens the source afresh (it is read twice).
+pub fn bench(
+    open: impl Fn() -> Result<Box<dyn FrameSource>>,
+    params: &Params,
+    max_frames: Option<usize>,
+) -> Result<BenchReport> {
+    params.validate()?;
+    let limit = max_frames.unwrap_or(usize::MAX);
+    let mut source = open()?;
+    let info = source.info().clone();
+    let mut t = [Duration::ZERO; 6];
+    let mut frames = 0usize;
+    let mut init: Vec<ColorImage> = Vec::new();
+    let mut model: Option<BackgroundModel> = None;
+    let mut tracker = Tracker::new(params);
+    let mut morph = morphology::MorphScratch::default();
+    let mut comp = blobs::ComponentScratch::default();
+    let mut bits = bitmask::BitImage::default();
+    let mut init_median = Duration::ZERO;
+    let mut init_frames = 0;
+    let mut counts = [0u32; 3];
+    let mut frame_idx = 0usize;
+    let mut process =
+        |frame: &ColorImage, model: &mut BackgroundModel, t: &mut [Duration; 6]| -> Result<()> {
+            let s = Instant::now();
+            // As the pipeline does it: the mask comes out of the model packed, is closed, opened
+            // and labelled packed; only the final mask is unpacked.
+            model.apply_bits(frame, params, &mut bits)?;
+            let s1 = Instant::now();
+            if !morphology::close_open_bits(
+                &mut bits,
+                params.close_radius,
+                params.open_radius,
+                &mut morph,
+            )? {
+                let cleaned = morphology::close_open_opencv(
+                    &bits.to_mask(),
+                    params.close_radius,
+                    params.open_radius,
+                )?;
+                bits.pack(&cleaned);
+            }
+            let s2 = Instant::now();
+            let (_mask, detections) = blobs::components_bits(&bits, params.min_area, &mut comp);
+            let s3 = Instant::now();
+            let objects = tracker.step(frame_idx, &detections);
+            let s4 = Instant::now();
+            for d in &detections {
+                counts[classify(&d.bbox, params) as usize % 3] += 1;
+            }
+            let s5 = Instant::now();
+            std::hint::black_box(&objects);
+            frame_idx += 1;
+            t[1] += s1 - s;
+            t[2] += s2 - s1;
+            t[3] += s3 - s2;
+            t[4] += s4 - s3;
+            t[5] += s5 - s4;
+            Ok(())
+        };
+    loop {
+        if frames >= limit {
+            break;
+        }
+        let s = Instant::now();
+        let Some(frame) = source.next_frame()? else {
+            break;
+        };
+        t[0] += s.elapsed();
+        frames += 1;
+        match model.as_mut() {
+            Some(m) => process(&frame, m, &mut t)?,
+            None => {
+                init.push(frame);
+                if init.len() >= params.init_frames as usize {
+                    let s = Instant::now();
+                    let mut m = BackgroundModel::from_frames(&init, params)?;
+                    init_median = s.elapsed();
+                    init_frames = init.len();
+                    for f in std::mem::take(&mut init) {
+                        process(&f, &mut m, &mut t)?;
+                    }
+                    model = Some(m);
+                }
+            }
+        }
+    }
+    if model.is_none() && !init.is_empty() {
+        let s = Instant::now();
+        let mut m = BackgroundModel::from_frames(&init, params)?;
+        init_median = s.elapsed();
+        init_frames = init.len();
+        for f in std::mem::take(&mut init) {
+            process(&f, &mut m, &mut t)?;
+        }
+    }
+    std::hint::black_box(counts);
+    drop(source);
+    let stages = StageMs {
+        decode: ms(t[0], frames),
+        background: ms(t[1], frames),
+        morphology: ms(t[2], frames),
+        components: ms(t[3], frames),
+        tracking: ms(t[4], frames),
+        recognition: ms(t[5], frames),
+    };
+    let summary = crate::run::run(open()?, params, Some(frames), |r| {
+        std::hint::black_box(r);
+        Ok(())
+    })?;
+    let sum = stages.total();
+    Ok(BenchReport {
+        source: info.path.display().to_string(),
+        width: info.width,
+        height: info.height,
+        frames,
+        threads: rayon::current_num_threads(),
+        avx2: crate::pipeline::background::has_avx2(),
+        ms_per_frame: stages,
+        sum_ms_per_frame: sum,
+        sum_fps: if sum > 0.0 { 1000.0 / sum } else { 0.0 },
+        init_frames,
+        init_median_ms: init_median.as_secs_f64() * 1000.0,
+        end_to_end: EndToEnd {
+            frames: summary.frames,
+            seconds: summary.seconds,
+            fps: summary.fps(),
+        },
+    })
+}

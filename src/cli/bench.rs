@@ -1,0 +1,32 @@
+//! `trafficscope bench [SOURCE] [--frames N] [--params FILE]`: ms per frame of each stage and
+//! end-to-end fps, as JSON (see `trafficscope::bench`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use trafficscope::{video, Params};
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// A video file or a folder of numbered images (default: the bundled highway clip).
+    pub source: Option<PathBuf>,
+    /// Time only the first N frames (default: all).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<usize>,
+    /// Parameter file (JSON, any subset of the keys `trafficscope params` prints).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+}
+
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let params = match &args.params {
+        Some(p) => Params::from_file(p)?,
+        None => Params::default(),
+    };
+    let path = match &args.source {
+        Some(p) => p.clone(),
+        None => trafficscope::assets::sample_clip_path()?,
+    };
+    let report = trafficscope::bench::bench(|| video::open(&path), &params, args.frames)?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(ExitCode::SUCCESS)
+}
