@@ -40,7 +40,10 @@ pub fn run(
     let info = source.info().clone();
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut pipeline = Pipeline::new(params.clone())?;
-    let (tx, rx) = mpsc::sync_channel(8);
+    // Decoded frames waiting for the pipeline: enough to keep the decoder busy while the
+    // pipeline judges the initialisation frames, within about 64 MB (8 frames at least).
+    let frame_bytes = (info.width * info.height * 3).max(1);
+    let (tx, rx) = mpsc::sync_channel(((64 << 20) / frame_bytes).clamp(8, 64));
     let decoder = std::thread::Builder::new()
         .name("decode".into())
         .spawn(move || {

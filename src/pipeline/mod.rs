@@ -75,6 +75,22 @@ pub fn detect_with(
     ))
 }
 
+/// Hands memory freed by the allocator back to the system. The initialisation frames are the
+/// peak of a run (100 frames: 620 MB at 1080p); glibc keeps such freed blocks in its arenas, so
+/// without this the resident size stays at that peak for the rest of the run.
+fn release_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        extern "C" {
+            fn malloc_trim(pad: usize) -> std::os::raw::c_int;
+        }
+        // SAFETY: glibc's malloc_trim has no preconditions.
+        unsafe {
+            malloc_trim(0);
+        }
+    }
+}
+
 /// The whole method over a stream of frames.
 ///
 /// The first `init_frames` frames are buffered to build the background model; then they are
@@ -185,6 +201,7 @@ impl Pipeline {
             drop(f);
             on_result(r)?;
         }
+        release_freed_memory();
         Ok(())
     }
 
