@@ -260,10 +260,46 @@ fn pixels_scalar(
     }
 }
 
+/// For 12 comparison bits (4 pixels × 3 channels): bit p set when any of bits 3p..3p+3 is.
+#[cfg(target_arch = "x86_64")]
+static ANY4: [u8; 4096] = {
+    let mut t = [0u8; 4096];
+    let mut m = 0;
+    while m < 4096 {
+        let mut p = 0;
+        while p < 4 {
+            if (m >> (3 * p)) & 7 != 0 {
+                t[m] |= 1 << p;
+            }
+            p += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+/// For 8 pixel bits: the 24 channel bits, each pixel's bit copied to its three channels.
+#[cfg(target_arch = "x86_64")]
+static SPREAD3: [u32; 256] = {
+    let mut t = [0u32; 256];
+    let mut m = 0;
+    while m < 256 {
+        let mut p = 0;
+        while p < 8 {
+            if (m >> p) & 1 != 0 {
+                t[m] |= 7 << (3 * p);
+            }
+            p += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     //! The per-pixel loop, 8 pixels (24 channel values) per step, in AVX2.
-    use super::{Consts, Out};
+    use super::{Consts, Out, ANY4, SPREAD3};
     use std::arch::x86_64::*;
 
     /// Processes `counter.len()` pixels; the same operations as [`super::pixel`]. With
@@ -299,38 +335,14 @@ mod avx2 {
         let sat = _mm256_set1_epi32(i32::from(u16::MAX));
         let one = _mm256_set1_epi32(1);
         // Element e of the 24 (pixel e / 3, channel e % 3) sits in register e / 8, lane e % 8.
-        // Gather, for channel j, lane p ← element 3p + j from the register that holds it.
-        let idx = |j: i32| {
-            let e: [i32; 8] = std::array::from_fn(|p| 3 * p as i32 + j);
-            _mm256_setr_epi32(
-                e[0] % 8,
-                e[1] % 8,
-                e[2] % 8,
-                e[3] % 8,
-                e[4] % 8,
-                e[5] % 8,
-                e[6] % 8,
-                e[7] % 8,
-            )
+        // The any-channel test goes through bits: the 24 comparison bits, three per pixel, are
+        // reduced to 8 pixel bits by table, and expanded back to lane masks by testing bits.
+        let pixel_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let element_bits = |r: i32| {
+            let b = |l: i32| 1i32 << (8 * r + l);
+            _mm256_setr_epi32(b(0), b(1), b(2), b(3), b(4), b(5), b(6), b(7))
         };
-        let sel = |j: i32, r: i32| {
-            let e: [i32; 8] =
-                std::array::from_fn(|p| if (3 * p as i32 + j) / 8 == r { -1 } else { 0 });
-            _mm256_setr_epi32(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7])
-        };
-        let (i0, i1, i2) = (idx(0), idx(1), idx(2));
-        let (s01, s02, s11, s12, s21, s22) = (
-            sel(0, 1),
-            sel(0, 2),
-            sel(1, 1),
-            sel(1, 2),
-            sel(2, 1),
-            sel(2, 2),
-        );
-        // Expansion back: element e ← pixel e / 3.
-        let x0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2);
-        let x1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5);
-        let x2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
+        let (eb0, eb1, eb2) = (element_bits(0), element_bits(1), element_bits(2));
         let steps = n / 8;
         let ip = img.as_ptr();
         let mp = mean.as_mut_ptr();
@@ -365,17 +377,15 @@ mod avx2 {
                 d2,
                 _mm256_mul_ps(c, _mm256_max_ps(t2, min_std)),
             ));
-            macro_rules! gather {
-                ($i:expr, $s1:expr, $s2:expr) => {{
-                    let a = _mm256_permutevar8x32_epi32(f0, $i);
-                    let b = _mm256_permutevar8x32_epi32(f1, $i);
-                    let c = _mm256_permutevar8x32_epi32(f2, $i);
-                    _mm256_blendv_epi8(_mm256_blendv_epi8(a, b, $s1), c, $s2)
-                }};
-            }
-            let fg = _mm256_or_si256(
-                _mm256_or_si256(gather!(i0, s01, s02), gather!(i1, s11, s12)),
-                gather!(i2, s21, s22),
+            let any = {
+                let m = (_mm256_movemask_ps(_mm256_castsi256_ps(f0)) as u32)
+                    | (_mm256_movemask_ps(_mm256_castsi256_ps(f1)) as u32) << 8
+                    | (_mm256_movemask_ps(_mm256_castsi256_ps(f2)) as u32) << 16;
+                u32::from(ANY4[(m & 0xfff) as usize]) | u32::from(ANY4[(m >> 12) as usize]) << 4
+            };
+            let fg = _mm256_cmpeq_epi32(
+                _mm256_and_si256(_mm256_set1_epi32(any as i32), pixel_bits),
+                pixel_bits,
             );
             // Counter: +1 (saturating) where foreground, else 0.
             let cnt = _mm256_cvtepu16_epi32(_mm_loadu_si128(cp.add(s * 8).cast()));
@@ -394,9 +404,10 @@ mod avx2 {
                 _mm_storel_epi64(kp.add(s * 8).cast(), m8);
             }
             if update {
-                let e0 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(fg, x0));
-                let e1 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(fg, x1));
-                let e2 = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(fg, x2));
+                let keep = _mm256_set1_epi32(SPREAD3[_mm256_movemask_ps(_mm256_castsi256_ps(fg)) as usize] as i32);
+                let e0 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb0), eb0));
+                let e1 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb1), eb1));
+                let e2 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb2), eb2));
                 // mean + α(I − mean), std + α(|I − mean| − std) on background (fg lanes keep).
                 let nm0 = _mm256_add_ps(m0, _mm256_mul_ps(alpha, _mm256_sub_ps(v0, m0)));
                 let nm1 = _mm256_add_ps(m1, _mm256_mul_ps(alpha, _mm256_sub_ps(v1, m1)));
