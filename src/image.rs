@@ -61,10 +61,13 @@ impl ColorImage {
     pub fn from_mat(mat: &Mat) -> crate::Result<Self> {
         let width = mat.cols() as usize;
         let height = mat.rows() as usize;
+        // `Mat::clone` is a deep copy: copy only when the rows are not contiguous.
+        let owned;
         let mat = if mat.is_continuous() {
-            mat.clone()
+            mat
         } else {
-            mat.try_clone()?
+            owned = mat.try_clone()?;
+            &owned
         };
         match mat.typ() {
             t if t == CV_8UC3 => Ok(Self {
@@ -193,10 +196,12 @@ impl Mask {
                 mat.typ()
             )));
         }
+        let owned;
         let mat = if mat.is_continuous() {
-            mat.clone()
+            mat
         } else {
-            mat.try_clone()?
+            owned = mat.try_clone()?;
+            &owned
         };
         let data = mat
             .data_bytes()?

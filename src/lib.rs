@@ -12,6 +12,7 @@
 
 pub mod analysis;
 pub mod assets;
+pub mod bench;
 pub mod class;
 pub mod error;
 pub mod eval;

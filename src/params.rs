@@ -302,13 +302,23 @@ impl Params {
     /// The earliest pipeline stage whose parameters differ between `self` and `other` (what a
     /// change from one to the other invalidates), or `None` when they are equal.
     pub fn first_changed_stage(&self, other: &Params) -> Option<Stage> {
-        SPECS.iter().filter(|s| self.get(s.key) != other.get(s.key)).map(|s| s.stage).min()
+        SPECS
+            .iter()
+            .filter(|s| self.get(s.key) != other.get(s.key))
+            .map(|s| s.stage)
+            .min()
     }
 
     /// The value of a parameter as text for display (choices by name).
     pub fn display_value(&self, key: &str) -> String {
         match (spec(key), self.get(key)) {
-            (Some(ParamSpec { kind: Choice(names), .. }), Some(v)) => names.get(v as usize).copied().unwrap_or("?").to_string(),
+            (
+                Some(ParamSpec {
+                    kind: Choice(names),
+                    ..
+                }),
+                Some(v),
+            ) => names.get(v as usize).copied().unwrap_or("?").to_string(),
             (Some(ParamSpec { kind: Bool, .. }), Some(v)) => (v != 0.0).to_string(),
             (_, Some(v)) => format!("{v}"),
             _ => String::new(),
@@ -348,15 +358,21 @@ impl Params {
             let spec = spec(key).ok_or_else(|| unknown_key(key))?;
             let number = match (spec.kind, v) {
                 (Bool, serde_json::Value::Bool(b)) => f64::from(u8::from(*b)),
-                (Choice(names), serde_json::Value::String(name)) => match names.iter().position(|n| n == name) {
-                    Some(i) => i as f64,
-                    None => {
-                        return Err(err(format!(
-                            "parameter `{key}`: \"{name}\" is not one of {}",
-                            names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
-                        )))
+                (Choice(names), serde_json::Value::String(name)) => {
+                    match names.iter().position(|n| n == name) {
+                        Some(i) => i as f64,
+                        None => {
+                            return Err(err(format!(
+                                "parameter `{key}`: \"{name}\" is not one of {}",
+                                names
+                                    .iter()
+                                    .map(|n| format!("\"{n}\""))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            )))
+                        }
                     }
-                },
+                }
                 (Float, serde_json::Value::Number(n)) => n.as_f64().unwrap_or(f64::NAN),
                 (Int, serde_json::Value::Number(n)) => match n.as_f64() {
                     Some(f) if f.fract() == 0.0 => f,

@@ -40,7 +40,10 @@ pub fn run(
     let info = source.info().clone();
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut pipeline = Pipeline::new(params.clone())?;
-    let (tx, rx) = mpsc::sync_channel(8);
+    // Decoded frames waiting for the pipeline: enough to keep the decoder busy while the
+    // pipeline judges the initialisation frames, within about 64 MB (8 frames at least).
+    let frame_bytes = (info.width * info.height * 3).max(1);
+    let (tx, rx) = mpsc::sync_channel(((64 << 20) / frame_bytes).clamp(8, 64));
     let decoder = std::thread::Builder::new()
         .name("decode".into())
         .spawn(move || {
@@ -78,9 +81,7 @@ pub fn run(
             }
         };
         frames += 1;
-        let step = pipeline
-            .push(frame)
-            .and_then(|results| results.iter().try_for_each(&mut on_result));
+        let step = pipeline.push_with(frame, &mut |r| on_result(&r));
         if let Err(e) = step {
             outcome = Err(e);
             break;
@@ -89,9 +90,7 @@ pub fn run(
     drop(rx);
     let _ = decoder.join();
     outcome?;
-    for r in pipeline.finish()? {
-        on_result(&r)?;
-    }
+    pipeline.finish_with(&mut |r| on_result(&r))?;
     if max_frames.is_none()
         && info.kind == crate::video::SourceKind::VideoFile
         && frames < info.frame_count
