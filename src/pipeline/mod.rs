@@ -11,6 +11,7 @@ pub mod blobs;
 pub mod classify;
 pub mod kalman;
 pub mod morphology;
+pub mod subtractor;
 pub mod tracker;
 
 use crate::image::{ColorImage, Mask};
@@ -30,6 +31,9 @@ pub struct FrameResult {
     pub detections: Vec<Blob>,
     /// Every live object in this frame (detected or predicted).
     pub objects: Vec<TrackObservation>,
+    /// The raw foreground mask (before morphology), when asked for
+    /// ([`Pipeline::keep_raw_masks`]).
+    pub raw: Option<Mask>,
 }
 
 /// Detection of one frame: the raw background-subtraction mask through morphology and
@@ -101,6 +105,10 @@ pub struct Pipeline {
     params: Params,
     init: Vec<ColorImage>,
     model: Option<background::BackgroundModel>,
+    /// MOG2 or KNN instead of the paper's model (they need no initialisation frames).
+    opencv_bg: Option<subtractor::OpenCvSubtractor>,
+    /// Keep each frame's raw foreground mask (before morphology) in its result.
+    keep_raw: bool,
     tracker: Tracker,
     next_idx: usize,
     scratch: DetectScratch,
@@ -112,12 +120,20 @@ impl Pipeline {
         params.validate()?;
         Ok(Self {
             tracker: Tracker::new(&params),
+            opencv_bg: subtractor::OpenCvSubtractor::from_params(&params)?,
+            keep_raw: false,
             params,
             init: Vec::new(),
             model: None,
             next_idx: 0,
             scratch: DetectScratch::default(),
         })
+    }
+
+    /// Whether results carry the raw foreground mask ([`FrameResult::raw`]), so that later
+    /// stages can be re-run without the background model (the app keeps them).
+    pub fn keep_raw_masks(&mut self, keep: bool) {
+        self.keep_raw = keep;
     }
 
     /// The parameters in use.
@@ -155,6 +171,9 @@ impl Pipeline {
                     first.height
                 )));
             }
+        }
+        if self.opencv_bg.is_some() {
+            return on_result(self.process(&frame)?);
         }
         match self.model {
             Some(_) => on_result(self.process(&frame)?),
@@ -206,13 +225,22 @@ impl Pipeline {
     }
 
     fn process(&mut self, frame: &ColorImage) -> Result<FrameResult> {
-        let model = self
-            .model
-            .as_mut()
-            .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+        let mut raw = None;
         let (mask, detections) = {
             let s = &mut self.scratch;
-            model.apply_bits(frame, &self.params, &mut s.bits)?;
+            if let Some(bg) = self.opencv_bg.as_mut() {
+                let m = bg.apply(frame, self.params.learning_rate)?;
+                s.bits.pack(&m);
+            } else {
+                let model = self
+                    .model
+                    .as_mut()
+                    .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+                model.apply_bits(frame, &self.params, &mut s.bits)?;
+            }
+            if self.keep_raw {
+                raw = Some(s.bits.to_mask());
+            }
             let p = &self.params;
             if morphology::close_open_bits(
                 &mut s.bits,
@@ -235,6 +263,7 @@ impl Pipeline {
             mask,
             detections,
             objects,
+            raw,
         })
     }
 
