@@ -8,6 +8,9 @@
 
 use crate::class::Class;
 use crate::image::Mask;
+use crate::params::Stage;
+use crate::pipeline::background::BackgroundModel;
+use crate::pipeline::Tracker;
 use crate::pipeline::{Blob, Counts, ObjectRecord, TrackObservation};
 use crate::video::{FrameSource, SourceInfo};
 use crate::{Error, Params};
@@ -75,16 +78,41 @@ impl RleMask {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameRecord {
     pub frame_idx: usize,
+    /// The raw foreground mask (before morphology), kept so that a change of a detection
+    /// parameter re-runs only detection and tracking.
+    pub raw: Option<Arc<RleMask>>,
+    /// The final mask (after morphology and the area filter).
     pub mask: RleMask,
     pub detections: Vec<Blob>,
     pub objects: Vec<TrackObservation>,
 }
 
+/// How many frames each stage processed in a run (what a parameter change re-ran).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StagesRan {
+    pub background: usize,
+    pub detection: usize,
+    pub tracking: usize,
+    /// Objects whose class was decided again.
+    pub recognition: usize,
+}
+
+/// Raw masks beyond this many bytes in all are not kept (a detection change then re-runs the
+/// background model too).
+pub const RAW_MASK_BUDGET_BYTES: usize = 768 << 20;
+
 /// Messages from the analysis worker.
 #[derive(Debug, Clone)]
 pub enum AnalysisEvent {
-    /// The clip opened.
-    Started { info: SourceInfo, params: Params },
+    /// The clip opened, or a re-run began (from `from`).
+    Started {
+        info: SourceInfo,
+        params: Params,
+        from: Stage,
+    },
+    /// The paper's background model as it stood after the initialisation frames (used to
+    /// preview a background-parameter change on one frame).
+    Model(Arc<BackgroundModel>),
     /// The results of one frame (frames arrive in order).
     Frame(FrameRecord),
     /// The whole clip is done.
@@ -93,18 +121,21 @@ pub enum AnalysisEvent {
         counts: Counts,
         seconds: f64,
         warnings: Vec<String>,
+        ran: StagesRan,
     },
     /// The clip could not be analysed.
     Failed(String),
 }
 
-/// A running (or finished) analysis.
+/// A running (or finished) analysis or re-run.
 pub struct AnalysisHandle {
     rx: Receiver<AnalysisEvent>,
     cancel: Arc<AtomicBool>,
     frames_done: Arc<AtomicUsize>,
     thread: Option<JoinHandle<()>>,
 }
+
+type Emit<'a> = &'a mut dyn FnMut(AnalysisEvent) -> crate::Result<()>;
 
 impl AnalysisHandle {
     /// Opens `path` on a worker thread named `analysis` and analyses the whole clip.
@@ -113,7 +144,7 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::spawn(move || crate::video::open(&path), params, notify)
+        Self::start_source(move || crate::video::open(&path), params, notify)
     }
 
     /// Like [`AnalysisHandle::start`], and every decoded frame is also offered to `cache` (the
@@ -124,20 +155,17 @@ impl AnalysisHandle {
         cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::spawn(
-            move || {
-                crate::video::open(&path).map(|s| {
-                    Box::new(TeeSource {
-                        inner: s,
-                        cache,
-                        next: 0,
-                        full: false,
-                    }) as Box<dyn FrameSource>
-                })
-            },
-            params,
-            notify,
-        )
+        let open = move || {
+            crate::video::open(&path).map(|s| {
+                Box::new(TeeSource {
+                    inner: s,
+                    cache,
+                    next: 0,
+                    full: false,
+                }) as Box<dyn FrameSource>
+            })
+        };
+        Self::start_source(open, params, notify)
     }
 
     /// Analyses an already opened source (tests, synthetic clips).
@@ -146,60 +174,163 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::spawn(move || Ok(source), params, notify)
+        Self::start_source(move || Ok(source), params, notify)
     }
 
-    fn spawn(
+    fn start_source(
         open: impl FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send + 'static,
         params: Params,
         notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::spawn(params, notify, move |params, emit| {
+            let source = open()?;
+            emit(AnalysisEvent::Started {
+                info: source.info().clone(),
+                params: params.clone(),
+                from: Stage::Background,
+            })?;
+            let mut raw_bytes = 0usize;
+            let mut frames = 0usize;
+            let model = std::cell::RefCell::new(None);
+            let summary = crate::run::run_observed(
+                source,
+                params,
+                None,
+                true,
+                |m| *model.borrow_mut() = Some(Arc::new(m.clone())),
+                |r| {
+                    if let Some(m) = model.borrow_mut().take() {
+                        emit(AnalysisEvent::Model(m))?;
+                    }
+                    let raw = r.raw.as_ref().map(RleMask::encode).filter(|m| {
+                        raw_bytes += m.heap_bytes();
+                        raw_bytes <= RAW_MASK_BUDGET_BYTES
+                    });
+                    frames += 1;
+                    emit(AnalysisEvent::Frame(FrameRecord {
+                        frame_idx: r.frame_idx,
+                        raw: raw.map(Arc::new),
+                        mask: RleMask::encode(&r.mask),
+                        detections: r.detections.clone(),
+                        objects: r.objects.clone(),
+                    }))
+                },
+            )?;
+            if let Some(m) = model.borrow_mut().take() {
+                emit(AnalysisEvent::Model(m))?;
+            }
+            Ok(AnalysisEvent::Finished {
+                objects: summary.objects,
+                counts: summary.counts,
+                seconds: summary.seconds,
+                warnings: summary.warnings,
+                ran: StagesRan {
+                    background: frames,
+                    detection: frames,
+                    tracking: frames,
+                    recognition: 0,
+                },
+            })
+        })
+    }
+
+    /// Re-runs detection and tracking (and recognition and counting with them) on stored raw
+    /// masks: what a change of a detection parameter invalidates.
+    pub fn rerun_detection(
+        info: SourceInfo,
+        raw: Vec<Arc<RleMask>>,
+        params: Params,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::spawn(params, notify, move |params, emit| {
+            let start = std::time::Instant::now();
+            emit(AnalysisEvent::Started {
+                info,
+                params: params.clone(),
+                from: Stage::Detection,
+            })?;
+            let mut tracker = Tracker::new(params);
+            let mut scratch = crate::pipeline::DetectScratch::default();
+            let mut ran = StagesRan::default();
+            for (k, raw) in raw.into_iter().enumerate() {
+                let (mask, detections) =
+                    crate::pipeline::detect_with(&raw.decode(), params, &mut scratch)?;
+                ran.detection += 1;
+                let objects = tracker.step(k, &detections);
+                ran.tracking += 1;
+                emit(AnalysisEvent::Frame(FrameRecord {
+                    frame_idx: k,
+                    raw: Some(raw),
+                    mask: RleMask::encode(&mask),
+                    detections,
+                    objects,
+                }))?;
+            }
+            Ok(finished(tracker, start, ran))
+        })
+    }
+
+    /// Re-runs tracking (and recognition and counting with it) on stored detections: what a
+    /// change of a tracking parameter invalidates.
+    pub fn rerun_tracking(
+        info: SourceInfo,
+        frames: Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)>,
+        params: Params,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::spawn(params, notify, move |params, emit| {
+            let start = std::time::Instant::now();
+            emit(AnalysisEvent::Started {
+                info,
+                params: params.clone(),
+                from: Stage::Tracking,
+            })?;
+            let mut tracker = Tracker::new(params);
+            let mut ran = StagesRan::default();
+            for (k, (raw, mask, detections)) in frames.into_iter().enumerate() {
+                let objects = tracker.step(k, &detections);
+                ran.tracking += 1;
+                emit(AnalysisEvent::Frame(FrameRecord {
+                    frame_idx: k,
+                    raw,
+                    mask,
+                    detections,
+                    objects,
+                }))?;
+            }
+            Ok(finished(tracker, start, ran))
+        })
+    }
+
+    /// Runs `work` on a worker thread named `analysis`; `work` emits events and returns the
+    /// final one. A cancelled run ends silently; an error becomes [`AnalysisEvent::Failed`].
+    fn spawn(
+        params: Params,
+        notify: impl Fn() + Send + 'static,
+        work: impl FnOnce(&Params, Emit<'_>) -> crate::Result<AnalysisEvent> + Send + 'static,
     ) -> Self {
         let (tx, rx) = mpsc::channel();
         let cancel = Arc::new(AtomicBool::new(false));
         let frames_done = Arc::new(AtomicUsize::new(0));
         let (c, done) = (cancel.clone(), frames_done.clone());
         let worker = move || {
-            let source = match open() {
-                Ok(s) => s,
-                Err(e) => {
-                    let _ = tx.send(AnalysisEvent::Failed(e.to_string()));
-                    notify();
-                    return;
-                }
-            };
-            let _ = tx.send(AnalysisEvent::Started {
-                info: source.info().clone(),
-                params: params.clone(),
-            });
-            notify();
-            let result = crate::run::run(source, &params, None, |r| {
+            let mut emit = |e: AnalysisEvent| -> crate::Result<()> {
                 if c.load(Ordering::Relaxed) {
                     return Err(Error::Cancelled);
                 }
-                let record = FrameRecord {
-                    frame_idx: r.frame_idx,
-                    mask: RleMask::encode(&r.mask),
-                    detections: r.detections.clone(),
-                    objects: r.objects.clone(),
-                };
-                done.fetch_add(1, Ordering::Relaxed);
-                tx.send(AnalysisEvent::Frame(record))
-                    .map_err(|_| Error::Cancelled)?;
+                if matches!(e, AnalysisEvent::Frame(_)) {
+                    done.fetch_add(1, Ordering::Relaxed);
+                }
+                tx.send(e).map_err(|_| Error::Cancelled)?;
                 notify();
                 Ok(())
-            });
-            let event = match result {
-                Ok(s) => AnalysisEvent::Finished {
-                    objects: s.objects,
-                    counts: s.counts,
-                    seconds: s.seconds,
-                    warnings: s.warnings,
-                },
+            };
+            let last = match work(&params, &mut emit) {
+                Ok(e) => e,
                 Err(Error::Cancelled) => return,
                 Err(e) => AnalysisEvent::Failed(e.to_string()),
             };
-            let _ = tx.send(event);
-            notify();
+            let _ = emit(last);
         };
         match std::thread::Builder::new()
             .name("analysis".into())
@@ -232,7 +363,7 @@ impl AnalysisHandle {
         self.rx.try_iter().collect()
     }
 
-    /// Frames analysed so far.
+    /// Frames processed so far.
     pub fn frames_done(&self) -> usize {
         self.frames_done.load(Ordering::Relaxed)
     }
@@ -247,6 +378,17 @@ impl AnalysisHandle {
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
+    }
+}
+
+fn finished(tracker: Tracker, start: std::time::Instant, ran: StagesRan) -> AnalysisEvent {
+    let (objects, counts) = tracker.finish();
+    AnalysisEvent::Finished {
+        objects,
+        counts,
+        seconds: start.elapsed().as_secs_f64(),
+        warnings: Vec::new(),
+        ran,
     }
 }
 
@@ -338,6 +480,8 @@ fn class_index(c: Class) -> usize {
 pub struct AnalysisStore {
     pub info: Option<SourceInfo>,
     pub params: Option<Params>,
+    /// Per-frame results. During a re-run, frames from [`AnalysisStore::frames_done`] on still
+    /// hold the previous run's results (see [`AnalysisStore::is_fresh`]).
     pub records: Vec<FrameRecord>,
     pub frame_counts: Vec<FrameCounts>,
     pub objects: BTreeMap<u32, ObjectSummary>,
@@ -346,30 +490,50 @@ pub struct AnalysisStore {
     pub error: Option<String>,
     pub warnings: Vec<String>,
     pub seconds: f64,
+    /// Where the current run started from (a full analysis starts from the background).
+    pub from: Option<Stage>,
+    /// What the last finished run (or reclassification) processed.
+    pub ran: Option<StagesRan>,
+    /// The paper's background model after the initialisation frames (for previews).
+    pub init_model: Option<Arc<BackgroundModel>>,
+    /// Frames of the current run received so far.
+    fresh: usize,
 }
 
 impl AnalysisStore {
     /// Takes in one event.
     pub fn apply(&mut self, event: AnalysisEvent) {
         match event {
-            AnalysisEvent::Started { info, params } => {
+            AnalysisEvent::Started { info, params, from } => {
+                let (records, init_model) = match from {
+                    // A full run replaces everything.
+                    Stage::Background => (Vec::new(), None),
+                    // A re-run of later stages replaces the records as it goes.
+                    _ => (std::mem::take(&mut self.records), self.init_model.take()),
+                };
                 *self = AnalysisStore {
                     info: Some(info),
                     params: Some(params),
+                    records,
+                    from: Some(from),
+                    init_model,
                     ..Default::default()
                 };
             }
+            AnalysisEvent::Model(m) => self.init_model = Some(m),
             AnalysisEvent::Frame(r) => self.add_frame(r),
             AnalysisEvent::Finished {
                 counts,
                 seconds,
                 warnings,
+                ran,
                 ..
             } => {
                 self.totals = counts;
                 self.finished = true;
                 self.seconds = seconds;
                 self.warnings = warnings;
+                self.ran = Some(ran);
             }
             AnalysisEvent::Failed(e) => self.error = Some(e),
         }
@@ -418,18 +582,88 @@ impl AnalysisStore {
                 detected: o.detected,
             });
         }
+        self.frame_counts.truncate(k);
         self.frame_counts.push(counts);
-        self.records.push(r);
+        if k < self.records.len() {
+            self.records[k] = r;
+        } else {
+            self.records.push(r);
+        }
+        self.fresh = k + 1;
     }
 
-    /// Frames analysed so far.
+    /// Frames of the current run done so far.
     pub fn frames_done(&self) -> usize {
-        self.records.len()
+        self.fresh
     }
 
-    /// The record of a frame, if analysed.
+    /// Whether frame `k`'s record comes from the current run (not a previous run's).
+    pub fn is_fresh(&self, frame_idx: usize) -> bool {
+        frame_idx < self.fresh
+    }
+
+    /// The record of a frame, if analysed (possibly by the previous run during a re-run).
     pub fn record(&self, frame_idx: usize) -> Option<&FrameRecord> {
         self.records.get(frame_idx)
+    }
+
+    /// Whether the analysis finished and every frame kept its raw mask (so that detection can
+    /// be re-run without the background model).
+    pub fn has_all_raw_masks(&self) -> bool {
+        self.finished && self.records.iter().all(|r| r.raw.is_some())
+    }
+
+    /// The raw masks of every frame, for [`AnalysisHandle::rerun_detection`].
+    pub fn raw_masks(&self) -> Option<Vec<Arc<RleMask>>> {
+        self.records.iter().map(|r| r.raw.clone()).collect()
+    }
+
+    /// The detections of every frame, for [`AnalysisHandle::rerun_tracking`].
+    pub fn detections(&self) -> Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)> {
+        self.records
+            .iter()
+            .map(|r| (r.raw.clone(), r.mask.clone(), r.detections.clone()))
+            .collect()
+    }
+
+    /// Recognition and counting again with new thresholds, from each object's first box: what a
+    /// change of a recognition parameter invalidates. Synchronous: it touches no pixel.
+    pub fn reclassify(&mut self, params: &Params) {
+        let mut first_box: BTreeMap<u32, crate::pipeline::BBox> = BTreeMap::new();
+        for r in &self.records {
+            for o in r.objects.iter().filter(|o| o.detected) {
+                first_box.entry(o.id).or_insert(o.bbox);
+            }
+        }
+        let classes: BTreeMap<u32, Class> = first_box
+            .iter()
+            .map(|(id, b)| (*id, crate::pipeline::classify::classify(b, params)))
+            .collect();
+        let mut records = std::mem::take(&mut self.records);
+        for r in &mut records {
+            for o in &mut r.objects {
+                if let Some(c) = classes.get(&o.id) {
+                    o.class = *c;
+                }
+            }
+        }
+        // Rebuild the object index and the counts from the relabelled records.
+        let fresh = self.fresh;
+        self.objects.clear();
+        self.frame_counts.clear();
+        self.totals = Counts::default();
+        for r in records {
+            self.add_frame(r);
+        }
+        self.fresh = fresh;
+        if let Some(p) = self.params.as_mut() {
+            p.car_max_ratio = params.car_max_ratio;
+            p.pedestrian_min_ratio = params.pedestrian_min_ratio;
+        }
+        self.ran = Some(StagesRan {
+            recognition: classes.len(),
+            ..Default::default()
+        });
     }
 
     /// Approximate memory held by the per-frame records, in bytes.
@@ -439,6 +673,7 @@ impl AnalysisStore {
             .map(|r| {
                 std::mem::size_of::<FrameRecord>()
                     + r.mask.heap_bytes()
+                    + r.raw.as_ref().map_or(0, |m| m.heap_bytes())
                     + r.detections.capacity() * std::mem::size_of::<Blob>()
                     + r.objects.capacity() * std::mem::size_of::<TrackObservation>()
             })

@@ -1,6 +1,7 @@
 //! Runs a frame source through the whole pipeline: decoding on its own thread, results handed
 //! to a callback frame by frame. The CLI's `track` and `bench` and the GUI's analysis use it.
 
+use crate::pipeline::background::BackgroundModel;
 use crate::pipeline::{Counts, FrameResult, ObjectRecord, Pipeline};
 use crate::video::FrameSource;
 use crate::{Params, Result};
@@ -31,15 +32,30 @@ impl RunSummary {
 /// Runs the pipeline over up to `max_frames` frames of `source`. `on_result` sees every frame's
 /// result in order; it may fail (for example on a write error), which stops the run.
 pub fn run(
+    source: Box<dyn FrameSource>,
+    params: &Params,
+    max_frames: Option<usize>,
+    on_result: impl FnMut(&FrameResult) -> Result<()>,
+) -> Result<RunSummary> {
+    run_observed(source, params, max_frames, false, |_| {}, on_result)
+}
+
+/// [`run`], with the raw masks kept in the results when `keep_raw`, and `on_model` called once
+/// with the paper's background model as it stands after the initialisation frames.
+pub fn run_observed(
     mut source: Box<dyn FrameSource>,
     params: &Params,
     max_frames: Option<usize>,
+    keep_raw: bool,
+    mut on_model: impl FnMut(&BackgroundModel),
     mut on_result: impl FnMut(&FrameResult) -> Result<()>,
 ) -> Result<RunSummary> {
     let start = Instant::now();
     let info = source.info().clone();
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut pipeline = Pipeline::new(params.clone())?;
+    pipeline.keep_raw_masks(keep_raw);
+    let mut model_seen = false;
     // Decoded frames waiting for the pipeline: enough to keep the decoder busy while the
     // pipeline judges the initialisation frames, within about 64 MB (8 frames at least).
     let frame_bytes = (info.width * info.height * 3).max(1);
@@ -85,6 +101,12 @@ pub fn run(
         if let Err(e) = step {
             outcome = Err(e);
             break;
+        }
+        if !model_seen {
+            if let Some(m) = pipeline.background_model() {
+                on_model(m);
+                model_seen = true;
+            }
         }
     }
     drop(rx);

@@ -267,6 +267,11 @@ impl Pipeline {
         })
     }
 
+    /// The paper's background model, once built.
+    pub fn background_model(&self) -> Option<&background::BackgroundModel> {
+        self.model.as_ref()
+    }
+
     /// The tracker (live objects, counts).
     pub fn tracker(&self) -> &Tracker {
         &self.tracker

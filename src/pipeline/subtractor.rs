@@ -19,11 +19,13 @@ impl OpenCvSubtractor {
     pub fn from_params(p: &Params) -> Result<Option<Self>> {
         Ok(match p.background_model {
             BackgroundModelKind::Paper => None,
-            BackgroundModelKind::Mog2 => Some(Self::Mog2(video::create_background_subtractor_mog2(
-                p.mog2_history as i32,
-                p.mog2_var_threshold,
-                false,
-            )?)),
+            BackgroundModelKind::Mog2 => {
+                Some(Self::Mog2(video::create_background_subtractor_mog2(
+                    p.mog2_history as i32,
+                    p.mog2_var_threshold,
+                    false,
+                )?))
+            }
             BackgroundModelKind::Knn => Some(Self::Knn(video::create_background_subtractor_knn(
                 p.knn_history as i32,
                 p.knn_dist2_threshold,
@@ -37,8 +39,12 @@ impl OpenCvSubtractor {
         let src = frame.as_mat()?;
         let mut fg = Mat::default();
         match self {
-            Self::Mog2(s) => video::BackgroundSubtractorTrait::apply(s, &src, &mut fg, learning_rate)?,
-            Self::Knn(s) => video::BackgroundSubtractorTrait::apply(s, &src, &mut fg, learning_rate)?,
+            Self::Mog2(s) => {
+                video::BackgroundSubtractorTrait::apply(s, &src, &mut fg, learning_rate)?
+            }
+            Self::Knn(s) => {
+                video::BackgroundSubtractorTrait::apply(s, &src, &mut fg, learning_rate)?
+            }
         }
         Mask::from_mat(&fg)
     }
@@ -51,7 +57,10 @@ mod tests {
     #[test]
     fn mog2_and_knn_find_a_moving_square() {
         for kind in [BackgroundModelKind::Mog2, BackgroundModelKind::Knn] {
-            let p = Params { background_model: kind, ..Params::default() };
+            let p = Params {
+                background_model: kind,
+                ..Params::default()
+            };
             let mut s = OpenCvSubtractor::from_params(&p).unwrap().unwrap();
             let mut last = Mask::new(1, 1);
             for k in 0..60 {

@@ -1,0 +1,158 @@
+//! A parameter change re-runs exactly the stages it invalidates, and the result is the same as
+//! a whole new analysis with the new parameters.
+
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, StagesRan};
+use trafficscope::params::Stage;
+use trafficscope::synth::three_objects_scene;
+use trafficscope::Params;
+
+/// Applies the run's events until its `Finished`.
+fn wait(h: AnalysisHandle, store: &mut AnalysisStore) {
+    let t = std::time::Instant::now();
+    let mut done = false;
+    while !done {
+        for e in h.drain() {
+            done |= matches!(e, trafficscope::analysis::AnalysisEvent::Finished { .. });
+            store.apply(e);
+        }
+        assert!(store.error.is_none(), "{:?}", store.error);
+        assert!(t.elapsed().as_secs() < 120);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+fn full(params: &Params) -> AnalysisStore {
+    let spec = three_objects_scene(None);
+    let mut store = AnalysisStore::default();
+    wait(
+        AnalysisHandle::start_with_source(Box::new(spec.source()), params.clone(), || {}),
+        &mut store,
+    );
+    store
+}
+
+fn same_results(a: &AnalysisStore, b: &AnalysisStore) {
+    assert_eq!(a.records.len(), b.records.len());
+    for (x, y) in a.records.iter().zip(&b.records) {
+        assert_eq!(x.mask, y.mask, "frame {}", x.frame_idx + 1);
+        assert_eq!(x.detections, y.detections, "frame {}", x.frame_idx + 1);
+        assert_eq!(x.objects, y.objects, "frame {}", x.frame_idx + 1);
+    }
+    assert_eq!(a.totals, b.totals);
+    assert_eq!(a.objects, b.objects);
+}
+
+#[test]
+fn the_stage_of_each_parameter() {
+    let p = Params::default();
+    let with = |key: &str, v: f64| {
+        let mut q = p.clone();
+        q.set(key, v).unwrap();
+        p.first_changed_stage(&q)
+    };
+    assert_eq!(p.first_changed_stage(&p), None);
+    assert_eq!(with("c", 3.0), Some(Stage::Background));
+    assert_eq!(with("background_model", 1.0), Some(Stage::Background));
+    assert_eq!(with("min_area", 300.0), Some(Stage::Detection));
+    assert_eq!(with("close_radius", 3.0), Some(Stage::Detection));
+    assert_eq!(with("search_window", 10.0), Some(Stage::Tracking));
+    assert_eq!(with("merge_split", 1.0), Some(Stage::Tracking));
+    assert_eq!(with("car_max_ratio", 1.0), Some(Stage::Recognition));
+    // Several changes: the earliest stage wins.
+    let mut q = p.clone();
+    q.car_max_ratio = 1.0;
+    q.min_area = 300;
+    assert_eq!(p.first_changed_stage(&q), Some(Stage::Detection));
+}
+
+#[test]
+fn a_full_analysis_runs_every_stage() {
+    let store = full(&Params::default());
+    let n = store.records.len();
+    assert_eq!(
+        store.ran,
+        Some(StagesRan {
+            background: n,
+            detection: n,
+            tracking: n,
+            recognition: 0
+        })
+    );
+    assert!(store.has_all_raw_masks());
+    assert!(
+        store.init_model.is_some(),
+        "the model after the initialisation frames is kept for previews"
+    );
+}
+
+#[test]
+fn a_detection_parameter_reruns_detection_and_tracking_only() {
+    let before = full(&Params::default());
+    let new = Params {
+        min_area: 400,
+        close_radius: 1,
+        ..Params::default()
+    };
+    let mut store = before;
+    let info = store.info.clone().unwrap();
+    let h = AnalysisHandle::rerun_detection(info, store.raw_masks().unwrap(), new.clone(), || {});
+    wait(h, &mut store);
+    let n = store.records.len();
+    assert_eq!(
+        store.ran,
+        Some(StagesRan {
+            background: 0,
+            detection: n,
+            tracking: n,
+            recognition: 0
+        })
+    );
+    same_results(&store, &full(&new));
+}
+
+#[test]
+fn a_tracking_parameter_reruns_tracking_only() {
+    let mut store = full(&Params::default());
+    let new = Params {
+        search_window: 6.0,
+        max_missed: 2,
+        ..Params::default()
+    };
+    let info = store.info.clone().unwrap();
+    let h = AnalysisHandle::rerun_tracking(info, store.detections(), new.clone(), || {});
+    wait(h, &mut store);
+    let n = store.records.len();
+    assert_eq!(
+        store.ran,
+        Some(StagesRan {
+            background: 0,
+            detection: 0,
+            tracking: n,
+            recognition: 0
+        })
+    );
+    same_results(&store, &full(&new));
+}
+
+#[test]
+fn a_recognition_threshold_reclassifies_and_recounts_only() {
+    let mut store = full(&Params::default());
+    let before = store.totals;
+    // Every object a car: heights below 5 × width.
+    let new = Params {
+        car_max_ratio: 5.0,
+        pedestrian_min_ratio: 6.0,
+        ..Params::default()
+    };
+    store.reclassify(&new);
+    let ran = store.ran.unwrap();
+    assert_eq!((ran.background, ran.detection, ran.tracking), (0, 0, 0));
+    assert_eq!(ran.recognition, store.objects.len());
+    assert_ne!(store.totals, before);
+    let reference = full(&new);
+    assert_eq!(store.totals, reference.totals);
+    assert_eq!(store.objects, reference.objects);
+    for (a, b) in store.records.iter().zip(&reference.records) {
+        assert_eq!(a.objects, b.objects);
+    }
+}
