@@ -476,7 +476,7 @@ fn class_index(c: Class) -> usize {
 }
 
 /// Everything the viewer shows, built from [`AnalysisEvent`]s.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct AnalysisStore {
     pub info: Option<SourceInfo>,
     pub params: Option<Params>,
@@ -505,20 +505,12 @@ impl AnalysisStore {
     pub fn apply(&mut self, event: AnalysisEvent) {
         match event {
             AnalysisEvent::Started { info, params, from } => {
-                let (records, init_model) = match from {
-                    // A full run replaces everything.
-                    Stage::Background => (Vec::new(), None),
-                    // A re-run of later stages replaces the records as it goes.
-                    _ => (std::mem::take(&mut self.records), self.init_model.take()),
-                };
-                *self = AnalysisStore {
-                    info: Some(info),
-                    params: Some(params),
-                    records,
-                    from: Some(from),
-                    init_model,
-                    ..Default::default()
-                };
+                self.begin(from);
+                self.info = Some(info);
+                self.params = Some(params);
+                if from == Stage::Background {
+                    self.init_model = None;
+                }
             }
             AnalysisEvent::Model(m) => self.init_model = Some(m),
             AnalysisEvent::Frame(r) => self.add_frame(r),
@@ -537,6 +529,21 @@ impl AnalysisStore {
             }
             AnalysisEvent::Failed(e) => self.error = Some(e),
         }
+    }
+
+    /// Marks the start of a new run from `from`: the previous results stay (for display) but
+    /// are no longer fresh, and the object index and counts start over. Called when a run is
+    /// started, so that nothing reads the old run as the finished new one in between.
+    pub fn begin(&mut self, from: Stage) {
+        self.fresh = 0;
+        self.finished = false;
+        self.from = Some(from);
+        self.ran = None;
+        self.error = None;
+        self.objects.clear();
+        self.frame_counts.clear();
+        self.totals = Counts::default();
+        self.warnings.clear();
     }
 
     fn add_frame(&mut self, r: FrameRecord) {
@@ -760,4 +767,82 @@ mod tests {
         h.join();
         assert!(t.elapsed().as_secs() < 30);
     }
+}
+
+/// One frame's results with new parameters, computed at once while the whole clip is being
+/// re-analysed. Exact for detection parameters (from the kept raw mask); for background
+/// parameters of the paper's model it judges the frame against the model as it stood after the
+/// initialisation frames (the running update needs the whole history, which the re-run
+/// computes); for tracking and recognition parameters it shows the detections, classified by
+/// the new thresholds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preview {
+    pub frame_idx: usize,
+    pub params: Params,
+    pub mask: RleMask,
+    pub detections: Vec<(Blob, Class)>,
+    /// Whether the preview is exact for this frame (see above).
+    pub exact: bool,
+    /// How long it took to compute, in milliseconds.
+    pub millis: f64,
+}
+
+/// Computes a [`Preview`] of frame `frame_idx` (whose pixels are `frame`) with `params`.
+/// `None` when no preview can be made (nothing analysed there yet, or a MOG2/KNN model).
+pub fn preview(
+    store: &AnalysisStore,
+    frame_idx: usize,
+    frame: Option<&crate::image::ColorImage>,
+    params: &Params,
+) -> crate::Result<Option<Preview>> {
+    let start = std::time::Instant::now();
+    let record = store.record(frame_idx);
+    let base = store.params.clone().unwrap_or_default();
+    let classify = |d: &Blob| (*d, crate::pipeline::classify::classify(&d.bbox, params));
+    let (mask, detections, exact) = match base.first_changed_stage(params) {
+        None => return Ok(None),
+        Some(Stage::Tracking) | Some(Stage::Recognition) => {
+            let Some(r) = record else { return Ok(None) };
+            (
+                r.mask.clone(),
+                r.detections.iter().map(classify).collect(),
+                false,
+            )
+        }
+        Some(Stage::Detection) => {
+            let Some(raw) = record.and_then(|r| r.raw.clone()) else {
+                return Ok(None);
+            };
+            let (mask, dets) = crate::pipeline::detect(&raw.decode(), params)?;
+            (
+                RleMask::encode(&mask),
+                dets.iter().map(classify).collect(),
+                true,
+            )
+        }
+        Some(Stage::Background) => {
+            if params.background_model != crate::params::BackgroundModelKind::Paper {
+                return Ok(None);
+            }
+            let (Some(model), Some(frame)) = (store.init_model.as_ref(), frame) else {
+                return Ok(None);
+            };
+            let mut model = (**model).clone();
+            let raw = model.apply(frame, params)?;
+            let (mask, dets) = crate::pipeline::detect(&raw, params)?;
+            (
+                RleMask::encode(&mask),
+                dets.iter().map(classify).collect(),
+                false,
+            )
+        }
+    };
+    Ok(Some(Preview {
+        frame_idx,
+        params: params.clone(),
+        mask,
+        detections,
+        exact,
+        millis: start.elapsed().as_secs_f64() * 1000.0,
+    }))
 }

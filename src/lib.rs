@@ -14,6 +14,7 @@ pub mod analysis;
 pub mod assets;
 pub mod bench;
 pub mod class;
+pub mod compare;
 pub mod error;
 pub mod eval;
 pub mod frames;

@@ -5,7 +5,9 @@
 //! the frame view last. UI code records what the user asked for as [`Command`]s, applied by one
 //! function at the end of the frame.
 
+mod compare;
 mod panels;
+mod params_panel;
 pub mod settings;
 mod theme;
 mod timeline;
@@ -56,6 +58,16 @@ pub enum Command {
     JumpToObject(u32),
     ToggleOverlay(Overlay),
     ToggleHelp,
+    /// Use these parameters (B): re-analyse from the earliest stage they change.
+    SetParams(Params),
+    LoadParamsDialog,
+    SaveParamsDialog,
+    /// Keep the current parameters and results as A.
+    PinA,
+    Unpin,
+    /// Show A or B in the view.
+    ToggleAB,
+    ToggleParamsPanel,
     /// Put the keyboard focus in the "go to frame" field.
     FocusGoTo,
     ResetView,
@@ -90,6 +102,21 @@ impl Default for ViewTransform {
     }
 }
 
+/// A pinned parameter set with its results (the "A" of an A/B comparison).
+pub struct Pinned {
+    pub params: Params,
+    pub store: AnalysisStore,
+    pub generation: u64,
+}
+
+/// The cached result of comparing A and B.
+pub struct Comparison {
+    pub key: (u64, u64),
+    pub diffs: Vec<trafficscope::compare::FrameDifferences>,
+    pub a: Option<compare::Scores>,
+    pub b: Option<compare::Scores>,
+}
+
 /// An open clip and everything derived from it.
 pub struct Clip {
     pub path: PathBuf,
@@ -105,7 +132,8 @@ pub struct Clip {
     pub texture: Option<egui::TextureHandle>,
     texture_frame: Option<usize>,
     pub mask_texture: Option<egui::TextureHandle>,
-    mask_frame: Option<usize>,
+    /// (frame, generation, source) of the mask texture.
+    mask_frame: Option<(usize, u64, u8)>,
     pub selected: Option<u32>,
     pub hovered: Option<u32>,
     pub view: ViewTransform,
@@ -113,9 +141,25 @@ pub struct Clip {
     pub image_rect: Option<egui::Rect>,
     pub ground_truth: Option<GroundTruth>,
     pub ground_truth_path: Option<PathBuf>,
+    /// The current frame with changed parameters, until the re-analysis reaches it.
+    pub preview: Option<trafficscope::analysis::Preview>,
+    pub pinned: Option<Pinned>,
+    /// Whether the view shows A (the pinned set) instead of B.
+    pub show_pinned: bool,
+    pub comparison: Option<Comparison>,
+    /// Increases with every new run (for caches of derived results).
+    pub generation: u64,
 }
 
 impl Clip {
+    /// The results the view shows: A's when it is asked for and pinned, else the current ones.
+    pub fn shown_store(&self) -> &AnalysisStore {
+        match (&self.pinned, self.show_pinned) {
+            (Some(p), true) => &p.store,
+            _ => &self.store,
+        }
+    }
+
     /// Whether the frame on screen is the current frame of the timeline.
     pub fn is_current_shown(&self) -> bool {
         self.shown.as_ref().map(|(k, _)| *k) == Some(self.time.frame_idx)
@@ -227,6 +271,11 @@ impl TrafficscopeApp {
             image_rect: None,
             ground_truth: None,
             ground_truth_path: None,
+            preview: None,
+            pinned: None,
+            show_pinned: false,
+            comparison: None,
+            generation: 0,
         });
         self.settings.remember(path);
         self.error = None;
@@ -251,6 +300,103 @@ impl TrafficscopeApp {
                 }
             }
         }
+    }
+
+    /// Uses new parameters: re-runs the analysis from the earliest stage they change (and the
+    /// stage a run still in progress started from), no further; previews the current frame.
+    pub fn apply_params(&mut self, new: Params) {
+        if let Err(e) = new.validate() {
+            self.error = Some(format!("Parameters refused: {e}"));
+            return;
+        }
+        let Some(clip) = self.clip.as_mut() else {
+            return;
+        };
+        let old = clip.params.clone();
+        let Some(mut stage) = old.first_changed_stage(&new) else {
+            return;
+        };
+        let running = !clip.store.finished;
+        if running {
+            stage = stage.min(
+                clip.store
+                    .from
+                    .unwrap_or(trafficscope::params::Stage::Background),
+            );
+        }
+        use trafficscope::params::Stage;
+        // Every frame has a record whose earlier stages are valid (a run in progress from a
+        // later stage than the change leaves them so).
+        let complete =
+            clip.store.finished || (running && clip.store.records.len() >= clip.info.frame_count);
+        let ctx = self.egui_ctx.clone();
+        let notify = move || ctx.request_repaint();
+        // The preview first, from the results as they are now.
+        let frame = clip
+            .shown
+            .as_ref()
+            .filter(|(k, _)| *k == clip.time.frame_idx)
+            .map(|(_, f)| f.clone());
+        clip.preview = trafficscope::analysis::preview(
+            &clip.store,
+            clip.time.frame_idx,
+            frame.as_deref(),
+            &new,
+        )
+        .ok()
+        .flatten();
+        let info = clip.info.clone();
+        clip.generation += 1;
+        let all_raw = clip.store.records.iter().all(|r| r.raw.is_some());
+        let from = match stage {
+            Stage::Recognition if !running => None,
+            Stage::Recognition | Stage::Tracking if complete => Some(Stage::Tracking),
+            Stage::Recognition | Stage::Tracking | Stage::Detection if complete && all_raw => {
+                Some(Stage::Detection)
+            }
+            _ => Some(Stage::Background),
+        };
+        // The old run stops; the store knows at once that a new one is under way.
+        if let Some(a) = clip.analysis.take() {
+            a.cancel();
+        }
+        match from {
+            None => {
+                clip.store.reclassify(&new);
+                clip.preview = None;
+            }
+            Some(Stage::Tracking) => {
+                let detections = clip.store.detections();
+                clip.store.begin(Stage::Tracking);
+                clip.analysis = Some(AnalysisHandle::rerun_tracking(
+                    info,
+                    detections,
+                    new.clone(),
+                    notify,
+                ));
+            }
+            Some(Stage::Detection) => {
+                let raw = clip.store.raw_masks().unwrap_or_default();
+                clip.store.begin(Stage::Detection);
+                clip.analysis = Some(AnalysisHandle::rerun_detection(
+                    info,
+                    raw,
+                    new.clone(),
+                    notify,
+                ));
+            }
+            Some(_) => {
+                clip.store.begin(Stage::Background);
+                clip.analysis = Some(AnalysisHandle::start_filling(
+                    clip.path.clone(),
+                    new.clone(),
+                    clip.frames.cache(),
+                    notify,
+                ));
+            }
+        }
+        clip.params = new.clone();
+        self.default_params = new;
     }
 
     /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
@@ -350,6 +496,60 @@ impl TrafficscopeApp {
                 }
                 Command::ToggleOverlay(o) => self.settings.overlays.toggle(o),
                 Command::ToggleHelp => self.help_open = !self.help_open,
+                Command::SetParams(p) => self.apply_params(p),
+                Command::LoadParamsDialog => {
+                    if let Some(p) = rfd::FileDialog::new()
+                        .add_filter("Parameters", &["json"])
+                        .pick_file()
+                    {
+                        match Params::from_file(&p) {
+                            Ok(params) => self.apply_params(params),
+                            Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
+                        }
+                    }
+                }
+                Command::SaveParamsDialog => {
+                    if let Some(clip) = &self.clip {
+                        if let Some(p) = rfd::FileDialog::new()
+                            .add_filter("Parameters", &["json"])
+                            .set_file_name("params.json")
+                            .save_file()
+                        {
+                            if let Err(e) = trafficscope::output::write_atomic(
+                                &p,
+                                clip.params.to_json_pretty().as_bytes(),
+                            ) {
+                                self.error = Some(format!("Cannot save parameters: {e}"));
+                            }
+                        }
+                    }
+                }
+                Command::PinA => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.pinned = Some(Pinned {
+                            params: clip.params.clone(),
+                            store: clip.store.clone(),
+                            generation: clip.generation,
+                        });
+                        clip.show_pinned = false;
+                        clip.comparison = None;
+                    }
+                }
+                Command::Unpin => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.pinned = None;
+                        clip.show_pinned = false;
+                        clip.comparison = None;
+                    }
+                }
+                Command::ToggleAB => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        clip.show_pinned = clip.pinned.is_some() && !clip.show_pinned;
+                    }
+                }
+                Command::ToggleParamsPanel => {
+                    self.settings.show_params_panel = !self.settings.show_params_panel
+                }
                 Command::FocusGoTo => self.focus_goto = true,
                 Command::ResetView => {
                     if let Some(clip) = self.clip.as_mut() {
@@ -428,6 +628,12 @@ impl TrafficscopeApp {
             {
                 cmds.push(Command::ToggleHelp);
             }
+            if press(Modifiers::NONE, Key::P) {
+                cmds.push(Command::ToggleParamsPanel);
+            }
+            if press(Modifiers::NONE, Key::V) {
+                cmds.push(Command::ToggleAB);
+            }
             if press(Modifiers::NONE, Key::Num0) {
                 cmds.push(Command::ResetView);
             }
@@ -452,6 +658,15 @@ impl TrafficscopeApp {
             for e in a.drain() {
                 clip.store.apply(e);
             }
+        }
+        compare::update_comparison(clip);
+        // The preview gives way once the re-analysis has reached its frame.
+        if clip
+            .preview
+            .as_ref()
+            .is_some_and(|p| clip.store.is_fresh(p.frame_idx) || p.frame_idx != clip.time.frame_idx)
+        {
+            clip.preview = None;
         }
         if let Some(e) = clip.store.error.take() {
             self.error = Some(format!("Analysis failed: {e}"));
@@ -492,6 +707,8 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("K", "Kalman predictions and search windows"),
     ("J", "merge / split links"),
     ("G", "ground-truth boxes"),
+    ("P", "parameters panel"),
+    ("V", "show A / B (after Pin as A)"),
     ("0", "reset zoom and pan"),
     (
         "Mouse wheel / drag",
@@ -538,6 +755,9 @@ impl eframe::App for TrafficscopeApp {
             panels::error_banner_ui(self, ui, &msg);
         }
         timeline::timeline_ui(self, ui);
+        if self.settings.show_params_panel {
+            params_panel::params_panel_ui(self, ui);
+        }
         if self.settings.show_side_panel {
             panels::side_panel_ui(self, ui);
         }

@@ -79,6 +79,7 @@ pub struct Settings {
     /// Most recent first.
     pub recent: Vec<PathBuf>,
     pub show_side_panel: bool,
+    pub show_params_panel: bool,
     pub show_plot: bool,
     /// Memory budget of the decoded-frame cache, MiB.
     pub frame_cache_mib: usize,
@@ -91,6 +92,7 @@ impl Default for Settings {
             last_clip: None,
             recent: Vec::new(),
             show_side_panel: true,
+            show_params_panel: false,
             show_plot: true,
             frame_cache_mib: 512,
         }

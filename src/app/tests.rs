@@ -314,3 +314,151 @@ fn snapshot_of_the_view_with_overlays() {
     h.run_steps(3);
     h.snapshot("help_overlay");
 }
+
+/// Waits for the re-run that started from `from` to finish; returns what it ran.
+fn finished_run(
+    h: &mut Harness<'static, TrafficscopeApp>,
+    from: trafficscope::params::Stage,
+) -> trafficscope::analysis::StagesRan {
+    step_until(h, "the re-analysis", |a| {
+        a.clip
+            .as_ref()
+            .map(|c| c.store.finished && c.store.from == Some(from))
+            .unwrap_or(false)
+    });
+    clip(h).store.ran.expect("a finished run says what it ran")
+}
+
+#[test]
+fn parameter_changes_rerun_only_their_stages_and_preview_at_once() {
+    use trafficscope::params::Stage;
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    h.key_press(Key::P);
+    h.run_steps(2);
+    assert!(h.state().settings.show_params_panel);
+    assert!(h.get_all_by_label("min_area").count() >= 1);
+    h.get_by_label("Background");
+    // A frame with moving cars.
+    h.state_mut().command(Command::Time(TimeCommand::Seek(629)));
+    h.step();
+    shown(&mut h);
+    let n = clip(&h).info.frame_count;
+    let before_mask = clip(&h).store.record(629).unwrap().mask.clone();
+
+    // Detection: the preview is there at once (exact), then only detection and tracking re-run.
+    let p = Params {
+        min_area: 1500,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    let pv = clip(&h)
+        .preview
+        .clone()
+        .expect("a preview right after the change");
+    assert!(pv.exact && pv.frame_idx == 629);
+    assert_ne!(pv.mask, before_mask, "the preview shows the new parameters");
+    assert!(pv.millis < 200.0, "preview took {} ms", pv.millis);
+    let ran = finished_run(&mut h, Stage::Detection);
+    assert_eq!((ran.background, ran.detection, ran.tracking), (0, n, n));
+    assert_eq!(
+        clip(&h).store.record(629).unwrap().mask,
+        pv.mask,
+        "the re-run agrees with the preview"
+    );
+
+    // Tracking: only tracking.
+    let p = Params {
+        search_window: 12.0,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    let ran = finished_run(&mut h, Stage::Tracking);
+    assert_eq!((ran.background, ran.detection, ran.tracking), (0, 0, n));
+
+    // Recognition: reclassified at once, nothing re-run.
+    let p = Params {
+        car_max_ratio: 1.45,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    let ran = clip(&h).store.ran.unwrap();
+    assert_eq!((ran.background, ran.detection, ran.tracking), (0, 0, 0));
+    assert!(ran.recognition > 0);
+
+    // Background: everything, with an (approximate) preview from the model after initialisation.
+    let p = Params {
+        c: 3.0,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    let pv = clip(&h)
+        .preview
+        .clone()
+        .expect("a preview of a background change");
+    assert!(!pv.exact);
+    let ran = finished_run(&mut h, Stage::Background);
+    assert_eq!((ran.background, ran.detection, ran.tracking), (n, n, n));
+
+    // An invalid set is refused with a message, and nothing changes.
+    let bad = Params {
+        c: -1.0,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(bad));
+    h.step();
+    assert!(h.state().error.as_ref().unwrap().contains("`c`"));
+    assert_eq!(clip(&h).params.c, 3.0);
+}
+
+#[test]
+fn a_b_pin_toggle_and_differences() {
+    use trafficscope::params::Stage;
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    h.key_press(Key::P);
+    h.run_steps(2);
+    h.get_by_label("Pin as A").click();
+    h.step();
+    assert!(clip(&h).pinned.is_some());
+    // B: a larger minimum area loses the small cars.
+    let p = Params {
+        min_area: 1200,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    finished_run(&mut h, Stage::Detection);
+    h.run_steps(2);
+    let cmp = clip(&h).comparison.as_ref().expect("A and B compared");
+    assert!(!cmp.diffs.is_empty());
+    let frame = cmp.diffs[0].frame_idx;
+    assert!(cmp
+        .diffs
+        .iter()
+        .flat_map(|d| &d.differences)
+        .any(|d| matches!(d, trafficscope::compare::Difference::OnlyA { .. })));
+    // Scores with the bundled ground truth (loaded with the clip).
+    assert!(
+        cmp.a.is_some() && cmp.b.is_some(),
+        "ground truth loaded: {:?}",
+        clip(&h).ground_truth_path
+    );
+    h.get_by_label_contains("min_area: 200 -> 1200");
+    // Toggle the view between A and B.
+    h.key_press(Key::V);
+    h.step();
+    assert!(clip(&h).show_pinned);
+    h.key_press(Key::V);
+    h.step();
+    assert!(!clip(&h).show_pinned);
+    // A difference is a click away.
+    h.get_by_label_contains(&format!("frame {}: ", frame + 1))
+        .click();
+    h.run_steps(2);
+    assert_eq!(clip(&h).time.frame_idx, frame);
+}

@@ -43,11 +43,23 @@ fn update_textures(clip: &mut Clip, ctx: &egui::Context, opacity: f32) {
             }
             clip.texture_frame = Some(*k);
         }
-        let mask_key = clip.store.record(*k).map(|_| *k);
-        if mask_key.is_some() && clip.mask_frame != mask_key {
-            if let Some(r) = clip.store.record(*k) {
+        // The mask shown: the preview's, A's or B's; the key says which, for this frame.
+        let tag = if clip.preview.as_ref().is_some_and(|p| p.frame_idx == *k) {
+            2
+        } else if clip.show_pinned && clip.pinned.is_some() {
+            1
+        } else {
+            0
+        };
+        let mask_key = (*k, clip.generation, tag);
+        let mask = match tag {
+            2 => clip.preview.as_ref().map(|p| &p.mask),
+            _ => clip.shown_store().record(*k).map(|r| &r.mask),
+        };
+        if let Some(mask) = mask {
+            if clip.mask_frame != Some(mask_key) {
                 let tint = theme::MASK.gamma_multiply(opacity);
-                let image = mask_image(&r.mask, tint);
+                let image = mask_image(mask, tint);
                 match &mut clip.mask_texture {
                     Some(t) => t.set(image, egui::TextureOptions::NEAREST),
                     None => {
@@ -55,7 +67,7 @@ fn update_textures(clip: &mut Clip, ctx: &egui::Context, opacity: f32) {
                             Some(ctx.load_texture("mask", image, egui::TextureOptions::NEAREST))
                     }
                 }
-                clip.mask_frame = mask_key;
+                clip.mask_frame = Some(mask_key);
             }
         }
     }
@@ -126,8 +138,10 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
         painter.image(texture.id(), image_rect, uv, Color32::WHITE);
         let Some(shown_idx) = clip.shown.as_ref().map(|(k, _)| *k) else { return };
-        let record = clip.store.record(shown_idx);
-        if overlays.mask && record.is_some() && clip.mask_frame == Some(shown_idx) {
+        let preview = clip.preview.as_ref().filter(|p| p.frame_idx == shown_idx);
+        let store = clip.shown_store();
+        let record = if preview.is_some() { None } else { store.record(shown_idx) };
+        if overlays.mask && (record.is_some() || preview.is_some()) && clip.mask_frame.map(|k| k.0) == Some(shown_idx) {
             if let Some(t) = &clip.mask_texture {
                 painter.image(t.id(), image_rect, uv, Color32::WHITE);
             }
@@ -170,7 +184,6 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 .min_by(|a, b| a.bbox.area().total_cmp(&b.bbox.area()))
                 .map(|o| o.id);
         }
-        clip.hovered = hovered;
         if response.clicked() {
             clicked = Some(hovered);
         }
@@ -179,7 +192,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if overlays.trajectories {
                 let from = shown_idx.saturating_sub(overlays.trajectory_len);
                 for o in &r.objects {
-                    if let Some(summary) = clip.store.objects.get(&o.id) {
+                    if let Some(summary) = store.objects.get(&o.id) {
                         let pts: Vec<Pos2> = summary
                             .path_between(from, shown_idx)
                             .iter()
@@ -205,7 +218,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 for o in r.objects.iter().filter(|o| o.is_group) {
                     let gc = to_screen(&o.bbox).center();
                     for child in &o.children {
-                        if let Some(cs) = clip.store.objects.get(child) {
+                        if let Some(cs) = store.objects.get(child) {
                             if let Some(p) = cs.path_between(0, shown_idx).last() {
                                 let cp = screen_from_image * Pos2::new(p.x as f32, p.y as f32);
                                 painter.extend(egui::Shape::dashed_line(&[gc, cp], Stroke::new(1.5, theme::GROUP), 4.0, 3.0));
@@ -244,18 +257,39 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
         }
 
+        if let (Some(p), true) = (preview, overlays.boxes) {
+            for (d, class) in &p.detections {
+                let rect = to_screen(&d.bbox);
+                let color = theme::class_color(*class);
+                dashed_rect(&painter, rect, Stroke::new(2.0, color));
+                painter.text(rect.left_top(), egui::Align2::LEFT_BOTTOM, format!("preview {class}"), font.clone(), color);
+            }
+        }
+
         // Status over the frame: its number, and whether it is still being decoded or analysed.
         let mut status = format!("frame {}", shown_idx + 1);
         if !clip.is_current_shown() {
             status.push_str(&format!(" (decoding frame {}…)", clip.time.frame_no()));
         }
-        if record.is_none() {
+        if let Some(p) = preview {
+            status.push_str(&format!(
+                " — preview with the new parameters ({}); re-analysis at frame {}",
+                if p.exact { "exact" } else { "approximate" },
+                clip.store.frames_done()
+            ));
+        } else if record.is_none() {
             status.push_str(" — not analysed yet");
+        } else if !store.is_fresh(shown_idx) {
+            status.push_str(" — previous parameters' result (re-analysis under way)");
+        }
+        if clip.pinned.is_some() {
+            status.push_str(if clip.show_pinned { "   [A]" } else { "   [B]" });
         }
         let pos = area.left_top() + Vec2::new(8.0, 6.0);
         let galley = painter.layout_no_wrap(status, egui::FontId::proportional(14.0), Color32::WHITE);
         painter.rect_filled(Rect::from_min_size(pos - Vec2::splat(3.0), galley.size() + Vec2::splat(6.0)), 3.0, Color32::from_black_alpha(160));
         painter.galley(pos, galley, Color32::WHITE);
+        clip.hovered = hovered;
     });
     if let Some(sel) = clicked {
         app.command(Command::Select(sel));

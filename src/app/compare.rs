@@ -1,0 +1,154 @@
+//! The A/B part of the parameters panel: both sets' scores side by side with their differences,
+//! and the frames where the two analyses disagree, each a click away.
+
+use super::Command;
+use trafficscope::compare;
+use trafficscope::eval::{self, EvalOptions};
+
+/// Scores of one analysis against the loaded ground truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scores {
+    pub mota: f64,
+    pub idf1: f64,
+    pub tp: u64,
+    pub fp: u64,
+    pub fn_: u64,
+    /// L / K over the window: objects correctly recognised per actual object.
+    pub l_over_k: f64,
+    pub counted: u32,
+}
+
+pub fn scores(
+    gt: &trafficscope::ground_truth::GroundTruth,
+    store: &trafficscope::analysis::AnalysisStore,
+) -> Option<Scores> {
+    let pred = compare::predictions(store);
+    let report = eval::evaluate(gt, &pred, &EvalOptions::default()).ok()?;
+    let c = &report.clear;
+    let t = &report.total;
+    Some(Scores {
+        mota: c.mota,
+        idf1: c.idf1,
+        tp: c.tp,
+        fp: c.fp,
+        fn_: c.fn_,
+        l_over_k: if t.k > 0 {
+            t.l as f64 / t.k as f64
+        } else {
+            0.0
+        },
+        counted: store.totals.total(),
+    })
+}
+
+/// Computes (when A or B changed) the comparison the panel shows.
+pub fn update_comparison(clip: &mut super::Clip) {
+    let Some(pinned) = clip.pinned.as_ref() else {
+        return;
+    };
+    if !(pinned.store.finished && clip.store.finished) {
+        return;
+    }
+    let key = (pinned.generation, clip.generation);
+    if clip.comparison.as_ref().map(|c| c.key) != Some(key) {
+        let diffs = compare::differences(&pinned.store, &clip.store, 0.5);
+        let (a, b) = match &clip.ground_truth {
+            Some(gt) => (scores(gt, &pinned.store), scores(gt, &clip.store)),
+            None => (None, None),
+        };
+        clip.comparison = Some(super::Comparison { key, diffs, a, b });
+    }
+}
+
+pub fn compare_ui(clip: &super::Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+    let Some(pinned) = clip.pinned.as_ref() else {
+        ui.weak("Pin the current parameters as A, change them into B, then compare.");
+        return;
+    };
+    if !(pinned.store.finished && clip.store.finished) {
+        ui.label("Comparison when both analyses have finished…");
+        return;
+    }
+    let changed: Vec<String> = trafficscope::params::SPECS
+        .iter()
+        .filter(|s| pinned.params.get(s.key) != clip.params.get(s.key))
+        .map(|s| {
+            format!(
+                "{}: {} -> {}",
+                s.key,
+                pinned.params.display_value(s.key),
+                clip.params.display_value(s.key)
+            )
+        })
+        .collect();
+    ui.label(if changed.is_empty() {
+        "A and B have the same parameters.".to_string()
+    } else {
+        format!("B differs from A in {}", changed.join(", "))
+    });
+    let Some(cmp) = clip.comparison.as_ref() else {
+        return;
+    };
+    let (ta, tb) = (pinned.store.totals, clip.store.totals);
+    egui::Grid::new("ab_scores")
+        .num_columns(4)
+        .striped(true)
+        .show(ui, |ui| {
+            ui.label("");
+            ui.strong("A");
+            ui.strong("B");
+            ui.strong("B - A");
+            ui.end_row();
+            let mut row = |name: &str, a: f64, b: f64, digits: usize| {
+                ui.label(name);
+                ui.label(format!("{a:.digits$}"));
+                ui.label(format!("{b:.digits$}"));
+                ui.label(format!("{:+.digits$}", b - a));
+                ui.end_row();
+            };
+            row("cars counted", f64::from(ta.car), f64::from(tb.car), 0);
+            row("bikes counted", f64::from(ta.bike), f64::from(tb.bike), 0);
+            row(
+                "pedestrians counted",
+                f64::from(ta.pedestrian),
+                f64::from(tb.pedestrian),
+                0,
+            );
+            if let (Some(a), Some(b)) = (cmp.a, cmp.b) {
+                row("MOTA", a.mota, b.mota, 3);
+                row("IDF1", a.idf1, b.idf1, 3);
+                row("L/K", a.l_over_k, b.l_over_k, 3);
+                row("TP", a.tp as f64, b.tp as f64, 0);
+                row("FP", a.fp as f64, b.fp as f64, 0);
+                row("FN", a.fn_ as f64, b.fn_ as f64, 0);
+            }
+        });
+    if cmp.a.is_none() {
+        ui.weak("Load ground truth to compare scores too.");
+    }
+    ui.label(format!(
+        "{} frames where A and B disagree:",
+        cmp.diffs.len()
+    ));
+    let mut goto = None;
+    egui::ScrollArea::vertical()
+        .id_salt("ab_diffs")
+        .max_height(220.0)
+        .show(ui, |ui| {
+            for f in &cmp.diffs {
+                let text: Vec<String> = f.differences.iter().map(|d| d.to_string()).collect();
+                if ui
+                    .selectable_label(
+                        false,
+                        format!("frame {}: {}", f.frame_idx + 1, text.join("; ")),
+                    )
+                    .clicked()
+                {
+                    goto = Some(f.frame_idx + 1);
+                }
+            }
+        });
+    if let Some(n) = goto {
+        cmds.push(Command::GoTo(n));
+    }
+}
