@@ -127,34 +127,41 @@ impl VideoFileSource {
             }
             return ColorImage::from_mat(&self.buf).map(Some);
         }
-        let mut img = ColorImage::new(w, h);
+        // The buffer is not zeroed first: OpenCV writes every byte of it when it decodes in
+        // place, and it is only read (its length set) after that has been checked.
+        let len = w * h * 3;
+        let mut data: Vec<u8> = Vec::with_capacity(len);
         let copied = {
-            // SAFETY: the header borrows `img.data` (exactly h·w·3 bytes, CV_8UC3, contiguous)
-            // and is dropped at the end of this block, before `img` is used or moved; OpenCV
-            // either writes into it in place or allocates a buffer of its own for the header.
+            // SAFETY: the header points at `data`'s allocation (exactly h·w·3 bytes, CV_8UC3,
+            // contiguous) and is dropped at the end of this block, before `data` is used or
+            // moved; OpenCV either writes the whole frame into it in place or allocates a
+            // buffer of its own for the header (then `data` is never read).
             let mut m = unsafe {
-                Mat::new_rows_cols_with_data_unsafe(
-                    h as i32,
-                    w as i32,
-                    CV_8UC3,
-                    img.data.as_mut_ptr().cast(),
-                    Mat_AUTO_STEP,
-                )?
+                Mat::new_rows_cols_with_data_unsafe(h as i32, w as i32, CV_8UC3, data.as_mut_ptr().cast(), Mat_AUTO_STEP)?
             };
             if !self.cap.read(&mut m)? || m.empty() {
                 return Ok(None);
             }
-            let in_place = m.data() == img.data.as_ptr()
+            let in_place = m.data() == data.as_ptr()
                 && m.rows() == h as i32
                 && m.cols() == w as i32
-                && m.typ() == CV_8UC3;
+                && m.typ() == CV_8UC3
+                && m.is_continuous();
             if in_place {
                 None
             } else {
                 Some(ColorImage::from_mat(&m)?)
             }
         };
-        Ok(Some(copied.unwrap_or(img)))
+        let img = match copied {
+            Some(img) => img,
+            None => {
+                // SAFETY: OpenCV has just written all `len` bytes of the frame into the buffer.
+                unsafe { data.set_len(len) };
+                ColorImage { width: w, height: h, data }
+            }
+        };
+        Ok(Some(img))
     }
 
     /// Container seek near `target` (which must be in the known prefix), then finds out by the
