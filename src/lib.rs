@@ -25,6 +25,7 @@ pub mod params;
 pub mod pipeline;
 pub mod playback;
 pub mod run;
+pub mod sweep;
 pub mod synth;
 pub mod video;
 

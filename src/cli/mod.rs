@@ -2,6 +2,7 @@
 
 mod bench;
 mod eval;
+mod sweep;
 mod track;
 
 use clap::{Parser, Subcommand};
@@ -31,6 +32,8 @@ pub enum Command {
     Convert(eval::ConvertArgs),
     /// Time each stage (ms per frame, decode included) and the whole run (fps); prints JSON.
     Bench(bench::BenchArgs),
+    /// Run the clip for each value of one parameter (re-running only the stages it changes) and score each.
+    Sweep(sweep::SweepArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -64,6 +67,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::EvalMasks(args)) => eval::run_eval_masks(args),
         Some(Command::Convert(args)) => eval::run_convert(args),
         Some(Command::Bench(args)) => bench::run(args),
+        Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Params(args)) => {
             if args.describe {
                 for s in trafficscope::params::SPECS {

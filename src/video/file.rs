@@ -145,7 +145,13 @@ impl VideoFileSource {
             // moved; OpenCV either writes the whole frame into it in place or allocates a
             // buffer of its own for the header (then `data` is never read).
             let mut m = unsafe {
-                Mat::new_rows_cols_with_data_unsafe(h as i32, w as i32, CV_8UC3, data.as_mut_ptr().cast(), Mat_AUTO_STEP)?
+                Mat::new_rows_cols_with_data_unsafe(
+                    h as i32,
+                    w as i32,
+                    CV_8UC3,
+                    data.as_mut_ptr().cast(),
+                    Mat_AUTO_STEP,
+                )?
             };
             if !self.cap.read(&mut m)? || m.empty() {
                 return Ok(None);
@@ -166,7 +172,11 @@ impl VideoFileSource {
             None => {
                 // SAFETY: OpenCV has just written all `len` bytes of the frame into the buffer.
                 unsafe { data.set_len(len) };
-                ColorImage { width: w, height: h, data }
+                ColorImage {
+                    width: w,
+                    height: h,
+                    data,
+                }
             }
         };
         Ok(Some(img))

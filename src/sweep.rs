@@ -1,0 +1,303 @@
+//! Parameter sweeps: the clip analysed once, then again for each value of one parameter,
+//! re-running only the stages that parameter invalidates, with a score per value.
+
+use crate::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, StagesRan};
+use crate::eval::pixel::PixelCounts;
+use crate::ground_truth::GroundTruth;
+use crate::params::{Params, Stage};
+use crate::pipeline::Counts;
+use crate::{Error, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// CDnet ground truth for pixel scores: label images of the scored frames and the ROI.
+#[derive(Debug, Clone)]
+pub struct CdnetTruth {
+    /// (0-based frame index, labels 0/50/85/170/255 per pixel).
+    pub frames: Vec<(usize, Vec<u8>)>,
+    pub roi: Option<Vec<u8>>,
+}
+
+impl CdnetTruth {
+    /// Reads a CDnet `groundtruth/` folder: the frames of `temporalROI.txt` (beside the folder;
+    /// all frames when absent) up to `frame_count`, and `ROI.bmp` when present.
+    pub fn read(dir: &Path, frame_count: usize) -> Result<Self> {
+        let parent = dir.parent().unwrap_or(Path::new("."));
+        let (first, last) = match std::fs::read_to_string(parent.join("temporalROI.txt")) {
+            Ok(t) => {
+                let v: Vec<usize> = t
+                    .split_whitespace()
+                    .filter_map(|x| x.parse().ok())
+                    .collect();
+                match v.as_slice() {
+                    [a, b, ..] if *a >= 1 && a <= b => (*a, *b),
+                    _ => {
+                        return Err(Error::Parse {
+                            path: parent.join("temporalROI.txt"),
+                            line: 1,
+                            message: "expected two frame numbers, first ≤ last".into(),
+                        })
+                    }
+                }
+            }
+            Err(_) => (1, frame_count),
+        };
+        let read = |p: &Path| -> Result<Vec<u8>> {
+            let m = opencv::imgcodecs::imread(p, opencv::imgcodecs::IMREAD_GRAYSCALE)?;
+            use opencv::prelude::*;
+            if m.empty() {
+                return Err(Error::Source {
+                    path: p.into(),
+                    reason: "not a readable image".into(),
+                });
+            }
+            Ok(m.data_bytes()?.to_vec())
+        };
+        let mut frames = Vec::new();
+        for f in first..=last.min(frame_count) {
+            let p = dir.join(format!("gt{f:06}.png"));
+            if p.is_file() {
+                frames.push((f - 1, read(&p)?));
+            }
+        }
+        if frames.is_empty() {
+            return Err(Error::Source {
+                path: dir.into(),
+                reason: format!("no ground-truth masks for frames {first}..{last}"),
+            });
+        }
+        let roi_path = parent.join("ROI.bmp");
+        let roi = if roi_path.is_file() {
+            Some(read(&roi_path)?)
+        } else {
+            None
+        };
+        Ok(Self { frames, roi })
+    }
+
+    /// CDnet F-measure (and counts) of an analysis's final masks.
+    pub fn score(&self, store: &AnalysisStore) -> PixelCounts {
+        let mut c = PixelCounts::default();
+        for (k, gt) in &self.frames {
+            if let Some(r) = store.record(*k) {
+                c.add_frame(&r.mask.decode().data, gt, self.roi.as_deref());
+            }
+        }
+        c
+    }
+}
+
+/// One value of a sweep and its scores.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepRow {
+    pub value: f64,
+    pub car: u32,
+    pub bike: u32,
+    pub pedestrian: u32,
+    pub total: u32,
+    /// CDnet F-measure (with CDnet ground truth).
+    pub f_measure: Option<f64>,
+    /// CLEAR MOT and identity scores, L/K (with box ground truth).
+    pub mota: Option<f64>,
+    pub idf1: Option<f64>,
+    pub l_over_k: Option<f64>,
+    pub tp: Option<u64>,
+    pub fp: Option<u64>,
+    #[serde(rename = "fn")]
+    pub fn_: Option<u64>,
+    /// What this value re-ran, and how long it took.
+    pub stage: Option<Stage>,
+    pub frames_rerun: usize,
+    pub seconds: f64,
+}
+
+/// What to sweep.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    pub source: PathBuf,
+    pub base: Params,
+    pub param: String,
+    pub values: Vec<f64>,
+    pub ground_truth: Option<GroundTruth>,
+    pub cdnet: Option<CdnetTruth>,
+}
+
+/// `from`, `from + step`, … up to `to` (inclusive, within rounding).
+pub fn values(from: f64, to: f64, step: f64) -> Result<Vec<f64>> {
+    if !(from.is_finite() && to.is_finite() && step.is_finite()) || step <= 0.0 || to < from {
+        return Err(Error::Invalid(format!(
+            "a sweep needs from ≤ to and a step > 0 (got from {from}, to {to}, step {step})"
+        )));
+    }
+    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    if n > 10_000 {
+        return Err(Error::Invalid(format!(
+            "{n} values are too many for one sweep (at most 10000)"
+        )));
+    }
+    Ok((0..n)
+        .map(|i| ((from + i as f64 * step) * 1e9).round() / 1e9)
+        .collect())
+}
+
+impl AnalysisHandle {
+    /// Waits for the run to end, applying its events to `store`.
+    pub fn wait_into(self, store: &mut AnalysisStore) -> Result<()> {
+        loop {
+            for e in self.drain() {
+                let end = matches!(e, AnalysisEvent::Finished { .. });
+                if let AnalysisEvent::Failed(msg) = &e {
+                    return Err(Error::Invalid(msg.clone()));
+                }
+                store.apply(e);
+                if end {
+                    return Ok(());
+                }
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+    }
+}
+
+fn scores(
+    spec: &SweepSpec,
+    value: f64,
+    store: &AnalysisStore,
+    stage: Option<Stage>,
+    ran: StagesRan,
+    seconds: f64,
+) -> SweepRow {
+    let t: Counts = store.totals;
+    let mut row = SweepRow {
+        value,
+        car: t.car,
+        bike: t.bike,
+        pedestrian: t.pedestrian,
+        total: t.total(),
+        f_measure: spec
+            .cdnet
+            .as_ref()
+            .map(|c| c.score(store).scores().f_measure),
+        mota: None,
+        idf1: None,
+        l_over_k: None,
+        tp: None,
+        fp: None,
+        fn_: None,
+        stage,
+        frames_rerun: ran.background.max(ran.detection).max(ran.tracking),
+        seconds,
+    };
+    if let Some(gt) = &spec.ground_truth {
+        let pred = crate::compare::predictions(store);
+        if let Ok(r) = crate::eval::evaluate(gt, &pred, &crate::eval::EvalOptions::default()) {
+            row.mota = Some(r.clear.mota);
+            row.idf1 = Some(r.clear.idf1);
+            row.l_over_k = Some(if r.total.k > 0 {
+                r.total.l as f64 / r.total.k as f64
+            } else {
+                0.0
+            });
+            row.tp = Some(r.clear.tp);
+            row.fp = Some(r.clear.fp);
+            row.fn_ = Some(r.clear.fn_);
+        }
+    }
+    row
+}
+
+/// Runs a sweep; `progress(done, total)` is called after each value.
+pub fn run(spec: &SweepSpec, mut progress: impl FnMut(usize, usize)) -> Result<Vec<SweepRow>> {
+    let mut sets = Vec::new();
+    for &v in &spec.values {
+        let mut p = spec.base.clone();
+        p.set(&spec.param, v)?;
+        p.validate()?;
+        sets.push((v, p));
+    }
+    // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
+    let mut base = AnalysisStore::default();
+    AnalysisHandle::start(spec.source.clone(), spec.base.clone(), || {}).wait_into(&mut base)?;
+    let info = base
+        .info
+        .clone()
+        .ok_or_else(|| Error::Invalid("the analysis did not start".into()))?;
+    let mut rows = Vec::new();
+    for (i, (v, p)) in sets.iter().enumerate() {
+        let start = std::time::Instant::now();
+        let stage = spec.base.first_changed_stage(p);
+        let mut store = base.clone();
+        match stage {
+            None => {}
+            Some(Stage::Recognition) => store.reclassify(p),
+            Some(Stage::Tracking) => {
+                AnalysisHandle::rerun_tracking(info.clone(), base.detections(), p.clone(), || {})
+                    .wait_into(&mut store)?
+            }
+            Some(Stage::Detection) => match base.raw_masks() {
+                Some(raw) => AnalysisHandle::rerun_detection(info.clone(), raw, p.clone(), || {})
+                    .wait_into(&mut store)?,
+                None => AnalysisHandle::start(spec.source.clone(), p.clone(), || {})
+                    .wait_into(&mut store)?,
+            },
+            Some(Stage::Background) => AnalysisHandle::start(spec.source.clone(), p.clone(), || {})
+                .wait_into(&mut store)?,
+        }
+        let ran = store.ran.unwrap_or_default();
+        rows.push(scores(
+            spec,
+            *v,
+            &store,
+            stage,
+            ran,
+            start.elapsed().as_secs_f64(),
+        ));
+        progress(i + 1, sets.len());
+    }
+    Ok(rows)
+}
+
+/// The rows as CSV (empty cells where a score needs ground truth that was not given).
+pub fn to_csv(param: &str, rows: &[SweepRow]) -> String {
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
+    let opti = |v: Option<u64>| v.map(|x| x.to_string()).unwrap_or_default();
+    let mut s = format!("{param},car,bike,pedestrian,total,f_measure,mota,idf1,l_over_k,tp,fp,fn,stage,frames_rerun,seconds\n");
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            r.value,
+            r.car,
+            r.bike,
+            r.pedestrian,
+            r.total,
+            opt(r.f_measure),
+            opt(r.mota),
+            opt(r.idf1),
+            opt(r.l_over_k),
+            opti(r.tp),
+            opti(r.fp),
+            opti(r.fn_),
+            r.stage
+                .map(|s| format!("{s:?}").to_lowercase())
+                .unwrap_or_else(|| "none".into()),
+            r.frames_rerun,
+            r.seconds
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_from_to_step() {
+        assert_eq!(values(1.5, 3.0, 0.5).unwrap(), vec![1.5, 2.0, 2.5, 3.0]);
+        assert_eq!(values(0.1, 0.3, 0.1).unwrap(), vec![0.1, 0.2, 0.3]);
+        assert_eq!(values(2.0, 2.0, 1.0).unwrap(), vec![2.0]);
+        assert!(values(3.0, 1.0, 0.5).is_err());
+        assert!(values(1.0, 3.0, 0.0).is_err());
+        assert!(values(0.0, 1e9, 1.0).is_err());
+    }
+}
