@@ -24,11 +24,41 @@ fn main() -> anyhow::Result<()> {
     let k = frame_no - 1;
     let mut previews = Vec::new();
     for (name, p) in [
-        ("detection (min_area 400)", Params { min_area: 400, ..base.clone() }),
-        ("detection (close_radius 3)", Params { close_radius: 3, ..base.clone() }),
-        ("background (c 3.0)", Params { c: 3.0, ..base.clone() }),
-        ("background (min_std 14)", Params { min_std: 14.0, ..base.clone() }),
-        ("tracking (search_window 15)", Params { search_window: 15.0, ..base.clone() }),
+        (
+            "detection (min_area 400)",
+            Params {
+                min_area: 400,
+                ..base.clone()
+            },
+        ),
+        (
+            "detection (close_radius 3)",
+            Params {
+                close_radius: 3,
+                ..base.clone()
+            },
+        ),
+        (
+            "background (c 3.0)",
+            Params {
+                c: 3.0,
+                ..base.clone()
+            },
+        ),
+        (
+            "background (min_std 14)",
+            Params {
+                min_std: 14.0,
+                ..base.clone()
+            },
+        ),
+        (
+            "tracking (search_window 15)",
+            Params {
+                search_window: 15.0,
+                ..base.clone()
+            },
+        ),
     ] {
         // Median of 9 runs.
         let mut ms: Vec<f64> = (0..9)
@@ -40,7 +70,10 @@ fn main() -> anyhow::Result<()> {
             })
             .collect();
         ms.sort_by(|a, b| a.total_cmp(b));
-        previews.push(format!("{{\"change\": {name:?}, \"median_ms\": {:.2}}}", ms[4]));
+        previews.push(format!(
+            "{{\"change\": {name:?}, \"median_ms\": {:.2}}}",
+            ms[4]
+        ));
     }
     let time = |f: &mut dyn FnMut() -> anyhow::Result<()>| -> anyhow::Result<f64> {
         let t = Instant::now();
@@ -49,17 +82,38 @@ fn main() -> anyhow::Result<()> {
     };
     let det = time(&mut || {
         let mut s = store.clone();
-        AnalysisHandle::rerun_detection(info.clone(), store.raw_masks().unwrap(), Params { min_area: 400, ..base.clone() }, || {}).wait_into(&mut s)?;
+        AnalysisHandle::rerun_detection(
+            info.clone(),
+            store.raw_masks().unwrap(),
+            Params {
+                min_area: 400,
+                ..base.clone()
+            },
+            || {},
+        )
+        .wait_into(&mut s)?;
         Ok(())
     })?;
     let trk = time(&mut || {
         let mut s = store.clone();
-        AnalysisHandle::rerun_tracking(info.clone(), store.detections(), Params { search_window: 15.0, ..base.clone() }, || {}).wait_into(&mut s)?;
+        AnalysisHandle::rerun_tracking(
+            info.clone(),
+            store.detections(),
+            Params {
+                search_window: 15.0,
+                ..base.clone()
+            },
+            || {},
+        )
+        .wait_into(&mut s)?;
         Ok(())
     })?;
     let rec = time(&mut || {
         let mut s = store.clone();
-        s.reclassify(&Params { car_max_ratio: 1.4, ..base.clone() });
+        s.reclassify(&Params {
+            car_max_ratio: 1.4,
+            ..base.clone()
+        });
         Ok(())
     })?;
     println!(

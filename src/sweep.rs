@@ -207,7 +207,25 @@ fn scores(
 }
 
 /// Runs a sweep; `progress(done, total)` is called after each value.
-pub fn run(spec: &SweepSpec, mut progress: impl FnMut(usize, usize)) -> Result<Vec<SweepRow>> {
+pub fn run(spec: &SweepSpec, progress: impl FnMut(usize, usize)) -> Result<Vec<SweepRow>> {
+    // Refuse bad values before the analysis, not after.
+    for &v in &spec.values {
+        let mut p = spec.base.clone();
+        p.set(&spec.param, v)?;
+        p.validate()?;
+    }
+    // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
+    let mut base = AnalysisStore::default();
+    AnalysisHandle::start(spec.source.clone(), spec.base.clone(), || {}).wait_into(&mut base)?;
+    run_with_base(spec, &base, progress)
+}
+
+/// [`run`] from an existing analysis of the clip with `spec.base` (the app's).
+pub fn run_with_base(
+    spec: &SweepSpec,
+    base: &AnalysisStore,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<Vec<SweepRow>> {
     let mut sets = Vec::new();
     for &v in &spec.values {
         let mut p = spec.base.clone();
@@ -215,9 +233,6 @@ pub fn run(spec: &SweepSpec, mut progress: impl FnMut(usize, usize)) -> Result<V
         p.validate()?;
         sets.push((v, p));
     }
-    // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
-    let mut base = AnalysisStore::default();
-    AnalysisHandle::start(spec.source.clone(), spec.base.clone(), || {}).wait_into(&mut base)?;
     let info = base
         .info
         .clone()

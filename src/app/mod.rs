@@ -9,6 +9,7 @@ mod compare;
 mod panels;
 mod params_panel;
 pub mod settings;
+mod sweep_panel;
 mod theme;
 mod timeline;
 mod view;
@@ -68,6 +69,14 @@ pub enum Command {
     /// Show A or B in the view.
     ToggleAB,
     ToggleParamsPanel,
+    SweepSettings {
+        param: String,
+        from: f64,
+        to: f64,
+        step: f64,
+        score: sweep_panel::Score,
+    },
+    RunSweep,
     /// Put the keyboard focus in the "go to frame" field.
     FocusGoTo,
     ResetView,
@@ -176,6 +185,7 @@ pub struct TrafficscopeApp {
     pub object_filter: ClassFilter,
     pub goto_text: String,
     pub focus_goto: bool,
+    pub sweep: sweep_panel::SweepState,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -199,6 +209,7 @@ impl TrafficscopeApp {
             object_filter: ClassFilter::All,
             goto_text: String::new(),
             focus_goto: false,
+            sweep: sweep_panel::SweepState::default(),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_default(),
             egui_ctx: cc.egui_ctx.clone(),
@@ -399,6 +410,36 @@ impl TrafficscopeApp {
         self.default_params = new;
     }
 
+    fn sweep_settings(
+        &mut self,
+        param: String,
+        from: f64,
+        to: f64,
+        step: f64,
+        score: sweep_panel::Score,
+    ) {
+        use trafficscope::params::Kind;
+        let s = &mut self.sweep;
+        s.score = score;
+        if s.param == param {
+            (s.from, s.to, s.step) = (from, to, step);
+            return;
+        }
+        // A new parameter: a range around its current value, within its limits.
+        if let (Some(spec), Some(clip)) = (trafficscope::params::spec(&param), &self.clip) {
+            let v = clip.params.get(&param).unwrap_or(spec.min);
+            s.from = (v * 0.5).max(spec.min);
+            s.to = (v * 1.5).min(spec.max).max(s.from);
+            s.step = ((s.to - s.from) / 8.0).max(1e-6);
+            if spec.kind == Kind::Int {
+                s.from = s.from.round();
+                s.to = s.to.round().max(s.from);
+                s.step = s.step.round().max(1.0);
+            }
+        }
+        s.param = param;
+    }
+
     /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
     pub fn load_ground_truth(&mut self, path: &Path) {
         let Some(clip) = self.clip.as_mut() else {
@@ -550,6 +591,14 @@ impl TrafficscopeApp {
                 Command::ToggleParamsPanel => {
                     self.settings.show_params_panel = !self.settings.show_params_panel
                 }
+                Command::SweepSettings {
+                    param,
+                    from,
+                    to,
+                    step,
+                    score,
+                } => self.sweep_settings(param, from, to, step, score),
+                Command::RunSweep => sweep_panel::start(self),
                 Command::FocusGoTo => self.focus_goto = true,
                 Command::ResetView => {
                     if let Some(clip) = self.clip.as_mut() {
@@ -660,6 +709,26 @@ impl TrafficscopeApp {
             }
         }
         compare::update_comparison(clip);
+        if self.sweep.running
+            && self
+                .sweep
+                .result
+                .lock()
+                .map(|r| r.is_some())
+                .unwrap_or(false)
+        {
+            self.sweep.running = false;
+        }
+        if self.sweep.running
+            && self
+                .sweep
+                .result
+                .lock()
+                .map(|r| r.is_some())
+                .unwrap_or(false)
+        {
+            self.sweep.running = false;
+        }
         // The preview gives way once the re-analysis has reached its frame.
         if clip
             .preview

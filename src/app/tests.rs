@@ -462,3 +462,49 @@ fn a_b_pin_toggle_and_differences() {
     h.run_steps(2);
     assert_eq!(clip(&h).time.frame_idx, frame);
 }
+
+#[test]
+fn a_sweep_runs_in_the_background_and_plots_each_value() {
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    h.key_press(Key::P);
+    h.run_steps(2);
+    h.state_mut().command(Command::SweepSettings {
+        param: "min_area".into(),
+        from: 0.0,
+        to: 0.0,
+        step: 0.0,
+        score: super::sweep_panel::Score::Mota,
+    });
+    h.step();
+    // A new parameter gets a range around its value (200): 100 … 300.
+    let s = &h.state().sweep;
+    assert_eq!((s.param.as_str(), s.from, s.to), ("min_area", 100.0, 300.0));
+    h.get_by_label("Sweep").click();
+    h.run_steps(2);
+    h.get_by_label("Run sweep").click();
+    h.step();
+    assert!(h.state().sweep.running);
+    step_until(&mut h, "the sweep", |a| !a.sweep.running);
+    let rows = h
+        .state()
+        .sweep
+        .result
+        .lock()
+        .unwrap()
+        .clone()
+        .unwrap()
+        .unwrap();
+    assert_eq!(rows.len(), 9, "100, 125, … 300");
+    // Only detection re-ran (and nothing for the current value, 200); every value is scored.
+    for r in &rows {
+        let expected = if r.value == 200.0 {
+            None
+        } else {
+            Some(trafficscope::params::Stage::Detection)
+        };
+        assert_eq!(r.stage, expected, "{r:?}");
+        assert!(r.mota.is_some());
+    }
+    h.get_by_label_contains("Click the plot");
+}

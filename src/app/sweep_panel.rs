@@ -1,0 +1,231 @@
+//! The sweep section of the parameters panel: a parameter, a range and a step; the clip is run
+//! for each value in the background (re-running only the stages the parameter invalidates, from
+//! the analysis already done) and a score is plotted against the value, the current one marked.
+
+use super::{Command, TrafficscopeApp};
+use std::sync::{Arc, Mutex};
+use trafficscope::params::{Kind, SPECS};
+use trafficscope::sweep::{SweepRow, SweepSpec};
+
+/// A sweep under way or done.
+pub struct SweepState {
+    pub param: String,
+    pub from: f64,
+    pub to: f64,
+    pub step: f64,
+    pub score: Score,
+    /// (values done, values in all) and the result, filled by the worker.
+    pub progress: Arc<Mutex<(usize, usize)>>,
+    pub result: Arc<Mutex<Option<Result<Vec<SweepRow>, String>>>>,
+    pub running: bool,
+}
+
+/// What the plot shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Score {
+    Counted,
+    Mota,
+    Idf1,
+    LOverK,
+}
+
+impl Score {
+    fn name(self) -> &'static str {
+        match self {
+            Score::Counted => "objects counted",
+            Score::Mota => "MOTA",
+            Score::Idf1 => "IDF1",
+            Score::LOverK => "L/K",
+        }
+    }
+
+    fn of(self, r: &SweepRow) -> Option<f64> {
+        match self {
+            Score::Counted => Some(f64::from(r.total)),
+            Score::Mota => r.mota,
+            Score::Idf1 => r.idf1,
+            Score::LOverK => r.l_over_k,
+        }
+    }
+}
+
+impl Default for SweepState {
+    fn default() -> Self {
+        Self {
+            param: "c".into(),
+            from: 1.5,
+            to: 4.0,
+            step: 0.25,
+            score: Score::Counted,
+            progress: Arc::new(Mutex::new((0, 0))),
+            result: Arc::new(Mutex::new(None)),
+            running: false,
+        }
+    }
+}
+
+/// Starts the sweep on a worker thread named `sweep`.
+pub fn start(app: &mut TrafficscopeApp) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let s = &mut app.sweep;
+    let values = match trafficscope::sweep::values(s.from, s.to, s.step) {
+        Ok(v) => v,
+        Err(e) => {
+            app.error = Some(format!("Sweep: {e}"));
+            return;
+        }
+    };
+    let spec = SweepSpec {
+        source: clip.path.clone(),
+        base: clip.params.clone(),
+        param: s.param.clone(),
+        values,
+        ground_truth: clip.ground_truth.clone(),
+        cdnet: None,
+    };
+    let base = clip.store.finished.then(|| clip.store.clone());
+    let (progress, result) = (s.progress.clone(), s.result.clone());
+    let ctx = app.egui_ctx.clone();
+    if let Ok(mut r) = result.lock() {
+        *r = None;
+    }
+    s.running = true;
+    let work = move || {
+        let on_progress = |done, total| {
+            if let Ok(mut p) = progress.lock() {
+                *p = (done, total);
+            }
+            ctx.request_repaint();
+        };
+        let out = match &base {
+            Some(b) => trafficscope::sweep::run_with_base(&spec, b, on_progress),
+            None => trafficscope::sweep::run(&spec, on_progress),
+        };
+        if let Ok(mut r) = result.lock() {
+            *r = Some(out.map_err(|e| e.to_string()));
+        }
+        ctx.request_repaint();
+    };
+    if std::thread::Builder::new()
+        .name("sweep".into())
+        .spawn(work)
+        .is_err()
+    {
+        app.error = Some("Sweep: cannot start a thread".into());
+        app.sweep.running = false;
+    }
+}
+
+pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let s = &app.sweep;
+    egui::CollapsingHeader::new("Sweep")
+        .default_open(false)
+        .show(ui, |ui| {
+            let mut param = s.param.clone();
+            let (mut from, mut to, mut step, mut score) = (s.from, s.to, s.step, s.score);
+            ui.horizontal(|ui| {
+                egui::ComboBox::from_label("Sweep parameter")
+                    .selected_text(param.clone())
+                    .show_ui(ui, |ui| {
+                        for spec in SPECS
+                            .iter()
+                            .filter(|s| matches!(s.kind, Kind::Float | Kind::Int))
+                        {
+                            ui.selectable_value(&mut param, spec.key.to_string(), spec.key);
+                        }
+                    });
+            });
+            ui.horizontal(|ui| {
+                let l = ui.label("from");
+                ui.add(egui::DragValue::new(&mut from).speed(0.05))
+                    .labelled_by(l.id);
+                let l = ui.label("to");
+                ui.add(egui::DragValue::new(&mut to).speed(0.05))
+                    .labelled_by(l.id);
+                let l = ui.label("step");
+                ui.add(
+                    egui::DragValue::new(&mut step)
+                        .speed(0.01)
+                        .range(1e-6..=1e9),
+                )
+                .labelled_by(l.id);
+            });
+            egui::ComboBox::from_label("Score")
+                .selected_text(score.name())
+                .show_ui(ui, |ui| {
+                    for sc in [Score::Counted, Score::Mota, Score::Idf1, Score::LOverK] {
+                        ui.selectable_value(&mut score, sc, sc.name());
+                    }
+                });
+            if clip.ground_truth.is_none() && score != Score::Counted {
+                ui.weak("MOTA, IDF1 and L/K need ground truth (File → Load ground truth…).");
+            }
+            if (param.clone(), from, to, step, score)
+                != (s.param.clone(), s.from, s.to, s.step, s.score)
+            {
+                cmds.push(Command::SweepSettings {
+                    param,
+                    from,
+                    to,
+                    step,
+                    score,
+                });
+            }
+            let progress = s.progress.lock().map(|p| *p).unwrap_or_default();
+            if s.running {
+                ui.add(
+                    egui::ProgressBar::new(progress.0 as f32 / progress.1.max(1) as f32)
+                        .text(format!("value {} of {}", progress.0, progress.1)),
+                );
+            } else if ui.button("Run sweep").clicked() {
+                cmds.push(Command::RunSweep);
+            }
+            let result = s.result.lock().ok().and_then(|r| r.clone());
+            match result {
+                Some(Err(e)) => {
+                    ui.colored_label(egui::Color32::LIGHT_RED, format!("Sweep failed: {e}"));
+                }
+                Some(Ok(rows)) => {
+                    let points: Vec<[f64; 2]> = rows
+                        .iter()
+                        .filter_map(|r| s.score.of(r).map(|y| [r.value, y]))
+                        .collect();
+                    let current = clip.params.get(&s.param).unwrap_or(0.0);
+                    let mut pick = None;
+                    egui_plot::Plot::new("sweep_plot")
+                        .height(160.0)
+                        .allow_drag(false)
+                        .allow_zoom(false)
+                        .allow_scroll(false)
+                        .show(ui, |p| {
+                            p.line(egui_plot::Line::new(s.score.name(), points.clone()));
+                            p.points(egui_plot::Points::new("values", points.clone()).radius(3.0));
+                            p.vline(egui_plot::VLine::new("current value", current));
+                            if p.response().clicked() {
+                                if let Some(c) = p.pointer_coordinate() {
+                                    pick = rows
+                                        .iter()
+                                        .min_by(|a, b| {
+                                            (a.value - c.x).abs().total_cmp(&(b.value - c.x).abs())
+                                        })
+                                        .map(|r| r.value);
+                                }
+                            }
+                        });
+                    ui.weak("Click the plot to use the nearest value.");
+                    if let Some(v) = pick {
+                        let mut p = clip.params.clone();
+                        if p.set(&s.param, v).is_ok() {
+                            cmds.push(Command::SetParams(p));
+                        }
+                    }
+                }
+                None => {}
+            }
+        });
+}
