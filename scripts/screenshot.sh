@@ -3,6 +3,7 @@
 #   scripts/screenshot.sh [SOURCE] [OUT.png] [FRAME] [SECONDS]
 # SOURCE defaults to the bundled clip, OUT to screenshot.png, FRAME (1-based) to 250, and the app
 # gets SECONDS (default 12) to open and analyse the clip before the picture is taken.
+# TUNE=1 opens the parameters panel too.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SOURCE=${1:-}
@@ -18,7 +19,7 @@ XPID=$!
 export XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"
 trap 'kill $APID $XPID 2>/dev/null || true' EXIT
 sleep 1
-ARGS=(open --frame "$FRAME")
+ARGS=(open --frame "$FRAME" ${TUNE:+--tune})
 [ -n "$SOURCE" ] && ARGS+=("$SOURCE")
 DISPLAY=$DISP target/release/trafficscope "${ARGS[@]}" &
 APID=$!

@@ -41,6 +41,8 @@ pub struct StartOptions {
     pub frame_no: Option<usize>,
     /// Ignore persisted settings (tests).
     pub fresh_settings: bool,
+    /// Open the parameters panel.
+    pub show_params_panel: bool,
 }
 
 /// Everything the user can ask for.
@@ -201,6 +203,8 @@ impl TrafficscopeApp {
                 .and_then(|s| eframe::get_value(s, SETTINGS_KEY))
                 .unwrap_or_default()
         };
+        let mut settings = settings;
+        settings.show_params_panel |= start.show_params_panel;
         let mut app = Self {
             settings,
             clip: None,

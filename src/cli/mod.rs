@@ -49,6 +49,9 @@ pub struct OpenArgs {
     /// The 1-based frame to show first.
     #[arg(long, value_name = "N")]
     pub frame: Option<usize>,
+    /// Start with the parameters panel open.
+    #[arg(long)]
+    pub tune: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -87,6 +90,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             gt: None,
             params: None,
             frame: None,
+            tune: false,
         }),
     }
 }
@@ -105,6 +109,7 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
         params,
         frame_no: args.frame,
         fresh_settings: false,
+        show_params_panel: args.tune,
     })?;
     Ok(ExitCode::SUCCESS)
 }
