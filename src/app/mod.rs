@@ -723,16 +723,6 @@ impl TrafficscopeApp {
         {
             self.sweep.running = false;
         }
-        if self.sweep.running
-            && self
-                .sweep
-                .result
-                .lock()
-                .map(|r| r.is_some())
-                .unwrap_or(false)
-        {
-            self.sweep.running = false;
-        }
         // The preview gives way once the re-analysis has reached its frame.
         if clip
             .preview
