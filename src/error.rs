@@ -39,6 +39,27 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    /// A ground-truth file that does not parse: the file, the line (0 when not on one line),
+    /// what is wrong, and its backup (`<name>.bak`) if there is one and whether that reads.
+    #[error("{}{}: the label file is damaged: {message}; {}", path.display(),
+        if *line > 0 { format!(":{line}") } else { String::new() },
+        match backup {
+            Some(b) if *backup_ok => format!("its backup {} reads correctly and can be restored", b.display()),
+            Some(b) => format!("its backup {} is damaged too", b.display()),
+            None => "there is no backup".to_string(),
+        })]
+    DamagedLabels {
+        path: PathBuf,
+        line: usize,
+        message: String,
+        backup: Option<PathBuf>,
+        backup_ok: bool,
+    },
+
+    /// A ground-truth file changed on disk since it was loaded or saved (not overwritten).
+    #[error("{}: the label file has changed on disk since it was loaded (another program saved it); reload it, or save over it (that version is kept as the backup)", path.display())]
+    LabelsChangedOnDisk { path: PathBuf },
+
     /// The work was cancelled (a re-run replaced it, or the clip was closed).
     #[error("cancelled")]
     Cancelled,

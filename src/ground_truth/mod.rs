@@ -14,11 +14,14 @@
 //! - [`mot`]: MOTChallenge ground truth (MOT16/17 9 columns, MOT15 10 columns) and results.
 //! - [`cvat`]: CVAT for video 1.1 XML.
 //! - [`cdnet`]: boxes derived from CDnet per-pixel masks (connected components of label 255).
+//! - [`store`]: saving and loading a clip's label file so that no label is lost (atomic writes,
+//!   a backup, damage and changes on disk detected).
 
 pub mod cdnet;
 pub mod cvat;
 pub mod json;
 pub mod mot;
+pub mod store;
 
 use crate::class::Class;
 use crate::pipeline::blobs::BBox;
