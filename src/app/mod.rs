@@ -12,6 +12,8 @@ mod timeline;
 mod view;
 
 #[cfg(test)]
+mod robust_tests;
+#[cfg(test)]
 mod tests;
 
 use settings::{Overlay, Settings};
@@ -176,7 +178,14 @@ impl TrafficscopeApp {
             app.load_ground_truth(&gt);
         }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
-            clip.time.apply(TimeCommand::Seek(k.saturating_sub(1)));
+            if k == 0 || k > clip.info.frame_count {
+                app.error = Some(format!(
+                    "There is no frame {k}: the clip has frames 1 to {}.",
+                    clip.info.frame_count
+                ));
+            } else {
+                clip.time.apply(TimeCommand::Seek(k - 1));
+            }
         }
         app
     }
@@ -262,25 +271,32 @@ impl TrafficscopeApp {
         let opts = ground_truth::ReadOptions::default();
         match ground_truth::read_ground_truth(path, &opts) {
             Ok(gt) => {
-                if let Some(c) = &gt.clip {
-                    let here = ground_truth::ClipInfo {
-                        file_name: clip.info.file_name(),
-                        frame_count: clip.info.frame_count,
-                        width: clip.info.width as u32,
-                        height: clip.info.height as u32,
-                    };
-                    if let Err(e) = c.check_same(&here) {
-                        self.error = Some(format!(
-                            "Ground truth {} is for another clip: {e}",
-                            path.display()
-                        ));
-                        return;
-                    }
+                let here = ground_truth::ClipInfo {
+                    file_name: clip.info.file_name(),
+                    frame_count: clip.info.frame_count,
+                    width: clip.info.width as u32,
+                    height: clip.info.height as u32,
+                };
+                if let Err(e) = gt.check_fits(&here) {
+                    self.error = Some(format!(
+                        "Ground truth {} is for another clip: {e}",
+                        path.display()
+                    ));
+                    return;
                 }
                 clip.ground_truth = Some(gt);
                 clip.ground_truth_path = Some(path.to_path_buf());
             }
-            Err(e) => self.error = Some(format!("Cannot load ground truth: {e}")),
+            Err(e) => {
+                // A project label file that does not parse: say whether its backup reads.
+                let e = match (&e, ground_truth::detect_format(path)) {
+                    (trafficscope::Error::Parse { .. }, Ok(ground_truth::Format::Json)) => {
+                        ground_truth::store::load(path).err().unwrap_or(e)
+                    }
+                    _ => e,
+                };
+                self.error = Some(format!("Cannot load ground truth: {e}"));
+            }
         }
     }
 
@@ -455,6 +471,11 @@ impl TrafficscopeApp {
         }
         if let Some(e) = clip.store.error.take() {
             self.error = Some(format!("Analysis failed: {e}"));
+        }
+        if clip.store.finished && !clip.store.warnings.is_empty() {
+            // For example a truncated video: the frames that decoded are analysed.
+            let w = std::mem::take(&mut clip.store.warnings);
+            self.error = Some(format!("Warning: {}", w.join("; ")));
         }
         for (k, e) in clip.frames.take_errors() {
             self.error = Some(format!("Cannot decode frame {}: {e}", k + 1));

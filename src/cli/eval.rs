@@ -35,8 +35,13 @@ pub struct EvalArgs {
     /// Write the report to FILE instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Score even when counts.json beside the predictions names another clip.
-    #[arg(long)]
+    /// The clip the files were made on (a video file or image folder): the ground truth is
+    /// refused when it names another clip (file name, frame count or size) or has frames beyond
+    /// its end, unless --force.
+    #[arg(long, value_name = "VIDEO")]
+    pub clip: Option<PathBuf>,
+    /// Score even when the ground truth or counts.json beside the predictions names another clip.
+    #[arg(long, alias = "force")]
     pub ignore_clip: bool,
     /// CDnet ground truth: smallest component kept, in pixels.
     #[arg(long, default_value_t = ground_truth::cdnet::DEFAULT_MIN_AREA)]
@@ -157,10 +162,20 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
             ..read.clone()
         },
     )?;
+    if let (Some(path), false) = (&args.clip, args.ignore_clip) {
+        let here = ClipInfo::of_source(path)?;
+        gt.check_fits(&here).map_err(|e| {
+            anyhow!(
+                "ground truth {} does not fit the clip {}: {e}; give --force to score it anyway",
+                args.gt.display(),
+                path.display()
+            )
+        })?;
+    }
     if let (Some(clip), Some(source)) = (&gt.clip, clip_of_tracks(&args.pred)) {
         if !args.ignore_clip && source != clip.file_name {
             bail!(
-                "the predictions were made on {source} (counts.json beside them) but the ground truth belongs to {} ({} frames, {}x{}); give --ignore-clip to score them anyway",
+                "the predictions were made on {source} (counts.json beside them) but the ground truth belongs to {} ({} frames, {}x{}); give --force (--ignore-clip) to score them anyway",
                 clip.file_name,
                 clip.frame_count,
                 clip.width,

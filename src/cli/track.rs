@@ -1,4 +1,8 @@
 //! `trafficscope track SOURCE --out DIR [--params FILE] [--masks]`
+//!
+//! Exit status: 0 when every frame was processed; 1 on an error (nothing usable written); 2
+//! when decoding stopped early (a truncated video, a corrupt image in a folder): the outputs
+//! are written for the frames that decoded and a warning names the frame where it stopped.
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -115,6 +119,9 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
+    // Outputs of a run that stopped early (a truncated video, a bad image in a folder) are
+    // written for the frames that decoded, and the exit status says they are partial.
+    let partial = !summary.warnings.is_empty();
     let c = summary.counts;
     let mut err = std::io::stderr().lock();
     writeln!(
@@ -129,5 +136,12 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         c.total(),
         args.out.display()
     )?;
+    if partial {
+        writeln!(
+            err,
+            "error: the outputs cover only the frames that decoded (see the warnings above)"
+        )?;
+        return Ok(ExitCode::from(2));
+    }
     Ok(ExitCode::SUCCESS)
 }

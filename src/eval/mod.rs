@@ -261,6 +261,14 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
             "frame window {window}: frames are 1-based and the first must not be after the last"
         )));
     }
+    if let Some(c) = &gt.clip {
+        if window.last > c.frame_count {
+            return Err(Error::Invalid(format!(
+                "frame window {window} is outside the clip {}: it has frames 1..{}",
+                c.file_name, c.frame_count
+            )));
+        }
+    }
     let frames = build_frames(gt, pred, window);
     let (outcomes, overall) = clear::evaluate_frames(&frames, opts.iou_threshold, opts.continuity);
     let per_frame: Vec<report::FrameRow> = frames

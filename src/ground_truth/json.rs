@@ -127,18 +127,56 @@ struct FileIn {
     objects: Vec<CheckedObject>,
 }
 
-/// serde_json's message without its " at line L column C" tail, and that position.
-fn json_error(path: &Path, e: &serde_json::Error) -> Error {
-    let text = e.to_string();
-    let msg = match text.rfind(" at line ") {
-        Some(i) => &text[..i],
-        None => &text,
+/// serde_json's message without its " at line L column C" tail, and that position, with the
+/// field the position is in (the last `"key":` before it) when the message does not name one.
+fn json_error(path: &Path, text: &str, e: &serde_json::Error) -> Error {
+    let full = e.to_string();
+    let msg = match full.rfind(" at line ") {
+        Some(i) => &full[..i],
+        None => &full,
+    };
+    // serde names fields in backquotes; our own checks name the object and frame.
+    let field = if msg.contains('`') || msg.starts_with("object ") {
+        None
+    } else {
+        field_at(text, e.line(), e.column())
     };
     Error::Parse {
         path: path.to_path_buf(),
         line: e.line(),
-        message: format!("column {}: {msg}", e.column()),
+        message: match field {
+            Some(f) => format!("column {}: field \"{f}\": {msg}", e.column()),
+            None => format!("column {}: {msg}", e.column()),
+        },
     }
+}
+
+/// The key of the last `"key":` that starts before 1-based `line`, `column`.
+fn field_at(text: &str, line: usize, column: usize) -> Option<String> {
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let mut end = (start + column).min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
+    let mut rest = before;
+    while let Some(colon) = rest.rfind(':') {
+        let head = rest[..colon].trim_end();
+        if let Some(h) = head.strip_suffix('"') {
+            if let Some(q) = h.rfind('"') {
+                let key = &h[q + 1..];
+                if !key.is_empty() && key.len() < 64 && !key.contains(['{', '}', ',', ':']) {
+                    return Some(key.to_string());
+                }
+            }
+        }
+        rest = &rest[..colon];
+    }
+    None
 }
 
 /// Reads a ground-truth JSON file.
@@ -149,7 +187,8 @@ pub fn read(path: &Path) -> Result<GroundTruth> {
 
 /// Parses ground-truth JSON; `path` names it in errors.
 pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| json_error(path, &e))?;
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| json_error(path, text, &e))?;
     let err = |message: String| Error::Parse {
         path: path.to_path_buf(),
         line: 0,
@@ -177,7 +216,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
         },
         None => return Err(err("no \"version\" field".into())),
     }
-    let file: FileIn = serde_json::from_str(text).map_err(|e| json_error(path, &e))?;
+    let file: FileIn = serde_json::from_str(text).map_err(|e| json_error(path, text, &e))?;
     let mut gt = GroundTruth {
         clip: Some(file.clip),
         annotated: file.annotated,
@@ -352,5 +391,13 @@ mod tests {
             .replace("\"frame_count\":10", "\"frame_count\":2");
         let e = parse(Path::new("t.json"), &text).unwrap_err().to_string();
         assert!(e.contains("beyond the clip"), "{e}");
+        let text = to_string(&sample())
+            .unwrap()
+            .replace("\"h\":20.0", "\"h\":\"tall\"");
+        let e = parse(Path::new("t.json"), &text).unwrap_err().to_string();
+        assert!(
+            e.contains("t.json:") && e.contains("field \"h\"") && e.contains("tall"),
+            "{e}"
+        );
     }
 }

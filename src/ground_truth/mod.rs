@@ -235,6 +235,32 @@ impl ClipInfo {
     }
 }
 
+impl GroundTruth {
+    /// Refuses this ground truth for `clip` when it names another clip (file name, frame count
+    /// or size differ) or has boxes in frames beyond the clip's end.
+    pub fn check_fits(&self, clip: &ClipInfo) -> Result<()> {
+        if let Some(c) = &self.clip {
+            c.check_same(clip)?;
+        }
+        if let Some(r) = self.box_range() {
+            if r.last > clip.frame_count {
+                let (o, b) = self
+                    .objects
+                    .iter()
+                    .flat_map(|o| o.boxes.iter().map(move |b| (o, b)))
+                    .find(|(_, b)| b.frame > clip.frame_count)
+                    .map(|(o, b)| (o.id, b.frame))
+                    .unwrap_or((0, r.last));
+                return Err(Error::Invalid(format!(
+                    "object {o} has a box in frame {b}, beyond the end of the clip {} ({} frames): the ground truth belongs to another clip",
+                    clip.file_name, clip.frame_count
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The last component of a path, as text.
 pub(crate) fn file_name_of(path: &Path) -> String {
     path.file_name()
@@ -350,7 +376,7 @@ impl GroundTruth {
 
     /// Sorts objects by id and boxes by frame, then checks the invariants: unique object ids,
     /// at most one box per object and frame, frames ≥ 1 (and within the clip when it is known),
-    /// finite coordinates and non-negative sizes.
+    /// finite coordinates and sizes greater than zero.
     pub fn normalize(&mut self) -> Result<()> {
         self.objects.sort_by_key(|o| o.id);
         for w in self.objects.windows(2) {
@@ -437,6 +463,12 @@ pub(crate) fn check_box(
     if b.bbox.w < 0.0 || b.bbox.h < 0.0 {
         return Err(format!(
             "object {id}, frame {}: negative width or height",
+            b.frame
+        ));
+    }
+    if b.bbox.w == 0.0 || b.bbox.h == 0.0 {
+        return Err(format!(
+            "object {id}, frame {}: zero width or height (an empty box)",
             b.frame
         ));
     }
@@ -549,9 +581,18 @@ impl Default for ReadOptions {
     }
 }
 
-/// Reads ground truth in any supported format, recognised by content.
+/// Reads ground truth in any supported format, recognised by content. An empty file is
+/// refused (as predictions it would be a tracker that found nothing, which is allowed).
 pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth> {
-    match detect_format(path)? {
+    let format = detect_format(path)?;
+    if format != Format::CdnetMasks && read_text(path)?.trim().is_empty() {
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            message: "the file is empty: it holds no ground truth".into(),
+        });
+    }
+    match format {
         Format::Json => json::read(path),
         Format::Cvat => cvat::read(path),
         Format::CdnetMasks => {

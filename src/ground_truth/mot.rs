@@ -208,6 +208,19 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
         &TEN_FIELDS_RES
     };
     let rows = parse_rows(path, text, names)?;
+    if let Some(r) = rows.iter().find(|r| r.v[4] == 0.0 || r.v[5] == 0.0) {
+        let k = if r.v[4] == 0.0 { 4 } else { 5 };
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            line: r.line,
+            message: format!(
+                "column {} ({}): the box has zero {} (an empty box)",
+                k + 1,
+                names[k],
+                names[k]
+            ),
+        });
+    }
     check_unique(path, &rows)?;
     // (label, mot_class, consider, visibility) of each row.
     let mut labelled = Vec::with_capacity(rows.len());

@@ -76,6 +76,11 @@ pub fn open(path: &Path) -> Result<Box<dyn FrameSource>> {
     })?;
     if meta.is_dir() {
         Ok(Box::new(ImageFolderSource::open(path)?))
+    } else if meta.len() == 0 {
+        Err(Error::Source {
+            path: path.to_path_buf(),
+            reason: "the file is empty (0 bytes)".into(),
+        })
     } else {
         Ok(Box::new(VideoFileSource::open(path)?))
     }
