@@ -9,6 +9,10 @@
 //!   CDnet). Inside the library, `frame_idx` values are 0-based; `frame_no` values are 1-based.
 //! - Pixel coordinates: x to the right, y down, origin at the top-left corner of the image.
 //! - Colour images are 8-bit BGR, interleaved (OpenCV's order).
+//! - No `unwrap`/`expect` on anything input can reach: clippy's `unwrap_used` and `expect_used`
+//!   are on for the library (tests may unwrap). Check with `cargo clippy --lib -- -D warnings`.
+
+#![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod analysis;
 pub mod assets;
