@@ -48,6 +48,21 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 ui.separator();
                 ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
                 ui.checkbox(&mut app.settings.show_plot, "Counts plot");
+                ui.horizontal(|ui| {
+                    let l = ui.label("Frame cache (MiB)");
+                    let r = ui
+                        .add(
+                            egui::DragValue::new(&mut app.settings.frame_cache_mib)
+                                .range(64..=65_536)
+                                .speed(16),
+                        )
+                        .labelled_by(l.id);
+                    if r.changed() {
+                        if let Some(clip) = &app.clip {
+                            clip.frames.set_budget(app.settings.frame_cache_mib << 20);
+                        }
+                    }
+                });
                 if ui.button("Reset zoom (0)").clicked() {
                     app.command(Command::ResetView);
                 }
