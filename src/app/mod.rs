@@ -6,6 +6,7 @@
 //! function at the end of the frame.
 
 mod compare;
+mod eval_panel;
 mod panels;
 mod params_panel;
 pub mod settings;
@@ -81,6 +82,11 @@ pub enum Command {
         score: sweep_panel::Score,
     },
     RunSweep,
+    ToggleEvaluation,
+    /// Export the evaluation table (a save dialog).
+    ExportEval(trafficscope::eval::ReportFormat),
+    /// Copy the evaluation table (Markdown) to the clipboard.
+    CopyEval,
     /// Put the keyboard focus in the "go to frame" field.
     FocusGoTo,
     ResetView,
@@ -190,6 +196,7 @@ pub struct TrafficscopeApp {
     pub goto_text: String,
     pub focus_goto: bool,
     pub sweep: sweep_panel::SweepState,
+    pub eval: eval_panel::EvalState,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -216,6 +223,7 @@ impl TrafficscopeApp {
             goto_text: String::new(),
             focus_goto: false,
             sweep: sweep_panel::SweepState::default(),
+            eval: eval_panel::EvalState::default(),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_default(),
             egui_ctx: cc.egui_ctx.clone(),
@@ -619,6 +627,9 @@ impl TrafficscopeApp {
                     score,
                 } => self.sweep_settings(param, from, to, step, score),
                 Command::RunSweep => sweep_panel::start(self),
+                Command::ToggleEvaluation => self.eval.open = !self.eval.open,
+                Command::ExportEval(f) => eval_panel::export(self, Some(f), ctx),
+                Command::CopyEval => eval_panel::export(self, None, ctx),
                 Command::FocusGoTo => self.focus_goto = true,
                 Command::ResetView => {
                     if let Some(clip) = self.clip.as_mut() {
@@ -699,6 +710,9 @@ impl TrafficscopeApp {
             }
             if press(Modifiers::NONE, Key::P) {
                 cmds.push(Command::ToggleParamsPanel);
+            }
+            if press(Modifiers::NONE, Key::E) {
+                cmds.push(Command::ToggleEvaluation);
             }
             if press(Modifiers::NONE, Key::V) {
                 cmds.push(Command::ToggleAB);
@@ -793,6 +807,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("G", "ground-truth boxes"),
     ("P", "parameters panel"),
     ("V", "show A / B (after Pin as A)"),
+    ("E", "evaluation: the A-L table for a window of frames"),
     ("0", "reset zoom and pan"),
     (
         "Mouse wheel / drag",
@@ -846,6 +861,9 @@ impl eframe::App for TrafficscopeApp {
             panels::side_panel_ui(self, ui);
         }
         view::central_ui(self, ui);
+        if self.eval.open {
+            eval_panel::eval_ui(self, ui);
+        }
         if self.help_open {
             panels::help_ui(self, ui);
         }

@@ -67,6 +67,11 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     app.command(Command::ResetView);
                 }
             });
+            ui.menu_button("Evaluate", |ui| {
+                if ui.button("A-L table (E)").clicked() {
+                    app.command(Command::ToggleEvaluation);
+                }
+            });
             ui.menu_button("Help", |ui| {
                 if ui.button("Keyboard shortcuts (F1)").clicked() {
                     app.command(Command::ToggleHelp);

@@ -508,3 +508,67 @@ fn a_sweep_runs_in_the_background_and_plots_each_value() {
     }
     h.get_by_label_contains("Click the plot");
 }
+
+#[test]
+fn the_evaluation_window_shows_the_a_l_table_as_eval_computes_it() {
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    assert!(
+        clip(&h).ground_truth.is_some(),
+        "ground_truth/highway.json loads with the clip"
+    );
+    h.key_press(Key::E);
+    h.run_steps(3);
+    assert!(h.state().eval.open);
+    h.get_by_label("Export CSV…");
+    let report = super::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        (
+            report.window.first,
+            report.window.last,
+            report.per_frame.len()
+        ),
+        (470, 700, 231)
+    );
+    // The same numbers as `trafficscope eval` on a tracks file written from these results.
+    let dir = tempfile::tempdir().unwrap();
+    let tracks = dir.path().join("tracks.txt");
+    let mut text = String::new();
+    for r in &clip(&h).store.records {
+        for o in r.objects.iter().filter(|o| o.detected) {
+            let b = o.bbox;
+            text.push_str(&format!(
+                "{},{},{},{},{},{},1,{},-1,-1\n",
+                r.frame_idx + 1,
+                o.id,
+                b.x,
+                b.y,
+                b.w,
+                b.h,
+                o.class.mot_id()
+            ));
+        }
+    }
+    std::fs::write(&tracks, text).unwrap();
+    let gt_path = clip(&h).ground_truth_path.clone().unwrap();
+    // What `trafficscope eval --gt GT --pred tracks.txt` computes: the files read back, the
+    // ground truth's window.
+    let opts = trafficscope::ground_truth::ReadOptions::default();
+    let gt = trafficscope::ground_truth::read_ground_truth(&gt_path, &opts).unwrap();
+    let pred = trafficscope::ground_truth::read_predictions(&tracks, &opts).unwrap();
+    let cli = trafficscope::eval::evaluate(&gt, &pred, &trafficscope::eval::EvalOptions::default())
+        .unwrap();
+    assert_eq!(cli.total, report.total);
+    assert_eq!(cli.per_frame, report.per_frame);
+    assert!(
+        (cli.clear.mota - report.clear.mota).abs() < 1e-12
+            && (cli.clear.idf1 - report.clear.idf1).abs() < 1e-12
+    );
+    // A row of the table is a click away.
+    h.get_by_label("472").click();
+    h.run_steps(2);
+    assert_eq!(clip(&h).time.frame_no(), 472);
+}
