@@ -575,6 +575,7 @@ impl AnalysisStore {
                     path: Vec::new(),
                 }
             });
+            entry.class = o.class;
             let (cx, cy) = o.bbox.center();
             if o.detected {
                 entry.last_frame_idx = k;
@@ -636,24 +637,31 @@ impl AnalysisStore {
     /// Recognition and counting again with new thresholds, from each object's first box: what a
     /// change of a recognition parameter invalidates. Synchronous: it touches no pixel.
     pub fn reclassify(&mut self, params: &Params) {
-        let mut first_box: BTreeMap<u32, crate::pipeline::BBox> = BTreeMap::new();
-        for r in &self.records {
-            for o in r.objects.iter().filter(|o| o.detected) {
-                first_box.entry(o.id).or_insert(o.bbox);
-            }
-        }
-        let classes: BTreeMap<u32, Class> = first_box
-            .iter()
-            .map(|(id, b)| (*id, crate::pipeline::classify::classify(b, params)))
-            .collect();
+        use crate::pipeline::classify::{classify, classify_over_time, Shape};
+        // Each object's class at each frame, as the tracker decides it: its first box, then
+        // (with `classify_after`) the median shape of its detections so far.
+        let mut state: BTreeMap<u32, (Class, Vec<Shape>)> = BTreeMap::new();
         let mut records = std::mem::take(&mut self.records);
         for r in &mut records {
             for o in &mut r.objects {
-                if let Some(c) = classes.get(&o.id) {
+                if o.is_group {
+                    continue;
+                }
+                if o.detected {
+                    let e = state
+                        .entry(o.id)
+                        .or_insert_with(|| (classify(&o.bbox, params), Vec::new()));
+                    e.1.push(Shape::of(&o.bbox, o.area));
+                    if let Some(c) = classify_over_time(&e.1, params) {
+                        e.0 = c;
+                    }
+                }
+                if let Some((c, _)) = state.get(&o.id) {
                     o.class = *c;
                 }
             }
         }
+        let classes: BTreeMap<u32, Class> = state.iter().map(|(id, (c, _))| (*id, *c)).collect();
         // Rebuild the object index and the counts from the relabelled records.
         let fresh = self.fresh;
         self.objects.clear();
@@ -663,9 +671,20 @@ impl AnalysisStore {
             self.add_frame(r);
         }
         self.fresh = fresh;
+        // Counting follows the final class.
+        self.totals = Counts::default();
+        for c in classes.values() {
+            match c {
+                Class::Car => self.totals.car += 1,
+                Class::Bike => self.totals.bike += 1,
+                Class::Pedestrian => self.totals.pedestrian += 1,
+            }
+        }
         if let Some(p) = self.params.as_mut() {
             p.car_max_ratio = params.car_max_ratio;
             p.pedestrian_min_ratio = params.pedestrian_min_ratio;
+            p.classify_after = params.classify_after;
+            p.car_min_area = params.car_min_area;
         }
         self.ran = Some(StagesRan {
             recognition: classes.len(),

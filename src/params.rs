@@ -139,6 +139,12 @@ pub struct Params {
     pub knn_dist2_threshold: f64,
     /// MOG2/KNN: learning rate, or −1 for OpenCV's automatic rate (1/history).
     pub learning_rate: f64,
+    /// Decide an object's class from the median aspect ratio of its first this many detections
+    /// (revised while it is tracked); 0 keeps the paper's rule (its first box alone).
+    pub classify_after: u32,
+    /// Area prior: an object whose median area is at least this many pixels is a car whatever
+    /// its aspect ratio (0 = off). Used with `classify_after`.
+    pub car_min_area: u32,
 }
 
 impl Default for Params {
@@ -167,6 +173,8 @@ impl Default for Params {
             knn_history: 500,
             knn_dist2_threshold: 400.0,
             learning_rate: -1.0,
+            classify_after: 0,
+            car_min_area: 0,
         }
     }
 }
@@ -219,6 +227,10 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "KNN: squared distance threshold" },
     ParamSpec { key: "learning_rate", stage: Background, kind: Float, min: -1.0, max: 1.0, unit: "", paper: None,
         doc: "MOG2/KNN learning rate (−1: automatic)" },
+    ParamSpec { key: "classify_after", stage: Recognition, kind: Int, min: 0.0, max: 10_000.0, unit: "frames", paper: Some(0.0),
+        doc: "class from the median aspect ratio of the first N detections (0 = the paper's first box)" },
+    ParamSpec { key: "car_min_area", stage: Recognition, kind: Int, min: 0.0, max: 10_000_000.0, unit: "px²", paper: None,
+        doc: "median area at least this → car (0 = off; with classify_after)" },
     ParamSpec { key: "car_max_ratio", stage: Recognition, kind: Float, min: 0.01, max: 100.0, unit: "h/w", paper: Some(1.2),
         doc: "height < ratio·width → car" },
     ParamSpec { key: "pedestrian_min_ratio", stage: Recognition, kind: Float, min: 0.01, max: 100.0, unit: "h/w", paper: Some(1.5),
@@ -261,6 +273,8 @@ impl Params {
             "knn_history" => self.knn_history as f64,
             "knn_dist2_threshold" => self.knn_dist2_threshold,
             "learning_rate" => self.learning_rate,
+            "classify_after" => self.classify_after as f64,
+            "car_min_area" => self.car_min_area as f64,
             _ => return None,
         })
     }
@@ -294,6 +308,8 @@ impl Params {
             "knn_history" => self.knn_history = v as u32,
             "knn_dist2_threshold" => self.knn_dist2_threshold = v,
             "learning_rate" => self.learning_rate = v,
+            "classify_after" => self.classify_after = v as u32,
+            "car_min_area" => self.car_min_area = v as u32,
             _ => return Err(unknown_key(key)),
         }
         Ok(())

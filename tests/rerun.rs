@@ -156,3 +156,19 @@ fn a_recognition_threshold_reclassifies_and_recounts_only() {
         assert_eq!(a.objects, b.objects);
     }
 }
+
+#[test]
+fn recognition_over_time_reclassifies_like_a_full_run() {
+    let mut store = full(&Params::default());
+    let new = Params {
+        classify_after: 5,
+        car_min_area: 5000,
+        ..Params::default()
+    };
+    store.reclassify(&new);
+    let reference = full(&new);
+    assert_eq!(store.totals, reference.totals);
+    for (a, b) in store.records.iter().zip(&reference.records) {
+        assert_eq!(a.objects, b.objects, "frame {}", a.frame_idx + 1);
+    }
+}

@@ -194,3 +194,44 @@ fn results_do_not_depend_on_the_number_of_threads() {
     };
     assert!(masks(1) == masks(3));
 }
+
+/// An object entering from the border: its first box is cut, so the paper's first-box rule
+/// gets its class wrong; recognition over time (`classify_after`) gets it right, and counts it
+/// once, as what it is.
+#[test]
+fn recognition_over_time_fixes_an_object_entering_the_frame() {
+    use trafficscope::synth::SynthObject;
+    let mut spec = three_objects_scene(None);
+    // A car (48x24) entering from the left edge after the initialisation.
+    spec.objects = vec![SynthObject {
+        x: -44.0,
+        y: 150.0,
+        w: 48.0,
+        h: 24.0,
+        vx: 4.0,
+        vy: 0.0,
+        start_frame: 110,
+        end_frame: 200,
+        color: [20, 20, 230],
+    }];
+    let paper = run(&spec, &Params::default());
+    let over_time = run(
+        &spec,
+        &Params {
+            classify_after: 8,
+            ..Params::default()
+        },
+    );
+    assert_eq!(
+        over_time.summary.counts.car, 1,
+        "{:?}",
+        over_time.summary.counts
+    );
+    assert_eq!(over_time.summary.counts.total(), 1);
+    let first_class = paper.summary.objects[0].class;
+    assert_ne!(
+        first_class,
+        Class::Car,
+        "the paper's rule sees the cut first box (tall) and misses"
+    );
+}

@@ -18,6 +18,57 @@ pub fn classify(bbox: &BBox, params: &Params) -> Class {
     }
 }
 
+/// The shape of one detection: aspect ratio h/w and area in pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    pub ratio: f64,
+    pub area: u32,
+}
+
+impl Shape {
+    pub fn of(bbox: &BBox, area: u32) -> Self {
+        Self {
+            ratio: bbox.h / bbox.w.max(1e-9),
+            area,
+        }
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// Recognition over time (beyond the paper, its §8): once an object has `classify_after`
+/// detections, its class is decided from the median aspect ratio of all of them (and, with
+/// `car_min_area`, a median area that large makes it a car); before that, and when
+/// `classify_after` is 0, `None` (the paper's first-box rule stands).
+pub fn classify_over_time(shapes: &[Shape], params: &Params) -> Option<Class> {
+    let n = params.classify_after as usize;
+    if n == 0 || shapes.len() < n {
+        return None;
+    }
+    let ratio = median(shapes.iter().map(|s| s.ratio).collect());
+    let area = median(shapes.iter().map(|s| f64::from(s.area)).collect());
+    if params.car_min_area > 0 && area >= f64::from(params.car_min_area) {
+        return Some(Class::Car);
+    }
+    Some(if ratio < params.car_max_ratio {
+        Class::Car
+    } else if ratio > params.pedestrian_min_ratio {
+        Class::Pedestrian
+    } else {
+        Class::Bike
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -33,5 +84,50 @@ mod tests {
         assert_eq!(classify(&b(10.0, 15.1), &p), Class::Pedestrian);
         // Scale invariant.
         assert_eq!(classify(&b(100.0, 300.0), &p), classify(&b(1.0, 3.0), &p));
+    }
+
+    #[test]
+    fn over_time_the_median_shape_decides() {
+        let p = Params {
+            classify_after: 3,
+            ..Params::default()
+        };
+        let tall = Shape {
+            ratio: 2.5,
+            area: 400,
+        };
+        let wide = Shape {
+            ratio: 0.6,
+            area: 400,
+        };
+        // An object entering the frame: its first box is wide, then it shows its true shape.
+        assert_eq!(
+            classify_over_time(&[wide, tall], &p),
+            None,
+            "not yet 3 detections"
+        );
+        assert_eq!(
+            classify_over_time(&[wide, tall, tall], &p),
+            Some(Class::Pedestrian)
+        );
+        assert_eq!(
+            classify_over_time(&[wide, wide, tall], &p),
+            Some(Class::Car)
+        );
+        assert_eq!(
+            classify_over_time(&[tall; 5], &Params::default()),
+            None,
+            "0 keeps the paper's rule"
+        );
+        let prior = Params {
+            classify_after: 3,
+            car_min_area: 1000,
+            ..Params::default()
+        };
+        let big_tall = Shape {
+            ratio: 2.5,
+            area: 5000,
+        };
+        assert_eq!(classify_over_time(&[big_tall; 3], &prior), Some(Class::Car));
     }
 }

@@ -109,6 +109,14 @@ impl Counts {
         }
     }
 
+    fn remove(&mut self, class: Class) {
+        match class {
+            Class::Car => self.car = self.car.saturating_sub(1),
+            Class::Bike => self.bike = self.bike.saturating_sub(1),
+            Class::Pedestrian => self.pedestrian = self.pedestrian.saturating_sub(1),
+        }
+    }
+
     pub fn total(&self) -> u32 {
         self.car + self.bike + self.pedestrian
     }
@@ -124,6 +132,8 @@ struct Track {
     missed: u32,
     /// The group this object is hidden in, while merged.
     hidden_in: Option<u32>,
+    /// The shape of each of its detections (for recognition over time).
+    shapes: Vec<super::classify::Shape>,
 }
 
 impl Track {
@@ -316,8 +326,10 @@ impl Tracker {
             let class = classify(&d.bbox, &self.params);
             self.counts.add(class);
             let t = self.new_track(frame_idx, d, class, false);
-            observations.push(t.observation(true));
             self.live.push(t);
+            let i = self.live.len() - 1;
+            self.revise_class(i);
+            observations.push(self.live[i].observation(true));
         }
         observations
     }
@@ -350,6 +362,23 @@ impl Tracker {
             area: d.area,
             missed: 0,
             hidden_in: None,
+            shapes: vec![super::classify::Shape::of(&d.bbox, d.area)],
+        }
+    }
+
+    /// Recognition over time: with `classify_after`, the class is revised from the shapes of the
+    /// object's detections so far, and the counts follow the revision.
+    fn revise_class(&mut self, i: usize) {
+        let t = &mut self.live[i];
+        if t.record.is_group {
+            return;
+        }
+        if let Some(c) = super::classify::classify_over_time(&t.shapes, &self.params) {
+            if c != t.record.class {
+                self.counts.remove(t.record.class);
+                self.counts.add(c);
+                t.record.class = c;
+            }
         }
     }
 
@@ -363,6 +392,7 @@ impl Tracker {
         t.bbox = d.bbox;
         t.area = d.area;
         t.missed = 0;
+        t.shapes.push(super::classify::Shape::of(&d.bbox, d.area));
         t.record.last_frame_idx = frame_idx;
         t.record.trajectory.push(TrajectoryPoint {
             frame_idx,
@@ -370,6 +400,7 @@ impl Tracker {
             y: c.1,
             detected: true,
         });
+        self.revise_class(i);
     }
 
     /// Merges: two or more visible objects whose predictions are within `merge_distance` of a
@@ -510,6 +541,7 @@ impl Tracker {
                 t.bbox = d.bbox;
                 t.area = d.area;
                 t.missed = 0;
+                t.shapes.push(super::classify::Shape::of(&d.bbox, d.area));
                 t.record.last_frame_idx = frame_idx;
                 t.record.trajectory.push(TrajectoryPoint {
                     frame_idx,
@@ -518,6 +550,7 @@ impl Tracker {
                     detected: true,
                 });
                 detected.push(t.id());
+                self.revise_class(i);
             }
             // Children without a blob reappear as missed objects.
             for &i in &children {
