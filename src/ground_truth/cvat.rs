@@ -131,15 +131,16 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
                             return Err(err(format!("<box frame=\"{frame}\">: xbr/ybr are left of or above xtl/ytl")));
                         }
                         let kind = if keyframe { BoxKind::Keyframe } else { BoxKind::Interpolated };
+                        let frame = frame.checked_add(1).ok_or_else(|| err(format!("<box frame=\"{frame}\">: frame number too large")))?;
                         let gt = GtBox {
-                            frame: frame + 1,
+                            frame,
                             bbox: BBox::new(c[0], c[1], c[2] - c[0], c[3] - c[1]),
                             kind,
                             consider: true,
                             occluded,
                             visibility: None,
                         };
-                        let b = RawBox { frame: frame + 1, outside, gt, line };
+                        let b = RawBox { frame, outside, gt, line };
                         if is_empty {
                             if let Some(t) = in_track.as_mut() {
                                 t.boxes.push(b);
@@ -257,8 +258,9 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
         _ => None,
     };
     let mut objects = Vec::with_capacity(tracks.len());
+    let frame_limit = clip.as_ref().map(|c| c.frame_count);
     for t in tracks {
-        objects.push(build_object(path, t)?);
+        objects.push(build_object(path, t, frame_limit)?);
     }
     let mut gt = GroundTruth {
         clip,
@@ -274,9 +276,46 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
     Ok(gt)
 }
 
-/// A track's boxes: outside boxes dropped, gaps between listed boxes filled.
-fn build_object(path: &Path, mut t: RawTrack) -> Result<GtObject> {
+/// The longest run of frames filled by interpolation between two listed boxes when the file
+/// does not give the clip's length: beyond it the file is refused rather than filling memory.
+const MAX_FILLED_GAP: usize = 1_000_000;
+
+/// A track's boxes: outside boxes dropped, gaps between listed boxes filled. `frame_limit` is
+/// the clip's frame count when the file gives it.
+fn build_object(path: &Path, mut t: RawTrack, frame_limit: Option<usize>) -> Result<GtObject> {
     t.boxes.sort_by_key(|b| b.frame);
+    let err = |line: usize, message: String| Error::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    if let (Some(n), Some(b)) = (frame_limit, t.boxes.last()) {
+        if b.frame > n {
+            return Err(err(
+                b.line,
+                format!(
+                    "<box frame=\"{}\">: beyond the clip, whose <size> is {n} frames",
+                    b.frame - 1
+                ),
+            ));
+        }
+    }
+    if let Some(w) = t
+        .boxes
+        .windows(2)
+        .find(|w| !w[0].outside && w[1].frame - w[0].frame > MAX_FILLED_GAP)
+    {
+        return Err(err(
+            w[1].line,
+            format!(
+                "<track id=\"{}\">: {} frames between two boxes (CVAT frames {} and {}) is more than the {MAX_FILLED_GAP} this reader fills by interpolation",
+                t.id - 1,
+                w[1].frame - w[0].frame,
+                w[0].frame - 1,
+                w[1].frame - 1
+            ),
+        ));
+    }
     if let Some(w) = t.boxes.windows(2).find(|w| w[0].frame == w[1].frame) {
         return Err(Error::Parse {
             path: path.to_path_buf(),
