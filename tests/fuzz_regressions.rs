@@ -68,3 +68,30 @@ fn odd_but_valid_inputs_do_not_panic() {
     }
     assert!(cvat::parse(p, "<a").is_err());
 }
+
+#[test]
+fn json_numbers_survive_a_save_and_load_exactly() {
+    // fuzz/json: x = 244444444444444444444444444444444444444418.0 was read as
+    // 2.4444444444444448e41, written so, and read back as 2.4444444444444444e41: a label file
+    // changed by a save and load. serde_json's float_roundtrip feature reads numbers exactly.
+    let p = Path::new("f.json");
+    for x in [
+        "244444444444444444444444444444444444444418.0",
+        "0.1",
+        "123.456789012345678",
+        "1e-300",
+        "9007199254740993",
+    ] {
+        let text = format!(
+            "{{\"format\": \"trafficscope-ground-truth\", \"version\": 1, \"clip\": {{\"file_name\": \"a.mp4\", \"frame_count\": 10, \"width\": 64, \"height\": 48}}, \"objects\": [{{\"id\": 1, \"class\": \"car\", \"boxes\": [{{\"frame\": 2, \"x\": {x}, \"y\": 1, \"w\": 2, \"h\": 3}}]}}]}}"
+        );
+        let gt = json::parse(p, &text).unwrap();
+        let again = json::parse(p, &json::to_string(&gt).unwrap()).unwrap();
+        assert_eq!(again, gt, "x = {x}");
+        let exact: f64 = x.parse().unwrap();
+        assert_eq!(
+            gt.objects[0].boxes[0].bbox.x, exact,
+            "x = {x} is read exactly"
+        );
+    }
+}
