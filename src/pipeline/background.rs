@@ -60,7 +60,11 @@ impl std::fmt::Debug for BackgroundModel {
 fn median_block<const L: usize>(frames: &[&[u8]], off: usize, mean: &mut [f32], std: &mut [f32]) {
     let n = frames.len();
     let k = ((n - 1) / 2) as u32;
-    let rows = |f: &&[u8]| -> [u8; L] { f[off..off + L].try_into().unwrap() };
+    let rows = |f: &&[u8]| -> [u8; L] {
+        let mut a = [0u8; L];
+        a.copy_from_slice(&f[off..off + L]);
+        a
+    };
     // Counts per lane in u8 over up to 255 frames at a time (so the lanes stay bytes), summed.
     let mut cand = [0u8; L];
     for bit in (0..8).rev() {

@@ -38,7 +38,9 @@ fn pack_row(row: &[u8], out: &mut [u64]) {
     for (o, c) in out.iter_mut().zip(chunks.by_ref()) {
         let mut word = 0u64;
         for (i, b) in c.chunks_exact(8).enumerate() {
-            let x = u64::from_le_bytes(b.try_into().unwrap());
+            let mut bytes = [0u8; 8];
+            bytes.copy_from_slice(b); // chunks_exact(8): always 8 bytes
+            let x = u64::from_le_bytes(bytes);
             word |= nonzero_bits(x) << (8 * i);
         }
         *o = word;
