@@ -12,7 +12,7 @@
 //! - No `unwrap`/`expect` on anything input can reach: clippy's `unwrap_used` and `expect_used`
 //!   are on for the library (tests may unwrap). Check with `cargo clippy --lib -- -D warnings`.
 
-#![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used))]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod analysis;
 pub mod assets;
