@@ -321,6 +321,8 @@ impl TrafficscopeApp {
             for dir in [
                 Some(PathBuf::from("ground_truth")),
                 clip.path.parent().map(|p| p.join("ground_truth")),
+                // A clip in a project's assets/ folder: the project's ground_truth/.
+                clip.path.parent().and_then(|p| p.parent()).map(|p| p.join("ground_truth")),
             ]
             .into_iter()
             .flatten()
