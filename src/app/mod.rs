@@ -322,7 +322,10 @@ impl TrafficscopeApp {
                 Some(PathBuf::from("ground_truth")),
                 clip.path.parent().map(|p| p.join("ground_truth")),
                 // A clip in a project's assets/ folder: the project's ground_truth/.
-                clip.path.parent().and_then(|p| p.parent()).map(|p| p.join("ground_truth")),
+                clip.path
+                    .parent()
+                    .and_then(|p| p.parent())
+                    .map(|p| p.join("ground_truth")),
             ]
             .into_iter()
             .flatten()
