@@ -84,15 +84,13 @@ pub fn differences(a: &AnalysisStore, b: &AnalysisStore, iou: f64) -> Vec<FrameD
             }
             last_match.insert(oa.id, ob.id);
         }
-        for (i, o) in da.iter().enumerate().filter(|(i, _)| !used_a[*i]) {
-            let _ = i;
+        for (o, _) in da.iter().zip(&used_a).filter(|(_, used)| !**used) {
             diffs.push(Difference::OnlyA {
                 id: o.id,
                 class: o.class,
             });
         }
-        for (j, o) in db.iter().enumerate().filter(|(j, _)| !used_b[*j]) {
-            let _ = j;
+        for (o, _) in db.iter().zip(&used_b).filter(|(_, used)| !**used) {
             diffs.push(Difference::OnlyB {
                 id: o.id,
                 class: o.class,
