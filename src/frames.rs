@@ -195,17 +195,16 @@ impl FrameServer {
     /// The frame if it is decoded; otherwise `None`, and it is requested (with `ahead` frames
     /// after it to prefetch).
     pub fn get(&mut self, frame_idx: usize, ahead: usize) -> Option<Arc<ColorImage>> {
-        let hit = self.cache.lock().ok().and_then(|mut c| c.get(frame_idx));
-        let need_prefetch = ahead > 0
-            && self
-                .cache
-                .lock()
-                .map(|c| {
-                    !(frame_idx + 1
-                        ..=(frame_idx + ahead / 2).min(self.info.frame_count.saturating_sub(1)))
-                        .all(|k| c.contains(k))
-                })
-                .unwrap_or(false);
+        // One look at the cache: the frame, and whether the next ones (half of `ahead`) are in.
+        let last = (frame_idx + ahead / 2).min(self.info.frame_count.saturating_sub(1));
+        let (hit, need_prefetch) = match self.cache.lock() {
+            Ok(mut c) => {
+                let hit = c.get(frame_idx);
+                let missing = ahead > 0 && !(frame_idx + 1..=last).all(|k| c.contains(k));
+                (hit, missing)
+            }
+            Err(_) => (None, false),
+        };
         if (hit.is_none() || need_prefetch) && self.last_request != Some(frame_idx) {
             let _ = self.tx.send(Request { frame_idx, ahead });
             self.last_request = Some(frame_idx);
