@@ -24,6 +24,7 @@ pub mod eval;
 pub mod frames;
 pub mod ground_truth;
 pub mod image;
+pub mod labelling;
 pub mod output;
 pub mod params;
 pub mod pipeline;

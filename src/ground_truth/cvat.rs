@@ -363,6 +363,7 @@ fn build_object(path: &Path, mut t: RawTrack, frame_limit: Option<usize>) -> Res
         id: t.id,
         label: t.label,
         mot_class: None,
+        draft: false,
         boxes,
     })
 }

@@ -17,7 +17,8 @@
 //!
 //! `class` is `car`, `bike`, `pedestrian` or `ignore`. Optional per box: `consider` (default
 //! true; false makes the box an ignore region), `occluded` (default false), `visibility`.
-//! Optional per object: `mot_class` (the MOTChallenge class id it was imported with).
+//! Optional per object: `mot_class` (the MOTChallenge class id it was imported with) and
+//! `draft` (true: promoted from the pipeline's results and not yet checked by a person).
 //! `annotated` (optional) is the range of labelled frames. Frames are 1-based. A file of
 //! another format, or of a newer or unknown version, is refused.
 
@@ -69,6 +70,8 @@ struct ObjectRepr {
     class: Label,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     mot_class: Option<u32>,
+    #[serde(default, skip_serializing_if = "is_false")]
+    draft: bool,
     boxes: Vec<BoxRepr>,
 }
 
@@ -107,6 +110,7 @@ impl TryFrom<ObjectRepr> for CheckedObject {
             id: r.id,
             label: r.class,
             mot_class: r.mot_class,
+            draft: r.draft,
             boxes,
         }))
     }
@@ -249,6 +253,7 @@ pub fn to_string(gt: &GroundTruth) -> Result<String> {
             id: o.id,
             class: o.label,
             mot_class: o.mot_class,
+            draft: o.draft,
             boxes: o
                 .boxes
                 .iter()
@@ -293,6 +298,9 @@ pub fn to_string(gt: &GroundTruth) -> Result<String> {
         ));
         if let Some(m) = o.mot_class {
             s.push_str(&format!(", \"mot_class\": {m}"));
+        }
+        if o.draft {
+            s.push_str(", \"draft\": true");
         }
         s.push_str(", \"boxes\": [");
         for (k, b) in o.boxes.iter().enumerate() {

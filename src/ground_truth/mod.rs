@@ -129,6 +129,10 @@ pub struct GtObject {
     /// The MOTChallenge class id the object was imported with, when it does not follow from the
     /// label (for example 7 "static person", imported as [`Label::Ignore`]); kept for round trips.
     pub mot_class: Option<u32>,
+    /// Promoted from the pipeline's results and not yet checked by a person (the labelling UI
+    /// draws drafts differently; editing or accepting an object clears it). Drafts count as
+    /// ground truth in evaluation.
+    pub draft: bool,
     pub boxes: Vec<GtBox>,
 }
 
@@ -138,6 +142,7 @@ impl GtObject {
             id,
             label,
             mot_class: None,
+            draft: false,
             boxes: Vec::new(),
         }
     }

@@ -271,6 +271,7 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
                 id,
                 label,
                 mot_class,
+                draft: false,
                 boxes: Vec::new(),
             });
             (objects.len() - 1, r.line)

@@ -1,0 +1,921 @@
+//! Editing ground truth: every labelling action as an operation on a [`GroundTruth`], with undo
+//! and redo for the whole session. No GUI here: the app's label mode calls these, and tests and
+//! scripts can too.
+//!
+//! Every operation is one undoable [`Editor`] step that records, for each object it touched,
+//! the object before and after (so undo restores exactly, whatever the operation). Operations
+//! check their input and refuse with [`Error::Invalid`] (unknown id, empty box, frame outside
+//! the clip) without changing anything.
+//!
+//! Keyframes and interpolation: boxes placed by hand are keyframes. [`Editor::interpolate`]
+//! fills the frames between consecutive keyframes of an object with interpolated boxes. Editing
+//! an interpolated box makes it a keyframe, and changing a keyframe recomputes the interpolated
+//! boxes on either side of it (a gap with no interpolated box is left alone: an object may leave
+//! the view and come back).
+//!
+//! Drafts: [`Editor::promote`] turns the pipeline's tracks or detections into ground truth marked
+//! [`GtObject::draft`]; any edit of such an object, or [`Editor::accept`], clears the mark.
+
+use crate::analysis::AnalysisStore;
+use crate::ground_truth::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
+use crate::params::Params;
+use crate::pipeline::blobs::BBox;
+use crate::{Error, Result};
+use std::collections::BTreeMap;
+
+/// One object before and after an edit (`None`: it did not exist).
+#[derive(Debug, Clone, PartialEq)]
+struct Change {
+    id: u32,
+    before: Option<GtObject>,
+    after: Option<GtObject>,
+}
+
+/// One undoable step.
+#[derive(Debug, Clone, PartialEq)]
+struct Edit {
+    name: String,
+    changes: Vec<Change>,
+    annotated: Option<(Option<FrameRange>, Option<FrameRange>)>,
+    /// Steps with the same key in a row are one step (a drag of a box over many pointer moves).
+    coalesce: Option<u64>,
+}
+
+/// A box the pipeline found, to promote into ground truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// The pipeline's id (objects with the same id become one ground-truth object).
+    pub source_id: u32,
+    pub label: Label,
+    /// (1-based frame, box).
+    pub boxes: Vec<(usize, BBox)>,
+}
+
+/// Boxes whose IoU with an existing ground-truth box of the same frame is at least this are
+/// not promoted (they are already labelled).
+pub const PROMOTE_SKIP_IOU: f64 = 0.5;
+
+/// Ground truth being edited, with its undo and redo history.
+#[derive(Debug, Clone, Default)]
+pub struct Editor {
+    objects: BTreeMap<u32, GtObject>,
+    clip: Option<ClipInfo>,
+    annotated: Option<FrameRange>,
+    provenance: Option<String>,
+    undo: Vec<Edit>,
+    redo: Vec<Edit>,
+    revision: u64,
+}
+
+fn invalid<T>(msg: impl Into<String>) -> Result<T> {
+    Err(Error::Invalid(msg.into()))
+}
+
+fn check_bbox(b: &BBox) -> Result<()> {
+    if ![b.x, b.y, b.w, b.h].iter().all(|v| v.is_finite()) {
+        return invalid("the box has a coordinate that is not a finite number");
+    }
+    if b.w <= 0.0 || b.h <= 0.0 {
+        return invalid("the box is empty (zero width or height)");
+    }
+    Ok(())
+}
+
+impl Editor {
+    /// Starts editing `gt` (its history is empty).
+    pub fn new(gt: GroundTruth) -> Self {
+        let mut e = Self {
+            clip: gt.clip,
+            annotated: gt.annotated,
+            provenance: gt.provenance,
+            ..Default::default()
+        };
+        for o in gt.objects {
+            e.objects.insert(o.id, o);
+        }
+        e
+    }
+
+    /// Empty ground truth for a clip.
+    pub fn for_clip(clip: ClipInfo) -> Self {
+        Self::new(GroundTruth {
+            clip: Some(clip),
+            provenance: Some("labelled in Trafficscope".into()),
+            ..Default::default()
+        })
+    }
+
+    /// The ground truth as it is now (objects sorted by id, boxes by frame).
+    pub fn ground_truth(&self) -> GroundTruth {
+        GroundTruth {
+            clip: self.clip.clone(),
+            annotated: self.annotated,
+            provenance: self.provenance.clone(),
+            objects: self.objects.values().cloned().collect(),
+        }
+    }
+
+    /// Increases with every change, undo and redo (for autosave and caches).
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    pub fn clip(&self) -> Option<&ClipInfo> {
+        self.clip.as_ref()
+    }
+
+    pub fn object(&self, id: u32) -> Option<&GtObject> {
+        self.objects.get(&id)
+    }
+
+    pub fn objects(&self) -> impl Iterator<Item = &GtObject> {
+        self.objects.values()
+    }
+
+    /// The objects with a box in `frame` (1-based), with that box.
+    pub fn boxes_at(&self, frame: usize) -> Vec<(&GtObject, &GtBox)> {
+        self.objects
+            .values()
+            .filter_map(|o| o.box_at(frame).map(|b| (o, b)))
+            .collect()
+    }
+
+    /// The id a new object gets: one more than the largest in use.
+    pub fn next_id(&self) -> u32 {
+        self.objects.keys().next_back().map_or(1, |&k| k + 1)
+    }
+
+    /// The name of the step [`Editor::undo`] would undo.
+    pub fn undo_name(&self) -> Option<&str> {
+        self.undo.last().map(|e| e.name.as_str())
+    }
+
+    pub fn redo_name(&self) -> Option<&str> {
+        self.redo.last().map(|e| e.name.as_str())
+    }
+
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    fn check_frame(&self, frame: usize) -> Result<()> {
+        if frame == 0 {
+            return invalid("frame 0: frames are 1-based");
+        }
+        if let Some(c) = &self.clip {
+            if frame > c.frame_count {
+                return invalid(format!(
+                    "frame {frame} is beyond the clip ({} frames)",
+                    c.frame_count
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn get(&self, id: u32) -> Result<&GtObject> {
+        match self.objects.get(&id) {
+            Some(o) => Ok(o),
+            None => invalid(format!("there is no object {id}")),
+        }
+    }
+
+    /// Applies new versions of objects (`None` removes) as one step named `name`.
+    fn commit(&mut self, name: &str, after: Vec<(u32, Option<GtObject>)>, coalesce: Option<u64>) {
+        let mut changes = Vec::with_capacity(after.len());
+        for (id, new) in after {
+            let before = self.objects.get(&id).cloned();
+            if before == new {
+                continue;
+            }
+            match &new {
+                Some(o) => self.objects.insert(id, o.clone()),
+                None => self.objects.remove(&id),
+            };
+            changes.push(Change {
+                id,
+                before,
+                after: new,
+            });
+        }
+        if changes.is_empty() {
+            return;
+        }
+        self.revision += 1;
+        self.redo.clear();
+        if let (Some(k), Some(last)) = (coalesce, self.undo.last_mut()) {
+            if last.coalesce == Some(k) && last.annotated.is_none() {
+                for c in changes {
+                    match last.changes.iter_mut().find(|x| x.id == c.id) {
+                        Some(x) => x.after = c.after,
+                        None => last.changes.push(c),
+                    }
+                }
+                return;
+            }
+        }
+        self.undo.push(Edit {
+            name: name.to_string(),
+            changes,
+            annotated: None,
+            coalesce,
+        });
+    }
+
+    /// Undoes the last step; returns its name.
+    pub fn undo(&mut self) -> Option<String> {
+        let e = self.undo.pop()?;
+        for c in e.changes.iter().rev() {
+            match &c.before {
+                Some(o) => self.objects.insert(c.id, o.clone()),
+                None => self.objects.remove(&c.id),
+            };
+        }
+        if let Some((before, _)) = e.annotated {
+            self.annotated = before;
+        }
+        self.revision += 1;
+        let name = e.name.clone();
+        self.redo.push(e);
+        Some(name)
+    }
+
+    /// Redoes the last undone step; returns its name.
+    pub fn redo(&mut self) -> Option<String> {
+        let e = self.redo.pop()?;
+        for c in &e.changes {
+            match &c.after {
+                Some(o) => self.objects.insert(c.id, o.clone()),
+                None => self.objects.remove(&c.id),
+            };
+        }
+        if let Some((_, after)) = e.annotated {
+            self.annotated = after;
+        }
+        self.revision += 1;
+        let name = e.name.clone();
+        self.undo.push(e);
+        Some(name)
+    }
+
+    /// A new object with one keyframe box; returns its id.
+    pub fn add_object(&mut self, label: Label, frame: usize, bbox: BBox) -> Result<u32> {
+        self.check_frame(frame)?;
+        check_bbox(&bbox)?;
+        let id = self.next_id();
+        let mut o = GtObject::new(id, label);
+        o.boxes.push(GtBox::keyframe(frame, bbox));
+        self.commit("draw a box", vec![(id, Some(o))], None);
+        Ok(id)
+    }
+
+    /// Places (moves, resizes) the box of object `id` in `frame` as a keyframe, and recomputes
+    /// the interpolated boxes next to it. Steps with the same `coalesce` key in a row are one
+    /// undo step.
+    pub fn set_box(
+        &mut self,
+        id: u32,
+        frame: usize,
+        bbox: BBox,
+        coalesce: Option<u64>,
+    ) -> Result<()> {
+        self.check_frame(frame)?;
+        check_bbox(&bbox)?;
+        let mut o = self.get(id)?.clone();
+        put_keyframe(&mut o, frame, bbox);
+        reinterpolate_around(&mut o, frame);
+        o.draft = false;
+        self.commit("move or resize a box", vec![(id, Some(o))], coalesce);
+        Ok(())
+    }
+
+    /// Deletes the box of object `id` in `frame` (the object too when it was its last box).
+    pub fn delete_box(&mut self, id: u32, frame: usize) -> Result<()> {
+        let mut o = self.get(id)?.clone();
+        let Ok(i) = o.boxes.binary_search_by_key(&frame, |b| b.frame) else {
+            return invalid(format!("object {id} has no box in frame {frame}"));
+        };
+        let was_key = o.boxes[i].kind == BoxKind::Keyframe;
+        o.boxes.remove(i);
+        if was_key {
+            // A keyframe between two interpolated runs: one run between its neighbours now.
+            let prev = o.boxes[..i]
+                .iter()
+                .rev()
+                .find(|b| b.kind == BoxKind::Keyframe)
+                .map(|b| b.frame);
+            let next = o.boxes[i..]
+                .iter()
+                .find(|b| b.kind == BoxKind::Keyframe)
+                .map(|b| b.frame);
+            if let (Some(a), Some(b)) = (prev, next) {
+                let interp_between = o
+                    .boxes
+                    .iter()
+                    .any(|x| x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated);
+                if interp_between {
+                    fill_segment(&mut o, a, b);
+                }
+            } else {
+                // The end of the object: interpolated boxes beyond the last keyframe go.
+                drop_dangling_interpolated(&mut o);
+            }
+        }
+        let new = if o.boxes.is_empty() { None } else { Some(o) };
+        self.commit("delete a box", vec![(id, new)], None);
+        Ok(())
+    }
+
+    /// Deletes an object with all its boxes.
+    pub fn delete_object(&mut self, id: u32) -> Result<()> {
+        self.get(id)?;
+        self.commit("delete an object", vec![(id, None)], None);
+        Ok(())
+    }
+
+    /// Sets an object's class (or `ignore`).
+    pub fn set_label(&mut self, id: u32, label: Label) -> Result<()> {
+        let mut o = self.get(id)?.clone();
+        o.label = label;
+        o.mot_class = None;
+        o.draft = false;
+        self.commit("change the class", vec![(id, Some(o))], None);
+        Ok(())
+    }
+
+    /// Marks objects as checked (no longer drafts).
+    pub fn accept(&mut self, ids: &[u32]) -> Result<()> {
+        let mut after = Vec::new();
+        for &id in ids {
+            let mut o = self.get(id)?.clone();
+            o.draft = false;
+            after.push((id, Some(o)));
+        }
+        self.commit("accept", after, None);
+        Ok(())
+    }
+
+    /// Gives object `id` the id `new_id`. When `new_id` is taken, the two are joined
+    /// ([`Editor::join`]).
+    pub fn set_id(&mut self, id: u32, new_id: u32) -> Result<()> {
+        if new_id == 0 {
+            return invalid("object ids start at 1");
+        }
+        if id == new_id {
+            return Ok(());
+        }
+        if self.objects.contains_key(&new_id) {
+            return self.join(new_id, id);
+        }
+        let mut o = self.get(id)?.clone();
+        o.id = new_id;
+        self.commit("change the id", vec![(id, None), (new_id, Some(o))], None);
+        Ok(())
+    }
+
+    /// Joins object `other` into `keep`: its boxes become `keep`'s; in a frame where both have
+    /// one, a keyframe wins over an interpolated box, and `keep`'s wins otherwise.
+    pub fn join(&mut self, keep: u32, other: u32) -> Result<()> {
+        if keep == other {
+            return invalid("cannot join an object with itself");
+        }
+        let mut k = self.get(keep)?.clone();
+        let o = self.get(other)?.clone();
+        for b in o.boxes {
+            match k.boxes.binary_search_by_key(&b.frame, |x| x.frame) {
+                Ok(i) => {
+                    if k.boxes[i].kind == BoxKind::Interpolated && b.kind == BoxKind::Keyframe {
+                        k.boxes[i] = b;
+                    }
+                }
+                Err(i) => k.boxes.insert(i, b),
+            }
+        }
+        k.draft &= o.draft;
+        self.commit(
+            "join two objects",
+            vec![(other, None), (keep, Some(k))],
+            None,
+        );
+        Ok(())
+    }
+
+    /// Splits object `id` at `frame`: its boxes from `frame` on become a new object (same
+    /// class); returns the new id.
+    pub fn split(&mut self, id: u32, frame: usize) -> Result<u32> {
+        let mut o = self.get(id)?.clone();
+        let at = o.boxes.partition_point(|b| b.frame < frame);
+        if at == 0 || at == o.boxes.len() {
+            return invalid(format!(
+                "object {id} has no boxes on both sides of frame {frame}: nothing to split"
+            ));
+        }
+        let new_id = self.next_id();
+        let mut n = GtObject::new(new_id, o.label);
+        n.mot_class = o.mot_class;
+        n.draft = o.draft;
+        n.boxes = o.boxes.split_off(at);
+        // Each part starts and ends on a keyframe.
+        for part in [&mut o, &mut n] {
+            if let Some(b) = part.boxes.first_mut() {
+                b.kind = BoxKind::Keyframe;
+            }
+            if let Some(b) = part.boxes.last_mut() {
+                b.kind = BoxKind::Keyframe;
+            }
+        }
+        self.commit(
+            "split an object",
+            vec![(id, Some(o)), (new_id, Some(n))],
+            None,
+        );
+        Ok(new_id)
+    }
+
+    /// Copies the boxes of `ids` in `frame` to `frame + delta` (as keyframes). With `ids` empty,
+    /// every object with a box in `frame` and no keyframe in the target frame. Returns the number
+    /// of boxes copied.
+    pub fn copy_boxes(&mut self, ids: &[u32], frame: usize, delta: i64) -> Result<usize> {
+        let target = frame as i64 + delta;
+        if target < 1 {
+            return invalid("there is no frame before the first");
+        }
+        let target = target as usize;
+        self.check_frame(target)?;
+        let all = ids.is_empty();
+        let chosen: Vec<u32> = if all {
+            self.objects
+                .values()
+                .filter(|o| o.box_at(frame).is_some())
+                .filter(|o| o.box_at(target).is_none_or(|b| b.kind != BoxKind::Keyframe))
+                .map(|o| o.id)
+                .collect()
+        } else {
+            ids.to_vec()
+        };
+        let mut after = Vec::new();
+        for id in chosen {
+            let mut o = self.get(id)?.clone();
+            let Some(b) = o.box_at(frame).copied() else {
+                return invalid(format!("object {id} has no box in frame {frame}"));
+            };
+            put_keyframe(&mut o, target, b.bbox);
+            reinterpolate_around(&mut o, target);
+            o.draft = false;
+            after.push((id, Some(o)));
+        }
+        let n = after.len();
+        self.commit(
+            if delta == 1 {
+                "copy to the next frame"
+            } else {
+                "copy boxes"
+            },
+            after,
+            None,
+        );
+        Ok(n)
+    }
+
+    /// Copies the box of `id` in `frame` to the next `n` frames (or the previous `-n`), as
+    /// keyframes, stopping at the clip's ends. Returns the number of frames filled.
+    pub fn propagate(&mut self, id: u32, frame: usize, n: i64) -> Result<usize> {
+        let mut o = self.get(id)?.clone();
+        let Some(b) = o.box_at(frame).copied() else {
+            return invalid(format!("object {id} has no box in frame {frame}"));
+        };
+        let last = self.clip.as_ref().map_or(usize::MAX, |c| c.frame_count);
+        let mut filled = 0;
+        let step: i64 = if n >= 0 { 1 } else { -1 };
+        let mut f = frame as i64;
+        for _ in 0..n.unsigned_abs() {
+            f += step;
+            if f < 1 || f as usize > last {
+                break;
+            }
+            put_keyframe(&mut o, f as usize, b.bbox);
+            filled += 1;
+        }
+        o.draft = false;
+        self.commit("propagate a box", vec![(id, Some(o))], None);
+        Ok(filled)
+    }
+
+    /// Fills the frames between consecutive keyframes of `ids` (all objects when empty) with
+    /// interpolated boxes. Returns the number of boxes the objects have gained.
+    pub fn interpolate(&mut self, ids: &[u32]) -> Result<usize> {
+        let chosen: Vec<u32> = if ids.is_empty() {
+            self.objects.keys().copied().collect()
+        } else {
+            ids.to_vec()
+        };
+        let mut after = Vec::new();
+        let mut gained = 0;
+        for id in chosen {
+            let mut o = self.get(id)?.clone();
+            let before = o.boxes.len();
+            o.fill_interpolated();
+            gained += o.boxes.len().saturating_sub(before);
+            after.push((id, Some(o)));
+        }
+        self.commit("interpolate", after, None);
+        Ok(gained)
+    }
+
+    /// Adds the pipeline's boxes as draft objects (one per source id), leaving out boxes that
+    /// overlap a ground-truth box of the same frame (IoU ≥ [`PROMOTE_SKIP_IOU`]). Returns the
+    /// new ids.
+    pub fn promote(&mut self, candidates: &[Candidate]) -> Result<Vec<u32>> {
+        let mut next = self.next_id();
+        let mut after = Vec::new();
+        let mut ids = Vec::new();
+        for c in candidates {
+            let mut o = GtObject::new(next, c.label);
+            o.draft = true;
+            for &(frame, bbox) in &c.boxes {
+                self.check_frame(frame)?;
+                if check_bbox(&bbox).is_err() {
+                    continue;
+                }
+                let taken = self.objects.values().any(|g| {
+                    g.box_at(frame)
+                        .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
+                });
+                if !taken {
+                    put_keyframe(&mut o, frame, bbox);
+                }
+            }
+            if !o.boxes.is_empty() {
+                ids.push(next);
+                after.push((next, Some(o)));
+                next += 1;
+            }
+        }
+        self.commit("promote the pipeline's results", after, None);
+        Ok(ids)
+    }
+
+    /// Replaces all objects by those of `gt` (an import), as one undoable step; the clip stays.
+    pub fn replace_objects(&mut self, gt: &GroundTruth) {
+        let mut after: Vec<(u32, Option<GtObject>)> =
+            self.objects.keys().map(|&id| (id, None)).collect();
+        for o in &gt.objects {
+            after.retain(|(id, _)| *id != o.id);
+            after.push((o.id, Some(o.clone())));
+        }
+        self.commit("import labels", after, None);
+    }
+
+    /// Sets the range of labelled frames (undoable).
+    pub fn set_annotated(&mut self, range: Option<FrameRange>) {
+        if range == self.annotated {
+            return;
+        }
+        let before = self.annotated;
+        self.annotated = range;
+        self.revision += 1;
+        self.redo.clear();
+        self.undo.push(Edit {
+            name: "set the labelled frames".into(),
+            changes: Vec::new(),
+            annotated: Some((before, range)),
+            coalesce: None,
+        });
+    }
+}
+
+/// Puts a keyframe box in `frame`, replacing what was there.
+fn put_keyframe(o: &mut GtObject, frame: usize, bbox: BBox) {
+    match o.boxes.binary_search_by_key(&frame, |b| b.frame) {
+        Ok(i) => {
+            o.boxes[i].bbox = bbox;
+            o.boxes[i].kind = BoxKind::Keyframe;
+        }
+        Err(i) => o.boxes.insert(i, GtBox::keyframe(frame, bbox)),
+    }
+}
+
+/// Recomputes the interpolated runs on either side of the keyframe in `frame`.
+fn reinterpolate_around(o: &mut GtObject, frame: usize) {
+    let keys: Vec<usize> = o
+        .boxes
+        .iter()
+        .filter(|b| b.kind == BoxKind::Keyframe)
+        .map(|b| b.frame)
+        .collect();
+    let Ok(k) = keys.binary_search(&frame) else {
+        return;
+    };
+    let mut segments = Vec::new();
+    if k > 0 {
+        segments.push((keys[k - 1], frame));
+    }
+    if k + 1 < keys.len() {
+        segments.push((frame, keys[k + 1]));
+    }
+    for (a, b) in segments {
+        if o.boxes
+            .iter()
+            .any(|x| x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated)
+        {
+            fill_segment(o, a, b);
+        }
+    }
+}
+
+/// Fills every frame strictly between keyframes `a` and `b` with interpolated boxes.
+fn fill_segment(o: &mut GtObject, a: usize, b: usize) {
+    let (Some(ka), Some(kb)) = (o.box_at(a).copied(), o.box_at(b).copied()) else {
+        return;
+    };
+    o.boxes.retain(|x| x.frame <= a || x.frame >= b);
+    let gap = (b - a) as f64;
+    let at = o.boxes.partition_point(|x| x.frame <= a);
+    let new: Vec<GtBox> = (a + 1..b)
+        .map(|f| {
+            let t = (f - a) as f64 / gap;
+            let lerp = |p: f64, q: f64| p + (q - p) * t;
+            GtBox {
+                frame: f,
+                bbox: BBox::new(
+                    lerp(ka.bbox.x, kb.bbox.x),
+                    lerp(ka.bbox.y, kb.bbox.y),
+                    lerp(ka.bbox.w, kb.bbox.w),
+                    lerp(ka.bbox.h, kb.bbox.h),
+                ),
+                kind: BoxKind::Interpolated,
+                ..ka
+            }
+        })
+        .collect();
+    o.boxes.splice(at..at, new);
+}
+
+/// Interpolated boxes before the first or after the last keyframe have nothing to follow.
+fn drop_dangling_interpolated(o: &mut GtObject) {
+    let first = o
+        .boxes
+        .iter()
+        .find(|b| b.kind == BoxKind::Keyframe)
+        .map(|b| b.frame);
+    let last = o
+        .boxes
+        .iter()
+        .rev()
+        .find(|b| b.kind == BoxKind::Keyframe)
+        .map(|b| b.frame);
+    match (first, last) {
+        (Some(a), Some(b)) => o
+            .boxes
+            .retain(|x| x.kind == BoxKind::Keyframe || (x.frame > a && x.frame < b)),
+        _ => o.boxes.clear(),
+    }
+}
+
+/// The pipeline's tracked objects in `window` (1-based frames) as candidates: the frames where
+/// each was detected, with its final class; groups (boxes of several objects) are left out.
+pub fn track_candidates(store: &AnalysisStore, window: FrameRange) -> Vec<Candidate> {
+    let mut by_id: BTreeMap<u32, Candidate> = BTreeMap::new();
+    let done = store.frames_done().min(store.records.len());
+    for r in &store.records[..done] {
+        let frame = r.frame_idx + 1;
+        if !window.contains(frame) {
+            continue;
+        }
+        for o in r.objects.iter().filter(|o| o.detected && !o.is_group) {
+            let class = store.objects.get(&o.id).map_or(o.class, |s| s.class);
+            by_id
+                .entry(o.id)
+                .or_insert_with(|| Candidate {
+                    source_id: o.id,
+                    label: Label::from(class),
+                    boxes: Vec::new(),
+                })
+                .boxes
+                .push((frame, o.bbox));
+        }
+    }
+    by_id.into_values().collect()
+}
+
+/// The pipeline's detections (components after the area filter) in `frame` (1-based), each its
+/// own candidate, classed by the paper's aspect-ratio rule.
+pub fn detection_candidates(
+    store: &AnalysisStore,
+    frame: usize,
+    params: &Params,
+) -> Vec<Candidate> {
+    let Some(r) = frame.checked_sub(1).and_then(|k| store.record(k)) else {
+        return Vec::new();
+    };
+    r.detections
+        .iter()
+        .enumerate()
+        .map(|(i, d)| Candidate {
+            source_id: i as u32 + 1,
+            label: Label::from(crate::pipeline::classify::classify(&d.bbox, params)),
+            boxes: vec![(frame, d.bbox)],
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn clip() -> ClipInfo {
+        ClipInfo {
+            file_name: "a.mp4".into(),
+            frame_count: 100,
+            width: 320,
+            height: 240,
+        }
+    }
+
+    fn b(x: f64) -> BBox {
+        BBox::new(x, 10.0, 20.0, 30.0)
+    }
+
+    #[test]
+    fn draw_change_class_undo_redo() {
+        let mut e = Editor::for_clip(clip());
+        let id = e.add_object(Label::Car, 5, b(1.0)).unwrap();
+        assert_eq!(id, 1);
+        e.set_label(id, Label::Pedestrian).unwrap();
+        assert_eq!(e.object(id).unwrap().label, Label::Pedestrian);
+        assert_eq!(e.undo().as_deref(), Some("change the class"));
+        assert_eq!(e.object(id).unwrap().label, Label::Car);
+        assert_eq!(e.undo().as_deref(), Some("draw a box"));
+        assert!(e.object(id).is_none());
+        assert!(e.undo().is_none());
+        e.redo();
+        e.redo();
+        assert_eq!(e.object(id).unwrap().label, Label::Pedestrian);
+        assert!(e.redo().is_none());
+        // A new edit after an undo drops the redo history.
+        e.undo();
+        e.add_object(Label::Bike, 6, b(2.0)).unwrap();
+        assert!(e.redo_name().is_none());
+    }
+
+    #[test]
+    fn bad_edits_are_refused_and_change_nothing() {
+        let mut e = Editor::for_clip(clip());
+        assert!(e.add_object(Label::Car, 0, b(1.0)).is_err());
+        assert!(e.add_object(Label::Car, 101, b(1.0)).is_err());
+        assert!(e
+            .add_object(Label::Car, 1, BBox::new(1.0, 1.0, 0.0, 3.0))
+            .is_err());
+        assert!(e
+            .add_object(Label::Car, 1, BBox::new(f64::NAN, 1.0, 2.0, 3.0))
+            .is_err());
+        assert!(e.set_label(7, Label::Car).is_err());
+        assert!(e.delete_box(7, 1).is_err());
+        assert_eq!(e.revision(), 0);
+        assert_eq!(e.undo_len(), 0);
+    }
+
+    #[test]
+    fn interpolation_between_keyframes_and_editing_it() {
+        let mut e = Editor::for_clip(clip());
+        let id = e.add_object(Label::Car, 10, b(0.0)).unwrap();
+        e.set_box(id, 20, b(100.0), None).unwrap();
+        assert_eq!(e.interpolate(&[id]).unwrap(), 9);
+        let o = e.object(id).unwrap();
+        let mid = o.box_at(15).unwrap();
+        assert_eq!(mid.kind, BoxKind::Interpolated);
+        assert!((mid.bbox.x - 50.0).abs() < 1e-9);
+        // Moving the last keyframe recomputes the run.
+        e.set_box(id, 20, b(200.0), None).unwrap();
+        assert!((e.object(id).unwrap().box_at(15).unwrap().bbox.x - 100.0).abs() < 1e-9);
+        // Editing an interpolated box makes it a keyframe; both sides follow it.
+        e.set_box(id, 15, b(0.0), None).unwrap();
+        let o = e.object(id).unwrap();
+        assert_eq!(o.box_at(15).unwrap().kind, BoxKind::Keyframe);
+        assert!((o.box_at(12).unwrap().bbox.x).abs() < 1e-9);
+        assert!((o.box_at(18).unwrap().bbox.x - 120.0).abs() < 1e-9);
+        // Deleting that keyframe gives one run between its neighbours again.
+        e.delete_box(id, 15).unwrap();
+        let o = e.object(id).unwrap();
+        assert_eq!(o.box_at(15).unwrap().kind, BoxKind::Interpolated);
+        assert!((o.box_at(15).unwrap().bbox.x - 100.0).abs() < 1e-9);
+        assert_eq!(o.boxes.len(), 11);
+    }
+
+    #[test]
+    fn a_gap_without_interpolation_stays_a_gap() {
+        let mut e = Editor::for_clip(clip());
+        let id = e.add_object(Label::Car, 10, b(0.0)).unwrap();
+        e.set_box(id, 20, b(100.0), None).unwrap();
+        e.set_box(id, 20, b(50.0), None).unwrap();
+        assert_eq!(e.object(id).unwrap().boxes.len(), 2);
+    }
+
+    #[test]
+    fn a_drag_is_one_undo_step() {
+        let mut e = Editor::for_clip(clip());
+        let id = e.add_object(Label::Car, 1, b(0.0)).unwrap();
+        for x in 1..20 {
+            e.set_box(id, 1, b(x as f64), Some(42)).unwrap();
+        }
+        e.set_box(id, 1, b(99.0), Some(43)).unwrap();
+        assert_eq!(e.undo_len(), 3);
+        e.undo();
+        assert_eq!(e.object(id).unwrap().box_at(1).unwrap().bbox.x, 19.0);
+        e.undo();
+        assert_eq!(e.object(id).unwrap().box_at(1).unwrap().bbox.x, 0.0);
+    }
+
+    #[test]
+    fn join_split_and_change_id() {
+        let mut e = Editor::for_clip(clip());
+        let a = e.add_object(Label::Car, 1, b(0.0)).unwrap();
+        e.propagate(a, 1, 4).unwrap();
+        let c = e.add_object(Label::Car, 8, b(50.0)).unwrap();
+        e.join(a, c).unwrap();
+        assert!(e.object(c).is_none());
+        let frames: Vec<usize> = e.object(a).unwrap().boxes.iter().map(|x| x.frame).collect();
+        assert_eq!(frames, vec![1, 2, 3, 4, 5, 8]);
+        let n = e.split(a, 4).unwrap();
+        assert_eq!(n, 2);
+        assert_eq!(e.object(a).unwrap().boxes.len(), 3);
+        assert_eq!(e.object(n).unwrap().boxes.first().unwrap().frame, 4);
+        assert!(e.split(a, 1).is_err(), "nothing before frame 1");
+        e.set_id(n, 9).unwrap();
+        assert!(e.object(n).is_none());
+        assert_eq!(e.object(9).unwrap().boxes.len(), 3);
+        // Changing to a taken id joins.
+        e.set_id(9, a).unwrap();
+        assert_eq!(e.object(a).unwrap().boxes.len(), 6);
+        for _ in 0..3 {
+            e.undo();
+        }
+        // Back to just after the join.
+        assert_eq!(e.object(a).unwrap().boxes.len(), 6);
+        assert!(e.object(c).is_none());
+        e.undo();
+        assert_eq!(e.object(c).unwrap().boxes.len(), 1);
+    }
+
+    #[test]
+    fn copy_to_next_frame_and_propagate_backwards() {
+        let mut e = Editor::for_clip(clip());
+        let a = e.add_object(Label::Car, 99, b(0.0)).unwrap();
+        let c = e.add_object(Label::Bike, 99, b(60.0)).unwrap();
+        assert_eq!(e.copy_boxes(&[], 99, 1).unwrap(), 2);
+        assert!(e.object(c).unwrap().box_at(100).is_some());
+        assert!(e.copy_boxes(&[a], 100, 1).is_err(), "no frame 101");
+        assert_eq!(e.propagate(a, 99, -200).unwrap(), 98);
+        assert_eq!(e.object(a).unwrap().boxes.len(), 100);
+    }
+
+    #[test]
+    fn promote_skips_what_is_labelled_and_marks_drafts() {
+        let mut e = Editor::for_clip(clip());
+        e.add_object(Label::Car, 1, b(0.0)).unwrap();
+        let cands = vec![
+            Candidate {
+                source_id: 7,
+                label: Label::Pedestrian,
+                boxes: vec![(1, b(1.0)), (2, b(2.0))],
+            },
+            Candidate {
+                source_id: 8,
+                label: Label::Car,
+                boxes: vec![(1, b(150.0))],
+            },
+        ];
+        let ids = e.promote(&cands).unwrap();
+        assert_eq!(ids, vec![2, 3]);
+        let p = e.object(2).unwrap();
+        assert!(p.draft);
+        assert_eq!(p.boxes.len(), 1, "frame 1 is labelled already");
+        e.set_label(3, Label::Bike).unwrap();
+        assert!(!e.object(3).unwrap().draft, "an edit accepts a draft");
+        e.accept(&[2]).unwrap();
+        assert!(!e.object(2).unwrap().draft);
+        e.undo();
+        e.undo();
+        e.undo();
+        assert_eq!(e.objects().count(), 1);
+    }
+
+    #[test]
+    fn ground_truth_round_trips_through_the_project_file() {
+        let mut e = Editor::for_clip(clip());
+        let a = e.add_object(Label::Car, 3, b(0.0)).unwrap();
+        e.set_box(a, 6, b(30.0), None).unwrap();
+        e.interpolate(&[]).unwrap();
+        e.promote(&[Candidate {
+            source_id: 1,
+            label: Label::Bike,
+            boxes: vec![(4, b(200.0))],
+        }])
+        .unwrap();
+        let gt = e.ground_truth();
+        let text = crate::ground_truth::json::to_string(&gt).unwrap();
+        let back = crate::ground_truth::json::parse(std::path::Path::new("x.json"), &text).unwrap();
+        assert_eq!(back, gt);
+        assert!(back.objects[1].draft);
+    }
+}
