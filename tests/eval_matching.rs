@@ -333,3 +333,64 @@ fn json_export_has_the_keys_scripts_read() {
     assert_eq!(v["mean"]["C"], 1.0);
     assert_eq!(v["per_frame"][1]["fn"], 1);
 }
+
+#[test]
+fn frame_issues_name_the_boxes_behind_fp_fn_wrong_class_and_id_switches() {
+    use trafficscope::eval::frame_issues;
+    // Object 1 (car) is tracked by 10 then by 11 in frame 3 (an id switch); object 2
+    // (pedestrian) is detected as a car in frame 1 (wrong class) and missed in frame 2; a
+    // detection far away in frame 2 is a false positive.
+    let g = gt(&[
+        (
+            1,
+            Label::Car,
+            &[
+                (1, b(0.0, 0.0, 10.0, 10.0)),
+                (2, b(1.0, 0.0, 10.0, 10.0)),
+                (3, b(2.0, 0.0, 10.0, 10.0)),
+            ],
+        ),
+        (
+            2,
+            Label::Pedestrian,
+            &[(1, b(50.0, 0.0, 5.0, 15.0)), (2, b(51.0, 0.0, 5.0, 15.0))],
+        ),
+    ]);
+    let p = pred(&[
+        (1, 10, Some(Class::Car), b(0.0, 0.0, 10.0, 10.0)),
+        (1, 20, Some(Class::Car), b(50.0, 0.0, 5.0, 15.0)),
+        (2, 10, Some(Class::Car), b(1.0, 0.0, 10.0, 10.0)),
+        (2, 30, Some(Class::Bike), b(200.0, 0.0, 5.0, 5.0)),
+        (3, 11, Some(Class::Car), b(2.0, 0.0, 10.0, 10.0)),
+    ]);
+    let opts = EvalOptions {
+        window: Some(FrameRange::new(1, 3).unwrap()),
+        ..Default::default()
+    };
+    let issues = frame_issues(&g, &p, &opts).unwrap();
+    assert_eq!(issues.len(), 3);
+    assert_eq!(
+        issues[0].wrong_class,
+        vec![(2, 20, b(50.0, 0.0, 5.0, 15.0))]
+    );
+    assert!(issues[0].false_positives.is_empty() && issues[0].misses.is_empty());
+    assert_eq!(
+        issues[1].false_positives,
+        vec![(30, b(200.0, 0.0, 5.0, 5.0))]
+    );
+    assert_eq!(issues[1].misses, vec![(2, b(51.0, 0.0, 5.0, 15.0))]);
+    assert!(issues[1].id_switches.is_empty());
+    assert_eq!(
+        issues[2].id_switches,
+        vec![(1, 11, b(2.0, 0.0, 10.0, 10.0))]
+    );
+    // The same counts as the report.
+    let r = evaluate(&g, &p, &opts).unwrap();
+    let fp: usize = issues.iter().map(|i| i.false_positives.len()).sum();
+    let fn_: usize = issues.iter().map(|i| i.misses.len()).sum();
+    let sw: usize = issues.iter().map(|i| i.id_switches.len()).sum();
+    assert_eq!(
+        (fp as u64, fn_ as u64, sw as u64),
+        (r.clear.fp, r.clear.fn_, r.clear.idsw)
+    );
+}

@@ -3,49 +3,300 @@
 //! against the loaded ground truth; it follows re-runs. Export as CSV, Markdown, LaTeX or JSON
 //! (the same text as `trafficscope eval`), or copy it.
 
-use super::{Command, TrafficscopeApp};
+use super::labels::Mapping;
+use super::{theme, Command, TrafficscopeApp};
+use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use trafficscope::eval::pixel::{PixelCounts, PixelScores};
 use trafficscope::eval::report::{render, ReportFormat};
-use trafficscope::eval::{self, EvalOptions, Report};
+use trafficscope::eval::{self, EvalOptions, FrameIssues, Report};
 use trafficscope::ground_truth::FrameRange;
 
-/// The window chosen and the last report (recomputed when the results or the window change).
+/// (generation, frames analysed, labels revision, first, last): what a cached result was
+/// computed from.
+type Key = (u64, usize, u64, usize, usize);
+
+/// What to jump to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IssueKind {
+    FalsePositive,
+    Miss,
+    WrongClass,
+    IdSwitch,
+}
+
+impl IssueKind {
+    pub const ALL: [IssueKind; 4] = [
+        IssueKind::FalsePositive,
+        IssueKind::Miss,
+        IssueKind::WrongClass,
+        IssueKind::IdSwitch,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            IssueKind::FalsePositive => "false positive",
+            IssueKind::Miss => "missed object",
+            IssueKind::WrongClass => "wrong class",
+            IssueKind::IdSwitch => "ID switch",
+        }
+    }
+
+    fn count(self, i: &FrameIssues) -> usize {
+        match self {
+            IssueKind::FalsePositive => i.false_positives.len(),
+            IssueKind::Miss => i.misses.len(),
+            IssueKind::WrongClass => i.wrong_class.len(),
+            IssueKind::IdSwitch => i.id_switches.len(),
+        }
+    }
+}
+
+/// The window chosen and the last report (recomputed when the results, the labels or the
+/// window change).
 #[derive(Default)]
 pub struct EvalState {
     pub open: bool,
     /// 1-based, inclusive; 0 = the ground truth's annotated frames.
     pub first: usize,
     pub last: usize,
-    pub report: Option<(u64, usize, usize, usize, Result<Report, String>)>,
+    pub report: Option<(Key, Result<Report, String>)>,
+    pub issues: Option<(Key, Vec<FrameIssues>)>,
+    /// CDnet pixel scores of the window, when the clip is a CDnet `input/` folder.
+    pub pixel: Option<(Key, Result<(PixelCounts, PixelScores, usize), String>)>,
+    /// CDnet label images read so far (frame → labels), and the ROI.
+    cdnet: HashMap<usize, Vec<u8>>,
+    cdnet_roi: Option<Option<Vec<u8>>>,
+    /// Where a drag on the timeline strip started (1-based frame).
+    pub drag_anchor: Option<usize>,
 }
 
-/// The report for the current window, cached on (generation, frames done, window).
+/// The CDnet `groundtruth/` folder of a clip that is a CDnet `input/` folder.
+pub fn cdnet_truth_dir(clip_path: &Path) -> Option<PathBuf> {
+    if !clip_path.is_dir() {
+        return None;
+    }
+    let dir = clip_path.parent()?.join("groundtruth");
+    dir.is_dir().then_some(dir)
+}
+
+fn key_of(app: &TrafficscopeApp) -> Option<Key> {
+    let clip = app.clip.as_ref()?;
+    Some((
+        clip.generation,
+        clip.store.frames_done(),
+        clip.labels_revision,
+        app.eval.first,
+        app.eval.last,
+    ))
+}
+
+/// The report for the current window, cached on (generation, frames done, labels, window);
+/// the per-frame issues and pixel scores along with it.
 pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
     let clip = app.clip.as_ref()?;
     let gt = clip.ground_truth.as_ref()?;
-    let st = &mut app.eval;
-    if st.first == 0 {
+    if app.eval.first == 0 {
         let w = gt.default_window()?;
-        (st.first, st.last) = (w.first, w.last);
+        (app.eval.first, app.eval.last) = (w.first, w.last);
     }
-    let key = (clip.generation, clip.store.frames_done(), st.first, st.last);
-    if st.report.as_ref().map(|r| (r.0, r.1, r.2, r.3)) != Some(key) {
-        let result = FrameRange::new(st.first, st.last)
-            .map_err(|e| e.to_string())
-            .and_then(|window| {
-                let pred = trafficscope::compare::predictions(&clip.store);
-                eval::evaluate(
-                    gt,
-                    &pred,
-                    &EvalOptions {
-                        window: Some(window),
-                        ..Default::default()
-                    },
-                )
-                .map_err(|e| e.to_string())
-            });
-        st.report = Some((key.0, key.1, key.2, key.3, result));
+    let key = key_of(app)?;
+    let st = &mut app.eval;
+    if st.report.as_ref().map(|r| r.0) != Some(key) {
+        let pred = trafficscope::compare::predictions(&clip.store);
+        let window = FrameRange::new(st.first, st.last).map_err(|e| e.to_string());
+        let opts = window.map(|w| EvalOptions {
+            window: Some(w),
+            ..Default::default()
+        });
+        let result = opts
+            .clone()
+            .and_then(|o| eval::evaluate(gt, &pred, &o).map_err(|e| e.to_string()));
+        let issues = opts
+            .ok()
+            .and_then(|o| eval::frame_issues(gt, &pred, &o).ok())
+            .unwrap_or_default();
+        st.report = Some((key, result));
+        st.issues = Some((key, issues));
     }
-    st.report.as_ref().map(|r| &r.4)
+    if let Some(dir) = cdnet_truth_dir(&clip.path) {
+        if st.pixel.as_ref().map(|p| p.0) != Some(key) {
+            let r = pixel_scores(st, &dir, &clip.store, st.first, st.last);
+            st.pixel = Some((key, r));
+        }
+    } else {
+        st.pixel = None;
+    }
+    st.report.as_ref().map(|r| &r.1)
+}
+
+/// CDnet pixel scores of the analysed masks over `first..=last` (frames with a label image and
+/// a result; CDnet's temporalROI is not applied: the window is the user's).
+fn pixel_scores(
+    st: &mut EvalState,
+    dir: &Path,
+    store: &trafficscope::analysis::AnalysisStore,
+    first: usize,
+    last: usize,
+) -> Result<(PixelCounts, PixelScores, usize), String> {
+    use trafficscope::ground_truth::cdnet;
+    if st.cdnet_roi.is_none() {
+        let roi = dir
+            .parent()
+            .map(|p| p.join("ROI.bmp"))
+            .filter(|p| p.is_file());
+        st.cdnet_roi = Some(match roi {
+            Some(p) => Some(cdnet::read_gray(&p).map_err(|e| e.to_string())?.data),
+            None => None,
+        });
+    }
+    let mut counts = PixelCounts::default();
+    let mut frames = 0;
+    for f in first..=last {
+        let Some(r) = f.checked_sub(1).and_then(|k| store.record(k)) else {
+            continue;
+        };
+        if !st.cdnet.contains_key(&f) {
+            let p = dir.join(format!("gt{f:06}.png"));
+            if !p.is_file() {
+                continue;
+            }
+            let img = cdnet::read_gray(&p).map_err(|e| e.to_string())?;
+            st.cdnet.insert(f, img.data);
+        }
+        let Some(gt) = st.cdnet.get(&f) else { continue };
+        let mask = r.mask.decode();
+        if mask.data.len() != gt.len() {
+            return Err(format!(
+                "frame {f}: the CDnet label image does not have the clip's size"
+            ));
+        }
+        let roi = st.cdnet_roi.as_ref().and_then(|r| r.as_deref());
+        counts.add_frame(&mask.data, gt, roi);
+        frames += 1;
+    }
+    Ok((counts, counts.scores(), frames))
+}
+
+/// The next (or previous) frame of the window after (before) `from` (1-based) with an issue
+/// of this kind.
+pub fn next_issue(st: &EvalState, kind: IssueKind, from: usize, forward: bool) -> Option<usize> {
+    let (_, issues) = st.issues.as_ref()?;
+    let hit = |i: &&FrameIssues| kind.count(i) > 0;
+    if forward {
+        issues
+            .iter()
+            .filter(|i| i.frame > from)
+            .find(hit)
+            .map(|i| i.frame)
+    } else {
+        issues
+            .iter()
+            .rev()
+            .filter(|i| i.frame < from)
+            .find(hit)
+            .map(|i| i.frame)
+    }
+}
+
+/// Highlights the boxes behind this frame's false positives, misses, wrong classes and ID
+/// switches.
+pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, frame: usize) {
+    let Some((_, issues)) = st.issues.as_ref() else {
+        return;
+    };
+    let Some(i) = issues.iter().find(|i| i.frame == frame) else {
+        return;
+    };
+    let font = egui::FontId::proportional(13.0);
+    let mark = |b: &trafficscope::pipeline::BBox, color: Color32, text: String| {
+        let r = m.to_screen(b).expand(3.0);
+        painter.rect_stroke(r, 2.0, Stroke::new(3.0, color), StrokeKind::Outside);
+        let g = painter.layout_no_wrap(text, font.clone(), Color32::BLACK);
+        let bg = Rect::from_min_size(
+            Pos2::new(r.left(), r.bottom() + 2.0),
+            g.size() + Vec2::new(4.0, 0.0),
+        );
+        painter.rect_filled(bg, 2.0, color);
+        painter.galley(bg.min + Vec2::new(2.0, 0.0), g, Color32::BLACK);
+    };
+    for (id, b) in &i.false_positives {
+        mark(b, theme::EVAL_FP, format!("FP: track {id}"));
+    }
+    for (id, b) in &i.misses {
+        mark(b, theme::EVAL_MISS, format!("missed: GT {id}"));
+    }
+    for (g, p, b) in &i.wrong_class {
+        mark(
+            b,
+            theme::EVAL_CLASS,
+            format!("wrong class: GT {g} / track {p}"),
+        );
+    }
+    for (g, p, b) in &i.id_switches {
+        mark(
+            b,
+            theme::EVAL_IDSW,
+            format!("ID switch: GT {g} now track {p}"),
+        );
+    }
+}
+
+/// A strip under the timeline slider: the evaluation window shaded; dragging on it chooses the
+/// window.
+pub fn window_strip_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, width: f32) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let n = clip.info.frame_count.max(1);
+    let current = clip.time.frame_no();
+    let (rect, resp) = ui.allocate_exact_size(Vec2::new(width, 16.0), Sense::click_and_drag());
+    let frame_at = |x: f32| -> usize {
+        let t = ((x - rect.left()) / rect.width().max(1.0)).clamp(0.0, 1.0);
+        ((t * (n - 1) as f32).round() as usize + 1).clamp(1, n)
+    };
+    let x_of =
+        |f: usize| rect.left() + rect.width() * ((f.max(1) - 1) as f32 / (n - 1).max(1) as f32);
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, Color32::from_gray(45));
+    let (a, b) = (app.eval.first, app.eval.last);
+    if a > 0 {
+        let r = Rect::from_min_max(
+            Pos2::new(x_of(a), rect.top()),
+            Pos2::new(x_of(b).max(x_of(a) + 2.0), rect.bottom()),
+        );
+        painter.rect_filled(r, 2.0, theme::SELECTED.gamma_multiply(0.45));
+    }
+    painter.line_segment(
+        [
+            Pos2::new(x_of(current), rect.top()),
+            Pos2::new(x_of(current), rect.bottom()),
+        ],
+        Stroke::new(1.5, theme::SELECTED),
+    );
+    painter.text(
+        rect.left_center() + Vec2::new(4.0, 0.0),
+        egui::Align2::LEFT_CENTER,
+        format!("evaluation window {a}-{b}: drag here to choose"),
+        egui::FontId::proportional(11.0),
+        Color32::WHITE,
+    );
+    let resp = resp.on_hover_text("drag to choose the evaluation window");
+    if resp.drag_started() {
+        if let Some(p) = ui.input(|i| i.pointer.press_origin()) {
+            app.eval.drag_anchor = Some(frame_at(p.x));
+        }
+    }
+    if let (Some(anchor), Some(p)) = (app.eval.drag_anchor, resp.interact_pointer_pos()) {
+        if resp.dragged() || resp.drag_stopped() {
+            let f = frame_at(p.x);
+            (app.eval.first, app.eval.last) = (anchor.min(f), anchor.max(f));
+        }
+    }
+    if resp.drag_stopped() {
+        app.eval.drag_anchor = None;
+    }
 }
 
 pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
@@ -56,6 +307,13 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let partial = app.clip.as_ref().is_some_and(|c| !c.store.finished);
     // The report first: it sets the default window (the ground truth's annotated frames).
     let report = report(app).cloned();
+    let issues: Vec<FrameIssues> = app
+        .eval
+        .issues
+        .as_ref()
+        .map(|i| i.1.clone())
+        .unwrap_or_default();
+    let pixel = app.eval.pixel.as_ref().map(|p| p.1.clone());
     let (mut first, mut last) = (app.eval.first, app.eval.last);
     egui::Window::new("Evaluation").open(&mut open).default_size([720.0, 420.0]).show(ui.ctx(), |ui| {
         if !has_gt {
@@ -78,6 +336,35 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         });
         if partial {
             ui.weak("The analysis is still running: the table covers the frames analysed so far.");
+        }
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Jump to:");
+            for kind in IssueKind::ALL {
+                let total: usize = issues.iter().map(|i| kind.count(i)).sum();
+                let prev = ui.add_enabled(total > 0, egui::Button::new("<")).on_hover_text(format!("previous frame with a {}", kind.name()));
+                ui.label(format!("{} ({total})", kind.name()));
+                let next = ui.add_enabled(total > 0, egui::Button::new(">")).on_hover_text(format!("next frame with a {}", kind.name()));
+                if prev.clicked() {
+                    cmds.push(Command::JumpToIssue(kind, false));
+                }
+                if next.clicked() {
+                    cmds.push(Command::JumpToIssue(kind, true));
+                }
+                ui.separator();
+            }
+        });
+        if let Some(p) = &pixel {
+            match p {
+                Ok((c, s, n)) => {
+                    ui.label(format!(
+                        "CDnet pixel scores over {n} frames: F {:.4}  precision {:.4}  recall {:.4}  specificity {:.4}  FPR {:.4}  FNR {:.4}  PWC {:.3}   (TP {} FP {} TN {} FN {})",
+                        s.f_measure, s.precision, s.recall, s.specificity, s.fpr, s.fnr, s.pwc, c.tp, c.fp, c.tn, c.fn_
+                    ));
+                }
+                Err(e) => {
+                    ui.colored_label(egui::Color32::LIGHT_RED, format!("CDnet pixel scores: {e}"));
+                }
+            }
         }
         match &report {
             None => {}
@@ -141,7 +428,11 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
 /// Writes the report in `format` (a save dialog) or copies it.
 pub fn export(app: &mut TrafficscopeApp, format: Option<ReportFormat>, ctx: &egui::Context) {
     let text = match report(app) {
-        Some(Ok(r)) => render(r, format.unwrap_or(ReportFormat::Markdown)),
+        Some(Ok(r)) => with_pixel_rows(
+            render(r, format.unwrap_or(ReportFormat::Markdown)),
+            &app.eval,
+            format,
+        ),
         Some(Err(e)) => {
             app.error = Some(format!("Cannot evaluate: {e}"));
             return;
@@ -166,8 +457,39 @@ pub fn export(app: &mut TrafficscopeApp, format: Option<ReportFormat>, ctx: &egu
         .set_file_name(format!("evaluation.{ext}"))
         .save_file()
     {
-        if let Err(e) = trafficscope::output::write_atomic(&p, text.as_bytes()) {
-            app.error = Some(format!("Cannot export the table: {e}"));
+        export_to(app, &p, format);
+    }
+}
+
+/// Writes the report in `format` to `path` (the export dialog's second half).
+pub fn export_to(app: &mut TrafficscopeApp, path: &Path, format: ReportFormat) {
+    let text = match report(app) {
+        Some(Ok(r)) => with_pixel_rows(render(r, format), &app.eval, Some(format)),
+        Some(Err(e)) => {
+            app.error = Some(format!("Cannot evaluate: {e}"));
+            return;
         }
+        None => {
+            app.error = Some("Load ground truth to evaluate.".into());
+            return;
+        }
+    };
+    if let Err(e) = trafficscope::output::write_atomic(path, text.as_bytes()) {
+        app.error = Some(format!("Cannot export the table: {e}"));
+    }
+}
+
+/// Markdown and CSV exports of a CDnet clip end with the pixel scores (the other formats are
+/// exactly `trafficscope eval`'s).
+fn with_pixel_rows(text: String, st: &EvalState, format: Option<ReportFormat>) -> String {
+    let Some((_, Ok((c, s, n)))) = &st.pixel else {
+        return text;
+    };
+    match format.unwrap_or(ReportFormat::Markdown) {
+        ReportFormat::Markdown => format!(
+            "{text}\nCDnet pixel scores over {n} frames:\n\n| TP | FP | TN | FN | Re | Sp | FPR | FNR | PWC | Pr | F |\n|---|---|---|---|---|---|---|---|---|---|---|\n| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |\n",
+            c.tp, c.fp, c.tn, c.fn_, s.recall, s.specificity, s.fpr, s.fnr, s.pwc, s.precision, s.f_measure
+        ),
+        _ => text,
     }
 }

@@ -7,6 +7,7 @@
 
 mod compare;
 mod eval_panel;
+pub mod labels;
 mod panels;
 mod params_panel;
 pub mod settings;
@@ -46,6 +47,11 @@ pub struct StartOptions {
     pub fresh_settings: bool,
     /// Open the parameters panel.
     pub show_params_panel: bool,
+    /// Where the labels are saved (loaded first when the file exists); default: the clip's
+    /// ground-truth file found beside it, else `ground_truth/<clip>.json` beside the clip.
+    pub label_file: Option<PathBuf>,
+    /// Start in label mode.
+    pub label_mode: bool,
 }
 
 /// Everything the user can ask for.
@@ -87,6 +93,13 @@ pub enum Command {
     ExportEval(trafficscope::eval::ReportFormat),
     /// Copy the evaluation table (Markdown) to the clipboard.
     CopyEval,
+    /// Write the evaluation table to a file (what the export dialog does).
+    #[cfg_attr(not(test), allow(dead_code))]
+    ExportEvalTo(PathBuf, trafficscope::eval::ReportFormat),
+    /// A labelling action.
+    Label(labels::LabelCmd),
+    /// Go to the next (true) or previous frame of the evaluation window with this issue.
+    JumpToIssue(eval_panel::IssueKind, bool),
     /// Put the keyboard focus in the "go to frame" field.
     FocusGoTo,
     ResetView,
@@ -158,8 +171,15 @@ pub struct Clip {
     pub view: ViewTransform,
     /// Where the frame was drawn last, in screen points.
     pub image_rect: Option<egui::Rect>,
+    /// The ground truth the view and the evaluation use (the labels' current state).
     pub ground_truth: Option<GroundTruth>,
     pub ground_truth_path: Option<PathBuf>,
+    /// The labels being edited, and the file they are saved to.
+    pub labels: Option<labels::Labels>,
+    /// The editor revision `ground_truth` was taken at.
+    labels_seen: u64,
+    /// Increases whenever the ground truth changes (for caches of derived results).
+    pub labels_revision: u64,
     /// The current frame with changed parameters, until the re-analysis reaches it.
     pub preview: Option<trafficscope::analysis::Preview>,
     pub pinned: Option<Pinned>,
@@ -197,6 +217,7 @@ pub struct TrafficscopeApp {
     pub focus_goto: bool,
     pub sweep: sweep_panel::SweepState,
     pub eval: eval_panel::EvalState,
+    pub labelling: labels::LabelState,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -224,6 +245,10 @@ impl TrafficscopeApp {
             focus_goto: false,
             sweep: sweep_panel::SweepState::default(),
             eval: eval_panel::EvalState::default(),
+            labelling: labels::LabelState {
+                mode: start.label_mode,
+                ..Default::default()
+            },
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_default(),
             egui_ctx: cc.egui_ctx.clone(),
@@ -243,6 +268,9 @@ impl TrafficscopeApp {
         }
         if let Some(gt) = start.ground_truth {
             app.load_ground_truth(&gt);
+        }
+        if let Some(f) = start.label_file {
+            app.use_label_file(&f);
         }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
@@ -265,6 +293,8 @@ impl TrafficscopeApp {
     /// Opens a clip: the viewer's frame server and the background analysis. On failure the
     /// message is shown and the current clip stays.
     pub fn open(&mut self, path: &Path) {
+        // Unsaved labels of the clip open now are saved first.
+        labels::autosave(self, true);
         let source = match trafficscope::video::open(path) {
             Ok(s) => s,
             Err(e) => {
@@ -303,6 +333,9 @@ impl TrafficscopeApp {
             image_rect: None,
             ground_truth: None,
             ground_truth_path: None,
+            labels: None,
+            labels_seen: 0,
+            labels_revision: 0,
             preview: None,
             pinned: None,
             show_pinned: false,
@@ -311,6 +344,8 @@ impl TrafficscopeApp {
         });
         self.settings.remember(path);
         self.error = None;
+        self.labelling.selected = None;
+        self.labelling.gesture = None;
         // Ground truth kept next to the project for this clip, if any.
         if let Some(clip) = &self.clip {
             let name = clip.info.file_name();
@@ -467,41 +502,70 @@ impl TrafficscopeApp {
     }
 
     /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
+    /// The project's JSON becomes the clip's label file (edits are saved to it); other formats
+    /// are read, and edits to them saved to the clip's own label file.
     pub fn load_ground_truth(&mut self, path: &Path) {
-        let Some(clip) = self.clip.as_mut() else {
+        if self.clip.is_none() {
             self.error = Some("Open a clip before loading its ground truth.".into());
             return;
-        };
-        let opts = ground_truth::ReadOptions::default();
-        match ground_truth::read_ground_truth(path, &opts) {
-            Ok(gt) => {
-                let here = ground_truth::ClipInfo {
-                    file_name: clip.info.file_name(),
-                    frame_count: clip.info.frame_count,
-                    width: clip.info.width as u32,
-                    height: clip.info.height as u32,
-                };
-                if let Err(e) = gt.check_fits(&here) {
-                    self.error = Some(format!(
-                        "Ground truth {} is for another clip: {e}",
-                        path.display()
-                    ));
+        }
+        // Unsaved edits of the labels open now are saved first.
+        labels::autosave(self, true);
+        let is_json = ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json);
+        let gt = if is_json {
+            None
+        } else {
+            match ground_truth::read_ground_truth(path, &ground_truth::ReadOptions::default()) {
+                Ok(gt) => {
+                    if let Some(clip) = &self.clip {
+                        if let Err(e) = gt.check_fits(&labels::clip_info(clip)) {
+                            self.error = Some(format!(
+                                "Ground truth {} is for another clip: {e}",
+                                path.display()
+                            ));
+                            return;
+                        }
+                    }
+                    Some(gt)
+                }
+                Err(e) => {
+                    self.error = Some(format!("Cannot load ground truth: {e}"));
                     return;
                 }
-                clip.ground_truth = Some(gt);
-                clip.ground_truth_path = Some(path.to_path_buf());
             }
-            Err(e) => {
-                // A project label file that does not parse: say whether its backup reads.
-                let e = match (&e, ground_truth::detect_format(path)) {
-                    (trafficscope::Error::Parse { .. }, Ok(ground_truth::Format::Json)) => {
-                        ground_truth::store::load(path).err().unwrap_or(e)
-                    }
-                    _ => e,
-                };
-                self.error = Some(format!("Cannot load ground truth: {e}"));
+        };
+        if let Err(e) = labels::open_label_file(self, path, gt) {
+            self.error = Some(e);
+        }
+    }
+
+    /// Labels are saved to `path` (loaded from it first when it exists).
+    pub fn use_label_file(&mut self, path: &Path) {
+        if path.exists() {
+            self.load_ground_truth(path);
+            if ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json) {
+                return;
             }
         }
+        let Some(clip) = self.clip.as_mut() else {
+            return;
+        };
+        // Labels imported from another format go to this file on the first edit.
+        let editor = match &clip.ground_truth {
+            Some(gt) => {
+                let mut gt = gt.clone();
+                gt.clip = Some(labels::clip_info(clip));
+                trafficscope::labelling::Editor::new(gt)
+            }
+            None => trafficscope::labelling::Editor::for_clip(labels::clip_info(clip)),
+        };
+        let l = labels::Labels::new(
+            editor,
+            trafficscope::ground_truth::store::LabelFile::new(path),
+        );
+        clip.labels_seen = l.editor.revision();
+        clip.labels = Some(l);
+        clip.ground_truth_path = Some(path.to_path_buf());
     }
 
     fn apply_commands(&mut self, ctx: &egui::Context) {
@@ -635,6 +699,26 @@ impl TrafficscopeApp {
                 Command::ToggleEvaluation => self.eval.open = !self.eval.open,
                 Command::ExportEval(f) => eval_panel::export(self, Some(f), ctx),
                 Command::CopyEval => eval_panel::export(self, None, ctx),
+                Command::ExportEvalTo(p, f) => eval_panel::export_to(self, &p, f),
+                Command::Label(c) => labels::apply(self, c),
+                Command::JumpToIssue(kind, forward) => {
+                    if let Some(clip) = self.clip.as_mut() {
+                        let from = clip.time.frame_no();
+                        match eval_panel::next_issue(&self.eval, kind, from, forward) {
+                            Some(f) => {
+                                clip.time.apply(TimeCommand::Pause);
+                                clip.time.apply(TimeCommand::Seek(f - 1));
+                            }
+                            None => {
+                                self.labelling.message = Some(format!(
+                                    "no {} {} frame {from} in the evaluation window",
+                                    kind.name(),
+                                    if forward { "after" } else { "before" }
+                                ))
+                            }
+                        }
+                    }
+                }
                 Command::FocusGoTo => self.focus_goto = true,
                 Command::ResetView => {
                     if let Some(clip) = self.clip.as_mut() {
@@ -654,7 +738,9 @@ impl TrafficscopeApp {
         }
         use egui::{Key, Modifiers};
         let mut cmds = Vec::new();
+        let label_mode = self.labelling.mode;
         ctx.input_mut(|i| {
+            labels::shortcuts(self, i, &mut cmds);
             let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
             if press(Modifiers::COMMAND, Key::G) {
                 cmds.push(Command::FocusGoTo);
@@ -727,6 +813,9 @@ impl TrafficscopeApp {
             }
             if press(Modifiers::NONE, Key::Escape) {
                 cmds.push(Command::Select(None));
+                if label_mode {
+                    cmds.push(Command::Label(labels::LabelCmd::Select(None)));
+                }
             }
         });
         if cmds.contains(&Command::Select(None)) && self.help_open {
@@ -851,6 +940,7 @@ impl eframe::App for TrafficscopeApp {
         self.shortcuts(ctx);
         self.apply_commands(ctx);
         self.update_clip(ctx);
+        labels::autosave(self, false);
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
@@ -872,12 +962,18 @@ impl eframe::App for TrafficscopeApp {
         if self.help_open {
             panels::help_ui(self, ui);
         }
+        labels::question_ui(self, ui);
         let ctx = ui.ctx().clone();
         self.apply_commands(&ctx);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        labels::autosave(self, true);
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
+    }
+
+    fn on_exit(&mut self) {
+        labels::autosave(self, true);
     }
 }
 

@@ -17,6 +17,31 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 if ui.button("Load ground truth…").clicked() {
                     app.command(Command::LoadGroundTruthDialog);
                 }
+                ui.separator();
+                use super::labels::LabelCmd;
+                use trafficscope::ground_truth::Format;
+                if ui
+                    .button("Import labels (JSON, MOT, CVAT XML)…")
+                    .on_hover_text("replaces the labels; Ctrl+Z undoes")
+                    .clicked()
+                {
+                    app.command(Command::Label(LabelCmd::ImportDialog));
+                }
+                ui.menu_button("Export labels", |ui| {
+                    for (name, f) in [
+                        ("Trafficscope JSON…", Format::Json),
+                        ("MOTChallenge ground truth (MOT16/17)…", Format::Mot16),
+                        ("MOT results (10 columns)…", Format::MotResults),
+                        ("CVAT for video 1.1 XML…", Format::Cvat),
+                    ] {
+                        if ui.button(name).clicked() {
+                            app.command(Command::Label(LabelCmd::ExportDialog(f)));
+                        }
+                    }
+                });
+                if ui.button("Save labels as…").clicked() {
+                    app.command(Command::Label(LabelCmd::SaveAsDialog));
+                }
                 ui.menu_button("Recent", |ui| {
                     if app.settings.recent.is_empty() {
                         ui.label("(none)");
@@ -65,6 +90,46 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 });
                 if ui.button("Reset zoom (0)").clicked() {
                     app.command(Command::ResetView);
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                use super::labels::LabelCmd;
+                let (undo, redo) = app
+                    .clip
+                    .as_ref()
+                    .and_then(|c| c.labels.as_ref())
+                    .map(|l| {
+                        (
+                            l.editor.undo_name().map(String::from),
+                            l.editor.redo_name().map(String::from),
+                        )
+                    })
+                    .unwrap_or((None, None));
+                if ui
+                    .add_enabled(
+                        undo.is_some(),
+                        egui::Button::new(format!("Undo {} (Ctrl+Z)", undo.unwrap_or_default())),
+                    )
+                    .clicked()
+                {
+                    app.command(Command::Label(LabelCmd::Undo));
+                }
+                if ui
+                    .add_enabled(
+                        redo.is_some(),
+                        egui::Button::new(format!(
+                            "Redo {} (Ctrl+Shift+Z)",
+                            redo.unwrap_or_default()
+                        )),
+                    )
+                    .clicked()
+                {
+                    app.command(Command::Label(LabelCmd::Redo));
+                }
+                ui.separator();
+                let mut mode = app.labelling.mode;
+                if ui.checkbox(&mut mode, "Label mode (A)").changed() {
+                    app.command(Command::Label(LabelCmd::ToggleMode));
                 }
             });
             ui.menu_button("Evaluate", |ui| {
@@ -133,6 +198,9 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .resizable(true)
         .default_size(300.0)
         .show(ui, |ui| {
+            if app.labelling.mode && app.clip.is_some() {
+                super::labels::panel_ui(app, ui);
+            }
             let Some(clip) = app.clip.as_ref() else {
                 ui.label("No clip open.");
                 return;
@@ -324,16 +392,32 @@ pub fn help_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .resizable(false)
         .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
         .show(ui.ctx(), |ui| {
-            egui::Grid::new("shortcuts")
-                .num_columns(2)
-                .striped(true)
-                .show(ui, |ui| {
-                    for (k, what) in SHORTCUTS {
-                        ui.monospace(*k);
-                        ui.label(*what);
-                        ui.end_row();
-                    }
+            ui.horizontal_top(|ui| {
+                egui::Grid::new("shortcuts")
+                    .num_columns(2)
+                    .striped(true)
+                    .show(ui, |ui| {
+                        for (k, what) in SHORTCUTS {
+                            ui.monospace(*k);
+                            ui.label(*what);
+                            ui.end_row();
+                        }
+                    });
+                ui.separator();
+                ui.vertical(|ui| {
+                    ui.strong("Labelling");
+                    egui::Grid::new("label_shortcuts")
+                        .num_columns(2)
+                        .striped(true)
+                        .show(ui, |ui| {
+                            for (k, what) in super::labels::LABEL_SHORTCUTS {
+                                ui.monospace(*k);
+                                ui.label(*what);
+                                ui.end_row();
+                            }
+                        });
                 });
+            });
             ui.label("Overlays can also be switched in the View menu.");
         });
     if !open {

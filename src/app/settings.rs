@@ -83,6 +83,9 @@ pub struct Settings {
     pub show_plot: bool,
     /// Memory budget of the decoded-frame cache, MiB.
     pub frame_cache_mib: usize,
+    /// What the app saved last to each label file (canonical path): a file that differs when it
+    /// is opened again was changed elsewhere.
+    pub label_stamps: std::collections::BTreeMap<String, trafficscope::ground_truth::store::Stamp>,
 }
 
 impl Default for Settings {
@@ -95,6 +98,7 @@ impl Default for Settings {
             show_params_panel: false,
             show_plot: true,
             frame_cache_mib: 512,
+            label_stamps: Default::default(),
         }
     }
 }

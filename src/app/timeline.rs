@@ -97,6 +97,10 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if r.changed() {
                 cmds.push(Command::Time(TimeCommand::Seek(slider_value - 1)));
             }
+            if app.eval.open {
+                let w = ui.spacing().slider_width;
+                super::eval_panel::window_strip_ui(app, ui, w);
+            }
 
             ui.horizontal(|ui| {
                 if ui.button("First").clicked() {

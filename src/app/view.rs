@@ -73,7 +73,7 @@ fn update_textures(clip: &mut Clip, ctx: &egui::Context, opacity: f32) {
     }
 }
 
-fn dashed_rect(painter: &egui::Painter, r: Rect, stroke: Stroke) {
+pub(super) fn dashed_rect(painter: &egui::Painter, r: Rect, stroke: Stroke) {
     let corners = [
         r.left_top(),
         r.right_top(),
@@ -91,6 +91,8 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let opacity = app.settings.overlays.mask_opacity;
     let overlays = app.settings.overlays.clone();
     let mut clicked: Option<Option<u32>> = None;
+    let label_mode = app.labelling.mode;
+    let mut label_input: Option<(egui::Response, super::labels::Mapping)> = None;
     egui::CentralPanel::default().frame(egui::Frame::NONE.fill(Color32::from_gray(24))).show(ui, |ui| {
         let Some(clip) = app.clip.as_mut() else {
             ui.centered_and_justified(|ui| {
@@ -123,7 +125,12 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 clip.view.zoom = new_zoom;
             }
         }
-        if response.dragged() {
+        let pan_drag = if label_mode {
+            response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle)
+        } else {
+            response.dragged()
+        };
+        if pan_drag {
             clip.view.pan += response.drag_delta();
         }
         if response.double_clicked() {
@@ -155,7 +162,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         let font = egui::FontId::monospace(12.0);
 
         // Ground truth, dashed, under the detections.
-        if overlays.ground_truth {
+        if overlays.ground_truth && !label_mode {
             if let Some(gt) = &clip.ground_truth {
                 let frame_no = shown_idx + 1;
                 for o in &gt.objects {
@@ -184,7 +191,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 .min_by(|a, b| a.bbox.area().total_cmp(&b.bbox.area()))
                 .map(|o| o.id);
         }
-        if response.clicked() {
+        if response.clicked() && !label_mode {
             clicked = Some(hovered);
         }
 
@@ -266,6 +273,15 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
         }
 
+        let mapping = super::labels::Mapping { image_rect, scale, size: Vec2::new(w, h) };
+        if app.eval.open {
+            super::eval_panel::draw_highlights(&app.eval, &painter, &mapping, shown_idx + 1);
+        }
+        if label_mode {
+            super::labels::draw(clip, &app.labelling, &painter, &mapping, shown_idx + 1);
+            label_input = Some((response.clone(), mapping));
+        }
+
         // Status over the frame: its number, and whether it is still being decoded or analysed.
         let mut status = format!("frame {}", shown_idx + 1);
         if !clip.is_current_shown() {
@@ -285,6 +301,9 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         if clip.pinned.is_some() {
             status.push_str(if clip.show_pinned { "   [A]" } else { "   [B]" });
         }
+        if label_mode {
+            status.push_str(&format!("   LABEL MODE (new boxes: {})", app.labelling.new_label.name()));
+        }
         let pos = area.left_top() + Vec2::new(8.0, 6.0);
         let galley = painter.layout_no_wrap(status, egui::FontId::proportional(14.0), Color32::WHITE);
         painter.rect_filled(Rect::from_min_size(pos - Vec2::splat(3.0), galley.size() + Vec2::splat(6.0)), 3.0, Color32::from_black_alpha(160));
@@ -293,5 +312,12 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     });
     if let Some(sel) = clicked {
         app.command(Command::Select(sel));
+    }
+    if let Some((response, mapping)) = label_input {
+        let mut cmds = Vec::new();
+        super::labels::view_input(app, &response, &mapping, &mut cmds);
+        for c in cmds {
+            app.command(c);
+        }
     }
 }

@@ -52,6 +52,13 @@ pub struct OpenArgs {
     /// Start with the parameters panel open.
     #[arg(long)]
     pub tune: bool,
+    /// The label file edits are saved to (loaded first when it exists; the project's JSON).
+    /// Default: the ground truth loaded, else `ground_truth/<clip>.json` beside the clip.
+    #[arg(long, value_name = "FILE")]
+    pub labels: Option<std::path::PathBuf>,
+    /// Start in label mode.
+    #[arg(long)]
+    pub label: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -91,6 +98,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
             params: None,
             frame: None,
             tune: false,
+            labels: None,
+            label: false,
         }),
     }
 }
@@ -110,6 +119,8 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
         frame_no: args.frame,
         fresh_settings: false,
         show_params_panel: args.tune,
+        label_file: args.labels,
+        label_mode: args.label,
     })?;
     Ok(ExitCode::SUCCESS)
 }

@@ -25,6 +25,7 @@ pub use report::{Report, ReportFormat};
 
 use crate::class::Class;
 use crate::ground_truth::{FrameRange, GroundTruth, Predictions};
+use crate::pipeline::blobs::BBox;
 use crate::{Error, Result};
 use matching::{Frame, GtItem, PredItem};
 use serde::Serialize;
@@ -315,4 +316,84 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         clear: overall,
         per_class,
     })
+}
+
+/// What went wrong in one frame, for a reviewer to look at (the boxes to highlight).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameIssues {
+    /// 1-based frame.
+    pub frame: usize,
+    /// Kept predictions matched to no object: (prediction id, box).
+    pub false_positives: Vec<(u32, BBox)>,
+    /// Objects matched to no prediction: (ground-truth id, box).
+    pub misses: Vec<(u32, BBox)>,
+    /// Matches whose classes differ: (ground-truth id, prediction id, prediction's box).
+    pub wrong_class: Vec<(u32, u32, BBox)>,
+    /// Matches to another prediction id than the object's last match (an ID switch):
+    /// (ground-truth id, new prediction id, prediction's box).
+    pub id_switches: Vec<(u32, u32, BBox)>,
+}
+
+impl FrameIssues {
+    pub fn is_empty(&self) -> bool {
+        self.false_positives.is_empty()
+            && self.misses.is_empty()
+            && self.wrong_class.is_empty()
+            && self.id_switches.is_empty()
+    }
+}
+
+/// The per-frame issues of the window (the same matching as [`evaluate`], so the counts agree
+/// with its FP, FN and IDSW): one entry per frame of the window.
+pub fn frame_issues(
+    gt: &GroundTruth,
+    pred: &Predictions,
+    opts: &EvalOptions,
+) -> Result<Vec<FrameIssues>> {
+    let Some(window) = opts.window.or_else(|| gt.default_window()) else {
+        return Ok(Vec::new());
+    };
+    if window.first == 0 || window.first > window.last {
+        return Err(Error::Invalid(format!(
+            "frame window {window}: frames are 1-based and the first must not be after the last"
+        )));
+    }
+    let frames = build_frames(gt, pred, window);
+    let (outcomes, _) = clear::evaluate_frames(&frames, opts.iou_threshold, opts.continuity);
+    let mut last_match: HashMap<u32, u32> = HashMap::new();
+    let mut out = Vec::with_capacity(frames.len());
+    for (f, o) in frames.iter().zip(&outcomes) {
+        let mut issues = FrameIssues {
+            frame: f.frame,
+            ..Default::default()
+        };
+        let mut gt_matched = vec![false; f.gt.len()];
+        let mut pred_matched = vec![false; f.pred.len()];
+        for p in &o.pairs {
+            gt_matched[p.gt] = true;
+            pred_matched[p.pred] = true;
+            let (g, h) = (&f.gt[p.gt], &f.pred[p.pred]);
+            if let (Some(a), Some(b)) = (g.class, h.class) {
+                if a != b {
+                    issues.wrong_class.push((g.id, h.id, h.bbox));
+                }
+            }
+            if last_match.get(&g.id).is_some_and(|&prev| prev != h.id) {
+                issues.id_switches.push((g.id, h.id, h.bbox));
+            }
+            last_match.insert(g.id, h.id);
+        }
+        for (j, p) in f.pred.iter().enumerate() {
+            if !pred_matched[j] && !o.ignored[j] {
+                issues.false_positives.push((p.id, p.bbox));
+            }
+        }
+        for (i, g) in f.gt.iter().enumerate() {
+            if !gt_matched[i] {
+                issues.misses.push((g.id, g.bbox));
+            }
+        }
+        out.push(issues);
+    }
+    Ok(out)
 }
