@@ -17,6 +17,8 @@ mod timeline;
 mod view;
 
 #[cfg(test)]
+mod label_tests;
+#[cfg(test)]
 mod robust_tests;
 #[cfg(test)]
 mod tests;

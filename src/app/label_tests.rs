@@ -1,0 +1,580 @@
+//! egui_kittest scenarios of label mode and the evaluation panel: each drives the real app on
+//! the bundled clip with pointer and key events and asserts on the resulting ground truth, the
+//! label file on disk, or the exported table.
+
+use super::eval_panel::IssueKind;
+use super::labels::{LabelCmd, Resolution};
+use super::*;
+use egui::{Key, Modifiers, Pos2};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::time::{Duration, Instant};
+use trafficscope::ground_truth::{store, BoxKind, Label};
+
+fn bundled() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")
+}
+
+fn harness(label_file: PathBuf, frame: usize) -> Harness<'static, TrafficscopeApp> {
+    Harness::builder()
+        .with_size(egui::Vec2::new(1200.0, 800.0))
+        .build_eframe(move |cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(bundled()),
+                    fresh_settings: true,
+                    label_file: Some(label_file),
+                    label_mode: true,
+                    frame_no: Some(frame),
+                    ..Default::default()
+                },
+            )
+        })
+}
+
+fn step_until(
+    h: &mut Harness<'static, TrafficscopeApp>,
+    what: &str,
+    mut done: impl FnMut(&TrafficscopeApp) -> bool,
+) {
+    let start = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            start.elapsed() < Duration::from_secs(180),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+        h.step();
+    }
+}
+
+fn clip<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h Clip {
+    h.state().clip.as_ref().expect("a clip is open")
+}
+
+fn shown(h: &mut Harness<'static, TrafficscopeApp>) {
+    step_until(h, "the current frame on screen", |a| {
+        a.clip.as_ref().is_some_and(|c| c.is_current_shown())
+    });
+    h.step();
+}
+
+fn analysed(h: &mut Harness<'static, TrafficscopeApp>) {
+    step_until(h, "the analysis", |a| {
+        a.clip.as_ref().is_some_and(|c| c.store.finished)
+    });
+}
+
+fn saved(h: &mut Harness<'static, TrafficscopeApp>) {
+    step_until(h, "the autosave", |a| {
+        a.clip
+            .as_ref()
+            .and_then(|c| c.labels.as_ref())
+            .is_some_and(|l| l.is_saved())
+    });
+}
+
+/// Screen position of an image pixel.
+fn at(h: &Harness<'static, TrafficscopeApp>, x: f32, y: f32) -> Pos2 {
+    let r = clip(h).image_rect.expect("the frame is drawn");
+    let s = r.width() / clip(h).info.width as f32;
+    r.min + egui::Vec2::new(x * s, y * s)
+}
+
+/// A primary-button drag from one image point to another, in a few moves.
+fn drag(h: &mut Harness<'static, TrafficscopeApp>, from: (f32, f32), to: (f32, f32), shift: bool) {
+    let a = at(h, from.0, from.1);
+    let b = at(h, to.0, to.1);
+    if shift {
+        h.event(egui::Event::ModifiersChanged(Modifiers::SHIFT));
+    }
+    h.hover_at(a);
+    h.step();
+    h.drag_at(a);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(a + (b - a) * (k as f32 / 4.0));
+        h.step();
+    }
+    h.drop_at(b);
+    h.step();
+    if shift {
+        h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
+    }
+    h.step();
+}
+
+fn editor<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h trafficscope::labelling::Editor {
+    &clip(h).labels.as_ref().expect("labels").editor
+}
+
+fn near(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1.0
+}
+
+#[test]
+fn label_a_box_move_resize_change_its_class_undo_redo_and_find_it_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    let mut h = harness(file.clone(), 100);
+    shown(&mut h);
+    let before = editor(&h).objects().count();
+    // Draw: a new object in frame 100 with the current class (car).
+    drag(&mut h, (40.0, 60.0), (80.0, 100.0), false);
+    let id = h
+        .state()
+        .labelling
+        .selected
+        .expect("the new box is selected");
+    let o = editor(&h).object(id).unwrap();
+    assert_eq!(editor(&h).objects().count(), before + 1);
+    assert_eq!(o.label, Label::Car);
+    let b = o.box_at(100).unwrap().bbox;
+    assert!(
+        near(b.x, 40.0) && near(b.y, 60.0) && near(b.w, 40.0) && near(b.h, 40.0),
+        "{b:?}"
+    );
+    // Move it by dragging its inside, resize it by its bottom-right handle.
+    drag(&mut h, (60.0, 80.0), (70.0, 85.0), false);
+    let b = editor(&h).object(id).unwrap().box_at(100).unwrap().bbox;
+    assert!(
+        near(b.x, 50.0) && near(b.y, 65.0) && near(b.w, 40.0),
+        "{b:?}"
+    );
+    drag(&mut h, (90.0, 105.0), (100.0, 125.0), false);
+    let b = editor(&h).object(id).unwrap().box_at(100).unwrap().bbox;
+    assert!(
+        near(b.x, 50.0) && near(b.w, 50.0) && near(b.h, 60.0),
+        "{b:?}"
+    );
+    // Class by key.
+    h.key_press(Key::Num3);
+    h.run_steps(2);
+    assert_eq!(editor(&h).object(id).unwrap().label, Label::Pedestrian);
+    // Undo twice: the class, then the resize (one step for the whole drag).
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(editor(&h).object(id).unwrap().label, Label::Car);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    let b = editor(&h).object(id).unwrap().box_at(100).unwrap().bbox;
+    assert!(near(b.w, 40.0) && near(b.h, 40.0), "{b:?}");
+    // Redo both.
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    h.run_steps(2);
+    let o = editor(&h).object(id).unwrap().clone();
+    assert_eq!(o.label, Label::Pedestrian);
+    assert!(near(o.box_at(100).unwrap().bbox.h, 60.0));
+    // Saved by itself, atomically, to the label file.
+    saved(&mut h);
+    let on_disk = store::load(&file).unwrap().ground_truth;
+    assert_eq!(on_disk.objects.iter().find(|x| x.id == id), Some(&o));
+    // Delete the box: the object goes (it had one box), and that is saved too.
+    h.key_press(Key::Delete);
+    h.run_steps(2);
+    assert!(editor(&h).object(id).is_none());
+    saved(&mut h);
+    let on_disk = store::load(&file).unwrap().ground_truth;
+    assert!(on_disk.objects.iter().all(|x| x.id != id));
+    // The version before is the backup.
+    let bak = store::load_backup(&file).unwrap().ground_truth;
+    assert_eq!(bak.objects.iter().find(|x| x.id == id), Some(&o));
+}
+
+#[test]
+fn interpolate_between_two_keyframes_and_edit_an_interpolated_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    let mut h = harness(file.clone(), 200);
+    shown(&mut h);
+    drag(&mut h, (20.0, 100.0), (60.0, 130.0), false);
+    let id = h.state().labelling.selected.unwrap();
+    // Ten frames on, Shift+drag places the selected object's box (a second keyframe).
+    for _ in 0..10 {
+        h.key_press(Key::ArrowRight);
+    }
+    h.run_steps(2);
+    shown(&mut h);
+    assert_eq!(clip(&h).time.frame_no(), 210);
+    drag(&mut h, (120.0, 100.0), (160.0, 130.0), true);
+    assert_eq!(editor(&h).object(id).unwrap().boxes.len(), 2);
+    h.key_press(Key::I);
+    h.run_steps(2);
+    let o = editor(&h).object(id).unwrap().clone();
+    assert_eq!(o.boxes.len(), 11);
+    let mid = o.box_at(205).unwrap();
+    assert_eq!(mid.kind, BoxKind::Interpolated);
+    assert!(near(mid.bbox.x, 70.0) && near(mid.bbox.w, 40.0), "{mid:?}");
+    // Editing an interpolated box makes it a keyframe, and its neighbours follow.
+    h.state_mut()
+        .command(Command::Time(trafficscope::playback::TimeCommand::Seek(
+            204,
+        )));
+    h.step();
+    shown(&mut h);
+    let b = o.box_at(205).unwrap().bbox;
+    let c = ((b.x + b.w / 2.0) as f32, (b.y + b.h / 2.0) as f32);
+    drag(&mut h, c, (c.0, c.1 + 30.0), false);
+    let o = editor(&h).object(id).unwrap().clone();
+    assert_eq!(o.box_at(205).unwrap().kind, BoxKind::Keyframe);
+    assert!(near(o.box_at(205).unwrap().bbox.y, 130.0));
+    assert!(
+        near(o.box_at(203).unwrap().bbox.y, 118.0),
+        "{:?}",
+        o.box_at(203)
+    );
+    saved(&mut h);
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.contains("\"kind\":\"interpolated\""), "{text}");
+    assert_eq!(
+        store::load(&file)
+            .unwrap()
+            .ground_truth
+            .objects
+            .iter()
+            .find(|x| x.id == id),
+        Some(&o)
+    );
+}
+
+#[test]
+fn promote_tracks_as_drafts_correct_one_and_accept_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    let mut h = harness(file.clone(), 1);
+    analysed(&mut h);
+    // A frame before the bundled ground truth (frames 470–700) with several tracked cars.
+    let k = clip(&h)
+        .store
+        .records
+        .iter()
+        .take(469)
+        .max_by_key(|r| {
+            r.objects
+                .iter()
+                .filter(|o| o.detected && !o.is_group)
+                .count()
+        })
+        .unwrap()
+        .frame_idx;
+    let expected: Vec<_> = clip(&h).store.records[k]
+        .objects
+        .iter()
+        .filter(|o| o.detected && !o.is_group)
+        .map(|o| o.bbox)
+        .collect();
+    assert!(expected.len() >= 2, "{expected:?}");
+    h.state_mut()
+        .command(Command::Time(trafficscope::playback::TimeCommand::Seek(k)));
+    h.step();
+    shown(&mut h);
+    let before = editor(&h).objects().count();
+    h.key_press(Key::R);
+    h.run_steps(2);
+    let frame = k + 1;
+    let drafts: Vec<_> = editor(&h)
+        .objects()
+        .filter(|o| o.draft)
+        .map(|o| (o.id, o.boxes.clone()))
+        .collect();
+    assert_eq!(drafts.len(), expected.len());
+    assert_eq!(editor(&h).objects().count(), before + expected.len());
+    for (_, boxes) in &drafts {
+        assert_eq!(boxes.len(), 1);
+        assert_eq!(boxes[0].frame, frame);
+        assert!(expected.contains(&boxes[0].bbox));
+    }
+    // Promoting again adds nothing: those boxes are labelled now.
+    h.key_press(Key::R);
+    h.run_steps(2);
+    assert_eq!(editor(&h).objects().count(), before + expected.len());
+    // Correct one draft (move it): it is no longer a draft; accept the rest with Shift+Enter.
+    let (id, boxes) = drafts[0].clone();
+    let b = boxes[0].bbox;
+    let c = ((b.x + b.w / 2.0) as f32, (b.y + b.h / 2.0) as f32);
+    drag(&mut h, c, (c.0 + 3.0, c.1 + 3.0), false);
+    assert!(!editor(&h).object(id).unwrap().draft);
+    assert_eq!(
+        editor(&h).objects().filter(|o| o.draft).count(),
+        drafts.len() - 1
+    );
+    h.key_press_modifiers(Modifiers::SHIFT, Key::Enter);
+    h.run_steps(2);
+    assert_eq!(editor(&h).objects().filter(|o| o.draft).count(), 0);
+    saved(&mut h);
+    let on_disk = store::load(&file).unwrap().ground_truth;
+    assert_eq!(on_disk.objects.len(), before + expected.len());
+    assert!(on_disk.objects.iter().all(|o| !o.draft));
+    // Undo the acceptance: the drafts come back, and are saved as drafts.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    saved(&mut h);
+    let on_disk = store::load(&file).unwrap().ground_truth;
+    assert_eq!(
+        on_disk.objects.iter().filter(|o| o.draft).count(),
+        drafts.len() - 1
+    );
+}
+
+#[test]
+fn the_evaluation_window_is_chosen_on_the_timeline_and_the_table_exported() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json"),
+        &file,
+    )
+    .unwrap();
+    let mut h = harness(file.clone(), 480);
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    assert_eq!((h.state().eval.first, h.state().eval.last), (470, 700));
+    // Drag on the strip under the timeline slider: about frames 500 to 600.
+    let strip = h.get_by_label_contains("evaluation window").rect();
+    let x = |f: f32| strip.left() + strip.width() * (f - 1.0) / 699.0;
+    let y = strip.center().y;
+    h.hover_at(Pos2::new(x(500.0), y));
+    h.step();
+    h.drag_at(Pos2::new(x(500.0), y));
+    h.step();
+    for f in [520.0, 560.0, 600.0] {
+        h.hover_at(Pos2::new(x(f), y));
+        h.step();
+    }
+    h.drop_at(Pos2::new(x(600.0), y));
+    h.run_steps(3);
+    let (a, b) = (h.state().eval.first, h.state().eval.last);
+    assert!(a.abs_diff(500) <= 2 && b.abs_diff(600) <= 2, "{a}..{b}");
+    // Export: the file is the table `trafficscope eval` renders for these files.
+    let out = dir.path().join("table.csv");
+    h.state_mut().command(Command::ExportEvalTo(
+        out.clone(),
+        trafficscope::eval::ReportFormat::Csv,
+    ));
+    h.run_steps(2);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let tracks = dir.path().join("tracks.txt");
+    let mut lines = String::new();
+    for d in &trafficscope::compare::predictions(&clip(&h).store).detections {
+        let bb = d.bbox;
+        lines.push_str(&format!(
+            "{},{},{},{},{},{},1,{},-1,-1\n",
+            d.frame,
+            d.id,
+            bb.x,
+            bb.y,
+            bb.w,
+            bb.h,
+            d.class.map_or(-1, |c| c.mot_id() as i64)
+        ));
+    }
+    std::fs::write(&tracks, lines).unwrap();
+    let opts = trafficscope::ground_truth::ReadOptions::default();
+    let gt = trafficscope::ground_truth::read_ground_truth(&file, &opts).unwrap();
+    let pred = trafficscope::ground_truth::read_predictions(&tracks, &opts).unwrap();
+    let cli = trafficscope::eval::evaluate(
+        &gt,
+        &pred,
+        &trafficscope::eval::EvalOptions {
+            window: Some(trafficscope::ground_truth::FrameRange::new(a, b).unwrap()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        text,
+        trafficscope::eval::report::render(&cli, trafficscope::eval::ReportFormat::Csv)
+    );
+    assert_eq!(
+        text.lines()
+            .filter(|l| l.starts_with(char::is_numeric))
+            .count(),
+        b - a + 1
+    );
+    // A label change updates the table at once: delete every object in the window.
+    let before = super::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert!(before.total.k > 0);
+    let ids: Vec<u32> = editor(&h)
+        .objects()
+        .filter(|o| o.boxes.iter().any(|x| (a..=b).contains(&x.frame)))
+        .map(|o| o.id)
+        .collect();
+    for id in ids {
+        h.state_mut()
+            .command(Command::Label(LabelCmd::Select(Some(id))));
+        h.state_mut()
+            .command(Command::Label(LabelCmd::DeleteObject));
+    }
+    h.run_steps(2);
+    let after = super::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert_eq!(after.total.k, 0);
+    assert_eq!(after.clear.fp, after.total.j);
+}
+
+#[test]
+fn jumps_to_the_next_false_positive_and_miss_and_they_agree_with_the_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json"),
+        &file,
+    )
+    .unwrap();
+    let mut h = harness(file, 470);
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    let report = super::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    for kind in [IssueKind::FalsePositive, IssueKind::Miss] {
+        h.state_mut()
+            .command(Command::Time(trafficscope::playback::TimeCommand::Seek(
+                469,
+            )));
+        h.step();
+        let mut frames = Vec::new();
+        loop {
+            let from = clip(&h).time.frame_no();
+            h.state_mut().command(Command::JumpToIssue(kind, true));
+            h.step();
+            let to = clip(&h).time.frame_no();
+            if to == from {
+                break;
+            }
+            frames.push(to);
+        }
+        // Every frame jumped to has that issue in the table, and every such frame is visited.
+        let expected: Vec<usize> = report
+            .per_frame
+            .iter()
+            .filter(|r| match kind {
+                IssueKind::FalsePositive => r.columns.fp > 0,
+                _ => r.columns.fn_ > 0,
+            })
+            .map(|r| r.frame)
+            .filter(|&f| f > 470)
+            .collect();
+        assert_eq!(frames, expected, "{kind:?}");
+        assert!(!frames.is_empty());
+    }
+    // Back: the previous frame with a miss.
+    let last = clip(&h).time.frame_no();
+    h.state_mut()
+        .command(Command::JumpToIssue(IssueKind::Miss, false));
+    h.step();
+    assert!(clip(&h).time.frame_no() < last);
+}
+
+#[test]
+fn a_label_file_changed_on_disk_is_not_overwritten_without_asking() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json"),
+        &file,
+    )
+    .unwrap();
+    let mut h = harness(file.clone(), 100);
+    shown(&mut h);
+    // Another program rewrites the file (one object fewer).
+    let mut theirs = store::load(&file).unwrap().ground_truth;
+    theirs.objects.pop();
+    trafficscope::ground_truth::json::write(&file, &theirs).unwrap();
+    // Our edit's save is refused, and the app asks.
+    drag(&mut h, (40.0, 60.0), (80.0, 100.0), false);
+    step_until(&mut h, "the question", |a| a.labelling.question.is_some());
+    assert_eq!(
+        store::load(&file).unwrap().ground_truth,
+        theirs,
+        "not overwritten"
+    );
+    h.run_steps(2);
+    h.get_by_label("Save mine over it");
+    let ours = editor(&h).ground_truth();
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Resolve(Resolution::Overwrite)));
+    h.run_steps(2);
+    assert_eq!(store::load(&file).unwrap().ground_truth, ours);
+    assert_eq!(store::load_backup(&file).unwrap().ground_truth, theirs);
+}
+
+#[test]
+fn a_damaged_label_file_offers_its_backup_and_restores_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    let hw = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json");
+    let good = store::load(&hw).unwrap().ground_truth;
+    let mut newer = good.clone();
+    newer.objects.pop();
+    store::save(&file, &good).unwrap();
+    store::save(&file, &newer).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, &text[..text.len() / 2]).unwrap();
+    let mut h = harness(file.clone(), 100);
+    shown(&mut h);
+    assert!(matches!(
+        h.state().labelling.question,
+        Some(super::labels::Question::Damaged {
+            backup_ok: true,
+            ..
+        })
+    ));
+    h.get_by_label_contains("Restore the backup");
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Resolve(Resolution::UseBackup)));
+    h.run_steps(2);
+    assert_eq!(clip(&h).ground_truth.as_ref(), Some(&good));
+    assert_eq!(store::load(&file).unwrap().ground_truth, good);
+    let kept = dir.path().join("highway.json.damaged");
+    assert_eq!(
+        std::fs::read_to_string(kept).unwrap(),
+        &text[..text.len() / 2]
+    );
+}
+
+#[test]
+fn autosave_is_due_within_two_seconds_of_an_edit() {
+    use super::labels::{Labels, SAVE_AT_MOST, SAVE_QUIET};
+    use trafficscope::ground_truth::store::LabelFile;
+    let mut e = trafficscope::labelling::Editor::for_clip(trafficscope::ground_truth::ClipInfo {
+        file_name: "a.mp4".into(),
+        frame_count: 10,
+        width: 10,
+        height: 10,
+    });
+    let mut l = Labels::new(e.clone(), LabelFile::new(Path::new("/nonexistent/x.json")));
+    let t0 = Instant::now();
+    assert!(!l.due(t0), "nothing to save");
+    e.add_object(
+        Label::Car,
+        1,
+        trafficscope::pipeline::BBox::new(1.0, 1.0, 2.0, 2.0),
+    )
+    .unwrap();
+    l.editor = e;
+    l.touched(t0);
+    assert!(!l.due(t0));
+    assert!(l.due(t0 + SAVE_QUIET));
+    // Edits every 100 ms (a long drag) still save within SAVE_AT_MOST of the first.
+    for k in 1..30 {
+        l.touched(t0 + Duration::from_millis(100 * k));
+    }
+    assert!(l.due(t0 + SAVE_AT_MOST));
+    assert!(SAVE_AT_MOST + SAVE_QUIET < Duration::from_secs(2));
+    // A failed save keeps the labels and is tried again later.
+    assert!(l.save(t0).is_err());
+    assert!(!l.is_saved() && l.save_error.is_some());
+    assert!(!l.due(t0 + Duration::from_millis(500)));
+    assert!(l.due(t0 + Duration::from_secs(3)));
+}
