@@ -1181,11 +1181,16 @@ pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, 
     for (o, b) in objs {
         let r = m.to_screen(&b.bbox);
         let selected = st.selected == Some(o.id);
-        let mut color = label_color(if o.is_ignore(b) {
-            Label::Ignore
+        // Ground truth in white (ignore grey, drafts cyan), the class on its tag.
+        let ignore = o.is_ignore(b);
+        let tag_color = label_color(if ignore { Label::Ignore } else { o.label });
+        let mut color = if ignore {
+            theme::GROUND_TRUTH_IGNORE
+        } else if o.draft {
+            theme::DRAFT
         } else {
-            o.label
-        });
+            theme::GROUND_TRUTH
+        };
         if selected {
             color = theme::SELECTED;
         }
@@ -1199,7 +1204,7 @@ pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, 
             }
         }
         if o.draft {
-            painter.rect_filled(r, 0.0, theme::DRAFT.gamma_multiply(0.18));
+            painter.rect_filled(r, 0.0, theme::DRAFT.gamma_multiply(0.15));
         }
         let mut tag = format!("{} {}", o.id, o.label.name());
         if b.kind == BoxKind::Interpolated {
@@ -1213,7 +1218,7 @@ pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, 
             Pos2::new(r.left(), r.bottom()),
             galley.size() + Vec2::new(4.0, 0.0),
         );
-        painter.rect_filled(bg, 0.0, if o.draft { theme::DRAFT } else { color });
+        painter.rect_filled(bg, 0.0, tag_color);
         painter.galley(bg.min + Vec2::new(2.0, 0.0), galley, Color32::BLACK);
         if selected && gesture_id.is_none_or(|g| g == o.id) {
             for (h, _) in handles(r) {

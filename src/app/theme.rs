@@ -26,11 +26,11 @@ pub const MASK: Color32 = Color32::from_rgb(255, 40, 200);
 pub const SELECTED: Color32 = Color32::from_rgb(255, 255, 0);
 pub const HOVERED: Color32 = Color32::from_rgb(255, 255, 180);
 /// Ground truth promoted from the pipeline and not yet checked.
-pub const DRAFT: Color32 = Color32::from_rgb(255, 220, 60);
+pub const DRAFT: Color32 = Color32::from_rgb(80, 230, 255);
 /// Evaluation highlights: false positive, missed object, wrong class, id switch.
 pub const EVAL_FP: Color32 = Color32::from_rgb(255, 50, 50);
 pub const EVAL_MISS: Color32 = Color32::from_rgb(255, 140, 0);
 pub const EVAL_CLASS: Color32 = Color32::from_rgb(200, 80, 255);
-pub const EVAL_IDSW: Color32 = Color32::from_rgb(0, 230, 230);
+pub const EVAL_IDSW: Color32 = Color32::from_rgb(40, 210, 110);
 /// Error banner.
 pub const ERROR_BG: Color32 = Color32::from_rgb(120, 20, 20);

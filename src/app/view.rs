@@ -247,6 +247,8 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     } else {
                         color
                     };
+                    // In label mode the pipeline's boxes stay in the background.
+                    let color = if label_mode { color.gamma_multiply(0.45) } else { color };
                     if o.detected {
                         painter.rect_stroke(rect, 0.0, Stroke::new(width, color), StrokeKind::Outside);
                     } else {
