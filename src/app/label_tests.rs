@@ -578,3 +578,54 @@ fn autosave_is_due_within_two_seconds_of_an_edit() {
     assert!(!l.due(t0 + Duration::from_millis(500)));
     assert!(l.due(t0 + Duration::from_secs(3)));
 }
+
+#[test]
+fn opening_labels_changed_since_the_app_saved_them_offers_the_backup() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    let hw = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json");
+    let ours = store::load(&hw).unwrap().ground_truth;
+    let mut theirs = ours.clone();
+    theirs.objects.truncate(2);
+    // The app saved `ours` there; then another program saved `theirs` (ours is the backup).
+    let stamp = store::save(&file, &ours).unwrap();
+    store::save(&file, &theirs).unwrap();
+    let mut h = harness(dir.path().join("other.json"), 100);
+    shown(&mut h);
+    h.state_mut().settings.remember_labels(&file, stamp);
+    h.state_mut().load_ground_truth(&file);
+    h.run_steps(2);
+    assert!(matches!(
+        h.state().labelling.question,
+        Some(super::labels::Question::ChangedSinceLastSave {
+            has_backup: true,
+            ..
+        })
+    ));
+    h.get_by_label_contains("Use the backup");
+    assert_eq!(
+        clip(&h).ground_truth.as_ref(),
+        Some(&theirs),
+        "nothing replaced yet"
+    );
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Resolve(Resolution::UseBackup)));
+    h.run_steps(2);
+    assert_eq!(
+        clip(&h).ground_truth.as_ref().map(|g| &g.objects),
+        Some(&ours.objects)
+    );
+    saved(&mut h);
+    assert_eq!(
+        store::load(&file).unwrap().ground_truth.objects,
+        ours.objects
+    );
+    // Their version is now the backup, and undo brings it back.
+    assert_eq!(store::load_backup(&file).unwrap().ground_truth, theirs);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(
+        clip(&h).ground_truth.as_ref().map(|g| &g.objects),
+        Some(&theirs.objects)
+    );
+}
