@@ -170,6 +170,17 @@ impl Labels {
     pub fn save(&mut self, now: Instant) -> trafficscope::Result<()> {
         let gt = self.editor.ground_truth();
         let revision = self.editor.revision();
+        // `ground_truth/` beside the clip is made on the first save.
+        if let Some(dir) = self.file.path().parent() {
+            if !dir.as_os_str().is_empty() && !dir.exists() {
+                if let Err(e) = std::fs::create_dir_all(dir) {
+                    let e = trafficscope::Error::io("creating the folder", dir, e);
+                    self.save_error = Some(e.to_string());
+                    self.retry_at = Some(now + RETRY);
+                    return Err(e);
+                }
+            }
+        }
         match self.file.save(&gt) {
             Ok(()) => {
                 self.saved_revision = revision;
