@@ -19,6 +19,7 @@ pub mod assets;
 pub mod bench;
 pub mod class;
 pub mod compare;
+pub mod counting;
 pub mod error;
 pub mod eval;
 pub mod frames;

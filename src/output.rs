@@ -74,6 +74,21 @@ pub struct ObjectOut {
     pub children: Vec<u32>,
     pub parents: Vec<u32>,
     pub trajectory: Vec<PointOut>,
+    /// Merge/split links (only with `merge_split`; left out when empty).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub links: Vec<LinkOut>,
+}
+
+/// One stay of a child in a group in `counts.json` (1-based frames): merged in frame
+/// `merged_frame`, out again in frame `split_frame` (absent when the group ended with the
+/// child inside).
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct LinkOut {
+    pub parent: u32,
+    pub child: u32,
+    pub merged_frame: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split_frame: Option<usize>,
 }
 
 /// The whole of `counts.json`.
@@ -112,6 +127,16 @@ impl CountsFile {
                         x: round2(p.x),
                         y: round2(p.y),
                         detected: p.detected,
+                    })
+                    .collect(),
+                links: r
+                    .links
+                    .iter()
+                    .map(|l| LinkOut {
+                        parent: l.parent,
+                        child: l.child,
+                        merged_frame: l.merged_frame_idx + 1,
+                        split_frame: l.split_frame_idx.map(|f| f + 1),
                     })
                     .collect(),
             })

@@ -1,4 +1,6 @@
-//! `trafficscope track SOURCE --out DIR [--params FILE] [--masks]`
+//! `trafficscope track SOURCE --out DIR [--params FILE] [--masks] [--line [NAME=]X1,Y1,X2,Y2]… [--lines FILE]`
+//!
+//! With counting lines, `DIR/lines.json` is written too (see [`trafficscope::counting`]).
 //!
 //! Exit status: 0 when every frame was processed; 1 on an error (nothing usable written); 2
 //! when decoding stopped early (a truncated video, a corrupt image in a folder): the outputs
@@ -9,6 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use trafficscope::counting::{self, CountingLine, LinesReport};
 use trafficscope::output::{self, CountsFile};
 use trafficscope::{video, Params};
 
@@ -31,6 +34,33 @@ pub struct TrackArgs {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// A counting line, in pixels of the frame: `[NAME=]X1,Y1,X2,Y2` (repeatable; unnamed lines
+    /// are line1, line2, … by position). Crossings per class and direction go to DIR/lines.json.
+    #[arg(
+        long = "line",
+        value_name = "[NAME=]X1,Y1,X2,Y2",
+        allow_hyphen_values = true
+    )]
+    pub line: Vec<String>,
+    /// Counting lines from a JSON file: {"lines": [{"name": "north", "a": [x, y], "b": [x, y]}]}
+    /// (before any --line).
+    #[arg(long = "lines", value_name = "FILE")]
+    pub lines_file: Option<PathBuf>,
+}
+
+/// The counting lines of `--lines FILE` then `--line …`, named and validated.
+fn counting_lines(args: &TrackArgs) -> anyhow::Result<Vec<CountingLine>> {
+    let mut lines = match &args.lines_file {
+        Some(p) => counting::load_lines(p)?,
+        None => Vec::new(),
+    };
+    for spec in &args.line {
+        let default = format!("line{}", lines.len() + 1);
+        let line = CountingLine::parse(spec, &default).with_context(|| "bad --line value")?;
+        lines.push(line);
+    }
+    counting::validate_lines(&mut lines)?;
+    Ok(lines)
 }
 
 pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
@@ -42,8 +72,24 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         Some(p) => p.clone(),
         None => trafficscope::assets::sample_clip_path()?,
     };
+    let lines = counting_lines(&args)?;
     let source = video::open(&source_path)?;
     let info = source.info().clone();
+    for l in &lines {
+        if !l.touches_frame(info.width, info.height) {
+            anyhow::bail!(
+                "counting line {:?} ({}, {}) → ({}, {}) lies wholly outside the {}x{} frame of {}",
+                l.name,
+                l.a.0,
+                l.a.1,
+                l.b.0,
+                l.b.1,
+                info.width,
+                info.height,
+                source_path.display()
+            );
+        }
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating the output folder {}", args.out.display()))?;
     let masks_dir = args.out.join("masks");
@@ -122,6 +168,16 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         &counts_path,
         serde_json::to_string_pretty(&counts)?.as_bytes(),
     )?;
+    let lines_report = (!lines.is_empty()).then(|| {
+        let counter = counting::count_objects(&lines, &summary.objects);
+        LinesReport::new(info.path.display().to_string(), summary.frames, &counter)
+    });
+    if let Some(report) = &lines_report {
+        output::write_atomic(
+            &args.out.join("lines.json"),
+            serde_json::to_string_pretty(report)?.as_bytes(),
+        )?;
+    }
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
@@ -142,6 +198,22 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         c.total(),
         args.out.display()
     )?;
+    for l in lines_report.iter().flat_map(|r| &r.lines) {
+        let dir = |c: &counting::ClassCounts| {
+            format!(
+                "{} ({} cars, {} bikes, {} pedestrians)",
+                c.total, c.car, c.bike, c.pedestrian
+            )
+        };
+        writeln!(
+            err,
+            "line {}: {} crossings, positive {}, negative {}",
+            l.name,
+            l.total.total,
+            dir(&l.positive),
+            dir(&l.negative)
+        )?;
+    }
     if partial {
         writeln!(
             err,
