@@ -229,3 +229,68 @@ pub fn three_objects_scene(jerk: Option<(usize, i32, i32)>) -> SceneSpec {
         jerk,
     }
 }
+
+/// A pedestrian-sized rectangle (12x36) entering the scene at `start` (0-based frame).
+fn walker(
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    start: usize,
+    end: usize,
+    color: [u8; 3],
+) -> SynthObject {
+    SynthObject {
+        x,
+        y,
+        w: 12.0,
+        h: 36.0,
+        vx,
+        vy,
+        start_frame: start,
+        end_frame: end,
+        color,
+    }
+}
+
+/// Three pedestrians that meet in one blob and come out crossed, for merges and splits of more
+/// than two objects: 320x240, 150 frames. They appear in frame 100 (after the background's
+/// initialisation); A walks right and B left along y = 100..136, C down along x = 120..132; all
+/// three boxes are centred on (126, 118) at frame 120 and overlap in frames 118–122; with the
+/// closing they are one blob in frames 116–124 and apart again from frame 125 on.
+pub fn three_crossing_scene() -> SceneSpec {
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 150,
+        objects: vec![
+            walker(40.0, 100.0, 4.0, 0.0, 100, 150, [250, 250, 250]),
+            walker(200.0, 100.0, -4.0, 0.0, 100, 150, [20, 20, 230]),
+            walker(120.0, 20.0, 0.0, 4.0, 100, 150, [230, 30, 30]),
+        ],
+        noise: 3,
+        seed: 11,
+        jerk: None,
+    }
+}
+
+/// A group that a newcomer joins and leaves: 320x240, 160 frames. A (4 px/frame) catches up with
+/// B (3 px/frame) walking right along y = 100..136: one blob (with the closing) in frames
+/// 114–146, apart from 147. C appears in frame 122 just below them, walks up into the pair
+/// (one blob with it from frame 124) and out of its top (apart from frame 138: a partial
+/// split, A and B stay together), and leaves the scene at frame 144.
+pub fn newcomer_scene() -> SceneSpec {
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 160,
+        objects: vec![
+            walker(24.0, 100.0, 4.0, 0.0, 100, 160, [250, 250, 250]),
+            walker(54.0, 100.0, 3.0, 0.0, 100, 160, [20, 20, 230]),
+            walker(116.0, 152.0, 3.5, -6.0, 122, 144, [230, 30, 30]),
+        ],
+        noise: 3,
+        seed: 13,
+        jerk: None,
+    }
+}

@@ -248,3 +248,125 @@ fn bad_inputs_fail_with_a_message_and_no_panic() {
     );
     check(run(&["track", "--bogus"]), &["--bogus"]);
 }
+
+#[test]
+fn track_counts_crossings_of_counting_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let file = dir.path().join("lines.json");
+    std::fs::write(
+        &file,
+        r#"{"lines": [{"name": "across", "a": [0, 120], "b": [320, 120]}]}"#,
+    )
+    .unwrap();
+    let o = run(&[
+        "track",
+        "--out",
+        out.to_str().unwrap(),
+        "--max-frames",
+        "300",
+        "-q",
+        "--lines",
+        file.to_str().unwrap(),
+        "--line",
+        "up=320,120,0,120",
+        "--line=-10,60,330,60",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("line across:"), "{e}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("lines.json")).unwrap()).unwrap();
+    assert_eq!(v["frames"], 300);
+    let lines = v["lines"].as_array().unwrap();
+    let names: Vec<&str> = lines.iter().map(|l| l["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["across", "up", "line3"]);
+    let counts: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("counts.json")).unwrap()).unwrap();
+    let class_of = |id: u64| {
+        counts["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"].as_u64() == Some(id))
+            .map(|o| o["class"].as_str().unwrap().to_string())
+            .unwrap()
+    };
+    for l in lines {
+        let crossings = l["crossings"].as_array().unwrap();
+        for dir in ["positive", "negative"] {
+            for class in ["car", "bike", "pedestrian"] {
+                let n = crossings
+                    .iter()
+                    .filter(|c| c["direction"] == dir && c["class"] == class)
+                    .count() as u64;
+                assert_eq!(l[dir][class].as_u64(), Some(n), "{l}");
+            }
+        }
+        assert_eq!(l["total"]["total"].as_u64(), Some(crossings.len() as u64));
+        let mut seen = std::collections::BTreeSet::new();
+        for c in crossings {
+            let f = c["frame"].as_u64().unwrap();
+            assert!((1..=300).contains(&f), "1-based frame: {c}");
+            let id = c["id"].as_u64().unwrap();
+            assert_eq!(c["class"].as_str().unwrap(), class_of(id), "final class");
+            assert!(
+                seen.insert((id, c["direction"].to_string())),
+                "once per direction: {c}"
+            );
+        }
+    }
+    // Cars come down the highway: they cross the horizontal lines downwards, which is positive
+    // for a line drawn left to right and negative for the same line drawn right to left.
+    let (across, up) = (&lines[0], &lines[1]);
+    assert!(across["positive"]["car"].as_u64().unwrap() >= 1, "{across}");
+    assert_eq!(across["positive"], up["negative"]);
+    assert_eq!(across["negative"], up["positive"]);
+}
+
+#[test]
+fn bad_counting_lines_fail_with_a_message_before_tracking() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let out_s = out.to_str().unwrap();
+    let check = |args: &[&str], needles: &[&str]| {
+        let mut all = vec!["track", "--out", out_s, "-q"];
+        all.extend_from_slice(args);
+        let o = run(&all);
+        let e = stderr(&o);
+        assert!(!o.status.success(), "should fail: {args:?}: {e}");
+        assert!(!e.contains("panicked"), "{e}");
+        for n in needles {
+            assert!(e.contains(n), "message lacks {n:?}: {e}");
+        }
+        assert!(!out.exists(), "nothing written for {args:?}");
+    };
+    check(
+        &["--line", "1,2,3"],
+        &["--line", "\"1,2,3\"", "3 coordinates instead of 4"],
+    );
+    check(&["--line", "1,2,x,4"], &["\"x\" is not a number"]);
+    check(&["--line", "n=5,5,5,5"], &["same point"]);
+    check(&["--line", "nan,1,2,3"], &["finite"]);
+    check(&["--line", "1,inf,2,3"], &["finite"]);
+    check(&["--line", "=1,2,3,4"], &["needs a name"]);
+    check(
+        &["--line", "far=1000,1000,2000,2000"],
+        &["\"far\"", "outside the 320x240 frame"],
+    );
+    check(
+        &["--line", "a=1,2,3,4", "--line", "a=5,6,7,8"],
+        &["two counting lines are called \"a\""],
+    );
+    let file = dir.path().join("lines.json");
+    std::fs::write(
+        &file,
+        "{\"lines\": [\n  {\"name\": \"n\", \"a\": [0, 1]}\n]}",
+    )
+    .unwrap();
+    check(
+        &["--lines", file.to_str().unwrap()],
+        &["lines.json:2:", "missing field `b`"],
+    );
+    check(&["--lines", "/no/lines.json"], &["/no/lines.json"]);
+}

@@ -89,6 +89,19 @@ pub struct TrackObservation {
     /// child may itself be a group).
     pub children: Vec<u32>,
     pub is_group: bool,
+    /// For a group: every object (not group) hidden in it, at any depth, with its estimated box
+    /// in this frame (its own prediction kept inside the group's box). Empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hidden: Vec<HiddenObject>,
+}
+
+/// An object hidden in a group, as estimated in one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HiddenObject {
+    pub id: u32,
+    pub class: Class,
+    /// Its last detected box, centred on its estimated centre.
+    pub bbox: BBox,
 }
 
 /// One point of an object's trajectory.
@@ -253,6 +266,7 @@ impl Track {
             area: self.area,
             children: self.members.clone(),
             is_group: self.record.is_group,
+            hidden: Vec::new(),
         }
     }
 }
@@ -423,6 +437,9 @@ impl Tracker {
         }
         if self.merge_split {
             self.place_hidden(frame_idx);
+            for o in observations.iter_mut().filter(|o| o.is_group) {
+                o.hidden = self.hidden_in_group(o.id);
+            }
         }
         let max_missed = self.max_missed;
         let mut i = 0;
@@ -797,9 +814,9 @@ impl Tracker {
                 continue;
             }
             // Children left over go with the blob that suits them best.
-            for m in 0..members.len() {
-                if piece_of[m].is_none() {
-                    piece_of[m] = used
+            for (m, slot) in piece_of.iter_mut().enumerate() {
+                if slot.is_none() {
+                    *slot = used
                         .iter()
                         .copied()
                         .min_by(|&a, &b| cost(m, a).total_cmp(&cost(m, b)));
@@ -893,6 +910,32 @@ impl Tracker {
                 detected: false,
             });
         }
+    }
+
+    /// The objects (not groups) hidden in group `gid`, at any depth.
+    fn hidden_in_group(&self, gid: u32) -> Vec<HiddenObject> {
+        let mut out = Vec::new();
+        let mut groups = vec![gid];
+        let mut seen = 0;
+        while let Some(g) = groups.pop() {
+            seen += 1;
+            if seen > self.live.len() + 1 {
+                break;
+            }
+            for t in self.live.iter().filter(|t| t.hidden_in == Some(g)) {
+                if t.record.is_group {
+                    groups.push(t.id());
+                } else {
+                    out.push(HiddenObject {
+                        id: t.id(),
+                        class: t.record.class,
+                        bbox: t.bbox,
+                    });
+                }
+            }
+        }
+        out.sort_by_key(|h| h.id);
+        out
     }
 
     /// Every object, finished or live, sorted by id, with the counts.
@@ -1000,7 +1043,9 @@ mod tests {
             if idx.is_empty() {
                 continue;
             }
-            alone[r] = idx.len() == 1;
+            if let [only] = idx[..] {
+                alone[only] = true;
+            }
             let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
             let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
             for &i in &idx {
@@ -1241,7 +1286,7 @@ mod tests {
             assert!(r
                 .trajectory
                 .iter()
-                .all(|p| p.detected == !(10..=15).contains(&p.frame_idx)));
+                .all(|p| p.detected != (10..=15).contains(&p.frame_idx)));
         }
         assert_eq!(g.children_at(9), Vec::<u32>::new());
         assert_eq!(g.children_at(15), vec![1, 2, 3]);
