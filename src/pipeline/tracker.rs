@@ -895,6 +895,9 @@ impl Tracker {
         order.sort_unstable();
         for (_, i) in order {
             let Some(parent) = self.live[i].hidden_in.and_then(|p| self.index_of(p)) else {
+                // Cannot happen (a group's children leave or end with it); if it did, the
+                // object would be visible again rather than hidden for ever.
+                self.live[i].hidden_in = None;
                 continue;
             };
             let outer = self.live[parent].bbox;
