@@ -47,8 +47,10 @@
 //!
 //! Every merge and split is kept as a [`GroupLink`] (group, child, frame of the merge, frame
 //! of the split) in both objects' [`ObjectRecord::links`]; [`ObjectRecord::children`] and
-//! [`ObjectRecord::parents`] list the ids, and a visible group's [`TrackObservation::children`]
-//! its children in that frame.
+//! [`ObjectRecord::parents`] list the ids ([`links_at`] gives every link of a frame). In each
+//! frame, a visible group's [`TrackObservation::children`] are its children then (direct ones:
+//! a child may be a group) and [`TrackObservation::hidden`] every object hidden in it at any
+//! depth, with its estimated box (what to draw the group-to-child links to).
 
 use super::blobs::{BBox, Blob};
 use super::classify::classify;
@@ -1264,6 +1266,16 @@ mod tests {
                 );
                 assert!(obs[0].is_group);
                 assert_eq!(obs[0].children, vec![1, 2, 3], "frame {k}");
+                let ids: Vec<u32> = obs[0].hidden.iter().map(|h| h.id).collect();
+                assert_eq!(ids, vec![1, 2, 3], "frame {k}");
+                let g = obs[0].bbox;
+                for h in &obs[0].hidden {
+                    let b = h.bbox;
+                    assert!(
+                        b.x >= g.x - 1e-9 && b.x + b.w <= g.x + g.w + 1e-9,
+                        "frame {k}: hidden box inside the group's: {b:?} {g:?}"
+                    );
+                }
                 groups.insert(obs[0].id);
             } else {
                 assert!(obs.iter().all(|o| !o.is_group), "frame {k}: {obs:?}");
