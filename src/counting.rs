@@ -36,6 +36,7 @@
 //! a whole result ([`count_objects`]); both give the same crossings.
 
 use crate::class::Class;
+use crate::output::Totals;
 use crate::pipeline::{Counts, ObjectRecord, TrackObservation};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -251,34 +252,22 @@ pub fn parse_lines(text: &str, path: &Path) -> Result<Vec<CountingLine>> {
         message: format!("not a lines file ({{\"lines\": [{{\"name\": …, \"a\": [x, y], \"b\": [x, y]}}]}}): {e}"),
     })?;
     let mut lines = file.lines;
-    if lines.is_empty() {
-        return Err(Error::Parse {
-            path: path.to_path_buf(),
-            line: 0,
-            message: "\"lines\" is empty".into(),
-        });
-    }
-    for (i, l) in lines.iter().enumerate() {
-        l.validate()
-            .or_else(|e| {
-                // An unnamed line is only named below: judge its coordinates alone here.
-                if l.name.trim().is_empty() {
-                    CountingLine::new("?", l.a, l.b).validate()
-                } else {
-                    Err(e)
-                }
-            })
-            .map_err(|e| Error::Parse {
-                path: path.to_path_buf(),
-                line: 0,
-                message: format!("lines[{i}]: {e}"),
-            })?;
-    }
-    validate_lines(&mut lines).map_err(|e| Error::Parse {
+    let at = |line: usize, message: String| Error::Parse {
         path: path.to_path_buf(),
-        line: 0,
-        message: e.to_string(),
-    })?;
+        line,
+        message,
+    };
+    if lines.is_empty() {
+        return Err(at(0, "\"lines\" is empty".into()));
+    }
+    for (i, l) in lines.iter_mut().enumerate() {
+        if l.name.trim().is_empty() {
+            l.name = format!("line{}", i + 1);
+        }
+        l.validate()
+            .map_err(|e| at(0, format!("lines[{i}]: {e}")))?;
+    }
+    validate_lines(&mut lines).map_err(|e| at(0, e.to_string()))?;
     Ok(lines)
 }
 
@@ -313,14 +302,9 @@ impl LineCounts {
     }
 
     fn add(&mut self, c: &Crossing) {
-        let counts = match c.direction {
-            Direction::Positive => &mut self.positive,
-            Direction::Negative => &mut self.negative,
-        };
-        match c.class {
-            Class::Car => counts.car += 1,
-            Class::Bike => counts.bike += 1,
-            Class::Pedestrian => counts.pedestrian += 1,
+        match c.direction {
+            Direction::Positive => self.positive.add(c.class),
+            Direction::Negative => self.negative.add(c.class),
         }
     }
 }
@@ -476,26 +460,6 @@ pub fn count_objects(lines: &[CountingLine], objects: &[ObjectRecord]) -> LineCo
     counter
 }
 
-/// Per-class counts in `lines.json`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ClassCounts {
-    pub car: u32,
-    pub bike: u32,
-    pub pedestrian: u32,
-    pub total: u32,
-}
-
-impl From<Counts> for ClassCounts {
-    fn from(c: Counts) -> Self {
-        Self {
-            car: c.car,
-            bike: c.bike,
-            pedestrian: c.pedestrian,
-            total: c.total(),
-        }
-    }
-}
-
 /// One crossing in `lines.json` (1-based frame).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CrossingOut {
@@ -511,9 +475,9 @@ pub struct LineReport {
     pub name: String,
     pub a: (f64, f64),
     pub b: (f64, f64),
-    pub positive: ClassCounts,
-    pub negative: ClassCounts,
-    pub total: ClassCounts,
+    pub positive: Totals,
+    pub negative: Totals,
+    pub total: Totals,
     pub crossings: Vec<CrossingOut>,
 }
 

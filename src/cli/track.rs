@@ -199,7 +199,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         args.out.display()
     )?;
     for l in lines_report.iter().flat_map(|r| &r.lines) {
-        let dir = |c: &counting::ClassCounts| {
+        let dir = |c: &output::Totals| {
             format!(
                 "{} ({} cars, {} bikes, {} pedestrians)",
                 c.total, c.car, c.bike, c.pedestrian

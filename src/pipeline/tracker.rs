@@ -214,7 +214,7 @@ impl Counts {
         }
     }
 
-    fn add(&mut self, class: Class) {
+    pub(crate) fn add(&mut self, class: Class) {
         match class {
             Class::Car => self.car += 1,
             Class::Bike => self.bike += 1,
