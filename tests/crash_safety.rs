@@ -91,7 +91,14 @@ fn killing_a_saving_process_never_leaves_a_broken_file() {
     let start = Instant::now();
     let (mut kills, mut mid_write, mut advanced) = (0, 0, 0);
     let mut last = 0;
-    while kills < 240 {
+    // At least 240 kills, and on until the children have saved over 100 versions and over 10
+    // kills have landed in a write: on a loaded machine a child starts and saves slower, so the
+    // kill window widens as long as that has not happened (no test of speed here).
+    let mut window_us: u64 = 40_000;
+    while kills < 240 || last <= 100 || mid_write <= 10 {
+        if kills > 0 && kills % 100 == 0 && (last <= 100 || mid_write <= 10) {
+            window_us = (window_us * 2).min(2_000_000);
+        }
         let mut child = Command::new(&exe)
             .args(["--exact", "save_loop_child", "--test-threads=1", "--quiet"])
             .env(ENV, &path)
@@ -100,7 +107,7 @@ fn killing_a_saving_process_never_leaves_a_broken_file() {
             .spawn()
             .unwrap();
         // The child starts in a few ms; kill anywhere from before its first save to dozens in.
-        std::thread::sleep(Duration::from_micros(2_000 + rng.next() % 40_000));
+        std::thread::sleep(Duration::from_micros(2_000 + rng.next() % window_us));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
         kills += 1;
@@ -131,14 +138,12 @@ fn killing_a_saving_process_never_leaves_a_broken_file() {
             }
         }
         assert!(
-            start.elapsed() < Duration::from_secs(50),
-            "{kills} kills took too long"
+            kills < 5_000,
+            "{kills} kills: {last} versions saved, {mid_write} kills in a write"
         );
     }
     eprintln!(
         "{kills} kills in {:.1} s: {mid_write} in the middle of a write, {advanced} after new versions, last version {last} (seed {seed})",
         start.elapsed().as_secs_f64()
     );
-    assert!(last > 100, "the children saved many versions: {last}");
-    assert!(mid_write > 10, "kills landed in writes: {mid_write}");
 }
