@@ -629,3 +629,57 @@ fn opening_labels_changed_since_the_app_saved_them_offers_the_backup() {
         Some(&theirs.objects)
     );
 }
+
+#[test]
+fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
+    use trafficscope::counting::{count_objects, CountingLine};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path().join("labels.json"), 300);
+    h.state_mut().labelling.mode = false;
+    shown(&mut h);
+    // The line tool, and a line across the road, drawn left to right.
+    h.key_press_modifiers(Modifiers::SHIFT, Key::L);
+    h.run_steps(2);
+    assert!(h.state().lines.tool);
+    drag(&mut h, (60.0, 150.0), (300.0, 150.0), false);
+    assert_eq!(h.state().lines.lines.len(), 1);
+    let l = h.state().lines.lines[0].clone();
+    assert!(
+        near(l.a.0, 60.0) && near(l.a.1, 150.0) && near(l.b.0, 300.0),
+        "{l:?}"
+    );
+    analysed(&mut h);
+    h.run_steps(2);
+    // What `track --line` counts on the same clip (its whole-result counter).
+    let source = trafficscope::video::open(&bundled()).unwrap();
+    let summary =
+        trafficscope::run::run(source, &trafficscope::Params::default(), None, |_| Ok(())).unwrap();
+    let line = CountingLine::new(l.name.clone(), l.a, l.b);
+    let expected = count_objects(&[line], &summary.objects);
+    let app_counts = {
+        let app = h.state_mut();
+        let clip = app.clip.as_ref().unwrap();
+        app.lines.counter(clip).counts()
+    };
+    assert_eq!(app_counts, expected.counts());
+    let total = expected.counts()[0].total();
+    assert!(total.car >= 3, "cars cross the road line: {total:?}");
+    // Live: at the first frame nothing has crossed yet.
+    let first = {
+        let app = h.state_mut();
+        let clip = app.clip.as_ref().unwrap();
+        app.lines.counter(clip).counts_through(0)
+    };
+    assert_eq!(first[0].total().car, 0);
+    // Export: lines.json with the crossings.
+    let out = dir.path().join("lines.json");
+    h.state_mut()
+        .command(Command::Lines(super::lines::LineCmd::Export(out.clone())));
+    h.run_steps(2);
+    let report: trafficscope::counting::LinesReport =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let want =
+        trafficscope::counting::LinesReport::new(report.source.clone(), report.frames, &expected);
+    assert_eq!(report, want);
+    assert_eq!(report.frames, 700);
+}

@@ -8,6 +8,7 @@
 mod compare;
 mod eval_panel;
 pub mod labels;
+mod lines;
 mod panels;
 mod params_panel;
 pub mod settings;
@@ -54,6 +55,8 @@ pub struct StartOptions {
     pub label_file: Option<PathBuf>,
     /// Start in label mode.
     pub label_mode: bool,
+    /// Counting lines to load (a lines file).
+    pub lines_file: Option<PathBuf>,
 }
 
 /// Everything the user can ask for.
@@ -100,6 +103,8 @@ pub enum Command {
     ExportEvalTo(PathBuf, trafficscope::eval::ReportFormat),
     /// A labelling action.
     Label(labels::LabelCmd),
+    /// A counting-line action.
+    Lines(lines::LineCmd),
     /// Go to the next (true) or previous frame of the evaluation window with this issue.
     JumpToIssue(eval_panel::IssueKind, bool),
     /// Put the keyboard focus in the "go to frame" field.
@@ -220,6 +225,7 @@ pub struct TrafficscopeApp {
     pub sweep: sweep_panel::SweepState,
     pub eval: eval_panel::EvalState,
     pub labelling: labels::LabelState,
+    pub lines: lines::LinesState,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -251,6 +257,7 @@ impl TrafficscopeApp {
                 mode: start.label_mode,
                 ..Default::default()
             },
+            lines: lines::LinesState::default(),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_default(),
             egui_ctx: cc.egui_ctx.clone(),
@@ -273,6 +280,9 @@ impl TrafficscopeApp {
         }
         if let Some(f) = start.label_file {
             app.use_label_file(&f);
+        }
+        if let Some(f) = start.lines_file {
+            lines::load_at_start(&mut app, &f);
         }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
@@ -348,6 +358,7 @@ impl TrafficscopeApp {
         self.error = None;
         self.labelling.selected = None;
         self.labelling.gesture = None;
+        self.lines.changed();
         // Ground truth kept next to the project for this clip, if any.
         if let Some(clip) = &self.clip {
             let name = clip.info.file_name();
@@ -703,6 +714,7 @@ impl TrafficscopeApp {
                 Command::CopyEval => eval_panel::export(self, None, ctx),
                 Command::ExportEvalTo(p, f) => eval_panel::export_to(self, &p, f),
                 Command::Label(c) => labels::apply(self, c),
+                Command::Lines(c) => lines::apply(self, c),
                 Command::JumpToIssue(kind, forward) => {
                     if let Some(clip) = self.clip.as_mut() {
                         let from = clip.time.frame_no();
@@ -779,6 +791,9 @@ impl TrafficscopeApp {
             }
             if press(Modifiers::NONE, Key::OpenBracket) || press(Modifiers::NONE, Key::Minus) {
                 cmds.push(Command::Time(TimeCommand::Slower));
+            }
+            if press(Modifiers::SHIFT, Key::L) {
+                cmds.push(Command::Lines(lines::LineCmd::ToggleTool));
             }
             if press(Modifiers::NONE, Key::L) {
                 cmds.push(Command::Time(TimeCommand::ToggleLoop));
@@ -894,6 +909,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Home / End", "first / last frame"),
     ("[ / ]  (or - / +)", "slower / faster (0.25× … 8×)"),
     ("L", "loop on / off"),
+    (
+        "Shift+L",
+        "counting-line tool: drag on the frame to draw a line",
+    ),
     ("Ctrl+G", "go to a frame (type its number)"),
     ("M", "foreground mask overlay"),
     ("B", "boxes and ids"),

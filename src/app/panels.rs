@@ -70,6 +70,12 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 ui.checkbox(&mut o.predictions, "Kalman predictions (K)");
                 ui.checkbox(&mut o.links, "Merge/split links (J)");
                 ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
+                if ui
+                    .selectable_label(app.lines.tool, "Counting-line tool (Shift+L)")
+                    .clicked()
+                {
+                    app.command(Command::Lines(super::lines::LineCmd::ToggleTool));
+                }
                 ui.separator();
                 ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
                 ui.checkbox(&mut app.settings.show_plot, "Counts plot");
@@ -200,6 +206,9 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .show(ui, |ui| {
             if app.labelling.mode && app.clip.is_some() {
                 super::labels::panel_ui(app, ui);
+            }
+            if (app.lines.tool || !app.lines.lines.is_empty()) && app.clip.is_some() {
+                super::lines::panel_ui(app, ui);
             }
             let Some(clip) = app.clip.as_ref() else {
                 ui.label("No clip open.");

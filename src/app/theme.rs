@@ -32,5 +32,7 @@ pub const EVAL_FP: Color32 = Color32::from_rgb(255, 50, 50);
 pub const EVAL_MISS: Color32 = Color32::from_rgb(255, 140, 0);
 pub const EVAL_CLASS: Color32 = Color32::from_rgb(200, 80, 255);
 pub const EVAL_IDSW: Color32 = Color32::from_rgb(40, 210, 110);
+/// Counting lines.
+pub const LINE: Color32 = Color32::from_rgb(255, 235, 120);
 /// Error banner.
 pub const ERROR_BG: Color32 = Color32::from_rgb(120, 20, 20);

@@ -91,7 +91,8 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let opacity = app.settings.overlays.mask_opacity;
     let overlays = app.settings.overlays.clone();
     let mut clicked: Option<Option<u32>> = None;
-    let label_mode = app.labelling.mode;
+    let line_tool = app.lines.tool;
+    let label_mode = app.labelling.mode && !line_tool;
     let mut label_input: Option<(egui::Response, super::labels::Mapping)> = None;
     egui::CentralPanel::default().frame(egui::Frame::NONE.fill(Color32::from_gray(24))).show(ui, |ui| {
         let Some(clip) = app.clip.as_mut() else {
@@ -125,7 +126,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 clip.view.zoom = new_zoom;
             }
         }
-        let pan_drag = if label_mode {
+        let pan_drag = if label_mode || line_tool {
             response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle)
         } else {
             response.dragged()
@@ -191,7 +192,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 .min_by(|a, b| a.bbox.area().total_cmp(&b.bbox.area()))
                 .map(|o| o.id);
         }
-        if response.clicked() && !label_mode {
+        if response.clicked() && !label_mode && !line_tool {
             clicked = Some(hovered);
         }
 
@@ -224,7 +225,16 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if overlays.links {
                 for o in r.objects.iter().filter(|o| o.is_group) {
                     let gc = to_screen(&o.bbox).center();
-                    for child in &o.children {
+                    // Every object hidden in the group (at any depth), at its estimated place,
+                    // with its id: the parent/child links of this frame.
+                    for hdn in &o.hidden {
+                        let hr = to_screen(&hdn.bbox);
+                        painter.extend(egui::Shape::dashed_line(&[gc, hr.center()], Stroke::new(1.5, theme::GROUP), 4.0, 3.0));
+                        dashed_rect(&painter, hr, Stroke::new(1.0, theme::class_color(hdn.class).gamma_multiply(0.7)));
+                        painter.circle_stroke(hr.center(), 4.0, Stroke::new(1.5, theme::GROUP));
+                        painter.text(hr.center() + Vec2::new(5.0, -5.0), egui::Align2::LEFT_BOTTOM, format!("{} in {}", hdn.id, o.id), font.clone(), theme::GROUP);
+                    }
+                    for child in o.children.iter().filter(|_| o.hidden.is_empty()) {
                         if let Some(cs) = store.objects.get(child) {
                             if let Some(p) = cs.path_between(0, shown_idx).last() {
                                 let cp = screen_from_image * Pos2::new(p.x as f32, p.y as f32);
@@ -281,6 +291,8 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         }
         if label_mode {
             super::labels::draw(clip, &app.labelling, &painter, &mapping, shown_idx + 1);
+        }
+        if label_mode || line_tool || !app.lines.lines.is_empty() {
             label_input = Some((response.clone(), mapping));
         }
 
@@ -317,7 +329,20 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     }
     if let Some((response, mapping)) = label_input {
         let mut cmds = Vec::new();
-        super::labels::view_input(app, &response, &mapping, &mut cmds);
+        if line_tool {
+            cmds = super::lines::view_input(app, &response, &mapping);
+        } else if label_mode {
+            super::labels::view_input(app, &response, &mapping, &mut cmds);
+        }
+        // The lines over everything, with their counts up to this frame.
+        if let Some(k) = app
+            .clip
+            .as_ref()
+            .and_then(|c| c.shown.as_ref().map(|(k, _)| *k))
+        {
+            let painter = egui::Painter::new(ui.ctx().clone(), response.layer_id, response.rect);
+            super::lines::draw(app, &painter, &mapping, k);
+        }
         for c in cmds {
             app.command(c);
         }

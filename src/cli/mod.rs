@@ -59,6 +59,9 @@ pub struct OpenArgs {
     /// Start in label mode.
     #[arg(long)]
     pub label: bool,
+    /// Counting lines to load (a lines file, as for `track --lines`).
+    #[arg(long, value_name = "FILE")]
+    pub lines: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -100,6 +103,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             tune: false,
             labels: None,
             label: false,
+            lines: None,
         }),
     }
 }
@@ -121,6 +125,7 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
         show_params_panel: args.tune,
         label_file: args.labels,
         label_mode: args.label,
+        lines_file: args.lines,
     })?;
     Ok(ExitCode::SUCCESS)
 }

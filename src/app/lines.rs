@@ -1,0 +1,396 @@
+//! Counting lines in the app: drawn on the view (the line tool), counted live per class and
+//! direction up to the frame on screen, saved and loaded as lines files, exported as `lines.json`
+//! (the same file as `track --line`).
+
+use super::labels::Mapping;
+use super::{theme, Clip, Command, TrafficscopeApp};
+use egui::{Color32, Pos2, Stroke, Vec2};
+use std::path::{Path, PathBuf};
+use trafficscope::counting::{self, CountingLine, LineCounter, LinesFile, LinesReport};
+
+/// What the user can do with counting lines.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LineCmd {
+    ToggleTool,
+    Add {
+        a: (f64, f64),
+        b: (f64, f64),
+    },
+    Remove(usize),
+    Clear,
+    Load(PathBuf),
+    LoadDialog,
+    Save(PathBuf),
+    SaveDialog,
+    /// Write `lines.json` (counts and crossings over the whole analysed clip).
+    Export(PathBuf),
+    ExportDialog,
+}
+
+/// The lines of the open clip, the tool state and the live counter.
+#[derive(Default)]
+pub struct LinesState {
+    pub tool: bool,
+    pub lines: Vec<CountingLine>,
+    /// Increases when the lines change.
+    revision: u64,
+    /// The line being drawn: start and current end, image pixels.
+    pub drawing: Option<(Pos2, Pos2)>,
+    /// (generation, lines revision, frames counted) and the counter.
+    counter: Option<((u64, u64), usize, LineCounter)>,
+    pub message: Option<String>,
+}
+
+impl LinesState {
+    /// The counter over the analysed frames (brought up to date incrementally).
+    pub fn counter(&mut self, clip: &Clip) -> &LineCounter {
+        let key = (clip.generation, self.revision);
+        let done = clip.store.frames_done().min(clip.store.records.len());
+        let stale = !matches!(&self.counter, Some((k, n, _)) if *k == key && *n <= done);
+        if stale {
+            self.counter = Some((key, 0, LineCounter::new(self.lines.clone())));
+        }
+        if let Some((_, n, c)) = self.counter.as_mut() {
+            for r in &clip.store.records[*n..done] {
+                c.step(r.frame_idx, &r.objects);
+            }
+            *n = done;
+            // Counting follows each object's final class.
+            c.relabel(|id| clip.store.objects.get(&id).map(|o| o.class));
+        }
+        match &self.counter {
+            Some((_, _, c)) => c,
+            None => unreachable_counter(),
+        }
+    }
+
+    pub fn changed(&mut self) {
+        self.revision += 1;
+        self.counter = None;
+    }
+}
+
+fn unreachable_counter() -> &'static LineCounter {
+    static EMPTY: std::sync::OnceLock<LineCounter> = std::sync::OnceLock::new();
+    EMPTY.get_or_init(LineCounter::default)
+}
+
+fn next_name(lines: &[CountingLine]) -> String {
+    (1..)
+        .map(|i| format!("line{i}"))
+        .find(|n| lines.iter().all(|l| &l.name != n))
+        .unwrap_or_else(|| "line".into())
+}
+
+/// Applies one command.
+pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
+    let size = app.clip.as_ref().map(|c| (c.info.width, c.info.height));
+    let st = &mut app.lines;
+    let result: Result<Option<String>, String> = match cmd {
+        LineCmd::ToggleTool => {
+            st.tool = !st.tool;
+            st.drawing = None;
+            Ok(None)
+        }
+        LineCmd::Add { a, b } => {
+            let line = CountingLine::new(next_name(&st.lines), a, b);
+            let mut all = st.lines.clone();
+            all.push(line.clone());
+            match counting::validate_lines(&mut all) {
+                Ok(()) => {
+                    st.lines = all;
+                    st.changed();
+                    Ok(Some(format!("added {}", line.name)))
+                }
+                Err(e) => Err(e.to_string()),
+            }
+        }
+        LineCmd::Remove(i) => {
+            if i < st.lines.len() {
+                let l = st.lines.remove(i);
+                st.changed();
+                Ok(Some(format!("removed {}", l.name)))
+            } else {
+                Ok(None)
+            }
+        }
+        LineCmd::Clear => {
+            st.lines.clear();
+            st.changed();
+            Ok(None)
+        }
+        LineCmd::Load(p) => match counting::load_lines(&p) {
+            Ok(lines) => {
+                let outside: Vec<&str> = match size {
+                    Some((w, h)) => lines
+                        .iter()
+                        .filter(|l| !l.touches_frame(w, h))
+                        .map(|l| l.name.as_str())
+                        .collect(),
+                    None => Vec::new(),
+                };
+                if outside.is_empty() {
+                    let n = lines.len();
+                    st.lines = lines;
+                    st.changed();
+                    Ok(Some(format!("loaded {n} line(s) from {}", p.display())))
+                } else {
+                    Err(format!(
+                        "{}: line(s) {} lie outside the frame",
+                        p.display(),
+                        outside.join(", ")
+                    ))
+                }
+            }
+            Err(e) => Err(e.to_string()),
+        },
+        LineCmd::Save(p) => {
+            let file = LinesFile {
+                lines: st.lines.clone(),
+            };
+            serde_json::to_string_pretty(&file)
+                .map_err(|e| e.to_string())
+                .and_then(|t| {
+                    trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                        .map_err(|e| e.to_string())
+                })
+                .map(|()| Some(format!("saved the lines to {}", p.display())))
+        }
+        LineCmd::Export(p) => match app.clip.as_ref() {
+            Some(clip) => {
+                let counter = app.lines.counter(clip).clone();
+                let report = LinesReport::new(
+                    clip.path.display().to_string(),
+                    clip.store.frames_done(),
+                    &counter,
+                );
+                serde_json::to_string_pretty(&report)
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| {
+                        trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                            .map_err(|e| e.to_string())
+                    })
+                    .map(|()| Some(format!("wrote {}", p.display())))
+            }
+            None => Ok(None),
+        },
+        LineCmd::LoadDialog => {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("Counting lines", &["json"])
+                .pick_file()
+            {
+                apply(app, LineCmd::Load(p));
+            }
+            return;
+        }
+        LineCmd::SaveDialog => {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("Counting lines", &["json"])
+                .set_file_name("lines-def.json")
+                .save_file()
+            {
+                apply(app, LineCmd::Save(p));
+            }
+            return;
+        }
+        LineCmd::ExportDialog => {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("lines.json", &["json"])
+                .set_file_name("lines.json")
+                .save_file()
+            {
+                apply(app, LineCmd::Export(p));
+            }
+            return;
+        }
+    };
+    let st = &mut app.lines;
+    match result {
+        Ok(Some(m)) => st.message = Some(m),
+        Ok(None) => {}
+        Err(e) => app.error = Some(format!("Counting lines: {e}")),
+    }
+}
+
+/// Pointer input of the line tool: a drag draws a line.
+pub fn view_input(
+    app: &mut TrafficscopeApp,
+    response: &egui::Response,
+    m: &Mapping,
+) -> Vec<Command> {
+    let mut cmds = Vec::new();
+    let st = &mut app.lines;
+    let primary = egui::PointerButton::Primary;
+    if response.drag_started_by(primary) {
+        if let Some(p) = response.ctx.input(|i| i.pointer.press_origin()) {
+            let q = m.to_image(p);
+            st.drawing = Some((q, q));
+        }
+    }
+    if let (Some((a, _)), Some(p)) = (st.drawing, response.interact_pointer_pos()) {
+        let q = m.to_image(p);
+        st.drawing = Some((a, q));
+        if response.drag_stopped_by(primary) {
+            st.drawing = None;
+            if a.distance(q) >= 3.0 {
+                cmds.push(Command::Lines(LineCmd::Add {
+                    a: (f64::from(a.x), f64::from(a.y)),
+                    b: (f64::from(q.x), f64::from(q.y)),
+                }));
+            }
+        }
+    }
+    cmds
+}
+
+/// Draws the lines with their names, their `+` side and the counts up to `frame_idx`.
+pub fn draw(app: &mut TrafficscopeApp, painter: &egui::Painter, m: &Mapping, frame_idx: usize) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    if app.lines.lines.is_empty() && app.lines.drawing.is_none() {
+        return;
+    }
+    let counts = app.lines.counter(clip).counts_through(frame_idx);
+    let st = &app.lines;
+    let pt = |p: (f64, f64)| m.image_rect.min + Vec2::new(p.0 as f32, p.1 as f32) * m.scale;
+    let font = egui::FontId::proportional(13.0);
+    for (i, l) in st.lines.iter().enumerate() {
+        let (a, b) = (pt(l.a), pt(l.b));
+        painter.line_segment([a, b], Stroke::new(3.0, Color32::BLACK));
+        painter.line_segment([a, b], Stroke::new(2.0, theme::LINE));
+        painter.circle_filled(a, 3.5, theme::LINE);
+        painter.circle_filled(b, 3.5, theme::LINE);
+        // The positive side: a tick and "+" on the right-hand side of a -> b (y down).
+        let mid = a + (b - a) * 0.5;
+        let d = (b - a).normalized();
+        let right = Vec2::new(-d.y, d.x);
+        painter.line_segment([mid, mid + right * 10.0], Stroke::new(2.0, theme::LINE));
+        painter.text(
+            mid + right * 16.0,
+            egui::Align2::CENTER_CENTER,
+            "+",
+            font.clone(),
+            theme::LINE,
+        );
+        let c = counts.get(i).copied().unwrap_or_default();
+        let text = format!(
+            "{}  +{} / -{}  (car {} bike {} ped {})",
+            l.name,
+            c.positive.total(),
+            c.negative.total(),
+            c.total().car,
+            c.total().bike,
+            c.total().pedestrian
+        );
+        let g = painter.layout_no_wrap(text, font.clone(), Color32::BLACK);
+        let at = mid - right * 14.0 - g.size() * 0.5;
+        let bg = egui::Rect::from_min_size(at, g.size() + Vec2::new(6.0, 2.0));
+        painter.rect_filled(bg, 3.0, theme::LINE);
+        painter.galley(at + Vec2::new(3.0, 1.0), g, Color32::BLACK);
+    }
+    if let Some((a, b)) = st.drawing {
+        let (a, b) = (
+            pt((f64::from(a.x), f64::from(a.y))),
+            pt((f64::from(b.x), f64::from(b.y))),
+        );
+        painter.line_segment([a, b], Stroke::new(2.0, theme::SELECTED));
+    }
+}
+
+fn counts_row(ui: &mut egui::Ui, name: &str, c: &trafficscope::pipeline::Counts) {
+    ui.label(name);
+    ui.label(c.car.to_string());
+    ui.label(c.bike.to_string());
+    ui.label(c.pedestrian.to_string());
+    ui.end_row();
+}
+
+/// The counting-lines section of the side panel.
+pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let mut cmds = Vec::new();
+    let k = clip.time.frame_idx;
+    let (now, all) = {
+        let c = app.lines.counter(clip);
+        (c.counts_through(k), c.counts())
+    };
+    let st = &app.lines;
+    ui.heading("Counting lines");
+    ui.horizontal_wrapped(|ui| {
+        if ui
+            .selectable_label(st.tool, "Draw a line (Shift+L)")
+            .on_hover_text("then drag on the frame")
+            .clicked()
+        {
+            cmds.push(LineCmd::ToggleTool);
+        }
+        if ui.button("Load…").clicked() {
+            cmds.push(LineCmd::LoadDialog);
+        }
+        if ui
+            .add_enabled(!st.lines.is_empty(), egui::Button::new("Save…"))
+            .clicked()
+        {
+            cmds.push(LineCmd::SaveDialog);
+        }
+        if ui
+            .add_enabled(
+                !st.lines.is_empty(),
+                egui::Button::new("Export lines.json…"),
+            )
+            .clicked()
+        {
+            cmds.push(LineCmd::ExportDialog);
+        }
+    });
+    if st.lines.is_empty() {
+        ui.weak("No lines. Objects crossing a line are counted per class and direction.");
+    }
+    for (i, l) in st.lines.iter().enumerate() {
+        let (c, t) = (
+            now.get(i).copied().unwrap_or_default(),
+            all.get(i).copied().unwrap_or_default(),
+        );
+        ui.horizontal(|ui| {
+            ui.strong(&l.name);
+            ui.weak(format!(
+                "({:.0},{:.0}) to ({:.0},{:.0})",
+                l.a.0, l.a.1, l.b.0, l.b.1
+            ));
+            if ui.small_button("Remove").clicked() {
+                cmds.push(LineCmd::Remove(i));
+            }
+        });
+        egui::Grid::new(("line_counts", i))
+            .num_columns(4)
+            .show(ui, |ui| {
+                ui.label("");
+                ui.label("cars");
+                ui.label("bikes");
+                ui.label("peds");
+                ui.end_row();
+                counts_row(ui, "+ so far", &c.positive);
+                counts_row(ui, "- so far", &c.negative);
+                counts_row(ui, "+ whole clip", &t.positive);
+                counts_row(ui, "- whole clip", &t.negative);
+            });
+    }
+    if st.lines.len() > 1 && ui.button("Remove all").clicked() {
+        cmds.push(LineCmd::Clear);
+    }
+    if let Some(m) = &st.message {
+        ui.weak(m.clone());
+    }
+    ui.separator();
+    for c in cmds {
+        app.command(Command::Lines(c));
+    }
+}
+
+/// A lines file given on the command line (`open --lines FILE`).
+pub fn load_at_start(app: &mut TrafficscopeApp, path: &Path) {
+    apply(app, LineCmd::Load(path.to_path_buf()));
+}
