@@ -553,7 +553,11 @@ fn autosave_is_due_within_two_seconds_of_an_edit() {
         width: 10,
         height: 10,
     });
-    let mut l = Labels::new(e.clone(), LabelFile::new(Path::new("/nonexistent/x.json")));
+    // A path under a regular file: no save can succeed.
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let mut l = Labels::new(e.clone(), LabelFile::new(&blocker.join("x.json")));
     let t0 = Instant::now();
     assert!(!l.due(t0), "nothing to save");
     e.add_object(
