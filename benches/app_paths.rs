@@ -15,7 +15,6 @@ use std::path::Path;
 use std::time::Duration;
 use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore};
 use trafficscope::frames::FrameServer;
-use trafficscope::video::FrameSource;
 use trafficscope::Params;
 
 fn quick() -> bool {

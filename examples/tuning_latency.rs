@@ -4,7 +4,6 @@
 //!     cargo run --release --example tuning_latency -- [SOURCE] [FRAME]
 use std::time::Instant;
 use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore};
-use trafficscope::video::FrameSource;
 use trafficscope::Params;
 
 fn main() -> anyhow::Result<()> {

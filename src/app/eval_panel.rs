@@ -17,6 +17,9 @@ use trafficscope::ground_truth::FrameRange;
 /// computed from.
 type Key = (u64, usize, u64, usize, usize);
 
+/// Pixel counts, scores and the number of frames scored, or why not.
+pub type PixelResult = Result<(PixelCounts, PixelScores, usize), String>;
+
 /// What to jump to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IssueKind {
@@ -64,7 +67,7 @@ pub struct EvalState {
     pub report: Option<(Key, Result<Report, String>)>,
     pub issues: Option<(Key, Vec<FrameIssues>)>,
     /// CDnet pixel scores of the window, when the clip is a CDnet `input/` folder.
-    pub pixel: Option<(Key, Result<(PixelCounts, PixelScores, usize), String>)>,
+    pub pixel: Option<(Key, PixelResult)>,
     /// CDnet label images read so far (frame → labels), and the ROI.
     cdnet: HashMap<usize, Vec<u8>>,
     cdnet_roi: Option<Option<Vec<u8>>>,
@@ -139,7 +142,7 @@ fn pixel_scores(
     store: &trafficscope::analysis::AnalysisStore,
     first: usize,
     last: usize,
-) -> Result<(PixelCounts, PixelScores, usize), String> {
+) -> PixelResult {
     use trafficscope::ground_truth::cdnet;
     if st.cdnet_roi.is_none() {
         let roi = dir
@@ -157,13 +160,13 @@ fn pixel_scores(
         let Some(r) = f.checked_sub(1).and_then(|k| store.record(k)) else {
             continue;
         };
-        if !st.cdnet.contains_key(&f) {
+        if let std::collections::hash_map::Entry::Vacant(slot) = st.cdnet.entry(f) {
             let p = dir.join(format!("gt{f:06}.png"));
             if !p.is_file() {
                 continue;
             }
             let img = cdnet::read_gray(&p).map_err(|e| e.to_string())?;
-            st.cdnet.insert(f, img.data);
+            slot.insert(img.data);
         }
         let Some(gt) = st.cdnet.get(&f) else { continue };
         let mask = r.mask.decode();
