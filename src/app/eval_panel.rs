@@ -99,13 +99,40 @@ fn key_of(app: &TrafficscopeApp) -> Option<Key> {
 /// the per-frame issues and pixel scores along with it.
 pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
     let clip = app.clip.as_ref()?;
-    let gt = clip.ground_truth.as_ref()?;
+    let cdnet = cdnet_truth_dir(&clip.path);
     if app.eval.first == 0 {
-        let w = gt.default_window()?;
-        (app.eval.first, app.eval.last) = (w.first, w.last);
+        // The ground truth's annotated frames, else CDnet's temporalROI, else the whole clip.
+        let w = clip
+            .ground_truth
+            .as_ref()
+            .and_then(|g| g.default_window())
+            .or_else(|| {
+                let dir = cdnet.as_ref()?;
+                trafficscope::ground_truth::cdnet::read_temporal_roi(
+                    &dir.parent()?.join("temporalROI.txt"),
+                )
+                .ok()
+                .flatten()
+            })
+            .or_else(|| {
+                cdnet
+                    .as_ref()
+                    .and_then(|_| FrameRange::new(1, clip.info.frame_count.max(1)).ok())
+            })?;
+        let n = clip.info.frame_count.max(1);
+        (app.eval.first, app.eval.last) = (w.first.min(n), w.last.min(n));
     }
     let key = key_of(app)?;
     let st = &mut app.eval;
+    if let Some(dir) = &cdnet {
+        if st.pixel.as_ref().map(|p| p.0) != Some(key) {
+            let r = pixel_scores(st, dir, &clip.store, st.first, st.last);
+            st.pixel = Some((key, r));
+        }
+    } else {
+        st.pixel = None;
+    }
+    let gt = clip.ground_truth.as_ref()?;
     if st.report.as_ref().map(|r| r.0) != Some(key) {
         let pred = trafficscope::compare::predictions(&clip.store);
         let window = FrameRange::new(st.first, st.last).map_err(|e| e.to_string());
@@ -122,14 +149,6 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
             .unwrap_or_default();
         st.report = Some((key, result));
         st.issues = Some((key, issues));
-    }
-    if let Some(dir) = cdnet_truth_dir(&clip.path) {
-        if st.pixel.as_ref().map(|p| p.0) != Some(key) {
-            let r = pixel_scores(st, &dir, &clip.store, st.first, st.last);
-            st.pixel = Some((key, r));
-        }
-    } else {
-        st.pixel = None;
     }
     st.report.as_ref().map(|r| &r.1)
 }
@@ -319,9 +338,12 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let pixel = app.eval.pixel.as_ref().map(|p| p.1.clone());
     let (mut first, mut last) = (app.eval.first, app.eval.last);
     egui::Window::new("Evaluation").open(&mut open).default_size([720.0, 420.0]).show(ui.ctx(), |ui| {
-        if !has_gt {
+        if !has_gt && pixel.is_none() {
             ui.label("Load ground truth (File > Load ground truth…) to evaluate.");
             return;
+        }
+        if !has_gt {
+            ui.label("No box ground truth loaded: the CDnet pixel scores only (File > Load ground truth… for the A-L table).");
         }
         ui.horizontal(|ui| {
             let l = ui.label("Frames");

@@ -687,3 +687,39 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
     assert_eq!(report, want);
     assert_eq!(report.frames, 700);
 }
+
+#[test]
+fn a_cdnet_folder_gets_its_pixel_scores_in_the_evaluation_window() {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/cdnet-highway");
+    if !data.is_dir() {
+        // CI has ../shared; a user's clone may not: this scenario needs the CDnet clip.
+        eprintln!("skipped: {} is not there", data.display());
+        return;
+    }
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1200.0, 800.0))
+        .build_eframe(move |cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(data.join("input")),
+                    fresh_settings: true,
+                    ..Default::default()
+                },
+            )
+        });
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    // The window defaults to CDnet's temporalROI; the scores are those `eval-masks` computes
+    // (tests/cdnet.rs checks that figure on the same frames: F 0.8767).
+    assert_eq!(
+        (h.state().eval.first, h.state().eval.last),
+        (470, 1700.min(clip(&h).info.frame_count))
+    );
+    let (c, s, n) = h.state().eval.pixel.clone().unwrap().1.unwrap();
+    assert_eq!(n, h.state().eval.last - 469);
+    assert!((s.f_measure - 0.8767).abs() < 0.001, "{s:?}");
+    assert!(c.tp > 0 && c.tn > c.tp);
+    h.get_by_label_contains("CDnet pixel scores over");
+}
