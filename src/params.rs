@@ -69,6 +69,41 @@ impl BackgroundModelKind {
     }
 }
 
+/// The camera-shake compensation modes (`stabilize`).
+pub const STABILIZE_MODES: &[&str] = &["off", "translation", "affine"];
+
+/// Camera-shake compensation: how each frame is registered to the background before the
+/// foreground test (see [`crate::pipeline::stabilize`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StabilizeKind {
+    /// No compensation (the paper's method).
+    #[default]
+    Off,
+    /// A global translation per frame (phase correlation refined by ECC).
+    Translation,
+    /// A global affine map per frame (ECC, initialised by phase correlation).
+    Affine,
+}
+
+impl StabilizeKind {
+    fn index(self) -> f64 {
+        match self {
+            Self::Off => 0.0,
+            Self::Translation => 1.0,
+            Self::Affine => 2.0,
+        }
+    }
+
+    fn from_index(i: f64) -> Self {
+        match i as u32 {
+            1 => Self::Translation,
+            2 => Self::Affine,
+            _ => Self::Off,
+        }
+    }
+}
+
 /// Description of one parameter: everything a slider, a validator or a sweep needs.
 #[derive(Debug, Clone, Copy)]
 pub struct ParamSpec {
@@ -145,6 +180,9 @@ pub struct Params {
     /// Area prior: an object whose median area is at least this many pixels is a car whatever
     /// its aspect ratio (0 = off). Used with `classify_after`.
     pub car_min_area: u32,
+    /// Camera-shake compensation: off (default), translation or affine.
+    #[serde(default)]
+    pub stabilize: StabilizeKind,
 }
 
 impl Default for Params {
@@ -175,6 +213,7 @@ impl Default for Params {
             learning_rate: -1.0,
             classify_after: 0,
             car_min_area: 0,
+            stabilize: StabilizeKind::Off,
         }
     }
 }
@@ -217,6 +256,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "centroid distance for a merge or a split" },
     ParamSpec { key: "background_model", stage: Background, kind: Choice(BACKGROUND_MODELS), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
         doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
+    ParamSpec { key: "stabilize", stage: Background, kind: Choice(STABILIZE_MODES), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
+        doc: "camera-shake compensation: off, translation or affine (frames registered to the background)" },
     ParamSpec { key: "mog2_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
         doc: "MOG2: frames of history" },
     ParamSpec { key: "mog2_var_threshold", stage: Background, kind: Float, min: 0.1, max: 1000.0, unit: "σ²", paper: None,
@@ -275,6 +316,7 @@ impl Params {
             "learning_rate" => self.learning_rate,
             "classify_after" => self.classify_after as f64,
             "car_min_area" => self.car_min_area as f64,
+            "stabilize" => self.stabilize.index(),
             _ => return None,
         })
     }
@@ -310,6 +352,7 @@ impl Params {
             "learning_rate" => self.learning_rate = v,
             "classify_after" => self.classify_after = v as u32,
             "car_min_area" => self.car_min_area = v as u32,
+            "stabilize" => self.stabilize = StabilizeKind::from_index(v),
             _ => return Err(unknown_key(key)),
         }
         Ok(())
@@ -323,6 +366,21 @@ impl Params {
             .filter(|s| self.get(s.key) != other.get(s.key))
             .map(|s| s.stage)
             .min()
+    }
+
+    /// The earliest stage a re-run from stored results must start from to go from `self` to
+    /// `other`: [`Params::first_changed_stage`], except that while either stabilises
+    /// (`stabilize` not off) a change of detection or tracking re-runs from the background too.
+    /// The stored masks and boxes are in the frames' coordinates, while detection and tracking
+    /// work in the background's, so they cannot be re-run from what is stored.
+    pub fn rerun_from(&self, other: &Params) -> Option<Stage> {
+        let stage = self.first_changed_stage(other)?;
+        let stabilized =
+            self.stabilize != StabilizeKind::Off || other.stabilize != StabilizeKind::Off;
+        Some(match stage {
+            Detection | Tracking if stabilized => Background,
+            s => s,
+        })
     }
 
     /// The value of a parameter as text for display (choices by name).
@@ -529,6 +587,48 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("car_max_ratio"), "{e}");
+    }
+
+    #[test]
+    fn stabilize_is_a_background_choice() {
+        let p = Params::from_json_str(r#"{"stabilize": "translation"}"#).unwrap();
+        assert_eq!(p.stabilize, StabilizeKind::Translation);
+        let a = Params::from_json_str(r#"{"stabilize": "affine"}"#).unwrap();
+        assert_eq!(a.stabilize, StabilizeKind::Affine);
+        assert_eq!(Params::default().stabilize, StabilizeKind::Off);
+        assert_eq!(a.display_value("stabilize"), "affine");
+        assert_eq!(
+            Params::default().first_changed_stage(&p),
+            Some(Stage::Background)
+        );
+        let e = Params::from_json_str(r#"{"stabilize": "rotation"}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`stabilize`")
+                && e.contains("\"rotation\"")
+                && e.contains("\"off\", \"translation\", \"affine\""),
+            "{e}"
+        );
+        let e = Params::from_json_str(r#"{"stabilize": true}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("stabilize") && e.contains("off, translation, affine"),
+            "{e}"
+        );
+        assert!(Params::from_json_str(r#"{"stabilize": 3}"#).is_err());
+        // While stabilising, a detection change re-runs from the background.
+        let mut q = p.clone();
+        q.min_area = 300;
+        assert_eq!(p.first_changed_stage(&q), Some(Stage::Detection));
+        assert_eq!(p.rerun_from(&q), Some(Stage::Background));
+        q.car_max_ratio = 1.0;
+        q.min_area = p.min_area;
+        assert_eq!(p.rerun_from(&q), Some(Stage::Recognition));
+        let mut d = Params::default();
+        d.min_area = 300;
+        assert_eq!(Params::default().rerun_from(&d), Some(Stage::Detection));
     }
 
     #[test]

@@ -606,6 +606,48 @@ impl BackgroundModel {
         Ok(())
     }
 
+    /// [`BackgroundModel::apply_bits`] on a frame of which only the pixels in `spans` have data
+    /// (per row, the pixels `[x0, x1)`; a stabilised frame's border has none): the others are
+    /// never foreground and leave the model (mean, std, counter) as it was.
+    pub fn apply_bits_within(
+        &mut self,
+        frame: &ColorImage,
+        params: &Params,
+        bits: &mut BitImage,
+        spans: &[(usize, usize)],
+    ) -> Result<()> {
+        let (w, h) = (self.width, self.height);
+        if spans.len() != h {
+            return Err(Error::Invalid(format!(
+                "{} row spans for a background of {h} rows",
+                spans.len()
+            )));
+        }
+        let outside = |y: usize| {
+            let (x0, x1) = spans[y];
+            let x1 = x1.min(w);
+            (0..x0.min(x1)).chain(x1..w)
+        };
+        // The state of the pixels without data, put back after the update.
+        let mut saved: Vec<(usize, [f32; 6], u16)> = Vec::new();
+        for y in 0..h {
+            for x in outside(y) {
+                let p = y * w + x;
+                let (m, s) = (&self.mean[p * 3..p * 3 + 3], &self.std[p * 3..p * 3 + 3]);
+                saved.push((p, [m[0], m[1], m[2], s[0], s[1], s[2]], self.counter[p]));
+            }
+        }
+        self.apply_bits(frame, params, bits)?;
+        for (p, v, c) in saved {
+            self.mean[p * 3..p * 3 + 3].copy_from_slice(&v[..3]);
+            self.std[p * 3..p * 3 + 3].copy_from_slice(&v[3..]);
+            self.counter[p] = c;
+            let (x, y) = (p % w, p / w);
+            bits.data[y * bits.words + x / 64] &= !(1u64 << (x % 64));
+        }
+        Ok(())
+    }
+
     /// The same as [`BackgroundModel::apply`] with the portable per-pixel loop only, on one
     /// thread (for tests and benchmarks of the vector kernel).
     pub fn apply_portable(&mut self, frame: &ColorImage, params: &Params) -> Result<Mask> {
@@ -816,6 +858,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn pixels_without_data_are_never_foreground_nor_updated() {
+        let p = Params {
+            c: 2.0,
+            min_std: 1.0,
+            alpha: 0.5,
+            ..Params::default()
+        };
+        let mut m = BackgroundModel {
+            width: 4,
+            height: 2,
+            mean: vec![0.0; 24],
+            std: vec![1.0; 24],
+            counter: vec![0; 8],
+        };
+        let before = m.clone();
+        let img = grey(4, 2, &[50, 50, 50, 50, 1, 1, 1, 1]);
+        let mut bits = BitImage::default();
+        // Row 0: only x = 1..3 has data; row 1: none.
+        m.apply_bits_within(&img, &p, &mut bits, &[(1, 3), (0, 0)])
+            .unwrap();
+        let mask = bits.to_mask();
+        assert_eq!(mask.data, vec![0, 255, 255, 0, 0, 0, 0, 0]);
+        for px in [0usize, 3, 4, 5, 6, 7] {
+            assert_eq!(m.mean[px * 3..px * 3 + 3], before.mean[px * 3..px * 3 + 3]);
+            assert_eq!(m.std[px * 3..px * 3 + 3], before.std[px * 3..px * 3 + 3]);
+            assert_eq!(m.counter[px], 0);
+        }
+        assert_eq!(m.counter[1], 1);
+        assert!(m.apply_bits_within(&img, &p, &mut bits, &[(0, 4)]).is_err());
     }
 
     #[test]

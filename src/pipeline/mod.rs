@@ -11,13 +11,15 @@ pub mod blobs;
 pub mod classify;
 pub mod kalman;
 pub mod morphology;
+pub mod stabilize;
 pub mod subtractor;
 pub mod tracker;
 
 use crate::image::{ColorImage, Mask};
-use crate::params::Params;
+use crate::params::{Params, StabilizeKind};
 use crate::Result;
 pub use blobs::{BBox, Blob};
+pub use stabilize::Motion;
 pub use tracker::{Counts, ObjectRecord, TrackObservation, Tracker};
 
 /// Everything the pipeline knows about one frame.
@@ -34,6 +36,10 @@ pub struct FrameResult {
     /// The raw foreground mask (before morphology), when asked for
     /// ([`Pipeline::keep_raw_masks`]).
     pub raw: Option<Mask>,
+    /// With `stabilize` on: the frame's estimated global motion (background → frame
+    /// coordinates); `None` when off. Everything else here is in the frame's coordinates
+    /// either way (masks warped back, boxes mapped), so overlays line up with the frame shown.
+    pub motion: Option<Motion>,
 }
 
 /// Detection of one frame: the raw background-subtraction mask through morphology and
@@ -112,6 +118,10 @@ pub struct Pipeline {
     tracker: Tracker,
     next_idx: usize,
     scratch: DetectScratch,
+    /// Camera-shake compensation (made at the first frame, when the size is known).
+    stabilizer: Option<stabilize::Stabilizer>,
+    /// Each judged frame's motion, by frame index (to map trajectories back).
+    motions: Vec<Motion>,
 }
 
 impl Pipeline {
@@ -127,6 +137,8 @@ impl Pipeline {
             model: None,
             next_idx: 0,
             scratch: DetectScratch::default(),
+            stabilizer: None,
+            motions: Vec::new(),
         })
     }
 
@@ -172,6 +184,10 @@ impl Pipeline {
                 )));
             }
         }
+        if self.params.stabilize != StabilizeKind::Off && self.stabilizer.is_none() {
+            self.stabilizer =
+                stabilize::Stabilizer::new(self.params.stabilize, frame.width, frame.height)?;
+        }
         if self.opencv_bg.is_some() {
             return on_result(self.process(&frame)?);
         }
@@ -210,6 +226,9 @@ impl Pipeline {
     }
 
     fn flush_init(&mut self, on_result: &mut dyn FnMut(FrameResult) -> Result<()>) -> Result<()> {
+        if self.stabilizer.is_some() {
+            return self.flush_init_stabilized(on_result);
+        }
         self.model = Some(background::BackgroundModel::from_frames(
             &self.init,
             &self.params,
@@ -224,7 +243,124 @@ impl Pipeline {
         Ok(())
     }
 
+    /// [`Pipeline::flush_init`] with stabilisation: each buffered frame is registered to the
+    /// first (whose coordinates become the background's) and warped, the border it does not
+    /// cover filled from the first frame; the median is taken over the aligned frames, which
+    /// are then judged with the motions found.
+    fn flush_init_stabilized(
+        &mut self,
+        on_result: &mut dyn FnMut(FrameResult) -> Result<()>,
+    ) -> Result<()> {
+        let Some(stab) = self.stabilizer.as_mut() else {
+            return Err(crate::Error::Invalid("no stabiliser".into()));
+        };
+        let mut frames = std::mem::take(&mut self.init);
+        let mut motions = Vec::with_capacity(frames.len());
+        if let Some((first, rest)) = frames.split_first_mut() {
+            let reference = stab.shrink(&stabilize::grey_of(first)?)?;
+            motions.push(Motion::IDENTITY);
+            for f in rest {
+                let m = stab.estimate(&reference, f)?;
+                *f = stabilize::warp_to_background(f, &m, Some(first))?;
+                motions.push(m);
+            }
+        }
+        self.model = Some(background::BackgroundModel::from_frames(
+            &frames,
+            &self.params,
+        )?);
+        for (f, m) in frames.into_iter().zip(motions) {
+            let r = self.judge(&f, m)?;
+            drop(f);
+            on_result(r)?;
+        }
+        release_freed_memory();
+        Ok(())
+    }
+
     fn process(&mut self, frame: &ColorImage) -> Result<FrameResult> {
+        let Some(stab) = self.stabilizer.as_mut() else {
+            return self.process_unstabilized(frame);
+        };
+        // The reference: the background image of the model, grey.
+        let (reference, fill) = if let Some(bg) = self.opencv_bg.as_ref() {
+            match bg.background_image()? {
+                Some(img) => (Some(stab.shrink(&stabilize::grey_of(&img)?)?), Some(img)),
+                None => (None, None),
+            }
+        } else {
+            let model = self
+                .model
+                .as_ref()
+                .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+            let grey = stabilize::grey_of_f32(&model.mean, model.width, model.height)?;
+            (Some(stab.shrink(&grey)?), None)
+        };
+        let motion = match reference {
+            Some(r) => stab.estimate(&r, frame)?,
+            // The first frame of MOG2/KNN: its coordinates become the background's.
+            None => Motion::IDENTITY,
+        };
+        let warped = stabilize::warp_to_background(frame, &motion, fill.as_ref())?;
+        self.judge(&warped, motion)
+    }
+
+    /// One frame already warped into the background's coordinates, seen through `motion`: the
+    /// foreground test on the pixels with data, detection and tracking there, and the results
+    /// mapped to the frame's coordinates.
+    fn judge(&mut self, warped: &ColorImage, motion: Motion) -> Result<FrameResult> {
+        let spans = stabilize::valid_spans(&motion, warped.width, warped.height);
+        let s = &mut self.scratch;
+        if let Some(bg) = self.opencv_bg.as_mut() {
+            let mut m = bg.apply(warped, self.params.learning_rate)?;
+            stabilize::clear_outside(&mut m, &spans);
+            s.bits.pack(&m);
+        } else {
+            let model = self
+                .model
+                .as_mut()
+                .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+            model.apply_bits_within(warped, &self.params, &mut s.bits, &spans)?;
+        }
+        let raw = if self.keep_raw {
+            Some(stabilize::mask_to_frame(&s.bits.to_mask(), &motion)?)
+        } else {
+            None
+        };
+        let p = &self.params;
+        let (mask, detections) = if morphology::close_open_bits(
+            &mut s.bits,
+            p.close_radius,
+            p.open_radius,
+            &mut s.morph,
+        )? {
+            blobs::components_bits(&s.bits, p.min_area, &mut s.comp)
+        } else {
+            let raw = s.bits.to_mask();
+            let cleaned = morphology::close_open_opencv(&raw, p.close_radius, p.open_radius)?;
+            blobs::components_with(&cleaned, p.min_area, &mut s.comp)?
+        };
+        if let Some(stab) = self.stabilizer.as_mut() {
+            stab.set_foreground(&mask)?;
+        }
+        let frame_idx = self.next_idx;
+        self.next_idx += 1;
+        let objects = self.tracker.step(frame_idx, &detections);
+        self.motions.push(motion);
+        Ok(FrameResult {
+            frame_idx,
+            mask: stabilize::mask_to_frame(&mask, &motion)?,
+            detections: detections.iter().map(|d| map_blob(d, &motion)).collect(),
+            objects: objects
+                .into_iter()
+                .map(|o| map_observation(o, &motion))
+                .collect(),
+            raw,
+            motion: Some(motion),
+        })
+    }
+
+    fn process_unstabilized(&mut self, frame: &ColorImage) -> Result<FrameResult> {
         let mut raw = None;
         let (mask, detections) = {
             let s = &mut self.scratch;
@@ -264,6 +400,7 @@ impl Pipeline {
             detections,
             objects,
             raw,
+            motion: None,
         })
     }
 
@@ -272,13 +409,42 @@ impl Pipeline {
         self.model.as_ref()
     }
 
-    /// The tracker (live objects, counts).
+    /// The tracker (live objects, counts). While stabilising, its boxes and trajectories are
+    /// in the background's coordinates ([`Pipeline::into_objects`] maps them to the frames').
     pub fn tracker(&self) -> &Tracker {
         &self.tracker
     }
 
     /// Ends tracking: every object, live or deleted, with its whole trajectory, and the counts.
+    /// While stabilising, each trajectory point is mapped to its frame's coordinates.
     pub fn into_objects(self) -> (Vec<ObjectRecord>, Counts) {
-        self.tracker.finish()
+        let (mut objects, counts) = self.tracker.finish();
+        if self.stabilizer.is_some() {
+            let motion = |k: usize| self.motions.get(k).copied().unwrap_or_default();
+            for o in &mut objects {
+                o.first_bbox = motion(o.first_frame_idx).map_bbox(&o.first_bbox);
+                for p in &mut o.trajectory {
+                    (p.x, p.y) = motion(p.frame_idx).apply(p.x, p.y);
+                }
+            }
+        }
+        (objects, counts)
     }
+}
+
+/// A detection in the background's coordinates, in the frame's.
+fn map_blob(b: &Blob, m: &Motion) -> Blob {
+    Blob {
+        area: b.area,
+        bbox: m.map_bbox(&b.bbox),
+        centroid: m.apply(b.centroid.0, b.centroid.1),
+    }
+}
+
+/// An object's observation in the background's coordinates, in the frame's.
+fn map_observation(mut o: TrackObservation, m: &Motion) -> TrackObservation {
+    o.bbox = m.map_bbox(&o.bbox);
+    o.predicted = m.apply(o.predicted.0, o.predicted.1);
+    o.velocity = m.apply_vector(o.velocity.0, o.velocity.1);
+    o
 }

@@ -6,6 +6,7 @@ use crate::image::{ColorImage, Mask};
 use crate::params::{BackgroundModelKind, Params};
 use crate::Result;
 use opencv::core::{Mat, Ptr};
+use opencv::prelude::*;
 use opencv::video;
 
 /// An OpenCV background subtractor.
@@ -47,6 +48,21 @@ impl OpenCvSubtractor {
             }
         }
         Mask::from_mat(&fg)
+    }
+
+    /// The model's background image, or `None` before the first frame.
+    pub fn background_image(&self) -> Result<Option<ColorImage>> {
+        let mut bg = Mat::default();
+        let got = match self {
+            Self::Mog2(s) => {
+                video::BackgroundSubtractorTraitConst::get_background_image(s, &mut bg)
+            }
+            Self::Knn(s) => video::BackgroundSubtractorTraitConst::get_background_image(s, &mut bg),
+        };
+        if got.is_err() || bg.empty() {
+            return Ok(None);
+        }
+        ColorImage::from_mat(&bg).map(Some)
     }
 }
 

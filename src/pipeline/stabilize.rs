@@ -1,0 +1,822 @@
+//! Camera-shake compensation (`stabilize` = `"translation"` or `"affine"`; beyond the paper).
+//!
+//! Before the foreground test, each frame's global motion against the background is
+//! estimated and the frame is warped into the background's coordinates:
+//!
+//! 1. Both images are made grey and, when the frame is larger than [`ESTIMATE_SIDE`] pixels
+//!    on a side, shrunk (area averaging) for speed.
+//! 2. **Phase correlation** (`imgproc::phase_correlate`, Hann window) finds the translation:
+//!    a global search, so a one-frame jerk of tens of pixels is found as easily as a small one.
+//! 3. **ECC** (`video::find_transform_ecc`, `MOTION_TRANSLATION` or `MOTION_AFFINE`) refines it
+//!    to sub-pixel precision (and the affine part in affine mode). The pixels that were
+//!    foreground in the previous frame (mapped into this frame and dilated) are masked out, so
+//!    moving objects do not pull the fit. Should ECC fail or return something implausible,
+//!    the phase-correlation estimate stands.
+//! 4. The frame is warped (`imgproc::warp_affine`, bilinear) into the background's coordinates.
+//!    The pixels of the background that the frame does not cover have no data: the model
+//!    neither tests them (they are never foreground) nor updates them.
+//!
+//! The reference is the paper's median/mean background image (grey); for MOG2 and KNN, their
+//! background image. During the paper model's initialisation, each buffered frame is registered
+//! to the first one, so the median is built from aligned frames and the background's
+//! coordinates are those of the first frame.
+//!
+//! What the pipeline reports ([`super::FrameResult`]) is in the **frame's** coordinates, so
+//! that overlays line up with the pixels shown: the mask is warped back (nearest neighbour) and
+//! the boxes, centres and trajectories are mapped by [`Motion`]. Detection and tracking
+//! themselves work in the background's coordinates, where the scene stands still and the
+//! Kalman filter's constant-velocity model holds through a jerk.
+
+use crate::image::{ColorImage, Mask};
+use crate::params::StabilizeKind;
+use crate::pipeline::BBox;
+use crate::{Error, Result};
+use opencv::core::{self, Mat, Scalar, Size, TermCriteria, CV_32F, CV_8U};
+use opencv::prelude::*;
+use opencv::{imgproc, video};
+use serde::{Deserialize, Serialize};
+
+/// Motion is estimated on images whose larger side is at most this (larger frames are shrunk).
+pub const ESTIMATE_SIDE: usize = 400;
+
+/// ECC's iterations and convergence threshold.
+const ECC_ITERATIONS: i32 = 50;
+const ECC_EPS: f64 = 1e-4;
+
+/// Radius, in pixels of the estimation image, by which last frame's foreground is grown before
+/// it is masked out of the ECC fit (objects move between frames).
+const FOREGROUND_MARGIN: i32 = 4;
+
+/// A pixel fits the reference when it differs by at most this times the mean difference ...
+const RESIDUAL_FACTOR: f64 = 3.0;
+/// ... or by at most this many grey levels.
+const RESIDUAL_FLOOR: f64 = 20.0;
+
+/// A frame's global motion: the 2×3 affine map from the background's coordinates to the
+/// frame's. The background point (x, y) is seen in the frame at
+/// (m[0]·x + m[1]·y + m[2], m[3]·x + m[4]·y + m[5]) (pixel-index coordinates, as OpenCV's: the
+/// centre of pixel (i, j) is (i, j)). A camera that moved so that the scene appears shifted by
+/// (dx, dy) in the frame has `m = [1, 0, dx, 0, 1, dy]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Motion {
+    pub m: [f64; 6],
+}
+
+impl Default for Motion {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Motion {
+    /// No motion.
+    pub const IDENTITY: Motion = Motion {
+        m: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+    };
+
+    /// A pure translation: the scene appears shifted by (dx, dy) in the frame.
+    pub fn translation(dx: f64, dy: f64) -> Self {
+        Self {
+            m: [1.0, 0.0, dx, 0.0, 1.0, dy],
+        }
+    }
+
+    /// The translation part (m[2], m[5]): for a translation, the shift of the scene in the frame.
+    pub fn shift(&self) -> (f64, f64) {
+        (self.m[2], self.m[5])
+    }
+
+    /// Where the background point (x, y) is in the frame.
+    pub fn apply(&self, x: f64, y: f64) -> (f64, f64) {
+        let m = &self.m;
+        (m[0] * x + m[1] * y + m[2], m[3] * x + m[4] * y + m[5])
+    }
+
+    /// A vector (a velocity) of the background in the frame: the linear part only.
+    pub fn apply_vector(&self, x: f64, y: f64) -> (f64, f64) {
+        let m = &self.m;
+        (m[0] * x + m[1] * y, m[3] * x + m[4] * y)
+    }
+
+    /// The axis-aligned box around the image of `b` in the frame (for a translation, `b`
+    /// shifted).
+    pub fn map_bbox(&self, b: &BBox) -> BBox {
+        let corners = [
+            self.apply(b.x, b.y),
+            self.apply(b.x + b.w, b.y),
+            self.apply(b.x, b.y + b.h),
+            self.apply(b.x + b.w, b.y + b.h),
+        ];
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for (x, y) in corners {
+            x0 = x0.min(x);
+            y0 = y0.min(y);
+            x1 = x1.max(x);
+            y1 = y1.max(y);
+        }
+        BBox::new(x0, y0, x1 - x0, y1 - y0)
+    }
+
+    /// The inverse map (frame → background), or `None` when the linear part is singular.
+    pub fn inverse(&self) -> Option<Motion> {
+        let [a, b, tx, c, d, ty] = self.m;
+        let det = a * d - b * c;
+        if !det.is_finite() || det.abs() < 1e-12 {
+            return None;
+        }
+        let (ia, ib, ic, id) = (d / det, -b / det, -c / det, a / det);
+        Some(Motion {
+            m: [ia, ib, -(ia * tx + ib * ty), ic, id, -(ic * tx + id * ty)],
+        })
+    }
+
+    /// The largest distance between where `self` and `other` put the four corners of a
+    /// `width`×`height` image (how far apart two estimates are, in pixels).
+    pub fn max_corner_distance(&self, other: &Motion, width: usize, height: usize) -> f64 {
+        let (w, h) = (
+            width.saturating_sub(1) as f64,
+            height.saturating_sub(1) as f64,
+        );
+        [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)]
+            .iter()
+            .map(|&(x, y)| {
+                let (a, b) = self.apply(x, y);
+                let (c, d) = other.apply(x, y);
+                (a - c).hypot(b - d)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn as_mat(&self) -> Result<Mat> {
+        let m = &self.m;
+        Ok(Mat::from_slice_2d(&[
+            [m[0] as f32, m[1] as f32, m[2] as f32],
+            [m[3] as f32, m[4] as f32, m[5] as f32],
+        ])?)
+    }
+
+    fn as_mat_f64(&self) -> Result<Mat> {
+        let m = &self.m;
+        Ok(Mat::from_slice_2d(&[
+            [m[0], m[1], m[2]],
+            [m[3], m[4], m[5]],
+        ])?)
+    }
+
+    fn from_mat(mat: &Mat) -> Result<Motion> {
+        let mut m = [0f64; 6];
+        for (i, v) in m.iter_mut().enumerate() {
+            *v = f64::from(*mat.at_2d::<f32>((i / 3) as i32, (i % 3) as i32)?);
+        }
+        Ok(Motion { m })
+    }
+
+    /// `self` conjugated by the scaling between full-size pixel coordinates and those of an
+    /// image resized by `s` (OpenCV's resize: x_small = (x + 0.5)·s − 0.5): a full-size motion
+    /// becomes the same motion seen on the small images.
+    fn scaled(&self, s: f64) -> Motion {
+        if s == 1.0 {
+            return *self;
+        }
+        // x_small = s·x + o, with o = 0.5·s − 0.5; A_small = S·A·S⁻¹.
+        let o = 0.5 * s - 0.5;
+        let [a, b, tx, c, d, ty] = self.m;
+        // A·S⁻¹: x = (x_small − o)/s.
+        let tx1 = tx - (a + b) * o / s;
+        let ty1 = ty - (c + d) * o / s;
+        Motion {
+            m: [a, b, s * tx1 + o, c, d, s * ty1 + o],
+        }
+    }
+
+    fn is_plausible(&self, width: usize, height: usize) -> bool {
+        let [a, b, tx, c, d, ty] = self.m;
+        self.m.iter().all(|v| v.is_finite())
+            && (a - 1.0).abs() < 0.25
+            && (d - 1.0).abs() < 0.25
+            && b.abs() < 0.25
+            && c.abs() < 0.25
+            && tx.abs() < width as f64 / 2.0
+            && ty.abs() < height as f64 / 2.0
+    }
+}
+
+/// For each row of a `width`×`height` background image, the pixels `[x0, x1)` the frame covers
+/// under `motion` (with a bilinear warp, the frame's point must lie within its pixel centres).
+pub fn valid_spans(motion: &Motion, width: usize, height: usize) -> Vec<(usize, usize)> {
+    let [a, b, tx, c, d, ty] = motion.m;
+    let (wmax, hmax) = (width as f64 - 1.0, height as f64 - 1.0);
+    // lo ≤ k·x + q ≤ hi, intersected into [x_lo, x_hi].
+    let clamp = |k: f64, q: f64, lo: f64, hi: f64, range: &mut (f64, f64)| {
+        const EPS: f64 = 1e-9;
+        if k.abs() < 1e-12 {
+            if q < lo - EPS || q > hi + EPS {
+                *range = (1.0, 0.0);
+            }
+        } else {
+            let (mut u, mut v) = ((lo - q) / k, (hi - q) / k);
+            if u > v {
+                std::mem::swap(&mut u, &mut v);
+            }
+            range.0 = range.0.max(u - EPS);
+            range.1 = range.1.min(v + EPS);
+        }
+    };
+    (0..height)
+        .map(|y| {
+            let yf = y as f64;
+            let mut r = (0.0, wmax);
+            clamp(a, b * yf + tx, 0.0, wmax, &mut r);
+            clamp(c, d * yf + ty, 0.0, hmax, &mut r);
+            if !(r.0 <= r.1) {
+                return (0, 0);
+            }
+            let x0 = r.0.ceil().max(0.0) as usize;
+            let x1 = (r.1.floor() + 1.0).clamp(0.0, width as f64) as usize;
+            (x0.min(x1), x1)
+        })
+        .collect()
+}
+
+/// Clears the pixels of `mask` outside `spans` (the border with no data).
+pub fn clear_outside(mask: &mut Mask, spans: &[(usize, usize)]) {
+    let w = mask.width;
+    for (row, &(x0, x1)) in mask.data.chunks_exact_mut(w.max(1)).zip(spans) {
+        row[..x0.min(w)].fill(0);
+        row[x1.min(w)..].fill(0);
+    }
+}
+
+/// An 8-bit grey `Mat` of a BGR image.
+pub fn grey_of(frame: &ColorImage) -> Result<Mat> {
+    let mut g = Mat::default();
+    imgproc::cvt_color_def(&frame.as_mat()?, &mut g, imgproc::COLOR_BGR2GRAY)?;
+    Ok(g)
+}
+
+/// An 8-bit grey `Mat` of a BGR image of `f32` values (the paper's mean image), with OpenCV's
+/// weights.
+pub fn grey_of_f32(bgr: &[f32], width: usize, height: usize) -> Result<Mat> {
+    if bgr.len() != width * height * 3 {
+        return Err(Error::Invalid("background image size mismatch".into()));
+    }
+    let grey: Vec<u8> = bgr
+        .chunks_exact(3)
+        .map(|p| {
+            (0.114 * p[0] + 0.587 * p[1] + 0.299 * p[2])
+                .round()
+                .clamp(0.0, 255.0) as u8
+        })
+        .collect();
+    let m = Mat::new_rows_cols_with_data(height as i32, width as i32, &grey)?;
+    Ok(m.try_clone()?)
+}
+
+/// Warps `frame` into the background's coordinates (`dst(x) = frame(motion(x))`, bilinear).
+/// The pixels the frame does not cover take `fill`'s value there when given, else 0.
+pub fn warp_to_background(
+    frame: &ColorImage,
+    motion: &Motion,
+    fill: Option<&ColorImage>,
+) -> Result<ColorImage> {
+    let src = frame.as_mat()?;
+    let size = Size::new(frame.width as i32, frame.height as i32);
+    let m = motion.as_mat_f64()?;
+    let flags = imgproc::INTER_LINEAR | imgproc::WARP_INVERSE_MAP;
+    let mut dst = match fill {
+        Some(f) if f.width == frame.width && f.height == frame.height => f.as_mat()?.try_clone()?,
+        _ => Mat::default(),
+    };
+    let border = if dst.empty() {
+        core::BORDER_CONSTANT
+    } else {
+        core::BORDER_TRANSPARENT
+    };
+    imgproc::warp_affine(&src, &mut dst, &m, size, flags, border, Scalar::all(0.0))?;
+    ColorImage::from_mat(&dst)
+}
+
+/// Warps a mask in the background's coordinates into the frame's (nearest neighbour; what the
+/// frame shows beyond the background is 0).
+pub fn mask_to_frame(mask: &Mask, motion: &Motion) -> Result<Mask> {
+    if mask.data.is_empty() {
+        return Ok(mask.clone());
+    }
+    let src = mask.as_mat()?;
+    let mut dst = Mat::default();
+    imgproc::warp_affine(
+        &src,
+        &mut dst,
+        &motion.as_mat_f64()?,
+        Size::new(mask.width as i32, mask.height as i32),
+        imgproc::INTER_NEAREST,
+        core::BORDER_CONSTANT,
+        Scalar::all(0.0),
+    )?;
+    Mask::from_mat(&dst)
+}
+
+/// Estimates each frame's motion against a reference image. Holds the estimation scale, the
+/// Hann window, the last estimate (the start of the next) and the last frame's foreground.
+pub struct Stabilizer {
+    mode: StabilizeKind,
+    width: usize,
+    height: usize,
+    /// Estimation images are the full ones resized by this (≤ 1).
+    scale: f64,
+    small: Size,
+    window: Mat,
+    last: Motion,
+    /// Last frame's foreground in the background's coordinates, at the estimation size.
+    last_foreground: Option<Mat>,
+    kernel: Mat,
+}
+
+impl std::fmt::Debug for Stabilizer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Stabilizer({:?}, {}x{})",
+            self.mode, self.width, self.height
+        )
+    }
+}
+
+impl Stabilizer {
+    /// A stabiliser for frames of `width`×`height`, or `None` when `mode` is off.
+    pub fn new(mode: StabilizeKind, width: usize, height: usize) -> Result<Option<Self>> {
+        if mode == StabilizeKind::Off {
+            return Ok(None);
+        }
+        if width < 8 || height < 8 {
+            return Err(Error::Invalid(format!(
+                "stabilize needs frames of at least 8x8 pixels, these are {width}x{height}"
+            )));
+        }
+        let side = width.max(height);
+        let scale = if side > ESTIMATE_SIDE {
+            ESTIMATE_SIDE as f64 / side as f64
+        } else {
+            1.0
+        };
+        let small = Size::new(
+            ((width as f64 * scale).round() as i32).max(8),
+            ((height as f64 * scale).round() as i32).max(8),
+        );
+        // The exact scale of the resized images (resize uses dsize / size per axis; the two
+        // differ by less than a pixel in a hundred, taken as one).
+        let scale = f64::from(small.width) / width as f64;
+        let mut window = Mat::default();
+        imgproc::create_hanning_window(&mut window, small, CV_32F)?;
+        let r = FOREGROUND_MARGIN;
+        let kernel = imgproc::get_structuring_element_def(
+            imgproc::MORPH_ELLIPSE,
+            Size::new(2 * r + 1, 2 * r + 1),
+        )?;
+        Ok(Some(Self {
+            mode,
+            width,
+            height,
+            scale,
+            small,
+            window,
+            last: Motion::IDENTITY,
+            last_foreground: None,
+            kernel,
+        }))
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> StabilizeKind {
+        self.mode
+    }
+
+    /// The last estimate.
+    pub fn last(&self) -> Motion {
+        self.last
+    }
+
+    /// A grey full-size image shrunk to the estimation size (unchanged when no shrinking).
+    pub fn shrink(&self, grey: &Mat) -> Result<Mat> {
+        if self.scale == 1.0 && grey.cols() == self.small.width && grey.rows() == self.small.height
+        {
+            return Ok(grey.try_clone()?);
+        }
+        let mut out = Mat::default();
+        imgproc::resize(grey, &mut out, self.small, 0.0, 0.0, imgproc::INTER_AREA)?;
+        Ok(out)
+    }
+
+    /// Remembers the foreground of the frame just judged (background coordinates, full size),
+    /// to keep it out of the next frame's fit.
+    pub fn set_foreground(&mut self, mask: &Mask) -> Result<()> {
+        if mask.width != self.width || mask.height != self.height {
+            return Err(Error::Invalid("foreground mask size mismatch".into()));
+        }
+        let src = mask.as_mat()?;
+        let mut small = Mat::default();
+        if self.scale == 1.0 {
+            small = src.try_clone()?;
+        } else {
+            // Area averaging then any non-zero: a pixel touched by the foreground is foreground.
+            imgproc::resize(&src, &mut small, self.small, 0.0, 0.0, imgproc::INTER_AREA)?;
+        }
+        self.last_foreground = Some(small);
+        Ok(())
+    }
+
+    /// Forgets the last frame's foreground (the next fit uses every pixel).
+    pub fn clear_foreground(&mut self) {
+        self.last_foreground = None;
+    }
+
+    /// Estimates the motion of `frame` (full size, BGR) against `reference` (grey, at the
+    /// estimation size: see [`Stabilizer::shrink`]). Never fails on a hard image: when neither
+    /// step gives a plausible estimate, the last one stands.
+    pub fn estimate(&mut self, reference: &Mat, frame: &ColorImage) -> Result<Motion> {
+        if frame.width != self.width || frame.height != self.height {
+            return Err(Error::Invalid(format!(
+                "frame is {}x{}, the stabiliser's {}x{}",
+                frame.width, frame.height, self.width, self.height
+            )));
+        }
+        if reference.cols() != self.small.width || reference.rows() != self.small.height {
+            return Err(Error::Invalid("reference size mismatch".into()));
+        }
+        let grey = self.shrink(&grey_of(frame)?)?;
+        let motion = self.estimate_small(reference, &grey)?;
+        self.last = motion;
+        Ok(motion)
+    }
+
+    /// Last frame's background (not foreground, grown by [`FOREGROUND_MARGIN`]) seen in this
+    /// frame under `motion`: 255 where usable; `None` without a last frame.
+    fn last_background_in_frame(&self, motion: &Motion) -> Result<Option<Mat>> {
+        let Some(fg) = &self.last_foreground else {
+            return Ok(None);
+        };
+        let mut warped = Mat::default();
+        imgproc::warp_affine(
+            fg,
+            &mut warped,
+            &motion.as_mat_f64()?,
+            self.small,
+            imgproc::INTER_NEAREST,
+            core::BORDER_CONSTANT,
+            Scalar::all(0.0),
+        )?;
+        let mut grown = Mat::default();
+        imgproc::dilate_def(&warped, &mut grown, &self.kernel)?;
+        let mut keep = Mat::default();
+        imgproc::threshold(&grown, &mut keep, 0.0, 255.0, imgproc::THRESH_BINARY_INV)?;
+        Ok(Some(keep))
+    }
+
+    /// The pixels of `grey` (frame coordinates) that fit the reference under `motion`: those
+    /// whose difference is at most [`RESIDUAL_FACTOR`] times the mean difference (at least
+    /// [`RESIDUAL_FLOOR`] grey levels), grown by [`FOREGROUND_MARGIN`], and in `also`. An empty
+    /// `Mat` (every pixel) when too few are left.
+    fn fitting_pixels(
+        &self,
+        reference: &Mat,
+        grey: &Mat,
+        motion: &Motion,
+        also: Option<&Mat>,
+    ) -> Result<Mat> {
+        let (sw, sh) = (self.small.width as usize, self.small.height as usize);
+        let mut seen = Mat::default();
+        imgproc::warp_affine(
+            reference,
+            &mut seen,
+            &motion.as_mat_f64()?,
+            self.small,
+            imgproc::INTER_LINEAR,
+            core::BORDER_REPLICATE,
+            Scalar::all(0.0),
+        )?;
+        let mut diff = Mat::default();
+        core::absdiff(&seen, grey, &mut diff)?;
+        let mean = core::mean_def(&diff)?[0];
+        let t = (RESIDUAL_FACTOR * mean).max(RESIDUAL_FLOOR);
+        let mut bad = Mat::default();
+        imgproc::threshold(&diff, &mut bad, t, 255.0, imgproc::THRESH_BINARY)?;
+        let mut grown = Mat::default();
+        imgproc::dilate_def(&bad, &mut grown, &self.kernel)?;
+        let mut keep = Mat::default();
+        imgproc::threshold(&grown, &mut keep, 0.0, 255.0, imgproc::THRESH_BINARY_INV)?;
+        if let Some(also) = also {
+            let mut both = Mat::default();
+            core::bitwise_and_def(&keep, also, &mut both)?;
+            keep = both;
+        }
+        // Too little left to fit (a frame full of objects): use every pixel.
+        if core::count_non_zero(&keep)? < (sw * sh / 4) as i32 {
+            return Ok(Mat::default());
+        }
+        Ok(keep)
+    }
+
+    fn estimate_small(&self, reference: &Mat, grey: &Mat) -> Result<Motion> {
+        let (sw, sh) = (self.small.width as usize, self.small.height as usize);
+        let last_small = self.last.scaled(self.scale);
+        // 1. Phase correlation: the translation.
+        let (mut r32, mut g32) = (Mat::default(), Mat::default());
+        reference.convert_to(&mut r32, CV_32F, 1.0, 0.0)?;
+        grey.convert_to(&mut g32, CV_32F, 1.0, 0.0)?;
+        let mut response = 0.0;
+        let d = imgproc::phase_correlate(&r32, &g32, &self.window, Some(&mut response))?;
+        // The frame shows the reference shifted by d.
+        let (dx, dy) = (d.x, d.y);
+        let start = match self.mode {
+            StabilizeKind::Affine => {
+                // The last linear part, with the translation that maps the centre as found.
+                let [a, b, _, c, e, _] = last_small.m;
+                let (cx, cy) = ((sw as f64 - 1.0) / 2.0, (sh as f64 - 1.0) / 2.0);
+                Motion {
+                    m: [
+                        a,
+                        b,
+                        cx + dx - (a * cx + b * cy),
+                        c,
+                        e,
+                        cy + dy - (c * cx + e * cy),
+                    ],
+                }
+            }
+            _ => Motion::translation(dx, dy),
+        };
+        let start = if start.is_plausible(sw, sh) && response.is_finite() {
+            start
+        } else {
+            last_small
+        };
+        // 2. ECC from there, twice, each time without the pixels that do not fit (moving
+        //    objects: last frame's foreground, and whatever differs much from the reference).
+        let last_keep = self.last_background_in_frame(&start)?;
+        let motion_type = match self.mode {
+            StabilizeKind::Affine => video::MOTION_AFFINE,
+            _ => video::MOTION_TRANSLATION,
+        };
+        // ECC converges to the nearest optimum: far from the phase-correlation estimate it has
+        // wandered off.
+        let reach = match self.mode {
+            StabilizeKind::Affine => 3.0f64.max(0.03 * sw.max(sh) as f64),
+            _ => 3.0,
+        };
+        let mut current = start;
+        for _ in 0..2 {
+            let keep = self.fitting_pixels(reference, grey, &current, last_keep.as_ref())?;
+            let mut warp = current.as_mat()?;
+            let criteria = TermCriteria::new(
+                core::TermCriteria_COUNT + core::TermCriteria_EPS,
+                ECC_ITERATIONS,
+                ECC_EPS,
+            )?;
+            let ecc = video::find_transform_ecc(
+                reference,
+                grey,
+                &mut warp,
+                motion_type,
+                criteria,
+                &keep,
+                5,
+            );
+            let refined = match ecc {
+                Ok(rho) if rho.is_finite() => Motion::from_mat(&warp).ok(),
+                _ => None,
+            }
+            .filter(|m| m.is_plausible(sw, sh))
+            .filter(|m| m.max_corner_distance(&start, sw, sh) < reach);
+            match refined {
+                Some(m) => current = m,
+                None => break,
+            }
+        }
+        let mut small = current;
+        if self.mode == StabilizeKind::Translation {
+            small.m[0] = 1.0;
+            small.m[1] = 0.0;
+            small.m[3] = 0.0;
+            small.m[4] = 1.0;
+        }
+        Ok(small.scaled(1.0 / self.scale))
+    }
+}
+
+/// Checks that an image is 8-bit grey (for the public entry points that take `Mat`s).
+pub fn check_grey(m: &Mat) -> Result<()> {
+    if m.typ() != CV_8U {
+        return Err(Error::Invalid(format!(
+            "expected an 8-bit grey image, got OpenCV type {}",
+            m.typ()
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textured scene: smooth blobs and fine texture, so that both methods have something
+    /// to lock on.
+    fn scene(x: f64, y: f64) -> f64 {
+        let h = |a: f64, b: f64| {
+            ((a * 12.9898 + b * 78.233).sin() * 43758.5453)
+                .fract()
+                .abs()
+        };
+        let smooth = 120.0
+            + 50.0 * (x / 17.0).sin() * (y / 23.0).cos()
+            + 30.0 * ((x + 2.0 * y) / 41.0).sin();
+        // Bilinear noise texture on a 4-px grid, so it can be sampled anywhere.
+        let (gx, gy) = (x / 4.0, y / 4.0);
+        let (ix, iy) = (gx.floor(), gy.floor());
+        let (fx, fy) = (gx - ix, gy - iy);
+        let n = h(ix, iy) * (1.0 - fx) * (1.0 - fy)
+            + h(ix + 1.0, iy) * fx * (1.0 - fy)
+            + h(ix, iy + 1.0) * (1.0 - fx) * fy
+            + h(ix + 1.0, iy + 1.0) * fx * fy;
+        (smooth + 50.0 * (n - 0.5)).clamp(0.0, 255.0)
+    }
+
+    /// The image of the scene seen through `motion` (frame(motion(p)) = scene(p)), with a
+    /// bright moving square at `square` when given (in frame coordinates).
+    fn render(w: usize, h: usize, motion: &Motion, square: Option<(usize, usize)>) -> ColorImage {
+        let inv = motion.inverse().unwrap();
+        let mut img = ColorImage::new(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = inv.apply(x as f64, y as f64);
+                let mut v = scene(sx, sy).round() as u8;
+                if let Some((qx, qy)) = square {
+                    if (qx..qx + 30).contains(&x) && (qy..qy + 30).contains(&y) {
+                        v = 250;
+                    }
+                }
+                img.set_pixel(x, y, [v, v, v]);
+            }
+        }
+        img
+    }
+
+    fn estimate(mode: StabilizeKind, truth: &Motion, w: usize, h: usize) -> Motion {
+        let reference = render(w, h, &Motion::IDENTITY, None);
+        let frame = render(w, h, truth, Some((40, 50)));
+        let mut s = Stabilizer::new(mode, w, h).unwrap().unwrap();
+        let r = s.shrink(&grey_of(&reference).unwrap()).unwrap();
+        s.estimate(&r, &frame).unwrap()
+    }
+
+    #[test]
+    fn integer_and_sub_pixel_translations_within_a_tenth_of_a_pixel() {
+        for &(dx, dy) in &[
+            (0.0, 0.0),
+            (7.0, -3.0),
+            (-18.0, 15.0),
+            (2.5, -1.25),
+            (-0.3, 0.7),
+        ] {
+            let truth = Motion::translation(dx, dy);
+            let m = estimate(StabilizeKind::Translation, &truth, 240, 180);
+            let (ex, ey) = m.shift();
+            assert!(
+                (ex - dx).abs() < 0.1 && (ey - dy).abs() < 0.1,
+                "truth ({dx}, {dy}), estimated ({ex:.3}, {ey:.3})"
+            );
+            assert_eq!([m.m[0], m.m[1], m.m[3], m.m[4]], [1.0, 0.0, 0.0, 1.0]);
+        }
+    }
+
+    #[test]
+    fn a_large_frame_is_estimated_shrunk_and_scaled_back() {
+        let truth = Motion::translation(-13.0, 9.5);
+        let m = estimate(StabilizeKind::Translation, &truth, 640, 360);
+        assert!(m.max_corner_distance(&truth, 640, 360) < 0.3, "{m:?}");
+    }
+
+    #[test]
+    fn an_affine_motion_within_a_pixel() {
+        // 1.5° of rotation about the centre, 2 % zoom, and a shift.
+        let (w, h) = (240usize, 180usize);
+        let (cx, cy) = (119.5, 89.5);
+        let (ang, s): (f64, f64) = (1.5f64.to_radians(), 1.02);
+        let (a, b) = (s * ang.cos(), -s * ang.sin());
+        let (c, d) = (s * ang.sin(), s * ang.cos());
+        let (tx, ty) = (6.0, -4.0);
+        let truth = Motion {
+            m: [
+                a,
+                b,
+                cx + tx - (a * cx + b * cy),
+                c,
+                d,
+                cy + ty - (c * cx + d * cy),
+            ],
+        };
+        let m = estimate(StabilizeKind::Affine, &truth, w, h);
+        let err = m.max_corner_distance(&truth, w, h);
+        assert!(err < 1.0, "corner error {err:.3}: {m:?}");
+        for (e, t) in [(m.m[0], a), (m.m[1], b), (m.m[3], c), (m.m[4], d)] {
+            assert!((e - t).abs() < 0.005, "{m:?} vs {truth:?}");
+        }
+        // Translation mode on the same frames is off at the corners by the rotation.
+        let t = estimate(StabilizeKind::Translation, &truth, w, h);
+        assert!(t.max_corner_distance(&truth, w, h) > 2.0);
+    }
+
+    #[test]
+    fn motion_algebra() {
+        let m = Motion {
+            m: [1.01, -0.02, 5.0, 0.03, 0.99, -2.0],
+        };
+        let inv = m.inverse().unwrap();
+        let (x, y) = m.apply(10.0, 20.0);
+        let (bx, by) = inv.apply(x, y);
+        assert!((bx - 10.0).abs() < 1e-9 && (by - 20.0).abs() < 1e-9);
+        let b = Motion::translation(3.0, -4.0).map_bbox(&BBox::new(1.0, 2.0, 10.0, 5.0));
+        assert_eq!(b, BBox::new(4.0, -2.0, 10.0, 5.0));
+        // Scaling to the small images and back is the identity.
+        let back = m.scaled(0.5).scaled(2.0);
+        assert!(back.max_corner_distance(&m, 100, 100) < 1e-9);
+        // A motion seen on half-size images: the point (x, y) is ((x + .5)/2 − .5, …).
+        let t = Motion::translation(4.0, -2.0).scaled(0.5);
+        let (sx, sy) = t.apply(9.5, 9.5);
+        assert!((sx - 11.5).abs() < 1e-9 && (sy - 8.5).abs() < 1e-9);
+        assert!(Motion {
+            m: [0.0, 0.0, 1.0, 0.0, 0.0, 1.0]
+        }
+        .inverse()
+        .is_none());
+    }
+
+    #[test]
+    fn valid_spans_of_a_shift_and_a_rotation() {
+        let s = valid_spans(&Motion::translation(5.0, -3.0), 20, 10);
+        // frame(x + 5, y − 3): x + 5 ≤ 19 → x ≤ 14; y − 3 ≥ 0 → y ≥ 3.
+        assert_eq!(s[0], (0, 0));
+        assert_eq!(s[2], (0, 0));
+        assert_eq!(s[3], (0, 15));
+        assert_eq!(s[9], (0, 15));
+        let s = valid_spans(&Motion::translation(-2.5, 0.0), 20, 10);
+        assert_eq!(s[4], (3, 20));
+        // Every pixel in a span maps inside the frame, and its neighbours outside do not.
+        let m = Motion {
+            m: [0.99, -0.05, 3.0, 0.05, 0.99, -1.0],
+        };
+        let (w, h) = (50, 40);
+        for (y, &(x0, x1)) in valid_spans(&m, w, h).iter().enumerate() {
+            for x in 0..w {
+                let (fx, fy) = m.apply(x as f64, y as f64);
+                let inside =
+                    (0.0..=(w - 1) as f64).contains(&fx) && (0.0..=(h - 1) as f64).contains(&fy);
+                assert_eq!(inside, (x0..x1).contains(&x), "({x}, {y}) → ({fx}, {fy})");
+            }
+        }
+    }
+
+    #[test]
+    fn warps_round_trip_an_integer_shift_exactly() {
+        let (w, h) = (40, 30);
+        let truth = Motion::translation(3.0, -2.0);
+        let bg = render(w, h, &Motion::IDENTITY, None);
+        let frame = render(w, h, &truth, None);
+        let warped = warp_to_background(&frame, &truth, None).unwrap();
+        let spans = valid_spans(&truth, w, h);
+        for (y, &(x0, x1)) in spans.iter().enumerate() {
+            for x in x0..x1 {
+                assert_eq!(warped.pixel(x, y), bg.pixel(x, y), "({x}, {y})");
+            }
+        }
+        // With a fill, the uncovered border takes it.
+        let filled = warp_to_background(&frame, &truth, Some(&bg)).unwrap();
+        assert_eq!(filled.pixel(0, 0), bg.pixel(0, 0));
+        assert_eq!(filled.pixel(39, 10), bg.pixel(39, 10));
+        // A mask point in the background goes to the frame shifted.
+        let mut m = Mask::new(w, h);
+        m.set(10, 10, true);
+        let f = mask_to_frame(&m, &truth).unwrap();
+        assert!(f.get(13, 8) && f.count() == 1);
+        let mut c = Mask::from_ascii(&["####", "####"]);
+        clear_outside(&mut c, &[(1, 3), (0, 0)]);
+        assert_eq!(c, Mask::from_ascii(&[".##.", "...."]));
+    }
+
+    #[test]
+    fn off_makes_no_stabiliser_and_tiny_frames_are_refused() {
+        assert!(Stabilizer::new(StabilizeKind::Off, 100, 100)
+            .unwrap()
+            .is_none());
+        assert!(Stabilizer::new(StabilizeKind::Translation, 4, 100).is_err());
+        let mut s = Stabilizer::new(StabilizeKind::Translation, 32, 32)
+            .unwrap()
+            .unwrap();
+        let r = s
+            .shrink(&grey_of(&ColorImage::new(32, 32)).unwrap())
+            .unwrap();
+        // A flat image has nothing to lock on: no panic, a finite estimate.
+        let m = s.estimate(&r, &ColorImage::new(32, 32)).unwrap();
+        assert!(m.m.iter().all(|v| v.is_finite()));
+        assert!(s.estimate(&r, &ColorImage::new(16, 32)).is_err());
+    }
+}
