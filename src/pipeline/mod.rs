@@ -257,18 +257,23 @@ impl Pipeline {
         let mut frames = std::mem::take(&mut self.init);
         let mut motions = Vec::with_capacity(frames.len());
         if let Some((first, rest)) = frames.split_first_mut() {
-            let reference = stab.shrink(&stabilize::grey_of(first)?)?;
+            stab.set_reference(&stabilize::grey_of(first)?)?;
             motions.push(Motion::IDENTITY);
             for f in rest {
-                let m = stab.estimate(&reference, f)?;
+                let m = stab.estimate(f)?;
                 *f = stabilize::warp_to_background(f, &m, Some(first))?;
                 motions.push(m);
             }
         }
-        self.model = Some(background::BackgroundModel::from_frames(
-            &frames,
-            &self.params,
-        )?);
+        let model = background::BackgroundModel::from_frames(&frames, &self.params)?;
+        // From now on frames are registered to the initial background (kept: see
+        // `Stabilizer::set_reference`).
+        stab.set_reference(&stabilize::grey_of_f32(
+            &model.mean,
+            model.width,
+            model.height,
+        )?)?;
+        self.model = Some(model);
         for (f, m) in frames.into_iter().zip(motions) {
             let r = self.judge(&f, m)?;
             drop(f);
@@ -282,24 +287,30 @@ impl Pipeline {
         let Some(stab) = self.stabilizer.as_mut() else {
             return self.process_unstabilized(frame);
         };
-        // The reference: the background image of the model, grey.
-        let (reference, fill) = if let Some(bg) = self.opencv_bg.as_ref() {
-            match bg.background_image()? {
-                Some(img) => (Some(stab.shrink(&stabilize::grey_of(&img)?)?), Some(img)),
-                None => (None, None),
+        let mut fill = None;
+        let motion = if let Some(bg) = self.opencv_bg.as_ref() {
+            // MOG2/KNN: the first frame's coordinates are the background's, and it is the
+            // reference until the model's background image has formed (`init_frames` frames),
+            // which then is.
+            let motion = if stab.has_reference() {
+                stab.estimate(frame)?
+            } else {
+                stab.set_reference(&stabilize::grey_of(frame)?)?;
+                Motion::IDENTITY
+            };
+            let spans = stabilize::valid_spans(&motion, frame.width, frame.height);
+            let uncovered = spans.iter().any(|&(x0, x1)| x0 > 0 || x1 < frame.width);
+            if uncovered || self.next_idx == self.params.init_frames as usize {
+                fill = bg.background_image()?;
             }
+            if self.next_idx == self.params.init_frames as usize {
+                if let Some(img) = &fill {
+                    stab.set_reference(&stabilize::grey_of(img)?)?;
+                }
+            }
+            motion
         } else {
-            let model = self
-                .model
-                .as_ref()
-                .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
-            let grey = stabilize::grey_of_f32(&model.mean, model.width, model.height)?;
-            (Some(stab.shrink(&grey)?), None)
-        };
-        let motion = match reference {
-            Some(r) => stab.estimate(&r, frame)?,
-            // The first frame of MOG2/KNN: its coordinates become the background's.
-            None => Motion::IDENTITY,
+            stab.estimate(frame)?
         };
         let warped = stabilize::warp_to_background(frame, &motion, fill.as_ref())?;
         self.judge(&warped, motion)

@@ -228,7 +228,7 @@ pub fn valid_spans(motion: &Motion, width: usize, height: usize) -> Vec<(usize, 
             let mut r = (0.0, wmax);
             clamp(a, b * yf + tx, 0.0, wmax, &mut r);
             clamp(c, d * yf + ty, 0.0, hmax, &mut r);
-            if !(r.0 <= r.1) {
+            if r.0 > r.1 || r.0.is_nan() || r.1.is_nan() {
                 return (0, 0);
             }
             let x0 = r.0.ceil().max(0.0) as usize;
@@ -330,6 +330,8 @@ pub struct Stabilizer {
     /// Last frame's foreground in the background's coordinates, at the estimation size.
     last_foreground: Option<Mat>,
     kernel: Mat,
+    /// What frames are registered to (grey, estimation size).
+    reference: Option<Mat>,
 }
 
 impl std::fmt::Debug for Stabilizer {
@@ -383,6 +385,7 @@ impl Stabilizer {
             last: Motion::IDENTITY,
             last_foreground: None,
             kernel,
+            reference: None,
         }))
     }
 
@@ -430,10 +433,30 @@ impl Stabilizer {
         self.last_foreground = None;
     }
 
-    /// Estimates the motion of `frame` (full size, BGR) against `reference` (grey, at the
-    /// estimation size: see [`Stabilizer::shrink`]). Never fails on a hard image: when neither
-    /// step gives a plausible estimate, the last one stands.
-    pub fn estimate(&mut self, reference: &Mat, frame: &ColorImage) -> Result<Motion> {
+    /// Sets what frames are registered to: a full-size grey image in the background's
+    /// coordinates. The pipeline sets it once (the paper's background as initialised; for
+    /// MOG2/KNN, the first frame, then their background image once it has formed) and keeps
+    /// it: a reference that followed the registered frames would drift with their errors.
+    pub fn set_reference(&mut self, grey: &Mat) -> Result<()> {
+        check_grey(grey)?;
+        if grey.cols() as usize != self.width || grey.rows() as usize != self.height {
+            return Err(Error::Invalid("reference size mismatch".into()));
+        }
+        self.reference = Some(self.shrink(grey)?);
+        Ok(())
+    }
+
+    /// Whether a reference is set.
+    pub fn has_reference(&self) -> bool {
+        self.reference.is_some()
+    }
+
+    /// Estimates the motion of `frame` (full size, BGR) against the reference. Never fails on
+    /// a hard image: when neither step gives a plausible estimate, the last one stands.
+    pub fn estimate(&mut self, frame: &ColorImage) -> Result<Motion> {
+        let Some(reference) = self.reference.as_ref() else {
+            return Err(Error::Invalid("no reference to stabilise against".into()));
+        };
         if frame.width != self.width || frame.height != self.height {
             return Err(Error::Invalid(format!(
                 "frame is {}x{}, the stabiliser's {}x{}",
@@ -664,8 +687,8 @@ mod tests {
         let reference = render(w, h, &Motion::IDENTITY, None);
         let frame = render(w, h, truth, Some((40, 50)));
         let mut s = Stabilizer::new(mode, w, h).unwrap().unwrap();
-        let r = s.shrink(&grey_of(&reference).unwrap()).unwrap();
-        s.estimate(&r, &frame).unwrap()
+        s.set_reference(&grey_of(&reference).unwrap()).unwrap();
+        s.estimate(&frame).unwrap()
     }
 
     #[test]
@@ -811,12 +834,19 @@ mod tests {
         let mut s = Stabilizer::new(StabilizeKind::Translation, 32, 32)
             .unwrap()
             .unwrap();
-        let r = s
-            .shrink(&grey_of(&ColorImage::new(32, 32)).unwrap())
+        assert!(
+            s.estimate(&ColorImage::new(32, 32)).is_err(),
+            "no reference yet"
+        );
+        s.set_reference(&grey_of(&ColorImage::new(32, 32)).unwrap())
             .unwrap();
+        assert!(s.has_reference());
         // A flat image has nothing to lock on: no panic, a finite estimate.
-        let m = s.estimate(&r, &ColorImage::new(32, 32)).unwrap();
+        let m = s.estimate(&ColorImage::new(32, 32)).unwrap();
         assert!(m.m.iter().all(|v| v.is_finite()));
-        assert!(s.estimate(&r, &ColorImage::new(16, 32)).is_err());
+        assert!(s.estimate(&ColorImage::new(16, 32)).is_err());
+        assert!(s
+            .set_reference(&grey_of(&ColorImage::new(16, 32)).unwrap())
+            .is_err());
     }
 }

@@ -1,0 +1,356 @@
+//! Camera-shake compensation (`stabilize`) on real and synthetic frames with known motion.
+//!
+//! Real: the CDnet highway frames, each cropped (280x200, a 20-px margin) at a seeded random
+//! offset, as a camera shaking by up to ±20 px would see them, with a few one-frame jerks; the
+//! ground truth and the ROI are cropped identically. The F-measure over frames 470–700 (as
+//! tests/cdnet.rs computes it) is compared between the centred crop (no shake), the shaken
+//! crop without compensation, and with translation and affine compensation.
+
+use std::path::{Path, PathBuf};
+use trafficscope::eval::pixel::PixelCounts;
+use trafficscope::image::ColorImage;
+use trafficscope::params::StabilizeKind;
+use trafficscope::pipeline::{FrameResult, Motion};
+use trafficscope::video::{FrameSource, SourceInfo};
+use trafficscope::{video, Params};
+
+/// The crop margin: the largest shake, in pixels.
+const MARGIN: i32 = 20;
+
+/// The shake of each frame: where the scene appears shifted to, in whole pixels, within
+/// ±MARGIN. A slow drift, jitter of ±4 px, and a one-frame jerk every 97 frames.
+fn shakes(n: usize, seed: u64) -> Vec<(i32, i32)> {
+    let mut s = seed;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    (0..n)
+        .map(|k| {
+            let t = k as f64;
+            let mut dx = (9.0 * (t / 37.0).sin()).round() as i32 + (next() % 9) as i32 - 4;
+            let mut dy = (7.0 * (t / 53.0).cos()).round() as i32 + (next() % 9) as i32 - 4;
+            if k % 97 == 50 {
+                // A jerk: 15..=20 px on each axis, either way.
+                let sx = if next() % 2 == 0 { 1 } else { -1 };
+                let sy = if next() % 2 == 0 { 1 } else { -1 };
+                dx = sx * (15 + (next() % 6) as i32);
+                dy = sy * (15 + (next() % 6) as i32);
+            }
+            (dx.clamp(-MARGIN, MARGIN), dy.clamp(-MARGIN, MARGIN))
+        })
+        .collect()
+}
+
+/// The window of a `w`x`h` image a camera shaken by (dx, dy) sees: its top-left corner. The
+/// scene point at (X, Y) of the original is at (X − x0, Y − y0) in the crop, i.e. shifted by
+/// (dx, dy) from where the centred crop shows it.
+fn window(d: (i32, i32)) -> (usize, usize) {
+    ((MARGIN - d.0) as usize, (MARGIN - d.1) as usize)
+}
+
+fn crop_bytes(
+    data: &[u8],
+    w: usize,
+    channels: usize,
+    at: (usize, usize),
+    cw: usize,
+    ch: usize,
+) -> Vec<u8> {
+    let mut out = Vec::with_capacity(cw * ch * channels);
+    for y in at.1..at.1 + ch {
+        let row = (y * w + at.0) * channels;
+        out.extend_from_slice(&data[row..row + cw * channels]);
+    }
+    out
+}
+
+/// A frame source cropping another at each frame's shake.
+struct Shaken {
+    inner: Box<dyn FrameSource>,
+    info: SourceInfo,
+    shakes: Vec<(i32, i32)>,
+    next: usize,
+}
+
+impl Shaken {
+    fn new(inner: Box<dyn FrameSource>, shakes: Vec<(i32, i32)>) -> Self {
+        let mut info = inner.info().clone();
+        info.width -= 2 * MARGIN as usize;
+        info.height -= 2 * MARGIN as usize;
+        Self {
+            inner,
+            info,
+            shakes,
+            next: 0,
+        }
+    }
+
+    fn crop(&self, k: usize, f: ColorImage) -> ColorImage {
+        let (cw, ch) = (self.info.width, self.info.height);
+        ColorImage {
+            width: cw,
+            height: ch,
+            data: crop_bytes(&f.data, f.width, 3, window(self.shakes[k]), cw, ch),
+        }
+    }
+}
+
+impl FrameSource for Shaken {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next_frame(&mut self) -> trafficscope::Result<Option<ColorImage>> {
+        let k = self.next;
+        self.next += 1;
+        Ok(self.inner.next_frame()?.map(|f| self.crop(k, f)))
+    }
+    fn read_frame(&mut self, k: usize) -> trafficscope::Result<ColorImage> {
+        self.next = k + 1;
+        let f = self.inner.read_frame(k)?;
+        Ok(self.crop(k, f))
+    }
+}
+
+fn data_dir() -> Option<PathBuf> {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/cdnet-highway");
+    if !data.exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
+        eprintln!("skipped: {} is not here", data.display());
+        return None;
+    }
+    Some(data)
+}
+
+fn grey(path: &Path) -> (Vec<u8>, usize) {
+    use opencv::prelude::*;
+    let m = opencv::imgcodecs::imread(path.to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE)
+        .unwrap();
+    assert!(!m.empty(), "cannot read {}", path.display());
+    (m.data_bytes().unwrap().to_vec(), m.cols() as usize)
+}
+
+struct Outcome {
+    f_measure: f64,
+    /// Per frame: the estimated motion, and the true shift relative to frame 1.
+    motions: Vec<(Option<Motion>, (f64, f64))>,
+}
+
+/// Runs the pipeline on the highway frames shaken by `shakes`, scoring frames 470–700.
+fn run_highway(data: &Path, shakes: Vec<(i32, i32)>, stabilize: StabilizeKind) -> Outcome {
+    let (roi, w) = grey(&data.join("ROI.bmp"));
+    let source = Shaken::new(video::open(&data.join("input")).unwrap(), shakes.clone());
+    let (cw, ch) = (source.info.width, source.info.height);
+    let params = Params {
+        stabilize,
+        ..Params::default()
+    };
+    let mut counts = PixelCounts::default();
+    let mut motions = Vec::new();
+    let d0 = shakes[0];
+    trafficscope::run::run(Box::new(source), &params, None, |r: &FrameResult| {
+        let k = r.frame_idx;
+        let d = shakes[k];
+        motions.push((r.motion, (f64::from(d.0 - d0.0), f64::from(d.1 - d0.1))));
+        if (470..=700).contains(&(k + 1)) {
+            let (gt, _) = grey(&data.join(format!("groundtruth/gt{:06}.png", k + 1)));
+            let at = window(d);
+            counts.add_frame(
+                &r.mask.data,
+                &crop_bytes(&gt, w, 1, at, cw, ch),
+                Some(&crop_bytes(&roi, w, 1, at, cw, ch)),
+            );
+        }
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(motions.len(), 700);
+    Outcome {
+        f_measure: counts.scores().f_measure,
+        motions,
+    }
+}
+
+/// The largest and the mean distance, over the four corners of the crop and every frame,
+/// between the estimated motion and the true translation.
+fn shift_errors(o: &Outcome) -> (f64, f64, usize) {
+    let (w, h) = (280, 200);
+    let mut worst = (0.0f64, 0usize);
+    let mut sum = 0.0;
+    for (k, (m, (dx, dy))) in o.motions.iter().enumerate() {
+        let m = m.expect("every frame has a motion");
+        let e = m.max_corner_distance(&Motion::translation(*dx, *dy), w, h);
+        sum += e;
+        if e > worst.0 {
+            worst = (e, k);
+        }
+    }
+    (worst.0, sum / o.motions.len() as f64, worst.1)
+}
+
+/// Measured (see README): F 0.8946 on the unshaken (centred) crops, 0.1015 shaken without
+/// compensation, 0.8855 with translation and 0.8881 with affine compensation; the largest
+/// shift error 0.70 px (translation) and 0.81 px (affine, at the corners).
+const F_STABILIZED_FLOOR: f64 = 0.86;
+/// Compensated F within this of the unshaken crops' F.
+const F_STABILIZED_LOSS: f64 = 0.03;
+const F_SHAKEN_CEILING: f64 = 0.5;
+
+#[test]
+fn highway_shaken_is_recovered_by_translation_and_affine_compensation() {
+    let Some(data) = data_dir() else { return };
+    let shake = shakes(700, 0x5eed_cafe);
+    assert!(shake.iter().any(|d| d.0.abs() >= 15 && d.1.abs() >= 15));
+    let still = run_highway(&data, vec![(0, 0); 700], StabilizeKind::Off);
+    let off = run_highway(&data, shake.clone(), StabilizeKind::Off);
+    let translation = run_highway(&data, shake.clone(), StabilizeKind::Translation);
+    let affine = run_highway(&data, shake, StabilizeKind::Affine);
+    let (t_max, t_mean, t_at) = shift_errors(&translation);
+    let (a_max, a_mean, a_at) = shift_errors(&affine);
+    eprintln!(
+        "highway 470–700, 280x200 crops: F unshaken {:.4}, shaken without compensation {:.4}, \
+         translation {:.4}, affine {:.4}; shift error translation max {t_max:.3} px (frame {}) \
+         mean {t_mean:.3}, affine max {a_max:.3} px (frame {}) mean {a_mean:.3}",
+        still.f_measure,
+        off.f_measure,
+        translation.f_measure,
+        affine.f_measure,
+        t_at + 1,
+        a_at + 1,
+    );
+    assert!(off.motions.iter().all(|(m, _)| m.is_none()));
+    assert!(
+        t_max <= 1.0,
+        "translation: shift error {t_max:.3} px at frame {}",
+        t_at + 1
+    );
+    assert!(
+        a_max <= 1.0,
+        "affine: corner error {a_max:.3} px at frame {}",
+        a_at + 1
+    );
+    assert!(
+        off.f_measure < F_SHAKEN_CEILING,
+        "without compensation the shake should ruin the masks: F {:.4}",
+        off.f_measure
+    );
+    for (name, o) in [("translation", &translation), ("affine", &affine)] {
+        assert!(
+            o.f_measure >= F_STABILIZED_FLOOR && o.f_measure >= still.f_measure - F_STABILIZED_LOSS,
+            "{name}: F {:.4} below {F_STABILIZED_FLOOR} (unshaken {:.4})",
+            o.f_measure,
+            still.f_measure
+        );
+    }
+}
+
+/// The synthetic scene with a one-frame jerk: with compensation, the jerk frame has no false
+/// foreground, every object is found in it at its shifted place, and keeps its id.
+#[test]
+fn synthetic_jerk_is_compensated_and_ids_are_kept() {
+    use trafficscope::synth::three_objects_scene;
+    let jerk = (150usize, 14, -9);
+    let spec = three_objects_scene(Some(jerk));
+    for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
+        let params = Params {
+            stabilize: mode,
+            ..Params::default()
+        };
+        let mut results = Vec::new();
+        let summary = trafficscope::run::run(Box::new(spec.source()), &params, None, |r| {
+            results.push(r.clone());
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(results.len(), spec.frames);
+        for r in &results {
+            let m = r.motion.unwrap();
+            let truth = if r.frame_idx == jerk.0 {
+                Motion::translation(f64::from(jerk.1), f64::from(jerk.2))
+            } else {
+                Motion::IDENTITY
+            };
+            let e = m.max_corner_distance(&truth, spec.width, spec.height);
+            assert!(
+                e < 0.5,
+                "{mode:?} frame {}: {m:?} vs {truth:?}",
+                r.frame_idx
+            );
+        }
+        let r = &results[jerk.0];
+        let true_area: f64 = spec.truth(jerk.0).iter().map(|(_, b)| b.area()).sum();
+        assert!(
+            (r.mask.count() as f64) < 1.5 * true_area,
+            "{mode:?}: the jerk frame has false foreground: {} px for {true_area}",
+            r.mask.count()
+        );
+        // Each true object (after the initialisation), in every frame it is wholly inside,
+        // is detected with one id; in the jerk frame at its shifted place.
+        for (i, o) in spec.objects.iter().enumerate() {
+            let mut ids = std::collections::BTreeSet::new();
+            for r in &results[100..] {
+                let k = r.frame_idx;
+                let Some(b) = o.bbox_at(k) else { continue };
+                if b.x < 0.0 || b.y < 0.0 || b.x + b.w > 320.0 || b.y + b.h > 240.0 {
+                    continue;
+                }
+                let b = if k == jerk.0 {
+                    Motion::translation(f64::from(jerk.1), f64::from(jerk.2)).map_bbox(&b)
+                } else {
+                    b
+                };
+                let hit = r
+                    .objects
+                    .iter()
+                    .filter(|t| t.detected)
+                    .find(|t| t.bbox.iou(&b) >= 0.6);
+                let Some(hit) = hit else {
+                    panic!("{mode:?}: object {i} missed in frame {k}");
+                };
+                ids.insert(hit.id);
+            }
+            assert!(ids.len() <= 1, "{mode:?}: object {i} ids {ids:?}");
+        }
+        // Trajectories are in the frames' coordinates: the jerk frame's point is shifted.
+        let car = summary
+            .objects
+            .iter()
+            .find(|o| o.trajectory.iter().any(|p| p.frame_idx == jerk.0))
+            .unwrap();
+        let at = |k: usize| car.trajectory.iter().find(|p| p.frame_idx == k).unwrap();
+        let (before, during) = (at(jerk.0 - 1), at(jerk.0));
+        assert!(
+            (during.x - before.x - f64::from(jerk.1)).abs() < 6.0,
+            "{before:?} {during:?}"
+        );
+        assert!(
+            (during.y - before.y - f64::from(jerk.2)).abs() < 6.0,
+            "{before:?} {during:?}"
+        );
+    }
+}
+
+/// Without compensation the same jerk fills the frame with false foreground (so the test above
+/// can fail), and results carry no motion.
+#[test]
+fn synthetic_jerk_without_compensation_floods_the_frame() {
+    use trafficscope::synth::three_objects_scene;
+    let spec = three_objects_scene(Some((150, 14, -9)));
+    let mut jerk_count = 0;
+    trafficscope::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
+        assert!(r.motion.is_none());
+        if r.frame_idx == 150 {
+            jerk_count = r.mask.count();
+        }
+        Ok(())
+    })
+    .unwrap();
+    let true_area: f64 = spec.truth(150).iter().map(|(_, b)| b.area()).sum();
+    assert!(jerk_count as f64 > 3.0 * true_area);
+}
