@@ -85,6 +85,11 @@ pub struct FrameRecord {
     pub mask: RleMask,
     pub detections: Vec<Blob>,
     pub objects: Vec<TrackObservation>,
+    /// The frame's estimated global motion when stabilising ([`FrameResult::motion`]); the
+    /// masks and boxes above are in the frame's coordinates either way.
+    ///
+    /// [`FrameResult::motion`]: crate::pipeline::FrameResult::motion
+    pub motion: Option<crate::pipeline::Motion>,
 }
 
 /// How many frames each stage processed in a run (what a parameter change re-ran).
@@ -213,6 +218,7 @@ impl AnalysisHandle {
                         mask: RleMask::encode(&r.mask),
                         detections: r.detections.clone(),
                         objects: r.objects.clone(),
+                        motion: r.motion,
                     }))
                 },
             )?;
@@ -264,6 +270,7 @@ impl AnalysisHandle {
                     mask: RleMask::encode(&mask),
                     detections,
                     objects,
+                    motion: None,
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -296,6 +303,7 @@ impl AnalysisHandle {
                     mask,
                     detections,
                     objects,
+                    motion: None,
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -818,7 +826,7 @@ pub fn preview(
     let record = store.record(frame_idx);
     let base = store.params.clone().unwrap_or_default();
     let classify = |d: &Blob| (*d, crate::pipeline::classify::classify(&d.bbox, params));
-    let (mask, detections, exact) = match base.first_changed_stage(params) {
+    let (mask, detections, exact) = match base.rerun_from(params) {
         None => return Ok(None),
         Some(Stage::Tracking) | Some(Stage::Recognition) => {
             let Some(r) = record else { return Ok(None) };
@@ -840,7 +848,12 @@ pub fn preview(
             )
         }
         Some(Stage::Background) => {
-            if params.background_model != crate::params::BackgroundModelKind::Paper {
+            // MOG2/KNN have no initial model to preview with; stabilising needs the motion of
+            // the frame, which only the run estimates.
+            if params.background_model != crate::params::BackgroundModelKind::Paper
+                || params.stabilize != crate::params::StabilizeKind::Off
+                || base.stabilize != crate::params::StabilizeKind::Off
+            {
                 return Ok(None);
             }
             let (Some(model), Some(frame)) = (store.init_model.as_ref(), frame) else {

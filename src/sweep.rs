@@ -240,7 +240,7 @@ pub fn run_with_base(
     let mut rows = Vec::new();
     for (i, (v, p)) in sets.iter().enumerate() {
         let start = std::time::Instant::now();
-        let stage = spec.base.first_changed_stage(p);
+        let stage = spec.base.rerun_from(p);
         let mut store = base.clone();
         match stage {
             None => {}

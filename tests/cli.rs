@@ -248,3 +248,64 @@ fn bad_inputs_fail_with_a_message_and_no_panic() {
     );
     check(run(&["track", "--bogus"]), &["--bogus"]);
 }
+
+#[test]
+fn track_with_stabilize_writes_the_motion_and_params_describe_lists_it() {
+    let out = tempfile::tempdir().unwrap();
+    let params = out.path().join("shake.json");
+    std::fs::write(
+        &params,
+        r#"{"stabilize": "translation", "init_frames": 20}"#,
+    )
+    .unwrap();
+    let dir = out.path().join("result");
+    let o = run(&[
+        "track",
+        repo("assets/highway.mp4").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--params",
+        params.to_str().unwrap(),
+        "--max-frames",
+        "40",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("stabilised (translation)"),
+        "{}",
+        stderr(&o)
+    );
+    let motion = std::fs::read_to_string(dir.join("motion.csv")).unwrap();
+    let mut lines = motion.lines();
+    assert_eq!(lines.next(), Some("frame,a,b,tx,c,d,ty"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 40);
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r[0] as usize, k + 1);
+        // A fixed camera: the identity, within a pixel.
+        assert_eq!((r[1], r[2], r[4], r[5]), (1.0, 0.0, 0.0, 1.0));
+        assert!(r[3].abs() < 1.0 && r[6].abs() < 1.0, "{r:?}");
+    }
+    // A wrong value is refused, naming the key and the choices.
+    std::fs::write(&params, r#"{"stabilize": "yes"}"#).unwrap();
+    let o = run(&[
+        "track",
+        repo("assets/highway.mp4").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--params",
+        params.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("stabilize") && e.contains("\"off\", \"translation\", \"affine\""),
+        "{e}"
+    );
+    let o = run(&["params", "--describe"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("stabilize"), "{text}");
+}

@@ -354,3 +354,37 @@ fn synthetic_jerk_without_compensation_floods_the_frame() {
     let true_area: f64 = spec.truth(150).iter().map(|(_, b)| b.area()).sum();
     assert!(jerk_count as f64 > 3.0 * true_area);
 }
+
+/// MOG2 with translation compensation: the first frame is the reference, then MOG2's
+/// background image; the jerk is found and the jerk frame stays clean.
+#[test]
+fn mog2_with_translation_compensation_finds_the_jerk() {
+    use trafficscope::params::BackgroundModelKind;
+    use trafficscope::synth::three_objects_scene;
+    let spec = three_objects_scene(Some((150, -11, 7)));
+    let params = Params {
+        stabilize: StabilizeKind::Translation,
+        background_model: BackgroundModelKind::Mog2,
+        ..Params::default()
+    };
+    let mut jerk = None;
+    let mut worst = 0.0f64;
+    trafficscope::run::run(Box::new(spec.source()), &params, None, |r| {
+        let m = r.motion.unwrap();
+        let truth = if r.frame_idx == 150 {
+            Motion::translation(-11.0, 7.0)
+        } else {
+            Motion::IDENTITY
+        };
+        worst = worst.max(m.max_corner_distance(&truth, spec.width, spec.height));
+        if r.frame_idx == 150 {
+            jerk = Some(r.mask.count());
+        }
+        Ok(())
+    })
+    .unwrap();
+    assert!(worst < 0.5, "largest error {worst:.3} px");
+    let true_area: f64 = spec.truth(150).iter().map(|(_, b)| b.area()).sum();
+    let jerk = jerk.unwrap() as f64;
+    assert!(jerk < 1.5 * true_area, "{jerk} px for {true_area}");
+}

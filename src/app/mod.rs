@@ -350,7 +350,7 @@ impl TrafficscopeApp {
             return;
         };
         let old = clip.params.clone();
-        let Some(mut stage) = old.first_changed_stage(&new) else {
+        let Some(mut stage) = old.rerun_from(&new) else {
             return;
         };
         let running = !clip.store.finished;

@@ -1,5 +1,9 @@
 //! `trafficscope track SOURCE --out DIR [--params FILE] [--masks]`
 //!
+//! With `stabilize` on in the parameters, `DIR/motion.csv` has each frame's estimated motion:
+//! `frame,a,b,tx,c,d,ty`, the 2×3 map from the background's coordinates to the frame's
+//! (x' = a·x + b·y + tx, y' = c·x + d·y + ty; a translation is `1,0,tx,0,1,ty`).
+//!
 //! Exit status: 0 when every frame was processed; 1 on an error (nothing usable written); 2
 //! when decoding stopped early (a truncated video, a corrupt image in a folder): the outputs
 //! are written for the frames that decoded and a warning names the frame where it stopped.
@@ -80,6 +84,9 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let mut tracks = String::new();
+    // With `stabilize` on: each frame's motion (background → frame), and the largest shift.
+    let mut motions = String::new();
+    let mut largest_shift = 0f64;
     let mut done = 0u64;
     let quiet = args.quiet;
     // PNG encoding on a thread of its own, so that it overlaps the pipeline.
@@ -90,6 +97,16 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     };
     let summary = trafficscope::run::run(source, &params, args.max_frames, |r| {
         output::mot_lines(r, &mut tracks);
+        if let Some(m) = r.motion {
+            use std::fmt::Write as _;
+            let [a, b, tx, c, d, ty] = m.m;
+            let _ = writeln!(
+                motions,
+                "{},{a:.6},{b:.6},{tx:.4},{c:.6},{d:.6},{ty:.4}",
+                r.frame_idx + 1
+            );
+            largest_shift = largest_shift.max(tx.hypot(ty));
+        }
         if let Some(w) = writer.as_mut() {
             w.write(r.frame_idx, r.mask.clone())?;
         }
@@ -110,6 +127,16 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     }
     let tracks_path = args.out.join("tracks.txt");
     output::write_atomic(&tracks_path, tracks.as_bytes())?;
+    if !motions.is_empty() {
+        let text = format!("frame,a,b,tx,c,d,ty\n{motions}");
+        output::write_atomic(&args.out.join("motion.csv"), text.as_bytes())?;
+        if !args.quiet {
+            eprintln!(
+                "stabilised ({}): largest shift {largest_shift:.1} px; per-frame motion in motion.csv",
+                params.display_value("stabilize")
+            );
+        }
+    }
     let counts = CountsFile::new(
         info.path.display().to_string(),
         summary.frames,
