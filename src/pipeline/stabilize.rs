@@ -40,11 +40,11 @@ use serde::{Deserialize, Serialize};
 pub const ESTIMATE_SIDE: usize = 400;
 
 /// ECC's iterations and convergence threshold.
-const ECC_ITERATIONS: i32 = 50;
+const ECC_ITERATIONS: i32 = 8;
 const ECC_EPS: f64 = 1e-4;
 
 /// Radius, in pixels of the estimation image, by which last frame's foreground is grown before
-/// it is masked out of the ECC fit (objects move between frames).
+/// it is masked out of the ECC fit (objects move between frames); a square (separable, fast).
 const FOREGROUND_MARGIN: i32 = 4;
 
 /// A pixel fits the reference when it differs by at most this times the mean difference ...
@@ -372,7 +372,7 @@ impl Stabilizer {
         imgproc::create_hanning_window(&mut window, small, CV_32F)?;
         let r = FOREGROUND_MARGIN;
         let kernel = imgproc::get_structuring_element_def(
-            imgproc::MORPH_ELLIPSE,
+            imgproc::MORPH_RECT,
             Size::new(2 * r + 1, 2 * r + 1),
         )?;
         Ok(Some(Self {
