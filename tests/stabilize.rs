@@ -388,3 +388,50 @@ fn mog2_with_translation_compensation_finds_the_jerk() {
     let jerk = jerk.unwrap() as f64;
     assert!(jerk < 1.5 * true_area, "{jerk} px for {true_area}");
 }
+
+/// A fixed camera over a plain, noisy scene (PETS 2009 S2L1, people walking): the estimated
+/// motion stays the identity. (Phase correlation alone is weak there: it gave shifts of tens of
+/// pixels before the estimate was made to start from the better of it and the last frame's.)
+#[test]
+fn a_fixed_camera_stays_fixed() {
+    let clip = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/pets2009-s2l1/vtest.avi");
+    if !clip.exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            clip.display()
+        );
+        eprintln!("skipped: {} is not here", clip.display());
+        return;
+    }
+    for stabilize in [StabilizeKind::Translation, StabilizeKind::Affine] {
+        let params = Params {
+            stabilize,
+            ..Params::default()
+        };
+        let (w, h) = (768, 576);
+        let mut worst = (0.0f64, 0usize);
+        trafficscope::run::run(video::open(&clip).unwrap(), &params, Some(300), |r| {
+            let e = r
+                .motion
+                .unwrap()
+                .max_corner_distance(&Motion::IDENTITY, w, h);
+            if e > worst.0 {
+                worst = (e, r.frame_idx);
+            }
+            Ok(())
+        })
+        .unwrap();
+        eprintln!(
+            "{stabilize:?}: largest motion {:.3} px (frame {})",
+            worst.0,
+            worst.1 + 1
+        );
+        assert!(
+            worst.0 < 0.5,
+            "{stabilize:?}: {:.3} px at frame {}",
+            worst.0,
+            worst.1 + 1
+        );
+    }
+}

@@ -7,19 +7,25 @@
 //!    on a side, shrunk (area averaging) for speed.
 //! 2. **Phase correlation** (`imgproc::phase_correlate`, Hann window) finds the translation:
 //!    a global search, so a one-frame jerk of tens of pixels is found as easily as a small one.
-//! 3. **ECC** (`video::find_transform_ecc`, `MOTION_TRANSLATION` or `MOTION_AFFINE`) refines it
-//!    to sub-pixel precision (and the affine part in affine mode). The pixels that were
-//!    foreground in the previous frame (mapped into this frame and dilated) are masked out, so
-//!    moving objects do not pull the fit. Should ECC fail or return something implausible,
-//!    the phase-correlation estimate stands.
+//! 3. **Lucas–Kanade** refines it to sub-pixel precision (and fits the affine part in affine
+//!    mode): inverse-compositional Gauss–Newton (Baker & Matthews) on the blurred images, the
+//!    reference's gradients computed once, a gain and an offset matched at each step. It was
+//!    written here instead of calling OpenCV's ECC (`video::find_transform_ecc`), which gave the
+//!    same estimates on the test clips at 1.5–3 ms per iteration on a 320x240 image, against a
+//!    fraction of a millisecond. Run twice, each time without the pixels that do not fit: last
+//!    frame's foreground (grown by a margin) and any pixel differing from the reference by much
+//!    more than the mean difference — so moving objects do not pull the fit. Should it fail or
+//!    return something implausible, the phase-correlation estimate stands.
 //! 4. The frame is warped (`imgproc::warp_affine`, bilinear) into the background's coordinates.
 //!    The pixels of the background that the frame does not cover have no data: the model
 //!    neither tests them (they are never foreground) nor updates them.
 //!
-//! The reference is the paper's median/mean background image (grey); for MOG2 and KNN, their
-//! background image. During the paper model's initialisation, each buffered frame is registered
-//! to the first one, so the median is built from aligned frames and the background's
-//! coordinates are those of the first frame.
+//! The reference is fixed: the paper model's background as initialised (grey); for MOG2 and
+//! KNN, the first frame, then their background image at frame `init_frames`. (A reference that
+//! followed the model drifted with the registration errors: 0.4 px over 700 highway frames.)
+//! During the paper model's initialisation, each buffered frame is registered to the first one,
+//! so the median is built from aligned frames and the background's coordinates are those of the
+//! first frame.
 //!
 //! What the pipeline reports ([`super::FrameResult`]) is in the **frame's** coordinates, so
 //! that overlays line up with the pixels shown: the mask is warped back (nearest neighbour) and
@@ -31,21 +37,23 @@ use crate::image::{ColorImage, Mask};
 use crate::params::StabilizeKind;
 use crate::pipeline::BBox;
 use crate::{Error, Result};
-use opencv::core::{self, Mat, Scalar, Size, TermCriteria, CV_32F, CV_8U};
+use opencv::core::{self, Mat, Scalar, Size, CV_32F, CV_8U};
+use opencv::imgproc;
 use opencv::prelude::*;
-use opencv::{imgproc, video};
 use serde::{Deserialize, Serialize};
 
 /// Motion is estimated on images whose larger side is at most this (larger frames are shrunk).
-pub const ESTIMATE_SIDE: usize = 400;
+pub const ESTIMATE_SIDE: usize = 320;
 
-/// ECC's iterations and convergence threshold.
-const ECC_ITERATIONS: i32 = 8;
-const ECC_EPS: f64 = 1e-4;
+/// Lucas–Kanade: iterations at most, and the step (largest corner displacement, px of the
+/// estimation image) below which it has converged: OpenCV's warps place pixels to 1/32 px, so
+/// smaller steps only cycle.
+const LK_ITERATIONS: usize = 20;
+const LK_DONE: f64 = 1.0 / 32.0;
 
 /// Radius, in pixels of the estimation image, by which last frame's foreground is grown before
 /// it is masked out of the ECC fit (objects move between frames); a square (separable, fast).
-const FOREGROUND_MARGIN: i32 = 4;
+const FOREGROUND_MARGIN: i32 = 2;
 
 /// A pixel fits the reference when it differs by at most this times the mean difference ...
 const RESIDUAL_FACTOR: f64 = 3.0;
@@ -117,6 +125,22 @@ impl Motion {
         BBox::new(x0, y0, x1 - x0, y1 - y0)
     }
 
+    /// `self` after `other`: the map x ↦ self(other(x)).
+    pub fn compose(&self, other: &Motion) -> Motion {
+        let [a, b, c, d, e, f] = self.m;
+        let [g, h, i, j, k, l] = other.m;
+        Motion {
+            m: [
+                a * g + b * j,
+                a * h + b * k,
+                a * i + b * l + c,
+                d * g + e * j,
+                d * h + e * k,
+                d * i + e * l + f,
+            ],
+        }
+    }
+
     /// The inverse map (frame → background), or `None` when the linear part is singular.
     pub fn inverse(&self) -> Option<Motion> {
         let [a, b, tx, c, d, ty] = self.m;
@@ -147,28 +171,12 @@ impl Motion {
             .fold(0.0, f64::max)
     }
 
-    fn as_mat(&self) -> Result<Mat> {
-        let m = &self.m;
-        Ok(Mat::from_slice_2d(&[
-            [m[0] as f32, m[1] as f32, m[2] as f32],
-            [m[3] as f32, m[4] as f32, m[5] as f32],
-        ])?)
-    }
-
     fn as_mat_f64(&self) -> Result<Mat> {
         let m = &self.m;
         Ok(Mat::from_slice_2d(&[
             [m[0], m[1], m[2]],
             [m[3], m[4], m[5]],
         ])?)
-    }
-
-    fn from_mat(mat: &Mat) -> Result<Motion> {
-        let mut m = [0f64; 6];
-        for (i, v) in m.iter_mut().enumerate() {
-            *v = f64::from(*mat.at_2d::<f32>((i / 3) as i32, (i % 3) as i32)?);
-        }
-        Ok(Motion { m })
     }
 
     /// `self` conjugated by the scaling between full-size pixel coordinates and those of an
@@ -316,8 +324,19 @@ pub fn mask_to_frame(mask: &Mask, motion: &Motion) -> Result<Mask> {
     Mask::from_mat(&dst)
 }
 
-/// Estimates each frame's motion against a reference image. Holds the estimation scale, the
-/// Hann window, the last estimate (the start of the next) and the last frame's foreground.
+/// The fixed reference, prepared once: the estimation-size image blurred and its gradients
+/// (for Lucas–Kanade), and as it is, in `f32` (for phase correlation; halving it for speed made
+/// the estimate fail on fine textures).
+struct Template {
+    t: Vec<f32>,
+    tx: Vec<f32>,
+    ty: Vec<f32>,
+    plain: Mat,
+}
+
+/// Estimates each frame's motion against a fixed reference image. Holds the estimation sizes,
+/// the Hann window, the prepared reference, the last estimate (the start of the next) and the
+/// last frame's foreground.
 pub struct Stabilizer {
     mode: StabilizeKind,
     width: usize,
@@ -327,11 +346,11 @@ pub struct Stabilizer {
     small: Size,
     window: Mat,
     last: Motion,
-    /// Last frame's foreground in the background's coordinates, at the estimation size.
-    last_foreground: Option<Mat>,
+    /// Last frame's foreground in the background's coordinates, at the estimation size,
+    /// grown by [`FOREGROUND_MARGIN`]: true where foreground.
+    last_foreground: Option<Vec<bool>>,
     kernel: Mat,
-    /// What frames are registered to (grey, estimation size).
-    reference: Option<Mat>,
+    template: Option<Template>,
 }
 
 impl std::fmt::Debug for Stabilizer {
@@ -344,15 +363,53 @@ impl std::fmt::Debug for Stabilizer {
     }
 }
 
+fn as_f32(m: &Mat) -> Result<Mat> {
+    let mut f = Mat::default();
+    m.convert_to(&mut f, CV_32F, 1.0, 0.0)?;
+    Ok(f)
+}
+
+/// The estimation image blurred (what Lucas–Kanade compares), as `f32`.
+fn blurred(small: &Mat) -> Result<Mat> {
+    let mut f = Mat::default();
+    small.convert_to(&mut f, CV_32F, 1.0, 0.0)?;
+    let mut b = Mat::default();
+    imgproc::gaussian_blur_def(&f, &mut b, Size::new(5, 5), 1.0)?;
+    Ok(b)
+}
+
+fn floats(m: &Mat) -> Result<Vec<f32>> {
+    let owned;
+    let m = if m.is_continuous() {
+        m
+    } else {
+        owned = m.try_clone()?;
+        &owned
+    };
+    Ok(m.data_typed::<f32>()?.to_vec())
+}
+
+/// 2×2 or 6×6 symmetric positive definite solve (Cholesky); `None` when singular.
+fn solve(h: &[[f64; 6]; 6], b: &[f64; 6], n: usize) -> Option<[f64; 6]> {
+    let m = nalgebra::DMatrix::from_fn(n, n, |i, j| h[i.min(j)][i.max(j)]);
+    let v = nalgebra::DVector::from_fn(n, |i, _| b[i]);
+    let x = m.cholesky()?.solve(&v);
+    let mut out = [0f64; 6];
+    for (o, x) in out.iter_mut().zip(x.iter()) {
+        *o = *x;
+    }
+    Some(out)
+}
+
 impl Stabilizer {
     /// A stabiliser for frames of `width`×`height`, or `None` when `mode` is off.
     pub fn new(mode: StabilizeKind, width: usize, height: usize) -> Result<Option<Self>> {
         if mode == StabilizeKind::Off {
             return Ok(None);
         }
-        if width < 8 || height < 8 {
+        if width < 16 || height < 16 {
             return Err(Error::Invalid(format!(
-                "stabilize needs frames of at least 8x8 pixels, these are {width}x{height}"
+                "stabilize needs frames of at least 16x16 pixels, these are {width}x{height}"
             )));
         }
         let side = width.max(height);
@@ -362,8 +419,8 @@ impl Stabilizer {
             1.0
         };
         let small = Size::new(
-            ((width as f64 * scale).round() as i32).max(8),
-            ((height as f64 * scale).round() as i32).max(8),
+            ((width as f64 * scale).round() as i32).max(16),
+            ((height as f64 * scale).round() as i32).max(16),
         );
         // The exact scale of the resized images (resize uses dsize / size per axis; the two
         // differ by less than a pixel in a hundred, taken as one).
@@ -385,7 +442,7 @@ impl Stabilizer {
             last: Motion::IDENTITY,
             last_foreground: None,
             kernel,
-            reference: None,
+            template: None,
         }))
     }
 
@@ -401,36 +458,12 @@ impl Stabilizer {
 
     /// A grey full-size image shrunk to the estimation size (unchanged when no shrinking).
     pub fn shrink(&self, grey: &Mat) -> Result<Mat> {
-        if self.scale == 1.0 && grey.cols() == self.small.width && grey.rows() == self.small.height
-        {
+        if grey.cols() == self.small.width && grey.rows() == self.small.height {
             return Ok(grey.try_clone()?);
         }
         let mut out = Mat::default();
         imgproc::resize(grey, &mut out, self.small, 0.0, 0.0, imgproc::INTER_AREA)?;
         Ok(out)
-    }
-
-    /// Remembers the foreground of the frame just judged (background coordinates, full size),
-    /// to keep it out of the next frame's fit.
-    pub fn set_foreground(&mut self, mask: &Mask) -> Result<()> {
-        if mask.width != self.width || mask.height != self.height {
-            return Err(Error::Invalid("foreground mask size mismatch".into()));
-        }
-        let src = mask.as_mat()?;
-        let mut small = Mat::default();
-        if self.scale == 1.0 {
-            small = src.try_clone()?;
-        } else {
-            // Area averaging then any non-zero: a pixel touched by the foreground is foreground.
-            imgproc::resize(&src, &mut small, self.small, 0.0, 0.0, imgproc::INTER_AREA)?;
-        }
-        self.last_foreground = Some(small);
-        Ok(())
-    }
-
-    /// Forgets the last frame's foreground (the next fit uses every pixel).
-    pub fn clear_foreground(&mut self) {
-        self.last_foreground = None;
     }
 
     /// Sets what frames are registered to: a full-size grey image in the background's
@@ -442,19 +475,56 @@ impl Stabilizer {
         if grey.cols() as usize != self.width || grey.rows() as usize != self.height {
             return Err(Error::Invalid("reference size mismatch".into()));
         }
-        self.reference = Some(self.shrink(grey)?);
+        let small = self.shrink(grey)?;
+        let t = floats(&blurred(&small)?)?;
+        let (w, h) = (self.small.width as usize, self.small.height as usize);
+        let (mut tx, mut ty) = (vec![0f32; w * h], vec![0f32; w * h]);
+        for y in 1..h.saturating_sub(1) {
+            for x in 1..w.saturating_sub(1) {
+                let i = y * w + x;
+                tx[i] = 0.5 * (t[i + 1] - t[i - 1]);
+                ty[i] = 0.5 * (t[i + w] - t[i - w]);
+            }
+        }
+        self.template = Some(Template {
+            t,
+            tx,
+            ty,
+            plain: as_f32(&small)?,
+        });
         Ok(())
     }
 
     /// Whether a reference is set.
     pub fn has_reference(&self) -> bool {
-        self.reference.is_some()
+        self.template.is_some()
+    }
+
+    /// Remembers the foreground of the frame just judged (background coordinates, full size),
+    /// to keep it out of the next frame's fit.
+    pub fn set_foreground(&mut self, mask: &Mask) -> Result<()> {
+        if mask.width != self.width || mask.height != self.height {
+            return Err(Error::Invalid("foreground mask size mismatch".into()));
+        }
+        let src = mask.as_mat()?;
+        let mut small = Mat::default();
+        // Area averaging then any non-zero: a pixel touched by the foreground is foreground.
+        imgproc::resize(&src, &mut small, self.small, 0.0, 0.0, imgproc::INTER_AREA)?;
+        let mut grown = Mat::default();
+        imgproc::dilate_def(&small, &mut grown, &self.kernel)?;
+        self.last_foreground = Some(grown.data_bytes()?.iter().map(|&v| v != 0).collect());
+        Ok(())
+    }
+
+    /// Forgets the last frame's foreground (the next fit uses every pixel).
+    pub fn clear_foreground(&mut self) {
+        self.last_foreground = None;
     }
 
     /// Estimates the motion of `frame` (full size, BGR) against the reference. Never fails on
     /// a hard image: when neither step gives a plausible estimate, the last one stands.
     pub fn estimate(&mut self, frame: &ColorImage) -> Result<Motion> {
-        let Some(reference) = self.reference.as_ref() else {
+        let Some(template) = self.template.as_ref() else {
             return Err(Error::Invalid("no reference to stabilise against".into()));
         };
         if frame.width != self.width || frame.height != self.height {
@@ -463,94 +533,26 @@ impl Stabilizer {
                 frame.width, frame.height, self.width, self.height
             )));
         }
-        if reference.cols() != self.small.width || reference.rows() != self.small.height {
-            return Err(Error::Invalid("reference size mismatch".into()));
-        }
         let grey = self.shrink(&grey_of(frame)?)?;
-        let motion = self.estimate_small(reference, &grey)?;
+        let motion = self.estimate_small(template, &grey)?;
         self.last = motion;
         Ok(motion)
     }
 
-    /// Last frame's background (not foreground, grown by [`FOREGROUND_MARGIN`]) seen in this
-    /// frame under `motion`: 255 where usable; `None` without a last frame.
-    fn last_background_in_frame(&self, motion: &Motion) -> Result<Option<Mat>> {
-        let Some(fg) = &self.last_foreground else {
-            return Ok(None);
-        };
-        let mut warped = Mat::default();
-        imgproc::warp_affine(
-            fg,
-            &mut warped,
-            &motion.as_mat_f64()?,
-            self.small,
-            imgproc::INTER_NEAREST,
-            core::BORDER_CONSTANT,
-            Scalar::all(0.0),
-        )?;
-        let mut grown = Mat::default();
-        imgproc::dilate_def(&warped, &mut grown, &self.kernel)?;
-        let mut keep = Mat::default();
-        imgproc::threshold(&grown, &mut keep, 0.0, 255.0, imgproc::THRESH_BINARY_INV)?;
-        Ok(Some(keep))
-    }
-
-    /// The pixels of `grey` (frame coordinates) that fit the reference under `motion`: those
-    /// whose difference is at most [`RESIDUAL_FACTOR`] times the mean difference (at least
-    /// [`RESIDUAL_FLOOR`] grey levels), grown by [`FOREGROUND_MARGIN`], and in `also`. An empty
-    /// `Mat` (every pixel) when too few are left.
-    fn fitting_pixels(
-        &self,
-        reference: &Mat,
-        grey: &Mat,
-        motion: &Motion,
-        also: Option<&Mat>,
-    ) -> Result<Mat> {
-        let (sw, sh) = (self.small.width as usize, self.small.height as usize);
-        let mut seen = Mat::default();
-        imgproc::warp_affine(
-            reference,
-            &mut seen,
-            &motion.as_mat_f64()?,
-            self.small,
-            imgproc::INTER_LINEAR,
-            core::BORDER_REPLICATE,
-            Scalar::all(0.0),
-        )?;
-        let mut diff = Mat::default();
-        core::absdiff(&seen, grey, &mut diff)?;
-        let mean = core::mean_def(&diff)?[0];
-        let t = (RESIDUAL_FACTOR * mean).max(RESIDUAL_FLOOR);
-        let mut bad = Mat::default();
-        imgproc::threshold(&diff, &mut bad, t, 255.0, imgproc::THRESH_BINARY)?;
-        let mut grown = Mat::default();
-        imgproc::dilate_def(&bad, &mut grown, &self.kernel)?;
-        let mut keep = Mat::default();
-        imgproc::threshold(&grown, &mut keep, 0.0, 255.0, imgproc::THRESH_BINARY_INV)?;
-        if let Some(also) = also {
-            let mut both = Mat::default();
-            core::bitwise_and_def(&keep, also, &mut both)?;
-            keep = both;
-        }
-        // Too little left to fit (a frame full of objects): use every pixel.
-        if core::count_non_zero(&keep)? < (sw * sh / 4) as i32 {
-            return Ok(Mat::default());
-        }
-        Ok(keep)
-    }
-
-    fn estimate_small(&self, reference: &Mat, grey: &Mat) -> Result<Motion> {
+    fn estimate_small(&self, tpl: &Template, grey: &Mat) -> Result<Motion> {
         let (sw, sh) = (self.small.width as usize, self.small.height as usize);
         let last_small = self.last.scaled(self.scale);
         // 1. Phase correlation: the translation.
-        let (mut r32, mut g32) = (Mat::default(), Mat::default());
-        reference.convert_to(&mut r32, CV_32F, 1.0, 0.0)?;
-        grey.convert_to(&mut g32, CV_32F, 1.0, 0.0)?;
         let mut response = 0.0;
-        let d = imgproc::phase_correlate(&r32, &g32, &self.window, Some(&mut response))?;
+        let d = imgproc::phase_correlate(
+            &tpl.plain,
+            &as_f32(grey)?,
+            &self.window,
+            Some(&mut response),
+        )?;
         // The frame shows the reference shifted by d.
         let (dx, dy) = (d.x, d.y);
-        let start = match self.mode {
+        let pc = match self.mode {
             StabilizeKind::Affine => {
                 // The last linear part, with the translation that maps the centre as found.
                 let [a, b, _, c, e, _] = last_small.m;
@@ -568,52 +570,41 @@ impl Stabilizer {
             }
             _ => Motion::translation(dx, dy),
         };
-        let start = if start.is_plausible(sw, sh) && response.is_finite() {
-            start
-        } else {
-            last_small
-        };
-        // 2. ECC from there, twice, each time without the pixels that do not fit (moving
-        //    objects: last frame's foreground, and whatever differs much from the reference).
-        let last_keep = self.last_background_in_frame(&start)?;
-        let motion_type = match self.mode {
-            StabilizeKind::Affine => video::MOTION_AFFINE,
-            _ => video::MOTION_TRANSLATION,
-        };
-        // ECC converges to the nearest optimum: far from the phase-correlation estimate it has
-        // wandered off.
+        let image = blurred(grey)?;
+        // Of the phase correlation's estimate and the last frame's, start from the one that
+        // fits better: phase correlation is weak on flat, noisy scenes (a static camera over a
+        // plain square gave it shifts of tens of pixels), the last estimate misses a jerk.
+        let mut start = last_small;
+        let mut start_cost = self.cost(tpl, &image, &last_small)?;
+        if start.is_plausible(sw, sh) && response.is_finite() {
+            let c = self.cost(tpl, &image, &pc)?;
+            if c < start_cost {
+                (start, start_cost) = (pc, c);
+            }
+        }
+        // 2. Lucas–Kanade from there, twice, each time without the pixels that do not fit
+        //    (moving objects: last frame's foreground, and whatever differs much from the
+        //    reference once aligned).
+        // Far from the phase-correlation estimate, the fit has wandered off.
         let reach = match self.mode {
             StabilizeKind::Affine => 3.0f64.max(0.03 * sw.max(sh) as f64),
             _ => 3.0,
         };
         let mut current = start;
         for _ in 0..2 {
-            let keep = self.fitting_pixels(reference, grey, &current, last_keep.as_ref())?;
-            let mut warp = current.as_mat()?;
-            let criteria = TermCriteria::new(
-                core::TermCriteria_COUNT + core::TermCriteria_EPS,
-                ECC_ITERATIONS,
-                ECC_EPS,
-            )?;
-            let ecc = video::find_transform_ecc(
-                reference,
-                grey,
-                &mut warp,
-                motion_type,
-                criteria,
-                &keep,
-                5,
-            );
-            let refined = match ecc {
-                Ok(rho) if rho.is_finite() => Motion::from_mat(&warp).ok(),
-                _ => None,
-            }
-            .filter(|m| m.is_plausible(sw, sh))
-            .filter(|m| m.max_corner_distance(&start, sw, sh) < reach);
+            let keep = self.fitting_pixels(tpl, &image, &current)?;
+            let refined = self
+                .lucas_kanade(tpl, &image, current, &keep)?
+                .filter(|m| m.is_plausible(sw, sh))
+                .filter(|m| m.max_corner_distance(&start, sw, sh) < reach);
             match refined {
                 Some(m) => current = m,
                 None => break,
             }
+        }
+        // A fit worse than its start (it can happen on a flat image) is not taken.
+        if current != start && self.cost(tpl, &image, &current)? > start_cost {
+            current = start;
         }
         let mut small = current;
         if self.mode == StabilizeKind::Translation {
@@ -624,6 +615,208 @@ impl Stabilizer {
         }
         Ok(small.scaled(1.0 / self.scale))
     }
+
+    /// `image` (estimation size, blurred) seen in the reference's coordinates through `motion`,
+    /// as floats.
+    fn warped(&self, image: &Mat, motion: &Motion) -> Result<Vec<f32>> {
+        let mut w = Mat::default();
+        imgproc::warp_affine(
+            image,
+            &mut w,
+            &motion.as_mat_f64()?,
+            self.small,
+            imgproc::INTER_LINEAR | imgproc::WARP_INVERSE_MAP,
+            core::BORDER_REPLICATE,
+            Scalar::all(0.0),
+        )?;
+        floats(&w)
+    }
+
+    /// Which reference pixels the frame covers under `motion`, its point at least a pixel inside.
+    fn covered(&self, motion: &Motion) -> Vec<bool> {
+        let (sw, sh) = (self.small.width as usize, self.small.height as usize);
+        let mut covered = vec![false; sw * sh];
+        for y in 0..sh {
+            for x in 0..sw {
+                let (fx, fy) = motion.apply(x as f64, y as f64);
+                covered[y * sw + x] =
+                    fx >= 1.0 && fy >= 1.0 && fx <= sw as f64 - 2.0 && fy <= sh as f64 - 2.0;
+            }
+        }
+        covered
+    }
+
+    /// How badly `image` fits the reference under `motion`: the mean difference, each pixel's
+    /// capped at [`RESIDUAL_FLOOR`] (so moving objects count little), over the covered pixels
+    /// that were not foreground last frame, after matching gain and offset.
+    fn cost(&self, tpl: &Template, image: &Mat, motion: &Motion) -> Result<f64> {
+        let mut keep = self.covered(motion);
+        if let Some(fg) = self.last_foreground.as_deref() {
+            for (k, &f) in keep.iter_mut().zip(fg) {
+                *k &= !f;
+            }
+        }
+        let warped = self.warped(image, motion)?;
+        let (gain, offset) = photometric(&tpl.t, &warped, &keep);
+        let (mut sum, mut n) = (0f64, 0usize);
+        for ((&i, &t), _) in warped.iter().zip(&tpl.t).zip(&keep).filter(|(_, &k)| k) {
+            sum += f64::from((gain * i + offset - t).abs()).min(RESIDUAL_FLOOR);
+            n += 1;
+        }
+        Ok(if n == 0 {
+            f64::INFINITY
+        } else {
+            sum / n as f64
+        })
+    }
+
+    /// The reference pixels to fit on under `motion`: covered by the frame (one pixel in from
+    /// its edge), not last frame's foreground, and not differing from the reference by more
+    /// than [`RESIDUAL_FACTOR`] times the mean difference (at least [`RESIDUAL_FLOOR`] grey
+    /// levels; such pixels grown by [`FOREGROUND_MARGIN`]). When too few are left (a frame full
+    /// of objects), every covered pixel.
+    fn fitting_pixels(&self, tpl: &Template, image: &Mat, motion: &Motion) -> Result<Vec<bool>> {
+        let (sw, sh) = (self.small.width as usize, self.small.height as usize);
+        let covered = self.covered(motion);
+        let warped = self.warped(image, motion)?;
+        let (gain, offset) = photometric(&tpl.t, &warped, &covered);
+        let mut sum = 0.0;
+        let mut n = 0usize;
+        let diff: Vec<f32> = warped
+            .iter()
+            .zip(&tpl.t)
+            .zip(&covered)
+            .map(|((&i, &t), &c)| {
+                let d = (gain * i + offset - t).abs();
+                if c {
+                    sum += f64::from(d);
+                    n += 1;
+                }
+                d
+            })
+            .collect();
+        if n == 0 {
+            return Ok(covered);
+        }
+        let threshold = (RESIDUAL_FACTOR * sum / n as f64).max(RESIDUAL_FLOOR) as f32;
+        let bad: Vec<u8> = diff
+            .iter()
+            .map(|&d| if d > threshold { 255 } else { 0 })
+            .collect();
+        let bad = Mat::new_rows_cols_with_data(sh as i32, sw as i32, &bad)?;
+        let mut grown = Mat::default();
+        imgproc::dilate_def(&bad, &mut grown, &self.kernel)?;
+        let grown = grown.data_bytes()?;
+        let fg = self.last_foreground.as_deref();
+        let keep: Vec<bool> = (0..sw * sh)
+            .map(|i| covered[i] && grown[i] == 0 && !fg.is_some_and(|f| f[i]))
+            .collect();
+        if keep.iter().filter(|&&k| k).count() < sw * sh / 4 {
+            return Ok(covered);
+        }
+        Ok(keep)
+    }
+
+    /// Inverse-compositional Lucas–Kanade (Baker & Matthews) of `image` to the reference over
+    /// the `keep` pixels, from `start`: the reference's gradients are computed once, so each
+    /// iteration is one warp and a few sums. A gain and an offset are matched over the pixels
+    /// at each iteration (so a change of exposure does not pull the fit). `None` when the
+    /// system is singular (a flat image).
+    fn lucas_kanade(
+        &self,
+        tpl: &Template,
+        image: &Mat,
+        start: Motion,
+        keep: &[bool],
+    ) -> Result<Option<Motion>> {
+        let (sw, sh) = (self.small.width as usize, self.small.height as usize);
+        let affine = self.mode == StabilizeKind::Affine;
+        let n = if affine { 6 } else { 2 };
+        let (cx, cy) = ((sw as f64 - 1.0) / 2.0, (sh as f64 - 1.0) / 2.0);
+        // Steepest-descent row of pixel i: translation (tx, ty), then for affine the
+        // derivatives of the linear part about the centre.
+        let sd = |i: usize| -> [f64; 6] {
+            let (gx, gy) = (f64::from(tpl.tx[i]), f64::from(tpl.ty[i]));
+            let (x, y) = ((i % sw) as f64 - cx, (i / sw) as f64 - cy);
+            [gx, gy, gx * x, gy * x, gx * y, gy * y]
+        };
+        let mut h = [[0f64; 6]; 6];
+        for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
+            let s = sd(i);
+            for r in 0..n {
+                for c in r..n {
+                    h[r][c] += s[r] * s[c];
+                }
+            }
+        }
+        let mut motion = start;
+        for _ in 0..LK_ITERATIONS {
+            let warped = self.warped(image, &motion)?;
+            let (gain, offset) = photometric(&tpl.t, &warped, keep);
+            let mut b = [0f64; 6];
+            for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
+                let e = f64::from(gain * warped[i] + offset - tpl.t[i]);
+                let s = sd(i);
+                for r in 0..n {
+                    b[r] += s[r] * e;
+                }
+            }
+            let Some(p) = solve(&h, &b, n) else {
+                return Ok(None);
+            };
+            // W(Δp): x ↦ x + (p0, p1) + L·(x − c), L = [[p2, p4], [p3, p5]].
+            let (l00, l01, l10, l11) = if affine {
+                (p[2], p[4], p[3], p[5])
+            } else {
+                (0.0, 0.0, 0.0, 0.0)
+            };
+            let step = Motion {
+                m: [
+                    1.0 + l00,
+                    l01,
+                    p[0] - l00 * cx - l01 * cy,
+                    l10,
+                    1.0 + l11,
+                    p[1] - l10 * cx - l11 * cy,
+                ],
+            };
+            let Some(inverse) = step.inverse() else {
+                return Ok(None);
+            };
+            motion = motion.compose(&inverse);
+            if !motion.m.iter().all(|v| v.is_finite()) {
+                return Ok(None);
+            }
+            if step.max_corner_distance(&Motion::IDENTITY, sw, sh) < LK_DONE {
+                break;
+            }
+        }
+        Ok(Some(motion))
+    }
+}
+
+/// The gain and offset that best map `image` onto `reference` over the `keep` pixels (least
+/// squares), 1 and 0 when undetermined.
+fn photometric(reference: &[f32], image: &[f32], keep: &[bool]) -> (f32, f32) {
+    let (mut n, mut si, mut st, mut sii, mut sit) = (0f64, 0f64, 0f64, 0f64, 0f64);
+    for ((&i, &t), _) in image.iter().zip(reference).zip(keep).filter(|(_, &k)| k) {
+        let (i, t) = (f64::from(i), f64::from(t));
+        n += 1.0;
+        si += i;
+        st += t;
+        sii += i * i;
+        sit += i * t;
+    }
+    let var = sii - si * si / n.max(1.0);
+    if n < 2.0 || var <= 1e-6 * n {
+        return (1.0, 0.0);
+    }
+    let gain = (sit - si * st / n) / var;
+    if !(0.5..=2.0).contains(&gain) {
+        return (1.0, 0.0);
+    }
+    let offset = (st - gain * si) / n;
+    (gain as f32, offset as f32)
 }
 
 /// Checks that an image is 8-bit grey (for the public entry points that take `Mat`s).
