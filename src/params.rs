@@ -626,8 +626,10 @@ mod tests {
         q.car_max_ratio = 1.0;
         q.min_area = p.min_area;
         assert_eq!(p.rerun_from(&q), Some(Stage::Recognition));
-        let mut d = Params::default();
-        d.min_area = 300;
+        let d = Params {
+            min_area: 300,
+            ..Params::default()
+        };
         assert_eq!(Params::default().rerun_from(&d), Some(Stage::Detection));
     }
 
