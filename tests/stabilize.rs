@@ -435,3 +435,61 @@ fn a_fixed_camera_stays_fixed() {
         );
     }
 }
+
+/// Frames with nothing to lock on (black, flat, noise, a sudden scene change) and KNN: every
+/// frame still gets a result with a finite motion, and nothing panics.
+#[test]
+fn hard_frames_never_break_the_stabiliser() {
+    use trafficscope::params::BackgroundModelKind;
+    use trafficscope::pipeline::Pipeline;
+    let (w, h) = (64, 48);
+    let mut seed = 0x1234_5678_9abc_def0u64;
+    let mut noise = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 32) as u8
+    };
+    let frames: Vec<ColorImage> = (0..40)
+        .map(|k| match k % 4 {
+            0 => ColorImage::new(w, h),
+            1 => ColorImage::filled(w, h, [200, 10, 90]),
+            _ => {
+                let mut f = ColorImage::new(w, h);
+                f.data.iter_mut().for_each(|v| *v = noise());
+                f
+            }
+        })
+        .collect();
+    for (stabilize, model) in [
+        (StabilizeKind::Translation, BackgroundModelKind::Paper),
+        (StabilizeKind::Affine, BackgroundModelKind::Paper),
+        (StabilizeKind::Affine, BackgroundModelKind::Knn),
+    ] {
+        let params = Params {
+            stabilize,
+            background_model: model,
+            init_frames: 10,
+            ..Params::default()
+        };
+        let mut p = Pipeline::new(params).unwrap();
+        let mut n = 0;
+        for f in &frames {
+            for r in p.push(f.clone()).unwrap() {
+                assert!(r.motion.unwrap().m.iter().all(|v| v.is_finite()));
+                assert_eq!(r.mask.data.len(), w * h);
+                n += 1;
+            }
+        }
+        n += p.finish().unwrap().len();
+        assert_eq!(n, frames.len(), "{stabilize:?} {model:?}");
+    }
+    // Too small to stabilise: refused with a message, not a panic.
+    let mut p = Pipeline::new(Params {
+        stabilize: StabilizeKind::Translation,
+        ..Params::default()
+    })
+    .unwrap();
+    let e = p.push(ColorImage::new(8, 8)).unwrap_err().to_string();
+    assert!(e.contains("stabilize"), "{e}");
+}
