@@ -45,6 +45,12 @@ use serde::{Deserialize, Serialize};
 /// Motion is estimated on images whose larger side is at most this (larger frames are shrunk).
 pub const ESTIMATE_SIDE: usize = 320;
 
+/// Phase correlation runs when the last frame's estimate fits this frame worse than this times
+/// the usual fit plus [`SEARCH_SLACK`] grey levels, and at least every [`SEARCH_EVERY`] frames.
+const SEARCH_FACTOR: f64 = 1.5;
+const SEARCH_SLACK: f64 = 0.5;
+const SEARCH_EVERY: usize = 25;
+
 /// Lucas–Kanade: iterations at most, and the step (largest corner displacement, px of the
 /// estimation image) below which it has converged: OpenCV's warps place pixels to 1/32 px, so
 /// smaller steps only cycle.
@@ -351,6 +357,10 @@ pub struct Stabilizer {
     last_foreground: Option<Vec<bool>>,
     kernel: Mat,
     template: Option<Template>,
+    /// How badly estimates usually fit (a running mean of [`Stabilizer::cost`]), and the frames
+    /// since phase correlation last ran.
+    typical_cost: Option<f64>,
+    since_search: usize,
 }
 
 impl std::fmt::Debug for Stabilizer {
@@ -443,6 +453,8 @@ impl Stabilizer {
             last_foreground: None,
             kernel,
             template: None,
+            typical_cost: None,
+            since_search: 0,
         }))
     }
 
@@ -486,6 +498,7 @@ impl Stabilizer {
                 ty[i] = 0.5 * (t[i + w] - t[i - w]);
             }
         }
+        self.typical_cost = None;
         self.template = Some(Template {
             t,
             tx,
@@ -534,52 +547,69 @@ impl Stabilizer {
             )));
         }
         let grey = self.shrink(&grey_of(frame)?)?;
-        let motion = self.estimate_small(template, &grey)?;
+        let (motion, cost, searched) = self.estimate_small(template, &grey)?;
         self.last = motion;
+        self.since_search = if searched { 0 } else { self.since_search + 1 };
+        if cost.is_finite() {
+            self.typical_cost = Some(match self.typical_cost {
+                Some(t) => 0.9 * t + 0.1 * cost,
+                None => cost,
+            });
+        }
         Ok(motion)
     }
 
-    fn estimate_small(&self, tpl: &Template, grey: &Mat) -> Result<Motion> {
+    /// The motion on the estimation images, how badly it fits ([`Stabilizer::cost`]), and
+    /// whether phase correlation was run.
+    fn estimate_small(&self, tpl: &Template, grey: &Mat) -> Result<(Motion, f64, bool)> {
         let (sw, sh) = (self.small.width as usize, self.small.height as usize);
         let last_small = self.last.scaled(self.scale);
-        // 1. Phase correlation: the translation.
-        let mut response = 0.0;
-        let d = imgproc::phase_correlate(
-            &tpl.plain,
-            &as_f32(grey)?,
-            &self.window,
-            Some(&mut response),
-        )?;
-        // The frame shows the reference shifted by d.
-        let (dx, dy) = (d.x, d.y);
-        let pc = match self.mode {
-            StabilizeKind::Affine => {
-                // The last linear part, with the translation that maps the centre as found.
-                let [a, b, _, c, e, _] = last_small.m;
-                let (cx, cy) = ((sw as f64 - 1.0) / 2.0, (sh as f64 - 1.0) / 2.0);
-                Motion {
-                    m: [
-                        a,
-                        b,
-                        cx + dx - (a * cx + b * cy),
-                        c,
-                        e,
-                        cy + dy - (c * cx + e * cy),
-                    ],
-                }
-            }
-            _ => Motion::translation(dx, dy),
-        };
         let image = blurred(grey)?;
-        // Of the phase correlation's estimate and the last frame's, start from the one that
-        // fits better: phase correlation is weak on flat, noisy scenes (a static camera over a
-        // plain square gave it shifts of tens of pixels), the last estimate misses a jerk.
-        let mut start = last_small;
-        let mut start_cost = self.cost(tpl, &image, &last_small)?;
-        if start.is_plausible(sw, sh) && response.is_finite() {
-            let c = self.cost(tpl, &image, &pc)?;
-            if c < start_cost {
-                (start, start_cost) = (pc, c);
+        let last_cost = self.cost(tpl, &image, &last_small)?;
+        // 1. Phase correlation (a global search for the translation; a third of the cost)
+        //    when the last frame's estimate does not fit this frame as well as estimates
+        //    usually do — the first frames, a jerk — and every [`SEARCH_EVERY`] frames.
+        let search = self.since_search + 1 >= SEARCH_EVERY
+            || self
+                .typical_cost
+                .is_none_or(|t| last_cost > SEARCH_FACTOR * t + SEARCH_SLACK);
+        let (mut start, mut start_cost) = (last_small, last_cost);
+        if search {
+            let mut response = 0.0;
+            let d = imgproc::phase_correlate(
+                &tpl.plain,
+                &as_f32(grey)?,
+                &self.window,
+                Some(&mut response),
+            )?;
+            // The frame shows the reference shifted by d.
+            let (dx, dy) = (d.x, d.y);
+            let pc = match self.mode {
+                StabilizeKind::Affine => {
+                    // The last linear part, with the translation that maps the centre as found.
+                    let [a, b, _, c, e, _] = last_small.m;
+                    let (cx, cy) = ((sw as f64 - 1.0) / 2.0, (sh as f64 - 1.0) / 2.0);
+                    Motion {
+                        m: [
+                            a,
+                            b,
+                            cx + dx - (a * cx + b * cy),
+                            c,
+                            e,
+                            cy + dy - (c * cx + e * cy),
+                        ],
+                    }
+                }
+                _ => Motion::translation(dx, dy),
+            };
+            // Start from whichever fits better: phase correlation is weak on flat, noisy
+            // scenes (a fixed camera over a plain square gave it shifts of tens of pixels),
+            // the last estimate misses a jerk.
+            if pc.is_plausible(sw, sh) && response.is_finite() {
+                let c = self.cost(tpl, &image, &pc)?;
+                if c < start_cost {
+                    (start, start_cost) = (pc, c);
+                }
             }
         }
         // 2. Lucas–Kanade from there, twice, each time without the pixels that do not fit
@@ -603,8 +633,12 @@ impl Stabilizer {
             }
         }
         // A fit worse than its start (it can happen on a flat image) is not taken.
-        if current != start && self.cost(tpl, &image, &current)? > start_cost {
-            current = start;
+        let mut cost = start_cost;
+        if current != start {
+            cost = self.cost(tpl, &image, &current)?;
+            if cost > start_cost {
+                (current, cost) = (start, start_cost);
+            }
         }
         let mut small = current;
         if self.mode == StabilizeKind::Translation {
@@ -613,7 +647,7 @@ impl Stabilizer {
             small.m[3] = 0.0;
             small.m[4] = 1.0;
         }
-        Ok(small.scaled(1.0 / self.scale))
+        Ok((small.scaled(1.0 / self.scale), cost, search))
     }
 
     /// `image` (estimation size, blurred) seen in the reference's coordinates through `motion`,
