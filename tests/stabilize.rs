@@ -195,7 +195,7 @@ fn shift_errors(o: &Outcome) -> (f64, f64, usize) {
 }
 
 /// Measured (see README): F 0.8946 on the unshaken (centred) crops, 0.1015 shaken without
-/// compensation, 0.8854 with translation and 0.8880 with affine compensation; the largest
+/// compensation, 0.8853 with translation and 0.8885 with affine compensation; the largest
 /// shift error 0.66 px (translation) and 0.82 px (affine, at the corners).
 const F_STABILIZED_FLOOR: f64 = 0.86;
 /// Compensated F within this of the unshaken crops' F.

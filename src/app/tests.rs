@@ -416,6 +416,42 @@ fn parameter_changes_rerun_only_their_stages_and_preview_at_once() {
 }
 
 #[test]
+fn with_stabilize_on_the_motion_is_shown_and_detection_changes_rerun_from_the_background() {
+    use trafficscope::params::{StabilizeKind, Stage};
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    let n = clip(&h).info.frame_count;
+    let p = Params {
+        stabilize: StabilizeKind::Translation,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    assert!(
+        clip(&h).preview.is_none(),
+        "no one-frame preview while stabilising"
+    );
+    let ran = finished_run(&mut h, Stage::Background);
+    assert_eq!((ran.background, ran.detection, ran.tracking), (n, n, n));
+    assert!(clip(&h).store.records.iter().all(|r| r.motion.is_some()));
+    h.state_mut().command(Command::Time(TimeCommand::Seek(300)));
+    h.step();
+    shown(&mut h);
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("camera motion: shift").is_some());
+    // A detection change re-runs from the background while stabilising.
+    let p = Params {
+        min_area: 1500,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    assert!(clip(&h).preview.is_none());
+    let ran = finished_run(&mut h, Stage::Background);
+    assert_eq!((ran.background, ran.detection, ran.tracking), (n, n, n));
+}
+
+#[test]
 fn a_b_pin_toggle_and_differences() {
     use trafficscope::params::Stage;
     let mut h = harness(bundled());
