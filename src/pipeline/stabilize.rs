@@ -58,7 +58,7 @@ const LK_ITERATIONS: usize = 20;
 const LK_DONE: f64 = 1.0 / 32.0;
 
 /// Radius, in pixels of the estimation image, by which last frame's foreground is grown before
-/// it is masked out of the ECC fit (objects move between frames); a square (separable, fast).
+/// it is masked out of the fit (objects move between frames); a square (separable, fast).
 const FOREGROUND_MARGIN: i32 = 2;
 
 /// A pixel fits the reference when it differs by at most this times the mean difference ...
