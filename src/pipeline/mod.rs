@@ -457,5 +457,8 @@ fn map_observation(mut o: TrackObservation, m: &Motion) -> TrackObservation {
     o.bbox = m.map_bbox(&o.bbox);
     o.predicted = m.apply(o.predicted.0, o.predicted.1);
     o.velocity = m.apply_vector(o.velocity.0, o.velocity.1);
+    for h in &mut o.hidden {
+        h.bbox = m.map_bbox(&h.bbox);
+    }
     o
 }
