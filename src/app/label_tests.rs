@@ -723,3 +723,45 @@ fn a_cdnet_folder_gets_its_pixel_scores_in_the_evaluation_window() {
     assert!(c.tp > 0 && c.tn > c.tp);
     h.get_by_label_contains("CDnet pixel scores over");
 }
+
+#[test]
+fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path().join("labels.json"), 100);
+    shown(&mut h);
+    let bad = dir.path().join("lines.json");
+    std::fs::write(
+        &bad,
+        "{\"lines\": [\n {\"name\": \"x\", \"a\": [1, 2]}\n]}\n",
+    )
+    .unwrap();
+    h.state_mut()
+        .command(Command::Lines(super::lines::LineCmd::Load(bad.clone())));
+    h.run_steps(2);
+    let e = h.state().error.clone().unwrap_or_default();
+    assert!(e.contains("lines.json:2") && e.contains("`b`"), "{e}");
+    assert!(h.state().lines.lines.is_empty());
+    // A line entirely outside the frame is refused too.
+    std::fs::write(
+        &bad,
+        r#"{"lines": [{"name": "far", "a": [1000, 1000], "b": [2000, 1000]}]}"#,
+    )
+    .unwrap();
+    h.state_mut()
+        .command(Command::Lines(super::lines::LineCmd::Load(bad)));
+    h.run_steps(2);
+    let e = h.state().error.clone().unwrap_or_default();
+    assert!(e.contains("far") && e.contains("outside"), "{e}");
+    assert!(h.state().lines.lines.is_empty());
+    // A good one loads.
+    let good = dir.path().join("good.json");
+    std::fs::write(
+        &good,
+        r#"{"lines": [{"name": "road", "a": [0, 150], "b": [320, 150]}]}"#,
+    )
+    .unwrap();
+    h.state_mut()
+        .command(Command::Lines(super::lines::LineCmd::Load(good)));
+    h.run_steps(2);
+    assert_eq!(h.state().lines.lines.len(), 1);
+}
