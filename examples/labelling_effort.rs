@@ -192,7 +192,7 @@ fn promote_and_correct(
     // A draft matching nothing anywhere: delete the object (1 click + Shift+Delete); other
     // draft boxes matching nothing: delete each (1 click + Delete).
     for (did, f) in unmatched {
-        if e.object(did).is_none() {
+        if e.object(did).and_then(|o| o.box_at(f)).is_none() {
             continue;
         }
         if !owner_of_draft.contains_key(&did) {

@@ -55,6 +55,11 @@ pub struct Candidate {
 /// not promoted (they are already labelled).
 pub const PROMOTE_SKIP_IOU: f64 = 0.5;
 
+/// Promoted boxes become keyframes only where linear interpolation between the keyframes kept
+/// would be off by more than this (IoU with the pipeline's box below it); the others become
+/// interpolated boxes, so that correcting a keyframe corrects the frames around it.
+pub const PROMOTE_KEYFRAME_IOU: f64 = 0.9;
+
 /// Ground truth being edited, with its undo and redo history.
 #[derive(Debug, Clone, Default)]
 pub struct Editor {
@@ -317,8 +322,16 @@ impl Editor {
                     fill_segment(&mut o, a, b);
                 }
             } else {
-                // The end of the object: interpolated boxes beyond the last keyframe go.
-                drop_dangling_interpolated(&mut o);
+                // The first or last keyframe: the interpolated box next to it becomes the new
+                // end keyframe (where it is), so no other box is lost.
+                let next_box = if prev.is_none() {
+                    o.boxes.get_mut(i)
+                } else {
+                    i.checked_sub(1).and_then(|j| o.boxes.get_mut(j))
+                };
+                if let Some(b) = next_box {
+                    b.kind = BoxKind::Keyframe;
+                }
             }
         }
         let new = if o.boxes.is_empty() { None } else { Some(o) };
@@ -546,6 +559,7 @@ impl Editor {
                 }
             }
             if !o.boxes.is_empty() {
+                simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
                 ids.push(next);
                 after.push((next, Some(o)));
                 next += 1;
@@ -581,6 +595,69 @@ impl Editor {
             annotated: Some((before, range)),
             coalesce: None,
         });
+    }
+}
+
+/// Turns the boxes of `o` into few keyframes with interpolation between them: in each run of
+/// consecutive frames the first and the last box stay keyframes, and a box in between is kept as
+/// a keyframe (recursively, where interpolation is worst first) only when interpolating from the
+/// keyframes on either side would give a box with IoU below `min_iou` with it. The other boxes
+/// are replaced by the interpolated ones (marked so).
+pub fn simplify_keyframes(o: &mut GtObject, min_iou: f64) {
+    fn lerp_box(a: &GtBox, b: &GtBox, f: usize) -> BBox {
+        let t = (f - a.frame) as f64 / (b.frame - a.frame) as f64;
+        let l = |p: f64, q: f64| p + (q - p) * t;
+        BBox::new(
+            l(a.bbox.x, b.bbox.x),
+            l(a.bbox.y, b.bbox.y),
+            l(a.bbox.w, b.bbox.w),
+            l(a.bbox.h, b.bbox.h),
+        )
+    }
+    fn keep(boxes: &[GtBox], lo: usize, hi: usize, min_iou: f64, kept: &mut Vec<bool>) {
+        if hi <= lo + 1 {
+            return;
+        }
+        let worst = (lo + 1..hi)
+            .map(|i| {
+                (
+                    i,
+                    lerp_box(&boxes[lo], &boxes[hi], boxes[i].frame).iou(&boxes[i].bbox),
+                )
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, iou)) = worst {
+            if iou < min_iou {
+                kept[i] = true;
+                keep(boxes, lo, i, min_iou, kept);
+                keep(boxes, i, hi, min_iou, kept);
+            }
+        }
+    }
+    let n = o.boxes.len();
+    let mut kept = vec![false; n];
+    let mut start = 0;
+    for i in 0..n {
+        let run_ends = i + 1 == n || o.boxes[i + 1].frame != o.boxes[i].frame + 1;
+        if run_ends {
+            kept[start] = true;
+            kept[i] = true;
+            keep(&o.boxes, start, i, min_iou, &mut kept);
+            start = i + 1;
+        }
+    }
+    let orig = o.boxes.clone();
+    let mut prev_key = 0;
+    for i in 0..n {
+        if kept[i] {
+            prev_key = i;
+            o.boxes[i].kind = BoxKind::Keyframe;
+            continue;
+        }
+        if let Some(next_key) = (i + 1..n).find(|&j| kept[j]) {
+            o.boxes[i].bbox = lerp_box(&orig[prev_key], &orig[next_key], orig[i].frame);
+            o.boxes[i].kind = BoxKind::Interpolated;
+        }
     }
 }
 
@@ -649,27 +726,6 @@ fn fill_segment(o: &mut GtObject, a: usize, b: usize) {
         })
         .collect();
     o.boxes.splice(at..at, new);
-}
-
-/// Interpolated boxes before the first or after the last keyframe have nothing to follow.
-fn drop_dangling_interpolated(o: &mut GtObject) {
-    let first = o
-        .boxes
-        .iter()
-        .find(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame);
-    let last = o
-        .boxes
-        .iter()
-        .rev()
-        .find(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame);
-    match (first, last) {
-        (Some(a), Some(b)) => o
-            .boxes
-            .retain(|x| x.kind == BoxKind::Keyframe || (x.frame > a && x.frame < b)),
-        _ => o.boxes.clear(),
-    }
 }
 
 /// The pipeline's tracked objects in `window` (1-based frames) as candidates: the frames where
@@ -803,6 +859,25 @@ mod tests {
     }
 
     #[test]
+    fn deleting_an_end_keyframe_keeps_the_interpolated_boxes() {
+        let mut e = Editor::for_clip(clip());
+        let id = e.add_object(Label::Car, 10, b(0.0)).unwrap();
+        e.set_box(id, 20, b(100.0), None).unwrap();
+        e.interpolate(&[id]).unwrap();
+        e.delete_box(id, 10).unwrap();
+        let o = e.object(id).unwrap();
+        assert_eq!(o.boxes.len(), 10);
+        assert_eq!(o.boxes[0].frame, 11);
+        assert_eq!(o.boxes[0].kind, BoxKind::Keyframe);
+        assert!((o.boxes[0].bbox.x - 10.0).abs() < 1e-9);
+        e.delete_box(id, 20).unwrap();
+        let o = e.object(id).unwrap();
+        assert_eq!(o.boxes.len(), 9);
+        assert_eq!(o.boxes.last().unwrap().kind, BoxKind::Keyframe);
+        assert!((o.boxes.last().unwrap().bbox.x - 90.0).abs() < 1e-9);
+    }
+
+    #[test]
     fn a_gap_without_interpolation_stays_a_gap() {
         let mut e = Editor::for_clip(clip());
         let id = e.add_object(Label::Car, 10, b(0.0)).unwrap();
@@ -898,6 +973,66 @@ mod tests {
         e.undo();
         e.undo();
         assert_eq!(e.objects().count(), 1);
+    }
+
+    #[test]
+    fn promoted_tracks_keep_keyframes_only_where_interpolation_is_off() {
+        let mut o = GtObject::new(1, Label::Car);
+        // Straight for frames 1..=10, a turn at 10, straight again to 20; a gap, then 30..=32.
+        for f in 1..=20usize {
+            let x = if f <= 10 { f as f64 * 5.0 } else { 50.0 };
+            let y = if f <= 10 {
+                10.0
+            } else {
+                10.0 + (f - 10) as f64 * 5.0
+            };
+            o.boxes
+                .push(GtBox::keyframe(f, BBox::new(x, y, 20.0, 20.0)));
+        }
+        for f in 30..=32usize {
+            o.boxes
+                .push(GtBox::keyframe(f, BBox::new(100.0, 100.0, 20.0, 20.0)));
+        }
+        let before = o.clone();
+        simplify_keyframes(&mut o, 0.9);
+        let keys: Vec<usize> = o
+            .boxes
+            .iter()
+            .filter(|b| b.kind == BoxKind::Keyframe)
+            .map(|b| b.frame)
+            .collect();
+        // The ends of each run, and the turn (frame 10 or a neighbour), nothing else.
+        assert!(keys.len() <= 6, "{keys:?}");
+        for k in [1, 20, 30, 32] {
+            assert!(keys.contains(&k), "{keys:?}");
+        }
+        assert!(keys.iter().any(|k| (9..=11).contains(k)), "{keys:?}");
+        assert_eq!(o.boxes.len(), before.boxes.len(), "no box added or lost");
+        for (a, b) in o.boxes.iter().zip(&before.boxes) {
+            assert!(a.bbox.iou(&b.bbox) >= 0.9, "{a:?} {b:?}");
+        }
+        // Through the editor: promoted drafts are simplified, and moving a keyframe moves the
+        // interpolated boxes next to it.
+        let mut e = Editor::for_clip(clip());
+        let cand = Candidate {
+            source_id: 3,
+            label: Label::Car,
+            boxes: before.boxes.iter().map(|b| (b.frame, b.bbox)).collect(),
+        };
+        let id = e.promote(&[cand]).unwrap()[0];
+        let o = e.object(id).unwrap().clone();
+        assert_eq!(o.box_at(5).unwrap().kind, BoxKind::Interpolated);
+        let k = o
+            .boxes
+            .iter()
+            .find(|b| b.frame > 1 && b.kind == BoxKind::Keyframe)
+            .unwrap()
+            .frame;
+        e.set_box(id, 1, BBox::new(0.0, 10.0, 20.0, 20.0), None)
+            .unwrap();
+        let x5 = e.object(id).unwrap().box_at(5).unwrap().bbox.x;
+        let want = 5.0 * k as f64 * 4.0 / (k - 1) as f64;
+        assert!((x5 - want).abs() < 1e-9, "{x5} {want}");
     }
 
     #[test]
