@@ -106,7 +106,7 @@ fn track_writes_mot_tracks_counts_and_masks() {
     assert_eq!((m.cols(), m.rows(), m.channels()), (320, 240, 1));
     assert!(m.data_bytes().unwrap().iter().all(|&v| v == 0 || v == 255));
     assert!(
-        m.data_bytes().unwrap().iter().any(|&v| v == 255),
+        m.data_bytes().unwrap().contains(&255),
         "frame 160 has moving cars"
     );
 }

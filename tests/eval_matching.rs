@@ -13,7 +13,9 @@ fn b(x: f64, y: f64, w: f64, h: f64) -> BBox {
 }
 
 /// Ground truth from (id, label, [(frame, box)]).
-fn gt(objects: &[(u32, Label, &[(usize, BBox)])]) -> GroundTruth {
+type Objects<'a> = [(u32, Label, &'a [(usize, BBox)])];
+
+fn gt(objects: &Objects) -> GroundTruth {
     let mut g = GroundTruth::default();
     for (id, label, boxes) in objects {
         let mut o = GtObject::new(*id, *label);

@@ -16,9 +16,12 @@ pub struct SweepState {
     pub score: Score,
     /// (values done, values in all) and the result, filled by the worker.
     pub progress: Arc<Mutex<(usize, usize)>>,
-    pub result: Arc<Mutex<Option<Result<Vec<SweepRow>, String>>>>,
+    pub result: SharedResult,
     pub running: bool,
 }
+
+/// A sweep's rows (or why it failed), filled by the worker thread.
+pub type SharedResult = Arc<Mutex<Option<Result<Vec<SweepRow>, String>>>>;
 
 /// What the plot shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

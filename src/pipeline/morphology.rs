@@ -70,6 +70,9 @@ pub fn close_open_opencv(mask: &Mask, close_radius: u32, open_radius: u32) -> Re
     Mask::from_mat(&cur)
 }
 
+/// A structuring element as (offset, run length) pairs.
+type Element = Vec<(isize, usize)>;
+
 /// Reusable buffers for [`close_open_with`], so that a stream of frames allocates nothing.
 #[derive(Default)]
 pub struct MorphScratch {
@@ -77,7 +80,7 @@ pub struct MorphScratch {
     a: BitImage,
     tmp: BitImage,
     rows: Vec<Vec<u64>>,
-    elements: Vec<(u32, Option<Vec<(isize, usize)>>)>,
+    elements: Vec<(u32, Option<Element>)>,
 }
 
 impl MorphScratch {
