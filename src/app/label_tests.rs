@@ -765,3 +765,36 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
     h.run_steps(2);
     assert_eq!(h.state().lines.lines.len(), 1);
 }
+
+#[test]
+fn labels_that_cannot_be_saved_are_kept_in_a_recovery_file_when_another_clip_opens() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json"),
+        &file,
+    )
+    .unwrap();
+    let mut h = harness(file.clone(), 100);
+    shown(&mut h);
+    // Another program changes the file; our edit's save is held behind the question…
+    let mut theirs = store::load(&file).unwrap().ground_truth;
+    theirs.objects.pop();
+    trafficscope::ground_truth::json::write(&file, &theirs).unwrap();
+    drag(&mut h, (40.0, 60.0), (80.0, 100.0), false);
+    step_until(&mut h, "the question", |a| a.labelling.question.is_some());
+    let ours = editor(&h).ground_truth();
+    // …and the user opens another clip without answering: ours go to a recovery file.
+    h.state_mut().command(Command::Open(bundled()));
+    h.run_steps(2);
+    let kept = dir.path().join("highway.json.unsaved.json");
+    assert_eq!(store::load(&kept).unwrap().ground_truth, ours);
+    assert_eq!(
+        store::load(&file).unwrap().ground_truth,
+        theirs,
+        "theirs untouched"
+    );
+    let e = h.state().error.clone().unwrap_or_default();
+    assert!(e.contains("highway.json.unsaved.json"), "{e}");
+    assert!(h.state().labelling.question.is_none());
+}

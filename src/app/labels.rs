@@ -399,6 +399,52 @@ pub fn autosave(app: &mut TrafficscopeApp, force: bool) {
     }
 }
 
+/// Before the labels are replaced (another clip or label file opened, the app closing): saves
+/// them, and when that cannot be done (a question about the file is pending, the file cannot be
+/// written) writes them to a recovery file beside it, `<file>.unsaved.json` (else in the app's
+/// data folder), and says where. Nothing typed is lost.
+pub fn rescue(app: &mut TrafficscopeApp) -> Option<String> {
+    autosave(app, true);
+    let clip = app.clip.as_mut()?;
+    let name = clip.info.file_name();
+    let l = clip.labels.as_mut()?;
+    if l.is_saved() {
+        return None;
+    }
+    let gt = l.editor.ground_truth();
+    let beside = {
+        let p = l.file.path();
+        let mut n = p.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+        n.push(".unsaved.json");
+        p.with_file_name(n)
+    };
+    let candidates = [
+        Some(beside),
+        fallback_label_path(&name).map(|p| p.with_extension("unsaved.json")),
+    ];
+    let mut last_err = String::new();
+    for p in candidates.into_iter().flatten() {
+        if let Some(d) = p.parent() {
+            let _ = std::fs::create_dir_all(d);
+        }
+        match store::save(&p, &gt) {
+            Ok(_) => {
+                l.saved_revision = l.editor.revision();
+                app.labelling.question = None;
+                return Some(format!(
+                    "The labels could not be saved to {}; they are kept in {} (File > Import labels… opens them).",
+                    l.file.path().display(),
+                    p.display()
+                ));
+            }
+            Err(e) => last_err = e.to_string(),
+        }
+    }
+    Some(format!(
+        "The labels could not be saved anywhere: {last_err}"
+    ))
+}
+
 /// Applies one labelling command.
 pub fn apply(app: &mut TrafficscopeApp, cmd: LabelCmd) {
     use LabelCmd as C;

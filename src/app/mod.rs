@@ -305,12 +305,15 @@ impl TrafficscopeApp {
     /// Opens a clip: the viewer's frame server and the background analysis. On failure the
     /// message is shown and the current clip stays.
     pub fn open(&mut self, path: &Path) {
-        // Unsaved labels of the clip open now are saved first.
-        labels::autosave(self, true);
+        // Unsaved labels of the clip open now are saved first (or kept in a recovery file).
+        let rescued = labels::rescue(self);
         let source = match trafficscope::video::open(path) {
             Ok(s) => s,
             Err(e) => {
-                self.error = Some(format!("Cannot open the clip: {e}"));
+                self.error = Some(match rescued {
+                    Some(m) => format!("Cannot open the clip: {e}. {m}"),
+                    None => format!("Cannot open the clip: {e}"),
+                });
                 return;
             }
         };
@@ -355,7 +358,8 @@ impl TrafficscopeApp {
             generation: 0,
         });
         self.settings.remember(path);
-        self.error = None;
+        self.error = rescued;
+        self.labelling.question = None;
         self.labelling.selected = None;
         self.labelling.gesture = None;
         self.lines.changed();
@@ -522,8 +526,10 @@ impl TrafficscopeApp {
             self.error = Some("Open a clip before loading its ground truth.".into());
             return;
         }
-        // Unsaved edits of the labels open now are saved first.
-        labels::autosave(self, true);
+        // Unsaved edits of the labels open now are saved first (or kept in a recovery file).
+        if let Some(m) = labels::rescue(self) {
+            self.error = Some(m);
+        }
         let is_json = ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json);
         let gt = if is_json {
             None
@@ -994,7 +1000,9 @@ impl eframe::App for TrafficscopeApp {
     }
 
     fn on_exit(&mut self) {
-        labels::autosave(self, true);
+        if let Some(m) = labels::rescue(self) {
+            eprintln!("trafficscope: {m}");
+        }
     }
 }
 
