@@ -2,25 +2,27 @@
 //!
 //! [`Pipeline`] strings the steps together for a stream of frames:
 //! background subtraction ([`background`]) → closing and opening ([`morphology`]) → connected
-//! components and the area filter ([`blobs`]) → Kalman tracking ([`tracker`], [`kalman`]) →
+//! components and the area filter ([`blobs`]) → Kalman tracking ([`tracking`]) →
 //! recognition and counting ([`classify`]).
 
 pub mod background;
 pub mod bitmask;
 pub mod blobs;
 pub mod classify;
-pub mod kalman;
 pub mod morphology;
 pub mod stabilize;
 pub mod subtractor;
-pub mod tracker;
+pub mod tracking;
 
 use crate::image::{ColorImage, Mask};
 use crate::params::{Params, StabilizeKind};
 use crate::Result;
 pub use blobs::{BBox, Blob};
 pub use stabilize::Motion;
-pub use tracker::{Counts, ObjectRecord, TrackObservation, Tracker};
+pub use tracking as tracker;
+/// The old paths of the tracker's modules (before it became [`tracking`]).
+pub use tracking::kalman;
+pub use tracking::{Counts, ObjectRecord, TrackObservation, Tracker};
 
 /// Everything the pipeline knows about one frame.
 #[derive(Debug, Clone)]

@@ -1,0 +1,424 @@
+use super::*;
+use crate::class::Class;
+use crate::params::Params;
+use crate::pipeline::blobs::{BBox, Blob};
+
+fn blob(x: f64, y: f64, w: f64, h: f64) -> Blob {
+    Blob {
+        area: (w * h) as u32,
+        bbox: BBox::new(x, y, w, h),
+        centroid: (x + w / 2.0, y + h / 2.0),
+    }
+}
+
+/// A box moving at constant velocity, in frames `from..to`.
+struct Mover {
+    x: f64,
+    y: f64,
+    w: f64,
+    h: f64,
+    vx: f64,
+    vy: f64,
+    from: usize,
+    to: usize,
+}
+
+impl Mover {
+    fn ped(x: f64, y: f64, vx: f64, vy: f64) -> Self {
+        Mover {
+            x,
+            y,
+            w: 10.0,
+            h: 30.0,
+            vx,
+            vy,
+            from: 0,
+            to: usize::MAX,
+        }
+    }
+
+    fn at(&self, k: usize) -> Option<BBox> {
+        if k < self.from || k >= self.to {
+            return None;
+        }
+        let t = (k - self.from) as f64;
+        Some(BBox::new(
+            self.x + self.vx * t,
+            self.y + self.vy * t,
+            self.w,
+            self.h,
+        ))
+    }
+}
+
+fn touch(a: &BBox, b: &BBox) -> bool {
+    a.x <= b.x + b.w && b.x <= a.x + a.w && a.y <= b.y + b.h && b.y <= a.y + a.h
+}
+
+/// The blobs of a frame: boxes that overlap or touch (transitively) are one blob, with the
+/// union box, the summed area and the area-weighted centroid. Also, for each box, whether
+/// it is a blob of its own.
+fn blobs_of(boxes: &[BBox]) -> (Vec<Blob>, Vec<bool>) {
+    let n = boxes.len();
+    let mut root: Vec<usize> = (0..n).collect();
+    fn find(r: &mut [usize], mut i: usize) -> usize {
+        while r[i] != i {
+            i = r[i];
+        }
+        i
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            if touch(&boxes[i], &boxes[j]) {
+                let (a, b) = (find(&mut root, i), find(&mut root, j));
+                root[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut blobs = Vec::new();
+    let mut alone = vec![false; n];
+    for r in 0..n {
+        let idx: Vec<usize> = (0..n).filter(|&i| find(&mut root, i) == r).collect();
+        if idx.is_empty() {
+            continue;
+        }
+        if let [only] = idx[..] {
+            alone[only] = true;
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+        for &i in &idx {
+            let b = boxes[i];
+            x0 = x0.min(b.x);
+            y0 = y0.min(b.y);
+            x1 = x1.max(b.x + b.w);
+            y1 = y1.max(b.y + b.h);
+            let (c, ba) = (b.center(), b.area());
+            a += ba;
+            cx += c.0 * ba;
+            cy += c.1 * ba;
+        }
+        blobs.push(Blob {
+            area: a as u32,
+            bbox: BBox::new(x0, y0, x1 - x0, y1 - y0),
+            centroid: (cx / a, cy / a),
+        });
+    }
+    (blobs, alone)
+}
+
+/// Runs the tracker over the movers for `frames` frames; returns, for each mover, the ids
+/// of the visible objects whose box is exactly its box in frames where it is a blob of its
+/// own, and the tracker's records.
+fn run_movers(
+    p: &Params,
+    movers: &[Mover],
+    frames: usize,
+    mut each: impl FnMut(usize, &[TrackObservation]),
+) -> (Vec<std::collections::BTreeSet<u32>>, Vec<ObjectRecord>) {
+    let mut t = Tracker::new(p);
+    let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
+    for k in 0..frames {
+        let present: Vec<(usize, BBox)> = movers
+            .iter()
+            .enumerate()
+            .filter_map(|(i, m)| m.at(k).map(|b| (i, b)))
+            .collect();
+        let boxes: Vec<BBox> = present.iter().map(|&(_, b)| b).collect();
+        let (blobs, alone) = blobs_of(&boxes);
+        let obs = t.step(k, &blobs);
+        for (n, &(i, b)) in present.iter().enumerate() {
+            if alone[n] {
+                let o = obs.iter().find(|o| o.detected && o.bbox == b);
+                let o = o.unwrap_or_else(|| panic!("frame {k}: mover {i} not detected: {obs:?}"));
+                ids[i].insert(o.id);
+            }
+        }
+        each(k, &obs);
+    }
+    (ids, t.finish().0)
+}
+
+fn merge_split_params() -> Params {
+    Params {
+        merge_split: true,
+        ..Params::default()
+    }
+}
+
+#[test]
+fn keeps_ids_while_moving_and_counts_once() {
+    let p = Params::default();
+    let mut t = Tracker::new(&p);
+    for k in 0..20 {
+        let f = f64::from(k);
+        let obs = t.step(
+            k as usize,
+            &[
+                blob(10.0 + 5.0 * f, 50.0, 40.0, 20.0),
+                blob(200.0, 10.0 + 2.0 * f, 10.0, 30.0),
+            ],
+        );
+        assert_eq!(obs.len(), 2);
+        assert!(obs.iter().all(|o| o.detected));
+        let ids: Vec<u32> = obs.iter().map(|o| o.id).collect();
+        assert!(ids.contains(&1) && ids.contains(&2), "{ids:?}");
+    }
+    assert_eq!(
+        t.counts(),
+        Counts {
+            car: 1,
+            bike: 0,
+            pedestrian: 1
+        }
+    );
+    let (objects, _) = t.finish();
+    assert_eq!(objects.len(), 2);
+    assert_eq!(objects[0].class, Class::Car);
+    assert_eq!(objects[1].class, Class::Pedestrian);
+    assert_eq!(objects[0].trajectory.len(), 20);
+    assert_eq!(objects[0].last_frame_idx, 19);
+}
+
+#[test]
+fn deleted_after_max_missed_and_recounted_when_back() {
+    let p = Params {
+        max_missed: 5,
+        ..Params::default()
+    };
+    let mut t = Tracker::new(&p);
+    t.step(0, &[blob(100.0, 100.0, 30.0, 10.0)]);
+    for k in 1..=4 {
+        let obs = t.step(k, &[]);
+        assert_eq!(obs.len(), 1);
+        assert!(!obs[0].detected);
+        assert_eq!(obs[0].missed, k as u32);
+    }
+    // Comes back inside the window on the 5th frame: same object.
+    let obs = t.step(5, &[blob(100.0, 100.0, 30.0, 10.0)]);
+    assert_eq!(obs[0].id, 1);
+    assert!(obs[0].detected);
+    for k in 6..=10 {
+        t.step(k, &[]);
+    }
+    assert_eq!(t.live_count(), 0, "deleted after 5 consecutive misses");
+    let obs = t.step(11, &[blob(100.0, 100.0, 30.0, 10.0)]);
+    assert_eq!(obs[0].id, 2);
+    assert_eq!(
+        t.counts().car,
+        2,
+        "a lost object is counted again (as in the paper)"
+    );
+    let (objects, _) = t.finish();
+    // The record of object 1 spans frames 0..=5, gaps predicted.
+    assert_eq!(objects[0].trajectory.len(), 6);
+    assert_eq!(
+        objects[0].trajectory.iter().filter(|p| p.detected).count(),
+        2
+    );
+}
+
+#[test]
+fn detection_outside_the_search_window_starts_a_new_object() {
+    let p = Params {
+        search_window: 10.0,
+        ..Params::default()
+    };
+    let mut t = Tracker::new(&p);
+    t.step(0, &[blob(0.0, 0.0, 20.0, 10.0)]);
+    let obs = t.step(1, &[blob(11.0, 0.0, 20.0, 10.0)]);
+    assert!(obs.iter().any(|o| o.id == 2 && o.detected));
+    assert!(obs.iter().any(|o| o.id == 1 && !o.detected));
+}
+
+#[test]
+fn assignment_prefers_the_nearer_pairing() {
+    // Two tracks, two detections, each within both windows; the optimum is the crossing-free one.
+    let pairs = assign(2, 2, |i, j| Some(if i == j { 1.0 } else { 5.0 }));
+    assert_eq!(pairs, vec![(0, 0), (1, 1)]);
+    let pairs = assign(2, 3, |i, j| (i == 0 && j == 2).then_some(1.0));
+    assert_eq!(pairs, vec![(0, 2)]);
+    assert!(assign(0, 3, |_, _| Some(0.0)).is_empty());
+}
+
+#[test]
+fn two_merge_then_split_keep_their_ids() {
+    let p = Params {
+        merge_split: true,
+        merge_distance: 15.0,
+        ..Params::default()
+    };
+    let mut t = Tracker::new(&p);
+    // Two pedestrians walking towards each other.
+    for k in 0..5 {
+        let f = f64::from(k);
+        t.step(
+            k as usize,
+            &[
+                blob(100.0 + 3.0 * f, 100.0, 10.0, 30.0),
+                blob(130.0 - 3.0 * f, 100.0, 10.0, 30.0),
+            ],
+        );
+    }
+    // Merged blob at the middle.
+    let obs = t.step(5, &[blob(110.0, 100.0, 25.0, 30.0)]);
+    let group: Vec<_> = obs.iter().filter(|o| o.is_group).collect();
+    assert_eq!(group.len(), 1, "{obs:?}");
+    assert_eq!(group[0].children.len(), 2);
+    assert_eq!(obs.len(), 1, "children hidden while merged");
+    t.step(6, &[blob(110.0, 100.0, 25.0, 30.0)]);
+    // Split: two blobs near the group's centre; child 1 was the one on the left.
+    let obs = t.step(
+        7,
+        &[
+            blob(106.0, 100.0, 10.0, 30.0),
+            blob(120.0, 100.0, 12.0, 30.0),
+        ],
+    );
+    let ids: Vec<u32> = obs.iter().filter(|o| o.detected).map(|o| o.id).collect();
+    assert!(ids.contains(&1) && ids.contains(&2), "{obs:?}");
+    assert_eq!(t.counts().pedestrian, 2, "groups are not counted");
+}
+
+#[test]
+fn three_merge_into_one_blob_then_split_keep_their_ids() {
+    // A from the left, B from the right, C from above: all three meet at (115, 115) at
+    // frame 12.5, are one blob in frames 10–15, and come out crossed.
+    let movers = [
+        Mover::ped(60.0, 100.0, 4.0, 0.0),
+        Mover::ped(160.0, 100.0, -4.0, 0.0),
+        Mover::ped(110.0, 50.0, 0.0, 4.0),
+    ];
+    let mut groups = std::collections::BTreeSet::new();
+    let (ids, records) = run_movers(&merge_split_params(), &movers, 30, |k, obs| {
+        if (10..=15).contains(&k) {
+            assert_eq!(
+                obs.len(),
+                1,
+                "frame {k}: one group, children hidden: {obs:?}"
+            );
+            assert!(obs[0].is_group);
+            assert_eq!(obs[0].children, vec![1, 2, 3], "frame {k}");
+            let ids: Vec<u32> = obs[0].hidden.iter().map(|h| h.id).collect();
+            assert_eq!(ids, vec![1, 2, 3], "frame {k}");
+            let g = obs[0].bbox;
+            for h in &obs[0].hidden {
+                let b = h.bbox;
+                assert!(
+                    b.x >= g.x - 1e-9 && b.x + b.w <= g.x + g.w + 1e-9,
+                    "frame {k}: hidden box inside the group's: {b:?} {g:?}"
+                );
+            }
+            groups.insert(obs[0].id);
+        } else {
+            assert!(obs.iter().all(|o| !o.is_group), "frame {k}: {obs:?}");
+        }
+    });
+    assert_eq!(groups.len(), 1, "one group throughout");
+    for (i, s) in ids.iter().enumerate() {
+        assert_eq!(s.len(), 1, "mover {i} keeps one id: {s:?}");
+        assert_eq!(s.first(), Some(&(i as u32 + 1)));
+    }
+    let g = records.iter().find(|r| r.is_group).unwrap();
+    assert_eq!(g.children, vec![1, 2, 3]);
+    assert_eq!(g.first_frame_idx, 10);
+    assert_eq!(g.last_frame_idx, 15);
+    for l in &g.links {
+        assert_eq!((l.merged_frame_idx, l.split_frame_idx), (10, Some(16)));
+    }
+    assert_eq!(g.links.len(), 3);
+    for r in records.iter().filter(|r| !r.is_group) {
+        assert_eq!(r.parents, vec![g.id]);
+        assert_eq!(r.parent_at(13), Some(g.id));
+        assert_eq!(r.parent_at(16), None);
+        assert!(r
+            .trajectory
+            .iter()
+            .all(|p| p.detected != (10..=15).contains(&p.frame_idx)));
+    }
+    assert_eq!(g.children_at(9), Vec::<u32>::new());
+    assert_eq!(g.children_at(15), vec![1, 2, 3]);
+    assert_eq!(links_at(&records, 12).len(), 3);
+    assert!(links_at(&records, 16).is_empty());
+}
+
+#[test]
+fn a_newcomer_joins_a_group_leaves_it_and_keeps_its_id() {
+    // A catches up with B (one blob in frames 20–40); C appears below them in frame 23,
+    // walks up into the group (frame 26) and out of its top (frame 36): a partial split,
+    // A and B stay the group; then A, faster, leaves B (frame 41).
+    let movers = [
+        Mover::ped(40.0, 100.0, 3.0, 0.0),
+        Mover::ped(70.0, 100.0, 2.0, 0.0),
+        Mover {
+            from: 23,
+            ..Mover::ped(117.0, 146.0, 2.5, -6.0)
+        },
+    ];
+    let mut group_ids = std::collections::BTreeSet::new();
+    let mut children = std::collections::BTreeMap::new();
+    let (ids, records) = run_movers(&merge_split_params(), &movers, 60, |k, obs| {
+        for o in obs.iter().filter(|o| o.is_group) {
+            group_ids.insert(o.id);
+            children.insert(k, o.children.clone());
+        }
+    });
+    for (i, s) in ids.iter().enumerate() {
+        assert_eq!(s.len(), 1, "mover {i} keeps one id: {s:?}");
+    }
+    let (a, b, c) = (ids[0].first(), ids[1].first(), ids[2].first());
+    let (a, b, c) = (*a.unwrap(), *b.unwrap(), *c.unwrap());
+    assert_eq!(group_ids.len(), 1, "the group keeps its id: {group_ids:?}");
+    assert_eq!(children[&22], vec![a, b]);
+    assert_eq!(children[&30], vec![a, b, c], "the newcomer is a child");
+    assert_eq!(
+        children[&38],
+        vec![a, b],
+        "partial split: A and B stay the group"
+    );
+    assert!(
+        !children.contains_key(&41),
+        "the group ends when A leaves B"
+    );
+    let g = records.iter().find(|r| r.is_group).unwrap();
+    assert_eq!(g.children, vec![a, b, c]);
+    let rc = records.iter().find(|r| r.id == c).unwrap();
+    assert_eq!(rc.parents, vec![g.id]);
+    let l = rc.links[0];
+    assert_eq!(l.parent, g.id);
+    assert!(
+        l.merged_frame_idx <= 26 && l.split_frame_idx == Some(36),
+        "{l:?}"
+    );
+}
+
+#[test]
+fn a_group_absorbs_a_group_and_both_come_out_whole() {
+    // Pairs (A, B) and (C, D) each merge (frames 40–80); the two groups meet (about frame
+    // 53), cross and part (about frame 62), then each pair splits.
+    let movers = [
+        Mover::ped(40.0, 100.0, 2.5, 0.0),
+        Mover::ped(70.0, 100.0, 2.0, 0.0),
+        Mover::ped(330.0, 100.0, -2.5, 0.0),
+        Mover::ped(300.0, 100.0, -2.0, 0.0),
+    ];
+    let mut nested = false;
+    let (ids, records) = run_movers(&merge_split_params(), &movers, 100, |_, obs| {
+        let groups: Vec<_> = obs.iter().filter(|o| o.is_group).collect();
+        if groups.len() == 1 && obs.len() == 1 {
+            let ch = &groups[0].children;
+            nested |= ch.len() == 3;
+        }
+    });
+    assert!(
+        nested,
+        "one group with two children and a group as its third"
+    );
+    for (i, s) in ids.iter().enumerate() {
+        assert_eq!(s.len(), 1, "mover {i} keeps one id: {s:?}");
+    }
+    let groups: Vec<_> = records.iter().filter(|r| r.is_group).collect();
+    assert_eq!(groups.len(), 2, "{groups:?}");
+    let inner = groups.iter().find(|g| !g.parents.is_empty()).unwrap();
+    assert_eq!(inner.children.len(), 2);
+}
