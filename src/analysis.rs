@@ -10,6 +10,7 @@ use crate::class::Class;
 use crate::image::Mask;
 use crate::params::Stage;
 use crate::pipeline::background::BackgroundModel;
+use crate::pipeline::tracking::appearance::Appearance;
 use crate::pipeline::Tracker;
 use crate::pipeline::{Blob, Counts, ObjectRecord, TrackObservation};
 use crate::video::{FrameSource, SourceInfo};
@@ -90,7 +91,13 @@ pub struct FrameRecord {
     ///
     /// [`FrameResult::motion`]: crate::pipeline::FrameResult::motion
     pub motion: Option<crate::pipeline::Motion>,
+    /// Each detection's colour histogram (re-identification; empty unless `reid_frames`).
+    pub appearances: Vec<Appearance>,
 }
+
+/// What a re-run of tracking needs of one frame: the raw mask, the final mask, the
+/// detections and their appearances.
+pub type StoredDetections = (Option<Arc<RleMask>>, RleMask, Vec<Blob>, Vec<Appearance>);
 
 /// How many frames each stage processed in a run (what a parameter change re-ran).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -219,6 +226,7 @@ impl AnalysisHandle {
                         detections: r.detections.clone(),
                         objects: r.objects.clone(),
                         motion: r.motion,
+                        appearances: r.appearances.clone(),
                     }))
                 },
             )?;
@@ -271,6 +279,7 @@ impl AnalysisHandle {
                     detections,
                     objects,
                     motion: None,
+                    appearances: Vec::new(),
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -281,7 +290,7 @@ impl AnalysisHandle {
     /// change of a tracking parameter invalidates.
     pub fn rerun_tracking(
         info: SourceInfo,
-        frames: Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)>,
+        frames: Vec<StoredDetections>,
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
@@ -294,8 +303,8 @@ impl AnalysisHandle {
             })?;
             let mut tracker = Tracker::new(params);
             let mut ran = StagesRan::default();
-            for (k, (raw, mask, detections)) in frames.into_iter().enumerate() {
-                let objects = tracker.step(k, &detections);
+            for (k, (raw, mask, detections, appearances)) in frames.into_iter().enumerate() {
+                let objects = tracker.step_with(k, &detections, &appearances);
                 ran.tracking += 1;
                 emit(AnalysisEvent::Frame(FrameRecord {
                     frame_idx: k,
@@ -304,6 +313,7 @@ impl AnalysisHandle {
                     detections,
                     objects,
                     motion: None,
+                    appearances,
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -564,7 +574,8 @@ impl AnalysisStore {
                 .unwrap_or_default(),
             ..Default::default()
         };
-        for o in &r.objects {
+        // Tentative objects (not confirmed yet) are neither listed nor counted.
+        for o in r.objects.iter().filter(|o| o.confirmed) {
             let entry = self.objects.entry(o.id).or_insert_with(|| {
                 if !o.is_group {
                     counts.cumulative[class_index(o.class)] += 1;
@@ -635,10 +646,17 @@ impl AnalysisStore {
     }
 
     /// The detections of every frame, for [`AnalysisHandle::rerun_tracking`].
-    pub fn detections(&self) -> Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)> {
+    pub fn detections(&self) -> Vec<StoredDetections> {
         self.records
             .iter()
-            .map(|r| (r.raw.clone(), r.mask.clone(), r.detections.clone()))
+            .map(|r| {
+                (
+                    r.raw.clone(),
+                    r.mask.clone(),
+                    r.detections.clone(),
+                    r.appearances.clone(),
+                )
+            })
             .collect()
     }
 
@@ -669,7 +687,15 @@ impl AnalysisStore {
                 }
             }
         }
-        let classes: BTreeMap<u32, Class> = state.iter().map(|(id, (c, _))| (*id, *c)).collect();
+        let confirmed: std::collections::BTreeSet<u32> = records
+            .iter()
+            .flat_map(|r| r.objects.iter().filter(|o| o.confirmed).map(|o| o.id))
+            .collect();
+        let classes: BTreeMap<u32, Class> = state
+            .iter()
+            .filter(|(id, _)| confirmed.contains(id))
+            .map(|(id, (c, _))| (*id, *c))
+            .collect();
         // Rebuild the object index and the counts from the relabelled records.
         let fresh = self.fresh;
         self.objects.clear();

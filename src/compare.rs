@@ -131,16 +131,36 @@ impl std::fmt::Display for Difference {
 /// The detected objects of an analysis as MOTChallenge-style predictions (1-based frames),
 /// for scoring against ground truth.
 pub fn predictions(store: &AnalysisStore) -> Predictions {
+    let records = &store.records[..store.frames_done().min(store.records.len())];
+    // Objects confirmed at some point are written from their first frame, with their class at
+    // the end (as `track` writes tracks.txt); the others not at all.
+    let mut confirmed = std::collections::HashSet::new();
+    let mut final_class = std::collections::HashMap::new();
+    for r in records {
+        for o in &r.objects {
+            if o.confirmed {
+                confirmed.insert(o.id);
+            }
+            for (id, _, class) in o.written_boxes() {
+                final_class.insert(id, class);
+            }
+        }
+    }
     let mut detections = Vec::new();
-    for r in &store.records[..store.frames_done().min(store.records.len())] {
-        for o in r.objects.iter().filter(|o| o.detected) {
-            detections.push(Detection {
-                frame: r.frame_idx + 1,
-                id: o.id,
-                bbox: o.bbox,
-                class: Some(o.class),
-                conf: 1.0,
-            });
+    for r in records {
+        for o in &r.objects {
+            for (id, bbox, class) in o.written_boxes() {
+                if !confirmed.contains(&id) {
+                    continue;
+                }
+                detections.push(Detection {
+                    frame: r.frame_idx + 1,
+                    id,
+                    bbox,
+                    class: Some(final_class.get(&id).copied().unwrap_or(class)),
+                    conf: 1.0,
+                });
+            }
         }
     }
     Predictions {

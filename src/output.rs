@@ -11,22 +11,65 @@ use std::path::Path;
 
 /// The MOTChallenge results lines of one frame: one per object detected in it,
 /// `frame,id,left,top,width,height,conf,class,-1,-1`, 1-based frame and id, MOT16 class ids.
+/// A group is written as the estimated boxes of the objects hidden in it
+/// ([`TrackObservation::written_boxes`]). Tentative objects are written too: the lines of
+/// those never confirmed are removed at the end of the run by [`final_tracks`].
+///
+/// [`TrackObservation::written_boxes`]: crate::pipeline::TrackObservation::written_boxes
 pub fn mot_lines(result: &FrameResult, out: &mut String) {
     use std::fmt::Write as _;
-    for o in result.objects.iter().filter(|o| o.detected) {
-        let b = o.bbox;
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},1,{},-1,-1",
-            result.frame_idx + 1,
-            o.id,
-            round2(b.x),
-            round2(b.y),
-            round2(b.w),
-            round2(b.h),
-            o.class.mot_id()
-        );
+    for o in &result.objects {
+        for (id, b, class) in o.written_boxes() {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},1,{},-1,-1",
+                result.frame_idx + 1,
+                id,
+                round2(b.x),
+                round2(b.y),
+                round2(b.w),
+                round2(b.h),
+                class.mot_id()
+            );
+        }
     }
+}
+
+/// The lines of [`mot_lines`] over a whole run, once every object's fate is known: the lines
+/// of objects never confirmed are dropped, and each line takes its object's final class (its
+/// class at the end of the run, after recognition over time). With the paper's parameters
+/// every object is confirmed and keeps its class, and the text is returned unchanged.
+pub fn final_tracks(lines: &str, objects: &[ObjectRecord]) -> String {
+    let fate: std::collections::HashMap<u32, (bool, Class)> = objects
+        .iter()
+        .map(|r| (r.id, (r.confirmed, r.class)))
+        .collect();
+    let mut out = String::with_capacity(lines.len());
+    for line in lines.lines() {
+        let fields: Vec<&str> = line.split(',').collect();
+        let Some((confirmed, class)) = fields
+            .get(1)
+            .and_then(|id| id.parse::<u32>().ok())
+            .and_then(|id| fate.get(&id).copied())
+        else {
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        };
+        if !confirmed {
+            continue;
+        }
+        let id = class.mot_id().to_string();
+        if fields.len() == 10 && fields[7] != id {
+            let mut f = fields.clone();
+            f[7] = &id;
+            out.push_str(&f.join(","));
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    out
 }
 
 fn round2(v: f64) -> f64 {
@@ -77,6 +120,12 @@ pub struct ObjectOut {
     /// Merge/split links (only with `merge_split`; left out when empty).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub links: Vec<LinkOut>,
+    /// Whether the object is counted in the totals: confirmed and not a group. Written
+    /// whenever the run used tentative objects, overlap association or re-identification
+    /// (left out with the paper's tracking, where it is `!is_group` for every object, so that
+    /// the file stays as the paper's method always wrote it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub counted: Option<bool>,
 }
 
 /// One stay of a child in a group in `counts.json` (1-based frames): merged in frame
@@ -139,6 +188,7 @@ impl CountsFile {
                         split_frame: l.split_frame_idx.map(|f| f + 1),
                     })
                     .collect(),
+                counted: (!params.paper_tracking()).then(|| r.counted()),
             })
             .collect();
         Self {

@@ -183,6 +183,54 @@ pub struct Params {
     /// Camera-shake compensation: off (default), translation or affine.
     #[serde(default)]
     pub stabilize: StabilizeKind,
+    /// A new object is tentative until it has this many detections (1 = confirmed at once, the
+    /// paper): not counted, not written to tracks.txt, drawn as tentative.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub confirm_hits: u32,
+    /// The `confirm_hits` detections must come within this many frames from the first one
+    /// (values below `confirm_hits` count as `confirm_hits`); a tentative object that can no
+    /// longer make it is dropped, uncounted.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub confirm_window: u32,
+    /// Weight of box overlap in the association cost: (1 − w)·distance/search_window +
+    /// w·(1 − IoU of the predicted and detected boxes); 0 = centroid distance only (the paper).
+    #[serde(default, skip_serializing_if = "is_zero_f")]
+    pub iou_weight: f64,
+    /// A detection also gates into an object's search window when its box overlaps the
+    /// object's predicted box by at least this IoU (0 = the square window only).
+    #[serde(default, skip_serializing_if = "is_zero_f")]
+    pub gate_iou: f64,
+    /// Re-identification: a confirmed object lost (deleted after `max_missed` misses) is kept
+    /// this many more frames, hidden, and a new detection near its prediction that looks like
+    /// it (colour histogram) takes its id back instead of starting a new object (0 = off).
+    #[serde(default, skip_serializing_if = "is_zero_u")]
+    pub reid_frames: u32,
+    /// Re-identification: the largest Hellinger distance (0 same colours, 1 disjoint) between
+    /// the colour histograms of the lost object and the detection.
+    #[serde(
+        default = "default_reid_max_distance",
+        skip_serializing_if = "is_default_reid"
+    )]
+    pub reid_max_distance: f64,
+}
+
+fn one() -> u32 {
+    1
+}
+fn is_one(v: &u32) -> bool {
+    *v == 1
+}
+fn is_zero_f(v: &f64) -> bool {
+    *v == 0.0
+}
+fn is_zero_u(v: &u32) -> bool {
+    *v == 0
+}
+fn default_reid_max_distance() -> f64 {
+    0.35
+}
+fn is_default_reid(v: &f64) -> bool {
+    *v == default_reid_max_distance()
 }
 
 impl Default for Params {
@@ -214,6 +262,12 @@ impl Default for Params {
             classify_after: 0,
             car_min_area: 0,
             stabilize: StabilizeKind::Off,
+            confirm_hits: 1,
+            confirm_window: 1,
+            iou_weight: 0.0,
+            gate_iou: 0.0,
+            reid_frames: 0,
+            reid_max_distance: default_reid_max_distance(),
         }
     }
 }
@@ -254,6 +308,18 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "handle occlusions by merging and splitting objects" },
     ParamSpec { key: "merge_distance", stage: Tracking, kind: Float, min: 0.0, max: 10_000.0, unit: "px", paper: Some(15.0),
         doc: "centroid distance for a merge or a split" },
+    ParamSpec { key: "confirm_hits", stage: Tracking, kind: Int, min: 1.0, max: 1000.0, unit: "detections", paper: Some(1.0),
+        doc: "detections before a new object is confirmed (counted, written); 1 = at once" },
+    ParamSpec { key: "confirm_window", stage: Tracking, kind: Int, min: 1.0, max: 10_000.0, unit: "frames", paper: None,
+        doc: "frames from the first detection within which confirm_hits must come" },
+    ParamSpec { key: "iou_weight", stage: Tracking, kind: Float, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
+        doc: "weight of box overlap (1 − IoU) against centroid distance in the association" },
+    ParamSpec { key: "gate_iou", stage: Tracking, kind: Float, min: 0.0, max: 1.0, unit: "IoU", paper: Some(0.0),
+        doc: "a detection overlapping the predicted box this much gates in too (0 = window only)" },
+    ParamSpec { key: "reid_frames", stage: Tracking, kind: Int, min: 0.0, max: 100_000.0, unit: "frames", paper: Some(0.0),
+        doc: "a lost object can be re-identified this many frames after its deletion (0 = off)" },
+    ParamSpec { key: "reid_max_distance", stage: Tracking, kind: Float, min: 0.0, max: 1.0, unit: "", paper: None,
+        doc: "largest colour-histogram distance for a re-identification" },
     ParamSpec { key: "background_model", stage: Background, kind: Choice(BACKGROUND_MODELS), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
         doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
     ParamSpec { key: "stabilize", stage: Background, kind: Choice(STABILIZE_MODES), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
@@ -317,6 +383,12 @@ impl Params {
             "classify_after" => self.classify_after as f64,
             "car_min_area" => self.car_min_area as f64,
             "stabilize" => self.stabilize.index(),
+            "confirm_hits" => self.confirm_hits as f64,
+            "confirm_window" => self.confirm_window as f64,
+            "iou_weight" => self.iou_weight,
+            "gate_iou" => self.gate_iou,
+            "reid_frames" => self.reid_frames as f64,
+            "reid_max_distance" => self.reid_max_distance,
             _ => return None,
         })
     }
@@ -353,6 +425,12 @@ impl Params {
             "classify_after" => self.classify_after = v as u32,
             "car_min_area" => self.car_min_area = v as u32,
             "stabilize" => self.stabilize = StabilizeKind::from_index(v),
+            "confirm_hits" => self.confirm_hits = v as u32,
+            "confirm_window" => self.confirm_window = v as u32,
+            "iou_weight" => self.iou_weight = v,
+            "gate_iou" => self.gate_iou = v,
+            "reid_frames" => self.reid_frames = v as u32,
+            "reid_max_distance" => self.reid_max_distance = v,
             _ => return Err(unknown_key(key)),
         }
         Ok(())
@@ -377,8 +455,13 @@ impl Params {
         let stage = self.first_changed_stage(other)?;
         let stabilized =
             self.stabilize != StabilizeKind::Off || other.stabilize != StabilizeKind::Off;
+        // Re-identification needs each detection's colour histogram, made from the pixels in
+        // the detection step: a detection re-run from stored masks has no pixels, and a run
+        // without re-identification stored no histograms.
+        let colours_missing =
+            other.reid_frames > 0 && (self.reid_frames == 0 || stage == Detection);
         Some(match stage {
-            Detection | Tracking if stabilized => Background,
+            Detection | Tracking if stabilized || colours_missing => Background,
             s => s,
         })
     }
@@ -482,9 +565,41 @@ impl Params {
         Self::from_json_str(&text).map_err(|e| err(format!("{e} (in {})", path.display())))
     }
 
-    /// The parameters as pretty JSON (every key).
+    /// The parameters as pretty JSON (every key; the serialised form leaves out the newer
+    /// parameters while they have the paper's value, so that files written with the paper's
+    /// method stay byte-identical to those of earlier versions).
     pub fn to_json_pretty(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default()
+        let mut text = serde_json::to_string_pretty(self).unwrap_or_default();
+        let present: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        let mut extra = String::new();
+        for s in SPECS {
+            if present.get(s.key).is_some() {
+                continue;
+            }
+            let Some(x) = self.get(s.key) else { continue };
+            let value = match s.kind {
+                Bool => serde_json::Value::Bool(x != 0.0),
+                Int => serde_json::Value::from(x as i64),
+                _ => serde_json::Value::from(x),
+            };
+            extra.push_str(&format!(",\n  \"{}\": {value}", s.key));
+        }
+        if !extra.is_empty() && text.ends_with("\n}") {
+            text.truncate(text.len() - 2);
+            text.push_str(&extra);
+            text.push_str("\n}");
+        }
+        text
+    }
+
+    /// Whether the tracking and recognition beyond the paper added by issue 14 are all off
+    /// (tentative objects, overlap in the association, re-identification): outputs then keep
+    /// the paper's format.
+    pub fn paper_tracking(&self) -> bool {
+        self.confirm_hits == 1
+            && self.iou_weight == 0.0
+            && self.gate_iou == 0.0
+            && self.reid_frames == 0
     }
 }
 
@@ -537,7 +652,7 @@ mod tests {
             }
         }
         // Every serialised key has a spec, and the other way round.
-        let json: serde_json::Value = serde_json::to_value(&p).unwrap();
+        let json: serde_json::Value = serde_json::from_str(&p.to_json_pretty()).unwrap();
         let keys: Vec<_> = json.as_object().unwrap().keys().cloned().collect();
         assert_eq!(keys.len(), SPECS.len());
         for k in keys {

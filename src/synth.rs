@@ -294,3 +294,81 @@ pub fn newcomer_scene() -> SceneSpec {
         jerk: None,
     }
 }
+
+/// A static grey pillar (60x120 at x = 140..200, y = 60..180), in the scene from the first
+/// frame (so the background takes it in) and drawn over the walkers listed before it.
+fn pillar(frames: usize) -> SynthObject {
+    SynthObject {
+        x: 140.0,
+        y: 60.0,
+        w: 60.0,
+        h: 120.0,
+        vx: 0.0,
+        vy: 0.0,
+        start_frame: 0,
+        end_frame: frames,
+        color: [128, 128, 128],
+    }
+}
+
+/// An occlusion, for re-identification: 320x240, 200 frames. A red walker (12x36, 3 px/frame
+/// right along y = 100..136) appears in frame 100 at x = 20, passes behind the pillar
+/// ([`pillar`]: wholly hidden in frames 140–156, too little of it seen for `min_area` from
+/// about frame 139 to 157) and comes out on the far side. With `swap`, the red walker stays
+/// behind the pillar (it ends there in frame 150) and a blue one comes out instead where and
+/// when the red one would have: re-identification by position alone would give it the red
+/// one's id.
+pub fn occlusion_scene(swap: bool) -> SceneSpec {
+    let red = [20, 20, 230];
+    let blue = [230, 30, 30];
+    let mut objects = if swap {
+        vec![
+            walker(20.0, 100.0, 3.0, 0.0, 100, 150, red),
+            walker(20.0 + 3.0 * 50.0, 100.0, 3.0, 0.0, 150, 200, blue),
+        ]
+    } else {
+        vec![walker(20.0, 100.0, 3.0, 0.0, 100, 200, red)]
+    };
+    objects.push(pillar(200));
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 200,
+        objects,
+        noise: 3,
+        seed: 17,
+        jerk: None,
+    }
+}
+
+/// Tentative blips: 320x240, 160 frames. One walker (3 px/frame down along x = 60..72, frames
+/// 100–159) and six 20x20 squares far from it, each in the scene for one or two frames only
+/// (frames 110, 111–112, 120, 130–131, 140, 150): noise a tracker should not count.
+pub fn blips_scene() -> SceneSpec {
+    let mut objects = vec![walker(60.0, 10.0, 0.0, 3.0, 100, 160, [250, 250, 250])];
+    for (i, &(start, len)) in [(110, 1), (111, 2), (120, 1), (130, 2), (140, 1), (150, 1)]
+        .iter()
+        .enumerate()
+    {
+        objects.push(SynthObject {
+            x: 150.0 + 25.0 * (i % 3) as f64,
+            y: 40.0 + 60.0 * (i / 3) as f64,
+            w: 20.0,
+            h: 20.0,
+            vx: 0.0,
+            vy: 0.0,
+            start_frame: start,
+            end_frame: start + len,
+            color: [230, 30, 30],
+        });
+    }
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 160,
+        objects,
+        noise: 3,
+        seed: 19,
+        jerk: None,
+    }
+}

@@ -172,6 +172,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         b.finish_and_clear();
     }
     let tracks_path = args.out.join("tracks.txt");
+    let tracks = output::final_tracks(&tracks, &summary.objects);
     output::write_atomic(&tracks_path, tracks.as_bytes())?;
     if !motions.is_empty() {
         let text = format!("frame,a,b,tx,c,d,ty\n{motions}");

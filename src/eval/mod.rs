@@ -14,6 +14,7 @@
 
 pub mod assign;
 pub mod clear;
+pub mod counts;
 pub mod masks;
 pub mod matching;
 pub mod pixel;
@@ -315,6 +316,7 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         mean,
         clear: overall,
         per_class,
+        counts: counts::count_objects(gt, pred, window),
     })
 }
 

@@ -4,8 +4,11 @@
 //! `continuity`, `per_frame` (a list of `frame`, `A` … `L`, `tp`, `fp`, `fn`), `total` and
 //! `mean` (each `A` … `L`, `tp`, `fp`, `fn`), `clear` (`mota`, `motp`, `moda`, `idf1`, `idp`,
 //! `idr`, `precision`, `recall`, `tp`, `fp`, `fn`, `idsw`, `frag`, `gt`, `detections`, `objects`,
-//! `mt`, `pt`, `ml`, `idtp`, `idfp`, `idfn`) and `per_class` (`car`, `bike`, `pedestrian`, each
-//! like `clear`). Undefined ratios (zero denominators) are `null`.
+//! `mt`, `pt`, `ml`, `idtp`, `idfp`, `idfn`), `per_class` (`car`, `bike`, `pedestrian`, each
+//! like `clear`) and `counts` (`gt` and `pred`: objects in the window per class, `car`,
+//! `bike`, `pedestrian`, `total`; `error`: predicted − actual per class and `total`, `abs` the
+//! sum of the per-class magnitudes, `relative` that over the actual total; see
+//! [`super::counts`]). Undefined ratios (zero denominators) are `null`.
 
 use super::clear::ClearMetrics;
 use super::matching::Continuity;
@@ -41,6 +44,7 @@ pub struct Report {
     pub mean: Columns<f64>,
     pub clear: ClearMetrics,
     pub per_class: BTreeMap<String, ClearMetrics>,
+    pub counts: super::counts::CountReport,
 }
 
 /// An export format.
@@ -160,6 +164,28 @@ fn markdown(r: &Report) -> String {
     for (name, cells) in rows {
         let _ = writeln!(s, "| {name} | {} |", cells.join(" | "));
     }
+    let c = &r.counts;
+    let _ = writeln!(
+        s,
+        "\nObjects counted in the window (actual, counted, counted − actual):\n"
+    );
+    let _ = writeln!(s, "| | car | bike | pedestrian | total |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "| Actual | {} | {} | {} | {} |",
+        c.gt.car, c.gt.bike, c.gt.pedestrian, c.gt.total
+    );
+    let _ = writeln!(
+        s,
+        "| Counted | {} | {} | {} | {} |",
+        c.pred.car, c.pred.bike, c.pred.pedestrian, c.pred.total
+    );
+    let _ = writeln!(
+        s,
+        "| Error | {:+} | {:+} | {:+} | {:+} |",
+        c.error.car, c.error.bike, c.error.pedestrian, c.error.total
+    );
     s
 }
 
@@ -179,6 +205,23 @@ fn csv(r: &Report) -> String {
     for (name, cells) in rows {
         let _ = writeln!(s, "{name},{}", cells.join(","));
     }
+    let c = &r.counts;
+    let _ = writeln!(s, "\ncounts,car,bike,pedestrian,total");
+    let _ = writeln!(
+        s,
+        "actual,{},{},{},{}",
+        c.gt.car, c.gt.bike, c.gt.pedestrian, c.gt.total
+    );
+    let _ = writeln!(
+        s,
+        "counted,{},{},{},{}",
+        c.pred.car, c.pred.bike, c.pred.pedestrian, c.pred.total
+    );
+    let _ = writeln!(
+        s,
+        "error,{},{},{},{}",
+        c.error.car, c.error.bike, c.error.pedestrian, c.error.total
+    );
     s
 }
 

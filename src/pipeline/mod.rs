@@ -42,6 +42,8 @@ pub struct FrameResult {
     /// coordinates); `None` when off. Everything else here is in the frame's coordinates
     /// either way (masks warped back, boxes mapped), so overlays line up with the frame shown.
     pub motion: Option<Motion>,
+    /// Each detection's colour histogram, for re-identification (empty unless `reid_frames`).
+    pub appearances: Vec<tracking::appearance::Appearance>,
 }
 
 /// Detection of one frame: the raw background-subtraction mask through morphology and
@@ -358,7 +360,8 @@ impl Pipeline {
         }
         let frame_idx = self.next_idx;
         self.next_idx += 1;
-        let objects = self.tracker.step(frame_idx, &detections);
+        let appearances = self.appearances(warped, &mask, &detections);
+        let objects = self.tracker.step_with(frame_idx, &detections, &appearances);
         self.motions.push(motion);
         Ok(FrameResult {
             frame_idx,
@@ -370,6 +373,7 @@ impl Pipeline {
                 .collect(),
             raw,
             motion: Some(motion),
+            appearances,
         })
     }
 
@@ -406,7 +410,8 @@ impl Pipeline {
         };
         let frame_idx = self.next_idx;
         self.next_idx += 1;
-        let objects = self.tracker.step(frame_idx, &detections);
+        let appearances = self.appearances(frame, &mask, &detections);
+        let objects = self.tracker.step_with(frame_idx, &detections, &appearances);
         Ok(FrameResult {
             frame_idx,
             mask,
@@ -414,7 +419,21 @@ impl Pipeline {
             objects,
             raw,
             motion: None,
+            appearances,
         })
+    }
+
+    /// The detections' colour histograms when re-identification needs them (else none).
+    fn appearances(
+        &self,
+        frame: &ColorImage,
+        mask: &Mask,
+        detections: &[Blob],
+    ) -> Vec<tracking::appearance::Appearance> {
+        if self.params.reid_frames == 0 {
+            return Vec::new();
+        }
+        tracking::appearance::of_blobs(frame, mask, detections)
     }
 
     /// The paper's background model, once built.

@@ -58,6 +58,7 @@
 //! [`tracker`] the [`Tracker`] and its frame step; [`groups`] merges and splits;
 //! [`assignment`] the optimal assignment and distances; [`kalman`] the filter.
 
+pub mod appearance;
 pub mod assignment;
 mod groups;
 pub mod kalman;

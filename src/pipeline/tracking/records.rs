@@ -31,6 +31,35 @@ pub struct TrackObservation {
     /// in this frame (its own prediction kept inside the group's box). Empty otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hidden: Vec<HiddenObject>,
+    /// Whether the object is confirmed (`confirm_hits` detections): a tentative object is
+    /// not counted and not written to tracks.txt unless confirmed later (then from its first
+    /// frame). Always true with the paper's `confirm_hits` 1.
+    #[serde(default = "yes")]
+    pub confirmed: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl TrackObservation {
+    /// The boxes this observation puts in tracks.txt: its own when detected; for a group, its
+    /// hidden children's estimated boxes instead (a group is no object of its own, and its
+    /// box matches none of the objects in it). `(id, box, class)`.
+    pub fn written_boxes(&self) -> Vec<(u32, BBox, Class)> {
+        if self.is_group && !self.hidden.is_empty() {
+            return self
+                .hidden
+                .iter()
+                .map(|h| (h.id, h.bbox, h.class))
+                .collect();
+        }
+        if self.detected {
+            vec![(self.id, self.bbox, self.class)]
+        } else {
+            Vec::new()
+        }
+    }
 }
 
 /// An object hidden in a group, as estimated in one frame.
@@ -97,9 +126,18 @@ pub struct ObjectRecord {
     /// for a child, one per stay in a group. Empty without `merge_split`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub links: Vec<GroupLink>,
+    /// Whether it was ever confirmed (see [`TrackObservation::confirmed`]); an object dropped
+    /// while tentative was never counted.
+    #[serde(default = "yes")]
+    pub confirmed: bool,
 }
 
 impl ObjectRecord {
+    /// Whether the object is counted: confirmed, and not a group.
+    pub fn counted(&self) -> bool {
+        self.confirmed && !self.is_group
+    }
+
     /// A group's children in frame `frame_idx` (0-based), from its links.
     pub fn children_at(&self, frame_idx: usize) -> Vec<u32> {
         self.links

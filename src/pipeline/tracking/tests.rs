@@ -422,3 +422,138 @@ fn a_group_absorbs_a_group_and_both_come_out_whole() {
     let inner = groups.iter().find(|g| !g.parents.is_empty()).unwrap();
     assert_eq!(inner.children.len(), 2);
 }
+
+/// Two objects standing still, one big and one small, beside each other; then detections a
+/// few pixels off each, placed so that centroid distance alone pairs them crossed.
+fn crossed_by_distance(p: &Params) -> Vec<TrackObservation> {
+    let mut t = Tracker::new(p);
+    for k in 0..10 {
+        // A: 60x30 centred on (100, 100); B: 10x30 centred on (110, 100).
+        t.step(
+            k,
+            &[blob(70.0, 85.0, 60.0, 30.0), blob(105.0, 85.0, 10.0, 30.0)],
+        );
+    }
+    // The big one now centred on (106, 100), the small one on (104, 100).
+    t.step(
+        10,
+        &[blob(76.0, 85.0, 60.0, 30.0), blob(99.0, 85.0, 10.0, 30.0)],
+    )
+}
+
+#[test]
+fn box_overlap_in_the_association_keeps_big_and_small_apart() {
+    let obs = crossed_by_distance(&Params::default());
+    let big = obs.iter().find(|o| o.bbox.w == 60.0).unwrap();
+    assert_eq!(
+        big.id, 2,
+        "by distance alone the small object takes the big box"
+    );
+    let p = Params {
+        iou_weight: 0.5,
+        ..Params::default()
+    };
+    let obs = crossed_by_distance(&p);
+    let big = obs.iter().find(|o| o.bbox.w == 60.0).unwrap();
+    let small = obs.iter().find(|o| o.bbox.w == 10.0).unwrap();
+    assert_eq!((big.id, small.id), (1, 2), "{obs:?}");
+}
+
+#[test]
+fn an_overlapping_box_gates_in_beyond_the_search_window() {
+    // A 100-px-wide object jumps 40 px (more than the 30-px window) but still overlaps.
+    let run = |p: &Params| {
+        let mut t = Tracker::new(p);
+        t.step(0, &[blob(0.0, 0.0, 100.0, 40.0)]);
+        t.step(1, &[blob(40.0, 0.0, 100.0, 40.0)])
+    };
+    let obs = run(&Params::default());
+    assert!(obs.iter().any(|o| o.id == 2 && o.detected), "{obs:?}");
+    let obs = run(&Params {
+        gate_iou: 0.3,
+        ..Params::default()
+    });
+    assert_eq!(obs.len(), 1, "{obs:?}");
+    assert_eq!((obs[0].id, obs[0].detected), (1, true));
+}
+
+#[test]
+fn tentative_until_enough_detections_then_counted_once() {
+    let p = Params {
+        confirm_hits: 3,
+        confirm_window: 4,
+        ..Params::default()
+    };
+    let mut t = Tracker::new(&p);
+    // A one-frame blip and an object seen in frames 0, 1, 3 (3 detections within 4 frames).
+    let obs = t.step(
+        0,
+        &[blob(0.0, 0.0, 10.0, 30.0), blob(200.0, 0.0, 30.0, 10.0)],
+    );
+    assert!(obs.iter().all(|o| !o.confirmed));
+    t.step(1, &[blob(0.0, 0.0, 10.0, 30.0)]);
+    assert_eq!(t.counts().total(), 0, "nothing counted while tentative");
+    t.step(2, &[]);
+    let obs = t.step(3, &[blob(0.0, 0.0, 10.0, 30.0)]);
+    let o = obs.iter().find(|o| o.id == 1).unwrap();
+    assert!(o.confirmed);
+    assert_eq!(t.counts().pedestrian, 1);
+    assert_eq!(t.counts().total(), 1);
+    assert!(
+        !obs.iter().any(|o| o.id == 2),
+        "the blip was dropped: {obs:?}"
+    );
+    let (records, counts) = t.finish();
+    assert_eq!(counts.total(), 1);
+    let blip = records.iter().find(|r| r.id == 2).unwrap();
+    assert!(!blip.confirmed && !blip.counted());
+    assert!(records.iter().find(|r| r.id == 1).unwrap().counted());
+    // Detected in frames 0 and 2 only of a 3-frame window: never confirmed.
+    let mut t = Tracker::new(&Params {
+        confirm_hits: 3,
+        confirm_window: 3,
+        ..Params::default()
+    });
+    t.step(0, &[blob(0.0, 0.0, 10.0, 30.0)]);
+    t.step(1, &[]);
+    t.step(2, &[blob(0.0, 0.0, 10.0, 30.0)]);
+    assert_eq!(t.counts().total(), 0);
+}
+
+#[test]
+fn a_lost_object_is_reidentified_near_its_prediction() {
+    let p = Params {
+        max_missed: 3,
+        reid_frames: 20,
+        ..Params::default()
+    };
+    let mut t = Tracker::new(&p);
+    for k in 0..10 {
+        t.step(k, &[blob(10.0 + 3.0 * k as f64, 50.0, 10.0, 30.0)]);
+    }
+    for k in 10..22 {
+        let obs = t.step(k, &[]);
+        assert!(
+            k < 13 || obs.is_empty(),
+            "frame {k}: lost, not shown: {obs:?}"
+        );
+    }
+    let obs = t.step(22, &[blob(10.0 + 3.0 * 22.0, 50.0, 10.0, 30.0)]);
+    assert_eq!(obs.len(), 1);
+    assert_eq!(obs[0].id, 1, "re-identified");
+    assert_eq!(t.counts().total(), 1);
+    // Without re-identification: a new object, counted again.
+    let mut t = Tracker::new(&Params {
+        max_missed: 3,
+        ..Params::default()
+    });
+    for k in 0..10 {
+        t.step(k, &[blob(10.0 + 3.0 * k as f64, 50.0, 10.0, 30.0)]);
+    }
+    for k in 10..22 {
+        t.step(k, &[]);
+    }
+    let obs = t.step(22, &[blob(10.0 + 3.0 * 22.0, 50.0, 10.0, 30.0)]);
+    assert_eq!(obs[0].id, 2);
+    assert_eq!(t.counts().total(), 2);
+}

@@ -1,13 +1,14 @@
 //! The tracker: live objects, their frame step (predict, associate, update, delete, create)
 //! and the list of all finished objects.
 
+use super::appearance::Appearance;
 use super::assignment::{assign, dist};
 use super::kalman::{Estimate, KalmanModel};
 use super::records::{Counts, ObjectRecord, TrackObservation, TrajectoryPoint};
 use crate::class::Class;
 use crate::params::Params;
 use crate::pipeline::blobs::{BBox, Blob};
-use crate::pipeline::classify::{classify, Shape};
+use crate::pipeline::classify::{classify, classify_over_time, Shape};
 
 #[derive(Debug, Clone)]
 pub(super) struct Track {
@@ -23,6 +24,10 @@ pub(super) struct Track {
     pub(super) members: Vec<u32>,
     /// The shape of each of its detections (for recognition over time).
     pub(super) shapes: Vec<Shape>,
+    /// Whether it is confirmed (`confirm_hits` detections; always, with the paper's 1).
+    pub(super) confirmed: bool,
+    /// Its running colour histogram (re-identification).
+    pub(super) appearance: Appearance,
 }
 
 impl Track {
@@ -43,6 +48,7 @@ impl Track {
             children: self.members.clone(),
             is_group: self.record.is_group,
             hidden: Vec::new(),
+            confirmed: self.confirmed,
         }
     }
 }
@@ -60,7 +66,16 @@ pub struct Tracker {
     pub(super) live: Vec<Track>,
     pub(super) finished: Vec<ObjectRecord>,
     pub(super) counts: Counts,
+    /// Detections needed to confirm a new object.
+    pub(super) confirm_hits: u32,
+    /// Confirmed objects lost, waiting to be re-identified (`reid_frames`).
+    pub(super) lost: Vec<Track>,
+    /// The appearance of each detection of the current frame (empty when unknown).
+    pub(super) appearances: Vec<Appearance>,
 }
+
+/// Weight of a new detection in an object's running colour histogram.
+const APPEARANCE_RATE: f32 = 0.3;
 
 impl Tracker {
     /// A tracker with no objects.
@@ -76,6 +91,9 @@ impl Tracker {
             live: Vec::new(),
             finished: Vec::new(),
             counts: Counts::default(),
+            confirm_hits: params.confirm_hits,
+            lost: Vec::new(),
+            appearances: Vec::new(),
         }
     }
 
@@ -95,6 +113,21 @@ impl Tracker {
 
     /// One frame: predict, associate, update, delete, create. Returns every visible object.
     pub fn step(&mut self, frame_idx: usize, detections: &[Blob]) -> Vec<TrackObservation> {
+        self.step_with(frame_idx, detections, &[])
+    }
+
+    /// [`Tracker::step`] with each detection's appearance (for re-identification; `appearances`
+    /// empty when unknown: re-identification then goes by position alone).
+    pub fn step_with(
+        &mut self,
+        frame_idx: usize,
+        detections: &[Blob],
+        appearances: &[Appearance],
+    ) -> Vec<TrackObservation> {
+        self.appearances.clear();
+        if appearances.len() == detections.len() {
+            self.appearances.extend_from_slice(appearances);
+        }
         for t in &mut self.live {
             t.est = self.model.predict(&t.est);
             t.predicted = t.est.position();
@@ -107,8 +140,48 @@ impl Tracker {
             self.splits(frame_idx, detections, &mut det_used, &mut detected_ids);
             self.merges(frame_idx, detections, &mut det_used, &mut detected_ids);
         }
+        self.associate(frame_idx, detections, &mut det_used, &mut detected_ids);
+        let mut observations = self.coast(frame_idx, &detected_ids);
+        if self.merge_split {
+            self.place_hidden(frame_idx);
+            for o in observations.iter_mut().filter(|o| o.is_group) {
+                o.hidden = self.hidden_in_group(o.id);
+            }
+        }
+        self.delete(frame_idx);
+        self.age_lost(frame_idx);
+        self.reidentify(frame_idx, detections, &mut det_used, &mut observations);
 
-        // Association inside the search windows.
+        // New objects.
+        for (j, d) in detections.iter().enumerate() {
+            if det_used[j] {
+                continue;
+            }
+            let class = classify(&d.bbox, &self.params);
+            let mut t = self.new_track(frame_idx, d, class, false);
+            t.confirmed = self.confirm_hits <= 1;
+            t.record.confirmed = t.confirmed;
+            if t.confirmed {
+                self.counts.add(class);
+            }
+            self.live.push(t);
+            let i = self.live.len() - 1;
+            self.observe_appearance(i, j);
+            self.revise_class(i);
+            observations.push(self.live[i].observation(true));
+        }
+        observations
+    }
+
+    /// Association inside the search windows (and, with `gate_iou`, of overlapping boxes): the
+    /// optimal assignment of the visible objects not yet detected to the detections left.
+    fn associate(
+        &mut self,
+        frame_idx: usize,
+        detections: &[Blob],
+        det_used: &mut [bool],
+        detected_ids: &mut Vec<u32>,
+    ) {
         let rows: Vec<usize> = (0..self.live.len())
             .filter(|&i| {
                 self.live[i].hidden_in.is_none() && !detected_ids.contains(&self.live[i].id())
@@ -116,21 +189,33 @@ impl Tracker {
             .collect();
         let cols: Vec<usize> = (0..detections.len()).filter(|&j| !det_used[j]).collect();
         let w = self.search_window;
+        let (iou_weight, gate_iou) = (self.params.iou_weight, self.params.gate_iou);
+        let paper = iou_weight == 0.0 && gate_iou == 0.0;
         let pairs = assign(rows.len(), cols.len(), |r, c| {
-            let p = self.live[rows[r]].predicted;
-            let d = detections[cols[c]].bbox.center();
-            ((p.0 - d.0).abs() <= w && (p.1 - d.1).abs() <= w).then(|| dist(p, d))
+            let t = &self.live[rows[r]];
+            let p = t.predicted;
+            let det = &detections[cols[c]];
+            let d = det.bbox.center();
+            let inside = (p.0 - d.0).abs() <= w && (p.1 - d.1).abs() <= w;
+            if paper {
+                return inside.then(|| dist(p, d));
+            }
+            let iou = t.bbox.centered_at(p.0, p.1).iou(&det.bbox);
+            let gated = inside || (gate_iou > 0.0 && iou >= gate_iou);
+            gated.then(|| (1.0 - iou_weight) * dist(p, d) / w + iou_weight * (1.0 - iou))
         });
         for (r, c) in pairs {
             let (i, j) = (rows[r], cols[c]);
             det_used[j] = true;
             self.apply_detection(i, frame_idx, &detections[j]);
+            self.observe_appearance(i, j);
             detected_ids.push(self.live[i].id());
         }
+    }
 
-        // Objects not detected: coast on the prediction; delete after max_missed misses.
+    /// Objects not detected coast on their prediction; every visible object's observation.
+    fn coast(&mut self, frame_idx: usize, detected_ids: &[u32]) -> Vec<TrackObservation> {
         let mut observations = Vec::new();
-        let mut deleted_groups = Vec::new();
         for t in &mut self.live {
             let detected = detected_ids.contains(&t.id());
             if !detected {
@@ -149,22 +234,41 @@ impl Tracker {
                 observations.push(t.observation(detected));
             }
         }
-        if self.merge_split {
-            self.place_hidden(frame_idx);
-            for o in observations.iter_mut().filter(|o| o.is_group) {
-                o.hidden = self.hidden_in_group(o.id);
-            }
+        observations
+    }
+
+    /// Whether a tentative object can no longer reach `confirm_hits` detections within
+    /// `confirm_window` frames of its first.
+    fn hopeless(&self, t: &Track, frame_idx: usize) -> bool {
+        if t.confirmed || t.record.is_group {
+            return false;
         }
+        let need = self.confirm_hits as usize;
+        let window = (self.params.confirm_window as usize).max(need);
+        let age = frame_idx + 1 - t.record.first_frame_idx.min(frame_idx);
+        let hits = t.shapes.len();
+        hits + window.saturating_sub(age) < need
+    }
+
+    /// Deletes the visible objects missed `max_missed` times in a row (a confirmed one is kept
+    /// for re-identification with `reid_frames`) and the tentative ones that cannot be
+    /// confirmed any more; the children of a deleted group end with it.
+    fn delete(&mut self, frame_idx: usize) {
+        let mut deleted_groups = Vec::new();
         let max_missed = self.max_missed;
         let mut i = 0;
         while i < self.live.len() {
             let t = &self.live[i];
-            if t.hidden_in.is_none() && t.missed >= max_missed {
+            if t.hidden_in.is_none() && (t.missed >= max_missed || self.hopeless(t, frame_idx)) {
                 let t = self.live.remove(i);
                 if t.record.is_group {
                     deleted_groups.push(t.id());
                 }
-                self.finished.push(finish_record(t));
+                if self.params.reid_frames > 0 && t.confirmed && !t.record.is_group {
+                    self.lost.push(t);
+                } else {
+                    self.finished.push(finish_record(t));
+                }
             } else {
                 i += 1;
             }
@@ -184,21 +288,96 @@ impl Tracker {
                 }
             }
         }
+    }
 
-        // New objects.
-        for (j, d) in detections.iter().enumerate() {
-            if det_used[j] {
+    /// Lost objects go on predicting (hidden); those lost for more than `reid_frames` frames end.
+    fn age_lost(&mut self, frame_idx: usize) {
+        let limit = self.max_missed as usize + self.params.reid_frames as usize;
+        let mut i = 0;
+        while i < self.lost.len() {
+            if frame_idx - self.lost[i].record.last_frame_idx.min(frame_idx) > limit {
+                let t = self.lost.remove(i);
+                self.finished.push(finish_record(t));
                 continue;
             }
-            let class = classify(&d.bbox, &self.params);
-            self.counts.add(class);
-            let t = self.new_track(frame_idx, d, class, false);
+            let t = &mut self.lost[i];
+            if t.record
+                .trajectory
+                .last()
+                .is_some_and(|p| p.frame_idx < frame_idx)
+            {
+                t.est = self.model.predict(&t.est);
+                t.predicted = t.est.position();
+                t.missed += 1;
+                t.bbox = t.bbox.centered_at(t.predicted.0, t.predicted.1);
+                t.record.trajectory.push(TrajectoryPoint {
+                    frame_idx,
+                    x: t.predicted.0,
+                    y: t.predicted.1,
+                    detected: false,
+                });
+            }
+            i += 1;
+        }
+    }
+
+    /// Re-identification: detections left over against the lost objects, near the object's
+    /// prediction (its search window widened by three standard deviations of the predicted
+    /// position) and alike in colour (`reid_max_distance`); the object comes back with its id.
+    fn reidentify(
+        &mut self,
+        frame_idx: usize,
+        detections: &[Blob],
+        det_used: &mut [bool],
+        observations: &mut Vec<TrackObservation>,
+    ) {
+        if self.lost.is_empty() {
+            return;
+        }
+        let cols: Vec<usize> = (0..detections.len()).filter(|&j| !det_used[j]).collect();
+        let max_colour = self.params.reid_max_distance;
+        let known = !self.appearances.is_empty();
+        let pairs = assign(self.lost.len(), cols.len(), |r, c| {
+            let t = &self.lost[r];
+            let d = detections[cols[c]].bbox.center();
+            let sd = t.est.covariance[(0, 0)]
+                .max(t.est.covariance[(1, 1)])
+                .max(0.0)
+                .sqrt();
+            let radius = self.search_window + 3.0 * sd;
+            let near = dist(t.predicted, d);
+            if near > radius {
+                return None;
+            }
+            let colour = if known {
+                t.appearance.distance(&self.appearances[cols[c]])
+            } else {
+                0.0
+            };
+            (colour <= max_colour).then_some(colour + near / radius)
+        });
+        let mut back: Vec<(usize, usize)> = pairs.into_iter().map(|(r, c)| (r, cols[c])).collect();
+        back.sort_unstable_by(|a, b| b.0.cmp(&a.0));
+        for (r, j) in back {
+            let mut t = self.lost.remove(r);
+            t.missed = 0;
+            t.hidden_in = None;
             self.live.push(t);
             let i = self.live.len() - 1;
-            self.revise_class(i);
+            det_used[j] = true;
+            self.apply_detection(i, frame_idx, &detections[j]);
+            self.observe_appearance(i, j);
             observations.push(self.live[i].observation(true));
         }
-        observations
+    }
+
+    /// The running colour histogram of object `i` takes in detection `j`'s.
+    pub(super) fn observe_appearance(&mut self, i: usize, j: usize) {
+        if let (Some(a), Some(t)) = (self.appearances.get(j), self.live.get_mut(i)) {
+            if !t.record.is_group {
+                t.appearance = t.appearance.blend(a, APPEARANCE_RATE);
+            }
+        }
     }
 
     pub(super) fn new_track(
@@ -229,6 +408,7 @@ impl Tracker {
                 children: Vec::new(),
                 parents: Vec::new(),
                 links: Vec::new(),
+                confirmed: true,
             },
             est,
             predicted: (cx, cy),
@@ -238,6 +418,8 @@ impl Tracker {
             hidden_in: None,
             members: Vec::new(),
             shapes: vec![Shape::of(&d.bbox, d.area)],
+            confirmed: true,
+            appearance: Appearance::default(),
         }
     }
 
@@ -248,10 +430,12 @@ impl Tracker {
         if t.record.is_group {
             return;
         }
-        if let Some(c) = crate::pipeline::classify::classify_over_time(&t.shapes, &self.params) {
+        if let Some(c) = classify_over_time(&t.shapes, &self.params) {
             if c != t.record.class {
-                self.counts.remove(t.record.class);
-                self.counts.add(c);
+                if t.confirmed {
+                    self.counts.remove(t.record.class);
+                    self.counts.add(c);
+                }
                 t.record.class = c;
             }
         }
@@ -275,7 +459,19 @@ impl Tracker {
             y: c.1,
             detected: true,
         });
+        self.confirm_if_due(i);
         self.revise_class(i);
+    }
+
+    /// A tentative object with `confirm_hits` detections becomes confirmed, and is counted.
+    fn confirm_if_due(&mut self, i: usize) {
+        let need = self.confirm_hits as usize;
+        let t = &mut self.live[i];
+        if !t.confirmed && !t.record.is_group && t.shapes.len() >= need {
+            t.confirmed = true;
+            t.record.confirmed = true;
+            self.counts.add(t.record.class);
+        }
     }
 
     /// A child detected on its own again after a split: a fresh filter at the blob's centre,
@@ -305,7 +501,8 @@ impl Tracker {
 
     /// Every object, finished or live, sorted by id, with the counts.
     pub fn finish(mut self) -> (Vec<ObjectRecord>, Counts) {
-        for t in self.live.drain(..) {
+        let lost = std::mem::take(&mut self.lost);
+        for t in self.live.drain(..).chain(lost) {
             self.finished.push(finish_record(t));
         }
         self.finished.sort_by_key(|r| r.id);
@@ -321,6 +518,7 @@ impl Tracker {
 /// The record of an ended object, its trajectory cut after the last detection.
 pub(super) fn finish_record(t: Track) -> ObjectRecord {
     let mut r = t.record;
+    r.confirmed = t.confirmed;
     let last = r.last_frame_idx;
     r.trajectory.retain(|p| p.frame_idx <= last);
     r
