@@ -212,6 +212,11 @@ pub struct Params {
         skip_serializing_if = "is_default_reid"
     )]
     pub reid_max_distance: f64,
+    /// Blobs of people side by side are cut into one slice per person once this many boxes of
+    /// single tracked pedestrians have taught the tracker a person's size across the frame
+    /// (see [`crate::pipeline::tracking::sizes`]; 0 = off).
+    #[serde(default, skip_serializing_if = "is_zero_u")]
+    pub split_wide_after: u32,
 }
 
 fn one() -> u32 {
@@ -268,6 +273,7 @@ impl Default for Params {
             gate_iou: 0.0,
             reid_frames: 0,
             reid_max_distance: default_reid_max_distance(),
+            split_wide_after: 0,
         }
     }
 }
@@ -320,6 +326,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "a lost object can be re-identified this many frames after its deletion (0 = off)" },
     ParamSpec { key: "reid_max_distance", stage: Tracking, kind: Float, min: 0.0, max: 1.0, unit: "", paper: None,
         doc: "largest colour-histogram distance for a re-identification" },
+    ParamSpec { key: "split_wide_after", stage: Tracking, kind: Int, min: 0.0, max: 1_000_000.0, unit: "boxes", paper: Some(0.0),
+        doc: "cut blobs of people side by side into people after learning a person's size from this many boxes (0 = off)" },
     ParamSpec { key: "background_model", stage: Background, kind: Choice(BACKGROUND_MODELS), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
         doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
     ParamSpec { key: "stabilize", stage: Background, kind: Choice(STABILIZE_MODES), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
@@ -389,6 +397,7 @@ impl Params {
             "gate_iou" => self.gate_iou,
             "reid_frames" => self.reid_frames as f64,
             "reid_max_distance" => self.reid_max_distance,
+            "split_wide_after" => self.split_wide_after as f64,
             _ => return None,
         })
     }
@@ -431,6 +440,7 @@ impl Params {
             "gate_iou" => self.gate_iou = v,
             "reid_frames" => self.reid_frames = v as u32,
             "reid_max_distance" => self.reid_max_distance = v,
+            "split_wide_after" => self.split_wide_after = v as u32,
             _ => return Err(unknown_key(key)),
         }
         Ok(())
@@ -600,6 +610,7 @@ impl Params {
             && self.iou_weight == 0.0
             && self.gate_iou == 0.0
             && self.reid_frames == 0
+            && self.split_wide_after == 0
     }
 }
 

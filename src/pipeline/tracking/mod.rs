@@ -63,6 +63,7 @@ pub mod assignment;
 mod groups;
 pub mod kalman;
 pub mod records;
+pub mod sizes;
 #[cfg(test)]
 mod tests;
 pub mod tracker;

@@ -72,6 +72,8 @@ pub struct Tracker {
     pub(super) lost: Vec<Track>,
     /// The appearance of each detection of the current frame (empty when unknown).
     pub(super) appearances: Vec<Appearance>,
+    /// One pedestrian's size across the frame, learnt (`split_wide_after`).
+    pub(super) sizes: super::sizes::SizeModel,
 }
 
 /// Weight of a new detection in an object's running colour histogram.
@@ -94,6 +96,7 @@ impl Tracker {
             confirm_hits: params.confirm_hits,
             lost: Vec::new(),
             appearances: Vec::new(),
+            sizes: Default::default(),
         }
     }
 
@@ -124,8 +127,13 @@ impl Tracker {
         detections: &[Blob],
         appearances: &[Appearance],
     ) -> Vec<TrackObservation> {
+        let (split, sliced) = self.split_wide(detections);
+        let detections: &[Blob] = split.as_deref().unwrap_or(detections);
         self.appearances.clear();
-        if appearances.len() == detections.len() {
+        if appearances.len() == sliced.len() {
+            self.appearances
+                .extend(sliced.iter().map(|&(j, _)| appearances[j]));
+        } else if appearances.len() == detections.len() {
             self.appearances.extend_from_slice(appearances);
         }
         for t in &mut self.live {
@@ -170,7 +178,58 @@ impl Tracker {
             self.revise_class(i);
             observations.push(self.live[i].observation(true));
         }
+        if self.params.split_wide_after > 0 {
+            let slice_boxes: Vec<BBox> = sliced
+                .iter()
+                .zip(detections)
+                .filter(|((_, s), _)| *s)
+                .map(|(_, d)| d.bbox)
+                .collect();
+            self.learn_sizes(&observations, &slice_boxes);
+        }
         observations
+    }
+
+    /// `split_wide_after`: the detections with each blob of several people side by side cut
+    /// into one slice per person (see [`super::sizes`]), or `None` when none is; and for each
+    /// detection then, the index of the blob it comes from and whether it is a slice.
+    fn split_wide(&self, detections: &[Blob]) -> (Option<Vec<Blob>>, Vec<(usize, bool)>) {
+        let after = self.params.split_wide_after as usize;
+        if after == 0 || self.sizes.samples() < after {
+            return (None, Vec::new());
+        }
+        let mut out = Vec::with_capacity(detections.len());
+        let mut from = Vec::with_capacity(detections.len());
+        for (j, d) in detections.iter().enumerate() {
+            let n = self.sizes.people_in(&d.bbox);
+            if n > 1 {
+                for s in super::sizes::slices(d, n) {
+                    out.push(s);
+                    from.push((j, true));
+                }
+            } else {
+                out.push(*d);
+                from.push((j, false));
+            }
+        }
+        if from.iter().all(|&(_, s)| !s) {
+            return (None, Vec::new());
+        }
+        (Some(out), from)
+    }
+
+    /// One person's size where each confirmed pedestrian detected whole in this frame stands.
+    fn learn_sizes(&mut self, observations: &[TrackObservation], slice_boxes: &[BBox]) {
+        for o in observations {
+            if o.detected
+                && o.confirmed
+                && !o.is_group
+                && o.class == Class::Pedestrian
+                && !slice_boxes.contains(&o.bbox)
+            {
+                self.sizes.add(&o.bbox);
+            }
+        }
     }
 
     /// Association inside the search windows (and, with `gate_iou`, of overlapping boxes): the
