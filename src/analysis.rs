@@ -514,6 +514,9 @@ pub struct AnalysisStore {
     pub ran: Option<StagesRan>,
     /// The paper's background model after the initialisation frames (for previews).
     pub init_model: Option<Arc<BackgroundModel>>,
+    /// Ids of tentative objects re-identified as earlier ones, with the earlier one's id
+    /// (known once the run has finished).
+    pub aliases: BTreeMap<u32, u32>,
     /// Frames of the current run received so far.
     fresh: usize,
 }
@@ -533,12 +536,16 @@ impl AnalysisStore {
             AnalysisEvent::Model(m) => self.init_model = Some(m),
             AnalysisEvent::Frame(r) => self.add_frame(r),
             AnalysisEvent::Finished {
+                objects,
                 counts,
                 seconds,
                 warnings,
                 ran,
-                ..
             } => {
+                self.aliases = objects
+                    .iter()
+                    .flat_map(|r| r.aliases.iter().map(|&a| (a, r.id)))
+                    .collect();
                 self.totals = counts;
                 self.finished = true;
                 self.seconds = seconds;
@@ -562,6 +569,7 @@ impl AnalysisStore {
         self.frame_counts.clear();
         self.totals = Counts::default();
         self.warnings.clear();
+        self.aliases.clear();
     }
 
     fn add_frame(&mut self, r: FrameRecord) {

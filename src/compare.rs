@@ -136,13 +136,15 @@ pub fn predictions(store: &AnalysisStore) -> Predictions {
     // the end (as `track` writes tracks.txt); the others not at all.
     let mut confirmed = std::collections::HashSet::new();
     let mut final_class = std::collections::HashMap::new();
+    // A tentative object re-identified as an earlier one is written with that one's id.
+    let id_of = |id: u32| store.aliases.get(&id).copied().unwrap_or(id);
     for r in records {
         for o in &r.objects {
             if o.confirmed {
-                confirmed.insert(o.id);
+                confirmed.insert(id_of(o.id));
             }
             for (id, _, class) in o.written_boxes() {
-                final_class.insert(id, class);
+                final_class.insert(id_of(id), class);
             }
         }
     }
@@ -150,6 +152,7 @@ pub fn predictions(store: &AnalysisStore) -> Predictions {
     for r in records {
         for o in &r.objects {
             for (id, bbox, class) in o.written_boxes() {
+                let id = id_of(id);
                 if !confirmed.contains(&id) {
                     continue;
                 }

@@ -36,18 +36,24 @@ pub fn mot_lines(result: &FrameResult, out: &mut String) {
 }
 
 /// The lines of [`mot_lines`] over a whole run, once every object's fate is known: the lines
-/// of objects never confirmed are dropped, and each line takes its object's final class (its
-/// class at the end of the run, after recognition over time). With the paper's parameters
+/// of objects never confirmed are dropped, each line takes its object's final class (its
+/// class at the end of the run, after recognition over time), and the lines of an object
+/// re-identified as an earlier one take that one's id. With the paper's parameters
 /// every object is confirmed and keeps its class, and the text is returned unchanged.
 pub fn final_tracks(lines: &str, objects: &[ObjectRecord]) -> String {
-    let fate: std::collections::HashMap<u32, (bool, Class)> = objects
-        .iter()
-        .map(|r| (r.id, (r.confirmed, r.class)))
-        .collect();
+    // id → (confirmed, final class, the id written: an alias takes its object's).
+    let mut fate: std::collections::HashMap<u32, (bool, Class, u32)> =
+        std::collections::HashMap::new();
+    for r in objects {
+        fate.insert(r.id, (r.confirmed, r.class, r.id));
+        for &a in &r.aliases {
+            fate.insert(a, (r.confirmed, r.class, r.id));
+        }
+    }
     let mut out = String::with_capacity(lines.len());
     for line in lines.lines() {
         let fields: Vec<&str> = line.split(',').collect();
-        let Some((confirmed, class)) = fields
+        let Some((confirmed, class, written_id)) = fields
             .get(1)
             .and_then(|id| id.parse::<u32>().ok())
             .and_then(|id| fate.get(&id).copied())
@@ -59,10 +65,12 @@ pub fn final_tracks(lines: &str, objects: &[ObjectRecord]) -> String {
         if !confirmed {
             continue;
         }
-        let id = class.mot_id().to_string();
-        if fields.len() == 10 && fields[7] != id {
+        let class_id = class.mot_id().to_string();
+        let id = written_id.to_string();
+        if fields.len() == 10 && (fields[7] != class_id || fields[1] != id) {
             let mut f = fields.clone();
-            f[7] = &id;
+            f[1] = &id;
+            f[7] = &class_id;
             out.push_str(&f.join(","));
         } else {
             out.push_str(line);

@@ -63,6 +63,7 @@ pub mod assignment;
 mod groups;
 pub mod kalman;
 pub mod records;
+mod reid;
 pub mod sizes;
 #[cfg(test)]
 mod tests;

@@ -130,6 +130,10 @@ pub struct ObjectRecord {
     /// while tentative was never counted.
     #[serde(default = "yes")]
     pub confirmed: bool,
+    /// Ids this object had while tentative before it was re-identified as this one (its
+    /// lines in tracks.txt are written with this id).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub aliases: Vec<u32>,
 }
 
 impl ObjectRecord {

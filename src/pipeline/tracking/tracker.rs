@@ -72,6 +72,8 @@ pub struct Tracker {
     pub(super) lost: Vec<Track>,
     /// The appearance of each detection of the current frame (empty when unknown).
     pub(super) appearances: Vec<Appearance>,
+    /// Objects confirmed in this frame, to re-identify at its end (`reid_frames`).
+    pub(super) pending_reid: Vec<u32>,
     /// One pedestrian's size across the frame, learnt (`split_wide_after`).
     pub(super) sizes: super::sizes::SizeModel,
 }
@@ -97,6 +99,7 @@ impl Tracker {
             lost: Vec::new(),
             appearances: Vec::new(),
             sizes: Default::default(),
+            pending_reid: Vec::new(),
         }
     }
 
@@ -159,6 +162,7 @@ impl Tracker {
         self.delete(frame_idx);
         self.age_lost(frame_idx);
         self.reidentify(frame_idx, detections, &mut det_used, &mut observations);
+        self.reidentify_confirmed(&mut observations);
 
         // New objects.
         for (j, d) in detections.iter().enumerate() {
@@ -380,56 +384,6 @@ impl Tracker {
         }
     }
 
-    /// Re-identification: detections left over against the lost objects, near the object's
-    /// prediction (its search window widened by three standard deviations of the predicted
-    /// position) and alike in colour (`reid_max_distance`); the object comes back with its id.
-    fn reidentify(
-        &mut self,
-        frame_idx: usize,
-        detections: &[Blob],
-        det_used: &mut [bool],
-        observations: &mut Vec<TrackObservation>,
-    ) {
-        if self.lost.is_empty() {
-            return;
-        }
-        let cols: Vec<usize> = (0..detections.len()).filter(|&j| !det_used[j]).collect();
-        let max_colour = self.params.reid_max_distance;
-        let known = !self.appearances.is_empty();
-        let pairs = assign(self.lost.len(), cols.len(), |r, c| {
-            let t = &self.lost[r];
-            let d = detections[cols[c]].bbox.center();
-            let sd = t.est.covariance[(0, 0)]
-                .max(t.est.covariance[(1, 1)])
-                .max(0.0)
-                .sqrt();
-            let radius = self.search_window + 3.0 * sd;
-            let near = dist(t.predicted, d);
-            if near > radius {
-                return None;
-            }
-            let colour = if known {
-                t.appearance.distance(&self.appearances[cols[c]])
-            } else {
-                0.0
-            };
-            (colour <= max_colour).then_some(colour + near / radius)
-        });
-        let mut back: Vec<(usize, usize)> = pairs.into_iter().map(|(r, c)| (r, cols[c])).collect();
-        back.sort_unstable_by(|a, b| b.0.cmp(&a.0));
-        for (r, j) in back {
-            let mut t = self.lost.remove(r);
-            t.missed = 0;
-            t.hidden_in = None;
-            self.live.push(t);
-            let i = self.live.len() - 1;
-            det_used[j] = true;
-            self.apply_detection(i, frame_idx, &detections[j]);
-            self.observe_appearance(i, j);
-            observations.push(self.live[i].observation(true));
-        }
-    }
-
     /// The running colour histogram of object `i` takes in detection `j`'s.
     pub(super) fn observe_appearance(&mut self, i: usize, j: usize) {
         if let (Some(a), Some(t)) = (self.appearances.get(j), self.live.get_mut(i)) {
@@ -468,6 +422,7 @@ impl Tracker {
                 parents: Vec::new(),
                 links: Vec::new(),
                 confirmed: true,
+                aliases: Vec::new(),
             },
             est,
             predicted: (cx, cy),
@@ -529,7 +484,12 @@ impl Tracker {
         if !t.confirmed && !t.record.is_group && t.shapes.len() >= need {
             t.confirmed = true;
             t.record.confirmed = true;
-            self.counts.add(t.record.class);
+            if self.params.reid_frames > 0 {
+                // Counted at the end of the frame unless it is an earlier object back.
+                self.pending_reid.push(t.record.id);
+            } else {
+                self.counts.add(t.record.class);
+            }
         }
     }
 

@@ -1,0 +1,146 @@
+//! Re-identification (`reid_frames`): a confirmed object lost (deleted after `max_missed`
+//! misses) waits hidden, predicted, for `reid_frames` more frames; an object that appears near
+//! its prediction with similar colours is taken for it coming back.
+//!
+//! With `confirm_hits` 1 a detection left over by the association is matched to the lost
+//! objects at once. With tentative objects the match waits until the new object is confirmed
+//! (a blip near a lost object then never takes it over), and is made at the end of the frame
+//! against the lost objects and the confirmed ones still coasting (missed, not yet deleted):
+//! the earlier object takes the new one in — its id, its trajectory before and its counting
+//! stay, the new one's detections become its own, and the new id is kept as an alias (its
+//! lines in tracks.txt are written with the earlier id).
+
+use super::assignment::{assign, dist};
+use super::records::TrackObservation;
+use super::tracker::{Track, Tracker};
+use crate::pipeline::blobs::{BBox, Blob};
+
+impl Tracker {
+    /// Re-identification (with `confirm_hits` 1): detections left over against the lost
+    /// objects ([`Tracker::reid_cost`]); the object comes back with its id.
+    pub(super) fn reidentify(
+        &mut self,
+        frame_idx: usize,
+        detections: &[Blob],
+        det_used: &mut [bool],
+        observations: &mut Vec<TrackObservation>,
+    ) {
+        // With tentative objects, re-identification waits for their confirmation.
+        if self.lost.is_empty() || self.confirm_hits > 1 {
+            return;
+        }
+        let cols: Vec<usize> = (0..detections.len()).filter(|&j| !det_used[j]).collect();
+        let known = !self.appearances.is_empty();
+        let pairs = assign(self.lost.len(), cols.len(), |r, c| {
+            let det = &detections[cols[c]];
+            let colour = if known {
+                self.lost[r].appearance.distance(&self.appearances[cols[c]])
+            } else {
+                0.0
+            };
+            self.reid_cost(&self.lost[r], &det.bbox, colour)
+        });
+        let mut back: Vec<(usize, usize)> = pairs.into_iter().map(|(r, c)| (r, cols[c])).collect();
+        back.sort_unstable_by(|a, b| b.0.cmp(&a.0));
+        for (r, j) in back {
+            let mut t = self.lost.remove(r);
+            t.missed = 0;
+            t.hidden_in = None;
+            self.live.push(t);
+            let i = self.live.len() - 1;
+            det_used[j] = true;
+            self.apply_detection(i, frame_idx, &detections[j]);
+            self.observe_appearance(i, j);
+            observations.push(self.live[i].observation(true));
+        }
+    }
+
+    /// The objects confirmed in this frame that are earlier objects back: each matched to
+    /// the best candidate (a lost object, or a confirmed one coasting whose last detection is
+    /// before the new one's first) is merged into it; the others are counted.
+    pub(super) fn reidentify_confirmed(&mut self, observations: &mut Vec<TrackObservation>) {
+        for id in std::mem::take(&mut self.pending_reid) {
+            let Some(i) = self.index_of(id) else { continue };
+            let t = &self.live[i];
+            let first = t.record.first_frame_idx;
+            let candidate = |l: &Track| {
+                let colour = if t.appearance.is_empty() {
+                    0.0
+                } else {
+                    l.appearance.distance(&t.appearance)
+                };
+                (l.record.last_frame_idx < first)
+                    .then(|| self.reid_cost(l, &t.bbox, colour))
+                    .flatten()
+            };
+            let lost = (0..self.lost.len())
+                .filter_map(|r| candidate(&self.lost[r]).map(|c| (c, Some(r), None)));
+            let coasting = (0..self.live.len())
+                .filter(|&k| {
+                    let l = &self.live[k];
+                    k != i
+                        && l.confirmed
+                        && !l.record.is_group
+                        && l.hidden_in.is_none()
+                        && l.missed > 0
+                })
+                .filter_map(|k| candidate(&self.live[k]).map(|c| (c, None, Some(k))));
+            let best = lost.chain(coasting).min_by(|a, b| a.0.total_cmp(&b.0));
+            let earlier = match best {
+                Some((_, Some(r), _)) => self.lost.remove(r),
+                Some((_, None, Some(k))) => self.live.remove(k),
+                _ => {
+                    let class = self.live[i].record.class;
+                    self.counts.add(class);
+                    continue;
+                }
+            };
+            let Some(i) = self.index_of(id) else { continue };
+            let old_id = earlier.record.id;
+            let tent = std::mem::replace(&mut self.live[i], earlier);
+            merge_into(&mut self.live[i], tent);
+            // This frame's observations: the new one under the earlier id, the earlier one's
+            // own (coasting) observation gone.
+            observations.retain(|o| o.id != old_id);
+            for o in observations.iter_mut() {
+                if o.id == id {
+                    *o = self.live[i].observation(o.detected);
+                }
+            }
+        }
+    }
+
+    /// The cost of taking an earlier object `l` back in a box at `bbox` whose colours are
+    /// `colour` away from its own, or `None` when they do not match: near its prediction (its
+    /// search window widened by three standard deviations of the predicted position) and alike
+    /// in colour (`reid_max_distance`). (A gate on the area was tried: on PETS it kept objects
+    /// that had come back from being re-identified, fragmenting the counts.)
+    pub(super) fn reid_cost(&self, l: &Track, bbox: &BBox, colour: f64) -> Option<f64> {
+        let sd = l.est.covariance[(0, 0)]
+            .max(l.est.covariance[(1, 1)])
+            .max(0.0)
+            .sqrt();
+        let radius = self.search_window + 3.0 * sd;
+        let near = dist(l.predicted, bbox.center());
+        (near <= radius && colour <= self.params.reid_max_distance)
+            .then_some(colour + near / radius)
+    }
+}
+
+/// The earlier object `l` takes in the new one `t` (see the module documentation).
+fn merge_into(l: &mut Track, t: Track) {
+    let from = t.record.first_frame_idx;
+    l.record.trajectory.retain(|p| p.frame_idx < from);
+    l.record.trajectory.extend(t.record.trajectory);
+    l.record.last_frame_idx = t.record.last_frame_idx;
+    l.record.aliases.push(t.record.id);
+    l.record.aliases.extend(t.record.aliases);
+    l.est = t.est;
+    l.predicted = t.predicted;
+    l.bbox = t.bbox;
+    l.area = t.area;
+    l.missed = t.missed;
+    l.hidden_in = None;
+    l.shapes.extend(t.shapes);
+    l.appearance = l.appearance.blend(&t.appearance, 0.5);
+}
