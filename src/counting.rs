@@ -347,12 +347,13 @@ impl LineCounter {
         self.events.clear();
     }
 
-    /// One frame of tracking results: every detected object that is not a group, in id order.
+    /// One frame of tracking results: every detected object that is not a group, in id order
+    /// (tentative objects left out).
     /// Frames must come in order (the counter keeps each object's last centre).
     pub fn step(&mut self, frame_idx: usize, objects: &[TrackObservation]) {
         let mut seen: Vec<&TrackObservation> = objects
             .iter()
-            .filter(|o| o.detected && !o.is_group)
+            .filter(|o| o.detected && !o.is_group && o.confirmed)
             .collect();
         seen.sort_by_key(|o| o.id);
         for o in seen {
@@ -440,11 +441,14 @@ impl LineCounter {
 }
 
 /// The crossings of a whole result: each object's detected centres, frame by frame, with its
-/// final class. The same crossings as [`LineCounter::step`] over the run's frames.
+/// final class, for the objects counted (confirmed, not groups). The same crossings as
+/// [`LineCounter::step`] over the run's frames, except with tentative objects
+/// (`confirm_hits` above 1): frame by frame, an object's crossings before its confirmation are
+/// not seen (it is not known yet that it will be confirmed), here they are.
 pub fn count_objects(lines: &[CountingLine], objects: &[ObjectRecord]) -> LineCounter {
     let mut points: Vec<(usize, u32, Class, (f64, f64))> = objects
         .iter()
-        .filter(|r| !r.is_group)
+        .filter(|r| r.counted())
         .flat_map(|r| {
             r.trajectory
                 .iter()
@@ -675,6 +679,8 @@ mod tests {
                 children: vec![],
                 parents: vec![],
                 links: vec![],
+                confirmed: true,
+                aliases: vec![],
             };
         let objects = vec![
             // Crosses during a gap: the predicted point is ignored, counted at frame 3.

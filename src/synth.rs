@@ -351,7 +351,7 @@ pub fn blips_scene() -> SceneSpec {
         .enumerate()
     {
         objects.push(SynthObject {
-            x: 150.0 + 25.0 * (i % 3) as f64,
+            x: 150.0 + 50.0 * (i % 3) as f64,
             y: 40.0 + 60.0 * (i / 3) as f64,
             w: 20.0,
             h: 20.0,
@@ -369,6 +369,26 @@ pub fn blips_scene() -> SceneSpec {
         objects,
         noise: 3,
         seed: 19,
+        jerk: None,
+    }
+}
+
+/// Two people walking side by side, for cutting a blob of several people back into people:
+/// 320x240, 200 frames. A walker alone (right along y = 40..76, frames 100–199) shows the
+/// tracker a person's size; from frame 130 two more (12x36 each, 1 px apart: one blob with the
+/// closing) walk left side by side along y = 150..186.
+pub fn pair_scene() -> SceneSpec {
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 200,
+        objects: vec![
+            walker(20.0, 40.0, 2.0, 0.0, 100, 200, [250, 250, 250]),
+            walker(280.0, 150.0, -1.5, 0.0, 130, 200, [20, 20, 230]),
+            walker(293.0, 150.0, -1.5, 0.0, 130, 200, [230, 30, 30]),
+        ],
+        noise: 3,
+        seed: 23,
         jerk: None,
     }
 }

@@ -5,7 +5,9 @@
 use std::collections::BTreeSet;
 use trafficscope::output::{final_tracks, mot_lines};
 use trafficscope::pipeline::{FrameResult, ObjectRecord};
-use trafficscope::synth::{blips_scene, occlusion_scene, three_crossing_scene, SceneSpec};
+use trafficscope::synth::{
+    blips_scene, occlusion_scene, pair_scene, three_crossing_scene, SceneSpec,
+};
 use trafficscope::Params;
 
 struct Run {
@@ -133,6 +135,59 @@ fn an_object_coming_out_of_an_occlusion_is_reidentified() {
         .trajectory
         .iter()
         .any(|p| p.frame_idx == 150 && !p.detected));
+    // With tentative objects: re-identified when the new object is confirmed; its lines in
+    // tracks.txt carry the earlier id.
+    let p = Params {
+        confirm_hits: 3,
+        confirm_window: 5,
+        ..reid()
+    };
+    let r = run(&spec, &p);
+    assert_eq!(r.total, 1);
+    let back = r.objects.iter().find(|o| !o.aliases.is_empty()).unwrap();
+    let written: BTreeSet<u32> = lines_of(&r.tracks).iter().map(|l| l.1).collect();
+    assert_eq!(written, BTreeSet::from([back.id]), "{:?}", back.aliases);
+    assert!(lines_of(&r.tracks).iter().any(|l| l.0 > 170));
+}
+
+#[test]
+fn two_people_side_by_side_are_cut_into_two() {
+    let spec = pair_scene();
+    let paper = run(&spec, &Params::default());
+    for i in [1, 2] {
+        assert!(
+            ids_of(&spec, &paper, i).is_empty(),
+            "one box for the pair: no match for person {i}"
+        );
+    }
+    let r = run(
+        &spec,
+        &Params {
+            split_wide_after: 20,
+            ..Params::default()
+        },
+    );
+    let (b, c) = (ids_of(&spec, &r, 1), ids_of(&spec, &r, 2));
+    assert!(!b.is_empty() && !c.is_empty(), "{b:?} {c:?}");
+    assert!(b.is_disjoint(&c), "{b:?} {c:?}");
+    // Found in most frames of the pair.
+    let found = |i: usize| {
+        r.results
+            .iter()
+            .filter(|res| {
+                spec.truth(res.frame_idx).iter().any(|&(j, t)| {
+                    j == i
+                        && res
+                            .objects
+                            .iter()
+                            .any(|o| o.detected && o.bbox.iou(&t) >= 0.5)
+                })
+            })
+            .count()
+    };
+    assert!(found(1) > 50 && found(2) > 50, "{} {}", found(1), found(2));
+    // The lone walker is one object all along.
+    assert_eq!(ids_of(&spec, &r, 0).len(), 1);
 }
 
 #[test]
