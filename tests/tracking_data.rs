@@ -1,0 +1,151 @@
+//! Regression on real data for the tracking beyond the paper (issue 14): PETS S2L1 (frames
+//! 1–400 against its ground truth, and the objects counted over the whole clip) and the
+//! bundled highway clip (against `ground_truth/highway.json`, and its counts), with the
+//! recommended tracking parameters over the Steadier detection (`c` 2.5, `min_std` 12,
+//! `close_radius` 3). Each floor is the measured figure less 0.02 (counts: a small margin).
+
+use std::path::{Path, PathBuf};
+use trafficscope::class::Class;
+use trafficscope::eval::{self, EvalOptions};
+use trafficscope::ground_truth::{self, FrameRange, ReadOptions};
+use trafficscope::output::{final_tracks, mot_lines};
+use trafficscope::pipeline::Counts;
+use trafficscope::{video, Params};
+
+/// The recommended tracking parameters over the Steadier detection.
+fn tuned() -> Params {
+    Params {
+        c: 2.5,
+        min_std: 12.0,
+        close_radius: 3,
+        split_wide_after: 50,
+        classify_after: 1,
+        confirm_hits: 8,
+        confirm_window: 12,
+        max_missed: 10,
+        reid_frames: 60,
+        ..Params::default()
+    }
+}
+
+fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Tracks `source` with `params`: tracks.txt (as `track` writes it, in `dir`) and the counts.
+fn track(source: &Path, params: &Params, dir: &Path) -> (PathBuf, Counts) {
+    let mut lines = String::new();
+    let summary = trafficscope::run::run(video::open(source).unwrap(), params, None, |r| {
+        mot_lines(r, &mut lines);
+        Ok(())
+    })
+    .unwrap();
+    let path = dir.join("tracks.txt");
+    std::fs::write(&path, final_tracks(&lines, &summary.objects)).unwrap();
+    (path, summary.counts)
+}
+
+fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange>) -> eval::Report {
+    let read = ReadOptions {
+        class,
+        min_area: ground_truth::cdnet::DEFAULT_MIN_AREA,
+        frames: None,
+    };
+    let gt = ground_truth::read_ground_truth(gt, &read).unwrap();
+    let pred = ground_truth::read_predictions(
+        pred,
+        &ReadOptions {
+            class: None,
+            ..read
+        },
+    )
+    .unwrap();
+    let opts = EvalOptions {
+        window,
+        ..EvalOptions::default()
+    };
+    eval::evaluate(&gt, &pred, &opts).unwrap()
+}
+
+/// Measured 0.517 and 0.503 (frames 1–400); whole clip 26 pedestrians, 1 car, 0 bikes.
+const PETS_MOTA_FLOOR: f64 = 0.497;
+const PETS_IDF1_FLOOR: f64 = 0.483;
+
+#[test]
+fn pets_tracks_and_counts_with_the_tuned_tracking() {
+    let data = manifest().join("../shared/data/pets2009-s2l1");
+    if !data.exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
+        eprintln!("skipped: {} is not here", data.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (tracks, counts) = track(&data.join("vtest.avi"), &tuned(), dir.path());
+    let r = score(
+        &data.join("gt.txt"),
+        Some(Class::Pedestrian),
+        &tracks,
+        Some(FrameRange {
+            first: 1,
+            last: 400,
+        }),
+    );
+    eprintln!(
+        "PETS 1–400: MOTA {:.4}, IDF1 {:.4}, IDSW {}; counted in the window {} of {}; whole clip {counts:?}",
+        r.clear.mota, r.clear.idf1, r.clear.idsw, r.counts.pred.total, r.counts.gt.total
+    );
+    assert!(r.clear.mota >= PETS_MOTA_FLOOR, "MOTA {:.4}", r.clear.mota);
+    assert!(r.clear.idf1 >= PETS_IDF1_FLOOR, "IDF1 {:.4}", r.clear.idf1);
+    // 19 people walk through the clip.
+    assert!(
+        (19..=29).contains(&counts.pedestrian),
+        "pedestrians counted: {counts:?}"
+    );
+    assert!(counts.car + counts.bike <= 2, "cars and bikes: {counts:?}");
+    // The paper's tracking on the same detection counts several times more.
+    let paper = Params {
+        c: 2.5,
+        min_std: 12.0,
+        close_radius: 3,
+        ..Params::default()
+    };
+    let (_, paper_counts) = track(&data.join("vtest.avi"), &paper, dir.path());
+    assert!(
+        paper_counts.total() > 3 * counts.total(),
+        "{paper_counts:?}"
+    );
+}
+
+/// Measured 0.700 (frames 470–700); whole clip 10 cars, no bike, no pedestrian.
+const HIGHWAY_MOTA_FLOOR: f64 = 0.68;
+
+#[test]
+fn highway_tracks_and_counts_with_the_tuned_tracking() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tracks, counts) = track(&manifest().join("assets/highway.mp4"), &tuned(), dir.path());
+    let r = score(
+        &manifest().join("ground_truth/highway.json"),
+        None,
+        &tracks,
+        None,
+    );
+    eprintln!(
+        "highway: MOTA {:.4}, IDF1 {:.4}; whole clip {counts:?}",
+        r.clear.mota, r.clear.idf1
+    );
+    assert!(
+        r.clear.mota >= HIGHWAY_MOTA_FLOOR,
+        "MOTA {:.4}",
+        r.clear.mota
+    );
+    assert_eq!(
+        (counts.pedestrian, counts.bike),
+        (0, 0),
+        "cars only on that road: {counts:?}"
+    );
+    assert!((8..=13).contains(&counts.car), "{counts:?}");
+}
