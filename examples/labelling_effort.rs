@@ -33,7 +33,7 @@ use std::path::PathBuf;
 use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
 use trafficscope::labelling::{self, Editor};
-use trafficscope::pipeline::BBox;
+use trafficscope::geometry::BBox;
 
 /// A box counts as right when its IoU with the truth is at least this.
 const TOLERANCE: f64 = 0.8;

@@ -14,26 +14,36 @@
 
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
-pub mod analysis;
-pub mod assets;
-pub mod bench;
+// In the order data flows: shared types, then video → pipeline → analysis → ground truth and
+// evaluation → experiments → labelling → viewer.
 pub mod class;
-pub mod compare;
-pub mod counting;
 pub mod error;
-pub mod eval;
-pub mod frames;
-pub mod ground_truth;
+pub mod files;
+pub mod geometry;
 pub mod image;
-pub mod labelling;
-pub mod output;
 pub mod params;
-pub mod pipeline;
-pub mod playback;
-pub mod run;
-pub mod sweep;
-pub mod synth;
+
 pub mod video;
+
+pub mod pipeline;
+
+pub mod analysis;
+
+pub mod eval;
+pub mod ground_truth;
+
+pub mod experiment;
+
+pub mod labelling;
+
+pub mod viewer;
 
 pub use error::{Error, Result};
 pub use params::Params;
+
+// Old paths, kept while the tree is reorganised (issue 13).
+pub use analysis::{counting, output, run};
+pub use experiment::{bench, compare, sweep};
+pub use video::sample as assets;
+pub use video::synth;
+pub use viewer::{frames, playback};

@@ -1,5 +1,6 @@
 //! The `trafficscope` binary: thin shells over the library.
 
+#[cfg(feature = "gui")]
 mod app;
 mod cli;
 

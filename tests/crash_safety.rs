@@ -11,7 +11,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use trafficscope::ground_truth::store;
 use trafficscope::ground_truth::{ClipInfo, GroundTruth, GtBox, GtObject, Label};
-use trafficscope::pipeline::blobs::BBox;
+use trafficscope::geometry::BBox;
 
 const ENV: &str = "TRAFFICSCOPE_SAVE_LOOP";
 

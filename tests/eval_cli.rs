@@ -312,7 +312,7 @@ fn convert_cdnet_masks_to_boxes() {
     assert_eq!(g.objects[0].boxes.len(), 2);
     assert_eq!(
         g.objects[0].boxes[0].bbox,
-        trafficscope::pipeline::BBox::new(1.0, 1.0, 3.0, 2.0)
+        trafficscope::geometry::BBox::new(1.0, 1.0, 3.0, 2.0)
     );
     assert!(g.provenance.unwrap().contains("derived from CDnet"));
 }

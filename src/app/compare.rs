@@ -3,40 +3,29 @@
 
 use super::Command;
 use trafficscope::compare;
-use trafficscope::eval::{self, EvalOptions};
+use trafficscope::eval;
 
-/// Scores of one analysis against the loaded ground truth.
+/// Scores of one analysis against the loaded ground truth, and the objects it counted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scores {
-    pub mota: f64,
-    pub idf1: f64,
-    pub tp: u64,
-    pub fp: u64,
-    pub fn_: u64,
-    /// L / K over the window: objects correctly recognised per actual object.
-    pub l_over_k: f64,
+    pub summary: eval::Summary,
     pub counted: u32,
+}
+
+impl std::ops::Deref for Scores {
+    type Target = eval::Summary;
+    fn deref(&self) -> &eval::Summary {
+        &self.summary
+    }
 }
 
 pub fn scores(
     gt: &trafficscope::ground_truth::GroundTruth,
     store: &trafficscope::analysis::AnalysisStore,
 ) -> Option<Scores> {
-    let pred = compare::predictions(store);
-    let report = eval::evaluate(gt, &pred, &EvalOptions::default()).ok()?;
-    let c = &report.clear;
-    let t = &report.total;
+    let summary = eval::Summary::of(gt, &trafficscope::analysis::predictions(store)).ok()?;
     Some(Scores {
-        mota: c.mota,
-        idf1: c.idf1,
-        tp: c.tp,
-        fp: c.fp,
-        fn_: c.fn_,
-        l_over_k: if t.k > 0 {
-            t.l as f64 / t.k as f64
-        } else {
-            0.0
-        },
+        summary,
         counted: store.totals.total(),
     })
 }

@@ -3,11 +3,11 @@
 //! against the loaded ground truth; it follows re-runs. Export as CSV, Markdown, LaTeX or JSON
 //! (the same text as `trafficscope eval`), or copy it.
 
-use super::labels::Mapping;
+use super::paint::{tag, Mapping, TagStyle};
 use super::{theme, Command, TrafficscopeApp};
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use trafficscope::eval::pixel::{PixelCounts, PixelScores};
 use trafficscope::eval::report::{render, ReportFormat};
 use trafficscope::eval::{self, EvalOptions, FrameIssues, Report};
@@ -75,14 +75,7 @@ pub struct EvalState {
     pub drag_anchor: Option<usize>,
 }
 
-/// The CDnet `groundtruth/` folder of a clip that is a CDnet `input/` folder.
-pub fn cdnet_truth_dir(clip_path: &Path) -> Option<PathBuf> {
-    if !clip_path.is_dir() {
-        return None;
-    }
-    let dir = clip_path.parent()?.join("groundtruth");
-    dir.is_dir().then_some(dir)
-}
+pub use trafficscope::ground_truth::cdnet::truth_dir_of_input as cdnet_truth_dir;
 
 fn key_of(app: &TrafficscopeApp) -> Option<Key> {
     let clip = app.clip.as_ref()?;
@@ -108,11 +101,9 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
             .and_then(|g| g.default_window())
             .or_else(|| {
                 let dir = cdnet.as_ref()?;
-                trafficscope::ground_truth::cdnet::read_temporal_roi(
-                    &dir.parent()?.join("temporalROI.txt"),
-                )
-                .ok()
-                .flatten()
+                trafficscope::ground_truth::cdnet::temporal_roi_of(dir)
+                    .ok()
+                    .flatten()
             })
             .or_else(|| {
                 cdnet
@@ -164,10 +155,7 @@ fn pixel_scores(
 ) -> PixelResult {
     use trafficscope::ground_truth::cdnet;
     if st.cdnet_roi.is_none() {
-        let roi = dir
-            .parent()
-            .map(|p| p.join("ROI.bmp"))
-            .filter(|p| p.is_file());
+        let roi = cdnet::roi_path_of(dir);
         st.cdnet_roi = Some(match roi {
             Some(p) => Some(cdnet::read_gray(&p).map_err(|e| e.to_string())?.data),
             None => None,
@@ -180,7 +168,7 @@ fn pixel_scores(
             continue;
         };
         if let std::collections::hash_map::Entry::Vacant(slot) = st.cdnet.entry(f) {
-            let p = dir.join(format!("gt{f:06}.png"));
+            let p = cdnet::label_path(dir, f);
             if !p.is_file() {
                 continue;
             }
@@ -232,16 +220,14 @@ pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, fra
         return;
     };
     let font = egui::FontId::proportional(13.0);
-    let mark = |b: &trafficscope::pipeline::BBox, color: Color32, text: String| {
+    let mark = |b: &trafficscope::geometry::BBox, color: Color32, text: String| {
         let r = m.to_screen(b).expand(3.0);
         painter.rect_stroke(r, 2.0, Stroke::new(3.0, color), StrokeKind::Outside);
-        let g = painter.layout_no_wrap(text, font.clone(), Color32::BLACK);
-        let bg = Rect::from_min_size(
-            Pos2::new(r.left(), r.bottom() + 2.0),
-            g.size() + Vec2::new(4.0, 0.0),
-        );
-        painter.rect_filled(bg, 2.0, color);
-        painter.galley(bg.min + Vec2::new(2.0, 0.0), g, Color32::BLACK);
+        let style = TagStyle {
+            rounding: 2.0,
+            ..TagStyle::on(color, font.clone())
+        };
+        tag(painter, text, &style, |_| Pos2::new(r.left(), r.bottom() + 2.0));
     };
     for (id, b) in &i.false_positives {
         mark(b, theme::EVAL_FP, format!("FP: track {id}"));
@@ -281,7 +267,7 @@ pub fn window_strip_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, width: f32)
     let x_of =
         |f: usize| rect.left() + rect.width() * ((f.max(1) - 1) as f32 / (n - 1).max(1) as f32);
     let painter = ui.painter_at(rect);
-    painter.rect_filled(rect, 2.0, Color32::from_gray(45));
+    painter.rect_filled(rect, 2.0, theme::STRIP_BG);
     let (a, b) = (app.eval.first, app.eval.last);
     if a > 0 {
         let r = Rect::from_min_max(
@@ -387,14 +373,14 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     ));
                 }
                 Err(e) => {
-                    ui.colored_label(egui::Color32::LIGHT_RED, format!("CDnet pixel scores: {e}"));
+                    ui.colored_label(theme::ERROR_TEXT, format!("CDnet pixel scores: {e}"));
                 }
             }
         }
         match &report {
             None => {}
             Some(Err(e)) => {
-                ui.colored_label(egui::Color32::LIGHT_RED, e);
+                ui.colored_label(theme::ERROR_TEXT, e);
             }
             Some(Ok(r)) => {
                 let c = &r.clear;

@@ -2,7 +2,7 @@
 //! direction up to the frame on screen, saved and loaded as lines files, exported as `lines.json`
 //! (the same file as `track --line`).
 
-use super::labels::Mapping;
+use super::paint::{tag, Mapping, TagStyle};
 use super::{theme, Clip, Command, TrafficscopeApp};
 use egui::{Color32, Pos2, Stroke, Vec2};
 use std::path::{Path, PathBuf};
@@ -119,61 +119,7 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
             st.changed();
             Ok(None)
         }
-        LineCmd::Load(p) => match counting::load_lines(&p) {
-            Ok(lines) => {
-                let outside: Vec<&str> = match size {
-                    Some((w, h)) => lines
-                        .iter()
-                        .filter(|l| !l.touches_frame(w, h))
-                        .map(|l| l.name.as_str())
-                        .collect(),
-                    None => Vec::new(),
-                };
-                if outside.is_empty() {
-                    let n = lines.len();
-                    st.lines = lines;
-                    st.changed();
-                    Ok(Some(format!("loaded {n} line(s) from {}", p.display())))
-                } else {
-                    Err(format!(
-                        "{}: line(s) {} lie outside the frame",
-                        p.display(),
-                        outside.join(", ")
-                    ))
-                }
-            }
-            Err(e) => Err(e.to_string()),
-        },
-        LineCmd::Save(p) => {
-            let file = LinesFile {
-                lines: st.lines.clone(),
-            };
-            serde_json::to_string_pretty(&file)
-                .map_err(|e| e.to_string())
-                .and_then(|t| {
-                    trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
-                        .map_err(|e| e.to_string())
-                })
-                .map(|()| Some(format!("saved the lines to {}", p.display())))
-        }
-        LineCmd::Export(p) => match app.clip.as_ref() {
-            Some(clip) => {
-                let counter = app.lines.counter(clip).clone();
-                let report = LinesReport::new(
-                    clip.path.display().to_string(),
-                    clip.store.frames_done(),
-                    &counter,
-                );
-                serde_json::to_string_pretty(&report)
-                    .map_err(|e| e.to_string())
-                    .and_then(|t| {
-                        trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
-                            .map_err(|e| e.to_string())
-                    })
-                    .map(|()| Some(format!("wrote {}", p.display())))
-            }
-            None => Ok(None),
-        },
+        LineCmd::Load(_) | LineCmd::Save(_) | LineCmd::Export(_) => line_files(app, size, cmd),
         LineCmd::LoadDialog => {
             if let Some(p) = rfd::FileDialog::new()
                 .add_filter("Counting lines", &["json"])
@@ -209,6 +155,69 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
         Ok(Some(m)) => st.message = Some(m),
         Ok(None) => {}
         Err(e) => app.error = Some(format!("Counting lines: {e}")),
+    }
+}
+
+/// Lines files in and out: load and save the lines, export `lines.json` with the counts.
+fn line_files(app: &mut TrafficscopeApp, size: Option<(usize, usize)>, cmd: LineCmd) -> Result<Option<String>, String> {
+    let st = &mut app.lines;
+    match cmd {
+    LineCmd::Load(p) => match counting::load_lines(&p) {
+        Ok(lines) => {
+            let outside: Vec<&str> = match size {
+                Some((w, h)) => lines
+                    .iter()
+                    .filter(|l| !l.touches_frame(w, h))
+                    .map(|l| l.name.as_str())
+                    .collect(),
+                None => Vec::new(),
+            };
+            if outside.is_empty() {
+                let n = lines.len();
+                st.lines = lines;
+                st.changed();
+                Ok(Some(format!("loaded {n} line(s) from {}", p.display())))
+            } else {
+                Err(format!(
+                    "{}: line(s) {} lie outside the frame",
+                    p.display(),
+                    outside.join(", ")
+                ))
+            }
+        }
+        Err(e) => Err(e.to_string()),
+    },
+    LineCmd::Save(p) => {
+        let file = LinesFile {
+            lines: st.lines.clone(),
+        };
+        serde_json::to_string_pretty(&file)
+            .map_err(|e| e.to_string())
+            .and_then(|t| {
+                trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                    .map_err(|e| e.to_string())
+            })
+            .map(|()| Some(format!("saved the lines to {}", p.display())))
+    }
+    LineCmd::Export(p) => match app.clip.as_ref() {
+        Some(clip) => {
+            let counter = app.lines.counter(clip).clone();
+            let report = LinesReport::new(
+                clip.path.display().to_string(),
+                clip.store.frames_done(),
+                &counter,
+            );
+            serde_json::to_string_pretty(&report)
+                .map_err(|e| e.to_string())
+                .and_then(|t| {
+                    trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                        .map_err(|e| e.to_string())
+                })
+                .map(|()| Some(format!("wrote {}", p.display())))
+        }
+        None => Ok(None),
+    },
+        _ => Ok(None),
     }
 }
 
@@ -283,11 +292,14 @@ pub fn draw(app: &mut TrafficscopeApp, painter: &egui::Painter, m: &Mapping, fra
             c.total().bike,
             c.total().pedestrian
         );
-        let g = painter.layout_no_wrap(text, font.clone(), Color32::BLACK);
-        let at = mid - right * 14.0 - g.size() * 0.5;
-        let bg = egui::Rect::from_min_size(at, g.size() + Vec2::new(6.0, 2.0));
-        painter.rect_filled(bg, 3.0, theme::LINE);
-        painter.galley(at + Vec2::new(3.0, 1.0), g, Color32::BLACK);
+        let style = TagStyle {
+            rounding: 3.0,
+            pad: Vec2::new(6.0, 2.0),
+            ..TagStyle::on(theme::LINE, font.clone())
+        };
+        tag(painter, text, &style, |size| {
+            mid - right * 14.0 - (size - style.pad) * 0.5
+        });
     }
     if let Some((a, b)) = st.drawing {
         let (a, b) = (

@@ -5,25 +5,28 @@
 //! the frame view last. UI code records what the user asked for as [`Command`]s, applied by one
 //! function at the end of the frame.
 
+mod clip;
+mod command;
 mod compare;
 mod eval_panel;
 pub mod labels;
 mod lines;
 mod panels;
+mod paint;
 mod params_panel;
 pub mod settings;
+mod shortcuts;
 mod sweep_panel;
 mod theme;
 mod timeline;
 mod view;
 
 #[cfg(test)]
-mod label_tests;
-#[cfg(test)]
-mod robust_tests;
-#[cfg(test)]
 mod tests;
 
+pub use clip::{ClassFilter, Clip, Comparison, Pinned, ViewTransform};
+pub use command::Command;
+pub use shortcuts::SHORTCUTS;
 use settings::{Overlay, Settings};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -59,158 +62,6 @@ pub struct StartOptions {
     pub lines_file: Option<PathBuf>,
 }
 
-/// Everything the user can ask for.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Command {
-    Open(PathBuf),
-    OpenFileDialog,
-    OpenFolderDialog,
-    LoadGroundTruth(PathBuf),
-    LoadGroundTruthDialog,
-    Time(TimeCommand),
-    /// Go to a 1-based frame typed by the user.
-    GoTo(usize),
-    Select(Option<u32>),
-    /// Select an object and show its first frame.
-    JumpToObject(u32),
-    ToggleOverlay(Overlay),
-    ToggleHelp,
-    /// Use these parameters (B): re-analyse from the earliest stage they change.
-    SetParams(Params),
-    LoadParamsDialog,
-    SaveParamsDialog,
-    /// Keep the current parameters and results as A.
-    PinA,
-    Unpin,
-    /// Show A or B in the view.
-    ToggleAB,
-    ToggleParamsPanel,
-    SweepSettings {
-        param: String,
-        from: f64,
-        to: f64,
-        step: f64,
-        score: sweep_panel::Score,
-    },
-    RunSweep,
-    ToggleEvaluation,
-    /// Export the evaluation table (a save dialog).
-    ExportEval(trafficscope::eval::ReportFormat),
-    /// Copy the evaluation table (Markdown) to the clipboard.
-    CopyEval,
-    /// Write the evaluation table to a file (what the export dialog does).
-    #[cfg_attr(not(test), allow(dead_code))]
-    ExportEvalTo(PathBuf, trafficscope::eval::ReportFormat),
-    /// A labelling action.
-    Label(labels::LabelCmd),
-    /// A counting-line action.
-    Lines(lines::LineCmd),
-    /// Go to the next (true) or previous frame of the evaluation window with this issue.
-    JumpToIssue(eval_panel::IssueKind, bool),
-    /// Put the keyboard focus in the "go to frame" field.
-    FocusGoTo,
-    ResetView,
-    DismissError,
-    Quit,
-}
-
-/// Which objects the list shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ClassFilter {
-    #[default]
-    All,
-    Only(trafficscope::class::Class),
-    Groups,
-}
-
-/// Zoom and pan of the frame view.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ViewTransform {
-    /// 1 = the frame fits the view.
-    pub zoom: f32,
-    /// Offset of the frame's centre from the view's centre, in screen points.
-    pub pan: egui::Vec2,
-}
-
-impl Default for ViewTransform {
-    fn default() -> Self {
-        Self {
-            zoom: 1.0,
-            pan: egui::Vec2::ZERO,
-        }
-    }
-}
-
-/// A pinned parameter set with its results (the "A" of an A/B comparison).
-pub struct Pinned {
-    pub params: Params,
-    pub store: AnalysisStore,
-    pub generation: u64,
-}
-
-/// The cached result of comparing A and B.
-pub struct Comparison {
-    pub key: (u64, u64),
-    pub diffs: Vec<trafficscope::compare::FrameDifferences>,
-    pub a: Option<compare::Scores>,
-    pub b: Option<compare::Scores>,
-}
-
-/// An open clip and everything derived from it.
-pub struct Clip {
-    pub path: PathBuf,
-    pub info: SourceInfo,
-    pub frames: FrameServer,
-    pub analysis: Option<AnalysisHandle>,
-    pub store: AnalysisStore,
-    pub time: TimeControl,
-    pub params: Params,
-    /// The frame on screen (its index and pixels): overlays are drawn for this frame, which is
-    /// the requested one as soon as it is decoded.
-    pub shown: Option<(usize, Arc<ColorImage>)>,
-    pub texture: Option<egui::TextureHandle>,
-    texture_frame: Option<usize>,
-    pub mask_texture: Option<egui::TextureHandle>,
-    /// (frame, generation, source) of the mask texture.
-    mask_frame: Option<(usize, u64, u8)>,
-    pub selected: Option<u32>,
-    pub hovered: Option<u32>,
-    pub view: ViewTransform,
-    /// Where the frame was drawn last, in screen points.
-    pub image_rect: Option<egui::Rect>,
-    /// The ground truth the view and the evaluation use (the labels' current state).
-    pub ground_truth: Option<GroundTruth>,
-    pub ground_truth_path: Option<PathBuf>,
-    /// The labels being edited, and the file they are saved to.
-    pub labels: Option<labels::Labels>,
-    /// The editor revision `ground_truth` was taken at.
-    labels_seen: u64,
-    /// Increases whenever the ground truth changes (for caches of derived results).
-    pub labels_revision: u64,
-    /// The current frame with changed parameters, until the re-analysis reaches it.
-    pub preview: Option<trafficscope::analysis::Preview>,
-    pub pinned: Option<Pinned>,
-    /// Whether the view shows A (the pinned set) instead of B.
-    pub show_pinned: bool,
-    pub comparison: Option<Comparison>,
-    /// Increases with every new run (for caches of derived results).
-    pub generation: u64,
-}
-
-impl Clip {
-    /// The results the view shows: A's when it is asked for and pinned, else the current ones.
-    pub fn shown_store(&self) -> &AnalysisStore {
-        match (&self.pinned, self.show_pinned) {
-            (Some(p), true) => &p.store,
-            _ => &self.store,
-        }
-    }
-
-    /// Whether the frame on screen is the current frame of the timeline.
-    pub fn is_current_shown(&self) -> bool {
-        self.shown.as_ref().map(|(k, _)| *k) == Some(self.time.frame_idx)
-    }
-}
 
 /// The application.
 pub struct TrafficscopeApp {
@@ -364,30 +215,11 @@ impl TrafficscopeApp {
         self.labelling.gesture = None;
         self.lines.changed();
         // Ground truth kept next to the project for this clip, if any.
-        if let Some(clip) = &self.clip {
-            let name = clip.info.file_name();
-            let stem = Path::new(&name)
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or(name);
-            for dir in [
-                Some(PathBuf::from("ground_truth")),
-                clip.path.parent().map(|p| p.join("ground_truth")),
-                // A clip in a project's assets/ folder: the project's ground_truth/.
-                clip.path
-                    .parent()
-                    .and_then(|p| p.parent())
-                    .map(|p| p.join("ground_truth")),
-            ]
-            .into_iter()
-            .flatten()
-            {
-                let candidate = dir.join(format!("{stem}.json"));
-                if candidate.is_file() {
-                    self.load_ground_truth(&candidate);
-                    break;
-                }
-            }
+        let found = self.clip.as_ref().and_then(|clip| {
+            trafficscope::labelling::session::find_ground_truth(&clip.path, &clip.info.file_name())
+        });
+        if let Some(candidate) = found {
+            self.load_ground_truth(&candidate);
         }
     }
 
@@ -402,22 +234,10 @@ impl TrafficscopeApp {
             return;
         };
         let old = clip.params.clone();
-        let Some(mut stage) = old.rerun_from(&new) else {
+        use trafficscope::analysis::rerun;
+        let Some(plan) = rerun::plan(&clip.store, clip.info.frame_count, &old, &new) else {
             return;
         };
-        let running = !clip.store.finished;
-        if running {
-            stage = stage.min(
-                clip.store
-                    .from
-                    .unwrap_or(trafficscope::params::Stage::Background),
-            );
-        }
-        use trafficscope::params::Stage;
-        // Every frame has a record whose earlier stages are valid (a run in progress from a
-        // later stage than the change leaves them so).
-        let complete =
-            clip.store.finished || (running && clip.store.records.len() >= clip.info.frame_count);
         let ctx = self.egui_ctx.clone();
         let notify = move || ctx.request_repaint();
         // The preview first, from the results as they are now.
@@ -434,55 +254,16 @@ impl TrafficscopeApp {
         )
         .ok()
         .flatten();
-        let info = clip.info.clone();
         clip.generation += 1;
-        let all_raw = clip.store.records.iter().all(|r| r.raw.is_some());
-        let from = match stage {
-            Stage::Recognition if !running => None,
-            Stage::Recognition | Stage::Tracking if complete => Some(Stage::Tracking),
-            Stage::Recognition | Stage::Tracking | Stage::Detection if complete && all_raw => {
-                Some(Stage::Detection)
-            }
-            _ => Some(Stage::Background),
-        };
         // The old run stops; the store knows at once that a new one is under way.
         if let Some(a) = clip.analysis.take() {
             a.cancel();
         }
-        match from {
-            None => {
-                clip.store.reclassify(&new);
-                clip.preview = None;
-            }
-            Some(Stage::Tracking) => {
-                let detections = clip.store.detections();
-                clip.store.begin(Stage::Tracking);
-                clip.analysis = Some(AnalysisHandle::rerun_tracking(
-                    info,
-                    detections,
-                    new.clone(),
-                    notify,
-                ));
-            }
-            Some(Stage::Detection) => {
-                let raw = clip.store.raw_masks().unwrap_or_default();
-                clip.store.begin(Stage::Detection);
-                clip.analysis = Some(AnalysisHandle::rerun_detection(
-                    info,
-                    raw,
-                    new.clone(),
-                    notify,
-                ));
-            }
-            Some(_) => {
-                clip.store.begin(Stage::Background);
-                clip.analysis = Some(AnalysisHandle::start_filling(
-                    clip.path.clone(),
-                    new.clone(),
-                    clip.frames.cache(),
-                    notify,
-                ));
-            }
+        let (path, cache) = (clip.path.clone(), clip.frames.cache());
+        let full = |p: Params| AnalysisHandle::start_filling(path, p, cache, notify.clone());
+        clip.analysis = rerun::start(plan, &mut clip.store, &new, full, notify.clone());
+        if plan == rerun::Rerun::Reclassify {
+            clip.preview = None;
         }
         clip.params = new.clone();
         self.default_params = new;
@@ -587,267 +368,6 @@ impl TrafficscopeApp {
         clip.ground_truth_path = Some(path.to_path_buf());
     }
 
-    fn apply_commands(&mut self, ctx: &egui::Context) {
-        for c in std::mem::take(&mut self.commands) {
-            match c {
-                Command::Open(p) => self.open(&p),
-                Command::OpenFileDialog => {
-                    if let Some(p) = rfd::FileDialog::new()
-                        .add_filter(
-                            "Video",
-                            &[
-                                "mp4", "avi", "mkv", "mov", "webm", "m4v", "mpg", "mpeg", "wmv",
-                            ],
-                        )
-                        .add_filter("All files", &["*"])
-                        .pick_file()
-                    {
-                        self.open(&p);
-                    }
-                }
-                Command::OpenFolderDialog => {
-                    if let Some(p) = rfd::FileDialog::new().pick_folder() {
-                        self.open(&p);
-                    }
-                }
-                Command::LoadGroundTruth(p) => self.load_ground_truth(&p),
-                Command::LoadGroundTruthDialog => {
-                    if let Some(p) = rfd::FileDialog::new()
-                        .add_filter("Ground truth", &["json", "txt", "xml"])
-                        .add_filter("All files", &["*"])
-                        .pick_file()
-                    {
-                        self.load_ground_truth(&p);
-                    }
-                }
-                Command::Time(t) => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.time.apply(t);
-                    }
-                }
-                Command::GoTo(n) => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        if n == 0 || n > clip.info.frame_count {
-                            self.error = Some(format!(
-                                "There is no frame {n}: the clip has frames 1 to {}.",
-                                clip.info.frame_count
-                            ));
-                        } else {
-                            clip.time.apply(TimeCommand::Seek(n - 1));
-                        }
-                    }
-                }
-                Command::Select(id) => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.selected = id;
-                    }
-                }
-                Command::JumpToObject(id) => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.selected = Some(id);
-                        if let Some(o) = clip.store.objects.get(&id) {
-                            clip.time.apply(TimeCommand::Pause);
-                            clip.time.apply(TimeCommand::Seek(o.first_frame_idx));
-                        }
-                    }
-                }
-                Command::ToggleOverlay(o) => self.settings.overlays.toggle(o),
-                Command::ToggleHelp => self.help_open = !self.help_open,
-                Command::SetParams(p) => self.apply_params(p),
-                Command::LoadParamsDialog => {
-                    if let Some(p) = rfd::FileDialog::new()
-                        .add_filter("Parameters", &["json"])
-                        .pick_file()
-                    {
-                        match Params::from_file(&p) {
-                            Ok(params) => self.apply_params(params),
-                            Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
-                        }
-                    }
-                }
-                Command::SaveParamsDialog => {
-                    if let Some(clip) = &self.clip {
-                        if let Some(p) = rfd::FileDialog::new()
-                            .add_filter("Parameters", &["json"])
-                            .set_file_name("params.json")
-                            .save_file()
-                        {
-                            if let Err(e) = trafficscope::output::write_atomic(
-                                &p,
-                                clip.params.to_json_pretty().as_bytes(),
-                            ) {
-                                self.error = Some(format!("Cannot save parameters: {e}"));
-                            }
-                        }
-                    }
-                }
-                Command::PinA => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.pinned = Some(Pinned {
-                            params: clip.params.clone(),
-                            store: clip.store.clone(),
-                            generation: clip.generation,
-                        });
-                        clip.show_pinned = false;
-                        clip.comparison = None;
-                    }
-                }
-                Command::Unpin => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.pinned = None;
-                        clip.show_pinned = false;
-                        clip.comparison = None;
-                    }
-                }
-                Command::ToggleAB => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.show_pinned = clip.pinned.is_some() && !clip.show_pinned;
-                    }
-                }
-                Command::ToggleParamsPanel => {
-                    self.settings.show_params_panel = !self.settings.show_params_panel
-                }
-                Command::SweepSettings {
-                    param,
-                    from,
-                    to,
-                    step,
-                    score,
-                } => self.sweep_settings(param, from, to, step, score),
-                Command::RunSweep => sweep_panel::start(self),
-                Command::ToggleEvaluation => self.eval.open = !self.eval.open,
-                Command::ExportEval(f) => eval_panel::export(self, Some(f), ctx),
-                Command::CopyEval => eval_panel::export(self, None, ctx),
-                Command::ExportEvalTo(p, f) => eval_panel::export_to(self, &p, f),
-                Command::Label(c) => labels::apply(self, c),
-                Command::Lines(c) => lines::apply(self, c),
-                Command::JumpToIssue(kind, forward) => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        let from = clip.time.frame_no();
-                        match eval_panel::next_issue(&self.eval, kind, from, forward) {
-                            Some(f) => {
-                                clip.time.apply(TimeCommand::Pause);
-                                clip.time.apply(TimeCommand::Seek(f - 1));
-                            }
-                            None => {
-                                self.labelling.message = Some(format!(
-                                    "no {} {} frame {from} in the evaluation window",
-                                    kind.name(),
-                                    if forward { "after" } else { "before" }
-                                ))
-                            }
-                        }
-                    }
-                }
-                Command::FocusGoTo => self.focus_goto = true,
-                Command::ResetView => {
-                    if let Some(clip) = self.clip.as_mut() {
-                        clip.view = ViewTransform::default();
-                    }
-                }
-                Command::DismissError => self.error = None,
-                Command::Quit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
-            }
-        }
-    }
-
-    /// Keyboard shortcuts (see [`SHORTCUTS`]). Ignored while a text field has focus.
-    fn shortcuts(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        use egui::{Key, Modifiers};
-        let mut cmds = Vec::new();
-        let label_mode = self.labelling.mode;
-        ctx.input_mut(|i| {
-            labels::shortcuts(self, i, &mut cmds);
-            let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
-            if press(Modifiers::COMMAND, Key::G) {
-                cmds.push(Command::FocusGoTo);
-            }
-            if press(Modifiers::COMMAND, Key::O) {
-                cmds.push(Command::OpenFileDialog);
-            }
-            if press(Modifiers::NONE, Key::Space) {
-                cmds.push(Command::Time(TimeCommand::TogglePlay));
-            }
-            if press(Modifiers::SHIFT, Key::ArrowRight) {
-                cmds.push(Command::Time(TimeCommand::Step(10)));
-            }
-            if press(Modifiers::SHIFT, Key::ArrowLeft) {
-                cmds.push(Command::Time(TimeCommand::Step(-10)));
-            }
-            if press(Modifiers::NONE, Key::ArrowRight) {
-                cmds.push(Command::Time(TimeCommand::Step(1)));
-            }
-            if press(Modifiers::NONE, Key::ArrowLeft) {
-                cmds.push(Command::Time(TimeCommand::Step(-1)));
-            }
-            if press(Modifiers::NONE, Key::Home) {
-                cmds.push(Command::Time(TimeCommand::First));
-            }
-            if press(Modifiers::NONE, Key::End) {
-                cmds.push(Command::Time(TimeCommand::Last));
-            }
-            if press(Modifiers::NONE, Key::CloseBracket)
-                || press(Modifiers::NONE, Key::Plus)
-                || press(Modifiers::NONE, Key::Equals)
-            {
-                cmds.push(Command::Time(TimeCommand::Faster));
-            }
-            if press(Modifiers::NONE, Key::OpenBracket) || press(Modifiers::NONE, Key::Minus) {
-                cmds.push(Command::Time(TimeCommand::Slower));
-            }
-            if press(Modifiers::SHIFT, Key::L) {
-                cmds.push(Command::Lines(lines::LineCmd::ToggleTool));
-            }
-            if press(Modifiers::NONE, Key::L) {
-                cmds.push(Command::Time(TimeCommand::ToggleLoop));
-            }
-            for (key, o) in [
-                (Key::M, Overlay::Mask),
-                (Key::B, Overlay::Boxes),
-                (Key::T, Overlay::Trajectories),
-                (Key::K, Overlay::Predictions),
-                (Key::J, Overlay::Links),
-                (Key::G, Overlay::GroundTruth),
-            ] {
-                if press(Modifiers::NONE, key) {
-                    cmds.push(Command::ToggleOverlay(o));
-                }
-            }
-            if press(Modifiers::NONE, Key::F1)
-                || press(Modifiers::NONE, Key::H)
-                || press(Modifiers::SHIFT, Key::Slash)
-            {
-                cmds.push(Command::ToggleHelp);
-            }
-            if press(Modifiers::NONE, Key::P) {
-                cmds.push(Command::ToggleParamsPanel);
-            }
-            if press(Modifiers::NONE, Key::E) {
-                cmds.push(Command::ToggleEvaluation);
-            }
-            if press(Modifiers::NONE, Key::V) {
-                cmds.push(Command::ToggleAB);
-            }
-            if press(Modifiers::NONE, Key::Num0) {
-                cmds.push(Command::ResetView);
-            }
-            if press(Modifiers::NONE, Key::Escape) {
-                cmds.push(Command::Select(None));
-                if label_mode {
-                    cmds.push(Command::Label(labels::LabelCmd::Select(None)));
-                }
-            }
-        });
-        if cmds.contains(&Command::Select(None)) && self.help_open {
-            cmds.retain(|c| c != &Command::Select(None));
-            cmds.push(Command::ToggleHelp);
-        }
-        self.commands.extend(cmds);
-    }
-
     /// Drains the workers, advances playback, keeps the frame on screen up to date.
     fn update_clip(&mut self, ctx: &egui::Context) {
         let dt = ctx.input(|i| i.stable_dt).min(0.25) as f64;
@@ -907,38 +427,6 @@ impl TrafficscopeApp {
     }
 }
 
-/// The shortcuts, for the help overlay (and the README).
-pub const SHORTCUTS: &[(&str, &str)] = &[
-    ("Space", "play / pause"),
-    ("Left / Right", "previous / next frame"),
-    ("Shift+Left / Shift+Right", "10 frames back / forward"),
-    ("Home / End", "first / last frame"),
-    ("[ / ]  (or - / +)", "slower / faster (0.25× … 8×)"),
-    ("L", "loop on / off"),
-    (
-        "Shift+L",
-        "counting-line tool: drag on the frame to draw a line",
-    ),
-    ("Ctrl+G", "go to a frame (type its number)"),
-    ("M", "foreground mask overlay"),
-    ("B", "boxes and ids"),
-    ("T", "trajectories"),
-    ("K", "Kalman predictions and search windows"),
-    ("J", "merge / split links"),
-    ("G", "ground-truth boxes"),
-    ("P", "parameters panel"),
-    ("V", "show A / B (after Pin as A)"),
-    ("E", "evaluation: the A-L table for a window of frames"),
-    ("0", "reset zoom and pan"),
-    (
-        "Mouse wheel / drag",
-        "zoom / pan the frame; double-click resets",
-    ),
-    ("Click", "select the object under the pointer"),
-    ("Esc", "clear the selection / close this help"),
-    ("Ctrl+O", "open a video"),
-    ("F1, H or ?", "this help"),
-];
 
 impl eframe::App for TrafficscopeApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {

@@ -4,140 +4,13 @@ use super::settings::Overlay;
 use super::{theme, ClassFilter, Command, TrafficscopeApp, SHORTCUTS};
 use trafficscope::class::Class;
 
+/// The menu bar, and the clip and its ground truth named at its right.
 pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     egui::Panel::top("menu_bar").show(ui, |ui| {
         egui::MenuBar::new().ui(ui, |ui| {
-            ui.menu_button("File", |ui| {
-                if ui.button("Open video…").clicked() {
-                    app.command(Command::OpenFileDialog);
-                }
-                if ui.button("Open image folder…").clicked() {
-                    app.command(Command::OpenFolderDialog);
-                }
-                if ui.button("Load ground truth…").clicked() {
-                    app.command(Command::LoadGroundTruthDialog);
-                }
-                ui.separator();
-                use super::labels::LabelCmd;
-                use trafficscope::ground_truth::Format;
-                if ui
-                    .button("Import labels (JSON, MOT, CVAT XML)…")
-                    .on_hover_text("replaces the labels; Ctrl+Z undoes")
-                    .clicked()
-                {
-                    app.command(Command::Label(LabelCmd::ImportDialog));
-                }
-                ui.menu_button("Export labels", |ui| {
-                    for (name, f) in [
-                        ("Trafficscope JSON…", Format::Json),
-                        ("MOTChallenge ground truth (MOT16/17)…", Format::Mot16),
-                        ("MOT results (10 columns)…", Format::MotResults),
-                        ("CVAT for video 1.1 XML…", Format::Cvat),
-                    ] {
-                        if ui.button(name).clicked() {
-                            app.command(Command::Label(LabelCmd::ExportDialog(f)));
-                        }
-                    }
-                });
-                if ui.button("Save labels as…").clicked() {
-                    app.command(Command::Label(LabelCmd::SaveAsDialog));
-                }
-                ui.menu_button("Recent", |ui| {
-                    if app.settings.recent.is_empty() {
-                        ui.label("(none)");
-                    }
-                    for p in app.settings.recent.clone() {
-                        if ui.button(p.display().to_string()).clicked() {
-                            app.command(Command::Open(p));
-                        }
-                    }
-                });
-                ui.separator();
-                if ui.button("Quit").clicked() {
-                    app.command(Command::Quit);
-                }
-            });
-            ui.menu_button("View", |ui| {
-                let o = &mut app.settings.overlays;
-                ui.checkbox(&mut o.mask, "Foreground mask (M)");
-                ui.add(egui::Slider::new(&mut o.mask_opacity, 0.05..=1.0).text("Mask opacity"));
-                ui.checkbox(&mut o.boxes, "Boxes and ids (B)");
-                ui.checkbox(&mut o.trajectories, "Trajectories (T)");
-                ui.add(
-                    egui::Slider::new(&mut o.trajectory_len, 2..=500)
-                        .text("Trajectory length (frames)"),
-                );
-                ui.checkbox(&mut o.predictions, "Kalman predictions (K)");
-                ui.checkbox(&mut o.links, "Merge/split links (J)");
-                ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
-                if ui
-                    .selectable_label(app.lines.tool, "Counting-line tool (Shift+L)")
-                    .clicked()
-                {
-                    app.command(Command::Lines(super::lines::LineCmd::ToggleTool));
-                }
-                ui.separator();
-                ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
-                ui.checkbox(&mut app.settings.show_plot, "Counts plot");
-                ui.horizontal(|ui| {
-                    let l = ui.label("Frame cache (MiB)");
-                    let r = ui
-                        .add(
-                            egui::DragValue::new(&mut app.settings.frame_cache_mib)
-                                .range(64..=65_536)
-                                .speed(16),
-                        )
-                        .labelled_by(l.id);
-                    if r.changed() {
-                        if let Some(clip) = &app.clip {
-                            clip.frames.set_budget(app.settings.frame_cache_mib << 20);
-                        }
-                    }
-                });
-                if ui.button("Reset zoom (0)").clicked() {
-                    app.command(Command::ResetView);
-                }
-            });
-            ui.menu_button("Edit", |ui| {
-                use super::labels::LabelCmd;
-                let (undo, redo) = app
-                    .clip
-                    .as_ref()
-                    .and_then(|c| c.labels.as_ref())
-                    .map(|l| {
-                        (
-                            l.editor.undo_name().map(String::from),
-                            l.editor.redo_name().map(String::from),
-                        )
-                    })
-                    .unwrap_or((None, None));
-                if ui
-                    .add_enabled(
-                        undo.is_some(),
-                        egui::Button::new(format!("Undo {} (Ctrl+Z)", undo.unwrap_or_default())),
-                    )
-                    .clicked()
-                {
-                    app.command(Command::Label(LabelCmd::Undo));
-                }
-                if ui
-                    .add_enabled(
-                        redo.is_some(),
-                        egui::Button::new(format!(
-                            "Redo {} (Ctrl+Shift+Z)",
-                            redo.unwrap_or_default()
-                        )),
-                    )
-                    .clicked()
-                {
-                    app.command(Command::Label(LabelCmd::Redo));
-                }
-                ui.separator();
-                let mut mode = app.labelling.mode;
-                if ui.checkbox(&mut mode, "Label mode (A)").changed() {
-                    app.command(Command::Label(LabelCmd::ToggleMode));
-                }
-            });
+            ui.menu_button("File", |ui| file_menu_ui(app, ui));
+            ui.menu_button("View", |ui| view_menu_ui(app, ui));
+            ui.menu_button("Edit", |ui| edit_menu_ui(app, ui));
             ui.menu_button("Evaluate", |ui| {
                 if ui.button("A-L table (E)").clicked() {
                     app.command(Command::ToggleEvaluation);
@@ -174,6 +47,143 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     });
 }
 
+fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    if ui.button("Open video…").clicked() {
+        app.command(Command::OpenFileDialog);
+    }
+    if ui.button("Open image folder…").clicked() {
+        app.command(Command::OpenFolderDialog);
+    }
+    if ui.button("Load ground truth…").clicked() {
+        app.command(Command::LoadGroundTruthDialog);
+    }
+    ui.separator();
+    use super::labels::LabelCmd;
+    use trafficscope::ground_truth::Format;
+    if ui
+        .button("Import labels (JSON, MOT, CVAT XML)…")
+        .on_hover_text("replaces the labels; Ctrl+Z undoes")
+        .clicked()
+    {
+        app.command(Command::Label(LabelCmd::ImportDialog));
+    }
+    ui.menu_button("Export labels", |ui| {
+        for (name, f) in [
+            ("Trafficscope JSON…", Format::Json),
+            ("MOTChallenge ground truth (MOT16/17)…", Format::Mot16),
+            ("MOT results (10 columns)…", Format::MotResults),
+            ("CVAT for video 1.1 XML…", Format::Cvat),
+        ] {
+            if ui.button(name).clicked() {
+                app.command(Command::Label(LabelCmd::ExportDialog(f)));
+            }
+        }
+    });
+    if ui.button("Save labels as…").clicked() {
+        app.command(Command::Label(LabelCmd::SaveAsDialog));
+    }
+    ui.menu_button("Recent", |ui| {
+        if app.settings.recent.is_empty() {
+            ui.label("(none)");
+        }
+        for p in app.settings.recent.clone() {
+            if ui.button(p.display().to_string()).clicked() {
+                app.command(Command::Open(p));
+            }
+        }
+    });
+    ui.separator();
+    if ui.button("Quit").clicked() {
+        app.command(Command::Quit);
+    }
+
+}
+
+fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let o = &mut app.settings.overlays;
+    ui.checkbox(&mut o.mask, "Foreground mask (M)");
+    ui.add(egui::Slider::new(&mut o.mask_opacity, 0.05..=1.0).text("Mask opacity"));
+    ui.checkbox(&mut o.boxes, "Boxes and ids (B)");
+    ui.checkbox(&mut o.trajectories, "Trajectories (T)");
+    ui.add(
+        egui::Slider::new(&mut o.trajectory_len, 2..=500)
+            .text("Trajectory length (frames)"),
+    );
+    ui.checkbox(&mut o.predictions, "Kalman predictions (K)");
+    ui.checkbox(&mut o.links, "Merge/split links (J)");
+    ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
+    if ui
+        .selectable_label(app.lines.tool, "Counting-line tool (Shift+L)")
+        .clicked()
+    {
+        app.command(Command::Lines(super::lines::LineCmd::ToggleTool));
+    }
+    ui.separator();
+    ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
+    ui.checkbox(&mut app.settings.show_plot, "Counts plot");
+    ui.horizontal(|ui| {
+        let l = ui.label("Frame cache (MiB)");
+        let r = ui
+            .add(
+                egui::DragValue::new(&mut app.settings.frame_cache_mib)
+                    .range(64..=65_536)
+                    .speed(16),
+            )
+            .labelled_by(l.id);
+        if r.changed() {
+            if let Some(clip) = &app.clip {
+                clip.frames.set_budget(app.settings.frame_cache_mib << 20);
+            }
+        }
+    });
+    if ui.button("Reset zoom (0)").clicked() {
+        app.command(Command::ResetView);
+    }
+
+}
+
+fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    use super::labels::LabelCmd;
+    let (undo, redo) = app
+        .clip
+        .as_ref()
+        .and_then(|c| c.labels.as_ref())
+        .map(|l| {
+            (
+                l.editor.undo_name().map(String::from),
+                l.editor.redo_name().map(String::from),
+            )
+        })
+        .unwrap_or((None, None));
+    if ui
+        .add_enabled(
+            undo.is_some(),
+            egui::Button::new(format!("Undo {} (Ctrl+Z)", undo.unwrap_or_default())),
+        )
+        .clicked()
+    {
+        app.command(Command::Label(LabelCmd::Undo));
+    }
+    if ui
+        .add_enabled(
+            redo.is_some(),
+            egui::Button::new(format!(
+                "Redo {} (Ctrl+Shift+Z)",
+                redo.unwrap_or_default()
+            )),
+        )
+        .clicked()
+    {
+        app.command(Command::Label(LabelCmd::Redo));
+    }
+    ui.separator();
+    let mut mode = app.labelling.mode;
+    if ui.checkbox(&mut mode, "Label mode (A)").changed() {
+        app.command(Command::Label(LabelCmd::ToggleMode));
+    }
+
+}
+
 pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
     egui::Panel::top("error_banner")
         .frame(
@@ -183,7 +193,7 @@ pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &s
         )
         .show(ui, |ui| {
             ui.horizontal(|ui| {
-                ui.colored_label(egui::Color32::WHITE, format!("Error: {message}"));
+                ui.colored_label(theme::ERROR_FG, format!("Error: {message}"));
                 if ui.button("Dismiss").clicked() {
                     app.command(Command::DismissError);
                 }

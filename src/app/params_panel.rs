@@ -1,7 +1,7 @@
 //! The parameters panel: every parameter of the method, grouped by stage, with its unit, the
 //! paper's value marked, and a reset; presets; save and load; pin as A for an A/B comparison.
 
-use super::{Command, TrafficscopeApp};
+use super::{theme, Command, TrafficscopeApp};
 use trafficscope::params::{self, Kind, Params, Stage, SPECS};
 
 /// Named parameter sets offered in the panel.
@@ -110,7 +110,7 @@ fn param_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec) -> Option<f
                 _ => format!("{paper}"),
             };
             if value == paper {
-                ui.colored_label(egui::Color32::from_rgb(120, 200, 120), "= paper");
+                ui.colored_label(theme::PAPER_VALUE, "= paper");
             } else {
                 ui.weak(format!("paper {text}"));
             }

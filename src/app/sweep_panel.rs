@@ -2,7 +2,7 @@
 //! for each value in the background (re-running only the stages the parameter invalidates, from
 //! the analysis already done) and a score is plotted against the value, the current one marked.
 
-use super::{Command, TrafficscopeApp};
+use super::{theme, Command, TrafficscopeApp};
 use std::sync::{Arc, Mutex};
 use trafficscope::params::{Kind, SPECS};
 use trafficscope::sweep::{SweepRow, SweepSpec};
@@ -191,7 +191,7 @@ pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command
             let result = s.result.lock().ok().and_then(|r| r.clone());
             match result {
                 Some(Err(e)) => {
-                    ui.colored_label(egui::Color32::LIGHT_RED, format!("Sweep failed: {e}"));
+                    ui.colored_label(theme::ERROR_TEXT, format!("Sweep failed: {e}"));
                 }
                 Some(Ok(rows)) => {
                     let points: Vec<[f64; 2]> = rows

@@ -36,3 +36,17 @@ pub const EVAL_IDSW: Color32 = Color32::from_rgb(40, 210, 110);
 pub const LINE: Color32 = Color32::from_rgb(255, 235, 120);
 /// Error banner.
 pub const ERROR_BG: Color32 = Color32::from_rgb(120, 20, 20);
+/// Behind the frame view.
+pub const VIEW_BG: Color32 = Color32::from_gray(24);
+/// Behind the status text over the frame.
+pub const STATUS_BG: Color32 = Color32::from_black_alpha(160);
+/// Placeholder text ("Loading…").
+pub const MUTED: Color32 = Color32::GRAY;
+/// The paper's value marked beside a parameter.
+pub const PAPER_VALUE: Color32 = Color32::from_rgb(120, 200, 120);
+/// Text of an error shown in a panel.
+pub const ERROR_TEXT: Color32 = Color32::LIGHT_RED;
+/// Text on the error banner.
+pub const ERROR_FG: Color32 = Color32::WHITE;
+/// Behind the evaluation-window strip under the timeline.
+pub const STRIP_BG: Color32 = Color32::from_gray(45);

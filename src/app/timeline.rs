@@ -1,9 +1,11 @@
 //! The bottom panel: playback controls, the timeline slider, the counts plot, analysis progress.
 
 use super::{theme, Command, TrafficscopeApp};
+use trafficscope::analysis::AnalysisStore;
 use trafficscope::class::Class;
 use trafficscope::playback::{format_time, TimeCommand, SPEEDS};
 
+/// The bottom panel.
 pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     egui::Panel::bottom("timeline")
         .resizable(false)
@@ -22,68 +24,11 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 clip.time.time_secs(),
             );
 
-            // Analysis progress.
-            if !clip.store.finished {
-                let done = clip.store.frames_done();
-                let frac = done as f32 / frame_count as f32;
-                ui.add(
-                    egui::ProgressBar::new(frac)
-                        .text(format!("Analysing: frame {done} of {frame_count}"))
-                        .show_percentage(),
-                );
-            } else {
-                ui.label(format!(
-                    "Analysed {} frames in {:.1} s — counted {} cars, {} bikes, {} pedestrians",
-                    clip.store.frames_done(),
-                    clip.store.seconds,
-                    clip.store.totals.car,
-                    clip.store.totals.bike,
-                    clip.store.totals.pedestrian
-                ));
-            }
+            progress_ui(&clip.store, frame_count, ui);
 
             // Counts over the clip, aligned with the slider below.
             if app.settings.show_plot && !clip.store.frame_counts.is_empty() {
-                let mut seek = None;
-                let series = |c: usize| -> Vec<[f64; 2]> {
-                    clip.store
-                        .frame_counts
-                        .iter()
-                        .enumerate()
-                        .map(|(k, fc)| [(k + 1) as f64, f64::from(fc.visible[c])])
-                        .collect()
-                };
-                let plot = egui_plot::Plot::new("counts_plot")
-                    .height(90.0)
-                    .include_x(1.0)
-                    .include_x(frame_count as f64)
-                    .include_y(0.0)
-                    .allow_drag(false)
-                    .allow_zoom(false)
-                    .allow_scroll(false)
-                    .show_axes([true, true])
-                    .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop));
-                let resp = plot.show(ui, |p| {
-                    for (i, c) in Class::ALL.iter().enumerate() {
-                        p.line(
-                            egui_plot::Line::new(format!("{c}s in frame"), series(i))
-                                .color(theme::class_color(*c)),
-                        );
-                    }
-                    p.vline(
-                        egui_plot::VLine::new("current frame", frame_no as f64)
-                            .color(theme::SELECTED),
-                    );
-                    if p.response().clicked() {
-                        seek = p.pointer_coordinate().map(|c| c.x);
-                    }
-                });
-                let _ = resp;
-                if let Some(x) = seek {
-                    cmds.push(Command::GoTo(
-                        (x.round().max(1.0) as usize).min(frame_count),
-                    ));
-                }
+                counts_plot_ui(&clip.store, frame_count, frame_no, ui, &mut cmds);
             }
 
             // The timeline slider, 1-based.
@@ -102,83 +47,166 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 super::eval_panel::window_strip_ui(app, ui, w);
             }
 
-            ui.horizontal(|ui| {
-                if ui.button("First").clicked() {
-                    cmds.push(Command::Time(TimeCommand::First));
-                }
-                if ui.button("-10").clicked() {
-                    cmds.push(Command::Time(TimeCommand::Step(-10)));
-                }
-                if ui.button("-1").clicked() {
-                    cmds.push(Command::Time(TimeCommand::Step(-1)));
-                }
-                if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
-                    cmds.push(Command::Time(TimeCommand::TogglePlay));
-                }
-                if ui.button("+1").clicked() {
-                    cmds.push(Command::Time(TimeCommand::Step(1)));
-                }
-                if ui.button("+10").clicked() {
-                    cmds.push(Command::Time(TimeCommand::Step(10)));
-                }
-                if ui.button("Last").clicked() {
-                    cmds.push(Command::Time(TimeCommand::Last));
-                }
-                ui.separator();
-                ui.label(format!(
-                    "frame {frame_no} / {frame_count}   {}",
-                    format_time(time_secs)
-                ));
-                ui.separator();
-                let goto_label = ui.label("Go to:");
-                let goto = ui
-                    .add(
-                        egui::TextEdit::singleline(&mut app.goto_text)
-                            .desired_width(60.0)
-                            .hint_text("frame"),
-                    )
-                    .labelled_by(goto_label.id);
-                if app.focus_goto {
-                    goto.request_focus();
-                    app.focus_goto = false;
-                }
-                if goto.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
-                    match app.goto_text.trim().parse::<usize>() {
-                        Ok(n) => cmds.push(Command::GoTo(n)),
-                        Err(_) => {
-                            if !app.goto_text.trim().is_empty() {
-                                app.error = Some(format!(
-                                    "\"{}\" is not a frame number.",
-                                    app.goto_text.trim()
-                                ));
-                            }
-                        }
-                    }
-                    app.goto_text.clear();
-                }
-                ui.separator();
-                let mut s = speed;
-                egui::ComboBox::from_label("Speed")
-                    .selected_text(format!("{s}×"))
-                    .show_ui(ui, |ui| {
-                        for v in SPEEDS {
-                            ui.selectable_value(&mut s, v, format!("{v}×"));
-                        }
-                    });
-                if s != speed {
-                    cmds.push(Command::Time(TimeCommand::SetSpeed(s)));
-                }
-                let mut l = looping;
-                if ui.checkbox(&mut l, "Loop").changed() {
-                    cmds.push(Command::Time(TimeCommand::ToggleLoop));
-                }
-                ui.separator();
-                if ui.button("Help").clicked() {
-                    cmds.push(Command::ToggleHelp);
-                }
-            });
+            controls_ui(app, ui, &mut cmds, (playing, speed, looping, frame_no, time_secs));
             for c in cmds {
                 app.command(c);
             }
         });
+}
+
+/// The analysis's progress, or what it found once finished.
+fn progress_ui(store: &AnalysisStore, frame_count: usize, ui: &mut egui::Ui) {
+    if !store.finished {
+        let done = store.frames_done();
+        let frac = done as f32 / frame_count as f32;
+        ui.add(
+            egui::ProgressBar::new(frac)
+                .text(format!("Analysing: frame {done} of {frame_count}"))
+                .show_percentage(),
+        );
+    } else {
+        ui.label(format!(
+            "Analysed {} frames in {:.1} s — counted {} cars, {} bikes, {} pedestrians",
+            store.frames_done(),
+            store.seconds,
+            store.totals.car,
+            store.totals.bike,
+            store.totals.pedestrian
+        ));
+    }
+
+}
+
+/// Objects per class in each frame over the clip (a click goes to a frame).
+fn counts_plot_ui(
+    store: &AnalysisStore,
+    frame_count: usize,
+    frame_no: usize,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+) {
+    let mut seek = None;
+    let series = |c: usize| -> Vec<[f64; 2]> {
+        store
+            .frame_counts
+            .iter()
+            .enumerate()
+            .map(|(k, fc)| [(k + 1) as f64, f64::from(fc.visible[c])])
+            .collect()
+    };
+    let plot = egui_plot::Plot::new("counts_plot")
+        .height(90.0)
+        .include_x(1.0)
+        .include_x(frame_count as f64)
+        .include_y(0.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show_axes([true, true])
+        .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop));
+    let resp = plot.show(ui, |p| {
+        for (i, c) in Class::ALL.iter().enumerate() {
+            p.line(
+                egui_plot::Line::new(format!("{c}s in frame"), series(i))
+                    .color(theme::class_color(*c)),
+            );
+        }
+        p.vline(
+            egui_plot::VLine::new("current frame", frame_no as f64)
+                .color(theme::SELECTED),
+        );
+        if p.response().clicked() {
+            seek = p.pointer_coordinate().map(|c| c.x);
+        }
+    });
+    let _ = resp;
+    if let Some(x) = seek {
+        cmds.push(Command::GoTo(
+            (x.round().max(1.0) as usize).min(frame_count),
+        ));
+    }
+}
+
+/// Playing, speed, looping, frame number (1-based) and time of the timeline.
+type TimeState = (bool, f64, bool, usize, f64);
+
+/// The playback buttons, the frame and time, go to a frame, speed, loop, help.
+fn controls_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>, state: TimeState) {
+    let (playing, speed, looping, frame_no, time_secs) = state;
+    let frame_count = app.clip.as_ref().map_or(1, |c| c.info.frame_count.max(1));
+    ui.horizontal(|ui| {
+        if ui.button("First").clicked() {
+            cmds.push(Command::Time(TimeCommand::First));
+        }
+        if ui.button("-10").clicked() {
+            cmds.push(Command::Time(TimeCommand::Step(-10)));
+        }
+        if ui.button("-1").clicked() {
+            cmds.push(Command::Time(TimeCommand::Step(-1)));
+        }
+        if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
+            cmds.push(Command::Time(TimeCommand::TogglePlay));
+        }
+        if ui.button("+1").clicked() {
+            cmds.push(Command::Time(TimeCommand::Step(1)));
+        }
+        if ui.button("+10").clicked() {
+            cmds.push(Command::Time(TimeCommand::Step(10)));
+        }
+        if ui.button("Last").clicked() {
+            cmds.push(Command::Time(TimeCommand::Last));
+        }
+        ui.separator();
+        ui.label(format!(
+            "frame {frame_no} / {frame_count}   {}",
+            format_time(time_secs)
+        ));
+        ui.separator();
+        let goto_label = ui.label("Go to:");
+        let goto = ui
+            .add(
+                egui::TextEdit::singleline(&mut app.goto_text)
+                    .desired_width(60.0)
+                    .hint_text("frame"),
+            )
+            .labelled_by(goto_label.id);
+        if app.focus_goto {
+            goto.request_focus();
+            app.focus_goto = false;
+        }
+        if goto.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+            match app.goto_text.trim().parse::<usize>() {
+                Ok(n) => cmds.push(Command::GoTo(n)),
+                Err(_) => {
+                    if !app.goto_text.trim().is_empty() {
+                        app.error = Some(format!(
+                            "\"{}\" is not a frame number.",
+                            app.goto_text.trim()
+                        ));
+                    }
+                }
+            }
+            app.goto_text.clear();
+        }
+        ui.separator();
+        let mut s = speed;
+        egui::ComboBox::from_label("Speed")
+            .selected_text(format!("{s}×"))
+            .show_ui(ui, |ui| {
+                for v in SPEEDS {
+                    ui.selectable_value(&mut s, v, format!("{v}×"));
+                }
+            });
+        if s != speed {
+            cmds.push(Command::Time(TimeCommand::SetSpeed(s)));
+        }
+        let mut l = looping;
+        if ui.checkbox(&mut l, "Loop").changed() {
+            cmds.push(Command::Time(TimeCommand::ToggleLoop));
+        }
+        ui.separator();
+        if ui.button("Help").clicked() {
+            cmds.push(Command::ToggleHelp);
+        }
+    });
 }

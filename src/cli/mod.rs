@@ -116,6 +116,11 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
     if let Some(0) = args.frame {
         anyhow::bail!("--frame is 1-based: the first frame is 1");
     }
+    run_app(args, params)
+}
+
+#[cfg(feature = "gui")]
+fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Result<ExitCode> {
     crate::app::run(crate::app::StartOptions {
         source: args.source,
         ground_truth: args.gt,
@@ -128,4 +133,12 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
         lines_file: args.lines,
     })?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "gui"))]
+fn run_app(_args: OpenArgs, _params: Option<trafficscope::Params>) -> anyhow::Result<ExitCode> {
+    anyhow::bail!(
+        "this trafficscope was built without the desktop app (cargo feature `gui`); \
+         the command-line tools (track, eval, sweep, …) work"
+    )
 }

@@ -74,10 +74,7 @@ pub fn evaluate_masks(
     let window = frames_to_use(gt_dir, &gt_files, frames)?;
     let roi_path = match roi {
         Some(p) => Some(p.to_path_buf()),
-        None => gt_dir
-            .parent()
-            .map(|p| p.join("ROI.bmp"))
-            .filter(|p| p.is_file()),
+        None => crate::ground_truth::cdnet::roi_path_of(gt_dir),
     };
     let roi_img = roi_path.as_deref().map(read_gray).transpose()?;
     let mut per_frame = Vec::with_capacity(window.len());

@@ -10,7 +10,7 @@
 
 use super::assign::max_score_assignment;
 use crate::class::Class;
-use crate::pipeline::blobs::BBox;
+use crate::geometry::BBox;
 use serde::Serialize;
 
 /// A real ground-truth box in one frame.

@@ -9,7 +9,7 @@
 
 use super::clear::ClearMetrics;
 use super::matching::Continuity;
-use super::{Columns, COLUMN_NAMES};
+use super::columns::{Columns, COLUMN_NAMES};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

@@ -8,7 +8,7 @@
 //! starts a new object. This is *derived* ground truth: two touching vehicles are one box, and
 //! identity scores on it are only as good as that linking.
 
-use super::{ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
+use super::model::{ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
 use crate::image::Mask;
 use crate::pipeline::blobs::{components, BBox};
 use crate::{Error, Result};
@@ -110,7 +110,7 @@ pub fn read_temporal_roi(path: &Path) -> Result<Option<FrameRange>> {
     if !path.is_file() {
         return Ok(None);
     }
-    let text = super::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     let nums: Vec<&str> = text.split_whitespace().collect();
     let bad = |message: String| Error::Parse {
         path: path.to_path_buf(),
@@ -138,6 +138,73 @@ pub fn read_temporal_roi(path: &Path) -> Result<Option<FrameRange>> {
         .map_err(|e| bad(e.to_string()))
 }
 
+/// `temporalROI.txt` beside a CDnet `groundtruth/` folder (the scored frames), if present.
+pub fn temporal_roi_of(gt_dir: &Path) -> Result<Option<FrameRange>> {
+    match gt_dir.parent() {
+        Some(p) => read_temporal_roi(&p.join("temporalROI.txt")),
+        None => Ok(None),
+    }
+}
+
+/// `ROI.bmp` beside a CDnet `groundtruth/` folder, when there is one.
+pub fn roi_path_of(gt_dir: &Path) -> Option<PathBuf> {
+    gt_dir
+        .parent()
+        .map(|p| p.join("ROI.bmp"))
+        .filter(|p| p.is_file())
+}
+
+/// The label image of frame `frame` (1-based) in a CDnet `groundtruth/` folder.
+pub fn label_path(gt_dir: &Path, frame: usize) -> PathBuf {
+    gt_dir.join(format!("gt{frame:06}.png"))
+}
+
+/// The `groundtruth/` folder of a clip that is a CDnet `input/` folder.
+pub fn truth_dir_of_input(clip_path: &Path) -> Option<PathBuf> {
+    if !clip_path.is_dir() {
+        return None;
+    }
+    let dir = clip_path.parent()?.join("groundtruth");
+    dir.is_dir().then_some(dir)
+}
+
+/// CDnet ground truth for pixel scores: the label images of the scored frames and the ROI.
+#[derive(Debug, Clone)]
+pub struct CdnetTruth {
+    /// (0-based frame index, labels 0/50/85/170/255 per pixel).
+    pub frames: Vec<(usize, Vec<u8>)>,
+    pub roi: Option<Vec<u8>>,
+}
+
+impl CdnetTruth {
+    /// Reads a CDnet `groundtruth/` folder: the frames of `temporalROI.txt` (beside the folder;
+    /// all frames when absent) up to `frame_count`, and `ROI.bmp` when present.
+    pub fn read(dir: &Path, frame_count: usize) -> Result<Self> {
+        let (first, last) = match temporal_roi_of(dir)? {
+            Some(r) => (r.first, r.last),
+            None => (1, frame_count),
+        };
+        let mut frames = Vec::new();
+        for f in first..=last.min(frame_count) {
+            let p = label_path(dir, f);
+            if p.is_file() {
+                frames.push((f - 1, read_gray(&p)?.data));
+            }
+        }
+        if frames.is_empty() {
+            return Err(Error::Source {
+                path: dir.into(),
+                reason: format!("no ground-truth masks for frames {first}..{last}"),
+            });
+        }
+        let roi = roi_path_of(dir).map(|p| read_gray(&p)).transpose()?;
+        Ok(Self {
+            frames,
+            roi: roi.map(|r| r.data),
+        })
+    }
+}
+
 /// The frames of a CDnet folder to use: `requested`, else `temporalROI.txt` beside the folder,
 /// clipped to the files present, else all files present.
 pub fn frames_to_use(
@@ -154,10 +221,7 @@ pub fn frames_to_use(
     if let Some(r) = requested {
         return Ok(r);
     }
-    let troi = match dir.parent() {
-        Some(p) => read_temporal_roi(&p.join("temporalROI.txt"))?,
-        None => None,
-    };
+    let troi = temporal_roi_of(dir)?;
     match troi {
         Some(t) if t.first <= hi => Ok(FrameRange {
             first: t.first.max(lo),
@@ -249,15 +313,15 @@ pub fn read(dir: &Path, opts: &CdnetOptions) -> Result<GroundTruth> {
     let (w, h) = size.unwrap_or((0, 0));
     let video = dir
         .parent()
-        .map(super::file_name_of)
-        .unwrap_or_else(|| super::file_name_of(dir));
+        .map(super::model::file_name_of)
+        .unwrap_or_else(|| super::model::file_name_of(dir));
     let frame_count = files.keys().next_back().copied().unwrap_or(range.last);
     Ok(GroundTruth {
         clip: Some(ClipInfo { file_name: video.clone(), frame_count, width: w as u32, height: h as u32 }),
         annotated: Some(range),
         provenance: Some(format!(
             "derived from CDnet ground-truth masks ({video}/{}): boxes of the 8-connected components of label 255 with at least {} pixels, frames {}..{}, ids linked between consecutive frames by IoU >= {}; class {} for all",
-            super::file_name_of(dir),
+            super::model::file_name_of(dir),
             opts.min_area,
             range.first,
             range.last,

@@ -10,8 +10,8 @@
 //! attribute `ignore` = `true` marks a box with `consider = false`; `visibility` is kept too.
 //! On export every box is written, then an `outside` box after each run of frames.
 
-use super::{BoxKind, ClipInfo, GroundTruth, GtBox, GtObject, Label};
-use crate::pipeline::blobs::BBox;
+use super::model::{BoxKind, ClipInfo, GroundTruth, GtBox, GtObject, Label};
+use crate::geometry::BBox;
 use crate::{Error, Result};
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
@@ -21,7 +21,7 @@ use std::path::Path;
 
 /// Reads a CVAT for video 1.1 XML file.
 pub fn read(path: &Path) -> Result<GroundTruth> {
-    let text = super::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     parse(path, &text)
 }
 
@@ -52,15 +52,7 @@ struct RawTrack {
 pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
     let mut reader = Reader::from_str(text);
     reader.config_mut().trim_text(true);
-    let mut stack: Vec<String> = Vec::new();
-    let mut tracks: Vec<RawTrack> = Vec::new();
-    let mut in_track: Option<RawTrack> = None;
-    // The box being read, and the name of the <attribute> being read inside it.
-    let mut in_box: Option<RawBox> = None;
-    let mut attribute: Option<String> = None;
-    let (mut size, mut width, mut height, mut source, mut name) = (None, None, None, None, None);
-    let mut version: Option<String> = None;
-    let mut saw_root = false;
+    let mut p = Parser::default();
     loop {
         let event = reader.read_event().map_err(|e| {
             let at = line_of(text, reader.error_position() as usize);
@@ -76,204 +68,290 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
             text,
             text.get(..end).and_then(|t| t.rfind('<')).unwrap_or(0),
         );
-        let err = |message: String| Error::Parse {
-            path: path.to_path_buf(),
-            line,
-            message,
-        };
+        let at = At { path, line };
         match event {
-            Event::Start(ref e) | Event::Empty(ref e) => {
-                let is_empty = matches!(event, Event::Empty(_));
-                let tag = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-                if stack.is_empty() {
-                    if tag != "annotations" {
-                        return Err(err(format!(
-                            "the root element is <{tag}>, not <annotations>: not a CVAT XML file"
-                        )));
-                    }
-                    saw_root = true;
-                }
-                match tag.as_str() {
-                    "image" if stack.len() == 1 => {
-                        return Err(err(
-                            "this is CVAT for images (<image> elements); export the task as \"CVAT for video 1.1\"".into(),
-                        ))
-                    }
-                    "track" if stack.len() == 1 => {
-                        let attrs = attributes(e, path, line)?;
-                        let id = attr_num::<u32>(&attrs, "id", "track", path, line)?;
-                        let label_name = attrs.get("label").ok_or_else(|| err("<track>: no label attribute".into()))?;
-                        let label = Label::from_name(label_name).ok_or_else(|| {
-                            err(format!("<track id=\"{id}\">: label '{label_name}' is not car, bike, pedestrian or ignore"))
-                        })?;
-                        let id = id.checked_add(1).ok_or_else(|| err(format!("<track>: id {id} is too large")))?;
-                        in_track = Some(RawTrack { id, label, line, boxes: Vec::new() });
-                    }
-                    "box" if stack.last().map(String::as_str) == Some("track") => {
-                        let attrs = attributes(e, path, line)?;
-                        let frame = attr_num::<usize>(&attrs, "frame", "box", path, line)?;
-                        let flag = |k: &str| -> Result<bool> {
-                            match attrs.get(k).map(|s| s.trim()) {
-                                None | Some("0") | Some("false") => Ok(false),
-                                Some("1") | Some("true") => Ok(true),
-                                Some(v) => Err(err(format!("<box frame=\"{frame}\">: attribute {k}=\"{v}\" is not 0 or 1"))),
-                            }
-                        };
-                        let (outside, occluded, keyframe) = (flag("outside")?, flag("occluded")?, flag("keyframe")?);
-                        let mut c = [0.0; 4];
-                        for (k, key) in ["xtl", "ytl", "xbr", "ybr"].iter().enumerate() {
-                            c[k] = attr_num::<f64>(&attrs, key, "box", path, line)?;
-                            if !c[k].is_finite() {
-                                return Err(err(format!("<box frame=\"{frame}\">: attribute {key} is not a finite number")));
-                            }
-                        }
-                        if c[2] < c[0] || c[3] < c[1] {
-                            return Err(err(format!("<box frame=\"{frame}\">: xbr/ybr are left of or above xtl/ytl")));
-                        }
-                        let kind = if keyframe { BoxKind::Keyframe } else { BoxKind::Interpolated };
-                        let frame = frame.checked_add(1).ok_or_else(|| err(format!("<box frame=\"{frame}\">: frame number too large")))?;
-                        let gt = GtBox {
-                            frame,
-                            bbox: BBox::new(c[0], c[1], c[2] - c[0], c[3] - c[1]),
-                            kind,
-                            consider: true,
-                            occluded,
-                            visibility: None,
-                        };
-                        let b = RawBox { frame, outside, gt, line };
-                        if is_empty {
-                            if let Some(t) = in_track.as_mut() {
-                                t.boxes.push(b);
-                            }
-                        } else {
-                            in_box = Some(b);
-                        }
-                    }
-                    "attribute" if in_box.is_some() => {
-                        let attrs = attributes(e, path, line)?;
-                        attribute = attrs.get("name").cloned();
-                    }
-                    _ => {}
-                }
-                if !is_empty {
-                    stack.push(tag);
-                }
-            }
-            Event::End(_) => {
-                let tag = stack.pop().unwrap_or_default();
-                match tag.as_str() {
-                    "track" => tracks.extend(in_track.take()),
-                    "box" => {
-                        if let (Some(b), Some(t)) = (in_box.take(), in_track.as_mut()) {
-                            t.boxes.push(b);
-                        }
-                    }
-                    "attribute" => attribute = None,
-                    _ => {}
-                }
-            }
+            Event::Start(ref e) => p.start(e, false, &at)?,
+            Event::Empty(ref e) => p.start(e, true, &at)?,
+            Event::End(_) => p.end(),
             Event::Text(t) => {
                 let value = t
                     .unescape()
-                    .map_err(|e| err(format!("bad text: {e}")))?
+                    .map_err(|e| at.err(format!("bad text: {e}")))?
                     .trim()
                     .to_string();
-                let tail: Vec<&str> = stack.iter().rev().take(2).map(String::as_str).collect();
-                match (tail.first().copied(), tail.get(1).copied()) {
-                    (Some("version"), Some("annotations")) => version = Some(value),
-                    (Some("size"), Some("task" | "job")) => {
-                        size =
-                            Some(value.parse::<usize>().map_err(|_| {
-                                err(format!("<size>: '{value}' is not a frame count"))
-                            })?)
-                    }
-                    (Some("width"), Some("original_size")) => {
-                        width = Some(
-                            value
-                                .parse::<u32>()
-                                .map_err(|_| err(format!("<width>: '{value}' is not a width")))?,
-                        )
-                    }
-                    (Some("height"), Some("original_size")) => {
-                        height = Some(
-                            value
-                                .parse::<u32>()
-                                .map_err(|_| err(format!("<height>: '{value}' is not a height")))?,
-                        )
-                    }
-                    (Some("source"), Some("task")) => source = Some(value),
-                    (Some("name"), Some("task")) => name = Some(value),
-                    (Some("attribute"), _) => {
-                        if let (Some(b), Some(a)) = (in_box.as_mut(), attribute.as_deref()) {
-                            match a {
-                                "ignore" => b.gt.consider = !matches!(value.to_ascii_lowercase().as_str(), "true" | "1" | "yes"),
-                                "visibility" => {
-                                    b.gt.visibility = Some(value.parse::<f64>().map_err(|_| {
-                                        err(format!("<attribute name=\"visibility\">: '{value}' is not a number"))
-                                    })?)
-                                }
-                                _ => {}
-                            }
-                        }
-                    }
-                    _ => {}
-                }
+                p.text(value, &at)?;
             }
             Event::Eof => break,
             _ => {}
         }
     }
-    let end = line_of(text, text.len());
-    if !saw_root {
-        return Err(Error::Parse {
-            path: path.to_path_buf(),
-            line: end,
-            message: "no <annotations> element: not a CVAT XML file".into(),
-        });
+    p.finish(path, line_of(text, text.len()))
+}
+
+/// Where an event is, for its errors.
+struct At<'a> {
+    path: &'a Path,
+    line: usize,
+}
+
+impl At<'_> {
+    fn err(&self, message: String) -> Error {
+        Error::Parse {
+            path: self.path.to_path_buf(),
+            line: self.line,
+            message,
+        }
     }
-    if let Some(v) = version {
-        if !v.starts_with("1.") {
+}
+
+/// The state of a CVAT XML parse between events.
+#[derive(Default)]
+struct Parser {
+    /// Open elements, outermost first.
+    stack: Vec<String>,
+    tracks: Vec<RawTrack>,
+    in_track: Option<RawTrack>,
+    /// The box being read, and the name of the <attribute> being read inside it.
+    in_box: Option<RawBox>,
+    attribute: Option<String>,
+    size: Option<usize>,
+    width: Option<u32>,
+    height: Option<u32>,
+    source: Option<String>,
+    name: Option<String>,
+    version: Option<String>,
+    saw_root: bool,
+}
+
+impl Parser {
+    /// An opening (or empty) element.
+    fn start(&mut self, e: &BytesStart, is_empty: bool, at: &At) -> Result<()> {
+        let (path, line) = (at.path, at.line);
+        let tag = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+        if self.stack.is_empty() {
+            if tag != "annotations" {
+                return Err(at.err(format!(
+                    "the root element is <{tag}>, not <annotations>: not a CVAT XML file"
+                )));
+            }
+            self.saw_root = true;
+        }
+        match tag.as_str() {
+            "image" if self.stack.len() == 1 => {
+                return Err(at.err(
+                    "this is CVAT for images (<image> elements); export the task as \"CVAT for video 1.1\"".into(),
+                ))
+            }
+            "track" if self.stack.len() == 1 => {
+                let attrs = attributes(e, path, line)?;
+                let id = attr_num::<u32>(&attrs, "id", "track", path, line)?;
+                let label_name = attrs
+                    .get("label")
+                    .ok_or_else(|| at.err("<track>: no label attribute".into()))?;
+                let label = Label::from_name(label_name).ok_or_else(|| {
+                    at.err(format!("<track id=\"{id}\">: label '{label_name}' is not car, bike, pedestrian or ignore"))
+                })?;
+                let id = id
+                    .checked_add(1)
+                    .ok_or_else(|| at.err(format!("<track>: id {id} is too large")))?;
+                self.in_track = Some(RawTrack { id, label, line, boxes: Vec::new() });
+            }
+            "box" if self.stack.last().map(String::as_str) == Some("track") => {
+                let b = parse_box(&attributes(e, path, line)?, at)?;
+                if is_empty {
+                    if let Some(t) = self.in_track.as_mut() {
+                        t.boxes.push(b);
+                    }
+                } else {
+                    self.in_box = Some(b);
+                }
+            }
+            "attribute" if self.in_box.is_some() => {
+                let attrs = attributes(e, path, line)?;
+                self.attribute = attrs.get("name").cloned();
+            }
+            _ => {}
+        }
+        if !is_empty {
+            self.stack.push(tag);
+        }
+        Ok(())
+    }
+
+    /// A closing element.
+    fn end(&mut self) {
+        let tag = self.stack.pop().unwrap_or_default();
+        match tag.as_str() {
+            "track" => self.tracks.extend(self.in_track.take()),
+            "box" => {
+                if let (Some(b), Some(t)) = (self.in_box.take(), self.in_track.as_mut()) {
+                    t.boxes.push(b);
+                }
+            }
+            "attribute" => self.attribute = None,
+            _ => {}
+        }
+    }
+
+    /// Text inside the innermost open element.
+    fn text(&mut self, value: String, at: &At) -> Result<()> {
+        let tail: Vec<&str> = self.stack.iter().rev().take(2).map(String::as_str).collect();
+        match (tail.first().copied(), tail.get(1).copied()) {
+            (Some("version"), Some("annotations")) => self.version = Some(value),
+            (Some("size"), Some("task" | "job")) => {
+                self.size = Some(
+                    value
+                        .parse::<usize>()
+                        .map_err(|_| at.err(format!("<size>: '{value}' is not a frame count")))?,
+                )
+            }
+            (Some("width"), Some("original_size")) => {
+                self.width = Some(
+                    value
+                        .parse::<u32>()
+                        .map_err(|_| at.err(format!("<width>: '{value}' is not a width")))?,
+                )
+            }
+            (Some("height"), Some("original_size")) => {
+                self.height = Some(
+                    value
+                        .parse::<u32>()
+                        .map_err(|_| at.err(format!("<height>: '{value}' is not a height")))?,
+                )
+            }
+            (Some("source"), Some("task")) => self.source = Some(value),
+            (Some("name"), Some("task")) => self.name = Some(value),
+            (Some("attribute"), _) => {
+                if let (Some(b), Some(a)) = (self.in_box.as_mut(), self.attribute.as_deref()) {
+                    match a {
+                        "ignore" => {
+                            b.gt.consider = !matches!(
+                                value.to_ascii_lowercase().as_str(),
+                                "true" | "1" | "yes"
+                            )
+                        }
+                        "visibility" => {
+                            b.gt.visibility = Some(value.parse::<f64>().map_err(|_| {
+                                at.err(format!(
+                                    "<attribute name=\"visibility\">: '{value}' is not a number"
+                                ))
+                            })?)
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The ground truth, once the whole file is read (`end_line`: its last line).
+    fn finish(self, path: &Path, end_line: usize) -> Result<GroundTruth> {
+        if !self.saw_root {
             return Err(Error::Parse {
                 path: path.to_path_buf(),
-                line: 0,
-                message: format!(
-                    "<version>: CVAT XML version {v} is not supported (this build reads 1.1)"
-                ),
+                line: end_line,
+                message: "no <annotations> element: not a CVAT XML file".into(),
             });
         }
-    }
-    let clip = match (size, width, height) {
-        (Some(frame_count), Some(width), Some(height)) => {
-            let file_name = source
-                .filter(|s| !s.is_empty())
-                .or(name)
-                .unwrap_or_default();
-            Some(ClipInfo {
-                file_name,
-                frame_count,
-                width,
-                height,
-            })
+        if let Some(v) = self.version {
+            if !v.starts_with("1.") {
+                return Err(Error::Parse {
+                    path: path.to_path_buf(),
+                    line: 0,
+                    message: format!(
+                        "<version>: CVAT XML version {v} is not supported (this build reads 1.1)"
+                    ),
+                });
+            }
         }
-        _ => None,
-    };
-    let mut objects = Vec::with_capacity(tracks.len());
-    let frame_limit = clip.as_ref().map(|c| c.frame_count);
-    for t in tracks {
-        objects.push(build_object(path, t, frame_limit)?);
+        let clip = match (self.size, self.width, self.height) {
+            (Some(frame_count), Some(width), Some(height)) => {
+                let file_name = self
+                    .source
+                    .filter(|s| !s.is_empty())
+                    .or(self.name)
+                    .unwrap_or_default();
+                Some(ClipInfo {
+                    file_name,
+                    frame_count,
+                    width,
+                    height,
+                })
+            }
+            _ => None,
+        };
+        let mut objects = Vec::with_capacity(self.tracks.len());
+        let frame_limit = clip.as_ref().map(|c| c.frame_count);
+        for t in self.tracks {
+            objects.push(build_object(path, t, frame_limit)?);
+        }
+        let mut gt = GroundTruth {
+            clip,
+            annotated: None,
+            provenance: None,
+            objects,
+        };
+        gt.normalize().map_err(|e| Error::Parse {
+            path: path.to_path_buf(),
+            line: 0,
+            message: e.to_string(),
+        })?;
+        Ok(gt)
     }
-    let mut gt = GroundTruth {
-        clip,
-        annotated: None,
-        provenance: None,
-        objects,
+}
+
+/// One `<box>` element of a track (CVAT's 0-based frame made 1-based).
+fn parse_box(attrs: &BTreeMap<String, String>, at: &At) -> Result<RawBox> {
+    let (path, line) = (at.path, at.line);
+    let frame = attr_num::<usize>(attrs, "frame", "box", path, line)?;
+    let flag = |k: &str| -> Result<bool> {
+        match attrs.get(k).map(|s| s.trim()) {
+            None | Some("0") | Some("false") => Ok(false),
+            Some("1") | Some("true") => Ok(true),
+            Some(v) => Err(at.err(format!(
+                "<box frame=\"{frame}\">: attribute {k}=\"{v}\" is not 0 or 1"
+            ))),
+        }
     };
-    gt.normalize().map_err(|e| Error::Parse {
-        path: path.to_path_buf(),
-        line: 0,
-        message: e.to_string(),
-    })?;
-    Ok(gt)
+    let (outside, occluded, keyframe) = (flag("outside")?, flag("occluded")?, flag("keyframe")?);
+    let mut c = [0.0; 4];
+    for (k, key) in ["xtl", "ytl", "xbr", "ybr"].iter().enumerate() {
+        c[k] = attr_num::<f64>(attrs, key, "box", path, line)?;
+        if !c[k].is_finite() {
+            return Err(at.err(format!(
+                "<box frame=\"{frame}\">: attribute {key} is not a finite number"
+            )));
+        }
+    }
+    if c[2] < c[0] || c[3] < c[1] {
+        return Err(at.err(format!(
+            "<box frame=\"{frame}\">: xbr/ybr are left of or above xtl/ytl"
+        )));
+    }
+    let kind = if keyframe {
+        BoxKind::Keyframe
+    } else {
+        BoxKind::Interpolated
+    };
+    let frame = frame
+        .checked_add(1)
+        .ok_or_else(|| at.err(format!("<box frame=\"{frame}\">: frame number too large")))?;
+    let gt = GtBox {
+        frame,
+        bbox: BBox::new(c[0], c[1], c[2] - c[0], c[3] - c[1]),
+        kind,
+        consider: true,
+        occluded,
+        visibility: None,
+    };
+    Ok(RawBox {
+        frame,
+        outside,
+        gt,
+        line,
+    })
 }
 
 /// The longest run of frames filled by interpolation between two listed boxes when the file

@@ -22,8 +22,8 @@
 //! `annotated` (optional) is the range of labelled frames. Frames are 1-based. A file of
 //! another format, or of a newer or unknown version, is refused.
 
-use super::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
-use crate::pipeline::blobs::BBox;
+use super::model::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
+use crate::geometry::BBox;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -97,7 +97,7 @@ impl TryFrom<ObjectRepr> for CheckedObject {
             })
             .collect();
         for b in &boxes {
-            super::check_box(r.id, b, None)?;
+            super::model::check_box(r.id, b, None)?;
         }
         boxes.sort_by_key(|b| b.frame);
         if let Some(w) = boxes.windows(2).find(|w| w[0].frame == w[1].frame) {
@@ -185,7 +185,7 @@ fn field_at(text: &str, line: usize, column: usize) -> Option<String> {
 
 /// Reads a ground-truth JSON file.
 pub fn read(path: &Path) -> Result<GroundTruth> {
-    let text = super::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     parse(path, &text)
 }
 

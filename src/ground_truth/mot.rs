@@ -10,44 +10,15 @@
 //! - Results, 10 columns: `frame,id,left,top,width,height,conf,class,-1,-1` as `track` writes
 //!   them (class a MOT16 id, or -1 when unknown).
 
-use super::{ClipInfo, GroundTruth, GtBox, GtObject, Label};
+use super::model::{GroundTruth, GtBox, GtObject, Label};
 use crate::class::Class;
-use crate::pipeline::blobs::BBox;
+use crate::geometry::BBox;
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// One detection of a tracker: a box of track `id` in `frame` (1-based).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Detection {
-    pub frame: usize,
-    pub id: u32,
-    pub bbox: BBox,
-    /// The class the tracker recognised, when it says.
-    pub class: Option<Class>,
-    pub conf: f64,
-}
-
-/// A tracker's output over a clip.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Predictions {
-    pub detections: Vec<Detection>,
-    /// The clip, when the source names it.
-    pub clip: Option<ClipInfo>,
-}
-
-impl Predictions {
-    /// Sorts by frame, then id.
-    pub fn sort(&mut self) {
-        self.detections.sort_by_key(|d| (d.frame, d.id));
-    }
-
-    /// The last frame with a detection.
-    pub fn last_frame(&self) -> Option<usize> {
-        self.detections.iter().map(|d| d.frame).max()
-    }
-}
+pub use super::model::{Detection, Predictions};
 
 const MOT16_FIELDS: [&str; 9] = [
     "frame",
@@ -89,12 +60,12 @@ fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 }
 
 /// The layout of a MOT text file from its first line's column count (see [`super::detect_format`]).
-pub(crate) fn detect_columns(path: &Path, text: &str) -> Result<super::Format> {
+pub(crate) fn detect_columns(path: &Path, text: &str) -> Result<super::model::Format> {
     match data_lines(text).next() {
-        None => Ok(super::Format::MotResults),
+        None => Ok(super::model::Format::MotResults),
         Some((line, l)) => match split_fields(l).len() {
-            9 => Ok(super::Format::Mot16),
-            10 => Ok(super::Format::MotResults),
+            9 => Ok(super::model::Format::Mot16),
+            10 => Ok(super::model::Format::MotResults),
             n => Err(Error::Parse {
                 path: path.to_path_buf(),
                 line,
@@ -193,14 +164,14 @@ fn check_unique(path: &Path, rows: &[Row]) -> Result<()> {
 /// Reads MOTChallenge ground truth: 9 columns (MOT16/17), or 10 columns — MOT15 when `class`
 /// is given (every object gets it), else a results file whose column 8 holds MOT class ids.
 pub fn read_ground_truth(path: &Path, class: Option<Class>) -> Result<GroundTruth> {
-    let text = super::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     parse_ground_truth(path, &text, class)
 }
 
 /// [`read_ground_truth`] on text already read; `path` names it in errors.
 pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Result<GroundTruth> {
     let format = detect_columns(path, text)?;
-    let names: &[&str] = if format == super::Format::Mot16 {
+    let names: &[&str] = if format == super::model::Format::Mot16 {
         &MOT16_FIELDS
     } else if class.is_some() {
         &TEN_FIELDS_GT
@@ -230,7 +201,7 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
             line: r.line,
             message,
         };
-        if format == super::Format::Mot16 {
+        if format == super::model::Format::Mot16 {
             let c = r.v[7];
             if c.fract() != 0.0 {
                 return Err(err(format!(
@@ -307,7 +278,7 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
 
 /// Reads MOTChallenge results (10 columns; column 8 a MOT16 class id or -1).
 pub fn read_predictions(path: &Path) -> Result<Predictions> {
-    let text = super::read_text(path)?;
+    let text = crate::files::read_text(path)?;
     parse_predictions(path, &text)
 }
 

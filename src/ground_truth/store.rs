@@ -29,7 +29,8 @@
 //! # Ok(()) }
 //! ```
 
-use super::{json, GroundTruth};
+use super::json;
+use super::model::GroundTruth;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -264,7 +265,7 @@ impl LabelFile {
 mod tests {
     use super::*;
     use crate::ground_truth::{ClipInfo, GtBox, GtObject, Label};
-    use crate::pipeline::blobs::BBox;
+    use crate::geometry::BBox;
 
     fn gt(n: u32) -> GroundTruth {
         let mut g = GroundTruth {

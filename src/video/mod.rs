@@ -9,6 +9,8 @@
 
 mod file;
 mod folder;
+pub mod sample;
+pub mod synth;
 
 pub use file::{SeekStats, VideoFileSource};
 pub use folder::ImageFolderSource;

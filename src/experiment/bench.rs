@@ -184,6 +184,23 @@ pub fn bench(
     }
     std::hint::black_box(counts);
     drop(source);
+    let summary = crate::run::run(open()?, params, Some(frames), |r| {
+        std::hint::black_box(r);
+        Ok(())
+    })?;
+    Ok(report(&info, frames, &t, (init_frames, init_median), summary))
+}
+
+/// The report from the stage times `t` (decode, background, morphology, components,
+/// tracking, recognition) over `frames` frames, the initial median's frames and time, and the
+/// end-to-end run.
+fn report(
+    info: &crate::video::SourceInfo,
+    frames: usize,
+    t: &[Duration; 6],
+    (init_frames, init_median): (usize, Duration),
+    summary: crate::run::RunSummary,
+) -> BenchReport {
     let stages = StageMs {
         decode: ms(t[0], frames),
         background: ms(t[1], frames),
@@ -192,12 +209,8 @@ pub fn bench(
         tracking: ms(t[4], frames),
         recognition: ms(t[5], frames),
     };
-    let summary = crate::run::run(open()?, params, Some(frames), |r| {
-        std::hint::black_box(r);
-        Ok(())
-    })?;
     let sum = stages.total();
-    Ok(BenchReport {
+    BenchReport {
         source: info.path.display().to_string(),
         width: info.width,
         height: info.height,
@@ -214,5 +227,5 @@ pub fn bench(
             seconds: summary.seconds,
             fps: summary.fps(),
         },
-    })
+    }
 }

@@ -2,68 +2,34 @@
 //! the bundled clip with pointer and key events and asserts on the resulting ground truth, the
 //! label file on disk, or the exported table.
 
-use super::eval_panel::IssueKind;
-use super::labels::{LabelCmd, Resolution};
-use super::*;
+use super::support::{analysed, app_harness, bundled, clip, step_until};
+use crate::app::eval_panel::IssueKind;
+use crate::app::labels::{LabelCmd, Resolution};
+use crate::app::*;
 use egui::{Key, Modifiers, Pos2};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use trafficscope::ground_truth::{store, BoxKind, Label};
 
-fn bundled() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")
-}
-
 fn harness(label_file: PathBuf, frame: usize) -> Harness<'static, TrafficscopeApp> {
-    Harness::builder()
-        .with_size(egui::Vec2::new(1200.0, 800.0))
-        .build_eframe(move |cc| {
-            TrafficscopeApp::new(
-                cc,
-                StartOptions {
-                    source: Some(bundled()),
-                    fresh_settings: true,
-                    label_file: Some(label_file),
-                    label_mode: true,
-                    frame_no: Some(frame),
-                    ..Default::default()
-                },
-            )
-        })
+    app_harness(
+        (1200.0, 800.0),
+        StartOptions {
+            source: Some(bundled()),
+            label_file: Some(label_file),
+            label_mode: true,
+            frame_no: Some(frame),
+            ..Default::default()
+        },
+    )
 }
 
-fn step_until(
-    h: &mut Harness<'static, TrafficscopeApp>,
-    what: &str,
-    mut done: impl FnMut(&TrafficscopeApp) -> bool,
-) {
-    let start = Instant::now();
-    while !done(h.state()) {
-        assert!(
-            start.elapsed() < Duration::from_secs(180),
-            "timed out waiting for {what}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-        h.step();
-    }
-}
-
-fn clip<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h Clip {
-    h.state().clip.as_ref().expect("a clip is open")
-}
-
+/// The frame asked for on screen, and one more step (its label overlays drawn).
 fn shown(h: &mut Harness<'static, TrafficscopeApp>) {
-    step_until(h, "the current frame on screen", |a| {
-        a.clip.as_ref().is_some_and(|c| c.is_current_shown())
-    });
+    super::support::shown(h);
     h.step();
-}
-
-fn analysed(h: &mut Harness<'static, TrafficscopeApp>) {
-    step_until(h, "the analysis", |a| {
-        a.clip.as_ref().is_some_and(|c| c.store.finished)
-    });
 }
 
 fn saved(h: &mut Harness<'static, TrafficscopeApp>) {
@@ -395,7 +361,7 @@ fn the_evaluation_window_is_chosen_on_the_timeline_and_the_table_exported() {
         b - a + 1
     );
     // A label change updates the table at once: delete every object in the window.
-    let before = super::eval_panel::report(h.state_mut())
+    let before = crate::app::eval_panel::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -412,7 +378,7 @@ fn the_evaluation_window_is_chosen_on_the_timeline_and_the_table_exported() {
             .command(Command::Label(LabelCmd::DeleteObject));
     }
     h.run_steps(2);
-    let after = super::eval_panel::report(h.state_mut())
+    let after = crate::app::eval_panel::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -433,7 +399,7 @@ fn jumps_to_the_next_false_positive_and_miss_and_they_agree_with_the_table() {
     analysed(&mut h);
     h.key_press(Key::E);
     h.run_steps(3);
-    let report = super::eval_panel::report(h.state_mut())
+    let report = crate::app::eval_panel::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -525,7 +491,7 @@ fn a_damaged_label_file_offers_its_backup_and_restores_it() {
     shown(&mut h);
     assert!(matches!(
         h.state().labelling.question,
-        Some(super::labels::Question::Damaged {
+        Some(crate::app::labels::Question::Damaged {
             backup_ok: true,
             ..
         })
@@ -545,7 +511,8 @@ fn a_damaged_label_file_offers_its_backup_and_restores_it() {
 
 #[test]
 fn autosave_is_due_within_two_seconds_of_an_edit() {
-    use super::labels::{Labels, SAVE_AT_MOST, SAVE_QUIET};
+    use crate::app::labels::Labels;
+    use trafficscope::labelling::session::{SAVE_AT_MOST, SAVE_QUIET};
     use trafficscope::ground_truth::store::LabelFile;
     let mut e = trafficscope::labelling::Editor::for_clip(trafficscope::ground_truth::ClipInfo {
         file_name: "a.mp4".into(),
@@ -563,7 +530,7 @@ fn autosave_is_due_within_two_seconds_of_an_edit() {
     e.add_object(
         Label::Car,
         1,
-        trafficscope::pipeline::BBox::new(1.0, 1.0, 2.0, 2.0),
+        trafficscope::geometry::BBox::new(1.0, 1.0, 2.0, 2.0),
     )
     .unwrap();
     l.editor = e;
@@ -601,7 +568,7 @@ fn opening_labels_changed_since_the_app_saved_them_offers_the_backup() {
     h.run_steps(2);
     assert!(matches!(
         h.state().labelling.question,
-        Some(super::labels::Question::ChangedSinceLastSave {
+        Some(crate::app::labels::Question::ChangedSinceLastSave {
             has_backup: true,
             ..
         })
@@ -678,7 +645,7 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
     // Export: lines.json with the crossings.
     let out = dir.path().join("lines.json");
     h.state_mut()
-        .command(Command::Lines(super::lines::LineCmd::Export(out.clone())));
+        .command(Command::Lines(crate::app::lines::LineCmd::Export(out.clone())));
     h.run_steps(2);
     let report: trafficscope::counting::LinesReport =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
@@ -736,7 +703,7 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
     )
     .unwrap();
     h.state_mut()
-        .command(Command::Lines(super::lines::LineCmd::Load(bad.clone())));
+        .command(Command::Lines(crate::app::lines::LineCmd::Load(bad.clone())));
     h.run_steps(2);
     let e = h.state().error.clone().unwrap_or_default();
     assert!(e.contains("lines.json:2") && e.contains("`b`"), "{e}");
@@ -748,7 +715,7 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
     )
     .unwrap();
     h.state_mut()
-        .command(Command::Lines(super::lines::LineCmd::Load(bad)));
+        .command(Command::Lines(crate::app::lines::LineCmd::Load(bad)));
     h.run_steps(2);
     let e = h.state().error.clone().unwrap_or_default();
     assert!(e.contains("far") && e.contains("outside"), "{e}");
@@ -761,7 +728,7 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
     )
     .unwrap();
     h.state_mut()
-        .command(Command::Lines(super::lines::LineCmd::Load(good)));
+        .command(Command::Lines(crate::app::lines::LineCmd::Load(good)));
     h.run_steps(2);
     assert_eq!(h.state().lines.lines.len(), 1);
 }

@@ -6,7 +6,6 @@ use crate::image::Mask;
 use crate::pipeline::{Counts, FrameResult, ObjectRecord};
 use crate::{Error, Result};
 use serde::Serialize;
-use std::io::Write;
 use std::path::Path;
 
 /// The MOTChallenge results lines of one frame: one per object detected in it,
@@ -151,39 +150,7 @@ impl CountsFile {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, written and
-/// fsynced, renamed over the target, then the folder fsynced (so the rename itself is durable).
-/// A crash leaves the old file or the new one, whole.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let seq = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{name}.{}.{seq}.tmp", std::process::id()));
-    let res = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)?;
-        // The folder's entry: without this a power cut may forget the rename. (Folders cannot
-        // be opened for syncing on every platform; where they cannot, the rename is all.)
-        #[cfg(unix)]
-        std::fs::File::open(dir)?.sync_all()?;
-        Ok(())
-    })();
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io("writing", path, e));
-    }
-    Ok(())
-}
+pub use crate::files::write_atomic;
 
 /// Writes a mask as an 8-bit PNG (0 and 255).
 pub fn write_mask_png(path: &Path, mask: &Mask) -> Result<()> {

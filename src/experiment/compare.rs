@@ -2,7 +2,6 @@
 
 use crate::analysis::AnalysisStore;
 use crate::class::Class;
-use crate::ground_truth::mot::{Detection, Predictions};
 use crate::pipeline::tracker::assign;
 
 /// How two analyses disagree in one frame.
@@ -128,26 +127,7 @@ impl std::fmt::Display for Difference {
     }
 }
 
-/// The detected objects of an analysis as MOTChallenge-style predictions (1-based frames),
-/// for scoring against ground truth.
-pub fn predictions(store: &AnalysisStore) -> Predictions {
-    let mut detections = Vec::new();
-    for r in &store.records[..store.frames_done().min(store.records.len())] {
-        for o in r.objects.iter().filter(|o| o.detected) {
-            detections.push(Detection {
-                frame: r.frame_idx + 1,
-                id: o.id,
-                bbox: o.bbox,
-                class: Some(o.class),
-                conf: 1.0,
-            });
-        }
-    }
-    Predictions {
-        detections,
-        clip: None,
-    }
-}
+pub use crate::analysis::predictions;
 
 #[cfg(test)]
 mod tests {

@@ -1,25 +1,9 @@
-//! Editing ground truth: every labelling action as an operation on a [`GroundTruth`], with undo
-//! and redo for the whole session. No GUI here: the app's label mode calls these, and tests and
-//! scripts can too.
-//!
-//! Every operation is one undoable [`Editor`] step that records, for each object it touched,
-//! the object before and after (so undo restores exactly, whatever the operation). Operations
-//! check their input and refuse with [`Error::Invalid`] (unknown id, empty box, frame outside
-//! the clip) without changing anything.
-//!
-//! Keyframes and interpolation: boxes placed by hand are keyframes. [`Editor::interpolate`]
-//! fills the frames between consecutive keyframes of an object with interpolated boxes. Editing
-//! an interpolated box makes it a keyframe, and changing a keyframe recomputes the interpolated
-//! boxes on either side of it (a gap with no interpolated box is left alone: an object may leave
-//! the view and come back).
-//!
-//! Drafts: [`Editor::promote`] turns the pipeline's tracks or detections into ground truth marked
-//! [`GtObject::draft`]; any edit of such an object, or [`Editor::accept`], clears the mark.
+//! The [`Editor`]: ground truth under edit, every operation one undoable step.
 
-use crate::analysis::AnalysisStore;
+use super::keyframes::{fill_segment, put_keyframe, reinterpolate_around, simplify_keyframes};
+use super::{Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU};
 use crate::ground_truth::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
-use crate::params::Params;
-use crate::pipeline::blobs::BBox;
+use crate::geometry::BBox;
 use crate::{Error, Result};
 use std::collections::BTreeMap;
 
@@ -40,25 +24,6 @@ struct Edit {
     /// Steps with the same key in a row are one step (a drag of a box over many pointer moves).
     coalesce: Option<u64>,
 }
-
-/// A box the pipeline found, to promote into ground truth.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Candidate {
-    /// The pipeline's id (objects with the same id become one ground-truth object).
-    pub source_id: u32,
-    pub label: Label,
-    /// (1-based frame, box).
-    pub boxes: Vec<(usize, BBox)>,
-}
-
-/// Boxes whose IoU with an existing ground-truth box of the same frame is at least this are
-/// not promoted (they are already labelled).
-pub const PROMOTE_SKIP_IOU: f64 = 0.5;
-
-/// Promoted boxes become keyframes only where linear interpolation between the keyframes kept
-/// would be off by more than this (IoU with the pipeline's box below it); the others become
-/// interpolated boxes, so that correcting a keyframe corrects the frames around it.
-pub const PROMOTE_KEYFRAME_IOU: f64 = 0.9;
 
 /// Ground truth being edited, with its undo and redo history.
 #[derive(Debug, Clone, Default)]
@@ -598,186 +563,11 @@ impl Editor {
     }
 }
 
-/// Turns the boxes of `o` into few keyframes with interpolation between them: in each run of
-/// consecutive frames the first and the last box stay keyframes, and a box in between is kept as
-/// a keyframe (recursively, where interpolation is worst first) only when interpolating from the
-/// keyframes on either side would give a box with IoU below `min_iou` with it. The other boxes
-/// are replaced by the interpolated ones (marked so).
-pub fn simplify_keyframes(o: &mut GtObject, min_iou: f64) {
-    fn lerp_box(a: &GtBox, b: &GtBox, f: usize) -> BBox {
-        let t = (f - a.frame) as f64 / (b.frame - a.frame) as f64;
-        let l = |p: f64, q: f64| p + (q - p) * t;
-        BBox::new(
-            l(a.bbox.x, b.bbox.x),
-            l(a.bbox.y, b.bbox.y),
-            l(a.bbox.w, b.bbox.w),
-            l(a.bbox.h, b.bbox.h),
-        )
-    }
-    fn keep(boxes: &[GtBox], lo: usize, hi: usize, min_iou: f64, kept: &mut Vec<bool>) {
-        if hi <= lo + 1 {
-            return;
-        }
-        let worst = (lo + 1..hi)
-            .map(|i| {
-                (
-                    i,
-                    lerp_box(&boxes[lo], &boxes[hi], boxes[i].frame).iou(&boxes[i].bbox),
-                )
-            })
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((i, iou)) = worst {
-            if iou < min_iou {
-                kept[i] = true;
-                keep(boxes, lo, i, min_iou, kept);
-                keep(boxes, i, hi, min_iou, kept);
-            }
-        }
-    }
-    let n = o.boxes.len();
-    let mut kept = vec![false; n];
-    let mut start = 0;
-    for i in 0..n {
-        let run_ends = i + 1 == n || o.boxes[i + 1].frame != o.boxes[i].frame + 1;
-        if run_ends {
-            kept[start] = true;
-            kept[i] = true;
-            keep(&o.boxes, start, i, min_iou, &mut kept);
-            start = i + 1;
-        }
-    }
-    let orig = o.boxes.clone();
-    let mut prev_key = 0;
-    for i in 0..n {
-        if kept[i] {
-            prev_key = i;
-            o.boxes[i].kind = BoxKind::Keyframe;
-            continue;
-        }
-        if let Some(next_key) = (i + 1..n).find(|&j| kept[j]) {
-            o.boxes[i].bbox = lerp_box(&orig[prev_key], &orig[next_key], orig[i].frame);
-            o.boxes[i].kind = BoxKind::Interpolated;
-        }
-    }
-}
-
-/// Puts a keyframe box in `frame`, replacing what was there.
-fn put_keyframe(o: &mut GtObject, frame: usize, bbox: BBox) {
-    match o.boxes.binary_search_by_key(&frame, |b| b.frame) {
-        Ok(i) => {
-            o.boxes[i].bbox = bbox;
-            o.boxes[i].kind = BoxKind::Keyframe;
-        }
-        Err(i) => o.boxes.insert(i, GtBox::keyframe(frame, bbox)),
-    }
-}
-
-/// Recomputes the interpolated runs on either side of the keyframe in `frame`.
-fn reinterpolate_around(o: &mut GtObject, frame: usize) {
-    let keys: Vec<usize> = o
-        .boxes
-        .iter()
-        .filter(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame)
-        .collect();
-    let Ok(k) = keys.binary_search(&frame) else {
-        return;
-    };
-    let mut segments = Vec::new();
-    if k > 0 {
-        segments.push((keys[k - 1], frame));
-    }
-    if k + 1 < keys.len() {
-        segments.push((frame, keys[k + 1]));
-    }
-    for (a, b) in segments {
-        if o.boxes
-            .iter()
-            .any(|x| x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated)
-        {
-            fill_segment(o, a, b);
-        }
-    }
-}
-
-/// Fills every frame strictly between keyframes `a` and `b` with interpolated boxes.
-fn fill_segment(o: &mut GtObject, a: usize, b: usize) {
-    let (Some(ka), Some(kb)) = (o.box_at(a).copied(), o.box_at(b).copied()) else {
-        return;
-    };
-    o.boxes.retain(|x| x.frame <= a || x.frame >= b);
-    let gap = (b - a) as f64;
-    let at = o.boxes.partition_point(|x| x.frame <= a);
-    let new: Vec<GtBox> = (a + 1..b)
-        .map(|f| {
-            let t = (f - a) as f64 / gap;
-            let lerp = |p: f64, q: f64| p + (q - p) * t;
-            GtBox {
-                frame: f,
-                bbox: BBox::new(
-                    lerp(ka.bbox.x, kb.bbox.x),
-                    lerp(ka.bbox.y, kb.bbox.y),
-                    lerp(ka.bbox.w, kb.bbox.w),
-                    lerp(ka.bbox.h, kb.bbox.h),
-                ),
-                kind: BoxKind::Interpolated,
-                ..ka
-            }
-        })
-        .collect();
-    o.boxes.splice(at..at, new);
-}
-
-/// The pipeline's tracked objects in `window` (1-based frames) as candidates: the frames where
-/// each was detected, with its final class; groups (boxes of several objects) are left out.
-pub fn track_candidates(store: &AnalysisStore, window: FrameRange) -> Vec<Candidate> {
-    let mut by_id: BTreeMap<u32, Candidate> = BTreeMap::new();
-    let done = store.frames_done().min(store.records.len());
-    for r in &store.records[..done] {
-        let frame = r.frame_idx + 1;
-        if !window.contains(frame) {
-            continue;
-        }
-        for o in r.objects.iter().filter(|o| o.detected && !o.is_group) {
-            let class = store.objects.get(&o.id).map_or(o.class, |s| s.class);
-            by_id
-                .entry(o.id)
-                .or_insert_with(|| Candidate {
-                    source_id: o.id,
-                    label: Label::from(class),
-                    boxes: Vec::new(),
-                })
-                .boxes
-                .push((frame, o.bbox));
-        }
-    }
-    by_id.into_values().collect()
-}
-
-/// The pipeline's detections (components after the area filter) in `frame` (1-based), each its
-/// own candidate, classed by the paper's aspect-ratio rule.
-pub fn detection_candidates(
-    store: &AnalysisStore,
-    frame: usize,
-    params: &Params,
-) -> Vec<Candidate> {
-    let Some(r) = frame.checked_sub(1).and_then(|k| store.record(k)) else {
-        return Vec::new();
-    };
-    r.detections
-        .iter()
-        .enumerate()
-        .map(|(i, d)| Candidate {
-            source_id: i as u32 + 1,
-            label: Label::from(crate::pipeline::classify::classify(&d.bbox, params)),
-            boxes: vec![(frame, d.bbox)],
-        })
-        .collect()
-}
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::labelling::*;
 
     fn clip() -> ClipInfo {
         ClipInfo {
@@ -1054,3 +844,4 @@ mod tests {
         assert!(back.objects[1].draft);
     }
 }
+

@@ -2,44 +2,25 @@
 //! says what and where in the error banner, no panic, and the app usable (the current clip
 //! stays open).
 
-use super::*;
+use super::support::{app_harness, step_until};
+use crate::app::*;
+use std::path::PathBuf;
 use egui_kittest::Harness;
-use std::time::{Duration, Instant};
 
-#[path = "../../tests/common/bad_inputs.rs"]
+
+#[path = "../../../tests/common/bad_inputs.rs"]
 mod bad_inputs;
 use bad_inputs::*;
 
 fn harness(source: Option<PathBuf>, frame_no: Option<usize>) -> Harness<'static, TrafficscopeApp> {
-    Harness::builder()
-        .with_size(egui::Vec2::new(900.0, 600.0))
-        .build_eframe(move |cc| {
-            TrafficscopeApp::new(
-                cc,
-                StartOptions {
-                    source: Some(source.unwrap_or_else(highway)),
-                    frame_no,
-                    fresh_settings: true,
-                    ..Default::default()
-                },
-            )
-        })
-}
-
-fn step_until(
-    h: &mut Harness<'static, TrafficscopeApp>,
-    what: &str,
-    mut done: impl FnMut(&TrafficscopeApp) -> bool,
-) {
-    let start = Instant::now();
-    while !done(h.state()) {
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "timed out waiting for {what}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-        h.step();
-    }
+    app_harness(
+        (900.0, 600.0),
+        StartOptions {
+            source: Some(source.unwrap_or_else(highway)),
+            frame_no,
+            ..Default::default()
+        },
+    )
 }
 
 #[track_caller]

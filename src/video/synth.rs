@@ -6,7 +6,7 @@
 //! frames can be generated in any order.
 
 use crate::image::ColorImage;
-use crate::pipeline::BBox;
+use crate::geometry::BBox;
 use crate::video::{FrameSource, SourceInfo, SourceKind};
 use crate::{Error, Result};
 

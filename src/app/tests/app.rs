@@ -1,66 +1,23 @@
 //! egui_kittest scenarios driving the real app on the bundled clip: each asserts on the app's
 //! state (and a few render small snapshots headless on lavapipe).
 
-use super::settings::Overlay;
-use super::*;
+use super::support::*;
+use crate::app::settings::Overlay;
+use crate::app::*;
 use egui::{Key, Modifiers};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
-use std::time::{Duration, Instant};
+use std::path::PathBuf;
 
-fn bundled() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")
-}
 
 fn harness(source: PathBuf) -> Harness<'static, TrafficscopeApp> {
-    Harness::builder()
-        .with_size(egui::Vec2::new(1100.0, 720.0))
-        .build_eframe(move |cc| {
-            TrafficscopeApp::new(
-                cc,
-                StartOptions {
-                    source: Some(source),
-                    fresh_settings: true,
-                    ..Default::default()
-                },
-            )
-        })
-}
-
-/// Steps the app (with a little wall time for the workers) until `done` holds.
-fn step_until(
-    h: &mut Harness<'static, TrafficscopeApp>,
-    what: &str,
-    mut done: impl FnMut(&TrafficscopeApp) -> bool,
-) {
-    let start = Instant::now();
-    while !done(h.state()) {
-        assert!(
-            start.elapsed() < Duration::from_secs(180),
-            "timed out waiting for {what}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-        h.step();
-    }
-}
-
-fn clip<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h Clip {
-    h.state().clip.as_ref().expect("a clip is open")
-}
-
-fn analysed(h: &mut Harness<'static, TrafficscopeApp>) {
-    step_until(h, "the analysis", |a| {
-        a.clip.as_ref().map(|c| c.store.finished).unwrap_or(false)
-    });
-}
-
-fn shown(h: &mut Harness<'static, TrafficscopeApp>) {
-    step_until(h, "the current frame on screen", |a| {
-        a.clip
-            .as_ref()
-            .map(|c| c.is_current_shown())
-            .unwrap_or(false)
-    });
+    app_harness(
+        (1100.0, 720.0),
+        StartOptions {
+            source: Some(source),
+            ..Default::default()
+        },
+    )
 }
 
 #[test]
@@ -510,7 +467,7 @@ fn a_sweep_runs_in_the_background_and_plots_each_value() {
         from: 0.0,
         to: 0.0,
         step: 0.0,
-        score: super::sweep_panel::Score::Mota,
+        score: crate::app::sweep_panel::Score::Mota,
     });
     h.step();
     // A new parameter gets a range around its value (200): 100 … 300.
@@ -557,7 +514,7 @@ fn the_evaluation_window_shows_the_a_l_table_as_eval_computes_it() {
     h.run_steps(3);
     assert!(h.state().eval.open);
     h.get_by_label("Export CSV…");
-    let report = super::eval_panel::report(h.state_mut())
+    let report = crate::app::eval_panel::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();

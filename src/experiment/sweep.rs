@@ -1,90 +1,27 @@
 //! Parameter sweeps: the clip analysed once, then again for each value of one parameter,
 //! re-running only the stages that parameter invalidates, with a score per value.
 
-use crate::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, StagesRan};
+use crate::analysis::{rerun, AnalysisHandle, AnalysisStore, StagesRan};
 use crate::eval::pixel::PixelCounts;
+use crate::eval::Summary;
 use crate::ground_truth::GroundTruth;
 use crate::params::{Params, Stage};
 use crate::pipeline::Counts;
 use crate::{Error, Result};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// CDnet ground truth for pixel scores: label images of the scored frames and the ROI.
-#[derive(Debug, Clone)]
-pub struct CdnetTruth {
-    /// (0-based frame index, labels 0/50/85/170/255 per pixel).
-    pub frames: Vec<(usize, Vec<u8>)>,
-    pub roi: Option<Vec<u8>>,
-}
+pub use crate::ground_truth::cdnet::CdnetTruth;
 
-impl CdnetTruth {
-    /// Reads a CDnet `groundtruth/` folder: the frames of `temporalROI.txt` (beside the folder;
-    /// all frames when absent) up to `frame_count`, and `ROI.bmp` when present.
-    pub fn read(dir: &Path, frame_count: usize) -> Result<Self> {
-        let parent = dir.parent().unwrap_or(Path::new("."));
-        let (first, last) = match std::fs::read_to_string(parent.join("temporalROI.txt")) {
-            Ok(t) => {
-                let v: Vec<usize> = t
-                    .split_whitespace()
-                    .filter_map(|x| x.parse().ok())
-                    .collect();
-                match v.as_slice() {
-                    [a, b, ..] if *a >= 1 && a <= b => (*a, *b),
-                    _ => {
-                        return Err(Error::Parse {
-                            path: parent.join("temporalROI.txt"),
-                            line: 1,
-                            message: "expected two frame numbers, first ≤ last".into(),
-                        })
-                    }
-                }
-            }
-            Err(_) => (1, frame_count),
-        };
-        let read = |p: &Path| -> Result<Vec<u8>> {
-            let m = opencv::imgcodecs::imread(p, opencv::imgcodecs::IMREAD_GRAYSCALE)?;
-            use opencv::prelude::*;
-            if m.empty() {
-                return Err(Error::Source {
-                    path: p.into(),
-                    reason: "not a readable image".into(),
-                });
-            }
-            Ok(m.data_bytes()?.to_vec())
-        };
-        let mut frames = Vec::new();
-        for f in first..=last.min(frame_count) {
-            let p = dir.join(format!("gt{f:06}.png"));
-            if p.is_file() {
-                frames.push((f - 1, read(&p)?));
-            }
+/// CDnet F-measure (and counts) of an analysis's final masks.
+pub fn cdnet_score(truth: &CdnetTruth, store: &AnalysisStore) -> PixelCounts {
+    let mut c = PixelCounts::default();
+    for (k, gt) in &truth.frames {
+        if let Some(r) = store.record(*k) {
+            c.add_frame(&r.mask.decode().data, gt, truth.roi.as_deref());
         }
-        if frames.is_empty() {
-            return Err(Error::Source {
-                path: dir.into(),
-                reason: format!("no ground-truth masks for frames {first}..{last}"),
-            });
-        }
-        let roi_path = parent.join("ROI.bmp");
-        let roi = if roi_path.is_file() {
-            Some(read(&roi_path)?)
-        } else {
-            None
-        };
-        Ok(Self { frames, roi })
     }
-
-    /// CDnet F-measure (and counts) of an analysis's final masks.
-    pub fn score(&self, store: &AnalysisStore) -> PixelCounts {
-        let mut c = PixelCounts::default();
-        for (k, gt) in &self.frames {
-            if let Some(r) = store.record(*k) {
-                c.add_frame(&r.mask.decode().data, gt, self.roi.as_deref());
-            }
-        }
-        c
-    }
+    c
 }
 
 /// One value of a sweep and its scores.
@@ -140,25 +77,6 @@ pub fn values(from: f64, to: f64, step: f64) -> Result<Vec<f64>> {
         .collect())
 }
 
-impl AnalysisHandle {
-    /// Waits for the run to end, applying its events to `store`.
-    pub fn wait_into(self, store: &mut AnalysisStore) -> Result<()> {
-        loop {
-            for e in self.drain() {
-                let end = matches!(e, AnalysisEvent::Finished { .. });
-                if let AnalysisEvent::Failed(msg) = &e {
-                    return Err(Error::Invalid(msg.clone()));
-                }
-                store.apply(e);
-                if end {
-                    return Ok(());
-                }
-            }
-            std::thread::sleep(std::time::Duration::from_millis(1));
-        }
-    }
-}
-
 fn scores(
     spec: &SweepSpec,
     value: f64,
@@ -177,7 +95,7 @@ fn scores(
         f_measure: spec
             .cdnet
             .as_ref()
-            .map(|c| c.score(store).scores().f_measure),
+            .map(|c| cdnet_score(c, store).scores().f_measure),
         mota: None,
         idf1: None,
         l_over_k: None,
@@ -189,18 +107,13 @@ fn scores(
         seconds,
     };
     if let Some(gt) = &spec.ground_truth {
-        let pred = crate::compare::predictions(store);
-        if let Ok(r) = crate::eval::evaluate(gt, &pred, &crate::eval::EvalOptions::default()) {
-            row.mota = Some(r.clear.mota);
-            row.idf1 = Some(r.clear.idf1);
-            row.l_over_k = Some(if r.total.k > 0 {
-                r.total.l as f64 / r.total.k as f64
-            } else {
-                0.0
-            });
-            row.tp = Some(r.clear.tp);
-            row.fp = Some(r.clear.fp);
-            row.fn_ = Some(r.clear.fn_);
+        if let Ok(r) = Summary::of(gt, &crate::analysis::predictions(store)) {
+            row.mota = Some(r.mota);
+            row.idf1 = Some(r.idf1);
+            row.l_over_k = Some(r.l_over_k);
+            row.tp = Some(r.tp);
+            row.fp = Some(r.fp);
+            row.fn_ = Some(r.fn_);
         }
     }
     row
@@ -242,21 +155,12 @@ pub fn run_with_base(
         let start = std::time::Instant::now();
         let stage = spec.base.rerun_from(p);
         let mut store = base.clone();
-        match stage {
-            None => {}
-            Some(Stage::Recognition) => store.reclassify(p),
-            Some(Stage::Tracking) => {
-                AnalysisHandle::rerun_tracking(info.clone(), base.detections(), p.clone(), || {})
-                    .wait_into(&mut store)?
+        let plan = rerun::plan(base, info.frame_count, &spec.base, p);
+        if let Some(plan) = plan {
+            let full = |p: Params| AnalysisHandle::start(spec.source.clone(), p, || {});
+            if let Some(h) = rerun::start(plan, &mut store, p, full, || {}) {
+                h.wait_into(&mut store)?;
             }
-            Some(Stage::Detection) => match base.raw_masks() {
-                Some(raw) => AnalysisHandle::rerun_detection(info.clone(), raw, p.clone(), || {})
-                    .wait_into(&mut store)?,
-                None => AnalysisHandle::start(spec.source.clone(), p.clone(), || {})
-                    .wait_into(&mut store)?,
-            },
-            Some(Stage::Background) => AnalysisHandle::start(spec.source.clone(), p.clone(), || {})
-                .wait_into(&mut store)?,
         }
         let ran = store.ran.unwrap_or_default();
         rows.push(scores(

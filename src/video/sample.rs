@@ -9,7 +9,7 @@
 use std::path::PathBuf;
 
 /// The clip's bytes.
-pub const SAMPLE_CLIP: &[u8] = include_bytes!("../assets/highway.mp4");
+pub const SAMPLE_CLIP: &[u8] = include_bytes!("../../assets/highway.mp4");
 /// The clip's file name.
 pub const SAMPLE_NAME: &str = "highway.mp4";
 

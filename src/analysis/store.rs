@@ -1,0 +1,291 @@
+//! The compact per-frame store the viewer reads, built from the worker's events.
+
+use super::{AnalysisEvent, FrameRecord, StagesRan};
+use crate::class::Class;
+use crate::params::Stage;
+use crate::pipeline::background::BackgroundModel;
+use crate::pipeline::{Blob, Counts, TrackObservation};
+use crate::video::SourceInfo;
+use crate::Params;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use super::RleMask;
+
+/// One point of an object's path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPoint {
+    pub frame_idx: usize,
+    pub x: f64,
+    pub y: f64,
+    pub detected: bool,
+}
+
+/// An object as known so far.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectSummary {
+    pub id: u32,
+    pub class: Class,
+    pub is_group: bool,
+    /// First and last frame it was detected in (0-based).
+    pub first_frame_idx: usize,
+    pub last_frame_idx: usize,
+    pub path: Vec<PathPoint>,
+}
+
+impl ObjectSummary {
+    /// The points from `from` to `to` (inclusive, 0-based frames).
+    pub fn path_between(&self, from: usize, to: usize) -> &[PathPoint] {
+        let a = self.path.partition_point(|p| p.frame_idx < from);
+        let b = self.path.partition_point(|p| p.frame_idx <= to);
+        &self.path[a..b.max(a)]
+    }
+}
+
+/// Per-class numbers of one frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameCounts {
+    /// Objects detected in this frame, per class (car, bike, pedestrian), groups excluded.
+    pub visible: [u32; 3],
+    /// Objects counted up to and including this frame, per class.
+    pub cumulative: [u32; 3],
+}
+
+fn class_index(c: Class) -> usize {
+    match c {
+        Class::Car => 0,
+        Class::Bike => 1,
+        Class::Pedestrian => 2,
+    }
+}
+
+/// Everything the viewer shows, built from [`AnalysisEvent`]s.
+#[derive(Debug, Default, Clone)]
+pub struct AnalysisStore {
+    pub info: Option<SourceInfo>,
+    pub params: Option<Params>,
+    /// Per-frame results. During a re-run, frames from [`AnalysisStore::frames_done`] on still
+    /// hold the previous run's results (see [`AnalysisStore::is_fresh`]).
+    pub records: Vec<FrameRecord>,
+    pub frame_counts: Vec<FrameCounts>,
+    pub objects: BTreeMap<u32, ObjectSummary>,
+    pub totals: Counts,
+    pub finished: bool,
+    pub error: Option<String>,
+    pub warnings: Vec<String>,
+    pub seconds: f64,
+    /// Where the current run started from (a full analysis starts from the background).
+    pub from: Option<Stage>,
+    /// What the last finished run (or reclassification) processed.
+    pub ran: Option<StagesRan>,
+    /// The paper's background model after the initialisation frames (for previews).
+    pub init_model: Option<Arc<BackgroundModel>>,
+    /// Frames of the current run received so far.
+    fresh: usize,
+}
+
+impl AnalysisStore {
+    /// Takes in one event.
+    pub fn apply(&mut self, event: AnalysisEvent) {
+        match event {
+            AnalysisEvent::Started { info, params, from } => {
+                self.begin(from);
+                self.info = Some(info);
+                self.params = Some(params);
+                if from == Stage::Background {
+                    self.init_model = None;
+                }
+            }
+            AnalysisEvent::Model(m) => self.init_model = Some(m),
+            AnalysisEvent::Frame(r) => self.add_frame(r),
+            AnalysisEvent::Finished {
+                counts,
+                seconds,
+                warnings,
+                ran,
+                ..
+            } => {
+                self.totals = counts;
+                self.finished = true;
+                self.seconds = seconds;
+                self.warnings = warnings;
+                self.ran = Some(ran);
+            }
+            AnalysisEvent::Failed(e) => self.error = Some(e),
+        }
+    }
+
+    /// Marks the start of a new run from `from`: the previous results stay (for display) but
+    /// are no longer fresh, and the object index and counts start over. Called when a run is
+    /// started, so that nothing reads the old run as the finished new one in between.
+    pub fn begin(&mut self, from: Stage) {
+        self.fresh = 0;
+        self.finished = false;
+        self.from = Some(from);
+        self.ran = None;
+        self.error = None;
+        self.objects.clear();
+        self.frame_counts.clear();
+        self.totals = Counts::default();
+        self.warnings.clear();
+    }
+
+    fn add_frame(&mut self, r: FrameRecord) {
+        let k = r.frame_idx;
+        let mut counts = FrameCounts {
+            cumulative: self
+                .frame_counts
+                .last()
+                .map(|c| c.cumulative)
+                .unwrap_or_default(),
+            ..Default::default()
+        };
+        for o in &r.objects {
+            let entry = self.objects.entry(o.id).or_insert_with(|| {
+                if !o.is_group {
+                    counts.cumulative[class_index(o.class)] += 1;
+                    match o.class {
+                        Class::Car => self.totals.car += 1,
+                        Class::Bike => self.totals.bike += 1,
+                        Class::Pedestrian => self.totals.pedestrian += 1,
+                    }
+                }
+                ObjectSummary {
+                    id: o.id,
+                    class: o.class,
+                    is_group: o.is_group,
+                    first_frame_idx: k,
+                    last_frame_idx: k,
+                    path: Vec::new(),
+                }
+            });
+            entry.class = o.class;
+            let (cx, cy) = o.bbox.center();
+            if o.detected {
+                entry.last_frame_idx = k;
+                if !o.is_group {
+                    counts.visible[class_index(o.class)] += 1;
+                }
+            }
+            entry.path.push(PathPoint {
+                frame_idx: k,
+                x: cx,
+                y: cy,
+                detected: o.detected,
+            });
+        }
+        self.frame_counts.truncate(k);
+        self.frame_counts.push(counts);
+        if k < self.records.len() {
+            self.records[k] = r;
+        } else {
+            self.records.push(r);
+        }
+        self.fresh = k + 1;
+    }
+
+    /// Frames of the current run done so far.
+    pub fn frames_done(&self) -> usize {
+        self.fresh
+    }
+
+    /// Whether frame `k`'s record comes from the current run (not a previous run's).
+    pub fn is_fresh(&self, frame_idx: usize) -> bool {
+        frame_idx < self.fresh
+    }
+
+    /// The record of a frame, if analysed (possibly by the previous run during a re-run).
+    pub fn record(&self, frame_idx: usize) -> Option<&FrameRecord> {
+        self.records.get(frame_idx)
+    }
+
+    /// Whether the analysis finished and every frame kept its raw mask (so that detection can
+    /// be re-run without the background model).
+    pub fn has_all_raw_masks(&self) -> bool {
+        self.finished && self.records.iter().all(|r| r.raw.is_some())
+    }
+
+    /// The raw masks of every frame, for [`AnalysisHandle::rerun_detection`].
+    pub fn raw_masks(&self) -> Option<Vec<Arc<RleMask>>> {
+        self.records.iter().map(|r| r.raw.clone()).collect()
+    }
+
+    /// The detections of every frame, for [`AnalysisHandle::rerun_tracking`].
+    pub fn detections(&self) -> Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)> {
+        self.records
+            .iter()
+            .map(|r| (r.raw.clone(), r.mask.clone(), r.detections.clone()))
+            .collect()
+    }
+
+    /// Recognition and counting again with new thresholds, from each object's first box: what a
+    /// change of a recognition parameter invalidates. Synchronous: it touches no pixel.
+    pub fn reclassify(&mut self, params: &Params) {
+        use crate::pipeline::classify::{classify, classify_over_time, Shape};
+        // Each object's class at each frame, as the tracker decides it: its first box, then
+        // (with `classify_after`) the median shape of its detections so far.
+        let mut state: BTreeMap<u32, (Class, Vec<Shape>)> = BTreeMap::new();
+        let mut records = std::mem::take(&mut self.records);
+        for r in &mut records {
+            for o in &mut r.objects {
+                if o.is_group {
+                    continue;
+                }
+                if o.detected {
+                    let e = state
+                        .entry(o.id)
+                        .or_insert_with(|| (classify(&o.bbox, params), Vec::new()));
+                    e.1.push(Shape::of(&o.bbox, o.area));
+                    if let Some(c) = classify_over_time(&e.1, params) {
+                        e.0 = c;
+                    }
+                }
+                if let Some((c, _)) = state.get(&o.id) {
+                    o.class = *c;
+                }
+            }
+        }
+        let classes: BTreeMap<u32, Class> = state.iter().map(|(id, (c, _))| (*id, *c)).collect();
+        // Rebuild the object index and the counts from the relabelled records.
+        let fresh = self.fresh;
+        self.objects.clear();
+        self.frame_counts.clear();
+        self.totals = Counts::default();
+        for r in records {
+            self.add_frame(r);
+        }
+        self.fresh = fresh;
+        // Counting follows the final class.
+        self.totals = Counts::default();
+        for c in classes.values() {
+            match c {
+                Class::Car => self.totals.car += 1,
+                Class::Bike => self.totals.bike += 1,
+                Class::Pedestrian => self.totals.pedestrian += 1,
+            }
+        }
+        if let Some(p) = self.params.as_mut() {
+            p.car_max_ratio = params.car_max_ratio;
+            p.pedestrian_min_ratio = params.pedestrian_min_ratio;
+            p.classify_after = params.classify_after;
+            p.car_min_area = params.car_min_area;
+        }
+        self.ran = Some(StagesRan {
+            recognition: classes.len(),
+            ..Default::default()
+        });
+    }
+
+    /// Approximate memory held by the per-frame records, in bytes.
+    pub fn heap_bytes(&self) -> usize {
+        self.records
+            .iter()
+            .map(|r| {
+                std::mem::size_of::<FrameRecord>()
+                    + r.mask.heap_bytes()
+                    + r.raw.as_ref().map_or(0, |m| m.heap_bytes())
+                    + r.detections.capacity() * std::mem::size_of::<Blob>()
+                    + r.objects.capacity() * std::mem::size_of::<TrackObservation>()
+            })
+            .sum()
+    }
+}

@@ -1,0 +1,341 @@
+//! Label mode: every labelling command applied to the clip's labels.
+
+use super::*;
+use crate::app::{Clip, TrafficscopeApp};
+use std::time::Instant;
+use trafficscope::ground_truth::store::LabelFile;
+use trafficscope::ground_truth::{self, FrameRange};
+use trafficscope::labelling::{self};
+
+/// What an edit says it did (shown in the panel), or why it was not done.
+type Outcome = Result<Option<String>, String>;
+
+/// Applies one labelling command.
+pub fn apply(app: &mut TrafficscopeApp, cmd: LabelCmd) {
+    let Some(cmd) = without_clip(app, cmd) else {
+        return;
+    };
+    let Some(clip) = app.clip.as_mut() else {
+        app.error = Some("Open a clip to label it.".into());
+        return;
+    };
+    let frame = clip.time.frame_idx + 1;
+    let st = &mut app.labelling;
+    let eval_window = (app.eval.first, app.eval.last);
+    use LabelCmd as C;
+    let result = match cmd {
+        C::PromoteTracks { .. } | C::PromoteDetections | C::Split | C::Join(_) | C::SetId(_) | C::Accept { .. } | C::Undo | C::Redo => {
+            edit_objects(clip, st, frame, eval_window, cmd)
+        }
+        C::Import(_) | C::Export(..) | C::SaveAs(_) => label_files(clip, cmd),
+        _ => edit_boxes(clip, st, frame, cmd),
+    };
+    match result {
+        Ok(msg) => {
+            if msg.is_some() {
+                st.message = msg;
+            }
+        }
+        Err(e) => {
+            st.message = Some(format!("Not done: {e}"));
+        }
+    }
+    if clip.labels.is_some()
+        && clip.labels.as_ref().map(|l| l.editor.revision()) != Some(clip.labels_seen)
+    {
+        clip.labels_seen = clip.labels.as_ref().map_or(0, |l| l.editor.revision());
+        labels_changed(clip);
+    }
+    if let (Some(l), Some(id)) = (clip.labels.as_ref(), st.selected) {
+        if l.editor.object(id).is_none() {
+            st.selected = None;
+        }
+    }
+}
+
+/// The commands that need no clip (mode, dialogs, answers to a question about the file);
+/// the others come back.
+fn without_clip(app: &mut TrafficscopeApp, cmd: LabelCmd) -> Option<LabelCmd> {
+    use LabelCmd as C;
+    match cmd {
+        C::ToggleMode => {
+            app.labelling.mode = !app.labelling.mode;
+            app.labelling.gesture = None;
+            return None;
+        }
+        C::ImportDialog => {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("Ground truth", &["json", "txt", "xml"])
+                .add_filter("All files", &["*"])
+                .pick_file()
+            {
+                apply(app, C::Import(p));
+            }
+            return None;
+        }
+        C::ExportDialog(format) => {
+            let (name, ext) = match format {
+                ground_truth::Format::Json => ("labels.json", "json"),
+                ground_truth::Format::Cvat => ("labels.xml", "xml"),
+                _ => ("gt.txt", "txt"),
+            };
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter(ext, &[ext])
+                .set_file_name(name)
+                .save_file()
+            {
+                apply(app, C::Export(p, format));
+            }
+            return None;
+        }
+        C::SaveAsDialog => {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("Trafficscope labels", &["json"])
+                .set_file_name("labels.json")
+                .save_file()
+            {
+                apply(app, C::SaveAs(p));
+            }
+            return None;
+        }
+        C::Resolve(r) => {
+            super::files::resolve(app, r);
+            return None;
+        }
+        _ => {}
+    }
+    Some(cmd)
+}
+
+/// Boxes: draw, move, select, class, delete, copy, propagate, interpolate.
+fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd) -> Outcome {
+    use LabelCmd as C;
+    let sel = st.selected;
+    let err = |e: trafficscope::Error| e.to_string();
+    match cmd {
+        C::Draw { frame, bbox } => {
+            let label = st.new_label;
+            let l = ensure_labels(clip);
+            let id = l.editor.add_object(label, frame, bbox).map_err(err)?;
+            st.selected = Some(id);
+            Ok(Some(format!("object {id} ({})", label.name())))
+        }
+        C::SetBox {
+            id,
+            frame,
+            bbox,
+            coalesce,
+        } => {
+            let l = ensure_labels(clip);
+            l.editor.set_box(id, frame, bbox, coalesce).map_err(err)?;
+            st.selected = Some(id);
+            Ok(None)
+        }
+        C::Select(id) => {
+            st.selected = id;
+            st.id_text = id.map(|i| i.to_string()).unwrap_or_default();
+            Ok(None)
+        }
+        C::SetLabel(label) => match sel {
+            Some(id) => {
+                ensure_labels(clip)
+                    .editor
+                    .set_label(id, label)
+                    .map_err(err)?;
+                Ok(Some(format!("object {id} is now {}", label.name())))
+            }
+            None => {
+                st.new_label = label;
+                Ok(Some(format!("new boxes are {}", label.name())))
+            }
+        },
+        C::DeleteBox => {
+            let id = sel.ok_or("select a box first")?;
+            let l = ensure_labels(clip);
+            l.editor.delete_box(id, frame).map_err(err)?;
+            if l.editor.object(id).is_none() {
+                st.selected = None;
+            }
+            Ok(Some(format!("deleted the box of {id} in frame {frame}")))
+        }
+        C::DeleteObject => {
+            let id = sel.ok_or("select an object first")?;
+            ensure_labels(clip).editor.delete_object(id).map_err(err)?;
+            st.selected = None;
+            Ok(Some(format!("deleted object {id}")))
+        }
+        C::CopyToNext { all } => {
+            let ids: Vec<u32> = if all {
+                Vec::new()
+            } else {
+                sel.into_iter().collect()
+            };
+            let n = ensure_labels(clip)
+                .editor
+                .copy_boxes(&ids, frame, 1)
+                .map_err(err)?;
+            clip.time
+                .apply(trafficscope::playback::TimeCommand::Step(1));
+            Ok(Some(format!("copied {n} box(es) to frame {}", frame + 1)))
+        }
+        C::Propagate(n) => {
+            let id = sel.ok_or("select a box first")?;
+            let k = ensure_labels(clip)
+                .editor
+                .propagate(id, frame, n)
+                .map_err(err)?;
+            Ok(Some(format!(
+                "object {id}: its box copied to {k} frame(s) {}",
+                if n >= 0 { "forward" } else { "back" }
+            )))
+        }
+        C::Interpolate { all } => {
+            let ids: Vec<u32> = if all {
+                Vec::new()
+            } else {
+                vec![sel.ok_or("select an object first (Shift+I: all objects)")?]
+            };
+            let k = ensure_labels(clip).editor.interpolate(&ids).map_err(err)?;
+            Ok(Some(format!("interpolated {k} box(es)")))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// Objects: promote drafts, split, join, change id, accept, undo and redo.
+fn edit_objects(clip: &mut Clip, st: &mut LabelState, frame: usize, eval_window: (usize, usize), cmd: LabelCmd) -> Outcome {
+    use LabelCmd as C;
+    let sel = st.selected;
+    let err = |e: trafficscope::Error| e.to_string();
+    match cmd {
+        C::PromoteTracks { window } => {
+            let w = if window {
+                let (a, b) = eval_window;
+                if a == 0 {
+                    return Err("choose the window in the evaluation panel (E) first".into());
+                }
+                FrameRange::new(a, b.max(a)).map_err(err)?
+            } else {
+                FrameRange::new(frame, frame).map_err(err)?
+            };
+            let cands = labelling::track_candidates(&clip.store, w);
+            if cands.is_empty() {
+                return Err(format!(
+                    "the pipeline has no tracked object in frames {w} (yet)"
+                ));
+            }
+            let ids = ensure_labels(clip).editor.promote(&cands).map_err(err)?;
+            Ok(Some(format!(
+                "promoted {} track(s) in frames {w} as drafts",
+                ids.len()
+            )))
+        }
+        C::PromoteDetections => {
+            let cands = labelling::detection_candidates(&clip.store, frame, &clip.params);
+            if cands.is_empty() {
+                return Err(format!(
+                    "the pipeline has no detection in frame {frame} (yet)"
+                ));
+            }
+            let ids = ensure_labels(clip).editor.promote(&cands).map_err(err)?;
+            Ok(Some(format!(
+                "promoted {} detection(s) as drafts",
+                ids.len()
+            )))
+        }
+        C::Split => {
+            let id = sel.ok_or("select an object first")?;
+            let n = ensure_labels(clip).editor.split(id, frame).map_err(err)?;
+            st.selected = Some(n);
+            Ok(Some(format!(
+                "object {id} split: from frame {frame} on it is {n}"
+            )))
+        }
+        C::Join(other) => {
+            let id = sel.ok_or("select the object to keep first")?;
+            ensure_labels(clip).editor.join(id, other).map_err(err)?;
+            Ok(Some(format!("object {other} joined into {id}")))
+        }
+        C::SetId(new_id) => {
+            let id = sel.ok_or("select an object first")?;
+            ensure_labels(clip).editor.set_id(id, new_id).map_err(err)?;
+            st.selected = Some(new_id);
+            Ok(Some(format!("object {id} is now {new_id}")))
+        }
+        C::Accept { all } => {
+            let l = ensure_labels(clip);
+            let ids: Vec<u32> = if all {
+                l.editor
+                    .objects()
+                    .filter(|o| o.draft)
+                    .map(|o| o.id)
+                    .collect()
+            } else {
+                vec![sel.ok_or("select an object first (Shift+Enter: all drafts)")?]
+            };
+            l.editor.accept(&ids).map_err(err)?;
+            Ok(Some(format!("accepted {} object(s)", ids.len())))
+        }
+        C::Undo => {
+            let l = clip.labels.as_mut().ok_or("nothing to undo")?;
+            let name = l.editor.undo().ok_or("nothing to undo")?;
+            Ok(Some(format!("undid: {name}")))
+        }
+        C::Redo => {
+            let l = clip.labels.as_mut().ok_or("nothing to redo")?;
+            let name = l.editor.redo().ok_or("nothing to redo")?;
+            Ok(Some(format!("redid: {name}")))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// Label files: import, export, save as.
+fn label_files(clip: &mut Clip, cmd: LabelCmd) -> Outcome {
+    use LabelCmd as C;
+    let err = |e: trafficscope::Error| e.to_string();
+    match cmd {
+        C::Import(p) => {
+            let gt = ground_truth::read_ground_truth(&p, &ground_truth::ReadOptions::default())
+                .map_err(err)?;
+            let here = clip_info(clip);
+            gt.check_fits(&here)
+                .map_err(|e| format!("{} is for another clip: {e}", p.display()))?;
+            let l = ensure_labels(clip);
+            l.editor.replace_objects(&gt);
+            Ok(Some(format!(
+                "imported {} object(s) from {} (Ctrl+Z undoes)",
+                gt.objects.len(),
+                p.display()
+            )))
+        }
+        C::Export(p, format) => {
+            let gt = match &clip.labels {
+                Some(l) => l.editor.ground_truth(),
+                None => clip
+                    .ground_truth
+                    .clone()
+                    .ok_or("there are no labels to export")?,
+            };
+            ground_truth::write_ground_truth(&p, &gt, format).map_err(err)?;
+            Ok(Some(format!(
+                "exported {} object(s) to {}",
+                gt.objects.len(),
+                p.display()
+            )))
+        }
+        C::SaveAs(p) => {
+            let l = ensure_labels(clip);
+            let mut file = LabelFile::new(&p);
+            file.save_overwriting(&l.editor.ground_truth())
+                .map_err(err)?;
+            l.file = file;
+            l.saved_revision = l.editor.revision();
+            l.dirty = None;
+            l.last_saved = Some(Instant::now());
+            clip.ground_truth_path = Some(p.clone());
+            Ok(Some(format!("labels are now saved to {}", p.display())))
+        }
+        _ => Ok(None),
+    }
+}

@@ -1,0 +1,97 @@
+//! Label mode: the ground truth drawn over the frame.
+
+use super::*;
+use super::input::{handles, HANDLE};
+use crate::app::{theme, Clip};
+use crate::app::paint::{dashed_rect, tag, Mapping, TagStyle};
+use egui::{Color32, Pos2, Rect, Stroke, StrokeKind, Vec2};
+use trafficscope::ground_truth::{self, BoxKind, Label};
+
+fn label_color(label: Label) -> Color32 {
+    match label.class() {
+        Some(c) => theme::class_color(c),
+        None => theme::GROUND_TRUTH_IGNORE,
+    }
+}
+
+/// Draws the ground truth of the frame in label mode: solid keyframes, dashed interpolated boxes,
+/// drafts marked, the selection with its handles, and the gesture under way.
+pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, frame: usize) {
+    let font = egui::FontId::monospace(12.0);
+    let objs: Vec<(&ground_truth::GtObject, &ground_truth::GtBox)> =
+        match (&clip.labels, &clip.ground_truth) {
+            (Some(l), _) => l.editor.boxes_at(frame),
+            (None, Some(g)) => g
+                .objects
+                .iter()
+                .filter_map(|o| o.box_at(frame).map(|b| (o, b)))
+                .collect(),
+            _ => Vec::new(),
+        };
+    let gesture_id = st.gesture.and_then(|g| match g.kind {
+        GestureKind::Move { id, .. } | GestureKind::Resize { id, .. } => Some(id),
+        GestureKind::Draw => None,
+    });
+    for (o, b) in objs {
+        let r = m.to_screen(&b.bbox);
+        let selected = st.selected == Some(o.id);
+        // Ground truth in white (ignore grey, drafts cyan), the class on its tag.
+        let ignore = o.is_ignore(b);
+        let tag_color = label_color(if ignore { Label::Ignore } else { o.label });
+        let mut color = if ignore {
+            theme::GROUND_TRUTH_IGNORE
+        } else if o.draft {
+            theme::DRAFT
+        } else {
+            theme::GROUND_TRUTH
+        };
+        if selected {
+            color = theme::SELECTED;
+        }
+        let width = if selected { 2.5 } else { 1.8 };
+        match b.kind {
+            BoxKind::Keyframe => {
+                painter.rect_stroke(r, 0.0, Stroke::new(width, color), StrokeKind::Middle);
+            }
+            BoxKind::Interpolated => {
+                dashed_rect(painter, r, Stroke::new(width, color.gamma_multiply(0.8)));
+            }
+        }
+        if o.draft {
+            painter.rect_filled(r, 0.0, theme::DRAFT.gamma_multiply(0.15));
+        }
+        let mut text = format!("{} {}", o.id, o.label.name());
+        if b.kind == BoxKind::Interpolated {
+            text.push_str(" interp.");
+        }
+        if o.draft {
+            text.push_str(" draft");
+        }
+        let style = TagStyle::on(tag_color, font.clone());
+        tag(painter, text, &style, |_| Pos2::new(r.left(), r.bottom()));
+        if selected && gesture_id.is_none_or(|g| g == o.id) {
+            for (h, _) in handles(r) {
+                painter.rect_filled(
+                    Rect::from_center_size(h, Vec2::splat(HANDLE)),
+                    1.0,
+                    theme::SELECTED,
+                );
+                painter.rect_stroke(
+                    Rect::from_center_size(h, Vec2::splat(HANDLE)),
+                    1.0,
+                    Stroke::new(1.0, Color32::BLACK),
+                    StrokeKind::Middle,
+                );
+            }
+        }
+    }
+    if let Some(g) = st.gesture.filter(|g| g.kind == GestureKind::Draw) {
+        let r = m.to_screen(&g.current);
+        painter.rect_stroke(
+            r,
+            0.0,
+            Stroke::new(2.0, theme::SELECTED),
+            StrokeKind::Middle,
+        );
+    }
+}

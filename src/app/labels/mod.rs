@@ -1,0 +1,309 @@
+//! Label mode: drawing and editing ground truth on the view, the labelling side panel, and the
+//! autosave of the clip's label file.
+//!
+//! The edits themselves are [`trafficscope::labelling::Editor`] operations (pure, undoable); this
+//! module turns pointer gestures and keys into them, saves the result by itself within two
+//! seconds of a change (atomically, the previous version kept as `<file>.bak`, through
+//! [`trafficscope::ground_truth::store`]), and asks the user what to do when the file on disk
+//! changed under it or is damaged.
+
+use super::{Clip, TrafficscopeApp};
+use egui::Pos2;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use trafficscope::ground_truth::store::LabelFile;
+use trafficscope::ground_truth::{self, ClipInfo, Label};
+use trafficscope::labelling::Editor;
+use trafficscope::geometry::BBox;
+
+pub use trafficscope::labelling::session::{LabelSession as Labels, SAVE_QUIET};
+use trafficscope::labelling::session::{self, SaveOutcome};
+
+/// Every labelling action.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LabelCmd {
+    ToggleMode,
+    /// A new object with the current class, in a 1-based frame.
+    Draw {
+        frame: usize,
+        bbox: BBox,
+    },
+    /// Move or resize (or place) a box of an existing object.
+    SetBox {
+        id: u32,
+        frame: usize,
+        bbox: BBox,
+        coalesce: Option<u64>,
+    },
+    Select(Option<u32>),
+    /// The selected object's class, or the class of new boxes when none is selected.
+    SetLabel(Label),
+    DeleteBox,
+    DeleteObject,
+    /// Copy the selected box (all boxes when `all` or nothing is selected) to the next frame,
+    /// and go there.
+    CopyToNext {
+        all: bool,
+    },
+    /// Copy the selected box to the next (previous when negative) N frames.
+    Propagate(i64),
+    Interpolate {
+        all: bool,
+    },
+    /// The pipeline's tracks on this frame (or in the evaluation window) as drafts.
+    PromoteTracks {
+        window: bool,
+    },
+    /// The pipeline's detections on this frame as drafts.
+    PromoteDetections,
+    Split,
+    /// Join this object into the selected one.
+    Join(u32),
+    /// Give the selected object this id (joins when taken).
+    SetId(u32),
+    Accept {
+        all: bool,
+    },
+    Undo,
+    Redo,
+    Import(PathBuf),
+    ImportDialog,
+    Export(PathBuf, ground_truth::Format),
+    ExportDialog(ground_truth::Format),
+    SaveAsDialog,
+    SaveAs(PathBuf),
+    Resolve(Resolution),
+}
+
+/// Answers to the questions about the label file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolution {
+    /// Changed on disk: write ours over it (the disk version becomes the backup).
+    Overwrite,
+    /// Changed on disk: take the disk version (ours stays in the undo history).
+    TakeDisk,
+    /// Damaged, or changed since we saved it: use the backup.
+    UseBackup,
+    /// Damaged: start with no labels (the damaged file is kept as `<file>.damaged`).
+    StartEmpty,
+    /// Keep things as they are.
+    Dismiss,
+}
+
+/// A question about the label file, shown in a window until answered.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Question {
+    /// A save found that someone else changed the file since it was loaded or saved here.
+    ChangedWhileOpen { path: PathBuf },
+    /// The file opened is not what Trafficscope saved there last.
+    ChangedSinceLastSave { path: PathBuf, has_backup: bool },
+    /// The file does not parse.
+    Damaged {
+        path: PathBuf,
+        message: String,
+        backup_ok: bool,
+    },
+}
+
+/// Label-mode state of the app.
+#[derive(Debug, Clone)]
+pub struct LabelState {
+    pub mode: bool,
+    /// The selected ground-truth object.
+    pub selected: Option<u32>,
+    /// The class of new boxes.
+    pub new_label: Label,
+    /// How far F / Shift+F propagate.
+    pub propagate_n: i64,
+    pub gesture: Option<Gesture>,
+    pub gesture_seq: u64,
+    pub question: Option<Question>,
+    /// What the last action did (shown in the panel).
+    pub message: Option<String>,
+    /// Text of the "change id" field.
+    pub id_text: String,
+}
+
+impl Default for LabelState {
+    fn default() -> Self {
+        Self {
+            mode: false,
+            selected: None,
+            new_label: Label::Car,
+            propagate_n: 10,
+            gesture: None,
+            gesture_seq: 0,
+            question: None,
+            message: None,
+            id_text: String::new(),
+        }
+    }
+}
+
+/// A pointer gesture on the view in label mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gesture {
+    pub kind: GestureKind,
+    /// Where it started, image pixels.
+    pub start: Pos2,
+    /// The box as it is now (drawn while the gesture lasts).
+    pub current: BBox,
+    /// Undo key: the whole gesture is one step.
+    pub key: u64,
+    /// Shift was held: a drawn box becomes the selected object's box in this frame.
+    pub for_selected: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GestureKind {
+    Draw,
+    Move {
+        id: u32,
+        orig: BBox,
+    },
+    /// `edges`: which of left, top, right, bottom follow the pointer.
+    Resize {
+        id: u32,
+        orig: BBox,
+        edges: [bool; 4],
+    },
+}
+
+pub use session::default_label_path;
+
+/// Where labels go when the clip's folder cannot be written: the app's data folder.
+pub fn fallback_label_path(info_file_name: &str) -> Option<PathBuf> {
+    session::fallback_label_path(eframe::storage_dir("trafficscope").as_deref(), info_file_name)
+}
+
+pub fn clip_info(clip: &Clip) -> ClipInfo {
+    ClipInfo {
+        file_name: clip.info.file_name(),
+        frame_count: clip.info.frame_count,
+        width: clip.info.width as u32,
+        height: clip.info.height as u32,
+    }
+}
+
+/// The clip's labels, created empty (saved to the default file) on the first edit.
+fn ensure_labels(clip: &mut Clip) -> &mut Labels {
+    if clip.labels.is_none() {
+        let path = clip
+            .ground_truth_path
+            .clone()
+            .filter(|p| ground_truth::Format::from_extension(p) == Some(ground_truth::Format::Json))
+            .unwrap_or_else(|| default_label_path(&clip.path, &clip.info.file_name()));
+        let editor = match &clip.ground_truth {
+            Some(gt) => {
+                let mut gt = gt.clone();
+                gt.clip = Some(clip_info(clip));
+                Editor::new(gt)
+            }
+            None => Editor::for_clip(clip_info(clip)),
+        };
+        clip.labels = Some(Labels::new(editor, LabelFile::new(&path)));
+        clip.ground_truth_path = Some(path);
+    }
+    // Just set when it was None.
+    clip.labels.get_or_insert_with(|| {
+        Labels::new(Editor::default(), LabelFile::new(Path::new("labels.json")))
+    })
+}
+
+/// After an edit: the ground truth the rest of the app reads, and the autosave timer.
+pub fn labels_changed(clip: &mut Clip) {
+    if let Some(l) = clip.labels.as_mut() {
+        l.touched(Instant::now());
+        let gt = l.editor.ground_truth();
+        clip.ground_truth = Some(gt);
+        clip.labels_revision += 1;
+    }
+}
+
+/// Saves the labels when due (called every frame), and shows what went wrong.
+pub fn autosave(app: &mut TrafficscopeApp, force: bool) {
+    let Some(clip) = app.clip.as_mut() else {
+        return;
+    };
+    let clip_name = clip.info.file_name();
+    let Some(l) = clip.labels.as_mut() else {
+        return;
+    };
+    let now = Instant::now();
+    if l.is_saved() || !(force || l.due(now)) {
+        if !l.is_saved() {
+            // Come back when it is due.
+            app.egui_ctx.request_repaint_after(SAVE_QUIET);
+        }
+        return;
+    }
+    if app.labelling.question.is_some() {
+        return;
+    }
+    let fallback = fallback_label_path(&clip_name);
+    match l.save_or_move(now, fallback) {
+        SaveOutcome::Saved => {
+            if let Some(s) = l.file.stamp() {
+                app.settings.remember_labels(l.file.path(), s);
+            }
+        }
+        SaveOutcome::ChangedOnDisk(path) => {
+            app.labelling.question = Some(Question::ChangedWhileOpen { path });
+        }
+        SaveOutcome::Moved { from, to, error } => {
+            clip.ground_truth_path = Some(to.clone());
+            if let Some(s) = l.file.stamp() {
+                app.settings.remember_labels(&to, s);
+            }
+            app.error = Some(format!(
+                "Cannot save the labels to {} ({error}); they are saved to {} instead (File > Save labels as… to choose).",
+                from.display(),
+                to.display()
+            ));
+        }
+        SaveOutcome::Failed(e) => {
+            app.error = Some(format!(
+                "Cannot save the labels: {e}. They are kept in memory and saving is tried again; File > Save labels as… saves them elsewhere."
+            ));
+        }
+    }
+}
+
+/// Before the labels are replaced (another clip or label file opened, the app closing): saves
+/// them, and when that cannot be done (a question about the file is pending, the file cannot be
+/// written) writes them to a recovery file beside it, `<file>.unsaved.json` (else in the app's
+/// data folder), and says where. Nothing typed is lost.
+pub fn rescue(app: &mut TrafficscopeApp) -> Option<String> {
+    autosave(app, true);
+    let clip = app.clip.as_mut()?;
+    let name = clip.info.file_name();
+    let l = clip.labels.as_mut()?;
+    match l.rescue(fallback_label_path(&name))? {
+        Ok(p) => {
+            app.labelling.question = None;
+            Some(format!(
+                "The labels could not be saved to {}; they are kept in {} (File > Import labels… opens them).",
+                l.file.path().display(),
+                p.display()
+            ))
+        }
+        Err(e) => Some(format!("The labels could not be saved anywhere: {e}")),
+    }
+}
+
+/// Applies one labelling command.
+
+mod apply;
+mod draw;
+mod files;
+mod input;
+mod panel;
+mod shortcuts;
+
+pub use apply::apply;
+pub use draw::draw;
+pub use files::open_label_file;
+pub use input::view_input;
+pub use panel::{panel_ui, question_ui};
+pub use shortcuts::{shortcuts, LABEL_SHORTCUTS};
+

@@ -1,0 +1,306 @@
+//! Label mode: the side panel and the question window.
+
+use super::*;
+use crate::app::{theme, Clip, Command, TrafficscopeApp};
+use trafficscope::ground_truth::store::{self};
+use trafficscope::ground_truth::{BoxKind, Label};
+
+/// The label mode's side panel: the file and its state, the class of new boxes, the selected
+/// object's tools, promotion from the pipeline, undo and redo. Pushes label commands.
+pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let mut cmds: Vec<LabelCmd> = Vec::new();
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let frame = clip.time.frame_idx + 1;
+    let st = &mut app.labelling;
+    ui.heading("Labelling");
+    file_status_ui(clip, frame, ui);
+    new_label_ui(st, ui, &mut cmds);
+    let sel = st
+        .selected
+        .and_then(|id| clip.labels.as_ref().and_then(|l| l.editor.object(id)));
+    if let Some(o) = sel {
+        selected_ui(o, frame, st, ui, &mut cmds);
+    }
+    pipeline_ui(ui, &mut cmds);
+    undo_ui(clip, ui, &mut cmds);
+    if let Some(m) = &st.message {
+        ui.weak(m.clone());
+    }
+    ui.separator();
+    for c in cmds {
+        app.command(Command::Label(c));
+    }
+}
+
+/// The label file and whether it is saved; how much is labelled.
+fn file_status_ui(clip: &Clip, frame: usize, ui: &mut egui::Ui) {
+    match &clip.labels {
+        Some(l) => {
+            let status = if let Some(e) = &l.save_error {
+                format!("not saved: {e}")
+            } else if !l.is_saved() {
+                "unsaved changes (saving…)".to_string()
+            } else if let Some(t) = l.last_saved {
+                format!("saved {:.0} s ago", t.elapsed().as_secs_f32())
+            } else {
+                "saved".to_string()
+            };
+            ui.label(format!("File: {}", l.file.path().display()));
+            ui.label(status);
+            let drafts = l.editor.objects().filter(|o| o.draft).count();
+            ui.label(format!(
+                "{} objects, {} boxes, {} drafts; in this frame: {}",
+                l.editor.objects().count(),
+                l.editor.objects().map(|o| o.boxes.len()).sum::<usize>(),
+                drafts,
+                l.editor.boxes_at(frame).len()
+            ));
+        }
+        None => {
+            ui.label(
+                "No labels yet: draw a box (drag on the frame) or promote the pipeline's results.",
+            );
+        }
+    }
+}
+
+/// The class of new boxes.
+fn new_label_ui(st: &LabelState, ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
+    ui.horizontal(|ui| {
+        ui.label("New boxes:");
+        for label in [Label::Car, Label::Bike, Label::Pedestrian, Label::Ignore] {
+            if ui
+                .selectable_label(st.new_label == label && st.selected.is_none(), label.name())
+                .clicked()
+            {
+                if st.selected.is_some() {
+                    cmds.push(LabelCmd::Select(None));
+                }
+                cmds.push(LabelCmd::SetLabel(label));
+            }
+        }
+    });
+}
+
+/// The selected object: what it is, its class and id, its tools.
+fn selected_ui(
+    o: &trafficscope::ground_truth::GtObject,
+    frame: usize,
+    st: &mut LabelState,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<LabelCmd>,
+) {
+    ui.separator();
+    let at = o.box_at(frame);
+    ui.strong(format!(
+        "Object {} ({}){}",
+        o.id,
+        o.label.name(),
+        if o.draft { ", draft" } else { "" }
+    ));
+    ui.label(format!(
+        "frames {}-{}, {} boxes ({} keyframes); here: {}",
+        o.boxes.first().map_or(0, |b| b.frame),
+        o.boxes.last().map_or(0, |b| b.frame),
+        o.boxes.len(),
+        o.boxes
+            .iter()
+            .filter(|b| b.kind == BoxKind::Keyframe)
+            .count(),
+        match at {
+            Some(b) if b.kind == BoxKind::Keyframe => format!(
+                "keyframe {:.0},{:.0} {:.0}×{:.0}",
+                b.bbox.x, b.bbox.y, b.bbox.w, b.bbox.h
+            ),
+            Some(b) => format!(
+                "interpolated {:.0},{:.0} {:.0}×{:.0}",
+                b.bbox.x, b.bbox.y, b.bbox.w, b.bbox.h
+            ),
+            None => "no box".into(),
+        }
+    ));
+    ui.horizontal(|ui| {
+        for label in [Label::Car, Label::Bike, Label::Pedestrian, Label::Ignore] {
+            if ui
+                .selectable_label(o.label == label, label.name())
+                .clicked()
+            {
+                cmds.push(LabelCmd::SetLabel(label));
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        let l = ui.label("Id");
+        ui.add(egui::TextEdit::singleline(&mut st.id_text).desired_width(50.0))
+            .labelled_by(l.id);
+        let parsed = st.id_text.trim().parse::<u32>().ok().filter(|&n| n > 0);
+        if ui
+            .add_enabled(parsed.is_some(), egui::Button::new("Change id"))
+            .on_hover_text("a taken id joins the two objects")
+            .clicked()
+        {
+            if let Some(n) = parsed {
+                cmds.push(LabelCmd::SetId(n));
+            }
+        }
+        if ui
+            .add_enabled(
+                parsed.is_some_and(|n| n != o.id),
+                egui::Button::new("Join that id into this"),
+            )
+            .clicked()
+        {
+            if let Some(n) = parsed {
+                cmds.push(LabelCmd::Join(n));
+            }
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        if ui.button("Copy to next (C)").clicked() {
+            cmds.push(LabelCmd::CopyToNext { all: false });
+        }
+        if ui.button("Interpolate (I)").clicked() {
+            cmds.push(LabelCmd::Interpolate { all: false });
+        }
+        if ui.button("Split here (S)").clicked() {
+            cmds.push(LabelCmd::Split);
+        }
+        if o.draft && ui.button("Accept (Enter)").clicked() {
+            cmds.push(LabelCmd::Accept { all: false });
+        }
+        if ui.button("Delete box (Del)").clicked() {
+            cmds.push(LabelCmd::DeleteBox);
+        }
+        if ui.button("Delete object").clicked() {
+            cmds.push(LabelCmd::DeleteObject);
+        }
+    });
+    ui.horizontal(|ui| {
+        let l = ui.label("Propagate");
+        ui.add(egui::DragValue::new(&mut st.propagate_n).range(1..=10_000))
+            .labelled_by(l.id);
+        ui.label("frames:");
+        if ui.button("back (Shift+F)").clicked() {
+            cmds.push(LabelCmd::Propagate(-st.propagate_n));
+        }
+        if ui.button("forward (F)").clicked() {
+            cmds.push(LabelCmd::Propagate(st.propagate_n));
+        }
+    });
+}
+
+/// Promotion of the pipeline's results as drafts, and the whole-frame tools.
+fn pipeline_ui(ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
+    ui.separator();
+    ui.label("From the pipeline, as drafts to correct:");
+    ui.horizontal_wrapped(|ui| {
+        if ui.button("Tracks here (R)").clicked() {
+            cmds.push(LabelCmd::PromoteTracks { window: false });
+        }
+        if ui
+            .button("Tracks in window (Shift+R)")
+            .on_hover_text("the evaluation panel's window")
+            .clicked()
+        {
+            cmds.push(LabelCmd::PromoteTracks { window: true });
+        }
+        if ui.button("Detections here (D)").clicked() {
+            cmds.push(LabelCmd::PromoteDetections);
+        }
+        if ui.button("Accept all drafts").clicked() {
+            cmds.push(LabelCmd::Accept { all: true });
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        if ui.button("Copy all to next (Shift+C)").clicked() {
+            cmds.push(LabelCmd::CopyToNext { all: true });
+        }
+        if ui.button("Interpolate all (Shift+I)").clicked() {
+            cmds.push(LabelCmd::Interpolate { all: true });
+        }
+    });
+}
+
+/// Undo and redo, with the names of the steps.
+fn undo_ui(clip: &Clip, ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
+    let (undo, redo) = clip
+        .labels
+        .as_ref()
+        .map(|l| {
+            (
+                l.editor.undo_name().map(String::from),
+                l.editor.redo_name().map(String::from),
+            )
+        })
+        .unwrap_or((None, None));
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(undo.is_some(), egui::Button::new("Undo"))
+            .on_hover_text(undo.unwrap_or_default())
+            .clicked()
+        {
+            cmds.push(LabelCmd::Undo);
+        }
+        if ui
+            .add_enabled(redo.is_some(), egui::Button::new("Redo"))
+            .on_hover_text(redo.unwrap_or_default())
+            .clicked()
+        {
+            cmds.push(LabelCmd::Redo);
+        }
+    });
+}
+
+/// The question about the label file, when there is one.
+pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let Some(q) = app.labelling.question.clone() else {
+        return;
+    };
+    let mut answer = None;
+    egui::Window::new("Label file").collapsible(false).resizable(false).anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0]).show(ui.ctx(), |ui| {
+        match &q {
+            Question::ChangedWhileOpen { path } => {
+                ui.label(format!("{} was changed on disk by another program since Trafficscope loaded or saved it.", path.display()));
+                ui.label("Your labels are not saved until you choose:");
+                ui.horizontal(|ui| {
+                    if ui.button("Save mine over it").on_hover_text("the version on disk is kept as the .bak backup").clicked() {
+                        answer = Some(Resolution::Overwrite);
+                    }
+                    if ui.button("Load the version on disk").on_hover_text("yours stays in the undo history (Ctrl+Z)").clicked() {
+                        answer = Some(Resolution::TakeDisk);
+                    }
+                });
+            }
+            Question::ChangedSinceLastSave { path, has_backup } => {
+                ui.label(format!("{} has changed on disk since Trafficscope saved it last.", path.display()));
+                ui.horizontal(|ui| {
+                    if ui.button("Keep the version on disk").clicked() {
+                        answer = Some(Resolution::Dismiss);
+                    }
+                    if *has_backup && ui.button(format!("Use the backup {}", store::backup_path(path).display())).clicked() {
+                        answer = Some(Resolution::UseBackup);
+                    }
+                });
+            }
+            Question::Damaged { path, message, backup_ok } => {
+                ui.colored_label(theme::ERROR_TEXT, format!("{} is damaged: {message}", path.display()));
+                ui.horizontal(|ui| {
+                    if *backup_ok && ui.button(format!("Restore the backup {}", store::backup_path(path).display())).on_hover_text("the damaged file is kept as .damaged").clicked() {
+                        answer = Some(Resolution::UseBackup);
+                    }
+                    if ui.button("Start with no labels").on_hover_text("the damaged file is kept as .damaged").clicked() {
+                        answer = Some(Resolution::StartEmpty);
+                    }
+                    if ui.button("Leave it").clicked() {
+                        answer = Some(Resolution::Dismiss);
+                    }
+                });
+            }
+        }
+    });
+    if let Some(a) = answer {
+        app.command(Command::Label(LabelCmd::Resolve(a)));
+    }
+}

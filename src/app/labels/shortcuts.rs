@@ -1,0 +1,134 @@
+//! Label mode: its keyboard shortcuts.
+
+use super::*;
+use crate::app::{Command, TrafficscopeApp};
+use trafficscope::ground_truth::Label;
+
+pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec<Command>) {
+    use egui::{Key, Modifiers};
+    let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
+    let mut push = |c: LabelCmd| cmds.push(Command::Label(c));
+    if press(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z) || press(Modifiers::COMMAND, Key::Y) {
+        push(LabelCmd::Redo);
+    }
+    if press(Modifiers::COMMAND, Key::Z) {
+        push(LabelCmd::Undo);
+    }
+    if press(Modifiers::NONE, Key::A) {
+        push(LabelCmd::ToggleMode);
+    }
+    if !app.labelling.mode {
+        return;
+    }
+    for (k, label) in [
+        (Key::Num1, Label::Car),
+        (Key::Num2, Label::Bike),
+        (Key::Num3, Label::Pedestrian),
+        (Key::Num4, Label::Ignore),
+    ] {
+        if press(Modifiers::NONE, k) {
+            push(LabelCmd::SetLabel(label));
+        }
+    }
+    if press(Modifiers::SHIFT, Key::Delete) || press(Modifiers::SHIFT, Key::Backspace) {
+        push(LabelCmd::DeleteObject);
+    }
+    if press(Modifiers::NONE, Key::Delete) || press(Modifiers::NONE, Key::Backspace) {
+        push(LabelCmd::DeleteBox);
+    }
+    if press(Modifiers::SHIFT, Key::C) {
+        push(LabelCmd::CopyToNext { all: true });
+    }
+    if press(Modifiers::NONE, Key::C) {
+        push(LabelCmd::CopyToNext {
+            all: app.labelling.selected.is_none(),
+        });
+    }
+    let n = app.labelling.propagate_n;
+    if press(Modifiers::SHIFT, Key::F) {
+        push(LabelCmd::Propagate(-n));
+    }
+    if press(Modifiers::NONE, Key::F) {
+        push(LabelCmd::Propagate(n));
+    }
+    if press(Modifiers::SHIFT, Key::I) {
+        push(LabelCmd::Interpolate { all: true });
+    }
+    if press(Modifiers::NONE, Key::I) {
+        push(LabelCmd::Interpolate { all: false });
+    }
+    if press(Modifiers::SHIFT, Key::R) {
+        push(LabelCmd::PromoteTracks { window: true });
+    }
+    if press(Modifiers::NONE, Key::R) {
+        push(LabelCmd::PromoteTracks { window: false });
+    }
+    if press(Modifiers::NONE, Key::D) {
+        push(LabelCmd::PromoteDetections);
+    }
+    if press(Modifiers::NONE, Key::S) {
+        push(LabelCmd::Split);
+    }
+    if press(Modifiers::SHIFT, Key::Enter) {
+        push(LabelCmd::Accept { all: true });
+    }
+    if press(Modifiers::NONE, Key::Enter) {
+        push(LabelCmd::Accept { all: false });
+    }
+}
+
+/// The labelling shortcuts, for the help overlay and the README.
+pub const LABEL_SHORTCUTS: &[(&str, &str)] = &[
+    ("A", "label mode on / off"),
+    (
+        "Drag (label mode)",
+        "draw a new box (new object, the current class)",
+    ),
+    (
+        "Shift+drag",
+        "draw the selected object's box in this frame (a keyframe)",
+    ),
+    (
+        "Drag a box / a handle",
+        "move it / resize it (makes it a keyframe)",
+    ),
+    (
+        "Click / Shift+click",
+        "select a box / join the clicked object into the selected",
+    ),
+    ("Right- or middle-drag", "pan the frame (label mode)"),
+    (
+        "1 2 3 4",
+        "class: car, bike, pedestrian, ignore (of the selection, or of new boxes)",
+    ),
+    (
+        "Delete / Shift+Delete",
+        "delete the box in this frame / the whole object",
+    ),
+    (
+        "C / Shift+C",
+        "copy the selected (or all) boxes to the next frame and go there",
+    ),
+    (
+        "F / Shift+F",
+        "propagate the selected box N frames forward / back",
+    ),
+    (
+        "I / Shift+I",
+        "interpolate between keyframes: the selected / all objects",
+    ),
+    (
+        "R / Shift+R",
+        "promote the pipeline's tracks: this frame / the evaluation window",
+    ),
+    ("D", "promote the pipeline's detections on this frame"),
+    (
+        "S",
+        "split the selected object here (a new id from this frame)",
+    ),
+    (
+        "Enter / Shift+Enter",
+        "accept the selected draft / all drafts",
+    ),
+    ("Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y)", "undo / redo"),
+];

@@ -1,0 +1,6 @@
+//! The app's kittest scenarios (the real app, driven by pointer and key events, headless).
+
+mod app;
+mod labels;
+mod robust;
+mod support;

@@ -1,0 +1,111 @@
+//! Reading and writing ground truth and predictions in any of the formats, recognised by
+//! content.
+
+use super::model::{Format, FrameRange, GroundTruth, Label, Predictions};
+use crate::class::Class;
+use super::{cdnet, cvat, json, mot};
+use crate::files::read_text;
+use crate::{Error, Result};
+use std::path::Path;
+
+/// Recognises a file's format by its content: a folder is CDnet masks; `{` starts JSON; `<`
+/// starts XML (CVAT); otherwise MOTChallenge text, whose first line's column count tells
+/// MOT16 (9) from the 10-column layouts (returned as [`Format::MotResults`]; the caller decides
+/// whether 10 columns are MOT15 ground truth).
+pub fn detect_format(path: &Path) -> Result<Format> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io("reading", path, e))?;
+    if meta.is_dir() {
+        return Ok(Format::CdnetMasks);
+    }
+    let text = read_text(path)?;
+    let start = text.trim_start_matches('\u{feff}').trim_start();
+    if start.starts_with('{') {
+        return Ok(Format::Json);
+    }
+    if start.starts_with('<') {
+        return Ok(Format::Cvat);
+    }
+    mot::detect_columns(path, &text)
+}
+
+/// Options for reading ground truth.
+#[derive(Debug, Clone)]
+pub struct ReadOptions {
+    /// The class of every object in files that have none (MOT15, CDnet masks).
+    pub class: Option<Class>,
+    /// CDnet masks: the smallest component kept, in pixels.
+    pub min_area: u32,
+    /// CDnet masks: the frames to read (default: `temporalROI.txt` beside the folder, else all).
+    pub frames: Option<FrameRange>,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self {
+            class: None,
+            min_area: cdnet::DEFAULT_MIN_AREA,
+            frames: None,
+        }
+    }
+}
+
+/// Reads ground truth in any supported format, recognised by content. An empty file is
+/// refused (as predictions it would be a tracker that found nothing, which is allowed).
+pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth> {
+    let format = detect_format(path)?;
+    if format != Format::CdnetMasks && read_text(path)?.trim().is_empty() {
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            message: "the file is empty: it holds no ground truth".into(),
+        });
+    }
+    match format {
+        Format::Json => json::read(path),
+        Format::Cvat => cvat::read(path),
+        Format::CdnetMasks => {
+            let label = opts.class.map(Label::from).unwrap_or(Label::Car);
+            cdnet::read(
+                path,
+                &cdnet::CdnetOptions {
+                    label,
+                    min_area: opts.min_area,
+                    frames: opts.frames,
+                    ..Default::default()
+                },
+            )
+        }
+        Format::Mot16 | Format::Mot15 | Format::MotResults => {
+            mot::read_ground_truth(path, opts.class)
+        }
+    }
+}
+
+/// Reads predictions: MOTChallenge results (or any ground-truth format, every considered
+/// non-ignore box becoming a detection).
+pub fn read_predictions(path: &Path, opts: &ReadOptions) -> Result<Predictions> {
+    match detect_format(path)? {
+        Format::MotResults => mot::read_predictions(path),
+        Format::Mot16 | Format::Mot15 => {
+            Ok(mot::read_ground_truth(path, opts.class)?.to_predictions())
+        }
+        _ => Ok(read_ground_truth(path, opts)?.to_predictions()),
+    }
+}
+
+/// Writes ground truth in `format` (CDnet masks cannot be written).
+pub fn write_ground_truth(path: &Path, gt: &GroundTruth, format: Format) -> Result<()> {
+    let text = match format {
+        Format::Json => json::to_string(gt)?,
+        Format::Cvat => cvat::to_string(gt)?,
+        Format::Mot16 => mot::to_mot16(gt),
+        Format::Mot15 => mot::to_mot15(gt),
+        Format::MotResults => mot::to_results(gt),
+        Format::CdnetMasks => {
+            return Err(Error::Invalid(
+                "CDnet masks can be read (masks → boxes) but not written".into(),
+            ));
+        }
+    };
+    crate::output::write_atomic(path, text.as_bytes())
+}

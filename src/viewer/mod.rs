@@ -1,0 +1,5 @@
+//! What a viewer needs beside the analysis: decoded frames served from a cache with a budget
+//! ([`frames`]) and the timeline as a plain value changed by commands ([`playback`]).
+
+pub mod frames;
+pub mod playback;
