@@ -33,6 +33,7 @@ pub use mot::{Detection, Predictions};
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::BBox;
 
     #[test]
     fn frame_range_parses_and_refuses() {
