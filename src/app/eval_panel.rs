@@ -1,5 +1,6 @@
 //! The evaluation window: the paper's A–L table for a window of frames (one row per frame, then
-//! the total and the mean row), with TP, FP, FN, MOTA and IDF1, computed from the current results
+//! the total and the mean row), with TP, FP, FN, MOTA and IDF1 and the objects counted against
+//! the ground truth's per class (counting accuracy), computed from the current results
 //! against the loaded ground truth; it follows re-runs. Export as CSV, Markdown, LaTeX or JSON
 //! (the same text as `trafficscope eval`), or copy it.
 
@@ -382,49 +383,7 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             Some(Err(e)) => {
                 ui.colored_label(theme::ERROR_TEXT, e);
             }
-            Some(Ok(r)) => {
-                let c = &r.clear;
-                ui.label(format!(
-                    "Frames {}–{}: MOTA {:.3}  MOTP {:.3}  IDF1 {:.3}  TP {}  FP {}  FN {}  ID switches {}",
-                    r.window.first, r.window.last, c.mota, c.motp, c.idf1, c.tp, c.fp, c.fn_, c.idsw
-                ));
-                let names = ["A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN"];
-                egui::Grid::new("al_head").num_columns(16).show(ui, |ui| {
-                    ui.strong("frame");
-                    for n in names {
-                        ui.strong(n);
-                    }
-                    ui.end_row();
-                    ui.strong("mean");
-                    for v in r.mean.values() {
-                        ui.strong(format!("{v:.2}"));
-                    }
-                    ui.end_row();
-                    ui.label("total");
-                    for v in r.total.values() {
-                        ui.label(v.to_string());
-                    }
-                    ui.end_row();
-                });
-                let mut goto = None;
-                let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
-                egui::ScrollArea::vertical().id_salt("al_rows").max_height(260.0).show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
-                    egui::Grid::new("al_rows_grid").num_columns(16).striped(true).show(ui, |ui| {
-                        for row in &r.per_frame[range] {
-                            if ui.link(row.frame.to_string()).clicked() {
-                                goto = Some(row.frame);
-                            }
-                            for v in row.columns.values() {
-                                ui.label(v.to_string());
-                            }
-                            ui.end_row();
-                        }
-                    });
-                });
-                if let Some(n) = goto {
-                    cmds.push(Command::GoTo(n));
-                }
-            }
+            Some(Ok(r)) => report_ui(ui, r, &mut cmds),
         }
     });
     app.eval.open = open;
@@ -434,6 +393,82 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     for c in cmds {
         app.command(c);
     }
+}
+
+/// The scores, the counts and the A–L table of a report; a click on a frame goes there.
+fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<Command>) {
+    let c = &r.clear;
+    ui.label(format!(
+        "Frames {}–{}: MOTA {:.3}  MOTP {:.3}  IDF1 {:.3}  TP {}  FP {}  FN {}  ID switches {}",
+        r.window.first, r.window.last, c.mota, c.motp, c.idf1, c.tp, c.fp, c.fn_, c.idsw
+    ));
+    counts_ui(ui, &r.counts);
+    let names = ["A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN"];
+    egui::Grid::new("al_head").num_columns(16).show(ui, |ui| {
+        ui.strong("frame");
+        for n in names {
+            ui.strong(n);
+        }
+        ui.end_row();
+        ui.strong("mean");
+        for v in r.mean.values() {
+            ui.strong(format!("{v:.2}"));
+        }
+        ui.end_row();
+        ui.label("total");
+        for v in r.total.values() {
+            ui.label(v.to_string());
+        }
+        ui.end_row();
+    });
+    let mut goto = None;
+    let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
+    egui::ScrollArea::vertical().id_salt("al_rows").max_height(260.0).show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
+        egui::Grid::new("al_rows_grid").num_columns(16).striped(true).show(ui, |ui| {
+            for row in &r.per_frame[range] {
+                if ui.link(row.frame.to_string()).clicked() {
+                    goto = Some(row.frame);
+                }
+                for v in row.columns.values() {
+                    ui.label(v.to_string());
+                }
+                ui.end_row();
+            }
+        });
+    });
+    if let Some(n) = goto {
+        cmds.push(Command::GoTo(n));
+    }
+}
+
+/// Objects counted in the window against the ground truth, per class and in total.
+fn counts_ui(ui: &mut egui::Ui, c: &trafficscope::eval::counts::CountReport) {
+    ui.label(format!(
+        "Objects in the window: counted {} of {} (error {:+}, {} over the classes{})",
+        c.pred.total,
+        c.gt.total,
+        c.error.total,
+        c.error.abs,
+        c.error.relative.map(|r| format!(", {:.0} %", 100.0 * r)).unwrap_or_default()
+    ));
+    egui::Grid::new("eval_counts").num_columns(5).show(ui, |ui| {
+        for h in ["", "car", "bike", "pedestrian", "total"] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        let rows = [
+            ("actual", [c.gt.car as i64, c.gt.bike as i64, c.gt.pedestrian as i64, c.gt.total as i64]),
+            ("counted", [c.pred.car as i64, c.pred.bike as i64, c.pred.pedestrian as i64, c.pred.total as i64]),
+            ("error", [c.error.car, c.error.bike, c.error.pedestrian, c.error.total]),
+        ];
+        for (name, values) in rows {
+            ui.label(name);
+            for v in values {
+                ui.label(if name == "error" { format!("{v:+}") } else { v.to_string() });
+            }
+            ui.end_row();
+        }
+    });
 }
 
 /// Writes the report in `format` (a save dialog) or copies it.

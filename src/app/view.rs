@@ -297,7 +297,8 @@ fn draw_links(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, shown_idx: usi
 }
 
 /// The tracked objects' boxes with their ids; `highlight(id)`: `Some(true)` selected,
-/// `Some(false)` hovered. Dashed while only predicted; dimmed in label mode.
+/// `Some(false)` hovered. Dashed while only predicted; faint while tentative; dimmed in label
+/// mode.
 fn draw_boxes(c: &Canvas, r: &FrameRecord, highlight: impl Fn(u32) -> Option<bool>, label_mode: bool) {
     for o in &r.objects {
         let rect = c.m.to_screen(&o.bbox);
@@ -307,14 +308,20 @@ fn draw_boxes(c: &Canvas, r: &FrameRecord, highlight: impl Fn(u32) -> Option<boo
             None if o.is_group => (theme::GROUP, 1.5),
             None => (theme::class_color(o.class), 1.5),
         };
-        // In label mode the pipeline's boxes stay in the background.
+        // In label mode the pipeline's boxes stay in the background; a tentative object (not
+        // confirmed yet: neither counted nor written) is drawn faint and thin.
         let color = if label_mode { color.gamma_multiply(0.45) } else { color };
+        let (color, width) = if o.confirmed { (color, width) } else { (color.gamma_multiply(0.5), 1.0) };
         if o.detected {
             c.painter.rect_stroke(rect, 0.0, Stroke::new(width, color), StrokeKind::Outside);
         } else {
             dashed_rect(c.painter, rect, Stroke::new(width, color.gamma_multiply(0.6)));
         }
-        let label = if o.is_group { format!("{} group", o.id) } else { format!("{} {}", o.id, o.class) };
+        let label = match (o.is_group, o.confirmed) {
+            (true, _) => format!("{} group", o.id),
+            (false, true) => format!("{} {}", o.id, o.class),
+            (false, false) => format!("{} {} (tentative)", o.id, o.class),
+        };
         // Above the box, or inside it when the box touches the top of the view.
         let top = c.area.top();
         tag(c.painter, label, &TagStyle::on(color, c.font.clone()), |size| {

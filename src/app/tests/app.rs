@@ -560,6 +560,12 @@ fn the_evaluation_window_shows_the_a_l_table_as_eval_computes_it() {
         (cli.clear.mota - report.clear.mota).abs() < 1e-12
             && (cli.clear.idf1 - report.clear.idf1).abs() < 1e-12
     );
+    // Counting accuracy: the objects counted in the window against the ground truth's.
+    assert_eq!(cli.counts, report.counts);
+    h.get_by_label_contains(&format!(
+        "Objects in the window: counted {} of {}",
+        report.counts.pred.total, report.counts.gt.total
+    ));
     // A row of the table is a click away.
     h.get_by_label("472").click();
     h.run_steps(2);
