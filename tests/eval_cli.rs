@@ -316,3 +316,33 @@ fn convert_cdnet_masks_to_boxes() {
     );
     assert!(g.provenance.unwrap().contains("derived from CDnet"));
 }
+
+#[test]
+fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
+    let d = tempfile::tempdir().unwrap();
+    let one = d.path().join("one.txt");
+    std::fs::write(&one, "1,1,10,10,20,20,1,-1,-1,-1\n").unwrap();
+    let stray = d.path().join("stray.txt");
+    std::fs::write(
+        &stray,
+        "1,1,10,10,20,20,1,-1,-1,-1\n4294967295,1,10,10,20,20,1,-1,-1,-1\n",
+    )
+    .unwrap();
+    let (o, s) = (one.to_str().unwrap(), stray.to_str().unwrap());
+    for args in [
+        vec!["eval", "--gt", s, "--pred", s, "--class", "pedestrian"],
+        vec!["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..18446744073709551615"],
+        vec!["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..4000000000"],
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("at most 10000000"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A window within the limit still scores (the frames without boxes are empty rows).
+    let (ok, out, err) = run(&["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..1000", "--format", "json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["window"]["frames"], 1000);
+}

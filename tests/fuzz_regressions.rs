@@ -95,3 +95,36 @@ fn json_numbers_survive_a_save_and_load_exactly() {
         );
     }
 }
+
+#[test]
+fn cvat_many_long_gaps_are_refused_by_their_total() {
+    // Review (issue 19): each gap is within the per-gap limit, but 30 tracks of two boxes
+    // 999,999 frames apart ask for 30 million interpolated boxes from 5 kB of XML.
+    let mut xml = String::from("<annotations><version>1.1</version>");
+    for id in 0..30 {
+        xml.push_str(&format!(
+            "<track id=\"{id}\" label=\"car\">{}{}</track>",
+            cvat_box("0"),
+            cvat_box("999999")
+        ));
+    }
+    xml.push_str("</annotations>");
+    assert!(xml.len() < 8_000);
+    let e = cvat::parse(Path::new("many.xml"), &xml)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("interpolated boxes in all"), "{e}");
+    assert!(e.contains("<track id=\"10\">"), "{e}");
+    // A few short gaps are filled as before.
+    let mut xml = String::from("<annotations><version>1.1</version>");
+    for id in 0..2 {
+        xml.push_str(&format!(
+            "<track id=\"{id}\" label=\"car\">{}{}</track>",
+            cvat_box("0"),
+            cvat_box("99")
+        ));
+    }
+    xml.push_str("</annotations>");
+    let gt = cvat::parse(Path::new("few.xml"), &xml).unwrap();
+    assert_eq!(gt.objects.iter().map(|o| o.boxes.len()).sum::<usize>(), 200);
+}

@@ -97,7 +97,29 @@ pub fn frame_columns(frame: &Frame, outcome: &clear::FrameOutcome) -> Columns<u6
 
 /// Builds the per-frame inputs of the window: real boxes, ignore regions and predictions,
 /// each sorted by id (so results do not depend on the order of lines in the files).
-pub fn build_frames(gt: &GroundTruth, pred: &Predictions, window: FrameRange) -> Vec<Frame> {
+/// At most this many frames are scored at once (each is a row of the A–L table): a window
+/// beyond it is refused rather than allocated (a stray frame number like 4294967295 in a file
+/// would otherwise ask for hundreds of gigabytes).
+pub const MAX_WINDOW_FRAMES: usize = 10_000_000;
+
+pub fn build_frames(gt: &GroundTruth, pred: &Predictions, window: FrameRange) -> Result<Vec<Frame>> {
+    if window.len() > MAX_WINDOW_FRAMES || window.last == usize::MAX {
+        let data = gt
+            .objects
+            .iter()
+            .flat_map(|o| o.boxes.iter().map(|b| b.frame))
+            .chain(pred.detections.iter().map(|d| d.frame));
+        let (lo, hi) = data.fold((usize::MAX, 0), |(a, b), f| (a.min(f), b.max(f)));
+        let held = if lo <= hi {
+            format!("the files hold frames {lo}..{hi}")
+        } else {
+            "the files hold no box".to_string()
+        };
+        return Err(Error::Invalid(format!(
+            "frame window {window} has {} frames; at most {MAX_WINDOW_FRAMES} are scored at once ({held}); give --frames A..B",
+            window.last.saturating_sub(window.first).saturating_add(1)
+        )));
+    }
     let mut frames: Vec<Frame> = window
         .frames()
         .map(|f| Frame {
@@ -141,7 +163,7 @@ pub fn build_frames(gt: &GroundTruth, pred: &Predictions, window: FrameRange) ->
         f.gt.sort_by_key(|g| g.id);
         f.pred.sort_by_key(|p| p.id);
     }
-    frames
+    Ok(frames)
 }
 
 /// The frames of one class: its objects, all ignore regions, and its predictions.
@@ -205,7 +227,7 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
             )));
         }
     }
-    let frames = build_frames(gt, pred, window);
+    let frames = build_frames(gt, pred, window)?;
     let (outcomes, overall) = clear::evaluate_frames(&frames, opts.iou_threshold, opts.continuity);
     let per_frame: Vec<report::FrameRow> = frames
         .iter()
@@ -293,7 +315,7 @@ pub fn frame_issues(
             "frame window {window}: frames are 1-based and the first must not be after the last"
         )));
     }
-    let frames = build_frames(gt, pred, window);
+    let frames = build_frames(gt, pred, window)?;
     let (outcomes, _) = clear::evaluate_frames(&frames, opts.iou_threshold, opts.continuity);
     let mut last_match: HashMap<u32, u32> = HashMap::new();
     let mut out = Vec::with_capacity(frames.len());

@@ -284,8 +284,9 @@ impl Parser {
         };
         let mut objects = Vec::with_capacity(self.tracks.len());
         let frame_limit = clip.as_ref().map(|c| c.frame_count);
+        let mut filled = 0;
         for t in self.tracks {
-            objects.push(build_object(path, t, frame_limit)?);
+            objects.push(build_object(path, t, frame_limit, &mut filled)?);
         }
         let mut gt = GroundTruth {
             clip,
@@ -358,9 +359,18 @@ fn parse_box(attrs: &BTreeMap<String, String>, at: &At) -> Result<RawBox> {
 /// does not give the clip's length: beyond it the file is refused rather than filling memory.
 const MAX_FILLED_GAP: usize = 1_000_000;
 
+/// The most interpolated boxes a whole file may ask for (about 1 GB of boxes): a few kB of XML
+/// with many long gaps is refused rather than filling memory.
+const MAX_FILLED_TOTAL: usize = 10_000_000;
+
 /// A track's boxes: outside boxes dropped, gaps between listed boxes filled. `frame_limit` is
 /// the clip's frame count when the file gives it.
-fn build_object(path: &Path, mut t: RawTrack, frame_limit: Option<usize>) -> Result<GtObject> {
+fn build_object(
+    path: &Path,
+    mut t: RawTrack,
+    frame_limit: Option<usize>,
+    filled_so_far: &mut usize,
+) -> Result<GtObject> {
     t.boxes.sort_by_key(|b| b.frame);
     let err = |line: usize, message: String| Error::Parse {
         path: path.to_path_buf(),
@@ -406,7 +416,23 @@ fn build_object(path: &Path, mut t: RawTrack, frame_limit: Option<usize>) -> Res
             ),
         });
     }
-    let mut boxes = Vec::new();
+    let filled: usize = t
+        .boxes
+        .windows(2)
+        .filter(|w| !w[0].outside)
+        .map(|w| w[1].frame - w[0].frame - 1)
+        .sum();
+    *filled_so_far = filled_so_far.saturating_add(filled);
+    if *filled_so_far > MAX_FILLED_TOTAL {
+        return Err(err(
+            t.line,
+            format!(
+                "<track id=\"{}\">: the file's tracks ask for more than {MAX_FILLED_TOTAL} interpolated boxes in all",
+                t.id - 1
+            ),
+        ));
+    }
+    let mut boxes = Vec::with_capacity(t.boxes.len() + filled);
     for (i, b) in t.boxes.iter().enumerate() {
         if b.outside {
             continue;

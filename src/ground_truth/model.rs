@@ -290,7 +290,7 @@ impl FrameRange {
 
     /// Number of frames in the range.
     pub fn len(&self) -> usize {
-        (self.last + 1).saturating_sub(self.first)
+        self.last.saturating_add(1).saturating_sub(self.first)
     }
 
     /// Always false: a range holds at least one frame.
