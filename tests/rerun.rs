@@ -42,6 +42,15 @@ fn same_results(a: &AnalysisStore, b: &AnalysisStore) {
     assert_eq!(a.objects, b.objects);
 }
 
+/// Whether two analyses differ in any frame's mask, detections or objects (so a change of
+/// parameters had an effect a re-run must reproduce).
+fn differ(a: &AnalysisStore, b: &AnalysisStore) -> bool {
+    a.records.len() != b.records.len()
+        || a.records.iter().zip(&b.records).any(|(x, y)| {
+            x.mask != y.mask || x.detections != y.detections || x.objects != y.objects
+        })
+}
+
 #[test]
 fn the_stage_of_each_parameter() {
     let p = Params::default();
@@ -93,6 +102,8 @@ fn a_detection_parameter_reruns_detection_and_tracking_only() {
         close_radius: 1,
         ..Params::default()
     };
+    let reference = full(&new);
+    assert!(differ(&before, &reference), "the new parameters change the results");
     let mut store = before;
     let info = store.info.clone().unwrap();
     let h = AnalysisHandle::rerun_detection(info, store.raw_masks().unwrap(), new.clone(), || {});
@@ -107,7 +118,7 @@ fn a_detection_parameter_reruns_detection_and_tracking_only() {
             recognition: 0
         })
     );
-    same_results(&store, &full(&new));
+    same_results(&store, &reference);
 }
 
 #[test]
@@ -118,6 +129,8 @@ fn a_tracking_parameter_reruns_tracking_only() {
         max_missed: 2,
         ..Params::default()
     };
+    let reference = full(&new);
+    assert!(differ(&store, &reference), "the new parameters change the results");
     let info = store.info.clone().unwrap();
     let h = AnalysisHandle::rerun_tracking(info, store.detections(), new.clone(), || {});
     wait(h, &mut store);
@@ -131,7 +144,7 @@ fn a_tracking_parameter_reruns_tracking_only() {
             recognition: 0
         })
     );
-    same_results(&store, &full(&new));
+    same_results(&store, &reference);
 }
 
 #[test]

@@ -453,13 +453,27 @@ mod tests {
 
     #[test]
     fn cancel_stops_the_worker() {
-        let spec = crate::synth::three_objects_scene(None);
+        // A clip far longer than the time limit allows to analyse: only a cancel ends it.
+        let mut spec = crate::synth::three_objects_scene(None);
+        spec.frames = 1_000_000;
         let h =
             AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});
-        h.cancel();
         let t = std::time::Instant::now();
+        while h.frames_done() < 5 {
+            assert!(t.elapsed().as_secs() < 60, "the analysis starts");
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        h.cancel();
+        let done_at_cancel = h.frames_done();
+        let t = std::time::Instant::now();
+        let frames = std::sync::Arc::clone(&h.frames_done);
         h.join();
-        assert!(t.elapsed().as_secs() < 30);
+        assert!(t.elapsed().as_secs() < 30, "the worker stops soon after a cancel");
+        let done = frames.load(Ordering::Relaxed);
+        assert!(
+            done < done_at_cancel + 1_000,
+            "it stopped at frame {done}, soon after the cancel at {done_at_cancel}"
+        );
     }
 }
 

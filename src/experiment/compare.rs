@@ -153,9 +153,11 @@ mod tests {
     #[test]
     fn a_b_differences_on_a_synthetic_clip() {
         let a = analyse(Params::default());
+        // Two independent runs with the same parameters agree (the analysis is deterministic).
+        let again = analyse(Params::default());
         assert!(
-            differences(&a, &a, 0.5).is_empty(),
-            "a set agrees with itself"
+            differences(&a, &again, 0.5).is_empty(),
+            "the same parameters agree with themselves"
         );
         // B: everything a car (the pedestrian and the bike change class).
         let mut b = a.clone();

@@ -660,6 +660,11 @@ fn a_cdnet_folder_gets_its_pixel_scores_in_the_evaluation_window() {
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/cdnet-highway");
     if !data.is_dir() {
         // CI has ../shared; a user's clone may not: this scenario needs the CDnet clip.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
         eprintln!("skipped: {} is not there", data.display());
         return;
     }
