@@ -401,6 +401,17 @@ impl TrafficscopeApp {
         if let Some(e) = clip.store.error.take() {
             self.error = Some(format!("Analysis failed: {e}"));
         }
+        // A truncated file ends before the frame count its header gave: the clip is the frames
+        // that decoded (the timeline, playback and the evaluation window stop there).
+        let decoded = clip.store.records.len();
+        if clip.store.finished
+            && clip.store.from == Some(trafficscope::params::Stage::Background)
+            && decoded > 0
+            && decoded < clip.info.frame_count
+        {
+            clip.info.frame_count = decoded;
+            clip.time.set_frame_count(decoded);
+        }
         if clip.store.finished && !clip.store.warnings.is_empty() {
             // For example a truncated video: the frames that decoded are analysed.
             let w = std::mem::take(&mut clip.store.warnings);

@@ -51,6 +51,19 @@ impl TimeControl {
         }
     }
 
+    /// The clip turned out to have `frame_count` frames (a truncated file whose header says
+    /// more): the current frame is kept within them, and playback stops at the new end.
+    pub fn set_frame_count(&mut self, frame_count: usize) {
+        self.frame_count = frame_count.max(1);
+        if self.frame_idx > self.last_idx() {
+            self.frame_idx = self.last_idx();
+            self.carry = 0.0;
+        }
+        if self.frame_idx == self.last_idx() && !self.looping {
+            self.playing = false;
+        }
+    }
+
     fn last_idx(&self) -> usize {
         self.frame_count.saturating_sub(1)
     }
@@ -142,6 +155,20 @@ pub fn format_time(secs: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_shorter_clip_than_announced_keeps_the_frame_within_it() {
+        let mut t = TimeControl::new(795, Some(25.0));
+        t.apply(TimeCommand::Seek(419));
+        t.apply(TimeCommand::TogglePlay);
+        t.set_frame_count(16);
+        assert_eq!((t.frame_idx, t.frame_count, t.playing), (15, 16, false));
+        t.apply(TimeCommand::Seek(400));
+        assert_eq!(t.frame_idx, 15);
+        t.apply(TimeCommand::Seek(3));
+        t.set_frame_count(16);
+        assert_eq!(t.frame_idx, 3);
+    }
 
     #[test]
     fn stepping_and_seeking_clamp_and_pause() {
