@@ -31,9 +31,9 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
+use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
 use trafficscope::labelling::{self, Editor};
-use trafficscope::geometry::BBox;
 
 /// A box counts as right when its IoU with the truth is at least this.
 const TOLERANCE: f64 = 0.8;

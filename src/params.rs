@@ -760,6 +760,44 @@ mod tests {
     }
 
     #[test]
+    fn tracking_beyond_the_paper_is_left_out_of_files_at_the_paper_values() {
+        let p = Params::default();
+        assert!(p.paper_tracking());
+        let v = serde_json::to_value(&p).unwrap();
+        for key in [
+            "confirm_hits",
+            "iou_weight",
+            "reid_frames",
+            "split_wide_after",
+        ] {
+            assert!(v.get(key).is_none(), "{key} written at its paper value");
+            assert!(p.to_json_pretty().contains(key), "`params` shows {key}");
+        }
+        let q = Params {
+            confirm_hits: 3,
+            reid_frames: 20,
+            ..Params::default()
+        };
+        assert!(!q.paper_tracking());
+        let v = serde_json::to_value(&q).unwrap();
+        assert_eq!(v["confirm_hits"], 3);
+        assert_eq!(Params::from_json_str(&q.to_json_pretty()).unwrap(), q);
+        // Re-identification needs the detections' colours: a detection change, or turning it
+        // on, re-runs from the background; a tracking change with colours stored does not.
+        assert_eq!(p.rerun_from(&q), Some(Stage::Background));
+        let r = Params {
+            reid_max_distance: 0.5,
+            ..q.clone()
+        };
+        assert_eq!(q.rerun_from(&r), Some(Stage::Tracking));
+        let s = Params {
+            min_area: 300,
+            ..q.clone()
+        };
+        assert_eq!(q.rerun_from(&s), Some(Stage::Background));
+    }
+
+    #[test]
     fn round_trip_through_json() {
         let mut p = Params::default();
         p.set("alpha", 0.01).unwrap();

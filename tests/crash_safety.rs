@@ -9,9 +9,9 @@
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::store;
 use trafficscope::ground_truth::{ClipInfo, GroundTruth, GtBox, GtObject, Label};
-use trafficscope::geometry::BBox;
 
 const ENV: &str = "TRAFFICSCOPE_SAVE_LOOP";
 

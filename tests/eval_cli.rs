@@ -331,8 +331,28 @@ fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
     let (o, s) = (one.to_str().unwrap(), stray.to_str().unwrap());
     for args in [
         vec!["eval", "--gt", s, "--pred", s, "--class", "pedestrian"],
-        vec!["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..18446744073709551615"],
-        vec!["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..4000000000"],
+        vec![
+            "eval",
+            "--gt",
+            o,
+            "--pred",
+            o,
+            "--class",
+            "pedestrian",
+            "--frames",
+            "1..18446744073709551615",
+        ],
+        vec![
+            "eval",
+            "--gt",
+            o,
+            "--pred",
+            o,
+            "--class",
+            "pedestrian",
+            "--frames",
+            "1..4000000000",
+        ],
     ] {
         let out = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -341,7 +361,19 @@ fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     // A window within the limit still scores (the frames without boxes are empty rows).
-    let (ok, out, err) = run(&["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..1000", "--format", "json"]);
+    let (ok, out, err) = run(&[
+        "eval",
+        "--gt",
+        o,
+        "--pred",
+        o,
+        "--class",
+        "pedestrian",
+        "--frames",
+        "1..1000",
+        "--format",
+        "json",
+    ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["window"]["frames"], 1000);

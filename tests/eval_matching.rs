@@ -3,10 +3,10 @@
 
 use trafficscope::class::Class;
 use trafficscope::eval::{evaluate, Continuity, EvalOptions, Report};
+use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{
     Detection, FrameRange, GroundTruth, GtBox, GtObject, Label, Predictions,
 };
-use trafficscope::geometry::BBox;
 
 fn b(x: f64, y: f64, w: f64, h: f64) -> BBox {
     BBox::new(x, y, w, h)

@@ -103,7 +103,10 @@ fn a_detection_parameter_reruns_detection_and_tracking_only() {
         ..Params::default()
     };
     let reference = full(&new);
-    assert!(differ(&before, &reference), "the new parameters change the results");
+    assert!(
+        differ(&before, &reference),
+        "the new parameters change the results"
+    );
     let mut store = before;
     let info = store.info.clone().unwrap();
     let h = AnalysisHandle::rerun_detection(info, store.raw_masks().unwrap(), new.clone(), || {});
@@ -130,7 +133,10 @@ fn a_tracking_parameter_reruns_tracking_only() {
         ..Params::default()
     };
     let reference = full(&new);
-    assert!(differ(&store, &reference), "the new parameters change the results");
+    assert!(
+        differ(&store, &reference),
+        "the new parameters change the results"
+    );
     let info = store.info.clone().unwrap();
     let h = AnalysisHandle::rerun_tracking(info, store.detections(), new.clone(), || {});
     wait(h, &mut store);

@@ -659,8 +659,8 @@ mod tests {
 
     #[test]
     fn whole_result_and_frame_by_frame_agree_and_groups_and_gaps_are_handled() {
-        use crate::pipeline::tracker::TrajectoryPoint;
         use crate::geometry::BBox;
+        use crate::pipeline::tracker::TrajectoryPoint;
         let pt = |f: usize, x: f64, y: f64, detected: bool| TrajectoryPoint {
             frame_idx: f,
             x,

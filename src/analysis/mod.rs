@@ -478,7 +478,10 @@ mod tests {
         let t = std::time::Instant::now();
         let frames = std::sync::Arc::clone(&h.frames_done);
         h.join();
-        assert!(t.elapsed().as_secs() < 30, "the worker stops soon after a cancel");
+        assert!(
+            t.elapsed().as_secs() < 30,
+            "the worker stops soon after a cancel"
+        );
         let done = frames.load(Ordering::Relaxed);
         assert!(
             done < done_at_cancel + 1_000,
@@ -486,4 +489,3 @@ mod tests {
         );
     }
 }
-

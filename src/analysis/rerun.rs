@@ -21,7 +21,12 @@ pub enum Rerun {
 /// What a change from `old` to `new` re-runs, given what `store` holds (`frame_count`: the
 /// clip's frames). `None` when nothing changes. A run still in progress re-runs from where it
 /// started at the latest; stored results are used only where every frame has them.
-pub fn plan(store: &AnalysisStore, frame_count: usize, old: &Params, new: &Params) -> Option<Rerun> {
+pub fn plan(
+    store: &AnalysisStore,
+    frame_count: usize,
+    old: &Params,
+    new: &Params,
+) -> Option<Rerun> {
     let mut stage = old.rerun_from(new)?;
     let running = !store.finished;
     if running {

@@ -1,5 +1,6 @@
 //! The compact per-frame store the viewer reads, built from the worker's events.
 
+use super::RleMask;
 use super::{AnalysisEvent, FrameRecord, StagesRan};
 use crate::class::Class;
 use crate::params::Stage;
@@ -9,7 +10,6 @@ use crate::video::SourceInfo;
 use crate::Params;
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use super::RleMask;
 
 /// One point of an object's path.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -100,4 +100,3 @@ impl Clip {
         self.shown.as_ref().map(|(k, _)| *k) == Some(self.time.frame_idx)
     }
 }
-

@@ -68,8 +68,19 @@ impl TrafficscopeApp {
 
     fn apply_command(&mut self, c: Command, ctx: &egui::Context) {
         match c {
-            Command::Open(..) | Command::OpenFileDialog | Command::OpenFolderDialog | Command::LoadGroundTruth(..) | Command::LoadGroundTruthDialog | Command::LoadParamsDialog | Command::SaveParamsDialog => self.file_command(c),
-            Command::Time(..) | Command::GoTo(..) | Command::Select(..) | Command::JumpToObject(..) | Command::JumpToIssue(..) | Command::ResetView => self.clip_command(c),
+            Command::Open(..)
+            | Command::OpenFileDialog
+            | Command::OpenFolderDialog
+            | Command::LoadGroundTruth(..)
+            | Command::LoadGroundTruthDialog
+            | Command::LoadParamsDialog
+            | Command::SaveParamsDialog => self.file_command(c),
+            Command::Time(..)
+            | Command::GoTo(..)
+            | Command::Select(..)
+            | Command::JumpToObject(..)
+            | Command::JumpToIssue(..)
+            | Command::ResetView => self.clip_command(c),
             Command::PinA | Command::Unpin | Command::ToggleAB => self.ab_command(c),
             Command::ToggleOverlay(o) => self.settings.overlays.toggle(o),
             Command::ToggleHelp => self.help_open = !self.help_open,

@@ -228,7 +228,9 @@ pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, fra
             rounding: 2.0,
             ..TagStyle::on(color, font.clone())
         };
-        tag(painter, text, &style, |_| Pos2::new(r.left(), r.bottom() + 2.0));
+        tag(painter, text, &style, |_| {
+            Pos2::new(r.left(), r.bottom() + 2.0)
+        });
     };
     for (id, b) in &i.false_positives {
         mark(b, theme::EVAL_FP, format!("FP: track {id}"));
@@ -403,7 +405,9 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
         r.window.first, r.window.last, c.mota, c.motp, c.idf1, c.tp, c.fp, c.fn_, c.idsw
     ));
     counts_ui(ui, &r.counts);
-    let names = ["A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN"];
+    let names = [
+        "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN",
+    ];
     egui::Grid::new("al_head").num_columns(16).show(ui, |ui| {
         ui.strong("frame");
         for n in names {
@@ -423,19 +427,25 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
     });
     let mut goto = None;
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
-    egui::ScrollArea::vertical().id_salt("al_rows").max_height(260.0).show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
-        egui::Grid::new("al_rows_grid").num_columns(16).striped(true).show(ui, |ui| {
-            for row in &r.per_frame[range] {
-                if ui.link(row.frame.to_string()).clicked() {
-                    goto = Some(row.frame);
-                }
-                for v in row.columns.values() {
-                    ui.label(v.to_string());
-                }
-                ui.end_row();
-            }
+    egui::ScrollArea::vertical()
+        .id_salt("al_rows")
+        .max_height(260.0)
+        .show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
+            egui::Grid::new("al_rows_grid")
+                .num_columns(16)
+                .striped(true)
+                .show(ui, |ui| {
+                    for row in &r.per_frame[range] {
+                        if ui.link(row.frame.to_string()).clicked() {
+                            goto = Some(row.frame);
+                        }
+                        for v in row.columns.values() {
+                            ui.label(v.to_string());
+                        }
+                        ui.end_row();
+                    }
+                });
         });
-    });
     if let Some(n) = goto {
         cmds.push(Command::GoTo(n));
     }
@@ -449,26 +459,54 @@ fn counts_ui(ui: &mut egui::Ui, c: &trafficscope::eval::counts::CountReport) {
         c.gt.total,
         c.error.total,
         c.error.abs,
-        c.error.relative.map(|r| format!(", {:.0} %", 100.0 * r)).unwrap_or_default()
+        c.error
+            .relative
+            .map(|r| format!(", {:.0} %", 100.0 * r))
+            .unwrap_or_default()
     ));
-    egui::Grid::new("eval_counts").num_columns(5).show(ui, |ui| {
-        for h in ["", "car", "bike", "pedestrian", "total"] {
-            ui.strong(h);
-        }
-        ui.end_row();
-        let rows = [
-            ("actual", [c.gt.car as i64, c.gt.bike as i64, c.gt.pedestrian as i64, c.gt.total as i64]),
-            ("counted", [c.pred.car as i64, c.pred.bike as i64, c.pred.pedestrian as i64, c.pred.total as i64]),
-            ("error", [c.error.car, c.error.bike, c.error.pedestrian, c.error.total]),
-        ];
-        for (name, values) in rows {
-            ui.label(name);
-            for v in values {
-                ui.label(if name == "error" { format!("{v:+}") } else { v.to_string() });
+    egui::Grid::new("eval_counts")
+        .num_columns(5)
+        .show(ui, |ui| {
+            for h in ["", "car", "bike", "pedestrian", "total"] {
+                ui.strong(h);
             }
             ui.end_row();
-        }
-    });
+            let rows = [
+                (
+                    "actual",
+                    [
+                        c.gt.car as i64,
+                        c.gt.bike as i64,
+                        c.gt.pedestrian as i64,
+                        c.gt.total as i64,
+                    ],
+                ),
+                (
+                    "counted",
+                    [
+                        c.pred.car as i64,
+                        c.pred.bike as i64,
+                        c.pred.pedestrian as i64,
+                        c.pred.total as i64,
+                    ],
+                ),
+                (
+                    "error",
+                    [c.error.car, c.error.bike, c.error.pedestrian, c.error.total],
+                ),
+            ];
+            for (name, values) in rows {
+                ui.label(name);
+                for v in values {
+                    ui.label(if name == "error" {
+                        format!("{v:+}")
+                    } else {
+                        v.to_string()
+                    });
+                }
+                ui.end_row();
+            }
+        });
 }
 
 /// Writes the report in `format` (a save dialog) or copies it.

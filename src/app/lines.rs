@@ -159,64 +159,68 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
 }
 
 /// Lines files in and out: load and save the lines, export `lines.json` with the counts.
-fn line_files(app: &mut TrafficscopeApp, size: Option<(usize, usize)>, cmd: LineCmd) -> Result<Option<String>, String> {
+fn line_files(
+    app: &mut TrafficscopeApp,
+    size: Option<(usize, usize)>,
+    cmd: LineCmd,
+) -> Result<Option<String>, String> {
     let st = &mut app.lines;
     match cmd {
-    LineCmd::Load(p) => match counting::load_lines(&p) {
-        Ok(lines) => {
-            let outside: Vec<&str> = match size {
-                Some((w, h)) => lines
-                    .iter()
-                    .filter(|l| !l.touches_frame(w, h))
-                    .map(|l| l.name.as_str())
-                    .collect(),
-                None => Vec::new(),
-            };
-            if outside.is_empty() {
-                let n = lines.len();
-                st.lines = lines;
-                st.changed();
-                Ok(Some(format!("loaded {n} line(s) from {}", p.display())))
-            } else {
-                Err(format!(
-                    "{}: line(s) {} lie outside the frame",
-                    p.display(),
-                    outside.join(", ")
-                ))
+        LineCmd::Load(p) => match counting::load_lines(&p) {
+            Ok(lines) => {
+                let outside: Vec<&str> = match size {
+                    Some((w, h)) => lines
+                        .iter()
+                        .filter(|l| !l.touches_frame(w, h))
+                        .map(|l| l.name.as_str())
+                        .collect(),
+                    None => Vec::new(),
+                };
+                if outside.is_empty() {
+                    let n = lines.len();
+                    st.lines = lines;
+                    st.changed();
+                    Ok(Some(format!("loaded {n} line(s) from {}", p.display())))
+                } else {
+                    Err(format!(
+                        "{}: line(s) {} lie outside the frame",
+                        p.display(),
+                        outside.join(", ")
+                    ))
+                }
             }
-        }
-        Err(e) => Err(e.to_string()),
-    },
-    LineCmd::Save(p) => {
-        let file = LinesFile {
-            lines: st.lines.clone(),
-        };
-        serde_json::to_string_pretty(&file)
-            .map_err(|e| e.to_string())
-            .and_then(|t| {
-                trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
-                    .map_err(|e| e.to_string())
-            })
-            .map(|()| Some(format!("saved the lines to {}", p.display())))
-    }
-    LineCmd::Export(p) => match app.clip.as_ref() {
-        Some(clip) => {
-            let counter = app.lines.counter(clip).clone();
-            let report = LinesReport::new(
-                clip.path.display().to_string(),
-                clip.store.frames_done(),
-                &counter,
-            );
-            serde_json::to_string_pretty(&report)
+            Err(e) => Err(e.to_string()),
+        },
+        LineCmd::Save(p) => {
+            let file = LinesFile {
+                lines: st.lines.clone(),
+            };
+            serde_json::to_string_pretty(&file)
                 .map_err(|e| e.to_string())
                 .and_then(|t| {
                     trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
                         .map_err(|e| e.to_string())
                 })
-                .map(|()| Some(format!("wrote {}", p.display())))
+                .map(|()| Some(format!("saved the lines to {}", p.display())))
         }
-        None => Ok(None),
-    },
+        LineCmd::Export(p) => match app.clip.as_ref() {
+            Some(clip) => {
+                let counter = app.lines.counter(clip).clone();
+                let report = LinesReport::new(
+                    clip.path.display().to_string(),
+                    clip.store.frames_done(),
+                    &counter,
+                );
+                serde_json::to_string_pretty(&report)
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| {
+                        trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                            .map_err(|e| e.to_string())
+                    })
+                    .map(|()| Some(format!("wrote {}", p.display())))
+            }
+            None => Ok(None),
+        },
         _ => Ok(None),
     }
 }

@@ -11,8 +11,8 @@ mod compare;
 mod eval_panel;
 pub mod labels;
 mod lines;
-mod panels;
 mod paint;
+mod panels;
 mod params_panel;
 pub mod settings;
 mod shortcuts;
@@ -26,8 +26,8 @@ mod tests;
 
 pub use clip::{ClassFilter, Clip, Comparison, Pinned, ViewTransform};
 pub use command::Command;
-pub use shortcuts::SHORTCUTS;
 use settings::{Overlay, Settings};
+pub use shortcuts::SHORTCUTS;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
@@ -61,7 +61,6 @@ pub struct StartOptions {
     /// Counting lines to load (a lines file).
     pub lines_file: Option<PathBuf>,
 }
-
 
 /// The application.
 pub struct TrafficscopeApp {
@@ -437,7 +436,6 @@ impl TrafficscopeApp {
         }
     }
 }
-
 
 impl eframe::App for TrafficscopeApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {

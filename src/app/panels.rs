@@ -96,7 +96,6 @@ fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if ui.button("Quit").clicked() {
         app.command(Command::Quit);
     }
-
 }
 
 fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
@@ -105,10 +104,7 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     ui.add(egui::Slider::new(&mut o.mask_opacity, 0.05..=1.0).text("Mask opacity"));
     ui.checkbox(&mut o.boxes, "Boxes and ids (B)");
     ui.checkbox(&mut o.trajectories, "Trajectories (T)");
-    ui.add(
-        egui::Slider::new(&mut o.trajectory_len, 2..=500)
-            .text("Trajectory length (frames)"),
-    );
+    ui.add(egui::Slider::new(&mut o.trajectory_len, 2..=500).text("Trajectory length (frames)"));
     ui.checkbox(&mut o.predictions, "Kalman predictions (K)");
     ui.checkbox(&mut o.links, "Merge/split links (J)");
     ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
@@ -139,7 +135,6 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if ui.button("Reset zoom (0)").clicked() {
         app.command(Command::ResetView);
     }
-
 }
 
 fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
@@ -167,10 +162,7 @@ fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if ui
         .add_enabled(
             redo.is_some(),
-            egui::Button::new(format!(
-                "Redo {} (Ctrl+Shift+Z)",
-                redo.unwrap_or_default()
-            )),
+            egui::Button::new(format!("Redo {} (Ctrl+Shift+Z)", redo.unwrap_or_default())),
         )
         .clicked()
     {
@@ -181,7 +173,6 @@ fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if ui.checkbox(&mut mode, "Label mode (A)").changed() {
         app.command(Command::Label(LabelCmd::ToggleMode));
     }
-
 }
 
 pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {

@@ -132,5 +132,4 @@ impl TrafficscopeApp {
         }
         self.commands.extend(cmds);
     }
-
 }

@@ -47,7 +47,12 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 super::eval_panel::window_strip_ui(app, ui, w);
             }
 
-            controls_ui(app, ui, &mut cmds, (playing, speed, looping, frame_no, time_secs));
+            controls_ui(
+                app,
+                ui,
+                &mut cmds,
+                (playing, speed, looping, frame_no, time_secs),
+            );
             for c in cmds {
                 app.command(c);
             }
@@ -74,7 +79,6 @@ fn progress_ui(store: &AnalysisStore, frame_count: usize, ui: &mut egui::Ui) {
             store.totals.pedestrian
         ));
     }
-
 }
 
 /// Objects per class in each frame over the clip (a click goes to a frame).
@@ -111,10 +115,7 @@ fn counts_plot_ui(
                     .color(theme::class_color(*c)),
             );
         }
-        p.vline(
-            egui_plot::VLine::new("current frame", frame_no as f64)
-                .color(theme::SELECTED),
-        );
+        p.vline(egui_plot::VLine::new("current frame", frame_no as f64).color(theme::SELECTED));
         if p.response().clicked() {
             seek = p.pointer_coordinate().map(|c| c.x);
         }
@@ -131,7 +132,12 @@ fn counts_plot_ui(
 type TimeState = (bool, f64, bool, usize, f64);
 
 /// The playback buttons, the frame and time, go to a frame, speed, loop, help.
-fn controls_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>, state: TimeState) {
+fn controls_ui(
+    app: &mut TrafficscopeApp,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+    state: TimeState,
+) {
     let (playing, speed, looping, frame_no, time_secs) = state;
     let frame_count = app.clip.as_ref().map_or(1, |c| c.info.frame_count.max(1));
     ui.horizontal(|ui| {

@@ -92,7 +92,9 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     egui::CentralPanel::default().frame(frame).show(ui, |ui| {
         let Some(clip) = app.clip.as_mut() else {
             ui.centered_and_justified(|ui| {
-                ui.label("No clip open. File > Open video…, or drop a video or an image folder here.");
+                ui.label(
+                    "No clip open. File > Open video…, or drop a video or an image folder here.",
+                );
             });
             return;
         };
@@ -101,18 +103,38 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         let m = navigate(clip, ui, &response, label_mode || line_tool);
         let area = response.rect;
         let painter = painter.with_clip_rect(area);
-        let c = Canvas { painter: &painter, m, area, font: egui::FontId::monospace(12.0) };
+        let c = Canvas {
+            painter: &painter,
+            m,
+            area,
+            font: egui::FontId::monospace(12.0),
+        };
         let Some(texture) = &clip.texture else {
-            painter.text(area.center(), egui::Align2::CENTER_CENTER, "Loading…", egui::FontId::proportional(18.0), theme::MUTED);
+            painter.text(
+                area.center(),
+                egui::Align2::CENTER_CENTER,
+                "Loading…",
+                egui::FontId::proportional(18.0),
+                theme::MUTED,
+            );
             return;
         };
         let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
         painter.image(texture.id(), m.image_rect, uv, Color32::WHITE);
-        let Some(shown_idx) = clip.shown.as_ref().map(|(k, _)| *k) else { return };
+        let Some(shown_idx) = clip.shown.as_ref().map(|(k, _)| *k) else {
+            return;
+        };
         let preview = clip.preview.as_ref().filter(|p| p.frame_idx == shown_idx);
         let store = clip.shown_store();
-        let record = if preview.is_some() { None } else { store.record(shown_idx) };
-        if overlays.mask && (record.is_some() || preview.is_some()) && clip.mask_frame.map(|k| k.0) == Some(shown_idx) {
+        let record = if preview.is_some() {
+            None
+        } else {
+            store.record(shown_idx)
+        };
+        if overlays.mask
+            && (record.is_some() || preview.is_some())
+            && clip.mask_frame.map(|k| k.0) == Some(shown_idx)
+        {
             if let Some(t) = &clip.mask_texture {
                 painter.image(t.id(), m.image_rect, uv, Color32::WHITE);
             }
@@ -132,7 +154,13 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         }
         if let Some(r) = record {
             if overlays.trajectories {
-                draw_trajectories(&c, store, r, shown_idx.saturating_sub(overlays.trajectory_len), shown_idx);
+                draw_trajectories(
+                    &c,
+                    store,
+                    r,
+                    shown_idx.saturating_sub(overlays.trajectory_len),
+                    shown_idx,
+                );
             }
             if overlays.predictions {
                 draw_predictions(&c, r, clip.params.search_window as f32);
@@ -158,7 +186,13 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 let rect = m.to_screen(&d.bbox);
                 let color = theme::class_color(*class);
                 dashed_rect(&painter, rect, Stroke::new(2.0, color));
-                painter.text(rect.left_top(), egui::Align2::LEFT_BOTTOM, format!("preview {class}"), c.font.clone(), color);
+                painter.text(
+                    rect.left_top(),
+                    egui::Align2::LEFT_BOTTOM,
+                    format!("preview {class}"),
+                    c.font.clone(),
+                    color,
+                );
             }
         }
         if app.eval.open {
@@ -170,7 +204,11 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         if label_mode || line_tool || !app.lines.lines.is_empty() {
             label_input = Some((response.clone(), m));
         }
-        let status = status_text(clip, shown_idx, label_mode.then_some(app.labelling.new_label));
+        let status = status_text(
+            clip,
+            shown_idx,
+            label_mode.then_some(app.labelling.new_label),
+        );
         let style = TagStyle {
             font: egui::FontId::proportional(14.0),
             fill: theme::STATUS_BG,
@@ -178,7 +216,9 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             rounding: 3.0,
             pad: Vec2::splat(6.0),
         };
-        tag(&painter, status, &style, |_| area.left_top() + Vec2::new(5.0, 3.0));
+        tag(&painter, status, &style, |_| {
+            area.left_top() + Vec2::new(5.0, 3.0)
+        });
         clip.hovered = hovered;
     });
     if let Some(sel) = clicked {
@@ -197,7 +237,10 @@ fn navigate(clip: &mut Clip, ui: &egui::Ui, response: &egui::Response, tool: boo
     let (w, h) = (clip.info.width as f32, clip.info.height as f32);
     let fit = (area.width() / w).min(area.height() / h);
     let scale = fit * clip.view.zoom;
-    let image_rect = Rect::from_center_size(area.center() + clip.view.pan, Vec2::new(w * scale, h * scale));
+    let image_rect = Rect::from_center_size(
+        area.center() + clip.view.pan,
+        Vec2::new(w * scale, h * scale),
+    );
     clip.image_rect = Some(image_rect);
     if response.hovered() {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
@@ -223,18 +266,32 @@ fn navigate(clip: &mut Clip, ui: &egui::Ui, response: &egui::Response, tool: boo
     if response.double_clicked() {
         clip.view = super::ViewTransform::default();
     }
-    Mapping { image_rect, scale, size: Vec2::new(w, h) }
+    Mapping {
+        image_rect,
+        scale,
+        size: Vec2::new(w, h),
+    }
 }
 
 /// Ground truth, dashed, under the detections.
 fn draw_ground_truth(c: &Canvas, gt: &trafficscope::ground_truth::GroundTruth, frame_no: usize) {
     for o in &gt.objects {
         if let Some(b) = o.box_at(frame_no) {
-            let color = if o.is_ignore(b) { theme::GROUND_TRUTH_IGNORE } else { theme::GROUND_TRUTH };
+            let color = if o.is_ignore(b) {
+                theme::GROUND_TRUTH_IGNORE
+            } else {
+                theme::GROUND_TRUTH
+            };
             let r = c.m.to_screen(&b.bbox);
             dashed_rect(c.painter, r, Stroke::new(1.5, color));
             let text = format!("GT {} {}", o.id, o.label.name());
-            c.painter.text(r.left_bottom(), egui::Align2::LEFT_TOP, text, c.font.clone(), color);
+            c.painter.text(
+                r.left_bottom(),
+                egui::Align2::LEFT_TOP,
+                text,
+                c.font.clone(),
+                color,
+            );
         }
     }
 }
@@ -244,18 +301,33 @@ fn object_at(r: &FrameRecord, p: Pos2) -> Option<u32> {
     let (x, y) = (f64::from(p.x), f64::from(p.y));
     r.objects
         .iter()
-        .filter(|o| x >= o.bbox.x && x <= o.bbox.x + o.bbox.w && y >= o.bbox.y && y <= o.bbox.y + o.bbox.h)
+        .filter(|o| {
+            x >= o.bbox.x && x <= o.bbox.x + o.bbox.w && y >= o.bbox.y && y <= o.bbox.y + o.bbox.h
+        })
         .min_by(|a, b| a.bbox.area().total_cmp(&b.bbox.area()))
         .map(|o| o.id)
 }
 
 fn draw_trajectories(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, from: usize, to: usize) {
     for o in &r.objects {
-        let Some(summary) = store.objects.get(&o.id) else { continue };
-        let pts: Vec<Pos2> = summary.path_between(from, to).iter().map(|p| c.m.point(p.x, p.y)).collect();
+        let Some(summary) = store.objects.get(&o.id) else {
+            continue;
+        };
+        let pts: Vec<Pos2> = summary
+            .path_between(from, to)
+            .iter()
+            .map(|p| c.m.point(p.x, p.y))
+            .collect();
         if pts.len() >= 2 {
-            let color = if o.is_group { theme::GROUP } else { theme::class_color(o.class) };
-            c.painter.add(egui::Shape::line(pts, Stroke::new(2.0, color.gamma_multiply(0.8))));
+            let color = if o.is_group {
+                theme::GROUP
+            } else {
+                theme::class_color(o.class)
+            };
+            c.painter.add(egui::Shape::line(
+                pts,
+                Stroke::new(2.0, color.gamma_multiply(0.8)),
+            ));
         }
     }
 }
@@ -267,7 +339,12 @@ fn draw_predictions(c: &Canvas, r: &FrameRecord, search_window: f32) {
         c.painter.circle_filled(p, 3.0, theme::PREDICTION);
         let half = Vec2::splat(search_window) * c.m.scale;
         let stroke = Stroke::new(1.0, theme::PREDICTION.gamma_multiply(0.7));
-        c.painter.rect_stroke(Rect::from_center_size(p, half * 2.0), 0.0, stroke, StrokeKind::Middle);
+        c.painter.rect_stroke(
+            Rect::from_center_size(p, half * 2.0),
+            0.0,
+            stroke,
+            StrokeKind::Middle,
+        );
     }
 }
 
@@ -279,17 +356,32 @@ fn draw_links(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, shown_idx: usi
         let gc = c.m.to_screen(&o.bbox).center();
         for hdn in &o.hidden {
             let hr = c.m.to_screen(&hdn.bbox);
-            c.painter.extend(egui::Shape::dashed_line(&[gc, hr.center()], link, 4.0, 3.0));
-            dashed_rect(c.painter, hr, Stroke::new(1.0, theme::class_color(hdn.class).gamma_multiply(0.7)));
+            c.painter
+                .extend(egui::Shape::dashed_line(&[gc, hr.center()], link, 4.0, 3.0));
+            dashed_rect(
+                c.painter,
+                hr,
+                Stroke::new(1.0, theme::class_color(hdn.class).gamma_multiply(0.7)),
+            );
             c.painter.circle_stroke(hr.center(), 4.0, link);
             let text = format!("{} in {}", hdn.id, o.id);
-            c.painter.text(hr.center() + Vec2::new(5.0, -5.0), egui::Align2::LEFT_BOTTOM, text, c.font.clone(), theme::GROUP);
+            c.painter.text(
+                hr.center() + Vec2::new(5.0, -5.0),
+                egui::Align2::LEFT_BOTTOM,
+                text,
+                c.font.clone(),
+                theme::GROUP,
+            );
         }
         for child in o.children.iter().filter(|_| o.hidden.is_empty()) {
-            let last = store.objects.get(child).and_then(|cs| cs.path_between(0, shown_idx).last().copied());
+            let last = store
+                .objects
+                .get(child)
+                .and_then(|cs| cs.path_between(0, shown_idx).last().copied());
             if let Some(p) = last {
                 let cp = c.m.point(p.x, p.y);
-                c.painter.extend(egui::Shape::dashed_line(&[gc, cp], link, 4.0, 3.0));
+                c.painter
+                    .extend(egui::Shape::dashed_line(&[gc, cp], link, 4.0, 3.0));
                 c.painter.circle_stroke(cp, 4.0, link);
             }
         }
@@ -299,7 +391,12 @@ fn draw_links(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, shown_idx: usi
 /// The tracked objects' boxes with their ids; `highlight(id)`: `Some(true)` selected,
 /// `Some(false)` hovered. Dashed while only predicted; faint while tentative; dimmed in label
 /// mode.
-fn draw_boxes(c: &Canvas, r: &FrameRecord, highlight: impl Fn(u32) -> Option<bool>, label_mode: bool) {
+fn draw_boxes(
+    c: &Canvas,
+    r: &FrameRecord,
+    highlight: impl Fn(u32) -> Option<bool>,
+    label_mode: bool,
+) {
     for o in &r.objects {
         let rect = c.m.to_screen(&o.bbox);
         let (color, width) = match highlight(o.id) {
@@ -310,12 +407,25 @@ fn draw_boxes(c: &Canvas, r: &FrameRecord, highlight: impl Fn(u32) -> Option<boo
         };
         // In label mode the pipeline's boxes stay in the background; a tentative object (not
         // confirmed yet: neither counted nor written) is drawn faint and thin.
-        let color = if label_mode { color.gamma_multiply(0.45) } else { color };
-        let (color, width) = if o.confirmed { (color, width) } else { (color.gamma_multiply(0.5), 1.0) };
-        if o.detected {
-            c.painter.rect_stroke(rect, 0.0, Stroke::new(width, color), StrokeKind::Outside);
+        let color = if label_mode {
+            color.gamma_multiply(0.45)
         } else {
-            dashed_rect(c.painter, rect, Stroke::new(width, color.gamma_multiply(0.6)));
+            color
+        };
+        let (color, width) = if o.confirmed {
+            (color, width)
+        } else {
+            (color.gamma_multiply(0.5), 1.0)
+        };
+        if o.detected {
+            c.painter
+                .rect_stroke(rect, 0.0, Stroke::new(width, color), StrokeKind::Outside);
+        } else {
+            dashed_rect(
+                c.painter,
+                rect,
+                Stroke::new(width, color.gamma_multiply(0.6)),
+            );
         }
         let label = match (o.is_group, o.confirmed) {
             (true, _) => format!("{} group", o.id),
@@ -324,15 +434,31 @@ fn draw_boxes(c: &Canvas, r: &FrameRecord, highlight: impl Fn(u32) -> Option<boo
         };
         // Above the box, or inside it when the box touches the top of the view.
         let top = c.area.top();
-        tag(c.painter, label, &TagStyle::on(color, c.font.clone()), |size| {
-            let above = rect.top() - size.y >= top;
-            Pos2::new(rect.left(), if above { rect.top() - size.y } else { rect.top() })
-        });
+        tag(
+            c.painter,
+            label,
+            &TagStyle::on(color, c.font.clone()),
+            |size| {
+                let above = rect.top() - size.y >= top;
+                Pos2::new(
+                    rect.left(),
+                    if above {
+                        rect.top() - size.y
+                    } else {
+                        rect.top()
+                    },
+                )
+            },
+        );
     }
 }
 
 /// The status over the frame: its number, and whether it is still being decoded or analysed.
-fn status_text(clip: &Clip, shown_idx: usize, label_mode: Option<trafficscope::ground_truth::Label>) -> String {
+fn status_text(
+    clip: &Clip,
+    shown_idx: usize,
+    label_mode: Option<trafficscope::ground_truth::Label>,
+) -> String {
     let preview = clip.preview.as_ref().filter(|p| p.frame_idx == shown_idx);
     let store = clip.shown_store();
     let mut status = format!("frame {}", shown_idx + 1);
@@ -360,7 +486,14 @@ fn status_text(clip: &Clip, shown_idx: usize, label_mode: Option<trafficscope::g
 }
 
 /// The line tool's or label mode's pointer input, and the counting lines over everything.
-fn tool_input(app: &mut TrafficscopeApp, ui: &egui::Ui, response: &egui::Response, mapping: &Mapping, line_tool: bool, label_mode: bool) {
+fn tool_input(
+    app: &mut TrafficscopeApp,
+    ui: &egui::Ui,
+    response: &egui::Response,
+    mapping: &Mapping,
+    line_tool: bool,
+    label_mode: bool,
+) {
     let mut cmds = Vec::new();
     if line_tool {
         cmds = super::lines::view_input(app, response, mapping);
@@ -368,7 +501,11 @@ fn tool_input(app: &mut TrafficscopeApp, ui: &egui::Ui, response: &egui::Respons
         super::labels::view_input(app, response, mapping, &mut cmds);
     }
     // The lines over everything, with their counts up to this frame.
-    if let Some(k) = app.clip.as_ref().and_then(|c| c.shown.as_ref().map(|(k, _)| *k)) {
+    if let Some(k) = app
+        .clip
+        .as_ref()
+        .and_then(|c| c.shown.as_ref().map(|(k, _)| *k))
+    {
         let painter = egui::Painter::new(ui.ctx().clone(), response.layer_id, response.rect);
         super::lines::draw(app, &painter, mapping, k);
     }

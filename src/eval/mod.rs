@@ -29,8 +29,8 @@ pub use report::{Report, ReportFormat};
 pub use summary::Summary;
 
 use crate::class::Class;
-use crate::ground_truth::{FrameRange, GroundTruth, Predictions};
 use crate::geometry::BBox;
+use crate::ground_truth::{FrameRange, GroundTruth, Predictions};
 use crate::{Error, Result};
 use matching::{Frame, GtItem, PredItem};
 use std::collections::HashMap;
@@ -103,7 +103,11 @@ pub fn frame_columns(frame: &Frame, outcome: &clear::FrameOutcome) -> Columns<u6
 /// would otherwise ask for hundreds of gigabytes).
 pub const MAX_WINDOW_FRAMES: usize = 10_000_000;
 
-pub fn build_frames(gt: &GroundTruth, pred: &Predictions, window: FrameRange) -> Result<Vec<Frame>> {
+pub fn build_frames(
+    gt: &GroundTruth,
+    pred: &Predictions,
+    window: FrameRange,
+) -> Result<Vec<Frame>> {
     if window.len() > MAX_WINDOW_FRAMES || window.last == usize::MAX {
         let data = gt
             .objects

@@ -11,8 +11,8 @@
 //! [`super::counts`]). Undefined ratios (zero denominators) are `null`.
 
 use super::clear::ClearMetrics;
-use super::matching::Continuity;
 use super::columns::{Columns, COLUMN_NAMES};
+use super::matching::Continuity;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

@@ -188,7 +188,13 @@ pub fn bench(
         std::hint::black_box(r);
         Ok(())
     })?;
-    Ok(report(&info, frames, &t, (init_frames, init_median), summary))
+    Ok(report(
+        &info,
+        frames,
+        &t,
+        (init_frames, init_median),
+        summary,
+    ))
 }
 
 /// The report from the stage times `t` (decode, background, morphology, components,

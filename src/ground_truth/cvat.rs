@@ -195,7 +195,13 @@ impl Parser {
 
     /// Text inside the innermost open element.
     fn text(&mut self, value: String, at: &At) -> Result<()> {
-        let tail: Vec<&str> = self.stack.iter().rev().take(2).map(String::as_str).collect();
+        let tail: Vec<&str> = self
+            .stack
+            .iter()
+            .rev()
+            .take(2)
+            .map(String::as_str)
+            .collect();
         match (tail.first().copied(), tail.get(1).copied()) {
             (Some("version"), Some("annotations")) => self.version = Some(value),
             (Some("size"), Some("task" | "job")) => {
@@ -225,10 +231,8 @@ impl Parser {
                 if let (Some(b), Some(a)) = (self.in_box.as_mut(), self.attribute.as_deref()) {
                     match a {
                         "ignore" => {
-                            b.gt.consider = !matches!(
-                                value.to_ascii_lowercase().as_str(),
-                                "true" | "1" | "yes"
-                            )
+                            b.gt.consider =
+                                !matches!(value.to_ascii_lowercase().as_str(), "true" | "1" | "yes")
                         }
                         "visibility" => {
                             b.gt.visibility = Some(value.parse::<f64>().map_err(|_| {

@@ -2,8 +2,8 @@
 //! content.
 
 use super::model::{Format, FrameRange, GroundTruth, Label, Predictions};
-use crate::class::Class;
 use super::{cdnet, cvat, json, mot};
+use crate::class::Class;
 use crate::files::read_text;
 use crate::{Error, Result};
 use std::path::Path;

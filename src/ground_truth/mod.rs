@@ -19,14 +19,15 @@
 
 pub mod cdnet;
 pub mod cvat;
-pub mod json;
-pub mod mot;
 mod format;
+pub mod json;
 mod model;
+pub mod mot;
 pub mod store;
 
-
-pub use format::{detect_format, read_ground_truth, read_predictions, write_ground_truth, ReadOptions};
+pub use format::{
+    detect_format, read_ground_truth, read_predictions, write_ground_truth, ReadOptions,
+};
 pub use model::*;
 pub use mot::{Detection, Predictions};
 

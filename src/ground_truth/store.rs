@@ -264,8 +264,8 @@ impl LabelFile {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ground_truth::{ClipInfo, GtBox, GtObject, Label};
     use crate::geometry::BBox;
+    use crate::ground_truth::{ClipInfo, GtBox, GtObject, Label};
 
     fn gt(n: u32) -> GroundTruth {
         let mut g = GroundTruth {

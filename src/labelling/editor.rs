@@ -2,8 +2,8 @@
 
 use super::keyframes::{fill_segment, put_keyframe, reinterpolate_around, simplify_keyframes};
 use super::{Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU};
-use crate::ground_truth::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
 use crate::geometry::BBox;
+use crate::ground_truth::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
 use crate::{Error, Result};
 use std::collections::BTreeMap;
 
@@ -563,7 +563,6 @@ impl Editor {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -844,4 +843,3 @@ mod tests {
         assert!(back.objects[1].draft);
     }
 }
-

@@ -132,4 +132,3 @@ pub(super) fn fill_segment(o: &mut GtObject, a: usize, b: usize) {
         .collect();
     o.boxes.splice(at..at, new);
 }
-

@@ -71,4 +71,3 @@ pub fn detection_candidates(
         })
         .collect()
 }
-

@@ -67,7 +67,11 @@ pub enum SaveOutcome {
     ChangedOnDisk(PathBuf),
     /// The file could not be written; the labels went to `to` (the app's data folder) instead,
     /// which is now the label file.
-    Moved { from: PathBuf, to: PathBuf, error: Error },
+    Moved {
+        from: PathBuf,
+        to: PathBuf,
+        error: Error,
+    },
     /// Not saved anywhere (tried again later).
     Failed(Error),
 }
@@ -197,7 +201,10 @@ impl LabelSession {
     /// Unsaved labels written to a recovery file: `<file>.unsaved.json` beside the label file,
     /// else `fallback` with the extension `unsaved.json`. `None` when there was nothing unsaved;
     /// otherwise where they went, or why they could not be written anywhere.
-    pub fn rescue(&mut self, fallback: Option<PathBuf>) -> Option<std::result::Result<PathBuf, String>> {
+    pub fn rescue(
+        &mut self,
+        fallback: Option<PathBuf>,
+    ) -> Option<std::result::Result<PathBuf, String>> {
         if self.is_saved() {
             return None;
         }
@@ -208,7 +215,10 @@ impl LabelSession {
             n.push(".unsaved.json");
             p.with_file_name(n)
         };
-        let candidates = [Some(beside), fallback.map(|p| p.with_extension("unsaved.json"))];
+        let candidates = [
+            Some(beside),
+            fallback.map(|p| p.with_extension("unsaved.json")),
+        ];
         let mut last_err = String::new();
         for p in candidates.into_iter().flatten() {
             if let Some(d) = p.parent() {

@@ -5,8 +5,8 @@
 //! frame and every true box is a pure function of the [`SceneSpec`] and the frame index, so
 //! frames can be generated in any order.
 
-use crate::image::ColorImage;
 use crate::geometry::BBox;
+use crate::image::ColorImage;
 use crate::video::{FrameSource, SourceInfo, SourceKind};
 use crate::{Error, Result};
 

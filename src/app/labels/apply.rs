@@ -24,9 +24,14 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LabelCmd) {
     let eval_window = (app.eval.first, app.eval.last);
     use LabelCmd as C;
     let result = match cmd {
-        C::PromoteTracks { .. } | C::PromoteDetections | C::Split | C::Join(_) | C::SetId(_) | C::Accept { .. } | C::Undo | C::Redo => {
-            edit_objects(clip, st, frame, eval_window, cmd)
-        }
+        C::PromoteTracks { .. }
+        | C::PromoteDetections
+        | C::Split
+        | C::Join(_)
+        | C::SetId(_)
+        | C::Accept { .. }
+        | C::Undo
+        | C::Redo => edit_objects(clip, st, frame, eval_window, cmd),
         C::Import(_) | C::Export(..) | C::SaveAs(_) => label_files(clip, cmd),
         _ => edit_boxes(clip, st, frame, cmd),
     };
@@ -203,7 +208,13 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
 }
 
 /// Objects: promote drafts, split, join, change id, accept, undo and redo.
-fn edit_objects(clip: &mut Clip, st: &mut LabelState, frame: usize, eval_window: (usize, usize), cmd: LabelCmd) -> Outcome {
+fn edit_objects(
+    clip: &mut Clip,
+    st: &mut LabelState,
+    frame: usize,
+    eval_window: (usize, usize),
+    cmd: LabelCmd,
+) -> Outcome {
     use LabelCmd as C;
     let sel = st.selected;
     let err = |e: trafficscope::Error| e.to_string();

@@ -1,9 +1,9 @@
 //! Label mode: the ground truth drawn over the frame.
 
-use super::*;
 use super::input::{handles, HANDLE};
-use crate::app::{theme, Clip};
+use super::*;
 use crate::app::paint::{dashed_rect, tag, Mapping, TagStyle};
+use crate::app::{theme, Clip};
 use egui::{Color32, Pos2, Rect, Stroke, StrokeKind, Vec2};
 use trafficscope::ground_truth::{self, BoxKind, Label};
 

@@ -97,7 +97,12 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
 /// The label file's backup replaces it: for a damaged file (`damaged`) the backup is restored;
 /// for a file changed since the app saved it, the backup's labels replace the disk version's
 /// (undoable) and are saved soon.
-fn use_backup(clip: &mut Clip, here: &ClipInfo, path: &Path, damaged: bool) -> Result<String, String> {
+fn use_backup(
+    clip: &mut Clip,
+    here: &ClipInfo,
+    path: &Path,
+    damaged: bool,
+) -> Result<String, String> {
     let loaded = if damaged {
         store::restore_backup(path)
     } else {

@@ -1,8 +1,8 @@
 //! Label mode: pointer gestures on the frame (draw, select, move, resize).
 
 use super::*;
-use crate::app::{Clip, Command, TrafficscopeApp};
 use crate::app::paint::Mapping;
+use crate::app::{Clip, Command, TrafficscopeApp};
 use egui::{Pos2, Rect};
 use trafficscope::geometry::BBox;
 

@@ -11,13 +11,13 @@ use super::{Clip, TrafficscopeApp};
 use egui::Pos2;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::store::LabelFile;
 use trafficscope::ground_truth::{self, ClipInfo, Label};
 use trafficscope::labelling::Editor;
-use trafficscope::geometry::BBox;
 
-pub use trafficscope::labelling::session::{LabelSession as Labels, SAVE_QUIET};
 use trafficscope::labelling::session::{self, SaveOutcome};
+pub use trafficscope::labelling::session::{LabelSession as Labels, SAVE_QUIET};
 
 /// Every labelling action.
 #[derive(Debug, Clone, PartialEq)]
@@ -173,7 +173,10 @@ pub use session::default_label_path;
 
 /// Where labels go when the clip's folder cannot be written: the app's data folder.
 pub fn fallback_label_path(info_file_name: &str) -> Option<PathBuf> {
-    session::fallback_label_path(eframe::storage_dir("trafficscope").as_deref(), info_file_name)
+    session::fallback_label_path(
+        eframe::storage_dir("trafficscope").as_deref(),
+        info_file_name,
+    )
 }
 
 pub fn clip_info(clip: &Clip) -> ClipInfo {
@@ -292,7 +295,6 @@ pub fn rescue(app: &mut TrafficscopeApp) -> Option<String> {
 }
 
 /// Applies one labelling command.
-
 mod apply;
 mod draw;
 mod files;
@@ -306,4 +308,3 @@ pub use files::open_label_file;
 pub use input::view_input;
 pub use panel::{panel_ui, question_ui};
 pub use shortcuts::{shortcuts, LABEL_SHORTCUTS};
-

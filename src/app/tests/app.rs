@@ -9,7 +9,6 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use std::path::PathBuf;
 
-
 fn harness(source: PathBuf) -> Harness<'static, TrafficscopeApp> {
     app_harness(
         (1100.0, 720.0),

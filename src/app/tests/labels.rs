@@ -512,8 +512,8 @@ fn a_damaged_label_file_offers_its_backup_and_restores_it() {
 #[test]
 fn autosave_is_due_within_two_seconds_of_an_edit() {
     use crate::app::labels::Labels;
-    use trafficscope::labelling::session::{SAVE_AT_MOST, SAVE_QUIET};
     use trafficscope::ground_truth::store::LabelFile;
+    use trafficscope::labelling::session::{SAVE_AT_MOST, SAVE_QUIET};
     let mut e = trafficscope::labelling::Editor::for_clip(trafficscope::ground_truth::ClipInfo {
         file_name: "a.mp4".into(),
         frame_count: 10,
@@ -645,7 +645,9 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
     // Export: lines.json with the crossings.
     let out = dir.path().join("lines.json");
     h.state_mut()
-        .command(Command::Lines(crate::app::lines::LineCmd::Export(out.clone())));
+        .command(Command::Lines(crate::app::lines::LineCmd::Export(
+            out.clone(),
+        )));
     h.run_steps(2);
     let report: trafficscope::counting::LinesReport =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
@@ -708,7 +710,9 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
     )
     .unwrap();
     h.state_mut()
-        .command(Command::Lines(crate::app::lines::LineCmd::Load(bad.clone())));
+        .command(Command::Lines(crate::app::lines::LineCmd::Load(
+            bad.clone(),
+        )));
     h.run_steps(2);
     let e = h.state().error.clone().unwrap_or_default();
     assert!(e.contains("lines.json:2") && e.contains("`b`"), "{e}");

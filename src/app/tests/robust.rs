@@ -4,9 +4,8 @@
 
 use super::support::{app_harness, step_until};
 use crate::app::*;
-use std::path::PathBuf;
 use egui_kittest::Harness;
-
+use std::path::PathBuf;
 
 #[path = "../../../tests/common/bad_inputs.rs"]
 mod bad_inputs;
@@ -96,8 +95,9 @@ fn a_truncated_video_opens_and_its_analysis_warns_where_decoding_stopped() {
         .command(Command::Time(trafficscope::playback::TimeCommand::Seek(40)));
     h.step();
     assert_eq!(h.state().clip.as_ref().unwrap().time.frame_idx, done - 1);
-    h.state_mut()
-        .command(Command::Time(trafficscope::playback::TimeCommand::TogglePlay));
+    h.state_mut().command(Command::Time(
+        trafficscope::playback::TimeCommand::TogglePlay,
+    ));
     step_until(&mut h, "the last frame on screen, playback stopped", |a| {
         let c = a.clip.as_ref().unwrap();
         c.is_current_shown() && !c.time.playing

@@ -41,7 +41,7 @@ impl Tracker {
             self.reid_cost(&self.lost[r], &det.bbox, colour)
         });
         let mut back: Vec<(usize, usize)> = pairs.into_iter().map(|(r, c)| (r, cols[c])).collect();
-        back.sort_unstable_by(|a, b| b.0.cmp(&a.0));
+        back.sort_unstable_by_key(|p| std::cmp::Reverse(p.0));
         for (r, j) in back {
             let mut t = self.lost.remove(r);
             t.missed = 0;
