@@ -56,6 +56,23 @@ fn eval_json_has_the_documented_keys_and_matches_the_library() {
     for k in ["A", "L", "tp"] {
         assert!(v["total"].get(k).is_some() && v["mean"].get(k).is_some());
     }
+    // Counting accuracy: the distinct ids of each file in the window, with the error.
+    let ids = |path: &std::path::Path| {
+        let text = std::fs::read_to_string(path).unwrap();
+        let set: std::collections::BTreeSet<&str> =
+            text.lines().filter_map(|l| l.split(',').nth(1)).collect();
+        set.len() as i64
+    };
+    let c = &v["counts"];
+    let (g, p) = (ids(&gt), ids(&pred));
+    assert_eq!(c["gt"]["total"].as_i64(), Some(g), "{c}");
+    assert_eq!(c["pred"]["total"].as_i64(), Some(p), "{c}");
+    assert_eq!(c["error"]["total"].as_i64(), Some(p - g), "{c}");
+    for k in ["car", "bike", "pedestrian"] {
+        assert!(
+            c["gt"].get(k).is_some() && c["pred"].get(k).is_some() && c["error"].get(k).is_some()
+        );
+    }
     for fmt in ["md", "csv", "latex"] {
         let (ok, out, err) = run(&[
             "eval",
