@@ -10,7 +10,7 @@ use crate::class::Class;
 use crate::image::Mask;
 use crate::params::Stage;
 use crate::pipeline::background::BackgroundModel;
-use crate::pipeline::Tracker;
+use crate::pipeline::{Roi, Tracker};
 use crate::pipeline::{Blob, Counts, ObjectRecord, TrackObservation};
 use crate::video::{FrameSource, SourceInfo};
 use crate::{Error, Params};
@@ -149,7 +149,17 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::start_source(move || crate::video::open(&path), params, notify)
+        Self::start_in(path, params, None, notify)
+    }
+
+    /// [`AnalysisHandle::start`] with detection restricted to a region of interest.
+    pub fn start_in(
+        path: std::path::PathBuf,
+        params: Params,
+        roi: Option<Arc<Roi>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::start_source(move || crate::video::open(&path), params, roi, notify)
     }
 
     /// Like [`AnalysisHandle::start`], and every decoded frame is also offered to `cache` (the
@@ -157,6 +167,17 @@ impl AnalysisHandle {
     pub fn start_filling(
         path: std::path::PathBuf,
         params: Params,
+        cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::start_filling_in(path, params, None, cache, notify)
+    }
+
+    /// [`AnalysisHandle::start_filling`] with detection restricted to a region of interest.
+    pub fn start_filling_in(
+        path: std::path::PathBuf,
+        params: Params,
+        roi: Option<Arc<Roi>>,
         cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
@@ -170,7 +191,7 @@ impl AnalysisHandle {
                 }) as Box<dyn FrameSource>
             })
         };
-        Self::start_source(open, params, notify)
+        Self::start_source(open, params, roi, notify)
     }
 
     /// Analyses an already opened source (tests, synthetic clips).
@@ -179,12 +200,13 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::start_source(move || Ok(source), params, notify)
+        Self::start_source(move || Ok(source), params, None, notify)
     }
 
     fn start_source(
         open: impl FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send + 'static,
         params: Params,
+        roi: Option<Arc<Roi>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
         Self::spawn(params, notify, move |params, emit| {
@@ -200,6 +222,7 @@ impl AnalysisHandle {
             let summary = crate::run::run_observed(
                 source,
                 params,
+                roi,
                 None,
                 true,
                 |m| *model.borrow_mut() = Some(Arc::new(m.clone())),
@@ -248,19 +271,35 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
+        Self::rerun_detection_in(info, raw, params, None, notify)
+    }
+
+    /// [`AnalysisHandle::rerun_detection`] within a region of interest.
+    pub fn rerun_detection_in(
+        info: SourceInfo,
+        raw: Vec<Arc<RleMask>>,
+        params: Params,
+        roi: Option<Arc<Roi>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
         Self::spawn(params, notify, move |params, emit| {
             let start = std::time::Instant::now();
             emit(AnalysisEvent::Started {
-                info,
+                info: info.clone(),
                 params: params.clone(),
                 from: Stage::Detection,
             })?;
+            let params = &params.at_frame_size(info.width, info.height);
             let mut tracker = Tracker::new(params);
             let mut scratch = crate::pipeline::DetectScratch::default();
             let mut ran = StagesRan::default();
             for (k, raw) in raw.into_iter().enumerate() {
-                let (mask, detections) =
-                    crate::pipeline::detect_with(&raw.decode(), params, &mut scratch)?;
+                let (mask, detections) = crate::pipeline::detect_in(
+                    &raw.decode(),
+                    params,
+                    roi.as_deref(),
+                    &mut scratch,
+                )?;
                 ran.detection += 1;
                 let objects = tracker.step(k, &detections);
                 ran.tracking += 1;
@@ -288,10 +327,11 @@ impl AnalysisHandle {
         Self::spawn(params, notify, move |params, emit| {
             let start = std::time::Instant::now();
             emit(AnalysisEvent::Started {
-                info,
+                info: info.clone(),
                 params: params.clone(),
                 from: Stage::Tracking,
             })?;
+            let params = &params.at_frame_size(info.width, info.height);
             let mut tracker = Tracker::new(params);
             let mut ran = StagesRan::default();
             for (k, (raw, mask, detections)) in frames.into_iter().enumerate() {
@@ -646,6 +686,12 @@ impl AnalysisStore {
     /// change of a recognition parameter invalidates. Synchronous: it touches no pixel.
     pub fn reclassify(&mut self, params: &Params) {
         use crate::pipeline::classify::{classify, classify_over_time, Shape};
+        let given = params;
+        let sized = self
+            .info
+            .as_ref()
+            .map(|i| params.at_frame_size(i.width, i.height));
+        let params = sized.as_ref().unwrap_or(params);
         // Each object's class at each frame, as the tracker decides it: its first box, then
         // (with `classify_after`) the median shape of its detections so far.
         let mut state: BTreeMap<u32, (Class, Vec<Shape>)> = BTreeMap::new();
@@ -689,10 +735,10 @@ impl AnalysisStore {
             }
         }
         if let Some(p) = self.params.as_mut() {
-            p.car_max_ratio = params.car_max_ratio;
-            p.pedestrian_min_ratio = params.pedestrian_min_ratio;
-            p.classify_after = params.classify_after;
-            p.car_min_area = params.car_min_area;
+            p.car_max_ratio = given.car_max_ratio;
+            p.pedestrian_min_ratio = given.pedestrian_min_ratio;
+            p.classify_after = given.classify_after;
+            p.car_min_area = given.car_min_area;
         }
         self.ran = Some(StagesRan {
             recognition: classes.len(),
@@ -825,8 +871,15 @@ pub fn preview(
     let start = std::time::Instant::now();
     let record = store.record(frame_idx);
     let base = store.params.clone().unwrap_or_default();
+    let stage = base.rerun_from(params);
+    let sized = store
+        .info
+        .as_ref()
+        .map(|i| params.at_frame_size(i.width, i.height));
+    let given = params;
+    let params = sized.as_ref().unwrap_or(params);
     let classify = |d: &Blob| (*d, crate::pipeline::classify::classify(&d.bbox, params));
-    let (mask, detections, exact) = match base.rerun_from(params) {
+    let (mask, detections, exact) = match stage {
         None => return Ok(None),
         Some(Stage::Tracking) | Some(Stage::Recognition) => {
             let Some(r) = record else { return Ok(None) };
@@ -860,8 +913,12 @@ pub fn preview(
                 return Ok(None);
             };
             let mut model = (**model).clone();
-            let raw = model.apply(frame, params)?;
-            let (mask, dets) = crate::pipeline::detect(&raw, params)?;
+            let mut scratch = crate::pipeline::DetectScratch::default();
+            model.apply_bits(frame, params, &mut scratch.bits)?;
+            if let Some(rule) = crate::pipeline::shadow::ShadowRule::of(params) {
+                crate::pipeline::shadow::suppress(&mut scratch.bits, frame, &model.mean, &rule)?;
+            }
+            let (mask, dets) = crate::pipeline::detect_packed(&mut scratch, params, None)?;
             (
                 RleMask::encode(&mask),
                 dets.iter().map(classify).collect(),
@@ -871,7 +928,7 @@ pub fn preview(
     };
     Ok(Some(Preview {
         frame_idx,
-        params: params.clone(),
+        params: given.clone(),
         mask,
         detections,
         exact,

@@ -11,6 +11,10 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+pub mod presets;
+pub mod scale;
+pub use presets::{Preset, Scores, PRESETS};
+
 /// The pipeline stage a parameter belongs to (what a change of it invalidates).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -183,10 +187,62 @@ pub struct Params {
     /// Camera-shake compensation: off (default), translation or affine.
     #[serde(default)]
     pub stabilize: StabilizeKind,
+    // Beyond the paper, below: each is left out of the serialised parameters (the `params` of
+    // `counts.json`) while it has the value that keeps the paper's method, so that the paper's
+    // outputs stay byte-identical; [`Params::to_json_pretty`] writes every key.
+    /// Cast-shadow suppression ([`crate::pipeline::shadow`]): foreground pixels that are a
+    /// darker copy of the background mean are background.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub shadows: bool,
+    /// Shadow: the least brightness ratio I/mean (darker is an object, not a shadow).
+    #[serde(default = "off::shadow_min_brightness", skip_serializing_if = "off::is_shadow_min_brightness")]
+    pub shadow_min_brightness: f64,
+    /// Shadow: the greatest brightness ratio I/mean.
+    #[serde(default = "off::shadow_max_brightness", skip_serializing_if = "off::is_shadow_max_brightness")]
+    pub shadow_max_brightness: f64,
+    /// Shadow: the greatest chromaticity distortion (|I − a·mean| / (a·|mean|), a tangent).
+    #[serde(default = "off::shadow_max_chroma", skip_serializing_if = "off::is_shadow_max_chroma")]
+    pub shadow_max_chroma: f64,
+    /// Pixel sizes (`min_area`, the morphology radii, `search_window`, `merge_distance`,
+    /// `car_min_area`) are the values at a 320×240 frame and scale with the frame's size
+    /// ([`Params::at_frame_size`]); off (the paper): pixels at whatever size the frame has.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub scale_to_frame: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+/// The values of the parameters beyond the paper that keep the paper's method (what they
+/// deserialise to when left out).
+mod off {
+    macro_rules! value {
+        ($name:ident, $is:ident, $v:expr) => {
+            pub fn $name() -> f64 {
+                $v
+            }
+            pub fn $is(v: &f64) -> bool {
+                *v == $v
+            }
+        };
+    }
+    value!(shadow_min_brightness, is_shadow_min_brightness, 0.5);
+    value!(shadow_max_brightness, is_shadow_max_brightness, 0.9);
+    value!(shadow_max_chroma, is_shadow_max_chroma, 0.05);
 }
 
 impl Default for Params {
+    /// For now the paper's method ([`Params::paper`]); see [`Params::preset`] for the others.
     fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl Params {
+    /// The paper's method: its values wherever it gives one, and ours (documented) where it
+    /// leaves one open; every mechanism beyond the paper off. The `paper` preset.
+    pub fn paper() -> Self {
         Self {
             c: 2.1,
             init_frames: 100,
@@ -214,6 +270,11 @@ impl Default for Params {
             classify_after: 0,
             car_min_area: 0,
             stabilize: StabilizeKind::Off,
+            shadows: false,
+            shadow_min_brightness: off::shadow_min_brightness(),
+            shadow_max_brightness: off::shadow_max_brightness(),
+            shadow_max_chroma: off::shadow_max_chroma(),
+            scale_to_frame: false,
         }
     }
 }
@@ -240,6 +301,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "radius of the opening's elliptical element (0 = off)" },
     ParamSpec { key: "min_area", stage: Detection, kind: Int, min: 0.0, max: 10_000_000.0, unit: "px²", paper: Some(200.0),
         doc: "smaller connected components are removed" },
+    ParamSpec { key: "scale_to_frame", stage: Detection, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
+        doc: "pixel sizes are values at 320×240 and scale with the frame (off: pixels at any size)" },
     ParamSpec { key: "search_window", stage: Tracking, kind: Float, min: 1.0, max: 10_000.0, unit: "px", paper: None,
         doc: "half-size of the search window around a prediction" },
     ParamSpec { key: "max_missed", stage: Tracking, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: Some(5.0),
@@ -258,6 +321,14 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
     ParamSpec { key: "stabilize", stage: Background, kind: Choice(STABILIZE_MODES), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
         doc: "camera-shake compensation: off, translation or affine (frames registered to the background)" },
+    ParamSpec { key: "shadows", stage: Background, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
+        doc: "cast-shadow suppression: a darker copy of the background mean is background (paper model only)" },
+    ParamSpec { key: "shadow_min_brightness", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "I/mean", paper: None,
+        doc: "shadow: least brightness ratio (darker is an object)" },
+    ParamSpec { key: "shadow_max_brightness", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "I/mean", paper: None,
+        doc: "shadow: greatest brightness ratio" },
+    ParamSpec { key: "shadow_max_chroma", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "tan", paper: None,
+        doc: "shadow: greatest chromaticity distortion (angle's tangent between pixel and mean)" },
     ParamSpec { key: "mog2_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
         doc: "MOG2: frames of history" },
     ParamSpec { key: "mog2_var_threshold", stage: Background, kind: Float, min: 0.1, max: 1000.0, unit: "σ²", paper: None,
@@ -317,6 +388,11 @@ impl Params {
             "classify_after" => self.classify_after as f64,
             "car_min_area" => self.car_min_area as f64,
             "stabilize" => self.stabilize.index(),
+            "shadows" => f64::from(u8::from(self.shadows)),
+            "shadow_min_brightness" => self.shadow_min_brightness,
+            "shadow_max_brightness" => self.shadow_max_brightness,
+            "shadow_max_chroma" => self.shadow_max_chroma,
+            "scale_to_frame" => f64::from(u8::from(self.scale_to_frame)),
             _ => return None,
         })
     }
@@ -353,6 +429,11 @@ impl Params {
             "classify_after" => self.classify_after = v as u32,
             "car_min_area" => self.car_min_area = v as u32,
             "stabilize" => self.stabilize = StabilizeKind::from_index(v),
+            "shadows" => self.shadows = v != 0.0,
+            "shadow_min_brightness" => self.shadow_min_brightness = v,
+            "shadow_max_brightness" => self.shadow_max_brightness = v,
+            "shadow_max_chroma" => self.shadow_max_chroma = v,
+            "scale_to_frame" => self.scale_to_frame = v != 0.0,
             _ => return Err(unknown_key(key)),
         }
         Ok(())
@@ -406,6 +487,12 @@ impl Params {
             let v = self.get(s.key).ok_or_else(|| unknown_key(s.key))?;
             check_value(s, v)?;
         }
+        if self.shadow_min_brightness > self.shadow_max_brightness {
+            return Err(err(format!(
+                "shadow_min_brightness ({}) must not exceed shadow_max_brightness ({})",
+                self.shadow_min_brightness, self.shadow_max_brightness
+            )));
+        }
         if self.car_max_ratio > self.pedestrian_min_ratio {
             return Err(err(format!(
                 "car_max_ratio ({}) must not exceed pedestrian_min_ratio ({})",
@@ -417,6 +504,12 @@ impl Params {
 
     /// Parses a JSON parameter set: any subset of the keys, the rest default.
     pub fn from_json_str(text: &str) -> crate::Result<Self> {
+        Self::from_json_str_over(Params::default(), text)
+    }
+
+    /// Parses a JSON parameter set over `base`: the keys given replace `base`'s values (a
+    /// preset with a file's overrides).
+    pub fn from_json_str_over(base: Params, text: &str) -> crate::Result<Self> {
         let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
             err(format!(
                 "not valid JSON at line {} column {}: {e}",
@@ -427,7 +520,7 @@ impl Params {
         let map = value
             .as_object()
             .ok_or_else(|| err("a parameter file must be a JSON object of key: value".into()))?;
-        let mut p = Params::default();
+        let mut p = base;
         for (key, v) in map {
             let spec = spec(key).ok_or_else(|| unknown_key(key))?;
             let number = match (spec.kind, v) {
@@ -477,14 +570,38 @@ impl Params {
 
     /// Reads and validates a parameter file; errors name the file.
     pub fn from_file(path: &Path) -> crate::Result<Self> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| crate::Error::io("reading", path, e))?;
-        Self::from_json_str(&text).map_err(|e| err(format!("{e} (in {})", path.display())))
+        Self::from_file_over(Params::default(), path)
     }
 
-    /// The parameters as pretty JSON (every key).
+    /// [`Params::from_file`] over `base` (see [`Params::from_json_str_over`]).
+    pub fn from_file_over(base: Params, path: &Path) -> crate::Result<Self> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| crate::Error::io("reading", path, e))?;
+        Self::from_json_str_over(base, &text)
+            .map_err(|e| err(format!("{e} (in {})", path.display())))
+    }
+
+    /// The parameters as pretty JSON (every key: also those the serialisation leaves out at
+    /// their paper values, after the others).
     pub fn to_json_pretty(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default()
+        let mut text = serde_json::to_string_pretty(self).unwrap_or_default();
+        let present: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(&text).unwrap_or_default();
+        let mut extra = String::new();
+        for s in SPECS.iter().filter(|s| !present.contains_key(s.key)) {
+            let v = self.get(s.key).unwrap_or_default();
+            let value = match s.kind {
+                Bool => (v != 0.0).to_string(),
+                Int => format!("{}", v as i64),
+                Float => serde_json::to_string(&v).unwrap_or_default(),
+                Choice(names) => format!("\"{}\"", names.get(v as usize).copied().unwrap_or("")),
+            };
+            extra.push_str(&format!(",\n  \"{}\": {value}", s.key));
+        }
+        if let Some(end) = text.rfind("\n}") {
+            text.insert_str(end, &extra);
+        }
+        text
     }
 }
 
@@ -536,8 +653,8 @@ mod tests {
                 );
             }
         }
-        // Every serialised key has a spec, and the other way round.
-        let json: serde_json::Value = serde_json::to_value(&p).unwrap();
+        // Every printed key has a spec, and the other way round.
+        let json: serde_json::Value = serde_json::from_str(&p.to_json_pretty()).unwrap();
         let keys: Vec<_> = json.as_object().unwrap().keys().cloned().collect();
         assert_eq!(keys.len(), SPECS.len());
         for k in keys {

@@ -2,7 +2,8 @@
 //! to a callback frame by frame. The CLI's `track` and `bench` and the GUI's analysis use it.
 
 use crate::pipeline::background::BackgroundModel;
-use crate::pipeline::{Counts, FrameResult, ObjectRecord, Pipeline};
+use crate::pipeline::{Counts, FrameResult, ObjectRecord, Pipeline, Roi};
+use std::sync::Arc;
 use crate::video::FrameSource;
 use crate::{Params, Result};
 use std::sync::mpsc;
@@ -37,14 +38,26 @@ pub fn run(
     max_frames: Option<usize>,
     on_result: impl FnMut(&FrameResult) -> Result<()>,
 ) -> Result<RunSummary> {
-    run_observed(source, params, max_frames, false, |_| {}, on_result)
+    run_observed(source, params, None, max_frames, false, |_| {}, on_result)
 }
 
-/// [`run`], with the raw masks kept in the results when `keep_raw`, and `on_model` called once
-/// with the paper's background model as it stands after the initialisation frames.
+/// [`run`] with detection restricted to a region of interest.
+pub fn run_in(
+    source: Box<dyn FrameSource>,
+    params: &Params,
+    roi: Option<Arc<Roi>>,
+    max_frames: Option<usize>,
+    on_result: impl FnMut(&FrameResult) -> Result<()>,
+) -> Result<RunSummary> {
+    run_observed(source, params, roi, max_frames, false, |_| {}, on_result)
+}
+
+/// [`run_in`], with the raw masks kept in the results when `keep_raw`, and `on_model` called
+/// once with the paper's background model as it stands after the initialisation frames.
 pub fn run_observed(
     mut source: Box<dyn FrameSource>,
     params: &Params,
+    roi: Option<Arc<Roi>>,
     max_frames: Option<usize>,
     keep_raw: bool,
     mut on_model: impl FnMut(&BackgroundModel),
@@ -55,6 +68,7 @@ pub fn run_observed(
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut pipeline = Pipeline::new(params.clone())?;
     pipeline.keep_raw_masks(keep_raw);
+    pipeline.set_roi(roi);
     let mut model_seen = false;
     // Decoded frames waiting for the pipeline: enough to keep the decoder busy while the
     // pipeline judges the initialisation frames, within about 64 MB (8 frames at least).

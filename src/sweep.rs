@@ -120,6 +120,8 @@ pub struct SweepSpec {
     pub values: Vec<f64>,
     pub ground_truth: Option<GroundTruth>,
     pub cdnet: Option<CdnetTruth>,
+    /// Where detection happens (`None`: the whole frame).
+    pub roi: Option<std::sync::Arc<crate::pipeline::Roi>>,
 }
 
 /// `from`, `from + step`, … up to `to` (inclusive, within rounding).
@@ -216,7 +218,8 @@ pub fn run(spec: &SweepSpec, progress: impl FnMut(usize, usize)) -> Result<Vec<S
     }
     // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
     let mut base = AnalysisStore::default();
-    AnalysisHandle::start(spec.source.clone(), spec.base.clone(), || {}).wait_into(&mut base)?;
+    AnalysisHandle::start_in(spec.source.clone(), spec.base.clone(), spec.roi.clone(), || {})
+        .wait_into(&mut base)?;
     run_with_base(spec, &base, progress)
 }
 
@@ -238,8 +241,14 @@ pub fn run_with_base(
         .clone()
         .ok_or_else(|| Error::Invalid("the analysis did not start".into()))?;
     let mut rows = Vec::new();
+    let start = |p: &Params| -> Result<AnalysisStore> {
+        let mut store = AnalysisStore::default();
+        AnalysisHandle::start_in(spec.source.clone(), p.clone(), spec.roi.clone(), || {})
+            .wait_into(&mut store)?;
+        Ok(store)
+    };
     for (i, (v, p)) in sets.iter().enumerate() {
-        let start = std::time::Instant::now();
+        let started = std::time::Instant::now();
         let stage = spec.base.rerun_from(p);
         let mut store = base.clone();
         match stage {
@@ -250,13 +259,17 @@ pub fn run_with_base(
                     .wait_into(&mut store)?
             }
             Some(Stage::Detection) => match base.raw_masks() {
-                Some(raw) => AnalysisHandle::rerun_detection(info.clone(), raw, p.clone(), || {})
-                    .wait_into(&mut store)?,
-                None => AnalysisHandle::start(spec.source.clone(), p.clone(), || {})
-                    .wait_into(&mut store)?,
-            },
-            Some(Stage::Background) => AnalysisHandle::start(spec.source.clone(), p.clone(), || {})
+                Some(raw) => AnalysisHandle::rerun_detection_in(
+                    info.clone(),
+                    raw,
+                    p.clone(),
+                    spec.roi.clone(),
+                    || {},
+                )
                 .wait_into(&mut store)?,
+                None => store = start(p)?,
+            },
+            Some(Stage::Background) => store = start(p)?,
         }
         let ran = store.ran.unwrap_or_default();
         rows.push(scores(
@@ -265,7 +278,7 @@ pub fn run_with_base(
             &store,
             stage,
             ran,
-            start.elapsed().as_secs_f64(),
+            started.elapsed().as_secs_f64(),
         ));
         progress(i + 1, sets.len());
     }

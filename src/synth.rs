@@ -294,3 +294,5 @@ pub fn newcomer_scene() -> SceneSpec {
         jerk: None,
     }
 }
+
+pub mod effects;

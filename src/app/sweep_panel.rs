@@ -87,6 +87,7 @@ pub fn start(app: &mut TrafficscopeApp) {
         values,
         ground_truth: clip.ground_truth.clone(),
         cdnet: None,
+        roi: None,
     };
     let base = clip.store.finished.then(|| clip.store.clone());
     let (progress, result) = (s.progress.clone(), s.result.clone());

@@ -2,6 +2,7 @@
 
 mod bench;
 mod eval;
+mod options;
 mod sweep;
 mod track;
 
@@ -22,8 +23,8 @@ pub enum Command {
     Open(OpenArgs),
     /// Run the method on a clip: tracks.txt, counts.json and optionally the masks.
     Track(track::TrackArgs),
-    /// Print the default parameters as JSON (a file for --params may give any subset).
-    Params(ParamsArgs),
+    /// Print the default parameters (or a preset's) as JSON (a file for --params may give any subset).
+    Params(options::ParamsArgs),
     /// Score tracks against ground truth: the A–L table, CLEAR MOT and identity scores.
     Eval(eval::EvalArgs),
     /// CDnet pixel scores of foreground masks against CDnet ground truth.
@@ -43,9 +44,12 @@ pub struct OpenArgs {
     /// Ground truth to show (project JSON, MOTChallenge text or CVAT XML).
     #[arg(long)]
     pub gt: Option<std::path::PathBuf>,
-    /// Parameter file (JSON, as for `track --params`).
+    /// Parameter file (JSON, as for `track --params`; over --preset when both are given).
     #[arg(long)]
     pub params: Option<std::path::PathBuf>,
+    /// Start from a named preset (`trafficscope params --list-presets`).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
     /// The 1-based frame to show first.
     #[arg(long, value_name = "N")]
     pub frame: Option<usize>,
@@ -64,13 +68,6 @@ pub struct OpenArgs {
     pub lines: Option<std::path::PathBuf>,
 }
 
-#[derive(Debug, clap::Args)]
-pub struct ParamsArgs {
-    /// Also describe each parameter (stage, unit, range, the paper's value).
-    #[arg(long)]
-    pub describe: bool,
-}
-
 pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
@@ -81,24 +78,12 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Convert(args)) => eval::run_convert(args),
         Some(Command::Bench(args)) => bench::run(args),
         Some(Command::Sweep(args)) => sweep::run(args),
-        Some(Command::Params(args)) => {
-            if args.describe {
-                for s in trafficscope::params::SPECS {
-                    let paper = s.paper.map(|v| format!(", paper {v}")).unwrap_or_default();
-                    println!(
-                        "{:<26} {:<12?} {} .. {} {}{}  {}",
-                        s.key, s.stage, s.min, s.max, s.unit, paper, s.doc
-                    );
-                }
-            } else {
-                println!("{}", trafficscope::Params::default().to_json_pretty());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        Some(Command::Params(args)) => options::run_params(args),
         None => open(OpenArgs {
             source: None,
             gt: None,
             params: None,
+            preset: None,
             frame: None,
             tune: false,
             labels: None,
@@ -109,9 +94,13 @@ pub fn run() -> anyhow::Result<ExitCode> {
 }
 
 fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
-    let params = match &args.params {
-        Some(p) => Some(trafficscope::Params::from_file(p)?),
-        None => None,
+    let params = if args.params.is_some() || args.preset.is_some() {
+        Some(options::load_params(
+            args.preset.as_deref(),
+            args.params.as_deref(),
+        )?)
+    } else {
+        None
     };
     if let Some(0) = args.frame {
         anyhow::bail!("--frame is 1-based: the first frame is 1");

@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use trafficscope::ground_truth::{self, Format, ReadOptions};
 use trafficscope::sweep::{self, CdnetTruth, SweepSpec};
-use trafficscope::Params;
 
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
@@ -27,9 +26,15 @@ pub struct SweepArgs {
     /// Class of every object in ground truth that has none (MOT15).
     #[arg(long)]
     pub class: Option<String>,
-    /// The other parameters (JSON, as for `track --params`).
+    /// The other parameters (JSON, as for `track --params`; over --preset).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// A named preset the other parameters start from.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// Region of interest (as for `track --roi`).
+    #[arg(long, value_name = "FILE")]
+    pub roi: Option<PathBuf>,
     /// csv, json or md.
     #[arg(long, default_value = "csv")]
     pub format: String,
@@ -42,10 +47,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     if !["csv", "json", "md"].contains(&a.format.as_str()) {
         anyhow::bail!("unknown --format {:?}: use csv, json or md", a.format);
     }
-    let base = match &a.params {
-        Some(p) => Params::from_file(p)?,
-        None => Params::default(),
-    };
+    let base = super::options::load_params(a.preset.as_deref(), a.params.as_deref())?;
     let spec_of = trafficscope::params::spec(&a.param).ok_or_else(|| {
         let keys: Vec<_> = trafficscope::params::SPECS.iter().map(|s| s.key).collect();
         anyhow::anyhow!(
@@ -96,6 +98,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         values,
         ground_truth: gt_boxes,
         cdnet,
+        roi: super::options::load_roi(a.roi.as_deref(), &source, info.width, info.height, false)?,
     };
     let rows = sweep::run(&spec, |done, total| eprintln!("value {done}/{total} done"))
         .with_context(|| format!("sweeping {} on {}", a.param, source.display()))?;

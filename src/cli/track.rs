@@ -17,7 +17,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use trafficscope::counting::{self, CountingLine, LinesReport};
 use trafficscope::output::{self, CountsFile};
-use trafficscope::{video, Params};
+use trafficscope::video;
 
 #[derive(Debug, clap::Args)]
 pub struct TrackArgs {
@@ -26,9 +26,19 @@ pub struct TrackArgs {
     /// Output folder (created if missing).
     #[arg(long, short)]
     pub out: PathBuf,
-    /// Parameter file (JSON, any subset of the keys `trafficscope params` prints).
+    /// Parameter file (JSON, any subset of the keys `trafficscope params` prints; over
+    /// --preset when both are given).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// A named parameter set: paper, default, … (`trafficscope params --list-presets`).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// Region of interest, where detection and counting happen: a mask image of the frame's
+    /// size (PNG, BMP; non-zero inside) or a polygons file (.json: {"include": [{"name": …,
+    /// "points": [[x, y], …]}], "exclude": […]}). Default: a CDnet folder's ROI.bmp beside
+    /// input/, else the whole frame.
+    #[arg(long, value_name = "FILE")]
+    pub roi: Option<PathBuf>,
     /// Also write the final foreground masks as DIR/masks/bin000001.png … (CDnet layout).
     #[arg(long)]
     pub masks: bool,
@@ -68,10 +78,7 @@ fn counting_lines(args: &TrackArgs) -> anyhow::Result<Vec<CountingLine>> {
 }
 
 pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
-    let params = match &args.params {
-        Some(p) => Params::from_file(p)?,
-        None => Params::default(),
-    };
+    let params = super::options::load_params(args.preset.as_deref(), args.params.as_deref())?;
     let source_path = match &args.source {
         Some(p) => p.clone(),
         None => trafficscope::assets::sample_clip_path()?,
@@ -94,6 +101,13 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
+    let roi = super::options::load_roi(
+        args.roi.as_deref(),
+        &source_path,
+        info.width,
+        info.height,
+        args.quiet,
+    )?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating the output folder {}", args.out.display()))?;
     let masks_dir = args.out.join("masks");
@@ -141,7 +155,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let summary = trafficscope::run::run(source, &params, args.max_frames, |r| {
+    let summary = trafficscope::run::run_in(source, &params, roi, args.max_frames, |r| {
         output::mot_lines(r, &mut tracks);
         if let Some(m) = r.motion {
             use std::fmt::Write as _;

@@ -1,16 +1,20 @@
 //! The method's pipeline, one pure module per step, values in and out.
 //!
 //! [`Pipeline`] strings the steps together for a stream of frames:
-//! background subtraction ([`background`]) → closing and opening ([`morphology`]) → connected
-//! components and the area filter ([`blobs`]) → Kalman tracking ([`tracker`], [`kalman`]) →
+//! background subtraction ([`background`], with [`shadow`] suppression) → the region of
+//! interest ([`roi`]), closing and opening ([`morphology`]), connected components and the area
+//! filter ([`blobs`]), together [`detect`] → Kalman tracking ([`tracker`], [`kalman`]) →
 //! recognition and counting ([`classify`]).
 
 pub mod background;
 pub mod bitmask;
 pub mod blobs;
 pub mod classify;
+pub mod detect;
 pub mod kalman;
 pub mod morphology;
+pub mod roi;
+pub mod shadow;
 pub mod stabilize;
 pub mod subtractor;
 pub mod tracker;
@@ -19,6 +23,9 @@ use crate::image::{ColorImage, Mask};
 use crate::params::{Params, StabilizeKind};
 use crate::Result;
 pub use blobs::{BBox, Blob};
+pub use detect::{detect, detect_in, detect_packed, detect_with, DetectScratch};
+pub use roi::Roi;
+use std::sync::Arc;
 pub use stabilize::Motion;
 pub use tracker::{Counts, ObjectRecord, TrackObservation, Tracker};
 
@@ -40,49 +47,6 @@ pub struct FrameResult {
     /// coordinates); `None` when off. Everything else here is in the frame's coordinates
     /// either way (masks warped back, boxes mapped), so overlays line up with the frame shown.
     pub motion: Option<Motion>,
-}
-
-/// Detection of one frame: the raw background-subtraction mask through morphology and
-/// connected components. Pure; reused by the pipeline and by re-runs of later stages.
-pub fn detect(raw: &Mask, params: &Params) -> Result<(Mask, Vec<Blob>)> {
-    detect_with(raw, params, &mut DetectScratch::default())
-}
-
-/// Reusable buffers of [`detect_with`] (a stream of frames then allocates almost nothing).
-#[derive(Default)]
-pub struct DetectScratch {
-    bits: bitmask::BitImage,
-    morph: morphology::MorphScratch,
-    comp: blobs::ComponentScratch,
-}
-
-/// [`detect`] with reusable buffers: the mask is packed to bits once, closed, opened and
-/// labelled packed, and only the final mask is unpacked. The same result as
-/// [`morphology::close_open`] then [`blobs::components`].
-pub fn detect_with(
-    raw: &Mask,
-    params: &Params,
-    scratch: &mut DetectScratch,
-) -> Result<(Mask, Vec<Blob>)> {
-    if raw.data.len() != raw.width * raw.height || raw.width == 0 || raw.height == 0 {
-        let cleaned = morphology::close_open(raw, params.close_radius, params.open_radius)?;
-        return blobs::components(&cleaned, params.min_area);
-    }
-    scratch.bits.pack(raw);
-    if !morphology::close_open_bits(
-        &mut scratch.bits,
-        params.close_radius,
-        params.open_radius,
-        &mut scratch.morph,
-    )? {
-        let cleaned = morphology::close_open_opencv(raw, params.close_radius, params.open_radius)?;
-        return blobs::components_with(&cleaned, params.min_area, &mut scratch.comp);
-    }
-    Ok(blobs::components_bits(
-        &scratch.bits,
-        params.min_area,
-        &mut scratch.comp,
-    ))
 }
 
 /// Hands memory freed by the allocator back to the system. The initialisation frames are the
@@ -122,12 +86,19 @@ pub struct Pipeline {
     stabilizer: Option<stabilize::Stabilizer>,
     /// Each judged frame's motion, by frame index (to map trajectories back).
     motions: Vec<Motion>,
+    /// Where detection happens (`None`: the whole frame).
+    roi: Option<Arc<Roi>>,
+    /// Shadow suppression (with the paper's model), from the parameters.
+    shadow: Option<shadow::ShadowRule>,
+    /// Whether the pixel sizes have been resolved at the frame size (at the first frame).
+    sized: bool,
 }
 
 impl Pipeline {
     /// A pipeline with validated parameters.
     pub fn new(params: Params) -> Result<Self> {
         params.validate()?;
+        let shadow = shadow::ShadowRule::of(&params);
         Ok(Self {
             tracker: Tracker::new(&params),
             opencv_bg: subtractor::OpenCvSubtractor::from_params(&params)?,
@@ -139,7 +110,16 @@ impl Pipeline {
             scratch: DetectScratch::default(),
             stabilizer: None,
             motions: Vec::new(),
+            roi: None,
+            shadow,
+            sized: false,
         })
+    }
+
+    /// Restricts detection to a region of interest (`None`: the whole frame). Its size must be
+    /// the frames' (checked at each frame).
+    pub fn set_roi(&mut self, roi: Option<Arc<Roi>>) {
+        self.roi = roi;
     }
 
     /// Whether results carry the raw foreground mask ([`FrameResult::raw`]), so that later
@@ -148,7 +128,8 @@ impl Pipeline {
         self.keep_raw = keep;
     }
 
-    /// The parameters in use.
+    /// The parameters in use: once the first frame is in, with the pixel sizes at its size
+    /// ([`Params::at_frame_size`]).
     pub fn params(&self) -> &Params {
         &self.params
     }
@@ -182,6 +163,13 @@ impl Pipeline {
                     first.width,
                     first.height
                 )));
+            }
+        }
+        if !self.sized {
+            self.sized = true;
+            if self.params.scale_to_frame {
+                self.params = self.params.at_frame_size(frame.width, frame.height);
+                self.tracker = Tracker::new(&self.params);
             }
         }
         if self.params.stabilize != StabilizeKind::Off && self.stabilizer.is_none() {
@@ -332,25 +320,16 @@ impl Pipeline {
                 .as_mut()
                 .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
             model.apply_bits_within(warped, &self.params, &mut s.bits, &spans)?;
+            if let Some(rule) = &self.shadow {
+                shadow::suppress(&mut s.bits, warped, &model.mean, rule)?;
+            }
         }
         let raw = if self.keep_raw {
             Some(stabilize::mask_to_frame(&s.bits.to_mask(), &motion)?)
         } else {
             None
         };
-        let p = &self.params;
-        let (mask, detections) = if morphology::close_open_bits(
-            &mut s.bits,
-            p.close_radius,
-            p.open_radius,
-            &mut s.morph,
-        )? {
-            blobs::components_bits(&s.bits, p.min_area, &mut s.comp)
-        } else {
-            let raw = s.bits.to_mask();
-            let cleaned = morphology::close_open_opencv(&raw, p.close_radius, p.open_radius)?;
-            blobs::components_with(&cleaned, p.min_area, &mut s.comp)?
-        };
+        let (mask, detections) = detect_packed(s, &self.params, self.roi.as_deref())?;
         if let Some(stab) = self.stabilizer.as_mut() {
             stab.set_foreground(&mask)?;
         }
@@ -384,23 +363,14 @@ impl Pipeline {
                     .as_mut()
                     .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
                 model.apply_bits(frame, &self.params, &mut s.bits)?;
+                if let Some(rule) = &self.shadow {
+                    shadow::suppress(&mut s.bits, frame, &model.mean, rule)?;
+                }
             }
             if self.keep_raw {
                 raw = Some(s.bits.to_mask());
             }
-            let p = &self.params;
-            if morphology::close_open_bits(
-                &mut s.bits,
-                p.close_radius,
-                p.open_radius,
-                &mut s.morph,
-            )? {
-                blobs::components_bits(&s.bits, p.min_area, &mut s.comp)
-            } else {
-                let raw = s.bits.to_mask();
-                let cleaned = morphology::close_open_opencv(&raw, p.close_radius, p.open_radius)?;
-                blobs::components_with(&cleaned, p.min_area, &mut s.comp)?
-            }
+            detect_packed(s, &self.params, self.roi.as_deref())?
         };
         let frame_idx = self.next_idx;
         self.next_idx += 1;

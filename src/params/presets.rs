@@ -1,0 +1,216 @@
+//! Named parameter sets: the paper's method, the best measured configuration, and alternatives,
+//! each with the scores measured on the two real clips (the commands are in the README,
+//! *Presets*).
+//!
+//! A preset is a list of overrides of [`Params::paper`]; `track --preset NAME`, `params
+//! --preset NAME`, the app's preset list. A parameter file given with a preset overrides it
+//! ([`Params::from_file_over`]).
+
+use super::Params;
+
+/// Scores measured with a preset (`None`: not measured).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Scores {
+    /// PETS S2L1 frames 1–400, `eval --class pedestrian`: MOTA and IDF1.
+    pub pets_mota: Option<f64>,
+    pub pets_idf1: Option<f64>,
+    /// Bundled highway clip against `ground_truth/highway.json` (470–700): MOTA.
+    pub highway_mota: Option<f64>,
+    /// CDnet highway 470–700: F-measure of the final masks.
+    pub cdnet_f: Option<f64>,
+    /// vtest.avi whole clip: objects counted (cars, bikes, pedestrians).
+    pub vtest_counts: Option<[u32; 3]>,
+    /// Bundled highway clip, whole: objects counted (cars, bikes, pedestrians).
+    pub highway_counts: Option<[u32; 3]>,
+}
+
+impl Scores {
+    /// One line for display ("PETS MOTA 0.06 IDF1 0.25 · highway MOTA 0.65 · CDnet F 0.88 · …").
+    pub fn summary(&self) -> String {
+        let f = |name: &str, v: Option<f64>| v.map(|v| format!("{name} {v:.3}"));
+        let c = |name: &str, v: Option<[u32; 3]>| {
+            v.map(|[car, bike, ped]| format!("{name}: {car} cars, {bike} bikes, {ped} pedestrians"))
+        };
+        let parts: Vec<String> = [
+            f("PETS MOTA", self.pets_mota),
+            f("IDF1", self.pets_idf1),
+            f("highway MOTA", self.highway_mota),
+            f("CDnet F", self.cdnet_f),
+            c("vtest counts", self.vtest_counts),
+            c("highway counts", self.highway_counts),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if parts.is_empty() {
+            "not measured".into()
+        } else {
+            parts.join(" · ")
+        }
+    }
+}
+
+/// A named parameter set.
+#[derive(Debug, Clone, Copy)]
+pub struct Preset {
+    /// Its name for `--preset` (lower case, no spaces).
+    pub name: &'static str,
+    /// Its name in the app.
+    pub label: &'static str,
+    /// What it is, in a sentence.
+    pub doc: &'static str,
+    /// The values that differ from [`Params::paper`].
+    pub overrides: &'static [(&'static str, f64)],
+    pub scores: Scores,
+}
+
+impl Preset {
+    /// Its parameters.
+    pub fn params(&self) -> Params {
+        let mut p = Params::paper();
+        for &(key, v) in self.overrides {
+            // Checked by the tests: every override is a known key in range.
+            let _ = p.set(key, v);
+        }
+        p
+    }
+}
+
+/// Every preset, the paper's first.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "paper",
+        label: "Paper",
+        doc: "the paper's method exactly (its outputs are those of the tool before any preset)",
+        overrides: &[],
+        scores: Scores {
+            pets_mota: Some(0.057),
+            pets_idf1: Some(0.249),
+            highway_mota: Some(0.649),
+            cdnet_f: Some(0.877),
+            vtest_counts: Some([75, 14, 99]),
+            highway_counts: Some([33, 3, 10]),
+        },
+    },
+    Preset {
+        name: "default",
+        label: "Best measured (detection)",
+        doc: "the best detection settings measured on both real clips: shadow suppression, \
+              sizes that scale with the frame, steadier foreground",
+        overrides: &[
+            ("c", 2.5),
+            ("min_std", 12.0),
+            ("close_radius", 1.0),
+            ("open_radius", 1.0),
+            ("min_area", 40.0),
+            ("shadows", 1.0),
+            ("scale_to_frame", 1.0),
+        ],
+        scores: Scores {
+            pets_mota: None,
+            pets_idf1: None,
+            highway_mota: None,
+            cdnet_f: None,
+            vtest_counts: None,
+            highway_counts: None,
+        },
+    },
+    Preset {
+        name: "steadier",
+        label: "Steadier (c 2.5, std floor 12, close 3)",
+        doc: "the paper's method with a steadier foreground test and a larger closing",
+        overrides: &[("c", 2.5), ("min_std", 12.0), ("close_radius", 3.0)],
+        scores: Scores {
+            pets_mota: Some(0.187),
+            pets_idf1: Some(0.288),
+            highway_mota: None,
+            cdnet_f: Some(0.898),
+            vtest_counts: None,
+            highway_counts: None,
+        },
+    },
+    Preset {
+        name: "mog2",
+        label: "OpenCV MOG2",
+        doc: "OpenCV's MOG2 background model instead of the paper's",
+        overrides: &[("background_model", 1.0)],
+        scores: Scores {
+            pets_mota: None,
+            pets_idf1: None,
+            highway_mota: None,
+            cdnet_f: None,
+            vtest_counts: None,
+            highway_counts: None,
+        },
+    },
+    Preset {
+        name: "knn",
+        label: "OpenCV KNN",
+        doc: "OpenCV's KNN background model instead of the paper's",
+        overrides: &[("background_model", 2.0)],
+        scores: Scores {
+            pets_mota: None,
+            pets_idf1: None,
+            highway_mota: None,
+            cdnet_f: None,
+            vtest_counts: None,
+            highway_counts: None,
+        },
+    },
+];
+
+/// The preset of a name.
+pub fn find(name: &str) -> Option<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name)
+}
+
+impl Params {
+    /// The parameters of a named preset ([`PRESETS`]); an unknown name is an error that lists
+    /// the known ones.
+    pub fn preset(name: &str) -> crate::Result<Params> {
+        find(name).map(Preset::params).ok_or_else(|| {
+            let names: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
+            crate::Error::Params(format!(
+                "unknown preset {name:?}; presets: {}",
+                names.join(", ")
+            ))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_is_valid_and_names_are_unique() {
+        for (i, p) in PRESETS.iter().enumerate() {
+            for &(key, v) in p.overrides {
+                let mut q = Params::paper();
+                q.set(key, v)
+                    .unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
+            }
+            p.params().validate().unwrap();
+            assert!(PRESETS[..i].iter().all(|o| o.name != p.name && o.label != p.label));
+            assert!(!p.name.contains(' ') && p.name == p.name.to_lowercase());
+        }
+        assert_eq!(PRESETS[0].name, "paper");
+    }
+
+    #[test]
+    fn paper_is_the_paper_and_unknown_names_are_refused() {
+        assert_eq!(Params::preset("paper").unwrap(), Params::paper());
+        assert_ne!(Params::preset("default").unwrap(), Params::paper());
+        let e = Params::preset("best").unwrap_err().to_string();
+        assert!(e.contains("\"best\"") && e.contains("paper, default"), "{e}");
+    }
+
+    #[test]
+    fn a_file_overrides_a_preset() {
+        let base = Params::preset("steadier").unwrap();
+        let p = Params::from_json_str_over(base.clone(), r#"{"c": 3.0}"#).unwrap();
+        assert_eq!(p.c, 3.0);
+        assert_eq!(p.min_std, base.min_std);
+        assert_eq!(p.close_radius, 3);
+    }
+}

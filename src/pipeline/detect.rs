@@ -1,0 +1,127 @@
+//! Detection of one frame (§2 of the paper), in one place: the raw foreground mask, restricted
+//! to the region of interest when there is one ([`super::roi`]), through closing and opening
+//! ([`super::morphology`]), then connected components and the area filter ([`super::blobs`]).
+//!
+//! The pipeline (with or without stabilisation), the re-runs of later stages on stored raw
+//! masks ([`crate::analysis`]) and the previews all call [`detect_packed`]; the mask is
+//! packed to bits once, closed, opened and labelled packed, and only the final mask is
+//! unpacked. Elements the packed path does not handle fall back to OpenCV's morphology, with
+//! the same result.
+
+use super::bitmask::BitImage;
+use super::blobs::{self, Blob};
+use super::morphology;
+use super::roi::Roi;
+use crate::image::Mask;
+use crate::params::Params;
+use crate::Result;
+
+/// Reusable buffers of detection (a stream of frames then allocates almost nothing).
+#[derive(Default)]
+pub struct DetectScratch {
+    /// The packed raw mask: the input of [`detect_packed`] (it is closed and opened in place).
+    pub bits: BitImage,
+    morph: morphology::MorphScratch,
+    comp: blobs::ComponentScratch,
+}
+
+/// Detection of one frame from its raw background-subtraction mask. Pure; reused by the
+/// pipeline and by re-runs of later stages.
+pub fn detect(raw: &Mask, params: &Params) -> Result<(Mask, Vec<Blob>)> {
+    detect_with(raw, params, &mut DetectScratch::default())
+}
+
+/// [`detect`] with reusable buffers.
+pub fn detect_with(
+    raw: &Mask,
+    params: &Params,
+    scratch: &mut DetectScratch,
+) -> Result<(Mask, Vec<Blob>)> {
+    detect_in(raw, params, None, scratch)
+}
+
+/// [`detect_with`] within a region of interest (`None`: the whole frame).
+pub fn detect_in(
+    raw: &Mask,
+    params: &Params,
+    roi: Option<&Roi>,
+    scratch: &mut DetectScratch,
+) -> Result<(Mask, Vec<Blob>)> {
+    if raw.data.len() != raw.width * raw.height || raw.width == 0 || raw.height == 0 {
+        // Not a well-formed mask: the reference path says what is wrong with it.
+        let cleaned = morphology::close_open(raw, params.close_radius, params.open_radius)?;
+        return blobs::components(&cleaned, params.min_area);
+    }
+    scratch.bits.pack(raw);
+    detect_packed(scratch, params, roi)
+}
+
+/// Detection of the raw mask packed in `scratch.bits` (which it overwrites): the region of
+/// interest applied, closing, opening, components of at least `min_area` pixels. Returns the
+/// final mask and the components, in OpenCV's label order.
+pub fn detect_packed(
+    scratch: &mut DetectScratch,
+    params: &Params,
+    roi: Option<&Roi>,
+) -> Result<(Mask, Vec<Blob>)> {
+    if let Some(roi) = roi {
+        roi.restrict(&mut scratch.bits)?;
+    }
+    let (close, open) = (params.close_radius, params.open_radius);
+    let s = scratch;
+    if morphology::close_open_bits(&mut s.bits, close, open, &mut s.morph)? {
+        return Ok(blobs::components_bits(&s.bits, params.min_area, &mut s.comp));
+    }
+    // `close_open_bits` left the bits as they were.
+    let raw = s.bits.to_mask();
+    let cleaned = morphology::close_open_opencv(&raw, close, open)?;
+    blobs::components_with(&cleaned, params.min_area, &mut s.comp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noisy_mask(w: usize, h: usize) -> Mask {
+        let mut m = Mask::new(w, h);
+        let mut s = 12345u32;
+        for v in &mut m.data {
+            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            *v = if (s >> 16) % 7 < 2 { 255 } else { 0 };
+        }
+        for y in 10..40 {
+            for x in 20..60 {
+                m.data[y * w + x] = 255;
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn packed_and_reference_paths_agree() {
+        let m = noisy_mask(101, 67);
+        for (close, open) in [(0, 0), (2, 1), (3, 0), (0, 2), (60, 1)] {
+            let p = Params {
+                close_radius: close,
+                open_radius: open,
+                min_area: 20,
+                ..Params::default()
+            };
+            let a = detect(&m, &p).unwrap();
+            let cleaned = morphology::close_open_opencv(&m, close, open).unwrap();
+            let b = blobs::components_opencv(&cleaned, 20).unwrap();
+            assert_eq!(a.0, b.0, "mask, radii {close}/{open}");
+            assert_eq!(a.1, b.1, "blobs, radii {close}/{open}");
+        }
+    }
+
+    #[test]
+    fn a_malformed_mask_is_an_error_not_a_panic() {
+        let m = Mask {
+            width: 10,
+            height: 10,
+            data: vec![0; 7],
+        };
+        assert!(detect(&m, &Params::default()).is_err());
+    }
+}

@@ -1,0 +1,165 @@
+//! Cast-shadow suppression (beyond the paper): foreground pixels that are a darker copy of the
+//! background are background.
+//!
+//! A cast shadow darkens the road under it by a factor while keeping its colour. Following the
+//! brightness / chromaticity distortion of Horprasert, Harwood & Davis ("A statistical approach
+//! for real-time robust background subtraction and shadow detection", ICCV FRAME-RATE 1999), with
+//! the background mean `E` and the frame's pixel `I` (BGR vectors):
+//!
+//! - brightness distortion `a = (I·E) / (E·E)`: the factor by which `I` is a scaled copy of `E`;
+//! - chromaticity distortion: the distance of `I` from the line through `E`, `|I − a·E|`, as a
+//!   fraction of the scaled background's length `a·|E|` (the tangent of the angle between `I`
+//!   and `E`, so that it does not depend on how bright the pixel is).
+//!
+//! A foreground pixel is shadow when `shadow_min_brightness ≤ a ≤ shadow_max_brightness` and
+//! the chromaticity distortion is at most `shadow_max_chroma`; it is then cleared from the
+//! raw mask (the background model itself is not changed: it saw the pixel as foreground).
+//! With `shadows` off (the paper) nothing is done.
+//!
+//! The mean of a foreground pixel is the one it was judged against (the model updates only
+//! background pixels), so this runs after the foreground test on the model's mean as it stands.
+
+use super::bitmask::BitImage;
+use crate::image::ColorImage;
+use crate::params::Params;
+use crate::{Error, Result};
+use rayon::prelude::*;
+
+/// The rule's thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowRule {
+    pub min_brightness: f32,
+    pub max_brightness: f32,
+    pub max_chroma: f32,
+}
+
+impl ShadowRule {
+    /// The rule of `params`, or `None` when `shadows` is off.
+    pub fn of(params: &Params) -> Option<Self> {
+        params.shadows.then_some(Self {
+            min_brightness: params.shadow_min_brightness as f32,
+            max_brightness: params.shadow_max_brightness as f32,
+            max_chroma: params.shadow_max_chroma as f32,
+        })
+    }
+
+    /// Whether a pixel `i` over background mean `e` (BGR) is shadow.
+    #[inline]
+    pub fn is_shadow(&self, i: [u8; 3], e: &[f32]) -> bool {
+        let (i0, i1, i2) = (f32::from(i[0]), f32::from(i[1]), f32::from(i[2]));
+        let ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        if ee < 1.0 {
+            return false; // a black background has no shadow
+        }
+        let a = (i0 * e[0] + i1 * e[1] + i2 * e[2]) / ee;
+        if !(self.min_brightness..=self.max_brightness).contains(&a) || a <= 0.0 {
+            return false;
+        }
+        let (d0, d1, d2) = (i0 - a * e[0], i1 - a * e[1], i2 - a * e[2]);
+        let dist2 = d0 * d0 + d1 * d1 + d2 * d2;
+        dist2 <= self.max_chroma * self.max_chroma * a * a * ee
+    }
+}
+
+/// Rows per parallel work item.
+const ROWS_PER_TASK: usize = 16;
+
+/// Clears the shadow pixels of the raw mask `bits`, judged on `frame` against the background
+/// `mean` (`height * width * 3`, BGR, as [`super::background::BackgroundModel::mean`]).
+/// Returns how many pixels were cleared.
+pub fn suppress(
+    bits: &mut BitImage,
+    frame: &ColorImage,
+    mean: &[f32],
+    rule: &ShadowRule,
+) -> Result<u64> {
+    let (w, h) = (bits.width, bits.height);
+    if frame.width != w || frame.height != h || frame.data.len() != w * h * 3 || mean.len() != w * h * 3
+    {
+        return Err(Error::Invalid(format!(
+            "shadow suppression: a {}x{} frame against a {w}x{h} mask",
+            frame.width, frame.height
+        )));
+    }
+    if w == 0 || h == 0 {
+        return Ok(0);
+    }
+    let words = bits.words;
+    let cleared = bits
+        .data
+        .par_chunks_mut(words * ROWS_PER_TASK)
+        .zip(frame.data.par_chunks(w * 3 * ROWS_PER_TASK))
+        .zip(mean.par_chunks(w * 3 * ROWS_PER_TASK))
+        .map(|((rows, img), mean)| {
+            let mut n = 0u64;
+            for ((row, img), mean) in rows
+                .chunks_exact_mut(words)
+                .zip(img.chunks_exact(w * 3))
+                .zip(mean.chunks_exact(w * 3))
+            {
+                for (k, word) in row.iter_mut().enumerate() {
+                    let mut set = *word;
+                    while set != 0 {
+                        let b = set.trailing_zeros() as usize;
+                        set &= set - 1;
+                        let x = k * 64 + b;
+                        let p = [img[3 * x], img[3 * x + 1], img[3 * x + 2]];
+                        if rule.is_shadow(p, &mean[3 * x..3 * x + 3]) {
+                            *word &= !(1u64 << b);
+                            n += 1;
+                        }
+                    }
+                }
+            }
+            n
+        })
+        .sum();
+    Ok(cleared)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::Mask;
+
+    fn rule() -> ShadowRule {
+        ShadowRule {
+            min_brightness: 0.4,
+            max_brightness: 0.9,
+            max_chroma: 0.05,
+        }
+    }
+
+    #[test]
+    fn a_darker_copy_is_shadow_another_colour_is_not() {
+        let e = [100.0, 120.0, 140.0];
+        let r = rule();
+        assert!(r.is_shadow([60, 72, 84], &e)); // 0.6 × the background
+        assert!(!r.is_shadow([95, 114, 133], &e)); // 0.95: too bright to be shadow
+        assert!(!r.is_shadow([30, 36, 42], &e)); // 0.3: too dark (a dark object)
+        assert!(!r.is_shadow([84, 72, 60], &e)); // as dark, but another hue
+        assert!(!r.is_shadow([60, 72, 84], &[0.0, 0.0, 0.5]));
+    }
+
+    #[test]
+    fn suppress_clears_only_shadow_pixels() {
+        let (w, h) = (70, 3);
+        let mut frame = ColorImage::filled(w, h, [100, 120, 140]);
+        let mean = vec![100.0f32, 120.0, 140.0].repeat(w * h);
+        let mut m = Mask::new(w, h);
+        for x in 0..w {
+            m.data[w + x] = 255;
+            // Shadow on even pixels, a red object on odd ones.
+            let bgr = if x % 2 == 0 { [60, 72, 84] } else { [20, 20, 200] };
+            frame.set_pixel(x, 1, bgr);
+        }
+        let mut bits = BitImage::from_mask(&m);
+        let n = suppress(&mut bits, &frame, &mean, &rule()).unwrap();
+        assert_eq!(n, 35);
+        for x in 0..w {
+            assert_eq!(bits.get(x, 1), x % 2 == 1, "x {x}");
+        }
+        let small = ColorImage::new(5, 5);
+        assert!(suppress(&mut bits, &small, &mean, &rule()).is_err());
+    }
+}
