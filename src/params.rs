@@ -204,10 +204,16 @@ pub struct Params {
     #[serde(default = "off::shadow_max_chroma", skip_serializing_if = "off::is_shadow_max_chroma")]
     pub shadow_max_chroma: f64,
     /// Pixel sizes (`min_area`, the morphology radii, `search_window`, `merge_distance`,
-    /// `car_min_area`) are the values at a 320×240 frame and scale with the frame's size
-    /// ([`Params::at_frame_size`]); off (the paper): pixels at whatever size the frame has.
+    /// `car_min_area`) are the values at a `scale_reference_width × scale_reference_height`
+    /// frame and scale with the frame's size ([`Params::at_frame_size`]); off (the paper):
+    /// pixels at whatever size the frame has.
     #[serde(default, skip_serializing_if = "is_false")]
     pub scale_to_frame: bool,
+    /// The frame size at which the pixel sizes hold, with `scale_to_frame` (default 320×240).
+    #[serde(default = "off::scale_reference_width", skip_serializing_if = "off::is_scale_reference_width")]
+    pub scale_reference_width: u32,
+    #[serde(default = "off::scale_reference_height", skip_serializing_if = "off::is_scale_reference_height")]
+    pub scale_reference_height: u32,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -230,6 +236,18 @@ mod off {
     value!(shadow_min_brightness, is_shadow_min_brightness, 0.5);
     value!(shadow_max_brightness, is_shadow_max_brightness, 0.9);
     value!(shadow_max_chroma, is_shadow_max_chroma, 0.05);
+    pub fn scale_reference_width() -> u32 {
+        320
+    }
+    pub fn is_scale_reference_width(v: &u32) -> bool {
+        *v == 320
+    }
+    pub fn scale_reference_height() -> u32 {
+        240
+    }
+    pub fn is_scale_reference_height(v: &u32) -> bool {
+        *v == 240
+    }
 }
 
 impl Default for Params {
@@ -275,6 +293,8 @@ impl Params {
             shadow_max_brightness: off::shadow_max_brightness(),
             shadow_max_chroma: off::shadow_max_chroma(),
             scale_to_frame: false,
+            scale_reference_width: off::scale_reference_width(),
+            scale_reference_height: off::scale_reference_height(),
         }
     }
 }
@@ -302,7 +322,11 @@ pub const SPECS: &[ParamSpec] = &[
     ParamSpec { key: "min_area", stage: Detection, kind: Int, min: 0.0, max: 10_000_000.0, unit: "px²", paper: Some(200.0),
         doc: "smaller connected components are removed" },
     ParamSpec { key: "scale_to_frame", stage: Detection, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
-        doc: "pixel sizes are values at 320×240 and scale with the frame (off: pixels at any size)" },
+        doc: "pixel sizes are values at the reference frame size and scale with the frame (off: pixels at any size)" },
+    ParamSpec { key: "scale_reference_width", stage: Detection, kind: Int, min: 16.0, max: 100_000.0, unit: "px", paper: None,
+        doc: "with scale_to_frame: width of the frame at which pixel sizes hold" },
+    ParamSpec { key: "scale_reference_height", stage: Detection, kind: Int, min: 16.0, max: 100_000.0, unit: "px", paper: None,
+        doc: "with scale_to_frame: height of the frame at which pixel sizes hold" },
     ParamSpec { key: "search_window", stage: Tracking, kind: Float, min: 1.0, max: 10_000.0, unit: "px", paper: None,
         doc: "half-size of the search window around a prediction" },
     ParamSpec { key: "max_missed", stage: Tracking, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: Some(5.0),
@@ -393,6 +417,8 @@ impl Params {
             "shadow_max_brightness" => self.shadow_max_brightness,
             "shadow_max_chroma" => self.shadow_max_chroma,
             "scale_to_frame" => f64::from(u8::from(self.scale_to_frame)),
+            "scale_reference_width" => f64::from(self.scale_reference_width),
+            "scale_reference_height" => f64::from(self.scale_reference_height),
             _ => return None,
         })
     }
@@ -434,6 +460,8 @@ impl Params {
             "shadow_max_brightness" => self.shadow_max_brightness = v,
             "shadow_max_chroma" => self.shadow_max_chroma = v,
             "scale_to_frame" => self.scale_to_frame = v != 0.0,
+            "scale_reference_width" => self.scale_reference_width = v as u32,
+            "scale_reference_height" => self.scale_reference_height = v as u32,
             _ => return Err(unknown_key(key)),
         }
         Ok(())

@@ -4,35 +4,13 @@
 use super::{Command, TrafficscopeApp};
 use trafficscope::params::{self, Kind, Params, Stage, SPECS};
 
-/// Named parameter sets offered in the panel.
-pub fn presets() -> Vec<(&'static str, Params)> {
-    vec![
-        ("Paper (defaults)", Params::default()),
-        (
-            // Measured on the two real clips (README, "Presets"): fewer fragments and ghosts.
-            "Steadier (c 2.5, std floor 12, close 3)",
-            Params {
-                c: 2.5,
-                min_std: 12.0,
-                close_radius: 3,
-                ..Params::default()
-            },
-        ),
-        (
-            "OpenCV MOG2",
-            Params {
-                background_model: params::BackgroundModelKind::Mog2,
-                ..Params::default()
-            },
-        ),
-        (
-            "OpenCV KNN",
-            Params {
-                background_model: params::BackgroundModelKind::Knn,
-                ..Params::default()
-            },
-        ),
-    ]
+/// Named parameter sets offered in the panel (the library's [`params::PRESETS`]), each with
+/// the scores measured with it on the two real clips.
+pub fn presets() -> Vec<(&'static str, Params, String)> {
+    params::PRESETS
+        .iter()
+        .map(|p| (p.label, p.params(), format!("{}. Measured: {}", p.doc, p.scores.summary())))
+        .collect()
 }
 
 fn stage_name(s: Stage) -> &'static str {
@@ -186,8 +164,12 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 egui::ComboBox::from_label("Preset")
                     .selected_text("choose…")
                     .show_ui(ui, |ui| {
-                        for (name, p) in presets() {
-                            if ui.selectable_label(p == current, name).clicked() {
+                        for (name, p, scores) in presets() {
+                            if ui
+                                .selectable_label(p == current, name)
+                                .on_hover_text(scores)
+                                .clicked()
+                            {
                                 new = p;
                             }
                         }

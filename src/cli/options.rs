@@ -123,7 +123,12 @@ pub fn run_params(args: ParamsArgs) -> anyhow::Result<ExitCode> {
         println!(
             "pixel sizes at {w}x{h} ({what}), {}:",
             if params.scale_to_frame {
-                format!("scale_to_frame on, ×{:.3} of 320x240", params.pixel_scale(w, h))
+                format!(
+                    "scale_to_frame on, ×{:.3} of {}x{}",
+                    params.pixel_scale(w, h),
+                    params.scale_reference_width,
+                    params.scale_reference_height
+                )
             } else {
                 "scale_to_frame off".to_string()
             }

@@ -3,20 +3,19 @@
 //! `min_area`, the morphology radii, `search_window`, `merge_distance` and `car_min_area` are
 //! pixels of the frame. The same scene filmed at twice the resolution has objects of four
 //! times the area, moving twice as many pixels per frame, so those values must follow the
-//! frame's size. With `scale_to_frame` on they are the values at a [`REFERENCE_SIZE`] frame,
-//! and at a `w × h` frame a length is multiplied by `s = √(w·h / (320·240))` and an area by
-//! `s²` (the frame's area ratio, exact for a stretch that is not the same along x and y);
-//! whole-pixel values are rounded. At 320×240 every value is as given. Off (the paper's
-//! method): pixels at whatever size the frame has.
+//! frame's size. With `scale_to_frame` on they are the values at a reference frame of
+//! `scale_reference_width × scale_reference_height` (`W × H`, default 320×240), and at a
+//! `w × h` frame a length is multiplied by `s = √(w·h / (W·H))` and an area by `s²` (the
+//! frames' area ratio, exact for a stretch that is not the same along x and y); whole-pixel
+//! values are rounded (half away from zero). At the reference size every value is as given.
+//! Off (the paper's method): pixels at whatever size the frame has.
 //!
 //! The paper does not state its frame size; its footage is "poor resolution" traffic video,
-//! and 320×240 is the size of the project's bundled clip and of the CDnet clip. The paper's
-//! 200 px² is taken as the value at that size.
+//! and 320×240 is the size of the project's bundled clip and of the CDnet clip, so the paper's
+//! 200 px² is taken as the value at 320×240 (the default reference). A larger reference gives
+//! the whole-pixel radii finer steps at common sizes.
 
 use super::{spec, Params};
-
-/// The frame size at which scaled pixel values are as given.
-pub const REFERENCE_SIZE: (usize, usize) = (320, 240);
 
 /// The parameters that are pixel sizes, with the power of the scale they follow (1 for a
 /// length, 2 for an area).
@@ -31,13 +30,13 @@ pub const PIXEL_KEYS: &[(&str, i32)] = &[
 
 impl Params {
     /// The length scale at a `width × height` frame: 1 with `scale_to_frame` off, otherwise
-    /// `√(w·h / (320·240))`.
+    /// `√(w·h / (W·H))` for the reference size `W × H`.
     pub fn pixel_scale(&self, width: usize, height: usize) -> f64 {
         if !self.scale_to_frame || width == 0 || height == 0 {
             return 1.0;
         }
-        let (rw, rh) = REFERENCE_SIZE;
-        ((width * height) as f64 / (rw * rh) as f64).sqrt()
+        let reference = f64::from(self.scale_reference_width) * f64::from(self.scale_reference_height);
+        ((width * height) as f64 / reference.max(1.0)).sqrt()
     }
 
     /// The value a pixel-size parameter takes at a `width × height` frame (the value itself
@@ -84,9 +83,11 @@ impl Params {
                 let unit = spec(key).map_or("", |s| s.unit);
                 Some(if self.scale_to_frame {
                     format!(
-                        "{key} = {} {unit} at {width}x{height} ({} at 320x240)",
+                        "{key} = {} {unit} at {width}x{height} ({} at {}x{})",
                         trim(v),
-                        self.display_value(key)
+                        self.display_value(key),
+                        self.scale_reference_width,
+                        self.scale_reference_height
                     )
                 } else {
                     format!("{key} = {} {unit} at any size", trim(v))
@@ -142,6 +143,15 @@ mod tests {
         let ratio = f64::from(b.min_area) / f64::from(a.min_area);
         assert!((ratio - (1920.0 * 1080.0) / (768.0 * 576.0)).abs() < 0.01, "{ratio}");
         assert!(q.pixel_value("c", 640, 480) == Some(q.c));
+        // Another reference: the values hold there.
+        let v = Params {
+            scale_reference_width: 640,
+            scale_reference_height: 480,
+            ..q.clone()
+        };
+        assert_eq!(v.at_frame_size(640, 480), v);
+        assert_eq!(v.at_frame_size(320, 240).min_area, 50);
+        assert_eq!(v.at_frame_size(320, 240).close_radius, 1);
         let lines = q.describe_pixels(640, 480);
         assert!(lines.iter().any(|l| l.contains("min_area = 800") && l.contains("200 at 320x240")), "{lines:?}");
         // A tiny frame keeps values in range.
