@@ -128,14 +128,9 @@ fn a_flapping_region_is_excluded_by_a_region_of_interest() {
     let roi = Arc::new(Roi::from_polygons(&file, spec.scene.width, spec.scene.height).unwrap());
     let inside = run(&spec, &params, Some(roi.clone()));
     assert!(on_tape(&inside).is_empty(), "{:?}", on_tape(&inside));
-    // Nothing at all is detected outside the region.
-    for r in &inside {
-        for (i, &v) in r.mask.data.iter().enumerate() {
-            if v != 0 {
-                assert!(roi.contains(i % r.mask.width, i / r.mask.width));
-            }
-        }
-    }
+    // Not a pixel of the tape is in the final masks.
+    assert!(inside.iter().all(|r| mask_pixels_in(r, &tape) == 0));
+    assert!(whole.iter().any(|r| mask_pixels_in(r, &tape) > 500));
     // The objects are found as often as without the region.
     let (a, b) = (objects_found(&spec, &whole), objects_found(&spec, &inside));
     assert!(a > 200 && b == a, "found {a} without the region, {b} with it");

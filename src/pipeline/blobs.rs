@@ -137,7 +137,34 @@ pub fn components_bits(
     min_area: u32,
     scratch: &mut ComponentScratch,
 ) -> (Mask, Vec<Blob>) {
+    components_bits_in(img, min_area, None, scratch)
+}
+
+/// Set bits of `row` (a packed row) in `[x0, x1)`.
+fn count_range(row: &[u64], x0: usize, x1: usize) -> u64 {
+    let mut n = 0u64;
+    let mut x = x0;
+    while x < x1 {
+        let (w, b) = (x / 64, x % 64);
+        let take = (64 - b).min(x1 - x);
+        let mask = if take == 64 { u64::MAX } else { ((1u64 << take) - 1) << b };
+        n += u64::from((row[w] & mask).count_ones());
+        x += take;
+    }
+    n
+}
+
+/// [`components_bits`] within a region (`region`, the image's size): a component is kept only
+/// when at least half of its pixels lie inside the region (whole, pixels outside included).
+/// The caller checks the region's size.
+pub fn components_bits_in(
+    img: &BitImage,
+    min_area: u32,
+    region: Option<&BitImage>,
+    scratch: &mut ComponentScratch,
+) -> (Mask, Vec<Blob>) {
     let (w, h) = (img.width, img.height);
+    let region = region.filter(|r| r.width == w && r.height == h && r.words == img.words);
     let ComponentScratch {
         runs,
         parent,
@@ -179,6 +206,7 @@ pub fn components_bits(
         right: u32,
         bottom: u32,
         key: (u32, u32),
+        inside: u64,
     }
     let mut accs: Vec<Acc> = Vec::new();
     slot.clear();
@@ -200,6 +228,7 @@ pub fn components_bits(
                 right: r.x1,
                 bottom: r.y,
                 key,
+                inside: 0,
             });
         }
         let s = slot[root];
@@ -211,10 +240,16 @@ pub fn components_bits(
         a.right = a.right.max(r.x1);
         a.bottom = a.bottom.max(r.y);
         a.key = a.key.min(key);
+        if let Some(reg) = region {
+            let y = r.y as usize;
+            let row = &reg.data[y * reg.words..(y + 1) * reg.words];
+            a.inside += count_range(row, r.x0 as usize, r.x1 as usize);
+        }
         slot[i] = s;
     }
     let mut order: Vec<usize> = (0..accs.len())
         .filter(|&c| accs[c].area >= u64::from(min_area))
+        .filter(|&c| region.is_none() || 2 * accs[c].inside >= accs[c].area)
         .collect();
     order.sort_unstable_by_key(|&c| accs[c].key);
     keep.clear();

@@ -1,6 +1,7 @@
-//! Detection of one frame (§2 of the paper), in one place: the raw foreground mask, restricted
-//! to the region of interest when there is one ([`super::roi`]), through closing and opening
-//! ([`super::morphology`]), then connected components and the area filter ([`super::blobs`]).
+//! Detection of one frame (§2 of the paper), in one place: the raw foreground mask through
+//! closing and opening ([`super::morphology`]), then connected components, the area filter and
+//! the region of interest when there is one (a component mostly outside it is dropped; see
+//! [`super::roi`] and [`super::blobs::components_bits_in`]).
 //!
 //! The pipeline (with or without stabilisation), the re-runs of later stages on stored raw
 //! masks ([`crate::analysis`]) and the previews all call [`detect_packed`]; the mask is
@@ -56,26 +57,30 @@ pub fn detect_in(
     detect_packed(scratch, params, roi)
 }
 
-/// Detection of the raw mask packed in `scratch.bits` (which it overwrites): the region of
-/// interest applied, closing, opening, components of at least `min_area` pixels. Returns the
-/// final mask and the components, in OpenCV's label order.
+/// Detection of the raw mask packed in `scratch.bits` (which it overwrites): closing, opening,
+/// components of at least `min_area` pixels with at least half of them in the region of
+/// interest. Returns the final mask and the components, in OpenCV's label order.
 pub fn detect_packed(
     scratch: &mut DetectScratch,
     params: &Params,
     roi: Option<&Roi>,
 ) -> Result<(Mask, Vec<Blob>)> {
     if let Some(roi) = roi {
-        roi.restrict(&mut scratch.bits)?;
+        roi.check_size(scratch.bits.width, scratch.bits.height)?;
     }
+    let region = roi.map(Roi::bits);
     let (close, open) = (params.close_radius, params.open_radius);
     let s = scratch;
-    if morphology::close_open_bits(&mut s.bits, close, open, &mut s.morph)? {
-        return Ok(blobs::components_bits(&s.bits, params.min_area, &mut s.comp));
+    if !morphology::close_open_bits(&mut s.bits, close, open, &mut s.morph)? {
+        // `close_open_bits` left the bits as they were.
+        let raw = s.bits.to_mask();
+        let cleaned = morphology::close_open_opencv(&raw, close, open)?;
+        if region.is_none() {
+            return blobs::components_with(&cleaned, params.min_area, &mut s.comp);
+        }
+        s.bits.pack(&cleaned);
     }
-    // `close_open_bits` left the bits as they were.
-    let raw = s.bits.to_mask();
-    let cleaned = morphology::close_open_opencv(&raw, close, open)?;
-    blobs::components_with(&cleaned, params.min_area, &mut s.comp)
+    Ok(blobs::components_bits_in(&s.bits, params.min_area, region, &mut s.comp))
 }
 
 #[cfg(test)]
@@ -113,6 +118,43 @@ mod tests {
             assert_eq!(a.0, b.0, "mask, radii {close}/{open}");
             assert_eq!(a.1, b.1, "blobs, radii {close}/{open}");
         }
+    }
+
+    #[test]
+    fn a_region_keeps_components_mostly_inside_whole_and_drops_the_others() {
+        let mut m = Mask::new(100, 40);
+        // Two 20x10 blocks: from x 10 (10 of its 20 columns inside) and from x 60 (5 inside).
+        for y in 5..15 {
+            for x in (10..30).chain(60..80) {
+                m.data[y * 100 + x] = 255;
+            }
+        }
+        let file = super::super::roi::RoiFile {
+            include: vec![super::super::roi::Polygon {
+                name: String::new(),
+                points: vec![(0.0, 0.0), (20.0, 0.0), (20.0, 40.0), (0.0, 40.0)],
+            }, super::super::roi::Polygon {
+                name: String::new(),
+                points: vec![(75.0, 0.0), (100.0, 0.0), (100.0, 40.0), (75.0, 40.0)],
+            }],
+            ..Default::default()
+        };
+        let roi = Roi::from_polygons(&file, 100, 40).unwrap();
+        let p = Params {
+            close_radius: 0,
+            open_radius: 0,
+            min_area: 10,
+            ..Params::default()
+        };
+        let (mask, blobs) = detect_in(&m, &p, Some(&roi), &mut DetectScratch::default()).unwrap();
+        assert_eq!(blobs.len(), 1);
+        assert_eq!(blobs[0].area, 200, "kept whole");
+        assert_eq!(blobs[0].bbox, crate::pipeline::BBox::new(10.0, 5.0, 20.0, 10.0));
+        assert_eq!(mask.data.iter().filter(|&&v| v != 0).count(), 200);
+        // Without the region both are there; a region of another size is an error.
+        assert_eq!(detect(&m, &p).unwrap().1.len(), 2);
+        let small = Roi::from_polygons(&file, 50, 40).unwrap();
+        assert!(detect_in(&m, &p, Some(&small), &mut DetectScratch::default()).is_err());
     }
 
     #[test]

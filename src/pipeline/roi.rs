@@ -1,8 +1,10 @@
 //! Regions of interest: where detection (and so tracking and counting) happens.
 //!
-//! A [`Roi`] is a binary image of the frame's size; foreground outside it is cleared from the
-//! raw mask before morphology ([`super::detect::detect_packed`]), so nothing outside is
-//! detected, tracked or counted. It comes from
+//! A [`Roi`] is a binary image of the frame's size. Detection keeps a connected component only
+//! when at least half of its pixels lie inside the region, and then keeps it whole
+//! ([`super::detect::detect_packed`]): so a flapping tape, a flag or a tree outside the region
+//! is never detected, tracked or counted, while a pedestrian who walks past it is not cut in
+//! two by the region's edge. It comes from
 //!
 //! - **a mask image** (PNG, BMP, …, the frame's size): non-zero pixels are inside. A CDnet
 //!   folder's `ROI.bmp` (beside its `input/`) is this ([`cdnet_roi_beside`]);
@@ -173,6 +175,22 @@ impl Roi {
     /// The region as a mask (255 inside).
     pub fn to_mask(&self) -> Mask {
         self.bits.to_mask()
+    }
+
+    /// The region, packed.
+    pub fn bits(&self) -> &BitImage {
+        &self.bits
+    }
+
+    /// An error unless the region is `width × height`.
+    pub fn check_size(&self, width: usize, height: usize) -> Result<()> {
+        if (width, height) != (self.bits.width, self.bits.height) {
+            return Err(Error::Invalid(format!(
+                "the region of interest ({}) is {}x{}, the frames are {width}x{height}",
+                self.origin, self.bits.width, self.bits.height
+            )));
+        }
+        Ok(())
     }
 
     /// Clears the pixels of `mask` outside the region (same size required).

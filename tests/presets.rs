@@ -1,0 +1,125 @@
+//! Presets on real footage, through the binary as a user runs it:
+//! - `paper` writes byte for byte what the tool wrote before presets existed (golden hashes of
+//!   tracks.txt, counts.json and the masks of the bundled clip, made with the build of main at
+//!   b0a439a);
+//! - `default` (the best measured) keeps its figures on both real clips (floors 0.02 below the
+//!   measured values in src/params/presets.rs).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_trafficscope"));
+    c.current_dir(repo()).env(
+        "XDG_CACHE_HOME",
+        std::env::temp_dir().join("trafficscope-test-cache"),
+    );
+    c
+}
+
+fn run(args: &[&str]) {
+    let o = bin().args(args).output().expect("the binary runs");
+    assert!(
+        o.status.success(),
+        "trafficscope {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// FNV-1a, 64 bits, continuing from `h`.
+fn fnv(bytes: &[u8], mut h: u64) -> u64 {
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+const FNV_START: u64 = 0xcbf2_9ce4_8422_2325;
+
+#[test]
+fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().to_str().unwrap();
+    // The source as a relative path: counts.json names it as given.
+    run(&["track", "assets/highway.mp4", "--preset", "paper", "--out", dir, "--masks", "-q"]);
+    let read = |name: &str| std::fs::read(out.path().join(name)).unwrap();
+    assert_eq!(fnv(&read("tracks.txt"), FNV_START), 0xfd26_338e_5d49_dd5f, "tracks.txt");
+    assert_eq!(fnv(&read("counts.json"), FNV_START), 0x35dc_4450_48d3_d4b1, "counts.json");
+    let mut names: Vec<_> = std::fs::read_dir(out.path().join("masks"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 700);
+    let h = names.iter().fold(FNV_START, |h, n| {
+        fnv(&std::fs::read(out.path().join("masks").join(n)).unwrap(), h)
+    });
+    assert_eq!(h, 0x8767_fae9_f9dc_a38c, "masks");
+    // And the default parameters are still the paper's, for now.
+    let o = bin().args(["params"]).output().unwrap();
+    let p = bin().args(["params", "--preset", "paper"]).output().unwrap();
+    assert_eq!(o.stdout, p.stdout);
+}
+
+fn data() -> Option<PathBuf> {
+    let d = repo().join("../shared/data");
+    if d.exists() {
+        return Some(d);
+    }
+    assert!(std::env::var_os("CI").is_none(), "{} is missing on CI", d.display());
+    eprintln!("skipped: {} is not here", d.display());
+    None
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn number(v: &serde_json::Value, pointer: &str) -> f64 {
+    v.pointer(pointer)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or_else(|| panic!("{pointer} missing"))
+}
+
+#[test]
+fn default_preset_keeps_its_figures_on_the_real_clips() {
+    let Some(data) = data() else { return };
+    let out = tempfile::tempdir().unwrap();
+    let o = |p: &str| out.path().join(p).to_str().unwrap().to_string();
+    // PETS S2L1 frames 1–400 against gt.txt.
+    let vtest = data.join("pets2009-s2l1/vtest.avi");
+    run(&["track", vtest.to_str().unwrap(), "--preset", "default", "--out", &o("pets"), "--max-frames", "400", "-q"]);
+    let gt = data.join("pets2009-s2l1/gt.txt");
+    run(&["eval", "--gt", gt.to_str().unwrap(), "--pred", &o("pets/tracks.txt"), "--class", "pedestrian", "--format", "json", "--out", &o("pets.json")]);
+    let pets = json(&out.path().join("pets.json"));
+    // The bundled clip against ground_truth/highway.json.
+    run(&["track", "assets/highway.mp4", "--preset", "default", "--out", &o("hw"), "-q"]);
+    run(&["eval", "--gt", "ground_truth/highway.json", "--pred", &o("hw/tracks.txt"), "--format", "json", "--out", &o("hw.json")]);
+    let hw = json(&out.path().join("hw.json"));
+    // CDnet highway 470–700: F-measure of the masks.
+    let cdnet = data.join("cdnet-highway");
+    run(&["track", cdnet.join("input").to_str().unwrap(), "--preset", "default", "--out", &o("cd"), "--masks", "-q"]);
+    run(&["eval-masks", "--gt", cdnet.join("groundtruth").to_str().unwrap(), "--pred", &o("cd/masks"), "--format", "json", "--out", &o("cd.json")]);
+    let cd = json(&out.path().join("cd.json"));
+    let figures = [
+        ("PETS MOTA", number(&pets, "/clear/mota"), 0.372),
+        ("PETS IDF1", number(&pets, "/clear/idf1"), 0.350),
+        ("highway MOTA", number(&hw, "/clear/mota"), 0.829),
+        ("CDnet F", number(&cd, "/total/f_measure"), 0.907),
+    ];
+    for (name, got, measured) in figures {
+        eprintln!("{name}: {got:.4} (measured {measured})");
+        assert!(got >= measured - 0.02, "{name} {got:.4} fell more than 0.02 below {measured}");
+    }
+    // The bundled highway clip has only cars: the default counts no pedestrian or bike there
+    // beyond a couple.
+    let counts = json(&out.path().join("hw/counts.json"));
+    let (bike, ped) = (number(&counts, "/totals/bike"), number(&counts, "/totals/pedestrian"));
+    assert!(bike + ped <= 3.0, "{bike} bikes and {ped} pedestrians on the highway");
+}
