@@ -153,7 +153,7 @@ mod tests {
         assert_eq!(mask.data.iter().filter(|&&v| v != 0).count(), 200);
         // Without the region both are there; a region of another size is an error.
         assert_eq!(detect(&m, &p).unwrap().1.len(), 2);
-        let small = Roi::from_polygons(&file, 50, 40).unwrap();
+        let small = Roi::from_mask(&Mask::new(50, 40), "").unwrap();
         assert!(detect_in(&m, &p, Some(&small), &mut DetectScratch::default()).is_err());
     }
 
