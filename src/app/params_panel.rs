@@ -22,8 +22,14 @@ fn stage_name(s: Stage) -> &'static str {
     }
 }
 
-/// One parameter's widget; returns the new value when the user changed it.
-fn param_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec) -> Option<f64> {
+/// One parameter's widget; returns the new value when the user changed it. `size` is the open
+/// clip's frame size (a pixel size that scales with the frame shows its value there).
+fn param_ui(
+    ui: &mut egui::Ui,
+    p: &Params,
+    spec: &params::ParamSpec,
+    size: (usize, usize),
+) -> Option<f64> {
     let value = p.get(spec.key)?;
     let mut out = None;
     ui.horizontal(|ui| {
@@ -80,6 +86,14 @@ fn param_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec) -> Option<f
         }
         if !spec.unit.is_empty() {
             ui.weak(spec.unit);
+        }
+        let scaled = params::scale::PIXEL_KEYS.iter().any(|(k, _)| *k == spec.key);
+        if p.scale_to_frame && scaled {
+            if let Some(v) = p.pixel_value(spec.key, size.0, size.1) {
+                let v = if v.fract() == 0.0 { format!("{v}") } else { format!("{v:.1}") };
+                ui.weak(format!("→ {v} {} at {}x{}", spec.unit, size.0, size.1))
+                    .on_hover_text("the value used at this clip's frame size (scale_to_frame)");
+            }
         }
         if let Some(paper) = spec.paper {
             let text = match spec.kind {
@@ -160,11 +174,13 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             ));
             }
             ui.heading("Parameters");
+            let all = presets();
+            let chosen = all.iter().find(|(_, p, _)| *p == current);
             ui.horizontal_wrapped(|ui| {
                 egui::ComboBox::from_label("Preset")
-                    .selected_text("choose…")
+                    .selected_text(chosen.map_or("custom", |(name, _, _)| *name))
                     .show_ui(ui, |ui| {
-                        for (name, p, scores) in presets() {
+                        for (name, p, scores) in all.iter().cloned() {
                             if ui
                                 .selectable_label(p == current, name)
                                 .on_hover_text(scores)
@@ -181,6 +197,9 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     cmds.push(Command::SaveParamsDialog);
                 }
             });
+            if let Some((_, _, scores)) = chosen {
+                ui.weak(scores.as_str());
+            }
             for line in status {
                 ui.weak(line);
             }
@@ -201,7 +220,8 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                             .default_open(true)
                             .show(ui, |ui| {
                                 for spec in SPECS.iter().filter(|s| s.stage == stage) {
-                                    if let Some(v) = param_ui(ui, &new, spec) {
+                                    let size = (clip.info.width, clip.info.height);
+                                    if let Some(v) = param_ui(ui, &new, spec, size) {
                                         // The range comes from the validation: an out-of-range value is refused.
                                         let _ = new.set(spec.key, v);
                                     }
