@@ -14,6 +14,7 @@ mod lines;
 mod panels;
 mod paint;
 mod params_panel;
+pub(crate) mod regions;
 pub mod settings;
 mod shortcuts;
 mod sweep_panel;
@@ -77,6 +78,7 @@ pub struct TrafficscopeApp {
     pub eval: eval_panel::EvalState,
     pub labelling: labels::LabelState,
     pub lines: lines::LinesState,
+    pub regions: regions::RegionsState,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -109,6 +111,7 @@ impl TrafficscopeApp {
                 ..Default::default()
             },
             lines: lines::LinesState::default(),
+            regions: regions::RegionsState::default(),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_default(),
             egui_ctx: cc.egui_ctx.clone(),
@@ -177,7 +180,9 @@ impl TrafficscopeApp {
         );
         let params = self.default_params.clone();
         let ctx = self.egui_ctx.clone();
-        let analysis = AnalysisHandle::start(path.to_path_buf(), params.clone(), move || {
+        self.regions = regions::RegionsState::for_clip(path, info.width, info.height);
+        let roi = self.regions.roi(info.width, info.height).ok().flatten();
+        let analysis = AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
             ctx.request_repaint()
         });
         self.clip = Some(Clip {
@@ -260,8 +265,14 @@ impl TrafficscopeApp {
             a.cancel();
         }
         let (path, cache) = (clip.path.clone(), clip.frames.cache());
-        let full = |p: Params| AnalysisHandle::start_filling(path, p, cache, notify.clone());
-        clip.analysis = rerun::start(plan, &mut clip.store, &new, full, notify.clone());
+        let roi = self
+            .regions
+            .roi(clip.info.width, clip.info.height)
+            .ok()
+            .flatten();
+        let r = roi.clone();
+        let full = |p: Params| AnalysisHandle::start_filling_in(path, p, r, cache, notify.clone());
+        clip.analysis = rerun::start_in(plan, &mut clip.store, &new, roi, full, notify.clone());
         if plan == rerun::Rerun::Reclassify {
             clip.preview = None;
         }

@@ -220,6 +220,9 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if (app.lines.tool || !app.lines.lines.is_empty()) && app.clip.is_some() {
                 super::lines::panel_ui(app, ui);
             }
+            if app.clip.is_some() {
+                super::regions::panel_ui(app, ui);
+            }
             let Some(clip) = app.clip.as_ref() else {
                 ui.label("No clip open.");
                 return;

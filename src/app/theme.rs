@@ -34,6 +34,9 @@ pub const EVAL_CLASS: Color32 = Color32::from_rgb(200, 80, 255);
 pub const EVAL_IDSW: Color32 = Color32::from_rgb(40, 210, 110);
 /// Counting lines.
 pub const LINE: Color32 = Color32::from_rgb(255, 235, 120);
+/// Regions of interest: included, excluded.
+pub const REGION_INCLUDE: Color32 = Color32::from_rgb(120, 255, 160);
+pub const REGION_EXCLUDE: Color32 = Color32::from_rgb(255, 90, 90);
 /// Error banner.
 pub const ERROR_BG: Color32 = Color32::from_rgb(120, 20, 20);
 /// Behind the frame view.

@@ -85,7 +85,10 @@ struct Canvas<'a> {
 pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let overlays = app.settings.overlays.clone();
     let line_tool = app.lines.tool;
-    let label_mode = app.labelling.mode && !line_tool;
+    let region_tool = app.regions.tool && !line_tool;
+    let drawing_tool = line_tool || region_tool;
+    let regions = !(app.regions.file.include.is_empty() && app.regions.file.exclude.is_empty());
+    let label_mode = app.labelling.mode && !drawing_tool;
     let mut clicked: Option<Option<u32>> = None;
     let mut label_input: Option<(egui::Response, Mapping)> = None;
     let frame = egui::Frame::NONE.fill(theme::VIEW_BG);
@@ -98,7 +101,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         };
         update_textures(clip, ui.ctx(), overlays.mask_opacity);
         let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
-        let m = navigate(clip, ui, &response, label_mode || line_tool);
+        let m = navigate(clip, ui, &response, label_mode || drawing_tool);
         let area = response.rect;
         let painter = painter.with_clip_rect(area);
         let c = Canvas { painter: &painter, m, area, font: egui::FontId::monospace(12.0) };
@@ -127,7 +130,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             .map(|p| m.to_image(p))
             .zip(record)
             .and_then(|(p, r)| object_at(r, p));
-        if response.clicked() && !label_mode && !line_tool {
+        if response.clicked() && !label_mode && !drawing_tool {
             clicked = Some(hovered);
         }
         if let Some(r) = record {
@@ -167,7 +170,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         if label_mode {
             super::labels::draw(clip, &app.labelling, &painter, &m, shown_idx + 1);
         }
-        if label_mode || line_tool || !app.lines.lines.is_empty() {
+        if label_mode || drawing_tool || regions || !app.lines.lines.is_empty() {
             label_input = Some((response.clone(), m));
         }
         let status = status_text(clip, shown_idx, label_mode.then_some(app.labelling.new_label));
@@ -357,12 +360,15 @@ fn tool_input(app: &mut TrafficscopeApp, ui: &egui::Ui, response: &egui::Respons
     let mut cmds = Vec::new();
     if line_tool {
         cmds = super::lines::view_input(app, response, mapping);
+    } else if app.regions.tool {
+        cmds = super::regions::view_input(app, response, mapping);
     } else if label_mode {
         super::labels::view_input(app, response, mapping, &mut cmds);
     }
     // The lines over everything, with their counts up to this frame.
     if let Some(k) = app.clip.as_ref().and_then(|c| c.shown.as_ref().map(|(k, _)| *k)) {
         let painter = egui::Painter::new(ui.ctx().clone(), response.layer_id, response.rect);
+        super::regions::draw(app, &painter, mapping);
         super::lines::draw(app, &painter, mapping, k);
     }
     for c in cmds {

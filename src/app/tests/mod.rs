@@ -2,5 +2,6 @@
 
 mod app;
 mod labels;
+mod regions;
 mod robust;
 mod support;
