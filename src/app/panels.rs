@@ -118,6 +118,12 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     {
         app.command(Command::Lines(super::lines::LineCmd::ToggleTool));
     }
+    if ui
+        .selectable_label(app.regions.tool, "Region-of-interest tool")
+        .clicked()
+    {
+        app.command(Command::Regions(super::regions::RegionCmd::ToggleTool));
+    }
     ui.separator();
     ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
     ui.checkbox(&mut app.settings.show_plot, "Counts plot");
@@ -220,7 +226,9 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if (app.lines.tool || !app.lines.lines.is_empty()) && app.clip.is_some() {
                 super::lines::panel_ui(app, ui);
             }
-            if app.clip.is_some() {
+            let regions = &app.regions;
+            let any = !(regions.file.include.is_empty() && regions.file.exclude.is_empty());
+            if (regions.tool || any || regions.cdnet.is_some()) && app.clip.is_some() {
                 super::regions::panel_ui(app, ui);
             }
             let Some(clip) = app.clip.as_ref() else {
