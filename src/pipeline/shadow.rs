@@ -145,7 +145,7 @@ mod tests {
     fn suppress_clears_only_shadow_pixels() {
         let (w, h) = (70, 3);
         let mut frame = ColorImage::filled(w, h, [100, 120, 140]);
-        let mean = vec![100.0f32, 120.0, 140.0].repeat(w * h);
+        let mean = [100.0f32, 120.0, 140.0].repeat(w * h);
         let mut m = Mask::new(w, h);
         for x in 0..w {
             m.data[w + x] = 255;
