@@ -23,7 +23,7 @@ pub use store::{AnalysisStore, FrameCounts, ObjectSummary, PathPoint};
 use crate::params::Stage;
 use crate::pipeline::background::BackgroundModel;
 use crate::pipeline::tracking::appearance::Appearance;
-use crate::pipeline::Tracker;
+use crate::pipeline::{Roi, Tracker};
 use crate::pipeline::{Blob, Counts, ObjectRecord, TrackObservation};
 use crate::video::{FrameSource, SourceInfo};
 use crate::{Error, Params};
@@ -113,7 +113,17 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::start_source(move || crate::video::open(&path), params, notify)
+        Self::start_in(path, params, None, notify)
+    }
+
+    /// [`AnalysisHandle::start`] with detection restricted to a region of interest.
+    pub fn start_in(
+        path: std::path::PathBuf,
+        params: Params,
+        roi: Option<Arc<Roi>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::start_source(move || crate::video::open(&path), params, roi, notify)
     }
 
     /// Like [`AnalysisHandle::start`], and every decoded frame is also offered to `cache` (the
@@ -121,6 +131,17 @@ impl AnalysisHandle {
     pub fn start_filling(
         path: std::path::PathBuf,
         params: Params,
+        cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
+        Self::start_filling_in(path, params, None, cache, notify)
+    }
+
+    /// [`AnalysisHandle::start_filling`] with detection restricted to a region of interest.
+    pub fn start_filling_in(
+        path: std::path::PathBuf,
+        params: Params,
+        roi: Option<Arc<Roi>>,
         cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
@@ -134,7 +155,7 @@ impl AnalysisHandle {
                 }) as Box<dyn FrameSource>
             })
         };
-        Self::start_source(open, params, notify)
+        Self::start_source(open, params, roi, notify)
     }
 
     /// Analyses an already opened source (tests, synthetic clips).
@@ -143,12 +164,13 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
-        Self::start_source(move || Ok(source), params, notify)
+        Self::start_source(move || Ok(source), params, None, notify)
     }
 
     fn start_source(
         open: impl FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send + 'static,
         params: Params,
+        roi: Option<Arc<Roi>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
         Self::spawn(params, notify, move |params, emit| {
@@ -164,6 +186,7 @@ impl AnalysisHandle {
             let summary = crate::run::run_observed(
                 source,
                 params,
+                roi,
                 None,
                 true,
                 |m| *model.borrow_mut() = Some(Arc::new(m.clone())),
@@ -213,19 +236,35 @@ impl AnalysisHandle {
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
+        Self::rerun_detection_in(info, raw, params, None, notify)
+    }
+
+    /// [`AnalysisHandle::rerun_detection`] within a region of interest.
+    pub fn rerun_detection_in(
+        info: SourceInfo,
+        raw: Vec<Arc<RleMask>>,
+        params: Params,
+        roi: Option<Arc<Roi>>,
+        notify: impl Fn() + Send + 'static,
+    ) -> Self {
         Self::spawn(params, notify, move |params, emit| {
             let start = std::time::Instant::now();
             emit(AnalysisEvent::Started {
-                info,
+                info: info.clone(),
                 params: params.clone(),
                 from: Stage::Detection,
             })?;
+            let params = &params.at_frame_size(info.width, info.height);
             let mut tracker = Tracker::new(params);
             let mut scratch = crate::pipeline::DetectScratch::default();
             let mut ran = StagesRan::default();
             for (k, raw) in raw.into_iter().enumerate() {
-                let (mask, detections) =
-                    crate::pipeline::detect_with(&raw.decode(), params, &mut scratch)?;
+                let (mask, detections) = crate::pipeline::detect_in(
+                    &raw.decode(),
+                    params,
+                    roi.as_deref(),
+                    &mut scratch,
+                )?;
                 ran.detection += 1;
                 let objects = tracker.step(k, &detections);
                 ran.tracking += 1;
@@ -254,10 +293,11 @@ impl AnalysisHandle {
         Self::spawn(params, notify, move |params, emit| {
             let start = std::time::Instant::now();
             emit(AnalysisEvent::Started {
-                info,
+                info: info.clone(),
                 params: params.clone(),
                 from: Stage::Tracking,
             })?;
+            let params = &params.at_frame_size(info.width, info.height);
             let mut tracker = Tracker::new(params);
             let mut ran = StagesRan::default();
             for (k, (raw, mask, detections, appearances)) in frames.into_iter().enumerate() {

@@ -35,8 +35,15 @@ pub fn preview(
     let start = std::time::Instant::now();
     let record = store.record(frame_idx);
     let base = store.params.clone().unwrap_or_default();
+    let stage = base.rerun_from(params);
+    let sized = store
+        .info
+        .as_ref()
+        .map(|i| params.at_frame_size(i.width, i.height));
+    let given = params;
+    let params = sized.as_ref().unwrap_or(params);
     let classify = |d: &Blob| (*d, crate::pipeline::classify::classify(&d.bbox, params));
-    let (mask, detections, exact) = match base.rerun_from(params) {
+    let (mask, detections, exact) = match stage {
         None => return Ok(None),
         Some(Stage::Tracking) | Some(Stage::Recognition) => {
             let Some(r) = record else { return Ok(None) };
@@ -70,8 +77,12 @@ pub fn preview(
                 return Ok(None);
             };
             let mut model = (**model).clone();
-            let raw = model.apply(frame, params)?;
-            let (mask, dets) = crate::pipeline::detect(&raw, params)?;
+            let mut scratch = crate::pipeline::DetectScratch::default();
+            model.apply_bits(frame, params, &mut scratch.bits)?;
+            if let Some(rule) = crate::pipeline::shadow::ShadowRule::of(params) {
+                crate::pipeline::shadow::suppress(&mut scratch.bits, frame, &model.mean, &rule)?;
+            }
+            let (mask, dets) = crate::pipeline::detect_packed(&mut scratch, params, None)?;
             (
                 RleMask::encode(&mask),
                 dets.iter().map(classify).collect(),
@@ -81,7 +92,7 @@ pub fn preview(
     };
     Ok(Some(Preview {
         frame_idx,
-        params: params.clone(),
+        params: given.clone(),
         mask,
         detections,
         exact,

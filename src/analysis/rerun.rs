@@ -56,6 +56,18 @@ pub fn start(
     full: impl FnOnce(Params) -> AnalysisHandle,
     notify: impl Fn() + Send + 'static,
 ) -> Option<AnalysisHandle> {
+    start_in(rerun, store, new, None, full, notify)
+}
+
+/// [`start`] with detection restricted to a region of interest (`full` must use it too).
+pub fn start_in(
+    rerun: Rerun,
+    store: &mut AnalysisStore,
+    new: &Params,
+    roi: Option<std::sync::Arc<crate::pipeline::Roi>>,
+    full: impl FnOnce(Params) -> AnalysisHandle,
+    notify: impl Fn() + Send + 'static,
+) -> Option<AnalysisHandle> {
     let info = store.info.clone();
     match (rerun, info) {
         (Rerun::Reclassify, _) => {
@@ -75,10 +87,11 @@ pub fn start(
         (Rerun::Detection, Some(info)) => {
             let raw = store.raw_masks().unwrap_or_default();
             store.begin(Stage::Detection);
-            Some(AnalysisHandle::rerun_detection(
+            Some(AnalysisHandle::rerun_detection_in(
                 info,
                 raw,
                 new.clone(),
+                roi,
                 notify,
             ))
         }

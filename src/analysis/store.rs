@@ -237,6 +237,12 @@ impl AnalysisStore {
     /// change of a recognition parameter invalidates. Synchronous: it touches no pixel.
     pub fn reclassify(&mut self, params: &Params) {
         use crate::pipeline::classify::{classify, classify_over_time, Shape};
+        let given = params;
+        let sized = self
+            .info
+            .as_ref()
+            .map(|i| params.at_frame_size(i.width, i.height));
+        let params = sized.as_ref().unwrap_or(params);
         // Each object's class at each frame, as the tracker decides it: its first box, then
         // (with `classify_after`) the median shape of its detections so far.
         let mut state: BTreeMap<u32, (Class, Vec<Shape>)> = BTreeMap::new();
@@ -288,10 +294,10 @@ impl AnalysisStore {
             }
         }
         if let Some(p) = self.params.as_mut() {
-            p.car_max_ratio = params.car_max_ratio;
-            p.pedestrian_min_ratio = params.pedestrian_min_ratio;
-            p.classify_after = params.classify_after;
-            p.car_min_area = params.car_min_area;
+            p.car_max_ratio = given.car_max_ratio;
+            p.pedestrian_min_ratio = given.pedestrian_min_ratio;
+            p.classify_after = given.classify_after;
+            p.car_min_area = given.car_min_area;
         }
         self.ran = Some(StagesRan {
             recognition: classes.len(),

@@ -4,35 +4,13 @@
 use super::{theme, Command, TrafficscopeApp};
 use trafficscope::params::{self, Kind, Params, Stage, SPECS};
 
-/// Named parameter sets offered in the panel.
-pub fn presets() -> Vec<(&'static str, Params)> {
-    vec![
-        ("Paper (defaults)", Params::default()),
-        (
-            // Measured on the two real clips (README, "Presets"): fewer fragments and ghosts.
-            "Steadier (c 2.5, std floor 12, close 3)",
-            Params {
-                c: 2.5,
-                min_std: 12.0,
-                close_radius: 3,
-                ..Params::default()
-            },
-        ),
-        (
-            "OpenCV MOG2",
-            Params {
-                background_model: params::BackgroundModelKind::Mog2,
-                ..Params::default()
-            },
-        ),
-        (
-            "OpenCV KNN",
-            Params {
-                background_model: params::BackgroundModelKind::Knn,
-                ..Params::default()
-            },
-        ),
-    ]
+/// Named parameter sets offered in the panel (the library's [`params::PRESETS`]), each with
+/// the scores measured with it on the two real clips.
+pub fn presets() -> Vec<(&'static str, Params, String)> {
+    params::PRESETS
+        .iter()
+        .map(|p| (p.label, p.params(), format!("{}. Measured: {}", p.doc, p.scores.summary())))
+        .collect()
 }
 
 fn stage_name(s: Stage) -> &'static str {
@@ -44,8 +22,14 @@ fn stage_name(s: Stage) -> &'static str {
     }
 }
 
-/// One parameter's widget; returns the new value when the user changed it.
-fn param_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec) -> Option<f64> {
+/// One parameter's widget; returns the new value when the user changed it. `size` is the open
+/// clip's frame size (a pixel size that scales with the frame shows its value there).
+fn param_ui(
+    ui: &mut egui::Ui,
+    p: &Params,
+    spec: &params::ParamSpec,
+    size: (usize, usize),
+) -> Option<f64> {
     let value = p.get(spec.key)?;
     let mut out = None;
     ui.horizontal(|ui| {
@@ -102,6 +86,14 @@ fn param_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec) -> Option<f
         }
         if !spec.unit.is_empty() {
             ui.weak(spec.unit);
+        }
+        let scaled = params::scale::PIXEL_KEYS.iter().any(|(k, _)| *k == spec.key);
+        if p.scale_to_frame && scaled {
+            if let Some(v) = p.pixel_value(spec.key, size.0, size.1) {
+                let v = if v.fract() == 0.0 { format!("{v}") } else { format!("{v:.1}") };
+                ui.weak(format!("→ {v} {} at {}x{}", spec.unit, size.0, size.1))
+                    .on_hover_text("the value used at this clip's frame size (scale_to_frame)");
+            }
         }
         if let Some(paper) = spec.paper {
             let text = match spec.kind {
@@ -182,12 +174,18 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             ));
             }
             ui.heading("Parameters");
+            let all = presets();
+            let chosen = all.iter().find(|(_, p, _)| *p == current);
             ui.horizontal_wrapped(|ui| {
                 egui::ComboBox::from_label("Preset")
-                    .selected_text("choose…")
+                    .selected_text(chosen.map_or("custom", |(name, _, _)| *name))
                     .show_ui(ui, |ui| {
-                        for (name, p) in presets() {
-                            if ui.selectable_label(p == current, name).clicked() {
+                        for (name, p, scores) in all.iter().cloned() {
+                            if ui
+                                .selectable_label(p == current, name)
+                                .on_hover_text(scores)
+                                .clicked()
+                            {
                                 new = p;
                             }
                         }
@@ -199,6 +197,9 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     cmds.push(Command::SaveParamsDialog);
                 }
             });
+            if let Some((_, _, scores)) = chosen {
+                ui.weak(scores.as_str());
+            }
             for line in status {
                 ui.weak(line);
             }
@@ -219,7 +220,8 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                             .default_open(true)
                             .show(ui, |ui| {
                                 for spec in SPECS.iter().filter(|s| s.stage == stage) {
-                                    if let Some(v) = param_ui(ui, &new, spec) {
+                                    let size = (clip.info.width, clip.info.height);
+                                    if let Some(v) = param_ui(ui, &new, spec, size) {
                                         // The range comes from the validation: an out-of-range value is refused.
                                         let _ = new.set(spec.key, v);
                                     }

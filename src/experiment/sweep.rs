@@ -57,6 +57,8 @@ pub struct SweepSpec {
     pub values: Vec<f64>,
     pub ground_truth: Option<GroundTruth>,
     pub cdnet: Option<CdnetTruth>,
+    /// Where detection happens (`None`: the whole frame).
+    pub roi: Option<std::sync::Arc<crate::pipeline::Roi>>,
 }
 
 /// `from`, `from + step`, … up to `to` (inclusive, within rounding).
@@ -129,7 +131,8 @@ pub fn run(spec: &SweepSpec, progress: impl FnMut(usize, usize)) -> Result<Vec<S
     }
     // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
     let mut base = AnalysisStore::default();
-    AnalysisHandle::start(spec.source.clone(), spec.base.clone(), || {}).wait_into(&mut base)?;
+    AnalysisHandle::start_in(spec.source.clone(), spec.base.clone(), spec.roi.clone(), || {})
+        .wait_into(&mut base)?;
     run_with_base(spec, &base, progress)
 }
 
@@ -152,13 +155,14 @@ pub fn run_with_base(
         .ok_or_else(|| Error::Invalid("the analysis did not start".into()))?;
     let mut rows = Vec::new();
     for (i, (v, p)) in sets.iter().enumerate() {
-        let start = std::time::Instant::now();
+        let started = std::time::Instant::now();
         let stage = spec.base.rerun_from(p);
         let mut store = base.clone();
         let plan = rerun::plan(base, info.frame_count, &spec.base, p);
         if let Some(plan) = plan {
-            let full = |p: Params| AnalysisHandle::start(spec.source.clone(), p, || {});
-            if let Some(h) = rerun::start(plan, &mut store, p, full, || {}) {
+            let full =
+                |p: Params| AnalysisHandle::start_in(spec.source.clone(), p, spec.roi.clone(), || {});
+            if let Some(h) = rerun::start_in(plan, &mut store, p, spec.roi.clone(), full, || {}) {
                 h.wait_into(&mut store)?;
             }
         }
@@ -169,7 +173,7 @@ pub fn run_with_base(
             &store,
             stage,
             ran,
-            start.elapsed().as_secs_f64(),
+            started.elapsed().as_secs_f64(),
         ));
         progress(i + 1, sets.len());
     }

@@ -392,3 +392,5 @@ pub fn pair_scene() -> SceneSpec {
         jerk: None,
     }
 }
+
+pub mod effects;
