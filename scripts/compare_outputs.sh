@@ -5,6 +5,10 @@
 #
 #   scripts/compare_outputs.sh OLD_BINARY [NEW_BINARY]    (NEW defaults to target/release/trafficscope)
 #
+# Extra `track` arguments: OLD_ARGS for the old binary, NEW_ARGS for the new one. Since the
+# default became the best measured preset, the paper's method is `--preset paper`: compare a
+# build from before presets with NEW_ARGS='--preset paper'.
+#
 # For example: git worktree add /tmp/base <commit> && (cd /tmp/base && cargo build --release),
 # then scripts/compare_outputs.sh /tmp/base/target/release/trafficscope
 set -euo pipefail
@@ -18,8 +22,10 @@ status=0
 for pair in "vtest $DATA/pets2009-s2l1/vtest.avi" "highway $DATA/cdnet-highway/input" "bundled assets/highway.mp4"; do
   set -- $pair
   [ -e "$2" ] || { echo "$1: $2 is missing, skipped"; continue; }
-  "$OLD" track "$2" --out "$OUT/old/$1" --masks -q 2>/dev/null
-  "$NEW" track "$2" --out "$OUT/new/$1" --masks -q 2>/dev/null
+  # shellcheck disable=SC2086
+  "$OLD" track "$2" --out "$OUT/old/$1" --masks -q ${OLD_ARGS:-} 2>/dev/null
+  # shellcheck disable=SC2086
+  "$NEW" track "$2" --out "$OUT/new/$1" --masks -q ${NEW_ARGS:-} 2>/dev/null
   if diff -r -q "$OUT/old/$1" "$OUT/new/$1" >/dev/null; then
     echo "$1: identical ($(wc -l < "$OUT/new/$1/tracks.txt") track lines, $(ls "$OUT/new/$1/masks" | wc -l) masks, counts.json)"
   else

@@ -13,7 +13,7 @@ use std::path::Path;
 
 pub mod presets;
 pub mod scale;
-pub use presets::{Preset, Scores, PRESETS};
+pub use presets::{Preset, Scores, DEFAULT_PRESET, PRESETS};
 
 /// The pipeline stage a parameter belongs to (what a change of it invalidates).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

@@ -112,7 +112,7 @@ impl TrafficscopeApp {
             lines: lines::LinesState::default(),
             regions: regions::RegionsState::default(),
             commands: Vec::new(),
-            default_params: start.params.clone().unwrap_or_default(),
+            default_params: start.params.clone().unwrap_or_else(Params::recommended),
             egui_ctx: cc.egui_ctx.clone(),
         };
         let source = match start.source {

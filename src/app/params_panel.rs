@@ -107,11 +107,11 @@ fn param_ui(
                 ui.weak(format!("paper {text}"));
             }
         }
-        let default = Params::default().get(spec.key);
+        let default = Params::recommended().get(spec.key);
         if default != Some(value)
             && ui
                 .small_button("reset")
-                .on_hover_text("back to the default")
+                .on_hover_text("back to the default (the best measured preset)")
                 .clicked()
         {
             out = default;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use trafficscope::{video, Params};
+use trafficscope::video;
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
@@ -18,10 +18,7 @@ pub struct BenchArgs {
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
-    let params = match &args.params {
-        Some(p) => Params::from_file(p)?,
-        None => Params::default(),
-    };
+    let params = super::options::load_params(None, args.params.as_deref())?;
     let path = match &args.source {
         Some(p) => p.clone(),
         None => trafficscope::assets::sample_clip_path()?,

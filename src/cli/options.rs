@@ -9,13 +9,11 @@ use trafficscope::params::PRESETS;
 use trafficscope::pipeline::roi::{self, Roi};
 use trafficscope::Params;
 
-/// The parameters of `--preset NAME` (default: [`Params::default`]) with the keys of
-/// `--params FILE` over them.
+/// The parameters of `--preset NAME` (default: the `default` preset, the best measured
+/// configuration; `--preset paper` for the paper's method) with the keys of `--params FILE`
+/// over them.
 pub fn load_params(preset: Option<&str>, file: Option<&Path>) -> anyhow::Result<Params> {
-    let base = match preset {
-        Some(name) => Params::preset(name)?,
-        None => Params::default(),
-    };
+    let base = Params::preset(preset.unwrap_or(trafficscope::params::DEFAULT_PRESET))?;
     Ok(match file {
         Some(f) => Params::from_file_over(base, f)?,
         None => base,

@@ -95,10 +95,13 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "default",
         label: "Best measured",
-        doc: "the best detection settings measured on both real clips: pixel sizes given at \
+        doc: "the best configuration measured on both real clips: pixel sizes given at \
               640x480 and scaled with the frame, cast-shadow suppression, a steadier \
               foreground test (std floor 20), closing 3 and opening 2 px, components of at \
-              least 400 px², a 60 px search window (all at 640x480)",
+              least 400 px², a 60 px search window (all at 640x480); objects confirmed after 8 \
+              detections in 12 frames, kept 10 missed frames, re-identified by colour for 60 \
+              frames, blobs of people side by side cut into people, classes by the median \
+              aspect ratio of the whole track",
         overrides: &[
             ("min_std", 20.0),
             ("close_radius", 3.0),
@@ -112,14 +115,20 @@ pub const PRESETS: &[Preset] = &[
             ("shadow_min_brightness", 0.6),
             ("shadow_max_brightness", 0.9),
             ("shadow_max_chroma", 0.08),
+            ("confirm_hits", 8.0),
+            ("confirm_window", 12.0),
+            ("max_missed", 10.0),
+            ("reid_frames", 60.0),
+            ("split_wide_after", 50.0),
+            ("classify_after", 1.0),
         ],
         scores: Scores {
-            pets_mota: Some(0.372),
-            pets_idf1: Some(0.350),
-            highway_mota: Some(0.829),
+            pets_mota: Some(0.656),
+            pets_idf1: Some(0.594),
+            highway_mota: Some(0.818),
             cdnet_f: Some(0.907),
-            vtest_counts: Some([1, 2, 70]),
-            highway_counts: Some([17, 0, 2]),
+            vtest_counts: Some([0, 0, 18]),
+            highway_counts: Some([10, 0, 0]),
         },
     },
     Preset {
@@ -166,12 +175,21 @@ pub const PRESETS: &[Preset] = &[
     },
 ];
 
+/// The preset the tools use when none is named: the best measured configuration.
+pub const DEFAULT_PRESET: &str = "default";
+
 /// The preset of a name.
 pub fn find(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
 }
 
 impl Params {
+    /// The tools' default configuration: the [`DEFAULT_PRESET`] preset, the best measured
+    /// (`Params::default()` is the paper's method, [`Params::paper`]).
+    pub fn recommended() -> Params {
+        find(DEFAULT_PRESET).map(Preset::params).unwrap_or_else(Params::paper)
+    }
+
     /// The parameters of a named preset ([`PRESETS`]); an unknown name is an error that lists
     /// the known ones.
     pub fn preset(name: &str) -> crate::Result<Params> {

@@ -26,6 +26,9 @@ pub const PIXEL_KEYS: &[(&str, i32)] = &[
     ("search_window", 1),
     ("merge_distance", 1),
     ("car_min_area", 2),
+    ("process_noise", 2),
+    ("measurement_noise", 2),
+    ("initial_velocity_variance", 2),
 ];
 
 impl Params {
