@@ -31,6 +31,8 @@ fn track_writes_mot_tracks_counts_and_masks() {
     let o = run(&[
         "track",
         repo("assets/highway.mp4").to_str().unwrap(),
+        "--preset",
+        "paper",
         "--out",
         dir.to_str().unwrap(),
         "--masks",
@@ -153,7 +155,13 @@ fn source_defaults_to_the_bundled_clip_from_anywhere() {
 
 #[test]
 fn params_prints_defaults_that_read_back() {
-    let o = run(&["params"]);
+    // With no preset: the `default` preset (the best measured), pixel sizes given at 640x480.
+    let d = run(&["params"]);
+    assert!(d.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&d.stdout).unwrap();
+    assert_eq!((v["min_area"].clone(), v["scale_to_frame"].clone()), (400.into(), true.into()));
+    // The paper's method, one preset away.
+    let o = run(&["params", "--preset", "paper"]);
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     for key in [

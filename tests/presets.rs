@@ -2,7 +2,7 @@
 //! - `paper` writes byte for byte what the tool wrote before presets existed (golden hashes of
 //!   tracks.txt, counts.json and the masks of the bundled clip, made with the build of main at
 //!   b0a439a);
-//! - `default` (the best measured) keeps its figures on both real clips (floors 0.02 below the
+//! - `default` (the best measured, the tools' default) keeps its figures on both real clips (floors 0.02 below the
 //!   measured values in src/params/presets.rs).
 
 use std::path::{Path, PathBuf};
@@ -61,10 +61,12 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
         fnv(&std::fs::read(out.path().join("masks").join(n)).unwrap(), h)
     });
     assert_eq!(h, 0x8767_fae9_f9dc_a38c, "masks");
-    // And the default parameters are still the paper's, for now.
+    // The tools' default is the `default` preset, not the paper's method.
     let o = bin().args(["params"]).output().unwrap();
+    let d = bin().args(["params", "--preset", "default"]).output().unwrap();
     let p = bin().args(["params", "--preset", "paper"]).output().unwrap();
-    assert_eq!(o.stdout, p.stdout);
+    assert_eq!(o.stdout, d.stdout);
+    assert_ne!(o.stdout, p.stdout);
 }
 
 fn data() -> Option<PathBuf> {
@@ -94,9 +96,10 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     let o = |p: &str| out.path().join(p).to_str().unwrap().to_string();
     // PETS S2L1 frames 1–400 against gt.txt.
     let vtest = data.join("pets2009-s2l1/vtest.avi");
-    run(&["track", vtest.to_str().unwrap(), "--preset", "default", "--out", &o("pets"), "--max-frames", "400", "-q"]);
+    // With no --preset: the default is the `default` preset. The whole clip, for its counts.
+    run(&["track", vtest.to_str().unwrap(), "--out", &o("pets"), "-q"]);
     let gt = data.join("pets2009-s2l1/gt.txt");
-    run(&["eval", "--gt", gt.to_str().unwrap(), "--pred", &o("pets/tracks.txt"), "--class", "pedestrian", "--format", "json", "--out", &o("pets.json")]);
+    run(&["eval", "--gt", gt.to_str().unwrap(), "--pred", &o("pets/tracks.txt"), "--frames", "1..400", "--class", "pedestrian", "--format", "json", "--out", &o("pets.json")]);
     let pets = json(&out.path().join("pets.json"));
     // The bundled clip against ground_truth/highway.json.
     run(&["track", "assets/highway.mp4", "--preset", "default", "--out", &o("hw"), "-q"]);
@@ -108,18 +111,23 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     run(&["eval-masks", "--gt", cdnet.join("groundtruth").to_str().unwrap(), "--pred", &o("cd/masks"), "--format", "json", "--out", &o("cd.json")]);
     let cd = json(&out.path().join("cd.json"));
     let figures = [
-        ("PETS MOTA", number(&pets, "/clear/mota"), 0.372),
-        ("PETS IDF1", number(&pets, "/clear/idf1"), 0.350),
-        ("highway MOTA", number(&hw, "/clear/mota"), 0.829),
+        ("PETS MOTA", number(&pets, "/clear/mota"), 0.656),
+        ("PETS IDF1", number(&pets, "/clear/idf1"), 0.594),
+        ("highway MOTA", number(&hw, "/clear/mota"), 0.818),
         ("CDnet F", number(&cd, "/total/f_measure"), 0.907),
     ];
     for (name, got, measured) in figures {
         eprintln!("{name}: {got:.4} (measured {measured})");
         assert!(got >= measured - 0.02, "{name} {got:.4} fell more than 0.02 below {measured}");
     }
-    // The bundled highway clip has only cars: the default counts no pedestrian or bike there
-    // beyond a couple.
+    // The bundled highway clip has only cars: no pedestrian or bike counted there.
     let counts = json(&out.path().join("hw/counts.json"));
     let (bike, ped) = (number(&counts, "/totals/bike"), number(&counts, "/totals/pedestrian"));
-    assert!(bike + ped <= 3.0, "{bike} bikes and {ped} pedestrians on the highway");
+    assert_eq!((bike, ped), (0.0, 0.0), "bikes and pedestrians on the highway");
+    // 19 people walk through vtest.avi: 19 ± 4 pedestrians, at most 3 cars and bikes.
+    let counts = json(&out.path().join("pets/counts.json"));
+    let t = |k: &str| number(&counts, &format!("/totals/{k}"));
+    eprintln!("vtest counts: {} cars, {} bikes, {} pedestrians", t("car"), t("bike"), t("pedestrian"));
+    assert!((15.0..=23.0).contains(&t("pedestrian")), "{} pedestrians on vtest", t("pedestrian"));
+    assert!(t("car") + t("bike") <= 3.0, "{} cars and {} bikes on vtest", t("car"), t("bike"));
 }

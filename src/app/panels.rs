@@ -262,7 +262,7 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 } else {
                     format!("camera motion: shift ({tx:.2}, {ty:.2}) px")
                 })
-                .on_hover_text("estimated by stabilize (background → frame); boxes and masks are drawn in the frame's coordinates");
+                .on_hover_text("estimated by stabilize (background to frame); boxes and masks are drawn in the frame's coordinates");
             }
             if !clip.store.finished {
                 ui.label(format!(

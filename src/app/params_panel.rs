@@ -91,7 +91,7 @@ fn param_ui(
         if p.scale_to_frame && scaled {
             if let Some(v) = p.pixel_value(spec.key, size.0, size.1) {
                 let v = if v.fract() == 0.0 { format!("{v}") } else { format!("{v:.1}") };
-                ui.weak(format!("→ {v} {} at {}x{}", spec.unit, size.0, size.1))
+                ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
                     .on_hover_text("the value used at this clip's frame size (scale_to_frame)");
             }
         }

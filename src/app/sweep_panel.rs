@@ -167,7 +167,7 @@ pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command
                     }
                 });
             if clip.ground_truth.is_none() && score != Score::Counted {
-                ui.weak("MOTA, IDF1 and L/K need ground truth (File → Load ground truth…).");
+                ui.weak("MOTA, IDF1 and L/K need ground truth (File > Load ground truth…).");
             }
             if (param.clone(), from, to, step, score)
                 != (s.param.clone(), s.from, s.to, s.step, s.score)

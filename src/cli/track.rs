@@ -86,21 +86,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let lines = counting_lines(&args)?;
     let source = video::open(&source_path)?;
     let info = source.info().clone();
-    for l in &lines {
-        if !l.touches_frame(info.width, info.height) {
-            anyhow::bail!(
-                "counting line {:?} ({}, {}) → ({}, {}) lies wholly outside the {}x{} frame of {}",
-                l.name,
-                l.a.0,
-                l.a.1,
-                l.b.0,
-                l.b.1,
-                info.width,
-                info.height,
-                source_path.display()
-            );
-        }
-    }
+    check_lines_in_frame(&lines, &info, &source_path)?;
     let roi = super::options::load_roi(
         args.roi.as_deref(),
         &source_path,
@@ -118,19 +104,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let total = args
         .max_frames
         .map_or(info.frame_count, |m| m.min(info.frame_count)) as u64;
-    let terminal = std::io::stderr().is_terminal() && !args.quiet;
-    let bar = if terminal {
-        let b = ProgressBar::new(total);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} {bar:40} {pos}/{len} frames  {per_sec}  eta {eta}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
+    let bar = progress_bar(total, args.quiet);
     if !args.quiet {
         eprintln!(
             "tracking {} ({}x{}, {} frames{})",
@@ -198,36 +172,70 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    let counts = CountsFile::new(
-        info.path.display().to_string(),
-        summary.frames,
-        summary.counts,
-        &params,
-        &summary.objects,
-    );
-    let counts_path = args.out.join("counts.json");
-    output::write_atomic(
-        &counts_path,
-        serde_json::to_string_pretty(&counts)?.as_bytes(),
-    )?;
-    let lines_report = (!lines.is_empty()).then(|| {
-        let counter = counting::count_objects(&lines, &summary.objects);
-        LinesReport::new(info.path.display().to_string(), summary.frames, &counter)
-    });
-    if let Some(report) = &lines_report {
-        output::write_atomic(
-            &args.out.join("lines.json"),
-            serde_json::to_string_pretty(report)?.as_bytes(),
-        )?;
-    }
+    let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
     // Outputs of a run that stopped early (a truncated video, a bad image in a folder) are
     // written for the frames that decoded, and the exit status says they are partial.
     let partial = !summary.warnings.is_empty();
-    let c = summary.counts;
     let mut err = std::io::stderr().lock();
+    print_summary(&mut err, &summary, lines_report.as_ref(), &args.out)?;
+    if partial {
+        writeln!(
+            err,
+            "error: the outputs cover only the frames that decoded (see the warnings above)"
+        )?;
+        return Ok(ExitCode::from(2));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Every counting line must cross the frame.
+fn check_lines_in_frame(
+    lines: &[counting::CountingLine],
+    info: &video::SourceInfo,
+    source_path: &std::path::Path,
+) -> anyhow::Result<()> {
+    for l in lines {
+        if !l.touches_frame(info.width, info.height) {
+            anyhow::bail!(
+                "counting line {:?} ({}, {}) → ({}, {}) lies wholly outside the {}x{} frame of {}",
+                l.name,
+                l.a.0,
+                l.a.1,
+                l.b.0,
+                l.b.1,
+                info.width,
+                info.height,
+                source_path.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A progress bar on a terminal (not with `-q`).
+fn progress_bar(total: u64, quiet: bool) -> Option<ProgressBar> {
+    if !std::io::stderr().is_terminal() || quiet {
+        return None;
+    }
+    let b = ProgressBar::new(total);
+    b.set_style(
+        ProgressStyle::with_template("{spinner} {bar:40} {pos}/{len} frames  {per_sec}  eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    Some(b)
+}
+
+/// The summary on standard error: frames, speed, counts, and each counting line's crossings.
+fn print_summary(
+    err: &mut impl Write,
+    summary: &trafficscope::run::RunSummary,
+    lines_report: Option<&LinesReport>,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let c = summary.counts;
     writeln!(
         err,
         "{} frames in {:.2} s ({:.1} fps); counted {} cars, {} bikes, {} pedestrians ({} objects); wrote {}",
@@ -238,7 +246,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         c.bike,
         c.pedestrian,
         c.total(),
-        args.out.display()
+        out.display()
     )?;
     for l in lines_report.iter().flat_map(|r| &r.lines) {
         let dir = |c: &output::Totals| {
@@ -256,12 +264,38 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
             dir(&l.negative)
         )?;
     }
-    if partial {
-        writeln!(
-            err,
-            "error: the outputs cover only the frames that decoded (see the warnings above)"
+    Ok(())
+}
+
+/// `counts.json`, and `lines.json` with counting lines (their report is returned).
+fn write_counts(
+    out: &std::path::Path,
+    info: &video::SourceInfo,
+    summary: &trafficscope::run::RunSummary,
+    params: &trafficscope::Params,
+    lines: &[CountingLine],
+) -> anyhow::Result<Option<LinesReport>> {
+    let counts = CountsFile::new(
+        info.path.display().to_string(),
+        summary.frames,
+        summary.counts,
+        params,
+        &summary.objects,
+    );
+    let counts_path = out.join("counts.json");
+    output::write_atomic(
+        &counts_path,
+        serde_json::to_string_pretty(&counts)?.as_bytes(),
+    )?;
+    let lines_report = (!lines.is_empty()).then(|| {
+        let counter = counting::count_objects(lines, &summary.objects);
+        LinesReport::new(info.path.display().to_string(), summary.frames, &counter)
+    });
+    if let Some(report) = &lines_report {
+        output::write_atomic(
+            &out.join("lines.json"),
+            serde_json::to_string_pretty(report)?.as_bytes(),
         )?;
-        return Ok(ExitCode::from(2));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(lines_report)
 }

@@ -20,6 +20,18 @@ fn harness(source: PathBuf) -> Harness<'static, TrafficscopeApp> {
 }
 
 #[test]
+fn the_app_starts_with_the_best_measured_preset() {
+    let mut h = default_app_harness(bundled());
+    h.step();
+    assert_eq!(clip(&h).params, trafficscope::Params::recommended());
+    assert_ne!(clip(&h).params, trafficscope::Params::paper());
+    analysed(&mut h);
+    // On the bundled highway clip (cars only) it counts no pedestrian or bike.
+    let t = clip(&h).store.totals;
+    assert!(t.car > 0 && t.bike == 0 && t.pedestrian == 0, "{t:?}");
+}
+
+#[test]
 fn opens_the_bundled_clip_and_analyses_it_in_the_background() {
     let mut h = harness(bundled());
     h.step();
@@ -248,6 +260,7 @@ fn snapshot_of_the_view_with_overlays() {
                     ground_truth: Some(
                         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json"),
                     ),
+                    params: Some(trafficscope::Params::paper()),
                     frame_no: Some(630),
                     fresh_settings: true,
                     ..Default::default()

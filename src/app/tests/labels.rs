@@ -676,6 +676,7 @@ fn a_cdnet_folder_gets_its_pixel_scores_in_the_evaluation_window() {
             TrafficscopeApp::new(
                 cc,
                 StartOptions {
+                    params: Some(trafficscope::Params::paper()),
                     source: Some(data.join("input")),
                     fresh_settings: true,
                     ..Default::default()

@@ -4,6 +4,7 @@
 use crate::app::{Clip, StartOptions, TrafficscopeApp};
 use egui_kittest::Harness;
 use std::path::PathBuf;
+use trafficscope::Params;
 use std::time::{Duration, Instant};
 
 /// The bundled clip in the repository.
@@ -11,7 +12,9 @@ pub fn bundled() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")
 }
 
-/// The real app, started with `start` (fresh settings), in a window of `size` points.
+/// The real app, started with `start` (fresh settings), in a window of `size` points. With no
+/// parameters in `start`, the paper's method (`--preset paper`): the scenarios' expected
+/// figures are the paper's; the app's own default is checked on its own.
 pub fn app_harness(size: (f32, f32), start: StartOptions) -> Harness<'static, TrafficscopeApp> {
     Harness::builder()
         .with_size(egui::Vec2::new(size.0, size.1))
@@ -20,7 +23,24 @@ pub fn app_harness(size: (f32, f32), start: StartOptions) -> Harness<'static, Tr
                 cc,
                 StartOptions {
                     fresh_settings: true,
+                    params: start.params.clone().or_else(|| Some(Params::paper())),
                     ..start
+                },
+            )
+        })
+}
+
+/// The real app as a user starts it: no parameters given (the default preset).
+pub fn default_app_harness(source: PathBuf) -> Harness<'static, TrafficscopeApp> {
+    Harness::builder()
+        .with_size(egui::Vec2::new(1100.0, 720.0))
+        .build_eframe(move |cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(source),
+                    fresh_settings: true,
+                    ..Default::default()
                 },
             )
         })
