@@ -90,6 +90,10 @@ pub struct FrameRecord {
     ///
     /// [`FrameResult::motion`]: crate::pipeline::FrameResult::motion
     pub motion: Option<crate::pipeline::Motion>,
+    /// How well that motion fits and whether it is reliable ([`FrameResult::motion_fit`]).
+    ///
+    /// [`FrameResult::motion_fit`]: crate::pipeline::FrameResult::motion_fit
+    pub motion_fit: Option<crate::pipeline::MotionFit>,
 }
 
 /// How many frames each stage processed in a run (what a parameter change re-ran).
@@ -219,6 +223,7 @@ impl AnalysisHandle {
                         detections: r.detections.clone(),
                         objects: r.objects.clone(),
                         motion: r.motion,
+                        motion_fit: r.motion_fit,
                     }))
                 },
             )?;
@@ -271,6 +276,7 @@ impl AnalysisHandle {
                     detections,
                     objects,
                     motion: None,
+                    motion_fit: None,
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -304,6 +310,7 @@ impl AnalysisHandle {
                     detections,
                     objects,
                     motion: None,
+                    motion_fit: None,
                 }))?;
             }
             Ok(finished(tracker, start, ran))

@@ -80,9 +80,10 @@ pub enum StabilizeKind {
     /// No compensation (the paper's method).
     #[default]
     Off,
-    /// A global translation per frame (phase correlation refined by ECC).
+    /// A global translation per frame (tracked corners and RANSAC, refined by dense
+    /// Lucas–Kanade).
     Translation,
-    /// A global affine map per frame (ECC, initialised by phase correlation).
+    /// A global affine map per frame (the same, a similarity then an affine fit).
     Affine,
 }
 
@@ -183,6 +184,15 @@ pub struct Params {
     /// Camera-shake compensation: off (default), translation or affine.
     #[serde(default)]
     pub stabilize: StabilizeKind,
+    /// A pixel is foreground only when it differs from the background model at every model
+    /// pixel within this radius (0 = only its own place, the paper's test). Left out of the
+    /// JSON written while 0, so outputs with the paper's values stay as they were.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub match_radius: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 impl Default for Params {
@@ -214,6 +224,7 @@ impl Default for Params {
             classify_after: 0,
             car_min_area: 0,
             stabilize: StabilizeKind::Off,
+            match_radius: 0,
         }
     }
 }
@@ -258,6 +269,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
     ParamSpec { key: "stabilize", stage: Background, kind: Choice(STABILIZE_MODES), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
         doc: "camera-shake compensation: off, translation or affine (frames registered to the background)" },
+    ParamSpec { key: "match_radius", stage: Background, kind: Int, min: 0.0, max: 3.0, unit: "px", paper: Some(0.0),
+        doc: "foreground only when the pixel differs from the model everywhere within this radius (0 = own place only)" },
     ParamSpec { key: "mog2_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
         doc: "MOG2: frames of history" },
     ParamSpec { key: "mog2_var_threshold", stage: Background, kind: Float, min: 0.1, max: 1000.0, unit: "σ²", paper: None,
@@ -317,6 +330,7 @@ impl Params {
             "classify_after" => self.classify_after as f64,
             "car_min_area" => self.car_min_area as f64,
             "stabilize" => self.stabilize.index(),
+            "match_radius" => self.match_radius as f64,
             _ => return None,
         })
     }
@@ -353,6 +367,7 @@ impl Params {
             "classify_after" => self.classify_after = v as u32,
             "car_min_area" => self.car_min_area = v as u32,
             "stabilize" => self.stabilize = StabilizeKind::from_index(v),
+            "match_radius" => self.match_radius = v as u32,
             _ => return Err(unknown_key(key)),
         }
         Ok(())
@@ -536,7 +551,12 @@ mod tests {
                 );
             }
         }
-        // Every serialised key has a spec, and the other way round.
+        // Every serialised key has a spec, and the other way round (keys left out at their
+        // paper value are written once they differ from it).
+        let p = Params {
+            match_radius: 1,
+            ..p
+        };
         let json: serde_json::Value = serde_json::to_value(&p).unwrap();
         let keys: Vec<_> = json.as_object().unwrap().keys().cloned().collect();
         assert_eq!(keys.len(), SPECS.len());

@@ -493,3 +493,267 @@ fn hard_frames_never_break_the_stabiliser() {
     let e = p.push(ColorImage::new(8, 8)).unwrap_err().to_string();
     assert!(e.contains("stabilize"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// The realistic shaken clip (`trafficscope::video::shaken`): the highway frames through a camera
+// that vibrates on every frame (the 20 init frames too), up to 18 px and 1.5°, with motion blur
+// along the motion, brightness flicker and JPEG re-encoding; ground truth and ROI warped alike.
+
+use trafficscope::pipeline::MotionFit;
+use trafficscope::video::shaken::{ShakeSpec, ShakenSource};
+
+/// The seed of the clip the README's figures are measured on.
+const SHAKE_SEED: u64 = 15;
+
+struct ShakenOutcome {
+    f_measure: f64,
+    precision: f64,
+    recall: f64,
+    /// Per frame: the estimate and its fit, and the true motion (still crop → frame).
+    motions: Vec<(Option<Motion>, Option<MotionFit>, Motion)>,
+}
+
+fn run_shaken(data: &Path, spec: &ShakeSpec, params: &Params) -> ShakenOutcome {
+    let (roi, _) = grey(&data.join("ROI.bmp"));
+    let open = || video::open(&data.join("input")).unwrap();
+    let source = ShakenSource::new(open(), spec.clone()).unwrap();
+    let labels = ShakenSource::new(open(), spec.clone()).unwrap();
+    let mut counts = PixelCounts::default();
+    let mut motions = Vec::new();
+    trafficscope::run::run(Box::new(source), params, None, |r: &FrameResult| {
+        let k = r.frame_idx;
+        motions.push((r.motion, r.motion_fit, labels.truth(k)));
+        if (470..=700).contains(&(k + 1)) {
+            let (gt, _) = grey(&data.join(format!("groundtruth/gt{:06}.png", k + 1)));
+            counts.add_frame(
+                &r.mask.data,
+                &labels.warp_labels(k, &gt).unwrap(),
+                Some(&labels.warp_labels(k, &roi).unwrap()),
+            );
+        }
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(motions.len(), 700);
+    let s = counts.scores();
+    ShakenOutcome {
+        f_measure: s.f_measure,
+        precision: s.precision,
+        recall: s.recall,
+        motions,
+    }
+}
+
+/// The largest and mean corner error of the estimates against the truth, once the constant
+/// offset between the background's coordinates (centred on the init frames' mean pose) and the
+/// still crop's is taken out (the mean over the frames of truth⁻¹ ∘ estimate).
+fn shaken_errors(o: &ShakenOutcome, w: usize, h: usize) -> (f64, f64, usize) {
+    let offsets: Vec<Motion> = o
+        .motions
+        .iter()
+        .map(|(m, _, t)| t.inverse().unwrap().compose(&m.unwrap()))
+        .collect();
+    let mut mean = [0.0; 6];
+    for m in &offsets {
+        for (a, b) in mean.iter_mut().zip(m.m) {
+            *a += b / offsets.len() as f64;
+        }
+    }
+    let offset = Motion { m: mean };
+    let mut worst = (0.0f64, 0usize);
+    let mut sum = 0.0;
+    for (k, (m, _, t)) in o.motions.iter().enumerate() {
+        let e = m.unwrap().max_corner_distance(&t.compose(&offset), w, h);
+        sum += e;
+        if e > worst.0 {
+            worst = (e, k);
+        }
+    }
+    (worst.0, sum / o.motions.len() as f64, worst.1)
+}
+
+fn with(stabilize: StabilizeKind, match_radius: u32) -> Params {
+    Params {
+        stabilize,
+        match_radius,
+        init_frames: 20,
+        ..Params::default()
+    }
+}
+
+/// F with `stabilize` within 0.05 of the camera held still, and at least 0.3 above `off`; every
+/// frame estimated on its own (no estimate repeated), within a pixel or two of the truth.
+#[test]
+fn realistic_shaken_highway_is_recovered() {
+    let Some(data) = data_dir() else { return };
+    let spec = ShakeSpec::realistic(SHAKE_SEED);
+    let still = run_shaken(&data, &spec.still(), &with(StabilizeKind::Off, 0));
+    let off = run_shaken(&data, &spec, &with(StabilizeKind::Off, 0));
+    let runs: Vec<(&str, ShakenOutcome)> = [
+        ("translation", StabilizeKind::Translation, 0),
+        ("affine", StabilizeKind::Affine, 0),
+        ("affine + match_radius 1", StabilizeKind::Affine, 1),
+    ]
+    .into_iter()
+    .map(|(n, s, r)| (n, run_shaken(&data, &spec, &with(s, r))))
+    .collect();
+    let (w, h) = (320 - 2 * spec.margin, 240 - 2 * spec.margin);
+    eprintln!(
+        "shaken highway 470–700 (seed {SHAKE_SEED}, init 20): still F {:.4} (P {:.3} R {:.3}); \
+         off F {:.4} (P {:.3} R {:.3})",
+        still.f_measure, still.precision, still.recall, off.f_measure, off.precision, off.recall
+    );
+    for (name, o) in &runs {
+        let (max, mean, at) = shaken_errors(o, w, h);
+        let unreliable = o.motions.iter().filter(|m| !m.1.unwrap().reliable).count();
+        eprintln!(
+            "  {name}: F {:.4} (P {:.3} R {:.3}); error max {max:.2} px (frame {}) mean \
+             {mean:.3} px; {unreliable} unreliable frames",
+            o.f_measure,
+            o.precision,
+            o.recall,
+            at + 1
+        );
+    }
+    // The clip shakes on every frame, the init frames too.
+    let moved = off
+        .motions
+        .windows(2)
+        .filter(|p| p[0].2.max_corner_distance(&p[1].2, w, h) > 0.5)
+        .count();
+    assert!(
+        moved >= 650,
+        "only {moved} of 699 frame steps move by more than 0.5 px"
+    );
+    let (_, affine) = &runs[1];
+    assert!(
+        affine.f_measure >= still.f_measure - 0.05,
+        "affine F {:.4}, still {:.4}",
+        affine.f_measure,
+        still.f_measure
+    );
+    assert!(
+        affine.f_measure >= off.f_measure + 0.3,
+        "affine F {:.4}, off {:.4}",
+        affine.f_measure,
+        off.f_measure
+    );
+    let (max, mean, at) = shaken_errors(affine, w, h);
+    assert!(
+        max < 2.0 && mean < 0.5,
+        "affine error max {max:.2} px at frame {}, mean {mean:.3}",
+        at + 1
+    );
+    // Never a stale estimate: no two consecutive frames share their motion.
+    for (name, o) in &runs {
+        for (k, p) in o.motions.windows(2).enumerate() {
+            assert_ne!(p[0].0, p[1].0, "{name}: frames {} and {} share", k + 1, k + 2);
+        }
+    }
+}
+
+/// A fixed camera (the highway frames as they are): stabilising changes F by less than 0.01.
+#[test]
+fn fixed_camera_highway_f_is_unchanged() {
+    let Some(data) = data_dir() else { return };
+    let f = |stabilize| {
+        let params = Params {
+            stabilize,
+            ..Params::default()
+        };
+        let (roi, _) = grey(&data.join("ROI.bmp"));
+        let mut counts = PixelCounts::default();
+        let mut unreliable = 0;
+        trafficscope::run::run(
+            video::open(&data.join("input")).unwrap(),
+            &params,
+            None,
+            |r| {
+                unreliable += usize::from(r.motion_fit.is_some_and(|f| !f.reliable));
+                let k = r.frame_idx + 1;
+                if (470..=700).contains(&k) {
+                    let (gt, _) = grey(&data.join(format!("groundtruth/gt{k:06}.png")));
+                    counts.add_frame(&r.mask.data, &gt, Some(&roi));
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+        (counts.scores().f_measure, unreliable)
+    };
+    let (off, _) = f(StabilizeKind::Off);
+    for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
+        let (s, unreliable) = f(mode);
+        eprintln!("highway 470–700, fixed camera: off F {off:.4}, {mode:?} {s:.4}, {unreliable} unreliable frames");
+        assert!((s - off).abs() < 0.01, "{mode:?}: F {s:.4} vs off {off:.4}");
+    }
+}
+
+/// Frames whose motion cannot be estimated (blank frames in a shaking clip) are flagged
+/// unreliable and do not update the background model; the frames after them get their own
+/// estimates again.
+#[test]
+fn unreliable_frames_are_flagged_and_not_learnt() {
+    use trafficscope::pipeline::Pipeline;
+    use trafficscope::synth::three_objects_scene;
+    let spec = three_objects_scene(None);
+    let params = Params {
+        stabilize: StabilizeKind::Translation,
+        init_frames: 20,
+        ..Params::default()
+    };
+    let blank = [60usize, 61, 62];
+    let mut p = Pipeline::new(params.clone()).unwrap();
+    let mut results = Vec::new();
+    let mut means = Vec::new();
+    for k in 0..90 {
+        // A shaking camera: each frame shifted by its own whole-pixel amount.
+        let (dx, dy) = ((k % 7) as i32 - 3, (k % 5) as i32 - 2);
+        let frame = if blank.contains(&k) {
+            ColorImage::filled(spec.width, spec.height, [128, 128, 128])
+        } else {
+            shift(&spec.frame(k), dx, dy)
+        };
+        for r in p.push(frame).unwrap() {
+            results.push((r, (dx, dy)));
+        }
+        if k >= 20 {
+            means.push(p.background_model().unwrap().mean.clone());
+        }
+    }
+    assert_eq!(results.len(), 90);
+    // The background's coordinates are the init frames' mean pose: frame k's motion is its
+    // shift relative to frame 1's, after frame 1's motion.
+    let (first, d0) = (results[0].0.motion.unwrap(), results[0].1);
+    for (r, (dx, dy)) in &results {
+        let fit = r.motion_fit.unwrap();
+        let k = r.frame_idx;
+        if blank.contains(&k) {
+            assert!(!fit.reliable, "blank frame {} marked reliable: {fit:?}", k + 1);
+            // Not learnt: the model is what it was after the frame before.
+            let i = k - 20;
+            assert_eq!(means[i], means[i - 1], "frame {} updated the model", k + 1);
+        } else {
+            assert!(fit.reliable, "frame {}: {fit:?}", k + 1);
+            let m = r.motion.unwrap();
+            let truth = Motion::translation(f64::from(dx - d0.0), f64::from(dy - d0.1));
+            let e = m.max_corner_distance(&truth.compose(&first), spec.width, spec.height);
+            assert!(e < 0.5, "frame {}: {m:?} vs ({dx}, {dy})", k + 1);
+        }
+    }
+    // Learnt on reliable frames.
+    assert_ne!(means[30], means[31]);
+}
+
+/// `img` with the scene shifted by (dx, dy) (edge pixels replicated).
+fn shift(img: &ColorImage, dx: i32, dy: i32) -> ColorImage {
+    let mut out = ColorImage::new(img.width, img.height);
+    for y in 0..img.height {
+        for x in 0..img.width {
+            let sx = (x as i32 - dx).clamp(0, img.width as i32 - 1) as usize;
+            let sy = (y as i32 - dy).clamp(0, img.height as i32 - 1) as usize;
+            out.set_pixel(x, y, img.pixel(sx, sy));
+        }
+    }
+    out
+}

@@ -4,7 +4,10 @@
 //!
 //! With `stabilize` on in the parameters, `DIR/motion.csv` has each frame's estimated motion:
 //! `frame,a,b,tx,c,d,ty`, the 2×3 map from the background's coordinates to the frame's
-//! (x' = a·x + b·y + tx, y' = c·x + d·y + ty; a translation is `1,0,tx,0,1,ty`).
+//! (x' = a·x + b·y + tx, y' = c·x + d·y + ty; a translation is `1,0,tx,0,1,ty`), then
+//! `reliable` (1, or 0 when the motion could not be estimated and the frame did not update the
+//! background), `residual` (mean grey-level difference once aligned), `tracked` and `inliers`
+//! (corners tracked, and those agreeing with the motion).
 //!
 //! Exit status: 0 when every frame was processed; 1 on an error (nothing usable written); 2
 //! when decoding stopped early (a truncated video, a corrupt image in a folder): the outputs
@@ -133,6 +136,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     // With `stabilize` on: each frame's motion (background → frame), and the largest shift.
     let mut motions = String::new();
     let mut largest_shift = 0f64;
+    let mut unreliable = 0usize;
     let mut done = 0u64;
     let quiet = args.quiet;
     // PNG encoding on a thread of its own, so that it overlaps the pipeline.
@@ -146,12 +150,24 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         if let Some(m) = r.motion {
             use std::fmt::Write as _;
             let [a, b, tx, c, d, ty] = m.m;
-            let _ = writeln!(
+            let _ = write!(
                 motions,
                 "{},{a:.6},{b:.6},{tx:.4},{c:.6},{d:.6},{ty:.4}",
                 r.frame_idx + 1
             );
+            let _ = match r.motion_fit {
+                Some(f) => writeln!(
+                    motions,
+                    ",{},{:.3},{},{}",
+                    u8::from(f.reliable),
+                    f.residual,
+                    f.tracked,
+                    f.inliers
+                ),
+                None => writeln!(motions, ",,,,"),
+            };
             largest_shift = largest_shift.max(tx.hypot(ty));
+            unreliable += usize::from(r.motion_fit.is_some_and(|f| !f.reliable));
         }
         if let Some(w) = writer.as_mut() {
             w.write(r.frame_idx, r.mask.clone())?;
@@ -174,11 +190,11 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let tracks_path = args.out.join("tracks.txt");
     output::write_atomic(&tracks_path, tracks.as_bytes())?;
     if !motions.is_empty() {
-        let text = format!("frame,a,b,tx,c,d,ty\n{motions}");
+        let text = format!("frame,a,b,tx,c,d,ty,reliable,residual,tracked,inliers\n{motions}");
         output::write_atomic(&args.out.join("motion.csv"), text.as_bytes())?;
         if !args.quiet {
             eprintln!(
-                "stabilised ({}): largest shift {largest_shift:.1} px; per-frame motion in motion.csv",
+                "stabilised ({}): largest shift {largest_shift:.1} px, {unreliable} frame(s) unreliable; per-frame motion in motion.csv",
                 params.display_value("stabilize")
             );
         }

@@ -19,7 +19,7 @@ use crate::image::{ColorImage, Mask};
 use crate::params::{Params, StabilizeKind};
 use crate::Result;
 pub use blobs::{BBox, Blob};
-pub use stabilize::Motion;
+pub use stabilize::{Motion, MotionFit};
 pub use tracker::{Counts, ObjectRecord, TrackObservation, Tracker};
 
 /// Everything the pipeline knows about one frame.
@@ -40,6 +40,9 @@ pub struct FrameResult {
     /// coordinates); `None` when off. Everything else here is in the frame's coordinates
     /// either way (masks warped back, boxes mapped), so overlays line up with the frame shown.
     pub motion: Option<Motion>,
+    /// With `stabilize` on: how well the motion fits, and whether it could be estimated (an
+    /// unreliable frame did not update the background model).
+    pub motion_fit: Option<MotionFit>,
 }
 
 /// Detection of one frame: the raw background-subtraction mask through morphology and
@@ -243,9 +246,8 @@ impl Pipeline {
         Ok(())
     }
 
-    /// [`Pipeline::flush_init`] with stabilisation: each buffered frame is registered to the
-    /// first (whose coordinates become the background's) and warped, the border it does not
-    /// cover filled from the first frame; the median is taken over the aligned frames, which
+    /// [`Pipeline::flush_init`] with stabilisation: the buffered frames are registered to each
+    /// other and the median taken over the aligned frames ([`stabilize::register_init`]); they
     /// are then judged with the motions found.
     fn flush_init_stabilized(
         &mut self,
@@ -254,28 +256,11 @@ impl Pipeline {
         let Some(stab) = self.stabilizer.as_mut() else {
             return Err(crate::Error::Invalid("no stabiliser".into()));
         };
-        let mut frames = std::mem::take(&mut self.init);
-        let mut motions = Vec::with_capacity(frames.len());
-        if let Some((first, rest)) = frames.split_first_mut() {
-            stab.set_reference(&stabilize::grey_of(first)?)?;
-            motions.push(Motion::IDENTITY);
-            for f in rest {
-                let m = stab.estimate(f)?;
-                *f = stabilize::warp_to_background(f, &m, Some(first))?;
-                motions.push(m);
-            }
-        }
-        let model = background::BackgroundModel::from_frames(&frames, &self.params)?;
-        // From now on frames are registered to the initial background (kept: see
-        // `Stabilizer::set_reference`).
-        stab.set_reference(&stabilize::grey_of_f32(
-            &model.mean,
-            model.width,
-            model.height,
-        )?)?;
-        self.model = Some(model);
-        for (f, m) in frames.into_iter().zip(motions) {
-            let r = self.judge(&f, m)?;
+        let frames = std::mem::take(&mut self.init);
+        let reg = stabilize::register_init(stab, frames, &self.params)?;
+        self.model = Some(reg.model);
+        for (f, e) in reg.aligned.into_iter().zip(reg.estimates) {
+            let r = self.judge(&f, e.motion, e.fit)?;
             drop(f);
             on_result(r)?;
         }
@@ -288,17 +273,25 @@ impl Pipeline {
             return self.process_unstabilized(frame);
         };
         let mut fill = None;
-        let motion = if let Some(bg) = self.opencv_bg.as_ref() {
+        let estimate = if let Some(bg) = self.opencv_bg.as_ref() {
             // MOG2/KNN: the first frame's coordinates are the background's, and it is the
             // reference until the model's background image has formed (`init_frames` frames),
             // which then is.
-            let motion = if stab.has_reference() {
+            let estimate = if stab.has_reference() {
                 stab.estimate(frame)?
             } else {
                 stab.set_reference(&stabilize::grey_of(frame)?)?;
-                Motion::IDENTITY
+                stabilize::Estimate {
+                    motion: Motion::IDENTITY,
+                    fit: MotionFit {
+                        reliable: true,
+                        residual: 0.0,
+                        tracked: 0,
+                        inliers: 0,
+                    },
+                }
             };
-            let spans = stabilize::valid_spans(&motion, frame.width, frame.height);
+            let spans = stabilize::valid_spans(&estimate.motion, frame.width, frame.height);
             let uncovered = spans.iter().any(|&(x0, x1)| x0 > 0 || x1 < frame.width);
             if uncovered || self.next_idx == self.params.init_frames as usize {
                 fill = bg.background_image()?;
@@ -308,22 +301,28 @@ impl Pipeline {
                     stab.set_reference(&stabilize::grey_of(img)?)?;
                 }
             }
-            motion
+            estimate
         } else {
             stab.estimate(frame)?
         };
-        let warped = stabilize::warp_to_background(frame, &motion, fill.as_ref())?;
-        self.judge(&warped, motion)
+        let warped = stabilize::warp_to_background(frame, &estimate.motion, fill.as_ref())?;
+        self.judge(&warped, estimate.motion, estimate.fit)
     }
 
     /// One frame already warped into the background's coordinates, seen through `motion`: the
     /// foreground test on the pixels with data, detection and tracking there, and the results
-    /// mapped to the frame's coordinates.
-    fn judge(&mut self, warped: &ColorImage, motion: Motion) -> Result<FrameResult> {
+    /// mapped to the frame's coordinates. A frame whose motion is unreliable does not update
+    /// the background model.
+    fn judge(&mut self, warped: &ColorImage, motion: Motion, fit: MotionFit) -> Result<FrameResult> {
         let spans = stabilize::valid_spans(&motion, warped.width, warped.height);
         let s = &mut self.scratch;
         if let Some(bg) = self.opencv_bg.as_mut() {
-            let mut m = bg.apply(warped, self.params.learning_rate)?;
+            let rate = if fit.reliable {
+                self.params.learning_rate
+            } else {
+                0.0
+            };
+            let mut m = bg.apply(warped, rate)?;
             stabilize::clear_outside(&mut m, &spans);
             s.bits.pack(&m);
         } else {
@@ -331,7 +330,7 @@ impl Pipeline {
                 .model
                 .as_mut()
                 .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
-            model.apply_bits_within(warped, &self.params, &mut s.bits, &spans)?;
+            model.apply_bits_within(warped, &self.params, &mut s.bits, &spans, fit.reliable)?;
         }
         let raw = if self.keep_raw {
             Some(stabilize::mask_to_frame(&s.bits.to_mask(), &motion)?)
@@ -368,6 +367,7 @@ impl Pipeline {
                 .collect(),
             raw,
             motion: Some(motion),
+            motion_fit: Some(fit),
         })
     }
 
@@ -412,6 +412,7 @@ impl Pipeline {
             objects,
             raw,
             motion: None,
+            motion_fit: None,
         })
     }
 

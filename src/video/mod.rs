@@ -9,6 +9,7 @@
 
 mod file;
 mod folder;
+pub mod shaken;
 
 pub use file::{SeekStats, VideoFileSource};
 pub use folder::ImageFolderSource;

@@ -1,0 +1,289 @@
+//! The per-pixel test, absorption and update: the reference formulation ([`pixel`]), the
+//! portable loop and the AVX2 kernel, which compute exactly the same values.
+
+/// Whether this CPU runs the AVX2 versions of the per-pixel loops. They compute exactly the
+/// same values as the portable ones (integer and IEEE f32 operations only, no fused
+/// multiply-add), only faster.
+#[inline]
+pub fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The constants of the per-pixel test and update, as the f32 values the loops use.
+#[derive(Clone, Copy)]
+pub(super) struct Consts {
+    pub c: f32,
+    pub min_std: f32,
+    pub alpha: f32,
+    pub absorb: u16,
+}
+
+/// One pixel: the paper's test, absorption and selective update (the reference formulation;
+/// the vector kernel computes the same operations in the same order). Returns whether the
+/// pixel is foreground (after absorption).
+#[inline(always)]
+pub(super) fn pixel(k: &Consts, img: &[u8], mean: &mut [f32], std: &mut [f32], counter: &mut u16) -> bool {
+    let mut diff = [0f32; 3];
+    let mut fg = false;
+    for ch in 0..3 {
+        let d = (f32::from(img[ch]) - mean[ch]).abs();
+        diff[ch] = d;
+        fg |= d > k.c * std[ch].max(k.min_std);
+    }
+    *counter = if fg { counter.saturating_add(1) } else { 0 };
+    if fg && *counter > k.absorb {
+        fg = false;
+    }
+    if !fg && k.alpha > 0.0 {
+        for ch in 0..3 {
+            let i = f32::from(img[ch]);
+            mean[ch] += k.alpha * (i - mean[ch]);
+            std[ch] += k.alpha * (diff[ch] - std[ch]);
+        }
+    }
+    fg
+}
+
+/// Where a kernel writes the mask: one byte per pixel (0 or 255), or one bit per pixel into
+/// the words of one row of a [`BitImage`] (bit `x % 64` of word `x / 64`).
+pub(super) enum Out<'a> {
+    Bytes(&'a mut [u8]),
+    Bits(&'a mut [u64]),
+}
+
+/// A run of pixels, one at a time (portable, and the tail of the vector kernel). `first` is the
+/// index, in `out`, of the first pixel.
+pub(super) fn pixels_scalar(
+    k: &Consts,
+    img: &[u8],
+    mean: &mut [f32],
+    std: &mut [f32],
+    counter: &mut [u16],
+    out: &mut Out,
+    first: usize,
+) {
+    for (p, (((img, mean), std), counter)) in img
+        .chunks_exact(3)
+        .zip(mean.chunks_exact_mut(3))
+        .zip(std.chunks_exact_mut(3))
+        .zip(counter.iter_mut())
+        .enumerate()
+    {
+        let fg = pixel(k, img, mean, std, counter);
+        let x = first + p;
+        match out {
+            Out::Bytes(m) => m[x] = if fg { 255 } else { 0 },
+            Out::Bits(w) => {
+                let bit = 1u64 << (x % 64);
+                if fg {
+                    w[x / 64] |= bit;
+                } else {
+                    w[x / 64] &= !bit;
+                }
+            }
+        }
+    }
+}
+
+/// For 12 comparison bits (4 pixels × 3 channels): bit p set when any of bits 3p..3p+3 is.
+#[cfg(target_arch = "x86_64")]
+static ANY4: [u8; 4096] = {
+    let mut t = [0u8; 4096];
+    let mut m = 0;
+    while m < 4096 {
+        let mut p = 0;
+        while p < 4 {
+            if (m >> (3 * p)) & 7 != 0 {
+                t[m] |= 1 << p;
+            }
+            p += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+/// For 8 pixel bits: the 24 channel bits, each pixel's bit copied to its three channels.
+#[cfg(target_arch = "x86_64")]
+static SPREAD3: [u32; 256] = {
+    let mut t = [0u32; 256];
+    let mut m = 0;
+    while m < 256 {
+        let mut p = 0;
+        while p < 8 {
+            if (m >> p) & 1 != 0 {
+                t[m] |= 7 << (3 * p);
+            }
+            p += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The per-pixel loop, 8 pixels (24 channel values) per step, in AVX2.
+    use super::{Consts, Out, ANY4, SPREAD3};
+    use std::arch::x86_64::*;
+
+    /// Processes `counter.len()` pixels; the same operations as [`super::pixel`]. With
+    /// `Out::Bits` the run must start at bit 0 of the row's first word.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn pixels(
+        k: &Consts,
+        img: &[u8],
+        mean: &mut [f32],
+        std: &mut [f32],
+        counter: &mut [u16],
+        out: &mut Out,
+    ) {
+        let n = counter.len();
+        assert!(img.len() == 3 * n && mean.len() == 3 * n && std.len() == 3 * n);
+        let (kp, bits) = match out {
+            Out::Bytes(m) => {
+                assert!(m.len() >= n);
+                (m.as_mut_ptr(), false)
+            }
+            Out::Bits(w) => {
+                assert!(w.len() * 64 >= n);
+                // Little-endian: byte j of the words holds pixels 8j..8j + 8.
+                (w.as_mut_ptr().cast::<u8>(), true)
+            }
+        };
+        let c = _mm256_set1_ps(k.c);
+        let min_std = _mm256_set1_ps(k.min_std);
+        let alpha = _mm256_set1_ps(k.alpha);
+        let update = k.alpha > 0.0;
+        let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+        let absorb = _mm256_set1_epi32(i32::from(k.absorb));
+        let sat = _mm256_set1_epi32(i32::from(u16::MAX));
+        let one = _mm256_set1_epi32(1);
+        // Element e of the 24 (pixel e / 3, channel e % 3) sits in register e / 8, lane e % 8.
+        // The any-channel test goes through bits: the 24 comparison bits, three per pixel, are
+        // reduced to 8 pixel bits by table, and expanded back to lane masks by testing bits.
+        let pixel_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let element_bits = |r: i32| {
+            let b = |l: i32| 1i32 << (8 * r + l);
+            _mm256_setr_epi32(b(0), b(1), b(2), b(3), b(4), b(5), b(6), b(7))
+        };
+        let (eb0, eb1, eb2) = (element_bits(0), element_bits(1), element_bits(2));
+        let steps = n / 8;
+        let ip = img.as_ptr();
+        let mp = mean.as_mut_ptr();
+        let sp = std.as_mut_ptr();
+        let cp = counter.as_mut_ptr();
+        for s in 0..steps {
+            let e = s * 24;
+            let lo = _mm_loadu_si128(ip.add(e).cast());
+            let hi = _mm_loadl_epi64(ip.add(e + 16).cast());
+            let v0 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(lo));
+            let v1 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(lo, 8)));
+            let v2 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(hi));
+            let m0 = _mm256_loadu_ps(mp.add(e));
+            let m1 = _mm256_loadu_ps(mp.add(e + 8));
+            let m2 = _mm256_loadu_ps(mp.add(e + 16));
+            let t0 = _mm256_loadu_ps(sp.add(e));
+            let t1 = _mm256_loadu_ps(sp.add(e + 8));
+            let t2 = _mm256_loadu_ps(sp.add(e + 16));
+            let d0 = _mm256_and_ps(_mm256_sub_ps(v0, m0), abs_mask);
+            let d1 = _mm256_and_ps(_mm256_sub_ps(v1, m1), abs_mask);
+            let d2 = _mm256_and_ps(_mm256_sub_ps(v2, m2), abs_mask);
+            // max(std, min_std): std is never NaN, so the operand order does not matter.
+            let f0 = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(
+                d0,
+                _mm256_mul_ps(c, _mm256_max_ps(t0, min_std)),
+            ));
+            let f1 = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(
+                d1,
+                _mm256_mul_ps(c, _mm256_max_ps(t1, min_std)),
+            ));
+            let f2 = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(
+                d2,
+                _mm256_mul_ps(c, _mm256_max_ps(t2, min_std)),
+            ));
+            let any = {
+                let m = (_mm256_movemask_ps(_mm256_castsi256_ps(f0)) as u32)
+                    | (_mm256_movemask_ps(_mm256_castsi256_ps(f1)) as u32) << 8
+                    | (_mm256_movemask_ps(_mm256_castsi256_ps(f2)) as u32) << 16;
+                u32::from(ANY4[(m & 0xfff) as usize]) | u32::from(ANY4[(m >> 12) as usize]) << 4
+            };
+            let fg = _mm256_cmpeq_epi32(
+                _mm256_and_si256(_mm256_set1_epi32(any as i32), pixel_bits),
+                pixel_bits,
+            );
+            // Counter: +1 (saturating) where foreground, else 0.
+            let cnt = _mm256_cvtepu16_epi32(_mm_loadu_si128(cp.add(s * 8).cast()));
+            let cnt = _mm256_and_si256(fg, _mm256_min_epi32(_mm256_add_epi32(cnt, one), sat));
+            let packed = _mm256_packus_epi32(cnt, cnt); // lanes 0-3 | 0-3, 4-7 | 4-7
+            let packed = _mm256_permute4x64_epi64::<0b1000>(packed);
+            _mm_storeu_si128(cp.add(s * 8).cast(), _mm256_castsi256_si128(packed));
+            // Still foreground after absorption: counter ≤ absorb.
+            let fg = _mm256_andnot_si256(_mm256_cmpgt_epi32(cnt, absorb), fg);
+            if bits {
+                *kp.add(s) = _mm256_movemask_ps(_mm256_castsi256_ps(fg)) as u8;
+            } else {
+                let m16 = _mm256_packs_epi32(fg, fg);
+                let m16 = _mm256_permute4x64_epi64::<0b1000>(m16);
+                let m8 = _mm_packs_epi16(_mm256_castsi256_si128(m16), _mm256_castsi256_si128(m16));
+                _mm_storel_epi64(kp.add(s * 8).cast(), m8);
+            }
+            if update {
+                let keep = _mm256_set1_epi32(
+                    SPREAD3[_mm256_movemask_ps(_mm256_castsi256_ps(fg)) as usize] as i32,
+                );
+                let e0 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb0), eb0));
+                let e1 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb1), eb1));
+                let e2 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb2), eb2));
+                // mean + α(I − mean), std + α(|I − mean| − std) on background (fg lanes keep).
+                let nm0 = _mm256_add_ps(m0, _mm256_mul_ps(alpha, _mm256_sub_ps(v0, m0)));
+                let nm1 = _mm256_add_ps(m1, _mm256_mul_ps(alpha, _mm256_sub_ps(v1, m1)));
+                let nm2 = _mm256_add_ps(m2, _mm256_mul_ps(alpha, _mm256_sub_ps(v2, m2)));
+                let ns0 = _mm256_add_ps(t0, _mm256_mul_ps(alpha, _mm256_sub_ps(d0, t0)));
+                let ns1 = _mm256_add_ps(t1, _mm256_mul_ps(alpha, _mm256_sub_ps(d1, t1)));
+                let ns2 = _mm256_add_ps(t2, _mm256_mul_ps(alpha, _mm256_sub_ps(d2, t2)));
+                _mm256_storeu_ps(mp.add(e), _mm256_blendv_ps(nm0, m0, e0));
+                _mm256_storeu_ps(mp.add(e + 8), _mm256_blendv_ps(nm1, m1, e1));
+                _mm256_storeu_ps(mp.add(e + 16), _mm256_blendv_ps(nm2, m2, e2));
+                _mm256_storeu_ps(sp.add(e), _mm256_blendv_ps(ns0, t0, e0));
+                _mm256_storeu_ps(sp.add(e + 8), _mm256_blendv_ps(ns1, t1, e1));
+                _mm256_storeu_ps(sp.add(e + 16), _mm256_blendv_ps(ns2, t2, e2));
+            }
+        }
+        let done = steps * 8;
+        super::pixels_scalar(
+            k,
+            &img[done * 3..],
+            &mut mean[done * 3..],
+            &mut std[done * 3..],
+            &mut counter[done..],
+            out,
+            done,
+        );
+    }
+}
+
+/// A run of pixels with the fastest kernel this CPU has.
+pub(super) fn pixels(
+    k: &Consts,
+    img: &[u8],
+    mean: &mut [f32],
+    std: &mut [f32],
+    counter: &mut [u16],
+    mut out: Out,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above); the kernel checks the slice lengths.
+        unsafe { avx2::pixels(k, img, mean, std, counter, &mut out) };
+        return;
+    }
+    pixels_scalar(k, img, mean, std, counter, &mut out, 0)
+}
