@@ -178,20 +178,29 @@ fn run_highway(data: &Path, shakes: Vec<(i32, i32)>, stabilize: StabilizeKind) -
 }
 
 /// The largest and the mean distance, over the four corners of the crop and every frame,
-/// between the estimated motion and the true translation.
+/// between the estimated motion and the true translation, once the constant offset between
+/// the background's coordinates (centred on the init frames' mean pose) and frame 1's is taken
+/// out (the mean difference of the shifts).
 fn shift_errors(o: &Outcome) -> (f64, f64, usize) {
     let (w, h) = (280, 200);
+    let n = o.motions.len() as f64;
+    let (mut ox, mut oy) = (0.0, 0.0);
+    for (m, (dx, dy)) in &o.motions {
+        let (ex, ey) = m.expect("every frame has a motion").shift();
+        ox += (ex - dx) / n;
+        oy += (ey - dy) / n;
+    }
     let mut worst = (0.0f64, 0usize);
     let mut sum = 0.0;
     for (k, (m, (dx, dy))) in o.motions.iter().enumerate() {
         let m = m.expect("every frame has a motion");
-        let e = m.max_corner_distance(&Motion::translation(*dx, *dy), w, h);
+        let e = m.max_corner_distance(&Motion::translation(dx + ox, dy + oy), w, h);
         sum += e;
         if e > worst.0 {
             worst = (e, k);
         }
     }
-    (worst.0, sum / o.motions.len() as f64, worst.1)
+    (worst.0, sum / n, worst.1)
 }
 
 /// Measured (see README): F 0.8946 on the unshaken (centred) crops, 0.1015 shaken without
@@ -715,7 +724,8 @@ fn unreliable_frames_are_flagged_and_not_learnt() {
             shift(&spec.frame(k), dx, dy)
         };
         for r in p.push(frame).unwrap() {
-            results.push((r, (dx, dy)));
+            let j = r.frame_idx as i32;
+            results.push((r, ((j % 7) - 3, (j % 5) - 2)));
         }
         if k >= 20 {
             means.push(p.background_model().unwrap().mean.clone());
