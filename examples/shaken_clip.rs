@@ -1,7 +1,7 @@
 //! Writes the realistic shaken clip of the tests (`trafficscope::video::shaken`) as a CDnet-style
 //! folder, for the app and the command line:
 //!
-//!     cargo run --release --example shaken_clip -- ../shared/data/cdnet-highway OUT [SEED] [--still]
+//!     cargo run --release --example shaken_clip -- ../shared/data/cdnet-highway OUT [SEED] [--still] [--no-blur]
 //!
 //! OUT gets `input/in000001.jpg …` (the JPEG bytes of the shaken frames themselves, not
 //! re-encoded), `groundtruth/gt000001.png …` and `ROI.bmp` (the part inside the ROI in every frame),
@@ -56,6 +56,9 @@ fn main() -> Result<()> {
     if still {
         spec = spec.still();
     }
+    if args.iter().any(|a| a == "--no-blur") {
+        spec.exposure = 0.0;
+    }
     let source = ShakenSource::new(video::open(&data.join("input"))?, spec)?;
     let (w, h) = (source.info().width, source.info().height);
     for d in ["input", "groundtruth"] {
@@ -80,7 +83,7 @@ fn main() -> Result<()> {
             Some(bytes) => std::fs::write(&name, bytes)?,
             None => {
                 let m = img.as_mat()?;
-                imgcodecs::imwrite(name.to_str().context("UTF-8")?, &*m, &Vector::new())?;
+                imgcodecs::imwrite(name.to_str().context("UTF-8")?, &m, &Vector::new())?;
             }
         }
         let gt_path = data.join(format!("groundtruth/gt{:06}.png", k + 1));

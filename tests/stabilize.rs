@@ -634,7 +634,16 @@ fn realistic_shaken_highway_is_recovered() {
         moved >= 650,
         "only {moved} of 699 frame steps move by more than 0.5 px"
     );
-    let (_, affine) = &runs[1];
+    // Affine with the neighbourhood test (the recommended setting); the neighbourhood test is
+    // what removes the edges left by the residual misalignment.
+    let (_, plain) = &runs[1];
+    let (_, affine) = &runs[2];
+    assert!(
+        affine.f_measure >= plain.f_measure + 0.05,
+        "match_radius 1: F {:.4}, without {:.4}",
+        affine.f_measure,
+        plain.f_measure
+    );
     assert!(
         affine.f_measure >= still.f_measure - 0.05,
         "affine F {:.4}, still {:.4}",

@@ -23,14 +23,13 @@ pub(super) const RESIDUAL_FLOOR: f64 = 20.0;
 
 /// The fixed reference, prepared once: the estimation-size image blurred and its gradients
 /// (for Lucas–Kanade), as it is, in `f32` (for phase correlation; halving it for speed made
-/// the estimate fail on fine textures), and as 8-bit grey with its corners (for feature
-/// tracking).
+/// the estimate fail on fine textures), and its pyramid and corners (for feature tracking).
 pub(super) struct Template {
     pub t: Vec<f32>,
     pub tx: Vec<f32>,
     pub ty: Vec<f32>,
     pub plain: Mat,
-    pub grey: Mat,
+    pub pyramid: opencv::core::Vector<Mat>,
     pub corners: Vec<(f32, f32)>,
 }
 

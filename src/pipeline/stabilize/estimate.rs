@@ -23,6 +23,8 @@ const COST_SLACK: f64 = 2.0;
 const COST_HISTORY: usize = 50;
 /// How far (px of the estimation image) the dense refinement may move the feature estimate.
 const REFINE_REACH: f64 = 2.0;
+/// A dense pass that moved the estimate less than this (px) is not repeated.
+const SETTLED: f64 = 0.05;
 
 /// How a frame's motion was found and how well it fits.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -178,7 +180,7 @@ impl Stabilizer {
             ty,
             plain: as_f32(&small)?,
             corners: features::corners(&small)?,
-            grey: small,
+            pyramid: features::pyramid(&small)?,
         });
         Ok(())
     }
@@ -279,7 +281,11 @@ impl Stabilizer {
         let (sw, sh) = (self.small.width as usize, self.small.height as usize);
         let image = blurred(grey)?;
         // 1. Corners of the reference tracked into the frame, and the motion they agree on.
-        let tracks = features::track(&tpl.grey, grey, &tpl.corners)?;
+        let tracks = if tpl.corners.is_empty() {
+            Vec::new()
+        } else {
+            features::track(&tpl.pyramid, &features::pyramid(grey)?, &tpl.corners)?
+        };
         let feature = features::fit(&tracks, self.mode)
             .filter(|f| f.agrees(tracks.len()) && f.motion.is_plausible(sw, sh));
         // 2. Without agreeing corners: phase correlation or no motion, whichever fits better.
@@ -305,8 +311,13 @@ impl Stabilizer {
                 .filter(|m| m.max_corner_distance(&start, sw, sh) < reach);
             match refined {
                 Some(m) => {
+                    // Settled: the pixels that fit would not change.
+                    let settled = m.max_corner_distance(&current, sw, sh) < SETTLED;
                     current = m;
                     converged = true;
+                    if settled {
+                        break;
+                    }
                 }
                 None => break,
             }

@@ -11,19 +11,22 @@ use opencv::{imgproc, video};
 
 /// Corners taken from the reference at most, their quality relative to the best, and their
 /// spacing (px of the estimation image).
-const MAX_CORNERS: i32 = 300;
+const MAX_CORNERS: i32 = 150;
 const CORNER_QUALITY: f64 = 0.01;
 const CORNER_SPACING: f64 = 7.0;
-/// Lucas–Kanade window (px) and pyramid levels above the image: with 3 levels a window of 21
-/// px follows shifts of well over 30 px.
-const WINDOW: i32 = 21;
+/// Lucas–Kanade window (px) and pyramid levels above the image: with 3 levels a window of 15
+/// px follows shifts of over 30 px.
+const WINDOW: i32 = 15;
 const LEVELS: i32 = 3;
 /// A track is kept when tracking it back lands within this of where it started (px).
 const FORWARD_BACKWARD: f32 = 1.0;
 /// A track agrees with a motion within this distance (px of the estimation image).
 pub const INLIER_DISTANCE: f64 = 1.5;
-/// RANSAC rounds (deterministic: a fixed seed).
-const ROUNDS: usize = 200;
+/// RANSAC rounds (deterministic: a fixed seed): one-point samples (translation) find an
+/// inlier among half outliers in 60 rounds but for 1 in 10¹⁸; two-point ones in 120 but for 1
+/// in 10¹⁵.
+const ROUNDS_TRANSLATION: usize = 60;
+const ROUNDS_SIMILARITY: usize = 120;
 /// A feature estimate counts when at least this many tracks, and this share of them, agree.
 pub const MIN_INLIERS: usize = 12;
 pub const MIN_INLIER_SHARE: f64 = 0.3;
@@ -48,14 +51,34 @@ pub fn corners(grey: &Mat) -> Result<Vec<(f32, f32)>> {
     Ok(pts.iter().map(|p| (p.x, p.y)).collect())
 }
 
-fn lk(from: &Mat, to: &Mat, pts: &Vector<Point2f>) -> Result<(Vector<Point2f>, Vector<u8>)> {
+/// An image's pyramid for tracking (with its derivatives), built once per image.
+pub fn pyramid(grey: &Mat) -> Result<Vector<Mat>> {
+    let mut pyr = Vector::<Mat>::new();
+    video::build_optical_flow_pyramid(
+        grey,
+        &mut pyr,
+        Size::new(WINDOW, WINDOW),
+        LEVELS,
+        true,
+        core::BORDER_REFLECT_101,
+        core::BORDER_CONSTANT,
+        true,
+    )?;
+    Ok(pyr)
+}
+
+fn lk(
+    from: &Vector<Mat>,
+    to: &Vector<Mat>,
+    pts: &Vector<Point2f>,
+) -> Result<(Vector<Point2f>, Vector<u8>)> {
     let mut next = Vector::<Point2f>::new();
     let mut status = Vector::<u8>::new();
     let mut err = Vector::<f32>::new();
     let criteria = TermCriteria::new(
         core::TermCriteria_Type::COUNT as i32 + core::TermCriteria_Type::EPS as i32,
-        30,
-        0.01,
+        20,
+        0.03,
     )?;
     video::calc_optical_flow_pyr_lk(
         from,
@@ -73,10 +96,14 @@ fn lk(from: &Mat, to: &Mat, pts: &Vector<Point2f>) -> Result<(Vector<Point2f>, V
     Ok((next, status))
 }
 
-/// Tracks `corners` of `reference` into `frame` (both grey 8-bit, one size): the pairs that
-/// were found and track back to within [`FORWARD_BACKWARD`] of their start.
-pub fn track(reference: &Mat, frame: &Mat, corners: &[(f32, f32)]) -> Result<Vec<Track>> {
-    if corners.is_empty() {
+/// Tracks `corners` of the reference into the frame (their [`pyramid`]s, of one size): the
+/// pairs that were found and track back to within [`FORWARD_BACKWARD`] of their start.
+pub fn track(
+    reference: &Vector<Mat>,
+    frame: &Vector<Mat>,
+    corners: &[(f32, f32)],
+) -> Result<Vec<Track>> {
+    if corners.is_empty() || reference.is_empty() || frame.is_empty() {
         return Ok(Vec::new());
     }
     let pts: Vector<Point2f> = corners.iter().map(|&(x, y)| Point2f::new(x, y)).collect();
@@ -117,9 +144,9 @@ impl FeatureFit {
     }
 }
 
-fn distance(m: &Motion, t: &Track) -> f64 {
+fn distance2(m: &Motion, t: &Track) -> f64 {
     let (x, y) = m.apply(t.0 .0, t.0 .1);
-    (x - t.1 .0).hypot(y - t.1 .1)
+    (x - t.1 .0).powi(2) + (y - t.1 .1).powi(2)
 }
 
 /// Translation through one pair; similarity (rotation, scale, shift) through two.
@@ -211,7 +238,7 @@ pub fn fit(tracks: &[Track], mode: StabilizeKind) -> Option<FeatureFit> {
     let score = |m: &Motion| -> f64 {
         tracks
             .iter()
-            .map(|t| distance(m, t).powi(2).min(t2))
+            .map(|t| distance2(m, t).min(t2))
             .sum::<f64>()
     };
     let mut rng = 0x2545_f491_4f6c_dd1du64 ^ n as u64;
@@ -222,7 +249,12 @@ pub fn fit(tracks: &[Track], mode: StabilizeKind) -> Option<FeatureFit> {
         (rng % n as u64) as usize
     };
     let mut best: Option<(f64, Motion)> = None;
-    for _ in 0..ROUNDS.min(if mode == StabilizeKind::Affine { ROUNDS } else { n.max(8) * 2 }) {
+    let rounds = if mode == StabilizeKind::Affine {
+        ROUNDS_SIMILARITY
+    } else {
+        ROUNDS_TRANSLATION
+    };
+    for _ in 0..rounds {
         let (i, j) = (next(), next());
         let Some(m) = minimal(mode, &tracks[i], &tracks[j]) else {
             continue;
@@ -239,7 +271,7 @@ pub fn fit(tracks: &[Track], mode: StabilizeKind) -> Option<FeatureFit> {
     for _ in 0..2 {
         let inliers: Vec<&Track> = tracks
             .iter()
-            .filter(|t| distance(&motion, t) <= INLIER_DISTANCE)
+            .filter(|t| distance2(&motion, t) <= t2)
             .collect();
         match least_squares(mode, &inliers) {
             Some(m) if m.m.iter().all(|v| v.is_finite()) => motion = m,
@@ -248,13 +280,13 @@ pub fn fit(tracks: &[Track], mode: StabilizeKind) -> Option<FeatureFit> {
     }
     let d: Vec<f64> = tracks
         .iter()
-        .map(|t| distance(&motion, t))
-        .filter(|&d| d <= INLIER_DISTANCE)
+        .map(|t| distance2(&motion, t))
+        .filter(|&d| d <= t2)
         .collect();
     let rms = if d.is_empty() {
         f64::INFINITY
     } else {
-        (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt()
+        (d.iter().sum::<f64>() / d.len() as f64).sqrt()
     };
     Some(FeatureFit {
         motion,
