@@ -9,7 +9,9 @@
 
 mod file;
 mod folder;
+pub mod sample;
 pub mod shaken;
+pub mod synth;
 
 pub use file::{SeekStats, VideoFileSource};
 pub use folder::ImageFolderSource;
