@@ -131,10 +131,41 @@ static SPREAD3: [u32; 256] = {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     //! The per-pixel loop, 8 pixels (24 channel values) per step, in AVX2.
-    use super::{Consts, Out, ANY4, SPREAD3};
+    use crate::pipeline::background::kernel::{pixels_scalar, Consts, Out, ANY4, SPREAD3};
     use std::arch::x86_64::*;
 
-    /// Processes `counter.len()` pixels; the same operations as [`super::pixel`]. With
+    /// The 24 channel values of 8 pixels: frame, mean, std, |frame − mean|.
+    pub(super) struct Lanes {
+        v: [__m256; 3],
+        m: [__m256; 3],
+        t: [__m256; 3],
+        d: [__m256; 3],
+    }
+
+    /// The selective update of 8 pixels at `mp` and `sp`: mean + α(I − mean),
+    /// std + α(|I − mean| − std) where the pixel is background (`fg` lanes keep their values).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn learn(
+        alpha: __m256,
+        fg: __m256i,
+        eb: [__m256i; 3],
+        l: &Lanes,
+        mp: *mut f32,
+        sp: *mut f32,
+    ) {
+        let keep =
+            _mm256_set1_epi32(SPREAD3[_mm256_movemask_ps(_mm256_castsi256_ps(fg)) as usize] as i32);
+        for r in 0..3 {
+            let e = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb[r]), eb[r]));
+            let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
+            let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
+            _mm256_storeu_ps(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));
+            _mm256_storeu_ps(sp.add(8 * r), _mm256_blendv_ps(ns, l.t[r], e));
+        }
+    }
+
+    /// Processes `counter.len()` pixels; the same operations as `kernel::pixel`. With
     /// `Out::Bits` the run must start at bit 0 of the row's first word.
     #[target_feature(enable = "avx2")]
     pub unsafe fn pixels(
@@ -236,29 +267,17 @@ mod avx2 {
                 _mm_storel_epi64(kp.add(s * 8).cast(), m8);
             }
             if update {
-                let keep = _mm256_set1_epi32(
-                    SPREAD3[_mm256_movemask_ps(_mm256_castsi256_ps(fg)) as usize] as i32,
-                );
-                let e0 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb0), eb0));
-                let e1 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb1), eb1));
-                let e2 = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb2), eb2));
-                // mean + α(I − mean), std + α(|I − mean| − std) on background (fg lanes keep).
-                let nm0 = _mm256_add_ps(m0, _mm256_mul_ps(alpha, _mm256_sub_ps(v0, m0)));
-                let nm1 = _mm256_add_ps(m1, _mm256_mul_ps(alpha, _mm256_sub_ps(v1, m1)));
-                let nm2 = _mm256_add_ps(m2, _mm256_mul_ps(alpha, _mm256_sub_ps(v2, m2)));
-                let ns0 = _mm256_add_ps(t0, _mm256_mul_ps(alpha, _mm256_sub_ps(d0, t0)));
-                let ns1 = _mm256_add_ps(t1, _mm256_mul_ps(alpha, _mm256_sub_ps(d1, t1)));
-                let ns2 = _mm256_add_ps(t2, _mm256_mul_ps(alpha, _mm256_sub_ps(d2, t2)));
-                _mm256_storeu_ps(mp.add(e), _mm256_blendv_ps(nm0, m0, e0));
-                _mm256_storeu_ps(mp.add(e + 8), _mm256_blendv_ps(nm1, m1, e1));
-                _mm256_storeu_ps(mp.add(e + 16), _mm256_blendv_ps(nm2, m2, e2));
-                _mm256_storeu_ps(sp.add(e), _mm256_blendv_ps(ns0, t0, e0));
-                _mm256_storeu_ps(sp.add(e + 8), _mm256_blendv_ps(ns1, t1, e1));
-                _mm256_storeu_ps(sp.add(e + 16), _mm256_blendv_ps(ns2, t2, e2));
+                let lanes = Lanes {
+                    v: [v0, v1, v2],
+                    m: [m0, m1, m2],
+                    t: [t0, t1, t2],
+                    d: [d0, d1, d2],
+                };
+                learn(alpha, fg, [eb0, eb1, eb2], &lanes, mp.add(e), sp.add(e));
             }
         }
         let done = steps * 8;
-        super::pixels_scalar(
+        pixels_scalar(
             k,
             &img[done * 3..],
             &mut mean[done * 3..],

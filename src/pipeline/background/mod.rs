@@ -146,6 +146,16 @@ impl BackgroundModel {
         Ok(())
     }
 
+    fn state(&mut self) -> neighbour::ModelState<'_> {
+        neighbour::ModelState {
+            width: self.width,
+            height: self.height,
+            mean: &mut self.mean,
+            std: &mut self.std,
+            counter: &mut self.counter,
+        }
+    }
+
     fn consts(params: &Params) -> Consts {
         Consts {
             c: params.c as f32,
@@ -173,7 +183,7 @@ impl BackgroundModel {
         }
         let k = Self::consts(params);
         if params.match_radius > 0 {
-            neighbour::apply(self, frame, &k, params.match_radius as usize, &mut mask.data);
+            neighbour::apply(self.state(), frame, &k, params.match_radius as usize, &mut mask.data);
             return Ok(());
         }
         let px = self.width * ROWS_PER_TASK;
@@ -206,7 +216,7 @@ impl BackgroundModel {
         let k = Self::consts(params);
         if params.match_radius > 0 {
             let mut mask = Mask::new(w, h);
-            neighbour::apply(self, frame, &k, params.match_radius as usize, &mut mask.data);
+            neighbour::apply(self.state(), frame, &k, params.match_radius as usize, &mut mask.data);
             bits.pack(&mask);
             return Ok(());
         }

@@ -13,8 +13,20 @@
 //! of the pixels or the number of threads. Portable code (it runs only when asked for).
 
 use super::kernel::Consts;
-use super::{BackgroundModel, ColorImage, ROWS_PER_TASK};
+use crate::image::ColorImage;
 use rayon::prelude::*;
+
+/// Rows per parallel work item of the update.
+const ROWS_PER_TASK: usize = 16;
+
+/// The model's per-pixel state (see `BackgroundModel`).
+pub(super) struct ModelState<'a> {
+    pub width: usize,
+    pub height: usize,
+    pub mean: &'a mut [f32],
+    pub std: &'a mut [f32],
+    pub counter: &'a mut [u16],
+}
 
 /// Whether the frame's pixel `img` matches the model at `q` (all channels within threshold).
 #[inline(always)]
@@ -25,7 +37,7 @@ fn matches(k: &Consts, img: &[u8], mean: &[f32], std: &[f32]) -> bool {
 /// Judges `frame` and updates the model; `out` gets 255 where foreground (after absorption),
 /// else 0, one byte per pixel.
 pub(super) fn apply(
-    model: &mut BackgroundModel,
+    model: ModelState<'_>,
     frame: &ColorImage,
     k: &Consts,
     radius: usize,
@@ -37,7 +49,7 @@ pub(super) fn apply(
     }
     // 1. The test, against the model as it is.
     {
-        let (mean, std) = (&model.mean, &model.std);
+        let (mean, std) = (&*model.mean, &*model.std);
         out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             let (y0, y1) = (y.saturating_sub(radius), (y + radius).min(h - 1));
             for (x, o) in row.iter_mut().enumerate() {
@@ -94,6 +106,7 @@ pub(super) fn apply(
 mod tests {
     use super::*;
     use crate::params::Params;
+    use crate::pipeline::background::BackgroundModel;
 
     /// A vertical edge (dark | bright) in the model; the frame shows it one pixel to the left.
     fn edge(shift: usize) -> (BackgroundModel, ColorImage) {

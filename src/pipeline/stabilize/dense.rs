@@ -2,9 +2,7 @@
 //! reference over the pixels that fit, with a gain and an offset matched at each step, and the
 //! photometric cost that measures how well a motion fits.
 
-use super::estimate::Stabilizer;
 use super::Motion;
-use crate::params::StabilizeKind;
 use crate::Result;
 use opencv::core::{self, Mat, Scalar, Size, CV_32F};
 use opencv::imgproc;
@@ -71,7 +69,16 @@ fn solve(h: &[[f64; 6]; 6], b: &[f64; 6], n: usize) -> Option<[f64; 6]> {
     Some(out)
 }
 
-impl Stabilizer {
+/// What the dense fit needs of the stabiliser: the estimation size, the model, the element
+/// that grows bad pixels, and last frame's foreground (estimation size, true where foreground).
+pub(super) struct Dense<'a> {
+    pub small: Size,
+    pub affine: bool,
+    pub kernel: &'a Mat,
+    pub last_foreground: Option<&'a [bool]>,
+}
+
+impl Dense<'_> {
     /// `image` (estimation size, blurred) seen in the reference's coordinates through `motion`,
     /// as floats.
     pub(super) fn warped(&self, image: &Mat, motion: &Motion) -> Result<Vec<f32>> {
@@ -107,7 +114,7 @@ impl Stabilizer {
     /// that were not foreground last frame, after matching gain and offset.
     pub(super) fn cost(&self, tpl: &Template, image: &Mat, motion: &Motion) -> Result<f64> {
         let mut keep = self.covered(motion);
-        if let Some(fg) = self.last_foreground.as_deref() {
+        if let Some(fg) = self.last_foreground {
             for (k, &f) in keep.iter_mut().zip(fg) {
                 *k &= !f;
             }
@@ -161,9 +168,9 @@ impl Stabilizer {
             .collect();
         let bad = Mat::new_rows_cols_with_data(sh as i32, sw as i32, &bad)?;
         let mut grown = Mat::default();
-        imgproc::dilate_def(&bad, &mut grown, &self.kernel)?;
+        imgproc::dilate_def(&bad, &mut grown, self.kernel)?;
         let grown = grown.data_bytes()?;
-        let fg = self.last_foreground.as_deref();
+        let fg = self.last_foreground;
         let keep: Vec<bool> = (0..sw * sh)
             .map(|i| covered[i] && grown[i] == 0 && !fg.is_some_and(|f| f[i]))
             .collect();
@@ -186,7 +193,7 @@ impl Stabilizer {
         keep: &[bool],
     ) -> Result<Option<Motion>> {
         let (sw, sh) = (self.small.width as usize, self.small.height as usize);
-        let affine = self.mode == StabilizeKind::Affine;
+        let affine = self.affine;
         let n = if affine { 6 } else { 2 };
         let (cx, cy) = ((sw as f64 - 1.0) / 2.0, (sh as f64 - 1.0) / 2.0);
         // Steepest-descent row of pixel i: translation (tx, ty), then for affine the

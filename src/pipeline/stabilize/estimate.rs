@@ -2,7 +2,7 @@
 //! previous frame's estimate is never reused), with a measure of how well it fits and whether
 //! it could be estimated at all.
 
-use super::dense::{as_f32, blurred, floats, Template};
+use super::dense::{as_f32, blurred, floats, Dense, Template};
 use super::features;
 use super::warp::{check_grey, grey_of};
 use super::{Motion, ESTIMATE_SIDE, FOREGROUND_MARGIN};
@@ -53,17 +53,17 @@ pub struct Estimate {
 /// Estimates each frame's motion against a fixed reference image. Holds the estimation sizes,
 /// the Hann window, the prepared reference and the last frame's foreground.
 pub struct Stabilizer {
-    pub(super) mode: StabilizeKind,
+    mode: StabilizeKind,
     width: usize,
     height: usize,
     /// Estimation images are the full ones resized by this (≤ 1).
     scale: f64,
-    pub(super) small: Size,
+    small: Size,
     window: Mat,
     /// Last frame's foreground in the background's coordinates, at the estimation size,
     /// grown by [`FOREGROUND_MARGIN`]: true where foreground.
-    pub(super) last_foreground: Option<Vec<bool>>,
-    pub(super) kernel: Mat,
+    last_foreground: Option<Vec<bool>>,
+    kernel: Mat,
     template: Option<Template>,
     /// Residuals of recent reliable frames.
     costs: VecDeque<f64>,
@@ -265,6 +265,16 @@ impl Stabilizer {
         Ok(Estimate { motion, fit })
     }
 
+    /// The dense fit's view of the stabiliser.
+    fn dense(&self) -> Dense<'_> {
+        Dense {
+            small: self.small,
+            affine: self.mode == StabilizeKind::Affine,
+            kernel: &self.kernel,
+            last_foreground: self.last_foreground.as_deref(),
+        }
+    }
+
     /// The median residual of recent reliable frames.
     fn typical_cost(&self) -> Option<f64> {
         if self.costs.len() < 3 {
@@ -293,7 +303,7 @@ impl Stabilizer {
             Some(f) => f.motion,
             None => self.fallback_start(tpl, &image, grey)?,
         };
-        let start_cost = self.cost(tpl, &image, &start)?;
+        let start_cost = self.dense().cost(tpl, &image, &start)?;
         // 3. Dense Lucas–Kanade from there, twice, each time without the pixels that do not
         //    fit (moving objects: last frame's foreground, and whatever differs much from the
         //    reference once aligned); a result that wanders off or fits worse is not taken.
@@ -304,8 +314,9 @@ impl Stabilizer {
         let mut current = start;
         let mut converged = false;
         for _ in 0..2 {
-            let keep = self.fitting_pixels(tpl, &image, &current)?;
+            let keep = self.dense().fitting_pixels(tpl, &image, &current)?;
             let refined = self
+                .dense()
                 .lucas_kanade(tpl, &image, current, &keep)?
                 .filter(|m| m.is_plausible(sw, sh))
                 .filter(|m| m.max_corner_distance(&start, sw, sh) < reach);
@@ -324,7 +335,7 @@ impl Stabilizer {
         }
         let mut cost = start_cost;
         if current != start {
-            cost = self.cost(tpl, &image, &current)?;
+            cost = self.dense().cost(tpl, &image, &current)?;
             if cost > start_cost {
                 (current, cost) = (start, start_cost);
             }
@@ -352,8 +363,8 @@ impl Stabilizer {
         )?;
         let pc = Motion::translation(d.x, d.y);
         if pc.is_plausible(sw, sh) && response.is_finite() {
-            let c = self.cost(tpl, image, &pc)?;
-            if c < self.cost(tpl, image, &Motion::IDENTITY)? {
+            let c = self.dense().cost(tpl, image, &pc)?;
+            if c < self.dense().cost(tpl, image, &Motion::IDENTITY)? {
                 return Ok(pc);
             }
         }
