@@ -11,6 +11,7 @@ mod compare;
 mod eval_panel;
 pub mod labels;
 mod lines;
+mod motion_plot;
 mod panels;
 mod paint;
 mod params_panel;

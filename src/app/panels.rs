@@ -246,21 +246,9 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     class_row(ui, "counted so far", fc.cumulative);
                     class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian]);
                 });
-            // With `stabilize` on: this frame's estimated camera motion.
-            if let Some(m) = clip.store.record(k).and_then(|r| r.motion) {
-                let (tx, ty) = m.shift();
-                let [a, b, _, c, d, _] = m.m;
-                let linear = (a - 1.0).abs() + b.abs() + c.abs() + (d - 1.0).abs() > 1e-9;
-                ui.label(if linear {
-                    format!(
-                        "camera motion: shift ({tx:.2}, {ty:.2}) px, rotation {:.2}°, scale {:.4}",
-                        c.atan2(a).to_degrees(),
-                        (a * d - b * c).abs().sqrt()
-                    )
-                } else {
-                    format!("camera motion: shift ({tx:.2}, {ty:.2}) px")
-                })
-                .on_hover_text("estimated by stabilize (background → frame); boxes and masks are drawn in the frame's coordinates");
+            // With `stabilize` on: this frame's estimated camera motion and its fit.
+            if let Some(r) = clip.store.record(k) {
+                super::motion_plot::motion_label_ui(ui, r);
             }
             if !clip.store.finished {
                 ui.label(format!(

@@ -42,6 +42,9 @@ pub const VIEW_BG: Color32 = Color32::from_gray(24);
 pub const STATUS_BG: Color32 = Color32::from_black_alpha(160);
 /// Placeholder text ("Loading…").
 pub const MUTED: Color32 = Color32::GRAY;
+/// The camera motion plot: shift x and y.
+pub const MOTION_X: Color32 = Color32::from_rgb(90, 170, 255);
+pub const MOTION_Y: Color32 = Color32::from_rgb(255, 170, 60);
 /// The paper's value marked beside a parameter.
 pub const PAPER_VALUE: Color32 = Color32::from_rgb(120, 200, 120);
 /// Text of an error shown in a panel.

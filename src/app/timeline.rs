@@ -30,6 +30,10 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if app.settings.show_plot && !clip.store.frame_counts.is_empty() {
                 counts_plot_ui(&clip.store, frame_count, frame_no, ui, &mut cmds);
             }
+            // The camera motion over the clip, when stabilising.
+            if app.settings.show_plot && super::motion_plot::has_motion(&clip.store) {
+                super::motion_plot::motion_plot_ui(&clip.store, frame_count, frame_no, ui, &mut cmds);
+            }
 
             // The timeline slider, 1-based.
             let mut slider_value = frame_no;
