@@ -2,7 +2,9 @@
 //!
 //! A pixel is foreground only when it differs from the model at its own place **and** at every
 //! model pixel within `match_radius` (a square): it is background as soon as one of them
-//! matches it on all three channels, |I − mean(q)| ≤ c · max(std(q), min_std). This is the
+//! matches it on all three channels, |I − mean(q)| ≤ c · max(std(p), min_std) — with the
+//! pixel's own threshold (a noisy neighbour, such as foliage, with its wide std, would
+//! otherwise swallow whatever passes next to it: CDnet highway F 0.809 instead of 0.852). This is the
 //! spatial tolerance of ViBe and SuBSENSE: after stabilisation a frame is still off by a pixel
 //! or so here and there, and on a strong edge that alone exceeds the threshold. A moving object
 //! differs from the whole neighbourhood and stays foreground (it loses at most its outline
@@ -28,7 +30,8 @@ pub(super) struct ModelState<'a> {
     pub counter: &'a mut [u16],
 }
 
-/// Whether the frame's pixel `img` matches the model at `q` (all channels within threshold).
+/// Whether the frame's pixel `img` matches the model mean `mean` (all channels within the
+/// threshold of the std `std`).
 #[inline(always)]
 fn matches(k: &Consts, img: &[u8], mean: &[f32], std: &[f32]) -> bool {
     (0..3).all(|ch| (f32::from(img[ch]) - mean[ch]).abs() <= k.c * std[ch].max(k.min_std))
@@ -61,7 +64,7 @@ pub(super) fn apply(
                     !(y0..=y1).any(|qy| {
                         (x0..=x1).any(|qx| {
                             let q = (qy * w + qx) * 3;
-                            matches(k, img, &mean[q..q + 3], &std[q..q + 3])
+                            matches(k, img, &mean[q..q + 3], &std[p * 3..p * 3 + 3])
                         })
                     })
                 };
