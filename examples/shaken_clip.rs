@@ -90,13 +90,22 @@ fn main() -> Result<()> {
         if gt_path.exists() {
             let (gt, _) = grey(&gt_path)?;
             let warped = source.warp_labels(k, &gt)?;
-            write_grey(&out.join(format!("groundtruth/gt{:06}.png", k + 1)), &warped, w, h)?;
+            write_grey(
+                &out.join(format!("groundtruth/gt{:06}.png", k + 1)),
+                &warped,
+                w,
+                h,
+            )?;
         }
         for (r, v) in roi_all.iter_mut().zip(source.warp_labels(k, &roi)?) {
             *r = (*r).min(v);
         }
         let [a, b, tx, c, d, ty] = source.truth(k).m;
-        writeln!(truth, "{},{a:.6},{b:.6},{tx:.4},{c:.6},{d:.6},{ty:.4}", k + 1)?;
+        writeln!(
+            truth,
+            "{},{a:.6},{b:.6},{tx:.4},{c:.6},{d:.6},{ty:.4}",
+            k + 1
+        )?;
     }
     std::fs::write(out.join("motion_truth.csv"), truth)?;
     write_grey(&out.join("ROI.bmp"), &roi_all, w, h)?;

@@ -665,7 +665,13 @@ fn realistic_shaken_highway_is_recovered() {
     // Never a stale estimate: no two consecutive frames share their motion.
     for (name, o) in &runs {
         for (k, p) in o.motions.windows(2).enumerate() {
-            assert_ne!(p[0].0, p[1].0, "{name}: frames {} and {} share", k + 1, k + 2);
+            assert_ne!(
+                p[0].0,
+                p[1].0,
+                "{name}: frames {} and {} share",
+                k + 1,
+                k + 2
+            );
         }
     }
 }
@@ -748,7 +754,11 @@ fn unreliable_frames_are_flagged_and_not_learnt() {
         let fit = r.motion_fit.unwrap();
         let k = r.frame_idx;
         if blank.contains(&k) {
-            assert!(!fit.reliable, "blank frame {} marked reliable: {fit:?}", k + 1);
+            assert!(
+                !fit.reliable,
+                "blank frame {} marked reliable: {fit:?}",
+                k + 1
+            );
             // Not learnt: the model is what it was after the frame before.
             let i = k - 20;
             assert_eq!(means[i], means[i - 1], "frame {} updated the model", k + 1);

@@ -59,15 +59,15 @@ pub fn motion_plot_ui(
                     .color(theme::EVAL_FP)
                     .radius(3.0),
             );
-            p.vline(
-                egui_plot::VLine::new("current frame", frame_no as f64).color(theme::SELECTED),
-            );
+            p.vline(egui_plot::VLine::new("current frame", frame_no as f64).color(theme::SELECTED));
             if p.response().clicked() {
                 seek = p.pointer_coordinate().map(|c| c.x);
             }
         });
     if let Some(x) = seek {
-        cmds.push(Command::GoTo((x.round().max(1.0) as usize).min(frame_count)));
+        cmds.push(Command::GoTo(
+            (x.round().max(1.0) as usize).min(frame_count),
+        ));
     }
 }
 

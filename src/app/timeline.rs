@@ -32,7 +32,8 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
             // The camera motion over the clip, when stabilising.
             if app.settings.show_plot && super::motion_plot::has_motion(&clip.store) {
-                super::motion_plot::motion_plot_ui(&clip.store, frame_count, frame_no, ui, &mut cmds);
+                let store = &clip.store;
+                super::motion_plot::motion_plot_ui(store, frame_count, frame_no, ui, &mut cmds);
             }
 
             // The timeline slider, 1-based.

@@ -313,7 +313,12 @@ impl Pipeline {
     /// foreground test on the pixels with data, detection and tracking there, and the results
     /// mapped to the frame's coordinates. A frame whose motion is unreliable does not update
     /// the background model.
-    fn judge(&mut self, warped: &ColorImage, motion: Motion, fit: MotionFit) -> Result<FrameResult> {
+    fn judge(
+        &mut self,
+        warped: &ColorImage,
+        motion: Motion,
+        fit: MotionFit,
+    ) -> Result<FrameResult> {
         let spans = stabilize::valid_spans(&motion, warped.width, warped.height);
         let s = &mut self.scratch;
         if let Some(bg) = self.opencv_bg.as_mut() {

@@ -185,15 +185,20 @@ impl ShakenSource {
             }
         };
         let inside = |p: &Motion| {
-            [(0.0, 0.0), (w - 1.0, 0.0), (0.0, h - 1.0), (w - 1.0, h - 1.0)]
-                .iter()
-                .all(|&(x, y)| {
-                    let (sx, sy) = p.apply(x, y);
-                    sx >= 0.0
-                        && sy >= 0.0
-                        && sx <= self.full.0 as f64 - 1.0
-                        && sy <= self.full.1 as f64 - 1.0
-                })
+            [
+                (0.0, 0.0),
+                (w - 1.0, 0.0),
+                (0.0, h - 1.0),
+                (w - 1.0, h - 1.0),
+            ]
+            .iter()
+            .all(|&(x, y)| {
+                let (sx, sy) = p.apply(x, y);
+                sx >= 0.0
+                    && sy >= 0.0
+                    && sx <= self.full.0 as f64 - 1.0
+                    && sy <= self.full.1 as f64 - 1.0
+            })
         };
         let mut pose = make(dx, dy, ang);
         while !inside(&pose) {

@@ -29,7 +29,13 @@ pub(super) struct Consts {
 /// the vector kernel computes the same operations in the same order). Returns whether the
 /// pixel is foreground (after absorption).
 #[inline(always)]
-pub(super) fn pixel(k: &Consts, img: &[u8], mean: &mut [f32], std: &mut [f32], counter: &mut u16) -> bool {
+pub(super) fn pixel(
+    k: &Consts,
+    img: &[u8],
+    mean: &mut [f32],
+    std: &mut [f32],
+    counter: &mut u16,
+) -> bool {
     let mut diff = [0f32; 3];
     let mut fg = false;
     for ch in 0..3 {
@@ -156,8 +162,8 @@ mod avx2 {
     ) {
         let keep =
             _mm256_set1_epi32(SPREAD3[_mm256_movemask_ps(_mm256_castsi256_ps(fg)) as usize] as i32);
-        for r in 0..3 {
-            let e = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, eb[r]), eb[r]));
+        for (r, &b) in eb.iter().enumerate() {
+            let e = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, b), b));
             let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
             let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
             _mm256_storeu_ps(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));

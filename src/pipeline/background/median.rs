@@ -4,7 +4,6 @@
 /// Channel values per block of the median's bitwise selection (fits in L1 with 100 frames).
 const MEDIAN_BLOCK: usize = 64;
 
-
 /// Median (NumPy's convention for an even count) and mean absolute deviation of the values
 /// at `off..off + L` of every frame, for `L` ≤ [`MEDIAN_BLOCK`] lanes at once.
 ///
@@ -128,6 +127,11 @@ pub(super) fn median_range(frames: &[&[u8]], base: usize, mean: &mut [f32], std:
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn median_range_avx2(frames: &[&[u8]], base: usize, mean: &mut [f32], std: &mut [f32]) {
+pub(super) unsafe fn median_range_avx2(
+    frames: &[&[u8]],
+    base: usize,
+    mean: &mut [f32],
+    std: &mut [f32],
+) {
     median_range(frames, base, mean, std)
 }

@@ -27,8 +27,8 @@ use super::bitmask::BitImage;
 use crate::image::{ColorImage, Mask};
 use crate::params::Params;
 use crate::{Error, Result};
-use kernel::{pixels, pixels_scalar, Consts, Out};
 pub use kernel::has_avx2;
+use kernel::{pixels, pixels_scalar, Consts, Out};
 use median::median_range;
 #[cfg(target_arch = "x86_64")]
 use median::median_range_avx2;
@@ -61,7 +61,9 @@ impl std::fmt::Debug for BackgroundModel {
 pub fn median_plane(planes: &[&[u8]]) -> Result<Vec<f32>> {
     let len = planes.first().map_or(0, |p| p.len());
     if planes.is_empty() || planes.iter().any(|p| p.len() != len) {
-        return Err(Error::Invalid("median of no planes, or of planes of different sizes".into()));
+        return Err(Error::Invalid(
+            "median of no planes, or of planes of different sizes".into(),
+        ));
     }
     if planes.len() > usize::from(u16::MAX) {
         return Err(Error::Invalid("too many planes for a median".into()));
@@ -183,7 +185,13 @@ impl BackgroundModel {
         }
         let k = Self::consts(params);
         if params.match_radius > 0 {
-            neighbour::apply(self.state(), frame, &k, params.match_radius as usize, &mut mask.data);
+            neighbour::apply(
+                self.state(),
+                frame,
+                &k,
+                params.match_radius as usize,
+                &mut mask.data,
+            );
             return Ok(());
         }
         let px = self.width * ROWS_PER_TASK;
@@ -216,7 +224,13 @@ impl BackgroundModel {
         let k = Self::consts(params);
         if params.match_radius > 0 {
             let mut mask = Mask::new(w, h);
-            neighbour::apply(self.state(), frame, &k, params.match_radius as usize, &mut mask.data);
+            neighbour::apply(
+                self.state(),
+                frame,
+                &k,
+                params.match_radius as usize,
+                &mut mask.data,
+            );
             bits.pack(&mask);
             return Ok(());
         }
@@ -411,6 +425,7 @@ mod tests {
     }
 
     /// The per-pixel loop as it was written before the vector kernel (the reference).
+    #[allow(clippy::needless_range_loop)]
     fn reference_apply(m: &mut BackgroundModel, frame: &ColorImage, params: &Params) -> Vec<u8> {
         let c = params.c as f32;
         let min_std = params.min_std as f32;
@@ -537,7 +552,9 @@ mod tests {
             assert_eq!(m.counter[px], 0);
         }
         assert_eq!(m.counter[1], 1);
-        assert!(m.apply_bits_within(&img, &p, &mut bits, &[(0, 4)], true).is_err());
+        assert!(m
+            .apply_bits_within(&img, &p, &mut bits, &[(0, 4)], true)
+            .is_err());
     }
 
     #[test]

@@ -138,7 +138,12 @@ impl Dense<'_> {
     /// than [`RESIDUAL_FACTOR`] times the mean difference (at least [`RESIDUAL_FLOOR`] grey
     /// levels; such pixels grown by `FOREGROUND_MARGIN`). When too few are left (a frame full
     /// of objects), every covered pixel.
-    pub(super) fn fitting_pixels(&self, tpl: &Template, image: &Mat, motion: &Motion) -> Result<Vec<bool>> {
+    pub(super) fn fitting_pixels(
+        &self,
+        tpl: &Template,
+        image: &Mat,
+        motion: &Motion,
+    ) -> Result<Vec<bool>> {
         let (sw, sh) = (self.small.width as usize, self.small.height as usize);
         let covered = self.covered(motion);
         let warped = self.warped(image, motion)?;

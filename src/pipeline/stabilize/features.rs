@@ -235,12 +235,7 @@ pub fn fit(tracks: &[Track], mode: StabilizeKind) -> Option<FeatureFit> {
         return None;
     }
     let t2 = INLIER_DISTANCE * INLIER_DISTANCE;
-    let score = |m: &Motion| -> f64 {
-        tracks
-            .iter()
-            .map(|t| distance2(m, t).min(t2))
-            .sum::<f64>()
-    };
+    let score = |m: &Motion| -> f64 { tracks.iter().map(|t| distance2(m, t).min(t2)).sum::<f64>() };
     let mut rng = 0x2545_f491_4f6c_dd1du64 ^ n as u64;
     let mut next = move || {
         rng ^= rng << 13;

@@ -49,8 +49,7 @@ pub use estimate::{Estimate, MotionFit, Stabilizer};
 pub use motion::Motion;
 pub use reference::{register_init, Registered};
 pub use warp::{
-    check_grey, clear_outside, grey_of, grey_of_f32, mask_to_frame, valid_spans,
-    warp_to_background,
+    check_grey, clear_outside, grey_of, grey_of_f32, mask_to_frame, valid_spans, warp_to_background,
 };
 
 /// Motion is estimated on images whose larger side is at most this (larger frames are shrunk).

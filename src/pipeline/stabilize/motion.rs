@@ -183,5 +183,4 @@ mod tests {
         .inverse()
         .is_none());
     }
-
 }

@@ -37,12 +37,7 @@ pub struct Registered {
 
 /// `image` warped by `motion` into the background's coordinates, `size` pixels, the border
 /// replicated (or taken from `fill` where given).
-fn warp(
-    image: &impl ToInputArray,
-    motion: &Motion,
-    size: Size,
-    fill: Option<&Mat>,
-) -> Result<Mat> {
+fn warp(image: &impl ToInputArray, motion: &Motion, size: Size, fill: Option<&Mat>) -> Result<Mat> {
     let mut dst = match fill {
         Some(f) => f.try_clone()?,
         None => Mat::default(),
@@ -87,7 +82,9 @@ pub fn register_init(
     params: &Params,
 ) -> Result<Registered> {
     let Some(first) = frames.first() else {
-        return Err(Error::Invalid("no frames to build the background from".into()));
+        return Err(Error::Invalid(
+            "no frames to build the background from".into(),
+        ));
     };
     let (w, h) = (first.width, first.height);
     let size = Size::new(w as i32, h as i32);

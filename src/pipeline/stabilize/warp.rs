@@ -190,5 +190,4 @@ mod tests {
         clear_outside(&mut c, &[(1, 3), (0, 0)]);
         assert_eq!(c, Mask::from_ascii(&[".##.", "...."]));
     }
-
 }
