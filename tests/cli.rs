@@ -399,7 +399,10 @@ fn track_with_stabilize_writes_the_motion_and_params_describe_lists_it() {
     );
     let motion = std::fs::read_to_string(dir.join("motion.csv")).unwrap();
     let mut lines = motion.lines();
-    assert_eq!(lines.next(), Some("frame,a,b,tx,c,d,ty"));
+    assert_eq!(
+        lines.next(),
+        Some("frame,a,b,tx,c,d,ty,reliable,residual,tracked,inliers")
+    );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
@@ -409,6 +412,9 @@ fn track_with_stabilize_writes_the_motion_and_params_describe_lists_it() {
         // A fixed camera: the identity, within a pixel.
         assert_eq!((r[1], r[2], r[4], r[5]), (1.0, 0.0, 0.0, 1.0));
         assert!(r[3].abs() < 1.0 && r[6].abs() < 1.0, "{r:?}");
+        // Reliable, fitting within a few grey levels, most tracked corners agreeing.
+        assert_eq!(r[7], 1.0, "{r:?}");
+        assert!(r[8] < 5.0 && r[10] >= 12.0 && r[10] <= r[9], "{r:?}");
     }
     // A wrong value is refused, naming the key and the choices.
     std::fs::write(&params, r#"{"stabilize": "yes"}"#).unwrap();

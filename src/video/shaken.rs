@@ -201,13 +201,17 @@ impl ShakenSource {
             })
         };
         let mut pose = make(dx, dy, ang);
-        while !inside(&pose) {
+        for _ in 0..100 {
+            if inside(&pose) {
+                return pose;
+            }
             dx *= 0.9;
             dy *= 0.9;
             ang *= 0.9;
             pose = make(dx, dy, ang);
         }
-        pose
+        // (0.9¹⁰⁰ of the shake is under a thousandth of a pixel.)
+        make(0.0, 0.0, 0.0)
     }
 
     /// The true motion of frame `k`: from the still camera's crop to frame k's coordinates.
