@@ -6,6 +6,26 @@
 use super::{theme, Command};
 use trafficscope::analysis::{AnalysisStore, FrameRecord};
 
+/// A point of frame `from`'s coordinates in those of the frame `shown` (a trajectory on a
+/// shaking camera: each point was recorded where its own frame showed it; through the
+/// background's coordinates, where the scene stands still, it goes to where this frame shows
+/// that place). Unchanged without motions.
+pub fn to_shown(
+    store: &AnalysisStore,
+    shown: &FrameRecord,
+    from: usize,
+    (x, y): (f64, f64),
+) -> (f64, f64) {
+    let motion = |r: Option<&FrameRecord>| r.and_then(|r| r.motion);
+    match (motion(Some(shown)), motion(store.record(from)).and_then(|m| m.inverse())) {
+        (Some(to), Some(back)) => {
+            let (bx, by) = back.apply(x, y);
+            to.apply(bx, by)
+        }
+        _ => (x, y),
+    }
+}
+
 /// The rotation of a motion's linear part, degrees.
 fn rotation_deg(m: &trafficscope::pipeline::Motion) -> f64 {
     m.m[3].atan2(m.m[0]).to_degrees()

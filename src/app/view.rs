@@ -252,7 +252,12 @@ fn object_at(r: &FrameRecord, p: Pos2) -> Option<u32> {
 fn draw_trajectories(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, from: usize, to: usize) {
     for o in &r.objects {
         let Some(summary) = store.objects.get(&o.id) else { continue };
-        let pts: Vec<Pos2> = summary.path_between(from, to).iter().map(|p| c.m.point(p.x, p.y)).collect();
+        // Each point where this frame shows its place (the same unless stabilising).
+        let at = |p: &trafficscope::analysis::PathPoint| {
+            let (x, y) = super::motion_plot::to_shown(store, r, p.frame_idx, (p.x, p.y));
+            c.m.point(x, y)
+        };
+        let pts: Vec<Pos2> = summary.path_between(from, to).iter().map(at).collect();
         if pts.len() >= 2 {
             let color = if o.is_group { theme::GROUP } else { theme::class_color(o.class) };
             c.painter.add(egui::Shape::line(pts, Stroke::new(2.0, color.gamma_multiply(0.8))));
