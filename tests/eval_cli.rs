@@ -56,6 +56,23 @@ fn eval_json_has_the_documented_keys_and_matches_the_library() {
     for k in ["A", "L", "tp"] {
         assert!(v["total"].get(k).is_some() && v["mean"].get(k).is_some());
     }
+    // Counting accuracy: the distinct ids of each file in the window, with the error.
+    let ids = |path: &std::path::Path| {
+        let text = std::fs::read_to_string(path).unwrap();
+        let set: std::collections::BTreeSet<&str> =
+            text.lines().filter_map(|l| l.split(',').nth(1)).collect();
+        set.len() as i64
+    };
+    let c = &v["counts"];
+    let (g, p) = (ids(&gt), ids(&pred));
+    assert_eq!(c["gt"]["total"].as_i64(), Some(g), "{c}");
+    assert_eq!(c["pred"]["total"].as_i64(), Some(p), "{c}");
+    assert_eq!(c["error"]["total"].as_i64(), Some(p - g), "{c}");
+    for k in ["car", "bike", "pedestrian"] {
+        assert!(
+            c["gt"].get(k).is_some() && c["pred"].get(k).is_some() && c["error"].get(k).is_some()
+        );
+    }
     for fmt in ["md", "csv", "latex"] {
         let (ok, out, err) = run(&[
             "eval",
@@ -331,8 +348,28 @@ fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
     let (o, s) = (one.to_str().unwrap(), stray.to_str().unwrap());
     for args in [
         vec!["eval", "--gt", s, "--pred", s, "--class", "pedestrian"],
-        vec!["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..18446744073709551615"],
-        vec!["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..4000000000"],
+        vec![
+            "eval",
+            "--gt",
+            o,
+            "--pred",
+            o,
+            "--class",
+            "pedestrian",
+            "--frames",
+            "1..18446744073709551615",
+        ],
+        vec![
+            "eval",
+            "--gt",
+            o,
+            "--pred",
+            o,
+            "--class",
+            "pedestrian",
+            "--frames",
+            "1..4000000000",
+        ],
     ] {
         let out = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -341,7 +378,19 @@ fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     // A window within the limit still scores (the frames without boxes are empty rows).
-    let (ok, out, err) = run(&["eval", "--gt", o, "--pred", o, "--class", "pedestrian", "--frames", "1..1000", "--format", "json"]);
+    let (ok, out, err) = run(&[
+        "eval",
+        "--gt",
+        o,
+        "--pred",
+        o,
+        "--class",
+        "pedestrian",
+        "--frames",
+        "1..1000",
+        "--format",
+        "json",
+    ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["window"]["frames"], 1000);

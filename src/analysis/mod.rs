@@ -22,6 +22,7 @@ pub use store::{AnalysisStore, FrameCounts, ObjectSummary, PathPoint};
 
 use crate::params::Stage;
 use crate::pipeline::background::BackgroundModel;
+use crate::pipeline::tracking::appearance::Appearance;
 use crate::pipeline::Tracker;
 use crate::pipeline::{Blob, Counts, ObjectRecord, TrackObservation};
 use crate::video::{FrameSource, SourceInfo};
@@ -51,7 +52,13 @@ pub struct FrameRecord {
     ///
     /// [`FrameResult::motion_fit`]: crate::pipeline::FrameResult::motion_fit
     pub motion_fit: Option<crate::pipeline::MotionFit>,
+    /// Each detection's colour histogram (re-identification; empty unless `reid_frames`).
+    pub appearances: Vec<Appearance>,
 }
+
+/// What a re-run of tracking needs of one frame: the raw mask, the final mask, the
+/// detections and their appearances.
+pub type StoredDetections = (Option<Arc<RleMask>>, RleMask, Vec<Blob>, Vec<Appearance>);
 
 /// How many frames each stage processed in a run (what a parameter change re-ran).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -181,6 +188,7 @@ impl AnalysisHandle {
                         objects: r.objects.clone(),
                         motion: r.motion,
                         motion_fit: r.motion_fit,
+                        appearances: r.appearances.clone(),
                     }))
                 },
             )?;
@@ -234,6 +242,7 @@ impl AnalysisHandle {
                     objects,
                     motion: None,
                     motion_fit: None,
+                    appearances: Vec::new(),
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -244,7 +253,7 @@ impl AnalysisHandle {
     /// change of a tracking parameter invalidates.
     pub fn rerun_tracking(
         info: SourceInfo,
-        frames: Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)>,
+        frames: Vec<StoredDetections>,
         params: Params,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
@@ -257,8 +266,8 @@ impl AnalysisHandle {
             })?;
             let mut tracker = Tracker::new(params);
             let mut ran = StagesRan::default();
-            for (k, (raw, mask, detections)) in frames.into_iter().enumerate() {
-                let objects = tracker.step(k, &detections);
+            for (k, (raw, mask, detections, appearances)) in frames.into_iter().enumerate() {
+                let objects = tracker.step_with(k, &detections, &appearances);
                 ran.tracking += 1;
                 emit(AnalysisEvent::Frame(FrameRecord {
                     frame_idx: k,
@@ -268,6 +277,7 @@ impl AnalysisHandle {
                     objects,
                     motion: None,
                     motion_fit: None,
+                    appearances,
                 }))?;
             }
             Ok(finished(tracker, start, ran))
@@ -475,7 +485,10 @@ mod tests {
         let t = std::time::Instant::now();
         let frames = std::sync::Arc::clone(&h.frames_done);
         h.join();
-        assert!(t.elapsed().as_secs() < 30, "the worker stops soon after a cancel");
+        assert!(
+            t.elapsed().as_secs() < 30,
+            "the worker stops soon after a cancel"
+        );
         let done = frames.load(Ordering::Relaxed);
         assert!(
             done < done_at_cancel + 1_000,
@@ -483,4 +496,3 @@ mod tests {
         );
     }
 }
-

@@ -1,5 +1,6 @@
 //! The compact per-frame store the viewer reads, built from the worker's events.
 
+use super::RleMask;
 use super::{AnalysisEvent, FrameRecord, StagesRan};
 use crate::class::Class;
 use crate::params::Stage;
@@ -9,7 +10,6 @@ use crate::video::SourceInfo;
 use crate::Params;
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use super::RleMask;
 
 /// One point of an object's path.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,6 +79,9 @@ pub struct AnalysisStore {
     pub ran: Option<StagesRan>,
     /// The paper's background model after the initialisation frames (for previews).
     pub init_model: Option<Arc<BackgroundModel>>,
+    /// Ids of tentative objects re-identified as earlier ones, with the earlier one's id
+    /// (known once the run has finished).
+    pub aliases: BTreeMap<u32, u32>,
     /// Frames of the current run received so far.
     fresh: usize,
 }
@@ -98,12 +101,16 @@ impl AnalysisStore {
             AnalysisEvent::Model(m) => self.init_model = Some(m),
             AnalysisEvent::Frame(r) => self.add_frame(r),
             AnalysisEvent::Finished {
+                objects,
                 counts,
                 seconds,
                 warnings,
                 ran,
-                ..
             } => {
+                self.aliases = objects
+                    .iter()
+                    .flat_map(|r| r.aliases.iter().map(|&a| (a, r.id)))
+                    .collect();
                 self.totals = counts;
                 self.finished = true;
                 self.seconds = seconds;
@@ -127,6 +134,7 @@ impl AnalysisStore {
         self.frame_counts.clear();
         self.totals = Counts::default();
         self.warnings.clear();
+        self.aliases.clear();
     }
 
     fn add_frame(&mut self, r: FrameRecord) {
@@ -139,7 +147,8 @@ impl AnalysisStore {
                 .unwrap_or_default(),
             ..Default::default()
         };
-        for o in &r.objects {
+        // Tentative objects (not confirmed yet) are neither listed nor counted.
+        for o in r.objects.iter().filter(|o| o.confirmed) {
             let entry = self.objects.entry(o.id).or_insert_with(|| {
                 if !o.is_group {
                     counts.cumulative[class_index(o.class)] += 1;
@@ -210,10 +219,17 @@ impl AnalysisStore {
     }
 
     /// The detections of every frame, for [`AnalysisHandle::rerun_tracking`].
-    pub fn detections(&self) -> Vec<(Option<Arc<RleMask>>, RleMask, Vec<Blob>)> {
+    pub fn detections(&self) -> Vec<super::StoredDetections> {
         self.records
             .iter()
-            .map(|r| (r.raw.clone(), r.mask.clone(), r.detections.clone()))
+            .map(|r| {
+                (
+                    r.raw.clone(),
+                    r.mask.clone(),
+                    r.detections.clone(),
+                    r.appearances.clone(),
+                )
+            })
             .collect()
     }
 
@@ -244,7 +260,15 @@ impl AnalysisStore {
                 }
             }
         }
-        let classes: BTreeMap<u32, Class> = state.iter().map(|(id, (c, _))| (*id, *c)).collect();
+        let confirmed: std::collections::BTreeSet<u32> = records
+            .iter()
+            .flat_map(|r| r.objects.iter().filter(|o| o.confirmed).map(|o| o.id))
+            .collect();
+        let classes: BTreeMap<u32, Class> = state
+            .iter()
+            .filter(|(id, _)| confirmed.contains(id))
+            .map(|(id, (c, _))| (*id, *c))
+            .collect();
         // Rebuild the object index and the counts from the relabelled records.
         let fresh = self.fresh;
         self.objects.clear();

@@ -2,25 +2,27 @@
 //!
 //! [`Pipeline`] strings the steps together for a stream of frames:
 //! background subtraction ([`background`]) → closing and opening ([`morphology`]) → connected
-//! components and the area filter ([`blobs`]) → Kalman tracking ([`tracker`], [`kalman`]) →
+//! components and the area filter ([`blobs`]) → Kalman tracking ([`tracking`]) →
 //! recognition and counting ([`classify`]).
 
 pub mod background;
 pub mod bitmask;
 pub mod blobs;
 pub mod classify;
-pub mod kalman;
 pub mod morphology;
 pub mod stabilize;
 pub mod subtractor;
-pub mod tracker;
+pub mod tracking;
 
 use crate::image::{ColorImage, Mask};
 use crate::params::{Params, StabilizeKind};
 use crate::Result;
 pub use blobs::{BBox, Blob};
 pub use stabilize::{Motion, MotionFit};
-pub use tracker::{Counts, ObjectRecord, TrackObservation, Tracker};
+pub use tracking as tracker;
+/// The old paths of the tracker's modules (before it became [`tracking`]).
+pub use tracking::kalman;
+pub use tracking::{Counts, ObjectRecord, TrackObservation, Tracker};
 
 /// Everything the pipeline knows about one frame.
 #[derive(Debug, Clone)]
@@ -43,6 +45,8 @@ pub struct FrameResult {
     /// With `stabilize` on: how well the motion fits, and whether it could be estimated (an
     /// unreliable frame did not update the background model).
     pub motion_fit: Option<MotionFit>,
+    /// Each detection's colour histogram, for re-identification (empty unless `reid_frames`).
+    pub appearances: Vec<tracking::appearance::Appearance>,
 }
 
 /// Detection of one frame: the raw background-subtraction mask through morphology and
@@ -360,7 +364,8 @@ impl Pipeline {
         }
         let frame_idx = self.next_idx;
         self.next_idx += 1;
-        let objects = self.tracker.step(frame_idx, &detections);
+        let appearances = self.appearances(warped, &mask, &detections);
+        let objects = self.tracker.step_with(frame_idx, &detections, &appearances);
         self.motions.push(motion);
         Ok(FrameResult {
             frame_idx,
@@ -373,6 +378,7 @@ impl Pipeline {
             raw,
             motion: Some(motion),
             motion_fit: Some(fit),
+            appearances,
         })
     }
 
@@ -409,7 +415,8 @@ impl Pipeline {
         };
         let frame_idx = self.next_idx;
         self.next_idx += 1;
-        let objects = self.tracker.step(frame_idx, &detections);
+        let appearances = self.appearances(frame, &mask, &detections);
+        let objects = self.tracker.step_with(frame_idx, &detections, &appearances);
         Ok(FrameResult {
             frame_idx,
             mask,
@@ -418,7 +425,21 @@ impl Pipeline {
             raw,
             motion: None,
             motion_fit: None,
+            appearances,
         })
+    }
+
+    /// The detections' colour histograms when re-identification needs them (else none).
+    fn appearances(
+        &self,
+        frame: &ColorImage,
+        mask: &Mask,
+        detections: &[Blob],
+    ) -> Vec<tracking::appearance::Appearance> {
+        if self.params.reid_frames == 0 {
+            return Vec::new();
+        }
+        tracking::appearance::of_blobs(frame, mask, detections)
     }
 
     /// The paper's background model, once built.
