@@ -84,9 +84,10 @@ pub enum StabilizeKind {
     /// No compensation (the paper's method).
     #[default]
     Off,
-    /// A global translation per frame (phase correlation refined by ECC).
+    /// A global translation per frame (tracked corners and RANSAC, refined by dense
+    /// Lucas–Kanade).
     Translation,
-    /// A global affine map per frame (ECC, initialised by phase correlation).
+    /// A global affine map per frame (the same, a similarity then an affine fit).
     Affine,
 }
 
@@ -187,6 +188,11 @@ pub struct Params {
     /// Camera-shake compensation: off (default), translation or affine.
     #[serde(default)]
     pub stabilize: StabilizeKind,
+    /// A pixel is foreground only when it differs from the background model at every model
+    /// pixel within this radius (0 = only its own place, the paper's test). Left out of the
+    /// JSON written while 0, so outputs with the paper's values stay as they were.
+    #[serde(default, skip_serializing_if = "is_zero_u")]
+    pub match_radius: u32,
     /// A new object is tentative until it has this many detections (1 = confirmed at once, the
     /// paper): not counted, not written to tracks.txt, drawn as tentative.
     #[serde(default = "one", skip_serializing_if = "is_one")]
@@ -341,6 +347,7 @@ impl Params {
             classify_after: 0,
             car_min_area: 0,
             stabilize: StabilizeKind::Off,
+            match_radius: 0,
             confirm_hits: 1,
             confirm_window: 1,
             iou_weight: 0.0,
@@ -427,6 +434,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "shadow: greatest brightness ratio" },
     ParamSpec { key: "shadow_max_chroma", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "tan", paper: None,
         doc: "shadow: greatest chromaticity distortion (angle's tangent between pixel and mean)" },
+    ParamSpec { key: "match_radius", stage: Background, kind: Int, min: 0.0, max: 3.0, unit: "px", paper: Some(0.0),
+        doc: "foreground only when the pixel differs from the model everywhere within this radius (0 = own place only)" },
     ParamSpec { key: "mog2_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
         doc: "MOG2: frames of history" },
     ParamSpec { key: "mog2_var_threshold", stage: Background, kind: Float, min: 0.1, max: 1000.0, unit: "σ²", paper: None,
@@ -486,6 +495,7 @@ impl Params {
             "classify_after" => self.classify_after as f64,
             "car_min_area" => self.car_min_area as f64,
             "stabilize" => self.stabilize.index(),
+            "match_radius" => self.match_radius as f64,
             "confirm_hits" => self.confirm_hits as f64,
             "confirm_window" => self.confirm_window as f64,
             "iou_weight" => self.iou_weight,
@@ -536,6 +546,7 @@ impl Params {
             "classify_after" => self.classify_after = v as u32,
             "car_min_area" => self.car_min_area = v as u32,
             "stabilize" => self.stabilize = StabilizeKind::from_index(v),
+            "match_radius" => self.match_radius = v as u32,
             "confirm_hits" => self.confirm_hits = v as u32,
             "confirm_window" => self.confirm_window = v as u32,
             "iou_weight" => self.iou_weight = v,

@@ -48,6 +48,10 @@ pub struct FrameRecord {
     ///
     /// [`FrameResult::motion`]: crate::pipeline::FrameResult::motion
     pub motion: Option<crate::pipeline::Motion>,
+    /// How well that motion fits and whether it is reliable ([`FrameResult::motion_fit`]).
+    ///
+    /// [`FrameResult::motion_fit`]: crate::pipeline::FrameResult::motion_fit
+    pub motion_fit: Option<crate::pipeline::MotionFit>,
     /// Each detection's colour histogram (re-identification; empty unless `reid_frames`).
     pub appearances: Vec<Appearance>,
 }
@@ -206,6 +210,7 @@ impl AnalysisHandle {
                         detections: r.detections.clone(),
                         objects: r.objects.clone(),
                         motion: r.motion,
+                        motion_fit: r.motion_fit,
                         appearances: r.appearances.clone(),
                     }))
                 },
@@ -275,6 +280,7 @@ impl AnalysisHandle {
                     detections,
                     objects,
                     motion: None,
+                    motion_fit: None,
                     appearances: Vec::new(),
                 }))?;
             }
@@ -310,6 +316,7 @@ impl AnalysisHandle {
                     detections,
                     objects,
                     motion: None,
+                    motion_fit: None,
                     appearances,
                 }))?;
             }

@@ -11,6 +11,7 @@ mod compare;
 mod eval_panel;
 pub mod labels;
 mod lines;
+mod motion_plot;
 mod paint;
 mod panels;
 mod params_panel;

@@ -10,6 +10,7 @@
 mod file;
 mod folder;
 pub mod sample;
+pub mod shaken;
 pub mod synth;
 
 pub use file::{SeekStats, VideoFileSource};
