@@ -25,6 +25,10 @@ fn sweep_of_a_detection_parameter_reruns_detection_only_and_scores_each_value() 
         .args([
             "sweep",
             &repo("assets/highway.mp4"),
+            // The paper's method: with the default preset's re-identification a detection
+            // change re-runs from the background (colour histograms need the pixels).
+            "--preset",
+            "paper",
             "--param",
             "min_area",
             "--from",

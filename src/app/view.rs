@@ -156,47 +156,18 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             clicked = Some(hovered);
         }
         if let Some(r) = record {
-            if overlays.trajectories {
-                draw_trajectories(
-                    &c,
-                    store,
-                    r,
-                    shown_idx.saturating_sub(overlays.trajectory_len),
-                    shown_idx,
-                );
-            }
-            if overlays.predictions {
-                draw_predictions(&c, r, clip.params.search_window as f32);
-            }
-            if overlays.links {
-                draw_links(&c, store, r, shown_idx);
-            }
-            if overlays.boxes {
-                let highlight = |id: u32| {
-                    if Some(id) == clip.selected {
-                        Some(true)
-                    } else if Some(id) == hovered {
-                        Some(false)
-                    } else {
-                        None
-                    }
-                };
-                draw_boxes(&c, r, highlight, label_mode);
-            }
+            let selected = clip.selected;
+            let search_window = clip.params.search_window as f32;
+            let look = Look {
+                selected,
+                hovered,
+                label_mode,
+                search_window,
+            };
+            draw_pipeline(&c, store, r, &overlays, shown_idx, &look);
         }
         if let (Some(p), true) = (preview, overlays.boxes) {
-            for (d, class) in &p.detections {
-                let rect = m.to_screen(&d.bbox);
-                let color = theme::class_color(*class);
-                dashed_rect(&painter, rect, Stroke::new(2.0, color));
-                painter.text(
-                    rect.left_top(),
-                    egui::Align2::LEFT_BOTTOM,
-                    format!("preview {class}"),
-                    c.font.clone(),
-                    color,
-                );
-            }
+            draw_preview(&c, p);
         }
         if app.eval.open {
             super::eval_panel::draw_highlights(&app.eval, &painter, &m, shown_idx + 1);
@@ -518,5 +489,67 @@ fn tool_input(
     }
     for c in cmds {
         app.command(c);
+    }
+}
+
+/// How the pipeline's objects are drawn in this frame.
+struct Look {
+    selected: Option<u32>,
+    hovered: Option<u32>,
+    label_mode: bool,
+    search_window: f32,
+}
+
+/// The pipeline's overlays of one frame: trajectories, predictions, links, boxes.
+fn draw_pipeline(
+    c: &Canvas,
+    store: &AnalysisStore,
+    r: &FrameRecord,
+    overlays: &super::settings::Overlays,
+    shown_idx: usize,
+    look: &Look,
+) {
+    if overlays.trajectories {
+        draw_trajectories(
+            c,
+            store,
+            r,
+            shown_idx.saturating_sub(overlays.trajectory_len),
+            shown_idx,
+        );
+    }
+    if overlays.predictions {
+        draw_predictions(c, r, look.search_window);
+    }
+    if overlays.links {
+        draw_links(c, store, r, shown_idx);
+    }
+    if overlays.boxes {
+        let highlight = |id: u32| {
+            if Some(id) == look.selected {
+                Some(true)
+            } else if Some(id) == look.hovered {
+                Some(false)
+            } else {
+                None
+            }
+        };
+        draw_boxes(c, r, highlight, look.label_mode);
+    }
+}
+
+/// A parameter change's preview: its detections, dashed, with their classes.
+fn draw_preview(c: &Canvas, p: &trafficscope::analysis::Preview) {
+    for (d, class) in &p.detections {
+        let rect = c.m.to_screen(&d.bbox);
+        let color = theme::class_color(*class);
+        dashed_rect(c.painter, rect, Stroke::new(2.0, color));
+        c.painter.text(
+            rect.left_top(),
+            egui::Align2::LEFT_BOTTOM,
+            format!("preview {class}"),
+            c.font.clone(),
+            color,
+        );
     }
 }

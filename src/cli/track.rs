@@ -122,9 +122,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     }
     let mut tracks = String::new();
     // With `stabilize` on: each frame's motion (background → frame), and the largest shift.
-    let mut motions = String::new();
-    let mut largest_shift = 0f64;
-    let mut unreliable = 0usize;
+    let mut motions = Motions::default();
     let mut done = 0u64;
     let quiet = args.quiet;
     // PNG encoding on a thread of its own, so that it overlaps the pipeline.
@@ -135,28 +133,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     };
     let summary = trafficscope::run::run_in(source, &params, roi, args.max_frames, |r| {
         output::mot_lines(r, &mut tracks);
-        if let Some(m) = r.motion {
-            use std::fmt::Write as _;
-            let [a, b, tx, c, d, ty] = m.m;
-            let _ = write!(
-                motions,
-                "{},{a:.6},{b:.6},{tx:.4},{c:.6},{d:.6},{ty:.4}",
-                r.frame_idx + 1
-            );
-            let _ = match r.motion_fit {
-                Some(f) => writeln!(
-                    motions,
-                    ",{},{:.3},{},{}",
-                    u8::from(f.reliable),
-                    f.residual,
-                    f.tracked,
-                    f.inliers
-                ),
-                None => writeln!(motions, ",,,,"),
-            };
-            largest_shift = largest_shift.max(tx.hypot(ty));
-            unreliable += usize::from(r.motion_fit.is_some_and(|f| !f.reliable));
-        }
+        motions.add(r);
         if let Some(w) = writer.as_mut() {
             w.write(r.frame_idx, r.mask.clone())?;
         }
@@ -178,16 +155,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let tracks_path = args.out.join("tracks.txt");
     let tracks = output::final_tracks(&tracks, &summary.objects);
     output::write_atomic(&tracks_path, tracks.as_bytes())?;
-    if !motions.is_empty() {
-        let text = format!("frame,a,b,tx,c,d,ty,reliable,residual,tracked,inliers\n{motions}");
-        output::write_atomic(&args.out.join("motion.csv"), text.as_bytes())?;
-        if !args.quiet {
-            eprintln!(
-                "stabilised ({}): largest shift {largest_shift:.1} px, {unreliable} frame(s) unreliable; per-frame motion in motion.csv",
-                params.display_value("stabilize")
-            );
-        }
-    }
+    motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
     for w in &summary.warnings {
         eprintln!("warning: {w}");
@@ -314,4 +282,65 @@ fn write_counts(
         )?;
     }
     Ok(lines_report)
+}
+
+/// `motion.csv` as the frames come, with `stabilize` on: each frame's motion and fit.
+#[derive(Default)]
+struct Motions {
+    text: String,
+    largest_shift: f64,
+    unreliable: usize,
+}
+
+impl Motions {
+    fn add(&mut self, r: &trafficscope::pipeline::FrameResult) {
+        if let Some(m) = r.motion {
+            use std::fmt::Write as _;
+            let [a, b, tx, c, d, ty] = m.m;
+            let _ = write!(
+                self.text,
+                "{},{a:.6},{b:.6},{tx:.4},{c:.6},{d:.6},{ty:.4}",
+                r.frame_idx + 1
+            );
+            let _ = match r.motion_fit {
+                Some(f) => writeln!(
+                    self.text,
+                    ",{},{:.3},{},{}",
+                    u8::from(f.reliable),
+                    f.residual,
+                    f.tracked,
+                    f.inliers
+                ),
+                None => writeln!(self.text, ",,,,"),
+            };
+            self.largest_shift = self.largest_shift.max(tx.hypot(ty));
+            self.unreliable += usize::from(r.motion_fit.is_some_and(|f| !f.reliable));
+        }
+    }
+
+    /// Writes `motion.csv` (when stabilising) and says how it went.
+    fn write(
+        &self,
+        out: &std::path::Path,
+        params: &trafficscope::Params,
+        quiet: bool,
+    ) -> anyhow::Result<()> {
+        if self.text.is_empty() {
+            return Ok(());
+        }
+        let text = format!(
+            "frame,a,b,tx,c,d,ty,reliable,residual,tracked,inliers\n{}",
+            self.text
+        );
+        output::write_atomic(&out.join("motion.csv"), text.as_bytes())?;
+        if !quiet {
+            eprintln!(
+                "stabilised ({}): largest shift {:.1} px, {} frame(s) unreliable; per-frame motion in motion.csv",
+                params.display_value("stabilize"),
+                self.largest_shift,
+                self.unreliable
+            );
+        }
+        Ok(())
+    }
 }
