@@ -39,75 +39,8 @@ pub enum Kind {
     Choice(&'static [&'static str]),
 }
 
-/// The background models one can choose (`background_model`).
-pub const BACKGROUND_MODELS: &[&str] = &["paper", "mog2", "knn"];
-
-/// Which background model finds the foreground.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BackgroundModelKind {
-    /// The paper's median/MAD model with absorption and selective update.
-    #[default]
-    Paper,
-    /// OpenCV's `BackgroundSubtractorMOG2`.
-    Mog2,
-    /// OpenCV's `BackgroundSubtractorKNN`.
-    Knn,
-}
-
-impl BackgroundModelKind {
-    fn index(self) -> f64 {
-        match self {
-            Self::Paper => 0.0,
-            Self::Mog2 => 1.0,
-            Self::Knn => 2.0,
-        }
-    }
-
-    fn from_index(i: f64) -> Self {
-        match i as u32 {
-            1 => Self::Mog2,
-            2 => Self::Knn,
-            _ => Self::Paper,
-        }
-    }
-}
-
-/// The camera-shake compensation modes (`stabilize`).
-pub const STABILIZE_MODES: &[&str] = &["off", "translation", "affine"];
-
-/// Camera-shake compensation: how each frame is registered to the background before the
-/// foreground test (see [`crate::pipeline::stabilize`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StabilizeKind {
-    /// No compensation (the paper's method).
-    #[default]
-    Off,
-    /// A global translation per frame (tracked corners and RANSAC, refined by dense
-    /// Lucas–Kanade).
-    Translation,
-    /// A global affine map per frame (the same, a similarity then an affine fit).
-    Affine,
-}
-
-impl StabilizeKind {
-    fn index(self) -> f64 {
-        match self {
-            Self::Off => 0.0,
-            Self::Translation => 1.0,
-            Self::Affine => 2.0,
-        }
-    }
-
-    fn from_index(i: f64) -> Self {
-        match i as u32 {
-            1 => Self::Translation,
-            2 => Self::Affine,
-            _ => Self::Off,
-        }
-    }
-}
+mod kinds;
+pub use kinds::{BackgroundModelKind, StabilizeKind, BACKGROUND_MODELS, STABILIZE_MODES};
 
 /// Description of one parameter: everything a slider, a validator or a sweep needs.
 #[derive(Debug, Clone, Copy)]
@@ -235,13 +168,22 @@ pub struct Params {
     #[serde(default, skip_serializing_if = "is_false")]
     pub shadows: bool,
     /// Shadow: the least brightness ratio I/mean (darker is an object, not a shadow).
-    #[serde(default = "off::shadow_min_brightness", skip_serializing_if = "off::is_shadow_min_brightness")]
+    #[serde(
+        default = "off::shadow_min_brightness",
+        skip_serializing_if = "off::is_shadow_min_brightness"
+    )]
     pub shadow_min_brightness: f64,
     /// Shadow: the greatest brightness ratio I/mean.
-    #[serde(default = "off::shadow_max_brightness", skip_serializing_if = "off::is_shadow_max_brightness")]
+    #[serde(
+        default = "off::shadow_max_brightness",
+        skip_serializing_if = "off::is_shadow_max_brightness"
+    )]
     pub shadow_max_brightness: f64,
     /// Shadow: the greatest chromaticity distortion (|I − a·mean| / (a·|mean|), a tangent).
-    #[serde(default = "off::shadow_max_chroma", skip_serializing_if = "off::is_shadow_max_chroma")]
+    #[serde(
+        default = "off::shadow_max_chroma",
+        skip_serializing_if = "off::is_shadow_max_chroma"
+    )]
     pub shadow_max_chroma: f64,
     /// Pixel sizes (`min_area`, the morphology radii, `search_window`, `merge_distance`,
     /// `car_min_area`) are the values at a `scale_reference_width × scale_reference_height`
@@ -250,9 +192,15 @@ pub struct Params {
     #[serde(default, skip_serializing_if = "is_false")]
     pub scale_to_frame: bool,
     /// The frame size at which the pixel sizes hold, with `scale_to_frame` (default 320×240).
-    #[serde(default = "off::scale_reference_width", skip_serializing_if = "off::is_scale_reference_width")]
+    #[serde(
+        default = "off::scale_reference_width",
+        skip_serializing_if = "off::is_scale_reference_width"
+    )]
     pub scale_reference_width: u32,
-    #[serde(default = "off::scale_reference_height", skip_serializing_if = "off::is_scale_reference_height")]
+    #[serde(
+        default = "off::scale_reference_height",
+        skip_serializing_if = "off::is_scale_reference_height"
+    )]
     pub scale_reference_height: u32,
 }
 

@@ -159,7 +159,10 @@ fn params_prints_defaults_that_read_back() {
     let d = run(&["params"]);
     assert!(d.status.success());
     let v: serde_json::Value = serde_json::from_slice(&d.stdout).unwrap();
-    assert_eq!((v["min_area"].clone(), v["scale_to_frame"].clone()), (400.into(), true.into()));
+    assert_eq!(
+        (v["min_area"].clone(), v["scale_to_frame"].clone()),
+        (400.into(), true.into())
+    );
     // The paper's method, one preset away.
     let o = run(&["params", "--preset", "paper"]);
     assert!(o.status.success());

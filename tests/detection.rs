@@ -95,7 +95,10 @@ fn objects_found(spec: &EffectScene, results: &[FrameResult]) -> usize {
             let whole = spec.scene.objects[i]
                 .bbox_at(r.frame_idx)
                 .is_some_and(|u| (u.w * u.h - b.w * b.h).abs() < 1e-9);
-            let hit = r.objects.iter().any(|o| o.detected && o.bbox.iou(&b) >= 0.5);
+            let hit = r
+                .objects
+                .iter()
+                .any(|o| o.detected && o.bbox.iou(&b) >= 0.5);
             found += usize::from(whole && hit);
         }
     }
@@ -117,11 +120,19 @@ fn a_flapping_region_is_excluded_by_a_region_of_interest() {
     let params = shadow_params();
     let whole = run(&spec, &params, None);
     // The tape turns red every other 3 frames from frame 110: tracked as objects.
-    assert!(!on_tape(&whole).is_empty(), "the tape should be detected without a region");
+    assert!(
+        !on_tape(&whole).is_empty(),
+        "the tape should be detected without a region"
+    );
     let file = RoiFile {
         exclude: vec![Polygon {
             name: "tape".into(),
-            points: vec![(236.0, 196.0), (314.0, 196.0), (314.0, 220.0), (236.0, 220.0)],
+            points: vec![
+                (236.0, 196.0),
+                (314.0, 196.0),
+                (314.0, 220.0),
+                (236.0, 220.0),
+            ],
         }],
         ..Default::default()
     };
@@ -133,7 +144,10 @@ fn a_flapping_region_is_excluded_by_a_region_of_interest() {
     assert!(whole.iter().any(|r| mask_pixels_in(r, &tape) > 500));
     // The objects are found as often as without the region.
     let (a, b) = (objects_found(&spec, &whole), objects_found(&spec, &inside));
-    assert!(a > 200 && b == a, "found {a} without the region, {b} with it");
+    assert!(
+        a > 200 && b == a,
+        "found {a} without the region, {b} with it"
+    );
 }
 
 #[test]

@@ -47,10 +47,27 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().to_str().unwrap();
     // The source as a relative path: counts.json names it as given.
-    run(&["track", "assets/highway.mp4", "--preset", "paper", "--out", dir, "--masks", "-q"]);
+    run(&[
+        "track",
+        "assets/highway.mp4",
+        "--preset",
+        "paper",
+        "--out",
+        dir,
+        "--masks",
+        "-q",
+    ]);
     let read = |name: &str| std::fs::read(out.path().join(name)).unwrap();
-    assert_eq!(fnv(&read("tracks.txt"), FNV_START), 0xfd26_338e_5d49_dd5f, "tracks.txt");
-    assert_eq!(fnv(&read("counts.json"), FNV_START), 0x35dc_4450_48d3_d4b1, "counts.json");
+    assert_eq!(
+        fnv(&read("tracks.txt"), FNV_START),
+        0xfd26_338e_5d49_dd5f,
+        "tracks.txt"
+    );
+    assert_eq!(
+        fnv(&read("counts.json"), FNV_START),
+        0x35dc_4450_48d3_d4b1,
+        "counts.json"
+    );
     let mut names: Vec<_> = std::fs::read_dir(out.path().join("masks"))
         .unwrap()
         .map(|e| e.unwrap().file_name())
@@ -63,8 +80,14 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
     assert_eq!(h, 0x8767_fae9_f9dc_a38c, "masks");
     // The tools' default is the `default` preset, not the paper's method.
     let o = bin().args(["params"]).output().unwrap();
-    let d = bin().args(["params", "--preset", "default"]).output().unwrap();
-    let p = bin().args(["params", "--preset", "paper"]).output().unwrap();
+    let d = bin()
+        .args(["params", "--preset", "default"])
+        .output()
+        .unwrap();
+    let p = bin()
+        .args(["params", "--preset", "paper"])
+        .output()
+        .unwrap();
     assert_eq!(o.stdout, d.stdout);
     assert_ne!(o.stdout, p.stdout);
 }
@@ -74,7 +97,11 @@ fn data() -> Option<PathBuf> {
     if d.exists() {
         return Some(d);
     }
-    assert!(std::env::var_os("CI").is_none(), "{} is missing on CI", d.display());
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{} is missing on CI",
+        d.display()
+    );
     eprintln!("skipped: {} is not here", d.display());
     None
 }
@@ -99,16 +126,67 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     // With no --preset: the default is the `default` preset. The whole clip, for its counts.
     run(&["track", vtest.to_str().unwrap(), "--out", &o("pets"), "-q"]);
     let gt = data.join("pets2009-s2l1/gt.txt");
-    run(&["eval", "--gt", gt.to_str().unwrap(), "--pred", &o("pets/tracks.txt"), "--frames", "1..400", "--class", "pedestrian", "--format", "json", "--out", &o("pets.json")]);
+    run(&[
+        "eval",
+        "--gt",
+        gt.to_str().unwrap(),
+        "--pred",
+        &o("pets/tracks.txt"),
+        "--frames",
+        "1..400",
+        "--class",
+        "pedestrian",
+        "--format",
+        "json",
+        "--out",
+        &o("pets.json"),
+    ]);
     let pets = json(&out.path().join("pets.json"));
     // The bundled clip against ground_truth/highway.json.
-    run(&["track", "assets/highway.mp4", "--preset", "default", "--out", &o("hw"), "-q"]);
-    run(&["eval", "--gt", "ground_truth/highway.json", "--pred", &o("hw/tracks.txt"), "--format", "json", "--out", &o("hw.json")]);
+    run(&[
+        "track",
+        "assets/highway.mp4",
+        "--preset",
+        "default",
+        "--out",
+        &o("hw"),
+        "-q",
+    ]);
+    run(&[
+        "eval",
+        "--gt",
+        "ground_truth/highway.json",
+        "--pred",
+        &o("hw/tracks.txt"),
+        "--format",
+        "json",
+        "--out",
+        &o("hw.json"),
+    ]);
     let hw = json(&out.path().join("hw.json"));
     // CDnet highway 470–700: F-measure of the masks.
     let cdnet = data.join("cdnet-highway");
-    run(&["track", cdnet.join("input").to_str().unwrap(), "--preset", "default", "--out", &o("cd"), "--masks", "-q"]);
-    run(&["eval-masks", "--gt", cdnet.join("groundtruth").to_str().unwrap(), "--pred", &o("cd/masks"), "--format", "json", "--out", &o("cd.json")]);
+    run(&[
+        "track",
+        cdnet.join("input").to_str().unwrap(),
+        "--preset",
+        "default",
+        "--out",
+        &o("cd"),
+        "--masks",
+        "-q",
+    ]);
+    run(&[
+        "eval-masks",
+        "--gt",
+        cdnet.join("groundtruth").to_str().unwrap(),
+        "--pred",
+        &o("cd/masks"),
+        "--format",
+        "json",
+        "--out",
+        &o("cd.json"),
+    ]);
     let cd = json(&out.path().join("cd.json"));
     let figures = [
         ("PETS MOTA", number(&pets, "/clear/mota"), 0.656),
@@ -118,16 +196,40 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     ];
     for (name, got, measured) in figures {
         eprintln!("{name}: {got:.4} (measured {measured})");
-        assert!(got >= measured - 0.02, "{name} {got:.4} fell more than 0.02 below {measured}");
+        assert!(
+            got >= measured - 0.02,
+            "{name} {got:.4} fell more than 0.02 below {measured}"
+        );
     }
     // The bundled highway clip has only cars: no pedestrian or bike counted there.
     let counts = json(&out.path().join("hw/counts.json"));
-    let (bike, ped) = (number(&counts, "/totals/bike"), number(&counts, "/totals/pedestrian"));
-    assert_eq!((bike, ped), (0.0, 0.0), "bikes and pedestrians on the highway");
+    let (bike, ped) = (
+        number(&counts, "/totals/bike"),
+        number(&counts, "/totals/pedestrian"),
+    );
+    assert_eq!(
+        (bike, ped),
+        (0.0, 0.0),
+        "bikes and pedestrians on the highway"
+    );
     // 19 people walk through vtest.avi: 19 ± 4 pedestrians, at most 3 cars and bikes.
     let counts = json(&out.path().join("pets/counts.json"));
     let t = |k: &str| number(&counts, &format!("/totals/{k}"));
-    eprintln!("vtest counts: {} cars, {} bikes, {} pedestrians", t("car"), t("bike"), t("pedestrian"));
-    assert!((15.0..=23.0).contains(&t("pedestrian")), "{} pedestrians on vtest", t("pedestrian"));
-    assert!(t("car") + t("bike") <= 3.0, "{} cars and {} bikes on vtest", t("car"), t("bike"));
+    eprintln!(
+        "vtest counts: {} cars, {} bikes, {} pedestrians",
+        t("car"),
+        t("bike"),
+        t("pedestrian")
+    );
+    assert!(
+        (15.0..=23.0).contains(&t("pedestrian")),
+        "{} pedestrians on vtest",
+        t("pedestrian")
+    );
+    assert!(
+        t("car") + t("bike") <= 3.0,
+        "{} cars and {} bikes on vtest",
+        t("car"),
+        t("bike")
+    );
 }

@@ -3,10 +3,10 @@
 
 use crate::pipeline::background::BackgroundModel;
 use crate::pipeline::{Counts, FrameResult, ObjectRecord, Pipeline, Roi};
-use std::sync::Arc;
 use crate::video::FrameSource;
 use crate::{Params, Result};
 use std::sync::mpsc;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// What a whole run produced.

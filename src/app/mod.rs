@@ -182,9 +182,10 @@ impl TrafficscopeApp {
         let ctx = self.egui_ctx.clone();
         self.regions = regions::RegionsState::for_clip(path, info.width, info.height);
         let roi = self.regions.roi(info.width, info.height).ok().flatten();
-        let analysis = AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
-            ctx.request_repaint()
-        });
+        let analysis =
+            AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
+                ctx.request_repaint()
+            });
         self.clip = Some(Clip {
             path: path.to_path_buf(),
             time: TimeControl::new(info.frame_count, info.fps),

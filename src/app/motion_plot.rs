@@ -17,7 +17,10 @@ pub fn to_shown(
     (x, y): (f64, f64),
 ) -> (f64, f64) {
     let motion = |r: Option<&FrameRecord>| r.and_then(|r| r.motion);
-    match (motion(Some(shown)), motion(store.record(from)).and_then(|m| m.inverse())) {
+    match (
+        motion(Some(shown)),
+        motion(store.record(from)).and_then(|m| m.inverse()),
+    ) {
         (Some(to), Some(back)) => {
             let (bx, by) = back.apply(x, y);
             to.apply(bx, by)

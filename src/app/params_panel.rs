@@ -9,7 +9,13 @@ use trafficscope::params::{self, Kind, Params, Stage, SPECS};
 pub fn presets() -> Vec<(&'static str, Params, String)> {
     params::PRESETS
         .iter()
-        .map(|p| (p.label, p.params(), format!("{}. Measured: {}", p.doc, p.scores.summary())))
+        .map(|p| {
+            (
+                p.label,
+                p.params(),
+                format!("{}. Measured: {}", p.doc, p.scores.summary()),
+            )
+        })
         .collect()
 }
 
@@ -87,10 +93,16 @@ fn param_ui(
         if !spec.unit.is_empty() {
             ui.weak(spec.unit);
         }
-        let scaled = params::scale::PIXEL_KEYS.iter().any(|(k, _)| *k == spec.key);
+        let scaled = params::scale::PIXEL_KEYS
+            .iter()
+            .any(|(k, _)| *k == spec.key);
         if p.scale_to_frame && scaled {
             if let Some(v) = p.pixel_value(spec.key, size.0, size.1) {
-                let v = if v.fract() == 0.0 { format!("{v}") } else { format!("{v:.1}") };
+                let v = if v.fract() == 0.0 {
+                    format!("{v}")
+                } else {
+                    format!("{v:.1}")
+                };
                 ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
                     .on_hover_text("the value used at this clip's frame size (scale_to_frame)");
             }

@@ -20,8 +20,14 @@ pub enum RegionCmd {
     /// New rectangles exclude (true) or include (false).
     SetExclude(bool),
     /// A rectangle from corner to corner, image pixels.
-    Add { a: (f64, f64), b: (f64, f64) },
-    Remove { exclude: bool, index: usize },
+    Add {
+        a: (f64, f64),
+        b: (f64, f64),
+    },
+    Remove {
+        exclude: bool,
+        index: usize,
+    },
     Clear,
     Load(PathBuf),
     LoadDialog,
@@ -200,7 +206,11 @@ pub fn rerun_with_regions(app: &mut TrafficscopeApp) {
 }
 
 /// Pointer input of the region tool: a drag draws a rectangle.
-pub fn view_input(app: &mut TrafficscopeApp, response: &egui::Response, m: &Mapping) -> Vec<Command> {
+pub fn view_input(
+    app: &mut TrafficscopeApp,
+    response: &egui::Response,
+    m: &Mapping,
+) -> Vec<Command> {
     let mut cmds = Vec::new();
     let st = &mut app.regions;
     let primary = egui::PointerButton::Primary;
@@ -232,15 +242,32 @@ pub fn draw(app: &TrafficscopeApp, painter: &egui::Painter, m: &Mapping) {
     let pt = |p: (f64, f64)| m.image_rect.min + Vec2::new(p.0 as f32, p.1 as f32) * m.scale;
     let font = egui::FontId::proportional(12.0);
     for (polys, colour, fill) in [
-        (&st.file.include, theme::REGION_INCLUDE, Color32::TRANSPARENT),
-        (&st.file.exclude, theme::REGION_EXCLUDE, theme::REGION_EXCLUDE.gamma_multiply(0.25)),
+        (
+            &st.file.include,
+            theme::REGION_INCLUDE,
+            Color32::TRANSPARENT,
+        ),
+        (
+            &st.file.exclude,
+            theme::REGION_EXCLUDE,
+            theme::REGION_EXCLUDE.gamma_multiply(0.25),
+        ),
     ] {
         for p in polys {
             let pts: Vec<Pos2> = p.points.iter().map(|&q| pt(q)).collect();
             painter.add(egui::Shape::convex_polygon(pts.clone(), fill, Stroke::NONE));
-            painter.add(egui::Shape::closed_line(pts.clone(), Stroke::new(2.0, colour)));
+            painter.add(egui::Shape::closed_line(
+                pts.clone(),
+                Stroke::new(2.0, colour),
+            ));
             if let Some(first) = pts.first() {
-                painter.text(*first + Vec2::new(4.0, 2.0), egui::Align2::LEFT_TOP, &p.name, font.clone(), colour);
+                painter.text(
+                    *first + Vec2::new(4.0, 2.0),
+                    egui::Align2::LEFT_TOP,
+                    &p.name,
+                    font.clone(),
+                    colour,
+                );
             }
         }
     }
@@ -249,7 +276,12 @@ pub fn draw(app: &TrafficscopeApp, painter: &egui::Painter, m: &Mapping) {
             pt((f64::from(a.x), f64::from(a.y))),
             pt((f64::from(b.x), f64::from(b.y))),
         );
-        painter.rect_stroke(r, 0.0, Stroke::new(2.0, theme::SELECTED), egui::StrokeKind::Middle);
+        painter.rect_stroke(
+            r,
+            0.0,
+            Stroke::new(2.0, theme::SELECTED),
+            egui::StrokeKind::Middle,
+        );
     }
 }
 
@@ -279,7 +311,10 @@ pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         if ui.add_enabled(any, egui::Button::new("Save…")).clicked() {
             cmds.push(RegionCmd::SaveDialog);
         }
-        if ui.add_enabled(any, egui::Button::new("Remove all")).clicked() {
+        if ui
+            .add_enabled(any, egui::Button::new("Remove all"))
+            .clicked()
+        {
             cmds.push(RegionCmd::Clear);
         }
     });

@@ -131,8 +131,13 @@ pub fn run(spec: &SweepSpec, progress: impl FnMut(usize, usize)) -> Result<Vec<S
     }
     // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
     let mut base = AnalysisStore::default();
-    AnalysisHandle::start_in(spec.source.clone(), spec.base.clone(), spec.roi.clone(), || {})
-        .wait_into(&mut base)?;
+    AnalysisHandle::start_in(
+        spec.source.clone(),
+        spec.base.clone(),
+        spec.roi.clone(),
+        || {},
+    )
+    .wait_into(&mut base)?;
     run_with_base(spec, &base, progress)
 }
 
@@ -160,8 +165,9 @@ pub fn run_with_base(
         let mut store = base.clone();
         let plan = rerun::plan(base, info.frame_count, &spec.base, p);
         if let Some(plan) = plan {
-            let full =
-                |p: Params| AnalysisHandle::start_in(spec.source.clone(), p, spec.roi.clone(), || {});
+            let full = |p: Params| {
+                AnalysisHandle::start_in(spec.source.clone(), p, spec.roi.clone(), || {})
+            };
             if let Some(h) = rerun::start_in(plan, &mut store, p, spec.roi.clone(), full, || {}) {
                 h.wait_into(&mut store)?;
             }

@@ -187,7 +187,9 @@ impl Params {
     /// The tools' default configuration: the [`DEFAULT_PRESET`] preset, the best measured
     /// (`Params::default()` is the paper's method, [`Params::paper`]).
     pub fn recommended() -> Params {
-        find(DEFAULT_PRESET).map(Preset::params).unwrap_or_else(Params::paper)
+        find(DEFAULT_PRESET)
+            .map(Preset::params)
+            .unwrap_or_else(Params::paper)
     }
 
     /// The parameters of a named preset ([`PRESETS`]); an unknown name is an error that lists
@@ -216,7 +218,9 @@ mod tests {
                     .unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
             }
             p.params().validate().unwrap();
-            assert!(PRESETS[..i].iter().all(|o| o.name != p.name && o.label != p.label));
+            assert!(PRESETS[..i]
+                .iter()
+                .all(|o| o.name != p.name && o.label != p.label));
             assert!(!p.name.contains(' ') && p.name == p.name.to_lowercase());
         }
         assert_eq!(PRESETS[0].name, "paper");
@@ -227,7 +231,10 @@ mod tests {
         assert_eq!(Params::preset("paper").unwrap(), Params::paper());
         assert_ne!(Params::preset("default").unwrap(), Params::paper());
         let e = Params::preset("best").unwrap_err().to_string();
-        assert!(e.contains("\"best\"") && e.contains("paper, default"), "{e}");
+        assert!(
+            e.contains("\"best\"") && e.contains("paper, default"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -38,7 +38,8 @@ impl Params {
         if !self.scale_to_frame || width == 0 || height == 0 {
             return 1.0;
         }
-        let reference = f64::from(self.scale_reference_width) * f64::from(self.scale_reference_height);
+        let reference =
+            f64::from(self.scale_reference_width) * f64::from(self.scale_reference_height);
         ((width * height) as f64 / reference.max(1.0)).sqrt()
     }
 
@@ -144,7 +145,10 @@ mod tests {
         let a = q.at_frame_size(768, 576);
         let b = q.at_frame_size(1920, 1080);
         let ratio = f64::from(b.min_area) / f64::from(a.min_area);
-        assert!((ratio - (1920.0 * 1080.0) / (768.0 * 576.0)).abs() < 0.01, "{ratio}");
+        assert!(
+            (ratio - (1920.0 * 1080.0) / (768.0 * 576.0)).abs() < 0.01,
+            "{ratio}"
+        );
         assert!(q.pixel_value("c", 640, 480) == Some(q.c));
         // Another reference: the values hold there.
         let v = Params {
@@ -156,7 +160,12 @@ mod tests {
         assert_eq!(v.at_frame_size(320, 240).min_area, 50);
         assert_eq!(v.at_frame_size(320, 240).close_radius, 1);
         let lines = q.describe_pixels(640, 480);
-        assert!(lines.iter().any(|l| l.contains("min_area = 800") && l.contains("200 at 320x240")), "{lines:?}");
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.contains("min_area = 800") && l.contains("200 at 320x240")),
+            "{lines:?}"
+        );
         // A tiny frame keeps values in range.
         let t = q.at_frame_size(8, 6);
         assert!(t.search_window >= 1.0 && t.validate().is_ok());

@@ -99,7 +99,11 @@ fn count_range(row: &[u64], x0: usize, x1: usize) -> u64 {
     while x < x1 {
         let (w, b) = (x / 64, x % 64);
         let take = (64 - b).min(x1 - x);
-        let mask = if take == 64 { u64::MAX } else { ((1u64 << take) - 1) << b };
+        let mask = if take == 64 {
+            u64::MAX
+        } else {
+            ((1u64 << take) - 1) << b
+        };
         n += u64::from((row[w] & mask).count_ones());
         x += take;
     }

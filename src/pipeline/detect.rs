@@ -80,7 +80,12 @@ pub fn detect_packed(
         }
         s.bits.pack(&cleaned);
     }
-    Ok(blobs::components_bits_in(&s.bits, params.min_area, region, &mut s.comp))
+    Ok(blobs::components_bits_in(
+        &s.bits,
+        params.min_area,
+        region,
+        &mut s.comp,
+    ))
 }
 
 #[cfg(test)]
@@ -130,13 +135,16 @@ mod tests {
             }
         }
         let file = super::super::roi::RoiFile {
-            include: vec![super::super::roi::Polygon {
-                name: String::new(),
-                points: vec![(0.0, 0.0), (20.0, 0.0), (20.0, 40.0), (0.0, 40.0)],
-            }, super::super::roi::Polygon {
-                name: String::new(),
-                points: vec![(75.0, 0.0), (100.0, 0.0), (100.0, 40.0), (75.0, 40.0)],
-            }],
+            include: vec![
+                super::super::roi::Polygon {
+                    name: String::new(),
+                    points: vec![(0.0, 0.0), (20.0, 0.0), (20.0, 40.0), (0.0, 40.0)],
+                },
+                super::super::roi::Polygon {
+                    name: String::new(),
+                    points: vec![(75.0, 0.0), (100.0, 0.0), (100.0, 40.0), (75.0, 40.0)],
+                },
+            ],
             ..Default::default()
         };
         let roi = Roi::from_polygons(&file, 100, 40).unwrap();
@@ -149,7 +157,10 @@ mod tests {
         let (mask, blobs) = detect_in(&m, &p, Some(&roi), &mut DetectScratch::default()).unwrap();
         assert_eq!(blobs.len(), 1);
         assert_eq!(blobs[0].area, 200, "kept whole");
-        assert_eq!(blobs[0].bbox, crate::pipeline::BBox::new(10.0, 5.0, 20.0, 10.0));
+        assert_eq!(
+            blobs[0].bbox,
+            crate::pipeline::BBox::new(10.0, 5.0, 20.0, 10.0)
+        );
         assert_eq!(mask.data.iter().filter(|&&v| v != 0).count(), 200);
         // Without the region both are there; a region of another size is an error.
         assert_eq!(detect(&m, &p).unwrap().1.len(), 2);

@@ -24,8 +24,8 @@ use crate::Result;
 pub use blobs::{BBox, Blob};
 pub use detect::{detect, detect_in, detect_packed, detect_with, DetectScratch};
 pub use roi::Roi;
-use std::sync::Arc;
 pub use stabilize::{Motion, MotionFit};
+use std::sync::Arc;
 pub use tracking as tracker;
 /// The old paths of the tracker's modules (before it became [`tracking`]).
 pub use tracking::kalman;

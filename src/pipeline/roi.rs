@@ -80,7 +80,10 @@ impl Roi {
         if file.include.is_empty() {
             bits.complement();
         }
-        for (kind, polys, set) in [("include", &file.include, true), ("exclude", &file.exclude, false)] {
+        for (kind, polys, set) in [
+            ("include", &file.include, true),
+            ("exclude", &file.exclude, false),
+        ] {
             for (i, p) in polys.iter().enumerate() {
                 let name = if p.name.trim().is_empty() {
                     format!("{kind}{}", i + 1)
@@ -93,7 +96,10 @@ impl Roi {
                         p.points.len()
                     )));
                 }
-                if p.points.iter().any(|&(x, y)| !x.is_finite() || !y.is_finite()) {
+                if p.points
+                    .iter()
+                    .any(|&(x, y)| !x.is_finite() || !y.is_finite())
+                {
                     return Err(Error::Invalid(format!(
                         "{kind} polygon {name:?} has a coordinate that is not a number"
                     )));
@@ -118,8 +124,7 @@ impl Roi {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"));
         let mut roi = if is_json {
-            let text =
-                std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))?;
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))?;
             let file = parse_roi_file(&text, path)?;
             Self::from_polygons(&file, width, height).map_err(|e| Error::Parse {
                 path: path.into(),
@@ -164,7 +169,11 @@ impl Roi {
 
     /// Pixels inside.
     pub fn area(&self) -> u64 {
-        self.bits.data.iter().map(|w| u64::from(w.count_ones())).sum()
+        self.bits
+            .data
+            .iter()
+            .map(|w| u64::from(w.count_ones()))
+            .sum()
     }
 
     /// Whether every pixel is inside (the region then changes nothing).
@@ -240,7 +249,10 @@ fn read_mask_image(path: &Path) -> Result<Mask> {
     let m = if m.is_continuous() { m } else { m.try_clone()? };
     let data = m.data_bytes()?.to_vec();
     if data.len() != w * h {
-        return Err(Error::Invalid(format!("{}: unexpected image layout", path.display())));
+        return Err(Error::Invalid(format!(
+            "{}: unexpected image layout",
+            path.display()
+        )));
     }
     Ok(Mask {
         width: w,
@@ -359,7 +371,9 @@ mod tests {
             exclude: vec![square("", 50.0, 50.0, 60.0, 60.0)],
             ..Default::default()
         };
-        let e = Roi::from_polygons(&outside, 10, 10).unwrap_err().to_string();
+        let e = Roi::from_polygons(&outside, 10, 10)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("exclude1") && e.contains("10x10"), "{e}");
         let nan = RoiFile {
             include: vec![square("n", 0.0, 0.0, f64::NAN, 3.0)],
@@ -369,7 +383,10 @@ mod tests {
         let e = parse_roi_file("{\"include\": 3}", Path::new("r.json"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("r.json:1") && e.contains("not a region file"), "{e}");
+        assert!(
+            e.contains("r.json:1") && e.contains("not a region file"),
+            "{e}"
+        );
         assert!(parse_roi_file("{\"polygons\": []}", Path::new("r.json")).is_err());
     }
 
@@ -419,7 +436,11 @@ mod tests {
         let e = Roi::load(&empty, 16, 8).unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
         let j = dir.path().join("r.json");
-        std::fs::write(&j, r#"{"exclude": [{"points": [[0,0],[8,0],[8,8],[0,8]]}]}"#).unwrap();
+        std::fs::write(
+            &j,
+            r#"{"exclude": [{"points": [[0,0],[8,0],[8,8],[0,8]]}]}"#,
+        )
+        .unwrap();
         assert_eq!(Roi::load(&j, 16, 8).unwrap().area(), 64);
     }
 

@@ -74,7 +74,10 @@ pub fn suppress(
     rule: &ShadowRule,
 ) -> Result<u64> {
     let (w, h) = (bits.width, bits.height);
-    if frame.width != w || frame.height != h || frame.data.len() != w * h * 3 || mean.len() != w * h * 3
+    if frame.width != w
+        || frame.height != h
+        || frame.data.len() != w * h * 3
+        || mean.len() != w * h * 3
     {
         return Err(Error::Invalid(format!(
             "shadow suppression: a {}x{} frame against a {w}x{h} mask",
@@ -150,7 +153,11 @@ mod tests {
         for x in 0..w {
             m.data[w + x] = 255;
             // Shadow on even pixels, a red object on odd ones.
-            let bgr = if x % 2 == 0 { [60, 72, 84] } else { [20, 20, 200] };
+            let bgr = if x % 2 == 0 {
+                [60, 72, 84]
+            } else {
+                [20, 20, 200]
+            };
             frame.set_pixel(x, 1, bgr);
         }
         let mut bits = BitImage::from_mask(&m);

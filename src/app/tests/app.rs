@@ -409,8 +409,16 @@ fn with_stabilize_on_the_motion_is_shown_and_detection_changes_rerun_from_the_ba
     h.run_steps(2);
     assert!(h.query_by_label_contains("camera motion: shift").is_some());
     // The frame's fit (reliable or not, with its residual) and the motion plot's legend.
-    let fit = clip(&h).store.record(300).and_then(|r| r.motion_fit).unwrap();
-    let word = if fit.reliable { "reliable —" } else { "UNRELIABLE —" };
+    let fit = clip(&h)
+        .store
+        .record(300)
+        .and_then(|r| r.motion_fit)
+        .unwrap();
+    let word = if fit.reliable {
+        "reliable —"
+    } else {
+        "UNRELIABLE —"
+    };
     assert!(h.query_by_label_contains(word).is_some(), "{fit:?}");
     assert!(h.query_by_label_contains("corners agree").is_some());
     assert!(h.query_by_label_contains("camera shift x (px)").is_some());

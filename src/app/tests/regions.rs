@@ -16,16 +16,28 @@ fn a_region_re_runs_detection_and_keeps_only_what_lies_inside() {
         },
     );
     analysed(&mut h);
-    let before: usize = clip(&h).store.records.iter().map(|r| r.detections.len()).sum();
+    let before: usize = clip(&h)
+        .store
+        .records
+        .iter()
+        .map(|r| r.detections.len())
+        .sum();
     assert!(before > 100, "{before}");
     // Exclude all but the top 60 rows (the far end of the road).
-    h.state_mut().command(Command::Regions(RegionCmd::SetExclude(true)));
+    h.state_mut()
+        .command(Command::Regions(RegionCmd::SetExclude(true)));
     h.state_mut().command(Command::Regions(RegionCmd::Add {
         a: (0.0, 60.0),
         b: (320.0, 240.0),
     }));
     h.run_steps(2);
-    assert!(h.state().regions.message.as_deref().unwrap_or("").contains("exclude1"));
+    assert!(h
+        .state()
+        .regions
+        .message
+        .as_deref()
+        .unwrap_or("")
+        .contains("exclude1"));
     analysed(&mut h);
     let c = clip(&h);
     let ran = c.store.ran.unwrap_or_default();
@@ -41,13 +53,15 @@ fn a_region_re_runs_detection_and_keeps_only_what_lies_inside() {
     }
     // Saved as a polygons file that `track --roi` reads; a bad file is refused.
     let saved = dir.path().join("roi.json");
-    h.state_mut().command(Command::Regions(RegionCmd::Save(saved.clone())));
+    h.state_mut()
+        .command(Command::Regions(RegionCmd::Save(saved.clone())));
     h.run_steps(2);
     let back = trafficscope::pipeline::Roi::load(&saved, 320, 240).unwrap();
     assert_eq!(back.area(), 320 * 60);
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, r#"{"include": [{"points": [[0, 0], [5, 5]]}]}"#).unwrap();
-    h.state_mut().command(Command::Regions(RegionCmd::Load(bad)));
+    h.state_mut()
+        .command(Command::Regions(RegionCmd::Load(bad)));
     h.run_steps(2);
     let m = h.state().regions.message.clone().unwrap_or_default();
     assert!(m.contains("at least 3"), "{m}");

@@ -4,8 +4,8 @@
 use crate::app::{Clip, StartOptions, TrafficscopeApp};
 use egui_kittest::Harness;
 use std::path::PathBuf;
-use trafficscope::Params;
 use std::time::{Duration, Instant};
+use trafficscope::Params;
 
 /// The bundled clip in the repository.
 pub fn bundled() -> PathBuf {

@@ -83,7 +83,11 @@ impl EffectScene {
             }
         }
         for f in &self.flappers {
-            let c = if f.is_red(k) { [40, 40, 220] } else { [235, 235, 235] };
+            let c = if f.is_red(k) {
+                [40, 40, 220]
+            } else {
+                [235, 235, 235]
+            };
             for y in 0..img.height {
                 for x in 0..img.width {
                     if inside(&f.region, x, y) {
