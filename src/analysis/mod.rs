@@ -491,6 +491,30 @@ mod tests {
     }
 
     #[test]
+    fn the_running_counts_end_at_the_whole_clips_by_final_class() {
+        // Objects confirmed after a few detections, classes decided over the whole track: the
+        // last frame's count so far is the whole clip's count, class by class.
+        let spec = crate::synth::three_objects_scene(None);
+        let params = Params {
+            confirm_hits: 3,
+            confirm_window: 5,
+            classify_after: 1,
+            ..Params::paper()
+        };
+        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), params, || {});
+        let mut store = AnalysisStore::default();
+        h.wait_into(&mut store).unwrap();
+        let t = store.totals;
+        let last = store.frame_counts.last().unwrap().cumulative;
+        assert_eq!(last, [t.car, t.bike, t.pedestrian]);
+        assert!(t.total() > 0);
+        // Never above the final count on the way.
+        for fc in &store.frame_counts {
+            assert!(fc.cumulative.iter().zip(&last).all(|(a, b)| a <= b));
+        }
+    }
+
+    #[test]
     fn a_missing_clip_fails_with_its_name() {
         let h = AnalysisHandle::start("/no/such/clip.avi".into(), Params::default(), || {});
         let t = std::time::Instant::now();

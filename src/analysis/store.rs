@@ -112,12 +112,34 @@ impl AnalysisStore {
                     .flat_map(|r| r.aliases.iter().map(|&a| (a, r.id)))
                     .collect();
                 self.totals = counts;
+                let counted = objects.iter().filter(|o| o.confirmed && !o.is_group);
+                self.recount_so_far(counted.map(|o| (o.first_frame_idx, o.class)));
                 self.finished = true;
                 self.seconds = seconds;
                 self.warnings = warnings;
                 self.ran = Some(ran);
             }
             AnalysisEvent::Failed(e) => self.error = Some(e),
+        }
+    }
+
+    /// The counts so far follow the objects' final classes, as the whole clip's do: each counted
+    /// object (confirmed, not a group) counts from its first frame with its final class, so that
+    /// the last frame's running count is the whole clip's.
+    fn recount_so_far(&mut self, counted: impl Iterator<Item = (usize, Class)>) {
+        let n = self.frame_counts.len();
+        let mut starts = vec![[0u32; 3]; n];
+        for (first, class) in counted {
+            if let Some(s) = starts.get_mut(first) {
+                s[class_index(class)] += 1;
+            }
+        }
+        let mut run = [0u32; 3];
+        for (fc, s) in self.frame_counts.iter_mut().zip(starts) {
+            for i in 0..3 {
+                run[i] += s[i];
+            }
+            fc.cumulative = run;
         }
     }
 
@@ -285,6 +307,11 @@ impl AnalysisStore {
         }
         self.fresh = fresh;
         // Counting follows the final class.
+        let firsts: Vec<(usize, Class)> = classes
+            .iter()
+            .filter_map(|(id, c)| self.objects.get(id).map(|o| (o.first_frame_idx, *c)))
+            .collect();
+        self.recount_so_far(firsts.into_iter());
         self.totals = Counts::default();
         for c in classes.values() {
             match c {
