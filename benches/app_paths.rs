@@ -14,7 +14,7 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
 use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore};
-use trafficscope::frames::FrameServer;
+use trafficscope::viewer::frames::FrameServer;
 use trafficscope::Params;
 
 fn quick() -> bool {

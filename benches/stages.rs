@@ -1,6 +1,6 @@
 //! Criterion benchmarks of each stage of the pipeline on real frames: `vtest.avi` (768x576,
 //! PETS 2009) and the CDnet highway frames (320x240) from `../shared/data`, or, where that folder
-//! is absent (a user's clone), the synthetic scene of `trafficscope::synth` at both sizes.
+//! is absent (a user's clone), the synthetic scene of `trafficscope::video::synth` at both sizes.
 //!
 //!     cargo bench --bench stages                 # everything
 //!     cargo bench --bench stages -- background   # one group
@@ -20,7 +20,7 @@ use trafficscope::image::{ColorImage, Mask};
 use trafficscope::pipeline::{
     self, background::BackgroundModel, blobs, classify::classify, morphology, Blob, Tracker,
 };
-use trafficscope::synth::{SceneSpec, SynthObject};
+use trafficscope::video::synth::{SceneSpec, SynthObject};
 use trafficscope::video::{self, FrameSource};
 use trafficscope::Params;
 

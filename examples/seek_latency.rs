@@ -6,13 +6,13 @@
 //!     cargo run --release --example seek_latency -- [SOURCE] [SEEKS] [CACHE_MIB]
 use std::time::{Duration, Instant};
 use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
-use trafficscope::frames::FrameServer;
+use trafficscope::viewer::frames::FrameServer;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let path = match args.get(1) {
         Some(p) => std::path::PathBuf::from(p),
-        None => trafficscope::assets::sample_clip_path()?,
+        None => trafficscope::video::sample::sample_clip_path()?,
     };
     let seeks: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
     let budget_mib: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1024);

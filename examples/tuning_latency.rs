@@ -10,7 +10,7 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let path = match args.get(1) {
         Some(p) => std::path::PathBuf::from(p),
-        None => trafficscope::assets::sample_clip_path()?,
+        None => trafficscope::video::sample::sample_clip_path()?,
     };
     let frame_no: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(400);
     let base = Params::default();

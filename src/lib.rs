@@ -40,10 +40,3 @@ pub mod viewer;
 
 pub use error::{Error, Result};
 pub use params::Params;
-
-// Old paths, kept while the tree is reorganised (issue 13).
-pub use analysis::{counting, output, run};
-pub use experiment::{bench, compare, sweep};
-pub use video::sample as assets;
-pub use video::synth;
-pub use viewer::{frames, playback};

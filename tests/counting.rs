@@ -1,8 +1,8 @@
 //! Counting lines on a synthetic clip with known motion: exact crossings per class and direction.
 
+use trafficscope::analysis::counting::{count_objects, CountingLine, Direction, LineCounter};
 use trafficscope::class::Class;
-use trafficscope::counting::{count_objects, CountingLine, Direction, LineCounter};
-use trafficscope::synth::three_objects_scene;
+use trafficscope::video::synth::three_objects_scene;
 use trafficscope::Params;
 
 #[test]
@@ -21,12 +21,13 @@ fn crossings_of_the_standard_scene_per_class_and_direction() {
     ];
     let mut live = LineCounter::new(lines.clone());
     let mut live_counts = Vec::new();
-    let summary = trafficscope::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
-        live.step(r.frame_idx, &r.objects);
-        live_counts.push(live.counts());
-        Ok(())
-    })
-    .unwrap();
+    let summary =
+        trafficscope::analysis::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
+            live.step(r.frame_idx, &r.objects);
+            live_counts.push(live.counts());
+            Ok(())
+        })
+        .unwrap();
     let whole = count_objects(&lines, &summary.objects);
     assert_eq!(
         whole.events(),

@@ -4,12 +4,12 @@
 use std::sync::Arc;
 use trafficscope::pipeline::roi::{Polygon, Roi, RoiFile};
 use trafficscope::pipeline::{BBox, FrameResult};
-use trafficscope::synth::effects::{scaled, shadow_and_tape_scene, EffectScene};
+use trafficscope::video::synth::effects::{scaled, shadow_and_tape_scene, EffectScene};
 use trafficscope::Params;
 
 fn run(spec: &EffectScene, params: &Params, roi: Option<Arc<Roi>>) -> Vec<FrameResult> {
     let mut results = Vec::new();
-    trafficscope::run::run_in(Box::new(spec.source()), params, roi, None, |r| {
+    trafficscope::analysis::run::run_in(Box::new(spec.source()), params, roi, None, |r| {
         results.push(r.clone());
         Ok(())
     })
@@ -155,8 +155,9 @@ fn pixel_sizes_scale_with_the_frame() {
     let native = shadow_and_tape_scene();
     let double = scaled(&native, 2.0);
     let counts = |spec: &EffectScene, params: &Params| {
-        let summary = trafficscope::run::run(Box::new(spec.source()), params, None, |_| Ok(()))
-            .expect("pipeline runs");
+        let summary =
+            trafficscope::analysis::run::run(Box::new(spec.source()), params, None, |_| Ok(()))
+                .expect("pipeline runs");
         let c = summary.counts;
         [c.car, c.bike, c.pedestrian]
     };

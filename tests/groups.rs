@@ -3,12 +3,12 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use trafficscope::pipeline::{BBox, FrameResult, ObjectRecord};
-use trafficscope::synth::{newcomer_scene, three_crossing_scene, SceneSpec};
+use trafficscope::video::synth::{newcomer_scene, three_crossing_scene, SceneSpec};
 use trafficscope::Params;
 
 fn run(spec: &SceneSpec, params: &Params) -> (Vec<FrameResult>, Vec<ObjectRecord>) {
     let mut results = Vec::new();
-    let summary = trafficscope::run::run(Box::new(spec.source()), params, None, |r| {
+    let summary = trafficscope::analysis::run::run(Box::new(spec.source()), params, None, |r| {
         results.push(r.clone());
         Ok(())
     })

@@ -3,7 +3,7 @@
 
 use trafficscope::analysis::{AnalysisHandle, AnalysisStore, StagesRan};
 use trafficscope::params::Stage;
-use trafficscope::synth::three_objects_scene;
+use trafficscope::video::synth::three_objects_scene;
 use trafficscope::Params;
 
 /// Applies the run's events until its `Finished`.

@@ -154,7 +154,7 @@ fn run_highway(data: &Path, shakes: Vec<(i32, i32)>, stabilize: StabilizeKind) -
     let mut counts = PixelCounts::default();
     let mut motions = Vec::new();
     let d0 = shakes[0];
-    trafficscope::run::run(Box::new(source), &params, None, |r: &FrameResult| {
+    trafficscope::analysis::run::run(Box::new(source), &params, None, |r: &FrameResult| {
         let k = r.frame_idx;
         let d = shakes[k];
         motions.push((r.motion, (f64::from(d.0 - d0.0), f64::from(d.1 - d0.1))));
@@ -263,7 +263,7 @@ fn highway_shaken_is_recovered_by_translation_and_affine_compensation() {
 /// foreground, every object is found in it at its shifted place, and keeps its id.
 #[test]
 fn synthetic_jerk_is_compensated_and_ids_are_kept() {
-    use trafficscope::synth::three_objects_scene;
+    use trafficscope::video::synth::three_objects_scene;
     let jerk = (150usize, 14, -9);
     let spec = three_objects_scene(Some(jerk));
     for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
@@ -272,11 +272,12 @@ fn synthetic_jerk_is_compensated_and_ids_are_kept() {
             ..Params::default()
         };
         let mut results = Vec::new();
-        let summary = trafficscope::run::run(Box::new(spec.source()), &params, None, |r| {
-            results.push(r.clone());
-            Ok(())
-        })
-        .unwrap();
+        let summary =
+            trafficscope::analysis::run::run(Box::new(spec.source()), &params, None, |r| {
+                results.push(r.clone());
+                Ok(())
+            })
+            .unwrap();
         assert_eq!(results.len(), spec.frames);
         for r in &results {
             let m = r.motion.unwrap();
@@ -349,10 +350,10 @@ fn synthetic_jerk_is_compensated_and_ids_are_kept() {
 /// can fail), and results carry no motion.
 #[test]
 fn synthetic_jerk_without_compensation_floods_the_frame() {
-    use trafficscope::synth::three_objects_scene;
+    use trafficscope::video::synth::three_objects_scene;
     let spec = three_objects_scene(Some((150, 14, -9)));
     let mut jerk_count = 0;
-    trafficscope::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
+    trafficscope::analysis::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
         assert!(r.motion.is_none());
         if r.frame_idx == 150 {
             jerk_count = r.mask.count();
@@ -369,7 +370,7 @@ fn synthetic_jerk_without_compensation_floods_the_frame() {
 #[test]
 fn mog2_with_translation_compensation_finds_the_jerk() {
     use trafficscope::params::BackgroundModelKind;
-    use trafficscope::synth::three_objects_scene;
+    use trafficscope::video::synth::three_objects_scene;
     let spec = three_objects_scene(Some((150, -11, 7)));
     let params = Params {
         stabilize: StabilizeKind::Translation,
@@ -378,7 +379,7 @@ fn mog2_with_translation_compensation_finds_the_jerk() {
     };
     let mut jerk = None;
     let mut worst = 0.0f64;
-    trafficscope::run::run(Box::new(spec.source()), &params, None, |r| {
+    trafficscope::analysis::run::run(Box::new(spec.source()), &params, None, |r| {
         let m = r.motion.unwrap();
         let truth = if r.frame_idx == 150 {
             Motion::translation(-11.0, 7.0)
@@ -420,7 +421,7 @@ fn a_fixed_camera_stays_fixed() {
         };
         let (w, h) = (768, 576);
         let mut worst = (0.0f64, 0usize);
-        trafficscope::run::run(video::open(&clip).unwrap(), &params, Some(300), |r| {
+        trafficscope::analysis::run::run(video::open(&clip).unwrap(), &params, Some(300), |r| {
             let e = r
                 .motion
                 .unwrap()
@@ -529,7 +530,7 @@ fn run_shaken(data: &Path, spec: &ShakeSpec, params: &Params) -> ShakenOutcome {
     let labels = ShakenSource::new(open(), spec.clone()).unwrap();
     let mut counts = PixelCounts::default();
     let mut motions = Vec::new();
-    trafficscope::run::run(Box::new(source), params, None, |r: &FrameResult| {
+    trafficscope::analysis::run::run(Box::new(source), params, None, |r: &FrameResult| {
         let k = r.frame_idx;
         motions.push((r.motion, r.motion_fit, labels.truth(k)));
         if (470..=700).contains(&(k + 1)) {
@@ -688,7 +689,7 @@ fn fixed_camera_highway_f_is_unchanged() {
         let (roi, _) = grey(&data.join("ROI.bmp"));
         let mut counts = PixelCounts::default();
         let mut unreliable = 0;
-        trafficscope::run::run(
+        trafficscope::analysis::run::run(
             video::open(&data.join("input")).unwrap(),
             &params,
             None,
@@ -719,7 +720,7 @@ fn fixed_camera_highway_f_is_unchanged() {
 #[test]
 fn unreliable_frames_are_flagged_and_not_learnt() {
     use trafficscope::pipeline::Pipeline;
-    use trafficscope::synth::three_objects_scene;
+    use trafficscope::video::synth::three_objects_scene;
     let spec = three_objects_scene(None);
     let params = Params {
         stabilize: StabilizeKind::Translation,

@@ -3,17 +3,17 @@
 use std::collections::{BTreeSet, HashMap};
 use trafficscope::class::Class;
 use trafficscope::pipeline::FrameResult;
-use trafficscope::synth::{three_objects_scene, SceneSpec};
+use trafficscope::video::synth::{three_objects_scene, SceneSpec};
 use trafficscope::Params;
 
 struct Outcome {
     results: Vec<FrameResult>,
-    summary: trafficscope::run::RunSummary,
+    summary: trafficscope::analysis::run::RunSummary,
 }
 
 fn run(spec: &SceneSpec, params: &Params) -> Outcome {
     let mut results = Vec::new();
-    let summary = trafficscope::run::run(Box::new(spec.source()), params, None, |r| {
+    let summary = trafficscope::analysis::run::run(Box::new(spec.source()), params, None, |r| {
         results.push(r.clone());
         Ok(())
     })
@@ -200,7 +200,7 @@ fn results_do_not_depend_on_the_number_of_threads() {
 /// once, as what it is.
 #[test]
 fn recognition_over_time_fixes_an_object_entering_the_frame() {
-    use trafficscope::synth::SynthObject;
+    use trafficscope::video::synth::SynthObject;
     let mut spec = three_objects_scene(None);
     // A car (48x24) entering from the left edge after the initialisation.
     spec.objects = vec![SynthObject {

@@ -3,9 +3,9 @@
 //! and groups written as their children's boxes (`merge_split`).
 
 use std::collections::BTreeSet;
-use trafficscope::output::{final_tracks, mot_lines};
+use trafficscope::analysis::output::{final_tracks, mot_lines};
 use trafficscope::pipeline::{FrameResult, ObjectRecord};
-use trafficscope::synth::{
+use trafficscope::video::synth::{
     blips_scene, occlusion_scene, pair_scene, three_crossing_scene, SceneSpec,
 };
 use trafficscope::Params;
@@ -21,7 +21,7 @@ struct Run {
 fn run(spec: &SceneSpec, params: &Params) -> Run {
     let mut results = Vec::new();
     let mut lines = String::new();
-    let summary = trafficscope::run::run(Box::new(spec.source()), params, None, |r| {
+    let summary = trafficscope::analysis::run::run(Box::new(spec.source()), params, None, |r| {
         mot_lines(r, &mut lines);
         results.push(r.clone());
         Ok(())

@@ -5,10 +5,10 @@
 //! `close_radius` 3). Each floor is the measured figure less 0.02 (counts: a small margin).
 
 use std::path::{Path, PathBuf};
+use trafficscope::analysis::output::{final_tracks, mot_lines};
 use trafficscope::class::Class;
 use trafficscope::eval::{self, EvalOptions};
 use trafficscope::ground_truth::{self, FrameRange, ReadOptions};
-use trafficscope::output::{final_tracks, mot_lines};
 use trafficscope::pipeline::Counts;
 use trafficscope::{video, Params};
 
@@ -35,11 +35,12 @@ fn manifest() -> PathBuf {
 /// Tracks `source` with `params`: tracks.txt (as `track` writes it, in `dir`) and the counts.
 fn track(source: &Path, params: &Params, dir: &Path) -> (PathBuf, Counts) {
     let mut lines = String::new();
-    let summary = trafficscope::run::run(video::open(source).unwrap(), params, None, |r| {
-        mot_lines(r, &mut lines);
-        Ok(())
-    })
-    .unwrap();
+    let summary =
+        trafficscope::analysis::run::run(video::open(source).unwrap(), params, None, |r| {
+            mot_lines(r, &mut lines);
+            Ok(())
+        })
+        .unwrap();
     let path = dir.join("tracks.txt");
     std::fs::write(&path, final_tracks(&lines, &summary.objects)).unwrap();
     (path, summary.counts)

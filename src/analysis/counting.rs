@@ -35,8 +35,8 @@
 //! analysed or played; [`LineCounter::counts_through`] for the counts up to any frame) and over
 //! a whole result ([`count_objects`]); both give the same crossings.
 
+use crate::analysis::output::Totals;
 use crate::class::Class;
-use crate::output::Totals;
 use crate::pipeline::{Counts, ObjectRecord, TrackObservation};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};

@@ -135,7 +135,7 @@ impl AnalysisHandle {
     pub fn start_filling(
         path: std::path::PathBuf,
         params: Params,
-        cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+        cache: Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
         Self::start_filling_in(path, params, None, cache, notify)
@@ -146,7 +146,7 @@ impl AnalysisHandle {
         path: std::path::PathBuf,
         params: Params,
         roi: Option<Arc<Roi>>,
-        cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+        cache: Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>,
         notify: impl Fn() + Send + 'static,
     ) -> Self {
         let open = move || {
@@ -187,7 +187,7 @@ impl AnalysisHandle {
             let mut raw_bytes = 0usize;
             let mut frames = 0usize;
             let model = std::cell::RefCell::new(None);
-            let summary = crate::run::run_observed(
+            let summary = crate::analysis::run::run_observed(
                 source,
                 params,
                 roi,
@@ -423,7 +423,7 @@ impl Drop for AnalysisHandle {
 /// A source that offers each frame it decodes in order to a frame cache.
 struct TeeSource {
     inner: Box<dyn FrameSource>,
-    cache: Arc<std::sync::Mutex<crate::frames::FrameCache>>,
+    cache: Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>,
     next: usize,
     full: bool,
 }
@@ -457,7 +457,7 @@ mod tests {
 
     #[test]
     fn analysis_of_a_synthetic_clip_fills_the_store() {
-        let spec = crate::synth::three_objects_scene(None);
+        let spec = crate::video::synth::three_objects_scene(None);
         let h =
             AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});
         let mut store = AnalysisStore::default();
@@ -494,7 +494,7 @@ mod tests {
     fn the_running_counts_end_at_the_whole_clips_by_final_class() {
         // Objects confirmed after a few detections, classes decided over the whole track: the
         // last frame's count so far is the whole clip's count, class by class.
-        let spec = crate::synth::three_objects_scene(None);
+        let spec = crate::video::synth::three_objects_scene(None);
         let params = Params {
             confirm_hits: 3,
             confirm_window: 5,
@@ -535,7 +535,7 @@ mod tests {
     #[test]
     fn cancel_stops_the_worker() {
         // A clip far longer than the time limit allows to analyse: only a cancel ends it.
-        let mut spec = crate::synth::three_objects_scene(None);
+        let mut spec = crate::video::synth::three_objects_scene(None);
         spec.frames = 1_000_000;
         let h =
             AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});

@@ -40,7 +40,7 @@ pub struct Pinned {
 /// The cached result of comparing A and B.
 pub struct Comparison {
     pub key: (u64, u64),
-    pub diffs: Vec<trafficscope::compare::FrameDifferences>,
+    pub diffs: Vec<trafficscope::experiment::compare::FrameDifferences>,
     pub a: Option<compare::Scores>,
     pub b: Option<compare::Scores>,
 }

@@ -162,7 +162,7 @@ impl TrafficscopeApp {
                         .set_file_name("params.json")
                         .save_file()
                     {
-                        if let Err(e) = trafficscope::output::write_atomic(
+                        if let Err(e) = trafficscope::analysis::output::write_atomic(
                             &p,
                             clip.params.to_json_pretty().as_bytes(),
                         ) {

@@ -2,8 +2,8 @@
 //! and the frames where the two analyses disagree, each a click away.
 
 use super::Command;
-use trafficscope::compare;
 use trafficscope::eval;
+use trafficscope::experiment::compare;
 
 /// Scores of one analysis against the loaded ground truth, and the objects it counted.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -126,7 +126,7 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
     }
     let gt = clip.ground_truth.as_ref()?;
     if st.report.as_ref().map(|r| r.0) != Some(key) {
-        let pred = trafficscope::compare::predictions(&clip.store);
+        let pred = trafficscope::experiment::compare::predictions(&clip.store);
         let window = FrameRange::new(st.first, st.last).map_err(|e| e.to_string());
         let opts = window.map(|w| EvalOptions {
             window: Some(w),
@@ -558,7 +558,7 @@ pub fn export_to(app: &mut TrafficscopeApp, path: &Path, format: ReportFormat) {
             return;
         }
     };
-    if let Err(e) = trafficscope::output::write_atomic(path, text.as_bytes()) {
+    if let Err(e) = trafficscope::analysis::output::write_atomic(path, text.as_bytes()) {
         app.error = Some(format!("Cannot export the table: {e}"));
     }
 }

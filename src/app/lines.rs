@@ -6,7 +6,7 @@ use super::paint::{tag, Mapping, TagStyle};
 use super::{theme, Clip, Command, TrafficscopeApp};
 use egui::{Color32, Pos2, Stroke, Vec2};
 use std::path::{Path, PathBuf};
-use trafficscope::counting::{self, CountingLine, LineCounter, LinesFile, LinesReport};
+use trafficscope::analysis::counting::{self, CountingLine, LineCounter, LinesFile, LinesReport};
 
 /// What the user can do with counting lines.
 #[derive(Debug, Clone, PartialEq)]
@@ -198,7 +198,7 @@ fn line_files(
             serde_json::to_string_pretty(&file)
                 .map_err(|e| e.to_string())
                 .and_then(|t| {
-                    trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                    trafficscope::analysis::output::write_atomic(&p, format!("{t}\n").as_bytes())
                         .map_err(|e| e.to_string())
                 })
                 .map(|()| Some(format!("saved the lines to {}", p.display())))
@@ -214,8 +214,11 @@ fn line_files(
                 serde_json::to_string_pretty(&report)
                     .map_err(|e| e.to_string())
                     .and_then(|t| {
-                        trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
-                            .map_err(|e| e.to_string())
+                        trafficscope::analysis::output::write_atomic(
+                            &p,
+                            format!("{t}\n").as_bytes(),
+                        )
+                        .map_err(|e| e.to_string())
                     })
                     .map(|()| Some(format!("wrote {}", p.display())))
             }

@@ -33,11 +33,11 @@ pub use shortcuts::SHORTCUTS;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
-use trafficscope::frames::FrameServer;
 use trafficscope::ground_truth::{self, GroundTruth};
 use trafficscope::image::ColorImage;
-use trafficscope::playback::{TimeCommand, TimeControl};
 use trafficscope::video::SourceInfo;
+use trafficscope::viewer::frames::FrameServer;
+use trafficscope::viewer::playback::{TimeCommand, TimeControl};
 use trafficscope::Params;
 
 const SETTINGS_KEY: &str = "trafficscope-settings";
@@ -118,7 +118,7 @@ impl TrafficscopeApp {
         };
         let source = match start.source {
             Some(p) => Some(p),
-            None => match trafficscope::assets::sample_clip_path() {
+            None => match trafficscope::video::sample::sample_clip_path() {
                 Ok(p) => Some(p),
                 Err(e) => {
                     app.error = Some(format!("The bundled clip is not available: {e}"));

@@ -136,7 +136,7 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: RegionCmd) {
         RegionCmd::Save(p) => serde_json::to_string_pretty(&st.file)
             .map_err(|e| e.to_string())
             .and_then(|t| {
-                trafficscope::output::write_atomic(&p, format!("{t}\n").as_bytes())
+                trafficscope::analysis::output::write_atomic(&p, format!("{t}\n").as_bytes())
                     .map_err(|e| e.to_string())
             })
             .map(|()| Some(format!("saved the regions to {}", p.display()))),

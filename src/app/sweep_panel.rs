@@ -4,8 +4,8 @@
 
 use super::{theme, Command, TrafficscopeApp};
 use std::sync::{Arc, Mutex};
+use trafficscope::experiment::sweep::{SweepRow, SweepSpec};
 use trafficscope::params::{Kind, SPECS};
-use trafficscope::sweep::{SweepRow, SweepSpec};
 
 /// A sweep under way or done.
 pub struct SweepState {
@@ -73,7 +73,7 @@ pub fn start(app: &mut TrafficscopeApp) {
         return;
     };
     let s = &mut app.sweep;
-    let values = match trafficscope::sweep::values(s.from, s.to, s.step) {
+    let values = match trafficscope::experiment::sweep::values(s.from, s.to, s.step) {
         Ok(v) => v,
         Err(e) => {
             app.error = Some(format!("Sweep: {e}"));
@@ -104,8 +104,8 @@ pub fn start(app: &mut TrafficscopeApp) {
             ctx.request_repaint();
         };
         let out = match &base {
-            Some(b) => trafficscope::sweep::run_with_base(&spec, b, on_progress),
-            None => trafficscope::sweep::run(&spec, on_progress),
+            Some(b) => trafficscope::experiment::sweep::run_with_base(&spec, b, on_progress),
+            None => trafficscope::experiment::sweep::run(&spec, on_progress),
         };
         if let Ok(mut r) = result.lock() {
             *r = Some(out.map_err(|e| e.to_string()));

@@ -3,7 +3,7 @@
 use super::{theme, Command, TrafficscopeApp};
 use trafficscope::analysis::AnalysisStore;
 use trafficscope::class::Class;
-use trafficscope::playback::{format_time, TimeCommand, SPEEDS};
+use trafficscope::viewer::playback::{format_time, TimeCommand, SPEEDS};
 
 /// The bottom panel.
 pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {

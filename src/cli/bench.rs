@@ -1,5 +1,5 @@
 //! `trafficscope bench [SOURCE] [--frames N] [--params FILE]`: ms per frame of each stage and
-//! end-to-end fps, as JSON (see `trafficscope::bench`).
+//! end-to-end fps, as JSON (see `trafficscope::experiment::bench`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,9 +21,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let params = super::options::load_params(None, args.params.as_deref())?;
     let path = match &args.source {
         Some(p) => p.clone(),
-        None => trafficscope::assets::sample_clip_path()?,
+        None => trafficscope::video::sample::sample_clip_path()?,
     };
-    let report = trafficscope::bench::bench(|| video::open(&path), &params, args.frames)?;
+    let report =
+        trafficscope::experiment::bench::bench(|| video::open(&path), &params, args.frames)?;
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(ExitCode::SUCCESS)
 }

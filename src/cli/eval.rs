@@ -125,7 +125,7 @@ fn parse_format(name: &str) -> anyhow::Result<ReportFormat> {
 
 fn emit(text: &str, out: Option<&Path>) -> anyhow::Result<()> {
     match out {
-        Some(p) => trafficscope::output::write_atomic(p, text.as_bytes())?,
+        Some(p) => trafficscope::analysis::output::write_atomic(p, text.as_bytes())?,
         None => print!("{text}"),
     }
     Ok(())

@@ -3,8 +3,8 @@
 use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use trafficscope::experiment::sweep::{self, CdnetTruth, SweepSpec};
 use trafficscope::ground_truth::{self, Format, ReadOptions};
-use trafficscope::sweep::{self, CdnetTruth, SweepSpec};
 
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
@@ -59,7 +59,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     let values = sweep::values(a.from, a.to, a.step)?;
     let source = match a.source {
         Some(p) => p,
-        None => trafficscope::assets::sample_clip_path()?,
+        None => trafficscope::video::sample::sample_clip_path()?,
     };
     let info = trafficscope::video::open(&source)?.info().clone();
     let (mut gt_boxes, mut cdnet) = (None, None);
@@ -124,7 +124,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         _ => sweep::to_csv(&a.param, &rows),
     };
     match &a.out {
-        Some(p) => trafficscope::output::write_atomic(p, text.as_bytes())?,
+        Some(p) => trafficscope::analysis::output::write_atomic(p, text.as_bytes())?,
         None => print!("{text}"),
     }
     Ok(ExitCode::SUCCESS)

@@ -1,6 +1,6 @@
 //! `trafficscope track SOURCE --out DIR [--params FILE] [--masks] [--line [NAME=]X1,Y1,X2,Y2]… [--lines FILE]`
 //!
-//! With counting lines, `DIR/lines.json` is written too (see [`trafficscope::counting`]).
+//! With counting lines, `DIR/lines.json` is written too (see [`trafficscope::analysis::counting`]).
 //!
 //! With `stabilize` on in the parameters, `DIR/motion.csv` has each frame's estimated motion:
 //! `frame,a,b,tx,c,d,ty`, the 2×3 map from the background's coordinates to the frame's
@@ -18,8 +18,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use trafficscope::counting::{self, CountingLine, LinesReport};
-use trafficscope::output::{self, CountsFile};
+use trafficscope::analysis::counting::{self, CountingLine, LinesReport};
+use trafficscope::analysis::output::{self, CountsFile};
 use trafficscope::video;
 
 #[derive(Debug, clap::Args)]
@@ -84,7 +84,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let params = super::options::load_params(args.preset.as_deref(), args.params.as_deref())?;
     let source_path = match &args.source {
         Some(p) => p.clone(),
-        None => trafficscope::assets::sample_clip_path()?,
+        None => trafficscope::video::sample::sample_clip_path()?,
     };
     let lines = counting_lines(&args)?;
     let source = video::open(&source_path)?;
@@ -131,7 +131,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let summary = trafficscope::run::run_in(source, &params, roi, args.max_frames, |r| {
+    let summary = trafficscope::analysis::run::run_in(source, &params, roi, args.max_frames, |r| {
         output::mot_lines(r, &mut tracks);
         motions.add(r);
         if let Some(w) = writer.as_mut() {
@@ -215,7 +215,7 @@ fn progress_bar(total: u64, quiet: bool) -> Option<ProgressBar> {
 /// The summary on standard error: frames, speed, counts, and each counting line's crossings.
 fn print_summary(
     err: &mut impl Write,
-    summary: &trafficscope::run::RunSummary,
+    summary: &trafficscope::analysis::run::RunSummary,
     lines_report: Option<&LinesReport>,
     out: &std::path::Path,
 ) -> anyhow::Result<()> {
@@ -255,7 +255,7 @@ fn print_summary(
 fn write_counts(
     out: &std::path::Path,
     info: &video::SourceInfo,
-    summary: &trafficscope::run::RunSummary,
+    summary: &trafficscope::analysis::run::RunSummary,
     params: &trafficscope::Params,
     lines: &[CountingLine],
 ) -> anyhow::Result<Option<LinesReport>> {

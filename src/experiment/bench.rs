@@ -10,7 +10,7 @@
 //!    create) and recognition/counting (the aspect-ratio rule on every detection and the class
 //!    counter; the tracker applies it to new objects only, so this is an upper bound). The
 //!    per-pixel steps use all threads of the rayon pool, as in a real run.
-//! 2. **End to end**: [`crate::run::run`], exactly what `track` does (decoding on its own
+//! 2. **End to end**: [`crate::analysis::run::run`], exactly what `track` does (decoding on its own
 //!    thread), with the wall-clock time from opening the source to the last result.
 
 use crate::image::ColorImage;
@@ -184,7 +184,7 @@ pub fn bench(
     }
     std::hint::black_box(counts);
     drop(source);
-    let summary = crate::run::run(open()?, params, Some(frames), |r| {
+    let summary = crate::analysis::run::run(open()?, params, Some(frames), |r| {
         std::hint::black_box(r);
         Ok(())
     })?;
@@ -205,7 +205,7 @@ fn report(
     frames: usize,
     t: &[Duration; 6],
     (init_frames, init_median): (usize, Duration),
-    summary: crate::run::RunSummary,
+    summary: crate::analysis::run::RunSummary,
 ) -> BenchReport {
     let stages = StageMs {
         decode: ms(t[0], frames),

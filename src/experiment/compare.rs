@@ -136,7 +136,7 @@ mod tests {
     use crate::Params;
 
     fn analyse(params: Params) -> AnalysisStore {
-        let spec = crate::synth::three_objects_scene(None);
+        let spec = crate::video::synth::three_objects_scene(None);
         let h = AnalysisHandle::start_with_source(Box::new(spec.source()), params, || {});
         let mut store = AnalysisStore::default();
         let mut done = false;

@@ -619,5 +619,5 @@ fn write_box(s: &mut String, b: &GtBox, outside: bool) {
 
 /// Writes `gt` as CVAT XML to `path` atomically.
 pub fn write(path: &Path, gt: &GroundTruth) -> Result<()> {
-    crate::output::write_atomic(path, to_string(gt)?.as_bytes())
+    crate::analysis::output::write_atomic(path, to_string(gt)?.as_bytes())
 }

@@ -107,5 +107,5 @@ pub fn write_ground_truth(path: &Path, gt: &GroundTruth, format: Format) -> Resu
             ));
         }
     };
-    crate::output::write_atomic(path, text.as_bytes())
+    crate::analysis::output::write_atomic(path, text.as_bytes())
 }

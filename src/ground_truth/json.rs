@@ -320,7 +320,7 @@ pub fn to_string(gt: &GroundTruth) -> Result<String> {
 
 /// Writes `gt` to `path` atomically.
 pub fn write(path: &Path, gt: &GroundTruth) -> Result<()> {
-    crate::output::write_atomic(path, to_string(gt)?.as_bytes())
+    crate::analysis::output::write_atomic(path, to_string(gt)?.as_bytes())
 }
 
 #[cfg(test)]

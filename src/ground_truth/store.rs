@@ -3,7 +3,7 @@
 //! The labelling UI keeps one project JSON file ([`super::json`]) per clip and saves it after
 //! every change. This module is what it calls:
 //!
-//! - [`save`] writes the file by an atomic write ([`crate::output::write_atomic`]: a temporary
+//! - [`save`] writes the file by an atomic write ([`crate::analysis::output::write_atomic`]: a temporary
 //!   file in the same folder, written, fsynced, renamed over the file, the folder fsynced), after
 //!   keeping the version on disk as the backup `<name>.bak` (e.g. `highway.json.bak`), itself
 //!   replaced atomically. A crash or a kill at any moment leaves the file either at its old
@@ -156,9 +156,9 @@ pub fn restore_backup(path: &Path) -> Result<Loaded> {
     let bytes = std::fs::read(&bak).map_err(|e| Error::io("reading", &bak, e))?;
     let ground_truth = parse_bytes(&bak, &bytes)?;
     if let Ok(damaged) = std::fs::read(path) {
-        crate::output::write_atomic(&with_suffix(path, ".damaged"), &damaged)?;
+        crate::analysis::output::write_atomic(&with_suffix(path, ".damaged"), &damaged)?;
     }
-    crate::output::write_atomic(path, &bytes)?;
+    crate::analysis::output::write_atomic(path, &bytes)?;
     Ok(Loaded {
         ground_truth,
         stamp: Stamp::of_bytes(&bytes),
@@ -179,13 +179,13 @@ pub fn save(path: &Path, gt: &GroundTruth) -> Result<Stamp> {
             }
             // Only a whole version becomes the backup: a damaged file never replaces a good one.
             if parse_bytes(path, &old).is_ok() {
-                crate::output::write_atomic(&backup_path(path), &old)?;
+                crate::analysis::output::write_atomic(&backup_path(path), &old)?;
             }
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => return Err(Error::io("reading", path, e)),
     }
-    crate::output::write_atomic(path, bytes)?;
+    crate::analysis::output::write_atomic(path, bytes)?;
     Ok(stamp)
 }
 

@@ -420,7 +420,7 @@ mod tests {
             }
         }
         let p = dir.path().join("roi.png");
-        crate::output::write_mask_png(&p, &m).unwrap();
+        crate::analysis::output::write_mask_png(&p, &m).unwrap();
         let roi = Roi::load(&p, 16, 8).unwrap();
         assert_eq!(roi.area(), 32);
         assert_eq!(roi.to_mask(), m);
@@ -432,7 +432,7 @@ mod tests {
         std::fs::write(&junk, b"not an image").unwrap();
         assert!(Roi::load(&junk, 16, 8).is_err());
         let empty = dir.path().join("empty.png");
-        crate::output::write_mask_png(&empty, &Mask::new(16, 8)).unwrap();
+        crate::analysis::output::write_mask_png(&empty, &Mask::new(16, 8)).unwrap();
         let e = Roi::load(&empty, 16, 8).unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
         let j = dir.path().join("r.json");

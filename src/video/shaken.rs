@@ -334,7 +334,7 @@ impl FrameSource for ShakenSource {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::three_objects_scene;
+    use crate::video::synth::three_objects_scene;
 
     fn shaken(spec: ShakeSpec) -> ShakenSource {
         ShakenSource::new(Box::new(three_objects_scene(None).source()), spec).unwrap()

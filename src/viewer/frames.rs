@@ -278,7 +278,7 @@ mod tests {
 
     #[test]
     fn server_gives_the_exact_frames_of_the_source() {
-        let spec = crate::synth::three_objects_scene(None);
+        let spec = crate::video::synth::three_objects_scene(None);
         let mut server = FrameServer::new(Box::new(spec.source()), 50 * 320 * 240 * 3, || {});
         for k in [5usize, 150, 3, 219, 100] {
             let f = server

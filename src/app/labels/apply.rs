@@ -180,7 +180,7 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
                 .copy_boxes(&ids, frame, 1)
                 .map_err(err)?;
             clip.time
-                .apply(trafficscope::playback::TimeCommand::Step(1));
+                .apply(trafficscope::viewer::playback::TimeCommand::Step(1));
             Ok(Some(format!("copied {n} box(es) to frame {}", frame + 1)))
         }
         C::Propagate(n) => {

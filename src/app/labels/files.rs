@@ -63,7 +63,8 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
             match std::fs::read(path)
                 .map_err(|e| e.to_string())
                 .and_then(|b| {
-                    trafficscope::output::write_atomic(&keep, &b).map_err(|e| e.to_string())
+                    trafficscope::analysis::output::write_atomic(&keep, &b)
+                        .map_err(|e| e.to_string())
                 }) {
                 Ok(()) => {
                     let _ = std::fs::remove_file(path);

@@ -460,7 +460,10 @@ fn a_b_pin_toggle_and_differences() {
         .diffs
         .iter()
         .flat_map(|d| &d.differences)
-        .any(|d| matches!(d, trafficscope::compare::Difference::OnlyA { .. })));
+        .any(|d| matches!(
+            d,
+            trafficscope::experiment::compare::Difference::OnlyA { .. }
+        )));
     // Scores with the bundled ground truth (loaded with the clip).
     assert!(
         cmp.a.is_some() && cmp.b.is_some(),

@@ -174,10 +174,9 @@ fn interpolate_between_two_keyframes_and_edit_an_interpolated_box() {
     assert_eq!(mid.kind, BoxKind::Interpolated);
     assert!(near(mid.bbox.x, 70.0) && near(mid.bbox.w, 40.0), "{mid:?}");
     // Editing an interpolated box makes it a keyframe, and its neighbours follow.
-    h.state_mut()
-        .command(Command::Time(trafficscope::playback::TimeCommand::Seek(
-            204,
-        )));
+    h.state_mut().command(Command::Time(
+        trafficscope::viewer::playback::TimeCommand::Seek(204),
+    ));
     h.step();
     shown(&mut h);
     let b = o.box_at(205).unwrap().bbox;
@@ -232,8 +231,9 @@ fn promote_tracks_as_drafts_correct_one_and_accept_the_rest() {
         .map(|o| o.bbox)
         .collect();
     assert!(expected.len() >= 2, "{expected:?}");
-    h.state_mut()
-        .command(Command::Time(trafficscope::playback::TimeCommand::Seek(k)));
+    h.state_mut().command(Command::Time(
+        trafficscope::viewer::playback::TimeCommand::Seek(k),
+    ));
     h.step();
     shown(&mut h);
     let before = editor(&h).objects().count();
@@ -324,7 +324,7 @@ fn the_evaluation_window_is_chosen_on_the_timeline_and_the_table_exported() {
     let text = std::fs::read_to_string(&out).unwrap();
     let tracks = dir.path().join("tracks.txt");
     let mut lines = String::new();
-    for d in &trafficscope::compare::predictions(&clip(&h).store).detections {
+    for d in &trafficscope::experiment::compare::predictions(&clip(&h).store).detections {
         let bb = d.bbox;
         lines.push_str(&format!(
             "{},{},{},{},{},{},1,{},-1,-1\n",
@@ -404,10 +404,9 @@ fn jumps_to_the_next_false_positive_and_miss_and_they_agree_with_the_table() {
         .unwrap()
         .unwrap();
     for kind in [IssueKind::FalsePositive, IssueKind::Miss] {
-        h.state_mut()
-            .command(Command::Time(trafficscope::playback::TimeCommand::Seek(
-                469,
-            )));
+        h.state_mut().command(Command::Time(
+            trafficscope::viewer::playback::TimeCommand::Seek(469),
+        ));
         h.step();
         let mut frames = Vec::new();
         loop {
@@ -603,7 +602,7 @@ fn opening_labels_changed_since_the_app_saved_them_offers_the_backup() {
 
 #[test]
 fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
-    use trafficscope::counting::{count_objects, CountingLine};
+    use trafficscope::analysis::counting::{count_objects, CountingLine};
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(dir.path().join("labels.json"), 300);
     h.state_mut().labelling.mode = false;
@@ -623,8 +622,13 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
     h.run_steps(2);
     // What `track --line` counts on the same clip (its whole-result counter).
     let source = trafficscope::video::open(&bundled()).unwrap();
-    let summary =
-        trafficscope::run::run(source, &trafficscope::Params::default(), None, |_| Ok(())).unwrap();
+    let summary = trafficscope::analysis::run::run(
+        source,
+        &trafficscope::Params::default(),
+        None,
+        |_| Ok(()),
+    )
+    .unwrap();
     let line = CountingLine::new(l.name.clone(), l.a, l.b);
     let expected = count_objects(&[line], &summary.objects);
     let app_counts = {
@@ -649,10 +653,13 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
             out.clone(),
         )));
     h.run_steps(2);
-    let report: trafficscope::counting::LinesReport =
+    let report: trafficscope::analysis::counting::LinesReport =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    let want =
-        trafficscope::counting::LinesReport::new(report.source.clone(), report.frames, &expected);
+    let want = trafficscope::analysis::counting::LinesReport::new(
+        report.source.clone(),
+        report.frames,
+        &expected,
+    );
     assert_eq!(report, want);
     assert_eq!(report.frames, 700);
 }

@@ -91,12 +91,13 @@ fn a_truncated_video_opens_and_its_analysis_warns_where_decoding_stopped() {
     // the last of them, and playing stops at it instead of waiting for a frame that never comes.
     let c = app.clip.as_ref().unwrap();
     assert_eq!((c.info.frame_count, c.time.frame_count), (done, done));
-    h.state_mut()
-        .command(Command::Time(trafficscope::playback::TimeCommand::Seek(40)));
+    h.state_mut().command(Command::Time(
+        trafficscope::viewer::playback::TimeCommand::Seek(40),
+    ));
     h.step();
     assert_eq!(h.state().clip.as_ref().unwrap().time.frame_idx, done - 1);
     h.state_mut().command(Command::Time(
-        trafficscope::playback::TimeCommand::TogglePlay,
+        trafficscope::viewer::playback::TimeCommand::TogglePlay,
     ));
     step_until(&mut h, "the last frame on screen, playback stopped", |a| {
         let c = a.clip.as_ref().unwrap();
