@@ -356,7 +356,11 @@ fn main() -> anyhow::Result<()> {
     let truth = truth_of(&gt, w);
     let clip = ground_truth::ClipInfo::of_source(&video)?;
 
-    let h = AnalysisHandle::start(video.clone(), trafficscope::Params::default(), || {});
+    // The drafts come from the pipeline with the app's default parameters (the `default`
+    // preset), or another preset: PRESET=paper.
+    let preset = std::env::var("PRESET").unwrap_or_else(|_| "default".into());
+    let params = trafficscope::Params::preset(&preset)?;
+    let h = AnalysisHandle::start(video.clone(), params, || {});
     let mut store = AnalysisStore::default();
     let mut done = false;
     while !done {
