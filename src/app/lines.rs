@@ -121,30 +121,19 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
         }
         LineCmd::Load(_) | LineCmd::Save(_) | LineCmd::Export(_) => line_files(app, size, cmd),
         LineCmd::LoadDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("Counting lines", &["json"])
-                .pick_file()
-            {
+            if let Some(p) = super::dialogs::pick_json("Counting lines") {
                 apply(app, LineCmd::Load(p));
             }
             return;
         }
         LineCmd::SaveDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("Counting lines", &["json"])
-                .set_file_name("lines-def.json")
-                .save_file()
-            {
+            if let Some(p) = super::dialogs::save_json("Counting lines", "lines-def.json") {
                 apply(app, LineCmd::Save(p));
             }
             return;
         }
         LineCmd::ExportDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("lines.json", &["json"])
-                .set_file_name("lines.json")
-                .save_file()
-            {
+            if let Some(p) = super::dialogs::save_json("lines.json", "lines.json") {
                 apply(app, LineCmd::Export(p));
             }
             return;
@@ -195,12 +184,7 @@ fn line_files(
             let file = LinesFile {
                 lines: st.lines.clone(),
             };
-            serde_json::to_string_pretty(&file)
-                .map_err(|e| e.to_string())
-                .and_then(|t| {
-                    trafficscope::analysis::output::write_atomic(&p, format!("{t}\n").as_bytes())
-                        .map_err(|e| e.to_string())
-                })
+            super::dialogs::write_json(&p, &file)
                 .map(|()| Some(format!("saved the lines to {}", p.display())))
         }
         LineCmd::Export(p) => match app.clip.as_ref() {
@@ -211,15 +195,7 @@ fn line_files(
                     clip.store.frames_done(),
                     &counter,
                 );
-                serde_json::to_string_pretty(&report)
-                    .map_err(|e| e.to_string())
-                    .and_then(|t| {
-                        trafficscope::analysis::output::write_atomic(
-                            &p,
-                            format!("{t}\n").as_bytes(),
-                        )
-                        .map_err(|e| e.to_string())
-                    })
+                super::dialogs::write_json(&p, &report)
                     .map(|()| Some(format!("wrote {}", p.display())))
             }
             None => Ok(None),

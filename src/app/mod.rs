@@ -8,6 +8,7 @@
 mod clip;
 mod command;
 mod compare;
+mod dialogs;
 mod eval_panel;
 pub mod labels;
 mod lines;

@@ -133,28 +133,16 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: RegionCmd) {
                 st.file = f;
                 Ok(Some(format!("loaded the regions of {}", p.display())))
             }),
-        RegionCmd::Save(p) => serde_json::to_string_pretty(&st.file)
-            .map_err(|e| e.to_string())
-            .and_then(|t| {
-                trafficscope::analysis::output::write_atomic(&p, format!("{t}\n").as_bytes())
-                    .map_err(|e| e.to_string())
-            })
+        RegionCmd::Save(p) => super::dialogs::write_json(&p, &st.file)
             .map(|()| Some(format!("saved the regions to {}", p.display()))),
         RegionCmd::LoadDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("Regions (polygons JSON)", &["json"])
-                .pick_file()
-            {
+            if let Some(p) = super::dialogs::pick_json("Regions (polygons JSON)") {
                 apply(app, RegionCmd::Load(p));
             }
             return;
         }
         RegionCmd::SaveDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("Regions (polygons JSON)", &["json"])
-                .set_file_name("roi.json")
-                .save_file()
-            {
+            if let Some(p) = super::dialogs::save_json("Regions (polygons JSON)", "roi.json") {
                 apply(app, RegionCmd::Save(p));
             }
             return;
