@@ -254,12 +254,7 @@ impl AnalysisHandle {
     ) -> Self {
         Self::spawn(params, notify, move |params, emit| {
             let start = std::time::Instant::now();
-            emit(AnalysisEvent::Started {
-                info: info.clone(),
-                params: params.clone(),
-                from: Stage::Detection,
-            })?;
-            let params = &params.at_frame_size(info.width, info.height);
+            let params = &started(emit, &info, params, Stage::Detection)?;
             let mut tracker = Tracker::new(params);
             let mut scratch = crate::pipeline::DetectScratch::default();
             let mut ran = StagesRan::default();
@@ -298,12 +293,7 @@ impl AnalysisHandle {
     ) -> Self {
         Self::spawn(params, notify, move |params, emit| {
             let start = std::time::Instant::now();
-            emit(AnalysisEvent::Started {
-                info: info.clone(),
-                params: params.clone(),
-                from: Stage::Tracking,
-            })?;
-            let params = &params.at_frame_size(info.width, info.height);
+            let params = &started(emit, &info, params, Stage::Tracking)?;
             let mut tracker = Tracker::new(params);
             let mut ran = StagesRan::default();
             for (k, (raw, mask, detections, appearances)) in frames.into_iter().enumerate() {
@@ -401,6 +391,21 @@ impl AnalysisHandle {
             let _ = t.join();
         }
     }
+}
+
+/// Says a re-run from `from` began, and gives the parameters at the clip's frame size.
+fn started(
+    emit: Emit<'_>,
+    info: &SourceInfo,
+    params: &Params,
+    from: Stage,
+) -> crate::Result<Params> {
+    emit(AnalysisEvent::Started {
+        info: info.clone(),
+        params: params.clone(),
+        from,
+    })?;
+    Ok(params.at_frame_size(info.width, info.height))
 }
 
 fn finished(tracker: Tracker, start: std::time::Instant, ran: StagesRan) -> AnalysisEvent {
