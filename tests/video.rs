@@ -78,6 +78,34 @@ fn seeking_is_frame_exact_on_h264_with_b_frames() {
     assert!(err.contains("frame 701"), "{err}");
 }
 
+/// A whole run reads in order only: after `sequential_only` the source stops hashing frames
+/// (no index grows), its frames are the same, and random access afterwards is still exact.
+#[test]
+fn a_sequential_run_keeps_no_index_and_stays_exact() {
+    let path = repo("assets/highway.mp4");
+    let mut indexed = VideoFileSource::open(&path).unwrap();
+    let mut run = VideoFileSource::open(&path).unwrap();
+    run.sequential_only();
+    for k in 0..120 {
+        let (a, b) = (indexed.next_frame().unwrap(), run.next_frame().unwrap());
+        assert_eq!(hash(&a.unwrap()), hash(&b.unwrap()), "frame {}", k + 1);
+    }
+    assert_eq!(indexed.indexed_frames(), 120);
+    // Only the first frame, decoded when the file is opened to learn its size.
+    assert!(
+        run.indexed_frames() <= 1,
+        "a sequential run hashed its frames"
+    );
+    for &k in &[300, 40, 119] {
+        assert_eq!(
+            hash(&run.read_frame(k).unwrap()),
+            hash(&indexed.read_frame(k).unwrap()),
+            "frame {} after a sequential run",
+            k + 1
+        );
+    }
+}
+
 #[test]
 fn image_folder_in_numeric_order() {
     let dir = tempfile::tempdir().unwrap();

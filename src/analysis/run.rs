@@ -64,6 +64,7 @@ pub fn run_observed(
     mut on_result: impl FnMut(&FrameResult) -> Result<()>,
 ) -> Result<RunSummary> {
     let start = Instant::now();
+    source.sequential_only();
     let info = source.info().clone();
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut pipeline = Pipeline::new(params.clone())?;

@@ -24,6 +24,8 @@ pub struct VideoFileSource {
     pos: Option<usize>,
     /// `hashes[i]` is the hash of frame i, for the frames 0..hashes.len() decoded in order.
     hashes: Vec<u64>,
+    /// Whether frames decoded in order extend `hashes` (off for a run that never seeks).
+    index: bool,
     buf: Mat,
     stats: SeekStats,
 }
@@ -83,6 +85,7 @@ impl VideoFileSource {
             cap,
             pos: Some(0),
             hashes: Vec::new(),
+            index: true,
             buf: Mat::default(),
             stats: SeekStats::default(),
         };
@@ -116,7 +119,7 @@ impl VideoFileSource {
         };
         self.stats.decoded_frames += 1;
         if let Some(p) = self.pos {
-            if p == self.hashes.len() {
+            if self.index && p == self.hashes.len() {
                 self.hashes.push(hash(&img));
             }
             self.pos = Some(p + 1);
@@ -220,6 +223,10 @@ impl VideoFileSource {
 impl FrameSource for VideoFileSource {
     fn info(&self) -> &SourceInfo {
         &self.info
+    }
+
+    fn sequential_only(&mut self) {
+        self.index = false;
     }
 
     fn next_frame(&mut self) -> Result<Option<ColorImage>> {

@@ -66,6 +66,11 @@ pub trait FrameSource: Send {
 
     /// Frame `frame_idx` (0-based), exactly.
     fn read_frame(&mut self, frame_idx: usize) -> Result<ColorImage>;
+
+    /// Tells the source it will only be read in order from here on (a whole run): it may stop
+    /// keeping what random access needs (a video file stops hashing every frame). Random
+    /// access stays correct afterwards, only slower.
+    fn sequential_only(&mut self) {}
 }
 
 /// Opens a video file or an image folder.
