@@ -12,7 +12,7 @@ cd "$(dirname "$0")/../fuzz"
 secs="${1:-120}"
 shift || true
 targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then targets=(mot cvat json params); fi
+if [ ${#targets[@]} -eq 0 ]; then targets=(mot cvat json params eval frames); fi
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz
 export RUSTC_BOOTSTRAP=1
 cargo fuzz build -s none

@@ -15,3 +15,5 @@ cargo fmt --all -- --check
 # No unwrap/expect on anything input can reach (src/lib.rs turns the lints on for the library).
 cargo clippy --version >/dev/null 2>&1 || rustup component add clippy
 cargo clippy --lib -- -D clippy::unwrap_used -D clippy::expect_used
+# Every target (app, CLI, tests, examples, benches): no clippy warning at all.
+cargo clippy --all-targets -- -D warnings

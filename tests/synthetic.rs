@@ -23,13 +23,13 @@ fn run(spec: &SceneSpec, params: &Params) -> Outcome {
 
 /// For each true object: the ids of the detected objects that overlap it (IoU ≥ 0.6), and in
 /// how many of the frames where it is fully inside the image it was found.
-fn match_truth(
-    spec: &SceneSpec,
-    out: &Outcome,
-) -> (
+/// Per true object: the detected ids that overlapped it, and (found, fully inside) frames.
+type Matches = (
     HashMap<usize, BTreeSet<u32>>,
     HashMap<usize, (usize, usize)>,
-) {
+);
+
+fn match_truth(spec: &SceneSpec, out: &Outcome) -> Matches {
     let mut ids: HashMap<usize, BTreeSet<u32>> = HashMap::new();
     let mut found: HashMap<usize, (usize, usize)> = HashMap::new();
     for r in &out.results {

@@ -1,18 +1,6 @@
-//! The project's ground-truth JSON.
+//! The project's ground-truth JSON. (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
 #![no_main]
-use libfuzzer_sys::fuzz_target;
-use std::path::Path;
-use trafficscope::ground_truth::json;
+#[path = "../bodies.rs"]
+mod bodies;
 
-fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else {
-        return;
-    };
-    let p = Path::new("fuzz.json");
-    if let Ok(gt) = json::parse(p, text) {
-        // A file that reads writes out and reads back identical.
-        let out = json::to_string(&gt).expect("a parsed file has a clip");
-        let back = json::parse(p, &out).expect("what was written reads back");
-        assert_eq!(back, gt);
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| bodies::json(data));

@@ -1,14 +1,6 @@
-//! Parameter files (JSON).
+//! Parameter files (JSON). (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
 #![no_main]
-use libfuzzer_sys::fuzz_target;
-use trafficscope::Params;
+#[path = "../bodies.rs"]
+mod bodies;
 
-fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else {
-        return;
-    };
-    if let Ok(p) = Params::from_json_str(text) {
-        let back = Params::from_json_str(&p.to_json_pretty()).expect("defaults-complete JSON reads back");
-        assert_eq!(back, p);
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| bodies::params(data));

@@ -17,7 +17,7 @@ pub struct Mapping {
 
 impl Mapping {
     /// A box in image pixels, on screen.
-    pub fn to_screen(&self, b: &BBox) -> Rect {
+    pub fn to_screen(self, b: &BBox) -> Rect {
         Rect::from_min_max(self.point(b.x, b.y), self.point(b.x + b.w, b.y + b.h))
     }
 
@@ -27,7 +27,7 @@ impl Mapping {
     }
 
     /// A screen point, in image pixels.
-    pub fn to_image(&self, p: Pos2) -> Pos2 {
+    pub fn to_image(self, p: Pos2) -> Pos2 {
         ((p - self.image_rect.min) / self.scale).to_pos2()
     }
 

@@ -290,7 +290,9 @@ impl FrameRange {
 
     /// Number of frames in the range.
     pub fn len(&self) -> usize {
-        self.last.saturating_add(1).saturating_sub(self.first)
+        // first ≤ last (checked at construction); at usize::MAX..usize::MAX this is 1, not 0
+        // (found by fuzz/bodies.rs `frames`).
+        self.last.saturating_sub(self.first).saturating_add(1)
     }
 
     /// Always false: a range holds at least one frame.
