@@ -86,6 +86,58 @@ def make(seed, frames, n_objects, p_drop, p_switch, n_fp, p_gap):
     return gt, pred
 
 
+def make_competing(seed, frames, n_pairs):
+    """Pairs of objects that walk into each other and cross (so one prediction overlaps both
+    truths with IoU > 0.5 and the assignment has to choose), with the predictions' ids swapped
+    at some crossings and dropped for a few frames at others (then the continuity rule decides
+    whether the object that comes back counts as switched: py-motmetrics remembers its last
+    match however old, TrackEval only the previous frame's)."""
+    rng = random.Random(seed)
+    gt, pred = [], []
+    next_pred_id = 200
+    for k in range(n_pairs):
+        y = 40.0 + 90.0 * k
+        w, h = 40.0, 80.0
+        a_pid, b_pid = next_pred_id, next_pred_id + 1
+        next_pred_id += 2
+        mid = frames // 2 + rng.randint(-3, 3)
+        swap = k % 3 == 0
+        drop = k % 3 == 1
+        for f in range(1, frames + 1):
+            xa = 100.0 + 4.0 * (f - mid) + rng.uniform(-0.5, 0.5)
+            xb = 100.0 - 4.0 * (f - mid) + rng.uniform(-0.5, 0.5)
+            ga = (round(xa, 2), round(y + rng.uniform(-1, 1), 2), w, h)
+            gb = (round(xb, 2), round(y + 6 + rng.uniform(-1, 1), 2), w, h)
+            gt.append((f, 2 * k + 1) + ga)
+            gt.append((f, 2 * k + 2) + gb)
+            if swap and f == mid + 1:
+                a_pid, b_pid = b_pid, a_pid
+            for box, pid, who in ((ga, a_pid, 0), (gb, b_pid, 1)):
+                if drop and who == 0 and mid - 4 <= f <= mid - 2:
+                    continue  # a gap of three frames just before the crossing
+                if drop and who == 0 and f == mid - 1:
+                    # The object comes back with its own prediction (a fair box) and a newcomer
+                    # (a better one): remembered over the gap, its own wins; otherwise the
+                    # better box does, and the object switches.
+                    for lo, hi, q in ((0.55, 0.7, pid), (0.92, 1.0, next_pred_id)):
+                        for _ in range(1000):
+                            c = (round(box[0] + rng.gauss(0, 4.0), 2), round(box[1] + rng.gauss(0, 4.0), 2), box[2], box[3])
+                            if lo < iou(box, c) < hi:
+                                break
+                        pred.append((f, q) + c)
+                    next_pred_id += 1
+                    continue
+                for _ in range(100):
+                    p = (round(box[0] + rng.gauss(0, 2.0), 2), round(box[1] + rng.gauss(0, 2.0), 2),
+                         round(box[2] + rng.gauss(0, 1.0), 2), round(box[3] + rng.gauss(0, 1.0), 2))
+                    if iou(box, p) > 0.6:
+                        break
+                pred.append((f, pid) + p)
+    gt.sort()
+    pred.sort()
+    return gt, pred
+
+
 def score(gt, pred):
     acc = mm.MOTAccumulator(auto_id=False)
     frames = sorted({r[0] for r in gt} | {r[0] for r in pred})
@@ -139,8 +191,9 @@ def main():
         "sparse": dict(seed=4, frames=50, n_objects=3, p_drop=0.4, p_switch=0.1, n_fp=3, p_gap=0.6),
     }
     expected = {"generator": "scripts/motmetrics_fixtures.py", "motmetrics": mm.__version__, "iou_threshold": 0.5, "fixtures": {}}
-    for name, spec in specs.items():
-        gt, pred = make(**spec)
+    made = {name: make(**spec) for name, spec in specs.items()}
+    made["competing"] = make_competing(seed=5, frames=40, n_pairs=4)
+    for name, (gt, pred) in made.items():
         with open(os.path.join(OUT, name + ".gt.txt"), "w") as f:
             for r in gt:
                 f.write("%d,%d,%s,%s,%s,%s,1,1,1\n" % (r[0], r[1], num(r[2]), num(r[3]), num(r[4]), num(r[5])))

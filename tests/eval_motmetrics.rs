@@ -65,27 +65,50 @@ fn check(name: &str, got: &ClearMetrics, want: &serde_json::Value) {
 fn agrees_with_py_motmetrics_in_its_continuity_mode() {
     let e = expected();
     let fixtures = e["fixtures"].as_object().unwrap();
-    assert_eq!(fixtures.len(), 4);
+    assert_eq!(fixtures.len(), 5);
     for (name, want) in fixtures {
         check(name, &score(name, Continuity::LastMatch), want);
     }
 }
 
 #[test]
-fn trackeval_continuity_agrees_on_these_fixtures_too() {
+fn trackeval_continuity_agrees_where_no_match_is_older_than_a_frame() {
     // On these sequences no object's last match is older than the previous frame when it
     // matters, so TrackEval's preference (previous frame) gives the same numbers.
     let e = expected();
-    for (name, want) in e["fixtures"].as_object().unwrap() {
-        check(name, &score(name, Continuity::PreviousFrame), want);
+    for name in ["easy", "switches", "crowded", "sparse"] {
+        check(
+            name,
+            &score(name, Continuity::PreviousFrame),
+            &e["fixtures"][name],
+        );
     }
+}
+
+#[test]
+fn the_continuity_rule_decides_on_the_competing_fixture() {
+    // Objects cross (one prediction overlaps both truths) and some predictions vanish for three
+    // frames: py-motmetrics (last match, however old) agrees with `LastMatch` above; the
+    // previous-frame rule then prefers another pairing at some of the returns, so its figures
+    // differ from py-motmetrics' on this fixture, as they should.
+    let e = expected();
+    let want = &e["fixtures"]["competing"];
+    let last = score("competing", Continuity::LastMatch);
+    let prev = score("competing", Continuity::PreviousFrame);
+    check("competing", &last, want);
+    assert_eq!(last.tp + last.fn_, prev.tp + prev.fn_, "same ground truth");
+    assert_ne!(
+        (last.idsw, last.tp),
+        (prev.idsw, prev.tp),
+        "the fixture does not tell the two continuity rules apart"
+    );
 }
 
 #[test]
 fn fixtures_are_not_trivial() {
     let e = expected();
     let f = &e["fixtures"];
-    let total_idsw: u64 = ["easy", "switches", "crowded", "sparse"]
+    let total_idsw: u64 = ["easy", "switches", "crowded", "sparse", "competing"]
         .iter()
         .map(|n| f[n]["idsw"].as_u64().unwrap())
         .sum();
