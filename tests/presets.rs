@@ -3,7 +3,9 @@
 //!   tracks.txt, counts.json and the masks of the bundled clip, made with the build of main at
 //!   b0a439a);
 //! - `default` (the best measured, the tools' default) keeps its figures on both real clips (floors 0.02 below the
-//!   measured values in src/params/presets.rs).
+//!   measured values in src/params/presets.rs);
+//! - every preset scores what the preset list (src/params/presets.rs, shown in the app and the
+//!   README) says, within 0.02, with the counts exact.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -116,66 +118,71 @@ fn number(v: &serde_json::Value, pointer: &str) -> f64 {
         .unwrap_or_else(|| panic!("{pointer} missing"))
 }
 
-#[test]
-fn default_preset_keeps_its_figures_on_the_real_clips() {
-    let Some(data) = data() else { return };
-    let out = tempfile::tempdir().unwrap();
-    let o = |p: &str| out.path().join(p).to_str().unwrap().to_string();
-    // PETS S2L1 frames 1–400 against gt.txt.
+/// What a preset scores on the real clips, measured as the README says (the figures of
+/// [`trafficscope::params::presets::Scores`]).
+struct Figures {
+    pets_mota: f64,
+    pets_idf1: f64,
+    highway_mota: f64,
+    cdnet_f: f64,
+    /// Cars, bikes, pedestrians counted on the whole of vtest.avi and of the bundled clip.
+    vtest_counts: [u32; 3],
+    highway_counts: [u32; 3],
+}
+
+fn counts_of(path: &Path) -> [u32; 3] {
+    let c = json(path);
+    ["car", "bike", "pedestrian"].map(|k| number(&c, &format!("/totals/{k}")) as u32)
+}
+
+/// Runs `preset` (`None`: no `--preset`, the tools' default) on vtest.avi (PETS S2L1 1–400
+/// against gt.txt), the bundled clip (against ground_truth/highway.json) and CDnet highway
+/// 470–700 (mask F-measure).
+fn measure(data: &Path, preset: Option<&str>, out: &Path) -> Figures {
+    let o = |p: &str| out.join(p).to_str().unwrap().to_string();
+    let track = |source: &str, dir: &str, masks: bool| {
+        let dir = o(dir);
+        let mut args = vec!["track", source, "--out", &dir, "-q"];
+        if let Some(p) = preset {
+            args.extend(["--preset", p]);
+        }
+        if masks {
+            args.push("--masks");
+        }
+        run(&args);
+    };
+    let eval = |extra: &[&str], pred: &str, report: &str| {
+        let (pred, report) = (o(pred), o(report));
+        let mut args = vec![
+            "eval", "--pred", &pred, "--format", "json", "--out", &report,
+        ];
+        args.extend_from_slice(extra);
+        run(&args);
+        json(Path::new(&report))
+    };
     let vtest = data.join("pets2009-s2l1/vtest.avi");
-    // With no --preset: the default is the `default` preset. The whole clip, for its counts.
-    run(&["track", vtest.to_str().unwrap(), "--out", &o("pets"), "-q"]);
+    track(vtest.to_str().unwrap(), "pets", false);
     let gt = data.join("pets2009-s2l1/gt.txt");
-    run(&[
-        "eval",
-        "--gt",
-        gt.to_str().unwrap(),
-        "--pred",
-        &o("pets/tracks.txt"),
-        "--frames",
-        "1..400",
-        "--class",
-        "pedestrian",
-        "--format",
-        "json",
-        "--out",
-        &o("pets.json"),
-    ]);
-    let pets = json(&out.path().join("pets.json"));
-    // The bundled clip against ground_truth/highway.json.
-    run(&[
-        "track",
-        "assets/highway.mp4",
-        "--preset",
-        "default",
-        "--out",
-        &o("hw"),
-        "-q",
-    ]);
-    run(&[
-        "eval",
-        "--gt",
-        "ground_truth/highway.json",
-        "--pred",
-        &o("hw/tracks.txt"),
-        "--format",
-        "json",
-        "--out",
-        &o("hw.json"),
-    ]);
-    let hw = json(&out.path().join("hw.json"));
-    // CDnet highway 470–700: F-measure of the masks.
+    let pets = eval(
+        &[
+            "--gt",
+            gt.to_str().unwrap(),
+            "--frames",
+            "1..400",
+            "--class",
+            "pedestrian",
+        ],
+        "pets/tracks.txt",
+        "pets.json",
+    );
+    track("assets/highway.mp4", "hw", false);
+    let hw = eval(
+        &["--gt", "ground_truth/highway.json"],
+        "hw/tracks.txt",
+        "hw.json",
+    );
     let cdnet = data.join("cdnet-highway");
-    run(&[
-        "track",
-        cdnet.join("input").to_str().unwrap(),
-        "--preset",
-        "default",
-        "--out",
-        &o("cd"),
-        "--masks",
-        "-q",
-    ]);
+    track(cdnet.join("input").to_str().unwrap(), "cd", true);
     run(&[
         "eval-masks",
         "--gt",
@@ -187,12 +194,28 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
         "--out",
         &o("cd.json"),
     ]);
-    let cd = json(&out.path().join("cd.json"));
+    let cd = json(&out.join("cd.json"));
+    Figures {
+        pets_mota: number(&pets, "/clear/mota"),
+        pets_idf1: number(&pets, "/clear/idf1"),
+        highway_mota: number(&hw, "/clear/mota"),
+        cdnet_f: number(&cd, "/total/f_measure"),
+        vtest_counts: counts_of(&out.join("pets/counts.json")),
+        highway_counts: counts_of(&out.join("hw/counts.json")),
+    }
+}
+
+#[test]
+fn default_preset_keeps_its_figures_on_the_real_clips() {
+    let Some(data) = data() else { return };
+    let out = tempfile::tempdir().unwrap();
+    // With no --preset: the default is the `default` preset.
+    let f = measure(&data, None, out.path());
     let figures = [
-        ("PETS MOTA", number(&pets, "/clear/mota"), 0.656),
-        ("PETS IDF1", number(&pets, "/clear/idf1"), 0.594),
-        ("highway MOTA", number(&hw, "/clear/mota"), 0.818),
-        ("CDnet F", number(&cd, "/total/f_measure"), 0.907),
+        ("PETS MOTA", f.pets_mota, 0.656),
+        ("PETS IDF1", f.pets_idf1, 0.594),
+        ("highway MOTA", f.highway_mota, 0.818),
+        ("CDnet F", f.cdnet_f, 0.907),
     ];
     for (name, got, measured) in figures {
         eprintln!("{name}: {got:.4} (measured {measured})");
@@ -202,34 +225,50 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
         );
     }
     // The bundled highway clip has only cars: no pedestrian or bike counted there.
-    let counts = json(&out.path().join("hw/counts.json"));
-    let (bike, ped) = (
-        number(&counts, "/totals/bike"),
-        number(&counts, "/totals/pedestrian"),
-    );
-    assert_eq!(
-        (bike, ped),
-        (0.0, 0.0),
-        "bikes and pedestrians on the highway"
-    );
+    let [_, bike, ped] = f.highway_counts;
+    assert_eq!((bike, ped), (0, 0), "bikes and pedestrians on the highway");
     // 19 people walk through vtest.avi: 19 ± 4 pedestrians, at most 3 cars and bikes.
-    let counts = json(&out.path().join("pets/counts.json"));
-    let t = |k: &str| number(&counts, &format!("/totals/{k}"));
-    eprintln!(
-        "vtest counts: {} cars, {} bikes, {} pedestrians",
-        t("car"),
-        t("bike"),
-        t("pedestrian")
-    );
-    assert!(
-        (15.0..=23.0).contains(&t("pedestrian")),
-        "{} pedestrians on vtest",
-        t("pedestrian")
-    );
-    assert!(
-        t("car") + t("bike") <= 3.0,
-        "{} cars and {} bikes on vtest",
-        t("car"),
-        t("bike")
-    );
+    let [car, bike, ped] = f.vtest_counts;
+    eprintln!("vtest counts: {car} cars, {bike} bikes, {ped} pedestrians");
+    assert!((15..=23).contains(&ped), "{ped} pedestrians on vtest");
+    assert!(car + bike <= 3, "{car} cars and {bike} bikes on vtest");
+}
+
+/// Every preset's scores, as the app's preset list and the README show them, are what it
+/// scores: each figure within 0.02 (either way) and the counts exact.
+#[test]
+fn every_preset_scores_what_the_preset_list_says() {
+    let Some(data) = data() else { return };
+    for preset in trafficscope::params::presets::PRESETS {
+        let out = tempfile::tempdir().unwrap();
+        let f = measure(&data, Some(preset.name), out.path());
+        let s = &preset.scores;
+        let figures = [
+            ("PETS MOTA", f.pets_mota, s.pets_mota),
+            ("PETS IDF1", f.pets_idf1, s.pets_idf1),
+            ("highway MOTA", f.highway_mota, s.highway_mota),
+            ("CDnet F", f.cdnet_f, s.cdnet_f),
+        ];
+        for (name, got, stated) in figures {
+            let stated = stated.unwrap_or_else(|| panic!("{}: no {name} stated", preset.name));
+            eprintln!("{}: {name} {got:.4} (stated {stated})", preset.name);
+            assert!(
+                (got - stated).abs() <= 0.02,
+                "{}: {name} is {got:.4}, the preset list says {stated}",
+                preset.name
+            );
+        }
+        assert_eq!(
+            Some(f.vtest_counts),
+            s.vtest_counts,
+            "{}: vtest counts",
+            preset.name
+        );
+        assert_eq!(
+            Some(f.highway_counts),
+            s.highway_counts,
+            "{}: highway counts",
+            preset.name
+        );
+    }
 }
