@@ -49,6 +49,8 @@ pub enum Command {
     Label(labels::LabelCmd),
     /// A counting-line action.
     Lines(lines::LineCmd),
+    /// A track-lanes action.
+    Lanes(lanes::LaneCmd),
     /// A region-of-interest action.
     Regions(regions::RegionCmd),
     /// Go to the next (true) or previous frame of the evaluation window with this issue.
@@ -105,6 +107,7 @@ impl TrafficscopeApp {
             Command::Label(c) => labels::apply(self, c),
             Command::Lines(c) => lines::apply(self, c),
             Command::Regions(c) => regions::apply(self, c),
+            Command::Lanes(c) => lanes::apply(self, c),
             Command::FocusGoTo => self.focus_goto = true,
             Command::DismissError => self.error = None,
             Command::Quit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),

@@ -11,10 +11,11 @@ mod compare;
 mod dialogs;
 mod eval_panel;
 pub mod labels;
+pub mod lanes;
 mod lines;
 mod motion_plot;
 mod paint;
-mod panels;
+pub(crate) mod panels;
 mod params_panel;
 pub(crate) mod regions;
 pub mod settings;
@@ -80,6 +81,7 @@ pub struct TrafficscopeApp {
     pub labelling: labels::LabelState,
     pub lines: lines::LinesState,
     pub regions: regions::RegionsState,
+    pub lanes: lanes::LanesState,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -113,6 +115,7 @@ impl TrafficscopeApp {
             },
             lines: lines::LinesState::default(),
             regions: regions::RegionsState::default(),
+            lanes: lanes::LanesState::default(),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_else(Params::recommended),
             egui_ctx: cc.egui_ctx.clone(),
@@ -487,6 +490,11 @@ impl eframe::App for TrafficscopeApp {
             panels::error_banner_ui(self, ui, &msg);
         }
         timeline::timeline_ui(self, ui);
+        if self.lanes.open {
+            lanes::lanes_ui(self, ui);
+        } else {
+            lanes::refresh(self);
+        }
         if self.settings.show_params_panel {
             params_panel::params_panel_ui(self, ui);
         }

@@ -120,6 +120,7 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     {
         app.command(Command::Regions(super::regions::RegionCmd::ToggleTool));
     }
+    ui.checkbox(&mut app.lanes.open, "Track lanes (N)");
     ui.separator();
     ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
     ui.checkbox(&mut app.settings.show_plot, "Counts plot");
@@ -344,6 +345,27 @@ fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
     });
 }
 
+/// The objects the list shows: the class filter's, less the tracks the lanes' minimum length
+/// hides.
+pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
+    let Some(clip) = app.clip.as_ref() else {
+        return Vec::new();
+    };
+    let filter = app.object_filter;
+    let hidden = &app.lanes.hidden;
+    clip.store
+        .objects
+        .values()
+        .filter(|o| !hidden.contains(&o.id))
+        .filter(|o| match filter {
+            ClassFilter::All => true,
+            ClassFilter::Only(c) => !o.is_group && o.class == c,
+            ClassFilter::Groups => o.is_group,
+        })
+        .map(|o| o.id)
+        .collect()
+}
+
 fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let Some(clip) = app.clip.as_ref() else {
         return;
@@ -363,18 +385,7 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    let filter = app.object_filter;
-    let ids: Vec<u32> = clip
-        .store
-        .objects
-        .values()
-        .filter(|o| match filter {
-            ClassFilter::All => true,
-            ClassFilter::Only(c) => !o.is_group && o.class == c,
-            ClassFilter::Groups => o.is_group,
-        })
-        .map(|o| o.id)
-        .collect();
+    let ids = listed_ids(app);
     let row_height = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
     let mut jump = None;
     egui::ScrollArea::vertical()

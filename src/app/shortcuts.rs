@@ -24,6 +24,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("P", "parameters panel"),
     ("V", "show A / B (after Pin as A)"),
     ("E", "evaluation: the A-L table for a window of frames"),
+    (
+        "N",
+        "track lanes: every track and ground-truth object over the clip",
+    ),
     ("0", "reset zoom and pan"),
     (
         "Mouse wheel / drag",
@@ -112,6 +116,9 @@ impl TrafficscopeApp {
             }
             if press(Modifiers::NONE, Key::E) {
                 cmds.push(Command::ToggleEvaluation);
+            }
+            if press(Modifiers::NONE, Key::N) {
+                cmds.push(Command::Lanes(lanes::LaneCmd::Toggle));
             }
             if press(Modifiers::NONE, Key::V) {
                 cmds.push(Command::ToggleAB);

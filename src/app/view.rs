@@ -151,18 +151,18 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             .hover_pos()
             .map(|p| m.to_image(p))
             .zip(record)
-            .and_then(|(p, r)| object_at(r, p));
+            .and_then(|(p, r)| object_at(r, p))
+            .filter(|id| !app.lanes.hides(*id));
         if response.clicked() && !label_mode && !drawing_tool {
             clicked = Some(hovered);
         }
         if let Some(r) = record {
-            let selected = clip.selected;
-            let search_window = clip.params.search_window as f32;
             let look = Look {
-                selected,
+                selected: clip.selected,
                 hovered,
                 label_mode,
-                search_window,
+                search_window: clip.params.search_window as f32,
+                hidden: &app.lanes.hidden,
             };
             draw_pipeline(&c, store, r, &overlays, shown_idx, &look);
         }
@@ -282,8 +282,15 @@ fn object_at(r: &FrameRecord, p: Pos2) -> Option<u32> {
         .map(|o| o.id)
 }
 
-fn draw_trajectories(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, from: usize, to: usize) {
-    for o in &r.objects {
+fn draw_trajectories(
+    c: &Canvas,
+    store: &AnalysisStore,
+    r: &FrameRecord,
+    span: (usize, usize),
+    look: &Look<'_>,
+) {
+    let (from, to) = span;
+    for o in r.objects.iter().filter(|o| !look.hidden.contains(&o.id)) {
         let Some(summary) = store.objects.get(&o.id) else {
             continue;
         };
@@ -371,8 +378,9 @@ fn draw_boxes(
     r: &FrameRecord,
     highlight: impl Fn(u32) -> Option<bool>,
     label_mode: bool,
+    hidden: &std::collections::HashSet<u32>,
 ) {
-    for o in &r.objects {
+    for o in r.objects.iter().filter(|o| !hidden.contains(&o.id)) {
         let rect = c.m.to_screen(&o.bbox);
         let (color, width) = match highlight(o.id) {
             Some(true) => (theme::SELECTED, 3.0),
@@ -493,7 +501,9 @@ fn tool_input(
 }
 
 /// How the pipeline's objects are drawn in this frame.
-struct Look {
+struct Look<'a> {
+    /// Tracks hidden by the lanes' minimum length.
+    hidden: &'a std::collections::HashSet<u32>,
     selected: Option<u32>,
     hovered: Option<u32>,
     label_mode: bool,
@@ -507,16 +517,11 @@ fn draw_pipeline(
     r: &FrameRecord,
     overlays: &super::settings::Overlays,
     shown_idx: usize,
-    look: &Look,
+    look: &Look<'_>,
 ) {
     if overlays.trajectories {
-        draw_trajectories(
-            c,
-            store,
-            r,
-            shown_idx.saturating_sub(overlays.trajectory_len),
-            shown_idx,
-        );
+        let span = (shown_idx.saturating_sub(overlays.trajectory_len), shown_idx);
+        draw_trajectories(c, store, r, span, look);
     }
     if overlays.predictions {
         draw_predictions(c, r, look.search_window);
@@ -534,7 +539,7 @@ fn draw_pipeline(
                 None
             }
         };
-        draw_boxes(c, r, highlight, look.label_mode);
+        draw_boxes(c, r, highlight, look.label_mode, look.hidden);
     }
 }
 

@@ -2,4 +2,5 @@
 //! ([`frames`]) and the timeline as a plain value changed by commands ([`playback`]).
 
 pub mod frames;
+pub mod lanes;
 pub mod playback;

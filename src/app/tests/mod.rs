@@ -2,6 +2,7 @@
 
 mod app;
 mod labels;
+mod lanes;
 mod regions;
 mod robust;
 mod support;

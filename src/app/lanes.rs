@@ -1,0 +1,480 @@
+//! The track-lanes panel (N, or View → Track lanes): one lane per pipeline track and
+//! ground-truth object over the clip, zoomable and pannable, with the evaluation's errors as
+//! marks. The lanes themselves are computed by [`trafficscope::viewer::lanes`]; this module
+//! draws them, caches them and turns clicks into commands.
+
+use super::{theme, Command, TrafficscopeApp};
+use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
+use std::collections::HashSet;
+use trafficscope::ground_truth::Label;
+use trafficscope::viewer::lanes::{
+    self, ErrorKind, Lane, LaneAxis, LaneFilter, LaneSource, StretchKind,
+};
+use trafficscope::viewer::playback::TimeCommand;
+
+/// Height of one lane, points.
+const ROW: f32 = 14.0;
+/// Width of the names column, points.
+const NAMES: f32 = 96.0;
+
+/// What the lanes panel asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LaneCmd {
+    Toggle,
+    /// Select this object and show this 1-based frame.
+    Pick {
+        source: LaneSource,
+        id: u32,
+        frame: usize,
+    },
+}
+
+/// (generation, frames analysed, labels revision, issues' frames): what the lanes were built from.
+type Key = (u64, usize, u64, usize);
+
+/// The panel's state: filter, axis, the lanes as last built, and the tracks the minimum length
+/// hides everywhere.
+#[derive(Default)]
+pub struct LanesState {
+    pub open: bool,
+    pub filter: LaneFilter,
+    pub axis: Option<LaneAxis>,
+    cache: Option<(Key, Vec<Lane>)>,
+    /// Track ids (as the store lists them) shorter than the minimum length.
+    pub hidden: HashSet<u32>,
+}
+
+impl LanesState {
+    /// The lanes as last built.
+    pub fn lanes(&self) -> &[Lane] {
+        self.cache.as_ref().map_or(&[], |c| &c.1)
+    }
+
+    /// Whether the pipeline object `id` is hidden by the minimum-length filter.
+    pub fn hides(&self, id: u32) -> bool {
+        self.hidden.contains(&id)
+    }
+}
+
+/// Rebuilds the lanes (and the hidden set) when the results, the labels or the evaluation
+/// changed. The evaluation's issues are computed here too, so errors show without its panel.
+pub fn refresh(app: &mut TrafficscopeApp) {
+    if app.clip.as_ref().is_some_and(|c| c.ground_truth.is_some()) {
+        super::eval_panel::report(app);
+    }
+    let Some(clip) = app.clip.as_ref() else {
+        app.lanes.cache = None;
+        app.lanes.hidden.clear();
+        return;
+    };
+    let issues = app
+        .eval
+        .issues
+        .as_ref()
+        .filter(|_| clip.ground_truth.is_some())
+        .map(|i| i.1.as_slice())
+        .unwrap_or(&[]);
+    let key = (
+        clip.generation,
+        clip.store.frames_done(),
+        clip.labels_revision,
+        issues.len() + app.eval.first * 100_003 + app.eval.last,
+    );
+    let st = &mut app.lanes;
+    let frames = clip.info.frame_count.max(1);
+    if st.axis.is_none_or(|a| a.frames != frames) {
+        st.axis = Some(LaneAxis::whole(frames));
+    }
+    if st.cache.as_ref().map(|c| c.0) != Some(key) {
+        let built = lanes::build(&clip.store, clip.ground_truth.as_ref(), issues);
+        st.cache = Some((key, built));
+    }
+    st.hidden.clear();
+    if st.filter.min_length > 1 {
+        let short: HashSet<u32> = st
+            .lanes()
+            .iter()
+            .filter(|l| l.source == LaneSource::Track && l.len() < st.filter.min_length)
+            .map(|l| l.id)
+            .collect();
+        let aliased = clip
+            .store
+            .aliases
+            .iter()
+            .filter(|(_, to)| short.contains(to));
+        let aliased: Vec<u32> = aliased.map(|(from, _)| *from).collect();
+        st.hidden.extend(short);
+        st.hidden.extend(aliased);
+    }
+}
+
+/// Applies a lanes command.
+pub fn apply(app: &mut TrafficscopeApp, cmd: LaneCmd) {
+    match cmd {
+        LaneCmd::Toggle => app.lanes.open = !app.lanes.open,
+        LaneCmd::Pick { source, id, frame } => {
+            let Some(clip) = app.clip.as_mut() else {
+                return;
+            };
+            match source {
+                LaneSource::Track => clip.selected = Some(id),
+                LaneSource::Truth => {
+                    app.labelling.selected = Some(id);
+                    app.labelling.id_text = id.to_string();
+                }
+            }
+            clip.time.apply(TimeCommand::Pause);
+            clip.time.apply(TimeCommand::Seek(frame.saturating_sub(1)));
+        }
+    }
+}
+
+pub fn label_color(l: Label) -> Color32 {
+    match l.class() {
+        Some(c) => theme::class_color(c),
+        None => theme::GROUND_TRUTH_IGNORE,
+    }
+}
+
+pub fn error_color(k: ErrorKind) -> Color32 {
+    match k {
+        ErrorKind::FalsePositive => theme::EVAL_FP,
+        ErrorKind::Miss => theme::EVAL_MISS,
+        ErrorKind::WrongClass => theme::EVAL_CLASS,
+        ErrorKind::IdSwitch => theme::EVAL_IDSW,
+    }
+}
+
+/// The panel at the bottom, above the timeline.
+pub fn lanes_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    refresh(app);
+    let mut cmds = Vec::new();
+    egui::Panel::bottom("lanes")
+        .resizable(true)
+        .default_size(230.0)
+        .min_size(80.0)
+        .show(ui, |ui| {
+            let Some(clip) = app.clip.as_ref() else {
+                return;
+            };
+            let frame = clip.time.frame_idx + 1;
+            let selected = (clip.selected, app.labelling.selected);
+            let st = &mut app.lanes;
+            filter_ui(st, ui);
+            let Some(mut axis) = st.axis else {
+                return;
+            };
+            let shown: Vec<&Lane> = st.lanes().iter().filter(|l| st.filter.shows(l)).collect();
+            let width = (ui.available_width() - NAMES).max(50.0);
+            ruler_ui(ui, &mut axis, width, frame);
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show_rows(ui, ROW, shown.len(), |ui, range| {
+                    ui.spacing_mut().item_spacing.y = 0.0;
+                    for lane in &shown[range] {
+                        let sel = match lane.source {
+                            LaneSource::Track => selected.0 == Some(lane.id),
+                            LaneSource::Truth => selected.1 == Some(lane.id),
+                        };
+                        lane_row_ui(ui, lane, &mut axis, width, frame, sel, &mut cmds);
+                    }
+                });
+            st.axis = Some(axis);
+        });
+    for c in cmds {
+        app.command(Command::Lanes(c));
+    }
+}
+
+/// Sources, classes, minimum length, error kind; how many lanes are shown.
+fn filter_ui(st: &mut LanesState, ui: &mut egui::Ui) {
+    let total = st.lanes().len();
+    let shown = st.lanes().iter().filter(|l| st.filter.shows(l)).count();
+    let f = &mut st.filter;
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Track lanes");
+        ui.checkbox(&mut f.tracks, "Tracks");
+        ui.checkbox(&mut f.truth, "Ground truth");
+        ui.separator();
+        for (i, l) in [Label::Car, Label::Bike, Label::Pedestrian, Label::Ignore]
+            .into_iter()
+            .enumerate()
+        {
+            let text = egui::RichText::new(l.name()).color(label_color(l));
+            ui.toggle_value(&mut f.labels[i], text);
+        }
+        ui.separator();
+        let l = ui.label("Min length");
+        ui.add(egui::DragValue::new(&mut f.min_length).range(1..=100_000))
+            .labelled_by(l.id)
+            .on_hover_text("frames; shorter tracks are hidden everywhere (view, object list)");
+        ui.separator();
+        egui::ComboBox::from_label("Errors")
+            .selected_text(f.error.map_or("any lane", |k| k.name()))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut f.error, None, "any lane");
+                for k in ErrorKind::ALL {
+                    ui.selectable_value(&mut f.error, Some(k), k.name());
+                }
+            });
+        ui.label(format!("{shown} of {total} lanes"));
+        if let Some(a) = st.axis.as_mut() {
+            if ui.button("Zoom in").clicked() {
+                a.zoom(2.0, 0.5);
+            }
+            if ui.button("Zoom out").clicked() {
+                a.zoom(0.5, 0.5);
+            }
+            if ui.button("Whole clip").clicked() {
+                *a = LaneAxis::whole(a.frames);
+            }
+        }
+    });
+}
+
+/// Zoom (wheel) and pan (drag) on the axis over `rect`'s lane area.
+fn navigate(ui: &egui::Ui, r: &egui::Response, bars: Rect, axis: &mut LaneAxis, wheel: bool) {
+    if r.dragged() {
+        axis.pan(-(r.drag_delta().x / bars.width()) as f64);
+    }
+    if !r.hovered() {
+        return;
+    }
+    let Some(p) = r.hover_pos() else { return };
+    let x = ((p.x - bars.left()) / bars.width()).clamp(0.0, 1.0) as f64;
+    let (zoom, scroll) = ui.input(|i| (i.zoom_delta(), i.smooth_scroll_delta));
+    if zoom != 1.0 {
+        axis.zoom(zoom as f64, x);
+    } else if wheel && scroll.y != 0.0 {
+        axis.zoom((1.0 + scroll.y as f64 / 200.0).clamp(0.5, 2.0), x);
+    }
+    if scroll.x != 0.0 {
+        axis.pan(-(scroll.x / bars.width()) as f64);
+    }
+}
+
+/// Frame numbers over the lanes; the wheel zooms here, a drag pans.
+fn ruler_ui(ui: &mut egui::Ui, axis: &mut LaneAxis, width: f32, frame: usize) {
+    let (rect, r) = ui.allocate_exact_size(Vec2::new(NAMES + width, 16.0), Sense::drag());
+    let bars = Rect::from_min_size(rect.min + Vec2::new(NAMES, 0.0), Vec2::new(width, 16.0));
+    navigate(ui, &r, bars, axis, true);
+    let p = ui.painter_at(rect);
+    p.rect_filled(bars, 0.0, theme::STRIP_BG);
+    let step = nice_step(axis.span / (width as f64 / 70.0));
+    let mut f = ((axis.start / step).ceil() * step).max(step);
+    let font = egui::FontId::monospace(10.0);
+    while f < axis.start + axis.span {
+        let x = bars.left() + axis.pos(f + 0.5) as f32 * width;
+        p.line_segment(
+            [
+                Pos2::new(x, bars.bottom() - 4.0),
+                Pos2::new(x, bars.bottom()),
+            ],
+            Stroke::new(1.0, Color32::GRAY),
+        );
+        p.text(
+            Pos2::new(x + 2.0, bars.top()),
+            egui::Align2::LEFT_TOP,
+            format!("{f}"),
+            font.clone(),
+            Color32::GRAY,
+        );
+        f += step;
+    }
+    let x = bars.left() + axis.pos(frame as f64 + 0.5) as f32 * width;
+    p.line_segment(
+        [Pos2::new(x, bars.top()), Pos2::new(x, bars.bottom())],
+        Stroke::new(2.0, theme::SELECTED),
+    );
+    r.on_hover_text("wheel: zoom, drag: pan");
+}
+
+/// A round step (1, 2, 5 × 10^k frames) near `raw`.
+fn nice_step(raw: f64) -> f64 {
+    let raw = raw.max(1.0);
+    let p = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * p)
+}
+
+/// The accessible name of a lane (its name column and bar).
+pub fn lane_name(lane: &Lane) -> String {
+    let what = match (lane.source, lane.is_group) {
+        (LaneSource::Track, true) => "group".to_string(),
+        (LaneSource::Track, false) => format!("track {}", lane.label.name()),
+        (LaneSource::Truth, _) => format!("truth {}", lane.label.name()),
+    };
+    format!(
+        "{} {} {what}",
+        if lane.source == LaneSource::Track {
+            "T"
+        } else {
+            "G"
+        },
+        lane.id
+    )
+}
+
+fn stretch_color(lane: &Lane, kind: StretchKind) -> Option<Color32> {
+    let base = if lane.is_group {
+        theme::GROUP
+    } else {
+        label_color(lane.label)
+    };
+    let base = if lane.draft { theme::DRAFT } else { base };
+    Some(match kind {
+        StretchKind::Detected | StretchKind::Labelled => base,
+        StretchKind::Predicted | StretchKind::Interpolated => base.gamma_multiply(0.45),
+        StretchKind::Grouped => theme::GROUP.gamma_multiply(0.6),
+        StretchKind::Missing => return None,
+    })
+}
+
+/// One lane: its name (a click selects the object and shows its first frame) and its bar (a
+/// click selects it and shows the frame under the pointer; a drag pans, the wheel zooms with
+/// Ctrl).
+fn lane_row_ui(
+    ui: &mut egui::Ui,
+    lane: &Lane,
+    axis: &mut LaneAxis,
+    width: f32,
+    frame: usize,
+    selected: bool,
+    cmds: &mut Vec<LaneCmd>,
+) {
+    let name = lane_name(lane);
+    let (rect, _) = ui.allocate_exact_size(Vec2::new(NAMES + width, ROW), Sense::hover());
+    let names = Rect::from_min_size(rect.min, Vec2::new(NAMES - 4.0, ROW));
+    let bars = Rect::from_min_size(rect.min + Vec2::new(NAMES, 0.0), Vec2::new(width, ROW));
+    let head = ui.interact(
+        names,
+        ui.scope_id().with(("lane-name", &name)),
+        Sense::click(),
+    );
+    let bar = ui.interact(
+        bars,
+        ui.scope_id().with(("lane-bar", &name)),
+        Sense::click_and_drag(),
+    );
+    let n = name.clone();
+    head.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, n.clone()));
+    bar.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, format!("lane {name}")));
+    navigate(ui, &bar, bars, axis, false);
+    let p = ui.painter_at(rect);
+    if selected {
+        p.rect_filled(rect, 0.0, theme::SELECTED.gamma_multiply(0.15));
+    }
+    let text_color = if lane.source == LaneSource::Truth {
+        Color32::WHITE
+    } else {
+        label_color(lane.label)
+    };
+    p.text(
+        names.left_center(),
+        egui::Align2::LEFT_CENTER,
+        &name,
+        egui::FontId::monospace(10.0),
+        text_color,
+    );
+    let x_of = |f: f64| bars.left() + (axis.pos(f) as f32 * width);
+    let (y0, y1) = (bars.top() + 2.0, bars.bottom() - 2.0);
+    for s in &lane.stretches {
+        let (a, b) = (x_of(s.first as f64), x_of(s.last as f64 + 1.0));
+        if b < bars.left() || a > bars.right() {
+            continue;
+        }
+        let r = Rect::from_x_y_ranges(a..=b.max(a + 1.0), y0..=y1);
+        match stretch_color(lane, s.kind) {
+            Some(c) => {
+                p.rect_filled(r, 0.0, c);
+            }
+            None => {
+                let mid = bars.center().y;
+                p.line_segment(
+                    [Pos2::new(a, mid), Pos2::new(b, mid)],
+                    Stroke::new(1.0, Color32::GRAY),
+                );
+            }
+        }
+    }
+    for &k in &lane.keyframes {
+        let x = x_of(k as f64 + 0.5);
+        p.circle_filled(Pos2::new(x, bars.center().y), 2.5, Color32::WHITE);
+    }
+    for &(f, kind) in &lane.errors {
+        let x = x_of(f as f64 + 0.5);
+        p.line_segment(
+            [Pos2::new(x, bars.top()), Pos2::new(x, bars.bottom())],
+            Stroke::new(2.0, error_color(kind)),
+        );
+    }
+    let x = x_of(frame as f64 + 0.5);
+    p.line_segment(
+        [Pos2::new(x, rect.top()), Pos2::new(x, rect.bottom())],
+        Stroke::new(1.0, theme::SELECTED),
+    );
+    if head.clicked() {
+        cmds.push(LaneCmd::Pick {
+            source: lane.source,
+            id: lane.id,
+            frame: lane.first,
+        });
+    }
+    if bar.clicked() {
+        if let Some(pos) = bar.interact_pointer_pos() {
+            let x = ((pos.x - bars.left()) / bars.width()).clamp(0.0, 1.0) as f64;
+            cmds.push(LaneCmd::Pick {
+                source: lane.source,
+                id: lane.id,
+                frame: axis.frame_at(x),
+            });
+        }
+    }
+    let r = bar.on_hover_ui(|ui| hover_ui(ui, lane, axis, bars));
+    let _ = r;
+}
+
+/// What the pointer is over: the lane, the frame, its stretch and errors there.
+fn hover_ui(ui: &mut egui::Ui, lane: &Lane, axis: &LaneAxis, bars: Rect) {
+    let Some(p) = ui.ctx().pointer_hover_pos() else {
+        return;
+    };
+    let f = axis.frame_at(((p.x - bars.left()) / bars.width()).clamp(0.0, 1.0) as f64);
+    let what = lane.stretch_at(f).map_or("not there", |s| match s.kind {
+        StretchKind::Detected => "detected",
+        StretchKind::Predicted => "predicted only",
+        StretchKind::Grouped => "inside a group",
+        StretchKind::Labelled => "labelled",
+        StretchKind::Interpolated => "interpolated",
+        StretchKind::Missing => "missing",
+    });
+    ui.label(format!(
+        "{}: frames {}-{} ({} frames){}",
+        lane_name(lane),
+        lane.first,
+        lane.last,
+        lane.len(),
+        if lane.draft { ", draft" } else { "" }
+    ));
+    ui.label(format!("frame {f}: {what}"));
+    let errs: Vec<&str> = lane
+        .errors
+        .iter()
+        .filter(|e| e.0 == f)
+        .map(|e| e.1.name())
+        .collect();
+    if !errs.is_empty() {
+        ui.label(format!("errors here: {}", errs.join(", ")));
+    }
+    if !lane.errors.is_empty() {
+        ui.label(format!("{} errors on this lane", lane.errors.len()));
+    }
+    if !lane.linked.is_empty() {
+        let ids: Vec<String> = lane.linked.iter().map(|i| i.to_string()).collect();
+        let rel = if lane.is_group { "holds" } else { "in groups" };
+        ui.label(format!("{rel} {}", ids.join(", ")));
+    }
+}
