@@ -18,6 +18,7 @@
 
 mod editor;
 mod keyframes;
+pub mod objects;
 mod promote;
 pub mod session;
 

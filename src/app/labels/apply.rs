@@ -136,6 +136,8 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
             st.selected = Some(id);
             Ok(None)
         }
+        C::Pick(id) => objects::pick(clip, st, id, frame),
+        C::Jump(to) => objects::jump(clip, st, frame, to),
         C::Select(id) => {
             st.selected = id;
             st.id_text = id.map(|i| i.to_string()).unwrap_or_default();

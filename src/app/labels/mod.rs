@@ -36,6 +36,10 @@ pub enum LabelCmd {
         coalesce: Option<u64>,
     },
     Select(Option<u32>),
+    /// Select an object from the list (showing its first frame when it has no box here).
+    Pick(u32),
+    /// The selected object's previous / next keyframe, or its start / end.
+    Jump(trafficscope::labelling::objects::Jump),
     /// The selected object's class, or the class of new boxes when none is selected.
     SetLabel(Label),
     DeleteBox,
@@ -299,6 +303,7 @@ mod apply;
 mod draw;
 mod files;
 mod input;
+mod objects;
 mod panel;
 mod shortcuts;
 

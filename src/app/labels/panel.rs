@@ -28,10 +28,11 @@ pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if let Some(m) = &st.message {
         ui.weak(m.clone());
     }
-    ui.separator();
     for c in cmds {
         app.command(Command::Label(c));
     }
+    super::objects::objects_ui(app, ui);
+    ui.separator();
 }
 
 /// The label file and whether it is saved; how much is labelled.

@@ -30,6 +30,17 @@ pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec
             push(LabelCmd::SetLabel(label));
         }
     }
+    use trafficscope::labelling::objects::Jump;
+    for (k, to) in [
+        (Key::ArrowLeft, Jump::PreviousKeyframe),
+        (Key::ArrowRight, Jump::NextKeyframe),
+        (Key::Home, Jump::Start),
+        (Key::End, Jump::End),
+    ] {
+        if press(Modifiers::COMMAND, k) {
+            push(LabelCmd::Jump(to));
+        }
+    }
     if press(Modifiers::SHIFT, Key::Delete) || press(Modifiers::SHIFT, Key::Backspace) {
         push(LabelCmd::DeleteObject);
     }
@@ -129,6 +140,14 @@ pub const LABEL_SHORTCUTS: &[(&str, &str)] = &[
     (
         "Enter / Shift+Enter",
         "accept the selected draft / all drafts",
+    ),
+    (
+        "Ctrl+Left / Ctrl+Right",
+        "the selected object's previous / next keyframe",
+    ),
+    (
+        "Ctrl+Home / Ctrl+End",
+        "the selected object's first / last box (start / end of its track)",
     ),
     ("Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y)", "undo / redo"),
 ];

@@ -3,6 +3,7 @@
 mod app;
 mod labels;
 mod lanes;
+mod objects;
 mod regions;
 mod robust;
 mod support;

@@ -1,0 +1,124 @@
+//! Label mode: the list of the ground-truth objects (class, span, keyframes, draft state), each
+//! selectable, with its draft accepted or the object deleted from its row; the keyframe
+//! navigation of the selected object.
+
+use super::*;
+use crate::app::{theme, Command, TrafficscopeApp};
+use trafficscope::labelling::objects::{jump_target, object_rows, Jump};
+use trafficscope::viewer::playback::TimeCommand;
+
+/// The objects' list in the labelling panel.
+pub fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let Some(l) = app.clip.as_ref().and_then(|c| c.labels.as_ref()) else {
+        return;
+    };
+    let rows = object_rows(l.editor.objects());
+    let selected = app.labelling.selected;
+    let mut cmds = Vec::new();
+    ui.separator();
+    let drafts = rows.iter().filter(|r| r.draft).count();
+    ui.strong(format!(
+        "Ground-truth objects ({}, {drafts} drafts)",
+        rows.len()
+    ));
+    ui.horizontal_wrapped(|ui| {
+        let on = selected.is_some();
+        for (text, jump) in [
+            ("Start (Ctrl+Home)", Jump::Start),
+            ("Previous keyframe (Ctrl+Left)", Jump::PreviousKeyframe),
+            ("Next keyframe (Ctrl+Right)", Jump::NextKeyframe),
+            ("End (Ctrl+End)", Jump::End),
+        ] {
+            if ui.add_enabled(on, egui::Button::new(text)).clicked() {
+                cmds.push(LabelCmd::Jump(jump));
+            }
+        }
+    });
+    let row_height = ui.spacing().interact_size.y + 2.0;
+    egui::ScrollArea::vertical()
+        .id_salt("gt-objects")
+        .max_height(260.0)
+        .auto_shrink([false, true])
+        .show_rows(ui, row_height, rows.len(), |ui, range| {
+            for r in &rows[range] {
+                ui.horizontal(|ui| {
+                    let color = match r.label.class() {
+                        Some(c) => theme::class_color(c),
+                        None => theme::GROUND_TRUTH_IGNORE,
+                    };
+                    let text = format!(
+                        "#{} {}  {}-{}  {} kf{}",
+                        r.id,
+                        r.label.name(),
+                        r.first,
+                        r.last,
+                        r.keyframes,
+                        if r.draft { "  draft" } else { "" }
+                    );
+                    let text =
+                        egui::RichText::new(text).color(if r.draft { theme::DRAFT } else { color });
+                    if ui.selectable_label(selected == Some(r.id), text).clicked() {
+                        cmds.push(LabelCmd::Pick(r.id));
+                    }
+                    if r.draft && ui.small_button(format!("Accept #{}", r.id)).clicked() {
+                        cmds.push(LabelCmd::Select(Some(r.id)));
+                        cmds.push(LabelCmd::Accept { all: false });
+                    }
+                    if ui.small_button(format!("Delete #{}", r.id)).clicked() {
+                        cmds.push(LabelCmd::Select(Some(r.id)));
+                        cmds.push(LabelCmd::DeleteObject);
+                    }
+                });
+            }
+        });
+    for c in cmds {
+        app.command(Command::Label(c));
+    }
+}
+
+/// Selects an object and, when it has no box in this frame, shows its first frame.
+pub fn pick(
+    clip: &mut crate::app::Clip,
+    st: &mut LabelState,
+    id: u32,
+    frame: usize,
+) -> Result<Option<String>, String> {
+    let o = clip
+        .labels
+        .as_ref()
+        .and_then(|l| l.editor.object(id))
+        .ok_or_else(|| format!("there is no object {id}"))?;
+    st.selected = Some(id);
+    st.id_text = id.to_string();
+    if o.box_at(frame).is_none() {
+        if let Some(f) = jump_target(o, frame, Jump::Start) {
+            clip.time.apply(TimeCommand::Pause);
+            clip.time.apply(TimeCommand::Seek(f - 1));
+        }
+    }
+    Ok(None)
+}
+
+/// Shows the selected object's previous / next keyframe, or its first / last box.
+pub fn jump(
+    clip: &mut crate::app::Clip,
+    st: &LabelState,
+    frame: usize,
+    to: Jump,
+) -> Result<Option<String>, String> {
+    let id = st.selected.ok_or("select an object first")?;
+    let o = clip
+        .labels
+        .as_ref()
+        .and_then(|l| l.editor.object(id))
+        .ok_or_else(|| format!("there is no object {id}"))?;
+    let what = match to {
+        Jump::PreviousKeyframe => "no keyframe before this frame",
+        Jump::NextKeyframe => "no keyframe after this frame",
+        Jump::Start | Jump::End => "no box",
+    };
+    let f = jump_target(o, frame, to).ok_or_else(|| format!("object {id}: {what}"))?;
+    clip.time.apply(TimeCommand::Pause);
+    clip.time.apply(TimeCommand::Seek(f - 1));
+    Ok(None)
+}
