@@ -18,6 +18,14 @@
 //!   box with no draft is drawn (1 click + 1 Shift+drag, or a new object: 1 drag); then all drafts
 //!   are accepted (Shift+Enter: 1 key).
 //!
+//! - **propagate-and-correct** (a row per way of following, see
+//!   `trafficscope::labelling::follow`): per object, draw its box in its first frame of the
+//!   window (1 drag), propagate it to the end of the window with F (1 key: the box follows the
+//!   object; the boxes land as estimates of a draft); in its last frame, correct the box when it
+//!   is off (1 drag: the estimates before it re-fit, as interpolated boxes do), and where the
+//!   following lost it interpolate (I: 1 key); then correct each box still off (1 drag); delete
+//!   a box where the object is not (1 click + 1 key); then accept all drafts (Shift+Enter).
+//!
 //! Both then step through the window's frames to check them (1 key per frame). The result is
 //! checked against the truth (every box within TOLERANCE, one id per truth object, classes right)
 //! and written as the project's JSON, so that `trafficscope eval` can score the pipeline on it.
@@ -272,6 +280,109 @@ fn promote_and_correct(
     (e, a, promoted)
 }
 
+/// How F follows the object.
+#[derive(Clone, Copy)]
+enum Follow {
+    Template,
+    Detections,
+}
+
+/// Boxes of the object from its box `b` in frame `f` to the window's end.
+fn follow_from(
+    how: Follow,
+    frames: &[trafficscope::image::ColorImage],
+    store: &AnalysisStore,
+    w: FrameRange,
+    f: usize,
+    b: BBox,
+) -> Vec<(usize, BBox)> {
+    // FOLLOW_RMS: the template's stop threshold (grey levels), to measure its effect.
+    let mut p = labelling::follow::FollowParams::default();
+    if let Some(v) = std::env::var("FOLLOW_RMS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        p.max_rms = v;
+    }
+    match how {
+        Follow::Template => {
+            let refs: Vec<_> = frames[f - w.first..].iter().collect();
+            let got = labelling::follow::follow_template(&refs, b, &p).unwrap();
+            got.into_iter()
+                .enumerate()
+                .map(|(i, b)| (f + 1 + i, b))
+                .collect()
+        }
+        Follow::Detections => {
+            labelling::follow::follow_detections(store, f, b, w.last - f, false, &p)
+        }
+    }
+}
+
+fn propagate_and_correct(
+    how: Follow,
+    truth: &Truth,
+    frames: &[trafficscope::image::ColorImage],
+    store: &AnalysisStore,
+    clip: ground_truth::ClipInfo,
+    w: FrameRange,
+) -> (Editor, Actions) {
+    let mut e = Editor::for_clip(clip);
+    // The class of new boxes: pedestrian (1 key).
+    let mut a = Actions {
+        keys: 1,
+        ..Default::default()
+    };
+    for (label, boxes) in truth.values() {
+        let (&f0, &b0) = boxes.iter().next().unwrap();
+        let (&f1, &b1) = boxes.iter().next_back().unwrap();
+        a.drags += 1;
+        let id = e.add_object(*label, f0, b0).unwrap();
+        if *label != Label::Pedestrian {
+            a.keys += 1;
+        }
+        // F: the box follows the object to the end of the window.
+        a.keys += 1;
+        let followed = follow_from(how, frames, store, w, f0, b0);
+        e.place_followed(id, &followed).unwrap();
+        // Its last frame: corrected when off (the estimates before it re-fit), then the gaps
+        // where it was lost interpolated (I).
+        let off = |e: &Editor, f: usize, t: &BBox| {
+            e.object(id)
+                .and_then(|o| o.box_at(f))
+                .is_none_or(|b| b.bbox.iou(t) < TOLERANCE)
+        };
+        if f1 != f0 && off(&e, f1, &b1) {
+            a.drags += 1;
+            e.set_box(id, f1, b1, None).unwrap();
+            if (f0..=f1).any(|f| e.object(id).unwrap().box_at(f).is_none()) {
+                a.keys += 1;
+                e.interpolate(&[id]).unwrap();
+            }
+        }
+        correct(&mut e, id, boxes, &mut a);
+        // Boxes where the object is not (followed past its end): deleted.
+        let extra: Vec<usize> = e
+            .object(id)
+            .unwrap()
+            .boxes
+            .iter()
+            .map(|b| b.frame)
+            .filter(|f| !boxes.contains_key(f))
+            .collect();
+        for f in extra {
+            a.clicks += 1;
+            a.keys += 1;
+            e.delete_box(id, f).unwrap();
+        }
+    }
+    a.keys += 1;
+    let drafts: Vec<u32> = e.objects().filter(|o| o.draft).map(|o| o.id).collect();
+    e.accept(&drafts).unwrap();
+    a.keys += (w.len() - 1) as u32;
+    (e, a)
+}
+
 fn add(a: &mut Actions, b: Actions) {
     a.drags += b.drags;
     a.clicks += b.clicks;
@@ -382,11 +493,26 @@ fn main() -> anyhow::Result<()> {
     );
     let (e1, a1) = scratch(&truth, clip.clone(), w);
     check(&e1, &truth, w).map_err(|m| anyhow::anyhow!("from scratch: {m}"))?;
-    let (e2, a2, promoted) = promote_and_correct(&truth, &store, clip, w);
+    let (e2, a2, promoted) = promote_and_correct(&truth, &store, clip.clone(), w);
     check(&e2, &truth, w).map_err(|m| anyhow::anyhow!("promote-and-correct: {m}"))?;
+    let mut src = trafficscope::video::open(&video)?;
+    let frames = w
+        .frames()
+        .map(|f| src.read_frame(f - 1))
+        .collect::<trafficscope::Result<Vec<_>>>()?;
+    let (e3, a3) =
+        propagate_and_correct(Follow::Template, &truth, &frames, &store, clip.clone(), w);
+    check(&e3, &truth, w).map_err(|m| anyhow::anyhow!("propagate (template): {m}"))?;
+    let (e4, a4) = propagate_and_correct(Follow::Detections, &truth, &frames, &store, clip, w);
+    check(&e4, &truth, w).map_err(|m| anyhow::anyhow!("propagate (detections): {m}"))?;
     println!("| strategy | drags | clicks | keys | actions | est. time |");
     println!("|---|---:|---:|---:|---:|---:|");
-    for (name, a) in [("from scratch", a1), ("promote-and-correct", a2)] {
+    for (name, a) in [
+        ("from scratch", a1),
+        ("promote-and-correct", a2),
+        ("propagate-and-correct (template)", a3),
+        ("propagate-and-correct (detections)", a4),
+    ] {
         println!(
             "| {name} | {} | {} | {} | {} | {:.0} s |",
             a.drags,

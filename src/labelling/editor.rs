@@ -479,6 +479,35 @@ impl Editor {
         Ok(filled)
     }
 
+    /// Puts the boxes that following object `id` found (see [`super::follow`]) into it, one
+    /// undoable step, and marks it a draft (to check and accept). They are estimates, like
+    /// interpolated boxes: kind [`BoxKind::Interpolated`], never replacing a keyframe, so that
+    /// correcting one (it becomes a keyframe) re-fits the estimates between it and the keyframe
+    /// before it. Frames outside the clip are refused. Returns the number of boxes placed.
+    pub fn place_followed(&mut self, id: u32, boxes: &[(usize, BBox)]) -> Result<usize> {
+        let mut o = self.get(id)?.clone();
+        let last = self.clip.as_ref().map_or(usize::MAX, |c| c.frame_count);
+        for &(f, b) in boxes {
+            if f == 0 || f > last || !(b.w > 0.0 && b.h > 0.0) {
+                return invalid(format!("object {id}: no box can go in frame {f}"));
+            }
+            match o.boxes.binary_search_by_key(&f, |x| x.frame) {
+                Ok(i) if o.boxes[i].kind == BoxKind::Keyframe => {}
+                Ok(i) => o.boxes[i].bbox = b,
+                Err(i) => {
+                    let mut g = GtBox::keyframe(f, b);
+                    g.kind = BoxKind::Interpolated;
+                    o.boxes.insert(i, g);
+                }
+            }
+        }
+        if !boxes.is_empty() {
+            o.draft = true;
+            self.commit("follow the object", vec![(id, Some(o))], None);
+        }
+        Ok(boxes.len())
+    }
+
     /// Fills the frames between consecutive keyframes of `ids` (all objects when empty) with
     /// interpolated boxes. Returns the number of boxes the objects have gained.
     pub fn interpolate(&mut self, ids: &[u32]) -> Result<usize> {

@@ -17,6 +17,7 @@
 //! [`GtObject::draft`]; any edit of such an object, or [`Editor::accept`], clears the mark.
 
 mod editor;
+pub mod follow;
 mod keyframes;
 pub mod objects;
 mod promote;

@@ -185,17 +185,7 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
                 .apply(trafficscope::viewer::playback::TimeCommand::Step(1));
             Ok(Some(format!("copied {n} box(es) to frame {}", frame + 1)))
         }
-        C::Propagate(n) => {
-            let id = sel.ok_or("select a box first")?;
-            let k = ensure_labels(clip)
-                .editor
-                .propagate(id, frame, n)
-                .map_err(err)?;
-            Ok(Some(format!(
-                "object {id}: its box copied to {k} frame(s) {}",
-                if n >= 0 { "forward" } else { "back" }
-            )))
-        }
+        C::Propagate(n) => objects::follow(clip, sel, frame, n),
         C::Interpolate { all } => {
             let ids: Vec<u32> = if all {
                 Vec::new()

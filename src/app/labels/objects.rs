@@ -122,3 +122,60 @@ pub fn jump(
     clip.time.apply(TimeCommand::Seek(f - 1));
     Ok(None)
 }
+
+/// The most frames one F follows (decoding them blocks the window meanwhile).
+const MAX_FOLLOW: usize = 500;
+
+/// F / Shift+F: the selected box follows its object `n` frames forward (back when negative),
+/// as estimates of a draft, until the object is lost.
+pub fn follow(
+    clip: &mut crate::app::Clip,
+    sel: Option<u32>,
+    frame: usize,
+    n: i64,
+) -> Result<Option<String>, String> {
+    use trafficscope::labelling::follow::{follow_template, FollowParams};
+    let id = sel.ok_or("select a box first")?;
+    let start = clip
+        .labels
+        .as_ref()
+        .and_then(|l| l.editor.object(id))
+        .and_then(|o| o.box_at(frame))
+        .map(|b| b.bbox)
+        .ok_or_else(|| format!("object {id} has no box in frame {frame}"))?;
+    let count = (n.unsigned_abs() as usize).min(MAX_FOLLOW);
+    let last = clip.info.frame_count;
+    let targets: Vec<usize> = (1..=count)
+        .map_while(|i| {
+            let f = if n >= 0 {
+                frame + i
+            } else {
+                frame.checked_sub(i)?
+            };
+            (f >= 1 && f <= last).then_some(f)
+        })
+        .collect();
+    let wait = std::time::Duration::from_secs(5);
+    let mut images = Vec::new();
+    for f in std::iter::once(frame).chain(targets.iter().copied()) {
+        match clip.frames.get_blocking(f - 1, wait) {
+            Some(img) => images.push(img),
+            None => break,
+        }
+    }
+    let refs: Vec<&trafficscope::image::ColorImage> = images.iter().map(|a| a.as_ref()).collect();
+    let boxes =
+        follow_template(&refs, start, &FollowParams::default()).map_err(|e| e.to_string())?;
+    let placed: Vec<(usize, trafficscope::geometry::BBox)> =
+        targets.iter().copied().zip(boxes).collect();
+    let k = super::ensure_labels(clip)
+        .editor
+        .place_followed(id, &placed)
+        .map_err(|e| e.to_string())?;
+    let dir = if n >= 0 { "forward" } else { "back" };
+    Ok(Some(if k < count {
+        format!("object {id}: followed {k} frame(s) {dir}, then lost (drafts to check)")
+    } else {
+        format!("object {id}: followed {k} frame(s) {dir} (drafts to check)")
+    }))
+}

@@ -122,7 +122,7 @@ pub const LABEL_SHORTCUTS: &[(&str, &str)] = &[
     ),
     (
         "F / Shift+F",
-        "propagate the selected box N frames forward / back",
+        "propagate the selected box N frames forward / back, following the object",
     ),
     (
         "I / Shift+I",

@@ -1,6 +1,7 @@
 //! The app's kittest scenarios (the real app, driven by pointer and key events, headless).
 
 mod app;
+mod follow;
 mod labels;
 mod lanes;
 mod objects;
