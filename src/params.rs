@@ -126,6 +126,13 @@ pub struct Params {
     /// JSON written while 0, so outputs with the paper's values stay as they were.
     #[serde(default, skip_serializing_if = "is_zero_u")]
     pub match_radius: u32,
+    /// The match radius of a frame the stabiliser moved (a frame corner by half a pixel or
+    /// more), when larger than `match_radius`: a warped frame keeps a residual misalignment of
+    /// a pixel or so, which the neighbourhood test absorbs; frames of a fixed camera, barely
+    /// moved, keep `match_radius` (measured in the README's camera-shake table). Left out of
+    /// the JSON at its default (1); with `stabilize` off (the paper) it does nothing.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub stabilized_match_radius: u32,
     /// A new object is tentative until it has this many detections (1 = confirmed at once, the
     /// paper): not counted, not written to tracks.txt, drawn as tentative.
     #[serde(default = "one", skip_serializing_if = "is_one")]
@@ -296,6 +303,7 @@ impl Params {
             car_min_area: 0,
             stabilize: StabilizeKind::Off,
             match_radius: 0,
+            stabilized_match_radius: 1,
             confirm_hits: 1,
             confirm_window: 1,
             iou_weight: 0.0,
@@ -355,6 +363,7 @@ impl Params {
             "car_min_area" => self.car_min_area as f64,
             "stabilize" => self.stabilize.index(),
             "match_radius" => self.match_radius as f64,
+            "stabilized_match_radius" => self.stabilized_match_radius as f64,
             "confirm_hits" => self.confirm_hits as f64,
             "confirm_window" => self.confirm_window as f64,
             "iou_weight" => self.iou_weight,
@@ -406,6 +415,7 @@ impl Params {
             "car_min_area" => self.car_min_area = v as u32,
             "stabilize" => self.stabilize = StabilizeKind::from_index(v),
             "match_radius" => self.match_radius = v as u32,
+            "stabilized_match_radius" => self.stabilized_match_radius = v as u32,
             "confirm_hits" => self.confirm_hits = v as u32,
             "confirm_window" => self.confirm_window = v as u32,
             "iou_weight" => self.iou_weight = v,

@@ -591,6 +591,14 @@ fn with(stabilize: StabilizeKind, match_radius: u32) -> Params {
     }
 }
 
+/// [`with`] and the match radius of moved frames (`stabilized_match_radius`, default 1).
+fn with_moved(stabilize: StabilizeKind, stabilized_match_radius: u32) -> Params {
+    Params {
+        stabilized_match_radius,
+        ..with(stabilize, 0)
+    }
+}
+
 /// F with `stabilize` within 0.05 of the camera held still, and at least 0.3 above `off`; every
 /// frame estimated on its own (no estimate repeated), within a pixel or two of the truth.
 #[test]
@@ -600,12 +608,16 @@ fn realistic_shaken_highway_is_recovered() {
     let still = run_shaken(&data, &spec.still(), &with(StabilizeKind::Off, 0));
     let off = run_shaken(&data, &spec, &with(StabilizeKind::Off, 0));
     let runs: Vec<(&str, ShakenOutcome)> = [
-        ("translation", StabilizeKind::Translation, 0),
-        ("affine", StabilizeKind::Affine, 0),
-        ("affine + match_radius 1", StabilizeKind::Affine, 1),
+        ("translation", StabilizeKind::Translation, 1),
+        ("affine, no neighbourhood test", StabilizeKind::Affine, 0),
+        (
+            "affine (moved frames judged within 1 px, the default)",
+            StabilizeKind::Affine,
+            1,
+        ),
     ]
     .into_iter()
-    .map(|(n, s, r)| (n, run_shaken(&data, &spec, &with(s, r))))
+    .map(|(n, s, r)| (n, run_shaken(&data, &spec, &with_moved(s, r))))
     .collect();
     let (w, h) = (320 - 2 * spec.margin, 240 - 2 * spec.margin);
     eprintln!(
@@ -635,13 +647,13 @@ fn realistic_shaken_highway_is_recovered() {
         moved >= 650,
         "only {moved} of 699 frame steps move by more than 0.5 px"
     );
-    // Affine with the neighbourhood test (the recommended setting); the neighbourhood test is
-    // what removes the edges left by the residual misalignment.
+    // Affine with the neighbourhood test on the frames it moved (the default); the
+    // neighbourhood test is what removes the edges left by the residual misalignment.
     let (_, plain) = &runs[1];
     let (_, affine) = &runs[2];
     assert!(
         affine.f_measure >= plain.f_measure + 0.05,
-        "match_radius 1: F {:.4}, without {:.4}",
+        "stabilized_match_radius 1: F {:.4}, without {:.4}",
         affine.f_measure,
         plain.f_measure
     );
@@ -681,10 +693,10 @@ fn realistic_shaken_highway_is_recovered() {
 #[test]
 fn fixed_camera_highway_f_is_unchanged() {
     let Some(data) = data_dir() else { return };
-    let f = |stabilize| {
+    let f = |base: &Params, stabilize| {
         let params = Params {
             stabilize,
-            ..Params::default()
+            ..base.clone()
         };
         let (roi, _) = grey(&data.join("ROI.bmp"));
         let mut counts = PixelCounts::default();
@@ -706,11 +718,20 @@ fn fixed_camera_highway_f_is_unchanged() {
         .unwrap();
         (counts.scores().f_measure, unreliable)
     };
-    let (off, _) = f(StabilizeKind::Off);
-    for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
-        let (s, unreliable) = f(mode);
-        eprintln!("highway 470–700, fixed camera: off F {off:.4}, {mode:?} {s:.4}, {unreliable} unreliable frames");
-        assert!((s - off).abs() < 0.01, "{mode:?}: F {s:.4} vs off {off:.4}");
+    // The paper's method and the default preset.
+    for (name, base) in [
+        ("paper", Params::default()),
+        ("default", Params::recommended()),
+    ] {
+        let (off, _) = f(&base, StabilizeKind::Off);
+        for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
+            let (s, unreliable) = f(&base, mode);
+            eprintln!("highway 470–700, fixed camera, {name}: off F {off:.4}, {mode:?} {s:.4}, {unreliable} unreliable frames");
+            assert!(
+                (s - off).abs() < 0.01,
+                "{name}, {mode:?}: F {s:.4} vs off {off:.4}"
+            );
+        }
     }
 }
 

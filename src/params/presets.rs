@@ -112,6 +112,7 @@ pub const PRESETS: &[Preset] = &[
             ("scale_reference_width", 640.0),
             ("scale_reference_height", 480.0),
             ("shadows", 1.0),
+            ("stabilized_match_radius", 0.0),
             ("shadow_min_brightness", 0.6),
             ("shadow_max_brightness", 0.9),
             ("shadow_max_chroma", 0.08),

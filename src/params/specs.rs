@@ -70,6 +70,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "shadow: greatest chromaticity distortion (angle's tangent between pixel and mean)" },
     ParamSpec { key: "match_radius", stage: Background, kind: Int, min: 0.0, max: 3.0, unit: "px", paper: Some(0.0),
         doc: "foreground only when the pixel differs from the model everywhere within this radius (0 = own place only)" },
+    ParamSpec { key: "stabilized_match_radius", stage: Background, kind: Int, min: 0.0, max: 3.0, unit: "px", paper: None,
+        doc: "match radius of a frame the stabiliser moved by half a pixel or more, when larger (its residual misalignment)" },
     ParamSpec { key: "mog2_history", stage: Background, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: None,
         doc: "MOG2: frames of history" },
     ParamSpec { key: "mog2_var_threshold", stage: Background, kind: Float, min: 0.1, max: 1000.0, unit: "σ²", paper: None,

@@ -297,8 +297,15 @@ impl Pipeline {
         } else {
             stab.estimate(frame)?
         };
-        let warped = stabilize::warp_to_background(frame, &estimate.motion, fill.as_ref())?;
-        self.judge(&warped, estimate.motion, estimate.fit)
+        // A motion under half a pixel at every corner is a fixed camera's estimation noise:
+        // applied as none (warping would only blur the frame).
+        let motion = if moved_px(&estimate.motion, frame) < WARPED_PX {
+            Motion::IDENTITY
+        } else {
+            estimate.motion
+        };
+        let warped = stabilize::warp_to_background(frame, &motion, fill.as_ref())?;
+        self.judge(&warped, motion, estimate.fit)
     }
 
     /// One frame already warped into the background's coordinates, seen through `motion`: the
@@ -327,7 +334,8 @@ impl Pipeline {
                 .model
                 .as_mut()
                 .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
-            model.apply_bits_within(warped, &self.params, &mut s.bits, &spans, fit.reliable)?;
+            let params = warped_params(&self.params, &motion, warped.width, warped.height);
+            model.apply_bits_within(warped, &params, &mut s.bits, &spans, fit.reliable)?;
             if let Some(rule) = &self.shadow {
                 shadow::suppress(&mut s.bits, warped, &model.mean, rule)?;
             }
@@ -437,6 +445,35 @@ impl Pipeline {
             }
         }
         (objects, counts)
+    }
+}
+
+/// How far a frame corner must move for the frame to count as moved (px): below it the
+/// estimate is applied as no motion, and the frame keeps `match_radius`.
+const WARPED_PX: f64 = 0.5;
+
+/// The largest displacement of a frame corner under `motion` (px).
+fn moved_px(motion: &Motion, frame: &ColorImage) -> f64 {
+    motion.max_corner_distance(&Motion::IDENTITY, frame.width, frame.height)
+}
+
+/// The parameters the background judges a stabilised frame with: a frame that `motion` moved
+/// by [`WARPED_PX`] or more at a corner uses a match radius of at least
+/// `stabilized_match_radius`.
+fn warped_params<'a>(
+    params: &'a Params,
+    motion: &Motion,
+    width: usize,
+    height: usize,
+) -> std::borrow::Cow<'a, Params> {
+    let moved = motion.max_corner_distance(&Motion::IDENTITY, width, height);
+    if moved >= WARPED_PX && params.stabilized_match_radius > params.match_radius {
+        std::borrow::Cow::Owned(Params {
+            match_radius: params.stabilized_match_radius,
+            ..params.clone()
+        })
+    } else {
+        std::borrow::Cow::Borrowed(params)
     }
 }
 

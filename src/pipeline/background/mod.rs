@@ -16,8 +16,9 @@
 //! reference.
 //!
 //! Beyond the paper, `match_radius` > 0 ([`neighbour`]) judges each pixel against the model in
-//! a small neighbourhood (for the residual misalignment of a stabilised frame); at 0 (the
-//! paper's) nothing of it runs.
+//! a small neighbourhood (for the residual misalignment of a stabilised frame; a frame the
+//! stabiliser moved judges with at least `stabilized_match_radius`, see `pipeline::judge`); at 0
+//! (the paper's) nothing of it runs.
 
 mod kernel;
 mod median;
@@ -184,14 +185,9 @@ impl BackgroundModel {
             ));
         }
         let k = Self::consts(params);
-        if params.match_radius > 0 {
-            neighbour::apply(
-                self.state(),
-                frame,
-                &k,
-                params.match_radius as usize,
-                &mut mask.data,
-            );
+        let radius = params.match_radius;
+        if radius > 0 {
+            neighbour::apply(self.state(), frame, &k, radius as usize, &mut mask.data);
             return Ok(());
         }
         let px = self.width * ROWS_PER_TASK;
@@ -222,15 +218,10 @@ impl BackgroundModel {
             return Ok(());
         }
         let k = Self::consts(params);
-        if params.match_radius > 0 {
+        let radius = params.match_radius;
+        if radius > 0 {
             let mut mask = Mask::new(w, h);
-            neighbour::apply(
-                self.state(),
-                frame,
-                &k,
-                params.match_radius as usize,
-                &mut mask.data,
-            );
+            neighbour::apply(self.state(), frame, &k, radius as usize, &mut mask.data);
             bits.pack(&mask);
             return Ok(());
         }
