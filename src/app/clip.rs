@@ -59,6 +59,8 @@ pub struct Clip {
     pub shown: Option<(usize, Arc<ColorImage>)>,
     pub texture: Option<egui::TextureHandle>,
     pub(crate) texture_frame: Option<usize>,
+    /// The picture adjustment the frame texture was made with.
+    pub(crate) texture_picture: trafficscope::viewer::adjust::ViewAdjust,
     pub mask_texture: Option<egui::TextureHandle>,
     /// (frame, generation, source) of the mask texture.
     pub(crate) mask_frame: Option<(usize, u64, u8)>,

@@ -201,6 +201,7 @@ impl TrafficscopeApp {
             shown: None,
             texture: None,
             texture_frame: None,
+            texture_picture: Default::default(),
             mask_texture: None,
             mask_frame: None,
             selected: None,

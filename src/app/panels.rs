@@ -108,6 +108,7 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     ui.checkbox(&mut o.predictions, "Kalman predictions (K)");
     ui.checkbox(&mut o.links, "Merge/split links (J)");
     ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
+    picture_ui(&mut o.picture, ui);
     if ui
         .selectable_label(app.lines.tool, "Counting-line tool (Shift+L)")
         .clicked()
@@ -141,6 +142,25 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     });
     if ui.button("Reset zoom (0)").clicked() {
         app.command(Command::ResetView);
+    }
+}
+
+/// Brightness, contrast and gamma of the picture (the view only).
+fn picture_ui(p: &mut trafficscope::viewer::adjust::ViewAdjust, ui: &mut egui::Ui) {
+    use trafficscope::viewer::adjust::ViewAdjust;
+    ui.label("Picture (the view only, not the analysis):");
+    ui.add(egui::Slider::new(&mut p.brightness, ViewAdjust::BRIGHTNESS).text("Brightness"));
+    ui.add(egui::Slider::new(&mut p.contrast, ViewAdjust::CONTRAST).text("Contrast"));
+    ui.add(
+        egui::Slider::new(&mut p.gamma, ViewAdjust::GAMMA)
+            .logarithmic(true)
+            .text("Gamma"),
+    );
+    if ui
+        .add_enabled(!p.is_identity(), egui::Button::new("Reset picture"))
+        .clicked()
+    {
+        *p = ViewAdjust::default();
     }
 }
 

@@ -16,6 +16,8 @@ pub struct Overlays {
     pub predictions: bool,
     pub links: bool,
     pub ground_truth: bool,
+    /// Brightness, contrast and gamma of the picture (the view only).
+    pub picture: trafficscope::viewer::adjust::ViewAdjust,
 }
 
 impl Default for Overlays {
@@ -29,6 +31,7 @@ impl Default for Overlays {
             predictions: false,
             links: true,
             ground_truth: true,
+            picture: Default::default(),
         }
     }
 }

@@ -30,10 +30,17 @@ pub fn mask_image(mask: &RleMask, color: Color32) -> egui::ColorImage {
 }
 
 /// Uploads the frame on screen and its mask as textures when they changed.
-fn update_textures(clip: &mut Clip, ctx: &egui::Context, opacity: f32) {
+fn update_textures(clip: &mut Clip, ctx: &egui::Context, overlays: &super::settings::Overlays) {
+    let opacity = overlays.mask_opacity;
+    let picture = overlays.picture.clamped();
     if let Some((k, img)) = &clip.shown {
-        if clip.texture_frame != Some(*k) {
-            let image = to_egui_image(img);
+        if clip.texture_frame != Some(*k) || clip.texture_picture != picture {
+            let image = if picture.is_identity() {
+                to_egui_image(img)
+            } else {
+                to_egui_image(&picture.apply(img))
+            };
+            clip.texture_picture = picture;
             match &mut clip.texture {
                 Some(t) => t.set(image, egui::TextureOptions::NEAREST),
                 None => {
@@ -101,7 +108,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             });
             return;
         };
-        update_textures(clip, ui.ctx(), overlays.mask_opacity);
+        update_textures(clip, ui.ctx(), &overlays);
         let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
         let m = navigate(clip, ui, &response, label_mode || drawing_tool);
         let area = response.rect;

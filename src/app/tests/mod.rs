@@ -5,6 +5,7 @@ mod follow;
 mod labels;
 mod lanes;
 mod objects;
+mod picture;
 mod regions;
 mod robust;
 mod support;
