@@ -15,7 +15,7 @@ use trafficscope::viewer::playback::TimeCommand;
 /// Height of one lane, points.
 const ROW: f32 = 14.0;
 /// Width of the names column, points.
-const NAMES: f32 = 96.0;
+const NAMES: f32 = 104.0;
 
 /// What the lanes panel asks for.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,7 +151,7 @@ pub fn lanes_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut cmds = Vec::new();
     egui::Panel::bottom("lanes")
         .resizable(true)
-        .default_size(230.0)
+        .default_size(300.0)
         .min_size(80.0)
         .show(ui, |ui| {
             let Some(clip) = app.clip.as_ref() else {
@@ -302,10 +302,10 @@ fn nice_step(raw: f64) -> f64 {
 
 /// The accessible name of a lane (its name column and bar).
 pub fn lane_name(lane: &Lane) -> String {
-    let what = match (lane.source, lane.is_group) {
-        (LaneSource::Track, true) => "group".to_string(),
-        (LaneSource::Track, false) => format!("track {}", lane.label.name()),
-        (LaneSource::Truth, _) => format!("truth {}", lane.label.name()),
+    let what = if lane.is_group {
+        "group"
+    } else {
+        lane.label.name()
     };
     format!(
         "{} {} {what}",

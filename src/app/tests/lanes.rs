@@ -140,7 +140,11 @@ fn lanes_show_every_track_mark_errors_select_jump_and_filter() {
     h.get_by_label("Tracks").click();
     h.run_steps(2);
     assert!(h.query_by_label(&name).is_none());
-    assert!(h.query_all_by_label_contains("truth car").count() > 0);
+    let g = lanes
+        .iter()
+        .find(|l| l.source == LaneSource::Truth)
+        .unwrap();
+    assert!(h.query_by_label(&crate::app::lanes::lane_name(g)).is_some());
     h.get_by_label("Tracks").click();
     h.run_steps(2);
 
