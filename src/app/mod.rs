@@ -17,6 +17,7 @@ mod motion_plot;
 mod paint;
 pub(crate) mod panels;
 mod params_panel;
+pub mod project;
 pub(crate) mod regions;
 pub mod settings;
 mod shortcuts;
@@ -64,6 +65,9 @@ pub struct StartOptions {
     pub label_mode: bool,
     /// Counting lines to load (a lines file).
     pub lines_file: Option<PathBuf>,
+    /// Where each clip's project is kept (label file, ground truth, lines, regions,
+    /// parameters). Default: the app's data folder, or none with `fresh_settings` (tests).
+    pub project_dir: Option<PathBuf>,
 }
 
 /// The application.
@@ -82,6 +86,9 @@ pub struct TrafficscopeApp {
     pub lines: lines::LinesState,
     pub regions: regions::RegionsState,
     pub lanes: lanes::LanesState,
+    pub project: project::ProjectState,
+    /// The parameters given at the start win over a project's at the first open.
+    start_params: bool,
     commands: Vec<Command>,
     default_params: Params,
     egui_ctx: egui::Context,
@@ -116,6 +123,14 @@ impl TrafficscopeApp {
             lines: lines::LinesState::default(),
             regions: regions::RegionsState::default(),
             lanes: lanes::LanesState::default(),
+            project: project::ProjectState {
+                dir: start
+                    .project_dir
+                    .clone()
+                    .or_else(|| (!start.fresh_settings).then(project::default_dir).flatten()),
+                ..Default::default()
+            },
+            start_params: start.params.is_some(),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_else(Params::recommended),
             egui_ctx: cc.egui_ctx.clone(),
@@ -176,6 +191,17 @@ impl TrafficscopeApp {
             }
         };
         let info = source.info().clone();
+        // What was set up on this clip before: its parameters, regions and lines now, its
+        // files once it is open.
+        let kept = project::load(self, path);
+        if let Some(p) = kept.as_ref().and_then(|k| k.params()) {
+            match p {
+                Ok(p) if !self.start_params => self.default_params = p,
+                Ok(_) => {}
+                Err(e) => self.error = Some(format!("The clip's project has bad parameters: {e}")),
+            }
+        }
+        self.start_params = false;
         let ctx = self.egui_ctx.clone();
         let frames = FrameServer::new(
             source,
@@ -185,6 +211,9 @@ impl TrafficscopeApp {
         let params = self.default_params.clone();
         let ctx = self.egui_ctx.clone();
         self.regions = regions::RegionsState::for_clip(path, info.width, info.height);
+        if let Some(k) = &kept {
+            self.regions.file = k.regions.clone();
+        }
         let roi = self.regions.roi(info.width, info.height).ok().flatten();
         let analysis =
             AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
@@ -224,6 +253,9 @@ impl TrafficscopeApp {
         self.labelling.question = None;
         self.labelling.selected = None;
         self.labelling.gesture = None;
+        if let Some(k) = &kept {
+            self.lines.lines = k.lines.clone();
+        }
         self.lines.changed();
         // Ground truth kept next to the project for this clip, if any.
         let found = self.clip.as_ref().and_then(|clip| {
@@ -231,6 +263,10 @@ impl TrafficscopeApp {
         });
         if let Some(candidate) = found {
             self.load_ground_truth(&candidate);
+        }
+        match &kept {
+            Some(k) => project::restore_files(self, k),
+            None => project::mark_saved(self),
         }
     }
 
@@ -483,6 +519,7 @@ impl eframe::App for TrafficscopeApp {
         self.apply_commands(ctx);
         self.update_clip(ctx);
         labels::autosave(self, false);
+        project::autosave(self);
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
@@ -516,6 +553,7 @@ impl eframe::App for TrafficscopeApp {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         labels::autosave(self, true);
+        project::autosave(self);
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
     }
 

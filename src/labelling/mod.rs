@@ -20,6 +20,7 @@ mod editor;
 pub mod follow;
 mod keyframes;
 pub mod objects;
+pub mod project;
 mod promote;
 pub mod session;
 

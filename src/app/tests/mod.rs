@@ -6,6 +6,7 @@ mod labels;
 mod lanes;
 mod objects;
 mod picture;
+mod project;
 mod regions;
 mod robust;
 mod support;

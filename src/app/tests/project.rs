@@ -1,0 +1,117 @@
+//! A clip is a project: counting lines, regions, parameters and the label file set up on a clip
+//! come back after a restart, whichever way the clip is opened again (command line, Recent /
+//! File → Open, drag and drop).
+
+use super::support::{analysed, app_harness, bundled, clip, step_until};
+use crate::app::labels::LabelCmd;
+use crate::app::lines::LineCmd;
+use crate::app::regions::RegionCmd;
+use crate::app::*;
+use trafficscope::geometry::BBox;
+
+#[test]
+fn lines_regions_parameters_and_labels_come_back_by_every_route() {
+    let dir = tempfile::tempdir().unwrap();
+    let projects = dir.path().join("projects");
+    let labels = dir.path().join("labels.json");
+    let start = || StartOptions {
+        source: Some(bundled()),
+        project_dir: Some(projects.clone()),
+        ..Default::default()
+    };
+    let mut h = app_harness(
+        (1100.0, 720.0),
+        StartOptions {
+            label_file: Some(labels.clone()),
+            ..start()
+        },
+    );
+    analysed(&mut h);
+    h.state_mut().command(Command::Lines(LineCmd::Add {
+        a: (0.0, 120.0),
+        b: (320.0, 120.0),
+    }));
+    h.state_mut().command(Command::Regions(RegionCmd::Add {
+        a: (0.0, 0.0),
+        b: (320.0, 30.0),
+    }));
+    let mut p = clip(&h).params.clone();
+    p.set("c", 3.0).unwrap();
+    h.state_mut().command(Command::SetParams(p.clone()));
+    h.state_mut().command(Command::Label(LabelCmd::Draw {
+        frame: 5,
+        bbox: BBox::new(10.0, 10.0, 20.0, 20.0),
+    }));
+    step_until(&mut h, "the project written", |a| {
+        a.project
+            .dir
+            .as_ref()
+            .and_then(|d| {
+                trafficscope::labelling::project::load(d, &bundled())
+                    .ok()
+                    .flatten()
+            })
+            .is_some_and(|k| !k.lines.is_empty() && k.params.is_some() && k.label_file.is_some())
+    });
+    step_until(&mut h, "the labels saved", |a| {
+        a.clip
+            .as_ref()
+            .and_then(|c| c.labels.as_ref())
+            .is_some_and(|l| l.is_saved())
+    });
+    analysed(&mut h);
+    let lines = h.state().lines.lines.clone();
+    let regions = h.state().regions.file.clone();
+    drop(h);
+
+    // A restart on the same clip (the command line): lines, regions and labels are back; the
+    // parameters given at the start win over the project's.
+    let mut h = app_harness((1100.0, 720.0), start());
+    h.run_steps(2);
+    assert_eq!(h.state().lines.lines, lines);
+    assert_eq!(h.state().regions.file, regions);
+    let file = clip(&h)
+        .labels
+        .as_ref()
+        .map(|l| l.file.path().to_path_buf());
+    assert_eq!(file.as_deref(), Some(labels.as_path()));
+    assert_eq!(
+        clip(&h).labels.as_ref().unwrap().editor.boxes_at(5).len(),
+        1
+    );
+    assert_eq!(
+        clip(&h).params.get("c"),
+        Some(trafficscope::Params::paper().c)
+    );
+    // Opened again as from Recent (or File → Open): the parameters too.
+    h.state_mut().command(Command::Open(bundled()));
+    h.run_steps(2);
+    assert_eq!(clip(&h).params.get("c"), Some(3.0));
+    assert_eq!(h.state().lines.lines, lines);
+    // Dropped on the window: the same.
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped(bundled())));
+    h.run_steps(3);
+    assert_eq!(
+        h.state().lines.lines,
+        lines,
+        "the project was written without the line? no: restored"
+    );
+    assert_eq!(h.state().regions.file, regions);
+    assert_eq!(clip(&h).params.get("c"), Some(3.0));
+    analysed(&mut h);
+}
+
+/// A file dropped on the window.
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
