@@ -400,9 +400,22 @@ fn lane_row_ui(
             }
         }
     }
+    // Keyframes: small ticks on the top edge, at most one per 4 points (a lane labelled in
+    // every frame stays readable zoomed out).
+    let mut last_x = f32::NEG_INFINITY;
     for &k in &lane.keyframes {
         let x = x_of(k as f64 + 0.5);
-        p.circle_filled(Pos2::new(x, bars.center().y), 2.5, Color32::WHITE);
+        if x - last_x >= 4.0 && x >= bars.left() && x <= bars.right() {
+            let tip = Pos2::new(x, bars.top() + 4.0);
+            let l = Pos2::new(x - 2.0, bars.top());
+            let r = Pos2::new(x + 2.0, bars.top());
+            p.add(egui::Shape::convex_polygon(
+                vec![l, r, tip],
+                Color32::WHITE,
+                Stroke::NONE,
+            ));
+            last_x = x;
+        }
     }
     for &(f, kind) in &lane.errors {
         let x = x_of(f as f64 + 0.5);
