@@ -58,10 +58,18 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
         "-q",
     ]);
     let read = |name: &str| std::fs::read(out.path().join(name)).unwrap();
+    // tracks.txt in the MOTChallenge results layout (issue 16: columns 8–10 = −1, the classes
+    // in classes.csv). Before it, with the class in column 8, the hash was 0xfd26_338e_5d49_dd5f;
+    // what the file says (frame, id, box, class) is unchanged: see the parsed hash below.
     assert_eq!(
         fnv(&read("tracks.txt"), FNV_START),
-        0xfd26_338e_5d49_dd5f,
+        0xf13e_22a0_4698_33b7,
         "tracks.txt"
+    );
+    assert_eq!(
+        parsed_hash(&out.path().join("tracks.txt")),
+        PAPER_PARSED_HASH,
+        "tracks.txt + classes.csv as read (frame, id, box, class)"
     );
     assert_eq!(
         fnv(&read("counts.json"), FNV_START),
@@ -90,6 +98,60 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
         .unwrap();
     assert_eq!(o.stdout, d.stdout);
     assert_ne!(o.stdout, p.stdout);
+}
+
+/// The hash of the tracks as the library reads them: frame, id, box and class of every line
+/// (classes from column 8 in old files, from classes.csv beside new ones).
+fn parsed_hash(tracks: &Path) -> u64 {
+    let p = trafficscope::ground_truth::mot::read_predictions(tracks).unwrap();
+    let text: String = p
+        .detections
+        .iter()
+        .map(|d| {
+            format!(
+                "{},{},{},{},{},{},{:?}\n",
+                d.frame, d.id, d.bbox.x, d.bbox.y, d.bbox.w, d.bbox.h, d.class
+            )
+        })
+        .collect();
+    fnv(text.as_bytes(), FNV_START)
+}
+
+/// [`parsed_hash`] of the `paper` preset's tracks.txt on the bundled clip, the same for the
+/// file of main before issue 16 (class in column 8) and for tracks.txt + classes.csv after.
+const PAPER_PARSED_HASH: u64 = 0x05fe_8f0a_a27d_b52d;
+
+/// With `TRAFFICSCOPE_BASELINE_BIN` set to a build from before the benchmark layout (e.g. main
+/// at 3dd40bb), the tracks it writes and ours read the same, frame by frame, on every preset.
+#[test]
+fn tracks_read_the_same_as_the_old_layout() {
+    let out = tempfile::tempdir().unwrap();
+    let new = out.path().join("new");
+    run(&["track", "assets/highway.mp4", "--preset", "paper", "--out", new.to_str().unwrap(), "-q"]);
+    assert_eq!(parsed_hash(&new.join("tracks.txt")), PAPER_PARSED_HASH);
+    let text = std::fs::read_to_string(new.join("tracks.txt")).unwrap();
+    assert!(text.lines().all(|l| l.ends_with(",1,-1,-1,-1")), "columns 7–10");
+    let Some(old_bin) = std::env::var_os("TRAFFICSCOPE_BASELINE_BIN") else {
+        eprintln!("TRAFFICSCOPE_BASELINE_BIN not set: compared with the recorded hash only");
+        return;
+    };
+    for preset in ["paper", "default"] {
+        let (old, new) = (out.path().join(format!("old-{preset}")), out.path().join(format!("new-{preset}")));
+        let o = Command::new(&old_bin)
+            .current_dir(repo())
+            .args(["track", "assets/highway.mp4", "--preset", preset, "-q", "--out"])
+            .arg(&old)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        run(&["track", "assets/highway.mp4", "--preset", preset, "-q", "--out", new.to_str().unwrap()]);
+        let old_text = std::fs::read_to_string(old.join("tracks.txt")).unwrap();
+        assert!(old_text.lines().any(|l| !l.ends_with(",-1,-1,-1")), "the old layout");
+        let a = trafficscope::ground_truth::mot::read_predictions(&old.join("tracks.txt")).unwrap();
+        let b = trafficscope::ground_truth::mot::read_predictions(&new.join("tracks.txt")).unwrap();
+        assert!(a.detections.iter().all(|d| d.class.is_some()));
+        assert_eq!(a, b, "{preset}");
+    }
 }
 
 fn data() -> Option<PathBuf> {

@@ -10,6 +10,7 @@ pub mod counting;
 pub mod output;
 mod predictions;
 mod preview;
+pub mod results;
 pub mod rerun;
 mod rle;
 pub mod run;

@@ -63,6 +63,15 @@ pub struct TrackArgs {
     /// (before any --line).
     #[arg(long = "lines", value_name = "FILE")]
     pub lines_file: Option<PathBuf>,
+    /// Also write the tracks in another benchmark's layout: kitti (DIR/tracks_kitti.txt, the
+    /// KITTI tracking layout with class names). tracks.txt (MOTChallenge) and classes.csv are
+    /// always written.
+    #[arg(long, value_name = "mot|kitti", default_value = "mot")]
+    pub format: String,
+    /// Also write one MOT results file per class: DIR/tracks_car.txt, tracks_bike.txt,
+    /// tracks_pedestrian.txt.
+    #[arg(long)]
+    pub per_class: bool,
 }
 
 /// The counting lines of `--lines FILE` then `--line …`, named and validated.
@@ -87,6 +96,11 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         None => trafficscope::video::sample::sample_clip_path()?,
     };
     let lines = counting_lines(&args)?;
+    let kitti = match args.format.trim().to_ascii_lowercase().as_str() {
+        "mot" | "motchallenge" => false,
+        "kitti" => true,
+        other => anyhow::bail!("--format {other}: expected mot or kitti"),
+    };
     let source = video::open(&source_path)?;
     let info = source.info().clone();
     check_lines_in_frame(&lines, &info, &source_path)?;
@@ -152,9 +166,8 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let tracks_path = args.out.join("tracks.txt");
     let tracks = output::final_tracks(&tracks, &summary.objects);
-    output::write_atomic(&tracks_path, tracks.as_bytes())?;
+    write_results(&args.out, &tracks, kitti, args.per_class)?;
     motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
     for w in &summary.warnings {
@@ -173,6 +186,30 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `tracks.txt` (MOTChallenge results, columns 8–10 −1) and `classes.csv`; with `kitti`,
+/// `tracks_kitti.txt`; with `per_class`, `tracks_<class>.txt`.
+fn write_results(
+    out: &std::path::Path,
+    internal: &str,
+    kitti: bool,
+    per_class: bool,
+) -> anyhow::Result<()> {
+    use trafficscope::analysis::results;
+    output::write_atomic(&out.join("tracks.txt"), results::mot_results(internal).as_bytes())?;
+    let runs = results::class_runs(internal);
+    output::write_atomic(&out.join("classes.csv"), results::classes_csv(&runs).as_bytes())?;
+    if kitti {
+        output::write_atomic(&out.join("tracks_kitti.txt"), results::kitti(internal).as_bytes())?;
+    }
+    if per_class {
+        for c in trafficscope::class::Class::ALL {
+            let name = format!("tracks_{}.txt", c.name());
+            output::write_atomic(&out.join(name), results::per_class(internal, c).as_bytes())?;
+        }
+    }
+    Ok(())
 }
 
 /// Every counting line must cross the frame.

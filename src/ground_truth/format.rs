@@ -81,9 +81,16 @@ pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth>
     }
 }
 
-/// Reads predictions: MOTChallenge results (or any ground-truth format, every considered
+/// Reads predictions: MOTChallenge results (with their `classes.csv`), KITTI tracking results
+/// (or any ground-truth format, every considered
 /// non-ignore box becoming a detection).
 pub fn read_predictions(path: &Path, opts: &ReadOptions) -> Result<Predictions> {
+    if !path.is_dir() {
+        let text = read_text(path)?;
+        if super::kitti::looks_like(&text) {
+            return super::kitti::parse_predictions(path, &text);
+        }
+    }
     match detect_format(path)? {
         Format::MotResults => mot::read_predictions(path),
         Format::Mot16 | Format::Mot15 => {

@@ -12,15 +12,19 @@
 //! Files:
 //! - [`json`]: the project's own versioned format (`"format": "trafficscope-ground-truth"`).
 //! - [`mot`]: MOTChallenge ground truth (MOT16/17 9 columns, MOT15 10 columns) and results.
+//! - [`classes`]: `classes.csv`, the classes beside a MOT results file (columns 8–10 = −1).
+//! - [`kitti`]: KITTI tracking results (read as predictions).
 //! - [`cvat`]: CVAT for video 1.1 XML.
 //! - [`cdnet`]: boxes derived from CDnet per-pixel masks (connected components of label 255).
 //! - [`store`]: saving and loading a clip's label file so that no label is lost (atomic writes,
 //!   a backup, damage and changes on disk detected).
 
 pub mod cdnet;
+pub mod classes;
 pub mod cvat;
 mod format;
 pub mod json;
+pub mod kitti;
 mod model;
 pub mod mot;
 pub mod store;

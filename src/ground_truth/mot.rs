@@ -7,8 +7,9 @@
 //!   every box with `consider = 0` is an ignore region.
 //! - MOT15 ground truth, 10 columns: `frame,id,left,top,width,height,conf,x,y,z`; columns 8–10
 //!   are world coordinates, so the class comes from an option; `conf = 0` marks an ignore box.
-//! - Results, 10 columns: `frame,id,left,top,width,height,conf,class,-1,-1` as `track` writes
-//!   them (class a MOT16 id, or -1 when unknown).
+//! - Results, 10 columns: `frame,id,left,top,width,height,conf,-1,-1,-1` as `track` writes
+//!   them (the classes in `classes.csv` beside them); files with a MOT16 class id in column 8
+//!   (what `track` wrote before) are read too.
 
 use super::model::{GroundTruth, GtBox, GtObject, Label};
 use crate::class::Class;
@@ -276,10 +277,18 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
     Ok(gt)
 }
 
-/// Reads MOTChallenge results (10 columns; column 8 a MOT16 class id or -1).
+/// Reads MOTChallenge results (10 columns; column 8 a MOT16 class id as files before the
+/// benchmark layout had it, or −1). Lines without a class there take it from the sidecar
+/// `classes.csv` ([`super::classes`]) when there is one.
 pub fn read_predictions(path: &Path) -> Result<Predictions> {
     let text = crate::files::read_text(path)?;
-    parse_predictions(path, &text)
+    let mut p = parse_predictions(path, &text)?;
+    if p.detections.iter().any(|d| d.class.is_none()) {
+        if let Some(side) = super::classes::sidecar_of(path) {
+            super::classes::apply(&mut p, &super::classes::read(&side)?);
+        }
+    }
+    Ok(p)
 }
 
 /// [`read_predictions`] on text already read; `path` names it in errors.
