@@ -70,7 +70,10 @@ fn track_writes_mot_tracks_counts_and_masks() {
     assert!(classes.starts_with("id,class,first,last\n"), "{classes}");
     let pred = trafficscope::ground_truth::mot::read_predictions(&dir.join("tracks.txt")).unwrap();
     assert_eq!(pred.detections.len(), lines);
-    assert!(pred.detections.iter().all(|d| d.class.is_some()), "every line has its class");
+    assert!(
+        pred.detections.iter().all(|d| d.class.is_some()),
+        "every line has its class"
+    );
 
     let counts: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap()).unwrap();
@@ -475,27 +478,57 @@ fn track_writes_kitti_and_per_class_files_that_read_back_the_same() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let opts = trafficscope::ground_truth::ReadOptions::default();
-    let read = |name: &str| trafficscope::ground_truth::read_predictions(&dir.join(name), &opts).unwrap();
+    let read =
+        |name: &str| trafficscope::ground_truth::read_predictions(&dir.join(name), &opts).unwrap();
     let mot = read("tracks.txt");
     let kitti = read("tracks_kitti.txt");
     let first = std::fs::read_to_string(dir.join("tracks_kitti.txt")).unwrap();
-    assert!(first.starts_with("0 "), "KITTI frames are 0-based: {}", &first[..40]);
+    assert!(
+        first.starts_with("0 "),
+        "KITTI frames are 0-based: {}",
+        &first[..40]
+    );
     assert_eq!(mot.detections.len(), kitti.detections.len());
     for (a, b) in mot.detections.iter().zip(&kitti.detections) {
         assert_eq!((a.frame, a.id, a.class), (b.frame, b.id, b.class));
-        for (x, y) in [(a.bbox.x, b.bbox.x), (a.bbox.y, b.bbox.y), (a.bbox.w, b.bbox.w), (a.bbox.h, b.bbox.h)] {
+        for (x, y) in [
+            (a.bbox.x, b.bbox.x),
+            (a.bbox.y, b.bbox.y),
+            (a.bbox.w, b.bbox.w),
+            (a.bbox.h, b.bbox.h),
+        ] {
             assert!((x - y).abs() < 1e-9, "{a:?} {b:?}");
         }
     }
     let mut total = 0;
     for c in trafficscope::class::Class::ALL {
         let p = read(&format!("tracks_{}.txt", c.name()));
-        let expected: Vec<_> = mot.detections.iter().filter(|d| d.class == Some(c)).map(|d| (d.frame, d.id, d.bbox)).collect();
-        let got: Vec<_> = p.detections.iter().map(|d| (d.frame, d.id, d.bbox)).collect();
+        let expected: Vec<_> = mot
+            .detections
+            .iter()
+            .filter(|d| d.class == Some(c))
+            .map(|d| (d.frame, d.id, d.bbox))
+            .collect();
+        let got: Vec<_> = p
+            .detections
+            .iter()
+            .map(|d| (d.frame, d.id, d.bbox))
+            .collect();
         assert_eq!(got, expected, "{c}");
         total += got.len();
     }
     assert_eq!(total, mot.detections.len());
-    let bad = run(&["track", "--out", dir.to_str().unwrap(), "--format", "xml", "-q"]);
-    assert!(!bad.status.success() && stderr(&bad).contains("--format xml"), "{}", stderr(&bad));
+    let bad = run(&[
+        "track",
+        "--out",
+        dir.to_str().unwrap(),
+        "--format",
+        "xml",
+        "-q",
+    ]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains("--format xml"),
+        "{}",
+        stderr(&bad)
+    );
 }

@@ -39,6 +39,17 @@ fn eval_json_has_the_documented_keys_and_matches_the_library() {
     ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // HOTA as {hota, deta, assa, loca}, each in [0, 1].
+    let h = v["hota"].as_object().unwrap();
+    assert_eq!(
+        h.keys().map(String::as_str).collect::<Vec<_>>(),
+        ["assa", "deta", "hota", "loca"]
+    );
+    assert!(
+        h.values()
+            .all(|x| (0.0..=1.0).contains(&x.as_f64().unwrap())),
+        "{h:?}"
+    );
     let want: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(fixtures().join("motmetrics/expected.json")).unwrap(),
     )
@@ -86,6 +97,9 @@ fn eval_json_has_the_documented_keys_and_matches_the_library() {
         assert!(ok, "{err}");
         assert!(out.contains("Mean") || out.contains("mean"), "{fmt}: {out}");
         assert!(out.contains("MOTA"), "{fmt}");
+        for k in ["HOTA", "DetA", "AssA", "LocA"] {
+            assert!(out.contains(k), "{fmt}: {k}");
+        }
     }
 }
 

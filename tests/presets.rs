@@ -127,26 +127,58 @@ const PAPER_PARSED_HASH: u64 = 0x05fe_8f0a_a27d_b52d;
 fn tracks_read_the_same_as_the_old_layout() {
     let out = tempfile::tempdir().unwrap();
     let new = out.path().join("new");
-    run(&["track", "assets/highway.mp4", "--preset", "paper", "--out", new.to_str().unwrap(), "-q"]);
+    run(&[
+        "track",
+        "assets/highway.mp4",
+        "--preset",
+        "paper",
+        "--out",
+        new.to_str().unwrap(),
+        "-q",
+    ]);
     assert_eq!(parsed_hash(&new.join("tracks.txt")), PAPER_PARSED_HASH);
     let text = std::fs::read_to_string(new.join("tracks.txt")).unwrap();
-    assert!(text.lines().all(|l| l.ends_with(",1,-1,-1,-1")), "columns 7–10");
+    assert!(
+        text.lines().all(|l| l.ends_with(",1,-1,-1,-1")),
+        "columns 7–10"
+    );
     let Some(old_bin) = std::env::var_os("TRAFFICSCOPE_BASELINE_BIN") else {
         eprintln!("TRAFFICSCOPE_BASELINE_BIN not set: compared with the recorded hash only");
         return;
     };
     for preset in ["paper", "default"] {
-        let (old, new) = (out.path().join(format!("old-{preset}")), out.path().join(format!("new-{preset}")));
+        let (old, new) = (
+            out.path().join(format!("old-{preset}")),
+            out.path().join(format!("new-{preset}")),
+        );
         let o = Command::new(&old_bin)
             .current_dir(repo())
-            .args(["track", "assets/highway.mp4", "--preset", preset, "-q", "--out"])
+            .args([
+                "track",
+                "assets/highway.mp4",
+                "--preset",
+                preset,
+                "-q",
+                "--out",
+            ])
             .arg(&old)
             .output()
             .unwrap();
         assert!(o.status.success());
-        run(&["track", "assets/highway.mp4", "--preset", preset, "-q", "--out", new.to_str().unwrap()]);
+        run(&[
+            "track",
+            "assets/highway.mp4",
+            "--preset",
+            preset,
+            "-q",
+            "--out",
+            new.to_str().unwrap(),
+        ]);
         let old_text = std::fs::read_to_string(old.join("tracks.txt")).unwrap();
-        assert!(old_text.lines().any(|l| !l.ends_with(",-1,-1,-1")), "the old layout");
+        assert!(
+            old_text.lines().any(|l| !l.ends_with(",-1,-1,-1")),
+            "the old layout"
+        );
         let a = trafficscope::ground_truth::mot::read_predictions(&old.join("tracks.txt")).unwrap();
         let b = trafficscope::ground_truth::mot::read_predictions(&new.join("tracks.txt")).unwrap();
         assert!(a.detections.iter().all(|d| d.class.is_some()));

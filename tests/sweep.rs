@@ -50,16 +50,19 @@ fn sweep_of_a_detection_parameter_reruns_detection_only_and_scores_each_value() 
     assert!(o.status.success(), "{err}");
     let text = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert!(lines[0].starts_with("min_area,car,bike,pedestrian,total,f_measure,mota,idf1,l_over_k"));
+    assert!(lines[0]
+        .starts_with("min_area,car,bike,pedestrian,total,f_measure,mota,idf1,hota,l_over_k"));
     assert_eq!(lines.len(), 4, "{text}");
     let mut totals = Vec::new();
     for (l, v) in lines[1..].iter().zip(["100", "300", "500"]) {
         let f: Vec<&str> = l.split(',').collect();
         assert_eq!(f[0], v);
-        assert_eq!(f[12], "detection", "{l}");
-        assert_eq!(f[13], "700", "{l}");
+        assert_eq!(f[13], "detection", "{l}");
+        assert_eq!(f[14], "700", "{l}");
         let mota: f64 = f[6].parse().unwrap();
         assert!((-10.0..=1.0).contains(&mota), "{l}");
+        let hota: f64 = f[8].parse().unwrap();
+        assert!((0.0..=1.0).contains(&hota), "{l}");
         totals.push(f[4].parse::<u32>().unwrap());
     }
     assert!(

@@ -161,7 +161,10 @@ mod tests {
             classes_csv(&runs),
             "id,class,first,last\n1,car,1,2\n1,bike,3,3\n2,pedestrian,1,1\n"
         );
-        assert_eq!(per_class(INTERNAL, Class::Pedestrian), "1,2,5,5,10,30,1,-1,-1,-1\n");
+        assert_eq!(
+            per_class(INTERNAL, Class::Pedestrian),
+            "1,2,5,5,10,30,1,-1,-1,-1\n"
+        );
         assert_eq!(
             kitti(INTERNAL).lines().nth(3).unwrap(),
             "2 1 Cyclist -1 -1 -10 12.50 20.00 42.50 60.00 -1 -1 -1 -1000 -1000 -1000 -10 1"

@@ -106,6 +106,7 @@ pub fn compare_ui(clip: &super::Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>
             if let (Some(a), Some(b)) = (cmp.a, cmp.b) {
                 row("MOTA", a.mota, b.mota, 3);
                 row("IDF1", a.idf1, b.idf1, 3);
+                row("HOTA", a.hota, b.hota, 3);
                 row("L/K", a.l_over_k, b.l_over_k, 3);
                 row("TP", a.tp as f64, b.tp as f64, 0);
                 row("FP", a.fp as f64, b.fp as f64, 0);

@@ -404,6 +404,11 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
         "Frames {}–{}: MOTA {:.3}  MOTP {:.3}  IDF1 {:.3}  TP {}  FP {}  FN {}  ID switches {}",
         r.window.first, r.window.last, c.mota, c.motp, c.idf1, c.tp, c.fp, c.fn_, c.idsw
     ));
+    let h = &r.hota;
+    ui.label(format!(
+        "HOTA {:.3}  DetA {:.3}  AssA {:.3}  LocA {:.3}",
+        h.hota, h.deta, h.assa, h.loca
+    ));
     counts_ui(ui, &r.counts);
     let names = [
         "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN",

@@ -29,6 +29,7 @@ pub enum Score {
     Counted,
     Mota,
     Idf1,
+    Hota,
     LOverK,
 }
 
@@ -38,6 +39,7 @@ impl Score {
             Score::Counted => "objects counted",
             Score::Mota => "MOTA",
             Score::Idf1 => "IDF1",
+            Score::Hota => "HOTA",
             Score::LOverK => "L/K",
         }
     }
@@ -47,6 +49,7 @@ impl Score {
             Score::Counted => Some(f64::from(r.total)),
             Score::Mota => r.mota,
             Score::Idf1 => r.idf1,
+            Score::Hota => r.hota,
             Score::LOverK => r.l_over_k,
         }
     }
@@ -162,7 +165,13 @@ pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command
             egui::ComboBox::from_label("Score")
                 .selected_text(score.name())
                 .show_ui(ui, |ui| {
-                    for sc in [Score::Counted, Score::Mota, Score::Idf1, Score::LOverK] {
+                    for sc in [
+                        Score::Counted,
+                        Score::Mota,
+                        Score::Idf1,
+                        Score::Hota,
+                        Score::LOverK,
+                    ] {
                         ui.selectable_value(&mut score, sc, sc.name());
                     }
                 });

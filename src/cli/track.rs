@@ -197,11 +197,20 @@ fn write_results(
     per_class: bool,
 ) -> anyhow::Result<()> {
     use trafficscope::analysis::results;
-    output::write_atomic(&out.join("tracks.txt"), results::mot_results(internal).as_bytes())?;
+    output::write_atomic(
+        &out.join("tracks.txt"),
+        results::mot_results(internal).as_bytes(),
+    )?;
     let runs = results::class_runs(internal);
-    output::write_atomic(&out.join("classes.csv"), results::classes_csv(&runs).as_bytes())?;
+    output::write_atomic(
+        &out.join("classes.csv"),
+        results::classes_csv(&runs).as_bytes(),
+    )?;
     if kitti {
-        output::write_atomic(&out.join("tracks_kitti.txt"), results::kitti(internal).as_bytes())?;
+        output::write_atomic(
+            &out.join("tracks_kitti.txt"),
+            results::kitti(internal).as_bytes(),
+        )?;
     }
     if per_class {
         for c in trafficscope::class::Class::ALL {

@@ -1,92 +1,154 @@
-//! Optimal assignment on `f64` scores (the Hungarian method, shortest augmenting paths), exact
-//! on floating-point scores: no rounding to integers, so near-ties are decided by the scores.
+//! Optimal assignment on `f64` scores, exact on floating-point scores (no rounding to
+//! integers, so near-ties are decided by the scores): SciPy's `linear_sum_assignment`
+//! (shortest augmenting paths, Crouse 2016, `rectangular_lsap.cpp`) step for step, so that
+//! exact ties are broken as TrackEval and py-motmetrics, which call it, break them.
 
 /// The assignment of rows to columns that maximises the total score, over a `rows × cols`
 /// matrix given by `score(i, j)`. Returns `(row, col)` pairs for every row when `rows ≤ cols`
-/// (else every column), in row order. Scores must be finite. Ties are decided by the order of
-/// rows and columns, deterministically.
+/// (else every column), in row order. Scores must be finite. Ties are broken as SciPy's
+/// `linear_sum_assignment(-score)` breaks them.
 pub fn max_score_assignment(
     rows: usize,
     cols: usize,
     score: impl Fn(usize, usize) -> f64,
 ) -> Vec<(usize, usize)> {
-    solve(rows, cols, &score)
-}
-
-fn solve(rows: usize, cols: usize, score: &dyn Fn(usize, usize) -> f64) -> Vec<(usize, usize)> {
     if rows == 0 || cols == 0 {
         return Vec::new();
     }
-    if rows > cols {
-        let mut t = solve(cols, rows, &|i, j| score(j, i));
-        for p in &mut t {
-            *p = (p.1, p.0);
-        }
-        t.sort_unstable();
-        return t;
-    }
-    // Minimise cost = -score. Classic O(n²m) potentials formulation, 1-based helpers.
-    let (n, m) = (rows, cols);
-    let cost = |i: usize, j: usize| -score(i - 1, j - 1);
-    let mut u = vec![0.0f64; n + 1];
-    let mut v = vec![0.0f64; m + 1];
-    let mut p = vec![0usize; m + 1]; // p[j]: the row assigned to column j (0 = none)
-    let mut way = vec![0usize; m + 1];
-    for i in 1..=n {
-        p[0] = i;
-        let mut j0 = 0usize;
-        let mut minv = vec![f64::INFINITY; m + 1];
-        let mut used = vec![false; m + 1];
-        loop {
-            used[j0] = true;
-            let i0 = p[j0];
-            let mut delta = f64::INFINITY;
-            let mut j1 = 0usize;
-            for j in 1..=m {
-                if !used[j] {
-                    let cur = cost(i0, j) - u[i0] - v[j];
-                    if cur < minv[j] {
-                        minv[j] = cur;
-                        way[j] = j0;
-                    }
-                    if minv[j] < delta {
-                        delta = minv[j];
-                        j1 = j;
-                    }
-                }
-            }
-            if j1 == 0 {
-                // Only with non-finite scores; stop rather than loop.
-                break;
-            }
-            for j in 0..=m {
-                if used[j] {
-                    u[p[j]] += delta;
-                    v[j] -= delta;
-                } else {
-                    minv[j] -= delta;
-                }
-            }
-            j0 = j1;
-            if p[j0] == 0 {
-                break;
-            }
-        }
-        loop {
-            let j1 = way[j0];
-            p[j0] = p[j1];
-            j0 = j1;
-            if j0 == 0 {
-                break;
-            }
+    // SciPy transposes a matrix with more rows than columns, and minimises the negated score.
+    let transpose = cols < rows;
+    let (nr, nc) = if transpose {
+        (cols, rows)
+    } else {
+        (rows, cols)
+    };
+    let mut cost = vec![0.0f64; nr * nc];
+    for i in 0..nr {
+        for j in 0..nc {
+            let s = if transpose { score(j, i) } else { score(i, j) };
+            cost[i * nc + j] = if s.is_finite() { -s } else { 0.0 };
         }
     }
-    let mut out: Vec<(usize, usize)> = (1..=m)
-        .filter(|&j| p[j] != 0)
-        .map(|j| (p[j] - 1, j - 1))
+    let col4row = solve(nr, nc, &cost);
+    let mut out: Vec<(usize, usize)> = col4row
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &j)| j.map(|j| if transpose { (j, i) } else { (i, j) }))
         .collect();
     out.sort_unstable();
     out
+}
+
+/// The shortest augmenting path from row `i` (SciPy's `augmenting_path`): the sink column
+/// and the path's cost, or `None` when no column can be reached.
+#[allow(clippy::too_many_arguments)]
+fn augmenting_path(
+    nc: usize,
+    cost: &[f64],
+    u: &[f64],
+    v: &[f64],
+    path: &mut [usize],
+    row4col: &[Option<usize>],
+    shortest: &mut [f64],
+    mut i: usize,
+    sr: &mut [bool],
+    sc: &mut [bool],
+    remaining: &mut [usize],
+) -> Option<(usize, f64)> {
+    let mut min_val = 0.0f64;
+    let mut num_remaining = nc;
+    for (it, r) in remaining.iter_mut().enumerate() {
+        // Filled in reverse order: a constant matrix gives the identity.
+        *r = nc - it - 1;
+    }
+    sr.fill(false);
+    sc.fill(false);
+    shortest.fill(f64::INFINITY);
+    loop {
+        let mut index = usize::MAX;
+        let mut lowest = f64::INFINITY;
+        sr[i] = true;
+        for (it, &j) in remaining.iter().enumerate().take(num_remaining) {
+            let r = min_val + cost[i * nc + j] - u[i] - v[j];
+            if r < shortest[j] {
+                path[j] = i;
+                shortest[j] = r;
+            }
+            if shortest[j] < lowest || (shortest[j] == lowest && row4col[j].is_none()) {
+                lowest = shortest[j];
+                index = it;
+            }
+        }
+        min_val = lowest;
+        if min_val == f64::INFINITY || index == usize::MAX {
+            return None;
+        }
+        let j = remaining[index];
+        sc[j] = true;
+        num_remaining -= 1;
+        remaining[index] = remaining[num_remaining];
+        match row4col[j] {
+            None => return Some((j, min_val)),
+            Some(r) => i = r,
+        }
+    }
+}
+
+/// SciPy's `solve` for `nr ≤ nc`: the column of each row.
+fn solve(nr: usize, nc: usize, cost: &[f64]) -> Vec<Option<usize>> {
+    let mut u = vec![0.0f64; nr];
+    let mut v = vec![0.0f64; nc];
+    let mut shortest = vec![f64::INFINITY; nc];
+    let mut path = vec![usize::MAX; nc];
+    let mut col4row: Vec<Option<usize>> = vec![None; nr];
+    let mut row4col: Vec<Option<usize>> = vec![None; nc];
+    let mut sr = vec![false; nr];
+    let mut sc = vec![false; nc];
+    let mut remaining = vec![0usize; nc];
+    for cur_row in 0..nr {
+        let Some((sink, min_val)) = augmenting_path(
+            nc,
+            cost,
+            &u,
+            &v,
+            &mut path,
+            &row4col,
+            &mut shortest,
+            cur_row,
+            &mut sr,
+            &mut sc,
+            &mut remaining,
+        ) else {
+            break;
+        };
+        u[cur_row] += min_val;
+        for i in 0..nr {
+            if sr[i] && i != cur_row {
+                if let Some(c) = col4row[i] {
+                    u[i] += min_val - shortest[c];
+                }
+            }
+        }
+        for j in 0..nc {
+            if sc[j] {
+                v[j] -= min_val - shortest[j];
+            }
+        }
+        let mut j = sink;
+        loop {
+            let i = path[j];
+            row4col[j] = Some(i);
+            let previous = col4row[i].replace(j);
+            if i == cur_row {
+                break;
+            }
+            match previous {
+                Some(p) => j = p,
+                None => break,
+            }
+        }
+    }
+    col4row
 }
 
 #[cfg(test)]

@@ -7,8 +7,9 @@
 //!   matched to an object of another class or to nothing; C, F, I — ground-truth objects of the
 //!   class; J — all detections (those dropped on ignore regions excluded); K — all ground-truth
 //!   objects (ignore regions excluded); L = A + D + G; and TP, FP, FN;
-//! - CLEAR MOT and identity scores ([`clear`]) overall (class-agnostic) and per class (the
-//!   detections of the class against the objects of the class, ignore regions shared).
+//! - CLEAR MOT and identity scores ([`clear`]) and HOTA ([`hota`]) overall (class-agnostic)
+//!   and per class (the detections of the class against the objects of the class, ignore
+//!   regions shared).
 //!
 //! [`masks`] scores foreground masks against CDnet ground truth ([`pixel`]).
 
@@ -16,6 +17,7 @@ pub mod assign;
 pub mod clear;
 mod columns;
 pub mod counts;
+pub mod hota;
 pub mod masks;
 pub mod matching;
 pub mod pixel;
@@ -24,6 +26,7 @@ pub mod summary;
 
 pub use clear::ClearMetrics;
 pub use columns::{Columns, COLUMN_NAMES};
+pub use hota::Hota;
 pub use matching::Continuity;
 pub use report::{Report, ReportFormat};
 pub use summary::Summary;
@@ -250,20 +253,17 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
     }
     let n = per_frame.len() as f64;
     let mean = Columns::from_values(total.map(|t| t as f64 / n));
-    let per_class = Class::ALL
-        .iter()
-        .map(|&c| {
-            (
-                c.name().to_string(),
-                clear::evaluate_frames(
-                    &class_frames(&frames, c),
-                    opts.iou_threshold,
-                    opts.continuity,
-                )
-                .1,
-            )
-        })
-        .collect();
+    let ignored: Vec<Vec<bool>> = outcomes.iter().map(|o| o.ignored.clone()).collect();
+    let hota = hota::evaluate(&frames, &ignored);
+    let mut per_class = std::collections::BTreeMap::new();
+    let mut per_class_hota = std::collections::BTreeMap::new();
+    for c in Class::ALL {
+        let cf = class_frames(&frames, c);
+        let (co, cm) = clear::evaluate_frames(&cf, opts.iou_threshold, opts.continuity);
+        let ci: Vec<Vec<bool>> = co.into_iter().map(|o| o.ignored).collect();
+        per_class.insert(c.name().to_string(), cm);
+        per_class_hota.insert(c.name().to_string(), hota::evaluate(&cf, &ci));
+    }
     Ok(Report {
         window: report::Window {
             first: window.first,
@@ -276,7 +276,9 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         total: Columns::from_values(total),
         mean,
         clear: overall,
+        hota,
         per_class,
+        per_class_hota,
         counts: counts::count_objects(gt, pred, window),
     })
 }

@@ -5,7 +5,9 @@
 //! `mean` (each `A` … `L`, `tp`, `fp`, `fn`), `clear` (`mota`, `motp`, `moda`, `idf1`, `idp`,
 //! `idr`, `precision`, `recall`, `tp`, `fp`, `fn`, `idsw`, `frag`, `gt`, `detections`, `objects`,
 //! `mt`, `pt`, `ml`, `idtp`, `idfp`, `idfn`), `per_class` (`car`, `bike`, `pedestrian`, each
-//! like `clear`) and `counts` (`gt` and `pred`: objects in the window per class, `car`,
+//! like `clear`), `hota` (`hota`, `deta`, `assa`, `loca`: HOTA and its parts, each the mean
+//! over α = 0.05 … 0.95, TrackEval's definition), `per_class_hota` (each class like `hota`)
+//! and `counts` (`gt` and `pred`: objects in the window per class, `car`,
 //! `bike`, `pedestrian`, `total`; `error`: predicted − actual per class and `total`, `abs` the
 //! sum of the per-class magnitudes, `relative` that over the actual total; see
 //! [`super::counts`]). Undefined ratios (zero denominators) are `null`.
@@ -43,7 +45,11 @@ pub struct Report {
     pub total: Columns<u64>,
     pub mean: Columns<f64>,
     pub clear: ClearMetrics,
+    /// HOTA overall (class-agnostic), the means over α of HOTA, DetA, AssA and LocA.
+    pub hota: super::hota::Hota,
     pub per_class: BTreeMap<String, ClearMetrics>,
+    /// HOTA per class (the class's detections against the class's objects).
+    pub per_class_hota: BTreeMap<String, super::hota::Hota>,
     pub counts: super::counts::CountReport,
 }
 
@@ -80,11 +86,14 @@ pub(crate) fn fmt_ratio(v: f64) -> String {
 
 /// The rows of the CLEAR summary: name and a value per column (overall, car, bike, pedestrian).
 fn clear_rows(r: &Report) -> (Vec<String>, Vec<(&'static str, Vec<String>)>) {
-    let mut cols: Vec<(String, &ClearMetrics)> = vec![("overall".into(), &r.clear)];
+    let none = super::hota::Hota::default();
+    let mut cols: Vec<(String, &ClearMetrics, &super::hota::Hota)> =
+        vec![("overall".into(), &r.clear, &r.hota)];
     // Classes in the order of the A–L table (car, bike, pedestrian).
     for c in crate::class::Class::ALL {
         if let Some(v) = r.per_class.get(c.name()) {
-            cols.push((c.name().to_string(), v));
+            let h = r.per_class_hota.get(c.name()).unwrap_or(&none);
+            cols.push((c.name().to_string(), v, h));
         }
     }
     let header = cols.iter().map(|c| c.0.clone()).collect();
@@ -112,10 +121,24 @@ fn clear_rows(r: &Report) -> (Vec<String>, Vec<(&'static str, Vec<String>)>) {
         ("IDTP", |m| m.idtp.to_string()),
         ("IDFN", |m| m.idfn.to_string()),
     ];
-    let rows = specs
+    type HotaGetter = fn(&super::hota::Hota) -> f64;
+    let hota_specs: [(&'static str, HotaGetter); 4] = [
+        ("HOTA", |h| h.hota),
+        ("DetA", |h| h.deta),
+        ("AssA", |h| h.assa),
+        ("LocA", |h| h.loca),
+    ];
+    let mut rows: Vec<(&'static str, Vec<String>)> = specs
         .iter()
         .map(|(name, get)| (*name, cols.iter().map(|c| get(c.1)).collect()))
         .collect();
+    let hota_rows = hota_specs
+        .iter()
+        .map(|(name, get)| (*name, cols.iter().map(|c| fmt_ratio(get(c.2))).collect()));
+    // HOTA rows after IDF1/IDP/IDR.
+    let tail = rows.split_off(6);
+    rows.extend(hota_rows);
+    rows.extend(tail);
     (header, rows)
 }
 
@@ -157,7 +180,7 @@ fn markdown(r: &Report) -> String {
     let (header, rows) = clear_rows(r);
     let _ = writeln!(
         s,
-        "\nCLEAR MOT and identity scores (MOTP = mean IoU of the matches):\n"
+        "\nCLEAR MOT, identity and HOTA scores (MOTP = mean IoU of the matches; HOTA, DetA, AssA, LocA: means over α = 0.05 … 0.95):\n"
     );
     let _ = writeln!(s, "| Metric | {} |", header.join(" | "));
     let _ = writeln!(s, "|---|{}", "---:|".repeat(header.len()));

@@ -5,11 +5,13 @@ use super::{evaluate, EvalOptions};
 use crate::ground_truth::{GroundTruth, Predictions};
 use crate::Result;
 
-/// MOTA, IDF1, TP/FP/FN and the paper's L/K over the ground truth's window.
+/// MOTA, IDF1, HOTA, TP/FP/FN and the paper's L/K over the ground truth's window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Summary {
     pub mota: f64,
     pub idf1: f64,
+    /// HOTA (mean over α, TrackEval's definition).
+    pub hota: f64,
     pub tp: u64,
     pub fp: u64,
     pub fn_: u64,
@@ -25,6 +27,7 @@ impl Summary {
         Ok(Self {
             mota: c.mota,
             idf1: c.idf1,
+            hota: report.hota.hota,
             tp: c.tp,
             fp: c.fp,
             fn_: c.fn_,

@@ -37,6 +37,7 @@ pub struct SweepRow {
     /// CLEAR MOT and identity scores, L/K (with box ground truth).
     pub mota: Option<f64>,
     pub idf1: Option<f64>,
+    pub hota: Option<f64>,
     pub l_over_k: Option<f64>,
     pub tp: Option<u64>,
     pub fp: Option<u64>,
@@ -100,6 +101,7 @@ fn scores(
             .map(|c| cdnet_score(c, store).scores().f_measure),
         mota: None,
         idf1: None,
+        hota: None,
         l_over_k: None,
         tp: None,
         fp: None,
@@ -112,6 +114,7 @@ fn scores(
         if let Ok(r) = Summary::of(gt, &crate::analysis::predictions(store)) {
             row.mota = Some(r.mota);
             row.idf1 = Some(r.idf1);
+            row.hota = Some(r.hota);
             row.l_over_k = Some(r.l_over_k);
             row.tp = Some(r.tp);
             row.fp = Some(r.fp);
@@ -190,10 +193,10 @@ pub fn run_with_base(
 pub fn to_csv(param: &str, rows: &[SweepRow]) -> String {
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
     let opti = |v: Option<u64>| v.map(|x| x.to_string()).unwrap_or_default();
-    let mut s = format!("{param},car,bike,pedestrian,total,f_measure,mota,idf1,l_over_k,tp,fp,fn,stage,frames_rerun,seconds\n");
+    let mut s = format!("{param},car,bike,pedestrian,total,f_measure,mota,idf1,hota,l_over_k,tp,fp,fn,stage,frames_rerun,seconds\n");
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
             r.value,
             r.car,
             r.bike,
@@ -202,6 +205,7 @@ pub fn to_csv(param: &str, rows: &[SweepRow]) -> String {
             opt(r.f_measure),
             opt(r.mota),
             opt(r.idf1),
+            opt(r.hota),
             opt(r.l_over_k),
             opti(r.tp),
             opti(r.fp),

@@ -63,8 +63,12 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<ClassRun>> {
                 })
         };
         let id = whole(0, "id", 0)? as u32;
-        let class = Class::from_name(f[1])
-            .ok_or_else(|| err(format!("column 2 (class): '{}' is not car, bike or pedestrian", f[1])))?;
+        let class = Class::from_name(f[1]).ok_or_else(|| {
+            err(format!(
+                "column 2 (class): '{}' is not car, bike or pedestrian",
+                f[1]
+            ))
+        })?;
         let first = whole(2, "first", 1)? as usize;
         let last = whole(3, "last", 1)? as usize;
         if last < first {
@@ -111,10 +115,22 @@ mod tests {
     fn refuses_bad_rows_with_line_and_column() {
         let p = Path::new("classes.csv");
         let e = parse(p, "id,class,first,last\n1,car,1,5\n2,truck,1,5\n").unwrap_err();
-        assert!(e.to_string().contains(":3") || e.to_string().contains("line 3"), "{e}");
+        assert!(
+            e.to_string().contains(":3") || e.to_string().contains("line 3"),
+            "{e}"
+        );
         assert!(e.to_string().contains("truck"), "{e}");
-        assert!(parse(p, "1,car,0,5\n").unwrap_err().to_string().contains("first"));
-        assert!(parse(p, "1,car,5,4\n").unwrap_err().to_string().contains("before"));
-        assert_eq!(parse(p, "id,class,first,last\n7,person,2,9\n").unwrap()[0].class, Class::Pedestrian);
+        assert!(parse(p, "1,car,0,5\n")
+            .unwrap_err()
+            .to_string()
+            .contains("first"));
+        assert!(parse(p, "1,car,5,4\n")
+            .unwrap_err()
+            .to_string()
+            .contains("before"));
+        assert_eq!(
+            parse(p, "id,class,first,last\n7,person,2,9\n").unwrap()[0].class,
+            Class::Pedestrian
+        );
     }
 }

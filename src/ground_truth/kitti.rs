@@ -60,21 +60,44 @@ pub fn parse_predictions(path: &Path, text: &str) -> Result<Predictions> {
             f[k].parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| err(format!("field {} ({name}): '{}' is not a number", k + 1, f[k])))
+                .ok_or_else(|| {
+                    err(format!(
+                        "field {} ({name}): '{}' is not a number",
+                        k + 1,
+                        f[k]
+                    ))
+                })
         };
         let frame = num(0, "frame")?;
         let id = num(1, "id")?;
         if frame < 0.0 || frame.fract() != 0.0 || frame >= f64::from(u32::MAX) {
-            return Err(err(format!("field 1 (frame): '{}' is not a whole number ≥ 0", f[0])));
+            return Err(err(format!(
+                "field 1 (frame): '{}' is not a whole number ≥ 0",
+                f[0]
+            )));
         }
         if id < 0.0 || id.fract() != 0.0 || id > f64::from(u32::MAX) {
-            return Err(err(format!("field 2 (id): '{}' is not a whole number ≥ 0", f[1])));
+            return Err(err(format!(
+                "field 2 (id): '{}' is not a whole number ≥ 0",
+                f[1]
+            )));
         }
-        let (left, top, right, bottom) = (num(6, "left")?, num(7, "top")?, num(8, "right")?, num(9, "bottom")?);
+        let (left, top, right, bottom) = (
+            num(6, "left")?,
+            num(7, "top")?,
+            num(8, "right")?,
+            num(9, "bottom")?,
+        );
         if right <= left || bottom <= top {
-            return Err(err("fields 7–10 (left top right bottom): an empty box".into()));
+            return Err(err(
+                "fields 7–10 (left top right bottom): an empty box".into()
+            ));
         }
-        let conf = if f.len() == 18 { num(17, "score")? } else { 1.0 };
+        let conf = if f.len() == 18 {
+            num(17, "score")?
+        } else {
+            1.0
+        };
         let (frame, id) = (frame as usize + 1, id as u32);
         if let Some(first) = seen.insert((frame, id), line) {
             return Err(err(format!(
