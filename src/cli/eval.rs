@@ -10,12 +10,20 @@ use trafficscope::ground_truth::{self, ClipInfo, Format, FrameRange, ReadOptions
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
     /// Ground truth: the project's JSON, MOTChallenge text (MOT16/17 9 columns; MOT15 10
-    /// columns with --class), CVAT XML or a CDnet groundtruth folder (recognised by content).
+    /// columns with --class), CVAT XML or a CDnet groundtruth folder (recognised by content);
+    /// or a MOTChallenge benchmark folder (SEQ/gt/gt.txt, SEQ/seqinfo.ini, seqmaps/): every
+    /// sequence is scored, then all combined.
     #[arg(long)]
     pub gt: PathBuf,
-    /// Predictions: MOTChallenge results (tracks.txt) or any ground-truth format.
+    /// Predictions: MOTChallenge results (tracks.txt, with classes.csv), KITTI tracking
+    /// results or any ground-truth format; with a benchmark folder, the folder of results
+    /// files, one SEQ.txt per sequence.
     #[arg(long)]
     pub pred: PathBuf,
+    /// With a benchmark folder: the seqmap naming its sequences (default: the one file of
+    /// seqmaps/, else every SEQ/gt/gt.txt).
+    #[arg(long, value_name = "FILE")]
+    pub seqmap: Option<PathBuf>,
     /// Frames to score, 1-based inclusive (default: the ground truth's annotated frames).
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
@@ -149,6 +157,27 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
         "motmetrics" | "last-match" => Continuity::LastMatch,
         other => bail!("--continuity {other}: expected trackeval or motmetrics"),
     };
+    if eval::benchmark::is_benchmark_folder(&args.gt) {
+        if args.frames.is_some() || args.class.is_some() {
+            bail!("--frames and --class do not apply to a benchmark folder (each sequence is scored over 1..seqLength, class-agnostic)");
+        }
+        let opts = EvalOptions {
+            iou_threshold: args.iou,
+            continuity,
+            window: None,
+        };
+        let report = eval::benchmark::evaluate_benchmark(
+            &args.gt,
+            &args.pred,
+            args.seqmap.as_deref(),
+            &opts,
+        )?;
+        emit(
+            &eval::benchmark::render(&report, format),
+            args.out.as_deref(),
+        )?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let read = ReadOptions {
         class: parse_class(args.class.as_deref())?,
         min_area: args.min_area,

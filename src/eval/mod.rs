@@ -14,6 +14,7 @@
 //! [`masks`] scores foreground masks against CDnet ground truth ([`pixel`]).
 
 pub mod assign;
+pub mod benchmark;
 pub mod clear;
 mod columns;
 pub mod counts;
