@@ -532,3 +532,103 @@ fn track_writes_kitti_and_per_class_files_that_read_back_the_same() {
         stderr(&bad)
     );
 }
+
+/// `track --detections`: our tracking on another detector's boxes. The "detector" here is
+/// PETS S2L1's ground truth (confidence 0.9) plus a box every fifth frame in the corner
+/// (confidence 0.1): tracked, the boxes come back as near-perfect tracks, and the threshold
+/// decides whether the corner box is tracked.
+#[test]
+fn track_on_another_detectors_boxes() {
+    let data = repo("../shared/data/pets2009-s2l1");
+    if !data.exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
+        eprintln!("skipped: {} is not here", data.display());
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let gt = data.join("gt.txt");
+    let mut det = String::new();
+    let mut corner = std::collections::BTreeSet::new();
+    for line in std::fs::read_to_string(&gt).unwrap().lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[6] != "0" {
+            det += &format!("{},-1,{},{},{},{},0.9\n", f[0], f[2], f[3], f[4], f[5]);
+        }
+        let frame: usize = f[0].parse().unwrap();
+        if frame % 5 == 0 && corner.insert(frame) {
+            det += &format!("{frame},-1,10,10,40,80,0.1\n");
+        }
+    }
+    let det_path = tmp.path().join("det.txt");
+    std::fs::write(&det_path, det).unwrap();
+    let mut fps = Vec::new();
+    for min in ["0", "0.5"] {
+        let out = tmp.path().join(format!("o{min}"));
+        let o = run(&[
+            "track",
+            data.join("vtest.avi").to_str().unwrap(),
+            "--detections",
+            det_path.to_str().unwrap(),
+            "--min-confidence",
+            min,
+            "--max-frames",
+            "400",
+            "--preset",
+            "paper",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let e = run(&[
+            "eval",
+            "--gt",
+            gt.to_str().unwrap(),
+            "--pred",
+            out.join("tracks.txt").to_str().unwrap(),
+            "--class",
+            "pedestrian",
+            "--frames",
+            "1..400",
+            "--format",
+            "json",
+        ]);
+        assert!(e.status.success(), "{}", stderr(&e));
+        let v: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+        assert!(
+            v["clear"]["mota"].as_f64().unwrap() > 0.95,
+            "{min}: {}",
+            v["clear"]
+        );
+        assert!(
+            v["hota"]["hota"].as_f64().unwrap() > 0.9,
+            "{min}: {}",
+            v["hota"]
+        );
+        fps.push(v["clear"]["fp"].as_u64().unwrap());
+    }
+    assert!(
+        fps[0] >= 40 && fps[1] == 0,
+        "the corner box is tracked only below the threshold: {fps:?}"
+    );
+    let bad = tmp.path().join("bad.txt");
+    std::fs::write(&bad, "1,-1,10,10,40,80,0.9\n2,-1,10,10,forty,80,0.9\n").unwrap();
+    let o = run(&[
+        "track",
+        data.join("vtest.avi").to_str().unwrap(),
+        "--detections",
+        bad.to_str().unwrap(),
+        "--out",
+        tmp.path().join("x").to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("bad.txt:2") && stderr(&o).contains("width"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -7,6 +7,7 @@
 //! passes a `notify` callback (the GUI's "request repaint").
 
 pub mod counting;
+pub mod external;
 pub mod output;
 mod predictions;
 mod preview;

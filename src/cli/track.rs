@@ -68,6 +68,19 @@ pub struct TrackArgs {
     /// always written.
     #[arg(long, value_name = "mot|kitti", default_value = "mot")]
     pub format: String,
+    /// Track another detector's boxes instead of detecting: a MOTChallenge detection file
+    /// (frame,id,left,top,width,height,conf[,x,y,z], 1-based frames). The frames of SOURCE are
+    /// decoded for their size and pixels (re-identification); the background model is not run.
+    #[arg(long, value_name = "DET.txt")]
+    pub detections: Option<PathBuf>,
+    /// With --detections: only boxes with at least this confidence (default: every box).
+    #[arg(
+        long,
+        value_name = "X",
+        requires = "detections",
+        allow_hyphen_values = true
+    )]
+    pub min_confidence: Option<f64>,
     /// Also write one MOT results file per class: DIR/tracks_car.txt, tracks_bike.txt,
     /// tracks_pedestrian.txt.
     #[arg(long)]
@@ -145,7 +158,8 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let summary = trafficscope::analysis::run::run_in(source, &params, roi, args.max_frames, |r| {
+    let external = external_detections(&args)?;
+    let on_result = |r: &trafficscope::pipeline::FrameResult| {
         output::mot_lines(r, &mut tracks);
         motions.add(r);
         if let Some(w) = writer.as_mut() {
@@ -158,7 +172,20 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
             None => {}
         }
         Ok(())
-    })
+    };
+    let summary = match &external {
+        Some((dets, min)) => trafficscope::analysis::external::run_on_detections(
+            source,
+            &params,
+            dets,
+            *min,
+            args.max_frames,
+            on_result,
+        ),
+        None => {
+            trafficscope::analysis::run::run_in(source, &params, roi, args.max_frames, on_result)
+        }
+    }
     .with_context(|| format!("tracking {}", source_path.display()));
     let written = writer.map(|w| w.finish()).transpose();
     let summary = summary?;
@@ -219,6 +246,31 @@ fn write_results(
         }
     }
     Ok(())
+}
+
+/// `--detections FILE` read, with the `--min-confidence` threshold (default: every box).
+fn external_detections(
+    args: &TrackArgs,
+) -> anyhow::Result<
+    Option<(
+        trafficscope::ground_truth::detections::DetectionsByFrame,
+        f64,
+    )>,
+> {
+    let Some(p) = &args.detections else {
+        return Ok(None);
+    };
+    if args.roi.is_some() {
+        anyhow::bail!("--roi does not apply to --detections (the boxes are the other detector's)");
+    }
+    let min = args.min_confidence.unwrap_or(f64::NEG_INFINITY);
+    if min.is_nan() {
+        anyhow::bail!("--min-confidence must be a number");
+    }
+    Ok(Some((
+        trafficscope::ground_truth::detections::read(p)?,
+        min,
+    )))
 }
 
 /// Every counting line must cross the frame.

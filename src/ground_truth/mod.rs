@@ -14,6 +14,7 @@
 //! - [`mot`]: MOTChallenge ground truth (MOT16/17 9 columns, MOT15 10 columns) and results.
 //! - [`classes`]: `classes.csv`, the classes beside a MOT results file (columns 8–10 = −1).
 //! - [`kitti`]: KITTI tracking results (read as predictions).
+//! - [`detections`]: another detector's boxes (MOT `det.txt`), for `track --detections`.
 //! - [`cvat`]: CVAT for video 1.1 XML.
 //! - [`cdnet`]: boxes derived from CDnet per-pixel masks (connected components of label 255).
 //! - [`store`]: saving and loading a clip's label file so that no label is lost (atomic writes,
@@ -22,6 +23,7 @@
 pub mod cdnet;
 pub mod classes;
 pub mod cvat;
+pub mod detections;
 mod format;
 pub mod json;
 pub mod kitti;
