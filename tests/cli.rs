@@ -632,3 +632,128 @@ fn track_on_another_detectors_boxes() {
         stderr(&o)
     );
 }
+
+/// `track --render`: a video OpenCV reads back with the clip's frame count and size, its
+/// frames the clip's with the overlays drawn; `--interval`: counts per interval that add up to
+/// the run's totals.
+#[test]
+fn track_renders_a_video_and_counts_per_interval() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("r");
+    let clip = repo("assets/highway.mp4");
+    for (name, interval) in [("out.mp4", "50"), ("out.avi", "3s")] {
+        let video = tmp.path().join(name);
+        let o = run(&[
+            "track",
+            clip.to_str().unwrap(),
+            "--preset",
+            "paper",
+            "--out",
+            dir.to_str().unwrap(),
+            "--max-frames",
+            "160",
+            "--render",
+            video.to_str().unwrap(),
+            "--interval",
+            interval,
+            "--line",
+            "0,120,320,120",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut back = trafficscope::video::open(&video).unwrap();
+        assert_eq!(
+            (back.info().width, back.info().height),
+            (320, 240),
+            "{name}"
+        );
+        let mut n = 0;
+        let mut src = trafficscope::video::open(&clip).unwrap();
+        let mut diff_max = 0u8;
+        while let Some(f) = back.next_frame().unwrap() {
+            let s = src.next_frame().unwrap().unwrap();
+            // The frame number is drawn in the top-left corner: those pixels changed.
+            let corner = (0..20).flat_map(|y| (0..60).map(move |x| (y * 320 + x) * 3));
+            diff_max = diff_max.max(corner.map(|i| f.data[i].abs_diff(s.data[i])).max().unwrap());
+            n += 1;
+        }
+        assert_eq!(n, 160, "{name}: frames read back");
+        assert!(
+            diff_max > 100,
+            "{name}: the overlays are drawn ({diff_max})"
+        );
+        let csv = std::fs::read_to_string(dir.join("intervals.csv")).unwrap();
+        let rows: Vec<Vec<&str>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        let intervals: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0]).collect();
+        // 160 frames: 50-frame intervals → 4; 3 s at the clip's frame rate → ceil(160 / (3 fps)).
+        let fps = trafficscope::video::open(&clip)
+            .unwrap()
+            .info()
+            .fps
+            .unwrap();
+        let want = if interval == "50" {
+            4
+        } else {
+            (160.0 / (3.0 * fps)).ceil() as usize
+        };
+        assert_eq!(intervals.len(), want, "{name}: {csv}");
+        let counts: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap())
+                .unwrap();
+        let objects: u64 = rows
+            .iter()
+            .filter(|r| r[5] == "objects")
+            .map(|r| r[10].parse::<u64>().unwrap())
+            .sum();
+        assert_eq!(
+            objects,
+            counts["totals"]["total"].as_u64().unwrap(),
+            "{csv}"
+        );
+        let lines: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("lines.json")).unwrap())
+                .unwrap();
+        let crossed: u64 = rows
+            .iter()
+            .filter(|r| r[5] == "line1")
+            .map(|r| r[10].parse::<u64>().unwrap())
+            .sum();
+        assert_eq!(
+            crossed,
+            lines["lines"][0]["total"]["total"].as_u64().unwrap(),
+            "{csv}"
+        );
+    }
+    let bad = run(&[
+        "track",
+        clip.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--render",
+        tmp.path().join("x.gif").to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains(".mp4"),
+        "{}",
+        stderr(&bad)
+    );
+    let bad = run(&[
+        "track",
+        clip.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--interval",
+        "0",
+        "-q",
+    ]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains("--interval"),
+        "{}",
+        stderr(&bad)
+    );
+}

@@ -8,9 +8,11 @@
 
 pub mod counting;
 pub mod external;
+pub mod intervals;
 pub mod output;
 mod predictions;
 mod preview;
+pub mod render;
 pub mod rerun;
 pub mod results;
 mod rle;

@@ -81,6 +81,14 @@ pub struct TrackArgs {
         allow_hyphen_values = true
     )]
     pub min_confidence: Option<f64>,
+    /// Also write the video with the overlays (boxes in their class's colour with ids and
+    /// classes, trajectories, the frame number) to FILE (.mp4, .mov, .m4v, .avi or .webm).
+    #[arg(long, value_name = "FILE")]
+    pub render: Option<PathBuf>,
+    /// Also write counts per interval to DIR/intervals.csv: objects counted and each counting
+    /// line's crossings per class, per interval of N frames (500) or of a duration (60s, 2min).
+    #[arg(long, value_name = "N|Ns")]
+    pub interval: Option<String>,
     /// Also write one MOT results file per class: DIR/tracks_car.txt, tracks_bike.txt,
     /// tracks_pedestrian.txt.
     #[arg(long)]
@@ -159,11 +167,29 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         None
     };
     let external = external_detections(&args)?;
+    let interval = args
+        .interval
+        .as_deref()
+        .map(trafficscope::analysis::intervals::Interval::parse)
+        .transpose()?;
+    if let Some(iv) = interval {
+        iv.frames(info.fps)?;
+    }
+    let mut renderer = match &args.render {
+        Some(p) => Some(
+            trafficscope::analysis::render::Renderer::create(video::open(&source_path)?, p)?
+                .with_lines(&lines),
+        ),
+        None => None,
+    };
     let on_result = |r: &trafficscope::pipeline::FrameResult| {
         output::mot_lines(r, &mut tracks);
         motions.add(r);
         if let Some(w) = writer.as_mut() {
             w.write(r.frame_idx, r.mask.clone())?;
+        }
+        if let Some(v) = renderer.as_mut() {
+            v.frame(r)?;
         }
         done += 1;
         match &bar {
@@ -197,6 +223,22 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     write_results(&args.out, &tracks, kitti, args.per_class)?;
     motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
+    if let Some(iv) = interval {
+        let csv = trafficscope::analysis::intervals::intervals_csv(
+            &summary.objects,
+            lines_report.as_ref(),
+            summary.frames,
+            iv,
+            info.fps,
+        )?;
+        output::write_atomic(&args.out.join("intervals.csv"), csv.as_bytes())?;
+    }
+    if let (Some(v), Some(p)) = (renderer, &args.render) {
+        let n = v.finish()?;
+        if !args.quiet {
+            eprintln!("rendered {n} frames with the overlays into {}", p.display());
+        }
+    }
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
