@@ -117,11 +117,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         None => trafficscope::video::sample::sample_clip_path()?,
     };
     let lines = counting_lines(&args)?;
-    let kitti = match args.format.trim().to_ascii_lowercase().as_str() {
-        "mot" | "motchallenge" => false,
-        "kitti" => true,
-        other => anyhow::bail!("--format {other}: expected mot or kitti"),
-    };
+    let kitti = wants_kitti(&args)?;
     let source = video::open(&source_path)?;
     let info = source.info().clone();
     check_lines_in_frame(&lines, &info, &source_path)?;
@@ -144,16 +140,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         .map_or(info.frame_count, |m| m.min(info.frame_count)) as u64;
     let bar = progress_bar(total, args.quiet);
     if !args.quiet {
-        eprintln!(
-            "tracking {} ({}x{}, {} frames{})",
-            info.path.display(),
-            info.width,
-            info.height,
-            info.frame_count,
-            info.fps
-                .map(|f| format!(", {f:.2} fps"))
-                .unwrap_or_default()
-        );
+        announce(&info);
     }
     let mut tracks = String::new();
     // With `stabilize` on: each frame's motion (background → frame), and the largest shift.
@@ -167,21 +154,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         None
     };
     let external = external_detections(&args)?;
-    let interval = args
-        .interval
-        .as_deref()
-        .map(trafficscope::analysis::intervals::Interval::parse)
-        .transpose()?;
-    if let Some(iv) = interval {
-        iv.frames(info.fps)?;
-    }
-    let mut renderer = match &args.render {
-        Some(p) => Some(
-            trafficscope::analysis::render::Renderer::create(video::open(&source_path)?, p)?
-                .with_lines(&lines),
-        ),
-        None => None,
-    };
+    let (interval, mut renderer) = exports(&args, &source_path, &lines, &info)?;
     let on_result = |r: &trafficscope::pipeline::FrameResult| {
         output::mot_lines(r, &mut tracks);
         motions.add(r);
@@ -223,22 +196,14 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     write_results(&args.out, &tracks, kitti, args.per_class)?;
     motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
-    if let Some(iv) = interval {
-        let csv = trafficscope::analysis::intervals::intervals_csv(
-            &summary.objects,
-            lines_report.as_ref(),
-            summary.frames,
-            iv,
-            info.fps,
-        )?;
-        output::write_atomic(&args.out.join("intervals.csv"), csv.as_bytes())?;
-    }
-    if let (Some(v), Some(p)) = (renderer, &args.render) {
-        let n = v.finish()?;
-        if !args.quiet {
-            eprintln!("rendered {n} frames with the overlays into {}", p.display());
-        }
-    }
+    write_exports(
+        &args,
+        interval,
+        renderer,
+        &summary,
+        lines_report.as_ref(),
+        info.fps,
+    )?;
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
@@ -255,6 +220,87 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--format`: whether the KITTI layout is asked for too.
+fn wants_kitti(args: &TrackArgs) -> anyhow::Result<bool> {
+    match args.format.trim().to_ascii_lowercase().as_str() {
+        "mot" | "motchallenge" => Ok(false),
+        "kitti" => Ok(true),
+        other => anyhow::bail!("--format {other}: expected mot or kitti"),
+    }
+}
+
+fn announce(info: &video::SourceInfo) {
+    eprintln!(
+        "tracking {} ({}x{}, {} frames{})",
+        info.path.display(),
+        info.width,
+        info.height,
+        info.frame_count,
+        info.fps
+            .map(|f| format!(", {f:.2} fps"))
+            .unwrap_or_default()
+    );
+}
+
+type Exports = (
+    Option<trafficscope::analysis::intervals::Interval>,
+    Option<trafficscope::analysis::render::Renderer>,
+);
+
+/// `--interval` (checked against the clip's frame rate before tracking) and the `--render`
+/// writer.
+fn exports(
+    args: &TrackArgs,
+    source_path: &std::path::Path,
+    lines: &[CountingLine],
+    info: &video::SourceInfo,
+) -> anyhow::Result<Exports> {
+    let interval = args
+        .interval
+        .as_deref()
+        .map(trafficscope::analysis::intervals::Interval::parse)
+        .transpose()?;
+    if let Some(iv) = interval {
+        iv.frames(info.fps)?;
+    }
+    let renderer = match &args.render {
+        Some(p) => Some(
+            trafficscope::analysis::render::Renderer::create(video::open(source_path)?, p)?
+                .with_lines(lines),
+        ),
+        None => None,
+    };
+    Ok((interval, renderer))
+}
+
+/// `intervals.csv`, and the rendered video closed.
+fn write_exports(
+    args: &TrackArgs,
+    interval: Option<trafficscope::analysis::intervals::Interval>,
+    renderer: Option<trafficscope::analysis::render::Renderer>,
+    summary: &trafficscope::analysis::run::RunSummary,
+    lines_report: Option<&LinesReport>,
+    fps: Option<f64>,
+) -> anyhow::Result<()> {
+    if let Some(iv) = interval {
+        let csv = trafficscope::analysis::intervals::intervals_csv(
+            &summary.objects,
+            lines_report,
+            summary.frames,
+            iv,
+            fps,
+        )?;
+        output::write_atomic(&args.out.join("intervals.csv"), csv.as_bytes())?;
+    }
+    if let (Some(v), Some(p)) = (renderer, &args.render) {
+        let n = v.finish()?;
+        if !args.quiet {
+            eprintln!("rendered {n} frames with the overlays into {}", p.display());
+        }
+    }
+    Ok(())
 }
 
 /// `tracks.txt` (MOTChallenge results, columns 8–10 −1) and `classes.csv`; with `kitti`,
