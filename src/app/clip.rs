@@ -84,6 +84,9 @@ pub struct Clip {
     pub comparison: Option<Comparison>,
     /// Increases with every new run (for caches of derived results).
     pub generation: u64,
+    /// Another tracker's results under review (File → Open results…): drawn over the frame
+    /// and scored by the evaluation window instead of the pipeline's.
+    pub foreign: Option<super::foreign::ForeignResults>,
 }
 
 impl Clip {

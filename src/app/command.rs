@@ -11,6 +11,11 @@ pub enum Command {
     OpenFolderDialog,
     LoadGroundTruth(PathBuf),
     LoadGroundTruthDialog,
+    /// Review another tracker's results over the clip.
+    #[cfg_attr(not(test), allow(dead_code))]
+    OpenResults(PathBuf),
+    OpenResultsDialog,
+    CloseResults,
     Time(TimeCommand),
     /// Go to a 1-based frame typed by the user.
     GoTo(usize),
@@ -75,6 +80,9 @@ impl TrafficscopeApp {
             | Command::OpenFolderDialog
             | Command::LoadGroundTruth(..)
             | Command::LoadGroundTruthDialog
+            | Command::OpenResults(..)
+            | Command::OpenResultsDialog
+            | Command::CloseResults
             | Command::LoadParamsDialog
             | Command::SaveParamsDialog => self.file_command(c),
             Command::Time(..)
@@ -142,6 +150,13 @@ impl TrafficscopeApp {
                     .pick_file()
                 {
                     self.load_ground_truth(&p);
+                }
+            }
+            Command::OpenResults(p) => foreign::open(self, &p),
+            Command::OpenResultsDialog => foreign::open_dialog(self),
+            Command::CloseResults => {
+                if let Some(c) = self.clip.as_mut() {
+                    c.foreign = None;
                 }
             }
             Command::LoadParamsDialog => {

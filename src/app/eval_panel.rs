@@ -14,9 +14,9 @@ use trafficscope::eval::report::{render, ReportFormat};
 use trafficscope::eval::{self, EvalOptions, FrameIssues, Report};
 use trafficscope::ground_truth::FrameRange;
 
-/// (generation, frames analysed, labels revision, first, last): what a cached result was
+/// (generation, frames analysed, labels revision, first, last, foreign results revision): what a cached result was
 /// computed from.
-type Key = (u64, usize, u64, usize, usize);
+type Key = (u64, usize, u64, usize, usize, u64);
 
 /// Pixel counts, scores and the number of frames scored, or why not.
 pub type PixelResult = Result<(PixelCounts, PixelScores, usize), String>;
@@ -86,6 +86,7 @@ fn key_of(app: &TrafficscopeApp) -> Option<Key> {
         clip.labels_revision,
         app.eval.first,
         app.eval.last,
+        clip.foreign.as_ref().map_or(0, |f| f.revision),
     ))
 }
 
@@ -126,7 +127,11 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
     }
     let gt = clip.ground_truth.as_ref()?;
     if st.report.as_ref().map(|r| r.0) != Some(key) {
-        let pred = trafficscope::experiment::compare::predictions(&clip.store);
+        // Another tracker's results under review, else the pipeline's.
+        let pred = match &clip.foreign {
+            Some(f) => f.predictions.clone(),
+            None => trafficscope::experiment::compare::predictions(&clip.store),
+        };
         let window = FrameRange::new(st.first, st.last).map_err(|e| e.to_string());
         let opts = window.map(|w| EvalOptions {
             window: Some(w),
@@ -316,6 +321,14 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let frame_count = app.clip.as_ref().map(|c| c.info.frame_count).unwrap_or(1);
     let has_gt = app.clip.as_ref().is_some_and(|c| c.ground_truth.is_some());
     let partial = app.clip.as_ref().is_some_and(|c| !c.store.finished);
+    let scoring = app.clip.as_ref().and_then(|c| c.foreign.as_ref()).map(|f| {
+        format!(
+            "Scoring the results {} ({} boxes, {} ids), not the pipeline's (File > Close results).",
+            f.path.display(),
+            f.predictions.detections.len(),
+            f.ids
+        )
+    });
     // The report first: it sets the default window (the ground truth's annotated frames).
     let report = report(app).cloned();
     let issues: Vec<FrameIssues> = app
@@ -348,7 +361,9 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 cmds.push(Command::CopyEval);
             }
         });
-        if partial {
+        if let Some(t) = &scoring {
+            ui.colored_label(theme::FOREIGN, t);
+        } else if partial {
             ui.weak("The analysis is still running: the table covers the frames analysed so far.");
         }
         ui.horizontal_wrapped(|ui| {

@@ -10,6 +10,7 @@ mod command;
 mod compare;
 mod dialogs;
 mod eval_panel;
+mod foreign;
 pub mod labels;
 mod lines;
 mod motion_plot;
@@ -63,6 +64,8 @@ pub struct StartOptions {
     pub label_mode: bool,
     /// Counting lines to load (a lines file).
     pub lines_file: Option<PathBuf>,
+    /// Another tracker's results to review over the clip.
+    pub results_file: Option<PathBuf>,
 }
 
 /// The application.
@@ -139,6 +142,9 @@ impl TrafficscopeApp {
         if let Some(f) = start.lines_file {
             lines::load_at_start(&mut app, &f);
         }
+        if let Some(f) = start.results_file {
+            foreign::open(&mut app, &f);
+        }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
                 app.error = Some(format!(
@@ -214,6 +220,7 @@ impl TrafficscopeApp {
             show_pinned: false,
             comparison: None,
             generation: 0,
+            foreign: None,
         });
         self.settings.remember(path);
         self.error = rescued;

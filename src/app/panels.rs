@@ -57,6 +57,18 @@ fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if ui.button("Load ground truth…").clicked() {
         app.command(Command::LoadGroundTruthDialog);
     }
+    if ui
+        .button("Open results…")
+        .on_hover_text("another tracker's results (MOT, KITTI) to review over the clip and score")
+        .clicked()
+    {
+        app.command(Command::OpenResultsDialog);
+    }
+    if app.clip.as_ref().is_some_and(|c| c.foreign.is_some())
+        && ui.button("Close results").clicked()
+    {
+        app.command(Command::CloseResults);
+    }
     ui.separator();
     use super::labels::LabelCmd;
     use trafficscope::ground_truth::Format;

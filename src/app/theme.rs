@@ -12,6 +12,8 @@ pub fn class_color(class: Class) -> Color32 {
     }
 }
 
+/// Another tracker's results (File → Open results…).
+pub const FOREIGN: Color32 = Color32::from_rgb(255, 80, 200);
 /// Merged objects (groups).
 pub const GROUP: Color32 = Color32::from_rgb(230, 90, 230);
 /// Ground-truth boxes (drawn dashed).

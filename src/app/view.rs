@@ -161,10 +161,19 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             let look = Look {
                 selected,
                 hovered,
-                label_mode,
+                // Under another tracker's results, the pipeline's boxes are dimmed.
+                label_mode: label_mode || clip.foreign.is_some(),
                 search_window,
             };
             draw_pipeline(&c, store, r, &overlays, shown_idx, &look);
+        }
+        if let (Some(f), true) = (&clip.foreign, overlays.boxes) {
+            let trail = if overlays.trajectories {
+                overlays.trajectory_len
+            } else {
+                0
+            };
+            super::foreign::draw(&painter, &m, f, shown_idx + 1, trail, &c.font);
         }
         if let (Some(p), true) = (preview, overlays.boxes) {
             draw_preview(&c, p);

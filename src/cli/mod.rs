@@ -66,6 +66,10 @@ pub struct OpenArgs {
     /// Counting lines to load (a lines file, as for `track --lines`).
     #[arg(long, value_name = "FILE")]
     pub lines: Option<std::path::PathBuf>,
+    /// Another tracker's results to review over the clip (MOT results, KITTI; as File > Open
+    /// results…): drawn over the frames and scored in the evaluation window.
+    #[arg(long, value_name = "FILE")]
+    pub results: Option<std::path::PathBuf>,
 }
 
 pub fn run() -> anyhow::Result<ExitCode> {
@@ -89,6 +93,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             labels: None,
             label: false,
             lines: None,
+            results: None,
         }),
     }
 }
@@ -120,6 +125,7 @@ fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Resu
         label_file: args.labels,
         label_mode: args.label,
         lines_file: args.lines,
+        results_file: args.results,
     })?;
     Ok(ExitCode::SUCCESS)
 }

@@ -3,5 +3,6 @@
 mod app;
 mod labels;
 mod regions;
+mod results;
 mod robust;
 mod support;

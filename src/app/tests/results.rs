@@ -1,0 +1,159 @@
+//! Reviewing another tracker's results (File → Open results…): a MOT results file in the
+//! benchmark layout (columns 8–10 −1, classes in classes.csv) opened over the bundled clip, drawn
+//! and scored live in the evaluation window instead of the pipeline's results, with the error
+//! navigation on it; closing it scores the pipeline again.
+
+use super::support::{analysed, bundled, clip};
+use crate::app::eval_panel::IssueKind;
+use crate::app::*;
+use egui::Key;
+use egui_kittest::kittest::Queryable;
+use std::fmt::Write as _;
+
+#[test]
+fn a_foreign_results_file_is_shown_and_scored() {
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::Vec2::new(1100.0, 720.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(bundled()),
+                    params: Some(trafficscope::Params::paper()),
+                    fresh_settings: true,
+                    ..Default::default()
+                },
+            )
+        });
+    analysed(&mut h);
+    let gt = clip(&h)
+        .ground_truth
+        .clone()
+        .expect("ground_truth/highway.json loads");
+    h.key_press(Key::E);
+    h.run_steps(3);
+    let ours = crate::app::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    // "Another tracker": the ground truth's boxes, one object taking a new id half-way (an ID
+    // switch), written as a benchmark would read it, with its classes beside it.
+    let longest = gt
+        .objects
+        .iter()
+        .filter(|o| o.label.class().is_some())
+        .max_by_key(|o| o.boxes.len())
+        .unwrap();
+    let switch_at = longest.boxes[longest.boxes.len() / 2].frame;
+    let (mut tracks, mut classes) = (String::new(), String::from("id,class,first,last\n"));
+    let mut rows = Vec::new();
+    for o in gt.objects.iter().filter(|o| o.label.class().is_some()) {
+        for b in &o.boxes {
+            let id = if o.id == longest.id && b.frame >= switch_at {
+                999
+            } else {
+                o.id
+            };
+            rows.push((b.frame, id, b.bbox));
+        }
+        let (first, last) = (o.boxes[0].frame, o.boxes[o.boxes.len() - 1].frame);
+        let name = o.label.name();
+        if o.id == longest.id {
+            let _ = writeln!(classes, "{},{name},{first},{}", o.id, switch_at - 1);
+            let _ = writeln!(classes, "999,{name},{switch_at},{last}");
+        } else {
+            let _ = writeln!(classes, "{},{name},{first},{last}", o.id);
+        }
+    }
+    rows.sort_by_key(|r| (r.0, r.1));
+    for (f, id, b) in rows {
+        let _ = writeln!(
+            tracks,
+            "{f},{id},{},{},{},{},1,-1,-1,-1",
+            b.x, b.y, b.w, b.h
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tracks.txt");
+    std::fs::write(&path, tracks).unwrap();
+    std::fs::write(dir.path().join("classes.csv"), classes).unwrap();
+    h.state_mut().command(Command::OpenResults(path.clone()));
+    h.run_steps(3);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(clip(&h).foreign.is_some());
+    h.get_by_label_contains("Scoring the results");
+    let theirs = crate::app::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    // What `trafficscope eval --gt highway.json --pred tracks.txt` gives.
+    let opts = trafficscope::ground_truth::ReadOptions::default();
+    let pred = trafficscope::ground_truth::read_predictions(&path, &opts).unwrap();
+    assert!(
+        pred.detections.iter().all(|d| d.class.is_some()),
+        "classes from classes.csv"
+    );
+    let cli = trafficscope::eval::evaluate(&gt, &pred, &trafficscope::eval::EvalOptions::default())
+        .unwrap();
+    assert_eq!(cli.total, theirs.total);
+    assert_eq!(cli.clear, theirs.clear);
+    assert_eq!(cli.hota, theirs.hota);
+    assert_eq!(
+        (theirs.clear.idsw, theirs.clear.fp, theirs.clear.fn_),
+        (1, 0, 0),
+        "{:?}",
+        theirs.clear
+    );
+    assert!(
+        theirs.clear.mota > 0.99 && theirs.hota.hota > 0.5 && theirs.hota.hota < 1.0,
+        "{:?} {:?}",
+        theirs.clear,
+        theirs.hota
+    );
+    assert_ne!(theirs.clear, ours.clear);
+    h.get_by_label_contains(&format!("MOTA {:.3}", theirs.clear.mota));
+    h.get_by_label_contains(&format!("HOTA {:.3}", theirs.hota.hota));
+    // The error navigation works on them: the one ID switch is a jump away.
+    h.state_mut().command(Command::Time(
+        trafficscope::viewer::playback::TimeCommand::Seek(0),
+    ));
+    h.step();
+    h.state_mut()
+        .command(Command::JumpToIssue(IssueKind::IdSwitch, true));
+    h.step();
+    assert_eq!(clip(&h).time.frame_no(), switch_at);
+    // Drawn over the frame: a render of this frame differs from one without the results.
+    h.run_steps(3);
+    let with = h.render().expect("a render");
+    if let Some(p) = std::env::var_os("TRAFFICSCOPE_SHOT") {
+        with.save(p).unwrap();
+    }
+    h.state_mut().command(Command::CloseResults);
+    h.run_steps(3);
+    let without = h.render().expect("a render");
+    assert_ne!(
+        with.as_raw(),
+        without.as_raw(),
+        "the results' boxes are drawn"
+    );
+    let back = crate::app::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        back.clear, ours.clear,
+        "closed: the pipeline is scored again"
+    );
+    // A file that does not parse is a message, not a panic.
+    std::fs::write(
+        &path,
+        "1,1,10,10,20,20,1,-1,-1,-1\n2,1,ten,10,20,20,1,-1,-1,-1\n",
+    )
+    .unwrap();
+    h.state_mut().command(Command::OpenResults(path.clone()));
+    h.run_steps(2);
+    let e = h.state().error.clone().unwrap_or_default();
+    assert!(e.contains("tracks.txt:2"), "{e}");
+    assert!(clip(&h).foreign.is_none());
+}
