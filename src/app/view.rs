@@ -192,16 +192,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             shown_idx,
             label_mode.then_some(app.labelling.new_label),
         );
-        let style = TagStyle {
-            font: egui::FontId::proportional(14.0),
-            fill: theme::STATUS_BG,
-            text: Color32::WHITE,
-            rounding: 3.0,
-            pad: Vec2::splat(6.0),
-        };
-        tag(&painter, status, &style, |_| {
-            area.left_top() + Vec2::new(5.0, 3.0)
-        });
+        draw_status(&painter, status, area);
         clip.hovered = hovered;
     });
     if let Some(sel) = clicked {
@@ -210,6 +201,20 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if let Some((response, mapping)) = label_input {
         tool_input(app, ui, &response, &mapping, line_tool, label_mode);
     }
+}
+
+/// The status tag in the top-left corner of the view.
+fn draw_status(painter: &egui::Painter, status: String, area: Rect) {
+    let style = TagStyle {
+        font: egui::FontId::proportional(14.0),
+        fill: theme::STATUS_BG,
+        text: Color32::WHITE,
+        rounding: 3.0,
+        pad: Vec2::splat(6.0),
+    };
+    tag(painter, status, &style, |_| {
+        area.left_top() + Vec2::new(5.0, 3.0)
+    });
 }
 
 /// The mapping of the frame as the view shows it in this frame; then zoom around the pointer
