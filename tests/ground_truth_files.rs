@@ -173,10 +173,11 @@ fn bad_cvat_names_line_and_attribute() {
     let (line, msg) = parse_error(cvat::parse(p, text).unwrap_err());
     assert_eq!(line, 3);
     assert!(msg.contains("xtl"), "{msg}");
-    let text = "<annotations>\n<track id=\"0\" label=\"truck\">\n</track>\n</annotations>\n";
+    // (truck, bus and van are read as car through the default label map: tests/cvat_labels.rs)
+    let text = "<annotations>\n<track id=\"0\" label=\"tram\">\n</track>\n</annotations>\n";
     let (line, msg) = parse_error(cvat::parse(p, text).unwrap_err());
     assert_eq!(line, 2);
-    assert!(msg.contains("truck"), "{msg}");
+    assert!(msg.contains("tram"), "{msg}");
     let (_, msg) = parse_error(
         cvat::parse(
             p,

@@ -51,6 +51,7 @@ fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange
         class,
         min_area: ground_truth::cdnet::DEFAULT_MIN_AREA,
         frames: None,
+        ..Default::default()
     };
     let gt = ground_truth::read_ground_truth(gt, &read).unwrap();
     let pred = ground_truth::read_predictions(

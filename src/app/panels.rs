@@ -74,7 +74,9 @@ fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     use trafficscope::ground_truth::Format;
     if ui
         .button("Import labels (JSON, MOT, CVAT XML)…")
-        .on_hover_text("replaces the labels; Ctrl+Z undoes")
+        .on_hover_text(
+            "replaces the labels; Ctrl+Z undoes. CVAT labels truck, bus and van are read as car",
+        )
         .clicked()
     {
         app.command(Command::Label(LabelCmd::ImportDialog));

@@ -54,6 +54,10 @@ pub struct EvalArgs {
     /// CDnet ground truth: smallest component kept, in pixels.
     #[arg(long, default_value_t = ground_truth::cdnet::DEFAULT_MIN_AREA)]
     pub min_area: u32,
+    /// CVAT ground truth: other label names read as ours, NAME=LABEL,… (default
+    /// truck=car,bus=car,van=car; "" for none).
+    #[arg(long, value_name = "NAME=LABEL,…")]
+    pub label_map: Option<String>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -113,6 +117,10 @@ pub struct ConvertArgs {
     /// Text recorded as the ground truth's provenance (JSON output).
     #[arg(long)]
     pub provenance: Option<String>,
+    /// CVAT input: other label names read as ours, NAME=LABEL,… (default
+    /// truck=car,bus=car,van=car; "" for none). The names mapped are listed.
+    #[arg(long, value_name = "NAME=LABEL,…")]
+    pub label_map: Option<String>,
 }
 
 fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
@@ -120,6 +128,13 @@ fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
         Class::from_name(n).ok_or_else(|| anyhow!("--class {n}: expected car, bike or pedestrian"))
     })
     .transpose()
+}
+
+fn label_map(spec: Option<&str>) -> anyhow::Result<ground_truth::label_map::LabelMap> {
+    Ok(match spec {
+        Some(s) => ground_truth::label_map::LabelMap::parse(s).context("--label-map")?,
+        None => Default::default(),
+    })
 }
 
 fn parse_frames(text: Option<&str>) -> anyhow::Result<Option<FrameRange>> {
@@ -182,6 +197,7 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
         class: parse_class(args.class.as_deref())?,
         min_area: args.min_area,
         frames: None,
+        label_map: label_map(args.label_map.as_deref())?,
     };
     let gt = ground_truth::read_ground_truth(&args.gt, &read)?;
     let pred = ground_truth::read_predictions(
@@ -245,8 +261,18 @@ pub fn run_convert(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         class: parse_class(args.class.as_deref())?,
         min_area: args.min_area,
         frames: parse_frames(args.frames.as_deref())?,
+        label_map: label_map(args.label_map.as_deref())?,
     };
     let mut gt = ground_truth::read_ground_truth(&args.input, &read)?;
+    if ground_truth::detect_format(&args.input).ok() == Some(Format::Cvat) {
+        let (_, mapped) = ground_truth::cvat::read_with(&args.input, &read.label_map)?;
+        for (name, label, tracks) in mapped {
+            eprintln!(
+                "label map: {tracks} track(s) labelled '{name}' read as {}",
+                label.name()
+            );
+        }
+    }
     let clip = if let Some(path) = &args.clip {
         Some(ClipInfo::of_source(path)?)
     } else if let (Some(name), Some(frames), Some(size)) =

@@ -8,8 +8,11 @@
 //! [`BoxKind::Interpolated`]), as CVAT does between keyframes. Label names are `car`, `bike`,
 //! `pedestrian` (and their synonyms, see [`crate::class::Class::from_name`]) or `ignore`. A box
 //! attribute `ignore` = `true` marks a box with `consider = false`; `visibility` is kept too.
-//! On export every box is written, then an `outside` box after each run of frames.
+//! Other label names are read through a [`LabelMap`] (`truck`, `bus`, `van` → car by default).
+//! On export every box is written, then an `outside` box after each run of frames; every label
+//! declares the `ignore` and `visibility` attributes in `<meta>` (CVAT drops undeclared ones).
 
+use super::label_map::LabelMap;
 use super::model::{BoxKind, ClipInfo, GroundTruth, GtBox, GtObject, Label};
 use crate::geometry::BBox;
 use crate::{Error, Result};
@@ -19,10 +22,18 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Reads a CVAT for video 1.1 XML file.
+/// Reads a CVAT for video 1.1 XML file (other label names through the default label map).
 pub fn read(path: &Path) -> Result<GroundTruth> {
+    Ok(read_with(path, &LabelMap::default())?.0)
+}
+
+/// Tracks read through the label map: (their label name, our label, tracks).
+pub type Mapped = Vec<(String, Label, usize)>;
+
+/// Reads a CVAT XML file with a label map; also says which names the map was used for.
+pub fn read_with(path: &Path, map: &LabelMap) -> Result<(GroundTruth, Mapped)> {
     let text = crate::files::read_text(path)?;
-    parse(path, &text)
+    parse_with(path, &text, map)
 }
 
 fn line_of(text: &str, pos: usize) -> usize {
@@ -50,9 +61,17 @@ struct RawTrack {
 
 /// Parses CVAT XML; `path` names it in errors.
 pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
+    Ok(parse_with(path, text, &LabelMap::default())?.0)
+}
+
+/// [`parse`] with a label map (see [`read_with`]).
+pub fn parse_with(path: &Path, text: &str, map: &LabelMap) -> Result<(GroundTruth, Mapped)> {
     let mut reader = Reader::from_str(text);
     reader.config_mut().trim_text(true);
-    let mut p = Parser::default();
+    let mut p = Parser {
+        map: map.clone(),
+        ..Default::default()
+    };
     loop {
         let event = reader.read_event().map_err(|e| {
             let at = line_of(text, reader.error_position() as usize);
@@ -85,7 +104,12 @@ pub fn parse(path: &Path, text: &str) -> Result<GroundTruth> {
             _ => {}
         }
     }
-    p.finish(path, line_of(text, text.len()))
+    let mapped: Mapped = p
+        .mapped
+        .iter()
+        .map(|(k, &(l, n))| (k.clone(), l, n))
+        .collect();
+    Ok((p.finish(path, line_of(text, text.len()))?, mapped))
 }
 
 /// Where an event is, for its errors.
@@ -121,6 +145,9 @@ struct Parser {
     name: Option<String>,
     version: Option<String>,
     saw_root: bool,
+    map: LabelMap,
+    /// Label names read through the map, with our label and their tracks.
+    mapped: BTreeMap<String, (Label, usize)>,
 }
 
 impl Parser {
@@ -148,9 +175,12 @@ impl Parser {
                 let label_name = attrs
                     .get("label")
                     .ok_or_else(|| at.err("<track>: no label attribute".into()))?;
-                let label = Label::from_name(label_name).ok_or_else(|| {
-                    at.err(format!("<track id=\"{id}\">: label '{label_name}' is not car, bike, pedestrian or ignore"))
+                let label = self.map.label_of(label_name).ok_or_else(|| {
+                    at.err(format!("<track id=\"{id}\">: label '{label_name}' is not car, bike, pedestrian or ignore, nor in the label map ({}; --label-map NAME=LABEL adds one)", self.map.describe()))
                 })?;
+                if self.map.is_mapped(label_name) {
+                    self.mapped.entry(label_name.clone()).or_insert((label, 0)).1 += 1;
+                }
                 let id = id
                     .checked_add(1)
                     .ok_or_else(|| at.err(format!("<track>: id {id} is too large")))?;
@@ -529,6 +559,11 @@ fn coord(v: f64) -> String {
     super::mot::num((v * 1e6).round() / 1e6)
 }
 
+/// The box attributes every label declares (CVAT drops attributes a label does not declare):
+/// `ignore` (a checkbox, default false: the box is an ignore region in this frame) and
+/// `visibility` (a number 0–1 in steps of 0.01, default 1).
+const ATTRIBUTES_META: &str = "          <attributes>\n            <attribute>\n              <name>ignore</name>\n              <mutable>True</mutable>\n              <input_type>checkbox</input_type>\n              <default_value>false</default_value>\n              <values>false</values>\n            </attribute>\n            <attribute>\n              <name>visibility</name>\n              <mutable>True</mutable>\n              <input_type>number</input_type>\n              <default_value>1</default_value>\n              <values>0\n1\n0.01</values>\n            </attribute>\n          </attributes>\n";
+
 /// The CVAT for video 1.1 XML of `gt`. Object ids must be at least 1 (CVAT id = id − 1).
 pub fn to_string(gt: &GroundTruth) -> Result<String> {
     if let Some(o) = gt.objects.iter().find(|o| o.id == 0) {
@@ -551,7 +586,7 @@ pub fn to_string(gt: &GroundTruth) -> Result<String> {
     }
     s.push_str("      <labels>\n");
     for l in [Label::Car, Label::Bike, Label::Pedestrian, Label::Ignore] {
-        let _ = writeln!(s, "        <label>\n          <name>{}</name>\n          <type>rectangle</type>\n        </label>", l.name());
+        let _ = writeln!(s, "        <label>\n          <name>{}</name>\n          <type>rectangle</type>\n{}        </label>", l.name(), ATTRIBUTES_META);
     }
     s.push_str("      </labels>\n");
     if let Some(c) = &gt.clip {

@@ -37,6 +37,8 @@ pub struct ReadOptions {
     pub min_area: u32,
     /// CDnet masks: the frames to read (default: `temporalROI.txt` beside the folder, else all).
     pub frames: Option<FrameRange>,
+    /// CVAT: other label names → ours (default: truck, bus, van → car).
+    pub label_map: super::label_map::LabelMap,
 }
 
 impl Default for ReadOptions {
@@ -45,6 +47,7 @@ impl Default for ReadOptions {
             class: None,
             min_area: cdnet::DEFAULT_MIN_AREA,
             frames: None,
+            label_map: Default::default(),
         }
     }
 }
@@ -62,7 +65,7 @@ pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth>
     }
     match format {
         Format::Json => json::read(path),
-        Format::Cvat => cvat::read(path),
+        Format::Cvat => Ok(cvat::read_with(path, &opts.label_map)?.0),
         Format::CdnetMasks => {
             let label = opts.class.map(Label::from).unwrap_or(Label::Car);
             cdnet::read(

@@ -15,7 +15,7 @@
 //! - [`classes`]: `classes.csv`, the classes beside a MOT results file (columns 8–10 = −1).
 //! - [`kitti`]: KITTI tracking results (read as predictions).
 //! - [`detections`]: another detector's boxes (MOT `det.txt`), for `track --detections`.
-//! - [`cvat`]: CVAT for video 1.1 XML.
+//! - [`cvat`]: CVAT for video 1.1 XML (other label names read through a [`label_map`]).
 //! - [`cdnet`]: boxes derived from CDnet per-pixel masks (connected components of label 255).
 //! - [`store`]: saving and loading a clip's label file so that no label is lost (atomic writes,
 //!   a backup, damage and changes on disk detected).
@@ -27,6 +27,7 @@ pub mod detections;
 mod format;
 pub mod json;
 pub mod kitti;
+pub mod label_map;
 mod model;
 pub mod mot;
 pub mod store;
