@@ -7,7 +7,7 @@
 use std::path::Path;
 use trafficscope::class::Class;
 use trafficscope::eval::{evaluate, EvalOptions};
-use trafficscope::ground_truth::{cvat, json, mot, FrameRange};
+use trafficscope::ground_truth::{classes, cvat, detections, json, kitti, mot, FrameRange};
 use trafficscope::Params;
 
 /// The largest window the `eval` body scores: bigger windows are refused by `evaluate` itself
@@ -27,6 +27,14 @@ pub fn mot(data: &[u8]) {
     }
     let _ = mot::parse_ground_truth(p, text, Some(Class::Car));
     let _ = mot::parse_predictions(p, text);
+    // The other text formats read beside MOT files: classes.csv, KITTI tracking, det.txt.
+    if let Ok(runs) = classes::parse(p, text) {
+        if let Ok(mut pred) = mot::parse_predictions(p, text) {
+            classes::apply(&mut pred, &runs);
+        }
+    }
+    let _ = kitti::parse_predictions(p, text);
+    let _ = detections::parse(p, text);
 }
 
 /// CVAT for video 1.1 XML.
@@ -127,6 +135,11 @@ pub fn eval(data: &[u8]) {
         if let Ok(report) = evaluate(&gt, &pred, &opts) {
             let json = serde_json::to_value(&report).expect("a report serialises");
             assert!(json.is_object());
+            // HOTA and its parts are ratios, whatever the boxes.
+            let h = report.hota;
+            for v in [h.hota, h.deta, h.assa, h.loca] {
+                assert!((0.0..=1.0 + 1e-9).contains(&v), "{h:?}");
+            }
         }
     }
 }
