@@ -7,10 +7,14 @@
 //! passes a `notify` callback (the GUI's "request repaint").
 
 pub mod counting;
+pub mod external;
+pub mod intervals;
 pub mod output;
 mod predictions;
 mod preview;
+pub mod render;
 pub mod rerun;
+pub mod results;
 mod rle;
 pub mod run;
 mod store;

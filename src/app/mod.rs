@@ -10,6 +10,7 @@ mod command;
 mod compare;
 mod dialogs;
 mod eval_panel;
+mod foreign;
 pub mod labels;
 pub mod lanes;
 mod lines;
@@ -68,6 +69,8 @@ pub struct StartOptions {
     /// Where each clip's project is kept (label file, ground truth, lines, regions,
     /// parameters). Default: the app's data folder, or none with `fresh_settings` (tests).
     pub project_dir: Option<PathBuf>,
+    /// Another tracker's results to review over the clip.
+    pub results_file: Option<PathBuf>,
 }
 
 /// The application.
@@ -156,6 +159,9 @@ impl TrafficscopeApp {
         }
         if let Some(f) = start.lines_file {
             lines::load_at_start(&mut app, &f);
+        }
+        if let Some(f) = start.results_file {
+            foreign::open(&mut app, &f);
         }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
@@ -247,6 +253,7 @@ impl TrafficscopeApp {
             show_pinned: false,
             comparison: None,
             generation: 0,
+            foreign: None,
         });
         self.settings.remember(path);
         self.error = rescued;

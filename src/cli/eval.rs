@@ -10,12 +10,20 @@ use trafficscope::ground_truth::{self, ClipInfo, Format, FrameRange, ReadOptions
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
     /// Ground truth: the project's JSON, MOTChallenge text (MOT16/17 9 columns; MOT15 10
-    /// columns with --class), CVAT XML or a CDnet groundtruth folder (recognised by content).
+    /// columns with --class), CVAT XML or a CDnet groundtruth folder (recognised by content);
+    /// or a MOTChallenge benchmark folder (SEQ/gt/gt.txt, SEQ/seqinfo.ini, seqmaps/): every
+    /// sequence is scored, then all combined.
     #[arg(long)]
     pub gt: PathBuf,
-    /// Predictions: MOTChallenge results (tracks.txt) or any ground-truth format.
+    /// Predictions: MOTChallenge results (tracks.txt, with classes.csv), KITTI tracking
+    /// results or any ground-truth format; with a benchmark folder, the folder of results
+    /// files, one SEQ.txt per sequence.
     #[arg(long)]
     pub pred: PathBuf,
+    /// With a benchmark folder: the seqmap naming its sequences (default: the one file of
+    /// seqmaps/, else every SEQ/gt/gt.txt).
+    #[arg(long, value_name = "FILE")]
+    pub seqmap: Option<PathBuf>,
     /// Frames to score, 1-based inclusive (default: the ground truth's annotated frames).
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
@@ -46,6 +54,10 @@ pub struct EvalArgs {
     /// CDnet ground truth: smallest component kept, in pixels.
     #[arg(long, default_value_t = ground_truth::cdnet::DEFAULT_MIN_AREA)]
     pub min_area: u32,
+    /// CVAT ground truth: other label names read as ours, NAME=LABEL,… (default
+    /// truck=car,bus=car,van=car; "" for none).
+    #[arg(long, value_name = "NAME=LABEL,…")]
+    pub label_map: Option<String>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -105,6 +117,10 @@ pub struct ConvertArgs {
     /// Text recorded as the ground truth's provenance (JSON output).
     #[arg(long)]
     pub provenance: Option<String>,
+    /// CVAT input: other label names read as ours, NAME=LABEL,… (default
+    /// truck=car,bus=car,van=car; "" for none). The names mapped are listed.
+    #[arg(long, value_name = "NAME=LABEL,…")]
+    pub label_map: Option<String>,
 }
 
 fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
@@ -112,6 +128,13 @@ fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
         Class::from_name(n).ok_or_else(|| anyhow!("--class {n}: expected car, bike or pedestrian"))
     })
     .transpose()
+}
+
+fn label_map(spec: Option<&str>) -> anyhow::Result<ground_truth::label_map::LabelMap> {
+    Ok(match spec {
+        Some(s) => ground_truth::label_map::LabelMap::parse(s).context("--label-map")?,
+        None => Default::default(),
+    })
 }
 
 fn parse_frames(text: Option<&str>) -> anyhow::Result<Option<FrameRange>> {
@@ -149,10 +172,32 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
         "motmetrics" | "last-match" => Continuity::LastMatch,
         other => bail!("--continuity {other}: expected trackeval or motmetrics"),
     };
+    if eval::benchmark::is_benchmark_folder(&args.gt) {
+        if args.frames.is_some() || args.class.is_some() {
+            bail!("--frames and --class do not apply to a benchmark folder (each sequence is scored over 1..seqLength, class-agnostic)");
+        }
+        let opts = EvalOptions {
+            iou_threshold: args.iou,
+            continuity,
+            window: None,
+        };
+        let report = eval::benchmark::evaluate_benchmark(
+            &args.gt,
+            &args.pred,
+            args.seqmap.as_deref(),
+            &opts,
+        )?;
+        emit(
+            &eval::benchmark::render(&report, format),
+            args.out.as_deref(),
+        )?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let read = ReadOptions {
         class: parse_class(args.class.as_deref())?,
         min_area: args.min_area,
         frames: None,
+        label_map: label_map(args.label_map.as_deref())?,
     };
     let gt = ground_truth::read_ground_truth(&args.gt, &read)?;
     let pred = ground_truth::read_predictions(
@@ -216,8 +261,18 @@ pub fn run_convert(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         class: parse_class(args.class.as_deref())?,
         min_area: args.min_area,
         frames: parse_frames(args.frames.as_deref())?,
+        label_map: label_map(args.label_map.as_deref())?,
     };
     let mut gt = ground_truth::read_ground_truth(&args.input, &read)?;
+    if ground_truth::detect_format(&args.input).ok() == Some(Format::Cvat) {
+        let (_, mapped) = ground_truth::cvat::read_with(&args.input, &read.label_map)?;
+        for (name, label, tracks) in mapped {
+            eprintln!(
+                "label map: {tracks} track(s) labelled '{name}' read as {}",
+                label.name()
+            );
+        }
+    }
     let clip = if let Some(path) = &args.clip {
         Some(ClipInfo::of_source(path)?)
     } else if let (Some(name), Some(frames), Some(size)) =

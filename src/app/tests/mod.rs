@@ -8,5 +8,6 @@ mod objects;
 mod picture;
 mod project;
 mod regions;
+mod results;
 mod robust;
 mod support;
