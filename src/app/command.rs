@@ -1,6 +1,8 @@
 //! What the user asked for, recorded while the frame is drawn and applied by one function at
 //! the end of the frame.
 
+use super::chooser;
+use super::dialogs::Purpose;
 use super::*;
 
 /// Everything the user can ask for.
@@ -23,6 +25,8 @@ pub enum Command {
     SetParams(Params),
     LoadParamsDialog,
     SaveParamsDialog,
+    LoadParams(PathBuf),
+    SaveParams(PathBuf),
     /// Keep the current parameters and results as A.
     PinA,
     Unpin,
@@ -43,7 +47,6 @@ pub enum Command {
     /// Copy the evaluation table (Markdown) to the clipboard.
     CopyEval,
     /// Write the evaluation table to a file (what the export dialog does).
-    #[cfg_attr(not(test), allow(dead_code))]
     ExportEvalTo(PathBuf, trafficscope::eval::ReportFormat),
     /// A labelling action.
     Label(labels::LabelCmd),
@@ -57,6 +60,9 @@ pub enum Command {
     FocusGoTo,
     ResetView,
     DismissError,
+    DismissNotice,
+    /// A file chosen (in a dialog) for this purpose.
+    Chosen(Purpose, PathBuf),
     Quit,
 }
 
@@ -76,7 +82,9 @@ impl TrafficscopeApp {
             | Command::LoadGroundTruth(..)
             | Command::LoadGroundTruthDialog
             | Command::LoadParamsDialog
-            | Command::SaveParamsDialog => self.file_command(c),
+            | Command::SaveParamsDialog
+            | Command::LoadParams(..)
+            | Command::SaveParams(..) => self.file_command(c),
             Command::Time(..)
             | Command::GoTo(..)
             | Command::Select(..)
@@ -107,6 +115,11 @@ impl TrafficscopeApp {
             Command::Regions(c) => regions::apply(self, c),
             Command::FocusGoTo => self.focus_goto = true,
             Command::DismissError => self.error = None,
+            Command::DismissNotice => self.notice = None,
+            Command::Chosen(purpose, p) => {
+                let c = self.chosen(purpose, p);
+                self.apply_command(c, ctx);
+            }
             Command::Quit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
         }
     }
@@ -115,63 +128,56 @@ impl TrafficscopeApp {
     fn file_command(&mut self, c: Command) {
         match c {
             Command::Open(p) => self.open(&p),
-            Command::OpenFileDialog => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter(
-                        "Video",
-                        &[
-                            "mp4", "avi", "mkv", "mov", "webm", "m4v", "mpg", "mpeg", "wmv",
-                        ],
-                    )
-                    .add_filter("All files", &["*"])
-                    .pick_file()
-                {
-                    self.open(&p);
-                }
-            }
-            Command::OpenFolderDialog => {
-                if let Some(p) = rfd::FileDialog::new().pick_folder() {
-                    self.open(&p);
-                }
-            }
+            Command::OpenFileDialog => chooser::choose(self, Purpose::OpenVideo),
+            Command::OpenFolderDialog => chooser::choose(self, Purpose::OpenFolder),
             Command::LoadGroundTruth(p) => self.load_ground_truth(&p),
-            Command::LoadGroundTruthDialog => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter("Ground truth", &["json", "txt", "xml"])
-                    .add_filter("All files", &["*"])
-                    .pick_file()
-                {
-                    self.load_ground_truth(&p);
+            Command::LoadGroundTruthDialog => chooser::choose(self, Purpose::LoadGroundTruth),
+            Command::LoadParamsDialog => chooser::choose(self, Purpose::LoadParams),
+            Command::SaveParamsDialog => chooser::choose(self, Purpose::SaveParams),
+            Command::LoadParams(p) => match Params::from_file(&p) {
+                Ok(params) => {
+                    self.apply_params(params);
+                    self.notice = Some(format!("Loaded the parameters of {}", p.display()));
                 }
-            }
-            Command::LoadParamsDialog => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter("Parameters", &["json"])
-                    .pick_file()
-                {
-                    match Params::from_file(&p) {
-                        Ok(params) => self.apply_params(params),
-                        Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
-                    }
-                }
-            }
-            Command::SaveParamsDialog => {
+                Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
+            },
+            Command::SaveParams(p) => {
                 if let Some(clip) = &self.clip {
-                    if let Some(p) = rfd::FileDialog::new()
-                        .add_filter("Parameters", &["json"])
-                        .set_file_name("params.json")
-                        .save_file()
-                    {
-                        if let Err(e) = trafficscope::analysis::output::write_atomic(
-                            &p,
-                            clip.params.to_json_pretty().as_bytes(),
-                        ) {
-                            self.error = Some(format!("Cannot save parameters: {e}"));
+                    match trafficscope::files::write_atomic(
+                        &p,
+                        clip.params.to_json_pretty().as_bytes(),
+                    ) {
+                        Ok(()) => {
+                            self.notice = Some(format!("Saved the parameters to {}", p.display()))
                         }
+                        Err(e) => self.error = Some(format!("Cannot save parameters: {e}")),
                     }
                 }
             }
             _ => {}
+        }
+    }
+
+    /// What a file chosen for `purpose` leads to.
+    fn chosen(&self, purpose: Purpose, p: PathBuf) -> Command {
+        use labels::LabelCmd as L;
+        use lines::LineCmd;
+        use regions::RegionCmd;
+        use Purpose as P;
+        match purpose {
+            P::OpenVideo | P::OpenFolder => Command::Open(p),
+            P::LoadGroundTruth => Command::LoadGroundTruth(p),
+            P::LoadParams => Command::LoadParams(p),
+            P::SaveParams => Command::SaveParams(p),
+            P::ImportLabels => Command::Label(L::Import(p)),
+            P::ExportLabels(f) => Command::Label(L::Export(p, f)),
+            P::SaveLabelsAs => Command::Label(L::SaveAs(p)),
+            P::ExportEval(f) => Command::ExportEvalTo(p, f),
+            P::LoadLines => Command::Lines(LineCmd::Load(p)),
+            P::SaveLines => Command::Lines(LineCmd::Save(p)),
+            P::ExportLines => Command::Lines(LineCmd::Export(p)),
+            P::LoadRegions => Command::Regions(RegionCmd::Load(p)),
+            P::SaveRegions => Command::Regions(RegionCmd::Save(p)),
         }
     }
 

@@ -530,19 +530,7 @@ pub fn export(app: &mut TrafficscopeApp, format: Option<ReportFormat>, ctx: &egu
         ctx.copy_text(text);
         return;
     };
-    let ext = match format {
-        ReportFormat::Csv => "csv",
-        ReportFormat::Markdown => "md",
-        ReportFormat::Latex => "tex",
-        ReportFormat::Json => "json",
-    };
-    if let Some(p) = rfd::FileDialog::new()
-        .add_filter(ext, &[ext])
-        .set_file_name(format!("evaluation.{ext}"))
-        .save_file()
-    {
-        export_to(app, &p, format);
-    }
+    super::chooser::choose(app, super::dialogs::Purpose::ExportEval(format));
 }
 
 /// Writes the report in `format` to `path` (the export dialog's second half).
@@ -558,8 +546,9 @@ pub fn export_to(app: &mut TrafficscopeApp, path: &Path, format: ReportFormat) {
             return;
         }
     };
-    if let Err(e) = trafficscope::analysis::output::write_atomic(path, text.as_bytes()) {
-        app.error = Some(format!("Cannot export the table: {e}"));
+    match trafficscope::files::write_atomic(path, text.as_bytes()) {
+        Ok(()) => app.notice = Some(format!("Wrote the evaluation to {}", path.display())),
+        Err(e) => app.error = Some(format!("Cannot export the table: {e}")),
     }
 }
 

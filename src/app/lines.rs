@@ -120,22 +120,14 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
             Ok(None)
         }
         LineCmd::Load(_) | LineCmd::Save(_) | LineCmd::Export(_) => line_files(app, size, cmd),
-        LineCmd::LoadDialog => {
-            if let Some(p) = super::dialogs::pick_json("Counting lines") {
-                apply(app, LineCmd::Load(p));
-            }
-            return;
-        }
-        LineCmd::SaveDialog => {
-            if let Some(p) = super::dialogs::save_json("Counting lines", "lines-def.json") {
-                apply(app, LineCmd::Save(p));
-            }
-            return;
-        }
-        LineCmd::ExportDialog => {
-            if let Some(p) = super::dialogs::save_json("lines.json", "lines.json") {
-                apply(app, LineCmd::Export(p));
-            }
+        LineCmd::LoadDialog | LineCmd::SaveDialog | LineCmd::ExportDialog => {
+            use super::dialogs::Purpose;
+            let purpose = match cmd {
+                LineCmd::LoadDialog => Purpose::LoadLines,
+                LineCmd::SaveDialog => Purpose::SaveLines,
+                _ => Purpose::ExportLines,
+            };
+            super::chooser::choose(app, purpose);
             return;
         }
     };

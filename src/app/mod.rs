@@ -5,6 +5,7 @@
 //! the frame view last. UI code records what the user asked for as [`Command`]s, applied by one
 //! function at the end of the frame.
 
+mod chooser;
 mod clip;
 mod command;
 mod compare;
@@ -63,6 +64,8 @@ pub struct StartOptions {
     pub label_mode: bool,
     /// Counting lines to load (a lines file).
     pub lines_file: Option<PathBuf>,
+    /// The in-app file chooser instead of the native dialog (also `TRAFFICSCOPE_FILE_DIALOG=builtin`).
+    pub builtin_file_dialog: bool,
 }
 
 /// The application.
@@ -71,6 +74,12 @@ pub struct TrafficscopeApp {
     pub clip: Option<Clip>,
     /// The message shown in the error banner.
     pub error: Option<String>,
+    /// What the last file operation did (where it wrote), shown under the menu bar.
+    pub notice: Option<String>,
+    /// The in-app file chooser, while open.
+    pub chooser: Option<chooser::Chooser>,
+    /// The native file dialog is not used (asked for, or it could not open).
+    pub builtin_file_dialog: bool,
     pub help_open: bool,
     pub object_filter: ClassFilter,
     pub goto_text: String,
@@ -101,6 +110,10 @@ impl TrafficscopeApp {
             settings,
             clip: None,
             error: None,
+            notice: None,
+            chooser: None,
+            builtin_file_dialog: start.builtin_file_dialog
+                || std::env::var("TRAFFICSCOPE_FILE_DIALOG").is_ok_and(|v| v == "builtin"),
             help_open: false,
             object_filter: ClassFilter::All,
             goto_text: String::new(),
@@ -486,6 +499,9 @@ impl eframe::App for TrafficscopeApp {
         if let Some(msg) = self.error.clone() {
             panels::error_banner_ui(self, ui, &msg);
         }
+        if let Some(msg) = self.notice.clone() {
+            panels::notice_banner_ui(self, ui, &msg);
+        }
         timeline::timeline_ui(self, ui);
         if self.settings.show_params_panel {
             params_panel::params_panel_ui(self, ui);
@@ -501,6 +517,7 @@ impl eframe::App for TrafficscopeApp {
             panels::help_ui(self, ui);
         }
         labels::question_ui(self, ui);
+        chooser::chooser_ui(self, ui);
         let ctx = ui.ctx().clone();
         self.apply_commands(&ctx);
     }

@@ -182,18 +182,48 @@ fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
 }
 
 pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
-    egui::Panel::top("error_banner")
-        .frame(
-            egui::Frame::default()
-                .fill(theme::ERROR_BG)
-                .inner_margin(6.0),
-        )
+    // A message that already says what it is ("Warning: …") is not called an error.
+    let text = if message.starts_with("Warning:") {
+        message.to_string()
+    } else {
+        format!("Error: {message}")
+    };
+    banner_ui(
+        ui,
+        "error_banner",
+        theme::ERROR_BG,
+        theme::ERROR_FG,
+        &text,
+        || app.command(Command::DismissError),
+    );
+}
+
+/// What the last file operation did (where it wrote).
+pub fn notice_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
+    let fg = ui.visuals().text_color();
+    let bg = ui.visuals().faint_bg_color;
+    banner_ui(ui, "notice_banner", bg, fg, message, || {
+        app.command(Command::DismissNotice)
+    });
+}
+
+/// A banner across the window: the Dismiss button first (always reachable), the text wrapped.
+fn banner_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    bg: egui::Color32,
+    fg: egui::Color32,
+    text: &str,
+    dismiss: impl FnOnce(),
+) {
+    egui::Panel::top(id.to_string())
+        .frame(egui::Frame::default().fill(bg).inner_margin(6.0))
         .show(ui, |ui| {
             ui.horizontal(|ui| {
-                ui.colored_label(theme::ERROR_FG, format!("Error: {message}"));
                 if ui.button("Dismiss").clicked() {
-                    app.command(Command::DismissError);
+                    dismiss();
                 }
+                ui.add(egui::Label::new(egui::RichText::new(text).color(fg)).wrap());
             });
         });
 }

@@ -136,15 +136,11 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: RegionCmd) {
         RegionCmd::Save(p) => super::dialogs::write_json(&p, &st.file)
             .map(|()| Some(format!("saved the regions to {}", p.display()))),
         RegionCmd::LoadDialog => {
-            if let Some(p) = super::dialogs::pick_json("Regions (polygons JSON)") {
-                apply(app, RegionCmd::Load(p));
-            }
+            super::chooser::choose(app, super::dialogs::Purpose::LoadRegions);
             return;
         }
         RegionCmd::SaveDialog => {
-            if let Some(p) = super::dialogs::save_json("Regions (polygons JSON)", "roi.json") {
-                apply(app, RegionCmd::Save(p));
-            }
+            super::chooser::choose(app, super::dialogs::Purpose::SaveRegions);
             return;
         }
     };

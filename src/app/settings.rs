@@ -78,6 +78,8 @@ pub struct Settings {
     pub last_clip: Option<PathBuf>,
     /// Most recent first.
     pub recent: Vec<PathBuf>,
+    /// Folders files were last chosen in (the in-app chooser's shortcuts), most recent first.
+    pub recent_dirs: Vec<PathBuf>,
     pub show_side_panel: bool,
     pub show_params_panel: bool,
     pub show_plot: bool,
@@ -94,6 +96,7 @@ impl Default for Settings {
             overlays: Overlays::default(),
             last_clip: None,
             recent: Vec::new(),
+            recent_dirs: Vec::new(),
             show_side_panel: true,
             show_params_panel: false,
             show_plot: true,
@@ -113,6 +116,9 @@ impl Settings {
         self.recent.retain(|r| r != &p);
         self.recent.insert(0, p.clone());
         self.recent.truncate(MAX_RECENT);
+        if let Some(d) = path.parent() {
+            super::chooser::remember_dir(&mut self.recent_dirs, d.to_path_buf());
+        }
         self.last_clip = Some(p);
     }
 }

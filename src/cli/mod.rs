@@ -120,6 +120,7 @@ fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Resu
         label_file: args.labels,
         label_mode: args.label,
         lines_file: args.lines,
+        builtin_file_dialog: false,
     })?;
     Ok(ExitCode::SUCCESS)
 }

@@ -23,6 +23,7 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LabelCmd) {
     let st = &mut app.labelling;
     let eval_window = (app.eval.first, app.eval.last);
     use LabelCmd as C;
+    let is_file = matches!(cmd, C::Import(_) | C::Export(..) | C::SaveAs(_));
     let result = match cmd {
         C::PromoteTracks { .. }
         | C::PromoteDetections
@@ -37,11 +38,17 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LabelCmd) {
     };
     match result {
         Ok(msg) => {
+            if is_file {
+                app.notice = msg.clone();
+            }
             if msg.is_some() {
                 st.message = msg;
             }
         }
         Err(e) => {
+            if is_file {
+                app.error = Some(format!("Labels file: {e}"));
+            }
             st.message = Some(format!("Not done: {e}"));
         }
     }
@@ -69,38 +76,15 @@ fn without_clip(app: &mut TrafficscopeApp, cmd: LabelCmd) -> Option<LabelCmd> {
             return None;
         }
         C::ImportDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("Ground truth", &["json", "txt", "xml"])
-                .add_filter("All files", &["*"])
-                .pick_file()
-            {
-                apply(app, C::Import(p));
-            }
+            crate::app::chooser::choose(app, crate::app::dialogs::Purpose::ImportLabels);
             return None;
         }
         C::ExportDialog(format) => {
-            let (name, ext) = match format {
-                ground_truth::Format::Json => ("labels.json", "json"),
-                ground_truth::Format::Cvat => ("labels.xml", "xml"),
-                _ => ("gt.txt", "txt"),
-            };
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter(ext, &[ext])
-                .set_file_name(name)
-                .save_file()
-            {
-                apply(app, C::Export(p, format));
-            }
+            crate::app::chooser::choose(app, crate::app::dialogs::Purpose::ExportLabels(format));
             return None;
         }
         C::SaveAsDialog => {
-            if let Some(p) = rfd::FileDialog::new()
-                .add_filter("Trafficscope labels", &["json"])
-                .set_file_name("labels.json")
-                .save_file()
-            {
-                apply(app, C::SaveAs(p));
-            }
+            crate::app::chooser::choose(app, crate::app::dialogs::Purpose::SaveLabelsAs);
             return None;
         }
         C::Resolve(r) => {

@@ -4,4 +4,5 @@ mod app;
 mod labels;
 mod regions;
 mod robust;
+mod rough;
 mod support;

@@ -23,6 +23,8 @@ pub fn app_harness(size: (f32, f32), start: StartOptions) -> Harness<'static, Tr
                 cc,
                 StartOptions {
                     fresh_settings: true,
+                    // A native dialog would block the test: the in-app chooser, always.
+                    builtin_file_dialog: true,
                     params: start.params.clone().or_else(|| Some(Params::paper())),
                     ..start
                 },
@@ -40,6 +42,7 @@ pub fn default_app_harness(source: PathBuf) -> Harness<'static, TrafficscopeApp>
                 StartOptions {
                     source: Some(source),
                     fresh_settings: true,
+                    builtin_file_dialog: true,
                     ..Default::default()
                 },
             )
@@ -80,4 +83,30 @@ pub fn shown(h: &mut Harness<'static, TrafficscopeApp>) {
     step_until(h, "the current frame on screen", |a| {
         a.clip.as_ref().is_some_and(|c| c.is_current_shown())
     });
+}
+
+/// The bundled clip and its ground truth copied into a fresh folder (`ground_truth/` beside the
+/// clip, where the app finds it), so that a scenario can write beside the clip.
+pub fn clip_in_tempdir() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let clip = dir.path().join("highway.mp4");
+    std::fs::copy(bundled(), &clip).expect("the bundled clip copied");
+    let gt = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json");
+    std::fs::create_dir_all(dir.path().join("ground_truth")).expect("ground_truth/");
+    std::fs::copy(gt, dir.path().join("ground_truth/highway.json")).expect("its ground truth");
+    (dir, clip)
+}
+
+/// Selects all the text of the focused field and types `text` over it.
+pub fn retype(h: &mut Harness<'static, TrafficscopeApp>, label: &str, text: &str) {
+    use egui_kittest::kittest::Queryable;
+    h.run_steps(2);
+    if !h.get_by_label(label).is_focused() {
+        h.get_by_label(label).click();
+        h.step();
+    }
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_label(label).type_text(text);
+    h.step();
 }

@@ -1,0 +1,460 @@
+//! The in-app file chooser, used where the native dialog cannot open: a path field with
+//! completion (Tab, or a click on a suggestion), the recent folders, and a listing of the folder
+//! filtered by extension. One path field holds everything: a path ending in `/` lists that
+//! folder, otherwise its parent with the name as typed.
+
+use super::dialogs::{Mode, Purpose};
+use super::TrafficscopeApp;
+use std::path::{Path, PathBuf};
+
+/// Recent folders kept.
+pub const MAX_RECENT_DIRS: usize = 8;
+/// Suggestions shown under the path field.
+const SUGGESTIONS: usize = 6;
+
+/// One entry of a folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    pub name: String,
+    pub is_dir: bool,
+}
+
+/// Asks for a file for `purpose`: the native dialog when it can open, else the in-app chooser;
+/// the command it leads to is queued once one is chosen.
+pub fn choose(app: &mut TrafficscopeApp, purpose: Purpose) {
+    let proposed = super::dialogs::proposed_path(app, &purpose);
+    if !app.builtin_file_dialog {
+        match super::dialogs::native_choice(&purpose, &proposed) {
+            Ok(Some(p)) => return app.command(super::Command::Chosen(purpose, p)),
+            Ok(None) => return,
+            // It could not open: the in-app chooser, now and for the rest of the session.
+            Err(()) => app.builtin_file_dialog = true,
+        }
+    }
+    if purpose.mode() == Mode::Save {
+        if let Some(d) = proposed.parent() {
+            let _ = std::fs::create_dir_all(d);
+        }
+    }
+    app.chooser = Some(Chooser::new(purpose, &proposed));
+}
+
+/// The chooser's state while it is open.
+#[derive(Debug, Clone)]
+pub struct Chooser {
+    pub purpose: Purpose,
+    /// The path field.
+    pub text: String,
+    /// Which of the purpose's filters applies.
+    pub filter: usize,
+    /// The folder listed, and its entries (read again when the folder changes).
+    listed: Option<(PathBuf, Result<Vec<Entry>, String>)>,
+    pub error: Option<String>,
+    /// Put the keyboard focus in the path field (when opened, after a completion).
+    focus: bool,
+}
+
+fn dir_text(p: &Path) -> String {
+    let s = p.display().to_string();
+    if s.ends_with(std::path::MAIN_SEPARATOR) {
+        s
+    } else {
+        format!("{s}{}", std::path::MAIN_SEPARATOR)
+    }
+}
+
+/// `~` at the start is the home folder.
+fn expand(text: &str) -> PathBuf {
+    let t = text.trim();
+    if let Some(rest) = t.strip_prefix('~') {
+        if let Some(home) = std::env::var_os("HOME") {
+            return PathBuf::from(format!("{}{rest}", PathBuf::from(home).display()));
+        }
+    }
+    PathBuf::from(t)
+}
+
+impl Chooser {
+    pub fn new(purpose: Purpose, proposed: &Path) -> Self {
+        let text = if purpose.mode() == Mode::Save {
+            proposed.display().to_string()
+        } else {
+            dir_text(proposed)
+        };
+        Self {
+            purpose,
+            text,
+            filter: 0,
+            listed: None,
+            error: None,
+            focus: true,
+        }
+    }
+
+    /// The folder listed and the start of a name typed in it.
+    pub fn split(&self) -> (PathBuf, String) {
+        let t = self.text.trim();
+        if t.is_empty() {
+            return (PathBuf::from("."), String::new());
+        }
+        if t.ends_with('/') || t.ends_with(std::path::MAIN_SEPARATOR) {
+            return (expand(t), String::new());
+        }
+        let p = expand(t);
+        match (p.parent(), p.file_name()) {
+            (Some(d), Some(n)) => {
+                let d = if d.as_os_str().is_empty() {
+                    PathBuf::from(".")
+                } else {
+                    d.to_path_buf()
+                };
+                (d, n.to_string_lossy().into_owned())
+            }
+            _ => (p, String::new()),
+        }
+    }
+
+    fn matches_filter(&self, e: &Entry) -> bool {
+        if e.is_dir {
+            return true;
+        }
+        let filters = self.purpose.filters();
+        let Some((_, exts)) = filters.get(self.filter) else {
+            return true;
+        };
+        if self.purpose.mode() == Mode::Folder {
+            return false;
+        }
+        exts.is_empty()
+            || Path::new(&e.name)
+                .extension()
+                .map(|x| x.to_string_lossy().to_ascii_lowercase())
+                .is_some_and(|x| exts.contains(&x.as_str()))
+    }
+
+    /// The entries of the folder listed, filtered: folders first, then files, by name.
+    pub fn entries(&mut self) -> Result<Vec<Entry>, String> {
+        let (dir, _) = self.split();
+        if self.listed.as_ref().map(|(d, _)| d) != Some(&dir) {
+            self.listed = Some((dir.clone(), read_dir(&dir)));
+        }
+        let all = match self.listed.as_ref().map(|(_, e)| e.clone()) {
+            Some(e) => e?,
+            None => Vec::new(),
+        };
+        Ok(all.into_iter().filter(|e| self.matches_filter(e)).collect())
+    }
+
+    /// The entries whose names start with the name typed (hidden ones only when asked for).
+    pub fn suggestions(&mut self) -> Vec<Entry> {
+        let (_, partial) = self.split();
+        let all = self.entries().unwrap_or_default();
+        all.into_iter()
+            .filter(|e| {
+                e.name.starts_with(&partial)
+                    && (partial.starts_with('.') || !e.name.starts_with('.'))
+            })
+            .collect()
+    }
+
+    /// Tab: the name typed completed as far as all suggestions agree (a single folder: into it).
+    pub fn complete(&mut self) {
+        let (dir, partial) = self.split();
+        let s = self.suggestions();
+        let Some(first) = s.first() else {
+            return;
+        };
+        let mut common = first.name.clone();
+        for e in &s[1..] {
+            while !e.name.starts_with(&common) {
+                common.pop();
+            }
+        }
+        if s.len() == 1 && first.is_dir {
+            self.text = dir_text(&dir.join(&first.name));
+        } else if common.len() > partial.len() {
+            self.text = dir.join(common).display().to_string();
+        }
+        self.focus = true;
+    }
+
+    /// A click on an entry: a folder is entered, a file's path goes into the field.
+    pub fn pick(&mut self, e: &Entry) {
+        let (dir, _) = self.split();
+        self.text = if e.is_dir {
+            dir_text(&dir.join(&e.name))
+        } else {
+            dir.join(&e.name).display().to_string()
+        };
+        self.error = None;
+    }
+
+    /// The path to use, or why not (a folder typed to be opened as a file is entered).
+    pub fn accept(&mut self) -> Option<PathBuf> {
+        let p = expand(&self.text);
+        let mode = self.purpose.mode();
+        if p.as_os_str().is_empty() {
+            self.error = Some("Type or pick a path.".into());
+            return None;
+        }
+        if p.is_dir() && mode != Mode::Folder {
+            self.text = dir_text(&p);
+            return None;
+        }
+        match mode {
+            Mode::Folder if !p.is_dir() => {
+                let (dir, _) = self.split();
+                if dir.is_dir() {
+                    return Some(dir);
+                }
+                self.error = Some(format!("There is no folder {}.", p.display()));
+                None
+            }
+            Mode::Open if !p.is_file() => {
+                self.error = Some(format!("There is no file {}.", p.display()));
+                None
+            }
+            Mode::Save => match p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                Some(d) if !d.is_dir() => {
+                    self.error = Some(format!("There is no folder {}.", d.display()));
+                    None
+                }
+                _ => Some(p),
+            },
+            _ => Some(p),
+        }
+    }
+}
+
+fn read_dir(dir: &Path) -> Result<Vec<Entry>, String> {
+    let rd = std::fs::read_dir(dir).map_err(|e| format!("Cannot list {}: {e}", dir.display()))?;
+    let mut v: Vec<Entry> = rd
+        .filter_map(|e| e.ok())
+        .map(|e| Entry {
+            name: e.file_name().to_string_lossy().into_owned(),
+            is_dir: e.path().is_dir(),
+        })
+        .collect();
+    v.sort_by(|a, b| b.is_dir.cmp(&a.is_dir).then_with(|| a.name.cmp(&b.name)));
+    Ok(v)
+}
+
+/// The folders offered as shortcuts: recent ones, the clip's, the working folder, home.
+fn shortcut_dirs(app: &TrafficscopeApp) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = app.settings.recent_dirs.clone();
+    if let Some(d) = app.clip.as_ref().and_then(|c| c.path.parent()) {
+        v.push(d.to_path_buf());
+    }
+    v.extend(std::env::current_dir().ok());
+    v.extend(std::env::var_os("HOME").map(PathBuf::from));
+    let mut seen = Vec::new();
+    v.retain(|d| {
+        let fresh = !d.as_os_str().is_empty() && !seen.contains(d);
+        seen.push(d.clone());
+        fresh
+    });
+    v
+}
+
+/// Shows the chooser while one is open; a path accepted queues its command.
+pub fn chooser_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    let Some(mut ch) = app.chooser.take() else {
+        return;
+    };
+    let dirs = shortcut_dirs(app);
+    let mut outcome: Option<Option<PathBuf>> = None;
+    let modal = egui::Modal::new(egui::Id::unique("file-chooser")).show(ui.ctx(), |ui| {
+        let w = (ui.ctx().content_rect().width() - 40.0).clamp(300.0, 640.0);
+        ui.set_width(w);
+        ui.heading(ch.purpose.title());
+        outcome = body_ui(&mut ch, &dirs, ui);
+    });
+    if modal.should_close() && outcome.is_none() {
+        outcome = Some(None);
+    }
+    match outcome {
+        Some(Some(p)) => {
+            let dir = if p.is_dir() {
+                p.clone()
+            } else {
+                p.parent().map(Path::to_path_buf).unwrap_or_default()
+            };
+            remember_dir(&mut app.settings.recent_dirs, dir);
+            app.command(super::Command::Chosen(ch.purpose, p));
+        }
+        Some(None) => {}
+        None => app.chooser = Some(ch),
+    }
+}
+
+pub fn remember_dir(recent: &mut Vec<PathBuf>, dir: PathBuf) {
+    if dir.as_os_str().is_empty() {
+        return;
+    }
+    recent.retain(|d| d != &dir);
+    recent.insert(0, dir);
+    recent.truncate(MAX_RECENT_DIRS);
+}
+
+/// The field, the shortcuts, the listing and the buttons. `Some(Some(path))`: accepted,
+/// `Some(None)`: cancelled.
+fn body_ui(ch: &mut Chooser, dirs: &[PathBuf], ui: &mut egui::Ui) -> Option<Option<PathBuf>> {
+    let mut outcome = None;
+    ui.horizontal(|ui| {
+        let label = ui.label("Path:");
+        let tab = ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Tab));
+        let field = egui::TextEdit::singleline(&mut ch.text)
+            .desired_width(ui.available_width())
+            .lock_focus(true);
+        let r = ui.add(field).labelled_by(label.id);
+        if ch.focus {
+            r.request_focus();
+            ch.focus = false;
+        }
+        if r.has_focus() && tab {
+            ch.complete();
+        }
+        if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+            if let Some(p) = ch.accept() {
+                outcome = Some(Some(p));
+            }
+            ch.focus = true;
+        }
+    });
+    suggestions_ui(ch, ui);
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Folders:");
+        for d in dirs {
+            let name = d
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| d.display().to_string());
+            if ui
+                .small_button(name)
+                .on_hover_text(d.display().to_string())
+                .clicked()
+            {
+                ch.text = dir_text(d);
+                ch.focus = true;
+            }
+        }
+    });
+    let filters = ch.purpose.filters();
+    if !filters.is_empty() {
+        ui.horizontal(|ui| {
+            ui.label("Show:");
+            for (i, (name, exts)) in filters.iter().enumerate() {
+                let text = if exts.is_empty() {
+                    name.clone()
+                } else {
+                    format!("{name} (.{})", exts.join(", ."))
+                };
+                ui.radio_value(&mut ch.filter, i, text);
+            }
+        });
+    }
+    ui.separator();
+    if let Some(p) = listing_ui(ch, ui) {
+        outcome = Some(Some(p));
+    }
+    ui.separator();
+    if let Some(e) = &ch.error {
+        ui.colored_label(super::theme::ERROR_TEXT, e);
+    }
+    ui.horizontal(|ui| {
+        let ok = match ch.purpose.mode() {
+            Mode::Open => "Open",
+            Mode::Save => "Save",
+            Mode::Folder => "Choose this folder",
+        };
+        if ui.button(ok).clicked() {
+            if let Some(p) = ch.accept() {
+                outcome = Some(Some(p));
+            }
+        }
+        if ui.button("Cancel").clicked() {
+            outcome = Some(None);
+        }
+        if ch.purpose.mode() == Mode::Save && expand(&ch.text).is_file() {
+            ui.label("(replaces the file)");
+        }
+    });
+    outcome
+}
+
+/// What the name typed so far could become (Tab takes the common part).
+fn suggestions_ui(ch: &mut Chooser, ui: &mut egui::Ui) {
+    let (_, partial) = ch.split();
+    if partial.is_empty() {
+        return;
+    }
+    let s = ch.suggestions();
+    if s.is_empty() || (s.len() == 1 && s[0].name == partial) {
+        return;
+    }
+    ui.horizontal_wrapped(|ui| {
+        ui.weak("Tab completes:");
+        for e in s.iter().take(SUGGESTIONS) {
+            let name = if e.is_dir {
+                format!("{}/", e.name)
+            } else {
+                e.name.clone()
+            };
+            if ui.small_button(name).clicked() {
+                ch.pick(e);
+                ch.focus = true;
+            }
+        }
+        if s.len() > SUGGESTIONS {
+            ui.weak(format!("… {} more", s.len() - SUGGESTIONS));
+        }
+    });
+}
+
+/// The folder's entries: a click enters a folder or takes a file, a double click opens it.
+fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
+    let (dir, partial) = ch.split();
+    let entries = ch.entries();
+    let mut chosen = None;
+    ui.horizontal(|ui| {
+        ui.strong(dir.display().to_string());
+        if let Some(up) = std::fs::canonicalize(&dir)
+            .ok()
+            .and_then(|d| d.parent().map(Path::to_path_buf))
+        {
+            if ui.small_button("Up").clicked() {
+                ch.text = dir_text(&up);
+            }
+        }
+    });
+    let h = (ui.ctx().content_rect().height() * 0.45).clamp(80.0, 320.0);
+    egui::ScrollArea::vertical()
+        .id_salt("chooser-listing")
+        .max_height(h)
+        .auto_shrink([false, false])
+        .show(ui, |ui| match entries {
+            Err(e) => {
+                ui.colored_label(super::theme::ERROR_TEXT, e);
+            }
+            Ok(list) if list.is_empty() => {
+                ui.weak("(nothing here matches)");
+            }
+            Ok(list) => {
+                for e in list {
+                    let text = if e.is_dir {
+                        format!("{}/", e.name)
+                    } else {
+                        e.name.clone()
+                    };
+                    let r = ui.selectable_label(!e.is_dir && e.name == partial, text);
+                    if r.double_clicked() && !e.is_dir {
+                        ch.pick(&e);
+                        chosen = ch.accept();
+                    } else if r.clicked() {
+                        ch.pick(&e);
+                    }
+                }
+            }
+        });
+    chosen
+}

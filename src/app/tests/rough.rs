@@ -1,0 +1,86 @@
+//! Issue 18's scenarios: the rough edges a new user ran into, each driven as the user did.
+
+use super::support::*;
+use crate::app::*;
+use egui::{Key, Modifiers};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::path::PathBuf;
+
+fn harness(source: PathBuf, size: (f32, f32)) -> Harness<'static, TrafficscopeApp> {
+    app_harness(
+        size,
+        StartOptions {
+            source: Some(source),
+            ..Default::default()
+        },
+    )
+}
+
+/// Item 1: with no native dialog, Ctrl+O opens the in-app chooser; a typed folder, Tab
+/// completion and Open load the clip; an evaluation export is proposed beside the clip and the
+/// app says where it wrote it.
+#[test]
+fn the_in_app_chooser_opens_a_clip_and_writes_an_export_beside_it() {
+    let (dir, copy) = clip_in_tempdir();
+    let mut h = harness(bundled(), (1100.0, 720.0));
+    h.step();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::O);
+    h.run_steps(2);
+    assert!(h.state().chooser.is_some(), "Ctrl+O shows a chooser");
+    retype(&mut h, "Path:", &format!("{}/high", dir.path().display()));
+    // The listing shows the folder typed; Tab completes the name.
+    h.get_by_label("ground_truth/");
+    h.key_press(Key::Tab);
+    h.run_steps(2);
+    let text = h.state().chooser.as_ref().map(|c| c.text.clone());
+    assert_eq!(text.as_deref(), Some(copy.to_str().unwrap()));
+    h.get_by_label("Open").click();
+    h.run_steps(3);
+    assert!(h.state().chooser.is_none());
+    assert_eq!(clip(&h).path, copy);
+    assert!(clip(&h).ground_truth.is_some(), "its ground truth loads");
+    // The folder is remembered among the chooser's shortcuts.
+    assert_eq!(
+        h.state().settings.recent_dirs.first(),
+        Some(&dir.path().to_path_buf())
+    );
+    analysed(&mut h);
+    h.state_mut()
+        .command(Command::ExportEval(trafficscope::eval::ReportFormat::Csv));
+    h.run_steps(3);
+    let proposed = dir.path().join("highway-evaluation.csv");
+    let text = h.state().chooser.as_ref().map(|c| c.text.clone());
+    assert_eq!(
+        text,
+        Some(proposed.display().to_string()),
+        "proposed beside the clip"
+    );
+    h.get_by_label("Save").click();
+    h.run_steps(3);
+    let csv = std::fs::read_to_string(&proposed).expect("the export is written");
+    assert!(csv.contains("MOTA") || csv.lines().count() > 2, "{csv}");
+    let notice = h.state().notice.clone().unwrap_or_default();
+    assert!(notice.contains(&proposed.display().to_string()), "{notice}");
+    h.get_by_label_contains("Wrote the evaluation to");
+}
+
+/// Item 1: a path that does not exist is refused in the chooser with a message, not silently.
+#[test]
+fn the_chooser_refuses_a_missing_file_and_cancels() {
+    let mut h = harness(bundled(), (1100.0, 720.0));
+    h.step();
+    h.state_mut().command(Command::LoadGroundTruthDialog);
+    h.run_steps(2);
+    retype(&mut h, "Path:", "/nonexistent/gt.txt");
+    assert_eq!(
+        h.state().chooser.as_ref().map(|c| c.text.as_str()),
+        Some("/nonexistent/gt.txt")
+    );
+    h.get_by_label("Open").click();
+    h.run_steps(2);
+    h.get_by_label_contains("There is no file /nonexistent/gt.txt");
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert!(h.state().chooser.is_none());
+}
