@@ -61,6 +61,8 @@ pub enum Command {
     ResetView,
     DismissError,
     DismissNotice,
+    /// The class of the objects of a ground-truth file that has none, remembered or not.
+    GroundTruthClass(PathBuf, trafficscope::class::Class, bool),
     /// A file chosen (in a dialog) for this purpose.
     Chosen(Purpose, PathBuf),
     Quit,
@@ -116,6 +118,9 @@ impl TrafficscopeApp {
             Command::FocusGoTo => self.focus_goto = true,
             Command::DismissError => self.error = None,
             Command::DismissNotice => self.notice = None,
+            Command::GroundTruthClass(p, c, remember) => {
+                super::gt_class::answer(self, &p, c, remember)
+            }
             Command::Chosen(purpose, p) => {
                 let c = self.chosen(purpose, p);
                 self.apply_command(c, ctx);

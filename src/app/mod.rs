@@ -11,6 +11,7 @@ mod command;
 mod compare;
 mod dialogs;
 mod eval_panel;
+mod gt_class;
 pub mod labels;
 mod lines;
 mod motion_plot;
@@ -66,6 +67,8 @@ pub struct StartOptions {
     pub lines_file: Option<PathBuf>,
     /// The in-app file chooser instead of the native dialog (also `TRAFFICSCOPE_FILE_DIALOG=builtin`).
     pub builtin_file_dialog: bool,
+    /// The class of objects in ground truth that has none (MOT15), `open --class`.
+    pub gt_class: Option<trafficscope::class::Class>,
 }
 
 /// The application.
@@ -80,6 +83,10 @@ pub struct TrafficscopeApp {
     pub chooser: Option<chooser::Chooser>,
     /// The native file dialog is not used (asked for, or it could not open).
     pub builtin_file_dialog: bool,
+    /// Ground truth waiting for the class of its objects.
+    pub gt_question: Option<gt_class::ClassQuestion>,
+    /// The class given at start for ground truth that has none.
+    pub gt_class: Option<trafficscope::class::Class>,
     pub help_open: bool,
     pub object_filter: ClassFilter,
     pub goto_text: String,
@@ -114,6 +121,8 @@ impl TrafficscopeApp {
             chooser: None,
             builtin_file_dialog: start.builtin_file_dialog
                 || std::env::var("TRAFFICSCOPE_FILE_DIALOG").is_ok_and(|v| v == "builtin"),
+            gt_question: None,
+            gt_class: start.gt_class,
             help_open: false,
             object_filter: ClassFilter::All,
             goto_text: String::new(),
@@ -329,6 +338,17 @@ impl TrafficscopeApp {
     /// The project's JSON becomes the clip's label file (edits are saved to it); other formats
     /// are read, and edits to them saved to the clip's own label file.
     pub fn load_ground_truth(&mut self, path: &Path) {
+        let class = gt_class::known_class(self, path);
+        self.load_ground_truth_with(path, class);
+    }
+
+    /// [`Self::load_ground_truth`] with the class of objects in files that have none (MOT15);
+    /// without one, such a file is asked about.
+    pub fn load_ground_truth_with(
+        &mut self,
+        path: &Path,
+        class: Option<trafficscope::class::Class>,
+    ) {
         if self.clip.is_none() {
             self.error = Some("Open a clip before loading its ground truth.".into());
             return;
@@ -341,7 +361,11 @@ impl TrafficscopeApp {
         let gt = if is_json {
             None
         } else {
-            match ground_truth::read_ground_truth(path, &ground_truth::ReadOptions::default()) {
+            let opts = ground_truth::ReadOptions {
+                class,
+                ..Default::default()
+            };
+            match ground_truth::read_ground_truth(path, &opts) {
                 Ok(gt) => {
                     if let Some(clip) = &self.clip {
                         if let Err(e) = gt.check_fits(&labels::clip_info(clip)) {
@@ -353,6 +377,14 @@ impl TrafficscopeApp {
                         }
                     }
                     Some(gt)
+                }
+                Err(e) if gt_class::needs_class(path, class) => {
+                    self.gt_question = Some(gt_class::ClassQuestion {
+                        path: path.to_path_buf(),
+                        reason: e.to_string(),
+                        remember: true,
+                    });
+                    return;
                 }
                 Err(e) => {
                     self.error = Some(format!("Cannot load ground truth: {e}"));
@@ -517,6 +549,7 @@ impl eframe::App for TrafficscopeApp {
             panels::help_ui(self, ui);
         }
         labels::question_ui(self, ui);
+        gt_class::question_ui(self, ui);
         chooser::chooser_ui(self, ui);
         let ctx = ui.ctx().clone();
         self.apply_commands(&ctx);

@@ -34,7 +34,12 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                         .map(|f| format!("  {f:.2} fps"))
                         .unwrap_or_default()
                 ));
-                if let Some(p) = &clip.ground_truth_path {
+                // Only ground truth that loaded is named.
+                if let Some(p) = clip
+                    .ground_truth_path
+                    .as_ref()
+                    .filter(|_| clip.ground_truth.is_some())
+                {
                     ui.label(format!(
                         "  GT: {}",
                         p.file_name()

@@ -88,6 +88,9 @@ pub struct Settings {
     /// What the app saved last to each label file (canonical path): a file that differs when it
     /// is opened again was changed elsewhere.
     pub label_stamps: std::collections::BTreeMap<String, trafficscope::ground_truth::store::Stamp>,
+    /// The class chosen for the objects of ground-truth files that have none (canonical path →
+    /// class name).
+    pub gt_classes: std::collections::BTreeMap<String, String>,
 }
 
 impl Default for Settings {
@@ -102,6 +105,7 @@ impl Default for Settings {
             show_plot: true,
             frame_cache_mib: 512,
             label_stamps: Default::default(),
+            gt_classes: Default::default(),
         }
     }
 }

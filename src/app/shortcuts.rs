@@ -38,7 +38,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
 impl TrafficscopeApp {
     /// Keyboard shortcuts (see [`SHORTCUTS`]). Ignored while a text field has focus.
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() || self.chooser.is_some() {
+        if ctx.egui_wants_keyboard_input() || self.chooser.is_some() || self.gt_question.is_some() {
             return;
         }
         use egui::{Key, Modifiers};

@@ -107,7 +107,7 @@ pub struct ConvertArgs {
     pub provenance: Option<String>,
 }
 
-fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
+pub fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
     name.map(|n| {
         Class::from_name(n).ok_or_else(|| anyhow!("--class {n}: expected car, bike or pedestrian"))
     })

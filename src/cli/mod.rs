@@ -44,6 +44,10 @@ pub struct OpenArgs {
     /// Ground truth to show (project JSON, MOTChallenge text or CVAT XML).
     #[arg(long)]
     pub gt: Option<std::path::PathBuf>,
+    /// The class of every object in ground truth that has none (MOT15): car, bike or pedestrian
+    /// (without it the app asks).
+    #[arg(long, value_name = "CLASS")]
+    pub class: Option<String>,
     /// Parameter file (JSON, as for `track --params`; over --preset when both are given).
     #[arg(long)]
     pub params: Option<std::path::PathBuf>,
@@ -82,6 +86,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         None => open(OpenArgs {
             source: None,
             gt: None,
+            class: None,
             params: None,
             preset: None,
             frame: None,
@@ -105,6 +110,8 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
     if let Some(0) = args.frame {
         anyhow::bail!("--frame is 1-based: the first frame is 1");
     }
+    // Checked here, so that a bad name is an error before any window opens.
+    eval::parse_class(args.class.as_deref())?;
     run_app(args, params)
 }
 
@@ -121,6 +128,7 @@ fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Resu
         label_mode: args.label,
         lines_file: args.lines,
         builtin_file_dialog: false,
+        gt_class: eval::parse_class(args.class.as_deref())?,
     })?;
     Ok(ExitCode::SUCCESS)
 }

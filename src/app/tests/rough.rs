@@ -84,3 +84,73 @@ fn the_chooser_refuses_a_missing_file_and_cancels() {
     h.run_steps(2);
     assert!(h.state().chooser.is_none());
 }
+
+/// A MOT15 file (ten columns, no class) written from the bundled clip's ground truth.
+fn mot15_of_bundled(dir: &std::path::Path) -> PathBuf {
+    let json = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json");
+    let gt = trafficscope::ground_truth::read_ground_truth(&json, &Default::default()).unwrap();
+    let p = dir.join("gt.txt");
+    std::fs::write(&p, trafficscope::ground_truth::mot::to_mot15(&gt)).unwrap();
+    p
+}
+
+/// Item 2: a MOT15 file loads in the app: a small window asks for the class of its objects, the
+/// answer is remembered for the file; the title names only ground truth that loaded.
+#[test]
+fn mot15_ground_truth_asks_for_its_class_once_and_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = mot15_of_bundled(dir.path());
+    let copy = dir.path().join("clip.mp4");
+    std::fs::copy(bundled(), &copy).unwrap();
+    let mut h = harness(copy, (1100.0, 720.0));
+    h.step();
+    assert!(clip(&h).ground_truth.is_none());
+    // A file that does not load is not named in the title bar.
+    h.state_mut()
+        .command(Command::LoadGroundTruth(dir.path().join("missing.txt")));
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("GT:").is_none());
+    h.state_mut().command(Command::DismissError);
+    h.state_mut().command(Command::LoadGroundTruth(gt.clone()));
+    h.run_steps(3);
+    assert!(h.state().gt_question.is_some(), "the class is asked for");
+    assert!(h.query_by_label_contains("GT:").is_none());
+    h.get_by_label("car").click();
+    h.run_steps(3);
+    let c = clip(&h);
+    let loaded = c.ground_truth.as_ref().expect("the MOT15 file loads");
+    assert!(!loaded.objects.is_empty());
+    assert!(loaded
+        .objects
+        .iter()
+        .all(|o| o.label == trafficscope::ground_truth::Label::Car));
+    h.get_by_label_contains("GT: gt.txt");
+    // Remembered: loading it again asks nothing.
+    h.state_mut().command(Command::LoadGroundTruth(gt.clone()));
+    h.run_steps(2);
+    assert!(h.state().gt_question.is_none());
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+}
+
+/// Item 2: `open --class` answers in advance.
+#[test]
+fn open_with_a_class_loads_mot15_without_asking() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = mot15_of_bundled(dir.path());
+    let mut h = app_harness(
+        (1100.0, 720.0),
+        StartOptions {
+            source: Some(bundled()),
+            ground_truth: Some(gt),
+            gt_class: Some(trafficscope::class::Class::Pedestrian),
+            ..Default::default()
+        },
+    );
+    h.run_steps(2);
+    assert!(h.state().gt_question.is_none());
+    let loaded = clip(&h).ground_truth.as_ref().expect("loaded");
+    assert!(loaded
+        .objects
+        .iter()
+        .all(|o| o.label == trafficscope::ground_truth::Label::Pedestrian));
+}
