@@ -164,7 +164,7 @@ pub fn open_label_file(
         let gt = gt.ok_or("no ground truth")?;
         let mut gt = gt;
         gt.clip = Some(here.clone());
-        let file = LabelFile::new(&default_label_path(&clip.path, &here.file_name));
+        let file = LabelFile::new(&super::label_path_for(clip));
         let mut labels = Labels::new(Editor::new(gt.clone()), file);
         labels.saved_revision = labels.editor.revision();
         clip.ground_truth = Some(gt);

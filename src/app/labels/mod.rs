@@ -179,6 +179,19 @@ pub fn fallback_label_path(info_file_name: &str) -> Option<PathBuf> {
     )
 }
 
+/// Where a clip's own label file goes: `ground_truth/<stem>.json` beside the clip when the
+/// user can write there ([`trafficscope::files::dir_writable_by_user`]: a folder only root could
+/// write, not owned by root, counts as not writable), else the app's data folder.
+pub fn label_path_for(clip: &Clip) -> PathBuf {
+    let name = clip.info.file_name();
+    let beside = default_label_path(&clip.path, &name);
+    let dir = beside.parent().unwrap_or(Path::new("."));
+    if trafficscope::files::dir_writable_by_user(dir) {
+        return beside;
+    }
+    fallback_label_path(&name).unwrap_or(beside)
+}
+
 pub fn clip_info(clip: &Clip) -> ClipInfo {
     ClipInfo {
         file_name: clip.info.file_name(),
@@ -195,7 +208,7 @@ fn ensure_labels(clip: &mut Clip) -> &mut Labels {
             .ground_truth_path
             .clone()
             .filter(|p| ground_truth::Format::from_extension(p) == Some(ground_truth::Format::Json))
-            .unwrap_or_else(|| default_label_path(&clip.path, &clip.info.file_name()));
+            .unwrap_or_else(|| label_path_for(clip));
         let editor = match &clip.ground_truth {
             Some(gt) => {
                 let mut gt = gt.clone();

@@ -47,7 +47,19 @@ fn file_status_ui(clip: &Clip, frame: usize, ui: &mut egui::Ui) {
             } else {
                 "saved".to_string()
             };
-            ui.label(format!("File: {}", l.file.path().display()));
+            ui.add(egui::Label::new(format!("File: {}", l.file.path().display())).wrap());
+            let clip_dir = clip.path.parent().filter(|d| !d.as_os_str().is_empty());
+            if clip_dir.is_some_and(|d| !l.file.path().starts_with(d)) {
+                ui.add(
+                    egui::Label::new(
+                        egui::RichText::new(
+                            "in the app's data folder: you cannot write the clip's folder",
+                        )
+                        .weak(),
+                    )
+                    .wrap(),
+                );
+            }
             ui.label(status);
             let drafts = l.editor.objects().filter(|o| o.draft).count();
             ui.label(format!(

@@ -154,3 +154,49 @@ fn open_with_a_class_loads_mot15_without_asking() {
         .iter()
         .all(|o| o.label == trafficscope::ground_truth::Label::Pedestrian));
 }
+
+/// Item 3: a clip in a folder the user cannot write (as root: its bits say read-only) gets its
+/// labels in the app's data folder, and the panel says so; nothing is created beside the clip.
+#[test]
+fn labels_of_a_clip_in_a_read_only_folder_go_to_the_data_folder() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let name = format!("rough-readonly-{}", std::process::id());
+    let copy = dir.path().join(format!("{name}.mp4"));
+    std::fs::copy(bundled(), &copy).unwrap();
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o555)).unwrap();
+    let mut h = app_harness(
+        (1200.0, 800.0),
+        StartOptions {
+            source: Some(copy.clone()),
+            label_mode: true,
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.step();
+    drag_pixels(&mut h, (100.0, 100.0), (160.0, 150.0));
+    let path = clip(&h)
+        .labels
+        .as_ref()
+        .map(|l| l.file.path().to_path_buf())
+        .expect("a box makes labels");
+    step_until(&mut h, "the autosave", |a| {
+        a.clip
+            .as_ref()
+            .and_then(|c| c.labels.as_ref())
+            .is_some_and(|l| l.is_saved())
+    });
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
+    assert!(!path.starts_with(dir.path()), "{}", path.display());
+    assert!(!dir.path().join("ground_truth").exists());
+    assert!(
+        path.ends_with(format!("labels/{name}.json")),
+        "{}",
+        path.display()
+    );
+    assert!(path.is_file());
+    h.get_by_label_contains("in the app's data folder");
+    let _ = std::fs::remove_file(&path);
+    let _ = std::fs::remove_file(trafficscope::ground_truth::store::backup_path(&path));
+}

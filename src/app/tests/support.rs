@@ -110,3 +110,27 @@ pub fn retype(h: &mut Harness<'static, TrafficscopeApp>, label: &str, text: &str
     h.get_by_label(label).type_text(text);
     h.step();
 }
+
+/// Screen position of an image pixel.
+pub fn pixel_at(h: &Harness<'static, TrafficscopeApp>, x: f32, y: f32) -> egui::Pos2 {
+    let r = clip(h).image_rect.expect("the frame is drawn");
+    let s = r.width() / clip(h).info.width as f32;
+    r.min + egui::Vec2::new(x * s, y * s)
+}
+
+/// A primary-button drag from one image point to another, in a few moves.
+pub fn drag_pixels(h: &mut Harness<'static, TrafficscopeApp>, from: (f32, f32), to: (f32, f32)) {
+    let a = pixel_at(h, from.0, from.1);
+    let b = pixel_at(h, to.0, to.1);
+    h.hover_at(a);
+    h.step();
+    h.drag_at(a);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(a + (b - a) * (k as f32 / 4.0));
+        h.step();
+    }
+    h.drop_at(b);
+    h.step();
+    h.step();
+}
