@@ -115,27 +115,33 @@ pub fn compare_ui(clip: &super::Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>
     if cmp.a.is_none() {
         ui.weak("Load ground truth to compare scores too.");
     }
-    ui.label(format!(
-        "{} frames where A and B disagree:",
-        cmp.diffs.len()
-    ));
+    // Its own collapsible section of bounded height: a long list never pushes the sliders away.
     let mut goto = None;
-    egui::ScrollArea::vertical()
-        .id_salt("ab_diffs")
-        .max_height(220.0)
+    egui::CollapsingHeader::new(format!("{} frames where A and B disagree", cmp.diffs.len()))
+        .id_salt("ab_diffs_section")
+        .default_open(true)
         .show(ui, |ui| {
-            for f in &cmp.diffs {
-                let text: Vec<String> = f.differences.iter().map(|d| d.to_string()).collect();
-                if ui
-                    .selectable_label(
-                        false,
-                        format!("frame {}: {}", f.frame_idx + 1, text.join("; ")),
-                    )
-                    .clicked()
-                {
-                    goto = Some(f.frame_idx + 1);
-                }
-            }
+            let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
+            egui::ScrollArea::vertical()
+                .id_salt("ab_diffs")
+                .max_height(160.0)
+                .auto_shrink([false, true])
+                .show_rows(ui, row_h, cmp.diffs.len(), |ui, range| {
+                    for f in &cmp.diffs[range] {
+                        let text: Vec<String> =
+                            f.differences.iter().map(|d| d.to_string()).collect();
+                        let r = ui.add(
+                            egui::Button::selectable(
+                                false,
+                                format!("frame {}: {}", f.frame_idx + 1, text.join("; ")),
+                            )
+                            .truncate(),
+                        );
+                        if r.clicked() {
+                            goto = Some(f.frame_idx + 1);
+                        }
+                    }
+                });
         });
     if let Some(n) = goto {
         cmds.push(Command::GoTo(n));

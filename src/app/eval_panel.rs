@@ -326,7 +326,16 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .unwrap_or_default();
     let pixel = app.eval.pixel.as_ref().map(|p| p.1.clone());
     let (mut first, mut last) = (app.eval.first, app.eval.last);
-    egui::Window::new("Evaluation").open(&mut open).default_size([720.0, 420.0]).show(ui.ctx(), |ui| {
+    // Docked under the frame (never over it): resizable, its contents scroll.
+    let max_h = (ui.ctx().content_rect().height() * 0.45).max(120.0);
+    egui::Panel::bottom("eval_dock").resizable(true).default_size(240.0_f32.min(max_h)).size_range(90.0..=max_h).show(ui, |ui| {
+        ui.horizontal(|ui| {
+            ui.strong("Evaluation");
+            if ui.small_button("Close").on_hover_text("E opens it again").clicked() {
+                open = false;
+            }
+        });
+        egui::ScrollArea::both().id_salt("eval_scroll").auto_shrink([false, false]).show(ui, |ui| {
         if !has_gt && pixel.is_none() {
             ui.label("Load ground truth (File > Load ground truth…) to evaluate.");
             return;
@@ -387,6 +396,7 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
             Some(Ok(r)) => report_ui(ui, r, &mut cmds),
         }
+        });
     });
     app.eval.open = open;
     if (first, last) != (app.eval.first, app.eval.last) {

@@ -535,6 +535,9 @@ impl eframe::App for TrafficscopeApp {
             panels::notice_banner_ui(self, ui, &msg);
         }
         timeline::timeline_ui(self, ui);
+        if self.eval.open {
+            eval_panel::eval_ui(self, ui);
+        }
         if self.settings.show_params_panel {
             params_panel::params_panel_ui(self, ui);
         }
@@ -542,9 +545,6 @@ impl eframe::App for TrafficscopeApp {
             panels::side_panel_ui(self, ui);
         }
         view::central_ui(self, ui);
-        if self.eval.open {
-            eval_panel::eval_ui(self, ui);
-        }
         if self.help_open {
             panels::help_ui(self, ui);
         }

@@ -242,10 +242,39 @@ fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3]) {
 }
 
 pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    // A fixed width (it follows the window only): what it shows never widens it and so never
+    // rescales the frame; its contents scroll inside.
+    let w = side_width(ui.ctx().content_rect().width());
     egui::Panel::right("side_panel")
-        .resizable(true)
-        .default_size(300.0)
+        .resizable(false)
+        .exact_size(w)
         .show(ui, |ui| {
+            fixed_width_scroll(ui, "side_scroll", |ui| side_contents_ui(app, ui));
+        });
+}
+
+/// A side panel's contents: text wraps, and whatever is still wider scrolls sideways rather
+/// than widening the panel (which would move and rescale the frame).
+pub fn fixed_width_scroll(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui)) {
+    ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Wrap);
+    let w = ui.available_width();
+    egui::ScrollArea::both()
+        .id_salt(id)
+        .auto_shrink([false, false])
+        .show(ui, |ui| {
+            ui.set_max_width(w);
+            add(ui)
+        });
+}
+
+/// The side panel's width for a window `window_w` points wide.
+pub fn side_width(window_w: f32) -> f32 {
+    (window_w * 0.25).clamp(200.0, 320.0)
+}
+
+fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    {
+        {
             if app.labelling.mode && app.clip.is_some() {
                 super::labels::panel_ui(app, ui);
             }
@@ -306,7 +335,8 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
 
             ui.separator();
             objects_ui(app, ui);
-        });
+        }
+    }
 }
 
 fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
@@ -414,6 +444,7 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut jump = None;
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
+        .max_height(320.0)
         .show_rows(ui, row_height, ids.len(), |ui, range| {
             for id in &ids[range] {
                 let o = &clip.store.objects[id];

@@ -147,11 +147,18 @@ fn slider_max(spec: &params::ParamSpec) -> f64 {
     }
 }
 
+/// The parameters panel's width for a window `window_w` points wide.
+pub fn params_width(window_w: f32) -> f32 {
+    (window_w * 0.28).clamp(220.0, 360.0)
+}
+
 pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut cmds = Vec::new();
+    // A fixed width that follows the window only; everything below the presets scrolls.
+    let w = params_width(ui.ctx().content_rect().width());
     egui::Panel::left("params_panel")
-        .resizable(true)
-        .default_size(380.0)
+        .resizable(false)
+        .exact_size(w)
         .show(ui, |ui| {
             let Some(clip) = app.clip.as_ref() else {
                 ui.label("No clip open.");
@@ -216,31 +223,29 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 ui.weak(line);
             }
             ui.separator();
-            ab_ui(app, ui, &mut cmds);
-            super::sweep_panel::sweep_ui(app, ui, &mut cmds);
-            ui.separator();
-            egui::ScrollArea::vertical()
-                .id_salt("params_scroll")
-                .show(ui, |ui| {
-                    for stage in [
-                        Stage::Background,
-                        Stage::Detection,
-                        Stage::Tracking,
-                        Stage::Recognition,
-                    ] {
-                        egui::CollapsingHeader::new(stage_name(stage))
-                            .default_open(true)
-                            .show(ui, |ui| {
-                                for spec in SPECS.iter().filter(|s| s.stage == stage) {
-                                    let size = (clip.info.width, clip.info.height);
-                                    if let Some(v) = param_ui(ui, &new, spec, size) {
-                                        // The range comes from the validation: an out-of-range value is refused.
-                                        let _ = new.set(spec.key, v);
-                                    }
+            super::panels::fixed_width_scroll(ui, "params_scroll", |ui| {
+                ab_ui(app, ui, &mut cmds);
+                super::sweep_panel::sweep_ui(app, ui, &mut cmds);
+                ui.separator();
+                for stage in [
+                    Stage::Background,
+                    Stage::Detection,
+                    Stage::Tracking,
+                    Stage::Recognition,
+                ] {
+                    egui::CollapsingHeader::new(stage_name(stage))
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            for spec in SPECS.iter().filter(|s| s.stage == stage) {
+                                let size = (clip.info.width, clip.info.height);
+                                if let Some(v) = param_ui(ui, &new, spec, size) {
+                                    // The range comes from the validation: an out-of-range value is refused.
+                                    let _ = new.set(spec.key, v);
                                 }
-                            });
-                    }
-                });
+                            }
+                        });
+                }
+            });
             if new != current && new.validate().is_ok() {
                 cmds.push(Command::SetParams(new));
             }

@@ -6,6 +6,7 @@ use egui::{Key, Modifiers};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use std::path::PathBuf;
+use trafficscope::Params;
 
 fn harness(source: PathBuf, size: (f32, f32)) -> Harness<'static, TrafficscopeApp> {
     app_harness(
@@ -199,4 +200,117 @@ fn labels_of_a_clip_in_a_read_only_folder_go_to_the_data_folder() {
     h.get_by_label_contains("in the app's data folder");
     let _ = std::fs::remove_file(&path);
     let _ = std::fs::remove_file(trafficscope::ground_truth::store::backup_path(&path));
+}
+
+fn finished_rerun(h: &mut Harness<'static, TrafficscopeApp>, from: trafficscope::params::Stage) {
+    step_until(h, "the re-analysis", |a| {
+        a.clip
+            .as_ref()
+            .is_some_and(|c| c.store.finished && c.store.from == Some(from))
+    });
+}
+
+/// Item 4: in label mode, drawing a box and selecting it does not move the frame: the side
+/// panel keeps its width, the image its place and scale.
+#[test]
+fn the_frame_stays_put_while_labelling() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(bundled()),
+            label_file: Some(dir.path().join("labels.json")),
+            label_mode: true,
+            frame_no: Some(100),
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.run_steps(3);
+    let before = clip(&h).image_rect.expect("drawn");
+    for _ in 0..5 {
+        h.step();
+        eprintln!(clip(&h).image_rect, h.get_by_label("Counts").rect());
+    }
+    drag_pixels(&mut h, (50.0, 60.0), (130.0, 120.0));
+    for _ in 0..5 {
+        h.step();
+        eprintln!(clip(&h).image_rect, h.get_by_label("Counts").rect());
+    }
+    h.run_steps(3);
+    assert!(
+        h.state().labelling.selected.is_some(),
+        "the new box is selected"
+    );
+    let after = clip(&h).image_rect.expect("drawn");
+    assert_eq!(
+        before, after,
+        "the image moved or rescaled under the pointer"
+    );
+    // A second box lands where it is drawn.
+    drag_pixels(&mut h, (200.0, 150.0), (260.0, 200.0));
+    h.run_steps(3);
+    assert_eq!(clip(&h).image_rect, Some(before));
+    let gt = clip(&h).labels.as_ref().unwrap().editor.ground_truth();
+    let b = gt.objects.iter().max_by_key(|o| o.id).unwrap().boxes[0].bbox;
+    assert!(
+        (b.x - 200.0).abs() < 2.0 && (b.y - 150.0).abs() < 2.0,
+        "{b:?}"
+    );
+}
+
+/// Item 4 (and 10): the evaluation is docked under the frame, never over it.
+#[test]
+fn the_evaluation_is_docked_under_the_frame() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    shown(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(4);
+    let image = clip(&h).image_rect.expect("drawn");
+    let title = h.get_by_label("Evaluation").rect();
+    assert!(
+        title.min.y >= image.max.y - 1.0,
+        "the evaluation ({title:?}) covers the frame ({image:?})"
+    );
+    // The timeline's buttons stay reachable below it.
+    let play = h.get_by_label("Play").rect();
+    assert!(play.max.y <= 800.0 && play.min.y >= title.max.y, "{play:?}");
+}
+
+/// Item 3 of the issue: after Pin as A, the disagreement list is a bounded, collapsible
+/// section: the sweep and the parameters stay in reach.
+#[test]
+fn a_long_disagreement_list_leaves_the_sweep_in_reach() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    h.key_press(Key::P);
+    h.run_steps(2);
+    h.get_by_label("Pin as A").click();
+    h.step();
+    let p = Params {
+        min_area: 1500,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    finished_rerun(&mut h, trafficscope::params::Stage::Detection);
+    h.run_steps(3);
+    let n = clip(&h).comparison.as_ref().map_or(0, |c| c.diffs.len());
+    assert!(n > 20, "a long list: {n}");
+    let header = h
+        .get_by_label_contains("frames where A and B disagree")
+        .rect();
+    let sweep = h.get_by_label("Sweep").rect();
+    assert!(sweep.max.y < 800.0, "the sweep is on screen: {sweep:?}");
+    assert!(
+        sweep.min.y - header.max.y < 200.0,
+        "the list is bounded: {header:?} {sweep:?}"
+    );
+    // Collapsed, it takes one line.
+    h.get_by_label_contains("frames where A and B disagree")
+        .click();
+    h.run_steps(3);
+    let sweep2 = h.get_by_label("Sweep").rect();
+    assert!(sweep2.min.y < sweep.min.y - 50.0, "{sweep2:?}");
 }
