@@ -74,6 +74,37 @@ pub struct EvalState {
     cdnet_roi: Option<Option<Vec<u8>>>,
     /// Where a drag on the timeline strip started (1-based frame).
     pub drag_anchor: Option<usize>,
+    /// The window's fields as typed (applied on Enter or when the field loses focus).
+    pub first_text: String,
+    pub last_text: String,
+    /// Why the window is not what was asked for (clipped to the annotated frames).
+    pub note: Option<String>,
+}
+
+/// The window `first..=last` within the ground truth's annotated frames `w`: clipped (with a
+/// note) when it reaches beyond them, refused (the annotated frames, with a note) when it has
+/// none of them. Frames without ground truth are never scored.
+pub fn clip_to_annotated(
+    first: usize,
+    last: usize,
+    w: FrameRange,
+) -> (usize, usize, Option<String>) {
+    let (f, l) = (first.max(w.first), last.min(w.last));
+    if (f, l) == (first, last) {
+        return (first, last, None);
+    }
+    if f > l {
+        let note = format!(
+            "Frames {first}–{last} have no ground truth (it annotates frames {}–{}): the window is frames {}–{}.",
+            w.first, w.last, w.first, w.last
+        );
+        return (w.first, w.last, Some(note));
+    }
+    let note = format!(
+        "The ground truth annotates frames {}–{} only: the window {first}–{last} is clipped to {f}–{l} (frames without ground truth are not scored).",
+        w.first, w.last
+    );
+    (f, l, Some(note))
 }
 
 pub use trafficscope::ground_truth::cdnet::truth_dir_of_input as cdnet_truth_dir;
@@ -113,6 +144,12 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
             })?;
         let n = clip.info.frame_count.max(1);
         (app.eval.first, app.eval.last) = (w.first.min(n), w.last.min(n));
+    }
+    if let Some(w) = clip.ground_truth.as_ref().and_then(|g| g.default_window()) {
+        let (f, l, note) = clip_to_annotated(app.eval.first, app.eval.last, w);
+        if note.is_some() {
+            (app.eval.first, app.eval.last, app.eval.note) = (f, l, note);
+        }
     }
     let key = key_of(app)?;
     let st = &mut app.eval;
@@ -326,6 +363,9 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .unwrap_or_default();
     let pixel = app.eval.pixel.as_ref().map(|p| p.1.clone());
     let (mut first, mut last) = (app.eval.first, app.eval.last);
+    let (mut first_text, mut last_text) = (app.eval.first_text.clone(), app.eval.last_text.clone());
+    let mut typed = false;
+    let note = app.eval.note.clone();
     // Docked under the frame (never over it): resizable, its contents scroll.
     let max_h = (ui.ctx().content_rect().height() * 0.45).max(120.0);
     egui::Panel::bottom("eval_dock").resizable(true).default_size(240.0_f32.min(max_h)).size_range(90.0..=max_h).show(ui, |ui| {
@@ -344,10 +384,8 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             ui.label("No box ground truth loaded: the CDnet pixel scores only (File > Load ground truth… for the A-L table).");
         }
         ui.horizontal(|ui| {
-            let l = ui.label("Frames");
-            ui.add(egui::DragValue::new(&mut first).range(1..=frame_count)).labelled_by(l.id);
-            let l = ui.label("to");
-            ui.add(egui::DragValue::new(&mut last).range(1..=frame_count)).labelled_by(l.id);
+            frame_field_ui(ui, "Frames", &mut first_text, &mut first, frame_count, &mut typed);
+            frame_field_ui(ui, "to", &mut last_text, &mut last, frame_count, &mut typed);
             for (label, format) in [("CSV", ReportFormat::Csv), ("Markdown", ReportFormat::Markdown), ("LaTeX", ReportFormat::Latex), ("JSON", ReportFormat::Json)] {
                 if ui.button(format!("Export {label}…")).clicked() {
                     cmds.push(Command::ExportEval(format));
@@ -357,6 +395,9 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 cmds.push(Command::CopyEval);
             }
         });
+        if let Some(n) = &note {
+            ui.colored_label(theme::ERROR_TEXT, n);
+        }
         if partial {
             ui.weak("The analysis is still running: the table covers the frames analysed so far.");
         }
@@ -399,11 +440,47 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         });
     });
     app.eval.open = open;
-    if (first, last) != (app.eval.first, app.eval.last) {
+    (app.eval.first_text, app.eval.last_text) = (first_text, last_text);
+    if typed {
+        app.eval.note = None;
+    }
+    if typed && last < first {
+        app.eval.note = Some(format!(
+            "Frames {first}–{last}: the window ends before it starts; it stays frames {}–{}.",
+            app.eval.first, app.eval.last
+        ));
+    } else if (first, last) != (app.eval.first, app.eval.last) {
         (app.eval.first, app.eval.last) = (first, last.max(first));
     }
     for c in cmds {
         app.command(c);
+    }
+}
+
+/// A frame number typed into a field: applied on Enter or when the field loses focus (a value
+/// outside the clip is clamped then, not at each keystroke); shows `value` while not edited.
+fn frame_field_ui(
+    ui: &mut egui::Ui,
+    label: &str,
+    text: &mut String,
+    value: &mut usize,
+    frame_count: usize,
+    typed: &mut bool,
+) {
+    let l = ui.label(label);
+    let r = ui
+        .add(egui::TextEdit::singleline(text).desired_width(52.0))
+        .labelled_by(l.id);
+    if r.lost_focus() {
+        match text.trim().parse::<usize>() {
+            Ok(v) => {
+                *value = v.clamp(1, frame_count.max(1));
+                *typed = true;
+            }
+            Err(_) => *text = value.to_string(),
+        }
+    } else if !r.has_focus() {
+        *text = value.to_string();
     }
 }
 

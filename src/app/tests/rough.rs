@@ -228,15 +228,7 @@ fn the_frame_stays_put_while_labelling() {
     shown(&mut h);
     h.run_steps(3);
     let before = clip(&h).image_rect.expect("drawn");
-    for _ in 0..5 {
-        h.step();
-        eprintln!(clip(&h).image_rect, h.get_by_label("Counts").rect());
-    }
     drag_pixels(&mut h, (50.0, 60.0), (130.0, 120.0));
-    for _ in 0..5 {
-        h.step();
-        eprintln!(clip(&h).image_rect, h.get_by_label("Counts").rect());
-    }
     h.run_steps(3);
     assert!(
         h.state().labelling.selected.is_some(),
@@ -313,4 +305,52 @@ fn a_long_disagreement_list_leaves_the_sweep_in_reach() {
     h.run_steps(3);
     let sweep2 = h.get_by_label("Sweep").rect();
     assert!(sweep2.min.y < sweep.min.y - 50.0, "{sweep2:?}");
+}
+
+/// Types `text` into the field `label` one key at a time, then Enter.
+fn type_frame(h: &mut Harness<'static, TrafficscopeApp>, label: &str, text: &str) {
+    h.get_by_label(label).click();
+    h.step();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    h.step();
+    for ch in text.chars() {
+        h.get_by_label(label).type_text(&ch.to_string());
+        h.step();
+    }
+    h.key_press(Key::Enter);
+    h.run_steps(3);
+}
+
+/// Item 5: the evaluation window's fields take typing (applied on Enter, not clamped at each
+/// keystroke), and a window beyond the ground truth's annotated frames (470–700 on the bundled
+/// clip) is clipped with a message or refused — frames without ground truth are never scored.
+#[test]
+fn the_frame_window_takes_typing_and_never_scores_frames_without_ground_truth() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(4);
+    assert_eq!((h.state().eval.first, h.state().eval.last), (470, 700));
+    type_frame(&mut h, "to", "650");
+    assert_eq!(h.state().eval.last, 650, "typed digit by digit");
+    type_frame(&mut h, "Frames", "500");
+    assert_eq!((h.state().eval.first, h.state().eval.last), (500, 650));
+    // Beyond the annotated frames: clipped, and said.
+    type_frame(&mut h, "Frames", "101");
+    assert_eq!((h.state().eval.first, h.state().eval.last), (470, 650));
+    h.get_by_label_contains("is clipped to 470–650");
+    // An end before the start: refused, said.
+    type_frame(&mut h, "to", "300");
+    assert_eq!((h.state().eval.first, h.state().eval.last), (470, 650));
+    h.get_by_label_contains("ends before it starts");
+    // A window with no annotated frame at all is refused (the annotated frames instead).
+    let w = trafficscope::ground_truth::FrameRange::new(470, 700).unwrap();
+    let (f, l, note) = crate::app::eval_panel::clip_to_annotated(101, 110, w);
+    assert_eq!((f, l), (470, 700));
+    assert!(note.unwrap().contains("have no ground truth"));
+    let r = crate::app::eval_panel::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert_eq!((r.window.first, r.window.last), (470, 650));
 }
