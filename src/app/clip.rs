@@ -84,6 +84,8 @@ pub struct Clip {
     pub comparison: Option<Comparison>,
     /// Increases with every new run (for caches of derived results).
     pub generation: u64,
+    /// The objects' tags drawn on the last frame (object id, screen rectangle): none overlaps.
+    pub tags_drawn: Vec<(u32, egui::Rect)>,
 }
 
 impl Clip {

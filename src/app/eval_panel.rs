@@ -487,11 +487,26 @@ fn frame_field_ui(
 /// The scores, the counts and the A–L table of a report; a click on a frame goes there.
 fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<Command>) {
     let c = &r.clear;
-    ui.label(format!(
-        "Frames {}–{}: MOTA {:.3}  MOTP {:.3}  IDF1 {:.3}  TP {}  FP {}  FN {}  ID switches {}",
-        r.window.first, r.window.last, c.mota, c.motp, c.idf1, c.tp, c.fp, c.fn_, c.idsw
-    ));
-    counts_ui(ui, &r.counts);
+    // The scores and counts beside the table (the dock is wide, not tall).
+    ui.horizontal_top(|ui| {
+        ui.vertical(|ui| {
+            ui.set_max_width(330.0);
+            ui.add(
+                egui::Label::new(format!(
+                    "Frames {}–{}: MOTA {:.3}  MOTP {:.3}  IDF1 {:.3}  TP {}  FP {}  FN {}  ID switches {}",
+                    r.window.first, r.window.last, c.mota, c.motp, c.idf1, c.tp, c.fp, c.fn_, c.idsw
+                ))
+                .wrap(),
+            );
+            counts_ui(ui, &r.counts);
+        });
+        ui.separator();
+        ui.vertical(|ui| table_ui(ui, r, cmds));
+    });
+}
+
+/// The A–L table, a row per frame; a click on a frame goes there.
+fn table_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<Command>) {
     let names = [
         "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN",
     ];
@@ -516,7 +531,7 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
     egui::ScrollArea::vertical()
         .id_salt("al_rows")
-        .max_height(260.0)
+        .max_height(ui.available_height().clamp(80.0, 400.0))
         .show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
             egui::Grid::new("al_rows_grid")
                 .num_columns(16)

@@ -236,6 +236,7 @@ impl TrafficscopeApp {
             show_pinned: false,
             comparison: None,
             generation: 0,
+            tags_drawn: Vec::new(),
         });
         self.settings.remember(path);
         self.error = rescued;

@@ -90,3 +90,71 @@ pub fn tag(
     painter.galley(bg.min + style.pad * 0.5, galley, style.text);
     bg
 }
+
+/// Places the tags of one frame so that none overlaps another: each tag takes the first free
+/// spot around its box (above, below, inside, to either side); a tag with no free spot is left
+/// out, except the ones that must show (the selected and hovered objects'), which are placed
+/// first so that the others make room for them.
+#[derive(Debug)]
+pub struct TagPlacer {
+    bounds: Rect,
+    /// The tags placed so far, with the object they name.
+    pub placed: Vec<(u32, Rect)>,
+}
+
+impl TagPlacer {
+    pub fn new(bounds: Rect) -> Self {
+        Self {
+            bounds,
+            placed: Vec::new(),
+        }
+    }
+
+    /// The top-left corner for a tag of `size` naming `id` by `anchor` (its box on screen), or
+    /// `None` when every spot is taken (and `force` is false).
+    pub fn place(&mut self, id: u32, anchor: Rect, size: Vec2, force: bool) -> Option<Pos2> {
+        let (l, t, r, b) = (anchor.left(), anchor.top(), anchor.right(), anchor.bottom());
+        let spots = [
+            Pos2::new(l, t - size.y),
+            Pos2::new(l, b),
+            Pos2::new(l, t),
+            Pos2::new(r - size.x, t - size.y),
+            Pos2::new(r - size.x, b),
+            Pos2::new(r, t),
+            Pos2::new(l - size.x, t),
+        ];
+        let free = |p: &Pos2| {
+            let rect = Rect::from_min_size(*p, size);
+            self.bounds.contains_rect(rect)
+                && !self
+                    .placed
+                    .iter()
+                    .any(|(_, q)| q.shrink(0.5).intersects(rect.shrink(0.5)))
+        };
+        let spot = spots.iter().copied().find(free).or_else(|| {
+            force.then(|| {
+                let p = spots[0];
+                Pos2::new(
+                    p.x.clamp(
+                        self.bounds.left(),
+                        (self.bounds.right() - size.x).max(self.bounds.left()),
+                    ),
+                    p.y.clamp(
+                        self.bounds.top(),
+                        (self.bounds.bottom() - size.y).max(self.bounds.top()),
+                    ),
+                )
+            })
+        })?;
+        self.placed.push((id, Rect::from_min_size(spot, size)));
+        Some(spot)
+    }
+}
+
+/// A tag's size in `style`.
+pub fn tag_size(painter: &Painter, text: &str, style: &TagStyle) -> Vec2 {
+    painter
+        .layout_no_wrap(text.to_string(), style.font.clone(), style.text)
+        .size()
+        + style.pad
+}

@@ -249,14 +249,14 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .resizable(false)
         .exact_size(w)
         .show(ui, |ui| {
-            fixed_width_scroll(ui, "side_scroll", |ui| side_contents_ui(app, ui));
+            let panel_h = ui.available_height();
+            fixed_width_scroll(ui, "side_scroll", |ui| side_contents_ui(app, ui, panel_h));
         });
 }
 
-/// A side panel's contents: text wraps, and whatever is still wider scrolls sideways rather
+/// A side panel's contents: whatever is wider than the panel scrolls sideways rather
 /// than widening the panel (which would move and rescale the frame).
 pub fn fixed_width_scroll(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui)) {
-    ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Wrap);
     let w = ui.available_width();
     egui::ScrollArea::both()
         .id_salt(id)
@@ -269,10 +269,10 @@ pub fn fixed_width_scroll(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egu
 
 /// The side panel's width for a window `window_w` points wide.
 pub fn side_width(window_w: f32) -> f32 {
-    (window_w * 0.25).clamp(200.0, 320.0)
+    (window_w * 0.28).clamp(220.0, 330.0)
 }
 
-fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, panel_h: f32) {
     {
         {
             if app.labelling.mode && app.clip.is_some() {
@@ -296,9 +296,17 @@ fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 .map(|(k, _)| *k)
                 .unwrap_or(clip.time.frame_idx);
 
+            if clip.show_pinned && clip.pinned.is_some() {
+                ui.colored_label(theme::ERROR_TEXT, "Showing A (the pinned results): V for B");
+            }
             ui.heading("Counts");
-            let fc = clip.store.frame_counts.get(k).copied().unwrap_or_default();
-            let t = clip.store.totals;
+            let fc = clip
+                .shown_store()
+                .frame_counts
+                .get(k)
+                .copied()
+                .unwrap_or_default();
+            let t = clip.shown_store().totals;
             egui::Grid::new("counts")
                 .num_columns(4)
                 .striped(true)
@@ -313,13 +321,13 @@ fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian]);
                 });
             // With `stabilize` on: this frame's estimated camera motion and its fit.
-            if let Some(r) = clip.store.record(k) {
+            if let Some(r) = clip.shown_store().record(k) {
                 super::motion_plot::motion_label_ui(ui, r);
             }
-            if !clip.store.finished {
+            if !clip.shown_store().finished {
                 ui.label(format!(
                     "(analysis at frame {} of {})",
-                    clip.store.frames_done(),
+                    clip.shown_store().frames_done(),
                     clip.info.frame_count
                 ));
             }
@@ -334,7 +342,9 @@ fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
 
             ui.separator();
-            objects_ui(app, ui);
+            // The list fills the panel's height below what is above it (at least 3 rows).
+            let list_h = (panel_h - ui.min_rect().height() - 30.0).max(60.0);
+            objects_ui(app, ui, list_h);
         }
     }
 }
@@ -343,12 +353,12 @@ fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    let Some(summary) = clip.store.objects.get(&id) else {
+    let Some(summary) = clip.shown_store().objects.get(&id) else {
         ui.label(format!("Object {id} (not analysed yet)"));
         return;
     };
     let obs = clip
-        .store
+        .shown_store()
         .record(k)
         .and_then(|r| r.objects.iter().find(|o| o.id == id));
     egui::Grid::new("selection").num_columns(2).show(ui, |ui| {
@@ -409,11 +419,11 @@ fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
     });
 }
 
-fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    ui.heading(format!("Objects ({})", clip.store.objects.len()));
+    ui.heading(format!("Objects ({})", clip.shown_store().objects.len()));
     ui.horizontal_wrapped(|ui| {
         for (label, f) in [
             ("All", ClassFilter::All),
@@ -430,7 +440,7 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     };
     let filter = app.object_filter;
     let ids: Vec<u32> = clip
-        .store
+        .shown_store()
         .objects
         .values()
         .filter(|o| match filter {
@@ -444,10 +454,10 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut jump = None;
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
-        .max_height(320.0)
+        .max_height(list_h)
         .show_rows(ui, row_height, ids.len(), |ui, range| {
             for id in &ids[range] {
-                let o = &clip.store.objects[id];
+                let o = &clip.shown_store().objects[id];
                 let kind = if o.is_group {
                     "group".to_string()
                 } else {

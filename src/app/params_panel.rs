@@ -19,6 +19,24 @@ pub fn presets() -> Vec<(&'static str, Params, String)> {
         .collect()
 }
 
+/// Whether a parameter does anything with these parameters: the MOG2 and KNN keys only with
+/// their model (`learning_rate` with either).
+fn applies(key: &str, p: &Params) -> bool {
+    let model = p.get("background_model").unwrap_or(0.0) as i64;
+    match key {
+        k if k.starts_with("mog2_") => model == 1,
+        k if k.starts_with("knn_") => model == 2,
+        "learning_rate" => model != 0,
+        _ => true,
+    }
+}
+
+/// A Shift+drag on a slider: the value moves a tenth as fast as the pointer (fine steps).
+pub fn fine_drag(value: f64, delta_px: f32, lo: f64, hi: f64, width_px: f32) -> f64 {
+    let per_px = (hi - lo) / f64::from(width_px.max(1.0));
+    (value + f64::from(delta_px) * per_px * 0.1).clamp(lo, hi)
+}
+
 fn stage_name(s: Stage) -> &'static str {
     match s {
         Stage::Background => "Background",
@@ -84,8 +102,16 @@ fn param_ui(
                             .logarithmic(log)
                             .max_decimals(4),
                     )
-                    .labelled_by(label.id);
-                if r.changed() {
+                    .labelled_by(label.id)
+                    .on_hover_text("Shift+drag: fine steps");
+                let shift = ui.input(|i| i.modifiers.shift);
+                if shift && r.dragged() && !log {
+                    // Fine: from the value before this frame, a tenth of the pointer's motion.
+                    let hi = slider_max(spec);
+                    let w = ui.spacing().slider_width;
+                    let fine = fine_drag(value, r.drag_delta().x, spec.min, hi, w);
+                    out = (fine != value).then_some(fine.clamp(spec.min, spec.max));
+                } else if r.changed() {
                     out = Some(v.clamp(spec.min, spec.max));
                 }
             }
@@ -236,7 +262,10 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     egui::CollapsingHeader::new(stage_name(stage))
                         .default_open(true)
                         .show(ui, |ui| {
-                            for spec in SPECS.iter().filter(|s| s.stage == stage) {
+                            let shown = |s: &&params::ParamSpec| {
+                                s.stage == stage && applies(s.key, &current)
+                            };
+                            for spec in SPECS.iter().filter(shown) {
                                 let size = (clip.info.width, clip.info.height);
                                 if let Some(v) = param_ui(ui, &new, spec, size) {
                                     // The range comes from the validation: an out-of-range value is refused.

@@ -194,42 +194,72 @@ pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command
                 Some(Err(e)) => {
                     ui.colored_label(theme::ERROR_TEXT, format!("Sweep failed: {e}"));
                 }
-                Some(Ok(rows)) => {
-                    let points: Vec<[f64; 2]> = rows
-                        .iter()
-                        .filter_map(|r| s.score.of(r).map(|y| [r.value, y]))
-                        .collect();
-                    let current = clip.params.get(&s.param).unwrap_or(0.0);
-                    let mut pick = None;
-                    egui_plot::Plot::new("sweep_plot")
-                        .height(160.0)
-                        .allow_drag(false)
-                        .allow_zoom(false)
-                        .allow_scroll(false)
-                        .show(ui, |p| {
-                            p.line(egui_plot::Line::new(s.score.name(), points.clone()));
-                            p.points(egui_plot::Points::new("values", points.clone()).radius(3.0));
-                            p.vline(egui_plot::VLine::new("current value", current));
-                            if p.response().clicked() {
-                                if let Some(c) = p.pointer_coordinate() {
-                                    pick = rows
-                                        .iter()
-                                        .min_by(|a, b| {
-                                            (a.value - c.x).abs().total_cmp(&(b.value - c.x).abs())
-                                        })
-                                        .map(|r| r.value);
-                                }
-                            }
-                        });
-                    ui.weak("Click the plot to use the nearest value.");
-                    if let Some(v) = pick {
-                        let mut p = clip.params.clone();
-                        if p.set(&s.param, v).is_ok() {
-                            cmds.push(Command::SetParams(p));
-                        }
-                    }
-                }
+                Some(Ok(rows)) => plot_ui(app, &rows, ui, cmds),
                 None => {}
             }
         });
+}
+
+/// The sweep's plot: the score against the value, the current value marked, a readout of the
+/// value under the pointer; a click uses the nearest value.
+fn plot_ui(app: &TrafficscopeApp, rows: &[SweepRow], ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+    let Some(clip) = app.clip.as_ref() else {
+        return;
+    };
+    let s = &app.sweep;
+
+    let points: Vec<[f64; 2]> = rows
+        .iter()
+        .filter_map(|r| s.score.of(r).map(|y| [r.value, y]))
+        .collect();
+    let current = clip.params.get(&s.param).unwrap_or(0.0);
+    let mut pick = None;
+    let mut hover = None;
+    let nearest = |x: f64| {
+        rows.iter()
+            .filter(|r| s.score.of(r).is_some())
+            .min_by(|a, b| (a.value - x).abs().total_cmp(&(b.value - x).abs()))
+    };
+    egui_plot::Plot::new("sweep_plot")
+        .height(160.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show_axes([true, true])
+        .y_axis_min_width(36.0)
+        .x_axis_label(s.param.clone())
+        .y_axis_label(s.score.name())
+        .show(ui, |p| {
+            if let Some(c) = p.pointer_coordinate() {
+                hover = nearest(c.x).map(|r| (r.value, s.score.of(r)));
+            }
+            p.line(egui_plot::Line::new(s.score.name(), points.clone()));
+            p.points(egui_plot::Points::new("values", points.clone()).radius(3.0));
+            p.vline(egui_plot::VLine::new("current value", current));
+            if p.response().clicked() {
+                if let Some(c) = p.pointer_coordinate() {
+                    pick = rows
+                        .iter()
+                        .min_by(|a, b| (a.value - c.x).abs().total_cmp(&(b.value - c.x).abs()))
+                        .map(|r| r.value);
+                }
+            }
+        });
+    // The readout of the value under the pointer (else the current one).
+    let readout = hover.or_else(|| nearest(current).map(|r| (r.value, s.score.of(r))));
+    if let Some((v, Some(y))) = readout {
+        let y = if y.fract() == 0.0 {
+            format!("{y:.0}")
+        } else {
+            format!("{y:.3}")
+        };
+        ui.label(format!("{} = {v}: {} {y}", s.param, s.score.name()));
+    }
+    ui.weak("Click the plot to use the nearest value.");
+    if let Some(v) = pick {
+        let mut p = clip.params.clone();
+        if p.set(&s.param, v).is_ok() {
+            cmds.push(Command::SetParams(p));
+        }
+    }
 }

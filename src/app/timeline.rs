@@ -27,8 +27,10 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             progress_ui(&clip.store, frame_count, ui);
 
             // Counts over the clip, aligned with the slider below.
-            if app.settings.show_plot && !clip.store.frame_counts.is_empty() {
-                counts_plot_ui(&clip.store, frame_count, frame_no, ui, &mut cmds);
+            // Counts of what the view shows (A after V).
+            let shown = clip.shown_store();
+            if app.settings.show_plot && !shown.frame_counts.is_empty() {
+                counts_plot_ui(shown, frame_count, frame_no, ui, &mut cmds);
             }
             // The camera motion over the clip, when stabilising.
             if app.settings.show_plot && super::motion_plot::has_motion(&clip.store) {

@@ -1,6 +1,6 @@
 //! The frame view: the frame, zoomable and pannable, with the overlays drawn over it.
 
-use super::paint::{dashed_rect, tag, Mapping, TagStyle};
+use super::paint::{dashed_rect, tag, tag_size, Mapping, TagPlacer, TagStyle};
 use super::{theme, Clip, Command, TrafficscopeApp};
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use trafficscope::analysis::{AnalysisStore, FrameRecord, RleMask};
@@ -77,8 +77,9 @@ fn update_textures(clip: &mut Clip, ctx: &egui::Context, opacity: f32) {
 struct Canvas<'a> {
     painter: &'a egui::Painter,
     m: Mapping,
-    area: Rect,
     font: egui::FontId,
+    /// The frame's tags, placed so that none overlaps another.
+    tags: std::cell::RefCell<TagPlacer>,
 }
 
 /// The central panel.
@@ -109,8 +110,8 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         let c = Canvas {
             painter: &painter,
             m,
-            area,
             font: egui::FontId::monospace(12.0),
+            tags: std::cell::RefCell::new(TagPlacer::new(area)),
         };
         let Some(texture) = &clip.texture else {
             painter.text(
@@ -183,17 +184,11 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             shown_idx,
             label_mode.then_some(app.labelling.new_label),
         );
-        let style = TagStyle {
-            font: egui::FontId::proportional(14.0),
-            fill: theme::STATUS_BG,
-            text: Color32::WHITE,
-            rounding: 3.0,
-            pad: Vec2::splat(6.0),
-        };
-        tag(&painter, status, &style, |_| {
+        tag(&painter, status, &status_style(), |_| {
             area.left_top() + Vec2::new(5.0, 3.0)
         });
         clip.hovered = hovered;
+        clip.tags_drawn = std::mem::take(&mut c.tags.borrow_mut().placed);
     });
     if let Some(sel) = clicked {
         app.command(Command::Select(sel));
@@ -372,6 +367,7 @@ fn draw_boxes(
     highlight: impl Fn(u32) -> Option<bool>,
     label_mode: bool,
 ) {
+    let mut tags = Vec::new();
     for o in &r.objects {
         let rect = c.m.to_screen(&o.bbox);
         let (color, width) = match highlight(o.id) {
@@ -407,24 +403,28 @@ fn draw_boxes(
             (false, true) => format!("{} {}", o.id, o.class),
             (false, false) => format!("{} {} (tentative)", o.id, o.class),
         };
-        // Above the box, or inside it when the box touches the top of the view.
-        let top = c.area.top();
-        tag(
-            c.painter,
-            label,
-            &TagStyle::on(color, c.font.clone()),
-            |size| {
-                let above = rect.top() - size.y >= top;
-                Pos2::new(
-                    rect.left(),
-                    if above {
-                        rect.top() - size.y
-                    } else {
-                        rect.top()
-                    },
-                )
-            },
-        );
+        tags.push((highlight(o.id).is_some(), o.id, rect, label, color));
+    }
+    // The selected and hovered objects' tags first: always shown, the others around them.
+    tags.sort_by_key(|t| !t.0);
+    for (must, id, rect, label, color) in tags {
+        let style = TagStyle::on(color, c.font.clone());
+        let size = tag_size(c.painter, &label, &style);
+        let spot = c.tags.borrow_mut().place(id, rect, size, must);
+        if let Some(p) = spot {
+            tag(c.painter, label, &style, |_| p);
+        }
+    }
+}
+
+/// How the status over the frame looks.
+fn status_style() -> TagStyle {
+    TagStyle {
+        font: egui::FontId::proportional(14.0),
+        fill: theme::STATUS_BG,
+        text: Color32::WHITE,
+        rounding: 3.0,
+        pad: Vec2::splat(6.0),
     }
 }
 
@@ -544,12 +544,13 @@ fn draw_preview(c: &Canvas, p: &trafficscope::analysis::Preview) {
         let rect = c.m.to_screen(&d.bbox);
         let color = theme::class_color(*class);
         dashed_rect(c.painter, rect, Stroke::new(2.0, color));
-        c.painter.text(
-            rect.left_top(),
-            egui::Align2::LEFT_BOTTOM,
-            format!("preview {class}"),
-            c.font.clone(),
-            color,
-        );
+        // On a background like every other tag, placed clear of the others.
+        let style = TagStyle::on(color, c.font.clone());
+        let text = format!("preview {class}");
+        let size = tag_size(c.painter, &text, &style);
+        let spot = c.tags.borrow_mut().place(0, rect, size, false);
+        if let Some(p) = spot {
+            tag(c.painter, text, &style, |_| p);
+        }
     }
 }

@@ -354,3 +354,154 @@ fn the_frame_window_takes_typing_and_never_scores_frames_without_ground_truth() 
         .unwrap();
     assert_eq!((r.window.first, r.window.last), (470, 650));
 }
+
+/// A's and B's results on the bundled clip: pinned A (the paper), B with a larger minimum area.
+fn pinned_and_changed(h: &mut Harness<'static, TrafficscopeApp>) {
+    analysed(h);
+    h.state_mut().command(Command::PinA);
+    h.step();
+    let p = Params {
+        min_area: 1500,
+        ..clip(h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    finished_rerun(h, trafficscope::params::Stage::Detection);
+    h.run_steps(3);
+}
+
+/// Item 6 (issue item 7): V shows A everywhere: the counts, the object list, the plot's data and
+/// the status, not only the picture.
+#[test]
+fn v_shows_a_in_the_counts_the_list_and_the_status() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    pinned_and_changed(&mut h);
+    let (a, b) = {
+        let c = clip(&h);
+        let a = c.pinned.as_ref().unwrap().store.objects.len();
+        (a, c.store.objects.len())
+    };
+    assert_ne!(a, b, "A and B differ");
+    h.get_by_label(&format!("Objects ({b})"));
+    h.key_press(Key::V);
+    h.run_steps(3);
+    assert!(clip(&h).show_pinned);
+    h.get_by_label(&format!("Objects ({a})"));
+    h.get_by_label_contains("Showing A");
+    let totals_a = clip(&h).pinned.as_ref().unwrap().store.totals;
+    let whole = format!("{}", totals_a.car);
+    assert!(h.query_all_by_label(&whole).count() > 0, "A's counts shown");
+    h.key_press(Key::V);
+    h.run_steps(3);
+    h.get_by_label(&format!("Objects ({b})"));
+}
+
+/// Item 6 (issue item 8): the sweep plot has a y axis and a readout of the value under the
+/// pointer.
+#[test]
+fn the_sweep_plot_reads_out_the_value_under_the_pointer() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    h.key_press(Key::P);
+    h.run_steps(2);
+    // The first choice of a parameter proposes a range; the second sets it.
+    for _ in 0..2 {
+        h.state_mut().command(Command::SweepSettings {
+            param: "car_max_ratio".into(),
+            from: 0.6,
+            to: 1.4,
+            step: 0.2,
+            score: crate::app::sweep_panel::Score::Counted,
+        });
+        h.step();
+    }
+    h.get_by_label("Sweep").click();
+    h.run_steps(2);
+    h.state_mut().command(Command::RunSweep);
+    h.step();
+    step_until(&mut h, "the sweep", |a| {
+        !a.sweep.running && a.sweep.result.lock().is_ok_and(|r| r.is_some())
+    });
+    h.run_steps(3);
+    // Without the pointer on it: the current value's score.
+    h.get_by_label_contains("car_max_ratio = ");
+    let r = h.get_by_label_contains("car_max_ratio = ").rect();
+    // The plot is just above the readout: its left end reads the first value, its right end
+    // the last.
+    h.hover_at(egui::pos2(r.min.x + 50.0, r.min.y - 80.0));
+    h.run_steps(3);
+    h.get_by_label_contains("car_max_ratio = 0.6: objects counted");
+    h.hover_at(egui::pos2(r.min.x + 330.0, r.min.y - 80.0));
+    h.run_steps(3);
+    h.get_by_label_contains("car_max_ratio = 1.4: objects counted");
+}
+
+/// Item 6 (issue item 9): in a crowded frame no two tags overlap; the selected object's tag is
+/// always shown.
+#[test]
+fn tags_never_overlap_and_the_selected_one_shows() {
+    let mut h = harness(bundled(), (800.0, 500.0));
+    analysed(&mut h);
+    // The frame with the most objects.
+    let (k, id) = {
+        let c = clip(&h);
+        let (k, r) = (0..c.info.frame_count)
+            .filter_map(|k| c.store.record(k).map(|r| (k, r)))
+            .max_by_key(|(_, r)| r.objects.len())
+            .unwrap();
+        (k, r.objects.last().unwrap().id)
+    };
+    h.state_mut().command(Command::Time(TimeCommand::Seek(k)));
+    h.state_mut().command(Command::Select(Some(id)));
+    h.step();
+    shown(&mut h);
+    h.run_steps(2);
+    let tags = clip(&h).tags_drawn.clone();
+    assert!(tags.len() >= 2, "{tags:?}");
+    for (i, (_, a)) in tags.iter().enumerate() {
+        for (_, b) in &tags[i + 1..] {
+            assert!(
+                !a.shrink(0.5).intersects(b.shrink(0.5)),
+                "{a:?} overlaps {b:?}"
+            );
+        }
+    }
+    assert!(
+        tags.iter().any(|(t, _)| *t == id),
+        "the selected object's tag shows"
+    );
+}
+
+/// Item 6: Shift+drag on a slider moves it in fine steps (a tenth of the pointer's motion).
+#[test]
+fn shift_drag_moves_a_slider_in_fine_steps() {
+    let v = crate::app::params_panel::fine_drag(2.1, 15.0, 0.1, 20.0, 100.0);
+    // Without Shift the same 15 px on a 100 px slider moves c by about 3.
+    assert!((v - 2.1 - 0.2985).abs() < 1e-9, "{v}");
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    h.key_press(Key::P);
+    h.run_steps(3);
+    let before = clip(&h).params.c;
+    // The label "c" and its slider (labelled by it): the second.
+    let slider = h
+        .query_all_by_label("c")
+        .nth(1)
+        .expect("the slider of c")
+        .rect();
+    let start = slider.center();
+    h.event(egui::Event::ModifiersChanged(Modifiers::SHIFT));
+    h.hover_at(start);
+    h.step();
+    h.drag_at(start);
+    h.step();
+    for k in 1..=3 {
+        h.hover_at(start + egui::vec2(5.0 * k as f32, 0.0));
+        h.step();
+    }
+    h.drop_at(start + egui::vec2(15.0, 0.0));
+    h.step();
+    h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
+    h.run_steps(2);
+    let after = clip(&h).params.c;
+    assert!(after > before && after - before < 0.5, "{before} → {after}");
+}
