@@ -87,6 +87,14 @@ pub struct TrafficscopeApp {
     pub gt_question: Option<gt_class::ClassQuestion>,
     /// The class given at start for ground truth that has none.
     pub gt_class: Option<trafficscope::class::Class>,
+    /// The window title set last.
+    pub title: String,
+    /// Whether a menu or popup was open in the previous frame (its closing click is not a click
+    /// on the frame).
+    pub popup_was_open: bool,
+    /// The pointer went down while a menu was open: that press (and its drag) closes the menu
+    /// and does nothing on the frame.
+    pub press_blocked: bool,
     pub help_open: bool,
     pub object_filter: ClassFilter,
     pub goto_text: String,
@@ -123,6 +131,9 @@ impl TrafficscopeApp {
                 || std::env::var("TRAFFICSCOPE_FILE_DIALOG").is_ok_and(|v| v == "builtin"),
             gt_question: None,
             gt_class: start.gt_class,
+            title: String::new(),
+            popup_was_open: false,
+            press_blocked: false,
             help_open: false,
             object_filter: ClassFilter::All,
             goto_text: String::new(),
@@ -393,8 +404,9 @@ impl TrafficscopeApp {
                 }
             }
         };
-        if let Err(e) = labels::open_label_file(self, path, gt) {
-            self.error = Some(e);
+        match labels::open_label_file(self, path, gt) {
+            Err(e) => self.error = Some(e),
+            Ok(()) => labels::new_boxes_like_the_labels(self),
         }
     }
 
@@ -521,8 +533,20 @@ impl eframe::App for TrafficscopeApp {
                 break;
             }
         }
+        if ctx.input(|i| i.pointer.any_pressed()) {
+            self.press_blocked = self.popup_was_open;
+        }
         self.shortcuts(ctx);
         self.apply_commands(ctx);
+        // The window's title names the clip.
+        let title = match &self.clip {
+            Some(c) => format!("{} — Trafficscope", c.info.file_name()),
+            None => "Trafficscope".to_string(),
+        };
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
         self.update_clip(ctx);
         labels::autosave(self, false);
     }
@@ -553,6 +577,7 @@ impl eframe::App for TrafficscopeApp {
         gt_class::question_ui(self, ui);
         chooser::chooser_ui(self, ui);
         let ctx = ui.ctx().clone();
+        self.popup_was_open = egui::Popup::is_any_open(&ctx);
         self.apply_commands(&ctx);
     }
 

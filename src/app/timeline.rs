@@ -5,6 +5,13 @@ use trafficscope::analysis::AnalysisStore;
 use trafficscope::class::Class;
 use trafficscope::viewer::playback::{format_time, TimeCommand, SPEEDS};
 
+const PLOT_HEIGHT: f32 = 80.0;
+
+/// The slider's width (the counts plot is as wide).
+fn slider_width(ui: &egui::Ui) -> f32 {
+    (ui.available_width() - 140.0).max(100.0)
+}
+
 /// The bottom panel.
 pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     egui::Panel::bottom("timeline")
@@ -27,10 +34,23 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             progress_ui(&clip.store, frame_count, ui);
 
             // Counts over the clip, aligned with the slider below.
-            // Counts of what the view shows (A after V).
+            // Counts of what the view shows (A after V). While a re-run has no counts yet the
+            // plot's place is kept (the layout does not jump).
             let shown = clip.shown_store();
             if app.settings.show_plot && !shown.frame_counts.is_empty() {
                 counts_plot_ui(shown, frame_count, frame_no, ui, &mut cmds);
+            } else if app.settings.show_plot {
+                let (r, _) = ui.allocate_exact_size(
+                    egui::vec2(slider_width(ui), PLOT_HEIGHT + 18.0),
+                    egui::Sense::hover(),
+                );
+                ui.painter().text(
+                    r.center(),
+                    egui::Align2::CENTER_CENTER,
+                    "counts appear as the analysis proceeds",
+                    egui::FontId::proportional(13.0),
+                    theme::MUTED,
+                );
             }
             // The camera motion over the clip, when stabilising.
             if app.settings.show_plot && super::motion_plot::has_motion(&clip.store) {
@@ -40,7 +60,7 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
 
             // The timeline slider, 1-based.
             let mut slider_value = frame_no;
-            ui.spacing_mut().slider_width = (ui.available_width() - 140.0).max(100.0);
+            ui.spacing_mut().slider_width = slider_width(ui);
             let r = ui.add(
                 egui::Slider::new(&mut slider_value, 1..=frame_count)
                     .text("Frame")
@@ -77,13 +97,14 @@ fn progress_ui(store: &AnalysisStore, frame_count: usize, ui: &mut egui::Ui) {
                 .show_percentage(),
         );
     } else {
+        let n = |k: u32, one: &str| format!("{k} {one}{}", if k == 1 { "" } else { "s" });
         ui.label(format!(
-            "Analysed {} frames in {:.1} s — counted {} cars, {} bikes, {} pedestrians",
+            "Analysed {} frames in {:.1} s — counted {}, {}, {}",
             store.frames_done(),
             store.seconds,
-            store.totals.car,
-            store.totals.bike,
-            store.totals.pedestrian
+            n(store.totals.car, "car"),
+            n(store.totals.bike, "bike"),
+            n(store.totals.pedestrian, "pedestrian")
         ));
     }
 }
@@ -105,16 +126,25 @@ fn counts_plot_ui(
             .map(|(k, fc)| [(k + 1) as f64, f64::from(fc.visible[c])])
             .collect()
     };
+    // The legend is a line of text above (never over the first frames); the plot is as wide as
+    // the slider below, with no y axis and no side margins, so that a frame is where the
+    // slider has it.
+    ui.horizontal(|ui| {
+        for c in Class::ALL {
+            ui.colored_label(theme::class_color(c), format!("{c}s in frame"));
+        }
+    });
     let plot = egui_plot::Plot::new("counts_plot")
-        .height(90.0)
+        .height(PLOT_HEIGHT)
+        .width(slider_width(ui))
         .include_x(1.0)
         .include_x(frame_count as f64)
         .include_y(0.0)
+        .set_margin_fraction(egui::Vec2::new(0.0, 0.1))
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
-        .show_axes([true, true])
-        .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop));
+        .show_axes([true, false]);
     let resp = plot.show(ui, |p| {
         for (i, c) in Class::ALL.iter().enumerate() {
             p.line(
@@ -147,7 +177,8 @@ fn controls_ui(
 ) {
     let (playing, speed, looping, frame_no, time_secs) = state;
     let frame_count = app.clip.as_ref().map_or(1, |c| c.info.frame_count.max(1));
-    ui.horizontal(|ui| {
+    // Wrapped: in a narrow window the controls take two rows rather than run off the edge.
+    ui.horizontal_wrapped(|ui| {
         if ui.button("First").clicked() {
             cmds.push(Command::Time(TimeCommand::First));
         }

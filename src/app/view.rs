@@ -153,15 +153,17 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             .map(|p| m.to_image(p))
             .zip(record)
             .and_then(|(p, r)| object_at(r, p));
-        if response.clicked() && !label_mode && !drawing_tool {
+        let blocked = app.press_blocked;
+        if response.clicked() && !label_mode && !drawing_tool && !blocked {
             clicked = Some(hovered);
         }
         if let Some(r) = record {
-            let selected = clip.selected;
+            // In label mode only the label's selection is highlighted (never two at once).
+            let selected = clip.selected.filter(|_| !label_mode);
             let search_window = clip.params.search_window as f32;
             let look = Look {
                 selected,
-                hovered,
+                hovered: hovered.filter(|_| !label_mode),
                 label_mode,
                 search_window,
             };
@@ -176,7 +178,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         if label_mode {
             super::labels::draw(clip, &app.labelling, &painter, &m, shown_idx + 1);
         }
-        if label_mode || drawing_tool || regions || !app.lines.lines.is_empty() {
+        if (label_mode || drawing_tool || regions || !app.lines.lines.is_empty()) && !blocked {
             label_input = Some((response.clone(), m));
         }
         let status = status_text(

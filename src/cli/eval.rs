@@ -196,7 +196,17 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
 pub fn run_eval_masks(args: EvalMasksArgs) -> anyhow::Result<ExitCode> {
     let format = parse_format(&args.format)?;
     let frames = parse_frames(args.frames.as_deref())?;
-    let report = masks::evaluate_masks(&args.gt, &args.pred, frames, args.roi.as_deref())?;
+    // Progress on a terminal (stderr), every 50 frames.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let report =
+        masks::evaluate_masks_with(&args.gt, &args.pred, frames, args.roi.as_deref(), |i, n| {
+            if tty && (i % 50 == 0 || i + 1 == n) {
+                eprint!("\rscoring frame {} of {n}", i + 1);
+            }
+        })?;
+    if tty {
+        eprintln!();
+    }
     emit(&masks::render_masks(&report, format), args.out.as_deref())?;
     Ok(ExitCode::SUCCESS)
 }

@@ -12,9 +12,13 @@ use std::process::ExitCode;
 /// Review vehicle and pedestrian tracking in traffic video.
 #[derive(Debug, Parser)]
 #[command(name = "trafficscope", version, about, long_about = None)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// `trafficscope CLIP` is `trafficscope open CLIP` (a video file or an image folder).
+    #[arg(value_name = "CLIP")]
+    pub source: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -84,7 +88,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Params(args)) => options::run_params(args),
         None => open(OpenArgs {
-            source: None,
+            source: cli.source,
             gt: None,
             class: None,
             params: None,
@@ -139,4 +143,37 @@ fn run_app(_args: OpenArgs, _params: Option<trafficscope::Params>) -> anyhow::Re
         "this trafficscope was built without the desktop app (cargo feature `gui`); \
          the command-line tools (track, eval, sweep, …) work"
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clip_alone_opens_the_app_on_it_and_open_takes_a_class() {
+        let cli = Cli::try_parse_from(["trafficscope", "clip.mp4"]).unwrap();
+        assert!(cli.command.is_none());
+        assert_eq!(cli.source, Some(std::path::PathBuf::from("clip.mp4")));
+        let cli = Cli::try_parse_from([
+            "trafficscope",
+            "open",
+            "v.avi",
+            "--gt",
+            "gt.txt",
+            "--class",
+            "pedestrian",
+        ])
+        .unwrap();
+        match cli.command {
+            Some(Command::Open(a)) => assert_eq!(a.class.as_deref(), Some("pedestrian")),
+            other => panic!("{other:?}"),
+        }
+        // Subcommands still work.
+        assert!(matches!(
+            Cli::try_parse_from(["trafficscope", "params"])
+                .unwrap()
+                .command,
+            Some(Command::Params(_))
+        ));
+    }
 }

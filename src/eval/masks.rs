@@ -69,6 +69,17 @@ pub fn evaluate_masks(
     frames: Option<FrameRange>,
     roi: Option<&Path>,
 ) -> Result<MaskReport> {
+    evaluate_masks_with(gt_dir, pred_dir, frames, roi, |_, _| {})
+}
+
+/// [`evaluate_masks`], telling `progress(frames done, frames in the window)` as it goes.
+pub fn evaluate_masks_with(
+    gt_dir: &Path,
+    pred_dir: &Path,
+    frames: Option<FrameRange>,
+    roi: Option<&Path>,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<MaskReport> {
     let gt_files = numbered_pngs(gt_dir, "gt")?;
     let pred_files = numbered_pngs(pred_dir, "bin")?;
     let window = frames_to_use(gt_dir, &gt_files, frames)?;
@@ -81,7 +92,9 @@ pub fn evaluate_masks(
     let mut total = PixelCounts::default();
     let mut sums = [0.0f64; 7];
     let mut defined = [0u64; 7];
-    for f in window.frames() {
+    let n = window.len();
+    for (i, f) in window.frames().enumerate() {
+        progress(i, n);
         let gt_path = gt_files.get(&f).ok_or_else(|| Error::Source {
             path: gt_dir.join(format!("gt{f:06}.png")),
             reason: format!("ground truth of frame {f} is missing"),

@@ -26,6 +26,8 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
                     Ok(()) => {
                         l.saved_revision = l.editor.revision();
                         l.dirty = None;
+                        // Saved: the "changed on disk" of the held save no longer holds.
+                        l.save_error = None;
                         l.last_saved = Some(Instant::now());
                         Ok(format!(
                             "saved over the changed file; its version is in {}",
@@ -43,6 +45,7 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
                     l.editor.replace_objects(&gt);
                     l.saved_revision = l.editor.revision();
                     l.dirty = None;
+                    l.save_error = None;
                     Ok("loaded the version on disk; Ctrl+Z brings yours back".into())
                 }
                 Err(e) => Err(e.to_string()),

@@ -28,6 +28,8 @@ fn rect_box(a: Pos2, b: Pos2) -> BBox {
 }
 
 pub(super) const HANDLE: f32 = 7.0;
+/// The smallest new box drawn, in screen points (either side).
+const MIN_DRAWN: f32 = 10.0;
 
 /// Pointer input on the view in label mode: draw, select, move, resize, join. Pushes commands.
 pub fn view_input(
@@ -73,7 +75,10 @@ pub fn view_input(
                     }
                 }
                 GestureKind::Draw => {
-                    if response.drag_stopped_by(primary) && big {
+                    // A new box smaller than this on screen is a slip, not a box.
+                    let drawn =
+                        new.w as f32 * m.scale >= MIN_DRAWN && new.h as f32 * m.scale >= MIN_DRAWN;
+                    if response.drag_stopped_by(primary) && big && drawn {
                         match (g.for_selected, st.selected) {
                             (true, Some(id)) => cmds.push(Command::Label(LabelCmd::SetBox {
                                 id,
@@ -147,9 +152,12 @@ fn start_gesture(st: &mut LabelState, boxes: &[(u32, BBox)], m: &Mapping, p: Pos
         .selected
         .and_then(|id| boxes.iter().find(|(i, _)| *i == id).copied());
     let handle = sel_box.and_then(|(id, b)| {
+        // The nearest handle, with some slack: a near miss resizes rather than drawing a
+        // tiny new box.
         handles(m.to_screen(&b))
             .into_iter()
-            .find(|(h, _)| h.distance(p) <= HANDLE)
+            .filter(|(h, _)| h.distance(p) <= 2.0 * HANDLE)
+            .min_by(|a, b| a.0.distance(p).total_cmp(&b.0.distance(p)))
             .map(|(_, edges)| (id, b, edges))
     });
     let start = m.clamp(m.to_image(p));

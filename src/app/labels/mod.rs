@@ -192,6 +192,31 @@ pub fn label_path_for(clip: &Clip) -> PathBuf {
     fallback_label_path(&name).unwrap_or(beside)
 }
 
+/// New boxes get the class most of the clip's labelled objects have (a pedestrian clip draws
+/// pedestrians), until the user picks another.
+pub fn new_boxes_like_the_labels(app: &mut TrafficscopeApp) {
+    let Some(gt) = app.clip.as_ref().and_then(|c| c.ground_truth.as_ref()) else {
+        return;
+    };
+    let mut n = [0usize; 3];
+    for o in &gt.objects {
+        match o.label {
+            ground_truth::Label::Car => n[0] += 1,
+            ground_truth::Label::Bike => n[1] += 1,
+            ground_truth::Label::Pedestrian => n[2] += 1,
+            ground_truth::Label::Ignore => {}
+        }
+    }
+    let most = (0..3).max_by_key(|&i| (n[i], 3 - i)).unwrap_or(0);
+    if n[most] > 0 {
+        app.labelling.new_label = [
+            ground_truth::Label::Car,
+            ground_truth::Label::Bike,
+            ground_truth::Label::Pedestrian,
+        ][most];
+    }
+}
+
 pub fn clip_info(clip: &Clip) -> ClipInfo {
     ClipInfo {
         file_name: clip.info.file_name(),

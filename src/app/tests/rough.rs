@@ -505,3 +505,172 @@ fn shift_drag_moves_a_slider_in_fine_steps() {
     let after = clip(&h).params.c;
     assert!(after > before && after - before < 0.5, "{before} → {after}");
 }
+
+/// Item 7 (issue 11): at 800×500 with both panels open the frame is usable, the bottom bar is
+/// whole, and a long banner wraps with its Dismiss button on screen.
+#[test]
+fn a_small_window_keeps_the_frame_the_bottom_bar_and_the_banner_usable() {
+    let mut h = harness(bundled(), (800.0, 500.0));
+    h.key_press(Key::P);
+    shown(&mut h);
+    h.run_steps(3);
+    let image = clip(&h).image_rect.expect("drawn");
+    assert!(image.width() > 250.0 && image.height() > 150.0, "{image:?}");
+    for b in ["First", "Last", "Help", "Loop"] {
+        // The last of that name ("Help" is also a menu): the bottom bar's.
+        let r = h.query_all_by_label(b).last().expect(b).rect();
+        assert!(r.max.x <= 800.0 && r.max.y <= 500.0, "{b} cut off: {r:?}");
+    }
+    h.state_mut().error = Some(format!("Warning: {}", "a long message ".repeat(30)));
+    h.run_steps(3);
+    let d = h.get_by_label("Dismiss").rect();
+    assert!(d.max.x <= 800.0 && d.min.x >= 0.0, "{d:?}");
+    assert!(
+        h.query_by_label_contains("Error: Warning").is_none(),
+        "\"Error: Warning:\""
+    );
+    h.get_by_label("Dismiss").click();
+    h.run_steps(2);
+    assert!(h.state().error.is_none());
+}
+
+/// Item 7 (issue 12): "Save mine over it" that succeeded leaves no "not saved".
+#[test]
+fn saving_mine_over_a_changed_file_clears_not_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("highway.json");
+    let hw = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json");
+    std::fs::copy(hw, &file).unwrap();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(bundled()),
+            label_file: Some(file.clone()),
+            label_mode: true,
+            frame_no: Some(100),
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.step();
+    let mut theirs = trafficscope::ground_truth::store::load(&file)
+        .unwrap()
+        .ground_truth;
+    theirs.objects.pop();
+    trafficscope::ground_truth::json::write(&file, &theirs).unwrap();
+    drag_pixels(&mut h, (40.0, 60.0), (80.0, 100.0));
+    step_until(&mut h, "the question", |a| a.labelling.question.is_some());
+    h.run_steps(2);
+    h.get_by_label("Save mine over it").click();
+    h.run_steps(3);
+    let l = clip(&h).labels.as_ref().unwrap();
+    assert!(l.is_saved() && l.save_error.is_none(), "{:?}", l.save_error);
+    assert!(h.query_by_label_contains("not saved").is_none());
+}
+
+/// Item 7 (issue 12): a press just beside a resize handle resizes; a tiny drag draws nothing;
+/// New boxes follow the clip's labels (pedestrians here).
+#[test]
+fn near_misses_do_not_draw_tiny_boxes_and_new_boxes_follow_the_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = mot15_of_bundled(dir.path());
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(bundled()),
+            ground_truth: Some(gt),
+            gt_class: Some(trafficscope::class::Class::Pedestrian),
+            label_file: Some(dir.path().join("labels.json")),
+            label_mode: true,
+            frame_no: Some(100),
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.step();
+    assert_eq!(
+        h.state().labelling.new_label,
+        trafficscope::ground_truth::Label::Pedestrian
+    );
+    let count = |h: &Harness<'static, TrafficscopeApp>| {
+        clip(h)
+            .labels
+            .as_ref()
+            .map_or(0, |l| l.editor.objects().count())
+    };
+    let n0 = count(&h);
+    drag_pixels(&mut h, (100.0, 100.0), (160.0, 150.0));
+    let n1 = count(&h);
+    assert_eq!(n1, n0 + 1);
+    // 10 screen points beside the bottom-right handle (beyond the old 7-point reach): a resize.
+    let s = clip(&h).image_rect.unwrap().width() / clip(&h).info.width as f32;
+    let off = 10.0 / s;
+    drag_pixels(
+        &mut h,
+        (160.0 + off * 0.7, 150.0 + off * 0.7),
+        (180.0, 170.0),
+    );
+    assert_eq!(count(&h), n1, "no new box");
+    let id = h.state().labelling.selected.unwrap();
+    let l = clip(&h).labels.as_ref().unwrap();
+    let b = l.editor.object(id).unwrap().boxes[0].bbox;
+    assert!((b.x + b.w - 180.0).abs() < 2.0, "{b:?}");
+    // A slip of 2 pixels draws nothing.
+    drag_pixels(&mut h, (250.0, 30.0), (252.0, 33.0));
+    assert_eq!(count(&h), n1);
+}
+
+/// Item 7 (issue 12): the click that closes a menu does not also select what is under it; the
+/// window's title names the clip; MOG2/KNN keys only show with their model.
+#[test]
+fn a_menu_closing_click_selects_nothing_and_the_title_names_the_clip() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    assert_eq!(h.state().title, "highway.mp4 — Trafficscope");
+    let (k, o) = {
+        let c = clip(&h);
+        let r = c
+            .store
+            .records
+            .iter()
+            .find(|r| r.objects.iter().any(|o| o.detected && o.area > 800))
+            .unwrap();
+        let o = r
+            .objects
+            .iter()
+            .find(|o| o.detected && o.area > 800)
+            .unwrap()
+            .clone();
+        (r.frame_idx, o)
+    };
+    h.state_mut().command(Command::Time(TimeCommand::Seek(k)));
+    h.step();
+    shown(&mut h);
+    h.step();
+    let c = o.bbox.center();
+    let pos = pixel_at(&h, c.0 as f32, c.1 as f32);
+    h.get_by_label("View").click();
+    h.run_steps(3);
+    h.hover_at(pos);
+    h.step();
+    h.drag_at(pos);
+    h.step();
+    h.drop_at(pos);
+    h.run_steps(3);
+    assert_eq!(clip(&h).selected, None, "the click only closed the menu");
+    // The next click selects.
+    h.drag_at(pos);
+    h.step();
+    h.drop_at(pos);
+    h.run_steps(2);
+    assert_eq!(clip(&h).selected, Some(o.id));
+    // The parameters panel: no MOG2 keys with the paper's model.
+    h.key_press(Key::P);
+    h.run_steps(2);
+    assert_eq!(h.query_all_by_label("mog2_history").count(), 0);
+    let mut p = clip(&h).params.clone();
+    p.set("background_model", 1.0).unwrap();
+    h.state_mut().command(Command::SetParams(p));
+    h.run_steps(3);
+    assert!(h.query_all_by_label("mog2_history").count() > 0);
+}
