@@ -269,7 +269,9 @@ pub fn chooser_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         ui.heading(ch.purpose.title());
         outcome = body_ui(&mut ch, &dirs, ui);
     });
-    if modal.should_close() && outcome.is_none() {
+    // Closed by Cancel or Escape, not by a click beside it.
+    let escape = modal.is_top_modal && ui.input(|i| i.key_pressed(egui::Key::Escape));
+    if escape && outcome.is_none() {
         outcome = Some(None);
     }
     match outcome {
@@ -314,7 +316,8 @@ fn body_ui(ch: &mut Chooser, dirs: &[PathBuf], ui: &mut egui::Ui) -> Option<Opti
         if r.has_focus() && tab {
             ch.complete();
         }
-        if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+        let enter = ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if (r.lost_focus() || r.has_focus()) && enter {
             if let Some(p) = ch.accept() {
                 outcome = Some(Some(p));
             }

@@ -71,7 +71,14 @@ pub enum Command {
 impl TrafficscopeApp {
     /// Applies the commands queued during the frame, in order.
     pub(super) fn apply_commands(&mut self, ctx: &egui::Context) {
-        for c in std::mem::take(&mut self.commands) {
+        let cmds = std::mem::take(&mut self.commands);
+        if !cmds.is_empty() {
+            // What they changed (a chooser opened, a question, a message) is drawn at once,
+            // not at the next input event.
+            ctx.request_repaint();
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
+        for c in cmds {
             self.apply_command(c, ctx);
         }
     }

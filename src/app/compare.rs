@@ -125,6 +125,7 @@ pub fn compare_ui(clip: &super::Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>
             egui::ScrollArea::vertical()
                 .id_salt("ab_diffs")
                 .max_height(160.0)
+                .min_scrolled_height(160.0)
                 .auto_shrink([false, true])
                 .show_rows(ui, row_h, cmp.diffs.len(), |ui, range| {
                     for f in &cmp.diffs[range] {

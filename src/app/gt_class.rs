@@ -95,7 +95,9 @@ pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
         });
     });
-    if !done && !modal.should_close() {
+    // Closed by its buttons or Escape, not by a click beside it.
+    let escape = modal.is_top_modal && ui.input(|i| i.key_pressed(egui::Key::Escape));
+    if !done && !escape {
         app.gt_question = Some(q);
     }
 }

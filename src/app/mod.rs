@@ -576,6 +576,11 @@ impl eframe::App for TrafficscopeApp {
         labels::question_ui(self, ui);
         gt_class::question_ui(self, ui);
         chooser::chooser_ui(self, ui);
+        if self.chooser.is_some() || self.gt_question.is_some() {
+            // A window that opened at the end of a pass shows without waiting for input.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(150));
+        }
         let ctx = ui.ctx().clone();
         self.popup_was_open = egui::Popup::is_any_open(&ctx);
         self.apply_commands(&ctx);

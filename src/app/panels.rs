@@ -455,6 +455,7 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
         .max_height(list_h)
+        .min_scrolled_height(list_h)
         .show_rows(ui, row_height, ids.len(), |ui, range| {
             for id in &ids[range] {
                 let o = &clip.shown_store().objects[id];

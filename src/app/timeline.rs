@@ -5,7 +5,10 @@ use trafficscope::analysis::AnalysisStore;
 use trafficscope::class::Class;
 use trafficscope::viewer::playback::{format_time, TimeCommand, SPEEDS};
 
-const PLOT_HEIGHT: f32 = 80.0;
+/// The counts plot's height: 80 points, less in a low window (the frame keeps its room).
+fn plot_height(ui: &egui::Ui) -> f32 {
+    (ui.ctx().content_rect().height() * 0.1).clamp(40.0, 80.0)
+}
 
 /// The slider's width (the counts plot is as wide).
 fn slider_width(ui: &egui::Ui) -> f32 {
@@ -31,7 +34,13 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 clip.time.time_secs(),
             );
 
-            progress_ui(&clip.store, frame_count, ui);
+            // After V: A's totals (the run under way, if any, is B's).
+            let progress = if clip.show_pinned {
+                clip.shown_store()
+            } else {
+                &clip.store
+            };
+            progress_ui(progress, frame_count, ui);
 
             // Counts over the clip, aligned with the slider below.
             // Counts of what the view shows (A after V). While a re-run has no counts yet the
@@ -41,7 +50,7 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 counts_plot_ui(shown, frame_count, frame_no, ui, &mut cmds);
             } else if app.settings.show_plot {
                 let (r, _) = ui.allocate_exact_size(
-                    egui::vec2(slider_width(ui), PLOT_HEIGHT + 18.0),
+                    egui::vec2(slider_width(ui), plot_height(ui) + 18.0),
                     egui::Sense::hover(),
                 );
                 ui.painter().text(
@@ -135,7 +144,7 @@ fn counts_plot_ui(
         }
     });
     let plot = egui_plot::Plot::new("counts_plot")
-        .height(PLOT_HEIGHT)
+        .height(plot_height(ui))
         .width(slider_width(ui))
         .include_x(1.0)
         .include_x(frame_count as f64)

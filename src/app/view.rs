@@ -143,11 +143,10 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 painter.image(t.id(), m.image_rect, uv, Color32::WHITE);
             }
         }
-        if overlays.ground_truth && !label_mode {
-            if let Some(gt) = &clip.ground_truth {
-                draw_ground_truth(&c, gt, shown_idx + 1);
-            }
-        }
+        let gt_tags = match (&clip.ground_truth, overlays.ground_truth && !label_mode) {
+            (Some(gt), true) => draw_ground_truth(&c, gt, shown_idx + 1),
+            _ => Vec::new(),
+        };
         let hovered = response
             .hover_pos()
             .map(|p| m.to_image(p))
@@ -172,6 +171,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         if let (Some(p), true) = (preview, overlays.boxes) {
             draw_preview(&c, p);
         }
+        draw_ground_truth_tags(&c, gt_tags);
         if app.eval.open {
             super::eval_panel::draw_highlights(&app.eval, &painter, &m, shown_idx + 1);
         }
@@ -244,8 +244,13 @@ fn navigate(clip: &mut Clip, ui: &egui::Ui, response: &egui::Response, tool: boo
     }
 }
 
-/// Ground truth, dashed, under the detections.
-fn draw_ground_truth(c: &Canvas, gt: &trafficscope::ground_truth::GroundTruth, frame_no: usize) {
+/// Ground truth's boxes, dashed, under the detections; returns their tags (drawn last).
+fn draw_ground_truth(
+    c: &Canvas,
+    gt: &trafficscope::ground_truth::GroundTruth,
+    frame_no: usize,
+) -> Vec<(Rect, String, Color32)> {
+    let mut labels = Vec::new();
     for o in &gt.objects {
         if let Some(b) = o.box_at(frame_no) {
             let color = if o.is_ignore(b) {
@@ -255,14 +260,24 @@ fn draw_ground_truth(c: &Canvas, gt: &trafficscope::ground_truth::GroundTruth, f
             };
             let r = c.m.to_screen(&b.bbox);
             dashed_rect(c.painter, r, Stroke::new(1.5, color));
-            let text = format!("GT {} {}", o.id, o.label.name());
-            c.painter.text(
-                r.left_bottom(),
-                egui::Align2::LEFT_TOP,
-                text,
-                c.font.clone(),
-                color,
-            );
+            labels.push((r, format!("GT {} {}", o.id, o.label.name()), color));
+        }
+    }
+    labels
+}
+
+/// The ground truth's tags, placed after the pipeline's (clear of them; in a crowd the ones
+/// with no room are left out).
+fn draw_ground_truth_tags(c: &Canvas, labels: Vec<(Rect, String, Color32)>) {
+    for (r, text, color) in labels {
+        let style = TagStyle {
+            text: color,
+            ..TagStyle::on(Color32::from_black_alpha(170), c.font.clone())
+        };
+        let size = tag_size(c.painter, &text, &style);
+        let spot = c.tags.borrow_mut().place(u32::MAX, r, size, false);
+        if let Some(p) = spot {
+            tag(c.painter, text, &style, |_| p);
         }
     }
 }
