@@ -86,6 +86,9 @@ pub struct Clip {
     pub generation: u64,
     /// The objects' tags drawn on the last frame (object id, screen rectangle): none overlaps.
     pub tags_drawn: Vec<(u32, egui::Rect)>,
+    /// Another tracker's results under review (File → Open results…): drawn over the frame
+    /// and scored by the evaluation window instead of the pipeline's.
+    pub foreign: Option<super::foreign::ForeignResults>,
 }
 
 impl Clip {

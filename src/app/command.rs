@@ -13,6 +13,11 @@ pub enum Command {
     OpenFolderDialog,
     LoadGroundTruth(PathBuf),
     LoadGroundTruthDialog,
+    /// Review another tracker's results over the clip.
+    #[cfg_attr(not(test), allow(dead_code))]
+    OpenResults(PathBuf),
+    OpenResultsDialog,
+    CloseResults,
     Time(TimeCommand),
     /// Go to a 1-based frame typed by the user.
     GoTo(usize),
@@ -90,6 +95,9 @@ impl TrafficscopeApp {
             | Command::OpenFolderDialog
             | Command::LoadGroundTruth(..)
             | Command::LoadGroundTruthDialog
+            | Command::OpenResults(..)
+            | Command::OpenResultsDialog
+            | Command::CloseResults
             | Command::LoadParamsDialog
             | Command::SaveParamsDialog
             | Command::LoadParams(..)
@@ -153,6 +161,13 @@ impl TrafficscopeApp {
                 }
                 Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
             },
+            Command::OpenResults(p) => foreign::open(self, &p),
+            Command::OpenResultsDialog => chooser::choose(self, Purpose::OpenResults),
+            Command::CloseResults => {
+                if let Some(c) = self.clip.as_mut() {
+                    c.foreign = None;
+                }
+            }
             Command::SaveParams(p) => {
                 if let Some(clip) = &self.clip {
                     match trafficscope::files::write_atomic(
@@ -190,6 +205,7 @@ impl TrafficscopeApp {
             P::ExportLines => Command::Lines(LineCmd::Export(p)),
             P::LoadRegions => Command::Regions(RegionCmd::Load(p)),
             P::SaveRegions => Command::Regions(RegionCmd::Save(p)),
+            P::OpenResults => Command::OpenResults(p),
         }
     }
 

@@ -27,6 +27,8 @@ pub enum Purpose {
     ExportLines,
     LoadRegions,
     SaveRegions,
+    /// Another tracker's results to review.
+    OpenResults,
 }
 
 /// Open an existing file, save to a (new) file, or pick a folder.
@@ -48,7 +50,7 @@ impl Purpose {
         match self {
             P::OpenFolder => Mode::Folder,
             P::OpenVideo | P::LoadGroundTruth | P::LoadParams | P::ImportLabels => Mode::Open,
-            P::LoadLines | P::LoadRegions => Mode::Open,
+            P::LoadLines | P::LoadRegions | P::OpenResults => Mode::Open,
             _ => Mode::Save,
         }
     }
@@ -70,6 +72,7 @@ impl Purpose {
             P::ExportLines => "Export lines.json".into(),
             P::LoadRegions => "Load regions".into(),
             P::SaveRegions => "Save regions".into(),
+            P::OpenResults => "Open tracking results".into(),
         }
     }
 
@@ -81,6 +84,7 @@ impl Purpose {
             P::OpenVideo => one("Video", VIDEO),
             P::OpenFolder => Vec::new(),
             P::LoadGroundTruth | P::ImportLabels => one("Ground truth", GROUND_TRUTH),
+            P::OpenResults => one("Tracking results", GROUND_TRUTH),
             P::ExportLabels(Format::Cvat) => one("CVAT XML", &["xml"]),
             P::ExportLabels(Format::Json) | P::SaveLabelsAs => one("Labels JSON", &["json"]),
             P::ExportLabels(_) => one("MOTChallenge text", &["txt"]),

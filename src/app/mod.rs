@@ -11,6 +11,7 @@ mod command;
 mod compare;
 mod dialogs;
 mod eval_panel;
+mod foreign;
 mod gt_class;
 pub mod labels;
 mod lines;
@@ -69,6 +70,8 @@ pub struct StartOptions {
     pub builtin_file_dialog: bool,
     /// The class of objects in ground truth that has none (MOT15), `open --class`.
     pub gt_class: Option<trafficscope::class::Class>,
+    /// Another tracker's results to review over the clip.
+    pub results_file: Option<PathBuf>,
 }
 
 /// The application.
@@ -172,6 +175,9 @@ impl TrafficscopeApp {
         if let Some(f) = start.lines_file {
             lines::load_at_start(&mut app, &f);
         }
+        if let Some(f) = start.results_file {
+            foreign::open(&mut app, &f);
+        }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
                 app.error = Some(format!(
@@ -248,6 +254,7 @@ impl TrafficscopeApp {
             comparison: None,
             generation: 0,
             tags_drawn: Vec::new(),
+            foreign: None,
         });
         self.settings.remember(path);
         self.error = rescued;

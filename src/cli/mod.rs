@@ -74,6 +74,10 @@ pub struct OpenArgs {
     /// Counting lines to load (a lines file, as for `track --lines`).
     #[arg(long, value_name = "FILE")]
     pub lines: Option<std::path::PathBuf>,
+    /// Another tracker's results to review over the clip (MOT results, KITTI; as File > Open
+    /// results…): drawn over the frames and scored in the evaluation window.
+    #[arg(long, value_name = "FILE")]
+    pub results: Option<std::path::PathBuf>,
 }
 
 pub fn run() -> anyhow::Result<ExitCode> {
@@ -98,6 +102,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
             labels: None,
             label: false,
             lines: None,
+            results: None,
         }),
     }
 }
@@ -133,6 +138,7 @@ fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Resu
         lines_file: args.lines,
         builtin_file_dialog: false,
         gt_class: eval::parse_class(args.class.as_deref())?,
+        results_file: args.results,
     })?;
     Ok(ExitCode::SUCCESS)
 }

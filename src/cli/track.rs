@@ -63,6 +63,36 @@ pub struct TrackArgs {
     /// (before any --line).
     #[arg(long = "lines", value_name = "FILE")]
     pub lines_file: Option<PathBuf>,
+    /// Also write the tracks in another benchmark's layout: kitti (DIR/tracks_kitti.txt, the
+    /// KITTI tracking layout with class names). tracks.txt (MOTChallenge) and classes.csv are
+    /// always written.
+    #[arg(long, value_name = "mot|kitti", default_value = "mot")]
+    pub format: String,
+    /// Track another detector's boxes instead of detecting: a MOTChallenge detection file
+    /// (frame,id,left,top,width,height,conf[,x,y,z], 1-based frames). The frames of SOURCE are
+    /// decoded for their size and pixels (re-identification); the background model is not run.
+    #[arg(long, value_name = "DET.txt")]
+    pub detections: Option<PathBuf>,
+    /// With --detections: only boxes with at least this confidence (default: every box).
+    #[arg(
+        long,
+        value_name = "X",
+        requires = "detections",
+        allow_hyphen_values = true
+    )]
+    pub min_confidence: Option<f64>,
+    /// Also write the video with the overlays (boxes in their class's colour with ids and
+    /// classes, trajectories, the frame number) to FILE (.mp4, .mov, .m4v, .avi or .webm).
+    #[arg(long, value_name = "FILE")]
+    pub render: Option<PathBuf>,
+    /// Also write counts per interval to DIR/intervals.csv: objects counted and each counting
+    /// line's crossings per class, per interval of N frames (500) or of a duration (60s, 2min).
+    #[arg(long, value_name = "N|Ns")]
+    pub interval: Option<String>,
+    /// Also write one MOT results file per class: DIR/tracks_car.txt, tracks_bike.txt,
+    /// tracks_pedestrian.txt.
+    #[arg(long)]
+    pub per_class: bool,
 }
 
 /// The counting lines of `--lines FILE` then `--line …`, named and validated.
@@ -87,6 +117,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         None => trafficscope::video::sample::sample_clip_path()?,
     };
     let lines = counting_lines(&args)?;
+    let kitti = wants_kitti(&args)?;
     let source = video::open(&source_path)?;
     let info = source.info().clone();
     check_lines_in_frame(&lines, &info, &source_path)?;
@@ -109,16 +140,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         .map_or(info.frame_count, |m| m.min(info.frame_count)) as u64;
     let bar = progress_bar(total, args.quiet);
     if !args.quiet {
-        eprintln!(
-            "tracking {} ({}x{}, {} frames{})",
-            info.path.display(),
-            info.width,
-            info.height,
-            info.frame_count,
-            info.fps
-                .map(|f| format!(", {f:.2} fps"))
-                .unwrap_or_default()
-        );
+        announce(&info);
     }
     let mut tracks = String::new();
     // With `stabilize` on: each frame's motion (background → frame), and the largest shift.
@@ -131,11 +153,16 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let summary = trafficscope::analysis::run::run_in(source, &params, roi, args.max_frames, |r| {
+    let external = external_detections(&args)?;
+    let (interval, mut renderer) = exports(&args, &source_path, &lines, &info)?;
+    let on_result = |r: &trafficscope::pipeline::FrameResult| {
         output::mot_lines(r, &mut tracks);
         motions.add(r);
         if let Some(w) = writer.as_mut() {
             w.write(r.frame_idx, r.mask.clone())?;
+        }
+        if let Some(v) = renderer.as_mut() {
+            v.frame(r)?;
         }
         done += 1;
         match &bar {
@@ -144,7 +171,20 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
             None => {}
         }
         Ok(())
-    })
+    };
+    let summary = match &external {
+        Some((dets, min)) => trafficscope::analysis::external::run_on_detections(
+            source,
+            &params,
+            dets,
+            *min,
+            args.max_frames,
+            on_result,
+        ),
+        None => {
+            trafficscope::analysis::run::run_in(source, &params, roi, args.max_frames, on_result)
+        }
+    }
     .with_context(|| format!("tracking {}", source_path.display()));
     let written = writer.map(|w| w.finish()).transpose();
     let summary = summary?;
@@ -152,11 +192,18 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let tracks_path = args.out.join("tracks.txt");
     let tracks = output::final_tracks(&tracks, &summary.objects);
-    output::write_atomic(&tracks_path, tracks.as_bytes())?;
+    write_results(&args.out, &tracks, kitti, args.per_class)?;
     motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
+    write_exports(
+        &args,
+        interval,
+        renderer,
+        &summary,
+        lines_report.as_ref(),
+        info.fps,
+    )?;
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
@@ -173,6 +220,145 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--format`: whether the KITTI layout is asked for too.
+fn wants_kitti(args: &TrackArgs) -> anyhow::Result<bool> {
+    match args.format.trim().to_ascii_lowercase().as_str() {
+        "mot" | "motchallenge" => Ok(false),
+        "kitti" => Ok(true),
+        other => anyhow::bail!("--format {other}: expected mot or kitti"),
+    }
+}
+
+fn announce(info: &video::SourceInfo) {
+    eprintln!(
+        "tracking {} ({}x{}, {} frames{})",
+        info.path.display(),
+        info.width,
+        info.height,
+        info.frame_count,
+        info.fps
+            .map(|f| format!(", {f:.2} fps"))
+            .unwrap_or_default()
+    );
+}
+
+type Exports = (
+    Option<trafficscope::analysis::intervals::Interval>,
+    Option<trafficscope::analysis::render::Renderer>,
+);
+
+/// `--interval` (checked against the clip's frame rate before tracking) and the `--render`
+/// writer.
+fn exports(
+    args: &TrackArgs,
+    source_path: &std::path::Path,
+    lines: &[CountingLine],
+    info: &video::SourceInfo,
+) -> anyhow::Result<Exports> {
+    let interval = args
+        .interval
+        .as_deref()
+        .map(trafficscope::analysis::intervals::Interval::parse)
+        .transpose()?;
+    if let Some(iv) = interval {
+        iv.frames(info.fps)?;
+    }
+    let renderer = match &args.render {
+        Some(p) => Some(
+            trafficscope::analysis::render::Renderer::create(video::open(source_path)?, p)?
+                .with_lines(lines),
+        ),
+        None => None,
+    };
+    Ok((interval, renderer))
+}
+
+/// `intervals.csv`, and the rendered video closed.
+fn write_exports(
+    args: &TrackArgs,
+    interval: Option<trafficscope::analysis::intervals::Interval>,
+    renderer: Option<trafficscope::analysis::render::Renderer>,
+    summary: &trafficscope::analysis::run::RunSummary,
+    lines_report: Option<&LinesReport>,
+    fps: Option<f64>,
+) -> anyhow::Result<()> {
+    if let Some(iv) = interval {
+        let csv = trafficscope::analysis::intervals::intervals_csv(
+            &summary.objects,
+            lines_report,
+            summary.frames,
+            iv,
+            fps,
+        )?;
+        output::write_atomic(&args.out.join("intervals.csv"), csv.as_bytes())?;
+    }
+    if let (Some(v), Some(p)) = (renderer, &args.render) {
+        let n = v.finish()?;
+        if !args.quiet {
+            eprintln!("rendered {n} frames with the overlays into {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `tracks.txt` (MOTChallenge results, columns 8–10 −1) and `classes.csv`; with `kitti`,
+/// `tracks_kitti.txt`; with `per_class`, `tracks_<class>.txt`.
+fn write_results(
+    out: &std::path::Path,
+    internal: &str,
+    kitti: bool,
+    per_class: bool,
+) -> anyhow::Result<()> {
+    use trafficscope::analysis::results;
+    output::write_atomic(
+        &out.join("tracks.txt"),
+        results::mot_results(internal).as_bytes(),
+    )?;
+    let runs = results::class_runs(internal);
+    output::write_atomic(
+        &out.join("classes.csv"),
+        results::classes_csv(&runs).as_bytes(),
+    )?;
+    if kitti {
+        output::write_atomic(
+            &out.join("tracks_kitti.txt"),
+            results::kitti(internal).as_bytes(),
+        )?;
+    }
+    if per_class {
+        for c in trafficscope::class::Class::ALL {
+            let name = format!("tracks_{}.txt", c.name());
+            output::write_atomic(&out.join(name), results::per_class(internal, c).as_bytes())?;
+        }
+    }
+    Ok(())
+}
+
+/// `--detections FILE` read, with the `--min-confidence` threshold (default: every box).
+fn external_detections(
+    args: &TrackArgs,
+) -> anyhow::Result<
+    Option<(
+        trafficscope::ground_truth::detections::DetectionsByFrame,
+        f64,
+    )>,
+> {
+    let Some(p) = &args.detections else {
+        return Ok(None);
+    };
+    if args.roi.is_some() {
+        anyhow::bail!("--roi does not apply to --detections (the boxes are the other detector's)");
+    }
+    let min = args.min_confidence.unwrap_or(f64::NEG_INFINITY);
+    if min.is_nan() {
+        anyhow::bail!("--min-confidence must be a number");
+    }
+    Ok(Some((
+        trafficscope::ground_truth::detections::read(p)?,
+        min,
+    )))
 }
 
 /// Every counting line must cross the frame.

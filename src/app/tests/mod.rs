@@ -3,6 +3,7 @@
 mod app;
 mod labels;
 mod regions;
+mod results;
 mod robust;
 mod rough;
 mod support;
