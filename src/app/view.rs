@@ -170,12 +170,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             draw_pipeline(&c, store, r, &overlays, shown_idx, &look);
         }
         if let (Some(f), true) = (&clip.foreign, overlays.boxes) {
-            let trail = if overlays.trajectories {
-                overlays.trajectory_len
-            } else {
-                0
-            };
-            super::foreign::draw(&painter, &m, f, shown_idx + 1, trail, &c.font);
+            draw_foreign(&c, f, &overlays, shown_idx);
         }
         if let (Some(p), true) = (preview, overlays.boxes) {
             draw_preview(&c, p);
@@ -205,6 +200,21 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if let Some((response, mapping)) = label_input {
         tool_input(app, ui, &response, &mapping, line_tool, label_mode);
     }
+}
+
+/// Another tracker's boxes (and trails, with the trajectories overlay).
+fn draw_foreign(
+    c: &Canvas,
+    f: &super::foreign::ForeignResults,
+    overlays: &super::settings::Overlays,
+    shown_idx: usize,
+) {
+    let trail = if overlays.trajectories {
+        overlays.trajectory_len
+    } else {
+        0
+    };
+    super::foreign::draw(c.painter, &c.m, f, shown_idx + 1, trail, &c.font);
 }
 
 /// The status tag in the top-left corner of the view.
