@@ -1,6 +1,8 @@
 //! What the user asked for, recorded while the frame is drawn and applied by one function at
 //! the end of the frame.
 
+use super::chooser;
+use super::dialogs::Purpose;
 use super::*;
 
 /// Everything the user can ask for.
@@ -28,6 +30,8 @@ pub enum Command {
     SetParams(Params),
     LoadParamsDialog,
     SaveParamsDialog,
+    LoadParams(PathBuf),
+    SaveParams(PathBuf),
     /// Keep the current parameters and results as A.
     PinA,
     Unpin,
@@ -48,7 +52,6 @@ pub enum Command {
     /// Copy the evaluation table (Markdown) to the clipboard.
     CopyEval,
     /// Write the evaluation table to a file (what the export dialog does).
-    #[cfg_attr(not(test), allow(dead_code))]
     ExportEvalTo(PathBuf, trafficscope::eval::ReportFormat),
     /// A labelling action.
     Label(labels::LabelCmd),
@@ -64,13 +67,25 @@ pub enum Command {
     FocusGoTo,
     ResetView,
     DismissError,
+    DismissNotice,
+    /// The class of the objects of a ground-truth file that has none, remembered or not.
+    GroundTruthClass(PathBuf, trafficscope::class::Class, bool),
+    /// A file chosen (in a dialog) for this purpose.
+    Chosen(Purpose, PathBuf),
     Quit,
 }
 
 impl TrafficscopeApp {
     /// Applies the commands queued during the frame, in order.
     pub(super) fn apply_commands(&mut self, ctx: &egui::Context) {
-        for c in std::mem::take(&mut self.commands) {
+        let cmds = std::mem::take(&mut self.commands);
+        if !cmds.is_empty() {
+            // What they changed (a chooser opened, a question, a message) is drawn at once,
+            // not at the next input event.
+            ctx.request_repaint();
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
+        for c in cmds {
             self.apply_command(c, ctx);
         }
     }
@@ -86,7 +101,9 @@ impl TrafficscopeApp {
             | Command::OpenResultsDialog
             | Command::CloseResults
             | Command::LoadParamsDialog
-            | Command::SaveParamsDialog => self.file_command(c),
+            | Command::SaveParamsDialog
+            | Command::LoadParams(..)
+            | Command::SaveParams(..) => self.file_command(c),
             Command::Time(..)
             | Command::GoTo(..)
             | Command::Select(..)
@@ -118,6 +135,14 @@ impl TrafficscopeApp {
             Command::Lanes(c) => lanes::apply(self, c),
             Command::FocusGoTo => self.focus_goto = true,
             Command::DismissError => self.error = None,
+            Command::DismissNotice => self.notice = None,
+            Command::GroundTruthClass(p, c, remember) => {
+                super::gt_class::answer(self, &p, c, remember)
+            }
+            Command::Chosen(purpose, p) => {
+                let c = self.chosen(purpose, p);
+                self.apply_command(c, ctx);
+            }
             Command::Quit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
         }
     }
@@ -126,70 +151,64 @@ impl TrafficscopeApp {
     fn file_command(&mut self, c: Command) {
         match c {
             Command::Open(p) => self.open(&p),
-            Command::OpenFileDialog => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter(
-                        "Video",
-                        &[
-                            "mp4", "avi", "mkv", "mov", "webm", "m4v", "mpg", "mpeg", "wmv",
-                        ],
-                    )
-                    .add_filter("All files", &["*"])
-                    .pick_file()
-                {
-                    self.open(&p);
-                }
-            }
-            Command::OpenFolderDialog => {
-                if let Some(p) = rfd::FileDialog::new().pick_folder() {
-                    self.open(&p);
-                }
-            }
+            Command::OpenFileDialog => chooser::choose(self, Purpose::OpenVideo),
+            Command::OpenFolderDialog => chooser::choose(self, Purpose::OpenFolder),
             Command::LoadGroundTruth(p) => self.load_ground_truth(&p),
-            Command::LoadGroundTruthDialog => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter("Ground truth", &["json", "txt", "xml"])
-                    .add_filter("All files", &["*"])
-                    .pick_file()
-                {
-                    self.load_ground_truth(&p);
+            Command::LoadGroundTruthDialog => chooser::choose(self, Purpose::LoadGroundTruth),
+            Command::LoadParamsDialog => chooser::choose(self, Purpose::LoadParams),
+            Command::SaveParamsDialog => chooser::choose(self, Purpose::SaveParams),
+            Command::LoadParams(p) => match Params::from_file(&p) {
+                Ok(params) => {
+                    self.apply_params(params);
+                    self.notice = Some(format!("Loaded the parameters of {}", p.display()));
                 }
-            }
+                Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
+            },
             Command::OpenResults(p) => foreign::open(self, &p),
-            Command::OpenResultsDialog => foreign::open_dialog(self),
+            Command::OpenResultsDialog => chooser::choose(self, Purpose::OpenResults),
             Command::CloseResults => {
                 if let Some(c) = self.clip.as_mut() {
                     c.foreign = None;
                 }
             }
-            Command::LoadParamsDialog => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter("Parameters", &["json"])
-                    .pick_file()
-                {
-                    match Params::from_file(&p) {
-                        Ok(params) => self.apply_params(params),
-                        Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
-                    }
-                }
-            }
-            Command::SaveParamsDialog => {
+            Command::SaveParams(p) => {
                 if let Some(clip) = &self.clip {
-                    if let Some(p) = rfd::FileDialog::new()
-                        .add_filter("Parameters", &["json"])
-                        .set_file_name("params.json")
-                        .save_file()
-                    {
-                        if let Err(e) = trafficscope::analysis::output::write_atomic(
-                            &p,
-                            clip.params.to_json_pretty().as_bytes(),
-                        ) {
-                            self.error = Some(format!("Cannot save parameters: {e}"));
+                    match trafficscope::files::write_atomic(
+                        &p,
+                        clip.params.to_json_pretty().as_bytes(),
+                    ) {
+                        Ok(()) => {
+                            self.notice = Some(format!("Saved the parameters to {}", p.display()))
                         }
+                        Err(e) => self.error = Some(format!("Cannot save parameters: {e}")),
                     }
                 }
             }
             _ => {}
+        }
+    }
+
+    /// What a file chosen for `purpose` leads to.
+    fn chosen(&self, purpose: Purpose, p: PathBuf) -> Command {
+        use labels::LabelCmd as L;
+        use lines::LineCmd;
+        use regions::RegionCmd;
+        use Purpose as P;
+        match purpose {
+            P::OpenVideo | P::OpenFolder => Command::Open(p),
+            P::LoadGroundTruth => Command::LoadGroundTruth(p),
+            P::LoadParams => Command::LoadParams(p),
+            P::SaveParams => Command::SaveParams(p),
+            P::ImportLabels => Command::Label(L::Import(p)),
+            P::ExportLabels(f) => Command::Label(L::Export(p, f)),
+            P::SaveLabelsAs => Command::Label(L::SaveAs(p)),
+            P::ExportEval(f) => Command::ExportEvalTo(p, f),
+            P::LoadLines => Command::Lines(LineCmd::Load(p)),
+            P::SaveLines => Command::Lines(LineCmd::Save(p)),
+            P::ExportLines => Command::Lines(LineCmd::Export(p)),
+            P::LoadRegions => Command::Regions(RegionCmd::Load(p)),
+            P::SaveRegions => Command::Regions(RegionCmd::Save(p)),
+            P::OpenResults => Command::OpenResults(p),
         }
     }
 

@@ -83,17 +83,6 @@ pub fn open(app: &mut TrafficscopeApp, path: &Path) {
     }
 }
 
-/// File → Open results…: a file dialog.
-pub fn open_dialog(app: &mut TrafficscopeApp) {
-    if let Some(p) = rfd::FileDialog::new()
-        .add_filter("Tracking results", &["txt", "json", "xml"])
-        .add_filter("All files", &["*"])
-        .pick_file()
-    {
-        open(app, &p);
-    }
-}
-
 /// The foreign boxes of a 1-based frame, with their trajectories over the last `trail` frames.
 pub fn draw(
     painter: &Painter,

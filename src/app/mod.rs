@@ -5,12 +5,14 @@
 //! the frame view last. UI code records what the user asked for as [`Command`]s, applied by one
 //! function at the end of the frame.
 
+mod chooser;
 mod clip;
 mod command;
 mod compare;
 mod dialogs;
 mod eval_panel;
 mod foreign;
+mod gt_class;
 pub mod labels;
 pub mod lanes;
 mod lines;
@@ -69,6 +71,10 @@ pub struct StartOptions {
     /// Where each clip's project is kept (label file, ground truth, lines, regions,
     /// parameters). Default: the app's data folder, or none with `fresh_settings` (tests).
     pub project_dir: Option<PathBuf>,
+    /// The in-app file chooser instead of the native dialog (also `TRAFFICSCOPE_FILE_DIALOG=builtin`).
+    pub builtin_file_dialog: bool,
+    /// The class of objects in ground truth that has none (MOT15), `open --class`.
+    pub gt_class: Option<trafficscope::class::Class>,
     /// Another tracker's results to review over the clip.
     pub results_file: Option<PathBuf>,
 }
@@ -79,6 +85,24 @@ pub struct TrafficscopeApp {
     pub clip: Option<Clip>,
     /// The message shown in the error banner.
     pub error: Option<String>,
+    /// What the last file operation did (where it wrote), shown under the menu bar.
+    pub notice: Option<String>,
+    /// The in-app file chooser, while open.
+    pub chooser: Option<chooser::Chooser>,
+    /// The native file dialog is not used (asked for, or it could not open).
+    pub builtin_file_dialog: bool,
+    /// Ground truth waiting for the class of its objects.
+    pub gt_question: Option<gt_class::ClassQuestion>,
+    /// The class given at start for ground truth that has none.
+    pub gt_class: Option<trafficscope::class::Class>,
+    /// The window title set last.
+    pub title: String,
+    /// Whether a menu or popup was open in the previous frame (its closing click is not a click
+    /// on the frame).
+    pub popup_was_open: bool,
+    /// The pointer went down while a menu was open: that press (and its drag) closes the menu
+    /// and does nothing on the frame.
+    pub press_blocked: bool,
     pub help_open: bool,
     pub object_filter: ClassFilter,
     pub goto_text: String,
@@ -113,6 +137,15 @@ impl TrafficscopeApp {
             settings,
             clip: None,
             error: None,
+            notice: None,
+            chooser: None,
+            builtin_file_dialog: start.builtin_file_dialog
+                || std::env::var("TRAFFICSCOPE_FILE_DIALOG").is_ok_and(|v| v == "builtin"),
+            gt_question: None,
+            gt_class: start.gt_class,
+            title: String::new(),
+            popup_was_open: false,
+            press_blocked: false,
             help_open: false,
             object_filter: ClassFilter::All,
             goto_text: String::new(),
@@ -253,6 +286,7 @@ impl TrafficscopeApp {
             show_pinned: false,
             comparison: None,
             generation: 0,
+            tags_drawn: Vec::new(),
             foreign: None,
         });
         self.settings.remember(path);
@@ -363,6 +397,17 @@ impl TrafficscopeApp {
     /// The project's JSON becomes the clip's label file (edits are saved to it); other formats
     /// are read, and edits to them saved to the clip's own label file.
     pub fn load_ground_truth(&mut self, path: &Path) {
+        let class = gt_class::known_class(self, path);
+        self.load_ground_truth_with(path, class);
+    }
+
+    /// [`Self::load_ground_truth`] with the class of objects in files that have none (MOT15);
+    /// without one, such a file is asked about.
+    pub fn load_ground_truth_with(
+        &mut self,
+        path: &Path,
+        class: Option<trafficscope::class::Class>,
+    ) {
         if self.clip.is_none() {
             self.error = Some("Open a clip before loading its ground truth.".into());
             return;
@@ -375,7 +420,11 @@ impl TrafficscopeApp {
         let gt = if is_json {
             None
         } else {
-            match ground_truth::read_ground_truth(path, &ground_truth::ReadOptions::default()) {
+            let opts = ground_truth::ReadOptions {
+                class,
+                ..Default::default()
+            };
+            match ground_truth::read_ground_truth(path, &opts) {
                 Ok(gt) => {
                     if let Some(clip) = &self.clip {
                         if let Err(e) = gt.check_fits(&labels::clip_info(clip)) {
@@ -388,14 +437,23 @@ impl TrafficscopeApp {
                     }
                     Some(gt)
                 }
+                Err(e) if gt_class::needs_class(path, class) => {
+                    self.gt_question = Some(gt_class::ClassQuestion {
+                        path: path.to_path_buf(),
+                        reason: e.to_string(),
+                        remember: true,
+                    });
+                    return;
+                }
                 Err(e) => {
                     self.error = Some(format!("Cannot load ground truth: {e}"));
                     return;
                 }
             }
         };
-        if let Err(e) = labels::open_label_file(self, path, gt) {
-            self.error = Some(e);
+        match labels::open_label_file(self, path, gt) {
+            Err(e) => self.error = Some(e),
+            Ok(()) => labels::new_boxes_like_the_labels(self),
         }
     }
 
@@ -522,8 +580,20 @@ impl eframe::App for TrafficscopeApp {
                 break;
             }
         }
+        if ctx.input(|i| i.pointer.any_pressed()) {
+            self.press_blocked = self.popup_was_open;
+        }
         self.shortcuts(ctx);
         self.apply_commands(ctx);
+        // The window's title names the clip.
+        let title = match &self.clip {
+            Some(c) => format!("{} — Trafficscope", c.info.file_name()),
+            None => "Trafficscope".to_string(),
+        };
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
         self.update_clip(ctx);
         labels::autosave(self, false);
         project::autosave(self);
@@ -534,7 +604,13 @@ impl eframe::App for TrafficscopeApp {
         if let Some(msg) = self.error.clone() {
             panels::error_banner_ui(self, ui, &msg);
         }
+        if let Some(msg) = self.notice.clone() {
+            panels::notice_banner_ui(self, ui, &msg);
+        }
         timeline::timeline_ui(self, ui);
+        if self.eval.open {
+            eval_panel::eval_ui(self, ui);
+        }
         if self.lanes.open {
             lanes::lanes_ui(self, ui);
         } else {
@@ -547,14 +623,19 @@ impl eframe::App for TrafficscopeApp {
             panels::side_panel_ui(self, ui);
         }
         view::central_ui(self, ui);
-        if self.eval.open {
-            eval_panel::eval_ui(self, ui);
-        }
         if self.help_open {
             panels::help_ui(self, ui);
         }
         labels::question_ui(self, ui);
+        gt_class::question_ui(self, ui);
+        chooser::chooser_ui(self, ui);
+        if self.chooser.is_some() || self.gt_question.is_some() {
+            // A window that opened at the end of a pass shows without waiting for input.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(150));
+        }
         let ctx = ui.ctx().clone();
+        self.popup_was_open = egui::Popup::is_any_open(&ctx);
         self.apply_commands(&ctx);
     }
 

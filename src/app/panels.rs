@@ -34,7 +34,12 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                         .map(|f| format!("  {f:.2} fps"))
                         .unwrap_or_default()
                 ));
-                if let Some(p) = &clip.ground_truth_path {
+                // Only ground truth that loaded is named.
+                if let Some(p) = clip
+                    .ground_truth_path
+                    .as_ref()
+                    .filter(|_| clip.ground_truth.is_some())
+                {
                     ui.label(format!(
                         "  GT: {}",
                         p.file_name()
@@ -217,18 +222,48 @@ fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
 }
 
 pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
-    egui::Panel::top("error_banner")
-        .frame(
-            egui::Frame::default()
-                .fill(theme::ERROR_BG)
-                .inner_margin(6.0),
-        )
+    // A message that already says what it is ("Warning: …") is not called an error.
+    let text = if message.starts_with("Warning:") {
+        message.to_string()
+    } else {
+        format!("Error: {message}")
+    };
+    banner_ui(
+        ui,
+        "error_banner",
+        theme::ERROR_BG,
+        theme::ERROR_FG,
+        &text,
+        || app.command(Command::DismissError),
+    );
+}
+
+/// What the last file operation did (where it wrote).
+pub fn notice_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
+    let fg = ui.visuals().text_color();
+    let bg = ui.visuals().faint_bg_color;
+    banner_ui(ui, "notice_banner", bg, fg, message, || {
+        app.command(Command::DismissNotice)
+    });
+}
+
+/// A banner across the window: the Dismiss button first (always reachable), the text wrapped.
+fn banner_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    bg: egui::Color32,
+    fg: egui::Color32,
+    text: &str,
+    dismiss: impl FnOnce(),
+) {
+    egui::Panel::top(id.to_string())
+        .frame(egui::Frame::default().fill(bg).inner_margin(6.0))
         .show(ui, |ui| {
             ui.horizontal(|ui| {
-                ui.colored_label(theme::ERROR_FG, format!("Error: {message}"));
                 if ui.button("Dismiss").clicked() {
-                    app.command(Command::DismissError);
+                    dismiss();
                 }
+                ui.add(egui::Label::new(egui::RichText::new(text).color(fg)).wrap());
             });
         });
 }
@@ -242,10 +277,39 @@ fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3]) {
 }
 
 pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+    // A fixed width (it follows the window only): what it shows never widens it and so never
+    // rescales the frame; its contents scroll inside.
+    let w = side_width(ui.ctx().content_rect().width());
     egui::Panel::right("side_panel")
-        .resizable(true)
-        .default_size(300.0)
+        .resizable(false)
+        .exact_size(w)
         .show(ui, |ui| {
+            let panel_h = ui.available_height();
+            fixed_width_scroll(ui, "side_scroll", |ui| side_contents_ui(app, ui, panel_h));
+        });
+}
+
+/// A side panel's contents: whatever is wider than the panel scrolls sideways rather
+/// than widening the panel (which would move and rescale the frame).
+pub fn fixed_width_scroll(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui)) {
+    let w = ui.available_width();
+    egui::ScrollArea::both()
+        .id_salt(id)
+        .auto_shrink([false, false])
+        .show(ui, |ui| {
+            ui.set_max_width(w);
+            add(ui)
+        });
+}
+
+/// The side panel's width for a window `window_w` points wide.
+pub fn side_width(window_w: f32) -> f32 {
+    (window_w * 0.28).clamp(220.0, 330.0)
+}
+
+fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, panel_h: f32) {
+    {
+        {
             if app.labelling.mode && app.clip.is_some() {
                 super::labels::panel_ui(app, ui);
             }
@@ -267,9 +331,17 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 .map(|(k, _)| *k)
                 .unwrap_or(clip.time.frame_idx);
 
+            if clip.show_pinned && clip.pinned.is_some() {
+                ui.colored_label(theme::ERROR_TEXT, "Showing A (the pinned results): V for B");
+            }
             ui.heading("Counts");
-            let fc = clip.store.frame_counts.get(k).copied().unwrap_or_default();
-            let t = clip.store.totals;
+            let fc = clip
+                .shown_store()
+                .frame_counts
+                .get(k)
+                .copied()
+                .unwrap_or_default();
+            let t = clip.shown_store().totals;
             egui::Grid::new("counts")
                 .num_columns(4)
                 .striped(true)
@@ -284,13 +356,13 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian]);
                 });
             // With `stabilize` on: this frame's estimated camera motion and its fit.
-            if let Some(r) = clip.store.record(k) {
+            if let Some(r) = clip.shown_store().record(k) {
                 super::motion_plot::motion_label_ui(ui, r);
             }
-            if !clip.store.finished {
+            if !clip.shown_store().finished {
                 ui.label(format!(
                     "(analysis at frame {} of {})",
-                    clip.store.frames_done(),
+                    clip.shown_store().frames_done(),
                     clip.info.frame_count
                 ));
             }
@@ -305,20 +377,23 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
 
             ui.separator();
-            objects_ui(app, ui);
-        });
+            // The list fills the panel's height below what is above it (at least 3 rows).
+            let list_h = (panel_h - ui.min_rect().height() - 30.0).max(60.0);
+            objects_ui(app, ui, list_h);
+        }
+    }
 }
 
 fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    let Some(summary) = clip.store.objects.get(&id) else {
+    let Some(summary) = clip.shown_store().objects.get(&id) else {
         ui.label(format!("Object {id} (not analysed yet)"));
         return;
     };
     let obs = clip
-        .store
+        .shown_store()
         .record(k)
         .and_then(|r| r.objects.iter().find(|o| o.id == id));
     egui::Grid::new("selection").num_columns(2).show(ui, |ui| {
@@ -387,7 +462,7 @@ pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
     };
     let filter = app.object_filter;
     let hidden = &app.lanes.hidden;
-    clip.store
+    clip.shown_store()
         .objects
         .values()
         .filter(|o| !hidden.contains(&o.id))
@@ -400,11 +475,11 @@ pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
         .collect()
 }
 
-fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    ui.heading(format!("Objects ({})", clip.store.objects.len()));
+    ui.heading(format!("Objects ({})", clip.shown_store().objects.len()));
     ui.horizontal_wrapped(|ui| {
         for (label, f) in [
             ("All", ClassFilter::All),
@@ -424,9 +499,11 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut jump = None;
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
+        .max_height(list_h)
+        .min_scrolled_height(list_h)
         .show_rows(ui, row_height, ids.len(), |ui, range| {
             for id in &ids[range] {
-                let o = &clip.store.objects[id];
+                let o = &clip.shown_store().objects[id];
                 let kind = if o.is_group {
                     "group".to_string()
                 } else {

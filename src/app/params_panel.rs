@@ -19,6 +19,24 @@ pub fn presets() -> Vec<(&'static str, Params, String)> {
         .collect()
 }
 
+/// Whether a parameter does anything with these parameters: the MOG2 and KNN keys only with
+/// their model (`learning_rate` with either).
+fn applies(key: &str, p: &Params) -> bool {
+    let model = p.get("background_model").unwrap_or(0.0) as i64;
+    match key {
+        k if k.starts_with("mog2_") => model == 1,
+        k if k.starts_with("knn_") => model == 2,
+        "learning_rate" => model != 0,
+        _ => true,
+    }
+}
+
+/// A Shift+drag on a slider: the value moves a tenth as fast as the pointer (fine steps).
+pub fn fine_drag(value: f64, delta_px: f32, lo: f64, hi: f64, width_px: f32) -> f64 {
+    let per_px = (hi - lo) / f64::from(width_px.max(1.0));
+    (value + f64::from(delta_px) * per_px * 0.1).clamp(lo, hi)
+}
+
 fn stage_name(s: Stage) -> &'static str {
     match s {
         Stage::Background => "Background",
@@ -84,8 +102,16 @@ fn param_ui(
                             .logarithmic(log)
                             .max_decimals(4),
                     )
-                    .labelled_by(label.id);
-                if r.changed() {
+                    .labelled_by(label.id)
+                    .on_hover_text("Shift+drag: fine steps");
+                let shift = ui.input(|i| i.modifiers.shift);
+                if shift && r.dragged() && !log {
+                    // Fine: from the value before this frame, a tenth of the pointer's motion.
+                    let hi = slider_max(spec);
+                    let w = ui.spacing().slider_width;
+                    let fine = fine_drag(value, r.drag_delta().x, spec.min, hi, w);
+                    out = (fine != value).then_some(fine.clamp(spec.min, spec.max));
+                } else if r.changed() {
                     out = Some(v.clamp(spec.min, spec.max));
                 }
             }
@@ -147,11 +173,18 @@ fn slider_max(spec: &params::ParamSpec) -> f64 {
     }
 }
 
+/// The parameters panel's width for a window `window_w` points wide.
+pub fn params_width(window_w: f32) -> f32 {
+    (window_w * 0.28).clamp(220.0, 360.0)
+}
+
 pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut cmds = Vec::new();
+    // A fixed width that follows the window only; everything below the presets scrolls.
+    let w = params_width(ui.ctx().content_rect().width());
     egui::Panel::left("params_panel")
-        .resizable(true)
-        .default_size(380.0)
+        .resizable(false)
+        .exact_size(w)
         .show(ui, |ui| {
             let Some(clip) = app.clip.as_ref() else {
                 ui.label("No clip open.");
@@ -216,31 +249,32 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 ui.weak(line);
             }
             ui.separator();
-            ab_ui(app, ui, &mut cmds);
-            super::sweep_panel::sweep_ui(app, ui, &mut cmds);
-            ui.separator();
-            egui::ScrollArea::vertical()
-                .id_salt("params_scroll")
-                .show(ui, |ui| {
-                    for stage in [
-                        Stage::Background,
-                        Stage::Detection,
-                        Stage::Tracking,
-                        Stage::Recognition,
-                    ] {
-                        egui::CollapsingHeader::new(stage_name(stage))
-                            .default_open(true)
-                            .show(ui, |ui| {
-                                for spec in SPECS.iter().filter(|s| s.stage == stage) {
-                                    let size = (clip.info.width, clip.info.height);
-                                    if let Some(v) = param_ui(ui, &new, spec, size) {
-                                        // The range comes from the validation: an out-of-range value is refused.
-                                        let _ = new.set(spec.key, v);
-                                    }
+            super::panels::fixed_width_scroll(ui, "params_scroll", |ui| {
+                ab_ui(app, ui, &mut cmds);
+                super::sweep_panel::sweep_ui(app, ui, &mut cmds);
+                ui.separator();
+                for stage in [
+                    Stage::Background,
+                    Stage::Detection,
+                    Stage::Tracking,
+                    Stage::Recognition,
+                ] {
+                    egui::CollapsingHeader::new(stage_name(stage))
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            let shown = |s: &&params::ParamSpec| {
+                                s.stage == stage && applies(s.key, &current)
+                            };
+                            for spec in SPECS.iter().filter(shown) {
+                                let size = (clip.info.width, clip.info.height);
+                                if let Some(v) = param_ui(ui, &new, spec, size) {
+                                    // The range comes from the validation: an out-of-range value is refused.
+                                    let _ = new.set(spec.key, v);
                                 }
-                            });
-                    }
-                });
+                            }
+                        });
+                }
+            });
             if new != current && new.validate().is_ok() {
                 cmds.push(Command::SetParams(new));
             }

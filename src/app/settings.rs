@@ -81,6 +81,8 @@ pub struct Settings {
     pub last_clip: Option<PathBuf>,
     /// Most recent first.
     pub recent: Vec<PathBuf>,
+    /// Folders files were last chosen in (the in-app chooser's shortcuts), most recent first.
+    pub recent_dirs: Vec<PathBuf>,
     pub show_side_panel: bool,
     pub show_params_panel: bool,
     pub show_plot: bool,
@@ -89,6 +91,9 @@ pub struct Settings {
     /// What the app saved last to each label file (canonical path): a file that differs when it
     /// is opened again was changed elsewhere.
     pub label_stamps: std::collections::BTreeMap<String, trafficscope::ground_truth::store::Stamp>,
+    /// The class chosen for the objects of ground-truth files that have none (canonical path →
+    /// class name).
+    pub gt_classes: std::collections::BTreeMap<String, String>,
 }
 
 impl Default for Settings {
@@ -97,11 +102,13 @@ impl Default for Settings {
             overlays: Overlays::default(),
             last_clip: None,
             recent: Vec::new(),
+            recent_dirs: Vec::new(),
             show_side_panel: true,
             show_params_panel: false,
             show_plot: true,
             frame_cache_mib: 512,
             label_stamps: Default::default(),
+            gt_classes: Default::default(),
         }
     }
 }
@@ -116,6 +123,9 @@ impl Settings {
         self.recent.retain(|r| r != &p);
         self.recent.insert(0, p.clone());
         self.recent.truncate(MAX_RECENT);
+        if let Some(d) = path.parent() {
+            super::chooser::remember_dir(&mut self.recent_dirs, d.to_path_buf());
+        }
         self.last_clip = Some(p);
     }
 }

@@ -1,6 +1,6 @@
 //! The frame view: the frame, zoomable and pannable, with the overlays drawn over it.
 
-use super::paint::{dashed_rect, tag, Mapping, TagStyle};
+use super::paint::{dashed_rect, tag, tag_size, Mapping, TagPlacer, TagStyle};
 use super::{theme, Clip, Command, TrafficscopeApp};
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use trafficscope::analysis::{AnalysisStore, FrameRecord, RleMask};
@@ -84,8 +84,9 @@ fn update_textures(clip: &mut Clip, ctx: &egui::Context, overlays: &super::setti
 struct Canvas<'a> {
     painter: &'a egui::Painter,
     m: Mapping,
-    area: Rect,
     font: egui::FontId,
+    /// The frame's tags, placed so that none overlaps another.
+    tags: std::cell::RefCell<TagPlacer>,
 }
 
 /// The central panel.
@@ -116,8 +117,8 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         let c = Canvas {
             painter: &painter,
             m,
-            area,
             font: egui::FontId::monospace(12.0),
+            tags: std::cell::RefCell::new(TagPlacer::new(area)),
         };
         let Some(texture) = &clip.texture else {
             painter.text(
@@ -149,24 +150,26 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 painter.image(t.id(), m.image_rect, uv, Color32::WHITE);
             }
         }
-        if overlays.ground_truth && !label_mode {
-            if let Some(gt) = &clip.ground_truth {
-                draw_ground_truth(&c, gt, shown_idx + 1);
-            }
-        }
+        let gt_tags = match (&clip.ground_truth, overlays.ground_truth && !label_mode) {
+            (Some(gt), true) => draw_ground_truth(&c, gt, shown_idx + 1),
+            _ => Vec::new(),
+        };
         let hovered = response
             .hover_pos()
             .map(|p| m.to_image(p))
             .zip(record)
             .and_then(|(p, r)| object_at(r, p))
             .filter(|id| !app.lanes.hides(*id));
-        if response.clicked() && !label_mode && !drawing_tool {
+        let blocked = app.press_blocked;
+        if response.clicked() && !label_mode && !drawing_tool && !blocked {
             clicked = Some(hovered);
         }
         if let Some(r) = record {
+            // In label mode only the label's selection is highlighted (never two at once).
+            let selected = clip.selected.filter(|_| !label_mode);
             let look = Look {
-                selected: clip.selected,
-                hovered,
+                selected,
+                hovered: hovered.filter(|_| !label_mode),
                 // Under another tracker's results, the pipeline's boxes are dimmed.
                 label_mode: label_mode || clip.foreign.is_some(),
                 search_window: clip.params.search_window as f32,
@@ -175,23 +178,19 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             draw_pipeline(&c, store, r, &overlays, shown_idx, &look);
         }
         if let (Some(f), true) = (&clip.foreign, overlays.boxes) {
-            let trail = if overlays.trajectories {
-                overlays.trajectory_len
-            } else {
-                0
-            };
-            super::foreign::draw(&painter, &m, f, shown_idx + 1, trail, &c.font);
+            draw_foreign(&c, f, &overlays, shown_idx);
         }
         if let (Some(p), true) = (preview, overlays.boxes) {
             draw_preview(&c, p);
         }
+        draw_ground_truth_tags(&c, gt_tags);
         if app.eval.open {
             super::eval_panel::draw_highlights(&app.eval, &painter, &m, shown_idx + 1);
         }
         if label_mode {
             super::labels::draw(clip, &app.labelling, &painter, &m, shown_idx + 1);
         }
-        if label_mode || drawing_tool || regions || !app.lines.lines.is_empty() {
+        if (label_mode || drawing_tool || regions || !app.lines.lines.is_empty()) && !blocked {
             label_input = Some((response.clone(), m));
         }
         let status = status_text(
@@ -201,6 +200,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         );
         draw_status(&painter, status, area);
         clip.hovered = hovered;
+        clip.tags_drawn = std::mem::take(&mut c.tags.borrow_mut().placed);
     });
     if let Some(sel) = clicked {
         app.command(Command::Select(sel));
@@ -208,6 +208,21 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if let Some((response, mapping)) = label_input {
         tool_input(app, ui, &response, &mapping, line_tool, label_mode);
     }
+}
+
+/// Another tracker's boxes (and trails, with the trajectories overlay).
+fn draw_foreign(
+    c: &Canvas,
+    f: &super::foreign::ForeignResults,
+    overlays: &super::settings::Overlays,
+    shown_idx: usize,
+) {
+    let trail = if overlays.trajectories {
+        overlays.trajectory_len
+    } else {
+        0
+    };
+    super::foreign::draw(c.painter, &c.m, f, shown_idx + 1, trail, &c.font);
 }
 
 /// The status tag in the top-left corner of the view.
@@ -268,8 +283,13 @@ fn navigate(clip: &mut Clip, ui: &egui::Ui, response: &egui::Response, tool: boo
     }
 }
 
-/// Ground truth, dashed, under the detections.
-fn draw_ground_truth(c: &Canvas, gt: &trafficscope::ground_truth::GroundTruth, frame_no: usize) {
+/// Ground truth's boxes, dashed, under the detections; returns their tags (drawn last).
+fn draw_ground_truth(
+    c: &Canvas,
+    gt: &trafficscope::ground_truth::GroundTruth,
+    frame_no: usize,
+) -> Vec<(Rect, String, Color32)> {
+    let mut labels = Vec::new();
     for o in &gt.objects {
         if let Some(b) = o.box_at(frame_no) {
             let color = if o.is_ignore(b) {
@@ -279,14 +299,24 @@ fn draw_ground_truth(c: &Canvas, gt: &trafficscope::ground_truth::GroundTruth, f
             };
             let r = c.m.to_screen(&b.bbox);
             dashed_rect(c.painter, r, Stroke::new(1.5, color));
-            let text = format!("GT {} {}", o.id, o.label.name());
-            c.painter.text(
-                r.left_bottom(),
-                egui::Align2::LEFT_TOP,
-                text,
-                c.font.clone(),
-                color,
-            );
+            labels.push((r, format!("GT {} {}", o.id, o.label.name()), color));
+        }
+    }
+    labels
+}
+
+/// The ground truth's tags, placed after the pipeline's (clear of them; in a crowd the ones
+/// with no room are left out).
+fn draw_ground_truth_tags(c: &Canvas, labels: Vec<(Rect, String, Color32)>) {
+    for (r, text, color) in labels {
+        let style = TagStyle {
+            text: color,
+            ..TagStyle::on(Color32::from_black_alpha(170), c.font.clone())
+        };
+        let size = tag_size(c.painter, &text, &style);
+        let spot = c.tags.borrow_mut().place(u32::MAX, r, size, false);
+        if let Some(p) = spot {
+            tag(c.painter, text, &style, |_| p);
         }
     }
 }
@@ -401,6 +431,7 @@ fn draw_boxes(
     label_mode: bool,
     hidden: &std::collections::HashSet<u32>,
 ) {
+    let mut tags = Vec::new();
     for o in r.objects.iter().filter(|o| !hidden.contains(&o.id)) {
         let rect = c.m.to_screen(&o.bbox);
         let (color, width) = match highlight(o.id) {
@@ -436,24 +467,17 @@ fn draw_boxes(
             (false, true) => format!("{} {}", o.id, o.class),
             (false, false) => format!("{} {} (tentative)", o.id, o.class),
         };
-        // Above the box, or inside it when the box touches the top of the view.
-        let top = c.area.top();
-        tag(
-            c.painter,
-            label,
-            &TagStyle::on(color, c.font.clone()),
-            |size| {
-                let above = rect.top() - size.y >= top;
-                Pos2::new(
-                    rect.left(),
-                    if above {
-                        rect.top() - size.y
-                    } else {
-                        rect.top()
-                    },
-                )
-            },
-        );
+        tags.push((highlight(o.id).is_some(), o.id, rect, label, color));
+    }
+    // The selected and hovered objects' tags first: always shown, the others around them.
+    tags.sort_by_key(|t| !t.0);
+    for (must, id, rect, label, color) in tags {
+        let style = TagStyle::on(color, c.font.clone());
+        let size = tag_size(c.painter, &label, &style);
+        let spot = c.tags.borrow_mut().place(id, rect, size, must);
+        if let Some(p) = spot {
+            tag(c.painter, label, &style, |_| p);
+        }
     }
 }
 
@@ -570,12 +594,13 @@ fn draw_preview(c: &Canvas, p: &trafficscope::analysis::Preview) {
         let rect = c.m.to_screen(&d.bbox);
         let color = theme::class_color(*class);
         dashed_rect(c.painter, rect, Stroke::new(2.0, color));
-        c.painter.text(
-            rect.left_top(),
-            egui::Align2::LEFT_BOTTOM,
-            format!("preview {class}"),
-            c.font.clone(),
-            color,
-        );
+        // On a background like every other tag, placed clear of the others.
+        let style = TagStyle::on(color, c.font.clone());
+        let text = format!("preview {class}");
+        let size = tag_size(c.painter, &text, &style);
+        let spot = c.tags.borrow_mut().place(0, rect, size, false);
+        if let Some(p) = spot {
+            tag(c.painter, text, &style, |_| p);
+        }
     }
 }

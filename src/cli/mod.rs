@@ -12,9 +12,13 @@ use std::process::ExitCode;
 /// Review vehicle and pedestrian tracking in traffic video.
 #[derive(Debug, Parser)]
 #[command(name = "trafficscope", version, about, long_about = None)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// `trafficscope CLIP` is `trafficscope open CLIP` (a video file or an image folder).
+    #[arg(value_name = "CLIP")]
+    pub source: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -44,6 +48,10 @@ pub struct OpenArgs {
     /// Ground truth to show (project JSON, MOTChallenge text or CVAT XML).
     #[arg(long)]
     pub gt: Option<std::path::PathBuf>,
+    /// The class of every object in ground truth that has none (MOT15): car, bike or pedestrian
+    /// (without it the app asks).
+    #[arg(long, value_name = "CLASS")]
+    pub class: Option<String>,
     /// Parameter file (JSON, as for `track --params`; over --preset when both are given).
     #[arg(long)]
     pub params: Option<std::path::PathBuf>,
@@ -84,8 +92,9 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Params(args)) => options::run_params(args),
         None => open(OpenArgs {
-            source: None,
+            source: cli.source,
             gt: None,
+            class: None,
             params: None,
             preset: None,
             frame: None,
@@ -110,6 +119,8 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
     if let Some(0) = args.frame {
         anyhow::bail!("--frame is 1-based: the first frame is 1");
     }
+    // Checked here, so that a bad name is an error before any window opens.
+    eval::parse_class(args.class.as_deref())?;
     run_app(args, params)
 }
 
@@ -126,6 +137,8 @@ fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Resu
         label_mode: args.label,
         lines_file: args.lines,
         project_dir: None,
+        builtin_file_dialog: false,
+        gt_class: eval::parse_class(args.class.as_deref())?,
         results_file: args.results,
     })?;
     Ok(ExitCode::SUCCESS)
@@ -137,4 +150,37 @@ fn run_app(_args: OpenArgs, _params: Option<trafficscope::Params>) -> anyhow::Re
         "this trafficscope was built without the desktop app (cargo feature `gui`); \
          the command-line tools (track, eval, sweep, …) work"
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clip_alone_opens_the_app_on_it_and_open_takes_a_class() {
+        let cli = Cli::try_parse_from(["trafficscope", "clip.mp4"]).unwrap();
+        assert!(cli.command.is_none());
+        assert_eq!(cli.source, Some(std::path::PathBuf::from("clip.mp4")));
+        let cli = Cli::try_parse_from([
+            "trafficscope",
+            "open",
+            "v.avi",
+            "--gt",
+            "gt.txt",
+            "--class",
+            "pedestrian",
+        ])
+        .unwrap();
+        match cli.command {
+            Some(Command::Open(a)) => assert_eq!(a.class.as_deref(), Some("pedestrian")),
+            other => panic!("{other:?}"),
+        }
+        // Subcommands still work.
+        assert!(matches!(
+            Cli::try_parse_from(["trafficscope", "params"])
+                .unwrap()
+                .command,
+            Some(Command::Params(_))
+        ));
+    }
 }

@@ -26,6 +26,8 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
                     Ok(()) => {
                         l.saved_revision = l.editor.revision();
                         l.dirty = None;
+                        // Saved: the "changed on disk" of the held save no longer holds.
+                        l.save_error = None;
                         l.last_saved = Some(Instant::now());
                         Ok(format!(
                             "saved over the changed file; its version is in {}",
@@ -43,6 +45,7 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
                     l.editor.replace_objects(&gt);
                     l.saved_revision = l.editor.revision();
                     l.dirty = None;
+                    l.save_error = None;
                     Ok("loaded the version on disk; Ctrl+Z brings yours back".into())
                 }
                 Err(e) => Err(e.to_string()),
@@ -164,7 +167,7 @@ pub fn open_label_file(
         let gt = gt.ok_or("no ground truth")?;
         let mut gt = gt;
         gt.clip = Some(here.clone());
-        let file = LabelFile::new(&default_label_path(&clip.path, &here.file_name));
+        let file = LabelFile::new(&super::label_path_for(clip));
         let mut labels = Labels::new(Editor::new(gt.clone()), file);
         labels.saved_revision = labels.editor.revision();
         clip.ground_truth = Some(gt);

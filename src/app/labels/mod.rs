@@ -183,6 +183,44 @@ pub fn fallback_label_path(info_file_name: &str) -> Option<PathBuf> {
     )
 }
 
+/// Where a clip's own label file goes: `ground_truth/<stem>.json` beside the clip when the
+/// user can write there ([`trafficscope::files::dir_writable_by_user`]: a folder only root could
+/// write, not owned by root, counts as not writable), else the app's data folder.
+pub fn label_path_for(clip: &Clip) -> PathBuf {
+    let name = clip.info.file_name();
+    let beside = default_label_path(&clip.path, &name);
+    let dir = beside.parent().unwrap_or(Path::new("."));
+    if trafficscope::files::dir_writable_by_user(dir) {
+        return beside;
+    }
+    fallback_label_path(&name).unwrap_or(beside)
+}
+
+/// New boxes get the class most of the clip's labelled objects have (a pedestrian clip draws
+/// pedestrians), until the user picks another.
+pub fn new_boxes_like_the_labels(app: &mut TrafficscopeApp) {
+    let Some(gt) = app.clip.as_ref().and_then(|c| c.ground_truth.as_ref()) else {
+        return;
+    };
+    let mut n = [0usize; 3];
+    for o in &gt.objects {
+        match o.label {
+            ground_truth::Label::Car => n[0] += 1,
+            ground_truth::Label::Bike => n[1] += 1,
+            ground_truth::Label::Pedestrian => n[2] += 1,
+            ground_truth::Label::Ignore => {}
+        }
+    }
+    let most = (0..3).max_by_key(|&i| (n[i], 3 - i)).unwrap_or(0);
+    if n[most] > 0 {
+        app.labelling.new_label = [
+            ground_truth::Label::Car,
+            ground_truth::Label::Bike,
+            ground_truth::Label::Pedestrian,
+        ][most];
+    }
+}
+
 pub fn clip_info(clip: &Clip) -> ClipInfo {
     ClipInfo {
         file_name: clip.info.file_name(),
@@ -199,7 +237,7 @@ fn ensure_labels(clip: &mut Clip) -> &mut Labels {
             .ground_truth_path
             .clone()
             .filter(|p| ground_truth::Format::from_extension(p) == Some(ground_truth::Format::Json))
-            .unwrap_or_else(|| default_label_path(&clip.path, &clip.info.file_name()));
+            .unwrap_or_else(|| label_path_for(clip));
         let editor = match &clip.ground_truth {
             Some(gt) => {
                 let mut gt = gt.clone();

@@ -10,4 +10,5 @@ mod project;
 mod regions;
 mod results;
 mod robust;
+mod rough;
 mod support;
