@@ -59,7 +59,7 @@ pub fn jump_target(o: &GtObject, frame: usize, jump: Jump) -> Option<usize> {
         .filter(|b| b.kind == BoxKind::Keyframe)
         .map(|b| b.frame);
     match jump {
-        Jump::PreviousKeyframe => keys.filter(|&f| f < frame).last(),
+        Jump::PreviousKeyframe => keys.rev().find(|&f| f < frame),
         Jump::NextKeyframe => keys.find(|&f| f > frame),
         Jump::Start => o.boxes.first().map(|b| b.frame),
         Jump::End => o.boxes.last().map(|b| b.frame),

@@ -531,7 +531,7 @@ mod tests {
             }
             let s = &store.objects[&l.id];
             assert_eq!(l.first, s.first_frame_idx + 1, "lane {}", l.id);
-            assert!(l.last >= s.last_frame_idx + 1);
+            assert!(l.last > s.last_frame_idx);
         }
         let detected = |l: &Lane| {
             l.stretches
