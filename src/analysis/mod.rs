@@ -171,7 +171,10 @@ impl AnalysisHandle {
         Self::start_source(move || Ok(source), params, None, notify)
     }
 
-    fn start_source(
+    /// Opens a source with `open` on the worker thread and analyses it (within `roi`): what
+    /// every `start` above does, for callers with a source of their own (a clip's first
+    /// frames, a synthetic scene) and a region of interest.
+    pub fn start_source(
         open: impl FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send + 'static,
         params: Params,
         roi: Option<Arc<Roi>>,

@@ -105,6 +105,17 @@ pub fn start_in(
 impl AnalysisHandle {
     /// Waits for the run to end, applying its events to `store`.
     pub fn wait_into(self, store: &mut AnalysisStore) -> Result<()> {
+        self.wait_into_unless(store, &std::sync::atomic::AtomicBool::new(false))
+            .map(|_| ())
+    }
+
+    /// [`AnalysisHandle::wait_into`], cancelling the run as soon as `stop` is set: `false`
+    /// when it was stopped before the end (the store then holds a part of the clip).
+    pub fn wait_into_unless(
+        self,
+        store: &mut AnalysisStore,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Result<bool> {
         loop {
             for e in self.drain() {
                 let end = matches!(e, AnalysisEvent::Finished { .. });
@@ -113,8 +124,12 @@ impl AnalysisHandle {
                 }
                 store.apply(e);
                 if end {
-                    return Ok(());
+                    return Ok(true);
                 }
+            }
+            if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                self.cancel();
+                return Ok(false);
             }
             std::thread::sleep(std::time::Duration::from_millis(1));
         }

@@ -5,6 +5,7 @@ mod eval;
 mod options;
 mod sweep;
 mod track;
+mod tune;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Run the clip for each value of one parameter (re-running only the stages it changes) and score each.
     Sweep(sweep::SweepArgs),
+    /// Search the parameters for the set that scores best on labelled frames (part held out).
+    Tune(tune::TuneArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -78,6 +81,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Convert(args)) => eval::run_convert(args),
         Some(Command::Bench(args)) => bench::run(args),
         Some(Command::Sweep(args)) => sweep::run(args),
+        Some(Command::Tune(args)) => tune::run(args),
         Some(Command::Params(args)) => options::run_params(args),
         None => open(OpenArgs {
             source: None,

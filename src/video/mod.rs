@@ -9,12 +9,14 @@
 
 mod file;
 mod folder;
+mod prefix;
 pub mod sample;
 pub mod shaken;
 pub mod synth;
 
 pub use file::{SeekStats, VideoFileSource};
 pub use folder::ImageFolderSource;
+pub use prefix::FirstFrames;
 
 use crate::image::ColorImage;
 use crate::{Error, Result};
