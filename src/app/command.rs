@@ -37,6 +37,13 @@ pub enum Command {
         score: sweep_panel::Score,
     },
     RunSweep,
+    TuneSettings {
+        score: trafficscope::experiment::tune::Score,
+        keys: String,
+        budget: usize,
+    },
+    RunTune,
+    StopTune,
     ToggleEvaluation,
     /// Export the evaluation table (a save dialog).
     ExportEval(trafficscope::eval::ReportFormat),
@@ -98,6 +105,13 @@ impl TrafficscopeApp {
                 score,
             } => self.sweep_settings(param, from, to, step, score),
             Command::RunSweep => sweep_panel::start(self),
+            Command::TuneSettings {
+                score,
+                keys,
+                budget,
+            } => (self.tune.score, self.tune.keys, self.tune.budget) = (score, keys, budget),
+            Command::RunTune => tune_panel::start(self),
+            Command::StopTune => tune_panel::stop(self),
             Command::ToggleEvaluation => self.eval.open = !self.eval.open,
             Command::ExportEval(f) => eval_panel::export(self, Some(f), ctx),
             Command::CopyEval => eval_panel::export(self, None, ctx),

@@ -22,6 +22,7 @@ mod shortcuts;
 mod sweep_panel;
 mod theme;
 mod timeline;
+mod tune_panel;
 mod view;
 
 #[cfg(test)]
@@ -76,6 +77,7 @@ pub struct TrafficscopeApp {
     pub goto_text: String,
     pub focus_goto: bool,
     pub sweep: sweep_panel::SweepState,
+    pub tune: tune_panel::TuneState,
     pub eval: eval_panel::EvalState,
     pub labelling: labels::LabelState,
     pub lines: lines::LinesState,
@@ -106,6 +108,7 @@ impl TrafficscopeApp {
             goto_text: String::new(),
             focus_goto: false,
             sweep: sweep_panel::SweepState::default(),
+            tune: tune_panel::TuneState::default(),
             eval: eval_panel::EvalState::default(),
             labelling: labels::LabelState {
                 mode: start.label_mode,
@@ -393,6 +396,10 @@ impl TrafficscopeApp {
             }
         }
         compare::update_comparison(clip);
+        tune_panel::poll(self);
+        let Some(clip) = self.clip.as_mut() else {
+            return;
+        };
         if self.sweep.running
             && self
                 .sweep

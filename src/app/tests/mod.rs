@@ -5,3 +5,4 @@ mod labels;
 mod regions;
 mod robust;
 mod support;
+mod tune;

@@ -189,7 +189,11 @@ pub fn run(
     progress: impl FnMut(&Progress<'_>),
 ) -> Result<TuneResult> {
     check(spec)?;
-    let (tuned, held, warnings) = objectives(spec)?;
+    let original = &spec.start;
+    let (inner, mut warnings) = mask_only(spec)?;
+    let spec = &inner;
+    let (tuned, held, more) = objectives(spec)?;
+    warnings.extend(more);
     let clip_frames = (spec.open)()?.info().frame_count;
     if spec.window.last > clip_frames {
         return Err(Error::Invalid(format!(
@@ -224,11 +228,21 @@ pub fn run(
     let best = search
         .best
         .as_ref()
-        .map(Point::scored)
-        .unwrap_or(start_scored.clone());
+        .map_or(start_scored.clone(), Point::scored);
+    let (start, best) = (start_scored, best);
     Ok(TuneResult {
-        start: start_scored,
-        best,
+        start: Scored {
+            params: original.clone(),
+            ..start
+        },
+        best: Scored {
+            params: if spec.score.needs_masks() {
+                restore(&best.params, original)
+            } else {
+                best.params
+            },
+            ..best
+        },
         stop: search.stopped.unwrap_or(Stop::Converged),
         seconds: search.started.elapsed().as_secs_f64(),
         keys: spec.keys.clone(),
@@ -241,6 +255,50 @@ pub fn run(
         trail: search.trail,
         warnings,
     })
+}
+
+/// A pixel score reads the final masks only, which tracking and recognition do not touch. Such
+/// a search runs without re-identification (whose colour histograms make every detection
+/// change re-run the background) and moves no tracking or recognition key; [`restore`] gives
+/// the result the start point's values of those.
+fn mask_only(tune: &TuneSpec) -> Result<(TuneSpec, Vec<String>)> {
+    let mut inner = tune.clone();
+    let mut warnings = Vec::new();
+    if !tune.score.needs_masks() {
+        return Ok((inner, warnings));
+    }
+    inner.start.reid_frames = 0;
+    let later = |k: &String| spec(k).is_some_and(|s| s.stage >= Stage::Tracking);
+    let dropped: Vec<String> = inner.keys.iter().filter(|k| later(k)).cloned().collect();
+    inner.keys.retain(|k| !later(k));
+    if !dropped.is_empty() {
+        warnings.push(format!(
+            "tracking and recognition change nothing in the masks the {} score reads: not tuned ({})",
+            tune.score.name(),
+            dropped.join(", ")
+        ));
+    }
+    if inner.keys.is_empty() {
+        return Err(Error::Invalid(format!(
+            "none of the keys changes the masks the {} score reads: name background or detection keys",
+            tune.score.name()
+        )));
+    }
+    Ok((inner, warnings))
+}
+
+/// `found` with the tracking and recognition values of `start` (see [`mask_only`]).
+fn restore(found: &Params, start: &Params) -> Params {
+    let mut out = found.clone();
+    for s in crate::params::SPECS
+        .iter()
+        .filter(|s| s.stage >= Stage::Tracking)
+    {
+        if let Some(v) = start.get(s.key) {
+            let _ = out.set(s.key, v);
+        }
+    }
+    out
 }
 
 fn check(tune: &TuneSpec) -> Result<()> {
