@@ -49,6 +49,10 @@ impl FrameSource for FirstFrames {
         self.next = frame_idx + 1;
         self.inner.read_frame(frame_idx)
     }
+
+    fn sequential_only(&mut self) {
+        self.inner.sequential_only();
+    }
 }
 
 #[cfg(test)]
