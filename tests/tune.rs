@@ -190,6 +190,64 @@ fn bad_specs_are_refused_with_what_is_wrong() {
     assert!(matches!(e, trafficscope::Error::Cancelled), "{e}");
 }
 
+#[test]
+fn a_pixel_score_tunes_the_masks_only_and_keeps_the_tracking_values() {
+    // CDnet-style truth of the same scene: the cars' pixels are 255, the rest 0.
+    let sc = scene();
+    let frames = (20..sc.frames)
+        .map(|k| {
+            let mut labels = vec![0u8; sc.width * sc.height];
+            for (i, b) in sc.truth(k) {
+                if i >= 2 {
+                    continue;
+                }
+                for y in b.y as usize..(b.y + b.h) as usize {
+                    for x in b.x as usize..(b.x + b.w) as usize {
+                        labels[y * sc.width + x] = 255;
+                    }
+                }
+            }
+            (k, labels)
+        })
+        .collect();
+    let mut s = spec(30, 1);
+    s.truth = Truth::Cdnet(trafficscope::ground_truth::cdnet::CdnetTruth { frames, roi: None });
+    s.score = Score::F;
+    s.start.reid_frames = 10;
+    s.start.max_missed = 7;
+    s.keys = vec!["min_area".into(), "max_missed".into()];
+    let r = run(&s);
+    eprintln!(
+        "F {:.4} → {:.4}, min_area {}, {} sets",
+        r.start.score,
+        r.best.score,
+        r.best.params.min_area,
+        r.trail.len()
+    );
+    assert!(
+        r.warnings.iter().any(|w| w.contains("max_missed")),
+        "{:?}",
+        r.warnings
+    );
+    assert_eq!(r.keys, vec!["min_area".to_string()]);
+    assert!((197..960).contains(&r.best.params.min_area));
+    assert!(r.best.score > r.start.score + 0.05);
+    // The tracking values are the start point's (re-identification included), and without
+    // re-identification during the search a detection value re-ran detection only.
+    assert_eq!(
+        (r.best.params.reid_frames, r.best.params.max_missed),
+        (10, 7)
+    );
+    assert_eq!(r.start.params, s.start);
+    for row in &r.trail[1..] {
+        assert_eq!(
+            row.rerun,
+            Some(trafficscope::params::Stage::Detection),
+            "{row:?}"
+        );
+    }
+}
+
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_trafficscope"));
     c.env(

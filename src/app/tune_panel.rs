@@ -197,7 +197,7 @@ fn result_ui(r: &TuneResult, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
         r.stop.describe()
     ));
     for w in r.warnings.iter().cloned().chain(r.holdout_warning()) {
-        ui.colored_label(theme::ERROR_TEXT, format!("⚠ {w}"));
+        ui.colored_label(theme::ERROR_TEXT, format!("Warning: {w}"));
     }
     let changed: Vec<String> = r
         .keys
@@ -205,7 +205,7 @@ fn result_ui(r: &TuneResult, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
         .filter(|k| r.start.params.get(k) != r.best.params.get(k))
         .map(|k| {
             format!(
-                "{k}: {} → {}",
+                "{k}: {} to {}",
                 r.start.params.display_value(k),
                 r.best.params.display_value(k)
             )

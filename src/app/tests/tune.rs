@@ -27,15 +27,22 @@ fn tuning_runs_on_a_worker_and_its_result_lands_as_b() {
     h.run_steps(2);
     h.state_mut().command(Command::TuneSettings {
         score: trafficscope::experiment::tune::Score::Mota,
-        keys: "confirm_hits,max_missed".into(),
-        budget: 8,
+        keys: "confirm_hits,max_missed,c".into(),
+        budget: 500,
     });
     h.step();
     h.get_by_label("Run tuning").click();
     h.step();
     assert!(h.state().tune.running);
-    h.get_by_label("Stop tuning");
-    step_until(&mut h, "the search", |a| !a.tune.running);
+    // Stopped once the best score so far has risen above the start's: the result is the best
+    // set so far.
+    step_until(&mut h, "a better set", |a| {
+        let l = a.tune.live.lock().unwrap();
+        l.best.len() > 1 && l.best.last().unwrap()[1] > l.best[0][1]
+    });
+    h.get_by_label("Stop tuning").click();
+    h.step();
+    step_until(&mut h, "the search to stop", |a| !a.tune.running);
     h.run_steps(2);
     let r = h
         .state()
@@ -46,8 +53,9 @@ fn tuning_runs_on_a_worker_and_its_result_lands_as_b() {
         .clone()
         .unwrap()
         .unwrap();
+    assert_eq!(r.stop, trafficscope::experiment::tune::Stop::Interrupted);
     assert_eq!(r.start.params, start);
-    assert!(r.trail.len() <= 8 && r.trail.len() > 1, "{}", r.trail.len());
+    assert!(r.trail.len() < 500, "{}", r.trail.len());
     assert!(
         r.best.score > r.start.score,
         "{} → {}",

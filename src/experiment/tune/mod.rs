@@ -137,7 +137,7 @@ impl TuneResult {
         let (gap0, gap1) = ((self.start.score - h0).abs(), (self.best.score - h1).abs());
         if h1 < h0 - EPSILON {
             Some(format!(
-                "the tuned set scores {h1:.3} on the held-out frames, below the start point's {h0:.3}: the gain on the searched frames ({:.3} → {:.3}) does not carry over; label more frames or tune fewer keys",
+                "the tuned set scores {h1:.3} on the held-out frames, below the start point's {h0:.3}: the gain on the searched frames (from {:.3} to {:.3}) does not carry over; label more frames or tune fewer keys",
                 self.start.score, self.best.score
             ))
         } else if gap1 > gap0 + OVERFIT_GAP {
