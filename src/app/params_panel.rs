@@ -218,11 +218,12 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             ui.separator();
             ab_ui(app, ui, &mut cmds);
             super::sweep_panel::sweep_ui(app, ui, &mut cmds);
-            super::tune_panel::tune_ui(app, ui, &mut cmds);
             ui.separator();
             egui::ScrollArea::vertical()
                 .id_salt("params_scroll")
                 .show(ui, |ui| {
+                    // Tuning's results can be long: they scroll with the parameters.
+                    super::tune_panel::tune_ui(app, ui, &mut cmds);
                     for stage in [
                         Stage::Background,
                         Stage::Detection,

@@ -257,7 +257,7 @@ pub fn tune_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>
             }
             if !live.best.is_empty() {
                 egui_plot::Plot::new("tune_plot")
-                    .height(120.0)
+                    .height(100.0)
                     .allow_drag(false)
                     .allow_zoom(false)
                     .allow_scroll(false)
