@@ -60,11 +60,20 @@ fn track_writes_mot_tracks_counts_and_masks() {
             b[0] >= 0.0 && b[1] >= 0.0 && b[0] + b[2] <= 320.0 && b[1] + b[3] <= 240.0,
             "{line}"
         );
-        assert!(["1", "3", "4"].contains(&f[7]), "MOT16 class id: {line}");
-        assert_eq!(&f[8..], &["-1", "-1"]);
+        // The MOTChallenge results layout: world coordinates unknown (the class is in classes.csv).
+        assert_eq!(&f[7..], &["-1", "-1", "-1"], "{line}");
         lines += 1;
     }
     assert!(lines > 50, "cars are tracked on the highway: {lines} lines");
+    // classes.csv gives every id its class over its frames.
+    let classes = std::fs::read_to_string(dir.join("classes.csv")).unwrap();
+    assert!(classes.starts_with("id,class,first,last\n"), "{classes}");
+    let pred = trafficscope::ground_truth::mot::read_predictions(&dir.join("tracks.txt")).unwrap();
+    assert_eq!(pred.detections.len(), lines);
+    assert!(
+        pred.detections.iter().all(|d| d.class.is_some()),
+        "every line has its class"
+    );
 
     let counts: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap()).unwrap();
@@ -447,4 +456,304 @@ fn track_with_stabilize_writes_the_motion_and_params_describe_lists_it() {
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("stabilize"), "{text}");
+}
+
+#[test]
+fn track_writes_kitti_and_per_class_files_that_read_back_the_same() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("r");
+    let o = run(&[
+        "track",
+        repo("assets/highway.mp4").to_str().unwrap(),
+        "--preset",
+        "paper",
+        "--out",
+        dir.to_str().unwrap(),
+        "--max-frames",
+        "300",
+        "--format",
+        "kitti",
+        "--per-class",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let opts = trafficscope::ground_truth::ReadOptions::default();
+    let read =
+        |name: &str| trafficscope::ground_truth::read_predictions(&dir.join(name), &opts).unwrap();
+    let mot = read("tracks.txt");
+    let kitti = read("tracks_kitti.txt");
+    let first = std::fs::read_to_string(dir.join("tracks_kitti.txt")).unwrap();
+    assert!(
+        first.starts_with("0 "),
+        "KITTI frames are 0-based: {}",
+        &first[..40]
+    );
+    assert_eq!(mot.detections.len(), kitti.detections.len());
+    for (a, b) in mot.detections.iter().zip(&kitti.detections) {
+        assert_eq!((a.frame, a.id, a.class), (b.frame, b.id, b.class));
+        for (x, y) in [
+            (a.bbox.x, b.bbox.x),
+            (a.bbox.y, b.bbox.y),
+            (a.bbox.w, b.bbox.w),
+            (a.bbox.h, b.bbox.h),
+        ] {
+            assert!((x - y).abs() < 1e-9, "{a:?} {b:?}");
+        }
+    }
+    let mut total = 0;
+    for c in trafficscope::class::Class::ALL {
+        let p = read(&format!("tracks_{}.txt", c.name()));
+        let expected: Vec<_> = mot
+            .detections
+            .iter()
+            .filter(|d| d.class == Some(c))
+            .map(|d| (d.frame, d.id, d.bbox))
+            .collect();
+        let got: Vec<_> = p
+            .detections
+            .iter()
+            .map(|d| (d.frame, d.id, d.bbox))
+            .collect();
+        assert_eq!(got, expected, "{c}");
+        total += got.len();
+    }
+    assert_eq!(total, mot.detections.len());
+    let bad = run(&[
+        "track",
+        "--out",
+        dir.to_str().unwrap(),
+        "--format",
+        "xml",
+        "-q",
+    ]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains("--format xml"),
+        "{}",
+        stderr(&bad)
+    );
+}
+
+/// `track --detections`: our tracking on another detector's boxes. The "detector" here is
+/// PETS S2L1's ground truth (confidence 0.9) plus a box every fifth frame in the corner
+/// (confidence 0.1): tracked, the boxes come back as near-perfect tracks, and the threshold
+/// decides whether the corner box is tracked.
+#[test]
+fn track_on_another_detectors_boxes() {
+    let data = repo("../shared/data/pets2009-s2l1");
+    if !data.exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
+        eprintln!("skipped: {} is not here", data.display());
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let gt = data.join("gt.txt");
+    let mut det = String::new();
+    let mut corner = std::collections::BTreeSet::new();
+    for line in std::fs::read_to_string(&gt).unwrap().lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[6] != "0" {
+            det += &format!("{},-1,{},{},{},{},0.9\n", f[0], f[2], f[3], f[4], f[5]);
+        }
+        let frame: usize = f[0].parse().unwrap();
+        if frame % 5 == 0 && corner.insert(frame) {
+            det += &format!("{frame},-1,10,10,40,80,0.1\n");
+        }
+    }
+    let det_path = tmp.path().join("det.txt");
+    std::fs::write(&det_path, det).unwrap();
+    let mut fps = Vec::new();
+    for min in ["0", "0.5"] {
+        let out = tmp.path().join(format!("o{min}"));
+        let o = run(&[
+            "track",
+            data.join("vtest.avi").to_str().unwrap(),
+            "--detections",
+            det_path.to_str().unwrap(),
+            "--min-confidence",
+            min,
+            "--max-frames",
+            "400",
+            "--preset",
+            "paper",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let e = run(&[
+            "eval",
+            "--gt",
+            gt.to_str().unwrap(),
+            "--pred",
+            out.join("tracks.txt").to_str().unwrap(),
+            "--class",
+            "pedestrian",
+            "--frames",
+            "1..400",
+            "--format",
+            "json",
+        ]);
+        assert!(e.status.success(), "{}", stderr(&e));
+        let v: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+        assert!(
+            v["clear"]["mota"].as_f64().unwrap() > 0.95,
+            "{min}: {}",
+            v["clear"]
+        );
+        assert!(
+            v["hota"]["hota"].as_f64().unwrap() > 0.9,
+            "{min}: {}",
+            v["hota"]
+        );
+        fps.push(v["clear"]["fp"].as_u64().unwrap());
+    }
+    assert!(
+        fps[0] >= 40 && fps[1] == 0,
+        "the corner box is tracked only below the threshold: {fps:?}"
+    );
+    let bad = tmp.path().join("bad.txt");
+    std::fs::write(&bad, "1,-1,10,10,40,80,0.9\n2,-1,10,10,forty,80,0.9\n").unwrap();
+    let o = run(&[
+        "track",
+        data.join("vtest.avi").to_str().unwrap(),
+        "--detections",
+        bad.to_str().unwrap(),
+        "--out",
+        tmp.path().join("x").to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("bad.txt:2") && stderr(&o).contains("width"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// `track --render`: a video OpenCV reads back with the clip's frame count and size, its
+/// frames the clip's with the overlays drawn; `--interval`: counts per interval that add up to
+/// the run's totals.
+#[test]
+fn track_renders_a_video_and_counts_per_interval() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("r");
+    let clip = repo("assets/highway.mp4");
+    for (name, interval) in [("out.mp4", "50"), ("out.avi", "3s")] {
+        let video = tmp.path().join(name);
+        let o = run(&[
+            "track",
+            clip.to_str().unwrap(),
+            "--preset",
+            "paper",
+            "--out",
+            dir.to_str().unwrap(),
+            "--max-frames",
+            "160",
+            "--render",
+            video.to_str().unwrap(),
+            "--interval",
+            interval,
+            "--line",
+            "0,120,320,120",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut back = trafficscope::video::open(&video).unwrap();
+        assert_eq!(
+            (back.info().width, back.info().height),
+            (320, 240),
+            "{name}"
+        );
+        let mut n = 0;
+        let mut src = trafficscope::video::open(&clip).unwrap();
+        let mut diff_max = 0u8;
+        while let Some(f) = back.next_frame().unwrap() {
+            let s = src.next_frame().unwrap().unwrap();
+            // The frame number is drawn in the top-left corner: those pixels changed.
+            let corner = (0..20).flat_map(|y| (0..60).map(move |x| (y * 320 + x) * 3));
+            diff_max = diff_max.max(corner.map(|i| f.data[i].abs_diff(s.data[i])).max().unwrap());
+            n += 1;
+        }
+        assert_eq!(n, 160, "{name}: frames read back");
+        assert!(
+            diff_max > 100,
+            "{name}: the overlays are drawn ({diff_max})"
+        );
+        let csv = std::fs::read_to_string(dir.join("intervals.csv")).unwrap();
+        let rows: Vec<Vec<&str>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        let intervals: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0]).collect();
+        // 160 frames: 50-frame intervals → 4; 3 s at the clip's frame rate → ceil(160 / (3 fps)).
+        let fps = trafficscope::video::open(&clip)
+            .unwrap()
+            .info()
+            .fps
+            .unwrap();
+        let want = if interval == "50" {
+            4
+        } else {
+            (160.0 / (3.0 * fps)).ceil() as usize
+        };
+        assert_eq!(intervals.len(), want, "{name}: {csv}");
+        let counts: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("counts.json")).unwrap())
+                .unwrap();
+        let objects: u64 = rows
+            .iter()
+            .filter(|r| r[5] == "objects")
+            .map(|r| r[10].parse::<u64>().unwrap())
+            .sum();
+        assert_eq!(
+            objects,
+            counts["totals"]["total"].as_u64().unwrap(),
+            "{csv}"
+        );
+        let lines: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("lines.json")).unwrap())
+                .unwrap();
+        let crossed: u64 = rows
+            .iter()
+            .filter(|r| r[5] == "line1")
+            .map(|r| r[10].parse::<u64>().unwrap())
+            .sum();
+        assert_eq!(
+            crossed,
+            lines["lines"][0]["total"]["total"].as_u64().unwrap(),
+            "{csv}"
+        );
+    }
+    let bad = run(&[
+        "track",
+        clip.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--render",
+        tmp.path().join("x.gif").to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains(".mp4"),
+        "{}",
+        stderr(&bad)
+    );
+    let bad = run(&[
+        "track",
+        clip.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--interval",
+        "0",
+        "-q",
+    ]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains("--interval"),
+        "{}",
+        stderr(&bad)
+    );
 }

@@ -37,6 +37,8 @@ pub struct ReadOptions {
     pub min_area: u32,
     /// CDnet masks: the frames to read (default: `temporalROI.txt` beside the folder, else all).
     pub frames: Option<FrameRange>,
+    /// CVAT: other label names → ours (default: truck, bus, van → car).
+    pub label_map: super::label_map::LabelMap,
 }
 
 impl Default for ReadOptions {
@@ -45,6 +47,7 @@ impl Default for ReadOptions {
             class: None,
             min_area: cdnet::DEFAULT_MIN_AREA,
             frames: None,
+            label_map: Default::default(),
         }
     }
 }
@@ -62,7 +65,7 @@ pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth>
     }
     match format {
         Format::Json => json::read(path),
-        Format::Cvat => cvat::read(path),
+        Format::Cvat => Ok(cvat::read_with(path, &opts.label_map)?.0),
         Format::CdnetMasks => {
             let label = opts.class.map(Label::from).unwrap_or(Label::Car);
             cdnet::read(
@@ -81,9 +84,16 @@ pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth>
     }
 }
 
-/// Reads predictions: MOTChallenge results (or any ground-truth format, every considered
+/// Reads predictions: MOTChallenge results (with their `classes.csv`), KITTI tracking results
+/// (or any ground-truth format, every considered
 /// non-ignore box becoming a detection).
 pub fn read_predictions(path: &Path, opts: &ReadOptions) -> Result<Predictions> {
+    if !path.is_dir() {
+        let text = read_text(path)?;
+        if super::kitti::looks_like(&text) {
+            return super::kitti::parse_predictions(path, &text);
+        }
+    }
     match detect_format(path)? {
         Format::MotResults => mot::read_predictions(path),
         Format::Mot16 | Format::Mot15 => {
