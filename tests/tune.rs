@@ -317,7 +317,7 @@ fn the_cli_writes_a_params_file_and_a_trail() {
             &repo("ground_truth/highway.json"),
         ])
         .args([
-            "--frames", "470..530", "--score", "idf1", "--preset", "paper",
+            "--frames", "470..530", "--score", "hota", "--preset", "paper",
         ])
         .args(["--keys", "max_missed,search_window", "--budget", "4", "-q"])
         .args([

@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use trafficscope::experiment::tune::{self, space, Budget, Holdout, Score, TuneResult, TuneSpec};
 
 /// The scores the app offers (box ground truth: the app's labels).
-pub const SCORES: [Score; 3] = [Score::Mota, Score::Idf1, Score::Count];
+pub const SCORES: [Score; 4] = [Score::Mota, Score::Idf1, Score::Hota, Score::Count];
 
 /// How far the worker has got: sets scored, the budget, the best score after each set.
 #[derive(Debug, Clone, Default)]

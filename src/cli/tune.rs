@@ -20,7 +20,7 @@ const DEFAULT_BUDGET: usize = 100;
 pub struct TuneArgs {
     /// A video file or a folder of numbered images.
     pub source: PathBuf,
-    /// Ground truth: boxes (project JSON, MOT, CVAT) for mota, idf1 and count, or a CDnet
+    /// Ground truth: boxes (project JSON, MOT, CVAT) for mota, idf1, hota and count, or a CDnet
     /// `groundtruth/` folder for f.
     #[arg(long)]
     pub gt: PathBuf,
@@ -31,7 +31,7 @@ pub struct TuneArgs {
     /// CDnet the temporal ROI).
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
-    /// What to maximise: mota, idf1, f (CDnet F-measure) or count (counting accuracy).
+    /// What to maximise: mota, idf1, hota, f (CDnet F-measure) or count (counting accuracy).
     #[arg(long)]
     pub score: String,
     /// The start point: a parameter file (over --preset, as for `track`).

@@ -21,18 +21,19 @@ pub enum Score {
     /// Counting accuracy: 1 − Σ|predicted − actual objects per class| / actual objects (box
     /// ground truth; 1 when every class is counted exactly).
     Count,
-    // HOTA goes here when the evaluation has it (issue 16): a variant, its name in `NAMES` and
-    // `parse`, and its value read from the report in `box_score`.
+    /// HOTA (box ground truth; the mean over α, TrackEval's definition, as `eval` reports it).
+    Hota,
 }
 
 impl Score {
     /// The names `parse` accepts, for messages.
-    pub const NAMES: &'static [&'static str] = &["mota", "idf1", "f", "count"];
+    pub const NAMES: &'static [&'static str] = &["mota", "idf1", "hota", "f", "count"];
 
     pub fn parse(name: &str) -> Result<Self> {
         Ok(match name.to_ascii_lowercase().as_str() {
             "mota" => Self::Mota,
             "idf1" => Self::Idf1,
+            "hota" => Self::Hota,
             "f" | "f-measure" | "f_measure" => Self::F,
             "count" | "counts" => Self::Count,
             _ => {
@@ -48,6 +49,7 @@ impl Score {
         match self {
             Self::Mota => "mota",
             Self::Idf1 => "idf1",
+            Self::Hota => "hota",
             Self::F => "f",
             Self::Count => "count",
         }
@@ -298,6 +300,7 @@ impl Objective {
         Ok(match self.score {
             Score::Mota => report.clear.mota,
             Score::Idf1 => report.clear.idf1,
+            Score::Hota => report.hota.hota,
             Score::Count => 1.0 - report.counts.error.relative.unwrap_or(0.0),
             Score::F => 0.0,
         })
@@ -340,6 +343,6 @@ mod tests {
         }
         assert_eq!(Score::parse("IDF1").unwrap(), Score::Idf1);
         let e = Score::parse("speed").unwrap_err().to_string();
-        assert!(e.contains("mota, idf1, f, count"), "{e}");
+        assert!(e.contains("mota, idf1, hota, f, count"), "{e}");
     }
 }
