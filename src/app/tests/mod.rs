@@ -7,3 +7,4 @@ mod results;
 mod robust;
 mod rough;
 mod support;
+mod tune;
