@@ -12,3 +12,4 @@ mod results;
 mod robust;
 mod rough;
 mod support;
+mod tune;
