@@ -203,25 +203,12 @@ pub fn view_input(
     m: &Mapping,
 ) -> Vec<Command> {
     let mut cmds = Vec::new();
-    let st = &mut app.lines;
-    let primary = egui::PointerButton::Primary;
-    if response.drag_started_by(primary) {
-        if let Some(p) = response.ctx.input(|i| i.pointer.press_origin()) {
-            let q = m.to_image(p);
-            st.drawing = Some((q, q));
-        }
-    }
-    if let (Some((a, _)), Some(p)) = (st.drawing, response.interact_pointer_pos()) {
-        let q = m.to_image(p);
-        st.drawing = Some((a, q));
-        if response.drag_stopped_by(primary) {
-            st.drawing = None;
-            if a.distance(q) >= 3.0 {
-                cmds.push(Command::Lines(LineCmd::Add {
-                    a: (f64::from(a.x), f64::from(a.y)),
-                    b: (f64::from(q.x), f64::from(q.y)),
-                }));
-            }
+    if let Some((a, q)) = super::paint::drag_ends(response, m, &mut app.lines.drawing) {
+        if a.distance(q) >= 3.0 {
+            cmds.push(Command::Lines(LineCmd::Add {
+                a: (f64::from(a.x), f64::from(a.y)),
+                b: (f64::from(q.x), f64::from(q.y)),
+            }));
         }
     }
     cmds

@@ -158,3 +158,29 @@ pub fn tag_size(painter: &Painter, text: &str, style: &TagStyle) -> Vec2 {
         .size()
         + style.pad
 }
+
+/// A drag on the view drawing from its press point to the pointer, in image pixels:
+/// `drawing` holds the two ends while the drag lasts; returns them when it ends.
+pub fn drag_ends(
+    response: &egui::Response,
+    m: &Mapping,
+    drawing: &mut Option<(Pos2, Pos2)>,
+) -> Option<(Pos2, Pos2)> {
+    let primary = egui::PointerButton::Primary;
+    if response.drag_started_by(primary) {
+        if let Some(p) = response.ctx.input(|i| i.pointer.press_origin()) {
+            let q = m.to_image(p);
+            *drawing = Some((q, q));
+        }
+    }
+    let (Some((a, _)), Some(p)) = (*drawing, response.interact_pointer_pos()) else {
+        return None;
+    };
+    let q = m.to_image(p);
+    *drawing = Some((a, q));
+    if response.drag_stopped_by(primary) {
+        *drawing = None;
+        return Some((a, q));
+    }
+    None
+}
