@@ -689,6 +689,45 @@ fn realistic_shaken_highway_is_recovered() {
     }
 }
 
+/// The `shaky` preset (the default's tracking with compensation on) on the same clip: F within
+/// 0.05 of the same preset on the camera held still, and at least 0.3 above it without
+/// compensation. Measured (README, *Camera shake*): still 0.838, shaken 0.842, off 0.26.
+#[test]
+fn realistic_shaken_highway_is_recovered_by_the_shaky_preset() {
+    let Some(data) = data_dir() else { return };
+    let spec = ShakeSpec::realistic(SHAKE_SEED);
+    let shaky = Params {
+        init_frames: 20,
+        ..Params::preset("shaky").unwrap()
+    };
+    let still = run_shaken(&data, &spec.still(), &shaky);
+    let shaken = run_shaken(&data, &spec, &shaky);
+    let off = run_shaken(
+        &data,
+        &spec,
+        &Params {
+            stabilize: StabilizeKind::Off,
+            ..shaky.clone()
+        },
+    );
+    eprintln!(
+        "shaky preset: still F {:.4}, shaken F {:.4} (P {:.3} R {:.3}), off F {:.4}",
+        still.f_measure, shaken.f_measure, shaken.precision, shaken.recall, off.f_measure
+    );
+    assert!(
+        shaken.f_measure >= still.f_measure - 0.05,
+        "shaken F {:.4}, still {:.4}",
+        shaken.f_measure,
+        still.f_measure
+    );
+    assert!(
+        shaken.f_measure >= off.f_measure + 0.3,
+        "shaken F {:.4}, off {:.4}",
+        shaken.f_measure,
+        off.f_measure
+    );
+}
+
 /// A fixed camera (the highway frames as they are): stabilising changes F by less than 0.01.
 #[test]
 fn fixed_camera_highway_f_is_unchanged() {
@@ -722,6 +761,7 @@ fn fixed_camera_highway_f_is_unchanged() {
     for (name, base) in [
         ("paper", Params::default()),
         ("default", Params::recommended()),
+        ("shaky", Params::preset("shaky").unwrap()),
     ] {
         let (off, _) = f(&base, StabilizeKind::Off);
         for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {

@@ -62,6 +62,20 @@ pub struct CountReport {
     pub error: CountError,
 }
 
+impl CountReport {
+    /// The rows of the counts table: actual, counted and counted − actual, each as car, bike,
+    /// pedestrian and total (the Markdown and CSV reports print them).
+    pub fn rows(&self) -> [(&'static str, [i64; 4]); 3] {
+        let of = |c: &ClassCounts| [c.car, c.bike, c.pedestrian, c.total].map(|v| v as i64);
+        let e = &self.error;
+        [
+            ("actual", of(&self.gt)),
+            ("counted", of(&self.pred)),
+            ("error", [e.car, e.bike, e.pedestrian, e.total]),
+        ]
+    }
+}
+
 /// The counts of `gt` and `pred` in `window` (see the module documentation).
 pub fn count_objects(gt: &GroundTruth, pred: &Predictions, window: FrameRange) -> CountReport {
     let inside = |f: usize| f >= window.first && f <= window.last;
@@ -118,6 +132,40 @@ mod tests {
     use crate::ground_truth::mot::Detection;
     use crate::ground_truth::{GtBox, GtObject, Label};
     use crate::pipeline::BBox;
+
+    #[test]
+    fn the_table_rows_are_actual_counted_and_the_signed_error() {
+        let c = CountReport {
+            gt: ClassCounts {
+                car: 3,
+                bike: 1,
+                pedestrian: 0,
+                total: 4,
+            },
+            pred: ClassCounts {
+                car: 2,
+                bike: 1,
+                pedestrian: 2,
+                total: 5,
+            },
+            error: CountError {
+                car: -1,
+                bike: 0,
+                pedestrian: 2,
+                total: 1,
+                abs: 3,
+                relative: Some(0.75),
+            },
+        };
+        assert_eq!(
+            c.rows(),
+            [
+                ("actual", [3, 1, 0, 4]),
+                ("counted", [2, 1, 2, 5]),
+                ("error", [-1, 0, 2, 1]),
+            ]
+        );
+    }
 
     fn gt_object(id: u32, label: Label, frames: &[usize]) -> GtObject {
         let mut o = GtObject::new(id, label);

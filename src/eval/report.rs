@@ -194,21 +194,18 @@ fn markdown(r: &Report) -> String {
     );
     let _ = writeln!(s, "| | car | bike | pedestrian | total |");
     let _ = writeln!(s, "|---|---:|---:|---:|---:|");
-    let _ = writeln!(
-        s,
-        "| Actual | {} | {} | {} | {} |",
-        c.gt.car, c.gt.bike, c.gt.pedestrian, c.gt.total
-    );
-    let _ = writeln!(
-        s,
-        "| Counted | {} | {} | {} | {} |",
-        c.pred.car, c.pred.bike, c.pred.pedestrian, c.pred.total
-    );
-    let _ = writeln!(
-        s,
-        "| Error | {:+} | {:+} | {:+} | {:+} |",
-        c.error.car, c.error.bike, c.error.pedestrian, c.error.total
-    );
+    for (name, cells) in c.rows() {
+        // The error is signed (+2, −1, +0).
+        let cells = cells.map(|v| {
+            if name == "error" {
+                format!("{v:+}")
+            } else {
+                v.to_string()
+            }
+        });
+        let title = name[..1].to_uppercase() + &name[1..];
+        let _ = writeln!(s, "| {title} | {} |", cells.join(" | "));
+    }
     s
 }
 
@@ -230,21 +227,9 @@ fn csv(r: &Report) -> String {
     }
     let c = &r.counts;
     let _ = writeln!(s, "\ncounts,car,bike,pedestrian,total");
-    let _ = writeln!(
-        s,
-        "actual,{},{},{},{}",
-        c.gt.car, c.gt.bike, c.gt.pedestrian, c.gt.total
-    );
-    let _ = writeln!(
-        s,
-        "counted,{},{},{},{}",
-        c.pred.car, c.pred.bike, c.pred.pedestrian, c.pred.total
-    );
-    let _ = writeln!(
-        s,
-        "error,{},{},{},{}",
-        c.error.car, c.error.bike, c.error.pedestrian, c.error.total
-    );
+    for (name, [car, bike, ped, total]) in c.rows() {
+        let _ = writeln!(s, "{name},{car},{bike},{ped},{total}");
+    }
     s
 }
 

@@ -124,12 +124,46 @@ pub const PRESETS: &[Preset] = &[
             ("classify_after", 1.0),
         ],
         scores: Scores {
-            pets_mota: Some(0.656),
+            pets_mota: Some(0.655),
             pets_idf1: Some(0.594),
             highway_mota: Some(0.818),
             cdnet_f: Some(0.907),
             vtest_counts: Some([0, 0, 18]),
             highway_counts: Some([10, 0, 0]),
+        },
+    },
+    Preset {
+        name: "shaky",
+        label: "Shaking camera",
+        doc: "the best measured configuration for a camera that shakes (a mount in the wind, \
+              a handheld camera): the default preset with camera-shake compensation (affine), \
+              frames that moved judged within 1 px of their place, no shadow suppression, a \
+              std floor of 10 and a closing of 4 px at 640x480",
+        overrides: &[
+            ("min_std", 10.0),
+            ("close_radius", 4.0),
+            ("open_radius", 2.0),
+            ("min_area", 400.0),
+            ("search_window", 60.0),
+            ("scale_to_frame", 1.0),
+            ("scale_reference_width", 640.0),
+            ("scale_reference_height", 480.0),
+            ("stabilize", 2.0),
+            ("stabilized_match_radius", 1.0),
+            ("confirm_hits", 8.0),
+            ("confirm_window", 12.0),
+            ("max_missed", 10.0),
+            ("reid_frames", 60.0),
+            ("split_wide_after", 50.0),
+            ("classify_after", 1.0),
+        ],
+        scores: Scores {
+            pets_mota: Some(0.474),
+            pets_idf1: Some(0.395),
+            highway_mota: Some(0.761),
+            cdnet_f: Some(0.883),
+            vtest_counts: Some([0, 0, 24]),
+            highway_counts: Some([14, 0, 0]),
         },
     },
     Preset {
