@@ -19,7 +19,7 @@ use super::assign::max_score_assignment;
 use super::matching::Frame;
 use crate::geometry::BBox;
 use serde::Serialize;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// Number of α thresholds.
 pub const ALPHAS: usize = 19;
@@ -170,9 +170,9 @@ pub fn evaluate(frames: &[Frame], ignored: &[Vec<bool>]) -> Hota {
         return c.finish();
     }
     // Global association: each frame's IoU normalised among the pairs competing for its boxes.
-    let mut potential: HashMap<(u32, u32), f64> = HashMap::new();
-    let mut gt_count: HashMap<u32, f64> = HashMap::new();
-    let mut pred_count: HashMap<u32, f64> = HashMap::new();
+    let mut potential: BTreeMap<(u32, u32), f64> = BTreeMap::new();
+    let mut gt_count: BTreeMap<u32, f64> = BTreeMap::new();
+    let mut pred_count: BTreeMap<u32, f64> = BTreeMap::new();
     for s in &sims {
         let (n, m) = (s.gt.len(), s.pred.len());
         let row: Vec<f64> = (0..n)
@@ -201,7 +201,7 @@ pub fn evaluate(frames: &[Frame], ignored: &[Vec<bool>]) -> Hota {
         pm / (gt_count[&g] + pred_count[&p] - pm)
     };
     let alpha = alphas();
-    let mut matches: Vec<HashMap<(u32, u32), f64>> = vec![HashMap::new(); ALPHAS];
+    let mut matches: Vec<BTreeMap<(u32, u32), f64>> = vec![BTreeMap::new(); ALPHAS];
     let mut loc_sum = [0.0; ALPHAS];
     for s in &sims {
         let (n, m) = (s.gt.len(), s.pred.len());
@@ -289,6 +289,37 @@ mod tests {
             "{h:?}"
         );
         assert!((h.hota - 0.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    /// The same input gives the same bits: sums run in a fixed order (a hash map's order
+    /// changed the last digit of AssA from run to run).
+    #[test]
+    fn the_scores_are_the_same_bits_every_time() {
+        // Many pairs with scores of every magnitude, so that the order of summation matters.
+        let frames: Vec<Frame> = (1..=30)
+            .map(|f| {
+                let gt: Vec<(u32, f64)> = (0..8).map(|k| (k, 20.0 * k as f64)).collect();
+                let pred: Vec<(u32, f64)> = (0..8)
+                    .map(|k| {
+                        let id = 100 + (k + f as u32 / (k + 2)) % 11;
+                        (
+                            id,
+                            20.0 * k as f64 + ((f * 7 + k as usize * 3) % 9) as f64 * 0.37,
+                        )
+                    })
+                    .collect();
+                frame(f, &gt, &pred)
+            })
+            .collect();
+        let ign = vec![vec![false; 8]; 30];
+        let first = evaluate(&frames, &ign);
+        for _ in 0..20 {
+            let h = evaluate(&frames, &ign);
+            assert_eq!(
+                [h.hota, h.deta, h.assa, h.loca].map(f64::to_bits),
+                [first.hota, first.deta, first.assa, first.loca].map(f64::to_bits)
+            );
+        }
     }
 
     #[test]
