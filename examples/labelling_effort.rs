@@ -1,5 +1,6 @@
-//! How much work labelling a window of frames takes, from scratch versus promote-and-correct,
-//! counted in user actions (a drag, a click, a key press) of the app's label mode.
+//! How much work labelling a window of frames takes, from scratch versus promote-and-correct and
+//! propagate-and-correct, counted in user actions (a drag, a click, a key press) of the app's
+//! label mode, with a breakdown per kind of edit.
 //!
 //! A scripted labeller reproduces known ground truth (PETS 2009 S2L1 `gt.txt`) over a window of
 //! `vtest.avi`, with the same editor operations the app's label mode calls
@@ -10,13 +11,20 @@
 //!   each frame between, correct the box when it is off (IoU < TOLERANCE with the truth: 1 drag;
 //!   the correction becomes a keyframe and the interpolation around it follows);
 //! - **promote-and-correct**: promote the pipeline's tracks in the window (set the window: 1 drag
-//!   on the timeline strip; Shift+R: 1 key), then per frame, match drafts to the truth (IoU ≥ 0.5)
-//!   and fix what is wrong: a draft box matching nothing is deleted (1 click + 1 key); a matched box
-//!   that is off is corrected (1 drag); a draft object whose boxes belong to a truth object that
-//!   already has an id is joined into it (1 click + 1 Shift+click); a draft covering two truth
-//!   objects is split first (1 click + 1 key); a wrong class is changed (1 click + 1 key); a truth
-//!   box with no draft is drawn (1 click + 1 Shift+drag, or a new object: 1 drag); then all drafts
-//!   are accepted (Shift+Enter: 1 key).
+//!   on the timeline strip; Shift+R: 1 key). The labeller sees the drafts and the truth: each
+//!   draft is given to a truth object (pairs by IoU summed over the frames, greatest first, one
+//!   draft per object; then each draft left to the object it overlaps most, as a fragment to
+//!   join); a draft overlapping no object is deleted (1 click + Shift+Delete). Per truth object
+//!   the labeller then does whichever costs fewest actions (then seconds) of: keeping its k best
+//!   drafts (k ≥ 1; the others deleted, 1 click + Shift+Delete each) — select the first (1
+//!   click, when it needs any edit), join the others into it (Shift+click each), fix its class
+//!   (1 key), correct or draw its first and last boxes (Shift+drag each), either interpolate
+//!   the frames with no box (I) or, as a variant, first delete its boxes outside the object's
+//!   span (1 click + 1 key each) and straighten it between its ends (Ctrl+I: the keyframes
+//!   between dropped), correct each box still off (1 drag), delete its boxes where the object
+//!   is not (1 click + 1 key) — or deleting all its drafts and drawing it as from scratch (the
+//!   class of new boxes set once: 1 key). Then the drafts left are accepted (Shift+Enter).
+//!   Every choice is simulated with the editor's operations and checked like the others.
 //!
 //! - **propagate-and-correct** (a row per way of following, see
 //!   `trafficscope::labelling::follow`): per object, draw its box in its first frame of the
@@ -26,7 +34,7 @@
 //!   following lost it interpolate (I: 1 key); then correct each box still off (1 drag); delete
 //!   a box where the object is not (1 click + 1 key); then accept all drafts (Shift+Enter).
 //!
-//! Both then step through the window's frames to check them (1 key per frame). The result is
+//! All then step through the window's frames to check them (1 key per frame). The result is
 //! checked against the truth (every box within TOLERANCE, one id per truth object, classes right)
 //! and written as the project's JSON, so that `trafficscope eval` can score the pipeline on it.
 //!
@@ -36,7 +44,7 @@
 //!     ../shared/data/pets2009-s2l1/gt.txt 101 10 /tmp/labelled.json
 //! ```
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
 use trafficscope::geometry::BBox;
@@ -46,14 +54,23 @@ use trafficscope::labelling::{self, Editor};
 /// A box counts as right when its IoU with the truth is at least this.
 const TOLERANCE: f64 = 0.8;
 
-#[derive(Default, Debug, Clone, Copy)]
+#[derive(Default, Debug, Clone)]
 struct Actions {
     drags: u32,
     clicks: u32,
     keys: u32,
+    /// Actions per kind of edit, for the breakdown.
+    kinds: BTreeMap<&'static str, u32>,
 }
 
 impl Actions {
+    /// Counts one edit of `kind` made of these drags, clicks and keys.
+    fn count(&mut self, kind: &'static str, drags: u32, clicks: u32, keys: u32) {
+        self.drags += drags;
+        self.clicks += clicks;
+        self.keys += keys;
+        *self.kinds.entry(kind).or_default() += drags + clicks + keys;
+    }
     fn total(&self) -> u32 {
         self.drags + self.clicks + self.keys
     }
@@ -93,26 +110,24 @@ fn draw_run(
     let (&f1, &b1) = boxes.iter().next_back().unwrap();
     let id = match into {
         Some(id) => {
-            a.clicks += 1;
-            a.drags += 1;
+            a.count("select, draw a box (Shift+drag)", 1, 1, 0);
             e.set_box(id, f0, b0, None).unwrap();
             id
         }
         None => {
-            a.drags += 1;
+            a.count("draw a new object (drag)", 1, 0, 0);
             let id = e.add_object(label, f0, b0).unwrap();
             if label != Label::Pedestrian {
-                a.keys += 1;
                 // The new object is selected: one key sets its class.
+                a.count("class of the new object (key)", 0, 0, 1);
             }
             id
         }
     };
     if f1 != f0 {
-        a.clicks += 1;
-        a.drags += 1;
+        a.count("select, draw the last box (Shift+drag)", 1, 1, 0);
         e.set_box(id, f1, b1, None).unwrap();
-        a.keys += 1;
+        a.count("interpolate (I)", 0, 0, 1);
         e.interpolate(&[id]).unwrap();
     }
     correct(e, id, boxes, a);
@@ -127,7 +142,7 @@ fn correct(e: &mut Editor, id: u32, boxes: &BTreeMap<usize, BBox>, a: &mut Actio
             .and_then(|o| o.box_at(f))
             .is_some_and(|b| b.bbox.iou(&t) >= TOLERANCE);
         if !ok {
-            a.drags += 1;
+            a.count("correct a box (Shift+drag)", 1, 0, 0);
             e.set_box(id, f, t, None).unwrap();
         }
     }
@@ -135,15 +150,12 @@ fn correct(e: &mut Editor, id: u32, boxes: &BTreeMap<usize, BBox>, a: &mut Actio
 
 fn scratch(truth: &Truth, clip: ground_truth::ClipInfo, w: FrameRange) -> (Editor, Actions) {
     let mut e = Editor::for_clip(clip);
-    // The class of new boxes: pedestrian (1 key).
-    let mut a = Actions {
-        keys: 1,
-        ..Default::default()
-    };
+    let mut a = Actions::default();
+    a.count("class of new boxes: pedestrian (key)", 0, 0, 1);
     for (label, boxes) in truth.values() {
         draw_run(&mut e, *label, boxes, None, &mut a);
     }
-    a.keys += (w.len() - 1) as u32;
+    a.count("step through the window (keys)", 0, 0, (w.len() - 1) as u32);
     (e, a)
 }
 
@@ -154,130 +166,187 @@ fn promote_and_correct(
     w: FrameRange,
 ) -> (Editor, Actions, usize) {
     let mut e = Editor::for_clip(clip);
-    let mut a = Actions {
-        drags: 1,
-        keys: 1,
-        ..Default::default()
-    };
+    let mut a = Actions::default();
+    a.count("set the window (drag), promote (Shift+R)", 1, 0, 1);
     let cands = labelling::track_candidates(store, w);
-    let promoted = e.promote(&cands).unwrap().len();
-    // Which truth object each draft box belongs to (per frame, greedy on IoU ≥ 0.5).
-    let mut owner_of_draft: HashMap<u32, BTreeMap<usize, u32>> = HashMap::new();
-    let mut matched: HashMap<(u32, usize), u32> = HashMap::new(); // (truth id, frame) -> draft id
-    let mut unmatched: Vec<(u32, usize)> = Vec::new();
-    for f in w.frames() {
-        let drafts: Vec<(u32, BBox)> = e.boxes_at(f).iter().map(|(o, b)| (o.id, b.bbox)).collect();
-        let mut pairs: Vec<(f64, u32, u32)> = Vec::new();
-        for (tid, (_, boxes)) in truth {
-            if let Some(t) = boxes.get(&f) {
-                for (did, d) in &drafts {
-                    let iou = t.iou(d);
-                    if iou >= 0.5 {
-                        pairs.push((iou, *tid, *did));
-                    }
-                }
-            }
-        }
-        pairs.sort_by(|x, y| y.0.total_cmp(&x.0));
-        let mut used_t = Vec::new();
-        let mut used_d = Vec::new();
-        for (_, tid, did) in pairs {
-            if used_t.contains(&tid) || used_d.contains(&did) {
-                continue;
-            }
-            used_t.push(tid);
-            used_d.push(did);
-            matched.insert((tid, f), did);
-            owner_of_draft.entry(did).or_default().insert(f, tid);
-        }
-        unmatched.extend(
-            drafts
+    let promoted = e.promote(&cands).unwrap();
+    // Which truth object each draft is of: pairs by overlap (IoU summed over the frames),
+    // greatest first, one draft per truth object; then each draft left to the truth object it
+    // overlaps most (a fragment, to join). A draft overlapping no truth object is deleted.
+    let mut pairs: Vec<(f64, u32, u32)> = Vec::new();
+    for &d in &promoted {
+        let o = e.object(d).unwrap();
+        for (tid, (_, bx)) in truth {
+            let s: f64 = o
+                .boxes
                 .iter()
-                .filter(|(d, _)| !used_d.contains(d))
-                .map(|(d, _)| (*d, f)),
-        );
-    }
-    // A draft matching nothing anywhere: delete the object (1 click + Shift+Delete); other
-    // draft boxes matching nothing: delete each (1 click + Delete).
-    for (did, f) in unmatched {
-        if e.object(did).and_then(|o| o.box_at(f)).is_none() {
-            continue;
-        }
-        if !owner_of_draft.contains_key(&did) {
-            a.clicks += 1;
-            a.keys += 1;
-            e.delete_object(did).unwrap();
-        } else {
-            a.clicks += 1;
-            a.keys += 1;
-            e.delete_box(did, f).unwrap();
-        }
-    }
-    // A draft that covers two truth objects over time: split it where its owner changes.
-    let mut pieces: Vec<(u32, u32)> = Vec::new(); // (draft id, truth id) after splits
-    for (did, owners) in &owner_of_draft {
-        let mut cur = *did;
-        let mut prev: Option<u32> = None;
-        for (&f, &tid) in owners {
-            if prev.is_some_and(|p| p != tid) {
-                a.clicks += 1;
-                a.keys += 1;
-                cur = e.split(cur, f).unwrap();
-            }
-            if prev != Some(tid) {
-                pieces.push((cur, tid));
-            }
-            prev = Some(tid);
-        }
-    }
-    // One id per truth object: join the other pieces into the first; fix classes and boxes.
-    let mut id_of_truth: BTreeMap<u32, u32> = BTreeMap::new();
-    for (piece, tid) in pieces {
-        match id_of_truth.get(&tid) {
-            Some(&keep) => {
-                a.clicks += 2;
-                e.join(keep, piece).unwrap();
-            }
-            None => {
-                id_of_truth.insert(tid, piece);
+                .filter_map(|b| bx.get(&b.frame).map(|t| t.iou(&b.bbox)))
+                .sum();
+            if s > 0.0 {
+                pairs.push((s, *tid, d));
             }
         }
     }
+    pairs.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let mut of_truth: BTreeMap<u32, Vec<(f64, u32)>> = BTreeMap::new();
+    let mut placed: Vec<u32> = Vec::new();
+    for (_, tid, d) in &pairs {
+        if !placed.contains(d) && !of_truth.contains_key(tid) {
+            of_truth.entry(*tid).or_default().push((f64::INFINITY, *d));
+            placed.push(*d);
+        }
+    }
+    for (s, tid, d) in &pairs {
+        if !placed.contains(d) {
+            of_truth.entry(*tid).or_default().push((*s, *d));
+            placed.push(*d);
+        }
+    }
+    for &d in promoted.iter().filter(|d| !placed.contains(d)) {
+        a.count("delete a draft object (click, Shift+Delete)", 0, 1, 1);
+        e.delete_object(d).unwrap();
+    }
+    // New objects are drawn as pedestrians: the class of new boxes is set once (1 key).
+    let mut class_set = false;
+    // Per truth object, the cheapest of: keeping its best k drafts (joined into one, corrected)
+    // and deleting the others, for k = 0 (all deleted, drawn from scratch) to all of them.
     for (tid, (label, boxes)) in truth {
-        match id_of_truth.get(tid) {
-            Some(&id) => {
-                // Correcting the draft, or deleting it and drawing the object from scratch:
-                // the labeller does whichever is less work.
-                let mut redraw = e.clone();
-                let mut ra = Actions {
-                    clicks: 1,
-                    keys: 1,
-                    ..Default::default()
-                };
-                redraw.delete_object(id).unwrap();
-                let new_id = draw_run(&mut redraw, *label, boxes, None, &mut ra);
-                let mut fix = e.clone();
-                let mut fa = Actions::default();
-                fix_draft(&mut fix, id, *label, boxes, &mut fa);
-                if ra.total() < fa.total() {
-                    e = redraw;
-                    id_of_truth.insert(*tid, new_id);
-                    add(&mut a, ra);
-                } else {
-                    e = fix;
-                    add(&mut a, fa);
-                }
+        let mut ds = of_truth.remove(tid).unwrap_or_default();
+        ds.sort_by(|x, y| y.0.total_cmp(&x.0));
+        let ds: Vec<u32> = ds.into_iter().map(|(_, d)| d).collect();
+        let mut options: Vec<(Editor, Actions)> = Vec::new();
+        for k in 0..=ds.len() {
+            let mut te = e.clone();
+            let mut ta = Actions::default();
+            for &d in &ds[k..] {
+                ta.count("delete a draft object (click, Shift+Delete)", 0, 1, 1);
+                te.delete_object(d).unwrap();
             }
-            None => {
-                draw_run(&mut e, *label, boxes, None, &mut a);
+            if k == 0 {
+                if !class_set {
+                    ta.count("class of new boxes: pedestrian (key)", 0, 0, 1);
+                }
+                draw_run(&mut te, *label, boxes, None, &mut ta);
+            } else {
+                keep_drafts(&mut te, &ds[..k], *label, boxes, false, &mut ta);
+            }
+            options.push((te, ta));
+            if k > 0 {
+                let mut te = e.clone();
+                let mut ta = Actions::default();
+                for &d in &ds[k..] {
+                    ta.count("delete a draft object (click, Shift+Delete)", 0, 1, 1);
+                    te.delete_object(d).unwrap();
+                }
+                keep_drafts(&mut te, &ds[..k], *label, boxes, true, &mut ta);
+                options.push((te, ta));
             }
         }
+        let mut best: Option<(Editor, Actions)> = None;
+        for (te, ta) in options {
+            let better = best
+                .as_ref()
+                .is_none_or(|(_, ba)| (ta.total(), ta.seconds()) < (ba.total(), ba.seconds()));
+            if better {
+                best = Some((te, ta));
+            }
+        }
+        if let Some((be, ba)) = best {
+            class_set |= ba.kinds.contains_key("draw a new object (drag)");
+            e = be;
+            add(&mut a, &ba);
+        }
     }
-    a.keys += 1;
     let drafts: Vec<u32> = e.objects().filter(|o| o.draft).map(|o| o.id).collect();
-    e.accept(&drafts).unwrap();
-    a.keys += (w.len() - 1) as u32;
-    (e, a, promoted)
+    if !drafts.is_empty() {
+        a.count("accept all drafts (Shift+Enter)", 0, 0, 1);
+        e.accept(&drafts).unwrap();
+    }
+    a.count("step through the window (keys)", 0, 0, (w.len() - 1) as u32);
+    (e, a, promoted.len())
+}
+
+/// Makes the drafts `ds` the truth object's `boxes`: the first selected (1 click, when it
+/// needs any edit), the others joined into it (Shift+click each), its class set; with
+/// `straighten`, its boxes outside the object's span deleted; its first and last boxes drawn
+/// or corrected (Shift+drag); with `straighten`, made a straight line between them (Ctrl+I),
+/// else the frames between with no box interpolated (I); the boxes still off corrected, and
+/// the boxes where the object is not deleted (click, Delete).
+fn keep_drafts(
+    e: &mut Editor,
+    ds: &[u32],
+    label: Label,
+    boxes: &BTreeMap<usize, BBox>,
+    straighten: bool,
+    a: &mut Actions,
+) {
+    let id = ds[0];
+    let mut b = Actions::default();
+    for &d in &ds[1..] {
+        b.count("join a draft into it (Shift+click)", 0, 1, 0);
+        e.join(id, d).unwrap();
+    }
+    if e.object(id).unwrap().label != label {
+        b.count("change the class (key)", 0, 0, 1);
+        e.set_label(id, label).unwrap();
+    }
+    let (&f0, &b0) = boxes.iter().next().unwrap();
+    let (&f1, &b1) = boxes.iter().next_back().unwrap();
+    let extra = |e: &Editor, outside_only: bool| -> Vec<usize> {
+        e.object(id).map_or(Vec::new(), |o| {
+            o.boxes
+                .iter()
+                .map(|b| b.frame)
+                .filter(|f| !boxes.contains_key(f) && (!outside_only || *f < f0 || *f > f1))
+                .collect()
+        })
+    };
+    if straighten {
+        for f in extra(e, true) {
+            b.count("delete a box (click, Delete)", 0, 1, 1);
+            e.delete_box(id, f).unwrap();
+        }
+    }
+    let off = |e: &Editor, f: usize, t: &BBox| {
+        e.object(id)
+            .and_then(|o| o.box_at(f))
+            .is_none_or(|b| b.bbox.iou(t) < TOLERANCE)
+    };
+    for (f, t) in [(f0, b0), (f1, b1)] {
+        if off(e, f, &t) {
+            b.count("correct a box (Shift+drag)", 1, 0, 0);
+            e.set_box(id, f, t, None).unwrap();
+        }
+    }
+    let between_off = (f0..=f1).any(|f| boxes.get(&f).is_some_and(|t| off(e, f, t)));
+    if straighten && between_off {
+        b.count("straighten (Ctrl+I)", 0, 0, 1);
+        e.straighten(id).unwrap();
+    } else if boxes
+        .keys()
+        .any(|&f| e.object(id).unwrap().box_at(f).is_none())
+    {
+        b.count("interpolate (I)", 0, 0, 1);
+        e.interpolate(&[id]).unwrap();
+    }
+    correct(e, id, boxes, &mut b);
+    for f in extra(e, false) {
+        b.count("delete a box (click, Delete)", 0, 1, 1);
+        e.delete_box(id, f).unwrap();
+    }
+    if b.total() > 0 {
+        a.count("select a draft (click)", 0, 1, 0);
+        add(a, &b);
+    }
+}
+
+fn add(a: &mut Actions, b: &Actions) {
+    a.drags += b.drags;
+    a.clicks += b.clicks;
+    a.keys += b.keys;
+    for (k, n) in &b.kinds {
+        *a.kinds.entry(k).or_default() += n;
+    }
 }
 
 /// How F follows the object.
@@ -328,21 +397,18 @@ fn propagate_and_correct(
     w: FrameRange,
 ) -> (Editor, Actions) {
     let mut e = Editor::for_clip(clip);
-    // The class of new boxes: pedestrian (1 key).
-    let mut a = Actions {
-        keys: 1,
-        ..Default::default()
-    };
+    let mut a = Actions::default();
+    a.count("class of new boxes: pedestrian (key)", 0, 0, 1);
     for (label, boxes) in truth.values() {
         let (&f0, &b0) = boxes.iter().next().unwrap();
         let (&f1, &b1) = boxes.iter().next_back().unwrap();
-        a.drags += 1;
+        a.count("draw a new object (drag)", 1, 0, 0);
         let id = e.add_object(*label, f0, b0).unwrap();
         if *label != Label::Pedestrian {
-            a.keys += 1;
+            a.count("class of the new object (key)", 0, 0, 1);
         }
         // F: the box follows the object to the end of the window.
-        a.keys += 1;
+        a.count("follow (F)", 0, 0, 1);
         let followed = follow_from(how, frames, store, w, f0, b0);
         e.place_followed(id, &followed).unwrap();
         // Its last frame: corrected when off (the estimates before it re-fit), then the gaps
@@ -353,10 +419,10 @@ fn propagate_and_correct(
                 .is_none_or(|b| b.bbox.iou(t) < TOLERANCE)
         };
         if f1 != f0 && off(&e, f1, &b1) {
-            a.drags += 1;
+            a.count("correct the last box (Shift+drag)", 1, 0, 0);
             e.set_box(id, f1, b1, None).unwrap();
             if (f0..=f1).any(|f| e.object(id).unwrap().box_at(f).is_none()) {
-                a.keys += 1;
+                a.count("interpolate (I)", 0, 0, 1);
                 e.interpolate(&[id]).unwrap();
             }
         }
@@ -371,55 +437,15 @@ fn propagate_and_correct(
             .filter(|f| !boxes.contains_key(f))
             .collect();
         for f in extra {
-            a.clicks += 1;
-            a.keys += 1;
+            a.count("delete a box (click, Delete)", 0, 1, 1);
             e.delete_box(id, f).unwrap();
         }
     }
-    a.keys += 1;
+    a.count("accept all drafts (Shift+Enter)", 0, 0, 1);
     let drafts: Vec<u32> = e.objects().filter(|o| o.draft).map(|o| o.id).collect();
     e.accept(&drafts).unwrap();
-    a.keys += (w.len() - 1) as u32;
+    a.count("step through the window (keys)", 0, 0, (w.len() - 1) as u32);
     (e, a)
-}
-
-fn add(a: &mut Actions, b: Actions) {
-    a.drags += b.drags;
-    a.clicks += b.clicks;
-    a.keys += b.keys;
-}
-
-/// Corrects a draft object to the truth: its class, its missing boxes, the boxes that are off.
-fn fix_draft(
-    e: &mut Editor,
-    id: u32,
-    label: Label,
-    boxes: &BTreeMap<usize, BBox>,
-    a: &mut Actions,
-) {
-    {
-        {
-            {
-                if e.object(id).unwrap().label != label {
-                    a.clicks += 1;
-                    a.keys += 1;
-                    e.set_label(id, label).unwrap();
-                }
-                // Boxes of this truth object that no draft covered: drawn into it.
-                let missing: BTreeMap<usize, BBox> = boxes
-                    .iter()
-                    .filter(|(f, _)| e.object(id).unwrap().box_at(**f).is_none())
-                    .map(|(f, b)| (*f, *b))
-                    .collect();
-                for (&f, &b) in &missing {
-                    a.clicks += 1;
-                    a.drags += 1;
-                    e.set_box(id, f, b, None).unwrap();
-                }
-                correct(e, id, boxes, a);
-            }
-        }
-    }
 }
 
 /// The labels reproduce the truth: every box within TOLERANCE, one id per truth object, the
@@ -507,12 +533,13 @@ fn main() -> anyhow::Result<()> {
     check(&e4, &truth, w).map_err(|m| anyhow::anyhow!("propagate (detections): {m}"))?;
     println!("| strategy | drags | clicks | keys | actions | est. time |");
     println!("|---|---:|---:|---:|---:|---:|");
-    for (name, a) in [
+    let rows = [
         ("from scratch", a1),
         ("promote-and-correct", a2),
         ("propagate-and-correct (template)", a3),
         ("propagate-and-correct (detections)", a4),
-    ] {
+    ];
+    for (name, a) in &rows {
         println!(
             "| {name} | {} | {} | {} | {} | {:.0} s |",
             a.drags,
@@ -523,6 +550,10 @@ fn main() -> anyhow::Result<()> {
         );
     }
     println!("({promoted} tracks promoted; time at 2.5 s per drag, 0.6 s per click or key)");
+    for (name, a) in &rows {
+        let kinds: Vec<String> = a.kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        println!("{name}: {}", kinds.join(", "));
+    }
     if let Some(p) = out {
         let mut labelled = e2.ground_truth();
         labelled.annotated = Some(w);

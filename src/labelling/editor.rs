@@ -529,6 +529,27 @@ impl Editor {
         Ok(gained)
     }
 
+    /// Straightens object `id` between its first and last box: those two stay, as keyframes,
+    /// and every frame between gets an interpolated box, the keyframes between and the gaps
+    /// included. A draft from a noisy track (or one that lost the object for a few frames)
+    /// becomes a straight line, to correct at its ends. Returns the number of boxes between.
+    pub fn straighten(&mut self, id: u32) -> Result<usize> {
+        let mut o = self.get(id)?.clone();
+        let (Some(a), Some(b)) = (o.boxes.first().copied(), o.boxes.last().copied()) else {
+            return Ok(0);
+        };
+        if b.frame <= a.frame + 1 {
+            return Ok(0);
+        }
+        for i in [0, o.boxes.len() - 1] {
+            o.boxes[i].kind = BoxKind::Keyframe;
+        }
+        fill_segment(&mut o, a.frame, b.frame);
+        o.draft = false;
+        self.commit("straighten", vec![(id, Some(o))], None);
+        Ok(b.frame - a.frame - 1)
+    }
+
     /// Adds the pipeline's boxes as draft objects (one per source id), leaving out boxes that
     /// overlap a ground-truth box of the same frame (IoU ≥ [`PROMOTE_SKIP_IOU`]). Returns the
     /// new ids.
@@ -702,6 +723,39 @@ mod tests {
         e.set_box(id, 20, b(100.0), None).unwrap();
         e.set_box(id, 20, b(50.0), None).unwrap();
         assert_eq!(e.object(id).unwrap().boxes.len(), 2);
+    }
+
+    #[test]
+    fn straightening_drops_the_keyframes_between_and_fills_the_gaps() {
+        let mut e = Editor::for_clip(clip());
+        let id = e.add_object(Label::Car, 10, b(0.0)).unwrap();
+        // A noisy keyframe off the line, and a gap (frames 16 to 19) with no box.
+        e.set_box(id, 12, b(60.0), None).unwrap();
+        e.set_box(id, 15, b(50.0), None).unwrap();
+        e.set_box(id, 20, b(100.0), None).unwrap();
+        assert_eq!(e.straighten(id).unwrap(), 9);
+        let o = e.object(id).unwrap();
+        assert_eq!(o.boxes.len(), 11);
+        let keys: Vec<usize> = o
+            .boxes
+            .iter()
+            .filter(|x| x.kind == BoxKind::Keyframe)
+            .map(|x| x.frame)
+            .collect();
+        assert_eq!(keys, vec![10, 20]);
+        assert!((o.box_at(12).unwrap().bbox.x - 20.0).abs() < 1e-9);
+        assert!((o.box_at(17).unwrap().bbox.x - 70.0).abs() < 1e-9);
+        // Correcting an end re-fits the whole line; undo gives the keyframes back.
+        e.set_box(id, 20, b(200.0), None).unwrap();
+        assert!((e.object(id).unwrap().box_at(15).unwrap().bbox.x - 100.0).abs() < 1e-9);
+        e.undo();
+        assert_eq!(e.undo().as_deref(), Some("straighten"));
+        assert_eq!(e.object(id).unwrap().box_at(12).unwrap().bbox.x, 60.0);
+        assert!(e.object(id).unwrap().box_at(17).is_none());
+        // One box, or two next to each other: nothing between to straighten.
+        let one = e.add_object(Label::Car, 1, b(0.0)).unwrap();
+        assert_eq!(e.straighten(one).unwrap(), 0);
+        assert!(e.straighten(99).is_err());
     }
 
     #[test]

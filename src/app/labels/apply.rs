@@ -179,6 +179,11 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
             let k = ensure_labels(clip).editor.interpolate(&ids).map_err(err)?;
             Ok(Some(format!("interpolated {k} box(es)")))
         }
+        C::Straighten => {
+            let id = sel.ok_or("select an object first")?;
+            let k = ensure_labels(clip).editor.straighten(id).map_err(err)?;
+            Ok(Some(format!("straightened: {k} interpolated box(es)")))
+        }
         _ => Ok(None),
     }
 }

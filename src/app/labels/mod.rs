@@ -54,6 +54,8 @@ pub enum LabelCmd {
     Interpolate {
         all: bool,
     },
+    /// The selected object as a straight line between its first and last box.
+    Straighten,
     /// The pipeline's tracks on this frame (or in the evaluation window) as drafts.
     PromoteTracks {
         window: bool,

@@ -177,6 +177,9 @@ fn selected_ui(
         if ui.button("Interpolate (I)").clicked() {
             cmds.push(LabelCmd::Interpolate { all: false });
         }
+        if ui.button("Straighten (Ctrl+I)").clicked() {
+            cmds.push(LabelCmd::Straighten);
+        }
         if ui.button("Split here (S)").clicked() {
             cmds.push(LabelCmd::Split);
         }

@@ -62,6 +62,9 @@ pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec
     if press(Modifiers::NONE, Key::F) {
         push(LabelCmd::Propagate(n));
     }
+    if press(Modifiers::COMMAND, Key::I) {
+        push(LabelCmd::Straighten);
+    }
     if press(Modifiers::SHIFT, Key::I) {
         push(LabelCmd::Interpolate { all: true });
     }
@@ -127,6 +130,10 @@ pub const LABEL_SHORTCUTS: &[(&str, &str)] = &[
     (
         "I / Shift+I",
         "interpolate between keyframes: the selected / all objects",
+    ),
+    (
+        "Ctrl+I",
+        "straighten the selected object: a line from its first to its last box",
     ),
     (
         "R / Shift+R",

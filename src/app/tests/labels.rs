@@ -202,6 +202,19 @@ fn interpolate_between_two_keyframes_and_edit_an_interpolated_box() {
             .find(|x| x.id == id),
         Some(&o)
     );
+    // Ctrl+I straightens it: a line from its first to its last box, the keyframe between gone.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::I);
+    h.run_steps(2);
+    let o = editor(&h).object(id).unwrap().clone();
+    assert_eq!(o.boxes.len(), 11);
+    let keys: Vec<usize> = o
+        .boxes
+        .iter()
+        .filter(|b| b.kind == BoxKind::Keyframe)
+        .map(|b| b.frame)
+        .collect();
+    assert_eq!(keys, vec![200, 210]);
+    assert!(near(o.box_at(205).unwrap().bbox.y, 100.0), "{o:?}");
 }
 
 #[test]
