@@ -172,53 +172,71 @@ impl BitImage {
     }
 }
 
-/// Each row of `src` dilated horizontally by `−hw..=hw` (pixels outside the row are clear),
-/// into `dst`. The image is processed as one flat run of words (which vectorises), each word
-/// taking its neighbours' bits; the first and last word of every row, whose neighbours belong
-/// to other rows, are then redone on their own.
-fn dilate_rows_horizontally(src: &BitImage, hw: usize, dst: &mut Vec<u64>) {
-    debug_assert!((1..64).contains(&hw));
-    let n = src.words;
-    let len = src.data.len();
+/// One horizontal pass: each pixel of every row of `src` (rows of `n` words, the last word's
+/// valid bits `last`) ORed with its neighbours `shift` pixels to the left and to the right
+/// (pixels outside the row are clear), into `dst`. Passes compose: a pass of `a` after one of
+/// `b` dilates by `−(a+b)..=a+b`. The image is processed as one flat run of words (which
+/// vectorises), each word taking its neighbours' bits; the first and last word of every row,
+/// whose neighbours belong to other rows, are then redone on their own.
+fn spread_rows(src: &[u64], n: usize, last: u64, shift: u32, dst: &mut Vec<u64>) {
+    debug_assert!((1..64).contains(&shift));
+    let len = src.len();
     dst.clear();
     dst.resize(len, 0);
     if n == 0 || len == 0 {
         return;
     }
-    let d = &src.data;
-    // Interior words: prev = d[i − 1], next = d[i + 1].
+    let k = shift;
     if len >= 3 {
-        let prev = &d[..len - 2];
-        let cur = &d[1..len - 1];
-        let next = &d[2..];
-        let out = &mut dst[1..len - 1];
-        out.copy_from_slice(cur);
-        for k in 1..=hw as u32 {
-            for (((o, &v), &p), &nx) in out.iter_mut().zip(cur).zip(prev).zip(next) {
-                *o |= (v >> k) | (nx << (64 - k)) | (v << k) | (p >> (64 - k));
-            }
+        let prev = &src[..len - 2];
+        let cur = &src[1..len - 1];
+        let next = &src[2..];
+        for (((o, &v), &p), &nx) in dst[1..len - 1].iter_mut().zip(cur).zip(prev).zip(next) {
+            *o = v | (v >> k) | (nx << (64 - k)) | (v << k) | (p >> (64 - k));
         }
     }
-    // The ends of each row, with clear neighbours outside it.
-    let last = src.last_word_mask();
     let word = |row: &[u64], j: usize| {
         let v = row[j];
         let next = if j + 1 < n { row[j + 1] } else { 0 };
         let prev = if j > 0 { row[j - 1] } else { 0 };
-        let mut acc = v;
-        for k in 1..=hw as u32 {
-            acc |= (v >> k) | (next << (64 - k)) | (v << k) | (prev >> (64 - k));
-        }
-        acc
+        v | (v >> k) | (next << (64 - k)) | (v << k) | (prev >> (64 - k))
     };
-    for (s, o) in d.chunks_exact(n).zip(dst.chunks_exact_mut(n)) {
+    for (s, o) in src.chunks_exact(n).zip(dst.chunks_exact_mut(n)) {
         o[0] = word(s, 0);
-        o[n - 1] = word(s, n - 1) & last;
+        if n > 1 {
+            o[n - 1] = word(s, n - 1);
+        }
+        o[n - 1] &= last;
+    }
+}
+
+/// `src`, already dilated horizontally by `−from..=from` (0: not at all), dilated further to
+/// `−to..=to` into `dst` (`tmp` a scratch buffer), one pixel per [`spread_rows`] pass. (Larger
+/// steps compose into an interval too, `s ≤ 2a + 1`, but not at the row's ends, where the
+/// pixels outside the row would have to carry the intermediate dilation; a step of 1 never
+/// needs them.) The distinct half-widths of an element are made one from the other, so an
+/// element costs as many passes as its largest half-width.
+fn widen_rows(
+    src: &[u64],
+    n: usize,
+    last: u64,
+    (from, to): (usize, usize),
+    dst: &mut Vec<u64>,
+    tmp: &mut Vec<u64>,
+) {
+    debug_assert!(from < to && to < 64);
+    spread_rows(src, n, last, 1, dst);
+    for _ in from + 1..to {
+        std::mem::swap(dst, tmp);
+        spread_rows(tmp, n, last, 1, dst);
     }
 }
 
 /// Dilation by an element given as rows `(dy, hw)` (row `dy` covers `dx` in `−hw..=hw`);
 /// pixels outside the image are clear. Every half-width must be below 64.
+///
+/// Each distinct half-width's horizontal dilation is made once, from the next smaller one
+/// ([`widen_rows`]); each output row is then the OR of the element's rows of those.
 pub fn dilate(
     src: &BitImage,
     rows: &[(isize, usize)],
@@ -233,24 +251,38 @@ pub fn dilate(
     let mut widths: Vec<usize> = rows.iter().map(|r| r.1).collect();
     widths.sort_unstable();
     widths.dedup();
-    scratch.resize_with(widths.len(), Vec::new);
-    for (buf, &hw) in scratch.iter_mut().zip(&widths) {
-        if hw == 0 {
-            buf.clear();
-            buf.extend_from_slice(&src.data);
-        } else {
-            dilate_rows_horizontally(src, hw, buf);
+    // One buffer per width, and one to work in.
+    scratch.resize_with(widths.len() + 1, Vec::new);
+    let last = src.last_word_mask();
+    let (bufs, work) = scratch.split_at_mut(widths.len());
+    let work = &mut work[0];
+    let mut prev: Option<(usize, usize)> = None; // (index, width) of the last buffer made
+    for (i, &hw) in widths.iter().enumerate() {
+        let (head, tail) = bufs.split_at_mut(i);
+        let buf = &mut tail[0];
+        match prev {
+            _ if hw == 0 => {
+                buf.clear();
+                buf.extend_from_slice(&src.data);
+            }
+            Some((p, pw)) if pw > 0 => widen_rows(&head[p], n, last, (pw, hw), buf, work),
+            _ => widen_rows(&src.data, n, last, (0, hw), buf, work),
         }
+        prev = Some((i, hw));
     }
+    // Which buffer each element row reads.
+    let which: Vec<(isize, usize)> = rows
+        .iter()
+        .map(|&(dy, hw)| (dy, widths.binary_search(&hw).unwrap_or(0)))
+        .collect();
     let h = src.height as isize;
     for (y, out) in dst.data.chunks_exact_mut(n).enumerate() {
-        for &(dy, hw) in rows {
+        for &(dy, b) in &which {
             let yy = y as isize + dy;
             if yy < 0 || yy >= h {
                 continue;
             }
-            let buf = &scratch[widths.binary_search(&hw).unwrap_or(0)];
-            let line = &buf[yy as usize * n..(yy as usize + 1) * n];
+            let line = &bufs[b][yy as usize * n..(yy as usize + 1) * n];
             for (o, &l) in out.iter_mut().zip(line) {
                 *o |= l;
             }
@@ -331,6 +363,54 @@ pub fn row_runs(img: &BitImage, y: usize, runs: &mut Vec<Run>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The horizontal dilation from any half-width to any larger one equals the set of
+    /// pixels within that distance in the row, at widths around word boundaries.
+    #[test]
+    fn widening_rows_gives_every_pixel_within_the_distance() {
+        for width in [1usize, 5, 63, 64, 65, 130, 200] {
+            let height = 3;
+            let mut img = BitImage::new(width, height);
+            let mut seed = width as u64 * 7 + 1;
+            let mut mask = crate::image::Mask::new(width, height);
+            for v in &mut mask.data {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                *v = if (seed >> 33) % 11 == 0 { 255 } else { 0 };
+            }
+            img.pack(&mask);
+            let n = img.words;
+            let last = img.last_word_mask();
+            let near = |d: usize| {
+                let mut m = crate::image::Mask::new(width, height);
+                for y in 0..height {
+                    for x in 0..width {
+                        let lo = x.saturating_sub(d);
+                        let hi = (x + d).min(width - 1);
+                        if (lo..=hi).any(|xx| mask.data[y * width + xx] != 0) {
+                            m.data[y * width + x] = 255;
+                        }
+                    }
+                }
+                let mut b = BitImage::new(width, height);
+                b.pack(&m);
+                b.data
+            };
+            for from in 0..20 {
+                for to in from + 1..40 {
+                    let start = if from == 0 {
+                        img.data.clone()
+                    } else {
+                        near(from)
+                    };
+                    let (mut dst, mut tmp) = (Vec::new(), Vec::new());
+                    widen_rows(&start, n, last, (from, to), &mut dst, &mut tmp);
+                    assert_eq!(dst, near(to), "width {width}, {from} -> {to}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn pack_and_unpack_round_trip_at_odd_widths() {

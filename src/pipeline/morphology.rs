@@ -266,6 +266,9 @@ mod tests {
                     (3, 3),
                     (5, 2),
                     (0, 7),
+                    (4, 2),
+                    (8, 5),
+                    (13, 0),
                 ] {
                     let want = close_open_opencv(&m, c, o).unwrap();
                     assert_eq!(
