@@ -20,7 +20,7 @@ pub mod run;
 mod store;
 
 pub use predictions::predictions;
-pub use preview::{preview, Preview};
+pub use preview::{preview, preview_from, Preview};
 pub use rle::RleMask;
 pub use store::{AnalysisStore, FrameCounts, ObjectSummary, PathPoint};
 

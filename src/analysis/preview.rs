@@ -32,9 +32,22 @@ pub fn preview(
     frame: Option<&crate::image::ColorImage>,
     params: &Params,
 ) -> crate::Result<Option<Preview>> {
+    let base = store.params.clone().unwrap_or_default();
+    preview_from(store, &base, frame_idx, frame, params)
+}
+
+/// [`preview`] of a frame whose stored record was made with `base` (during a re-run, the frames
+/// it has not reached yet hold the previous run's results, made with other parameters than the
+/// run's own).
+pub fn preview_from(
+    store: &AnalysisStore,
+    base: &Params,
+    frame_idx: usize,
+    frame: Option<&crate::image::ColorImage>,
+    params: &Params,
+) -> crate::Result<Option<Preview>> {
     let start = std::time::Instant::now();
     let record = store.record(frame_idx);
-    let base = store.params.clone().unwrap_or_default();
     let stage = base.rerun_from(params);
     let sized = store
         .info

@@ -77,7 +77,8 @@ pub struct AnalysisStore {
     pub from: Option<Stage>,
     /// What the last finished run (or reclassification) processed.
     pub ran: Option<StagesRan>,
-    /// The paper's background model after the initialisation frames (for previews).
+    /// The paper's background model after the initialisation frames (for previews; during a
+    /// re-run from the background, the previous run's until the new one has its own).
     pub init_model: Option<Arc<BackgroundModel>>,
     /// Ids of tentative objects re-identified as earlier ones, with the earlier one's id
     /// (known once the run has finished).
@@ -94,9 +95,9 @@ impl AnalysisStore {
                 self.begin(from);
                 self.info = Some(info);
                 self.params = Some(params);
-                if from == Stage::Background {
-                    self.init_model = None;
-                }
+                // A run from the background keeps the previous run's initial model until it
+                // sends its own: the previews of changes made meanwhile use it (approximate, as
+                // they say), instead of showing none.
             }
             AnalysisEvent::Model(m) => self.init_model = Some(m),
             AnalysisEvent::Frame(r) => self.add_frame(r),

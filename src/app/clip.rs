@@ -91,6 +91,12 @@ pub struct Clip {
     /// Another tracker's results under review (File → Open results…): drawn over the frame
     /// and scored by the evaluation window instead of the pipeline's.
     pub foreign: Option<super::foreign::ForeignResults>,
+    /// The last finished run's counts and objects (no per-frame records), which the panels keep
+    /// showing while a re-run is under way, until its own results are complete.
+    pub settled: Option<AnalysisStore>,
+    /// (frame, generation, initial model known) of the last preview computed or found
+    /// impossible: each is tried once.
+    pub(crate) preview_tried: Option<(usize, u64, bool)>,
 }
 
 impl Clip {
@@ -100,6 +106,65 @@ impl Clip {
             (Some(p), true) => &p.store,
             _ => &self.store,
         }
+    }
+
+    /// The results the counts, the counts plot and the object list show, and whether they are
+    /// being updated: while a re-run is under way, the last finished run's (so that nothing
+    /// drops to 0 or jumps), else what [`Self::shown_store`] shows.
+    pub fn panel_store(&self) -> (&AnalysisStore, bool) {
+        match &self.settled {
+            Some(s) if !self.store.finished && !(self.show_pinned && self.pinned.is_some()) => {
+                (s, true)
+            }
+            _ => (self.shown_store(), false),
+        }
+    }
+
+    /// Before a re-run replaces the results: keeps the finished ones for the panels (a run
+    /// interrupted by another change keeps the last finished results, not its part).
+    pub(crate) fn settle(&mut self) {
+        if self.store.finished {
+            let records = std::mem::take(&mut self.store.records);
+            self.settled = Some(self.store.clone());
+            self.store.records = records;
+        }
+    }
+
+    /// The parameters the results of frames a re-run has not reached yet were made with.
+    pub(crate) fn shown_params(&self) -> Option<Params> {
+        match &self.settled {
+            Some(s) if !self.store.finished => s.params.clone(),
+            _ => self.store.params.clone(),
+        }
+    }
+
+    /// Keeps the preview of the current frame: while a re-run has not reached it (and the clip
+    /// is not playing), the frame with the parameters in use, computed at once from the results
+    /// shown; none once the re-run has reached it.
+    pub(crate) fn update_preview(&mut self) {
+        let k = self.time.frame_idx;
+        let running = self.analysis.is_some() && !self.store.finished;
+        if !running || self.store.is_fresh(k) || self.time.playing {
+            self.preview = None;
+            return;
+        }
+        let key = (k, self.generation, self.store.init_model.is_some());
+        let current =
+            |p: &trafficscope::analysis::Preview| p.frame_idx == k && p.params == self.params;
+        if self.preview.as_ref().is_some_and(current) || self.preview_tried == Some(key) {
+            return;
+        }
+        self.preview = None;
+        let Some(frame) = self.shown.as_ref().filter(|(i, _)| *i == k) else {
+            return;
+        };
+        let frame = frame.1.clone();
+        self.preview_tried = Some(key);
+        let base = self.shown_params().unwrap_or_else(|| self.params.clone());
+        self.preview =
+            trafficscope::analysis::preview_from(&self.store, &base, k, Some(&frame), &self.params)
+                .ok()
+                .flatten();
     }
 
     /// Whether the frame on screen is the current frame of the timeline.

@@ -291,6 +291,8 @@ impl TrafficscopeApp {
             generation: 0,
             tags_drawn: Vec::new(),
             foreign: None,
+            settled: None,
+            preview_tried: None,
         });
         self.settings.remember(path);
         self.error = rescued;
@@ -331,21 +333,10 @@ impl TrafficscopeApp {
         };
         let ctx = self.egui_ctx.clone();
         let notify = move || ctx.request_repaint();
-        // The preview first, from the results as they are now.
-        let frame = clip
-            .shown
-            .as_ref()
-            .filter(|(k, _)| *k == clip.time.frame_idx)
-            .map(|(_, f)| f.clone());
-        clip.preview = trafficscope::analysis::preview(
-            &clip.store,
-            clip.time.frame_idx,
-            frame.as_deref(),
-            &new,
-        )
-        .ok()
-        .flatten();
         clip.generation += 1;
+        if plan != rerun::Rerun::Reclassify {
+            clip.settle();
+        }
         // The old run stops; the store knows at once that a new one is under way.
         if let Some(a) = clip.analysis.take() {
             a.cancel();
@@ -359,10 +350,9 @@ impl TrafficscopeApp {
         let r = roi.clone();
         let full = |p: Params| AnalysisHandle::start_filling_in(path, p, r, cache, notify.clone());
         clip.analysis = rerun::start_in(plan, &mut clip.store, &new, roi, full, notify.clone());
-        if plan == rerun::Rerun::Reclassify {
-            clip.preview = None;
-        }
         clip.params = new.clone();
+        // The current frame previewed at once, from the results as they are now.
+        clip.update_preview();
         self.default_params = new;
     }
 
@@ -515,13 +505,9 @@ impl TrafficscopeApp {
         {
             self.sweep.running = false;
         }
-        // The preview gives way once the re-analysis has reached its frame.
-        if clip
-            .preview
-            .as_ref()
-            .is_some_and(|p| clip.store.is_fresh(p.frame_idx) || p.frame_idx != clip.time.frame_idx)
-        {
-            clip.preview = None;
+        // The panels show the new results once they are complete.
+        if clip.store.finished {
+            clip.settled = None;
         }
         if let Some(e) = clip.store.error.take() {
             self.error = Some(format!("Analysis failed: {e}"));
@@ -557,6 +543,8 @@ impl TrafficscopeApp {
         if let Some(img) = clip.frames.get(clip.time.frame_idx, ahead) {
             clip.shown = Some((clip.time.frame_idx, img));
         }
+        // The current frame previewed until the re-analysis reaches it.
+        clip.update_preview();
         if clip.time.playing || (clip.analysis.is_some() && !clip.store.finished) {
             ctx.request_repaint();
         }

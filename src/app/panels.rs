@@ -268,10 +268,12 @@ fn banner_ui(
         });
 }
 
-fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3]) {
+/// A row of the counts; `stale`: greyed (a re-run is updating them).
+fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3], stale: bool) {
     ui.label(name);
     for v in values {
-        ui.label(v.to_string());
+        let text = egui::RichText::new(v.to_string());
+        ui.label(if stale { text.weak() } else { text });
     }
     ui.end_row();
 }
@@ -335,13 +337,11 @@ fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, panel_h: f32) 
                 ui.colored_label(theme::ERROR_TEXT, "Showing A (the pinned results): V for B");
             }
             ui.heading("Counts");
-            let fc = clip
-                .shown_store()
-                .frame_counts
-                .get(k)
-                .copied()
-                .unwrap_or_default();
-            let t = clip.shown_store().totals;
+            // During a re-run: the last finished run's counts, greyed, until the new ones
+            // are complete (nothing drops to 0, nothing moves).
+            let (counts, updating) = clip.panel_store();
+            let fc = counts.frame_counts.get(k).copied().unwrap_or_default();
+            let t = counts.totals;
             egui::Grid::new("counts")
                 .num_columns(4)
                 .striped(true)
@@ -351,21 +351,23 @@ fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, panel_h: f32) 
                     ui.label("bikes");
                     ui.label("pedestrians");
                     ui.end_row();
-                    class_row(ui, "in this frame", fc.visible);
-                    class_row(ui, "counted so far", fc.cumulative);
-                    class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian]);
+                    class_row(ui, "in this frame", fc.visible, updating);
+                    class_row(ui, "counted so far", fc.cumulative, updating);
+                    class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian], updating);
                 });
             // With `stabilize` on: this frame's estimated camera motion and its fit.
             if let Some(r) = clip.shown_store().record(k) {
                 super::motion_plot::motion_label_ui(ui, r);
             }
-            if !clip.shown_store().finished {
-                ui.label(format!(
-                    "(analysis at frame {} of {})",
-                    clip.shown_store().frames_done(),
-                    clip.info.frame_count
-                ));
-            }
+            // One line, always: its coming and going would move what is below.
+            let done = clip.shown_store().frames_done();
+            ui.weak(if updating {
+                format!("(updating: frame {done} of {})", clip.info.frame_count)
+            } else if !clip.shown_store().finished {
+                format!("(analysis at frame {done} of {})", clip.info.frame_count)
+            } else {
+                format!("(all {done} frames analysed)")
+            });
 
             ui.separator();
             ui.heading("Selection");
@@ -388,7 +390,7 @@ fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    let Some(summary) = clip.shown_store().objects.get(&id) else {
+    let Some(summary) = clip.panel_store().0.objects.get(&id) else {
         ui.label(format!("Object {id} (not analysed yet)"));
         return;
     };
@@ -462,7 +464,8 @@ pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
     };
     let filter = app.object_filter;
     let hidden = &app.lanes.hidden;
-    clip.shown_store()
+    clip.panel_store()
+        .0
         .objects
         .values()
         .filter(|o| !hidden.contains(&o.id))
@@ -479,7 +482,7 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
     let Some(clip) = app.clip.as_ref() else {
         return;
     };
-    ui.heading(format!("Objects ({})", clip.shown_store().objects.len()));
+    ui.heading(format!("Objects ({})", clip.panel_store().0.objects.len()));
     ui.horizontal_wrapped(|ui| {
         for (label, f) in [
             ("All", ClassFilter::All),
@@ -503,7 +506,9 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
         .min_scrolled_height(list_h)
         .show_rows(ui, row_height, ids.len(), |ui, range| {
             for id in &ids[range] {
-                let o = &clip.shown_store().objects[id];
+                let Some(o) = clip.panel_store().0.objects.get(id) else {
+                    continue;
+                };
                 let kind = if o.is_group {
                     "group".to_string()
                 } else {

@@ -175,6 +175,7 @@ pub fn rerun_with_regions(app: &mut TrafficscopeApp) {
     }
     clip.preview = None;
     clip.generation += 1;
+    clip.settle();
     let all_raw = clip.store.finished && clip.store.records.iter().all(|r| r.raw.is_some());
     let plan = if all_raw {
         Rerun::Detection

@@ -34,20 +34,29 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 clip.time.time_secs(),
             );
 
-            // After V: A's totals (the run under way, if any, is B's).
+            // After V: A's totals (the run under way, if any, is B's). During a re-run: the
+            // last finished run's, greyed, with the re-run's progress beside them.
+            let (shown, updating) = clip.panel_store();
             let progress = if clip.show_pinned {
                 clip.shown_store()
             } else {
                 &clip.store
             };
-            progress_ui(progress, frame_count, ui);
+            let row_h = ui.spacing().interact_size.y;
+            ui.horizontal(|ui| {
+                ui.set_min_height(row_h);
+                if updating {
+                    updating_ui(shown, progress.frames_done(), frame_count, ui);
+                } else {
+                    progress_ui(progress, frame_count, ui);
+                }
+            });
 
             // Counts over the clip, aligned with the slider below.
-            // Counts of what the view shows (A after V). While a re-run has no counts yet the
-            // plot's place is kept (the layout does not jump).
-            let shown = clip.shown_store();
+            // Counts of what the view shows (A after V); during a re-run, the last finished
+            // run's. Before any count the plot's place is kept (the layout does not jump).
             if app.settings.show_plot && !shown.frame_counts.is_empty() {
-                counts_plot_ui(shown, frame_count, frame_no, ui, &mut cmds);
+                counts_plot_ui(shown, updating, frame_count, frame_no, ui, &mut cmds);
             } else if app.settings.show_plot {
                 let (r, _) = ui.allocate_exact_size(
                     egui::vec2(slider_width(ui), plot_height(ui) + 18.0),
@@ -106,21 +115,39 @@ fn progress_ui(store: &AnalysisStore, frame_count: usize, ui: &mut egui::Ui) {
                 .show_percentage(),
         );
     } else {
-        let n = |k: u32, one: &str| format!("{k} {one}{}", if k == 1 { "" } else { "s" });
         ui.label(format!(
-            "Analysed {} frames in {:.1} s — counted {}, {}, {}",
+            "Analysed {} frames in {:.1} s — {}",
             store.frames_done(),
             store.seconds,
-            n(store.totals.car, "car"),
-            n(store.totals.bike, "bike"),
-            n(store.totals.pedestrian, "pedestrian")
+            found(store)
         ));
     }
 }
 
-/// Objects per class in each frame over the clip (a click goes to a frame).
+/// A re-run under way: its progress, small, beside what the last finished run found (greyed).
+fn updating_ui(settled: &AnalysisStore, done: usize, frame_count: usize, ui: &mut egui::Ui) {
+    let h = ui.text_style_height(&egui::TextStyle::Body);
+    ui.add(egui::Spinner::new().size(h));
+    ui.label(format!("Updating: frame {done} of {frame_count}"));
+    ui.weak(format!("— previous run: {}", found(settled)));
+}
+
+/// What a finished run counted, in words.
+fn found(store: &AnalysisStore) -> String {
+    let n = |k: u32, one: &str| format!("{k} {one}{}", if k == 1 { "" } else { "s" });
+    format!(
+        "counted {}, {}, {}",
+        n(store.totals.car, "car"),
+        n(store.totals.bike, "bike"),
+        n(store.totals.pedestrian, "pedestrian")
+    )
+}
+
+/// Objects per class in each frame over the clip (a click goes to a frame); `stale`: greyed,
+/// a re-run is updating them.
 fn counts_plot_ui(
     store: &AnalysisStore,
+    stale: bool,
     frame_count: usize,
     frame_no: usize,
     ui: &mut egui::Ui,
@@ -138,9 +165,20 @@ fn counts_plot_ui(
     // The legend is a line of text above (never over the first frames); the plot is as wide as
     // the slider below, with no y axis and no side margins, so that a frame is where the
     // slider has it.
+    let color = |c: Class| {
+        let col = theme::class_color(c);
+        if stale {
+            col.gamma_multiply(0.35)
+        } else {
+            col
+        }
+    };
     ui.horizontal(|ui| {
         for c in Class::ALL {
-            ui.colored_label(theme::class_color(c), format!("{c}s in frame"));
+            ui.colored_label(color(c), format!("{c}s in frame"));
+        }
+        if stale {
+            ui.weak("(previous run; updating)");
         }
     });
     let plot = egui_plot::Plot::new("counts_plot")
@@ -156,10 +194,7 @@ fn counts_plot_ui(
         .show_axes([true, false]);
     let resp = plot.show(ui, |p| {
         for (i, c) in Class::ALL.iter().enumerate() {
-            p.line(
-                egui_plot::Line::new(format!("{c}s in frame"), series(i))
-                    .color(theme::class_color(*c)),
-            );
+            p.line(egui_plot::Line::new(format!("{c}s in frame"), series(i)).color(color(*c)));
         }
         p.vline(egui_plot::VLine::new("current frame", frame_no as f64).color(theme::SELECTED));
         if p.response().clicked() {

@@ -8,6 +8,7 @@ mod objects;
 mod picture;
 mod project;
 mod regions;
+mod rerun_view;
 mod results;
 mod robust;
 mod rough;
