@@ -757,3 +757,122 @@ fn track_renders_a_video_and_counts_per_interval() {
         stderr(&bad)
     );
 }
+
+/// `sweep` shows its progress on standard error (a line per step without a terminal: the base
+/// analysis every 100 frames, then each value); `-q` shows none; standard output is the same.
+#[test]
+fn sweep_shows_progress_on_stderr_and_keeps_stdout() {
+    let clip = repo("assets/highway.mp4");
+    let args = [
+        "sweep",
+        clip.to_str().unwrap(),
+        "--preset",
+        "paper",
+        "--param",
+        "min_area",
+        "--from",
+        "100",
+        "--to",
+        "300",
+        "--step",
+        "200",
+    ];
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    for line in [
+        "base analysis: frame 100/700",
+        "base analysis: frame 700/700",
+        "value 1/2 (min_area = 100) done",
+        "value 2/2 (min_area = 300) done",
+    ] {
+        assert!(
+            err.lines().any(|l| l == line),
+            "{line:?} missing in:\n{err}"
+        );
+    }
+    let out = String::from_utf8(o.stdout.clone()).unwrap();
+    assert!(
+        out.starts_with("min_area,car,bike,pedestrian,total,"),
+        "{out}"
+    );
+    assert_eq!(out.lines().count(), 3, "{out}");
+    let mut quiet_args = args.to_vec();
+    quiet_args.push("-q");
+    let q = run(&quiet_args);
+    assert!(q.status.success(), "{}", stderr(&q));
+    assert!(stderr(&q).is_empty(), "-q: {}", stderr(&q));
+    // Standard output is the results only, the same with or without progress (but for the
+    // seconds each value took, the last column).
+    let strip = |s: &[u8]| -> Vec<String> {
+        String::from_utf8_lossy(s)
+            .lines()
+            .map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string())
+            .collect()
+    };
+    assert_eq!(strip(&o.stdout), strip(&q.stdout));
+}
+
+/// `eval-masks` shows its progress on standard error (a line every 50 frames and at the last
+/// without a terminal); `-q` shows none; the report on standard output is the same.
+#[test]
+fn eval_masks_shows_progress_on_stderr_and_keeps_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let result = dir.path().join("result");
+    let o = run(&[
+        "track",
+        repo("assets/highway.mp4").to_str().unwrap(),
+        "--preset",
+        "paper",
+        "--out",
+        result.to_str().unwrap(),
+        "--masks",
+        "--max-frames",
+        "120",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The masks scored against themselves, renamed as CDnet ground truth.
+    let masks = result.join("masks");
+    let gt = dir.path().join("groundtruth");
+    std::fs::create_dir_all(&gt).unwrap();
+    for k in 1..=120 {
+        std::fs::copy(
+            masks.join(format!("bin{k:06}.png")),
+            gt.join(format!("gt{k:06}.png")),
+        )
+        .unwrap();
+    }
+    let args = [
+        "eval-masks",
+        "--gt",
+        gt.to_str().unwrap(),
+        "--pred",
+        masks.to_str().unwrap(),
+        "--frames",
+        "1..120",
+        "--format",
+        "csv",
+    ];
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    for line in [
+        "scoring frame 50/120",
+        "scoring frame 100/120",
+        "scoring frame 120/120",
+    ] {
+        assert!(
+            err.lines().any(|l| l == line),
+            "{line:?} missing in:\n{err}"
+        );
+    }
+    let out = String::from_utf8(o.stdout.clone()).unwrap();
+    assert!(!out.contains("scoring"), "{out}");
+    let mut quiet_args = args.to_vec();
+    quiet_args.push("-q");
+    let q = run(&quiet_args);
+    assert!(q.status.success(), "{}", stderr(&q));
+    assert!(stderr(&q).is_empty(), "-q: {}", stderr(&q));
+    assert_eq!(o.stdout, q.stdout, "the report is the same");
+}

@@ -80,6 +80,9 @@ pub struct EvalMasksArgs {
     /// Write the report to FILE instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -241,17 +244,19 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
 pub fn run_eval_masks(args: EvalMasksArgs) -> anyhow::Result<ExitCode> {
     let format = parse_format(&args.format)?;
     let frames = parse_frames(args.frames.as_deref())?;
-    // Progress on a terminal (stderr), every 50 frames.
-    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    // Progress on standard error: a bar on a terminal, else a line every 50 frames.
+    let mut bar: Option<super::progress::Progress> = None;
     let report =
         masks::evaluate_masks_with(&args.gt, &args.pred, frames, args.roi.as_deref(), |i, n| {
-            if tty && (i % 50 == 0 || i + 1 == n) {
-                eprint!("\rscoring frame {} of {n}", i + 1);
-            }
-        })?;
-    if tty {
-        eprintln!();
+            let p = bar.get_or_insert_with(|| {
+                super::progress::Progress::new(n as u64, "scoring frame", "frames", 50, args.quiet)
+            });
+            p.set(i as u64 + 1, "");
+        });
+    if let Some(b) = &bar {
+        b.finish();
     }
+    let report = report?;
     emit(&masks::render_masks(&report, format), args.out.as_deref())?;
     Ok(ExitCode::SUCCESS)
 }

@@ -3,6 +3,7 @@
 mod bench;
 mod eval;
 mod options;
+mod progress;
 mod sweep;
 mod track;
 mod tune;

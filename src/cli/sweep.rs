@@ -1,5 +1,6 @@
 //! `trafficscope sweep SOURCE --param NAME --from X --to Y --step Z [--gt FILE] --format csv`
 
+use super::progress::Progress;
 use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,6 +42,9 @@ pub struct SweepArgs {
     /// Write here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
@@ -84,13 +88,15 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    eprintln!(
-        "sweeping {} ({}) over {} values on {}",
-        a.param,
-        format!("{:?}", spec_of.stage).to_lowercase(),
-        values.len(),
-        source.display()
-    );
+    if !a.quiet {
+        eprintln!(
+            "sweeping {} ({}) over {} values on {}",
+            a.param,
+            format!("{:?}", spec_of.stage).to_lowercase(),
+            values.len(),
+            source.display()
+        );
+    }
     let spec = SweepSpec {
         source: source.clone(),
         base,
@@ -100,7 +106,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         cdnet,
         roi: super::options::load_roi(a.roi.as_deref(), &source, info.width, info.height, false)?,
     };
-    let rows = sweep::run(&spec, |done, total| eprintln!("value {done}/{total} done"))
+    let rows = run_with_progress(&spec, info.frame_count, a.quiet)
         .with_context(|| format!("sweeping {} on {}", a.param, source.display()))?;
     let text = match a.format.as_str() {
         "json" => serde_json::to_string_pretty(&rows)? + "\n",
@@ -128,4 +134,55 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         None => print!("{text}"),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// [`sweep::run`] with progress on standard error: the analysis with the base parameters frame
+/// by frame, then each value.
+fn run_with_progress(
+    spec: &SweepSpec,
+    frame_count: usize,
+    quiet: bool,
+) -> anyhow::Result<Vec<sweep::SweepRow>> {
+    use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
+    // Refuse bad values before the analysis, not after.
+    for &v in &spec.values {
+        let mut p = spec.base.clone();
+        p.set(&spec.param, v)?;
+        p.validate()?;
+    }
+    let handle = AnalysisHandle::start_in(
+        spec.source.clone(),
+        spec.base.clone(),
+        spec.roi.clone(),
+        || {},
+    );
+    let mut base = AnalysisStore::default();
+    let total = frame_count as u64;
+    let mut bar = Progress::new(total, "base analysis: frame", "frames", 100, quiet);
+    'run: loop {
+        for e in handle.drain() {
+            let end = matches!(e, AnalysisEvent::Finished { .. });
+            if let AnalysisEvent::Failed(msg) = &e {
+                bar.finish();
+                anyhow::bail!("{msg}");
+            }
+            base.apply(e);
+            if end {
+                break 'run;
+            }
+        }
+        bar.set(base.frames_done() as u64, "");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    bar.set(base.frames_done() as u64, "");
+    bar.finish();
+    let n = spec.values.len() as u64;
+    let mut bar = Progress::new(n, "value", "values", 1, quiet);
+    let rows = sweep::run_with_base(spec, &base, |done, _| {
+        let v = spec.values.get(done.saturating_sub(1)).copied();
+        let detail = v.map_or(String::new(), |v| format!(" ({} = {v}) done", spec.param));
+        bar.set(done as u64, &detail);
+    });
+    bar.finish();
+    Ok(rows?)
 }
