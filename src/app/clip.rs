@@ -112,10 +112,9 @@ impl Clip {
     /// being updated: while a re-run is under way, the last finished run's (so that nothing
     /// drops to 0 or jumps), else what [`Self::shown_store`] shows.
     pub fn panel_store(&self) -> (&AnalysisStore, bool) {
+        let showing_a = self.show_pinned && self.pinned.is_some();
         match &self.settled {
-            Some(s) if !self.store.finished && !(self.show_pinned && self.pinned.is_some()) => {
-                (s, true)
-            }
+            Some(s) if !(self.store.finished || showing_a) => (s, true),
             _ => (self.shown_store(), false),
         }
     }
