@@ -242,11 +242,16 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                     cmds.push(Command::SaveParamsDialog);
                 }
             });
-            if let Some((_, _, scores)) = chosen {
-                ui.weak(scores.as_str());
-            }
-            for line in status {
-                ui.weak(line);
+            // Two lines, always (the full text on hover): a change that makes the set custom,
+            // or starts a re-run, does not move the sliders under the pointer.
+            let description = chosen.map_or("custom parameters", |(_, _, s)| s.as_str());
+            let status = status.join("; ");
+            for text in [description, status.as_str()] {
+                let label = egui::Label::new(egui::RichText::new(text).weak()).truncate();
+                let r = ui.add(label);
+                if !text.is_empty() {
+                    r.on_hover_text(text);
+                }
             }
             ui.separator();
             super::panels::fixed_width_scroll(ui, "params_scroll", |ui| {

@@ -135,6 +135,7 @@ fn the_preview_shows_after_each_background_change_until_the_rerun_reaches_the_fr
     shown(&mut h);
     h.key_press(egui::Key::P);
     h.run_steps(2);
+    let pin = h.get_by_label("Pin as A").rect();
     let c0 = clip(&h).params.c;
     let p = Params {
         c: c0 + 1.0,
@@ -171,6 +172,8 @@ fn the_preview_shows_after_each_background_change_until_the_rerun_reaches_the_fr
     assert_eq!(pv2.params, clip(&h).params, "of the second change");
     assert!(!pv2.exact && pv2.frame_idx == 629);
     h.get_by_label_contains("Preview of frame 630 (approximate");
+    // The parameters panel did not move (the preset became custom, a re-run started).
+    assert_eq!(h.get_by_label("Pin as A").rect(), pin);
     // Another frame during the re-run: previewed too, once it is on screen.
     h.state_mut().command(Command::Time(
         trafficscope::viewer::playback::TimeCommand::Seek(660),
