@@ -49,8 +49,11 @@ fn file_status_ui(clip: &Clip, frame: usize, ui: &mut egui::Ui) {
                 "saved".to_string()
             };
             ui.add(egui::Label::new(format!("File: {}", l.file.path().display())).wrap());
+            // Said only of a file the app put in its data folder (not of one given elsewhere).
             let clip_dir = clip.path.parent().filter(|d| !d.as_os_str().is_empty());
-            if clip_dir.is_some_and(|d| !l.file.path().starts_with(d)) {
+            let in_data =
+                crate::app::dialogs::data_dir().is_some_and(|d| l.file.path().starts_with(d));
+            if in_data && clip_dir.is_some_and(|d| !l.file.path().starts_with(d)) {
                 ui.add(
                     egui::Label::new(
                         egui::RichText::new(
