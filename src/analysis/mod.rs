@@ -524,6 +524,22 @@ mod tests {
         for fc in &store.frame_counts {
             assert!(fc.cumulative.iter().zip(&last).all(|(a, b)| a <= b));
         }
+        // The listed spans start at each object's first detection, as in tracks.txt, not at
+        // the frame it was confirmed in.
+        let firsts: Vec<usize> = store.objects.values().map(|o| o.first_frame_idx).collect();
+        let first_seen = |id: u32| {
+            store
+                .records
+                .iter()
+                .position(|r| r.objects.iter().any(|o| o.id == id && o.confirmed))
+        };
+        assert!(
+            store
+                .objects
+                .values()
+                .any(|o| first_seen(o.id).is_some_and(|k| o.first_frame_idx < k)),
+            "confirmed after their first frame, listed from it: {firsts:?}"
+        );
     }
 
     #[test]

@@ -113,6 +113,14 @@ impl AnalysisStore {
                     .flat_map(|r| r.aliases.iter().map(|&a| (a, r.id)))
                     .collect();
                 self.totals = counts;
+                // A tentative object is listed from the frame it was confirmed in; once the run
+                // is over its span starts where tracks.txt and counts.json start it: its first
+                // detection.
+                for o in &objects {
+                    if let Some(s) = self.objects.get_mut(&o.id) {
+                        s.first_frame_idx = s.first_frame_idx.min(o.first_frame_idx);
+                    }
+                }
                 let counted = objects.iter().filter(|o| o.confirmed && !o.is_group);
                 self.recount_so_far(counted.map(|o| (o.first_frame_idx, o.class)));
                 self.finished = true;
