@@ -2,6 +2,9 @@
 # Sets everything up and runs the whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Formatting first: it takes a second, so a formatting break fails before the long build.
+cargo fmt --version >/dev/null 2>&1 || rustup component add rustfmt
+cargo fmt --all -- --check
 scripts/setup.sh
 cargo test --all-targets "$@"
 # The library has no GUI: it builds without the `gui` feature (no egui, eframe, wgpu, rfd).
@@ -9,9 +12,6 @@ cargo check --lib --no-default-features
 # The layout: no file over 700 lines outside tests, no function over 120, no import cycle.
 python3 scripts/layout_check.py
 python3 scripts/import_cycles.py
-# Formatting.
-cargo fmt --version >/dev/null 2>&1 || rustup component add rustfmt
-cargo fmt --all -- --check
 # No unwrap/expect on anything input can reach (src/lib.rs turns the lints on for the library).
 cargo clippy --version >/dev/null 2>&1 || rustup component add clippy
 cargo clippy --lib -- -D clippy::unwrap_used -D clippy::expect_used

@@ -388,7 +388,8 @@ fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
         let out = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
-        assert!(err.contains("at most 10000000"), "{args:?}: {err}");
+        let limit = format!("at most {}", trafficscope::eval::MAX_WINDOW_FRAMES);
+        assert!(err.contains(&limit), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     // A window within the limit still scores (the frames without boxes are empty rows).

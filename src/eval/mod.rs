@@ -104,8 +104,11 @@ pub fn frame_columns(frame: &Frame, outcome: &clear::FrameOutcome) -> Columns<u6
 /// each sorted by id (so results do not depend on the order of lines in the files).
 /// At most this many frames are scored at once (each is a row of the A–L table): a window
 /// beyond it is refused rather than allocated (a stray frame number like 4294967295 in a file
-/// would otherwise ask for hundreds of gigabytes).
-pub const MAX_WINDOW_FRAMES: usize = 10_000_000;
+/// would otherwise ask for hundreds of gigabytes). Each frame of the window costs about 0.5 kB
+/// even without boxes, so a window at the limit (11 hours at 25 fps) peaks near 0.6 GB and
+/// fits the 2 GB address space `tests/memory_limits.rs` runs the binary in (10,000,000 did
+/// not: 5 GB, an abort on allocation).
+pub const MAX_WINDOW_FRAMES: usize = 1_000_000;
 
 pub fn build_frames(
     gt: &GroundTruth,
