@@ -59,8 +59,9 @@ pub struct Preset {
     pub label: &'static str,
     /// What it is, in a sentence.
     pub doc: &'static str,
-    /// The values that differ from [`Params::paper`].
-    pub overrides: &'static [(&'static str, f64)],
+    /// The values that differ from [`Params::paper`], in groups applied in order (a later
+    /// value of a key wins).
+    pub overrides: &'static [&'static [(&'static str, f64)]],
     pub scores: Scores,
 }
 
@@ -68,13 +69,36 @@ impl Preset {
     /// Its parameters.
     pub fn params(&self) -> Params {
         let mut p = Params::paper();
-        for &(key, v) in self.overrides {
+        for &(key, v) in self.overrides.iter().copied().flatten() {
             // Checked by the tests: every override is a known key in range.
             let _ = p.set(key, v);
         }
         p
     }
 }
+
+/// The pixel sizes of the best measured configuration: values at 640x480, scaled with the
+/// frame (`default` and `shaky`).
+const BEST_SIZES: &[(&str, f64)] = &[
+    ("close_radius", 3.0),
+    ("open_radius", 2.0),
+    ("min_area", 400.0),
+    ("search_window", 60.0),
+    ("scale_to_frame", 1.0),
+    ("scale_reference_width", 640.0),
+    ("scale_reference_height", 480.0),
+];
+
+/// The tracking of the best measured configuration: tentative objects, re-identification,
+/// people side by side cut apart, classes over the whole track (`default` and `shaky`).
+const BEST_TRACKING: &[(&str, f64)] = &[
+    ("confirm_hits", 8.0),
+    ("confirm_window", 12.0),
+    ("max_missed", 10.0),
+    ("reid_frames", 60.0),
+    ("split_wide_after", 50.0),
+    ("classify_after", 1.0),
+];
 
 /// Every preset, the paper's first.
 pub const PRESETS: &[Preset] = &[
@@ -103,25 +127,16 @@ pub const PRESETS: &[Preset] = &[
               frames, blobs of people side by side cut into people, classes by the median \
               aspect ratio of the whole track",
         overrides: &[
-            ("min_std", 20.0),
-            ("close_radius", 3.0),
-            ("open_radius", 2.0),
-            ("min_area", 400.0),
-            ("search_window", 60.0),
-            ("scale_to_frame", 1.0),
-            ("scale_reference_width", 640.0),
-            ("scale_reference_height", 480.0),
-            ("shadows", 1.0),
-            ("stabilized_match_radius", 0.0),
-            ("shadow_min_brightness", 0.6),
-            ("shadow_max_brightness", 0.9),
-            ("shadow_max_chroma", 0.08),
-            ("confirm_hits", 8.0),
-            ("confirm_window", 12.0),
-            ("max_missed", 10.0),
-            ("reid_frames", 60.0),
-            ("split_wide_after", 50.0),
-            ("classify_after", 1.0),
+            BEST_SIZES,
+            &[
+                ("min_std", 20.0),
+                ("shadows", 1.0),
+                ("stabilized_match_radius", 0.0),
+                ("shadow_min_brightness", 0.6),
+                ("shadow_max_brightness", 0.9),
+                ("shadow_max_chroma", 0.08),
+            ],
+            BEST_TRACKING,
         ],
         scores: Scores {
             pets_mota: Some(0.655),
@@ -140,22 +155,14 @@ pub const PRESETS: &[Preset] = &[
               frames that moved judged within 1 px of their place, no shadow suppression, a \
               std floor of 10 and a closing of 4 px at 640x480",
         overrides: &[
-            ("min_std", 10.0),
-            ("close_radius", 4.0),
-            ("open_radius", 2.0),
-            ("min_area", 400.0),
-            ("search_window", 60.0),
-            ("scale_to_frame", 1.0),
-            ("scale_reference_width", 640.0),
-            ("scale_reference_height", 480.0),
-            ("stabilize", 2.0),
-            ("stabilized_match_radius", 1.0),
-            ("confirm_hits", 8.0),
-            ("confirm_window", 12.0),
-            ("max_missed", 10.0),
-            ("reid_frames", 60.0),
-            ("split_wide_after", 50.0),
-            ("classify_after", 1.0),
+            BEST_SIZES,
+            BEST_TRACKING,
+            &[
+                ("min_std", 10.0),
+                ("close_radius", 4.0),
+                ("stabilize", 2.0),
+                ("stabilized_match_radius", 1.0),
+            ],
         ],
         scores: Scores {
             pets_mota: Some(0.474),
@@ -170,7 +177,7 @@ pub const PRESETS: &[Preset] = &[
         name: "steadier",
         label: "Steadier (c 2.5, std floor 12, close 3)",
         doc: "the paper's method with a steadier foreground test and a larger closing",
-        overrides: &[("c", 2.5), ("min_std", 12.0), ("close_radius", 3.0)],
+        overrides: &[&[("c", 2.5), ("min_std", 12.0), ("close_radius", 3.0)]],
         scores: Scores {
             pets_mota: Some(0.187),
             pets_idf1: Some(0.288),
@@ -184,7 +191,7 @@ pub const PRESETS: &[Preset] = &[
         name: "mog2",
         label: "OpenCV MOG2",
         doc: "OpenCV's MOG2 background model instead of the paper's",
-        overrides: &[("background_model", 1.0)],
+        overrides: &[&[("background_model", 1.0)]],
         scores: Scores {
             pets_mota: Some(-0.518),
             pets_idf1: Some(0.102),
@@ -198,7 +205,7 @@ pub const PRESETS: &[Preset] = &[
         name: "knn",
         label: "OpenCV KNN",
         doc: "OpenCV's KNN background model instead of the paper's",
-        overrides: &[("background_model", 2.0)],
+        overrides: &[&[("background_model", 2.0)]],
         scores: Scores {
             pets_mota: Some(-0.234),
             pets_idf1: Some(0.206),
@@ -247,7 +254,7 @@ mod tests {
     #[test]
     fn every_preset_is_valid_and_names_are_unique() {
         for (i, p) in PRESETS.iter().enumerate() {
-            for &(key, v) in p.overrides {
+            for &(key, v) in p.overrides.iter().copied().flatten() {
                 let mut q = Params::paper();
                 q.set(key, v)
                     .unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
