@@ -121,17 +121,7 @@ impl Tracker {
             .max(0.0)
             .sqrt();
         let radius = self.search_window + 3.0 * sd;
-        // Near its prediction, or where it was last seen: an object that stopped (and faded
-        // into the background, or was hidden) comes back where it was, whatever its velocity
-        // then predicted.
-        let last_seen = l
-            .record
-            .trajectory
-            .iter()
-            .rev()
-            .find(|p| p.detected)
-            .map_or(f64::INFINITY, |p| dist((p.x, p.y), bbox.center()));
-        let near = dist(l.predicted, bbox.center()).min(last_seen);
+        let near = dist(l.predicted, bbox.center());
         (near <= radius && colour <= self.params.reid_max_distance)
             .then_some(colour + near / radius)
     }

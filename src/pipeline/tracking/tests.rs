@@ -557,32 +557,3 @@ fn a_lost_object_is_reidentified_near_its_prediction() {
     assert_eq!(obs[0].id, 2);
     assert_eq!(t.counts().total(), 2);
 }
-
-/// An object that stops where it is lost (it faded into the background or stood behind
-/// something) comes back where it was last seen, although its velocity then predicted it far
-/// away: it keeps its id and is counted once.
-#[test]
-fn a_lost_object_that_stopped_is_reidentified_where_it_was_last_seen() {
-    let run = |back_at: f64| {
-        let mut t = Tracker::new(&Params {
-            max_missed: 3,
-            reid_frames: 40,
-            search_window: 10.0,
-            // A steady prediction: its uncertainty does not widen the window to the last place.
-            process_noise: 0.001,
-            ..Params::default()
-        });
-        for k in 0..10 {
-            t.step(k, &[blob(10.0 + 4.0 * k as f64, 50.0, 10.0, 30.0)]);
-        }
-        for k in 10..40 {
-            t.step(k, &[]);
-        }
-        let obs = t.step(40, &[blob(back_at, 50.0, 10.0, 30.0)]);
-        (obs[0].id, t.counts().total())
-    };
-    // Last seen at x = 46; after 30 frames at 4 px/frame the prediction is about 120 px on.
-    assert_eq!(run(46.0), (1, 1), "back where it was last seen");
-    // Neither near the prediction nor where it was: a new object.
-    assert_eq!(run(600.0), (2, 2));
-}
