@@ -235,3 +235,45 @@ fn recognition_over_time_fixes_an_object_entering_the_frame() {
         "the paper's rule sees the cut first box (tall) and misses"
     );
 }
+
+/// Whole runs overlap each frame's background test with the detection and tracking of the
+/// frame before ([`Pipeline::overlap_stages`]); every result, raw masks included, and the
+/// objects at the end must be those of one frame at a time.
+#[test]
+fn overlapped_stages_give_the_results_of_one_frame_at_a_time() {
+    use trafficscope::pipeline::Pipeline;
+    let spec = three_objects_scene(Some((70, 6, -4)));
+    for params in [Params::default(), Params::recommended()] {
+        let go = |overlap: bool| {
+            let mut p = Pipeline::new(params.clone()).expect("params");
+            p.overlap_stages(overlap);
+            p.keep_raw_masks(true);
+            let mut out = Vec::new();
+            let mut pushed = Vec::new();
+            for k in 0..spec.frames {
+                p.push_with(spec.frame(k), &mut |r| {
+                    out.push(format!("{r:?}"));
+                    Ok(())
+                })
+                .expect("push");
+                pushed.push(out.len());
+            }
+            p.finish_with(&mut |r| {
+                out.push(format!("{r:?}"));
+                Ok(())
+            })
+            .expect("finish");
+            let (objects, counts) = p.into_objects();
+            (out, pushed, format!("{objects:?} {counts:?}"))
+        };
+        let (one, pushed_one, end_one) = go(false);
+        let (overlapped, pushed_overlapped, end_overlapped) = go(true);
+        assert_eq!(one.len(), spec.frames);
+        assert!(one == overlapped, "results differ");
+        assert_eq!(end_one, end_overlapped);
+        // Overlapped, each result after the initialisation comes one push later.
+        let k = spec.frames - 1;
+        assert_eq!(pushed_one[k], spec.frames);
+        assert_eq!(pushed_overlapped[k], spec.frames - 1);
+    }
+}

@@ -69,6 +69,7 @@ pub fn run_observed(
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut pipeline = Pipeline::new(params.clone())?;
     pipeline.keep_raw_masks(keep_raw);
+    pipeline.overlap_stages(true);
     pipeline.set_roi(roi);
     let mut model_seen = false;
     // Decoded frames waiting for the pipeline: enough to keep the decoder busy while the

@@ -181,7 +181,8 @@ impl BitImage {
 fn spread_rows(src: &[u64], n: usize, last: u64, shift: u32, dst: &mut Vec<u64>) {
     debug_assert!((1..64).contains(&shift));
     let len = src.len();
-    dst.clear();
+    // Every word is written below (the inner ones by the flat pass, each row's first and last
+    // by the row pass), so the buffer is not cleared first.
     dst.resize(len, 0);
     if n == 0 || len == 0 {
         return;

@@ -21,6 +21,7 @@ pub mod tracking;
 use crate::image::{ColorImage, Mask};
 use crate::params::{Params, StabilizeKind};
 use crate::Result;
+use bitmask::BitImage;
 pub use blobs::{BBox, Blob};
 pub use detect::{detect, detect_in, detect_packed, detect_with, DetectScratch};
 pub use roi::Roi;
@@ -99,6 +100,21 @@ pub struct Pipeline {
     shadow: Option<shadow::ShadowRule>,
     /// Whether the pixel sizes have been resolved at the frame size (at the first frame).
     sized: bool,
+    /// Judge frame k + 1 against the background while detecting and tracking frame k
+    /// ([`Pipeline::overlap_stages`]).
+    overlap: bool,
+    /// With `overlap`: the frame whose raw mask is in `scratch.bits`, waiting for detection
+    /// and tracking.
+    pending: Option<Judged>,
+    /// With `overlap`: the raw-mask buffer the next frame's background test writes into.
+    spare_bits: BitImage,
+}
+
+/// A frame through the background test (and shadow suppression), its raw mask packed in the
+/// pipeline's detection buffer.
+struct Judged {
+    frame: ColorImage,
+    raw: Option<Mask>,
 }
 
 impl Pipeline {
@@ -120,6 +136,9 @@ impl Pipeline {
             roi: None,
             shadow,
             sized: false,
+            overlap: false,
+            pending: None,
+            spare_bits: BitImage::default(),
         })
     }
 
@@ -133,6 +152,16 @@ impl Pipeline {
     /// stages can be re-run without the background model (the app keeps them).
     pub fn keep_raw_masks(&mut self, keep: bool) {
         self.keep_raw = keep;
+    }
+
+    /// Overlaps the two halves of each frame's work on the paper's model without
+    /// stabilisation: the background test of frame k + 1 runs beside the detection and
+    /// tracking of frame k (two threads of the pool), so the slower half sets the rate, not
+    /// their sum. The results are the same, each one a frame later: a frame's result comes
+    /// with the next frame's push, the last one with [`Pipeline::finish_with`]. Off by
+    /// default (then every push returns its own frame's result); whole runs turn it on.
+    pub fn overlap_stages(&mut self, on: bool) {
+        self.overlap = on;
     }
 
     /// The parameters in use: once the first frame is in, with the pixel sizes at its size
@@ -187,7 +216,7 @@ impl Pipeline {
             return on_result(self.process(&frame)?);
         }
         match self.model {
-            Some(_) => on_result(self.process(&frame)?),
+            Some(_) => self.process_owned(frame, on_result),
             None => {
                 self.init.push(frame);
                 if self.init.len() >= self.params.init_frames as usize {
@@ -215,7 +244,10 @@ impl Pipeline {
         on_result: &mut dyn FnMut(FrameResult) -> Result<()>,
     ) -> Result<()> {
         if self.model.is_none() && !self.init.is_empty() {
-            return self.flush_init(on_result);
+            self.flush_init(on_result)?;
+        }
+        if let Some(p) = self.pending.take() {
+            on_result(self.detect_and_track(p)?)?;
         }
         Ok(())
     }
@@ -230,9 +262,7 @@ impl Pipeline {
         )?);
         // Each frame is dropped right after it has been judged.
         for f in std::mem::take(&mut self.init) {
-            let r = self.process(&f)?;
-            drop(f);
-            on_result(r)?;
+            self.process_owned(f, on_result)?;
         }
         release_freed_memory();
         Ok(())
@@ -351,7 +381,11 @@ impl Pipeline {
         }
         let frame_idx = self.next_idx;
         self.next_idx += 1;
-        let appearances = self.appearances(warped, &mask, &detections);
+        let appearances = if self.params.reid_frames == 0 {
+            Vec::new()
+        } else {
+            tracking::appearance::of_blobs(warped, &mask, &detections)
+        };
         let objects = self.tracker.step_with(frame_idx, &detections, &appearances);
         self.motions.push(motion);
         Ok(FrameResult {
@@ -369,55 +403,116 @@ impl Pipeline {
         })
     }
 
+    /// One frame after the initialisation: [`Pipeline::process`], or with
+    /// [`Pipeline::overlap_stages`] on the paper's model without stabilisation, its background
+    /// test beside the detection and tracking of the frame before (whose result is handed on).
+    fn process_owned(
+        &mut self,
+        frame: ColorImage,
+        on_result: &mut dyn FnMut(FrameResult) -> Result<()>,
+    ) -> Result<()> {
+        if !self.overlap || self.stabilizer.is_some() || self.opencv_bg.is_some() {
+            return on_result(self.process(&frame)?);
+        }
+        let pending = self.pending.take();
+        let mut next = std::mem::take(&mut self.spare_bits);
+        let (judged, earlier) = {
+            let Self {
+                model,
+                shadow,
+                params,
+                keep_raw,
+                scratch,
+                roi,
+                tracker,
+                next_idx,
+                ..
+            } = self;
+            let front = || -> Result<Option<Mask>> {
+                let model = model
+                    .as_mut()
+                    .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
+                judge_background(model, shadow.as_ref(), params, &frame, &mut next, *keep_raw)
+            };
+            let back = || {
+                pending
+                    .map(|p| {
+                        detect_and_track_in(
+                            &p.frame,
+                            p.raw,
+                            params,
+                            scratch,
+                            roi.as_deref(),
+                            tracker,
+                            next_idx,
+                        )
+                    })
+                    .transpose()
+            };
+            rayon::join(front, back)
+        };
+        // The frame just judged waits in the detection buffer; the one detected frees its own.
+        std::mem::swap(&mut self.scratch.bits, &mut next);
+        self.spare_bits = next;
+        match judged {
+            Ok(raw) => self.pending = Some(Judged { frame, raw }),
+            Err(e) => {
+                drop(earlier);
+                return Err(e);
+            }
+        }
+        match earlier? {
+            Some(r) => on_result(r),
+            None => Ok(()),
+        }
+    }
+
+    /// One frame on the paper's model without stabilisation: background test, detection,
+    /// tracking.
     fn process_unstabilized(&mut self, frame: &ColorImage) -> Result<FrameResult> {
-        let mut raw = None;
-        let (mask, detections) = {
+        let raw = {
             let s = &mut self.scratch;
             if let Some(bg) = self.opencv_bg.as_mut() {
                 let m = bg.apply(frame, self.params.learning_rate)?;
                 s.bits.pack(&m);
+                self.keep_raw.then(|| s.bits.to_mask())
             } else {
                 let model = self
                     .model
                     .as_mut()
                     .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
-                model.apply_bits(frame, &self.params, &mut s.bits)?;
-                if let Some(rule) = &self.shadow {
-                    shadow::suppress(&mut s.bits, frame, &model.mean, rule)?;
-                }
+                judge_background(
+                    model,
+                    self.shadow.as_ref(),
+                    &self.params,
+                    frame,
+                    &mut s.bits,
+                    self.keep_raw,
+                )?
             }
-            if self.keep_raw {
-                raw = Some(s.bits.to_mask());
-            }
-            detect_packed(s, &self.params, self.roi.as_deref())?
         };
-        let frame_idx = self.next_idx;
-        self.next_idx += 1;
-        let appearances = self.appearances(frame, &mask, &detections);
-        let objects = self.tracker.step_with(frame_idx, &detections, &appearances);
-        Ok(FrameResult {
-            frame_idx,
-            mask,
-            detections,
-            objects,
+        detect_and_track_in(
+            frame,
             raw,
-            motion: None,
-            motion_fit: None,
-            appearances,
-        })
+            &self.params,
+            &mut self.scratch,
+            self.roi.as_deref(),
+            &mut self.tracker,
+            &mut self.next_idx,
+        )
     }
 
-    /// The detections' colour histograms when re-identification needs them (else none).
-    fn appearances(
-        &self,
-        frame: &ColorImage,
-        mask: &Mask,
-        detections: &[Blob],
-    ) -> Vec<tracking::appearance::Appearance> {
-        if self.params.reid_frames == 0 {
-            return Vec::new();
-        }
-        tracking::appearance::of_blobs(frame, mask, detections)
+    /// Detection and tracking of the frame waiting in the detection buffer.
+    fn detect_and_track(&mut self, p: Judged) -> Result<FrameResult> {
+        detect_and_track_in(
+            &p.frame,
+            p.raw,
+            &self.params,
+            &mut self.scratch,
+            self.roi.as_deref(),
+            &mut self.tracker,
+            &mut self.next_idx,
+        )
     }
 
     /// The paper's background model, once built.
@@ -446,6 +541,52 @@ impl Pipeline {
         }
         (objects, counts)
     }
+}
+
+/// The background test of one frame into `bits` (the paper's model, then shadow suppression
+/// when on); the raw mask unpacked when `keep_raw`.
+fn judge_background(
+    model: &mut background::BackgroundModel,
+    shadow: Option<&shadow::ShadowRule>,
+    params: &Params,
+    frame: &ColorImage,
+    bits: &mut BitImage,
+    keep_raw: bool,
+) -> Result<Option<Mask>> {
+    model.apply_bits_shadowed(frame, params, bits, shadow)?;
+    Ok(keep_raw.then(|| bits.to_mask()))
+}
+
+/// Detection (on the raw mask in `scratch.bits`), the detections' colour histograms when
+/// re-identification needs them, and tracking; the frame gets the next index.
+fn detect_and_track_in(
+    frame: &ColorImage,
+    raw: Option<Mask>,
+    params: &Params,
+    scratch: &mut DetectScratch,
+    roi: Option<&Roi>,
+    tracker: &mut Tracker,
+    next_idx: &mut usize,
+) -> Result<FrameResult> {
+    let (mask, detections) = detect_packed(scratch, params, roi)?;
+    let frame_idx = *next_idx;
+    *next_idx += 1;
+    let appearances = if params.reid_frames == 0 {
+        Vec::new()
+    } else {
+        tracking::appearance::of_blobs(frame, &mask, &detections)
+    };
+    let objects = tracker.step_with(frame_idx, &detections, &appearances);
+    Ok(FrameResult {
+        frame_idx,
+        mask,
+        detections,
+        objects,
+        raw,
+        motion: None,
+        motion_fit: None,
+        appearances,
+    })
 }
 
 /// How far a frame corner must move for the frame to count as moved (px): below it the

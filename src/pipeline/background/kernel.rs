@@ -1,6 +1,8 @@
 //! The per-pixel test, absorption and update: the reference formulation ([`pixel`]), the
 //! portable loop and the AVX2 kernel, which compute exactly the same values.
 
+use crate::pipeline::shadow::ShadowRule;
+
 /// Whether this CPU runs the AVX2 versions of the per-pixel loops. They compute exactly the
 /// same values as the portable ones (integer and IEEE f32 operations only, no fused
 /// multiply-add), only faster.
@@ -23,6 +25,10 @@ pub(super) struct Consts {
     pub min_std: f32,
     pub alpha: f32,
     pub absorb: u16,
+    /// Cast-shadow suppression on the mask written ([`crate::pipeline::shadow`]): a
+    /// foreground pixel that is a darker copy of its mean is written as background. The model
+    /// (counter, update) still sees it as foreground, as when the rule runs after the test.
+    pub shadow: Option<ShadowRule>,
 }
 
 /// One pixel: the paper's test, absorption and selective update (the reference formulation;
@@ -82,7 +88,13 @@ pub(super) fn pixels_scalar(
         .zip(counter.iter_mut())
         .enumerate()
     {
-        let fg = pixel(k, img, mean, std, counter);
+        let mut fg = pixel(k, img, mean, std, counter);
+        if fg {
+            if let Some(rule) = &k.shadow {
+                // A foreground pixel's mean was not updated: the one it was judged against.
+                fg = !rule.is_shadow([img[0], img[1], img[2]], mean);
+            }
+        }
         let x = first + p;
         match out {
             Out::Bytes(m) => m[x] = if fg { 255 } else { 0 },
@@ -116,28 +128,11 @@ static ANY4: [u8; 4096] = {
     t
 };
 
-/// For 8 pixel bits: the 24 channel bits, each pixel's bit copied to its three channels.
-#[cfg(target_arch = "x86_64")]
-static SPREAD3: [u32; 256] = {
-    let mut t = [0u32; 256];
-    let mut m = 0;
-    while m < 256 {
-        let mut p = 0;
-        while p < 8 {
-            if (m >> p) & 1 != 0 {
-                t[m] |= 7 << (3 * p);
-            }
-            p += 1;
-        }
-        m += 1;
-    }
-    t
-};
-
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     //! The per-pixel loop, 8 pixels (24 channel values) per step, in AVX2.
-    use crate::pipeline::background::kernel::{pixels_scalar, Consts, Out, ANY4, SPREAD3};
+    use crate::pipeline::background::kernel::{pixels_scalar, Consts, Out, ANY4};
+    use crate::pipeline::shadow::ShadowRule;
     use std::arch::x86_64::*;
 
     /// The 24 channel values of 8 pixels: frame, mean, std, |frame − mean|.
@@ -150,24 +145,147 @@ mod avx2 {
 
     /// The selective update of 8 pixels at `mp` and `sp`: mean + α(I − mean),
     /// std + α(|I − mean| − std) where the pixel is background (`fg` lanes keep their values).
+    /// `fg` has one lane per pixel; `spread[r]` picks, for each lane of register `r`, the
+    /// pixel its channel value belongs to.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn learn(
         alpha: __m256,
         fg: __m256i,
-        eb: [__m256i; 3],
+        spread: [__m256i; 3],
         l: &Lanes,
         mp: *mut f32,
         sp: *mut f32,
     ) {
-        let keep =
-            _mm256_set1_epi32(SPREAD3[_mm256_movemask_ps(_mm256_castsi256_ps(fg)) as usize] as i32);
-        for (r, &b) in eb.iter().enumerate() {
-            let e = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(keep, b), b));
+        for (r, &idx) in spread.iter().enumerate() {
+            let e = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(fg, idx));
             let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
             let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
             _mm256_storeu_ps(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));
             _mm256_storeu_ps(sp.add(8 * r), _mm256_blendv_ps(ns, l.t[r], e));
+        }
+    }
+
+    /// The shadow rule's thresholds in registers.
+    pub(super) struct ShadowLanes {
+        min_b: __m256,
+        max_b: __m256,
+        chroma2: __m256,
+    }
+
+    impl ShadowLanes {
+        #[target_feature(enable = "avx2")]
+        pub(super) unsafe fn new(r: ShadowRule) -> Self {
+            Self {
+                min_b: _mm256_set1_ps(r.min_brightness),
+                max_b: _mm256_set1_ps(r.max_brightness),
+                chroma2: _mm256_set1_ps(r.max_chroma * r.max_chroma),
+            }
+        }
+    }
+
+    /// Channel `C` of the 8 pixels whose 24 interleaved values are in `r` (pixel p's value
+    /// is element 3p + C: register (3p + C) / 8, lane (3p + C) % 8).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn channel<const C: usize>(r: [__m256; 3]) -> __m256 {
+        let (idx, from1, from2) = match C {
+            0 => (
+                _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5),
+                0b0011_1000,
+                0b1100_0000,
+            ),
+            1 => (
+                _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6),
+                0b0001_1000,
+                0b1110_0000,
+            ),
+            _ => (
+                _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7),
+                0b0001_1100,
+                0b1110_0000,
+            ),
+        };
+        let t0 = _mm256_permutevar8x32_ps(r[0], idx);
+        let t1 = _mm256_permutevar8x32_ps(r[1], idx);
+        let t2 = _mm256_permutevar8x32_ps(r[2], idx);
+        let sel = |bits: i32| {
+            let b = |l: i32| if bits >> l & 1 != 0 { -1 } else { 0 };
+            _mm256_castsi256_ps(_mm256_setr_epi32(
+                b(0),
+                b(1),
+                b(2),
+                b(3),
+                b(4),
+                b(5),
+                b(6),
+                b(7),
+            ))
+        };
+        let p = _mm256_blendv_ps(t0, t1, sel(from1));
+        _mm256_blendv_ps(p, t2, sel(from2))
+    }
+
+    /// Per pixel lane: whether the pixel (frame values `v`, mean `m`, interleaved) is shadow
+    /// by [`ShadowRule::is_shadow`], the same operations in the same order.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn shadow_lanes(r: &ShadowLanes, v: [__m256; 3], m: [__m256; 3]) -> __m256i {
+        let (i0, i1, i2) = (channel::<0>(v), channel::<1>(v), channel::<2>(v));
+        let (e0, e1, e2) = (channel::<0>(m), channel::<1>(m), channel::<2>(m));
+        let mul = |a, b| _mm256_mul_ps(a, b);
+        let add = |a, b| _mm256_add_ps(a, b);
+        let ee = add(add(mul(e0, e0), mul(e1, e1)), mul(e2, e2));
+        let a = _mm256_div_ps(add(add(mul(i0, e0), mul(i1, e1)), mul(i2, e2)), ee);
+        let (d0, d1, d2) = (
+            _mm256_sub_ps(i0, mul(a, e0)),
+            _mm256_sub_ps(i1, mul(a, e1)),
+            _mm256_sub_ps(i2, mul(a, e2)),
+        );
+        let dist2 = add(add(mul(d0, d0), mul(d1, d1)), mul(d2, d2));
+        let rhs = mul(mul(mul(r.chroma2, a), a), ee);
+        let ok = _mm256_and_ps(
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(ee, _mm256_set1_ps(1.0)),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(a, _mm256_setzero_ps()),
+            ),
+            _mm256_and_ps(
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(a, r.min_b),
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(a, r.max_b),
+                ),
+                _mm256_cmp_ps::<_CMP_LE_OQ>(dist2, rhs),
+            ),
+        );
+        _mm256_castps_si256(ok)
+    }
+
+    /// `fg` with the shadow pixels cleared (when any pixel is foreground at all).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn without_shadow(
+        rule: &ShadowLanes,
+        fg: __m256i,
+        v: [__m256; 3],
+        m: [__m256; 3],
+    ) -> __m256i {
+        if _mm256_movemask_ps(_mm256_castsi256_ps(fg)) == 0 {
+            return fg;
+        }
+        _mm256_andnot_si256(shadow_lanes(rule, v, m), fg)
+    }
+
+    /// Step `s`'s 8 mask values from the pixel lanes `fg`: one byte of bits, or 8 bytes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn write_mask(kp: *mut u8, s: usize, bits: bool, fg: __m256i) {
+        if bits {
+            *kp.add(s) = _mm256_movemask_ps(_mm256_castsi256_ps(fg)) as u8;
+        } else {
+            let m16 = _mm256_packs_epi32(fg, fg);
+            let m16 = _mm256_permute4x64_epi64::<0b1000>(m16);
+            let m8 = _mm_packs_epi16(_mm256_castsi256_si128(m16), _mm256_castsi256_si128(m16));
+            _mm_storel_epi64(kp.add(s * 8).cast(), m8);
         }
     }
 
@@ -199,19 +317,21 @@ mod avx2 {
         let min_std = _mm256_set1_ps(k.min_std);
         let alpha = _mm256_set1_ps(k.alpha);
         let update = k.alpha > 0.0;
+        let shadow = k.shadow.map(|r| ShadowLanes::new(r));
         let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
         let absorb = _mm256_set1_epi32(i32::from(k.absorb));
         let sat = _mm256_set1_epi32(i32::from(u16::MAX));
         let one = _mm256_set1_epi32(1);
         // Element e of the 24 (pixel e / 3, channel e % 3) sits in register e / 8, lane e % 8.
         // The any-channel test goes through bits: the 24 comparison bits, three per pixel, are
-        // reduced to 8 pixel bits by table, and expanded back to lane masks by testing bits.
+        // reduced to 8 pixel bits by table; each pixel's lane is permuted back to its channels.
         let pixel_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-        let element_bits = |r: i32| {
-            let b = |l: i32| 1i32 << (8 * r + l);
-            _mm256_setr_epi32(b(0), b(1), b(2), b(3), b(4), b(5), b(6), b(7))
-        };
-        let (eb0, eb1, eb2) = (element_bits(0), element_bits(1), element_bits(2));
+        // Element e's pixel, for the lanes of register r: (8r + lane) / 3.
+        let spread = [
+            _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2),
+            _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5),
+            _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7),
+        ];
         let steps = n / 8;
         let ip = img.as_ptr();
         let mp = mean.as_mut_ptr();
@@ -264,14 +384,11 @@ mod avx2 {
             _mm_storeu_si128(cp.add(s * 8).cast(), _mm256_castsi256_si128(packed));
             // Still foreground after absorption: counter ≤ absorb.
             let fg = _mm256_andnot_si256(_mm256_cmpgt_epi32(cnt, absorb), fg);
-            if bits {
-                *kp.add(s) = _mm256_movemask_ps(_mm256_castsi256_ps(fg)) as u8;
-            } else {
-                let m16 = _mm256_packs_epi32(fg, fg);
-                let m16 = _mm256_permute4x64_epi64::<0b1000>(m16);
-                let m8 = _mm_packs_epi16(_mm256_castsi256_si128(m16), _mm256_castsi256_si128(m16));
-                _mm_storel_epi64(kp.add(s * 8).cast(), m8);
-            }
+            let shown = match &shadow {
+                Some(rule) => without_shadow(rule, fg, [v0, v1, v2], [m0, m1, m2]),
+                None => fg,
+            };
+            write_mask(kp, s, bits, shown);
             if update {
                 let lanes = Lanes {
                     v: [v0, v1, v2],
@@ -279,7 +396,7 @@ mod avx2 {
                     t: [t0, t1, t2],
                     d: [d0, d1, d2],
                 };
-                learn(alpha, fg, [eb0, eb1, eb2], &lanes, mp.add(e), sp.add(e));
+                learn(alpha, fg, spread, &lanes, mp.add(e), sp.add(e));
             }
         }
         let done = steps * 8;

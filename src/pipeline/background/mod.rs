@@ -27,6 +27,7 @@ pub mod neighbour;
 use super::bitmask::BitImage;
 use crate::image::{ColorImage, Mask};
 use crate::params::Params;
+use crate::pipeline::shadow::ShadowRule;
 use crate::{Error, Result};
 pub use kernel::has_avx2;
 use kernel::{pixels, pixels_scalar, Consts, Out};
@@ -165,6 +166,7 @@ impl BackgroundModel {
             min_std: params.min_std as f32,
             alpha: params.alpha as f32,
             absorb: params.absorb_frames.min(u32::from(u16::MAX - 1)) as u16,
+            shadow: None,
         }
     }
 
@@ -211,20 +213,37 @@ impl BackgroundModel {
         params: &Params,
         bits: &mut BitImage,
     ) -> Result<()> {
+        self.apply_bits_shadowed(frame, params, bits, None)
+    }
+
+    /// [`BackgroundModel::apply_bits`], then cast-shadow suppression by `shadow` on the mask
+    /// (the same as [`crate::pipeline::shadow::suppress`] after it, done in the same pass over
+    /// the pixels when the per-pixel kernel runs).
+    pub fn apply_bits_shadowed(
+        &mut self,
+        frame: &ColorImage,
+        params: &Params,
+        bits: &mut BitImage,
+        shadow: Option<&ShadowRule>,
+    ) -> Result<()> {
         self.check_frame(frame)?;
         let (w, h) = (self.width, self.height);
         bits.reset(w, h);
         if w == 0 || h == 0 {
             return Ok(());
         }
-        let k = Self::consts(params);
+        let mut k = Self::consts(params);
         let radius = params.match_radius;
         if radius > 0 {
             let mut mask = Mask::new(w, h);
             neighbour::apply(self.state(), frame, &k, radius as usize, &mut mask.data);
             bits.pack(&mask);
+            if let Some(rule) = shadow {
+                crate::pipeline::shadow::suppress(bits, frame, &self.mean, rule)?;
+            }
             return Ok(());
         }
+        k.shadow = shadow.copied();
         let words = bits.words;
         bits.data
             .par_chunks_mut(words * ROWS_PER_TASK)
@@ -398,6 +417,10 @@ mod tests {
             (101, 9, 9),
             (300, 13, 3),
             (256, 22, 3),
+            (255, 40, 2),
+            (254, 35, 2),
+            (128, 33, 2),
+            (129, 33, 2),
         ] {
             let frames = random_frames(&mut rng, n, w, h);
             let (mean, std) = reference_model(&frames);
@@ -511,6 +534,96 @@ mod tests {
                     assert_eq!(m.counter, a.counter, "counter, frame {t}");
                 }
             }
+        }
+    }
+
+    /// The shadow rule inside the kernel (vector lanes and the scalar tail) clears exactly the
+    /// pixels `shadow::suppress` clears after the plain test, and leaves the model as it is.
+    #[test]
+    fn shadow_in_the_kernel_is_suppression_after_it_bit_for_bit() {
+        use crate::pipeline::shadow::{suppress, ShadowRule};
+        let mut rng = Rng(777);
+        let rule = ShadowRule {
+            min_brightness: 0.5,
+            max_brightness: 0.9,
+            max_chroma: 0.06,
+        };
+        for &(w, h) in &[(37usize, 6usize), (768, 9), (8, 3), (5, 2)] {
+            let params = Params {
+                min_std: 2.0,
+                absorb_frames: 4,
+                ..Params::default()
+            };
+            let init = random_frames(&mut rng, 9, w, h);
+            let model = BackgroundModel::from_frames(&init, &params).unwrap();
+            let (mut a, mut b, mut c) = (model.clone(), model.clone(), model);
+            let (mut want, mut got) = (BitImage::default(), BitImage::default());
+            let (mut cleared, mut kept) = (0u64, 0usize);
+            for t in 0..12 {
+                // Darker copies of the background (some within the rule, some too dark or
+                // too bright or tinted), other colours, and the background itself.
+                let mut f = ColorImage::new(w, h);
+                for p in 0..w * h {
+                    let factor = match (p + t) % 6 {
+                        0 | 1 => 0.5 + (rng.next() % 45) as f32 / 100.0,
+                        2 => 0.2,
+                        _ => 1.0,
+                    };
+                    let tint = (p + 2 * t) % 9 == 0;
+                    for ch in 0..3 {
+                        let m = a.mean[p * 3 + ch];
+                        let v = if (p + t) % 6 == 3 {
+                            f32::from(rng.byte())
+                        } else {
+                            m * factor + if tint && ch == 0 { 40.0 } else { 0.0 }
+                        };
+                        f.data[p * 3 + ch] = v.round().clamp(0.0, 255.0) as u8;
+                    }
+                }
+                a.apply_bits(&f, &params, &mut want).unwrap();
+                cleared += suppress(&mut want, &f, &a.mean, &rule).unwrap();
+                b.apply_bits_shadowed(&f, &params, &mut got, Some(&rule))
+                    .unwrap();
+                assert_eq!(
+                    got.to_mask().data,
+                    want.to_mask().data,
+                    "{w}x{h}, frame {t}"
+                );
+                kept += want.to_mask().data.iter().filter(|&&v| v != 0).count();
+                // The portable loop alone (as on a CPU without AVX2).
+                let mut k = BackgroundModel::consts(&params);
+                k.shadow = Some(rule);
+                let mut bytes = Mask::new(w, h);
+                pixels_scalar(
+                    &k,
+                    &f.data,
+                    &mut c.mean,
+                    &mut c.std,
+                    &mut c.counter,
+                    &mut Out::Bytes(&mut bytes.data),
+                    0,
+                );
+                assert_eq!(
+                    bytes.data,
+                    want.to_mask().data,
+                    "portable, {w}x{h}, frame {t}"
+                );
+                for m in [&b, &c] {
+                    assert!(m
+                        .mean
+                        .iter()
+                        .zip(&a.mean)
+                        .all(|(x, y)| x.to_bits() == y.to_bits()));
+                    assert!(m
+                        .std
+                        .iter()
+                        .zip(&a.std)
+                        .all(|(x, y)| x.to_bits() == y.to_bits()));
+                    assert_eq!(m.counter, a.counter, "counter, {w}x{h}, frame {t}");
+                }
+            }
+            assert!(cleared > 0, "{w}x{h}: no pixel was shadow");
+            assert!(kept > 0, "{w}x{h}: every foreground pixel was shadow");
         }
     }
 
