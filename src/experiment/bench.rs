@@ -4,14 +4,16 @@
 //! Two passes over the same frames of a source:
 //! 1. **Stages**: one thread decodes a frame, then runs each step on it in turn, each timed on
 //!    its own — decode (including the copy out of OpenCV and the frame hash), background (the
-//!    per-pixel test and update; the median that initialises the model is reported apart, once),
+//!    per-pixel test and update, with shadow suppression when it is on; the median that
+//!    initialises the model is reported apart, once),
 //!    morphology, components (with the area filter and the
 //!    final mask), tracking (predict, associate, update, delete,
 //!    create) and recognition/counting (the aspect-ratio rule on every detection and the class
 //!    counter; the tracker applies it to new objects only, so this is an upper bound). The
 //!    per-pixel steps use all threads of the rayon pool, as in a real run.
 //! 2. **End to end**: [`crate::analysis::run::run`], exactly what `track` does (decoding on its own
-//!    thread), with the wall-clock time from opening the source to the last result.
+//!    thread, each frame's background test beside the detection and tracking of the frame
+//!    before), with the wall-clock time from opening the source to the last result.
 
 use crate::image::ColorImage;
 use crate::pipeline::{
@@ -108,12 +110,14 @@ pub fn bench(
     let mut init_frames = 0;
     let mut counts = [0u32; 3];
     let mut frame_idx = 0usize;
+    let shadow = crate::pipeline::shadow::ShadowRule::of(params);
     let mut process =
         |frame: &ColorImage, model: &mut BackgroundModel, t: &mut [Duration; 6]| -> Result<()> {
             let s = Instant::now();
             // As the pipeline does it: the mask comes out of the model packed, is closed, opened
             // and labelled packed; only the final mask is unpacked.
-            model.apply_bits(frame, params, &mut bits)?;
+            // With shadow suppression when the parameters turn it on (in the same pass).
+            model.apply_bits_shadowed(frame, params, &mut bits, shadow.as_ref())?;
             let s1 = Instant::now();
             if !morphology::close_open_bits(
                 &mut bits,
