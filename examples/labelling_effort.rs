@@ -3,40 +3,48 @@
 //! label mode, with a breakdown per kind of edit.
 //!
 //! A scripted labeller reproduces known ground truth (PETS 2009 S2L1 `gt.txt`) over a window of
-//! `vtest.avi`, with the same editor operations the app's label mode calls
-//! ([`trafficscope::labelling::Editor`]), counting the actions a person would make for each:
+//! `vtest.avi`, with the editor operations the app's label mode calls for each gesture or key
+//! ([`trafficscope::labelling::Editor`]), counting what the app makes each cost ([`Session`]):
+//! a drag on empty ground draws a new object (selected; the class of new boxes is set once,
+//! with nothing selected: Esc first when something is); a drag on a box moves it (and selects
+//! it; the labeller moves a box when its size is right and moving it onto the truth is
+//! enough); Shift+drag draws the *selected* object's box in this frame; a key acts on the
+//! selected object. Selecting costs a click: on the object's box, or, when it has none in this
+//! frame, on its row in the objects list — which shows its first frame, so the labeller has to
+//! come back. Going to another frame costs Left/Right (one frame) and Shift+Left/Right (ten).
+//! Every strategy ends with a check pass: every frame changed since the labeller last saw it
+//! is looked at (sweeping from the nearer end), its boxes corrected, boxes where the object is
+//! not deleted; then any frame a correction changed that is still wrong is gone back to.
 //!
-//! - **from scratch**: per object, draw its box in its first frame of the window (1 drag), select
-//!   it and draw its box in its last frame (1 click + 1 Shift+drag), interpolate (1 key), then in
-//!   each frame between, correct the box when it is off (IoU < TOLERANCE with the truth: 1 drag;
-//!   the correction becomes a keyframe and the interpolation around it follows);
-//! - **promote-and-correct**: promote the pipeline's tracks in the window (set the window: 1 drag
-//!   on the timeline strip; Shift+R: 1 key). The labeller sees the drafts and the truth: each
-//!   draft is given to a truth object (pairs by IoU summed over the frames, greatest first, one
-//!   draft per object; then each draft left to the object it overlaps most, as a fragment to
-//!   join); a draft overlapping no object is deleted (1 click + Shift+Delete). Per truth object
-//!   the labeller then does whichever costs fewest actions (then seconds) of: keeping its k best
-//!   drafts (k ≥ 1; the others deleted, 1 click + Shift+Delete each) — select the first (1
-//!   click, when it needs any edit), join the others into it (Shift+click each), fix its class
-//!   (1 key), correct or draw its first and last boxes (Shift+drag each), either interpolate
-//!   the frames with no box (I) or, as a variant, first delete its boxes outside the object's
-//!   span (1 click + 1 key each) and straighten it between its ends (Ctrl+I: the keyframes
-//!   between dropped), correct each box still off (1 drag), delete its boxes where the object
-//!   is not (1 click + 1 key) — or deleting all its drafts and drawing it as from scratch (the
-//!   class of new boxes set once: 1 key). Then the drafts left are accepted (Shift+Enter).
-//!   Every choice is simulated with the editor's operations and checked like the others.
-//!
+//! - **from scratch**: per object (each time the one with an end nearest the frame showing),
+//!   draw its box at that end (1 drag), go to its other end and Shift+drag its box there (it is
+//!   still selected); then Shift+I interpolates every object, and the check pass corrects.
+//! - **promote-and-correct**: open the evaluation panel (E), drag the window on its strip,
+//!   promote its tracks (Shift+R). Each draft is given to a truth object (pairs by IoU summed
+//!   over the frames, greatest first, one draft per object; then each draft left to the object
+//!   it overlaps most, as a fragment); a draft overlapping no object is deleted (Shift+Delete).
+//!   Per truth object the labeller takes whichever costs fewest actions (then seconds), the
+//!   check pass's corrections included: keep its k best drafts (the others deleted), join them
+//!   (Shift+click), fix its class, correct its first and last boxes (only when off, or redrawn
+//!   unless within IoU 0.9), either straightened (Ctrl+I, its boxes outside the object's span
+//!   deleted first) or not, its gaps interpolated (I); or delete its drafts and draw it from
+//!   scratch. The drafts kept are done in their first frames, then in their last frames; the
+//!   objects drawn after. Shift+Enter accepts the drafts no edit accepted.
+//! - **promote, straighten all**: the same, with Ctrl+Shift+I right after promoting (every
+//!   draft straightened, still a draft).
 //! - **propagate-and-correct** (a row per way of following, see
-//!   `trafficscope::labelling::follow`): per object, draw its box in its first frame of the
-//!   window (1 drag), propagate it to the end of the window with F (1 key: the box follows the
-//!   object; the boxes land as estimates of a draft); in its last frame, correct the box when it
-//!   is off (1 drag: the estimates before it re-fit, as interpolated boxes do), and where the
-//!   following lost it interpolate (I: 1 key); then correct each box still off (1 drag); delete
-//!   a box where the object is not (1 click + 1 key); then accept all drafts (Shift+Enter).
+//!   `trafficscope::labelling::follow`): per object in its first frame, draw its box (1 drag)
+//!   and follow it to the end of the window (F: the boxes land as estimates of a draft); then
+//!   in each object's last frame correct its box (the estimates before it re-fit), interpolate
+//!   where the following lost it (I); the check pass; Shift+Enter. The app's F follows by
+//!   template; following the detections is the library's only (`follow_detections`), not in
+//!   the app: its row is a measurement, not something a user can do. The following is cut at
+//!   the window's end (the app's F goes N frames, 10 by default; boxes beyond the window are
+//!   outside the labelled frames and not counted).
 //!
-//! All then step through the window's frames to check them (1 key per frame). The result is
-//! checked against the truth (every box within TOLERANCE, one id per truth object, classes right)
-//! and written as the project's JSON, so that `trafficscope eval` can score the pipeline on it.
+//! The result is checked against the truth (every box within TOLERANCE, one id per truth
+//! object, classes right, no extra boxes) and written as the project's JSON, so that
+//! `trafficscope eval` can score the pipeline on it. TRACE=1 prints every action.
 //!
 //! ```text
 //! cargo run --release --example labelling_effort -- VIDEO GROUND_TRUTH FIRST COUNT [OUT.json]
@@ -61,6 +69,8 @@ struct Actions {
     keys: u32,
     /// Actions per kind of edit, for the breakdown.
     kinds: BTreeMap<&'static str, u32>,
+    /// Prints each action (TRACE=1), not for the ways only tried.
+    trace: bool,
 }
 
 impl Actions {
@@ -70,6 +80,9 @@ impl Actions {
         self.clicks += clicks;
         self.keys += keys;
         *self.kinds.entry(kind).or_default() += drags + clicks + keys;
+        if self.trace {
+            eprintln!("  {kind} {}", drags + clicks + keys);
+        }
     }
     fn total(&self) -> u32 {
         self.drags + self.clicks + self.keys
@@ -98,83 +111,352 @@ fn truth_of(gt: &GroundTruth, w: FrameRange) -> Truth {
     t
 }
 
-/// Draws one object's run of boxes with keyframes and interpolation; returns its id.
-fn draw_run(
-    e: &mut Editor,
-    label: Label,
-    boxes: &BTreeMap<usize, BBox>,
-    into: Option<u32>,
-    a: &mut Actions,
-) -> u32 {
+/// Going to another frame.
+const NAV: &str = "go to a frame (Left/Right, Shift+Left/Right)";
+
+/// Keys from frame `a` to frame `b`: Left/Right step one frame, Shift+Left/Right ten.
+fn hop(a: usize, b: usize) -> u32 {
+    let d = a.abs_diff(b) as u32;
+    (d / 10 + d % 10).min(d / 10 + 1 + (10 - d % 10))
+}
+
+/// The labeller at work in the app's label mode: the labels, the actions so far, the object
+/// selected and the frame showing. Every edit goes through the editor operation the app calls
+/// for that gesture or key, and costs what the app makes it cost: acting on an object that is
+/// not selected takes a click first (on its box, or on its row in the objects list, which
+/// shows the object's first frame when it has no box in this one: the labeller then comes
+/// back), going to another frame takes keys ([`hop`]).
+#[derive(Clone)]
+struct Session {
+    e: Editor,
+    a: Actions,
+    sel: Option<u32>,
+    at: usize,
+    /// The class of new boxes (the app starts with car when no labels are loaded).
+    new_label: Label,
+    /// Per frame, its boxes as the labeller last saw them (when leaving it).
+    seen: BTreeMap<usize, Vec<(u32, BBox)>>,
+}
+
+impl Session {
+    fn new(clip: ground_truth::ClipInfo, at: usize) -> Self {
+        Session {
+            e: Editor::for_clip(clip),
+            a: Actions {
+                trace: std::env::var("TRACE").is_ok(),
+                ..Default::default()
+            },
+            sel: None,
+            at,
+            new_label: Label::Car,
+            seen: BTreeMap::new(),
+        }
+    }
+    fn shown(&self, f: usize) -> Vec<(u32, BBox)> {
+        self.e
+            .boxes_at(f)
+            .iter()
+            .map(|(o, b)| (o.id, b.bbox))
+            .collect()
+    }
+    fn goto(&mut self, f: usize) {
+        self.seen.insert(self.at, self.shown(self.at));
+        let k = hop(self.at, f);
+        if k > 0 && self.a.trace {
+            eprintln!(" -> {f}");
+        }
+        if k > 0 {
+            self.a.count(NAV, 0, 0, k);
+        }
+        self.at = f;
+    }
+    fn box_of(&self, id: u32, f: usize) -> Option<BBox> {
+        self.e.object(id).and_then(|o| o.box_at(f)).map(|b| b.bbox)
+    }
+    fn first_frame(&self, id: u32) -> Option<usize> {
+        self.e
+            .object(id)
+            .and_then(|o| o.boxes.first())
+            .map(|b| b.frame)
+    }
+    /// Selects `id` (1 click unless it is selected). With `stay`, the labeller comes back to
+    /// this frame when the click was on the list and showed another.
+    fn select(&mut self, id: u32, stay: bool) {
+        if self.sel == Some(id) {
+            return;
+        }
+        self.a.count("select (click)", 0, 1, 0);
+        self.sel = Some(id);
+        if self.box_of(id, self.at).is_none() {
+            let here = self.at;
+            if let Some(f0) = self.first_frame(id) {
+                self.at = f0;
+            }
+            if stay {
+                self.goto(here);
+            }
+        }
+    }
+    /// A key acting on the selected object.
+    fn key_on(&mut self, id: u32, kind: &'static str) {
+        self.select(id, true);
+        self.a.count(kind, 0, 0, 1);
+    }
+    fn set_new_label(&mut self, label: Label) {
+        if self.new_label == label {
+            return;
+        }
+        if self.sel.take().is_some() {
+            self.a.count("clear the selection (Esc)", 0, 0, 1);
+        }
+        self.a.count("class of new boxes (key)", 0, 0, 1);
+        self.new_label = label;
+    }
+    /// A drag on empty ground: a new object, selected.
+    fn draw_new(&mut self, label: Label, f: usize, b: BBox) -> u32 {
+        self.goto(f);
+        self.set_new_label(label);
+        self.a.count("draw a new object (drag)", 1, 0, 0);
+        let id = self.e.add_object(label, f, b).unwrap();
+        self.sel = Some(id);
+        id
+    }
+    /// Shift+drag: the selected object's box in this frame.
+    fn redraw(&mut self, id: u32, f: usize, b: BBox) {
+        self.goto(f);
+        self.select(id, true);
+        self.a
+            .count("draw the selected object's box (Shift+drag)", 1, 0, 0);
+        self.e.set_box(id, f, b, None).unwrap();
+    }
+    fn off(&self, id: u32, f: usize, t: &BBox) -> bool {
+        self.box_of(id, f).is_none_or(|b| b.iou(t) < TOLERANCE)
+    }
+    /// Makes the box of `id` in frame `f` right: nothing when it is; moved (a drag on the box,
+    /// which selects it) when its size is right and moving it onto the truth is enough; else
+    /// redrawn.
+    fn fix(&mut self, id: u32, f: usize, t: BBox) {
+        self.goto(f);
+        let Some(b) = self.box_of(id, f) else {
+            return self.redraw(id, f, t);
+        };
+        if b.iou(&t) >= TOLERANCE {
+            return;
+        }
+        let (cw, ch) = self
+            .e
+            .clip()
+            .map_or((f64::MAX, f64::MAX), |c| (c.width as f64, c.height as f64));
+        let x = (t.x + (t.w - b.w) / 2.0).clamp(0.0, (cw - b.w).max(0.0));
+        let y = (t.y + (t.h - b.h) / 2.0).clamp(0.0, (ch - b.h).max(0.0));
+        let moved = BBox::new(x, y, b.w, b.h);
+        if moved.iou(&t) >= TOLERANCE {
+            self.a.count("move a box (drag)", 1, 0, 0);
+            self.e.set_box(id, f, moved, None).unwrap();
+            self.sel = Some(id);
+        } else {
+            self.redraw(id, f, t);
+        }
+    }
+    /// Delete: the box of `id` in frame `f`.
+    fn delete_box(&mut self, id: u32, f: usize) {
+        self.goto(f);
+        self.select(id, true);
+        self.a.count("delete a box (Delete)", 0, 0, 1);
+        self.e.delete_box(id, f).unwrap();
+        if self.e.object(id).is_none() {
+            self.sel = None;
+        }
+    }
+    /// Shift+Delete: the whole object.
+    fn delete_object(&mut self, id: u32) {
+        self.select(id, false);
+        self.a.count("delete an object (Shift+Delete)", 0, 0, 1);
+        self.e.delete_object(id).unwrap();
+        self.sel = None;
+    }
+    /// Shift+click on `other`'s box with `keep` selected, in the frame nearest this one where
+    /// `other` has a box.
+    fn join(&mut self, keep: u32, other: u32) {
+        let here = self.at;
+        let f = self.e.object(other).and_then(|o| {
+            o.boxes
+                .iter()
+                .map(|b| b.frame)
+                .min_by_key(|f| (hop(here, *f), *f))
+        });
+        if let Some(f) = f {
+            self.goto(f);
+        }
+        self.select(keep, true);
+        self.a
+            .count("join into the selected object (Shift+click)", 0, 1, 0);
+        self.e.join(keep, other).unwrap();
+    }
+    /// The boxes not right in frame `f`: (truth id, object id, truth box) to fix, and boxes
+    /// of objects where their truth object is not (object id) to delete.
+    fn wrong_at(&self, f: usize, truth: &Truth, ids: &BTreeMap<u32, u32>) -> Wrong {
+        let mut fixes = Vec::new();
+        for (tid, (_, bx)) in truth {
+            if let (Some(t), Some(&id)) = (bx.get(&f), ids.get(tid)) {
+                if self.off(id, f, t) {
+                    fixes.push((id, *t));
+                }
+            }
+        }
+        let mine: BTreeMap<u32, u32> = ids.iter().map(|(t, i)| (*i, *t)).collect();
+        let extra = self
+            .e
+            .boxes_at(f)
+            .iter()
+            .map(|(o, _)| o.id)
+            .filter(|id| {
+                mine.get(id)
+                    .is_none_or(|tid| truth.get(tid).is_none_or(|(_, bx)| !bx.contains_key(&f)))
+            })
+            .collect();
+        // The selected object first: its edits need no click.
+        fixes.sort_by_key(|(id, _)| Some(*id) != self.sel);
+        (fixes, extra)
+    }
+    fn right_frame(&mut self, f: usize, truth: &Truth, ids: &BTreeMap<u32, u32>) {
+        let (fixes, extra) = self.wrong_at(f, truth, ids);
+        for (id, t) in fixes {
+            self.fix(id, f, t);
+        }
+        for id in extra {
+            self.delete_box(id, f);
+        }
+    }
+    /// Looks at every frame of the window that changed since the labeller last saw it (or
+    /// was never seen), sweeping from the end nearer to the frame showing, making its boxes
+    /// right; then goes back to any frame a fix changed that is still wrong.
+    fn check_pass(&mut self, truth: &Truth, ids: &BTreeMap<u32, u32>, w: FrameRange) {
+        self.seen.insert(self.at, self.shown(self.at));
+        let mut order: Vec<usize> = w
+            .frames()
+            .filter(|f| self.seen.get(f) != Some(&self.shown(*f)))
+            .collect();
+        if let (Some(&a), Some(&b)) = (order.first(), order.last()) {
+            if hop(self.at, b) < hop(self.at, a) {
+                order.reverse();
+            }
+        }
+        for f in order {
+            self.goto(f);
+            self.right_frame(f, truth, ids);
+        }
+        for _ in 0..5 {
+            let left: Vec<usize> = w
+                .frames()
+                .filter(|&f| {
+                    let (a, b) = self.wrong_at(f, truth, ids);
+                    !a.is_empty() || !b.is_empty()
+                })
+                .collect();
+            let here = self.at;
+            let Some(&f) = left.iter().min_by_key(|f| hop(here, **f)) else {
+                break;
+            };
+            self.goto(f);
+            self.right_frame(f, truth, ids);
+        }
+    }
+    /// What making object `id` right costs, frame by frame, not counting going to the frames
+    /// (the check pass goes to every frame anyway): to compare ways of labelling an object.
+    fn fix_cost(&self, id: u32, tid: u32, truth: &Truth) -> Actions {
+        let mut s = self.clone();
+        s.a = Actions::default();
+        let ids = BTreeMap::from([(tid, id)]);
+        let one: Truth = truth
+            .get(&tid)
+            .map(|t| BTreeMap::from([(tid, t.clone())]))
+            .unwrap_or_default();
+        let frames: Vec<usize> = s.e.object(id).map_or(Vec::new(), |o| {
+            let mut fs: Vec<usize> = o.boxes.iter().map(|b| b.frame).collect();
+            fs.extend(one.values().flat_map(|(_, bx)| bx.keys().copied()));
+            fs.sort();
+            fs.dedup();
+            fs
+        });
+        for f in frames {
+            s.at = f;
+            let (fixes, _) = s.wrong_at(f, &one, &ids);
+            for (id, t) in fixes {
+                s.fix(id, f, t);
+            }
+            if s.box_of(id, f).is_some() && !one[&tid].1.contains_key(&f) {
+                s.delete_box(id, f);
+            }
+        }
+        s.a
+    }
+}
+
+type Wrong = (Vec<(u32, BBox)>, Vec<u32>);
+
+/// An object's first and last boxes in the window, the end nearer to frame `at` first.
+fn ends(boxes: &BTreeMap<usize, BBox>, at: usize) -> [(usize, BBox); 2] {
     let (&f0, &b0) = boxes.iter().next().unwrap();
     let (&f1, &b1) = boxes.iter().next_back().unwrap();
-    let id = match into {
-        Some(id) => {
-            a.count("select, draw a box (Shift+drag)", 1, 1, 0);
-            e.set_box(id, f0, b0, None).unwrap();
-            id
-        }
-        None => {
-            a.count("draw a new object (drag)", 1, 0, 0);
-            let id = e.add_object(label, f0, b0).unwrap();
-            if label != Label::Pedestrian {
-                // The new object is selected: one key sets its class.
-                a.count("class of the new object (key)", 0, 0, 1);
-            }
-            id
-        }
-    };
-    if f1 != f0 {
-        a.count("select, draw the last box (Shift+drag)", 1, 1, 0);
-        e.set_box(id, f1, b1, None).unwrap();
-        a.count("interpolate (I)", 0, 0, 1);
-        e.interpolate(&[id]).unwrap();
+    if hop(at, f1) < hop(at, f0) {
+        [(f1, b1), (f0, b0)]
+    } else {
+        [(f0, b0), (f1, b1)]
     }
-    correct(e, id, boxes, a);
+}
+
+/// The truth objects in the order the labeller takes them: each time the one with an end
+/// nearest the frame it will be at (it ends at the other end of the one before).
+fn zigzag(truth: &Truth, mut at: usize) -> Vec<u32> {
+    let mut left: Vec<u32> = truth.keys().copied().collect();
+    let mut order = Vec::new();
+    while !left.is_empty() {
+        let (i, _) = left
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, t)| hop(at, ends(&truth[t].1, at)[0].0))
+            .unwrap();
+        let t = left.remove(i);
+        at = ends(&truth[&t].1, at)[1].0;
+        order.push(t);
+    }
+    order
+}
+
+/// Draws a truth object: its box at the end nearer the frame showing (a new object), its box
+/// at the other end (Shift+drag: it is selected). Returns its id.
+fn draw_object(s: &mut Session, label: Label, boxes: &BTreeMap<usize, BBox>) -> u32 {
+    let [(fa, ba), (fb, bb)] = ends(boxes, s.at);
+    let id = s.draw_new(label, fa, ba);
+    if fb != fa {
+        s.redraw(id, fb, bb);
+    }
     id
 }
 
-/// Corrects, frame by frame, the boxes of `id` that are off.
-fn correct(e: &mut Editor, id: u32, boxes: &BTreeMap<usize, BBox>, a: &mut Actions) {
-    for (&f, &t) in boxes {
-        let ok = e
-            .object(id)
-            .and_then(|o| o.box_at(f))
-            .is_some_and(|b| b.bbox.iou(&t) >= TOLERANCE);
-        if !ok {
-            a.count("correct a box (Shift+drag)", 1, 0, 0);
-            e.set_box(id, f, t, None).unwrap();
-        }
-    }
-}
-
 fn scratch(truth: &Truth, clip: ground_truth::ClipInfo, w: FrameRange) -> (Editor, Actions) {
-    let mut e = Editor::for_clip(clip);
-    let mut a = Actions::default();
-    a.count("class of new boxes: pedestrian (key)", 0, 0, 1);
-    for (label, boxes) in truth.values() {
-        draw_run(&mut e, *label, boxes, None, &mut a);
+    let mut s = Session::new(clip, w.first);
+    let mut ids = BTreeMap::new();
+    for tid in zigzag(truth, s.at) {
+        let (label, boxes) = &truth[&tid];
+        ids.insert(tid, draw_object(&mut s, *label, boxes));
     }
-    a.count("step through the window (keys)", 0, 0, (w.len() - 1) as u32);
-    (e, a)
+    if s.e.objects().any(|o| o.boxes.len() > 1) {
+        s.a.count("interpolate every object (Shift+I)", 0, 0, 1);
+        s.e.interpolate(&[]).unwrap();
+    }
+    s.check_pass(truth, &ids, w);
+    (s.e, s.a)
 }
 
-fn promote_and_correct(
-    truth: &Truth,
-    store: &AnalysisStore,
-    clip: ground_truth::ClipInfo,
-    w: FrameRange,
-) -> (Editor, Actions, usize) {
-    let mut e = Editor::for_clip(clip);
-    let mut a = Actions::default();
-    a.count("set the window (drag), promote (Shift+R)", 1, 0, 1);
-    let cands = labelling::track_candidates(store, w);
-    let promoted = e.promote(&cands).unwrap();
-    // Which truth object each draft is of: pairs by overlap (IoU summed over the frames),
-    // greatest first, one draft per truth object; then each draft left to the truth object it
-    // overlaps most (a fragment, to join). A draft overlapping no truth object is deleted.
+/// Which truth object each draft is of: pairs by overlap (IoU summed over the frames),
+/// greatest first, one draft per truth object; then each draft left to the truth object it
+/// overlaps most (a fragment, to join). Returns the drafts per truth object, best first, and
+/// the drafts that overlap no truth object.
+fn assign(e: &Editor, promoted: &[u32], truth: &Truth) -> (BTreeMap<u32, Vec<u32>>, Vec<u32>) {
     let mut pairs: Vec<(f64, u32, u32)> = Vec::new();
-    for &d in &promoted {
+    for &d in promoted {
         let o = e.object(d).unwrap();
         for (tid, (_, bx)) in truth {
             let s: f64 = o
@@ -202,142 +484,230 @@ fn promote_and_correct(
             placed.push(*d);
         }
     }
-    for &d in promoted.iter().filter(|d| !placed.contains(d)) {
-        a.count("delete a draft object (click, Shift+Delete)", 0, 1, 1);
-        e.delete_object(d).unwrap();
-    }
-    // New objects are drawn as pedestrians: the class of new boxes is set once (1 key).
-    let mut class_set = false;
-    // Per truth object, the cheapest of: keeping its best k drafts (joined into one, corrected)
-    // and deleting the others, for k = 0 (all deleted, drawn from scratch) to all of them.
-    for (tid, (label, boxes)) in truth {
-        let mut ds = of_truth.remove(tid).unwrap_or_default();
-        ds.sort_by(|x, y| y.0.total_cmp(&x.0));
-        let ds: Vec<u32> = ds.into_iter().map(|(_, d)| d).collect();
-        let mut options: Vec<(Editor, Actions)> = Vec::new();
-        for k in 0..=ds.len() {
-            let mut te = e.clone();
-            let mut ta = Actions::default();
-            for &d in &ds[k..] {
-                ta.count("delete a draft object (click, Shift+Delete)", 0, 1, 1);
-                te.delete_object(d).unwrap();
-            }
-            if k == 0 {
-                if !class_set {
-                    ta.count("class of new boxes: pedestrian (key)", 0, 0, 1);
-                }
-                draw_run(&mut te, *label, boxes, None, &mut ta);
-            } else {
-                keep_drafts(&mut te, &ds[..k], *label, boxes, false, &mut ta);
-            }
-            options.push((te, ta));
-            if k > 0 {
-                let mut te = e.clone();
-                let mut ta = Actions::default();
-                for &d in &ds[k..] {
-                    ta.count("delete a draft object (click, Shift+Delete)", 0, 1, 1);
-                    te.delete_object(d).unwrap();
-                }
-                keep_drafts(&mut te, &ds[..k], *label, boxes, true, &mut ta);
-                options.push((te, ta));
-            }
-        }
-        let mut best: Option<(Editor, Actions)> = None;
-        for (te, ta) in options {
-            let better = best
-                .as_ref()
-                .is_none_or(|(_, ba)| (ta.total(), ta.seconds()) < (ba.total(), ba.seconds()));
-            if better {
-                best = Some((te, ta));
-            }
-        }
-        if let Some((be, ba)) = best {
-            class_set |= ba.kinds.contains_key("draw a new object (drag)");
-            e = be;
-            add(&mut a, &ba);
-        }
-    }
-    let drafts: Vec<u32> = e.objects().filter(|o| o.draft).map(|o| o.id).collect();
-    if !drafts.is_empty() {
-        a.count("accept all drafts (Shift+Enter)", 0, 0, 1);
-        e.accept(&drafts).unwrap();
-    }
-    a.count("step through the window (keys)", 0, 0, (w.len() - 1) as u32);
-    (e, a, promoted.len())
+    let by_truth = of_truth
+        .into_iter()
+        .map(|(t, mut ds)| {
+            ds.sort_by(|x, y| y.0.total_cmp(&x.0));
+            (t, ds.into_iter().map(|(_, d)| d).collect())
+        })
+        .collect();
+    let none = promoted
+        .iter()
+        .copied()
+        .filter(|d| !placed.contains(d))
+        .collect();
+    (by_truth, none)
 }
 
-/// Makes the drafts `ds` the truth object's `boxes`: the first selected (1 click, when it
-/// needs any edit), the others joined into it (Shift+click each), its class set; with
-/// `straighten`, its boxes outside the object's span deleted; its first and last boxes drawn
-/// or corrected (Shift+drag); with `straighten`, made a straight line between them (Ctrl+I),
-/// else the frames between with no box interpolated (I); the boxes still off corrected, and
-/// the boxes where the object is not deleted (click, Delete).
-fn keep_drafts(
-    e: &mut Editor,
+/// How the labeller makes a truth object out of its drafts.
+#[derive(Clone, Copy, PartialEq)]
+enum Way {
+    /// Deletes them all and draws the object.
+    Draw,
+    /// Keeps the best k (joined), corrects its ends, interpolates its gaps (I).
+    Keep(usize, Ends),
+    /// The same, straightened between its ends (Ctrl+I).
+    Straighten(usize, Ends),
+}
+
+/// How a kept draft's ends are corrected.
+#[derive(Clone, Copy, PartialEq)]
+enum Ends {
+    /// Only when off, and moved when that is enough ([`Session::fix`]).
+    Fixed,
+    /// Redrawn unless within IoU 0.9 of the truth: better ends make a better line between.
+    Redrawn,
+}
+
+fn fix_end(s: &mut Session, id: u32, f: usize, t: BBox, way: Way) {
+    let redraw = matches!(
+        way,
+        Way::Keep(_, Ends::Redrawn) | Way::Straighten(_, Ends::Redrawn)
+    );
+    if redraw && s.box_of(id, f).is_none_or(|b| b.iou(&t) < 0.9) {
+        s.redraw(id, f, t);
+    } else {
+        s.fix(id, f, t);
+    }
+}
+
+/// Makes truth object `tid` out of its drafts `ds` the given way, in two halves: `first`, in
+/// the object's first frame (drafts deleted or joined, its class, its boxes outside its span
+/// deleted, its first box corrected, straightened), then in its last frame (its last box
+/// corrected, its gaps interpolated); the boxes between are left to the check pass. With
+/// [`Way::Draw`], `first` does it all (drawn end to end). Returns its id.
+fn make_object(
+    s: &mut Session,
     ds: &[u32],
+    way: Way,
     label: Label,
-    boxes: &BTreeMap<usize, BBox>,
-    straighten: bool,
-    a: &mut Actions,
-) {
+    bx: &BTreeMap<usize, BBox>,
+    first: bool,
+) -> u32 {
+    let k = match way {
+        Way::Draw => 0,
+        Way::Keep(k, _) | Way::Straighten(k, _) => k,
+    };
+    let (&f0, &b0) = bx.iter().next().unwrap();
+    let (&f1, &b1) = bx.iter().next_back().unwrap();
+    if k == 0 {
+        for &d in ds {
+            s.delete_object(d);
+        }
+        let id = draw_object(s, label, bx);
+        if bx.len() > 2 {
+            s.key_on(id, "interpolate (I)");
+            s.e.interpolate(&[id]).unwrap();
+        }
+        return id;
+    }
     let id = ds[0];
-    let mut b = Actions::default();
-    for &d in &ds[1..] {
-        b.count("join a draft into it (Shift+click)", 0, 1, 0);
-        e.join(id, d).unwrap();
+    if !first {
+        if f1 != f0 {
+            fix_end(s, id, f1, b1, way);
+        }
+        if bx.keys().any(|&f| s.box_of(id, f).is_none()) {
+            s.key_on(id, "interpolate (I)");
+            s.e.interpolate(&[id]).unwrap();
+        }
+        return id;
     }
-    if e.object(id).unwrap().label != label {
-        b.count("change the class (key)", 0, 0, 1);
-        e.set_label(id, label).unwrap();
+    s.goto(f0);
+    for &d in &ds[k..] {
+        s.delete_object(d);
     }
-    let (&f0, &b0) = boxes.iter().next().unwrap();
-    let (&f1, &b1) = boxes.iter().next_back().unwrap();
-    let extra = |e: &Editor, outside_only: bool| -> Vec<usize> {
-        e.object(id).map_or(Vec::new(), |o| {
-            o.boxes
+    for &d in &ds[1..k] {
+        s.join(id, d);
+    }
+    if s.e.object(id).unwrap().label != label {
+        s.key_on(id, "change the class (key)");
+        s.e.set_label(id, label).unwrap();
+    }
+    if matches!(way, Way::Straighten(..)) {
+        // Its boxes outside the object's span would be the line's ends.
+        let outside: Vec<usize> =
+            s.e.object(id)
+                .unwrap()
+                .boxes
                 .iter()
                 .map(|b| b.frame)
-                .filter(|f| !boxes.contains_key(f) && (!outside_only || *f < f0 || *f > f1))
-                .collect()
-        })
-    };
-    if straighten {
-        for f in extra(e, true) {
-            b.count("delete a box (click, Delete)", 0, 1, 1);
-            e.delete_box(id, f).unwrap();
+                .filter(|f| *f < f0 || *f > f1)
+                .collect();
+        for f in outside {
+            s.delete_box(id, f);
         }
     }
-    let off = |e: &Editor, f: usize, t: &BBox| {
-        e.object(id)
-            .and_then(|o| o.box_at(f))
-            .is_none_or(|b| b.bbox.iou(t) < TOLERANCE)
-    };
-    for (f, t) in [(f0, b0), (f1, b1)] {
-        if off(e, f, &t) {
-            b.count("correct a box (Shift+drag)", 1, 0, 0);
-            e.set_box(id, f, t, None).unwrap();
+    fix_end(s, id, f0, b0, way);
+    if matches!(way, Way::Straighten(..)) {
+        s.key_on(id, "straighten (Ctrl+I)");
+        s.e.straighten(id).unwrap();
+    }
+    id
+}
+
+fn promote_and_correct(
+    truth: &Truth,
+    store: &AnalysisStore,
+    clip: ground_truth::ClipInfo,
+    w: FrameRange,
+    straighten_all: bool,
+) -> (Editor, Actions, usize) {
+    let mut s = Session::new(clip, w.first);
+    s.a.count(
+        "evaluation panel (E), drag the window on its strip, promote (Shift+R)",
+        1,
+        0,
+        2,
+    );
+    let cands = labelling::track_candidates(store, w);
+    let promoted = s.e.promote(&cands).unwrap();
+    let (mut of_truth, stray) = assign(&s.e, &promoted, truth);
+    for d in stray {
+        s.delete_object(d);
+    }
+    if straighten_all {
+        s.a.count("straighten every draft (Ctrl+Shift+I)", 0, 0, 1);
+        s.e.straighten_drafts();
+    }
+    // Per truth object, the way that costs fewest actions (then seconds), the corrections it
+    // leaves for the check pass included, going between its ends not (the labeller does the
+    // first frames of all, then the last frames) unless it is drawn.
+    let mut plan: Vec<(u32, Vec<u32>, Way)> = Vec::new();
+    for (&tid, (label, bx)) in truth {
+        let ds = of_truth.remove(&tid).unwrap_or_default();
+        let mut ways = vec![Way::Draw];
+        for k in 1..=ds.len() {
+            for ends in [Ends::Fixed, Ends::Redrawn] {
+                ways.extend([Way::Keep(k, ends), Way::Straighten(k, ends)]);
+            }
         }
+        let mut best: Option<((u32, f64), Way)> = None;
+        for way in ways {
+            let mut t = s.clone();
+            t.a = Actions::default();
+            t.at = *bx.keys().next().unwrap();
+            let id = make_object(&mut t, &ds, way, *label, bx, true);
+            if way != Way::Draw {
+                make_object(&mut t, &ds, way, *label, bx, false);
+            }
+            let mut cost = t.a.clone();
+            add(&mut cost, &t.fix_cost(id, tid, truth));
+            let nav = if way == Way::Draw {
+                0
+            } else {
+                cost.kinds.get(NAV).copied().unwrap_or(0)
+            };
+            let key = (cost.total() - nav, cost.seconds() - 0.6 * nav as f64);
+            if best.is_none_or(|b| key < b.0) {
+                best = Some((key, way));
+            }
+        }
+        plan.push((tid, ds, best.unwrap().1));
     }
-    let between_off = (f0..=f1).any(|f| boxes.get(&f).is_some_and(|t| off(e, f, t)));
-    if straighten && between_off {
-        b.count("straighten (Ctrl+I)", 0, 0, 1);
-        e.straighten(id).unwrap();
-    } else if boxes
-        .keys()
-        .any(|&f| e.object(id).unwrap().box_at(f).is_none())
-    {
-        b.count("interpolate (I)", 0, 0, 1);
-        e.interpolate(&[id]).unwrap();
+    let mut ids = BTreeMap::new();
+    // The drafts kept: first frames in order, then last frames; then the objects drawn.
+    let mut kept: Vec<&(u32, Vec<u32>, Way)> = plan.iter().filter(|p| p.2 != Way::Draw).collect();
+    // A draft with no box in the object's last frame is taken last, so that it is still
+    // selected there (selecting it from the list would show its first frame).
+    let no_end = |p: &(u32, Vec<u32>, Way)| {
+        let f1 = *truth[&p.0].1.keys().next_back().unwrap();
+        p.1.first().is_some_and(|&d| s.box_of(d, f1).is_none())
+    };
+    kept.sort_by_key(|p| (*truth[&p.0].1.keys().next().unwrap(), no_end(p), p.0));
+    for (tid, ds, way) in &kept {
+        let (label, bx) = &truth[tid];
+        ids.insert(*tid, make_object(&mut s, ds, *way, *label, bx, true));
     }
-    correct(e, id, boxes, &mut b);
-    for f in extra(e, false) {
-        b.count("delete a box (click, Delete)", 0, 1, 1);
-        e.delete_box(id, f).unwrap();
+    let sel = s.sel;
+    kept.sort_by_key(|p| {
+        let f1 = *truth[&p.0].1.keys().next_back().unwrap();
+        (f1, ids.get(&p.0) != sel.as_ref(), p.0)
+    });
+    for (tid, ds, way) in &kept {
+        let (label, bx) = &truth[tid];
+        make_object(&mut s, ds, *way, *label, bx, false);
     }
-    if b.total() > 0 {
-        a.count("select a draft (click)", 0, 1, 0);
-        add(a, &b);
+    let drawn: Truth = plan
+        .iter()
+        .filter(|p| p.2 == Way::Draw)
+        .map(|p| (p.0, truth[&p.0].clone()))
+        .collect();
+    for tid in zigzag(&drawn, s.at) {
+        let ds = plan
+            .iter()
+            .find(|p| p.0 == tid)
+            .map(|p| p.1.clone())
+            .unwrap_or_default();
+        let (label, bx) = &truth[&tid];
+        ids.insert(tid, make_object(&mut s, &ds, Way::Draw, *label, bx, true));
     }
+    s.check_pass(truth, &ids, w);
+    if s.e.objects().any(|o| o.draft) {
+        s.a.count("accept every draft (Shift+Enter)", 0, 0, 1);
+        let drafts: Vec<u32> = s.e.objects().filter(|o| o.draft).map(|o| o.id).collect();
+        s.e.accept(&drafts).unwrap();
+    }
+    (s.e, s.a, promoted.len())
 }
 
 fn add(a: &mut Actions, b: &Actions) {
@@ -348,7 +718,6 @@ fn add(a: &mut Actions, b: &Actions) {
         *a.kinds.entry(k).or_default() += n;
     }
 }
-
 /// How F follows the object.
 #[derive(Clone, Copy)]
 enum Follow {
@@ -396,56 +765,51 @@ fn propagate_and_correct(
     clip: ground_truth::ClipInfo,
     w: FrameRange,
 ) -> (Editor, Actions) {
-    let mut e = Editor::for_clip(clip);
-    let mut a = Actions::default();
-    a.count("class of new boxes: pedestrian (key)", 0, 0, 1);
-    for (label, boxes) in truth.values() {
-        let (&f0, &b0) = boxes.iter().next().unwrap();
-        let (&f1, &b1) = boxes.iter().next_back().unwrap();
-        a.count("draw a new object (drag)", 1, 0, 0);
-        let id = e.add_object(*label, f0, b0).unwrap();
-        if *label != Label::Pedestrian {
-            a.count("class of the new object (key)", 0, 0, 1);
+    let mut s = Session::new(clip, w.first);
+    let mut ids = BTreeMap::new();
+    // Forward through the window: each object drawn in its first frame and followed (F: to
+    // the end of the window; the boxes land as estimates of a draft) ...
+    let mut by_start: Vec<u32> = truth.keys().copied().collect();
+    by_start.sort_by_key(|t| (*truth[t].1.keys().next().unwrap(), *t));
+    for &tid in &by_start {
+        let (label, bx) = &truth[&tid];
+        let (&f0, &b0) = bx.iter().next().unwrap();
+        let id = s.draw_new(*label, f0, b0);
+        if f0 < w.last {
+            s.key_on(id, "follow (F)");
+            let followed = follow_from(how, frames, store, w, f0, b0);
+            s.e.place_followed(id, &followed).unwrap();
         }
-        // F: the box follows the object to the end of the window.
-        a.count("follow (F)", 0, 0, 1);
-        let followed = follow_from(how, frames, store, w, f0, b0);
-        e.place_followed(id, &followed).unwrap();
-        // Its last frame: corrected when off (the estimates before it re-fit), then the gaps
-        // where it was lost interpolated (I).
-        let off = |e: &Editor, f: usize, t: &BBox| {
-            e.object(id)
-                .and_then(|o| o.box_at(f))
-                .is_none_or(|b| b.bbox.iou(t) < TOLERANCE)
-        };
-        if f1 != f0 && off(&e, f1, &b1) {
-            a.count("correct the last box (Shift+drag)", 1, 0, 0);
-            e.set_box(id, f1, b1, None).unwrap();
-            if (f0..=f1).any(|f| e.object(id).unwrap().box_at(f).is_none()) {
-                a.count("interpolate (I)", 0, 0, 1);
-                e.interpolate(&[id]).unwrap();
-            }
+        ids.insert(tid, id);
+    }
+    // ... then each made right in its last frame (the estimates before it re-fit), and the
+    // frames where the following lost it interpolated (I).
+    let mut by_end = by_start.clone();
+    let sel = s.sel;
+    by_end.sort_by_key(|t| {
+        let f1 = *truth[t].1.keys().next_back().unwrap();
+        (f1, ids.get(t) != sel.as_ref(), *t)
+    });
+    for tid in by_end {
+        let (_, bx) = &truth[&tid];
+        let id = ids[&tid];
+        let (&f0, _) = bx.iter().next().unwrap();
+        let (&f1, &b1) = bx.iter().next_back().unwrap();
+        if f1 != f0 {
+            s.fix(id, f1, b1);
         }
-        correct(&mut e, id, boxes, &mut a);
-        // Boxes where the object is not (followed past its end): deleted.
-        let extra: Vec<usize> = e
-            .object(id)
-            .unwrap()
-            .boxes
-            .iter()
-            .map(|b| b.frame)
-            .filter(|f| !boxes.contains_key(f))
-            .collect();
-        for f in extra {
-            a.count("delete a box (click, Delete)", 0, 1, 1);
-            e.delete_box(id, f).unwrap();
+        if bx.keys().any(|&f| s.box_of(id, f).is_none()) {
+            s.key_on(id, "interpolate (I)");
+            s.e.interpolate(&[id]).unwrap();
         }
     }
-    a.count("accept all drafts (Shift+Enter)", 0, 0, 1);
-    let drafts: Vec<u32> = e.objects().filter(|o| o.draft).map(|o| o.id).collect();
-    e.accept(&drafts).unwrap();
-    a.count("step through the window (keys)", 0, 0, (w.len() - 1) as u32);
-    (e, a)
+    s.check_pass(truth, &ids, w);
+    if s.e.objects().any(|o| o.draft) {
+        s.a.count("accept every draft (Shift+Enter)", 0, 0, 1);
+        let drafts: Vec<u32> = s.e.objects().filter(|o| o.draft).map(|o| o.id).collect();
+        s.e.accept(&drafts).unwrap();
+    }
+    (s.e, s.a)
 }
 
 /// The labels reproduce the truth: every box within TOLERANCE, one id per truth object, the
@@ -519,7 +883,9 @@ fn main() -> anyhow::Result<()> {
     );
     let (e1, a1) = scratch(&truth, clip.clone(), w);
     check(&e1, &truth, w).map_err(|m| anyhow::anyhow!("from scratch: {m}"))?;
-    let (e2, a2, promoted) = promote_and_correct(&truth, &store, clip.clone(), w);
+    let (e2, a2, promoted) = promote_and_correct(&truth, &store, clip.clone(), w, false);
+    let (e5, a5, _) = promote_and_correct(&truth, &store, clip.clone(), w, true);
+    check(&e5, &truth, w).map_err(|m| anyhow::anyhow!("promote, straighten all: {m}"))?;
     check(&e2, &truth, w).map_err(|m| anyhow::anyhow!("promote-and-correct: {m}"))?;
     let mut src = trafficscope::video::open(&video)?;
     let frames = w
@@ -536,8 +902,9 @@ fn main() -> anyhow::Result<()> {
     let rows = [
         ("from scratch", a1),
         ("promote-and-correct", a2),
+        ("promote, straighten all (Ctrl+Shift+I), correct", a5),
         ("propagate-and-correct (template)", a3),
-        ("propagate-and-correct (detections)", a4),
+        ("propagate-and-correct (detections; not in the app)", a4),
     ];
     for (name, a) in &rows {
         println!(

@@ -535,19 +535,33 @@ impl Editor {
     /// becomes a straight line, to correct at its ends. Returns the number of boxes between.
     pub fn straighten(&mut self, id: u32) -> Result<usize> {
         let mut o = self.get(id)?.clone();
-        let (Some(a), Some(b)) = (o.boxes.first().copied(), o.boxes.last().copied()) else {
-            return Ok(0);
-        };
-        if b.frame <= a.frame + 1 {
-            return Ok(0);
+        let n = straighten_object(&mut o);
+        if n > 0 {
+            o.draft = false;
+            self.commit("straighten", vec![(id, Some(o))], None);
         }
-        for i in [0, o.boxes.len() - 1] {
-            o.boxes[i].kind = BoxKind::Keyframe;
+        Ok(n)
+    }
+
+    /// Straightens every draft (as [`Editor::straighten`] does one object), as one undoable
+    /// step; they stay drafts, to check and accept. Right after promoting a window's tracks
+    /// this turns each noisy draft into the line between its ends, so that correcting its ends
+    /// corrects it all. Returns the number of drafts changed.
+    pub fn straighten_drafts(&mut self) -> usize {
+        let mut after = Vec::new();
+        for o in self.objects.values().filter(|o| o.draft) {
+            let mut o = o.clone();
+            let before = o.boxes.clone();
+            straighten_object(&mut o);
+            if o.boxes != before {
+                after.push((o.id, Some(o)));
+            }
         }
-        fill_segment(&mut o, a.frame, b.frame);
-        o.draft = false;
-        self.commit("straighten", vec![(id, Some(o))], None);
-        Ok(b.frame - a.frame - 1)
+        let n = after.len();
+        if n > 0 {
+            self.commit("straighten every draft", after, None);
+        }
+        n
     }
 
     /// Adds the pipeline's boxes as draft objects (one per source id), leaving out boxes that
@@ -611,6 +625,22 @@ impl Editor {
             coalesce: None,
         });
     }
+}
+
+/// Makes `o` a straight line from its first to its last box (both keyframes, every frame
+/// between interpolated). Returns the number of boxes between.
+fn straighten_object(o: &mut GtObject) -> usize {
+    let (Some(a), Some(b)) = (o.boxes.first().copied(), o.boxes.last().copied()) else {
+        return 0;
+    };
+    if b.frame <= a.frame + 1 {
+        return 0;
+    }
+    for i in [0, o.boxes.len() - 1] {
+        o.boxes[i].kind = BoxKind::Keyframe;
+    }
+    fill_segment(o, a.frame, b.frame);
+    b.frame - a.frame - 1
 }
 
 #[cfg(test)]
@@ -756,6 +786,42 @@ mod tests {
         let one = e.add_object(Label::Car, 1, b(0.0)).unwrap();
         assert_eq!(e.straighten(one).unwrap(), 0);
         assert!(e.straighten(99).is_err());
+    }
+
+    #[test]
+    fn straightening_every_draft_keeps_them_drafts_and_leaves_the_rest() {
+        let mut e = Editor::for_clip(clip());
+        let c = |frames: &[(usize, f64)]| crate::labelling::Candidate {
+            source_id: 1,
+            label: Label::Car,
+            boxes: frames.iter().map(|&(f, x)| (f, b(x))).collect(),
+        };
+        // A noisy draft (its middle box far off the line), and a labelled object.
+        let ids = e
+            .promote(&[c(&[(10, 0.0), (11, 60.0), (12, 20.0), (14, 40.0)])])
+            .unwrap();
+        let mine = e.add_object(Label::Car, 30, b(0.0)).unwrap();
+        e.set_box(mine, 31, b(90.0), None).unwrap();
+        e.set_box(mine, 32, b(20.0), None).unwrap();
+        let before = e.object(mine).unwrap().clone();
+        assert_eq!(e.straighten_drafts(), 1);
+        let o = e.object(ids[0]).unwrap();
+        assert!(o.draft);
+        assert_eq!(o.boxes.len(), 5);
+        let keys: Vec<usize> = o
+            .boxes
+            .iter()
+            .filter(|x| x.kind == BoxKind::Keyframe)
+            .map(|x| x.frame)
+            .collect();
+        assert_eq!(keys, vec![10, 14]);
+        assert!((o.box_at(11).unwrap().bbox.x - 10.0).abs() < 1e-9);
+        assert!((o.box_at(13).unwrap().bbox.x - 30.0).abs() < 1e-9);
+        assert_eq!(e.object(mine), Some(&before));
+        // Nothing left to straighten: no step; one undo gives the draft's boxes back.
+        assert_eq!(e.straighten_drafts(), 0);
+        assert_eq!(e.undo().as_deref(), Some("straighten every draft"));
+        assert_eq!(e.object(ids[0]).unwrap().box_at(11).unwrap().bbox.x, 60.0);
     }
 
     #[test]

@@ -184,6 +184,10 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
             let k = ensure_labels(clip).editor.straighten(id).map_err(err)?;
             Ok(Some(format!("straightened: {k} interpolated box(es)")))
         }
+        C::StraightenDrafts => {
+            let n = ensure_labels(clip).editor.straighten_drafts();
+            Ok(Some(format!("straightened {n} draft(s)")))
+        }
         _ => Ok(None),
     }
 }

@@ -56,6 +56,8 @@ pub enum LabelCmd {
     },
     /// The selected object as a straight line between its first and last box.
     Straighten,
+    /// Every draft as a straight line between its first and last box (they stay drafts).
+    StraightenDrafts,
     /// The pipeline's tracks on this frame (or in the evaluation window) as drafts.
     PromoteTracks {
         window: bool,

@@ -62,6 +62,9 @@ pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec
     if press(Modifiers::NONE, Key::F) {
         push(LabelCmd::Propagate(n));
     }
+    if press(Modifiers::COMMAND | Modifiers::SHIFT, Key::I) {
+        push(LabelCmd::StraightenDrafts);
+    }
     if press(Modifiers::COMMAND, Key::I) {
         push(LabelCmd::Straighten);
     }
@@ -134,6 +137,10 @@ pub const LABEL_SHORTCUTS: &[(&str, &str)] = &[
     (
         "Ctrl+I",
         "straighten the selected object: a line from its first to its last box",
+    ),
+    (
+        "Ctrl+Shift+I",
+        "straighten every draft (they stay drafts, to correct at their ends)",
     ),
     (
         "R / Shift+R",

@@ -11,6 +11,7 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{store, BoxKind, Label};
 
 fn harness(label_file: PathBuf, frame: usize) -> Harness<'static, TrafficscopeApp> {
@@ -215,6 +216,68 @@ fn interpolate_between_two_keyframes_and_edit_an_interpolated_box() {
         .collect();
     assert_eq!(keys, vec![200, 210]);
     assert!(near(o.box_at(205).unwrap().bbox.y, 100.0), "{o:?}");
+}
+
+#[test]
+fn ctrl_shift_i_straightens_every_draft_and_leaves_them_drafts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path().join("highway.json"), 200);
+    shown(&mut h);
+    // An object of the user's, with a keyframe off the line between its ends.
+    drag(&mut h, (20.0, 100.0), (60.0, 130.0), false);
+    let mine = h.state().labelling.selected.unwrap();
+    let e = &mut h
+        .state_mut()
+        .clip
+        .as_mut()
+        .unwrap()
+        .labels
+        .as_mut()
+        .unwrap()
+        .editor;
+    e.set_box(mine, 202, BBox::new(80.0, 100.0, 40.0, 30.0), None)
+        .unwrap();
+    e.set_box(mine, 204, BBox::new(30.0, 100.0, 40.0, 30.0), None)
+        .unwrap();
+    // A noisy draft, as promoting a track gives.
+    let boxes = [(200, 0.0), (201, 90.0), (202, 20.0), (205, 50.0)]
+        .map(|(f, x)| (f, BBox::new(300.0 + x, 200.0, 40.0, 30.0)))
+        .to_vec();
+    let cand = trafficscope::labelling::Candidate {
+        source_id: 7,
+        label: Label::Car,
+        boxes,
+    };
+    let draft = e.promote(&[cand]).unwrap()[0];
+    let before = editor(&h).object(mine).unwrap().clone();
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::I);
+    h.run_steps(2);
+    let o = editor(&h).object(draft).unwrap().clone();
+    assert!(o.draft, "it stays a draft");
+    let keys: Vec<usize> = o
+        .boxes
+        .iter()
+        .filter(|b| b.kind == BoxKind::Keyframe)
+        .map(|b| b.frame)
+        .collect();
+    assert_eq!(keys, vec![200, 205]);
+    assert_eq!(o.boxes.len(), 6);
+    assert!(near(o.box_at(201).unwrap().bbox.x, 310.0), "{o:?}");
+    assert!(near(o.box_at(203).unwrap().bbox.x, 330.0), "{o:?}");
+    // Not a draft: untouched (Ctrl+I alone would straighten the selected object).
+    assert_eq!(editor(&h).object(mine), Some(&before));
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(near(
+        editor(&h)
+            .object(draft)
+            .unwrap()
+            .box_at(201)
+            .unwrap()
+            .bbox
+            .x,
+        390.0
+    ));
 }
 
 #[test]
