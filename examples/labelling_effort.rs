@@ -562,9 +562,19 @@ fn make_object(
         return id;
     }
     let id = ds[0];
+    let straighten = matches!(way, Way::Straighten(..));
+    // A draft that ends before the object does is straightened once its last box is drawn.
+    let short =
+        s.e.object(id)
+            .and_then(|o| o.boxes.last())
+            .is_some_and(|b| b.frame < f1);
     if !first {
         if f1 != f0 {
             fix_end(s, id, f1, b1, way);
+        }
+        if straighten && short {
+            s.key_on(id, "straighten (Ctrl+I)");
+            s.e.straighten(id).unwrap();
         }
         if bx.keys().any(|&f| s.box_of(id, f).is_none()) {
             s.key_on(id, "interpolate (I)");
@@ -583,7 +593,7 @@ fn make_object(
         s.key_on(id, "change the class (key)");
         s.e.set_label(id, label).unwrap();
     }
-    if matches!(way, Way::Straighten(..)) {
+    if straighten {
         // Its boxes outside the object's span would be the line's ends.
         let outside: Vec<usize> =
             s.e.object(id)
@@ -598,7 +608,11 @@ fn make_object(
         }
     }
     fix_end(s, id, f0, b0, way);
-    if matches!(way, Way::Straighten(..)) {
+    let short =
+        s.e.object(id)
+            .and_then(|o| o.boxes.last())
+            .is_some_and(|b| b.frame < f1);
+    if straighten && !short {
         s.key_on(id, "straighten (Ctrl+I)");
         s.e.straighten(id).unwrap();
     }
