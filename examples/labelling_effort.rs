@@ -666,10 +666,13 @@ fn promote_and_correct(
             }
             let mut cost = t.a.clone();
             add(&mut cost, &t.fix_cost(id, tid, truth));
+            // The one hop from the first frames to the last ones is shared by the drafts kept;
+            // any other going to and fro (a list click showing another frame) is this way's.
+            let (f0, f1) = (*bx.keys().next().unwrap(), *bx.keys().next_back().unwrap());
             let nav = if way == Way::Draw {
                 0
             } else {
-                cost.kinds.get(NAV).copied().unwrap_or(0)
+                cost.kinds.get(NAV).copied().unwrap_or(0).min(hop(f0, f1))
             };
             let key = (cost.total() - nav, cost.seconds() - 0.6 * nav as f64);
             if best.is_none_or(|b| key < b.0) {
