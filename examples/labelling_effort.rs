@@ -759,6 +759,13 @@ fn follow_from(
     {
         p.max_rms = v;
     }
+    if let Some(v) = std::env::var("FOLLOW_INNER").ok().and_then(|v| {
+        v.split(',')
+            .map(|x| x.parse().ok())
+            .collect::<Option<Vec<f64>>>()
+    }) {
+        p.inner = (v[0], v[1]);
+    }
     match how {
         Follow::Template => {
             let refs: Vec<_> = frames[f - w.first..].iter().collect();

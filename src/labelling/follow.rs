@@ -2,7 +2,8 @@
 //! frames (or the previous ones), until it is lost.
 //!
 //! Two ways, measured against each other by `examples/labelling_effort.rs`:
-//! - [`follow_template`] tracks the box's content: the pixels inside the box are looked for in
+//! - [`follow_template`] tracks the box's content: the pixels inside the box (its central part,
+//!   [`FollowParams::inner`]) are looked for in
 //!   the next frame around where the object was heading (OpenCV's template matching by the sum
 //!   of squared differences over the three colour channels, `TM_SQDIFF`), the template renewed
 //!   from each frame's match. It stops when the best match differs from the template by more
@@ -29,14 +30,19 @@ pub struct FollowParams {
     pub search: f64,
     /// A blob must overlap the expected box at least this much (IoU) to be followed.
     pub min_iou: f64,
+    /// The template is this fraction of the box's width and height around its centre (1: the
+    /// whole box): less of the background around the object, whose pixels match best where
+    /// the box was and so hold it back (on PETS 2009 S2L1 the whole box lagged behind walkers).
+    pub inner: (f64, f64),
 }
 
 impl Default for FollowParams {
     fn default() -> Self {
         Self {
-            max_rms: 40.0,
+            max_rms: 50.0,
             search: 0.5,
             min_iou: 0.2,
+            inner: (0.7, 0.9),
         }
     }
 }
@@ -104,7 +110,16 @@ pub fn follow_template_scored(
     };
     let (w, h) = (first.width, first.height);
     let mut prev = prepared(first)?;
-    let initial = match pixel_rect(&start, w, h) {
+    let core = |b: &BBox| {
+        let (fw, fh) = (p.inner.0.clamp(0.1, 1.0), p.inner.1.clamp(0.1, 1.0));
+        BBox::new(
+            b.x + b.w * (1.0 - fw) / 2.0,
+            b.y + b.h * (1.0 - fh) / 2.0,
+            b.w * fw,
+            b.h * fh,
+        )
+    };
+    let initial = match pixel_rect(&core(&start), w, h) {
         Some(t) => Some((t, Mat::roi(&prev, t)?.try_clone()?)),
         None => None,
     };
@@ -119,7 +134,9 @@ pub fn follow_template_scored(
         if f64::from(visible) < 0.5 * b.w * b.h {
             break;
         }
-        let Some(t) = pixel_rect(&b, w, h) else { break };
+        let Some(t) = pixel_rect(&core(&b), w, h) else {
+            break;
+        };
         let template = Mat::roi(&prev, t)?.try_clone()?;
         let margin = (p.search * b.w.max(b.h)).max(8.0);
         let (ox, oy) = (f64::from(t.x) - b.x, f64::from(t.y) - b.y);
