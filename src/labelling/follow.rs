@@ -300,4 +300,68 @@ mod tests {
             .unwrap()
             .is_empty());
     }
+
+    /// A textured still background and a walker-like object (a 10×30 patch of its own texture)
+    /// moving 2 px a frame, in a box twice as wide as it (background on both sides).
+    fn walker(k: usize) -> (ColorImage, BBox) {
+        let (w, h) = (120, 80);
+        let ox = 30 + 2 * k;
+        let mut data = vec![0u8; w * h * 3];
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) * 3;
+                let on = x >= ox && x < ox + 10 && (25..55).contains(&y);
+                // A hash of the pixel's place: the background's texture, or the object's own
+                // (in its own coordinates, so it moves with it), whose lower part (the legs)
+                // changes from frame to frame.
+                let (u, v, salt) = if on {
+                    (x - ox, y, 7 + k * usize::from(y >= 35))
+                } else {
+                    (x, y, 1)
+                };
+                let hsh = (u * 73 + v * 151 + salt * 997) * 2654435761 % 4294967296;
+                let g = (hsh >> 24) as u8;
+                let base = if on { [110, 120, 130] } else { [120, 120, 120] };
+                for c in 0..3 {
+                    data[i + c] = (base[c] as i32 + (g as i32 - 128) / 2).clamp(0, 255) as u8;
+                }
+            }
+        }
+        let img = ColorImage {
+            width: w,
+            height: h,
+            data,
+        };
+        (img, BBox::new(ox as f64 - 5.0, 22.0, 20.0, 36.0))
+    }
+
+    #[test]
+    fn the_central_template_keeps_up_where_the_whole_box_is_held_back_by_the_background() {
+        let scene: Vec<(ColorImage, BBox)> = (0..=30).map(walker).collect();
+        let refs: Vec<&ColorImage> = scene.iter().map(|(f, _)| f).collect();
+        let p = FollowParams {
+            max_rms: f64::INFINITY,
+            ..FollowParams::default()
+        };
+        let got = follow_template(&refs, scene[0].1, &p).unwrap();
+        assert_eq!(got.len(), 30);
+        for (i, b) in got.iter().enumerate() {
+            let t = scene[i + 1].1;
+            assert!(b.iou(&t) >= 0.8, "frame {}: {b:?} vs {t:?}", i + 1);
+        }
+        let whole = FollowParams {
+            inner: (1.0, 1.0),
+            ..p
+        };
+        let got = follow_template(&refs, scene[0].1, &whole).unwrap();
+        let worst = got
+            .iter()
+            .enumerate()
+            .map(|(i, b)| b.iou(&scene[i + 1].1))
+            .fold(1.0, f64::min);
+        assert!(
+            worst < 0.8,
+            "the whole box kept up too: worst IoU {worst:.2}"
+        );
+    }
 }
