@@ -751,7 +751,8 @@ fn follow_from(
     f: usize,
     b: BBox,
 ) -> Vec<(usize, BBox)> {
-    // FOLLOW_RMS: the template's stop threshold (grey levels), to measure its effect.
+    // FOLLOW_RMS: the template's stop threshold (grey levels); FOLLOW_INNER=W,H: the fractions
+    // of the box's width and height the template is (1,1 the whole box); to measure them.
     let mut p = labelling::follow::FollowParams::default();
     if let Some(v) = std::env::var("FOLLOW_RMS")
         .ok()
