@@ -321,9 +321,9 @@ mod tests {
                 };
                 let hsh = (u * 73 + v * 151 + salt * 997) * 2654435761 % 4294967296;
                 let g = (hsh >> 24) as u8;
-                let base = if on { [110, 120, 130] } else { [120, 120, 120] };
+                let base: [i32; 3] = if on { [110, 120, 130] } else { [120, 120, 120] };
                 for c in 0..3 {
-                    data[i + c] = (base[c] as i32 + (g as i32 - 128) / 2).clamp(0, 255) as u8;
+                    data[i + c] = (base[c] + (g as i32 - 128) / 2).clamp(0, 255) as u8;
                 }
             }
         }
