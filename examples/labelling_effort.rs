@@ -751,13 +751,21 @@ fn follow_from(
     f: usize,
     b: BBox,
 ) -> Vec<(usize, BBox)> {
-    // FOLLOW_RMS: the template's stop threshold (grey levels), to measure its effect.
+    // FOLLOW_RMS: the template's stop threshold (grey levels); FOLLOW_INNER=W,H: the fractions
+    // of the box's width and height the template is (1,1 the whole box); to measure them.
     let mut p = labelling::follow::FollowParams::default();
     if let Some(v) = std::env::var("FOLLOW_RMS")
         .ok()
         .and_then(|v| v.parse().ok())
     {
         p.max_rms = v;
+    }
+    if let Some(v) = std::env::var("FOLLOW_INNER").ok().and_then(|v| {
+        v.split(',')
+            .map(|x| x.parse().ok())
+            .collect::<Option<Vec<f64>>>()
+    }) {
+        p.inner = (v[0], v[1]);
     }
     match how {
         Follow::Template => {

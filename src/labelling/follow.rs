@@ -2,7 +2,8 @@
 //! frames (or the previous ones), until it is lost.
 //!
 //! Two ways, measured against each other by `examples/labelling_effort.rs`:
-//! - [`follow_template`] tracks the box's content: the pixels inside the box are looked for in
+//! - [`follow_template`] tracks the box's content: the pixels inside the box (its central part,
+//!   [`FollowParams::inner`]) are looked for in
 //!   the next frame around where the object was heading (OpenCV's template matching by the sum
 //!   of squared differences over the three colour channels, `TM_SQDIFF`), the template renewed
 //!   from each frame's match. It stops when the best match differs from the template by more
@@ -29,14 +30,19 @@ pub struct FollowParams {
     pub search: f64,
     /// A blob must overlap the expected box at least this much (IoU) to be followed.
     pub min_iou: f64,
+    /// The template is this fraction of the box's width and height around its centre (1: the
+    /// whole box): less of the background around the object, whose pixels match best where
+    /// the box was and so hold it back (on PETS 2009 S2L1 the whole box lagged behind walkers).
+    pub inner: (f64, f64),
 }
 
 impl Default for FollowParams {
     fn default() -> Self {
         Self {
-            max_rms: 40.0,
+            max_rms: 50.0,
             search: 0.5,
             min_iou: 0.2,
+            inner: (0.7, 0.9),
         }
     }
 }
@@ -104,7 +110,16 @@ pub fn follow_template_scored(
     };
     let (w, h) = (first.width, first.height);
     let mut prev = prepared(first)?;
-    let initial = match pixel_rect(&start, w, h) {
+    let core = |b: &BBox| {
+        let (fw, fh) = (p.inner.0.clamp(0.1, 1.0), p.inner.1.clamp(0.1, 1.0));
+        BBox::new(
+            b.x + b.w * (1.0 - fw) / 2.0,
+            b.y + b.h * (1.0 - fh) / 2.0,
+            b.w * fw,
+            b.h * fh,
+        )
+    };
+    let initial = match pixel_rect(&core(&start), w, h) {
         Some(t) => Some((t, Mat::roi(&prev, t)?.try_clone()?)),
         None => None,
     };
@@ -119,7 +134,9 @@ pub fn follow_template_scored(
         if f64::from(visible) < 0.5 * b.w * b.h {
             break;
         }
-        let Some(t) = pixel_rect(&b, w, h) else { break };
+        let Some(t) = pixel_rect(&core(&b), w, h) else {
+            break;
+        };
         let template = Mat::roi(&prev, t)?.try_clone()?;
         let margin = (p.search * b.w.max(b.h)).max(8.0);
         let (ox, oy) = (f64::from(t.x) - b.x, f64::from(t.y) - b.y);
@@ -282,5 +299,69 @@ mod tests {
         assert!(follow_template(&[], out, &FollowParams::default())
             .unwrap()
             .is_empty());
+    }
+
+    /// A textured still background and a walker-like object (a 10×30 patch of its own texture)
+    /// moving 2 px a frame, in a box twice as wide as it (background on both sides).
+    fn walker(k: usize) -> (ColorImage, BBox) {
+        let (w, h) = (120, 80);
+        let ox = 30 + 2 * k;
+        let mut data = vec![0u8; w * h * 3];
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) * 3;
+                let on = x >= ox && x < ox + 10 && (25..55).contains(&y);
+                // A hash of the pixel's place: the background's texture, or the object's own
+                // (in its own coordinates, so it moves with it), whose lower part (the legs)
+                // changes from frame to frame.
+                let (u, v, salt) = if on {
+                    (x - ox, y, 7 + k * usize::from(y >= 35))
+                } else {
+                    (x, y, 1)
+                };
+                let hsh = (u * 73 + v * 151 + salt * 997) * 2654435761 % 4294967296;
+                let g = (hsh >> 24) as u8;
+                let base: [i32; 3] = if on { [110, 120, 130] } else { [120, 120, 120] };
+                for c in 0..3 {
+                    data[i + c] = (base[c] + (g as i32 - 128) / 2).clamp(0, 255) as u8;
+                }
+            }
+        }
+        let img = ColorImage {
+            width: w,
+            height: h,
+            data,
+        };
+        (img, BBox::new(ox as f64 - 5.0, 22.0, 20.0, 36.0))
+    }
+
+    #[test]
+    fn the_central_template_keeps_up_where_the_whole_box_is_held_back_by_the_background() {
+        let scene: Vec<(ColorImage, BBox)> = (0..=30).map(walker).collect();
+        let refs: Vec<&ColorImage> = scene.iter().map(|(f, _)| f).collect();
+        let p = FollowParams {
+            max_rms: f64::INFINITY,
+            ..FollowParams::default()
+        };
+        let got = follow_template(&refs, scene[0].1, &p).unwrap();
+        assert_eq!(got.len(), 30);
+        for (i, b) in got.iter().enumerate() {
+            let t = scene[i + 1].1;
+            assert!(b.iou(&t) >= 0.8, "frame {}: {b:?} vs {t:?}", i + 1);
+        }
+        let whole = FollowParams {
+            inner: (1.0, 1.0),
+            ..p
+        };
+        let got = follow_template(&refs, scene[0].1, &whole).unwrap();
+        let worst = got
+            .iter()
+            .enumerate()
+            .map(|(i, b)| b.iou(&scene[i + 1].1))
+            .fold(1.0, f64::min);
+        assert!(
+            worst < 0.8,
+            "the whole box kept up too: worst IoU {worst:.2}"
+        );
     }
 }
