@@ -46,7 +46,7 @@ for p in $PRESETS; do
   T=$(median < "$OUT/track_$p")
   echo "track --preset $p fps: $T   (all runs: $(tr '\n' ' ' < "$OUT/track_$p"))"
   awk -v p="$p" -v t="$T" -v d="$D" -v m="$M" -v q="$P" 'BEGIN {
-    printf "  %s: track / decode = %.2f   track / mog2 = %.2f   track / numpy paper = %.1f\n", p, t / d, t / m, q > 0 ? t / q : 0 }'
+    printf "  %s: track / decode = %.2f   track / mog2 = %.2f   track / numpy paper = %.1f\n", p, t / d, t / m, (q > 0 ? t / q : 0) }'
   if [ -n "$BASELINE" ]; then
     B=$(median < "$OUT/base_$p")
     echo "  baseline $BASELINE --preset $p fps: $B   (all runs: $(tr '\n' ' ' < "$OUT/base_$p"))"

@@ -228,13 +228,6 @@ fn pipeline_ui(ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
         if ui.button("Detections here (D)").clicked() {
             cmds.push(LabelCmd::PromoteDetections);
         }
-        if ui
-            .button("Straighten all drafts (Ctrl+Shift+I)")
-            .on_hover_text("each draft a line from its first to its last box")
-            .clicked()
-        {
-            cmds.push(LabelCmd::StraightenDrafts);
-        }
         if ui.button("Accept all drafts").clicked() {
             cmds.push(LabelCmd::Accept { all: true });
         }
@@ -245,6 +238,13 @@ fn pipeline_ui(ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
         }
         if ui.button("Interpolate all (Shift+I)").clicked() {
             cmds.push(LabelCmd::Interpolate { all: true });
+        }
+        if ui
+            .button("Straighten drafts (Ctrl+Shift+I)")
+            .on_hover_text("every draft a line from its first to its last box")
+            .clicked()
+        {
+            cmds.push(LabelCmd::StraightenDrafts);
         }
     });
 }
