@@ -12,22 +12,16 @@ pub struct RleMask {
 }
 
 impl RleMask {
-    /// Encodes a mask.
+    /// Encodes a mask: the runs of non-zero bytes. The scan looks at 8 bytes at a time,
+    /// so the long stretches of background (and of foreground) cost one test per 8 pixels.
     pub fn encode(mask: &Mask) -> Self {
+        let d = &mask.data;
         let mut runs = Vec::new();
-        let mut start = None;
-        for (i, &v) in mask.data.iter().enumerate() {
-            match (v != 0, start) {
-                (true, None) => start = Some(i as u32),
-                (false, Some(s)) => {
-                    runs.push((s, i as u32 - s));
-                    start = None;
-                }
-                _ => {}
-            }
-        }
-        if let Some(s) = start {
-            runs.push((s, mask.data.len() as u32 - s));
+        let mut i = 0;
+        while let Some(s) = next_byte(d, i, false) {
+            let e = next_byte(d, s, true).unwrap_or(d.len());
+            runs.push((s as u32, (e - s) as u32));
+            i = e;
         }
         Self {
             width: mask.width as u32,
@@ -56,9 +50,78 @@ impl RleMask {
     }
 }
 
+/// The index of the first byte at or after `from` that is zero (`zero`) or non-zero (not
+/// `zero`), 8 bytes at a time (little-endian words: the lowest byte is the first).
+fn next_byte(d: &[u8], from: usize, zero: bool) -> Option<usize> {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let mut i = from;
+    while i + 8 <= d.len() {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&d[i..i + 8]);
+        let w = u64::from_le_bytes(b);
+        // A zero byte: the lowest flagged byte of (w − 1…1) & !w & 80…80 is the first one.
+        let hit = if zero {
+            w.wrapping_sub(ONES) & !w & HIGH
+        } else {
+            w
+        };
+        if hit != 0 {
+            return Some(i + (hit.trailing_zeros() / 8) as usize);
+        }
+        i += 8;
+    }
+    (i..d.len()).find(|&k| (d[k] == 0) == zero)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The byte-at-a-time encoding the word scan replaced.
+    fn encode_bytewise(mask: &Mask) -> Vec<(u32, u32)> {
+        let mut runs = Vec::new();
+        let mut start = None;
+        for (i, &v) in mask.data.iter().enumerate() {
+            match (v != 0, start) {
+                (true, None) => start = Some(i as u32),
+                (false, Some(s)) => {
+                    runs.push((s, i as u32 - s));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            runs.push((s, mask.data.len() as u32 - s));
+        }
+        runs
+    }
+
+    #[test]
+    fn the_word_scan_finds_the_runs_byte_by_byte_would() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for &(w, h) in &[(1usize, 1usize), (7, 3), (8, 2), (13, 9), (64, 5), (333, 7)] {
+            for density in [0u64, 1, 5, 50, 95, 100] {
+                let mut m = Mask::new(w, h);
+                for v in &mut m.data {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    // Any non-zero value is foreground (1, 128, 255 …), runs of every length.
+                    if x % 100 < density {
+                        *v = (x >> 40) as u8 | 1;
+                    }
+                }
+                let r = RleMask::encode(&m);
+                assert_eq!(r.runs, encode_bytewise(&m), "{w}x{h}, {density} %");
+                assert_eq!(
+                    r.decode().data.iter().filter(|&&v| v != 0).count() as u64,
+                    r.count()
+                );
+            }
+        }
+    }
 
     #[test]
     fn rle_round_trip() {
