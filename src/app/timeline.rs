@@ -58,8 +58,15 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if app.settings.show_plot && !shown.frame_counts.is_empty() {
                 counts_plot_ui(shown, updating, frame_count, frame_no, ui, &mut cmds);
             } else if app.settings.show_plot {
+                // The plot's legend line and its height, so that the frame above does not move
+                // when the first counts arrive.
+                ui.horizontal(|ui| {
+                    for c in Class::ALL {
+                        ui.colored_label(theme::MUTED, format!("{c}s in frame"));
+                    }
+                });
                 let (r, _) = ui.allocate_exact_size(
-                    egui::vec2(slider_width(ui), plot_height(ui) + 18.0),
+                    egui::vec2(slider_width(ui), plot_height(ui)),
                     egui::Sense::hover(),
                 );
                 ui.painter().text(

@@ -674,3 +674,29 @@ fn a_menu_closing_click_selects_nothing_and_the_title_names_the_clip() {
     h.run_steps(3);
     assert!(h.query_all_by_label("mog2_history").count() > 0);
 }
+
+/// The counts plot's place is kept before the first counts: the frame does not move or
+/// rescale when they arrive (the placeholder was 5 px shorter than the plot, which made
+/// `the_frame_stays_put_while_labelling` fail whenever the analysis got that far meanwhile).
+#[test]
+fn the_frame_stays_put_when_the_first_counts_arrive() {
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(bundled()),
+            frame_no: Some(100),
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.run_steps(2);
+    assert!(
+        clip(&h).store.frame_counts.is_empty(),
+        "no counts yet (the first 100 frames build the background)"
+    );
+    let before = clip(&h).image_rect.expect("drawn");
+    analysed(&mut h);
+    h.run_steps(3);
+    assert!(!clip(&h).store.frame_counts.is_empty());
+    assert_eq!(clip(&h).image_rect, Some(before), "the frame moved");
+}
