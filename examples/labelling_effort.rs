@@ -325,8 +325,38 @@ impl Session {
             self.fix(id, f, t);
         }
         for id in extra {
-            self.delete_box(id, f);
+            if self.e.object(id).is_none() || self.box_of(id, f).is_none() {
+                continue; // gone with an earlier split
+            }
+            if self.only_extra_from(id, f, truth, ids) >= 3 {
+                // The rest of the object is not in the truth: S here (the part from this
+                // frame on becomes a new object, selected), then Shift+Delete it.
+                self.key_on(id, "split here (S)");
+                let Ok(rest) = self.e.split(id, f) else {
+                    self.delete_box(id, f);
+                    continue;
+                };
+                self.sel = Some(rest);
+                self.delete_object(rest);
+            } else {
+                self.delete_box(id, f);
+            }
         }
+    }
+    /// How many boxes object `id` has from frame `f` on when it has boxes before `f` and its
+    /// truth object none from `f` on (0 otherwise): a tail to cut off at once.
+    fn only_extra_from(&self, id: u32, f: usize, truth: &Truth, ids: &BTreeMap<u32, u32>) -> usize {
+        let Some(o) = self.e.object(id) else {
+            return 0;
+        };
+        let tid = ids.iter().find(|(_, &i)| i == id).map(|(t, _)| *t);
+        let truth_after = tid
+            .and_then(|t| truth.get(&t))
+            .is_some_and(|(_, bx)| bx.keys().any(|&g| g >= f));
+        if truth_after || !o.boxes.iter().any(|b| b.frame < f) {
+            return 0;
+        }
+        o.boxes.iter().filter(|b| b.frame >= f).count()
     }
     /// Looks at every frame of the window that changed since the labeller last saw it (or
     /// was never seen), sweeping from the end nearer to the frame showing, making its boxes
@@ -346,7 +376,7 @@ impl Session {
             self.goto(f);
             self.right_frame(f, truth, ids);
         }
-        for _ in 0..5 {
+        for _ in 0..w.frames().count() {
             let left: Vec<usize> = w
                 .frames()
                 .filter(|&f| {
@@ -358,6 +388,7 @@ impl Session {
             let Some(&f) = left.iter().min_by_key(|f| hop(here, **f)) else {
                 break;
             };
+
             self.goto(f);
             self.right_frame(f, truth, ids);
         }
