@@ -131,6 +131,14 @@ impl GtObject {
             .map(|i| &self.boxes[i])
     }
 
+    /// The frames of the object's keyframes, in order.
+    pub fn keyframe_frames(&self) -> impl DoubleEndedIterator<Item = usize> + '_ {
+        self.boxes
+            .iter()
+            .filter(|b| b.kind == BoxKind::Keyframe)
+            .map(|b| b.frame)
+    }
+
     /// Whether a box in `frame` is an ignore region (the object is `ignore` or the box has
     /// `consider = false`).
     pub fn is_ignore(&self, b: &GtBox) -> bool {

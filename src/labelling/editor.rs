@@ -755,15 +755,6 @@ mod tests {
         assert_eq!(e.object(id).unwrap().boxes.len(), 2);
     }
 
-    /// The frames of an object's keyframes.
-    fn keyframes(o: &crate::ground_truth::GtObject) -> Vec<usize> {
-        o.boxes
-            .iter()
-            .filter(|x| x.kind == BoxKind::Keyframe)
-            .map(|x| x.frame)
-            .collect()
-    }
-
     #[test]
     fn straightening_drops_the_keyframes_between_and_fills_the_gaps() {
         let mut e = Editor::for_clip(clip());
@@ -775,7 +766,7 @@ mod tests {
         assert_eq!(e.straighten(id).unwrap(), 9);
         let o = e.object(id).unwrap();
         assert_eq!(o.boxes.len(), 11);
-        let keys = keyframes(o);
+        let keys: Vec<usize> = o.keyframe_frames().collect();
         assert_eq!(keys, vec![10, 20]);
         assert!((o.box_at(12).unwrap().bbox.x - 20.0).abs() < 1e-9);
         assert!((o.box_at(17).unwrap().bbox.x - 70.0).abs() < 1e-9);
@@ -812,7 +803,7 @@ mod tests {
         let o = e.object(ids[0]).unwrap();
         assert!(o.draft);
         assert_eq!(o.boxes.len(), 5);
-        let keys = keyframes(o);
+        let keys: Vec<usize> = o.keyframe_frames().collect();
         assert_eq!(keys, vec![10, 14]);
         assert!((o.box_at(11).unwrap().bbox.x - 10.0).abs() < 1e-9);
         assert!((o.box_at(13).unwrap().bbox.x - 30.0).abs() < 1e-9);
@@ -932,12 +923,7 @@ mod tests {
         }
         let before = o.clone();
         simplify_keyframes(&mut o, 0.9);
-        let keys: Vec<usize> = o
-            .boxes
-            .iter()
-            .filter(|b| b.kind == BoxKind::Keyframe)
-            .map(|b| b.frame)
-            .collect();
+        let keys: Vec<usize> = o.keyframe_frames().collect();
         // The ends of each run, and the turn (frame 10 or a neighbour), nothing else.
         assert!(keys.len() <= 6, "{keys:?}");
         for k in [1, 20, 30, 32] {

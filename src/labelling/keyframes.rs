@@ -79,12 +79,7 @@ pub(super) fn put_keyframe(o: &mut GtObject, frame: usize, bbox: BBox) {
 
 /// Recomputes the interpolated runs on either side of the keyframe in `frame`.
 pub(super) fn reinterpolate_around(o: &mut GtObject, frame: usize) {
-    let keys: Vec<usize> = o
-        .boxes
-        .iter()
-        .filter(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame)
-        .collect();
+    let keys: Vec<usize> = o.keyframe_frames().collect();
     let Ok(k) = keys.binary_search(&frame) else {
         return;
     };

@@ -1,7 +1,7 @@
 //! The ground-truth objects as a reviewer lists them (class, span, keyframes, draft state) and
 //! the frames the keyframe navigation goes to.
 
-use crate::ground_truth::{BoxKind, GtObject, Label};
+use crate::ground_truth::{GtObject, Label};
 
 /// One object of the list.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,11 +26,7 @@ pub fn object_rows<'a>(objects: impl Iterator<Item = &'a GtObject>) -> Vec<Objec
                 first: o.boxes.first()?.frame,
                 last: o.boxes.last()?.frame,
                 boxes: o.boxes.len(),
-                keyframes: o
-                    .boxes
-                    .iter()
-                    .filter(|b| b.kind == BoxKind::Keyframe)
-                    .count(),
+                keyframes: o.keyframe_frames().count(),
                 draft: o.draft,
             })
         })
@@ -53,11 +49,7 @@ pub enum Jump {
 /// The 1-based frame `jump` goes to from `frame` for object `o`: the nearest keyframe strictly
 /// before / after it, or its first / last box; `None` when there is none.
 pub fn jump_target(o: &GtObject, frame: usize, jump: Jump) -> Option<usize> {
-    let mut keys = o
-        .boxes
-        .iter()
-        .filter(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame);
+    let mut keys = o.keyframe_frames();
     match jump {
         Jump::PreviousKeyframe => keys.rev().find(|&f| f < frame),
         Jump::NextKeyframe => keys.find(|&f| f > frame),

@@ -222,12 +222,7 @@ pub fn truth_lanes(gt: &GroundTruth) -> Vec<Lane> {
             first: a.frame,
             last: b.frame,
             stretches,
-            keyframes: o
-                .boxes
-                .iter()
-                .filter(|b| b.kind == BoxKind::Keyframe)
-                .map(|b| b.frame)
-                .collect(),
+            keyframes: o.keyframe_frames().collect(),
             errors: Vec::new(),
             linked: Vec::new(),
         });

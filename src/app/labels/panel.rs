@@ -121,10 +121,7 @@ fn selected_ui(
         o.boxes.first().map_or(0, |b| b.frame),
         o.boxes.last().map_or(0, |b| b.frame),
         o.boxes.len(),
-        o.boxes
-            .iter()
-            .filter(|b| b.kind == BoxKind::Keyframe)
-            .count(),
+        o.keyframe_frames().count(),
         match at {
             Some(b) if b.kind == BoxKind::Keyframe => format!(
                 "keyframe {:.0},{:.0} {:.0}×{:.0}",

@@ -208,12 +208,7 @@ fn interpolate_between_two_keyframes_and_edit_an_interpolated_box() {
     h.run_steps(2);
     let o = editor(&h).object(id).unwrap().clone();
     assert_eq!(o.boxes.len(), 11);
-    let keys: Vec<usize> = o
-        .boxes
-        .iter()
-        .filter(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame)
-        .collect();
+    let keys: Vec<usize> = o.keyframe_frames().collect();
     assert_eq!(keys, vec![200, 210]);
     assert!(near(o.box_at(205).unwrap().bbox.y, 100.0), "{o:?}");
 }
@@ -254,12 +249,7 @@ fn ctrl_shift_i_straightens_every_draft_and_leaves_them_drafts() {
     h.run_steps(2);
     let o = editor(&h).object(draft).unwrap().clone();
     assert!(o.draft, "it stays a draft");
-    let keys: Vec<usize> = o
-        .boxes
-        .iter()
-        .filter(|b| b.kind == BoxKind::Keyframe)
-        .map(|b| b.frame)
-        .collect();
+    let keys: Vec<usize> = o.keyframe_frames().collect();
     assert_eq!(keys, vec![200, 205]);
     assert_eq!(o.boxes.len(), 6);
     assert!(near(o.box_at(201).unwrap().bbox.x, 310.0), "{o:?}");
