@@ -45,14 +45,20 @@ impl Progress {
         if done == self.last {
             return;
         }
-        self.last = done;
+        let before = std::mem::replace(&mut self.last, done);
         match &self.bar {
             Some(b) => {
                 b.set_position(done);
                 b.set_message(detail.trim().to_string());
             }
-            None if !self.quiet && (done % self.every == 0 || done == self.total) => {
+            // A line when the count has passed a multiple of `every` since the last call (it
+            // may jump, results come in bursts: the line names the multiple), and at the end.
+            None if !self.quiet && done == self.total => {
                 eprintln!("{} {done}/{}{detail}", self.what, self.total)
+            }
+            None if !self.quiet && done / self.every > before / self.every => {
+                let mark = done / self.every * self.every;
+                eprintln!("{} {mark}/{}{detail}", self.what, self.total)
             }
             None => {}
         }
