@@ -166,6 +166,19 @@ mod avx2 {
         }
     }
 
+    /// [`learn`] with every pixel background: mean + α(I − mean), std + α(|I − mean| − std)
+    /// stored for all 24 values.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn learn_all(alpha: __m256, l: &Lanes, mp: *mut f32, sp: *mut f32) {
+        for r in 0..3 {
+            let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
+            let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
+            _mm256_storeu_ps(mp.add(8 * r), nm);
+            _mm256_storeu_ps(sp.add(8 * r), ns);
+        }
+    }
+
     /// The shadow rule's thresholds in registers.
     pub(super) struct ShadowLanes {
         min_b: __m256,
@@ -366,12 +379,31 @@ mod avx2 {
                 d2,
                 _mm256_mul_ps(c, _mm256_max_ps(t2, min_std)),
             ));
-            let any = {
-                let m = (_mm256_movemask_ps(_mm256_castsi256_ps(f0)) as u32)
-                    | (_mm256_movemask_ps(_mm256_castsi256_ps(f1)) as u32) << 8
-                    | (_mm256_movemask_ps(_mm256_castsi256_ps(f2)) as u32) << 16;
-                u32::from(ANY4[(m & 0xfff) as usize]) | u32::from(ANY4[(m >> 12) as usize]) << 4
-            };
+            let m = (_mm256_movemask_ps(_mm256_castsi256_ps(f0)) as u32)
+                | (_mm256_movemask_ps(_mm256_castsi256_ps(f1)) as u32) << 8
+                | (_mm256_movemask_ps(_mm256_castsi256_ps(f2)) as u32) << 16;
+            if m == 0 {
+                // All 8 pixels background (most steps): the same values as the general path
+                // below with `fg` all zero — counters 0, mask 0, every lane updated — without
+                // its per-pixel selection.
+                let cnt = _mm_loadu_si128(cp.add(s * 8).cast());
+                if _mm_testz_si128(cnt, cnt) == 0 {
+                    _mm_storeu_si128(cp.add(s * 8).cast(), _mm_setzero_si128());
+                }
+                write_mask(kp, s, bits, _mm256_setzero_si256());
+                if update {
+                    let lanes = Lanes {
+                        v: [v0, v1, v2],
+                        m: [m0, m1, m2],
+                        t: [t0, t1, t2],
+                        d: [d0, d1, d2],
+                    };
+                    learn_all(alpha, &lanes, mp.add(e), sp.add(e));
+                }
+                continue;
+            }
+            let any =
+                u32::from(ANY4[(m & 0xfff) as usize]) | u32::from(ANY4[(m >> 12) as usize]) << 4;
             let fg = _mm256_cmpeq_epi32(
                 _mm256_and_si256(_mm256_set1_epi32(any as i32), pixel_bits),
                 pixel_bits,
