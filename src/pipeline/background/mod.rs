@@ -499,7 +499,12 @@ mod tests {
             for t in 0..25 {
                 let mut f = random_frames(&mut rng, 1, w, h).remove(0);
                 for (i, v) in f.data.iter_mut().enumerate() {
-                    if (i / 3 + t) % 11 < 4 || (i / 3) % 5 == 0 {
+                    // Quiet pixels sit at their mean: whole 8-pixel steps of background (the
+                    // kernel's fast path), some right after foreground (counters reset).
+                    let quiet = t % 4 == 3 || (t % 4 == 1 && (i / 3) % w < w / 2);
+                    if quiet {
+                        *v = a.mean[i].round() as u8;
+                    } else if (i / 3 + t) % 11 < 4 || (i / 3) % 5 == 0 {
                         *v = v.wrapping_add(120);
                     }
                 }
