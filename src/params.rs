@@ -174,6 +174,10 @@ pub struct Params {
     /// darker copy of the background mean are background.
     #[serde(default, skip_serializing_if = "is_false")]
     pub shadows: bool,
+    /// The background model's mean and std kept as IEEE 16-bit floats (computations in f32,
+    /// each stored value rounded): half the memory the per-pixel pass reads and writes.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub half_precision: bool,
     /// Shadow: the least brightness ratio I/mean (darker is an object, not a shadow).
     #[serde(
         default = "off::shadow_min_brightness",
@@ -312,6 +316,7 @@ impl Params {
             reid_max_distance: default_reid_max_distance(),
             split_wide_after: 0,
             shadows: false,
+            half_precision: false,
             shadow_min_brightness: off::shadow_min_brightness(),
             shadow_max_brightness: off::shadow_max_brightness(),
             shadow_max_chroma: off::shadow_max_chroma(),
@@ -372,6 +377,7 @@ impl Params {
             "reid_max_distance" => self.reid_max_distance,
             "split_wide_after" => self.split_wide_after as f64,
             "shadows" => f64::from(u8::from(self.shadows)),
+            "half_precision" => f64::from(u8::from(self.half_precision)),
             "shadow_min_brightness" => self.shadow_min_brightness,
             "shadow_max_brightness" => self.shadow_max_brightness,
             "shadow_max_chroma" => self.shadow_max_chroma,
@@ -424,6 +430,7 @@ impl Params {
             "reid_max_distance" => self.reid_max_distance = v,
             "split_wide_after" => self.split_wide_after = v as u32,
             "shadows" => self.shadows = v != 0.0,
+            "half_precision" => self.half_precision = v != 0.0,
             "shadow_min_brightness" => self.shadow_min_brightness = v,
             "shadow_max_brightness" => self.shadow_max_brightness = v,
             "shadow_max_chroma" => self.shadow_max_chroma = v,

@@ -89,11 +89,13 @@ pub fn preview_from(
             let (Some(model), Some(frame)) = (store.init_model.as_ref(), frame) else {
                 return Ok(None);
             };
-            let mut model = (**model).clone();
+            // The initial model in the precision asked for (from a run in the other one, its
+            // values rounded or widened).
+            let mut model = model.with_precision(params.half_precision);
             let mut scratch = crate::pipeline::DetectScratch::default();
             model.apply_bits(frame, params, &mut scratch.bits)?;
             if let Some(rule) = crate::pipeline::shadow::ShadowRule::of(params) {
-                crate::pipeline::shadow::suppress(&mut scratch.bits, frame, &model.mean, &rule)?;
+                crate::pipeline::shadow::suppress(&mut scratch.bits, frame, &model.mean(), &rule)?;
             }
             let (mask, dets) = crate::pipeline::detect_packed(&mut scratch, params, None)?;
             (

@@ -121,7 +121,7 @@ pub const PRESETS: &[Preset] = &[
         label: "Best measured",
         doc: "the best configuration measured on both real clips: pixel sizes given at \
               640x480 and scaled with the frame, cast-shadow suppression, a steadier \
-              foreground test (std floor 20), closing 3 and opening 2 px, components of at \
+              foreground test (std floor 20), the background model in 16-bit floats, closing 3 and opening 2 px, components of at \
               least 400 px², a 60 px search window (all at 640x480); objects confirmed after 8 \
               detections in 12 frames, kept 10 missed frames, re-identified by colour for 60 \
               frames, blobs of people side by side cut into people, classes by the median \
@@ -131,6 +131,7 @@ pub const PRESETS: &[Preset] = &[
             &[
                 ("min_std", 20.0),
                 ("shadows", 1.0),
+                ("half_precision", 1.0),
                 ("stabilized_match_radius", 0.0),
                 ("shadow_min_brightness", 0.6),
                 ("shadow_max_brightness", 0.9),

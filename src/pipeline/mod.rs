@@ -367,7 +367,7 @@ impl Pipeline {
             let params = warped_params(&self.params, &motion, warped.width, warped.height);
             model.apply_bits_within(warped, &params, &mut s.bits, &spans, fit.reliable)?;
             if let Some(rule) = &self.shadow {
-                shadow::suppress(&mut s.bits, warped, &model.mean, rule)?;
+                shadow::suppress(&mut s.bits, warped, &model.mean(), rule)?;
             }
         }
         let raw = if self.keep_raw {

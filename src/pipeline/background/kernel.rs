@@ -1,20 +1,60 @@
 //! The per-pixel test, absorption and update: the reference formulation ([`pixel`]), the
-//! portable loop and the AVX2 kernel, which compute exactly the same values.
+//! portable loop and the AVX2 kernel, which compute exactly the same values, for a model kept
+//! as 32-bit floats or as 16-bit ones ([`Cell`]).
 
 use crate::pipeline::shadow::ShadowRule;
 
-/// Whether this CPU runs the AVX2 versions of the per-pixel loops. They compute exactly the
-/// same values as the portable ones (integer and IEEE f32 operations only, no fused
-/// multiply-add), only faster.
+/// Whether this CPU runs the AVX2 versions of the per-pixel loops (AVX2 and F16C, which
+/// every AVX2 processor has). They compute exactly the same values as the portable ones
+/// (integer and IEEE f32 operations only, no fused multiply-add; f16 rounding to nearest,
+/// ties to even), only faster.
 #[inline]
 pub fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::is_x86_feature_detected!("avx2")
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("f16c")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         false
+    }
+}
+
+/// How the model keeps one mean or std value: every computation is in f32; a 16-bit cell
+/// rounds the result it stores (to nearest, ties to even, as F16C's `vcvtps2ph`).
+pub(crate) trait Cell: Copy + Send + Sync + 'static {
+    /// Whether the cell is an IEEE binary16 value (its bits).
+    const HALF: bool;
+    fn get(self) -> f32;
+    fn put(v: f32) -> Self;
+}
+
+impl Cell for f32 {
+    const HALF: bool = false;
+    #[inline(always)]
+    fn get(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn put(v: f32) -> Self {
+        v
+    }
+}
+
+/// An IEEE binary16 value, by its bits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(transparent)]
+pub struct F16(pub u16);
+
+impl Cell for F16 {
+    const HALF: bool = true;
+    #[inline(always)]
+    fn get(self) -> f32 {
+        half::f16::from_bits(self.0).to_f32()
+    }
+    #[inline(always)]
+    fn put(v: f32) -> Self {
+        F16(half::f16::from_f32(v).to_bits())
     }
 }
 
@@ -35,19 +75,19 @@ pub(super) struct Consts {
 /// the vector kernel computes the same operations in the same order). Returns whether the
 /// pixel is foreground (after absorption).
 #[inline(always)]
-pub(super) fn pixel(
+pub(super) fn pixel<C: Cell>(
     k: &Consts,
     img: &[u8],
-    mean: &mut [f32],
-    std: &mut [f32],
+    mean: &mut [C],
+    std: &mut [C],
     counter: &mut u16,
 ) -> bool {
     let mut diff = [0f32; 3];
     let mut fg = false;
     for ch in 0..3 {
-        let d = (f32::from(img[ch]) - mean[ch]).abs();
+        let d = (f32::from(img[ch]) - mean[ch].get()).abs();
         diff[ch] = d;
-        fg |= d > k.c * std[ch].max(k.min_std);
+        fg |= d > k.c * std[ch].get().max(k.min_std);
     }
     *counter = if fg { counter.saturating_add(1) } else { 0 };
     if fg && *counter > k.absorb {
@@ -56,8 +96,9 @@ pub(super) fn pixel(
     if !fg && k.alpha > 0.0 {
         for ch in 0..3 {
             let i = f32::from(img[ch]);
-            mean[ch] += k.alpha * (i - mean[ch]);
-            std[ch] += k.alpha * (diff[ch] - std[ch]);
+            let (m, s) = (mean[ch].get(), std[ch].get());
+            mean[ch] = C::put(m + k.alpha * (i - m));
+            std[ch] = C::put(s + k.alpha * (diff[ch] - s));
         }
     }
     fg
@@ -72,11 +113,11 @@ pub(super) enum Out<'a> {
 
 /// A run of pixels, one at a time (portable, and the tail of the vector kernel). `first` is the
 /// index, in `out`, of the first pixel.
-pub(super) fn pixels_scalar(
+pub(super) fn pixels_scalar<C: Cell>(
     k: &Consts,
     img: &[u8],
-    mean: &mut [f32],
-    std: &mut [f32],
+    mean: &mut [C],
+    std: &mut [C],
     counter: &mut [u16],
     out: &mut Out,
     first: usize,
@@ -92,7 +133,8 @@ pub(super) fn pixels_scalar(
         if fg {
             if let Some(rule) = &k.shadow {
                 // A foreground pixel's mean was not updated: the one it was judged against.
-                fg = !rule.is_shadow([img[0], img[1], img[2]], mean);
+                let m = [mean[0].get(), mean[1].get(), mean[2].get()];
+                fg = !rule.is_shadow([img[0], img[1], img[2]], &m);
             }
         }
         let x = first + p;
@@ -131,7 +173,7 @@ static ANY4: [u8; 4096] = {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     //! The per-pixel loop, 8 pixels (24 channel values) per step, in AVX2.
-    use crate::pipeline::background::kernel::{pixels_scalar, Consts, Out, ANY4};
+    use crate::pipeline::background::kernel::{pixels_scalar, Cell, Consts, Out, ANY4};
     use crate::pipeline::shadow::ShadowRule;
     use std::arch::x86_64::*;
 
@@ -147,35 +189,58 @@ mod avx2 {
     /// std + α(|I − mean| − std) where the pixel is background (`fg` lanes keep their values).
     /// `fg` has one lane per pixel; `spread[r]` picks, for each lane of register `r`, the
     /// pixel its channel value belongs to.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     #[inline]
-    unsafe fn learn(
+    unsafe fn learn<C: Cell>(
         alpha: __m256,
         fg: __m256i,
         spread: [__m256i; 3],
         l: &Lanes,
-        mp: *mut f32,
-        sp: *mut f32,
+        mp: *mut C,
+        sp: *mut C,
     ) {
         for (r, &idx) in spread.iter().enumerate() {
             let e = _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(fg, idx));
             let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
             let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
-            _mm256_storeu_ps(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));
-            _mm256_storeu_ps(sp.add(8 * r), _mm256_blendv_ps(ns, l.t[r], e));
+            // A 16-bit cell rounds the new value; the old one, stored back, is exact in it.
+            store::<C>(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));
+            store::<C>(sp.add(8 * r), _mm256_blendv_ps(ns, l.t[r], e));
+        }
+    }
+
+    /// 8 cells from `p`, as f32.
+    #[target_feature(enable = "avx2,f16c")]
+    #[inline]
+    unsafe fn load<C: Cell>(p: *const C) -> __m256 {
+        if C::HALF {
+            _mm256_cvtph_ps(_mm_loadu_si128(p.cast()))
+        } else {
+            _mm256_loadu_ps(p.cast())
+        }
+    }
+
+    /// 8 values into the cells at `p` (rounded to the cell's precision).
+    #[target_feature(enable = "avx2,f16c")]
+    #[inline]
+    unsafe fn store<C: Cell>(p: *mut C, v: __m256) {
+        if C::HALF {
+            _mm_storeu_si128(p.cast(), _mm256_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(v));
+        } else {
+            _mm256_storeu_ps(p.cast(), v);
         }
     }
 
     /// [`learn`] with every pixel background: mean + α(I − mean), std + α(|I − mean| − std)
     /// stored for all 24 values.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     #[inline]
-    unsafe fn learn_all(alpha: __m256, l: &Lanes, mp: *mut f32, sp: *mut f32) {
+    unsafe fn learn_all<C: Cell>(alpha: __m256, l: &Lanes, mp: *mut C, sp: *mut C) {
         for r in 0..3 {
             let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
             let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
-            _mm256_storeu_ps(mp.add(8 * r), nm);
-            _mm256_storeu_ps(sp.add(8 * r), ns);
+            store::<C>(mp.add(8 * r), nm);
+            store::<C>(sp.add(8 * r), ns);
         }
     }
 
@@ -187,7 +252,7 @@ mod avx2 {
     }
 
     impl ShadowLanes {
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,f16c")]
         pub(super) unsafe fn new(r: ShadowRule) -> Self {
             Self {
                 min_b: _mm256_set1_ps(r.min_brightness),
@@ -199,7 +264,7 @@ mod avx2 {
 
     /// Channel `C` of the 8 pixels whose 24 interleaved values are in `r` (pixel p's value
     /// is element 3p + C: register (3p + C) / 8, lane (3p + C) % 8).
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn channel<const C: usize>(r: [__m256; 3]) -> __m256 {
         let (idx, from1, from2) = match C {
@@ -241,7 +306,7 @@ mod avx2 {
 
     /// Per pixel lane: whether the pixel (frame values `v`, mean `m`, interleaved) is shadow
     /// by [`ShadowRule::is_shadow`], the same operations in the same order.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn shadow_lanes(r: &ShadowLanes, v: [__m256; 3], m: [__m256; 3]) -> __m256i {
         let (i0, i1, i2) = (channel::<0>(v), channel::<1>(v), channel::<2>(v));
@@ -274,7 +339,7 @@ mod avx2 {
     }
 
     /// `fg` with the shadow pixels cleared (when any pixel is foreground at all).
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn without_shadow(
         rule: &ShadowLanes,
@@ -289,7 +354,7 @@ mod avx2 {
     }
 
     /// Step `s`'s 8 mask values from the pixel lanes `fg`: one byte of bits, or 8 bytes.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn write_mask(kp: *mut u8, s: usize, bits: bool, fg: __m256i) {
         if bits {
@@ -304,12 +369,12 @@ mod avx2 {
 
     /// Processes `counter.len()` pixels; the same operations as `kernel::pixel`. With
     /// `Out::Bits` the run must start at bit 0 of the row's first word.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn pixels(
+    #[target_feature(enable = "avx2,f16c")]
+    pub unsafe fn pixels<C: Cell>(
         k: &Consts,
         img: &[u8],
-        mean: &mut [f32],
-        std: &mut [f32],
+        mean: &mut [C],
+        std: &mut [C],
         counter: &mut [u16],
         out: &mut Out,
     ) {
@@ -357,12 +422,12 @@ mod avx2 {
             let v0 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(lo));
             let v1 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(lo, 8)));
             let v2 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(hi));
-            let m0 = _mm256_loadu_ps(mp.add(e));
-            let m1 = _mm256_loadu_ps(mp.add(e + 8));
-            let m2 = _mm256_loadu_ps(mp.add(e + 16));
-            let t0 = _mm256_loadu_ps(sp.add(e));
-            let t1 = _mm256_loadu_ps(sp.add(e + 8));
-            let t2 = _mm256_loadu_ps(sp.add(e + 16));
+            let m0 = load(mp.add(e));
+            let m1 = load(mp.add(e + 8));
+            let m2 = load(mp.add(e + 16));
+            let t0 = load(sp.add(e));
+            let t1 = load(sp.add(e + 8));
+            let t2 = load(sp.add(e + 16));
             let d0 = _mm256_and_ps(_mm256_sub_ps(v0, m0), abs_mask);
             let d1 = _mm256_and_ps(_mm256_sub_ps(v1, m1), abs_mask);
             let d2 = _mm256_and_ps(_mm256_sub_ps(v2, m2), abs_mask);
@@ -445,11 +510,11 @@ mod avx2 {
 }
 
 /// A run of pixels with the fastest kernel this CPU has.
-pub(super) fn pixels(
+pub(super) fn pixels<C: Cell>(
     k: &Consts,
     img: &[u8],
-    mean: &mut [f32],
-    std: &mut [f32],
+    mean: &mut [C],
+    std: &mut [C],
     counter: &mut [u16],
     mut out: Out,
 ) {

@@ -15,6 +15,10 @@
 //! to the straightforward formulation (sorting, one pixel at a time), which the tests keep as the
 //! reference.
 //!
+//! Beyond the paper, `half_precision` keeps the mean and std as IEEE 16-bit floats instead of
+//! 32-bit ones: the same computations in f32, each stored value rounded (to nearest, ties to
+//! even), for half the memory the per-pixel pass reads and writes.
+//!
 //! Beyond the paper, `match_radius` > 0 ([`neighbour`]) judges each pixel against the model in
 //! a small neighbourhood (for the residual misalignment of a stabilised frame; a frame the
 //! stabiliser moved judges with at least `stabilized_match_radius`, see `pipeline::judge`); at 0
@@ -29,12 +33,13 @@ use crate::image::{ColorImage, Mask};
 use crate::params::Params;
 use crate::pipeline::shadow::ShadowRule;
 use crate::{Error, Result};
-pub use kernel::has_avx2;
-use kernel::{pixels, pixels_scalar, Consts, Out};
+pub use kernel::{has_avx2, F16};
+use kernel::{pixels, pixels_scalar, Cell, Consts, Out};
 use median::median_range;
 #[cfg(target_arch = "x86_64")]
 use median::median_range_avx2;
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// Rows per parallel work item.
 const ROWS_PER_TASK: usize = 16;
@@ -44,12 +49,34 @@ const ROWS_PER_TASK: usize = 16;
 pub struct BackgroundModel {
     pub width: usize,
     pub height: usize,
-    /// Mean image, `height * width * 3`, BGR.
-    pub mean: Vec<f32>,
-    /// Std-dev image (mean absolute deviation), same layout.
-    pub std: Vec<f32>,
+    /// Mean and std-dev images.
+    state: State,
     /// Consecutive foreground frames per pixel.
     pub counter: Vec<u16>,
+}
+
+/// The mean image (`height * width * 3`, BGR) and the std-dev image (mean absolute deviation,
+/// same layout), as 32-bit or 16-bit floats.
+#[derive(Clone)]
+enum State {
+    F32 { mean: Vec<f32>, std: Vec<f32> },
+    F16 { mean: Vec<F16>, std: Vec<F16> },
+}
+
+/// Runs `$body` with `$mean` and `$std` bound to the state's slices, whatever their cell type.
+macro_rules! with_cells {
+    ($state:expr, |$mean:ident, $std:ident| $body:expr) => {
+        match $state {
+            State::F32 {
+                mean: $mean,
+                std: $std,
+            } => $body,
+            State::F16 {
+                mean: $mean,
+                std: $std,
+            } => $body,
+        }
+    };
 }
 
 impl std::fmt::Debug for BackgroundModel {
@@ -81,7 +108,7 @@ pub fn median_plane(planes: &[&[u8]]) -> Result<Vec<f32>> {
 
 impl BackgroundModel {
     /// Builds the model from the initialisation frames (all of the same size, at least one).
-    pub fn from_frames(frames: &[ColorImage], _params: &Params) -> Result<Self> {
+    pub fn from_frames(frames: &[ColorImage], params: &Params) -> Result<Self> {
         let first = frames
             .first()
             .ok_or_else(|| Error::Invalid("no frames to build the background from".into()))?;
@@ -120,13 +147,78 @@ impl BackgroundModel {
                 let _ = avx2;
                 median_range(&data, base, mean, std);
             });
-        Ok(Self {
+        Ok(Self::from_parts(
             width,
             height,
             mean,
             std,
+            params.half_precision,
+        ))
+    }
+
+    /// A model of the given mean and std images (`width * height * 3` values each, BGR) and
+    /// counters at 0; with `half`, kept as 16-bit floats (rounded).
+    pub fn from_parts(
+        width: usize,
+        height: usize,
+        mean: Vec<f32>,
+        std: Vec<f32>,
+        half: bool,
+    ) -> Self {
+        assert!(mean.len() == width * height * 3 && std.len() == mean.len());
+        let state = if half {
+            let narrow = |v: Vec<f32>| v.par_iter().map(|&x| F16::put(x)).collect();
+            State::F16 {
+                mean: narrow(mean),
+                std: narrow(std),
+            }
+        } else {
+            State::F32 { mean, std }
+        };
+        Self {
+            width,
+            height,
+            state,
             counter: vec![0; width * height],
-        })
+        }
+    }
+
+    /// Whether the mean and std are kept as 16-bit floats.
+    pub fn is_half(&self) -> bool {
+        matches!(self.state, State::F16 { .. })
+    }
+
+    /// This model with its mean and std kept as 16-bit floats (`half`) or 32-bit ones
+    /// (values rounded when narrowed; the counters kept).
+    pub fn with_precision(&self, half: bool) -> Self {
+        if half == self.is_half() {
+            return self.clone();
+        }
+        let mut m = Self::from_parts(
+            self.width,
+            self.height,
+            self.mean().into_owned(),
+            self.std().into_owned(),
+            half,
+        );
+        m.counter = self.counter.clone();
+        m
+    }
+
+    /// The mean image as f32 (`height * width * 3`, BGR).
+    pub fn mean(&self) -> Cow<'_, [f32]> {
+        match &self.state {
+            State::F32 { mean, .. } => Cow::Borrowed(mean),
+            State::F16 { mean, .. } => Cow::Owned(widen(mean)),
+        }
+    }
+
+    /// The std-dev image as f32 (same layout).
+    pub fn std(&self) -> Cow<'_, [f32]> {
+        match &self.state {
+            State::F32 { std, .. } => Cow::Borrowed(std),
+            State::F16 { std, .. } => Cow::Owned(widen(std)),
+        }
     }
 
     /// Judges one frame: returns its foreground mask (after absorption) and updates the model.
@@ -150,13 +242,31 @@ impl BackgroundModel {
         Ok(())
     }
 
-    fn state(&mut self) -> neighbour::ModelState<'_> {
-        neighbour::ModelState {
-            width: self.width,
-            height: self.height,
-            mean: &mut self.mean,
-            std: &mut self.std,
-            counter: &mut self.counter,
+    /// `f` on the model as f32 (a 16-bit model is widened, then narrowed back: each value
+    /// `f` changed is rounded, the others come back as they were).
+    fn with_f32_state<R>(&mut self, f: impl FnOnce(neighbour::ModelState<'_>) -> R) -> R {
+        let (width, height) = (self.width, self.height);
+        match &mut self.state {
+            State::F32 { mean, std } => f(neighbour::ModelState {
+                width,
+                height,
+                mean,
+                std,
+                counter: &mut self.counter,
+            }),
+            State::F16 { mean, std } => {
+                let (mut m, mut s) = (widen(mean), widen(std));
+                let r = f(neighbour::ModelState {
+                    width,
+                    height,
+                    mean: &mut m,
+                    std: &mut s,
+                    counter: &mut self.counter,
+                });
+                *mean = m.par_iter().map(|&x| F16::put(x)).collect();
+                *std = s.par_iter().map(|&x| F16::put(x)).collect();
+                r
+            }
         }
     }
 
@@ -189,19 +299,24 @@ impl BackgroundModel {
         let k = Self::consts(params);
         let radius = params.match_radius;
         if radius > 0 {
-            neighbour::apply(self.state(), frame, &k, radius as usize, &mut mask.data);
+            self.with_f32_state(|state| {
+                neighbour::apply(state, frame, &k, radius as usize, &mut mask.data)
+            });
             return Ok(());
         }
         let px = self.width * ROWS_PER_TASK;
-        mask.data
-            .par_chunks_mut(px)
-            .zip(self.counter.par_chunks_mut(px))
-            .zip(self.mean.par_chunks_mut(px * 3))
-            .zip(self.std.par_chunks_mut(px * 3))
-            .zip(frame.data.par_chunks(px * 3))
-            .for_each(|((((mask, counter), mean), std), img)| {
-                pixels(&k, img, mean, std, counter, Out::Bytes(mask))
-            });
+        let counter = &mut self.counter;
+        with_cells!(&mut self.state, |mean, std| {
+            mask.data
+                .par_chunks_mut(px)
+                .zip(counter.par_chunks_mut(px))
+                .zip(mean.par_chunks_mut(px * 3))
+                .zip(std.par_chunks_mut(px * 3))
+                .zip(frame.data.par_chunks(px * 3))
+                .for_each(|((((mask, counter), mean), std), img)| {
+                    pixels(&k, img, mean, std, counter, Out::Bytes(mask))
+                })
+        });
         Ok(())
     }
 
@@ -236,32 +351,37 @@ impl BackgroundModel {
         let radius = params.match_radius;
         if radius > 0 {
             let mut mask = Mask::new(w, h);
-            neighbour::apply(self.state(), frame, &k, radius as usize, &mut mask.data);
+            self.with_f32_state(|state| {
+                neighbour::apply(state, frame, &k, radius as usize, &mut mask.data)
+            });
             bits.pack(&mask);
             if let Some(rule) = shadow {
-                crate::pipeline::shadow::suppress(bits, frame, &self.mean, rule)?;
+                crate::pipeline::shadow::suppress(bits, frame, &self.mean(), rule)?;
             }
             return Ok(());
         }
         k.shadow = shadow.copied();
         let words = bits.words;
-        bits.data
-            .par_chunks_mut(words * ROWS_PER_TASK)
-            .zip(self.counter.par_chunks_mut(w * ROWS_PER_TASK))
-            .zip(self.mean.par_chunks_mut(w * 3 * ROWS_PER_TASK))
-            .zip(self.std.par_chunks_mut(w * 3 * ROWS_PER_TASK))
-            .zip(frame.data.par_chunks(w * 3 * ROWS_PER_TASK))
-            .for_each(|((((bits, counter), mean), std), img)| {
-                for ((((b, c), m), s), i) in bits
-                    .chunks_exact_mut(words)
-                    .zip(counter.chunks_exact_mut(w))
-                    .zip(mean.chunks_exact_mut(w * 3))
-                    .zip(std.chunks_exact_mut(w * 3))
-                    .zip(img.chunks_exact(w * 3))
-                {
-                    pixels(&k, i, m, s, c, Out::Bits(b));
-                }
-            });
+        let counter = &mut self.counter;
+        with_cells!(&mut self.state, |mean, std| {
+            bits.data
+                .par_chunks_mut(words * ROWS_PER_TASK)
+                .zip(counter.par_chunks_mut(w * ROWS_PER_TASK))
+                .zip(mean.par_chunks_mut(w * 3 * ROWS_PER_TASK))
+                .zip(std.par_chunks_mut(w * 3 * ROWS_PER_TASK))
+                .zip(frame.data.par_chunks(w * 3 * ROWS_PER_TASK))
+                .for_each(|((((bits, counter), mean), std), img)| {
+                    for ((((b, c), m), s), i) in bits
+                        .chunks_exact_mut(words)
+                        .zip(counter.chunks_exact_mut(w))
+                        .zip(mean.chunks_exact_mut(w * 3))
+                        .zip(std.chunks_exact_mut(w * 3))
+                        .zip(img.chunks_exact(w * 3))
+                    {
+                        pixels(&k, i, m, s, c, Out::Bits(b));
+                    }
+                })
+        });
         Ok(())
     }
 
@@ -301,23 +421,39 @@ impl BackgroundModel {
             (0..x0.min(x1)).chain(x1..w)
         };
         // The state of the pixels without data, put back after the update.
-        let mut saved: Vec<(usize, [f32; 6], u16)> = Vec::new();
-        for y in 0..h {
-            for x in outside(y) {
-                let p = y * w + x;
-                let (m, s) = (&self.mean[p * 3..p * 3 + 3], &self.std[p * 3..p * 3 + 3]);
-                saved.push((p, [m[0], m[1], m[2], s[0], s[1], s[2]], self.counter[p]));
-            }
-        }
+        let pixels: Vec<usize> = (0..h)
+            .flat_map(|y| outside(y).map(move |x| y * w + x))
+            .collect();
+        let saved = self.save_pixels(&pixels);
         self.apply_bits(frame, params, bits)?;
-        for (p, v, c) in saved {
-            self.mean[p * 3..p * 3 + 3].copy_from_slice(&v[..3]);
-            self.std[p * 3..p * 3 + 3].copy_from_slice(&v[3..]);
-            self.counter[p] = c;
+        self.restore_pixels(&pixels, &saved);
+        for &p in &pixels {
             let (x, y) = (p % w, p / w);
             bits.data[y * bits.words + x / 64] &= !(1u64 << (x % 64));
         }
         Ok(())
+    }
+
+    /// The mean, std and counter of `pixels`, as stored.
+    fn save_pixels(&self, pixels: &[usize]) -> Saved {
+        let counter = pixels.iter().map(|&p| self.counter[p]).collect();
+        let cells = match &self.state {
+            State::F32 { mean, std } => SavedCells::F32(save_cells(mean, std, pixels)),
+            State::F16 { mean, std } => SavedCells::F16(save_cells(mean, std, pixels)),
+        };
+        Saved { cells, counter }
+    }
+
+    /// Puts back what [`Self::save_pixels`] took from the same `pixels`.
+    fn restore_pixels(&mut self, pixels: &[usize], saved: &Saved) {
+        match (&mut self.state, &saved.cells) {
+            (State::F32 { mean, std }, SavedCells::F32(v)) => restore_cells(mean, std, pixels, v),
+            (State::F16 { mean, std }, SavedCells::F16(v)) => restore_cells(mean, std, pixels, v),
+            _ => unreachable!("the precision of a model does not change"),
+        }
+        for (&p, &c) in pixels.iter().zip(&saved.counter) {
+            self.counter[p] = c;
+        }
     }
 
     /// The same as [`BackgroundModel::apply`] with the portable per-pixel loop only, on one
@@ -326,16 +462,67 @@ impl BackgroundModel {
         self.check_frame(frame)?;
         let mut mask = Mask::new(self.width, self.height);
         let k = Self::consts(params);
-        pixels_scalar(
+        let counter = &mut self.counter;
+        with_cells!(&mut self.state, |mean, std| pixels_scalar(
             &k,
             &frame.data,
-            &mut self.mean,
-            &mut self.std,
-            &mut self.counter,
+            mean,
+            std,
+            counter,
             &mut Out::Bytes(&mut mask.data),
             0,
-        );
+        ));
         Ok(mask)
+    }
+}
+
+#[cfg(test)]
+impl BackgroundModel {
+    /// The portable loop alone, with the constants `k`, into bytes.
+    fn portable_with(&mut self, k: &Consts, frame: &ColorImage, out: &mut [u8]) {
+        let counter = &mut self.counter;
+        with_cells!(&mut self.state, |mean, std| pixels_scalar(
+            k,
+            &frame.data,
+            mean,
+            std,
+            counter,
+            &mut Out::Bytes(out),
+            0,
+        ));
+    }
+}
+
+/// 16-bit cells as f32.
+fn widen(v: &[F16]) -> Vec<f32> {
+    v.par_iter().map(|c| c.get()).collect()
+}
+
+/// Saved pixel state of [`BackgroundModel::save_pixels`].
+struct Saved {
+    cells: SavedCells,
+    counter: Vec<u16>,
+}
+
+enum SavedCells {
+    F32(Vec<[f32; 6]>),
+    F16(Vec<[F16; 6]>),
+}
+
+fn save_cells<C: Cell>(mean: &[C], std: &[C], pixels: &[usize]) -> Vec<[C; 6]> {
+    pixels
+        .iter()
+        .map(|&p| {
+            let (m, s) = (&mean[p * 3..p * 3 + 3], &std[p * 3..p * 3 + 3]);
+            [m[0], m[1], m[2], s[0], s[1], s[2]]
+        })
+        .collect()
+}
+
+fn restore_cells<C: Cell>(mean: &mut [C], std: &mut [C], pixels: &[usize], saved: &[[C; 6]]) {
+    for (&p, v) in pixels.iter().zip(saved) {
+        mean[p * 3..p * 3 + 3].copy_from_slice(&v[..3]);
+        std[p * 3..p * 3 + 3].copy_from_slice(&v[3..]);
     }
 }
 
@@ -426,26 +613,55 @@ mod tests {
             let (mean, std) = reference_model(&frames);
             let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
             assert_eq!(
-                m.mean.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                m.mean().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 mean.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 "n {n}"
             );
             assert_eq!(
-                m.std.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                m.std().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 std.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 "n {n}"
             );
         }
     }
 
-    /// The per-pixel loop as it was written before the vector kernel (the reference).
+    /// The model state of the reference loop, in f32.
+    #[derive(Clone)]
+    struct RefModel {
+        mean: Vec<f32>,
+        std: Vec<f32>,
+        counter: Vec<u16>,
+        /// Stored values rounded to binary16.
+        half: bool,
+    }
+
+    impl RefModel {
+        fn of(m: &BackgroundModel) -> Self {
+            Self {
+                mean: m.mean().into_owned(),
+                std: m.std().into_owned(),
+                counter: m.counter.clone(),
+                half: m.is_half(),
+            }
+        }
+        fn keep(&self, v: f32) -> f32 {
+            if self.half {
+                half::f16::from_f32(v).to_f32()
+            } else {
+                v
+            }
+        }
+    }
+
+    /// The per-pixel loop as it was written before the vector kernel (the reference), with
+    /// each stored value rounded to binary16 for a half-precision model.
     #[allow(clippy::needless_range_loop)]
-    fn reference_apply(m: &mut BackgroundModel, frame: &ColorImage, params: &Params) -> Vec<u8> {
+    fn reference_apply(m: &mut RefModel, frame: &ColorImage, params: &Params) -> Vec<u8> {
         let c = params.c as f32;
         let min_std = params.min_std as f32;
         let alpha = params.alpha as f32;
         let absorb = params.absorb_frames.min(u32::from(u16::MAX - 1)) as u16;
-        let mut mask = vec![0u8; m.width * m.height];
+        let mut mask = vec![0u8; m.counter.len()];
         for p in 0..mask.len() {
             let j = p * 3;
             let mut diff = [0f32; 3];
@@ -468,32 +684,42 @@ mod tests {
             } else if alpha > 0.0 {
                 for ch in 0..3 {
                     let i = f32::from(frame.data[j + ch]);
-                    m.mean[j + ch] += alpha * (i - m.mean[j + ch]);
-                    m.std[j + ch] += alpha * (diff[ch] - m.std[j + ch]);
+                    m.mean[j + ch] = m.keep(m.mean[j + ch] + alpha * (i - m.mean[j + ch]));
+                    m.std[j + ch] = m.keep(m.std[j + ch] + alpha * (diff[ch] - m.std[j + ch]));
                 }
             }
         }
         mask
     }
 
+    fn same_bits(a: &[f32], b: &[f32]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
     #[test]
     fn every_kernel_matches_the_reference_loop_bit_for_bit() {
         let mut rng = Rng(12345);
-        for &(w, h, alpha, absorb) in &[
-            (37usize, 5usize, 0.05, 3u32),
-            (768, 20, 0.05, 15),
-            (64, 3, 0.0, 2),
-            (9, 2, 0.3, 1),
+        for &(w, h, alpha, absorb, half) in &[
+            (37usize, 5usize, 0.05, 3u32, false),
+            (768, 20, 0.05, 15, false),
+            (64, 3, 0.0, 2, false),
+            (9, 2, 0.3, 1, false),
+            (37, 5, 0.05, 3, true),
+            (768, 20, 0.05, 15, true),
+            (9, 2, 0.3, 1, true),
         ] {
             let params = Params {
                 alpha,
                 absorb_frames: absorb,
                 min_std: 4.0,
+                half_precision: half,
                 ..Params::default()
             };
             let init = random_frames(&mut rng, 10, w, h);
             let model = BackgroundModel::from_frames(&init, &params).unwrap();
-            let (mut a, mut b, mut c, mut d) = (model.clone(), model.clone(), model.clone(), model);
+            assert_eq!(model.is_half(), half);
+            let mut a = RefModel::of(&model);
+            let (mut b, mut c, mut d) = (model.clone(), model.clone(), model);
             let mut bits = BitImage::default();
             // Frames with moving blobs of strong change, so that counters run up and absorb.
             for t in 0..25 {
@@ -523,19 +749,10 @@ mod tests {
                 assert_eq!(bits.to_mask().data, want, "bits, {w}x{h}, frame {t}");
                 for m in [&b, &c, &d] {
                     assert!(
-                        m.mean
-                            .iter()
-                            .zip(&a.mean)
-                            .all(|(x, y)| x.to_bits() == y.to_bits()),
-                        "mean, frame {t}"
+                        same_bits(&m.mean(), &a.mean),
+                        "mean, frame {t}, half {half}"
                     );
-                    assert!(
-                        m.std
-                            .iter()
-                            .zip(&a.std)
-                            .all(|(x, y)| x.to_bits() == y.to_bits()),
-                        "std, frame {t}"
-                    );
+                    assert!(same_bits(&m.std(), &a.std), "std, frame {t}, half {half}");
                     assert_eq!(m.counter, a.counter, "counter, frame {t}");
                 }
             }
@@ -576,7 +793,7 @@ mod tests {
                     };
                     let tint = (p + 2 * t) % 9 == 0;
                     for ch in 0..3 {
-                        let m = a.mean[p * 3 + ch];
+                        let m = a.mean()[p * 3 + ch];
                         let v = if (p + t) % 6 == 3 {
                             f32::from(rng.byte())
                         } else {
@@ -586,7 +803,7 @@ mod tests {
                     }
                 }
                 a.apply_bits(&f, &params, &mut want).unwrap();
-                cleared += suppress(&mut want, &f, &a.mean, &rule).unwrap();
+                cleared += suppress(&mut want, &f, &a.mean(), &rule).unwrap();
                 b.apply_bits_shadowed(&f, &params, &mut got, Some(&rule))
                     .unwrap();
                 assert_eq!(
@@ -599,31 +816,15 @@ mod tests {
                 let mut k = BackgroundModel::consts(&params);
                 k.shadow = Some(rule);
                 let mut bytes = Mask::new(w, h);
-                pixels_scalar(
-                    &k,
-                    &f.data,
-                    &mut c.mean,
-                    &mut c.std,
-                    &mut c.counter,
-                    &mut Out::Bytes(&mut bytes.data),
-                    0,
-                );
+                c.portable_with(&k, &f, &mut bytes.data);
                 assert_eq!(
                     bytes.data,
                     want.to_mask().data,
                     "portable, {w}x{h}, frame {t}"
                 );
                 for m in [&b, &c] {
-                    assert!(m
-                        .mean
-                        .iter()
-                        .zip(&a.mean)
-                        .all(|(x, y)| x.to_bits() == y.to_bits()));
-                    assert!(m
-                        .std
-                        .iter()
-                        .zip(&a.std)
-                        .all(|(x, y)| x.to_bits() == y.to_bits()));
+                    assert!(same_bits(&m.mean(), &a.mean()));
+                    assert!(same_bits(&m.std(), &a.std()));
                     assert_eq!(m.counter, a.counter, "counter, {w}x{h}, frame {t}");
                 }
             }
@@ -640,13 +841,7 @@ mod tests {
             alpha: 0.5,
             ..Params::default()
         };
-        let mut m = BackgroundModel {
-            width: 4,
-            height: 2,
-            mean: vec![0.0; 24],
-            std: vec![1.0; 24],
-            counter: vec![0; 8],
-        };
+        let mut m = BackgroundModel::from_parts(4, 2, vec![0.0; 24], vec![1.0; 24], false);
         let before = m.clone();
         let img = grey(4, 2, &[50, 50, 50, 50, 1, 1, 1, 1]);
         let mut bits = BitImage::default();
@@ -656,8 +851,14 @@ mod tests {
         let mask = bits.to_mask();
         assert_eq!(mask.data, vec![0, 255, 255, 0, 0, 0, 0, 0]);
         for px in [0usize, 3, 4, 5, 6, 7] {
-            assert_eq!(m.mean[px * 3..px * 3 + 3], before.mean[px * 3..px * 3 + 3]);
-            assert_eq!(m.std[px * 3..px * 3 + 3], before.std[px * 3..px * 3 + 3]);
+            assert_eq!(
+                m.mean()[px * 3..px * 3 + 3],
+                before.mean()[px * 3..px * 3 + 3]
+            );
+            assert_eq!(
+                m.std()[px * 3..px * 3 + 3],
+                before.std()[px * 3..px * 3 + 3]
+            );
             assert_eq!(m.counter[px], 0);
         }
         assert_eq!(m.counter[1], 1);
@@ -674,13 +875,13 @@ mod tests {
             .map(|&v| grey(1, 1, &[v]))
             .collect();
         let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
-        assert_eq!(m.mean, vec![25.0; 3]);
-        assert_eq!(m.std, vec![25.0; 3]);
+        assert_eq!(m.mean().to_vec(), vec![25.0; 3]);
+        assert_eq!(m.std().to_vec(), vec![25.0; 3]);
         // Odd count: 1, 2, 9 → median 2, MAD (1+0+7)/3.
         let frames: Vec<_> = [9u8, 1, 2].iter().map(|&v| grey(1, 1, &[v])).collect();
         let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
-        assert_eq!(m.mean[0], 2.0);
-        assert!((m.std[0] - 8.0 / 3.0).abs() < 1e-6);
+        assert_eq!(m.mean()[0], 2.0);
+        assert!((m.std()[0] - 8.0 / 3.0).abs() < 1e-6);
     }
 
     #[test]
@@ -691,13 +892,7 @@ mod tests {
             alpha: 0.0,
             ..Params::default()
         };
-        let mut m = BackgroundModel {
-            width: 3,
-            height: 1,
-            mean: vec![100.0; 9],
-            std: vec![5.0; 9],
-            counter: vec![0; 3],
-        };
+        let mut m = BackgroundModel::from_parts(3, 1, vec![100.0; 9], vec![5.0; 9], false);
         let mut img = ColorImage::filled(3, 1, [100, 100, 100]);
         img.set_pixel(0, 0, [100, 111, 100]); // one channel off by 11 > 2·5
         img.set_pixel(1, 0, [110, 110, 110]); // 10 is not > 10
@@ -714,29 +909,23 @@ mod tests {
             absorb_frames: 3,
             ..Params::default()
         };
-        let mut m = BackgroundModel {
-            width: 2,
-            height: 1,
-            mean: vec![0.0; 6],
-            std: vec![1.0; 6],
-            counter: vec![0; 2],
-        };
+        let mut m = BackgroundModel::from_parts(2, 1, vec![0.0; 6], vec![1.0; 6], false);
         let img = grey(2, 1, &[50, 1]);
         // Pixel 0 is foreground for frames 1..=3 and the model does not move there.
         for _ in 0..3 {
             let mask = m.apply(&img, &p).unwrap();
             assert_eq!(mask.data[0], 255);
-            assert_eq!(m.mean[0], 0.0);
+            assert_eq!(m.mean()[0], 0.0);
         }
         // Pixel 1: |1 − mean| = 1 is not > 2, background: updated every frame.
         // 3 updates of mean towards 1 with α = 0.5: 0.5, 0.75, 0.875.
-        assert!((m.mean[3] - 0.875).abs() < 1e-6, "{}", m.mean[3]);
+        assert!((m.mean()[3] - 0.875).abs() < 1e-6, "{}", m.mean()[3]);
         // Frame 4: foreground for more than 3 frames → absorbed, and now updated.
         let mask = m.apply(&img, &p).unwrap();
         assert_eq!(mask.data[0], 0);
-        assert_eq!(m.mean[0], 25.0);
+        assert_eq!(m.mean()[0], 25.0);
         // std ← 0.5·1 + 0.5·|50 − 0| = 25.5
-        assert_eq!(m.std[0], 25.5);
+        assert_eq!(m.std()[0], 25.5);
     }
 
     #[test]
@@ -747,7 +936,7 @@ mod tests {
             ..Params::default()
         };
         let mut m = BackgroundModel::from_frames(&frames, &p).unwrap();
-        assert_eq!(m.std[0], 0.0);
+        assert_eq!(m.std()[0], 0.0);
         assert_eq!(m.apply(&grey(1, 1, &[83]), &p).unwrap().data[0], 0); // 3 < 2.1·2
         p.min_std = 0.0;
         assert_eq!(m.apply(&grey(1, 1, &[81]), &p).unwrap().data[0], 255);

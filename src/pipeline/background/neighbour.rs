@@ -121,13 +121,7 @@ mod tests {
                 mean[(y * w + x) * 3..(y * w + x) * 3 + 3].fill(f32::from(v(x)));
             }
         }
-        let model = BackgroundModel {
-            width: w,
-            height: h,
-            mean,
-            std: vec![2.0; w * h * 3],
-            counter: vec![0; w * h],
-        };
+        let model = BackgroundModel::from_parts(w, h, mean, vec![2.0; w * h * 3], false);
         let mut f = ColorImage::new(w, h);
         for y in 0..h {
             for x in 0..w {
@@ -184,7 +178,25 @@ mod tests {
             // Foreground for absorb_frames frames, then absorbed (and learnt).
             assert_eq!(mask.get(2, 2), t < 2, "frame {t}");
         }
-        assert!(a.mean[(2 * 12 + 2) * 3] > 40.0);
-        assert_eq!(a.mean, b.mean);
+        assert!(a.mean()[(2 * 12 + 2) * 3] > 40.0);
+        assert_eq!(a.mean(), b.mean());
+        // A half-precision model: the same test in f32, each value it changed rounded.
+        let (m, mut f) = edge(0);
+        f.set_pixel(2, 2, [100, 100, 100]);
+        let (mut full, mut half) = (m.clone(), m.with_precision(true));
+        for t in 0..4 {
+            let want = full.apply(&f, &p).unwrap();
+            assert_eq!(half.apply(&f, &p).unwrap(), want, "frame {t}");
+            let rounded: Vec<f32> = full
+                .mean()
+                .iter()
+                .map(|&v| ::half::f16::from_f32(v).to_f32())
+                .collect();
+            // The first frame's values round the same way; later ones start from rounded.
+            if t == 0 {
+                assert_eq!(*half.mean(), rounded[..]);
+            }
+            assert!(half.is_half());
+        }
     }
 }

@@ -158,7 +158,7 @@ pub fn register_init(
     } else {
         BackgroundModel::from_frames(&frames, params)?
     };
-    stab.set_reference(&grey_of_f32(&model.mean, model.width, model.height)?)?;
+    stab.set_reference(&grey_of_f32(&model.mean(), model.width, model.height)?)?;
     Ok(Registered {
         model,
         aligned: frames,
