@@ -805,7 +805,7 @@ fn unreliable_frames_are_flagged_and_not_learnt() {
             results.push((r, ((j % 7) - 3, (j % 5) - 2)));
         }
         if k >= 20 {
-            means.push(p.background_model().unwrap().mean.clone());
+            means.push(p.background_model().unwrap().mean().into_owned());
         }
     }
     assert_eq!(results.len(), 90);
