@@ -876,3 +876,31 @@ fn eval_masks_shows_progress_on_stderr_and_keeps_stdout() {
     assert!(stderr(&q).is_empty(), "-q: {}", stderr(&q));
     assert_eq!(o.stdout, q.stdout, "the report is the same");
 }
+
+#[test]
+fn bench_times_each_stage_beside_opencv_and_rejects_an_unknown_preset() {
+    let clip = repo("assets/highway.mp4");
+    let o = run(&[
+        "bench",
+        clip.to_str().unwrap(),
+        "--frames",
+        "150",
+        "--preset",
+        "default",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["frames"], 150);
+    assert_eq!(r["end_to_end"]["frames"], 150);
+    for stage in ["decode", "background", "morphology", "components"] {
+        assert!(r["ms_per_frame"][stage].as_f64().unwrap() > 0.0, "{stage}");
+    }
+    let cv = &r["opencv_ms_per_frame"];
+    assert!(cv["morphology"].as_f64().unwrap() > 0.0);
+    assert!(cv["components"].as_f64().unwrap() > 0.0);
+    // OpenCV's morphology and components find exactly our blobs on every frame.
+    assert_eq!(cv["same_result"], true);
+    let o = run(&["bench", clip.to_str().unwrap(), "--preset", "nonesuch"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unknown preset"), "{}", stderr(&o));
+}

@@ -1,4 +1,4 @@
-//! `trafficscope bench [SOURCE] [--frames N] [--params FILE]`: ms per frame of each stage and
+//! `trafficscope bench [SOURCE] [--frames N] [--preset NAME] [--params FILE]`: ms per frame of each stage and
 //! end-to-end fps, as JSON (see `trafficscope::experiment::bench`).
 
 use std::path::PathBuf;
@@ -12,13 +12,17 @@ pub struct BenchArgs {
     /// Time only the first N frames (default: all).
     #[arg(long, value_name = "N")]
     pub frames: Option<usize>,
-    /// Parameter file (JSON, any subset of the keys `trafficscope params` prints).
+    /// Parameter file (JSON, any subset of the keys `trafficscope params` prints; over
+    /// --preset when both are given).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// A named parameter set: paper, default, … (`trafficscope params --list-presets`).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
-    let params = super::options::load_params(None, args.params.as_deref())?;
+    let params = super::options::load_params(args.preset.as_deref(), args.params.as_deref())?;
     let path = match &args.source {
         Some(p) => p.clone(),
         None => trafficscope::video::sample::sample_clip_path()?,

@@ -11,6 +11,9 @@
 //!    create) and recognition/counting (the aspect-ratio rule on every detection and the class
 //!    counter; the tracker applies it to new objects only, so this is an upper bound). The
 //!    per-pixel steps use all threads of the rayon pool, as in a real run.
+//!    Beside our morphology and components, OpenCV's (`morphologyEx` with the same elliptical
+//!    elements, `connectedComponentsWithStats` and the same area filter) run on the same mask,
+//!    timed apart and checked to give the same blobs: the figures that justify keeping ours.
 //! 2. **End to end**: [`crate::analysis::run::run`], exactly what `track` does (decoding on its own
 //!    thread, each frame's background test beside the detection and tracking of the frame
 //!    before), with the wall-clock time from opening the source to the last result.
@@ -47,6 +50,17 @@ impl StageMs {
     }
 }
 
+/// Milliseconds per frame of OpenCV's morphology and components on the same masks.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct OpencvMs {
+    /// `morphologyEx` close then open, on the unpacked mask.
+    pub morphology: f64,
+    /// `connectedComponentsWithStats` (8-connected), the area filter and the final mask.
+    pub components: f64,
+    /// Whether every frame's blobs (areas, boxes, centroids) and final mask were ours.
+    pub same_result: bool,
+}
+
 /// The end-to-end figure.
 #[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
 pub struct EndToEnd {
@@ -68,6 +82,8 @@ pub struct BenchReport {
     pub avx2: bool,
     /// Milliseconds per frame of each stage, timed one at a time on one thread of control.
     pub ms_per_frame: StageMs,
+    /// OpenCV's morphology and components on the same masks (not in the sum).
+    pub opencv_ms_per_frame: OpencvMs,
     /// The sum of the stages, ms per frame.
     pub sum_ms_per_frame: f64,
     /// The sum of the stages as frames per second.
@@ -98,6 +114,13 @@ pub fn bench(
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut source = open()?;
     let info = source.info().clone();
+    // The pixel sizes at this frame size, as the pipeline uses them (the end-to-end run scales
+    // them itself).
+    let run_params = params;
+    let scaled = params.at_frame_size(info.width, info.height);
+    let params = &scaled;
+    let mut cv = [Duration::ZERO; 2];
+    let mut cv_same = true;
     let mut t = [Duration::ZERO; 6];
     let mut frames = 0usize;
     let mut init: Vec<ColorImage> = Vec::new();
@@ -119,6 +142,9 @@ pub fn bench(
             // With shadow suppression when the parameters turn it on (in the same pass).
             model.apply_bits_shadowed(frame, params, &mut bits, shadow.as_ref())?;
             let s1 = Instant::now();
+            // The raw mask for OpenCV's morphology (not timed).
+            let raw = bits.to_mask();
+            let m0 = Instant::now();
             if !morphology::close_open_bits(
                 &mut bits,
                 params.close_radius,
@@ -133,8 +159,19 @@ pub fn bench(
                 bits.pack(&cleaned);
             }
             let s2 = Instant::now();
-            let (_mask, detections) = blobs::components_bits(&bits, params.min_area, &mut comp);
+            let (mask, detections) = blobs::components_bits(&bits, params.min_area, &mut comp);
             let s3 = Instant::now();
+            // OpenCV's, on the same raw mask (timed apart, compared).
+            let c0 = Instant::now();
+            let cleaned =
+                morphology::close_open_opencv(&raw, params.close_radius, params.open_radius)?;
+            let c1 = Instant::now();
+            let (cv_mask, cv_blobs) = blobs::components_opencv(&cleaned, params.min_area)?;
+            let c2 = Instant::now();
+            cv[0] += c1 - c0;
+            cv[1] += c2 - c1;
+            cv_same &= cv_mask == mask && cv_blobs == detections;
+            let s3b = Instant::now();
             let objects = tracker.step(frame_idx, &detections);
             let s4 = Instant::now();
             for d in &detections {
@@ -144,9 +181,9 @@ pub fn bench(
             std::hint::black_box(&objects);
             frame_idx += 1;
             t[1] += s1 - s;
-            t[2] += s2 - s1;
+            t[2] += s2 - m0;
             t[3] += s3 - s2;
-            t[4] += s4 - s3;
+            t[4] += s4 - s3b;
             t[5] += s5 - s4;
             Ok(())
         };
@@ -188,17 +225,17 @@ pub fn bench(
     }
     std::hint::black_box(counts);
     drop(source);
-    let summary = crate::analysis::run::run(open()?, params, Some(frames), |r| {
+    let summary = crate::analysis::run::run(open()?, run_params, Some(frames), |r| {
         std::hint::black_box(r);
         Ok(())
     })?;
-    Ok(report(
-        &info,
-        frames,
-        &t,
-        (init_frames, init_median),
-        summary,
-    ))
+    let mut r = report(&info, frames, &t, (init_frames, init_median), summary);
+    r.opencv_ms_per_frame = OpencvMs {
+        morphology: ms(cv[0], frames),
+        components: ms(cv[1], frames),
+        same_result: cv_same,
+    };
+    Ok(r)
 }
 
 /// The report from the stage times `t` (decode, background, morphology, components,
@@ -228,6 +265,7 @@ fn report(
         threads: rayon::current_num_threads(),
         avx2: crate::pipeline::background::has_avx2(),
         ms_per_frame: stages,
+        opencv_ms_per_frame: OpencvMs::default(),
         sum_ms_per_frame: sum,
         sum_fps: if sum > 0.0 { 1000.0 / sum } else { 0.0 },
         init_frames,
