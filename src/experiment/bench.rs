@@ -18,7 +18,7 @@
 //!    thread, each frame's background test beside the detection and tracking of the frame
 //!    before), with the wall-clock time from opening the source to the last result.
 
-use crate::image::ColorImage;
+use crate::image::{ColorImage, Mask};
 use crate::pipeline::{
     background::BackgroundModel, bitmask, blobs, classify::classify, morphology, Tracker,
 };
@@ -104,19 +104,63 @@ fn ms(d: Duration, n: usize) -> f64 {
 }
 
 /// Times the stages over up to `max_frames` frames of a source and the end-to-end run over the
-/// same frames. `open` opens the source afresh (it is read twice).
+/// same frames. `open` opens the source afresh (it is read three times: the stages, OpenCV's
+/// morphology and components beside ours, the end-to-end run).
 pub fn bench(
     open: impl Fn() -> Result<Box<dyn FrameSource>>,
     params: &Params,
     max_frames: Option<usize>,
 ) -> Result<BenchReport> {
     params.validate()?;
+    let ours = stage_pass(open()?, params, max_frames, false)?;
+    // OpenCV's steps in a pass of their own: between two frames they touch enough memory to
+    // slow the next frame's background test, which the first pass times.
+    let theirs = stage_pass(open()?, params, max_frames, true)?;
+    let summary = crate::analysis::run::run(open()?, params, Some(ours.frames), |r| {
+        std::hint::black_box(r);
+        Ok(())
+    })?;
+    let frames = ours.frames;
+    let mut r = report(
+        &ours.info,
+        frames,
+        &ours.t,
+        (ours.init_frames, ours.init_median),
+        summary,
+    );
+    r.opencv_ms_per_frame = OpencvMs {
+        morphology: ms(theirs.cv[0], theirs.frames),
+        components: ms(theirs.cv[1], theirs.frames),
+        same_result: theirs.cv_same,
+    };
+    Ok(r)
+}
+
+/// What one pass of [`stage_pass`] measured.
+struct StagePass {
+    info: crate::video::SourceInfo,
+    frames: usize,
+    /// Decode, background, morphology, components, tracking, recognition.
+    t: [Duration; 6],
+    init_frames: usize,
+    init_median: Duration,
+    /// OpenCV's morphology and components (with `opencv`), and whether they gave our blobs.
+    cv: [Duration; 2],
+    cv_same: bool,
+}
+
+/// One pass over up to `max_frames` frames of `source`, each stage timed on its own; with
+/// `opencv`, OpenCV's morphology and components also run on each frame's raw mask, timed apart
+/// and compared with ours.
+fn stage_pass(
+    mut source: Box<dyn FrameSource>,
+    params: &Params,
+    max_frames: Option<usize>,
+    opencv: bool,
+) -> Result<StagePass> {
     let limit = max_frames.unwrap_or(usize::MAX);
-    let mut source = open()?;
     let info = source.info().clone();
-    // The pixel sizes at this frame size, as the pipeline uses them (the end-to-end run scales
-    // them itself).
-    let run_params = params;
+    // The pixel sizes at this frame size, as the pipeline uses them.
     let scaled = params.at_frame_size(info.width, info.height);
     let params = &scaled;
     let mut cv = [Duration::ZERO; 2];
@@ -143,7 +187,7 @@ pub fn bench(
             model.apply_bits_shadowed(frame, params, &mut bits, shadow.as_ref())?;
             let s1 = Instant::now();
             // The raw mask for OpenCV's morphology (not timed).
-            let raw = bits.to_mask();
+            let raw = opencv.then(|| bits.to_mask());
             let m0 = Instant::now();
             if !morphology::close_open_bits(
                 &mut bits,
@@ -161,16 +205,9 @@ pub fn bench(
             let s2 = Instant::now();
             let (mask, detections) = blobs::components_bits(&bits, params.min_area, &mut comp);
             let s3 = Instant::now();
-            // OpenCV's, on the same raw mask (timed apart, compared).
-            let c0 = Instant::now();
-            let cleaned =
-                morphology::close_open_opencv(&raw, params.close_radius, params.open_radius)?;
-            let c1 = Instant::now();
-            let (cv_mask, cv_blobs) = blobs::components_opencv(&cleaned, params.min_area)?;
-            let c2 = Instant::now();
-            cv[0] += c1 - c0;
-            cv[1] += c2 - c1;
-            cv_same &= cv_mask == mask && cv_blobs == detections;
+            if let Some(raw) = &raw {
+                cv_same &= opencv_step(raw, params, (&mask, &detections), &mut cv)?;
+            }
             let s3b = Instant::now();
             let objects = tracker.step(frame_idx, &detections);
             let s4 = Instant::now();
@@ -224,18 +261,33 @@ pub fn bench(
         }
     }
     std::hint::black_box(counts);
-    drop(source);
-    let summary = crate::analysis::run::run(open()?, run_params, Some(frames), |r| {
-        std::hint::black_box(r);
-        Ok(())
-    })?;
-    let mut r = report(&info, frames, &t, (init_frames, init_median), summary);
-    r.opencv_ms_per_frame = OpencvMs {
-        morphology: ms(cv[0], frames),
-        components: ms(cv[1], frames),
-        same_result: cv_same,
-    };
-    Ok(r)
+    Ok(StagePass {
+        info,
+        frames,
+        t,
+        init_frames,
+        init_median,
+        cv,
+        cv_same,
+    })
+}
+
+/// OpenCV's morphology and components on the raw mask `raw`, each timed into `cv`; whether
+/// they give `ours` (the final mask and blobs).
+fn opencv_step(
+    raw: &Mask,
+    params: &Params,
+    ours: (&Mask, &[blobs::Blob]),
+    cv: &mut [Duration; 2],
+) -> Result<bool> {
+    let c0 = Instant::now();
+    let cleaned = morphology::close_open_opencv(raw, params.close_radius, params.open_radius)?;
+    let c1 = Instant::now();
+    let (mask, found) = blobs::components_opencv(&cleaned, params.min_area)?;
+    let c2 = Instant::now();
+    cv[0] += c1 - c0;
+    cv[1] += c2 - c1;
+    Ok(&mask == ours.0 && found == ours.1)
 }
 
 /// The report from the stage times `t` (decode, background, morphology, components,

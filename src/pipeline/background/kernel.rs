@@ -367,6 +367,33 @@ mod avx2 {
         }
     }
 
+    /// The 24 values of the 8 pixels from `ip` (frame), `mp` (mean) and `sp` (std), with
+    /// |frame − mean|.
+    #[target_feature(enable = "avx2,f16c")]
+    #[inline]
+    unsafe fn load_lanes<C: Cell>(
+        ip: *const u8,
+        mp: *const C,
+        sp: *const C,
+        abs_mask: __m256,
+    ) -> Lanes {
+        let lo = _mm_loadu_si128(ip.cast());
+        let hi = _mm_loadl_epi64(ip.add(16).cast());
+        let v = [
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(lo)),
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(lo, 8))),
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(hi)),
+        ];
+        let m = [load(mp), load(mp.add(8)), load(mp.add(16))];
+        let t = [load(sp), load(sp.add(8)), load(sp.add(16))];
+        let d = [
+            _mm256_and_ps(_mm256_sub_ps(v[0], m[0]), abs_mask),
+            _mm256_and_ps(_mm256_sub_ps(v[1], m[1]), abs_mask),
+            _mm256_and_ps(_mm256_sub_ps(v[2], m[2]), abs_mask),
+        ];
+        Lanes { v, m, t, d }
+    }
+
     /// Processes `counter.len()` pixels; the same operations as `kernel::pixel`. With
     /// `Out::Bits` the run must start at bit 0 of the row's first word.
     #[target_feature(enable = "avx2,f16c")]
@@ -417,36 +444,17 @@ mod avx2 {
         let cp = counter.as_mut_ptr();
         for s in 0..steps {
             let e = s * 24;
-            let lo = _mm_loadu_si128(ip.add(e).cast());
-            let hi = _mm_loadl_epi64(ip.add(e + 16).cast());
-            let v0 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(lo));
-            let v1 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(lo, 8)));
-            let v2 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(hi));
-            let m0 = load(mp.add(e));
-            let m1 = load(mp.add(e + 8));
-            let m2 = load(mp.add(e + 16));
-            let t0 = load(sp.add(e));
-            let t1 = load(sp.add(e + 8));
-            let t2 = load(sp.add(e + 16));
-            let d0 = _mm256_and_ps(_mm256_sub_ps(v0, m0), abs_mask);
-            let d1 = _mm256_and_ps(_mm256_sub_ps(v1, m1), abs_mask);
-            let d2 = _mm256_and_ps(_mm256_sub_ps(v2, m2), abs_mask);
-            // max(std, min_std): std is never NaN, so the operand order does not matter.
-            let f0 = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(
-                d0,
-                _mm256_mul_ps(c, _mm256_max_ps(t0, min_std)),
-            ));
-            let f1 = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(
-                d1,
-                _mm256_mul_ps(c, _mm256_max_ps(t1, min_std)),
-            ));
-            let f2 = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(
-                d2,
-                _mm256_mul_ps(c, _mm256_max_ps(t2, min_std)),
-            ));
-            let m = (_mm256_movemask_ps(_mm256_castsi256_ps(f0)) as u32)
-                | (_mm256_movemask_ps(_mm256_castsi256_ps(f1)) as u32) << 8
-                | (_mm256_movemask_ps(_mm256_castsi256_ps(f2)) as u32) << 16;
+            let lanes = load_lanes(ip.add(e), mp.add(e), sp.add(e), abs_mask);
+            // The 24 comparison bits (bit e: element e is foreground).
+            let mut m = 0u32;
+            for r in 0..3 {
+                // max(std, min_std): std is never NaN, so the operand order does not matter.
+                let f = _mm256_cmp_ps::<_CMP_GT_OQ>(
+                    lanes.d[r],
+                    _mm256_mul_ps(c, _mm256_max_ps(lanes.t[r], min_std)),
+                );
+                m |= (_mm256_movemask_ps(f) as u32) << (8 * r);
+            }
             if m == 0 {
                 // All 8 pixels background (most steps): the same values as the general path
                 // below with `fg` all zero — counters 0, mask 0, every lane updated — without
@@ -457,12 +465,6 @@ mod avx2 {
                 }
                 write_mask(kp, s, bits, _mm256_setzero_si256());
                 if update {
-                    let lanes = Lanes {
-                        v: [v0, v1, v2],
-                        m: [m0, m1, m2],
-                        t: [t0, t1, t2],
-                        d: [d0, d1, d2],
-                    };
                     learn_all(alpha, &lanes, mp.add(e), sp.add(e));
                 }
                 continue;
@@ -482,17 +484,11 @@ mod avx2 {
             // Still foreground after absorption: counter ≤ absorb.
             let fg = _mm256_andnot_si256(_mm256_cmpgt_epi32(cnt, absorb), fg);
             let shown = match &shadow {
-                Some(rule) => without_shadow(rule, fg, [v0, v1, v2], [m0, m1, m2]),
+                Some(rule) => without_shadow(rule, fg, lanes.v, lanes.m),
                 None => fg,
             };
             write_mask(kp, s, bits, shown);
             if update {
-                let lanes = Lanes {
-                    v: [v0, v1, v2],
-                    m: [m0, m1, m2],
-                    t: [t0, t1, t2],
-                    d: [d0, d1, d2],
-                };
                 learn(alpha, fg, spread, &lanes, mp.add(e), sp.add(e));
             }
         }
