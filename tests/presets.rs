@@ -188,19 +188,9 @@ fn tracks_read_the_same_as_the_old_layout() {
     }
 }
 
-fn data() -> Option<PathBuf> {
-    let d = repo().join("../shared/data");
-    if d.exists() {
-        return Some(d);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "{} is missing on CI",
-        d.display()
-    );
-    eprintln!("skipped: {} is not here", d.display());
-    None
-}
+#[path = "common/data.rs"]
+mod shared;
+use shared::shared_data as data;
 
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()

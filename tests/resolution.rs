@@ -7,24 +7,13 @@
 use opencv::core::Size;
 use opencv::imgproc;
 use opencv::prelude::*;
-use std::path::PathBuf;
 use trafficscope::image::ColorImage;
 use trafficscope::video::{FrameSource, SourceInfo};
 use trafficscope::{video, Params};
 
-fn data() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.exists() {
-        return Some(d);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "{} is missing on CI",
-        d.display()
-    );
-    eprintln!("skipped: {} is not here", d.display());
-    None
-}
+#[path = "common/data.rs"]
+mod shared;
+use shared::shared_data as data;
 
 /// Another source's frames resized to `width × height` (bicubic).
 struct Resized {
