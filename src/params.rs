@@ -213,6 +213,29 @@ pub struct Params {
         skip_serializing_if = "off::is_scale_reference_height"
     )]
     pub scale_reference_height: u32,
+    /// With `scale_to_frame`: lengths along x follow the frame's width and along y its height
+    /// (fractions of each), so that the same footage stretched to another aspect ratio holds
+    /// exactly; off: both follow √(frame area) ([`Params::at_frame_size`]).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub scale_axes: bool,
+    /// Set by [`Params::at_frame_size`] with `scale_axes` on a frame whose aspect is not the
+    /// reference's: the vertical morphology radii and the map into the tracker's isotropic
+    /// coordinates. Not a parameter (never read from or written to a file).
+    #[serde(skip)]
+    pub frame_axes: Option<FrameAxes>,
+}
+
+/// The per-axis geometry of a frame whose aspect ratio differs from the reference's
+/// (`scale_axes`): `close_radius` and `open_radius` are then the horizontal radii.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameAxes {
+    /// Vertical radius of the closing and of the opening element.
+    pub close_radius_y: u32,
+    pub open_radius_y: u32,
+    /// The tracker works in coordinates `(x·nx, y·ny)`, where a length is the same along both
+    /// axes; `nx·ny = 1`.
+    pub nx: f64,
+    pub ny: f64,
 }
 
 fn one() -> u32 {
@@ -323,6 +346,8 @@ impl Params {
             scale_to_frame: false,
             scale_reference_width: off::scale_reference_width(),
             scale_reference_height: off::scale_reference_height(),
+            scale_axes: false,
+            frame_axes: None,
         }
     }
 }
@@ -384,6 +409,7 @@ impl Params {
             "scale_to_frame" => f64::from(u8::from(self.scale_to_frame)),
             "scale_reference_width" => f64::from(self.scale_reference_width),
             "scale_reference_height" => f64::from(self.scale_reference_height),
+            "scale_axes" => f64::from(u8::from(self.scale_axes)),
             _ => return None,
         })
     }
@@ -437,6 +463,7 @@ impl Params {
             "scale_to_frame" => self.scale_to_frame = v != 0.0,
             "scale_reference_width" => self.scale_reference_width = v as u32,
             "scale_reference_height" => self.scale_reference_height = v as u32,
+            "scale_axes" => self.scale_axes = v != 0.0,
             _ => return Err(unknown_key(key)),
         }
         Ok(())

@@ -92,3 +92,95 @@ fn vtest_scaled_evenly_counts_what_it_counts_natively() {
         );
     }
 }
+
+/// The default preset on `source`: the counts, and the IDF1 of its tracks on PETS S2L1 frames
+/// 1–400 (`gt.txt`, pedestrians) after its boxes are scaled by `(1/fx, 1/fy)` back to the
+/// native frame (`eval` of the CLI).
+fn run_scored(
+    source: Box<dyn FrameSource>,
+    params: &Params,
+    (fx, fy): (f64, f64),
+) -> ([u32; 3], f64) {
+    let mut lines = String::new();
+    let s = trafficscope::analysis::run::run(source, params, None, |r| {
+        trafficscope::analysis::output::mot_lines(r, &mut lines);
+        Ok(())
+    })
+    .unwrap();
+    let tracks = trafficscope::analysis::output::final_tracks(&lines, &s.objects);
+    let mut native = String::new();
+    for line in tracks.lines() {
+        let mut f: Vec<String> = line.split(',').map(str::to_string).collect();
+        for (k, scale) in [(2, fx), (3, fy), (4, fx), (5, fy)] {
+            f[k] = format!("{:.2}", f[k].parse::<f64>().unwrap() / scale);
+        }
+        native.push_str(&f.join(","));
+        native.push('\n');
+    }
+    let dir = std::env::temp_dir().join(format!("ts_resolution_{}_{fx}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (pred, report) = (dir.join("tracks.txt"), dir.join("eval.json"));
+    std::fs::write(&pred, native).unwrap();
+    let gt = data().unwrap().join("pets2009-s2l1/gt.txt");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_trafficscope"))
+        .args(["eval", "--gt"])
+        .arg(&gt)
+        .arg("--pred")
+        .arg(&pred)
+        .args([
+            "--frames",
+            "1..400",
+            "--class",
+            "pedestrian",
+            "--format",
+            "json",
+            "--out",
+        ])
+        .arg(&report)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let c = s.counts;
+    (
+        [c.car, c.bike, c.pedestrian],
+        v["clear"]["idf1"].as_f64().unwrap(),
+    )
+}
+
+#[test]
+fn vtest_stretched_to_1920x1080_tracks_as_well_as_natively() {
+    let Some(data) = data() else { return };
+    let clip = data.join("pets2009-s2l1/vtest.avi");
+    let params = Params::recommended();
+    assert!(params.scale_axes, "the default preset scales each axis");
+    let (native, native_idf1) = run_scored(video::open(&clip).unwrap(), &params, (1.0, 1.0));
+    // 2.5 × 1.875: the 1920x1080 clip of `scripts/make_long_clip.sh`, without its H.264.
+    let stretch = (1920.0 / 768.0, 1080.0 / 576.0);
+    let stretched = || Box::new(Resized::new(video::open(&clip).unwrap(), 1920, 1080));
+    let (axes, axes_idf1) = run_scored(stretched(), &params, stretch);
+    eprintln!(
+        "vtest.avi (car/bike/pedestrian, PETS 1-400 IDF1): 768x576 {native:?} {native_idf1:.3}, \
+         1920x1080 {axes:?} {axes_idf1:.3}"
+    );
+    if std::env::var_os("TS_AREA_ONLY").is_some() {
+        let p = Params {
+            scale_axes: false,
+            ..params.clone()
+        };
+        let (c, idf1) = run_scored(stretched(), &p, stretch);
+        eprintln!("with scale_axes off: {c:?} {idf1:.3}");
+    }
+    assert!(axes[0] + axes[1] <= 1, "{axes:?}");
+    assert!(
+        axes[2].abs_diff(native[2]) <= 3,
+        "1920x1080: {} pedestrians against {} natively",
+        axes[2],
+        native[2]
+    );
+    assert!(
+        axes_idf1 >= native_idf1 - 0.02,
+        "1920x1080: IDF1 {axes_idf1:.3} against {native_idf1:.3} natively"
+    );
+}

@@ -189,17 +189,10 @@ fn stage_pass(
             // The raw mask for OpenCV's morphology (not timed).
             let raw = opencv.then(|| bits.to_mask());
             let m0 = Instant::now();
-            if !morphology::close_open_bits(
-                &mut bits,
-                params.close_radius,
-                params.open_radius,
-                &mut morph,
-            )? {
-                let cleaned = morphology::close_open_opencv(
-                    &bits.to_mask(),
-                    params.close_radius,
-                    params.open_radius,
-                )?;
+            let (close_y, open_y) = params.radii_y();
+            let radii = ((params.close_radius, close_y), (params.open_radius, open_y));
+            if !morphology::close_open_bits_xy(&mut bits, radii.0, radii.1, &mut morph)? {
+                let cleaned = morphology::close_open_opencv_xy(&bits.to_mask(), radii.0, radii.1)?;
                 bits.pack(&cleaned);
             }
             let s2 = Instant::now();
@@ -281,7 +274,12 @@ fn opencv_step(
     cv: &mut [Duration; 2],
 ) -> Result<bool> {
     let c0 = Instant::now();
-    let cleaned = morphology::close_open_opencv(raw, params.close_radius, params.open_radius)?;
+    let (close_y, open_y) = params.radii_y();
+    let cleaned = morphology::close_open_opencv_xy(
+        raw,
+        (params.close_radius, close_y),
+        (params.open_radius, open_y),
+    )?;
     let c1 = Instant::now();
     let (mask, found) = blobs::components_opencv(&cleaned, params.min_area)?;
     let c2 = Instant::now();

@@ -87,6 +87,7 @@ const BEST_SIZES: &[(&str, f64)] = &[
     ("scale_to_frame", 1.0),
     ("scale_reference_width", 640.0),
     ("scale_reference_height", 480.0),
+    ("scale_axes", 1.0),
 ];
 
 /// The tracking of the best measured configuration: tentative objects, re-identification,

@@ -15,7 +15,7 @@
 //! 200 px² is taken as the value at 320×240 (the default reference). A larger reference gives
 //! the whole-pixel radii finer steps at common sizes.
 
-use super::{spec, Params};
+use super::{spec, FrameAxes, Params};
 
 /// The parameters that are pixel sizes, with the power of the scale they follow (1 for a
 /// length, 2 for an area).
@@ -61,8 +61,24 @@ impl Params {
         Some(x.clamp(s.min, s.max))
     }
 
+    /// The scales along x and y at a `width × height` frame, with `scale_axes`: `w / W` and
+    /// `h / H`; `None` without it, or when they are equal (then [`Params::pixel_scale`] is
+    /// both).
+    pub fn axis_scales(&self, width: usize, height: usize) -> Option<(f64, f64)> {
+        if !self.scale_to_frame || !self.scale_axes || width == 0 || height == 0 {
+            return None;
+        }
+        let sx = width as f64 / f64::from(self.scale_reference_width.max(1));
+        let sy = height as f64 / f64::from(self.scale_reference_height.max(1));
+        ((sx - sy).abs() > 1e-9 * sx.max(sy)).then_some((sx, sy))
+    }
+
     /// The parameters the pipeline uses at a `width × height` frame: with `scale_to_frame` on,
     /// each pixel size in [`PIXEL_KEYS`] scaled ([`Params::pixel_value`]); otherwise `self`.
+    /// With `scale_axes` on a frame of another aspect than the reference's, the morphology
+    /// radii are `r·w/W` across and `r·h/H` down ([`FrameAxes`]), areas scale by the area
+    /// ratio, and the tracker's lengths by its square root in coordinates where x is divided
+    /// by `(w/W)/s` and y by `(h/H)/s`: there the stretched scene is the same along both axes.
     pub fn at_frame_size(&self, width: usize, height: usize) -> Params {
         let mut p = self.clone();
         if !self.scale_to_frame {
@@ -74,7 +90,33 @@ impl Params {
                 let _ = p.set(key, v);
             }
         }
+        p.frame_axes = None;
+        if let Some((sx, sy)) = self.axis_scales(width, height) {
+            let radius = |key: &str, scale: f64| {
+                let v = self.get(key).unwrap_or(0.0);
+                let max = spec(key).map_or(f64::MAX, |s| s.max);
+                (v * scale).round().clamp(0.0, max) as u32
+            };
+            let s = (sx * sy).sqrt();
+            p.close_radius = radius("close_radius", sx);
+            p.open_radius = radius("open_radius", sx);
+            p.frame_axes = Some(FrameAxes {
+                close_radius_y: radius("close_radius", sy),
+                open_radius_y: radius("open_radius", sy),
+                nx: s / sx,
+                ny: s / sy,
+            });
+        }
         p
+    }
+
+    /// The vertical radii of the closing and opening elements (the horizontal ones with
+    /// elements that are circles).
+    pub fn radii_y(&self) -> (u32, u32) {
+        match self.frame_axes {
+            Some(a) => (a.close_radius_y, a.open_radius_y),
+            None => (self.close_radius, self.open_radius),
+        }
     }
 
     /// Lines describing the pixel value of each pixel-size parameter at a frame size (for
@@ -169,5 +211,52 @@ mod tests {
         // A tiny frame keeps values in range.
         let t = q.at_frame_size(8, 6);
         assert!(t.search_window >= 1.0 && t.validate().is_ok());
+    }
+
+    #[test]
+    fn scale_axes_scales_radii_along_each_axis_and_the_tracker_isotropically() {
+        let q = Params {
+            scale_to_frame: true,
+            scale_axes: true,
+            scale_reference_width: 640,
+            scale_reference_height: 480,
+            close_radius: 3,
+            open_radius: 2,
+            min_area: 400,
+            search_window: 60.0,
+            ..Params::default()
+        };
+        // 1920x1080: 3 across, 2.25 down.
+        let r = q.at_frame_size(1920, 1080);
+        let a = r.frame_axes.expect("1920x1080 is not 4:3");
+        assert_eq!((r.close_radius, a.close_radius_y), (9, 7));
+        assert_eq!((r.open_radius, a.open_radius_y), (6, 5));
+        assert_eq!(r.radii_y(), (7, 5));
+        let s = (3.0f64 * 2.25).sqrt();
+        assert!((a.nx - s / 3.0).abs() < 1e-12 && (a.ny - s / 2.25).abs() < 1e-12);
+        // Areas by the area ratio, the tracker's lengths by its root (in its coordinates).
+        assert_eq!(r.min_area, (400.0f64 * 6.75).round() as u32);
+        assert!((r.search_window - 60.0 * s).abs() < 1e-9);
+        // The reference's aspect: circles, as without scale_axes.
+        let same = q.at_frame_size(1280, 960);
+        assert_eq!(same.frame_axes, None);
+        assert_eq!(
+            same,
+            Params {
+                scale_axes: true,
+                ..q.clone()
+            }
+            .at_frame_size(1280, 960)
+        );
+        assert_eq!((same.close_radius, same.radii_y()), (6, (6, 4)));
+        let off = Params {
+            scale_axes: false,
+            ..q.clone()
+        };
+        assert_eq!(off.at_frame_size(1920, 1080).frame_axes, None);
+        assert_eq!(
+            off.at_frame_size(1920, 1080).close_radius,
+            (3.0 * s).round() as u32
+        );
     }
 }

@@ -28,6 +28,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "with scale_to_frame: width of the frame at which pixel sizes hold" },
     ParamSpec { key: "scale_reference_height", stage: Detection, kind: Int, min: 16.0, max: 100_000.0, unit: "px", paper: None,
         doc: "with scale_to_frame: height of the frame at which pixel sizes hold" },
+    ParamSpec { key: "scale_axes", stage: Detection, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
+        doc: "with scale_to_frame: lengths along x follow the frame's width and along y its height (a stretched frame holds exactly)" },
     ParamSpec { key: "search_window", stage: Tracking, kind: Float, min: 1.0, max: 10_000.0, unit: "px", paper: None,
         doc: "half-size of the search window around a prediction" },
     ParamSpec { key: "max_missed", stage: Tracking, kind: Int, min: 1.0, max: 100_000.0, unit: "frames", paper: Some(5.0),

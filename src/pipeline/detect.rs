@@ -69,12 +69,13 @@ pub fn detect_packed(
         roi.check_size(scratch.bits.width, scratch.bits.height)?;
     }
     let region = roi.map(Roi::bits);
-    let (close, open) = (params.close_radius, params.open_radius);
+    let (close_y, open_y) = params.radii_y();
+    let (close, open) = ((params.close_radius, close_y), (params.open_radius, open_y));
     let s = scratch;
-    if !morphology::close_open_bits(&mut s.bits, close, open, &mut s.morph)? {
-        // `close_open_bits` left the bits as they were.
+    if !morphology::close_open_bits_xy(&mut s.bits, close, open, &mut s.morph)? {
+        // `close_open_bits_xy` left the bits as they were.
         let raw = s.bits.to_mask();
-        let cleaned = morphology::close_open_opencv(&raw, close, open)?;
+        let cleaned = morphology::close_open_opencv_xy(&raw, close, open)?;
         if region.is_none() {
             return blobs::components_with(&cleaned, params.min_area, &mut s.comp);
         }

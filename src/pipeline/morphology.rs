@@ -12,23 +12,26 @@ use opencv::core::{Mat, Point, Size, BORDER_CONSTANT};
 use opencv::imgproc;
 use opencv::prelude::*;
 
-fn element(radius: u32) -> Result<Mat> {
-    let d = 2 * radius as i32 + 1;
+/// A structuring element's radii across and down: `(rx, ry)`, a `(2rx+1)×(2ry+1)` ellipse.
+pub type Radii = (u32, u32);
+
+fn element((rx, ry): Radii) -> Result<Mat> {
     Ok(imgproc::get_structuring_element(
         imgproc::MORPH_ELLIPSE,
-        Size::new(d, d),
+        Size::new(2 * rx as i32 + 1, 2 * ry as i32 + 1),
         Point::new(-1, -1),
     )?)
 }
 
-/// OpenCV's elliptical element of a radius as rows `(dy, half_width)`: row `dy` of the element
-/// covers `dx` in `−half_width..=half_width`. `None` if a row is not one run centred on the
-/// anchor (OpenCV's ellipses always are; then the OpenCV path is used).
-fn element_rows(radius: u32) -> Result<Option<Vec<(isize, usize)>>> {
-    let el = element(radius)?;
-    let d = 2 * radius as usize + 1;
+/// OpenCV's elliptical element of radii `(rx, ry)` as rows `(dy, half_width)`: row `dy` of the
+/// element covers `dx` in `−half_width..=half_width`. `None` if a row is not one run centred on
+/// the anchor (OpenCV's ellipses always are; then the OpenCV path is used).
+fn element_rows(radii: Radii) -> Result<Option<Vec<(isize, usize)>>> {
+    let el = element(radii)?;
+    let (rx, ry) = radii;
+    let d = 2 * rx as usize + 1;
     let bytes = el.data_bytes()?;
-    let mut rows = Vec::with_capacity(d);
+    let mut rows = Vec::with_capacity(2 * ry as usize + 1);
     for (y, row) in bytes.chunks_exact(d).enumerate() {
         let set: Vec<usize> = (0..d).filter(|&x| row[x] != 0).collect();
         let Some((&lo, &hi)) = set.first().zip(set.last()) else {
@@ -37,12 +40,12 @@ fn element_rows(radius: u32) -> Result<Option<Vec<(isize, usize)>>> {
         if hi - lo + 1 != set.len() || lo + hi != d - 1 {
             return Ok(None);
         }
-        rows.push((y as isize - radius as isize, radius as usize - lo));
+        rows.push((y as isize - ry as isize, rx as usize - lo));
     }
     Ok(Some(rows))
 }
 
-fn morph_opencv(src: &Mat, op: i32, radius: u32) -> Result<Mat> {
+fn morph_opencv(src: &Mat, op: i32, radius: Radii) -> Result<Mat> {
     let mut dst = Mat::default();
     imgproc::morphology_ex(
         src,
@@ -60,12 +63,22 @@ fn morph_opencv(src: &Mat, op: i32, radius: u32) -> Result<Mat> {
 /// The reference: OpenCV's `morphologyEx` (closing, then opening). [`close_open`] gives the
 /// same masks, faster; tests and benchmarks compare the two.
 pub fn close_open_opencv(mask: &Mask, close_radius: u32, open_radius: u32) -> Result<Mask> {
+    close_open_opencv_xy(
+        mask,
+        (close_radius, close_radius),
+        (open_radius, open_radius),
+    )
+}
+
+/// [`close_open_opencv`] with elements of radii `(rx, ry)` (an operation is skipped when both
+/// its radii are 0).
+pub fn close_open_opencv_xy(mask: &Mask, close: Radii, open: Radii) -> Result<Mask> {
     let mut cur: Mat = mask.as_mat()?.try_clone()?;
-    if close_radius > 0 {
-        cur = morph_opencv(&cur, imgproc::MORPH_CLOSE, close_radius)?;
+    if close != (0, 0) {
+        cur = morph_opencv(&cur, imgproc::MORPH_CLOSE, close)?;
     }
-    if open_radius > 0 {
-        cur = morph_opencv(&cur, imgproc::MORPH_OPEN, open_radius)?;
+    if open != (0, 0) {
+        cur = morph_opencv(&cur, imgproc::MORPH_OPEN, open)?;
     }
     Mask::from_mat(&cur)
 }
@@ -80,11 +93,11 @@ pub struct MorphScratch {
     a: BitImage,
     tmp: BitImage,
     rows: Vec<Vec<u64>>,
-    elements: Vec<(u32, Option<Element>)>,
+    elements: Vec<(Radii, Option<Element>)>,
 }
 
 impl MorphScratch {
-    fn rows_of(&mut self, radius: u32) -> Result<Option<Vec<(isize, usize)>>> {
+    fn rows_of(&mut self, radius: Radii) -> Result<Option<Vec<(isize, usize)>>> {
         if let Some((_, r)) = self.elements.iter().find(|(r, _)| *r == radius) {
             return Ok(r.clone());
         }
@@ -103,12 +116,24 @@ pub fn close_open_bits(
     open_radius: u32,
     scratch: &mut MorphScratch,
 ) -> Result<bool> {
-    let close = if close_radius > 0 {
+    let (c, o) = (close_radius, open_radius);
+    close_open_bits_xy(img, (c, c), (o, o), scratch)
+}
+
+/// [`close_open_bits`] with elements of radii `(rx, ry)` (an operation is skipped when both
+/// its radii are 0).
+pub fn close_open_bits_xy(
+    img: &mut BitImage,
+    close_radius: Radii,
+    open_radius: Radii,
+    scratch: &mut MorphScratch,
+) -> Result<bool> {
+    let close = if close_radius != (0, 0) {
         Some(scratch.rows_of(close_radius)?)
     } else {
         None
     };
-    let open = if open_radius > 0 {
+    let open = if open_radius != (0, 0) {
         Some(scratch.rows_of(open_radius)?)
     } else {
         None
@@ -279,6 +304,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn packed_morphology_equals_opencv_with_elements_wider_than_tall_and_taller_than_wide() {
+        let mut scratch = MorphScratch::default();
+        for (i, &(w, h)) in [(65usize, 7usize), (130, 40), (200, 33)].iter().enumerate() {
+            for density in [20, 50, 80] {
+                let m = random_mask(i as u64 * 77 + density, w, h, density);
+                for (c, o) in [
+                    ((4, 3), (2, 2)),
+                    ((2, 3), (1, 2)),
+                    ((8, 6), (5, 4)),
+                    ((0, 2), (3, 0)),
+                    ((3, 4), (0, 0)),
+                ] {
+                    let want = close_open_opencv_xy(&m, c, o).unwrap();
+                    let mut bits = BitImage::default();
+                    bits.pack(&m);
+                    assert!(close_open_bits_xy(&mut bits, c, o, &mut scratch).unwrap());
+                    assert_eq!(
+                        bits.to_mask(),
+                        want,
+                        "{w}x{h} density {density} close {c:?} open {o:?}"
+                    );
+                }
+            }
+        }
+        // A wide element is not a round one: a bar 3 wide and 9 tall survives an opening 1
+        // across and 3 down (a 3×7 ellipse: all but its corners), not one 3 across and 1 down (7×3).
+        let mut m = Mask::new(12, 12);
+        for y in 1..10 {
+            for x in 3..6 {
+                m.set(x, y, true);
+            }
+        }
+        let tall = close_open_opencv_xy(&m, (0, 0), (1, 3)).unwrap();
+        assert!(tall.data.iter().filter(|&&v| v != 0).count() >= 20);
+        let wide = close_open_opencv_xy(&m, (0, 0), (3, 1)).unwrap();
+        assert!(wide.data.iter().all(|&v| v == 0));
     }
 
     #[test]

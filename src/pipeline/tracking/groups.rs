@@ -2,6 +2,7 @@
 //! documentation of [`crate::pipeline::tracking`]).
 
 use super::assignment::{assign, box_dist, dist};
+use super::axes::frame_box;
 use super::records::{GroupLink, HiddenObject, TrajectoryPoint};
 use super::tracker::{finish_record, Track, Tracker};
 use crate::pipeline::blobs::{BBox, Blob};
@@ -87,7 +88,12 @@ impl Tracker {
     /// A new group from blob `d` with the visible objects `members` (indices into `live`) as
     /// its children; its velocity is their mean. Returns its id.
     pub(super) fn new_group(&mut self, frame_idx: usize, d: &Blob, members: &[usize]) -> u32 {
-        let mut group = self.new_track(frame_idx, d, classify(&d.bbox, &self.params), true);
+        let mut group = self.new_track(
+            frame_idx,
+            d,
+            classify(&frame_box(self.params.frame_axes, &d.bbox), &self.params),
+            true,
+        );
         let n = members.len().max(1) as f64;
         let (mut vx, mut vy) = (0.0, 0.0);
         for &i in members {

@@ -60,6 +60,7 @@
 
 pub mod appearance;
 pub mod assignment;
+mod axes;
 mod groups;
 pub mod kalman;
 pub mod records;

@@ -3,6 +3,7 @@
 
 use super::appearance::Appearance;
 use super::assignment::{assign, dist};
+use super::axes::frame_box;
 use super::kalman::{Estimate, KalmanModel};
 use super::records::{Counts, ObjectRecord, TrackObservation, TrajectoryPoint};
 use crate::class::Class;
@@ -130,6 +131,26 @@ impl Tracker {
         detections: &[Blob],
         appearances: &[Appearance],
     ) -> Vec<TrackObservation> {
+        match self.params.frame_axes {
+            Some(a) => {
+                let axes = super::axes::Axes::of(&a);
+                let inside: Vec<Blob> = detections.iter().map(|d| axes.blob_in(d)).collect();
+                let mut out = self.step_inside(frame_idx, &inside, appearances);
+                out.iter_mut().for_each(|o| axes.observation_out(o));
+                out
+            }
+            None => self.step_inside(frame_idx, detections, appearances),
+        }
+    }
+
+    /// [`Tracker::step_with`] in the tracker's own coordinates (those of the frame, or with
+    /// `scale_axes` on a stretched frame, [`super::axes`]).
+    fn step_inside(
+        &mut self,
+        frame_idx: usize,
+        detections: &[Blob],
+        appearances: &[Appearance],
+    ) -> Vec<TrackObservation> {
         let (split, sliced) = self.split_wide(detections);
         let detections: &[Blob] = split.as_deref().unwrap_or(detections);
         self.appearances.clear();
@@ -169,7 +190,7 @@ impl Tracker {
             if det_used[j] {
                 continue;
             }
-            let class = classify(&d.bbox, &self.params);
+            let class = classify(&frame_box(self.params.frame_axes, &d.bbox), &self.params);
             let mut t = self.new_track(frame_idx, d, class, false);
             t.confirmed = self.confirm_hits <= 1;
             t.record.confirmed = t.confirmed;
@@ -431,7 +452,10 @@ impl Tracker {
             missed: 0,
             hidden_in: None,
             members: Vec::new(),
-            shapes: vec![Shape::of(&d.bbox, d.area)],
+            shapes: vec![Shape::of(
+                &frame_box(self.params.frame_axes, &d.bbox),
+                d.area,
+            )],
             confirmed: true,
             appearance: Appearance::default(),
         }
@@ -465,7 +489,10 @@ impl Tracker {
         t.bbox = d.bbox;
         t.area = d.area;
         t.missed = 0;
-        t.shapes.push(Shape::of(&d.bbox, d.area));
+        t.shapes.push(Shape::of(
+            &frame_box(self.params.frame_axes, &d.bbox),
+            d.area,
+        ));
         t.record.last_frame_idx = frame_idx;
         t.record.trajectory.push(TrajectoryPoint {
             frame_idx,
@@ -507,7 +534,10 @@ impl Tracker {
         t.bbox = d.bbox;
         t.area = d.area;
         t.missed = 0;
-        t.shapes.push(Shape::of(&d.bbox, d.area));
+        t.shapes.push(Shape::of(
+            &frame_box(self.params.frame_axes, &d.bbox),
+            d.area,
+        ));
         t.record.last_frame_idx = frame_idx;
         t.record.trajectory.push(TrajectoryPoint {
             frame_idx,
@@ -525,12 +555,11 @@ impl Tracker {
             self.finished.push(finish_record(t));
         }
         self.finished.sort_by_key(|r| r.id);
+        if let Some(a) = self.params.frame_axes {
+            let axes = super::axes::Axes::of(&a);
+            self.finished.iter_mut().for_each(|r| axes.record_out(r));
+        }
         (self.finished, self.counts)
-    }
-
-    /// The objects finished so far (deleted from the live list).
-    pub fn finished(&self) -> &[ObjectRecord] {
-        &self.finished
     }
 }
 
