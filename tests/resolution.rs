@@ -143,6 +143,14 @@ fn run_scored(
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     let c = s.counts;
+    // The totals are the objects marked counted (an object whose class was revised in the
+    // frame it was confirmed in was once counted twice: 21 against 20 at 1920x1080).
+    let counted = s.objects.iter().filter(|r| r.counted()).count();
+    assert_eq!(
+        c.total() as usize,
+        counted,
+        "totals {c:?}, {counted} objects counted"
+    );
     (
         [c.car, c.bike, c.pedestrian],
         v["clear"]["idf1"].as_f64().unwrap(),

@@ -54,7 +54,12 @@ impl Params {
             return Some(v);
         }
         let s = spec(key)?;
-        let mut x = v * self.pixel_scale(width, height).powi(power);
+        let scale = match self.axis_scales(width, height) {
+            // The morphology radii across ([`Params::radii_y`] has them down).
+            Some((sx, _)) if matches!(key, "close_radius" | "open_radius") => sx,
+            _ => self.pixel_scale(width, height),
+        };
+        let mut x = v * scale.powi(power);
         if s.kind != super::Kind::Float {
             x = x.round();
         }
@@ -122,14 +127,22 @@ impl Params {
     /// Lines describing the pixel value of each pixel-size parameter at a frame size (for
     /// `params --describe` and the app).
     pub fn describe_pixels(&self, width: usize, height: usize) -> Vec<String> {
+        let at = self.at_frame_size(width, height);
         PIXEL_KEYS
             .iter()
             .filter_map(|&(key, _)| {
                 let v = self.pixel_value(key, width, height)?;
                 let unit = spec(key).map_or("", |s| s.unit);
+                let down = match (at.frame_axes, key) {
+                    (Some(a), "close_radius") => {
+                        format!(" across, {} {unit} down", a.close_radius_y)
+                    }
+                    (Some(a), "open_radius") => format!(" across, {} {unit} down", a.open_radius_y),
+                    _ => String::new(),
+                };
                 Some(if self.scale_to_frame {
                     format!(
-                        "{key} = {} {unit} at {width}x{height} ({} at {}x{})",
+                        "{key} = {} {unit}{down} at {width}x{height} ({} at {}x{})",
                         trim(v),
                         self.display_value(key),
                         self.scale_reference_width,

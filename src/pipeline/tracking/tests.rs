@@ -557,3 +557,29 @@ fn a_lost_object_is_reidentified_near_its_prediction() {
     assert_eq!(obs[0].id, 2);
     assert_eq!(t.counts().total(), 2);
 }
+
+#[test]
+fn a_class_revised_as_the_object_is_confirmed_is_counted_once() {
+    // Confirmed at its third detection, which turns its class from car to bike (median
+    // height/width of 0.33, 1.3 and 4); with re-identification on, its count waits for the end
+    // of that frame.
+    let p = Params {
+        confirm_hits: 3,
+        confirm_window: 3,
+        reid_frames: 10,
+        classify_after: 1,
+        search_window: 50.0,
+        ..Params::paper()
+    };
+    let boxes = [(30.0, 10.0), (20.0, 26.0), (10.0, 40.0)];
+    let mut t = Tracker::new(&p);
+    for (k, &(w, h)) in boxes.iter().enumerate() {
+        t.step(k, &[blob(100.0 - w / 2.0, 100.0 - h / 2.0, w, h)]);
+    }
+    let counted_now = t.counts();
+    let (records, counts) = t.finish();
+    assert_eq!(records.len(), 1, "{records:?}");
+    assert_eq!(records[0].class, Class::Bike);
+    assert_eq!((counts.car, counts.bike, counts.pedestrian), (0, 1, 0));
+    assert_eq!(counted_now, counts);
+}

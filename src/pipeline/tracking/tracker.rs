@@ -470,7 +470,9 @@ impl Tracker {
         }
         if let Some(c) = classify_over_time(&t.shapes, &self.params) {
             if c != t.record.class {
-                if t.confirmed {
+                // Confirmed in this frame and waiting for re-identification: not counted yet
+                // (it is counted at the end of the frame, in the class it has then).
+                if t.confirmed && !self.pending_reid.contains(&t.record.id) {
                     self.counts.remove(t.record.class);
                     self.counts.add(c);
                 }
