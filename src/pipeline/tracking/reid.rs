@@ -1,6 +1,7 @@
 //! Re-identification (`reid_frames`): a confirmed object lost (deleted after `max_missed`
 //! misses) waits hidden, predicted, for `reid_frames` more frames; an object that appears near
-//! its prediction with similar colours is taken for it coming back.
+//! its prediction, or near where it was last detected, with similar colours is taken for it
+//! coming back.
 //!
 //! With `confirm_hits` 1 a detection left over by the association is matched to the lost
 //! objects at once. With tentative objects the match waits until the new object is confirmed
@@ -111,7 +112,8 @@ impl Tracker {
     }
 
     /// The cost of taking an earlier object `l` back in a box at `bbox` whose colours are
-    /// `colour` away from its own, or `None` when they do not match: near its prediction (its
+    /// `colour` away from its own, or `None` when they do not match: near its prediction or its
+    /// last detected centre (its
     /// search window widened by three standard deviations of the predicted position) and alike
     /// in colour (`reid_max_distance`). (A gate on the area was tried: on PETS it kept objects
     /// that had come back from being re-identified, fragmenting the counts.)
@@ -121,7 +123,13 @@ impl Tracker {
             .max(0.0)
             .sqrt();
         let radius = self.search_window + 3.0 * sd;
-        let near = dist(l.predicted, bbox.center());
+        // Near where it is predicted to be, or where it was last detected (an object that
+        // stopped, or whose last detections threw its velocity: its prediction runs away).
+        let seen = l.record.trajectory.iter().rev().find(|p| p.detected);
+        let near = match seen {
+            Some(p) => dist(l.predicted, bbox.center()).min(dist((p.x, p.y), bbox.center())),
+            None => dist(l.predicted, bbox.center()),
+        };
         (near <= radius && colour <= self.params.reid_max_distance)
             .then_some(colour + near / radius)
     }

@@ -583,3 +583,45 @@ fn a_class_revised_as_the_object_is_confirmed_is_counted_once() {
     assert_eq!((counts.car, counts.bike, counts.pedestrian), (0, 1, 0));
     assert_eq!(counted_now, counts);
 }
+
+#[test]
+fn an_object_back_where_it_was_last_seen_is_re_identified_though_its_prediction_ran_off() {
+    // Still at x = 100 for 10 frames, then three detections 28 px apart to the right (each
+    // within the search window: they throw the velocity), gone for 9 frames (its prediction runs
+    // on to the right, beyond the search window and its spread), back at x = 184 where it was
+    // last detected.
+    let p = Params {
+        confirm_hits: 3,
+        confirm_window: 3,
+        max_missed: 3,
+        reid_frames: 60,
+        search_window: 30.0,
+        ..Params::paper()
+    };
+    let mut t = Tracker::new(&p);
+    let mut ids = Vec::new();
+    for k in 0..40usize {
+        let x = match k {
+            0..=9 => Some(100.0),
+            10..=12 => Some(100.0 + 28.0 * (k - 9) as f64),
+            13..=21 => None,
+            _ => Some(184.0),
+        };
+        let dets: Vec<Blob> = x.map(|x| blob(x, 100.0, 10.0, 30.0)).into_iter().collect();
+        let obs = t.step(k, &dets);
+        ids.extend(
+            obs.iter()
+                .filter(|o| o.detected && o.confirmed)
+                .map(|o| o.id),
+        );
+    }
+    ids.dedup();
+    assert_eq!(ids, vec![1], "ids of the confirmed detections, in order");
+    let (records, counts) = t.finish();
+    assert_eq!(counts.total(), 1);
+    assert_eq!(
+        records.iter().filter(|r| r.counted()).count(),
+        1,
+        "{records:?}"
+    );
+}
