@@ -113,9 +113,8 @@ impl Tracker {
 
     /// The cost of taking an earlier object `l` back in a box at `bbox` whose colours are
     /// `colour` away from its own, or `None` when they do not match: near its prediction or its
-    /// last detected centre (its
-    /// search window widened by three standard deviations of the predicted position) and alike
-    /// in colour (`reid_max_distance`). (A gate on the area was tried: on PETS it kept objects
+    /// last detected centre (its search window widened by three standard deviations of the
+    /// predicted position) and alike in colour (`reid_max_distance`). (A gate on the area was tried: on PETS it kept objects
     /// that had come back from being re-identified, fragmenting the counts.)
     pub(super) fn reid_cost(&self, l: &Track, bbox: &BBox, colour: f64) -> Option<f64> {
         let sd = l.est.covariance[(0, 0)]
