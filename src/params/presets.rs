@@ -167,12 +167,12 @@ pub const PRESETS: &[Preset] = &[
             ],
         ],
         scores: Scores {
-            pets_mota: Some(0.474),
-            pets_idf1: Some(0.395),
+            pets_mota: Some(0.476),
+            pets_idf1: Some(0.386),
             highway_mota: Some(0.761),
             cdnet_f: Some(0.883),
-            vtest_counts: Some([0, 0, 24]),
-            highway_counts: Some([14, 0, 0]),
+            vtest_counts: Some([0, 0, 27]),
+            highway_counts: Some([15, 0, 0]),
         },
     },
     Preset {

@@ -122,15 +122,15 @@ impl Tracker {
             .max(0.0)
             .sqrt();
         let radius = self.search_window + 3.0 * sd;
-        // Near where it is predicted to be, or where it was last detected (an object that
-        // stopped, or whose last detections threw its velocity: its prediction runs away).
+        let from_prediction = dist(l.predicted, bbox.center()) / radius;
+        // Or within the search window of where it was last detected (an object that stopped,
+        // or whose last detections threw its velocity: its prediction runs away).
         let seen = l.record.trajectory.iter().rev().find(|p| p.detected);
-        let near = match seen {
-            Some(p) => dist(l.predicted, bbox.center()).min(dist((p.x, p.y), bbox.center())),
-            None => dist(l.predicted, bbox.center()),
-        };
-        (near <= radius && colour <= self.params.reid_max_distance)
-            .then_some(colour + near / radius)
+        let from_seen = seen.map_or(f64::INFINITY, |p| {
+            dist((p.x, p.y), bbox.center()) / self.search_window
+        });
+        let near = from_prediction.min(from_seen);
+        (near <= 1.0 && colour <= self.params.reid_max_distance).then_some(colour + near)
     }
 }
 
