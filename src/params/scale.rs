@@ -130,14 +130,23 @@ impl Params {
         let at = self.at_frame_size(width, height);
         PIXEL_KEYS
             .iter()
-            .filter_map(|&(key, _)| {
+            .filter_map(|&(key, power)| {
                 let v = self.pixel_value(key, width, height)?;
                 let unit = spec(key).map_or("", |s| s.unit);
-                let down = match (at.frame_axes, key) {
-                    (Some(a), "close_radius") => {
+                // With `scale_axes` on another aspect: what the value is in the frame's pixels
+                // across and down (a length of the tracker's coordinates is s/sx, s/sy of one).
+                let down = match (at.frame_axes, self.axis_scales(width, height), key) {
+                    (Some(a), _, "close_radius") => {
                         format!(" across, {} {unit} down", a.close_radius_y)
                     }
-                    (Some(a), "open_radius") => format!(" across, {} {unit} down", a.open_radius_y),
+                    (Some(a), _, "open_radius") => {
+                        format!(" across, {} {unit} down", a.open_radius_y)
+                    }
+                    (_, Some((sx, sy)), _) if !matches!(key, "min_area" | "car_min_area") => {
+                        let r = self.get(key).unwrap_or(0.0);
+                        let (x, y) = (r * sx.powi(power), r * sy.powi(power));
+                        format!(" ({} across, {} down in the frame)", trim(x), trim(y))
+                    }
                     _ => String::new(),
                 };
                 Some(if self.scale_to_frame {
