@@ -1,8 +1,9 @@
 //! Counts that hold at another resolution, on real footage: vtest.avi (PETS S2L1, 768x576) and
 //! the same frames scaled by the same factor along both axes (bicubic, in memory: 640x480,
-//! 1152x864, 1440x1080), with the default preset (`scale_to_frame`). A stretch that is not the same along x and y (the
-//! 1920x1080 clip of `scripts/make_long_clip.sh`, 2.5 x 1.875) changes the shapes in the frame
-//! and is not covered: see the README's *Pixel sizes at any resolution*.
+//! 1152x864, 1440x1080), with the default preset (`scale_to_frame`); and stretched to 1920x1080
+//! (2.5 × 1.875, the clip of `scripts/make_long_clip.sh` without its H.264), where `scale_axes`
+//! keeps the counts within 10 % and the tracking as good as natively (PETS IDF1 with the boxes
+//! scaled back). See the README's *Pixel sizes at any resolution*.
 
 use opencv::core::Size;
 use opencv::imgproc;
@@ -76,10 +77,10 @@ fn vtest_scaled_evenly_counts_what_it_counts_natively() {
     // The default preset's figures (README, Presets): no car or bike, 19 ± 4 pedestrians.
     assert_eq!(native[..2], [0, 0], "native");
     assert!((15..=23).contains(&native[2]), "native {native:?}");
-    // Measured (2026-12-22): 18 natively; 19 at 640x480, 960x720 (and one bike), 1024x768,
-    // 1152x864 and 1536x1152; 20 at 1440x1080. Any resampling counts 19 or 20 (so does the
-    // clip re-encoded losslessly at its own size, 19): within two of the native count, not
-    // always within the 10 % (1.8) of issue 14.
+    // Measured (2026-12-22, third session): 18 natively; 19 at 640x480, 960x720 (and one
+    // bike), 1024x768, 1152x864 and 1536x1152; 20 at 1440x1080 (19 since the fourth session's
+    // re-identification near the last detection). Any resampling counts 19 or 20 (so does the
+    // clip re-encoded losslessly at its own size, 19): within two of the native count.
     for (w, h) in [(640usize, 480usize), (1152, 864), (1440, 1080)] {
         let scaled = counts(Box::new(Resized::new(video::open(&clip).unwrap(), w, h)));
         eprintln!("vtest.avi counts (car/bike/pedestrian): 768x576 {native:?}, {w}x{h} {scaled:?}");
@@ -181,8 +182,9 @@ fn vtest_stretched_to_1920x1080_tracks_as_well_as_natively() {
         eprintln!("with scale_axes off: {c:?} {idf1:.3}");
     }
     assert!(axes[0] + axes[1] <= 1, "{axes:?}");
+    // Issue 14: within 10 % of the native count (measured 2026-12-22: 19 against 18).
     assert!(
-        axes[2].abs_diff(native[2]) <= 3,
+        axes[2].abs_diff(native[2]) * 10 <= native[2],
         "1920x1080: {} pedestrians against {} natively",
         axes[2],
         native[2]
