@@ -123,14 +123,28 @@ fn param_ui(
             .iter()
             .any(|(k, _)| *k == spec.key);
         if p.scale_to_frame && scaled {
-            if let Some(v) = p.pixel_value(spec.key, size.0, size.1) {
-                let v = if v.fract() == 0.0 {
+            let num = |v: f64| {
+                if v.fract() == 0.0 {
                     format!("{v}")
                 } else {
                     format!("{v:.1}")
-                };
+                }
+            };
+            // With scale_axes on another aspect: across × down, in the frame's pixels.
+            let shown = match p.across_down(spec.key, size.0, size.1) {
+                Some((x, y)) => Some(format!("{}×{}", num(x), num(y))),
+                None => p.pixel_value(spec.key, size.0, size.1).map(num),
+            };
+            if let Some(v) = shown {
+                let detail = p
+                    .describe_pixels(size.0, size.1)
+                    .into_iter()
+                    .find(|l| l.starts_with(&format!("{} =", spec.key)))
+                    .unwrap_or_default();
                 ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
-                    .on_hover_text("the value used at this clip's frame size (scale_to_frame)");
+                    .on_hover_text(format!(
+                        "the value used at this clip's frame size (scale_to_frame): {detail}"
+                    ));
             }
         }
         if let Some(paper) = spec.paper {

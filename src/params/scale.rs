@@ -124,27 +124,45 @@ impl Params {
         }
     }
 
+    /// With `scale_axes` on a frame of another aspect than the reference's, a pixel size's value
+    /// in the frame's pixels across and down (`None` for an area, which has one value, and for
+    /// any other parameter): a morphology radius as the element has it, a length or a noise of
+    /// the tracker as it is in the frame.
+    pub fn across_down(&self, key: &str, width: usize, height: usize) -> Option<(f64, f64)> {
+        let (sx, sy) = self.axis_scales(width, height)?;
+        let &(_, power) = PIXEL_KEYS.iter().find(|(k, _)| *k == key)?;
+        let at = self.at_frame_size(width, height);
+        let (cy, oy) = at.radii_y();
+        match key {
+            "min_area" | "car_min_area" => None,
+            "close_radius" => Some((f64::from(at.close_radius), f64::from(cy))),
+            "open_radius" => Some((f64::from(at.open_radius), f64::from(oy))),
+            _ => {
+                let v = self.get(key)?;
+                Some((v * sx.powi(power), v * sy.powi(power)))
+            }
+        }
+    }
+
     /// Lines describing the pixel value of each pixel-size parameter at a frame size (for
     /// `params --describe` and the app).
     pub fn describe_pixels(&self, width: usize, height: usize) -> Vec<String> {
         let at = self.at_frame_size(width, height);
         PIXEL_KEYS
             .iter()
-            .filter_map(|&(key, power)| {
+            .filter_map(|&(key, _)| {
                 let v = self.pixel_value(key, width, height)?;
                 let unit = spec(key).map_or("", |s| s.unit);
                 // With `scale_axes` on another aspect: what the value is in the frame's pixels
                 // across and down (a length of the tracker's coordinates is s/sx, s/sy of one).
-                let down = match (at.frame_axes, self.axis_scales(width, height), key) {
-                    (Some(a), _, "close_radius") => {
+                let down = match (at.frame_axes, self.across_down(key, width, height)) {
+                    (Some(a), _) if key == "close_radius" => {
                         format!(" across, {} {unit} down", a.close_radius_y)
                     }
-                    (Some(a), _, "open_radius") => {
+                    (Some(a), _) if key == "open_radius" => {
                         format!(" across, {} {unit} down", a.open_radius_y)
                     }
-                    (_, Some((sx, sy)), _) if !matches!(key, "min_area" | "car_min_area") => {
-                        let r = self.get(key).unwrap_or(0.0);
-                        let (x, y) = (r * sx.powi(power), r * sy.powi(power));
+                    (_, Some((x, y))) => {
                         format!(" ({} across, {} down in the frame)", trim(x), trim(y))
                     }
                     _ => String::new(),
@@ -280,5 +298,24 @@ mod tests {
             off.at_frame_size(1920, 1080).close_radius,
             (3.0 * s).round() as u32
         );
+        // What `params --describe` and the app show.
+        let lines = q.describe_pixels(1920, 1080);
+        let has = |t: &str| lines.iter().any(|l| l.contains(t));
+        assert!(
+            has("close_radius = 9 px across, 7 px down at 1920x1080"),
+            "{lines:?}"
+        );
+        assert!(
+            has("search_window = 155.88 px (180 across, 135 down in the frame)"),
+            "{lines:?}"
+        );
+        assert_eq!(q.pixel_value("open_radius", 1920, 1080), Some(6.0));
+        assert_eq!(q.across_down("close_radius", 1920, 1080), Some((9.0, 7.0)));
+        assert_eq!(
+            q.across_down("search_window", 1920, 1080),
+            Some((180.0, 135.0))
+        );
+        assert_eq!(q.across_down("min_area", 1920, 1080), None);
+        assert_eq!(q.across_down("search_window", 1280, 960), None);
     }
 }
