@@ -46,6 +46,39 @@ fn stage_name(s: Stage) -> &'static str {
     }
 }
 
+/// Beside a pixel size that scales with the frame: its value at the open clip's size (across ×
+/// down with `scale_axes` on another aspect), the whole description on hover.
+fn pixel_value_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec, size: (usize, usize)) {
+    let scaled = params::scale::PIXEL_KEYS
+        .iter()
+        .any(|(k, _)| *k == spec.key);
+    if !p.scale_to_frame || !scaled {
+        return;
+    }
+    let num = |v: f64| {
+        if v.fract() == 0.0 {
+            format!("{v}")
+        } else {
+            format!("{v:.1}")
+        }
+    };
+    let shown = match p.across_down(spec.key, size.0, size.1) {
+        Some((x, y)) => Some(format!("{}×{}", num(x), num(y))),
+        None => p.pixel_value(spec.key, size.0, size.1).map(num),
+    };
+    if let Some(v) = shown {
+        let detail = p
+            .describe_pixels(size.0, size.1)
+            .into_iter()
+            .find(|l| l.starts_with(&format!("{} =", spec.key)))
+            .unwrap_or_default();
+        ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
+            .on_hover_text(format!(
+                "the value used at this clip's frame size (scale_to_frame): {detail}"
+            ));
+    }
+}
+
 /// One parameter's widget; returns the new value when the user changed it. `size` is the open
 /// clip's frame size (a pixel size that scales with the frame shows its value there).
 fn param_ui(
@@ -119,34 +152,7 @@ fn param_ui(
         if !spec.unit.is_empty() {
             ui.weak(spec.unit);
         }
-        let scaled = params::scale::PIXEL_KEYS
-            .iter()
-            .any(|(k, _)| *k == spec.key);
-        if p.scale_to_frame && scaled {
-            let num = |v: f64| {
-                if v.fract() == 0.0 {
-                    format!("{v}")
-                } else {
-                    format!("{v:.1}")
-                }
-            };
-            // With scale_axes on another aspect: across × down, in the frame's pixels.
-            let shown = match p.across_down(spec.key, size.0, size.1) {
-                Some((x, y)) => Some(format!("{}×{}", num(x), num(y))),
-                None => p.pixel_value(spec.key, size.0, size.1).map(num),
-            };
-            if let Some(v) = shown {
-                let detail = p
-                    .describe_pixels(size.0, size.1)
-                    .into_iter()
-                    .find(|l| l.starts_with(&format!("{} =", spec.key)))
-                    .unwrap_or_default();
-                ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
-                    .on_hover_text(format!(
-                        "the value used at this clip's frame size (scale_to_frame): {detail}"
-                    ));
-            }
-        }
+        pixel_value_ui(ui, p, spec, size);
         if let Some(paper) = spec.paper {
             let text = match spec.kind {
                 Kind::Choice(n) => n.get(paper as usize).copied().unwrap_or("?").to_string(),
