@@ -67,15 +67,18 @@ fn pixel_value_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec, size:
         None => p.pixel_value(spec.key, size.0, size.1).map(num),
     };
     if let Some(v) = shown {
-        let detail = p
-            .describe_pixels(size.0, size.1)
-            .into_iter()
-            .find(|l| l.starts_with(&format!("{} =", spec.key)))
-            .unwrap_or_default();
+        // The whole description only while hovered (it scales every pixel size).
         ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
-            .on_hover_text(format!(
-                "the value used at this clip's frame size (scale_to_frame): {detail}"
-            ));
+            .on_hover_ui(|ui| {
+                let detail = p
+                    .describe_pixels(size.0, size.1)
+                    .into_iter()
+                    .find(|l| l.starts_with(&format!("{} =", spec.key)))
+                    .unwrap_or_default();
+                ui.label(format!(
+                    "the value used at this clip's frame size (scale_to_frame): {detail}"
+                ));
+            });
     }
 }
 
