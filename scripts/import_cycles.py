@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Import cycles between source files (issue 13): each `use` (and each `path::item` written in
+"""Import cycles between source files: each `use` (and each `path::item` written in
 code) of a crate module is an edge from this file to the file defining that module (`pub use`
 re-exports, a module's facade, are not); prints every cycle found (strongly connected components
 of more than one file). Exit 1 when there is one.
@@ -56,9 +56,13 @@ def resolve(cur, path):
     return best
 
 def test_start(lines):
+    """The line where a file's inline test module starts: a `#[cfg(test)]` followed by `mod x {`.
+    A `#[cfg(test)]` before a declaration (`mod tests;`, a `use`, a function) ends nothing."""
     for i, l in enumerate(lines):
         if l.startswith("#[cfg(test)]"):
-            return i
+            nxt = next((m.strip() for m in lines[i + 1 :] if m.strip() and not m.strip().startswith("#[")), "")
+            if re.match(r"(pub(\([a-z]+\))? )?mod [a-z_0-9]+\s*\{", nxt):
+                return i
     return len(lines)
 
 edges = {}

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Layout limits of issue 13: source files over 700 lines (tests aside) and functions over
+"""Layout limits: source files over 700 lines (tests aside) and functions over
 120 lines in src/. Prints each offender; exits 1 when there is any.
 
     scripts/layout_check.py [--max-file 700] [--max-fn 120]
@@ -29,8 +29,15 @@ for dirpath, _, files in os.walk(root):
         code_end = len(lines)
         for i, l in enumerate(lines):
             if l.startswith("#[cfg(test)]"):
-                code_end = i
-                break
+                # Only an inline test module (`mod x {`) ends the code; a `#[cfg(test)]` before a
+                # declaration (`mod tests;`) ends nothing.
+                nxt = next(
+                    (m.strip() for m in lines[i + 1 :] if m.strip() and not m.strip().startswith("#[")),
+                    "",
+                )
+                if re.match(r"(pub(\([a-z]+\))? )?mod [a-z_0-9]+\s*\{", nxt):
+                    code_end = i
+                    break
         if is_test_file:
             continue
         if code_end > MAX_FILE:
