@@ -218,6 +218,12 @@ pub struct Params {
     /// exactly; off: both follow √(frame area) ([`Params::at_frame_size`]).
     #[serde(default, skip_serializing_if = "is_false")]
     pub scale_axes: bool,
+    /// Values checked against the clip itself before the first frame is judged
+    /// ([`crate::pipeline::scene`]): the smallest blob, the search window, the time constants
+    /// of tracking and shadow suppression relaxed where the objects the first frames show are
+    /// smaller, faster or darker than those of the scenes the values were measured on.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub adapt_to_scene: bool,
     /// Set by [`Params::at_frame_size`] with `scale_axes` on a frame whose aspect is not the
     /// reference's: the vertical morphology radii and the map into the tracker's isotropic
     /// coordinates. Not a parameter (never read from or written to a file).
@@ -347,6 +353,7 @@ impl Params {
             scale_reference_width: off::scale_reference_width(),
             scale_reference_height: off::scale_reference_height(),
             scale_axes: false,
+            adapt_to_scene: false,
             frame_axes: None,
         }
     }
@@ -410,6 +417,7 @@ impl Params {
             "scale_reference_width" => f64::from(self.scale_reference_width),
             "scale_reference_height" => f64::from(self.scale_reference_height),
             "scale_axes" => f64::from(u8::from(self.scale_axes)),
+            "adapt_to_scene" => f64::from(u8::from(self.adapt_to_scene)),
             _ => return None,
         })
     }
@@ -464,6 +472,7 @@ impl Params {
             "scale_reference_width" => self.scale_reference_width = v as u32,
             "scale_reference_height" => self.scale_reference_height = v as u32,
             "scale_axes" => self.scale_axes = v != 0.0,
+            "adapt_to_scene" => self.adapt_to_scene = v != 0.0,
             _ => return Err(unknown_key(key)),
         }
         Ok(())
@@ -481,20 +490,24 @@ impl Params {
 
     /// The earliest stage a re-run from stored results must start from to go from `self` to
     /// `other`: [`Params::first_changed_stage`], except that while either stabilises
-    /// (`stabilize` not off) a change of detection or tracking re-runs from the background too.
+    /// (`stabilize` not off) or adapts to the scene (`adapt_to_scene`) a change of detection or
+    /// tracking re-runs from the background too.
     /// The stored masks and boxes are in the frames' coordinates, while detection and tracking
     /// work in the background's, so they cannot be re-run from what is stored.
     pub fn rerun_from(&self, other: &Params) -> Option<Stage> {
         let stage = self.first_changed_stage(other)?;
         let stabilized =
             self.stabilize != StabilizeKind::Off || other.stabilize != StabilizeKind::Off;
+        // Values adapted to the scene were resolved from the run's first frames, with the
+        // detection parameters of that run: a later stage re-runs with the run.
+        let adapted = self.adapt_to_scene || other.adapt_to_scene;
         // Re-identification needs each detection's colour histogram, made from the pixels in
         // the detection step: a detection re-run from stored masks has no pixels, and a run
         // without re-identification stored no histograms.
         let colours_missing =
             other.reid_frames > 0 && (self.reid_frames == 0 || stage == Detection);
         Some(match stage {
-            Detection | Tracking if stabilized || colours_missing => Background,
+            Detection | Tracking if stabilized || colours_missing || adapted => Background,
             s => s,
         })
     }
@@ -639,7 +652,7 @@ impl Params {
         text
     }
 
-    /// Whether the tracking and recognition beyond the paper added by issue 14 are all off
+    /// Whether the tracking and recognition beyond the paper are all off
     /// (tentative objects, overlap in the association, re-identification): outputs then keep
     /// the paper's format.
     pub fn paper_tracking(&self) -> bool {

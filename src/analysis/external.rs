@@ -111,5 +111,7 @@ pub fn run_on_detections(
         objects,
         counts,
         warnings,
+        scene: None,
+        shake: None,
     })
 }

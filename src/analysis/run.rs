@@ -18,6 +18,10 @@ pub struct RunSummary {
     pub counts: Counts,
     /// Problems that did not stop the run (for example a video that ended early).
     pub warnings: Vec<String>,
+    /// With `adapt_to_scene`: what the first frames showed and what it changed.
+    pub scene: Option<crate::pipeline::scene::Adaptation>,
+    /// With `stabilize: auto`: the shake measured and the decision.
+    pub shake: Option<crate::pipeline::stabilize::ShakeDecision>,
 }
 
 impl RunSummary {
@@ -138,6 +142,8 @@ pub fn run_observed(
             info.frame_count
         ));
     }
+    let scene = pipeline.scene().cloned();
+    let shake = pipeline.shake().cloned();
     let (objects, counts) = pipeline.into_objects();
     Ok(RunSummary {
         frames,
@@ -145,5 +151,7 @@ pub fn run_observed(
         objects,
         counts,
         warnings,
+        scene,
+        shake,
     })
 }

@@ -10,7 +10,9 @@ use trafficscope::ground_truth::{self, ClipInfo, Format, FrameRange, ReadOptions
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
     /// Ground truth: the project's JSON, MOTChallenge text (MOT16/17 9 columns; MOT15 10
-    /// columns with --class), CVAT XML or a CDnet groundtruth folder (recognised by content);
+    /// columns with --class), CVAT XML, COCO detection JSON (boxes without identities: frame k
+    /// is the k-th image, in the order of --clip's folder or of the image names) or a CDnet
+    /// groundtruth folder (recognised by content);
     /// or a MOTChallenge benchmark folder (SEQ/gt/gt.txt, SEQ/seqinfo.ini, seqmaps/): every
     /// sequence is scored, then all combined.
     #[arg(long)]
@@ -196,11 +198,23 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
         )?;
         return Ok(ExitCode::SUCCESS);
     }
+    // An image folder's files, in frame order: COCO ground truth names its frames by them.
+    let image_files = match &args.clip {
+        Some(p) if p.is_dir() => Some(
+            trafficscope::video::ImageFolderSource::open(p)?
+                .files()
+                .iter()
+                .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect(),
+        ),
+        _ => None,
+    };
     let read = ReadOptions {
         class: parse_class(args.class.as_deref())?,
         min_area: args.min_area,
         frames: None,
         label_map: label_map(args.label_map.as_deref())?,
+        image_files,
     };
     let gt = ground_truth::read_ground_truth(&args.gt, &read)?;
     let pred = ground_truth::read_predictions(
@@ -277,6 +291,7 @@ pub fn run_convert(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         min_area: args.min_area,
         frames: parse_frames(args.frames.as_deref())?,
         label_map: label_map(args.label_map.as_deref())?,
+        image_files: None,
     };
     let mut gt = ground_truth::read_ground_truth(&args.input, &read)?;
     if ground_truth::detect_format(&args.input).ok() == Some(Format::Cvat) {

@@ -135,7 +135,68 @@ pub fn run_params(args: ParamsArgs) -> anyhow::Result<ExitCode> {
             println!("  {line}");
         }
     }
+    if let Some(src) = &args.source {
+        describe_scene(src, &params)?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// With `stabilize: auto` or `adapt_to_scene`: what the clip's initialisation frames show and
+/// what the pipeline decides from them (it runs over those frames only).
+fn describe_scene(src: &std::path::Path, params: &trafficscope::Params) -> anyhow::Result<()> {
+    use trafficscope::params::StabilizeKind;
+    if params.stabilize != StabilizeKind::Auto && !params.adapt_to_scene {
+        return Ok(());
+    }
+    let source = trafficscope::video::open(src)?;
+    let frames = (params.init_frames as usize).max(1);
+    let summary = trafficscope::analysis::run::run(source, params, Some(frames), |_| Ok(()))?;
+    println!();
+    println!(
+        "measured on the first {} frames of {}:",
+        summary.frames,
+        src.display()
+    );
+    if let Some(s) = &summary.shake {
+        println!(
+            "  stabilize auto: frames move {:.2} px against the first (threshold {} px): {}",
+            s.shake_px, s.threshold_px, s.stabilize
+        );
+    }
+    if let Some(a) = &summary.scene {
+        let m = &a.measure;
+        let f = |v: Option<f64>, unit: &str| {
+            v.map(|v| format!("{v:.1} {unit}"))
+                .unwrap_or_else(|| "not measured (too few blobs)".into())
+        };
+        println!(
+            "  scene: {} blobs in {} frames; median area {}, length {}, speed {} ({} matches){}",
+            m.blobs,
+            m.frames,
+            f(m.median_area, "px²"),
+            f(m.median_length, "px"),
+            f(m.median_speed, "px/frame"),
+            m.speed_matches,
+            m.dark_share
+                .zip(m.median_shadow_share)
+                .map(|(d, s)| format!(
+                    "; {:.0} % of the blobs all shadow-like, median shadow-like share {:.0} %",
+                    100.0 * d,
+                    100.0 * s
+                ))
+                .unwrap_or_default()
+        );
+        if a.changes.is_empty() {
+            println!("  adapt_to_scene: every value kept");
+        }
+        for c in &a.changes {
+            println!(
+                "  adapt_to_scene: {} {} -> {} ({})",
+                c.key, c.from, c.to, c.why
+            );
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

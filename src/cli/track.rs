@@ -196,6 +196,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     write_results(&args.out, &tracks, kitti, args.per_class)?;
     motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
+    write_scene(&args.out, &summary, args.quiet)?;
     write_exports(
         &args,
         interval,
@@ -433,6 +434,43 @@ fn print_summary(
             dir(&l.positive),
             dir(&l.negative)
         )?;
+    }
+    Ok(())
+}
+
+/// With `stabilize: auto` or `adapt_to_scene`: `scene.json`, what the first frames showed and
+/// what it decided (`stabilize`: the shake measured and the mode; `adapt`: the scene measured
+/// and each value changed), and a line on standard error per decision. Without either, a
+/// stale `scene.json` is removed.
+fn write_scene(
+    out: &std::path::Path,
+    summary: &trafficscope::analysis::run::RunSummary,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let path = out.join("scene.json");
+    if summary.scene.is_none() && summary.shake.is_none() {
+        if path.exists() {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("removing the stale {}", path.display()))?;
+        }
+        return Ok(());
+    }
+    let file = serde_json::json!({
+        "stabilize": summary.shake,
+        "adapt": summary.scene,
+    });
+    output::write_atomic(&path, serde_json::to_string_pretty(&file)?.as_bytes())?;
+    if quiet {
+        return Ok(());
+    }
+    if let Some(s) = &summary.shake {
+        eprintln!(
+            "stabilize auto: the first frames move {:.2} px (threshold {} px): {}",
+            s.shake_px, s.threshold_px, s.stabilize
+        );
+    }
+    for c in summary.scene.iter().flat_map(|a| &a.changes) {
+        eprintln!("scene: {} {} -> {} ({})", c.key, c.from, c.to, c.why);
     }
     Ok(())
 }

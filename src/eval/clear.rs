@@ -168,6 +168,10 @@ pub fn evaluate_frames(
 }
 
 /// The largest total of frames over a one-to-one assignment of gt ids to prediction ids.
+/// The assignment is solved on each connected component of the graph of pairs that share a
+/// frame on its own (exact: no pair joins two components), so that ground truth with many
+/// short objects (COCO boxes, one object per box) costs the size of its components, not the
+/// cube of its object count.
 fn identity_tp(potential: &HashMap<(u32, u32), u64>) -> u64 {
     if potential.is_empty() {
         return 0;
@@ -178,13 +182,53 @@ fn identity_tp(potential: &HashMap<(u32, u32), u64>) -> u64 {
     gts.dedup();
     preds.sort_unstable();
     preds.dedup();
-    let n = gts.len().max(preds.len());
     let gi: HashMap<u32, usize> = gts.iter().enumerate().map(|(i, &g)| (g, i)).collect();
     let pi: HashMap<u32, usize> = preds.iter().enumerate().map(|(i, &p)| (p, i)).collect();
-    let mut w = Matrix::new(n, n, 0i64);
-    for (&(g, p), &c) in potential {
-        w[(gi[&g], pi[&p])] = c as i64;
+    // Union-find over gt nodes 0..G and prediction nodes G..G+P.
+    let g_n = gts.len();
+    let mut parent: Vec<usize> = (0..g_n + preds.len()).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
     }
-    let (total, _) = kuhn_munkres(&w);
+    for &(g, p) in potential.keys() {
+        let (a, b) = (root(&mut parent, gi[&g]), root(&mut parent, g_n + pi[&p]));
+        if a != b {
+            parent[a] = b;
+        }
+    }
+    // Each component's pairs, in a deterministic order.
+    let mut pairs: Vec<((u32, u32), u64)> = potential.iter().map(|(&k, &v)| (k, v)).collect();
+    pairs.sort_unstable();
+    let mut components: HashMap<usize, Vec<((u32, u32), u64)>> = HashMap::new();
+    for (k, v) in pairs {
+        let r = root(&mut parent, gi[&k.0]);
+        components.entry(r).or_default().push((k, v));
+    }
+    let mut total = 0i64;
+    for pairs in components.values() {
+        if let [(_, v)] = pairs.as_slice() {
+            total += *v as i64;
+            continue;
+        }
+        let mut cg: Vec<u32> = pairs.iter().map(|p| p.0 .0).collect();
+        let mut cp: Vec<u32> = pairs.iter().map(|p| p.0 .1).collect();
+        cg.sort_unstable();
+        cg.dedup();
+        cp.sort_unstable();
+        cp.dedup();
+        let n = cg.len().max(cp.len());
+        let lg: HashMap<u32, usize> = cg.iter().enumerate().map(|(i, &g)| (g, i)).collect();
+        let lp: HashMap<u32, usize> = cp.iter().enumerate().map(|(i, &p)| (p, i)).collect();
+        let mut w = Matrix::new(n, n, 0i64);
+        for &((g, p), c) in pairs {
+            w[(lg[&g], lp[&p])] = c as i64;
+        }
+        let (t, _) = kuhn_munkres(&w);
+        total += t.max(0);
+    }
     total.max(0) as u64
 }

@@ -18,6 +18,7 @@ pub mod benchmark;
 pub mod clear;
 mod columns;
 pub mod counts;
+pub mod detection;
 pub mod hota;
 pub mod masks;
 pub mod matching;
@@ -268,6 +269,12 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         per_class.insert(c.name().to_string(), cm);
         per_class_hota.insert(c.name().to_string(), hota::evaluate(&cf, &ci));
     }
+    let detection = detection::scores(
+        &per_frame,
+        &frames,
+        &prediction_scores(pred, &frames),
+        opts.iou_threshold,
+    );
     Ok(Report {
         window: report::Window {
             first: window.first,
@@ -284,7 +291,26 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         per_class,
         per_class_hota,
         counts: counts::count_objects(gt, pred, window),
+        detection,
     })
+}
+
+/// The confidence of every prediction of `frames`, in their order.
+fn prediction_scores(pred: &Predictions, frames: &[Frame]) -> Vec<Vec<f64>> {
+    let conf: HashMap<(usize, u32), f64> = pred
+        .detections
+        .iter()
+        .map(|d| ((d.frame, d.id), d.conf))
+        .collect();
+    frames
+        .iter()
+        .map(|f| {
+            f.pred
+                .iter()
+                .map(|p| conf.get(&(f.frame, p.id)).copied().unwrap_or(1.0))
+                .collect()
+        })
+        .collect()
 }
 
 /// What went wrong in one frame, for a reviewer to look at (the boxes to highlight).

@@ -10,7 +10,8 @@
 //! and `counts` (`gt` and `pred`: objects in the window per class, `car`,
 //! `bike`, `pedestrian`, `total`; `error`: predicted − actual per class and `total`, `abs` the
 //! sum of the per-class magnitudes, `relative` that over the actual total; see
-//! [`super::counts`]). Undefined ratios (zero denominators) are `null`.
+//! [`super::counts`]) and `detection` (`iou_threshold`, `tp`, `fp`, `fn`, `precision`, `recall`,
+//! `f1`, `count_error_mean`, `count_error_abs`, `ap`, `ap50`; see [`super::detection`]). Undefined ratios (zero denominators) are `null`.
 
 use super::clear::ClearMetrics;
 use super::columns::{Columns, COLUMN_NAMES};
@@ -51,6 +52,8 @@ pub struct Report {
     /// HOTA per class (the class's detections against the class's objects).
     pub per_class_hota: BTreeMap<String, super::hota::Hota>,
     pub counts: super::counts::CountReport,
+    /// Detection scores (no identities needed): precision, recall, F1, count error, AP.
+    pub detection: super::detection::DetectionScores,
 }
 
 /// An export format.
@@ -206,6 +209,21 @@ fn markdown(r: &Report) -> String {
         let title = name[..1].to_uppercase() + &name[1..];
         let _ = writeln!(s, "| {title} | {} |", cells.join(" | "));
     }
+    let d = &r.detection;
+    let _ = writeln!(
+        s,
+        "\nDetection per frame (no identities needed), IoU ≥ {}: precision {}, recall {}, F1 {}; count error per frame {:+.3} (mean), {:.3} (mean |·|){}",
+        d.iou_threshold,
+        fmt_ratio(d.precision),
+        fmt_ratio(d.recall),
+        fmt_ratio(d.f1),
+        d.count_error_mean,
+        d.count_error_abs,
+        match (d.ap, d.ap50) {
+            (Some(ap), Some(ap50)) => format!("; AP {} (IoU 0.50:0.95), AP50 {}", fmt_ratio(ap), fmt_ratio(ap50)),
+            _ => String::new(),
+        }
+    );
     s
 }
 
@@ -230,6 +248,27 @@ fn csv(r: &Report) -> String {
     for (name, [car, bike, ped, total]) in c.rows() {
         let _ = writeln!(s, "{name},{car},{bike},{ped},{total}");
     }
+    let d = &r.detection;
+    let _ = writeln!(
+        s,
+        "\ndetection,iou,tp,fp,fn,precision,recall,f1,count_error_mean,count_error_abs,ap,ap50"
+    );
+    let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "detection,{},{},{},{},{},{},{},{},{},{},{}",
+        d.iou_threshold,
+        d.tp,
+        d.fp,
+        d.fn_,
+        d.precision,
+        d.recall,
+        d.f1,
+        d.count_error_mean,
+        d.count_error_abs,
+        opt(d.ap),
+        opt(d.ap50)
+    );
     s
 }
 

@@ -2,7 +2,7 @@
 //! content.
 
 use super::model::{Format, FrameRange, GroundTruth, Label, Predictions};
-use super::{cdnet, cvat, json, mot};
+use super::{cdnet, coco, cvat, json, mot};
 use crate::class::Class;
 use crate::files::read_text;
 use crate::{Error, Result};
@@ -20,6 +20,9 @@ pub fn detect_format(path: &Path) -> Result<Format> {
     let text = read_text(path)?;
     let start = text.trim_start_matches('\u{feff}').trim_start();
     if start.starts_with('{') {
+        if super::coco::looks_like(start) {
+            return Ok(Format::Coco);
+        }
         return Ok(Format::Json);
     }
     if start.starts_with('<') {
@@ -39,6 +42,9 @@ pub struct ReadOptions {
     pub frames: Option<FrameRange>,
     /// CVAT: other label names → ours (default: truck, bus, van → car).
     pub label_map: super::label_map::LabelMap,
+    /// COCO: the clip's image file names in frame order (an image folder's files), so that
+    /// frame k is the clip's k-th image; default: the natural order of the COCO file's names.
+    pub image_files: Option<Vec<String>>,
 }
 
 impl Default for ReadOptions {
@@ -48,6 +54,7 @@ impl Default for ReadOptions {
             min_area: cdnet::DEFAULT_MIN_AREA,
             frames: None,
             label_map: Default::default(),
+            image_files: None,
         }
     }
 }
@@ -66,6 +73,10 @@ pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth>
     match format {
         Format::Json => json::read(path),
         Format::Cvat => Ok(cvat::read_with(path, &opts.label_map)?.0),
+        Format::Coco => match &opts.image_files {
+            Some(files) => coco::read_for_files(path, files),
+            None => coco::read(path),
+        },
         Format::CdnetMasks => {
             let label = opts.class.map(Label::from).unwrap_or(Label::Car);
             cdnet::read(
@@ -114,6 +125,11 @@ pub fn write_ground_truth(path: &Path, gt: &GroundTruth, format: Format) -> Resu
         Format::CdnetMasks => {
             return Err(Error::Invalid(
                 "CDnet masks can be read (masks → boxes) but not written".into(),
+            ));
+        }
+        Format::Coco => {
+            return Err(Error::Invalid(
+                "COCO detection JSON can be read but not written yet: write json, mot16, results or cvat".into(),
             ));
         }
     };

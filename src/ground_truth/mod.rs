@@ -22,6 +22,7 @@
 
 pub mod cdnet;
 pub mod classes;
+pub mod coco;
 pub mod cvat;
 pub mod detections;
 mod format;

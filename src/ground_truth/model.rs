@@ -489,6 +489,8 @@ pub enum Format {
     Cvat,
     /// A folder of CDnet ground-truth masks `gt000001.png …`.
     CdnetMasks,
+    /// COCO detection JSON: boxes per image, no identities ([`super::coco`]).
+    Coco,
 }
 
 impl Format {
@@ -502,6 +504,7 @@ impl Format {
             "results" | "mot-results" | "tracks" => Format::MotResults,
             "cvat" | "xml" => Format::Cvat,
             "cdnet" | "masks" => Format::CdnetMasks,
+            "coco" => Format::Coco,
             _ => return None,
         })
     }

@@ -37,7 +37,7 @@ impl BackgroundModelKind {
 }
 
 /// The camera-shake compensation modes (`stabilize`).
-pub const STABILIZE_MODES: &[&str] = &["off", "translation", "affine"];
+pub const STABILIZE_MODES: &[&str] = &["off", "translation", "affine", "auto"];
 
 /// Camera-shake compensation: how each frame is registered to the background before the
 /// foreground test (see [`crate::pipeline::stabilize`]).
@@ -52,6 +52,10 @@ pub enum StabilizeKind {
     Translation,
     /// A global affine map per frame (the same, a similarity then an affine fit).
     Affine,
+    /// Decided from the clip: its initialisation frames' global motion against the first is
+    /// measured, and frames are registered (affine) when it shakes, not at all when it stands
+    /// still ([`crate::pipeline::Pipeline`]; the decision in `motion.csv` and the app).
+    Auto,
 }
 
 impl StabilizeKind {
@@ -60,6 +64,7 @@ impl StabilizeKind {
             Self::Off => 0.0,
             Self::Translation => 1.0,
             Self::Affine => 2.0,
+            Self::Auto => 3.0,
         }
     }
 
@@ -67,6 +72,7 @@ impl StabilizeKind {
         match i as u32 {
             1 => Self::Translation,
             2 => Self::Affine,
+            3 => Self::Auto,
             _ => Self::Off,
         }
     }

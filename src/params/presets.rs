@@ -88,6 +88,7 @@ const BEST_SIZES: &[(&str, f64)] = &[
     ("scale_reference_width", 640.0),
     ("scale_reference_height", 480.0),
     ("scale_axes", 1.0),
+    ("adapt_to_scene", 1.0),
 ];
 
 /// The tracking of the best measured configuration: tentative objects, re-identification,
@@ -132,6 +133,7 @@ pub const PRESETS: &[Preset] = &[
             &[
                 ("min_std", 20.0),
                 ("shadows", 1.0),
+                ("stabilize", 3.0),
                 ("half_precision", 1.0),
                 ("stabilized_match_radius", 0.0),
                 ("shadow_min_brightness", 0.6),

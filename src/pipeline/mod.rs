@@ -13,6 +13,7 @@ pub mod classify;
 pub mod detect;
 pub mod morphology;
 pub mod roi;
+pub mod scene;
 pub mod shadow;
 pub mod stabilize;
 pub mod subtractor;
@@ -108,6 +109,10 @@ pub struct Pipeline {
     pending: Option<Judged>,
     /// With `overlap`: the raw-mask buffer the next frame's background test writes into.
     spare_bits: BitImage,
+    /// With `adapt_to_scene`: what the initialisation frames showed and what it changed.
+    scene: Option<scene::Adaptation>,
+    /// With `stabilize: auto`: the shake measured and the decision.
+    shake: Option<stabilize::ShakeDecision>,
 }
 
 /// A frame through the background test (and shadow suppression), its raw mask packed in the
@@ -139,6 +144,8 @@ impl Pipeline {
             overlap: false,
             pending: None,
             spare_bits: BitImage::default(),
+            scene: None,
+            shake: None,
         })
     }
 
@@ -208,7 +215,11 @@ impl Pipeline {
                 self.tracker = Tracker::new(&self.params);
             }
         }
-        if self.params.stabilize != StabilizeKind::Off && self.stabilizer.is_none() {
+        if !matches!(
+            self.params.stabilize,
+            StabilizeKind::Off | StabilizeKind::Auto
+        ) && self.stabilizer.is_none()
+        {
             self.stabilizer =
                 stabilize::Stabilizer::new(self.params.stabilize, frame.width, frame.height)?;
         }
@@ -253,6 +264,9 @@ impl Pipeline {
     }
 
     fn flush_init(&mut self, on_result: &mut dyn FnMut(FrameResult) -> Result<()>) -> Result<()> {
+        if self.params.stabilize == StabilizeKind::Auto {
+            self.decide_stabilization()?;
+        }
         if self.stabilizer.is_some() {
             return self.flush_init_stabilized(on_result);
         }
@@ -260,8 +274,10 @@ impl Pipeline {
             &self.init,
             &self.params,
         )?);
+        let frames = std::mem::take(&mut self.init);
+        self.adapt_to_scene(&frames)?;
         // Each frame is dropped right after it has been judged.
-        for f in std::mem::take(&mut self.init) {
+        for f in frames {
             self.process_owned(f, on_result)?;
         }
         release_freed_memory();
@@ -281,6 +297,7 @@ impl Pipeline {
         let frames = std::mem::take(&mut self.init);
         let reg = stabilize::register_init(stab, frames, &self.params)?;
         self.model = Some(reg.model);
+        self.adapt_to_scene(&reg.aligned)?;
         for (f, e) in reg.aligned.into_iter().zip(reg.estimates) {
             let r = self.judge(&f, e.motion, e.fit)?;
             drop(f);
@@ -288,6 +305,65 @@ impl Pipeline {
         }
         release_freed_memory();
         Ok(())
+    }
+
+    /// `stabilize: auto`, with the initialisation frames buffered: their global motion
+    /// against the first is measured ([`stabilize::measure_shake`]); at
+    /// [`stabilize::SHAKE_PX`] or more the clip is registered (affine), otherwise not at all.
+    fn decide_stabilization(&mut self) -> Result<()> {
+        let Some(first) = self.init.first() else {
+            return Ok(());
+        };
+        let (width, height) = (first.width, first.height);
+        let shake_px = stabilize::measure_shake(&self.init)?;
+        let stabilize = shake_px >= stabilize::SHAKE_PX;
+        self.params.stabilize = if stabilize {
+            StabilizeKind::Affine
+        } else {
+            StabilizeKind::Off
+        };
+        if stabilize {
+            self.stabilizer = stabilize::Stabilizer::new(StabilizeKind::Affine, width, height)?;
+        }
+        self.shake = Some(stabilize::ShakeDecision {
+            shake_px,
+            threshold_px: stabilize::SHAKE_PX,
+            stabilize: self.params.display_value("stabilize"),
+        });
+        Ok(())
+    }
+
+    /// With `stabilize: auto`: the shake measured and what was decided (once the
+    /// initialisation frames are in).
+    pub fn shake(&self) -> Option<&stabilize::ShakeDecision> {
+        self.shake.as_ref()
+    }
+
+    /// With `adapt_to_scene`, once the background model is built: the scene measured on the
+    /// initialisation frames and the parameters adapted to it ([`scene`]), before any frame is
+    /// judged.
+    fn adapt_to_scene(&mut self, frames: &[ColorImage]) -> Result<()> {
+        if !self.params.adapt_to_scene || self.scene.is_some() {
+            return Ok(());
+        }
+        let Some(model) = self.model.as_ref() else {
+            return Ok(());
+        };
+        let measure = scene::probe(frames, model, &self.params, self.roi.as_deref())?;
+        let (params, adaptation) = measure.adapt(&self.params);
+        if params != self.params {
+            self.params = params;
+            self.tracker = Tracker::new(&self.params);
+            self.shadow = shadow::ShadowRule::of(&self.params);
+        }
+        self.scene = Some(adaptation);
+        Ok(())
+    }
+
+    /// With `adapt_to_scene`: what the initialisation frames showed and what it changed (once
+    /// they have been buffered; `None` before, or without it).
+    pub fn scene(&self) -> Option<&scene::Adaptation> {
+        self.scene.as_ref()
     }
 
     fn process(&mut self, frame: &ColorImage) -> Result<FrameResult> {

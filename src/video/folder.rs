@@ -18,6 +18,12 @@ pub struct ImageFolderSource {
     next: usize,
 }
 
+/// The key image files are put in frame order by: the number in the name (see
+/// [`frame_number`]), then the name. COCO files name their images this way.
+pub fn natural_key(file_name: &str) -> (Option<u64>, String) {
+    (frame_number(Path::new(file_name)), file_name.to_string())
+}
+
 /// The last run of digits in a file stem, for natural ordering (`in000010` after `in000009`).
 fn frame_number(path: &Path) -> Option<u64> {
     let stem = path.file_stem()?.to_string_lossy();

@@ -13,9 +13,10 @@ mod prefix;
 pub mod sample;
 pub mod shaken;
 pub mod synth;
+pub mod variant;
 
 pub use file::{SeekStats, VideoFileSource};
-pub use folder::ImageFolderSource;
+pub use folder::{natural_key, ImageFolderSource};
 pub use prefix::FirstFrames;
 
 use crate::image::ColorImage;

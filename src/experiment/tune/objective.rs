@@ -23,17 +23,21 @@ pub enum Score {
     Count,
     /// HOTA (box ground truth; the mean over α, TrackEval's definition, as `eval` reports it).
     Hota,
+    /// Per-frame detection F1 at IoU 0.5 (box ground truth, identities not needed: COCO boxes
+    /// judge it; `eval`'s `detection.f1`).
+    F1,
 }
 
 impl Score {
     /// The names `parse` accepts, for messages.
-    pub const NAMES: &'static [&'static str] = &["mota", "idf1", "hota", "f", "count"];
+    pub const NAMES: &'static [&'static str] = &["mota", "idf1", "hota", "f1", "f", "count"];
 
     pub fn parse(name: &str) -> Result<Self> {
         Ok(match name.to_ascii_lowercase().as_str() {
             "mota" => Self::Mota,
             "idf1" => Self::Idf1,
             "hota" => Self::Hota,
+            "f1" | "detection-f1" => Self::F1,
             "f" | "f-measure" | "f_measure" => Self::F,
             "count" | "counts" => Self::Count,
             _ => {
@@ -50,6 +54,7 @@ impl Score {
             Self::Mota => "mota",
             Self::Idf1 => "idf1",
             Self::Hota => "hota",
+            Self::F1 => "f1",
             Self::F => "f",
             Self::Count => "count",
         }
@@ -301,6 +306,7 @@ impl Objective {
             Score::Mota => report.clear.mota,
             Score::Idf1 => report.clear.idf1,
             Score::Hota => report.hota.hota,
+            Score::F1 => report.detection.f1,
             Score::Count => 1.0 - report.counts.error.relative.unwrap_or(0.0),
             Score::F => 0.0,
         })

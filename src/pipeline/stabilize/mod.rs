@@ -52,6 +52,58 @@ pub use warp::{
     check_grey, clear_outside, grey_of, grey_of_f32, mask_to_frame, valid_spans, warp_to_background,
 };
 
+/// `stabilize: auto` registers a clip whose initialisation frames move this much or more
+/// (median over sampled frames of the largest corner displacement against the first frame,
+/// px): a fixed camera's estimates stay within a few tenths of a pixel.
+pub const SHAKE_PX: f64 = 1.0;
+
+/// Frames of the initialisation sampled by [`measure_shake`].
+const SHAKE_SAMPLES: usize = 16;
+
+/// What `stabilize: auto` measured and decided.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ShakeDecision {
+    /// The median largest corner displacement of sampled frames against the first (px).
+    pub shake_px: f64,
+    pub threshold_px: f64,
+    /// The mode decided: `off` or `affine`.
+    pub stabilize: String,
+}
+
+/// How much a clip's frames move against its first: up to [`SHAKE_SAMPLES`] frames spread
+/// over `frames` are registered to the first (translation), and the median of their largest
+/// corner displacement is returned (px; 0 for fewer than two frames).
+pub fn measure_shake(frames: &[crate::image::ColorImage]) -> crate::Result<f64> {
+    let Some(first) = frames.first() else {
+        return Ok(0.0);
+    };
+    let n = frames.len();
+    if n < 2 {
+        return Ok(0.0);
+    }
+    let Some(mut stab) = Stabilizer::new(
+        crate::params::StabilizeKind::Translation,
+        first.width,
+        first.height,
+    )?
+    else {
+        return Ok(0.0);
+    };
+    stab.set_reference(&grey_of(first)?)?;
+    let samples = SHAKE_SAMPLES.min(n - 1);
+    let mut moved = Vec::with_capacity(samples);
+    for k in 1..=samples {
+        let f = &frames[k * (n - 1) / samples];
+        let e = stab.estimate(f)?;
+        moved.push(
+            e.motion
+                .max_corner_distance(&Motion::IDENTITY, first.width, first.height),
+        );
+    }
+    moved.sort_by(f64::total_cmp);
+    Ok(moved[moved.len() / 2])
+}
+
 /// Motion is estimated on images whose larger side is at most this (larger frames are shrunk).
 pub const ESTIMATE_SIDE: usize = 320;
 

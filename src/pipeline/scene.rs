@@ -1,0 +1,497 @@
+//! What a clip tells about itself (`adapt_to_scene`; beyond the paper).
+//!
+//! The defaults were measured on two scenes: people at a crossing filmed at 7 frames per
+//! second, cars on a highway at 30. A camera high above a freeway at 3 frames per second has
+//! the same 640×480 frame but cars a tenth of the area, each moving its own length between two
+//! frames, and dark grey cars that look like shadows on a grey road. Values tied to the scenes
+//! they were tuned on (the smallest blob, the search window, the frames a new object needs to
+//! be confirmed, the frames an object is kept unseen, shadow suppression) are therefore
+//! checked against the clip itself before the first frame is judged:
+//!
+//! 1. **Probe** ([`probe`]): pairs of consecutive initialisation frames, spread over them, are
+//!    judged against a copy of the background model just built (the real model is not
+//!    touched), without shadow suppression, and their blobs found with a tenth of the smallest
+//!    area. Measured: the blobs' median area and length (the longer side of the box), their
+//!    median speed (each blob's displacement to the blob of the next frame that is the mutual
+//!    nearest and unambiguous), the share of blobs the shadow rule would erase whole and the
+//!    share of shadow-like pixels in a typical blob. Medians of sizes are weighted by area
+//!    (the objects that make the foreground, not the specks of noise that are most blobs).
+//! 2. **Adapt** ([`SceneMeasure::adapt`]), each rule only ever relaxing a value, so a scene like
+//!    the two the defaults were tuned on keeps them:
+//!    - `min_area` at most [`AREA_SHARE`] of the median blob area;
+//!    - `search_window` at least [`SPEED_REACH`] times the median speed;
+//!    - the time constants (`confirm_hits`, `confirm_window`, `max_missed`, `reid_frames`,
+//!      `split_wide_after`) in units of the frames an object takes to move its own length
+//!      (`length / speed`): below [`REFERENCE_FRAMES_PER_LENGTH`] they shrink in proportion
+//!      (an object in view for a dozen frames can not be asked for 8 detections in 12);
+//!    - the closing and opening radii at most a fraction of the blob length
+//!      ([`CLOSE_PER_LENGTH`], [`OPEN_PER_LENGTH`]): larger elements join neighbours;
+//!    - shadow suppression off when more than [`DARK_SHARE`] of the blobs would be erased
+//!      whole by it, or the typical blob is more than [`SHADOW_LIKE_SHARE`] shadow-like: a
+//!      cast shadow is attached to the object that casts it and is a small part of its blob;
+//!      a blob that is largely "shadow" is a dark object.
+//!
+//! The measure and what it changed are kept ([`SceneMeasure`], [`Adaptation`]): `track`
+//! writes them to `scene.json`, `params --describe CLIP` prints them.
+
+use super::background::BackgroundModel;
+use super::detect::{detect_packed, DetectScratch};
+use super::roi::Roi;
+use super::shadow::ShadowRule;
+use super::Blob;
+use crate::image::ColorImage;
+use crate::params::Params;
+use crate::Result;
+use serde::Serialize;
+
+/// Pairs of consecutive frames probed (spread over the initialisation frames).
+pub const PROBE_PAIRS: usize = 10;
+/// The smallest area kept is at most this share of the median blob area.
+pub const AREA_SHARE: f64 = 0.3;
+/// The search window reaches at least this many times the median speed.
+pub const SPEED_REACH: f64 = 2.5;
+/// Frames an object takes to move its own length at or above which the time constants are
+/// kept as given.
+pub const REFERENCE_FRAMES_PER_LENGTH: f64 = 6.0;
+/// The closing radius is at most the median blob length over this (a larger element joins
+/// objects side by side), the opening radius at most the length over [`OPEN_PER_LENGTH`].
+pub const CLOSE_PER_LENGTH: f64 = 14.0;
+pub const OPEN_PER_LENGTH: f64 = 28.0;
+/// Share of blobs erased whole by shadow suppression above which it is turned off.
+pub const DARK_SHARE: f64 = 0.25;
+/// Shadow suppression is also turned off when the typical blob (the area-weighted median) has
+/// more than this share of shadow-like pixels: a cast shadow beside an object is a small part
+/// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
+/// (21 % on the NGSIM freeway, whose cars the rule cuts into pieces).
+pub const SHADOW_LIKE_SHARE: f64 = 0.15;
+/// A blob is erased whole when at least this share of its pixels is shadow-like.
+const DARK_PIXELS: f64 = 0.85;
+/// Fewer blobs than this, or fewer speed matches, tell nothing (the values stay).
+const MIN_BLOBS: usize = 8;
+
+/// What the probe measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SceneMeasure {
+    /// Frames judged by the probe.
+    pub frames: usize,
+    /// Blobs found in them.
+    pub blobs: usize,
+    /// Median blob area (px²), weighted by area (half of the foreground's pixels are in blobs
+    /// at least this large), `null` with too few blobs.
+    pub median_area: Option<f64>,
+    /// Median blob length, the longer side of its box (px), weighted by area.
+    pub median_length: Option<f64>,
+    /// Blob displacements matched between consecutive frames.
+    pub speed_matches: usize,
+    /// Median speed of the matched blobs (px per frame).
+    pub median_speed: Option<f64>,
+    /// Share of blobs whose pixels are almost all shadow-like (`null` without shadow
+    /// suppression).
+    pub dark_share: Option<f64>,
+    /// Median over blobs, weighted by area, of the share of their pixels that are shadow-like
+    /// (`null` without shadow suppression).
+    pub median_shadow_share: Option<f64>,
+}
+
+/// One value the scene changed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Change {
+    pub key: &'static str,
+    pub from: f64,
+    pub to: f64,
+    pub why: String,
+}
+
+/// The measure and the changes made from it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Adaptation {
+    pub measure: SceneMeasure,
+    pub changes: Vec<Change>,
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// The value below which half of the total weight lies (`values` paired with weights).
+fn weighted_median(v: &mut [(f64, f64)]) -> Option<f64> {
+    let total: f64 = v.iter().map(|p| p.1).sum();
+    if v.is_empty() || total <= 0.0 {
+        return None;
+    }
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut acc = 0.0;
+    for &(x, w) in v.iter() {
+        acc += w;
+        if acc >= total / 2.0 {
+            return Some(x);
+        }
+    }
+    v.last().map(|p| p.0)
+}
+
+/// The share of a blob's pixels (in `mask`) that `rule` calls shadow over `mean`.
+fn shadow_share(
+    blob: &Blob,
+    mask: &crate::image::Mask,
+    frame: &ColorImage,
+    mean: &[f32],
+    rule: &ShadowRule,
+) -> f64 {
+    let b = blob.bbox;
+    let (x0, y0) = (b.x.max(0.0) as usize, b.y.max(0.0) as usize);
+    let x1 = ((b.x + b.w) as usize).min(mask.width);
+    let y1 = ((b.y + b.h) as usize).min(mask.height);
+    let (mut on, mut dark) = (0u64, 0u64);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = y * mask.width + x;
+            if mask.data[i] == 0 {
+                continue;
+            }
+            on += 1;
+            let p = [
+                frame.data[3 * i],
+                frame.data[3 * i + 1],
+                frame.data[3 * i + 2],
+            ];
+            if rule.is_shadow(p, &mean[3 * i..3 * i + 3]) {
+                dark += 1;
+            }
+        }
+    }
+    if on == 0 {
+        0.0
+    } else {
+        dark as f64 / on as f64
+    }
+}
+
+/// Speeds of blobs matched between two consecutive frames: each blob of `b` to its nearest
+/// blob of `a` when that is mutual, closer than twice the blob's length, and the second
+/// nearest is at least 1.5 times as far.
+fn speeds(a: &[Blob], b: &[Blob], out: &mut Vec<f64>) {
+    let dist = |p: &Blob, q: &Blob| {
+        let (dx, dy) = (p.centroid.0 - q.centroid.0, p.centroid.1 - q.centroid.1);
+        (dx * dx + dy * dy).sqrt()
+    };
+    let nearest = |p: &Blob, set: &[Blob]| -> Option<(usize, f64, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        let mut second = f64::INFINITY;
+        for (i, q) in set.iter().enumerate() {
+            let d = dist(p, q);
+            match best {
+                Some((_, bd)) if d >= bd => second = second.min(d),
+                _ => {
+                    if let Some((_, bd)) = best {
+                        second = second.min(bd);
+                    }
+                    best = Some((i, d));
+                }
+            }
+        }
+        best.map(|(i, d)| (i, d, second))
+    };
+    for (j, p) in b.iter().enumerate() {
+        let Some((i, d, second)) = nearest(p, a) else {
+            continue;
+        };
+        let length = p.bbox.w.max(p.bbox.h);
+        if d > 2.0 * length || second < 1.5 * d {
+            continue;
+        }
+        if nearest(&a[i], b).map(|(k, _, _)| k) != Some(j) {
+            continue;
+        }
+        out.push(d);
+    }
+}
+
+/// Measures the scene on pairs of consecutive frames of `frames` (the initialisation frames),
+/// against a copy of `model` (see the module docs). `params` are the resolved parameters.
+pub fn probe(
+    frames: &[ColorImage],
+    model: &BackgroundModel,
+    params: &Params,
+    roi: Option<&Roi>,
+) -> Result<SceneMeasure> {
+    let n = frames.len();
+    let rule = ShadowRule::of(params);
+    let probe_params = Params {
+        min_area: (params.min_area / 10).max(4),
+        ..params.clone()
+    };
+    let mut scratch = DetectScratch::default();
+    let (mut areas, mut lengths) = (Vec::new(), Vec::new());
+    let mut shadow_shares = Vec::new();
+    let mut pairs_found: Vec<(Vec<Blob>, Vec<Blob>)> = Vec::new();
+    let (mut judged, mut dark, mut blobs) = (0usize, 0usize, 0usize);
+    let pairs = if n < 2 { 0 } else { PROBE_PAIRS.min(n - 1) };
+    for k in 0..pairs {
+        let start = k * (n - 1) / pairs;
+        let mut copy = model.clone();
+        let mut pair = Vec::with_capacity(2);
+        for f in &frames[start..start + 2] {
+            copy.apply_bits_shadowed(f, params, &mut scratch.bits, None)?;
+            let (mask, found) = detect_packed(&mut scratch, &probe_params, roi)?;
+            judged += 1;
+            if let Some(rule) = &rule {
+                let mean = copy.mean();
+                for b in &found {
+                    let share = shadow_share(b, &mask, f, &mean, rule);
+                    dark += usize::from(share >= DARK_PIXELS);
+                    shadow_shares.push((share, f64::from(b.area)));
+                }
+            }
+            blobs += found.len();
+            // Weighted by area: the sizes of the objects that make the foreground, not of
+            // the specks of noise that are most blobs.
+            areas.extend(found.iter().map(|b| (f64::from(b.area), f64::from(b.area))));
+            lengths.extend(
+                found
+                    .iter()
+                    .map(|b| (b.bbox.w.max(b.bbox.h), f64::from(b.area))),
+            );
+            pair.push(found);
+        }
+        let mut it = pair.into_iter();
+        if let (Some(a), Some(b)) = (it.next(), it.next()) {
+            pairs_found.push((a, b));
+        }
+    }
+    let enough = blobs >= MIN_BLOBS;
+    let median_area = weighted_median(&mut areas).filter(|_| enough);
+    // Speeds of the blobs of at least a quarter of the typical object's area.
+    let floor = median_area.map_or(0.0, |a| 0.25 * a);
+    let mut moved = Vec::new();
+    for (a, b) in &pairs_found {
+        let big = |v: &[Blob]| -> Vec<Blob> {
+            v.iter()
+                .copied()
+                .filter(|x| f64::from(x.area) >= floor)
+                .collect()
+        };
+        speeds(&big(a), &big(b), &mut moved);
+    }
+    Ok(SceneMeasure {
+        frames: judged,
+        blobs,
+        median_area,
+        median_length: weighted_median(&mut lengths).filter(|_| enough),
+        speed_matches: moved.len(),
+        median_speed: median(&mut moved).filter(|_| moved.len() >= MIN_BLOBS),
+        dark_share: (rule.is_some() && blobs > 0).then(|| dark as f64 / blobs as f64),
+        median_shadow_share: weighted_median(&mut shadow_shares),
+    })
+}
+
+impl SceneMeasure {
+    /// The parameters for this scene, from resolved parameters `p` (see the module docs),
+    /// with the list of what changed.
+    pub fn adapt(&self, p: &Params) -> (Params, Adaptation) {
+        let mut q = p.clone();
+        let mut changes = Vec::new();
+        let mut change = |key: &'static str, from: f64, to: f64, why: String| {
+            if from != to {
+                changes.push(Change { key, from, to, why });
+            }
+        };
+        if let Some(area) = self.median_area {
+            let cap = (AREA_SHARE * area).round().max(1.0) as u32;
+            if cap < q.min_area {
+                change(
+                    "min_area",
+                    f64::from(q.min_area),
+                    f64::from(cap),
+                    format!("{AREA_SHARE} of the median blob area {area:.0} px²"),
+                );
+                q.min_area = cap;
+            }
+        }
+        if let Some(length) = self.median_length {
+            // Elements that would join neighbouring objects into one blob.
+            for (key, per) in [
+                ("close_radius", CLOSE_PER_LENGTH),
+                ("open_radius", OPEN_PER_LENGTH),
+            ] {
+                let cap = ((length / per).round() as u32).max(1);
+                let (x, y) = match key {
+                    "close_radius" => (q.close_radius, q.radii_y().0),
+                    _ => (q.open_radius, q.radii_y().1),
+                };
+                if x.max(y) > cap {
+                    change(
+                        key,
+                        f64::from(x.max(y)),
+                        f64::from(cap),
+                        format!("1/{per} of the median blob length {length:.0} px"),
+                    );
+                    let clamp = |v: u32| v.min(cap);
+                    match (key, q.frame_axes.as_mut()) {
+                        ("close_radius", Some(a)) => a.close_radius_y = clamp(a.close_radius_y),
+                        ("open_radius", Some(a)) => a.open_radius_y = clamp(a.open_radius_y),
+                        _ => {}
+                    }
+                    if key == "close_radius" {
+                        q.close_radius = clamp(q.close_radius);
+                    } else {
+                        q.open_radius = clamp(q.open_radius);
+                    }
+                }
+            }
+        }
+        if let Some(speed) = self.median_speed {
+            let reach = SPEED_REACH * speed;
+            if reach > q.search_window {
+                change(
+                    "search_window",
+                    q.search_window,
+                    reach,
+                    format!("{SPEED_REACH} times the median speed {speed:.1} px/frame"),
+                );
+                q.search_window = reach;
+            }
+        }
+        if let (Some(length), Some(speed)) = (self.median_length, self.median_speed) {
+            let per_length = length / speed.max(0.25);
+            let f = per_length / REFERENCE_FRAMES_PER_LENGTH;
+            if f < 1.0 {
+                let why = format!(
+                    "objects move their length ({length:.0} px) in {per_length:.1} frames (< {REFERENCE_FRAMES_PER_LENGTH})"
+                );
+                let scaled =
+                    |v: u32, floor: u32| ((f64::from(v) * f).round() as u32).max(floor).min(v);
+                let hits = scaled(q.confirm_hits, 2);
+                let window = scaled(q.confirm_window, hits + 1).max(hits);
+                let missed = scaled(q.max_missed, 2);
+                let reid = if q.reid_frames == 0 {
+                    0
+                } else {
+                    scaled(q.reid_frames, missed + 1)
+                };
+                let split = if q.split_wide_after == 0 {
+                    0
+                } else {
+                    scaled(q.split_wide_after, 2)
+                };
+                for (key, old, new) in [
+                    ("confirm_hits", q.confirm_hits, hits),
+                    ("confirm_window", q.confirm_window, window),
+                    ("max_missed", q.max_missed, missed),
+                    ("reid_frames", q.reid_frames, reid),
+                    ("split_wide_after", q.split_wide_after, split),
+                ] {
+                    change(key, f64::from(old), f64::from(new), why.clone());
+                }
+                q.confirm_hits = hits;
+                q.confirm_window = window;
+                q.max_missed = missed;
+                q.reid_frames = reid;
+                q.split_wide_after = split;
+            }
+        }
+        let whole = self.dark_share.filter(|&d| d > DARK_SHARE);
+        let typical = self.median_shadow_share.filter(|&d| d > SHADOW_LIKE_SHARE);
+        if q.shadows && (whole.is_some() || typical.is_some()) {
+            let why = match (whole, typical) {
+                (Some(d), _) => format!(
+                    "{:.0} % of the blobs are all shadow-like: dark objects, not shadows",
+                    100.0 * d
+                ),
+                (_, Some(t)) => format!(
+                    "a typical blob is {:.0} % shadow-like (more than {:.0} %): the objects are as dark as shadows",
+                    100.0 * t,
+                    100.0 * SHADOW_LIKE_SHARE
+                ),
+                _ => String::new(),
+            };
+            change("shadows", 1.0, 0.0, why);
+            q.shadows = false;
+        }
+        (
+            q,
+            Adaptation {
+                measure: *self,
+                changes,
+            },
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::BBox;
+
+    fn blob(x: f64, y: f64, w: f64, h: f64) -> Blob {
+        Blob {
+            area: (w * h) as u32,
+            bbox: BBox::new(x, y, w, h),
+            centroid: (x + w / 2.0, y + h / 2.0),
+        }
+    }
+
+    #[test]
+    fn speeds_match_mutual_unambiguous_neighbours() {
+        let a = vec![blob(0.0, 0.0, 10.0, 10.0), blob(100.0, 0.0, 10.0, 10.0)];
+        let b = vec![blob(6.0, 0.0, 10.0, 10.0), blob(103.0, 4.0, 10.0, 10.0)];
+        let mut v = Vec::new();
+        speeds(&a, &b, &mut v);
+        assert_eq!(v, vec![6.0, 5.0]);
+        // Two candidates at nearly the same distance: ambiguous, not used.
+        let a = vec![blob(0.0, 0.0, 10.0, 10.0), blob(12.0, 0.0, 10.0, 10.0)];
+        let b = vec![blob(6.0, 0.0, 10.0, 10.0)];
+        v.clear();
+        speeds(&a, &b, &mut v);
+        assert!(v.is_empty());
+    }
+
+    fn measure(area: f64, length: f64, speed: f64, dark: f64) -> SceneMeasure {
+        SceneMeasure {
+            frames: 20,
+            blobs: 100,
+            median_area: Some(area),
+            median_length: Some(length),
+            speed_matches: 50,
+            median_speed: Some(speed),
+            dark_share: Some(dark),
+            median_shadow_share: Some(dark),
+        }
+    }
+
+    #[test]
+    fn a_scene_like_the_tuned_ones_keeps_the_values() {
+        let p = Params::recommended().at_frame_size(640, 480);
+        // People of 2000 px², 80 px tall, walking 3 px a frame; few dark blobs.
+        let (q, a) = measure(2000.0, 80.0, 3.0, 0.05).adapt(&p);
+        assert_eq!(q, p);
+        assert!(a.changes.is_empty());
+    }
+
+    #[test]
+    fn small_fast_dark_objects_relax_the_values() {
+        let p = Params::recommended().at_frame_size(640, 480);
+        // Cars of 450 px², 30 px long, moving 28 px a frame, half of them all shadow-like.
+        let (q, a) = measure(450.0, 30.0, 28.0, 0.5).adapt(&p);
+        assert_eq!(q.min_area, 135);
+        assert!((q.search_window - 70.0).abs() < 1e-9);
+        assert_eq!(q.confirm_hits, 2);
+        assert!(q.confirm_window > q.confirm_hits);
+        assert!(q.max_missed >= 2 && q.max_missed < p.max_missed);
+        assert!(!q.shadows);
+        let keys: Vec<&str> = a.changes.iter().map(|c| c.key).collect();
+        assert!(
+            keys.contains(&"min_area") && keys.contains(&"shadows"),
+            "{keys:?}"
+        );
+    }
+}
