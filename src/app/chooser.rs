@@ -3,12 +3,11 @@
 //! filtered by extension. One path field holds everything: a path ending in `/` lists that
 //! folder, otherwise its parent with the name as typed.
 
+use super::command::Command;
 use super::dialogs::{Mode, Purpose};
-use super::TrafficscopeApp;
+use super::settings::remember_dir;
 use std::path::{Path, PathBuf};
 
-/// Recent folders kept.
-pub const MAX_RECENT_DIRS: usize = 8;
 /// Suggestions shown under the path field.
 const SUGGESTIONS: usize = 6;
 
@@ -17,26 +16,6 @@ const SUGGESTIONS: usize = 6;
 pub struct Entry {
     pub name: String,
     pub is_dir: bool,
-}
-
-/// Asks for a file for `purpose`: the native dialog when it can open, else the in-app chooser;
-/// the command it leads to is queued once one is chosen.
-pub fn choose(app: &mut TrafficscopeApp, purpose: Purpose) {
-    let proposed = super::dialogs::proposed_path(app, &purpose);
-    if !app.builtin_file_dialog {
-        match super::dialogs::native_choice(&purpose, &proposed) {
-            Ok(Some(p)) => return app.command(super::Command::Chosen(purpose, p)),
-            Ok(None) => return,
-            // It could not open: the in-app chooser, now and for the rest of the session.
-            Err(()) => app.builtin_file_dialog = true,
-        }
-    }
-    if purpose.mode() == Mode::Save {
-        if let Some(d) = proposed.parent() {
-            let _ = std::fs::create_dir_all(d);
-        }
-    }
-    app.chooser = Some(Chooser::new(purpose, &proposed));
 }
 
 /// The chooser's state while it is open.
@@ -240,9 +219,9 @@ fn read_dir(dir: &Path) -> Result<Vec<Entry>, String> {
 }
 
 /// The folders offered as shortcuts: recent ones, the clip's, the working folder, home.
-fn shortcut_dirs(app: &TrafficscopeApp) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = app.settings.recent_dirs.clone();
-    if let Some(d) = app.clip.as_ref().and_then(|c| c.path.parent()) {
+fn shortcut_dirs(recent_dirs: &[PathBuf], clip_path: Option<&Path>) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = recent_dirs.to_vec();
+    if let Some(d) = clip_path.and_then(|p| p.parent()) {
         v.push(d.to_path_buf());
     }
     v.extend(std::env::current_dir().ok());
@@ -257,11 +236,17 @@ fn shortcut_dirs(app: &TrafficscopeApp) -> Vec<PathBuf> {
 }
 
 /// Shows the chooser while one is open; a path accepted queues its command.
-pub fn chooser_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let Some(mut ch) = app.chooser.take() else {
+pub fn chooser_ui(
+    chooser: &mut Option<Chooser>,
+    recent_dirs: &mut Vec<PathBuf>,
+    clip_path: Option<&Path>,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+) {
+    let Some(mut ch) = chooser.take() else {
         return;
     };
-    let dirs = shortcut_dirs(app);
+    let dirs = shortcut_dirs(recent_dirs, clip_path);
     let mut outcome: Option<Option<PathBuf>> = None;
     let modal = egui::Modal::new(egui::Id::unique("file-chooser")).show(ui.ctx(), |ui| {
         let w = (ui.ctx().content_rect().width() - 40.0).clamp(300.0, 640.0);
@@ -281,21 +266,12 @@ pub fn chooser_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             } else {
                 p.parent().map(Path::to_path_buf).unwrap_or_default()
             };
-            remember_dir(&mut app.settings.recent_dirs, dir);
-            app.command(super::Command::Chosen(ch.purpose, p));
+            remember_dir(recent_dirs, dir);
+            cmds.push(Command::Chosen(ch.purpose, p));
         }
         Some(None) => {}
-        None => app.chooser = Some(ch),
+        None => *chooser = Some(ch),
     }
-}
-
-pub fn remember_dir(recent: &mut Vec<PathBuf>, dir: PathBuf) {
-    if dir.as_os_str().is_empty() {
-        return;
-    }
-    recent.retain(|d| d != &dir);
-    recent.insert(0, dir);
-    recent.truncate(MAX_RECENT_DIRS);
 }
 
 /// The field, the shortcuts, the listing and the buttons. `Some(Some(path))`: accepted,

@@ -1,7 +1,18 @@
 //! An open clip and everything the app keeps about it: frames, analysis, view, ground truth,
 //! labels, A/B.
 
-use super::*;
+use super::foreign::ForeignResults;
+use std::path::PathBuf;
+use std::sync::Arc;
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
+use trafficscope::eval;
+use trafficscope::ground_truth::GroundTruth;
+use trafficscope::image::ColorImage;
+use trafficscope::labelling::session::LabelSession;
+use trafficscope::video::SourceInfo;
+use trafficscope::viewer::frames::FrameServer;
+use trafficscope::viewer::playback::TimeControl;
+use trafficscope::Params;
 
 /// Which objects the list shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -30,6 +41,20 @@ impl Default for ViewTransform {
     }
 }
 
+/// Scores of one analysis against the loaded ground truth, and the objects it counted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scores {
+    pub summary: eval::Summary,
+    pub counted: u32,
+}
+
+impl std::ops::Deref for Scores {
+    type Target = eval::Summary;
+    fn deref(&self) -> &eval::Summary {
+        &self.summary
+    }
+}
+
 /// A pinned parameter set with its results (the "A" of an A/B comparison).
 pub struct Pinned {
     pub params: Params,
@@ -41,8 +66,8 @@ pub struct Pinned {
 pub struct Comparison {
     pub key: (u64, u64),
     pub diffs: Vec<trafficscope::experiment::compare::FrameDifferences>,
-    pub a: Option<compare::Scores>,
-    pub b: Option<compare::Scores>,
+    pub a: Option<Scores>,
+    pub b: Option<Scores>,
 }
 
 /// An open clip and everything derived from it.
@@ -73,7 +98,7 @@ pub struct Clip {
     pub ground_truth: Option<GroundTruth>,
     pub ground_truth_path: Option<PathBuf>,
     /// The labels being edited, and the file they are saved to.
-    pub labels: Option<labels::Labels>,
+    pub labels: Option<LabelSession>,
     /// The editor revision `ground_truth` was taken at.
     pub(crate) labels_seen: u64,
     /// Increases whenever the ground truth changes (for caches of derived results).
@@ -90,7 +115,7 @@ pub struct Clip {
     pub tags_drawn: Vec<(u32, egui::Rect)>,
     /// Another tracker's results under review (File → Open results…): drawn over the frame
     /// and scored by the evaluation window instead of the pipeline's.
-    pub foreign: Option<super::foreign::ForeignResults>,
+    pub foreign: Option<ForeignResults>,
     /// The last finished run's counts and objects (no per-frame records), which the panels keep
     /// showing while a re-run is under way, until its own results are complete.
     pub settled: Option<AnalysisStore>,

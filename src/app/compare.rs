@@ -1,23 +1,11 @@
 //! The A/B part of the parameters panel: both sets' scores side by side with their differences,
 //! and the frames where the two analyses disagree, each a click away.
 
-use super::Command;
+pub use super::clip::Scores;
+use super::clip::{Clip, Comparison};
+use super::command::Command;
 use trafficscope::eval;
 use trafficscope::experiment::compare;
-
-/// Scores of one analysis against the loaded ground truth, and the objects it counted.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scores {
-    pub summary: eval::Summary,
-    pub counted: u32,
-}
-
-impl std::ops::Deref for Scores {
-    type Target = eval::Summary;
-    fn deref(&self) -> &eval::Summary {
-        &self.summary
-    }
-}
 
 pub fn scores(
     gt: &trafficscope::ground_truth::GroundTruth,
@@ -31,7 +19,7 @@ pub fn scores(
 }
 
 /// Computes (when A or B changed) the comparison the panel shows.
-pub fn update_comparison(clip: &mut super::Clip) {
+pub fn update_comparison(clip: &mut Clip) {
     let Some(pinned) = clip.pinned.as_ref() else {
         return;
     };
@@ -45,11 +33,11 @@ pub fn update_comparison(clip: &mut super::Clip) {
             Some(gt) => (scores(gt, &pinned.store), scores(gt, &clip.store)),
             None => (None, None),
         };
-        clip.comparison = Some(super::Comparison { key, diffs, a, b });
+        clip.comparison = Some(Comparison { key, diffs, a, b });
     }
 }
 
-pub fn compare_ui(clip: &super::Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+pub fn compare_ui(clip: &Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let Some(pinned) = clip.pinned.as_ref() else {
         ui.weak("Pin the current parameters as A, change them into B, then compare.");
         return;

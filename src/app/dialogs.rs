@@ -4,7 +4,6 @@
 //! when `TRAFFICSCOPE_FILE_DIALOG=builtin`, and for the rest of the session once it failed
 //! (rfd only logs a failure: a small logger notices it). Also the JSON files the panels write.
 
-use super::TrafficscopeApp;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use trafficscope::eval::ReportFormat;
@@ -132,11 +131,9 @@ pub fn data_dir() -> Option<PathBuf> {
 
 /// Where a file is proposed first: beside the clip when the user can write there (for a save),
 /// else the app's data folder (`exports/`); for opening, the clip's folder.
-pub fn start_dir(app: &TrafficscopeApp, purpose: &Purpose) -> PathBuf {
-    let clip_dir = app
-        .clip
-        .as_ref()
-        .and_then(|c| c.path.parent().map(Path::to_path_buf))
+pub fn start_dir(clip_path: Option<&Path>, purpose: &Purpose) -> PathBuf {
+    let clip_dir = clip_path
+        .and_then(|p| p.parent().map(Path::to_path_buf))
         .filter(|d| !d.as_os_str().is_empty())
         .or_else(|| std::env::current_dir().ok())
         .unwrap_or_else(|| PathBuf::from("."));
@@ -149,12 +146,10 @@ pub fn start_dir(app: &TrafficscopeApp, purpose: &Purpose) -> PathBuf {
 }
 
 /// The path proposed for `purpose`: a folder (opening) or a file in it (saving).
-pub fn proposed_path(app: &TrafficscopeApp, purpose: &Purpose) -> PathBuf {
-    let dir = start_dir(app, purpose);
-    let stem = app
-        .clip
-        .as_ref()
-        .and_then(|c| c.path.file_stem().map(|s| s.to_string_lossy().into_owned()))
+pub fn proposed_path(clip_path: Option<&Path>, purpose: &Purpose) -> PathBuf {
+    let dir = start_dir(clip_path, purpose);
+    let stem = clip_path
+        .and_then(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
         .unwrap_or_else(|| "trafficscope".into());
     match purpose.mode() {
         Mode::Save => dir.join(purpose.proposed_name(&stem)),

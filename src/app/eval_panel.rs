@@ -4,13 +4,16 @@
 //! against the loaded ground truth; it follows re-runs. Export as CSV, Markdown, LaTeX or JSON
 //! (the same text as `trafficscope eval`), or copy it.
 
+use super::clip::Clip;
+use super::command::Command;
+pub use super::command::IssueKind;
 use super::paint::{tag, Mapping, TagStyle};
-use super::{theme, Command, TrafficscopeApp};
+use super::theme;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use std::collections::HashMap;
 use std::path::Path;
 use trafficscope::eval::pixel::{PixelCounts, PixelScores};
-use trafficscope::eval::report::{render, ReportFormat};
+use trafficscope::eval::report::ReportFormat;
 use trafficscope::eval::{self, EvalOptions, FrameIssues, Report};
 use trafficscope::ground_truth::FrameRange;
 
@@ -20,42 +23,6 @@ type Key = (u64, usize, u64, usize, usize, u64);
 
 /// Pixel counts, scores and the number of frames scored, or why not.
 pub type PixelResult = Result<(PixelCounts, PixelScores, usize), String>;
-
-/// What to jump to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum IssueKind {
-    FalsePositive,
-    Miss,
-    WrongClass,
-    IdSwitch,
-}
-
-impl IssueKind {
-    pub const ALL: [IssueKind; 4] = [
-        IssueKind::FalsePositive,
-        IssueKind::Miss,
-        IssueKind::WrongClass,
-        IssueKind::IdSwitch,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            IssueKind::FalsePositive => "false positive",
-            IssueKind::Miss => "missed object",
-            IssueKind::WrongClass => "wrong class",
-            IssueKind::IdSwitch => "ID switch",
-        }
-    }
-
-    fn count(self, i: &FrameIssues) -> usize {
-        match self {
-            IssueKind::FalsePositive => i.false_positives.len(),
-            IssueKind::Miss => i.misses.len(),
-            IssueKind::WrongClass => i.wrong_class.len(),
-            IssueKind::IdSwitch => i.id_switches.len(),
-        }
-    }
-}
 
 /// The window chosen and the last report (recomputed when the results, the labels or the
 /// window change).
@@ -109,24 +76,26 @@ pub fn clip_to_annotated(
 
 pub use trafficscope::ground_truth::cdnet::truth_dir_of_input as cdnet_truth_dir;
 
-fn key_of(app: &TrafficscopeApp) -> Option<Key> {
-    let clip = app.clip.as_ref()?;
+fn key_of(clip: &Clip, st: &EvalState) -> Option<Key> {
     Some((
         clip.generation,
         clip.store.frames_done(),
         clip.labels_revision,
-        app.eval.first,
-        app.eval.last,
+        st.first,
+        st.last,
         clip.foreign.as_ref().map_or(0, |f| f.revision),
     ))
 }
 
 /// The report for the current window, cached on (generation, frames done, labels, window);
 /// the per-frame issues and pixel scores along with it.
-pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
-    let clip = app.clip.as_ref()?;
+pub fn report<'a>(
+    clip: Option<&Clip>,
+    st: &'a mut EvalState,
+) -> Option<&'a Result<Report, String>> {
+    let clip = clip?;
     let cdnet = cdnet_truth_dir(&clip.path);
-    if app.eval.first == 0 {
+    if st.first == 0 {
         // The ground truth's annotated frames, else CDnet's temporalROI, else the whole clip.
         let w = clip
             .ground_truth
@@ -144,16 +113,15 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<Report, String>> {
                     .and_then(|_| FrameRange::new(1, clip.info.frame_count.max(1)).ok())
             })?;
         let n = clip.info.frame_count.max(1);
-        (app.eval.first, app.eval.last) = (w.first.min(n), w.last.min(n));
+        (st.first, st.last) = (w.first.min(n), w.last.min(n));
     }
     if let Some(w) = clip.ground_truth.as_ref().and_then(|g| g.default_window()) {
-        let (f, l, note) = clip_to_annotated(app.eval.first, app.eval.last, w);
+        let (f, l, note) = clip_to_annotated(st.first, st.last, w);
         if note.is_some() {
-            (app.eval.first, app.eval.last, app.eval.note) = (f, l, note);
+            (st.first, st.last, st.note) = (f, l, note);
         }
     }
-    let key = key_of(app)?;
-    let st = &mut app.eval;
+    let key = key_of(clip, st)?;
     if let Some(dir) = &cdnet {
         if st.pixel.as_ref().map(|p| p.0) != Some(key) {
             let r = pixel_scores(st, dir, &clip.store, st.first, st.last);
@@ -298,10 +266,7 @@ pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, fra
 
 /// A strip under the timeline slider: the evaluation window shaded; dragging on it chooses the
 /// window.
-pub fn window_strip_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, width: f32) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
+pub fn window_strip_ui(clip: &Clip, st: &mut EvalState, ui: &mut egui::Ui, width: f32) {
     let n = clip.info.frame_count.max(1);
     let current = clip.time.frame_no();
     let (rect, resp) = ui.allocate_exact_size(Vec2::new(width, 16.0), Sense::click_and_drag());
@@ -313,7 +278,7 @@ pub fn window_strip_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, width: f32)
         |f: usize| rect.left() + rect.width() * ((f.max(1) - 1) as f32 / (n - 1).max(1) as f32);
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, theme::STRIP_BG);
-    let (a, b) = (app.eval.first, app.eval.last);
+    let (a, b) = (st.first, st.last);
     if a > 0 {
         let r = Rect::from_min_max(
             Pos2::new(x_of(a), rect.top()),
@@ -338,27 +303,27 @@ pub fn window_strip_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, width: f32)
     let resp = resp.on_hover_text("drag to choose the evaluation window");
     if resp.drag_started() {
         if let Some(p) = ui.input(|i| i.pointer.press_origin()) {
-            app.eval.drag_anchor = Some(frame_at(p.x));
+            st.drag_anchor = Some(frame_at(p.x));
         }
     }
-    if let (Some(anchor), Some(p)) = (app.eval.drag_anchor, resp.interact_pointer_pos()) {
+    if let (Some(anchor), Some(p)) = (st.drag_anchor, resp.interact_pointer_pos()) {
         if resp.dragged() || resp.drag_stopped() {
             let f = frame_at(p.x);
-            (app.eval.first, app.eval.last) = (anchor.min(f), anchor.max(f));
+            (st.first, st.last) = (anchor.min(f), anchor.max(f));
         }
     }
     if resp.drag_stopped() {
-        app.eval.drag_anchor = None;
+        st.drag_anchor = None;
     }
 }
 
-pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let mut open = app.eval.open;
+pub fn eval_ui(clip: Option<&Clip>, st: &mut EvalState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    let mut open = st.open;
     let mut cmds = Vec::new();
-    let frame_count = app.clip.as_ref().map(|c| c.info.frame_count).unwrap_or(1);
-    let has_gt = app.clip.as_ref().is_some_and(|c| c.ground_truth.is_some());
-    let partial = app.clip.as_ref().is_some_and(|c| !c.store.finished);
-    let scoring = app.clip.as_ref().and_then(|c| c.foreign.as_ref()).map(|f| {
+    let frame_count = clip.map(|c| c.info.frame_count).unwrap_or(1);
+    let has_gt = clip.is_some_and(|c| c.ground_truth.is_some());
+    let partial = clip.is_some_and(|c| !c.store.finished);
+    let scoring = clip.and_then(|c| c.foreign.as_ref()).map(|f| {
         format!(
             "Scoring the results {} ({} boxes, {} ids), not the pipeline's (File > Close results).",
             f.path.display(),
@@ -367,18 +332,13 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         )
     });
     // The report first: it sets the default window (the ground truth's annotated frames).
-    let report = report(app).cloned();
-    let issues: Vec<FrameIssues> = app
-        .eval
-        .issues
-        .as_ref()
-        .map(|i| i.1.clone())
-        .unwrap_or_default();
-    let pixel = app.eval.pixel.as_ref().map(|p| p.1.clone());
-    let (mut first, mut last) = (app.eval.first, app.eval.last);
-    let (mut first_text, mut last_text) = (app.eval.first_text.clone(), app.eval.last_text.clone());
+    let report = report(clip, st).cloned();
+    let issues: Vec<FrameIssues> = st.issues.as_ref().map(|i| i.1.clone()).unwrap_or_default();
+    let pixel = st.pixel.as_ref().map(|p| p.1.clone());
+    let (mut first, mut last) = (st.first, st.last);
+    let (mut first_text, mut last_text) = (st.first_text.clone(), st.last_text.clone());
     let mut typed = false;
-    let note = app.eval.note.clone();
+    let note = st.note.clone();
     // Docked under the frame (never over it): resizable, its contents scroll.
     let max_h = (ui.ctx().content_rect().height() * 0.45).max(120.0);
     egui::Panel::bottom("eval_dock").resizable(true).default_size(240.0_f32.min(max_h)).size_range(90.0..=max_h).show(ui, |ui| {
@@ -454,22 +414,20 @@ pub fn eval_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         }
         });
     });
-    app.eval.open = open;
-    (app.eval.first_text, app.eval.last_text) = (first_text, last_text);
+    st.open = open;
+    (st.first_text, st.last_text) = (first_text, last_text);
     if typed {
-        app.eval.note = None;
+        st.note = None;
     }
     if typed && last < first {
-        app.eval.note = Some(format!(
+        st.note = Some(format!(
             "Frames {first}–{last}: the window ends before it starts; it stays frames {}–{}.",
-            app.eval.first, app.eval.last
+            st.first, st.last
         ));
-    } else if (first, last) != (app.eval.first, app.eval.last) {
-        (app.eval.first, app.eval.last) = (first, last.max(first));
+    } else if (first, last) != (st.first, st.last) {
+        (st.first, st.last) = (first, last.max(first));
     }
-    for c in cmds {
-        app.command(c);
-    }
+    out.extend(cmds);
 }
 
 /// A frame number typed into a field: applied on Enter or when the field loses focus (a value
@@ -631,52 +589,9 @@ fn counts_ui(ui: &mut egui::Ui, c: &trafficscope::eval::counts::CountReport) {
         });
 }
 
-/// Writes the report in `format` (a save dialog) or copies it.
-pub fn export(app: &mut TrafficscopeApp, format: Option<ReportFormat>, ctx: &egui::Context) {
-    let text = match report(app) {
-        Some(Ok(r)) => with_pixel_rows(
-            render(r, format.unwrap_or(ReportFormat::Markdown)),
-            &app.eval,
-            format,
-        ),
-        Some(Err(e)) => {
-            app.error = Some(format!("Cannot evaluate: {e}"));
-            return;
-        }
-        None => {
-            app.error = Some("Load ground truth to evaluate.".into());
-            return;
-        }
-    };
-    let Some(format) = format else {
-        ctx.copy_text(text);
-        return;
-    };
-    super::chooser::choose(app, super::dialogs::Purpose::ExportEval(format));
-}
-
-/// Writes the report in `format` to `path` (the export dialog's second half).
-pub fn export_to(app: &mut TrafficscopeApp, path: &Path, format: ReportFormat) {
-    let text = match report(app) {
-        Some(Ok(r)) => with_pixel_rows(render(r, format), &app.eval, Some(format)),
-        Some(Err(e)) => {
-            app.error = Some(format!("Cannot evaluate: {e}"));
-            return;
-        }
-        None => {
-            app.error = Some("Load ground truth to evaluate.".into());
-            return;
-        }
-    };
-    match trafficscope::files::write_atomic(path, text.as_bytes()) {
-        Ok(()) => app.notice = Some(format!("Wrote the evaluation to {}", path.display())),
-        Err(e) => app.error = Some(format!("Cannot export the table: {e}")),
-    }
-}
-
 /// Markdown and CSV exports of a CDnet clip end with the pixel scores (the other formats are
 /// exactly `trafficscope eval`'s).
-fn with_pixel_rows(text: String, st: &EvalState, format: Option<ReportFormat>) -> String {
+pub fn with_pixel_rows(text: String, st: &EvalState, format: Option<ReportFormat>) -> String {
     let Some((_, Ok((c, s, n)))) = &st.pixel else {
         return text;
     };

@@ -5,7 +5,7 @@
 //! window scores them instead of the pipeline's results (its error navigation included).
 
 use super::paint::{tag, Mapping, TagStyle};
-use super::{theme, TrafficscopeApp};
+use super::theme;
 use egui::{Painter, Pos2, Stroke, StrokeKind};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -55,31 +55,6 @@ impl ForeignResults {
             .into_iter()
             .flatten()
             .filter_map(|&i| self.predictions.detections.get(i))
-    }
-}
-
-/// Loads `path` as the clip's foreign results (a message in the window when it cannot).
-pub fn open(app: &mut TrafficscopeApp, path: &Path) {
-    let Some(clip) = app.clip.as_mut() else {
-        app.error = Some("Open a clip before opening results to review over it.".into());
-        return;
-    };
-    let revision = clip.foreign.as_ref().map_or(1, |f| f.revision + 1);
-    match ForeignResults::read(path, revision) {
-        Ok(f) => {
-            if let Some(last) = f.predictions.last_frame() {
-                if last > clip.info.frame_count {
-                    app.error = Some(format!(
-                        "The results {} reach frame {last}, but the clip has {} frames: they belong to another clip.",
-                        path.display(),
-                        clip.info.frame_count
-                    ));
-                    return;
-                }
-            }
-            clip.foreign = Some(f);
-        }
-        Err(e) => app.error = Some(e),
     }
 }
 

@@ -2,7 +2,8 @@
 //! is asked for in a small window; the answer is remembered for that file (settings) and used
 //! when it is loaded again. `open --class` answers in advance.
 
-use super::{Command, TrafficscopeApp};
+use super::command::Command;
+use super::settings::Settings;
 use std::path::{Path, PathBuf};
 use trafficscope::class::Class;
 use trafficscope::ground_truth::{self, Format};
@@ -16,7 +17,7 @@ pub struct ClassQuestion {
     pub remember: bool,
 }
 
-fn key(path: &Path) -> String {
+pub fn key(path: &Path) -> String {
     path.canonicalize()
         .unwrap_or_else(|_| path.to_path_buf())
         .display()
@@ -24,12 +25,12 @@ fn key(path: &Path) -> String {
 }
 
 /// The class to read `path` with: remembered for it, else the one given at start.
-pub fn known_class(app: &TrafficscopeApp, path: &Path) -> Option<Class> {
-    app.settings
+pub fn known_class(settings: &Settings, given: Option<Class>, path: &Path) -> Option<Class> {
+    settings
         .gt_classes
         .get(&key(path))
         .and_then(|n| Class::from_name(n))
-        .or(app.gt_class)
+        .or(given)
 }
 
 /// Whether a file that did not read (`class` none) is one a class would make readable: ten
@@ -50,19 +51,13 @@ pub fn needs_class(path: &Path, class: Option<Class>) -> bool {
         .is_ok()
 }
 
-/// The answer: remembered (when asked) and the file loaded with it.
-pub fn answer(app: &mut TrafficscopeApp, path: &Path, class: Class, remember: bool) {
-    if remember {
-        app.settings
-            .gt_classes
-            .insert(key(path), class.name().to_string());
-    }
-    app.load_ground_truth_with(path, Some(class));
-}
-
 /// The question window, while a file waits for its class.
-pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let Some(mut q) = app.gt_question.take() else {
+pub fn question_ui(
+    question: &mut Option<ClassQuestion>,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+) {
+    let Some(mut q) = question.take() else {
         return;
     };
     let mut done = false;
@@ -86,7 +81,7 @@ pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             for c in Class::ALL {
                 if ui.button(c.name()).clicked() {
-                    app.command(Command::GroundTruthClass(q.path.clone(), c, q.remember));
+                    cmds.push(Command::GroundTruthClass(q.path.clone(), c, q.remember));
                     done = true;
                 }
             }
@@ -98,6 +93,6 @@ pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     // Closed by its buttons or Escape, not by a click beside it.
     let escape = modal.is_top_modal && ui.input(|i| i.key_pressed(egui::Key::Escape));
     if !done && !escape {
-        app.gt_question = Some(q);
+        *question = Some(q);
     }
 }

@@ -3,7 +3,12 @@
 //! marks. The lanes themselves are computed by [`trafficscope::viewer::lanes`]; this module
 //! draws them, caches them and turns clicks into commands.
 
-use super::{theme, Command, TrafficscopeApp};
+use super::clip::Clip;
+use super::command::Command;
+pub use super::command::LaneCmd;
+use super::eval_panel::{self, EvalState};
+use super::labels::LabelState;
+use super::theme;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use std::collections::HashSet;
 use trafficscope::ground_truth::Label;
@@ -16,18 +21,6 @@ use trafficscope::viewer::playback::TimeCommand;
 const ROW: f32 = 14.0;
 /// Width of the names column, points.
 const NAMES: f32 = 104.0;
-
-/// What the lanes panel asks for.
-#[derive(Debug, Clone, PartialEq)]
-pub enum LaneCmd {
-    Toggle,
-    /// Select this object and show this 1-based frame.
-    Pick {
-        source: LaneSource,
-        id: u32,
-        frame: usize,
-    },
-}
 
 /// (generation, frames analysed, labels revision, issues' frames): what the lanes were built from.
 type Key = (u64, usize, u64, usize);
@@ -58,17 +51,16 @@ impl LanesState {
 
 /// Rebuilds the lanes (and the hidden set) when the results, the labels or the evaluation
 /// changed. The evaluation's issues are computed here too, so errors show without its panel.
-pub fn refresh(app: &mut TrafficscopeApp) {
-    if app.clip.as_ref().is_some_and(|c| c.ground_truth.is_some()) {
-        super::eval_panel::report(app);
+pub fn refresh(st: &mut LanesState, clip: Option<&Clip>, eval: &mut EvalState) {
+    if clip.is_some_and(|c| c.ground_truth.is_some()) {
+        eval_panel::report(clip, eval);
     }
-    let Some(clip) = app.clip.as_ref() else {
-        app.lanes.cache = None;
-        app.lanes.hidden.clear();
+    let Some(clip) = clip else {
+        st.cache = None;
+        st.hidden.clear();
         return;
     };
-    let issues = app
-        .eval
+    let issues = eval
         .issues
         .as_ref()
         .filter(|_| clip.ground_truth.is_some())
@@ -78,9 +70,8 @@ pub fn refresh(app: &mut TrafficscopeApp) {
         clip.generation,
         clip.store.frames_done(),
         clip.labels_revision,
-        issues.len() + app.eval.first * 100_003 + app.eval.last,
+        issues.len() + eval.first * 100_003 + eval.last,
     );
-    let st = &mut app.lanes;
     let frames = clip.info.frame_count.max(1);
     if st.axis.is_none_or(|a| a.frames != frames) {
         st.axis = Some(LaneAxis::whole(frames));
@@ -109,18 +100,23 @@ pub fn refresh(app: &mut TrafficscopeApp) {
 }
 
 /// Applies a lanes command.
-pub fn apply(app: &mut TrafficscopeApp, cmd: LaneCmd) {
+pub fn apply(
+    st: &mut LanesState,
+    clip: Option<&mut Clip>,
+    labelling: &mut LabelState,
+    cmd: LaneCmd,
+) {
     match cmd {
-        LaneCmd::Toggle => app.lanes.open = !app.lanes.open,
+        LaneCmd::Toggle => st.open = !st.open,
         LaneCmd::Pick { source, id, frame } => {
-            let Some(clip) = app.clip.as_mut() else {
+            let Some(clip) = clip else {
                 return;
             };
             match source {
                 LaneSource::Track => clip.selected = Some(id),
                 LaneSource::Truth => {
-                    app.labelling.selected = Some(id);
-                    app.labelling.id_text = id.to_string();
+                    labelling.selected = Some(id);
+                    labelling.id_text = id.to_string();
                 }
             }
             clip.time.apply(TimeCommand::Pause);
@@ -146,20 +142,26 @@ pub fn error_color(k: ErrorKind) -> Color32 {
 }
 
 /// The panel at the bottom, above the timeline.
-pub fn lanes_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    refresh(app);
+pub fn lanes_ui(
+    st: &mut LanesState,
+    clip: Option<&Clip>,
+    eval: &mut EvalState,
+    label_selected: Option<u32>,
+    ui: &mut egui::Ui,
+    out: &mut Vec<Command>,
+) {
+    refresh(st, clip, eval);
     let mut cmds = Vec::new();
     egui::Panel::bottom("lanes")
         .resizable(true)
         .default_size(300.0)
         .min_size(80.0)
         .show(ui, |ui| {
-            let Some(clip) = app.clip.as_ref() else {
+            let Some(clip) = clip else {
                 return;
             };
             let frame = clip.time.frame_idx + 1;
-            let selected = (clip.selected, app.labelling.selected);
-            let st = &mut app.lanes;
+            let selected = (clip.selected, label_selected);
             filter_ui(st, ui);
             let Some(mut axis) = st.axis else {
                 return;
@@ -181,9 +183,7 @@ pub fn lanes_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 });
             st.axis = Some(axis);
         });
-    for c in cmds {
-        app.command(Command::Lanes(c));
-    }
+    out.extend(cmds.into_iter().map(Command::Lanes));
 }
 
 /// Sources, classes, minimum length, error kind; how many lanes are shown.

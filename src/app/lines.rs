@@ -2,30 +2,14 @@
 //! direction up to the frame on screen, saved and loaded as lines files, exported as `lines.json`
 //! (the same file as `track --line`).
 
+use super::clip::Clip;
+use super::command::Command;
+pub use super::command::LineCmd;
 use super::paint::{tag, Mapping, TagStyle};
-use super::{theme, Clip, Command, TrafficscopeApp};
+use super::theme;
 use egui::{Color32, Pos2, Stroke, Vec2};
-use std::path::{Path, PathBuf};
-use trafficscope::analysis::counting::{self, CountingLine, LineCounter, LinesFile, LinesReport};
 
-/// What the user can do with counting lines.
-#[derive(Debug, Clone, PartialEq)]
-pub enum LineCmd {
-    ToggleTool,
-    Add {
-        a: (f64, f64),
-        b: (f64, f64),
-    },
-    Remove(usize),
-    Clear,
-    Load(PathBuf),
-    LoadDialog,
-    Save(PathBuf),
-    SaveDialog,
-    /// Write `lines.json` (counts and crossings over the whole analysed clip).
-    Export(PathBuf),
-    ExportDialog,
-}
+use trafficscope::analysis::counting::{self, CountingLine, LineCounter, LinesFile, LinesReport};
 
 /// The lines of the open clip, the tool state and the live counter.
 #[derive(Default)]
@@ -82,10 +66,9 @@ fn next_name(lines: &[CountingLine]) -> String {
         .unwrap_or_else(|| "line".into())
 }
 
-/// Applies one command.
-pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
-    let size = app.clip.as_ref().map(|c| (c.info.width, c.info.height));
-    let st = &mut app.lines;
+/// Applies one command (the dialogs aside: they are asked for by the command module).
+pub fn apply(st: &mut LinesState, clip: Option<&Clip>, error: &mut Option<String>, cmd: LineCmd) {
+    let size = clip.map(|c| (c.info.width, c.info.height));
     let result: Result<Option<String>, String> = match cmd {
         LineCmd::ToggleTool => {
             st.tool = !st.tool;
@@ -119,33 +102,23 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: LineCmd) {
             st.changed();
             Ok(None)
         }
-        LineCmd::Load(_) | LineCmd::Save(_) | LineCmd::Export(_) => line_files(app, size, cmd),
-        LineCmd::LoadDialog | LineCmd::SaveDialog | LineCmd::ExportDialog => {
-            use super::dialogs::Purpose;
-            let purpose = match cmd {
-                LineCmd::LoadDialog => Purpose::LoadLines,
-                LineCmd::SaveDialog => Purpose::SaveLines,
-                _ => Purpose::ExportLines,
-            };
-            super::chooser::choose(app, purpose);
-            return;
-        }
+        LineCmd::Load(_) | LineCmd::Save(_) | LineCmd::Export(_) => line_files(st, clip, size, cmd),
+        LineCmd::LoadDialog | LineCmd::SaveDialog | LineCmd::ExportDialog => return,
     };
-    let st = &mut app.lines;
     match result {
         Ok(Some(m)) => st.message = Some(m),
         Ok(None) => {}
-        Err(e) => app.error = Some(format!("Counting lines: {e}")),
+        Err(e) => *error = Some(format!("Counting lines: {e}")),
     }
 }
 
 /// Lines files in and out: load and save the lines, export `lines.json` with the counts.
 fn line_files(
-    app: &mut TrafficscopeApp,
+    st: &mut LinesState,
+    clip: Option<&Clip>,
     size: Option<(usize, usize)>,
     cmd: LineCmd,
 ) -> Result<Option<String>, String> {
-    let st = &mut app.lines;
     match cmd {
         LineCmd::Load(p) => match counting::load_lines(&p) {
             Ok(lines) => {
@@ -179,9 +152,9 @@ fn line_files(
             super::dialogs::write_json(&p, &file)
                 .map(|()| Some(format!("saved the lines to {}", p.display())))
         }
-        LineCmd::Export(p) => match app.clip.as_ref() {
+        LineCmd::Export(p) => match clip {
             Some(clip) => {
-                let counter = app.lines.counter(clip).clone();
+                let counter = st.counter(clip).clone();
                 let report = LinesReport::new(
                     clip.path.display().to_string(),
                     clip.store.frames_done(),
@@ -197,13 +170,9 @@ fn line_files(
 }
 
 /// Pointer input of the line tool: a drag draws a line.
-pub fn view_input(
-    app: &mut TrafficscopeApp,
-    response: &egui::Response,
-    m: &Mapping,
-) -> Vec<Command> {
+pub fn view_input(st: &mut LinesState, response: &egui::Response, m: &Mapping) -> Vec<Command> {
     let mut cmds = Vec::new();
-    if let Some((a, q)) = super::paint::drag_ends(response, m, &mut app.lines.drawing) {
+    if let Some((a, q)) = super::paint::drag_ends(response, m, &mut st.drawing) {
         if a.distance(q) >= 3.0 {
             cmds.push(Command::Lines(LineCmd::Add {
                 a: (f64::from(a.x), f64::from(a.y)),
@@ -215,15 +184,18 @@ pub fn view_input(
 }
 
 /// Draws the lines with their names, their `+` side and the counts up to `frame_idx`.
-pub fn draw(app: &mut TrafficscopeApp, painter: &egui::Painter, m: &Mapping, frame_idx: usize) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
-    if app.lines.lines.is_empty() && app.lines.drawing.is_none() {
+pub fn draw(
+    st: &mut LinesState,
+    clip: &Clip,
+    painter: &egui::Painter,
+    m: &Mapping,
+    frame_idx: usize,
+) {
+    if st.lines.is_empty() && st.drawing.is_none() {
         return;
     }
-    let counts = app.lines.counter(clip).counts_through(frame_idx);
-    let st = &app.lines;
+    let counts = st.counter(clip).counts_through(frame_idx);
+    let st = &*st;
     let pt = |p: (f64, f64)| m.image_rect.min + Vec2::new(p.0 as f32, p.1 as f32) * m.scale;
     let font = egui::FontId::proportional(13.0);
     for (i, l) in st.lines.iter().enumerate() {
@@ -281,17 +253,14 @@ fn counts_row(ui: &mut egui::Ui, name: &str, c: &trafficscope::pipeline::Counts)
 }
 
 /// The counting-lines section of the side panel.
-pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
+pub fn panel_ui(st: &mut LinesState, clip: &Clip, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     let mut cmds = Vec::new();
     let k = clip.time.frame_idx;
     let (now, all) = {
-        let c = app.lines.counter(clip);
+        let c = st.counter(clip);
         (c.counts_through(k), c.counts())
     };
-    let st = &app.lines;
+    let st = &*st;
     ui.heading("Counting lines");
     ui.horizontal_wrapped(|ui| {
         if ui
@@ -359,12 +328,5 @@ pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         ui.weak(m.clone());
     }
     ui.separator();
-    for c in cmds {
-        app.command(Command::Lines(c));
-    }
-}
-
-/// A lines file given on the command line (`open --lines FILE`).
-pub fn load_at_start(app: &mut TrafficscopeApp, path: &Path) {
-    apply(app, LineCmd::Load(path.to_path_buf()));
+    out.extend(cmds.into_iter().map(Command::Lines));
 }

@@ -33,16 +33,12 @@ mod view;
 #[cfg(test)]
 mod tests;
 
-pub use clip::{ClassFilter, Clip, Comparison, Pinned, ViewTransform};
+pub use clip::{ClassFilter, Clip, Pinned, ViewTransform};
 pub use command::Command;
-use settings::{Overlay, Settings};
-pub use shortcuts::SHORTCUTS;
+use settings::Settings;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
-use trafficscope::ground_truth::{self, GroundTruth};
-use trafficscope::image::ColorImage;
-use trafficscope::video::SourceInfo;
+use trafficscope::ground_truth;
 use trafficscope::viewer::frames::FrameServer;
 use trafficscope::viewer::playback::{TimeCommand, TimeControl};
 use trafficscope::Params;
@@ -194,10 +190,11 @@ impl TrafficscopeApp {
             app.use_label_file(&f);
         }
         if let Some(f) = start.lines_file {
-            lines::load_at_start(&mut app, &f);
+            let load = lines::LineCmd::Load(f);
+            lines::apply(&mut app.lines, app.clip.as_ref(), &mut app.error, load);
         }
         if let Some(f) = start.results_file {
-            foreign::open(&mut app, &f);
+            app.open_results(&f);
         }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
@@ -221,7 +218,7 @@ impl TrafficscopeApp {
     /// message is shown and the current clip stays.
     pub fn open(&mut self, path: &Path) {
         // Unsaved labels of the clip open now are saved first (or kept in a recovery file).
-        let rescued = labels::rescue(self);
+        let rescued = self.rescue_labels();
         let source = match trafficscope::video::open(path) {
             Ok(s) => s,
             Err(e) => {
@@ -235,7 +232,7 @@ impl TrafficscopeApp {
         let info = source.info().clone();
         // What was set up on this clip before: its parameters, regions and lines now, its
         // files once it is open.
-        let kept = project::load(self, path);
+        let kept = project::load(&self.project, &mut self.error, path);
         if let Some(p) = kept.as_ref().and_then(|k| k.params()) {
             match p {
                 Ok(p) if !self.start_params => self.default_params = p,
@@ -311,8 +308,12 @@ impl TrafficscopeApp {
             self.load_ground_truth(&candidate);
         }
         match &kept {
-            Some(k) => project::restore_files(self, k),
-            None => project::mark_saved(self),
+            Some(k) => self.restore_project_files(k),
+            // The state now counts as written (a clip just opened with no project).
+            None => {
+                self.project.last =
+                    project::snapshot(self.clip.as_ref(), &self.lines, &self.regions)
+            }
         }
     }
 
@@ -356,41 +357,11 @@ impl TrafficscopeApp {
         self.default_params = new;
     }
 
-    fn sweep_settings(
-        &mut self,
-        param: String,
-        from: f64,
-        to: f64,
-        step: f64,
-        score: sweep_panel::Score,
-    ) {
-        use trafficscope::params::Kind;
-        let s = &mut self.sweep;
-        s.score = score;
-        if s.param == param {
-            (s.from, s.to, s.step) = (from, to, step);
-            return;
-        }
-        // A new parameter: a range around its current value, within its limits.
-        if let (Some(spec), Some(clip)) = (trafficscope::params::spec(&param), &self.clip) {
-            let v = clip.params.get(&param).unwrap_or(spec.min);
-            s.from = (v * 0.5).max(spec.min);
-            s.to = (v * 1.5).min(spec.max).max(s.from);
-            s.step = ((s.to - s.from) / 8.0).max(1e-6);
-            if spec.kind == Kind::Int {
-                s.from = s.from.round();
-                s.to = s.to.round().max(s.from);
-                s.step = s.step.round().max(1.0);
-            }
-        }
-        s.param = param;
-    }
-
     /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
     /// The project's JSON becomes the clip's label file (edits are saved to it); other formats
     /// are read, and edits to them saved to the clip's own label file.
     pub fn load_ground_truth(&mut self, path: &Path) {
-        let class = gt_class::known_class(self, path);
+        let class = gt_class::known_class(&self.settings, self.gt_class, path);
         self.load_ground_truth_with(path, class);
     }
 
@@ -406,7 +377,7 @@ impl TrafficscopeApp {
             return;
         }
         // Unsaved edits of the labels open now are saved first (or kept in a recovery file).
-        if let Some(m) = labels::rescue(self) {
+        if let Some(m) = self.rescue_labels() {
             self.error = Some(m);
         }
         let is_json = ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json);
@@ -444,9 +415,10 @@ impl TrafficscopeApp {
                 }
             }
         };
-        match labels::open_label_file(self, path, gt) {
+        let (settings, st) = (&self.settings, &mut self.labelling);
+        match labels::open_label_file(self.clip.as_mut(), settings, st, path, gt) {
             Err(e) => self.error = Some(e),
-            Ok(()) => labels::new_boxes_like_the_labels(self),
+            Ok(()) => labels::new_boxes_like_the_labels(self.clip.as_ref(), &mut self.labelling),
         }
     }
 
@@ -491,7 +463,7 @@ impl TrafficscopeApp {
             }
         }
         compare::update_comparison(clip);
-        tune_panel::poll(self);
+        tune_panel::poll(&mut self.tune);
         let Some(clip) = self.clip.as_mut() else {
             return;
         };
@@ -578,7 +550,9 @@ impl eframe::App for TrafficscopeApp {
         if ctx.input(|i| i.pointer.any_pressed()) {
             self.press_blocked = self.popup_was_open;
         }
-        self.shortcuts(ctx);
+        let asking = self.chooser.is_some() || self.gt_question.is_some();
+        let (st, help) = (&self.labelling, self.help_open);
+        shortcuts::shortcuts(ctx, st, asking, help, &mut self.commands);
         self.apply_commands(ctx);
         // The window's title names the clip.
         let title = match &self.clip {
@@ -590,40 +564,75 @@ impl eframe::App for TrafficscopeApp {
             self.title = title;
         }
         self.update_clip(ctx);
-        labels::autosave(self, false);
-        project::autosave(self);
+        self.autosave_labels(false);
+        self.autosave_project();
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        panels::menu_bar_ui(self, ui);
-        if let Some(msg) = self.error.clone() {
-            panels::error_banner_ui(self, ui, &msg);
+        let cmds = &mut self.commands;
+        let mut menu = panels::MenuView {
+            settings: &mut self.settings,
+            clip: self.clip.as_ref(),
+            line_tool: self.lines.tool,
+            region_tool: self.regions.tool,
+            lanes_open: &mut self.lanes.open,
+            label_mode: self.labelling.mode,
+        };
+        panels::menu_bar_ui(&mut menu, ui, cmds);
+        if let Some(msg) = &self.error {
+            panels::error_banner_ui(ui, msg, cmds);
         }
-        if let Some(msg) = self.notice.clone() {
-            panels::notice_banner_ui(self, ui, &msg);
+        if let Some(msg) = &self.notice {
+            panels::notice_banner_ui(ui, msg, cmds);
         }
-        timeline::timeline_ui(self, ui);
+        let goto = timeline::GoTo {
+            text: &mut self.goto_text,
+            focus: &mut self.focus_goto,
+        };
+        let (clip, show_plot) = (self.clip.as_ref(), self.settings.show_plot);
+        timeline::timeline_ui(clip, show_plot, &mut self.eval, goto, ui, cmds);
         if self.eval.open {
-            eval_panel::eval_ui(self, ui);
+            eval_panel::eval_ui(clip, &mut self.eval, ui, cmds);
         }
         if self.lanes.open {
-            lanes::lanes_ui(self, ui);
+            let selected = self.labelling.selected;
+            lanes::lanes_ui(&mut self.lanes, clip, &mut self.eval, selected, ui, cmds);
         } else {
-            lanes::refresh(self);
+            lanes::refresh(&mut self.lanes, clip, &mut self.eval);
         }
         if self.settings.show_params_panel {
-            params_panel::params_panel_ui(self, ui);
+            params_panel::params_panel_ui(clip, &self.sweep, &self.tune, ui, cmds);
         }
         if self.settings.show_side_panel {
-            panels::side_panel_ui(self, ui);
+            let mut side = panels::SideView {
+                clip,
+                labelling: &mut self.labelling,
+                lines: &mut self.lines,
+                regions: &self.regions,
+                object_filter: &mut self.object_filter,
+                hidden: &self.lanes.hidden,
+            };
+            panels::side_panel_ui(&mut side, ui, cmds);
         }
-        view::central_ui(self, ui);
+        let view = view::ViewParts {
+            clip: self.clip.as_mut(),
+            overlays: &self.settings.overlays,
+            lines: &mut self.lines,
+            regions: &mut self.regions,
+            labelling: &mut self.labelling,
+            lanes: &self.lanes,
+            eval: &self.eval,
+            press_blocked: self.press_blocked,
+        };
+        view::central_ui(view, ui, cmds);
         if self.help_open {
-            panels::help_ui(self, ui);
+            panels::help_ui(ui, cmds);
         }
-        labels::question_ui(self, ui);
-        gt_class::question_ui(self, ui);
-        chooser::chooser_ui(self, ui);
+        labels::question_ui(&self.labelling, ui, cmds);
+        gt_class::question_ui(&mut self.gt_question, ui, cmds);
+        let clip_path = self.clip.as_ref().map(|c| c.path.as_path());
+        let recent_dirs = &mut self.settings.recent_dirs;
+        chooser::chooser_ui(&mut self.chooser, recent_dirs, clip_path, ui, cmds);
         if self.chooser.is_some() || self.gt_question.is_some() {
             // A window that opened at the end of a pass shows without waiting for input.
             ui.ctx()
@@ -635,13 +644,13 @@ impl eframe::App for TrafficscopeApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        labels::autosave(self, true);
-        project::autosave(self);
+        self.autosave_labels(true);
+        self.autosave_project();
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
     }
 
     fn on_exit(&mut self) {
-        if let Some(m) = labels::rescue(self) {
+        if let Some(m) = self.rescue_labels() {
             eprintln!("trafficscope: {m}");
         }
     }

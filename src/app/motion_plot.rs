@@ -3,7 +3,8 @@
 //! not be estimated marked in red (a click goes to a frame), and this frame's estimate with its
 //! fit for the side panel.
 
-use super::{theme, Command};
+use super::command::Command;
+use super::theme;
 use trafficscope::analysis::{AnalysisStore, FrameRecord};
 
 /// A point of frame `from`'s coordinates in those of the frame `shown` (a trajectory on a

@@ -1,27 +1,55 @@
 //! Menu bar, error banner, side panel (selection, counts, objects) and the help overlay.
 
-use super::settings::Overlay;
-use super::{theme, ClassFilter, Command, TrafficscopeApp, SHORTCUTS};
+use super::clip::{ClassFilter, Clip};
+use super::command::Command;
+use super::labels::LabelState;
+use super::lines::LinesState;
+use super::regions::RegionsState;
+use super::settings::{Overlay, Settings};
+use super::shortcuts::SHORTCUTS;
+use super::theme;
+use std::collections::HashSet;
 use trafficscope::class::Class;
 
+/// What the menus show and change.
+pub struct MenuView<'a> {
+    pub settings: &'a mut Settings,
+    pub clip: Option<&'a Clip>,
+    pub line_tool: bool,
+    pub region_tool: bool,
+    pub lanes_open: &'a mut bool,
+    pub label_mode: bool,
+}
+
+/// What the side panel shows and changes.
+pub struct SideView<'a> {
+    pub clip: Option<&'a Clip>,
+    pub labelling: &'a mut LabelState,
+    pub lines: &'a mut LinesState,
+    pub regions: &'a RegionsState,
+    pub object_filter: &'a mut ClassFilter,
+    /// Tracks the lanes' minimum length hides.
+    pub hidden: &'a HashSet<u32>,
+}
+
 /// The menu bar, and the clip and its ground truth named at its right.
-pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+pub fn menu_bar_ui(app: &mut MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     egui::Panel::top("menu_bar").show(ui, |ui| {
         egui::MenuBar::new().ui(ui, |ui| {
-            ui.menu_button("File", |ui| file_menu_ui(app, ui));
-            ui.menu_button("View", |ui| view_menu_ui(app, ui));
-            ui.menu_button("Edit", |ui| edit_menu_ui(app, ui));
+            ui.menu_button("File", |ui| file_menu_ui(app, ui, cmds));
+            ui.menu_button("View", |ui| view_menu_ui(app, ui, cmds));
+            ui.menu_button("Edit", |ui| edit_menu_ui(app, ui, cmds));
             ui.menu_button("Evaluate", |ui| {
                 if ui.button("A-L table (E)").clicked() {
-                    app.command(Command::ToggleEvaluation);
+                    cmds.push(Command::ToggleEvaluation);
                 }
             });
             ui.menu_button("Help", |ui| {
                 if ui.button("Keyboard shortcuts (F1)").clicked() {
-                    app.command(Command::ToggleHelp);
+                    cmds.push(Command::ToggleHelp);
                 }
             });
-            if let Some(clip) = &app.clip {
+            if let Some(clip) = app.clip {
                 ui.separator();
                 ui.label(format!(
                     "{}  {}×{}  {} frames{}",
@@ -52,27 +80,25 @@ pub fn menu_bar_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     });
 }
 
-fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+fn file_menu_ui(app: &MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     if ui.button("Open video…").clicked() {
-        app.command(Command::OpenFileDialog);
+        cmds.push(Command::OpenFileDialog);
     }
     if ui.button("Open image folder…").clicked() {
-        app.command(Command::OpenFolderDialog);
+        cmds.push(Command::OpenFolderDialog);
     }
     if ui.button("Load ground truth…").clicked() {
-        app.command(Command::LoadGroundTruthDialog);
+        cmds.push(Command::LoadGroundTruthDialog);
     }
     if ui
         .button("Open results…")
         .on_hover_text("another tracker's results (MOT, KITTI) to review over the clip and score")
         .clicked()
     {
-        app.command(Command::OpenResultsDialog);
+        cmds.push(Command::OpenResultsDialog);
     }
-    if app.clip.as_ref().is_some_and(|c| c.foreign.is_some())
-        && ui.button("Close results").clicked()
-    {
-        app.command(Command::CloseResults);
+    if app.clip.is_some_and(|c| c.foreign.is_some()) && ui.button("Close results").clicked() {
+        cmds.push(Command::CloseResults);
     }
     ui.separator();
     use super::labels::LabelCmd;
@@ -84,7 +110,7 @@ fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         )
         .clicked()
     {
-        app.command(Command::Label(LabelCmd::ImportDialog));
+        cmds.push(Command::Label(LabelCmd::ImportDialog));
     }
     ui.menu_button("Export labels", |ui| {
         for (name, f) in [
@@ -94,12 +120,12 @@ fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             ("CVAT for video 1.1 XML…", Format::Cvat),
         ] {
             if ui.button(name).clicked() {
-                app.command(Command::Label(LabelCmd::ExportDialog(f)));
+                cmds.push(Command::Label(LabelCmd::ExportDialog(f)));
             }
         }
     });
     if ui.button("Save labels as…").clicked() {
-        app.command(Command::Label(LabelCmd::SaveAsDialog));
+        cmds.push(Command::Label(LabelCmd::SaveAsDialog));
     }
     ui.menu_button("Recent", |ui| {
         if app.settings.recent.is_empty() {
@@ -107,17 +133,17 @@ fn file_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         }
         for p in app.settings.recent.clone() {
             if ui.button(p.display().to_string()).clicked() {
-                app.command(Command::Open(p));
+                cmds.push(Command::Open(p));
             }
         }
     });
     ui.separator();
     if ui.button("Quit").clicked() {
-        app.command(Command::Quit);
+        cmds.push(Command::Quit);
     }
 }
 
-fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+fn view_menu_ui(app: &mut MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let o = &mut app.settings.overlays;
     ui.checkbox(&mut o.mask, "Foreground mask (M)");
     ui.add(egui::Slider::new(&mut o.mask_opacity, 0.05..=1.0).text("Mask opacity"));
@@ -129,18 +155,18 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     ui.checkbox(&mut o.ground_truth, "Ground truth (G)");
     picture_ui(&mut o.picture, ui);
     if ui
-        .selectable_label(app.lines.tool, "Counting-line tool (Shift+L)")
+        .selectable_label(app.line_tool, "Counting-line tool (Shift+L)")
         .clicked()
     {
-        app.command(Command::Lines(super::lines::LineCmd::ToggleTool));
+        cmds.push(Command::Lines(super::lines::LineCmd::ToggleTool));
     }
     if ui
-        .selectable_label(app.regions.tool, "Region-of-interest tool")
+        .selectable_label(app.region_tool, "Region-of-interest tool")
         .clicked()
     {
-        app.command(Command::Regions(super::regions::RegionCmd::ToggleTool));
+        cmds.push(Command::Regions(super::regions::RegionCmd::ToggleTool));
     }
-    ui.checkbox(&mut app.lanes.open, "Track lanes (N)");
+    ui.checkbox(app.lanes_open, "Track lanes (N)");
     ui.separator();
     ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
     ui.checkbox(&mut app.settings.show_plot, "Counts plot");
@@ -154,13 +180,13 @@ fn view_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             )
             .labelled_by(l.id);
         if r.changed() {
-            if let Some(clip) = &app.clip {
+            if let Some(clip) = app.clip {
                 clip.frames.set_budget(app.settings.frame_cache_mib << 20);
             }
         }
     });
     if ui.button("Reset zoom (0)").clicked() {
-        app.command(Command::ResetView);
+        cmds.push(Command::ResetView);
     }
 }
 
@@ -183,11 +209,10 @@ fn picture_ui(p: &mut trafficscope::viewer::adjust::ViewAdjust, ui: &mut egui::U
     }
 }
 
-fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+fn edit_menu_ui(app: &MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     use super::labels::LabelCmd;
     let (undo, redo) = app
         .clip
-        .as_ref()
         .and_then(|c| c.labels.as_ref())
         .map(|l| {
             (
@@ -203,7 +228,7 @@ fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         )
         .clicked()
     {
-        app.command(Command::Label(LabelCmd::Undo));
+        cmds.push(Command::Label(LabelCmd::Undo));
     }
     if ui
         .add_enabled(
@@ -212,16 +237,16 @@ fn edit_menu_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         )
         .clicked()
     {
-        app.command(Command::Label(LabelCmd::Redo));
+        cmds.push(Command::Label(LabelCmd::Redo));
     }
     ui.separator();
-    let mut mode = app.labelling.mode;
+    let mut mode = app.label_mode;
     if ui.checkbox(&mut mode, "Label mode (A)").changed() {
-        app.command(Command::Label(LabelCmd::ToggleMode));
+        cmds.push(Command::Label(LabelCmd::ToggleMode));
     }
 }
 
-pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
+pub fn error_banner_ui(ui: &mut egui::Ui, message: &str, cmds: &mut Vec<Command>) {
     // A message that already says what it is ("Warning: …") is not called an error.
     let text = if message.starts_with("Warning:") {
         message.to_string()
@@ -234,16 +259,16 @@ pub fn error_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &s
         theme::ERROR_BG,
         theme::ERROR_FG,
         &text,
-        || app.command(Command::DismissError),
+        || cmds.push(Command::DismissError),
     );
 }
 
 /// What the last file operation did (where it wrote).
-pub fn notice_banner_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, message: &str) {
+pub fn notice_banner_ui(ui: &mut egui::Ui, message: &str, cmds: &mut Vec<Command>) {
     let fg = ui.visuals().text_color();
     let bg = ui.visuals().faint_bg_color;
     banner_ui(ui, "notice_banner", bg, fg, message, || {
-        app.command(Command::DismissNotice)
+        cmds.push(Command::DismissNotice)
     });
 }
 
@@ -278,7 +303,7 @@ fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3], stale: bool) {
     ui.end_row();
 }
 
-pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+pub fn side_panel_ui(app: &mut SideView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     // A fixed width (it follows the window only): what it shows never widens it and so never
     // rescales the frame; its contents scroll inside.
     let w = side_width(ui.ctx().content_rect().width());
@@ -287,7 +312,9 @@ pub fn side_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         .exact_size(w)
         .show(ui, |ui| {
             let panel_h = ui.available_height();
-            fixed_width_scroll(ui, "side_scroll", |ui| side_contents_ui(app, ui, panel_h));
+            fixed_width_scroll(ui, "side_scroll", |ui| {
+                side_contents_ui(app, ui, panel_h, cmds)
+            });
         });
 }
 
@@ -309,21 +336,26 @@ pub fn side_width(window_w: f32) -> f32 {
     (window_w * 0.28).clamp(220.0, 330.0)
 }
 
-fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, panel_h: f32) {
+fn side_contents_ui(
+    app: &mut SideView<'_>,
+    ui: &mut egui::Ui,
+    panel_h: f32,
+    cmds: &mut Vec<Command>,
+) {
     {
         {
-            if app.labelling.mode && app.clip.is_some() {
-                super::labels::panel_ui(app, ui);
+            if let (true, Some(clip)) = (app.labelling.mode, app.clip) {
+                super::labels::panel_ui(clip, app.labelling, ui, cmds);
             }
-            if (app.lines.tool || !app.lines.lines.is_empty()) && app.clip.is_some() {
-                super::lines::panel_ui(app, ui);
+            if let (true, Some(clip)) = (app.lines.tool || !app.lines.lines.is_empty(), app.clip) {
+                super::lines::panel_ui(app.lines, clip, ui, cmds);
             }
-            let regions = &app.regions;
+            let regions = app.regions;
             let any = !(regions.file.include.is_empty() && regions.file.exclude.is_empty());
             if (regions.tool || any || regions.cdnet.is_some()) && app.clip.is_some() {
-                super::regions::panel_ui(app, ui);
+                super::regions::panel_ui(regions, ui, cmds);
             }
-            let Some(clip) = app.clip.as_ref() else {
+            let Some(clip) = app.clip else {
                 ui.label("No clip open.");
                 return;
             };
@@ -375,21 +407,18 @@ fn side_contents_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, panel_h: f32) 
                 None => {
                     ui.label("Click an object (or pick one below).");
                 }
-                Some(id) => selection_ui(app, ui, id, k),
+                Some(id) => selection_ui(clip, ui, id, k),
             }
 
             ui.separator();
             // The list fills the panel's height below what is above it (at least 3 rows).
             let list_h = (panel_h - ui.min_rect().height() - 30.0).max(60.0);
-            objects_ui(app, ui, list_h);
+            objects_ui(clip, app.object_filter, app.hidden, ui, list_h, cmds);
         }
     }
 }
 
-fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
+fn selection_ui(clip: &Clip, ui: &mut egui::Ui, id: u32, k: usize) {
     let Some(summary) = clip.panel_store().0.objects.get(&id) else {
         ui.label(format!("Object {id} (not analysed yet)"));
         return;
@@ -458,12 +487,10 @@ fn selection_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, id: u32, k: usize) {
 
 /// The objects the list shows: the class filter's, less the tracks the lanes' minimum length
 /// hides.
-pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
-    let Some(clip) = app.clip.as_ref() else {
+pub fn listed_ids(clip: Option<&Clip>, filter: ClassFilter, hidden: &HashSet<u32>) -> Vec<u32> {
+    let Some(clip) = clip else {
         return Vec::new();
     };
-    let filter = app.object_filter;
-    let hidden = &app.lanes.hidden;
     clip.panel_store()
         .0
         .objects
@@ -478,10 +505,14 @@ pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
         .collect()
 }
 
-fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
+fn objects_ui(
+    clip: &Clip,
+    filter: &mut ClassFilter,
+    hidden: &HashSet<u32>,
+    ui: &mut egui::Ui,
+    list_h: f32,
+    cmds: &mut Vec<Command>,
+) {
     ui.heading(format!("Objects ({})", clip.panel_store().0.objects.len()));
     ui.horizontal_wrapped(|ui| {
         for (label, f) in [
@@ -491,13 +522,10 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
             ("Pedestrians", ClassFilter::Only(Class::Pedestrian)),
             ("Groups", ClassFilter::Groups),
         ] {
-            ui.selectable_value(&mut app.object_filter, f, label);
+            ui.selectable_value(&mut *filter, f, label);
         }
     });
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
-    let ids = listed_ids(app);
+    let ids = listed_ids(Some(clip), *filter, hidden);
     let row_height = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
     let mut jump = None;
     egui::ScrollArea::vertical()
@@ -532,11 +560,11 @@ fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui, list_h: f32) {
             }
         });
     if let Some(id) = jump {
-        app.command(Command::JumpToObject(id));
+        cmds.push(Command::JumpToObject(id));
     }
 }
 
-pub fn help_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+pub fn help_ui(ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let mut open = true;
     egui::Window::new("Keyboard shortcuts")
         .open(&mut open)
@@ -573,7 +601,7 @@ pub fn help_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             ui.label("Overlays can also be switched in the View menu.");
         });
     if !open {
-        app.command(Command::ToggleHelp);
+        cmds.push(Command::ToggleHelp);
     }
     let _ = Overlay::Mask;
 }

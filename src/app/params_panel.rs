@@ -1,7 +1,11 @@
 //! The parameters panel: every parameter of the method, grouped by stage, with its unit, the
 //! paper's value marked, and a reset; presets; save and load; pin as A for an A/B comparison.
 
-use super::{theme, Command, TrafficscopeApp};
+use super::clip::Clip;
+use super::command::Command;
+use super::sweep_panel::SweepState;
+use super::theme;
+use super::tune_panel::TuneState;
 use trafficscope::params::{self, Kind, Params, Stage, SPECS};
 
 /// Named parameter sets offered in the panel (the library's [`params::PRESETS`]), each with
@@ -201,15 +205,20 @@ pub fn params_width(window_w: f32) -> f32 {
     (window_w * 0.28).clamp(220.0, 360.0)
 }
 
-pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let mut cmds = Vec::new();
+pub fn params_panel_ui(
+    clip: Option<&Clip>,
+    sweep: &SweepState,
+    tune: &TuneState,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+) {
     // A fixed width that follows the window only; everything below the presets scrolls.
     let w = params_width(ui.ctx().content_rect().width());
     egui::Panel::left("params_panel")
         .resizable(false)
         .exact_size(w)
         .show(ui, |ui| {
-            let Some(clip) = app.clip.as_ref() else {
+            let Some(clip) = clip else {
                 ui.label("No clip open.");
                 return;
             };
@@ -278,11 +287,11 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
             ui.separator();
             super::panels::fixed_width_scroll(ui, "params_scroll", |ui| {
-                ab_ui(app, ui, &mut cmds);
-                super::sweep_panel::sweep_ui(app, ui, &mut cmds);
+                ab_ui(clip, ui, cmds);
+                super::sweep_panel::sweep_ui(clip, sweep, ui, cmds);
                 ui.separator();
                 // Tuning's results can be long: they scroll with the parameters.
-                super::tune_panel::tune_ui(app, ui, &mut cmds);
+                super::tune_panel::tune_ui(clip, tune, ui, cmds);
                 for stage in [
                     Stage::Background,
                     Stage::Detection,
@@ -309,15 +318,9 @@ pub fn params_panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 cmds.push(Command::SetParams(new));
             }
         });
-    for c in cmds {
-        app.command(c);
-    }
 }
 
-fn ab_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
+fn ab_ui(clip: &Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     ui.heading("A/B comparison");
     ui.horizontal(|ui| {
         if ui

@@ -4,36 +4,16 @@
 //! stored raw masks when there are any) with the new region. A CDnet folder's `ROI.bmp` is used
 //! by itself when the clip has no regions of its own.
 
+use super::clip::Clip;
+use super::command::Command;
+pub use super::command::RegionCmd;
 use super::paint::Mapping;
-use super::{theme, Command, TrafficscopeApp};
+use super::theme;
 use egui::{Color32, Pos2, Stroke, Vec2};
-use std::path::PathBuf;
 use std::sync::Arc;
 use trafficscope::analysis::rerun::{self, Rerun};
 use trafficscope::analysis::AnalysisHandle;
 use trafficscope::pipeline::roi::{self, Polygon, Roi, RoiFile};
-
-/// What the user can do with regions.
-#[derive(Debug, Clone, PartialEq)]
-pub enum RegionCmd {
-    ToggleTool,
-    /// New rectangles exclude (true) or include (false).
-    SetExclude(bool),
-    /// A rectangle from corner to corner, image pixels.
-    Add {
-        a: (f64, f64),
-        b: (f64, f64),
-    },
-    Remove {
-        exclude: bool,
-        index: usize,
-    },
-    Clear,
-    Load(PathBuf),
-    LoadDialog,
-    Save(PathBuf),
-    SaveDialog,
-}
 
 /// The regions of the open clip and the tool state.
 #[derive(Default)]
@@ -81,13 +61,14 @@ fn rect(a: (f64, f64), b: (f64, f64), name: String) -> Polygon {
     }
 }
 
-/// Applies one command.
-pub fn apply(app: &mut TrafficscopeApp, cmd: RegionCmd) {
-    let Some((w, h)) = app.clip.as_ref().map(|c| (c.info.width, c.info.height)) else {
+/// Applies one command (the dialogs aside: they are asked for by the command module); a change
+/// of the regions re-runs the analysis (`ctx` repaints as it proceeds).
+pub fn apply(st: &mut RegionsState, clip: Option<&mut Clip>, ctx: &egui::Context, cmd: RegionCmd) {
+    let Some(clip) = clip else {
         return;
     };
-    let before = app.regions.file.clone();
-    let st = &mut app.regions;
+    let (w, h) = (clip.info.width, clip.info.height);
+    let before = st.file.clone();
     let result: Result<Option<String>, String> = match cmd {
         RegionCmd::ToggleTool => {
             st.tool = !st.tool;
@@ -135,40 +116,26 @@ pub fn apply(app: &mut TrafficscopeApp, cmd: RegionCmd) {
             }),
         RegionCmd::Save(p) => super::dialogs::write_json(&p, &st.file)
             .map(|()| Some(format!("saved the regions to {}", p.display()))),
-        RegionCmd::LoadDialog => {
-            super::chooser::choose(app, super::dialogs::Purpose::LoadRegions);
-            return;
-        }
-        RegionCmd::SaveDialog => {
-            super::chooser::choose(app, super::dialogs::Purpose::SaveRegions);
-            return;
-        }
+        RegionCmd::LoadDialog | RegionCmd::SaveDialog => return,
     };
     // A region that covers nothing is refused (the file stays as it was).
-    let checked = result.and_then(|m| app.regions.roi(w, h).map(|_| m));
+    let checked = result.and_then(|m| st.roi(w, h).map(|_| m));
     match checked {
-        Ok(m) => app.regions.message = m,
+        Ok(m) => st.message = m,
         Err(e) => {
-            app.regions.file = before.clone();
-            app.regions.message = Some(e);
+            st.file = before.clone();
+            st.message = Some(e);
         }
     }
-    if app.regions.file != before {
-        rerun_with_regions(app);
+    if st.file != before {
+        rerun_with_regions(st, clip, ctx);
     }
 }
 
 /// Re-runs detection (and what follows) with the current regions.
-pub fn rerun_with_regions(app: &mut TrafficscopeApp) {
-    let ctx = app.egui_ctx.clone();
-    let Some(clip) = app.clip.as_mut() else {
-        return;
-    };
-    let roi = app
-        .regions
-        .roi(clip.info.width, clip.info.height)
-        .ok()
-        .flatten();
+pub fn rerun_with_regions(st: &RegionsState, clip: &mut Clip, ctx: &egui::Context) {
+    let ctx = ctx.clone();
+    let roi = st.roi(clip.info.width, clip.info.height).ok().flatten();
     let notify = move || ctx.request_repaint();
     if let Some(a) = clip.analysis.take() {
         a.cancel();
@@ -191,13 +158,9 @@ pub fn rerun_with_regions(app: &mut TrafficscopeApp) {
 }
 
 /// Pointer input of the region tool: a drag draws a rectangle.
-pub fn view_input(
-    app: &mut TrafficscopeApp,
-    response: &egui::Response,
-    m: &Mapping,
-) -> Vec<Command> {
+pub fn view_input(st: &mut RegionsState, response: &egui::Response, m: &Mapping) -> Vec<Command> {
     let mut cmds = Vec::new();
-    if let Some((a, q)) = super::paint::drag_ends(response, m, &mut app.regions.drawing) {
+    if let Some((a, q)) = super::paint::drag_ends(response, m, &mut st.drawing) {
         if (a.x - q.x).abs() >= 3.0 && (a.y - q.y).abs() >= 3.0 {
             cmds.push(Command::Regions(RegionCmd::Add {
                 a: (f64::from(a.x), f64::from(a.y)),
@@ -209,8 +172,7 @@ pub fn view_input(
 }
 
 /// Draws the regions: included ones outlined, excluded ones outlined and shaded, with names.
-pub fn draw(app: &TrafficscopeApp, painter: &egui::Painter, m: &Mapping) {
-    let st = &app.regions;
+pub fn draw(st: &RegionsState, painter: &egui::Painter, m: &Mapping) {
     let pt = |p: (f64, f64)| m.image_rect.min + Vec2::new(p.0 as f32, p.1 as f32) * m.scale;
     let font = egui::FontId::proportional(12.0);
     for (polys, colour, fill) in [
@@ -258,9 +220,8 @@ pub fn draw(app: &TrafficscopeApp, painter: &egui::Painter, m: &Mapping) {
 }
 
 /// The regions section of the side panel.
-pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+pub fn panel_ui(st: &RegionsState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     let mut cmds = Vec::new();
-    let st = &app.regions;
     ui.heading("Regions of interest");
     ui.horizontal_wrapped(|ui| {
         if ui
@@ -311,7 +272,5 @@ pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         ui.weak(m.clone());
     }
     ui.separator();
-    for c in cmds {
-        app.command(Command::Regions(c));
-    }
+    out.extend(cmds.into_iter().map(Command::Regions));
 }

@@ -124,8 +124,21 @@ impl Settings {
         self.recent.insert(0, p.clone());
         self.recent.truncate(MAX_RECENT);
         if let Some(d) = path.parent() {
-            super::chooser::remember_dir(&mut self.recent_dirs, d.to_path_buf());
+            remember_dir(&mut self.recent_dirs, d.to_path_buf());
         }
         self.last_clip = Some(p);
     }
+}
+
+/// Recent folders kept.
+pub const MAX_RECENT_DIRS: usize = 8;
+
+/// Puts `dir` first among the recent folders (the in-app chooser's shortcuts).
+pub fn remember_dir(recent: &mut Vec<PathBuf>, dir: PathBuf) {
+    if dir.as_os_str().is_empty() {
+        return;
+    }
+    recent.retain(|d| d != &dir);
+    recent.insert(0, dir);
+    recent.truncate(MAX_RECENT_DIRS);
 }

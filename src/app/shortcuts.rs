@@ -1,6 +1,9 @@
 //! The app's keyboard shortcuts (label mode adds its own, see `labels::shortcuts`).
 
-use super::*;
+use super::command::{Command, LaneCmd, LineCmd};
+use super::labels::{self, LabelState};
+use super::settings::Overlay;
+use trafficscope::viewer::playback::TimeCommand;
 
 /// The shortcuts, for the help overlay (and the README).
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -39,17 +42,24 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("F1, H or ?", "this help"),
 ];
 
-impl TrafficscopeApp {
-    /// Keyboard shortcuts (see [`SHORTCUTS`]). Ignored while a text field has focus.
-    pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() || self.chooser.is_some() || self.gt_question.is_some() {
+/// Keyboard shortcuts (see [`SHORTCUTS`]). Ignored while a text field has focus or a window
+/// that asks something (`asking`) is open; Escape closes the help (`help_open`) first.
+pub fn shortcuts(
+    ctx: &egui::Context,
+    labelling: &LabelState,
+    asking: bool,
+    help_open: bool,
+    out: &mut Vec<Command>,
+) {
+    {
+        if ctx.egui_wants_keyboard_input() || asking {
             return;
         }
         use egui::{Key, Modifiers};
         let mut cmds = Vec::new();
-        let label_mode = self.labelling.mode;
+        let label_mode = labelling.mode;
         ctx.input_mut(|i| {
-            labels::shortcuts(self, i, &mut cmds);
+            labels::shortcuts(labelling, i, &mut cmds);
             let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
             if press(Modifiers::COMMAND, Key::G) {
                 cmds.push(Command::FocusGoTo);
@@ -88,7 +98,7 @@ impl TrafficscopeApp {
                 cmds.push(Command::Time(TimeCommand::Slower));
             }
             if press(Modifiers::SHIFT, Key::L) {
-                cmds.push(Command::Lines(lines::LineCmd::ToggleTool));
+                cmds.push(Command::Lines(LineCmd::ToggleTool));
             }
             if press(Modifiers::NONE, Key::L) {
                 cmds.push(Command::Time(TimeCommand::ToggleLoop));
@@ -118,7 +128,7 @@ impl TrafficscopeApp {
                 cmds.push(Command::ToggleEvaluation);
             }
             if press(Modifiers::NONE, Key::N) {
-                cmds.push(Command::Lanes(lanes::LaneCmd::Toggle));
+                cmds.push(Command::Lanes(LaneCmd::Toggle));
             }
             if press(Modifiers::NONE, Key::V) {
                 cmds.push(Command::ToggleAB);
@@ -133,10 +143,10 @@ impl TrafficscopeApp {
                 }
             }
         });
-        if cmds.contains(&Command::Select(None)) && self.help_open {
+        if cmds.contains(&Command::Select(None)) && help_open {
             cmds.retain(|c| c != &Command::Select(None));
             cmds.push(Command::ToggleHelp);
         }
-        self.commands.extend(cmds);
+        out.extend(cmds);
     }
 }

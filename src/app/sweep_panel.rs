@@ -2,7 +2,10 @@
 //! for each value in the background (re-running only the stages the parameter invalidates, from
 //! the analysis already done) and a score is plotted against the value, the current one marked.
 
-use super::{theme, Command, TrafficscopeApp};
+use super::clip::Clip;
+use super::command::Command;
+pub use super::command::Score;
+use super::theme;
 use std::sync::{Arc, Mutex};
 use trafficscope::experiment::sweep::{SweepRow, SweepSpec};
 use trafficscope::params::{Kind, SPECS};
@@ -23,38 +26,6 @@ pub struct SweepState {
 /// A sweep's rows (or why it failed), filled by the worker thread.
 pub type SharedResult = Arc<Mutex<Option<Result<Vec<SweepRow>, String>>>>;
 
-/// What the plot shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Score {
-    Counted,
-    Mota,
-    Idf1,
-    Hota,
-    LOverK,
-}
-
-impl Score {
-    fn name(self) -> &'static str {
-        match self {
-            Score::Counted => "objects counted",
-            Score::Mota => "MOTA",
-            Score::Idf1 => "IDF1",
-            Score::Hota => "HOTA",
-            Score::LOverK => "L/K",
-        }
-    }
-
-    fn of(self, r: &SweepRow) -> Option<f64> {
-        match self {
-            Score::Counted => Some(f64::from(r.total)),
-            Score::Mota => r.mota,
-            Score::Idf1 => r.idf1,
-            Score::Hota => r.hota,
-            Score::LOverK => r.l_over_k,
-        }
-    }
-}
-
 impl Default for SweepState {
     fn default() -> Self {
         Self {
@@ -71,15 +42,19 @@ impl Default for SweepState {
 }
 
 /// Starts the sweep on a worker thread named `sweep`.
-pub fn start(app: &mut TrafficscopeApp) {
-    let Some(clip) = app.clip.as_ref() else {
+pub fn start(
+    s: &mut SweepState,
+    clip: Option<&Clip>,
+    error: &mut Option<String>,
+    ctx: &egui::Context,
+) {
+    let Some(clip) = clip else {
         return;
     };
-    let s = &mut app.sweep;
     let values = match trafficscope::experiment::sweep::values(s.from, s.to, s.step) {
         Ok(v) => v,
         Err(e) => {
-            app.error = Some(format!("Sweep: {e}"));
+            *error = Some(format!("Sweep: {e}"));
             return;
         }
     };
@@ -94,7 +69,7 @@ pub fn start(app: &mut TrafficscopeApp) {
     };
     let base = clip.store.finished.then(|| clip.store.clone());
     let (progress, result) = (s.progress.clone(), s.result.clone());
-    let ctx = app.egui_ctx.clone();
+    let ctx = ctx.clone();
     if let Ok(mut r) = result.lock() {
         *r = None;
     }
@@ -120,16 +95,12 @@ pub fn start(app: &mut TrafficscopeApp) {
         .spawn(work)
         .is_err()
     {
-        app.error = Some("Sweep: cannot start a thread".into());
-        app.sweep.running = false;
+        *error = Some("Sweep: cannot start a thread".into());
+        s.running = false;
     }
 }
 
-pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
-    let s = &app.sweep;
+pub fn sweep_ui(clip: &Clip, s: &SweepState, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     egui::CollapsingHeader::new("Sweep")
         .default_open(false)
         .show(ui, |ui| {
@@ -203,7 +174,7 @@ pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command
                 Some(Err(e)) => {
                     ui.colored_label(theme::ERROR_TEXT, format!("Sweep failed: {e}"));
                 }
-                Some(Ok(rows)) => plot_ui(app, &rows, ui, cmds),
+                Some(Ok(rows)) => plot_ui(clip, s, &rows, ui, cmds),
                 None => {}
             }
         });
@@ -211,12 +182,13 @@ pub fn sweep_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command
 
 /// The sweep's plot: the score against the value, the current value marked, a readout of the
 /// value under the pointer; a click uses the nearest value.
-fn plot_ui(app: &TrafficscopeApp, rows: &[SweepRow], ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
-    let s = &app.sweep;
-
+fn plot_ui(
+    clip: &Clip,
+    s: &SweepState,
+    rows: &[SweepRow],
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+) {
     let points: Vec<[f64; 2]> = rows
         .iter()
         .filter_map(|r| s.score.of(r).map(|y| [r.value, y]))

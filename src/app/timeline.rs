@@ -1,6 +1,9 @@
 //! The bottom panel: playback controls, the timeline slider, the counts plot, analysis progress.
 
-use super::{theme, Command, TrafficscopeApp};
+use super::clip::Clip;
+use super::command::Command;
+use super::eval_panel::EvalState;
+use super::theme;
 use trafficscope::analysis::AnalysisStore;
 use trafficscope::class::Class;
 use trafficscope::viewer::playback::{format_time, TimeCommand, SPEEDS};
@@ -15,17 +18,29 @@ fn slider_width(ui: &egui::Ui) -> f32 {
     (ui.available_width() - 140.0).max(100.0)
 }
 
+/// The "go to frame" field: its text, and whether it takes the keyboard focus.
+pub struct GoTo<'a> {
+    pub text: &'a mut String,
+    pub focus: &'a mut bool,
+}
+
 /// The bottom panel.
-pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+pub fn timeline_ui(
+    clip: Option<&Clip>,
+    show_plot: bool,
+    eval: &mut EvalState,
+    mut goto: GoTo<'_>,
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<Command>,
+) {
     egui::Panel::bottom("timeline")
         .resizable(false)
         .show(ui, |ui| {
-            let Some(clip) = app.clip.as_ref() else {
+            let Some(clip) = clip else {
                 ui.label("No clip");
                 return;
             };
             let frame_count = clip.info.frame_count.max(1);
-            let mut cmds = Vec::new();
             let (playing, speed, looping, frame_no, time_secs) = (
                 clip.time.playing,
                 clip.time.speed,
@@ -55,9 +70,9 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             // Counts over the clip, aligned with the slider below.
             // Counts of what the view shows (A after V); during a re-run, the last finished
             // run's. Before any count the plot's place is kept (the layout does not jump).
-            if app.settings.show_plot && !shown.frame_counts.is_empty() {
-                counts_plot_ui(shown, updating, frame_count, frame_no, ui, &mut cmds);
-            } else if app.settings.show_plot {
+            if show_plot && !shown.frame_counts.is_empty() {
+                counts_plot_ui(shown, updating, frame_count, frame_no, ui, cmds);
+            } else if show_plot {
                 // The plot's legend line and its height, so that the frame above does not move
                 // when the first counts arrive.
                 ui.horizontal(|ui| {
@@ -78,9 +93,9 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
                 );
             }
             // The camera motion over the clip, when stabilising.
-            if app.settings.show_plot && super::motion_plot::has_motion(&clip.store) {
+            if show_plot && super::motion_plot::has_motion(&clip.store) {
                 let store = &clip.store;
-                super::motion_plot::motion_plot_ui(store, frame_count, frame_no, ui, &mut cmds);
+                super::motion_plot::motion_plot_ui(store, frame_count, frame_no, ui, cmds);
             }
 
             // The timeline slider, 1-based.
@@ -94,20 +109,18 @@ pub fn timeline_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             if r.changed() {
                 cmds.push(Command::Time(TimeCommand::Seek(slider_value - 1)));
             }
-            if app.eval.open {
+            if eval.open {
                 let w = ui.spacing().slider_width;
-                super::eval_panel::window_strip_ui(app, ui, w);
+                super::eval_panel::window_strip_ui(clip, eval, ui, w);
             }
 
             controls_ui(
-                app,
+                frame_count,
+                &mut goto,
                 ui,
-                &mut cmds,
+                cmds,
                 (playing, speed, looping, frame_no, time_secs),
             );
-            for c in cmds {
-                app.command(c);
-            }
         });
 }
 
@@ -221,13 +234,13 @@ type TimeState = (bool, f64, bool, usize, f64);
 
 /// The playback buttons, the frame and time, go to a frame, speed, loop, help.
 fn controls_ui(
-    app: &mut TrafficscopeApp,
+    frame_count: usize,
+    goto: &mut GoTo<'_>,
     ui: &mut egui::Ui,
     cmds: &mut Vec<Command>,
     state: TimeState,
 ) {
     let (playing, speed, looping, frame_no, time_secs) = state;
-    let frame_count = app.clip.as_ref().map_or(1, |c| c.info.frame_count.max(1));
     // Wrapped: in a narrow window the controls take two rows rather than run off the edge.
     ui.horizontal_wrapped(|ui| {
         if ui.button("First").clicked() {
@@ -258,30 +271,30 @@ fn controls_ui(
         ));
         ui.separator();
         let goto_label = ui.label("Go to:");
-        let goto = ui
+        let field = ui
             .add(
-                egui::TextEdit::singleline(&mut app.goto_text)
+                egui::TextEdit::singleline(&mut *goto.text)
                     .desired_width(60.0)
                     .hint_text("frame"),
             )
             .labelled_by(goto_label.id);
-        if app.focus_goto {
-            goto.request_focus();
-            app.focus_goto = false;
+        if *goto.focus {
+            field.request_focus();
+            *goto.focus = false;
         }
-        if goto.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
-            match app.goto_text.trim().parse::<usize>() {
+        if field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+            match goto.text.trim().parse::<usize>() {
                 Ok(n) => cmds.push(Command::GoTo(n)),
                 Err(_) => {
-                    if !app.goto_text.trim().is_empty() {
-                        app.error = Some(format!(
+                    if !goto.text.trim().is_empty() {
+                        cmds.push(Command::ShowError(format!(
                             "\"{}\" is not a frame number.",
-                            app.goto_text.trim()
-                        ));
+                            goto.text.trim()
+                        )));
                     }
                 }
             }
-            app.goto_text.clear();
+            goto.text.clear();
         }
         ui.separator();
         let mut s = speed;

@@ -3,7 +3,9 @@
 //! on a worker thread, with its progress and the best score so far plotted as it goes; the
 //! result can be taken as B, the current parameters pinned as A.
 
-use super::{theme, Command, TrafficscopeApp};
+use super::clip::Clip;
+use super::command::Command;
+use super::theme;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use trafficscope::experiment::tune::{self, space, Budget, Holdout, Score, TuneResult, TuneSpec};
@@ -45,8 +47,8 @@ impl Default for TuneState {
     }
 }
 
-fn spec_of(app: &TrafficscopeApp) -> Result<TuneSpec, String> {
-    let clip = app.clip.as_ref().ok_or("no clip is open")?;
+fn spec_of(clip: Option<&Clip>, s: &TuneState) -> Result<TuneSpec, String> {
+    let clip = clip.ok_or("no clip is open")?;
     let gt = clip
         .ground_truth
         .clone()
@@ -54,7 +56,6 @@ fn spec_of(app: &TrafficscopeApp) -> Result<TuneSpec, String> {
     let window = gt
         .default_window()
         .ok_or("the ground truth has no labelled frame")?;
-    let s = &app.tune;
     let keys = if s.keys.trim().is_empty() {
         space::default_keys(&clip.params, s.score)
     } else {
@@ -79,15 +80,19 @@ fn spec_of(app: &TrafficscopeApp) -> Result<TuneSpec, String> {
 }
 
 /// Starts the search on a worker thread named `tune`.
-pub fn start(app: &mut TrafficscopeApp) {
-    let spec = match spec_of(app) {
+pub fn start(
+    s: &mut TuneState,
+    clip: Option<&Clip>,
+    error: &mut Option<String>,
+    ctx: &egui::Context,
+) {
+    let spec = match spec_of(clip, s) {
         Ok(s) => s,
         Err(e) => {
-            app.error = Some(format!("Tune: {e}"));
+            *error = Some(format!("Tune: {e}"));
             return;
         }
     };
-    let s = &mut app.tune;
     s.stop.store(false, Ordering::Relaxed);
     if let Ok(mut l) = s.live.lock() {
         *l = Live {
@@ -99,7 +104,7 @@ pub fn start(app: &mut TrafficscopeApp) {
         *r = None;
     }
     let (live, result, stop) = (s.live.clone(), s.result.clone(), s.stop.clone());
-    let ctx = app.egui_ctx.clone();
+    let ctx = ctx.clone();
     s.running = true;
     let work = move || {
         let out = tune::run(&spec, &stop, |p| {
@@ -124,25 +129,24 @@ pub fn start(app: &mut TrafficscopeApp) {
         .spawn(work)
         .is_err()
     {
-        app.error = Some("Tune: cannot start a thread".into());
-        app.tune.running = false;
+        *error = Some("Tune: cannot start a thread".into());
+        s.running = false;
     }
 }
 
 /// Asks the search to stop (it keeps the best set so far).
-pub fn stop(app: &mut TrafficscopeApp) {
-    app.tune.stop.store(true, Ordering::Relaxed);
+pub fn stop(s: &TuneState) {
+    s.stop.store(true, Ordering::Relaxed);
 }
 
 /// Whether the worker has delivered (called each frame).
-pub fn poll(app: &mut TrafficscopeApp) {
-    if app.tune.running && app.tune.result.lock().map(|r| r.is_some()).unwrap_or(false) {
-        app.tune.running = false;
+pub fn poll(s: &mut TuneState) {
+    if s.running && s.result.lock().map(|r| r.is_some()).unwrap_or(false) {
+        s.running = false;
     }
 }
 
-fn settings_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
-    let s = &app.tune;
+fn settings_ui(s: &TuneState, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let (mut score, mut keys, mut budget) = (s.score, s.keys.clone(), s.budget);
     egui::ComboBox::from_label("Tune score")
         .selected_text(score.name())
@@ -228,18 +232,14 @@ fn result_ui(r: &TuneResult, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     }
 }
 
-pub fn tune_ui(app: &TrafficscopeApp, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
+pub fn tune_ui(clip: &Clip, s: &TuneState, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     egui::CollapsingHeader::new("Tune…")
         .default_open(false)
         .show(ui, |ui| {
-            settings_ui(app, ui, cmds);
+            settings_ui(s, ui, cmds);
             if clip.ground_truth.is_none() {
                 ui.weak("Tuning scores against ground truth: load or label some first.");
             }
-            let s = &app.tune;
             let live = s.live.lock().map(|l| l.clone()).unwrap_or_default();
             if s.running {
                 ui.horizontal(|ui| {

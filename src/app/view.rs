@@ -1,7 +1,15 @@
 //! The frame view: the frame, zoomable and pannable, with the overlays drawn over it.
 
+use super::clip::{Clip, ViewTransform};
+use super::command::Command;
+use super::eval_panel::EvalState;
+use super::labels::LabelState;
+use super::lanes::LanesState;
+use super::lines::LinesState;
 use super::paint::{dashed_rect, tag, tag_size, Mapping, TagPlacer, TagStyle};
-use super::{theme, Clip, Command, TrafficscopeApp};
+use super::regions::RegionsState;
+use super::settings::Overlays;
+use super::theme;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use trafficscope::analysis::{AnalysisStore, FrameRecord, RleMask};
 use trafficscope::image::ColorImage;
@@ -89,9 +97,23 @@ struct Canvas<'a> {
     tags: std::cell::RefCell<TagPlacer>,
 }
 
+/// What the frame view shows and changes: the clip (its textures, view, hovered object), the
+/// tools' drawing state and label mode's gestures.
+pub struct ViewParts<'a> {
+    pub clip: Option<&'a mut Clip>,
+    pub overlays: &'a Overlays,
+    pub lines: &'a mut LinesState,
+    pub regions: &'a mut RegionsState,
+    pub labelling: &'a mut LabelState,
+    pub lanes: &'a LanesState,
+    pub eval: &'a EvalState,
+    /// The press under way closes a menu and does nothing on the frame.
+    pub press_blocked: bool,
+}
+
 /// The central panel.
-pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let overlays = app.settings.overlays.clone();
+pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+    let overlays = app.overlays.clone();
     let line_tool = app.lines.tool;
     let region_tool = app.regions.tool && !line_tool;
     let drawing_tool = line_tool || region_tool;
@@ -101,7 +123,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     let mut label_input: Option<(egui::Response, Mapping)> = None;
     let frame = egui::Frame::NONE.fill(theme::VIEW_BG);
     egui::CentralPanel::default().frame(frame).show(ui, |ui| {
-        let Some(clip) = app.clip.as_mut() else {
+        let Some(clip) = app.clip.as_deref_mut() else {
             ui.centered_and_justified(|ui| {
                 ui.label(
                     "No clip open. File > Open video…, or drop a video or an image folder here.",
@@ -121,14 +143,7 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             tags: std::cell::RefCell::new(TagPlacer::new(area)),
         };
         let Some(texture) = &clip.texture else {
-            painter.text(
-                area.center(),
-                egui::Align2::CENTER_CENTER,
-                "Loading…",
-                egui::FontId::proportional(18.0),
-                theme::MUTED,
-            );
-            return;
+            return draw_loading(&painter, area);
         };
         let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
         painter.image(texture.id(), m.image_rect, uv, Color32::WHITE);
@@ -203,11 +218,29 @@ pub fn central_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         clip.tags_drawn = std::mem::take(&mut c.tags.borrow_mut().placed);
     });
     if let Some(sel) = clicked {
-        app.command(Command::Select(sel));
+        cmds.push(Command::Select(sel));
     }
     if let Some((response, mapping)) = label_input {
-        tool_input(app, ui, &response, &mapping, line_tool, label_mode);
+        tool_input(
+            &mut app,
+            ui,
+            &response,
+            &mapping,
+            (line_tool, label_mode),
+            cmds,
+        );
     }
+}
+
+/// "Loading…" where the frame will be, until its first texture.
+fn draw_loading(painter: &egui::Painter, area: Rect) {
+    painter.text(
+        area.center(),
+        egui::Align2::CENTER_CENTER,
+        "Loading…",
+        egui::FontId::proportional(18.0),
+        theme::MUTED,
+    );
 }
 
 /// Another tracker's boxes (and trails, with the trajectories overlay).
@@ -274,7 +307,7 @@ fn navigate(clip: &mut Clip, ui: &egui::Ui, response: &egui::Response, tool: boo
         clip.view.pan += response.drag_delta();
     }
     if response.double_clicked() {
-        clip.view = super::ViewTransform::default();
+        clip.view = ViewTransform::default();
     }
     Mapping {
         image_rect,
@@ -515,34 +548,29 @@ fn status_text(
 
 /// The line tool's or label mode's pointer input, and the counting lines over everything.
 fn tool_input(
-    app: &mut TrafficscopeApp,
+    app: &mut ViewParts<'_>,
     ui: &egui::Ui,
     response: &egui::Response,
     mapping: &Mapping,
-    line_tool: bool,
-    label_mode: bool,
+    (line_tool, label_mode): (bool, bool),
+    out: &mut Vec<Command>,
 ) {
     let mut cmds = Vec::new();
     if line_tool {
-        cmds = super::lines::view_input(app, response, mapping);
+        cmds = super::lines::view_input(app.lines, response, mapping);
     } else if app.regions.tool {
-        cmds = super::regions::view_input(app, response, mapping);
-    } else if label_mode {
-        super::labels::view_input(app, response, mapping, &mut cmds);
+        cmds = super::regions::view_input(app.regions, response, mapping);
+    } else if let (true, Some(clip)) = (label_mode, app.clip.as_deref()) {
+        super::labels::view_input(clip, app.labelling, response, mapping, &mut cmds);
     }
     // The lines over everything, with their counts up to this frame.
-    if let Some(k) = app
-        .clip
-        .as_ref()
-        .and_then(|c| c.shown.as_ref().map(|(k, _)| *k))
-    {
+    let clip = app.clip.as_deref();
+    if let Some((clip, k)) = clip.and_then(|c| c.shown.as_ref().map(|(k, _)| (c, *k))) {
         let painter = egui::Painter::new(ui.ctx().clone(), response.layer_id, response.rect);
-        super::regions::draw(app, &painter, mapping);
-        super::lines::draw(app, &painter, mapping, k);
+        super::regions::draw(app.regions, &painter, mapping);
+        super::lines::draw(app.lines, clip, &painter, mapping, k);
     }
-    for c in cmds {
-        app.command(c);
-    }
+    out.extend(cmds);
 }
 
 /// How the pipeline's objects are drawn in this frame.

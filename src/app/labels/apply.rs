@@ -1,103 +1,17 @@
 //! Label mode: every labelling command applied to the clip's labels.
 
 use super::*;
-use crate::app::{Clip, TrafficscopeApp};
+use crate::app::clip::Clip;
 use std::time::Instant;
 use trafficscope::ground_truth::store::LabelFile;
 use trafficscope::ground_truth::{self, FrameRange};
 use trafficscope::labelling::{self};
 
 /// What an edit says it did (shown in the panel), or why it was not done.
-type Outcome = Result<Option<String>, String>;
-
-/// Applies one labelling command.
-pub fn apply(app: &mut TrafficscopeApp, cmd: LabelCmd) {
-    let Some(cmd) = without_clip(app, cmd) else {
-        return;
-    };
-    let Some(clip) = app.clip.as_mut() else {
-        app.error = Some("Open a clip to label it.".into());
-        return;
-    };
-    let frame = clip.time.frame_idx + 1;
-    let st = &mut app.labelling;
-    let eval_window = (app.eval.first, app.eval.last);
-    use LabelCmd as C;
-    let is_file = matches!(cmd, C::Import(_) | C::Export(..) | C::SaveAs(_));
-    let result = match cmd {
-        C::PromoteTracks { .. }
-        | C::PromoteDetections
-        | C::Split
-        | C::Join(_)
-        | C::SetId(_)
-        | C::Accept { .. }
-        | C::Undo
-        | C::Redo => edit_objects(clip, st, frame, eval_window, cmd),
-        C::Import(_) | C::Export(..) | C::SaveAs(_) => label_files(clip, cmd),
-        _ => edit_boxes(clip, st, frame, cmd),
-    };
-    match result {
-        Ok(msg) => {
-            if is_file {
-                app.notice = msg.clone();
-            }
-            if msg.is_some() {
-                st.message = msg;
-            }
-        }
-        Err(e) => {
-            if is_file {
-                app.error = Some(format!("Labels file: {e}"));
-            }
-            st.message = Some(format!("Not done: {e}"));
-        }
-    }
-    if clip.labels.is_some()
-        && clip.labels.as_ref().map(|l| l.editor.revision()) != Some(clip.labels_seen)
-    {
-        clip.labels_seen = clip.labels.as_ref().map_or(0, |l| l.editor.revision());
-        labels_changed(clip);
-    }
-    if let (Some(l), Some(id)) = (clip.labels.as_ref(), st.selected) {
-        if l.editor.object(id).is_none() {
-            st.selected = None;
-        }
-    }
-}
-
-/// The commands that need no clip (mode, dialogs, answers to a question about the file);
-/// the others come back.
-fn without_clip(app: &mut TrafficscopeApp, cmd: LabelCmd) -> Option<LabelCmd> {
-    use LabelCmd as C;
-    match cmd {
-        C::ToggleMode => {
-            app.labelling.mode = !app.labelling.mode;
-            app.labelling.gesture = None;
-            return None;
-        }
-        C::ImportDialog => {
-            crate::app::chooser::choose(app, crate::app::dialogs::Purpose::ImportLabels);
-            return None;
-        }
-        C::ExportDialog(format) => {
-            crate::app::chooser::choose(app, crate::app::dialogs::Purpose::ExportLabels(format));
-            return None;
-        }
-        C::SaveAsDialog => {
-            crate::app::chooser::choose(app, crate::app::dialogs::Purpose::SaveLabelsAs);
-            return None;
-        }
-        C::Resolve(r) => {
-            super::files::resolve(app, r);
-            return None;
-        }
-        _ => {}
-    }
-    Some(cmd)
-}
+pub type Outcome = Result<Option<String>, String>;
 
 /// Boxes: draw, move, select, class, delete, copy, propagate, interpolate.
-fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd) -> Outcome {
+pub fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd) -> Outcome {
     use LabelCmd as C;
     let sel = st.selected;
     let err = |e: trafficscope::Error| e.to_string();
@@ -193,7 +107,7 @@ fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: LabelCmd)
 }
 
 /// Objects: promote drafts, split, join, change id, accept, undo and redo.
-fn edit_objects(
+pub fn edit_objects(
     clip: &mut Clip,
     st: &mut LabelState,
     frame: usize,
@@ -287,7 +201,7 @@ fn edit_objects(
 }
 
 /// Label files: import, export, save as.
-fn label_files(clip: &mut Clip, cmd: LabelCmd) -> Outcome {
+pub fn label_files(clip: &mut Clip, cmd: LabelCmd) -> Outcome {
     use LabelCmd as C;
     let err = |e: trafficscope::Error| e.to_string();
     match cmd {

@@ -2,8 +2,9 @@
 
 use super::input::{handles, HANDLE};
 use super::*;
+use crate::app::clip::Clip;
 use crate::app::paint::{dashed_rect, tag, Mapping, TagStyle};
-use crate::app::{theme, Clip};
+use crate::app::theme;
 use egui::{Color32, Pos2, Rect, Stroke, StrokeKind, Vec2};
 use trafficscope::ground_truth::{self, BoxKind, Label};
 

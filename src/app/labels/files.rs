@@ -1,7 +1,8 @@
 //! Label mode: the label file — questions about it answered, opening one, remembering what was saved.
 
 use super::*;
-use crate::app::{Clip, TrafficscopeApp};
+use crate::app::clip::Clip;
+use crate::app::settings::Settings;
 use std::path::Path;
 use std::time::Instant;
 use trafficscope::ground_truth::store::{self, LabelFile, Stamp};
@@ -9,11 +10,16 @@ use trafficscope::ground_truth::{self, ClipInfo, GroundTruth};
 use trafficscope::labelling::Editor;
 
 /// Answers the question about the label file.
-pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
-    let Some(q) = app.labelling.question.take() else {
+pub fn resolve(
+    clip: Option<&mut Clip>,
+    st: &mut LabelState,
+    error: &mut Option<String>,
+    r: Resolution,
+) {
+    let Some(q) = st.question.take() else {
         return;
     };
-    let Some(clip) = app.clip.as_mut() else {
+    let Some(clip) = clip else {
         return;
     };
     let here = clip_info(clip);
@@ -86,10 +92,10 @@ pub(super) fn resolve(app: &mut TrafficscopeApp, r: Resolution) {
     match outcome {
         Ok(m) => {
             if !m.is_empty() {
-                app.labelling.message = Some(m);
+                st.message = Some(m);
             }
         }
-        Err(e) => app.error = Some(format!("Labels: {e}")),
+        Err(e) => *error = Some(format!("Labels: {e}")),
     }
     if let Some(l) = clip.labels.as_ref() {
         clip.labels_seen = l.editor.revision();
@@ -154,11 +160,13 @@ fn use_backup(
 /// saved to the clip's own label file on the first edit). Asks when the file is damaged or
 /// changed on disk since the app last saved it.
 pub fn open_label_file(
-    app: &mut TrafficscopeApp,
+    clip: Option<&mut Clip>,
+    settings: &Settings,
+    st: &mut LabelState,
     path: &Path,
     gt: Option<GroundTruth>,
 ) -> Result<(), String> {
-    let Some(clip) = app.clip.as_mut() else {
+    let Some(clip) = clip else {
         return Err("Open a clip before loading its ground truth.".into());
     };
     let here = clip_info(clip);
@@ -184,14 +192,14 @@ pub fn open_label_file(
                 .map_err(|e| format!("Ground truth {} is for another clip: {e}", path.display()))?;
             let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
             if let (Some(known), Some(now)) = (
-                app.settings
+                settings
                     .label_stamps
                     .get(&key.display().to_string())
                     .copied(),
                 file.stamp(),
             ) {
                 if known != now {
-                    app.labelling.question = Some(Question::ChangedSinceLastSave {
+                    st.question = Some(Question::ChangedSinceLastSave {
                         path: path.to_path_buf(),
                         has_backup: store::load_backup(path).is_ok(),
                     });
@@ -213,7 +221,7 @@ pub fn open_label_file(
                 ..
             } = &e
             {
-                app.labelling.question = Some(Question::Damaged {
+                st.question = Some(Question::Damaged {
                     path: path.clone(),
                     message: format!("line {line}: {message}"),
                     backup_ok: *backup_ok,

@@ -1,8 +1,9 @@
 //! Label mode: pointer gestures on the frame (draw, select, move, resize).
 
 use super::*;
+use crate::app::clip::Clip;
+use crate::app::command::Command;
 use crate::app::paint::Mapping;
-use crate::app::{Clip, Command, TrafficscopeApp};
 use egui::{Pos2, Rect};
 use trafficscope::geometry::BBox;
 
@@ -33,17 +34,14 @@ const MIN_DRAWN: f32 = 10.0;
 
 /// Pointer input on the view in label mode: draw, select, move, resize, join. Pushes commands.
 pub fn view_input(
-    app: &mut TrafficscopeApp,
+    clip: &Clip,
+    st: &mut LabelState,
     response: &egui::Response,
     m: &Mapping,
     cmds: &mut Vec<Command>,
 ) {
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
     let frame = clip.time.frame_idx + 1;
     let shift = response.ctx.input(|i| i.modifiers.shift);
-    let st = &mut app.labelling;
     let boxes = boxes_at(clip, frame);
     let under = |p: Pos2| box_under(&boxes, m.to_image(p));
     let primary = egui::PointerButton::Primary;

@@ -7,7 +7,8 @@
 //! [`trafficscope::ground_truth::store`]), and asks the user what to do when the file on disk
 //! changed under it or is damaged.
 
-use super::{Clip, TrafficscopeApp};
+use super::clip::Clip;
+use super::settings::Settings;
 use egui::Pos2;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -202,8 +203,8 @@ pub fn label_path_for(clip: &Clip) -> PathBuf {
 
 /// New boxes get the class most of the clip's labelled objects have (a pedestrian clip draws
 /// pedestrians), until the user picks another.
-pub fn new_boxes_like_the_labels(app: &mut TrafficscopeApp) {
-    let Some(gt) = app.clip.as_ref().and_then(|c| c.ground_truth.as_ref()) else {
+pub fn new_boxes_like_the_labels(clip: Option<&Clip>, st: &mut LabelState) {
+    let Some(gt) = clip.and_then(|c| c.ground_truth.as_ref()) else {
         return;
     };
     let mut n = [0usize; 3];
@@ -217,7 +218,7 @@ pub fn new_boxes_like_the_labels(app: &mut TrafficscopeApp) {
     }
     let most = (0..3).max_by_key(|&i| (n[i], 3 - i)).unwrap_or(0);
     if n[most] > 0 {
-        app.labelling.new_label = [
+        st.new_label = [
             ground_truth::Label::Car,
             ground_truth::Label::Bike,
             ground_truth::Label::Pedestrian,
@@ -269,9 +270,19 @@ pub fn labels_changed(clip: &mut Clip) {
     }
 }
 
+/// What saving the labels reads and changes besides the clip: the label state (its questions),
+/// the settings (what was saved last), the error shown, and the context (to come back when a
+/// save is due).
+pub struct SaveParts<'a> {
+    pub st: &'a mut LabelState,
+    pub settings: &'a mut Settings,
+    pub error: &'a mut Option<String>,
+    pub ctx: &'a egui::Context,
+}
+
 /// Saves the labels when due (called every frame), and shows what went wrong.
-pub fn autosave(app: &mut TrafficscopeApp, force: bool) {
-    let Some(clip) = app.clip.as_mut() else {
+pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool) {
+    let Some(clip) = clip else {
         return;
     };
     let clip_name = clip.info.file_name();
@@ -282,36 +293,36 @@ pub fn autosave(app: &mut TrafficscopeApp, force: bool) {
     if l.is_saved() || !(force || l.due(now)) {
         if !l.is_saved() {
             // Come back when it is due.
-            app.egui_ctx.request_repaint_after(SAVE_QUIET);
+            parts.ctx.request_repaint_after(SAVE_QUIET);
         }
         return;
     }
-    if app.labelling.question.is_some() {
+    if parts.st.question.is_some() {
         return;
     }
     let fallback = fallback_label_path(&clip_name);
     match l.save_or_move(now, fallback) {
         SaveOutcome::Saved => {
             if let Some(s) = l.file.stamp() {
-                app.settings.remember_labels(l.file.path(), s);
+                parts.settings.remember_labels(l.file.path(), s);
             }
         }
         SaveOutcome::ChangedOnDisk(path) => {
-            app.labelling.question = Some(Question::ChangedWhileOpen { path });
+            parts.st.question = Some(Question::ChangedWhileOpen { path });
         }
         SaveOutcome::Moved { from, to, error } => {
             clip.ground_truth_path = Some(to.clone());
             if let Some(s) = l.file.stamp() {
-                app.settings.remember_labels(&to, s);
+                parts.settings.remember_labels(&to, s);
             }
-            app.error = Some(format!(
+            *parts.error = Some(format!(
                 "Cannot save the labels to {} ({error}); they are saved to {} instead (File > Save labels as… to choose).",
                 from.display(),
                 to.display()
             ));
         }
         SaveOutcome::Failed(e) => {
-            app.error = Some(format!(
+            *parts.error = Some(format!(
                 "Cannot save the labels: {e}. They are kept in memory and saving is tried again; File > Save labels as… saves them elsewhere."
             ));
         }
@@ -322,14 +333,14 @@ pub fn autosave(app: &mut TrafficscopeApp, force: bool) {
 /// them, and when that cannot be done (a question about the file is pending, the file cannot be
 /// written) writes them to a recovery file beside it, `<file>.unsaved.json` (else in the app's
 /// data folder), and says where. Nothing typed is lost.
-pub fn rescue(app: &mut TrafficscopeApp) -> Option<String> {
-    autosave(app, true);
-    let clip = app.clip.as_mut()?;
+pub fn rescue(mut clip: Option<&mut Clip>, parts: &mut SaveParts<'_>) -> Option<String> {
+    autosave(clip.as_deref_mut(), parts, true);
+    let clip = clip?;
     let name = clip.info.file_name();
     let l = clip.labels.as_mut()?;
     match l.rescue(fallback_label_path(&name))? {
         Ok(p) => {
-            app.labelling.question = None;
+            parts.st.question = None;
             Some(format!(
                 "The labels could not be saved to {}; they are kept in {} (File > Import labels… opens them).",
                 l.file.path().display(),
@@ -349,9 +360,9 @@ mod objects;
 mod panel;
 mod shortcuts;
 
-pub use apply::apply;
+pub use apply::{edit_boxes, edit_objects, label_files};
 pub use draw::draw;
-pub use files::open_label_file;
+pub use files::{open_label_file, resolve};
 pub use input::view_input;
 pub use panel::{panel_ui, question_ui};
 pub use shortcuts::{shortcuts, LABEL_SHORTCUTS};

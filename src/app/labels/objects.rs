@@ -3,17 +3,19 @@
 //! navigation of the selected object.
 
 use super::*;
-use crate::app::{theme, Command, TrafficscopeApp};
+use crate::app::clip::Clip;
+use crate::app::command::Command;
+use crate::app::theme;
 use trafficscope::labelling::objects::{jump_target, object_rows, Jump};
 use trafficscope::viewer::playback::TimeCommand;
 
 /// The objects' list in the labelling panel.
-pub fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let Some(l) = app.clip.as_ref().and_then(|c| c.labels.as_ref()) else {
+pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    let Some(l) = clip.labels.as_ref() else {
         return;
     };
     let rows = object_rows(l.editor.objects());
-    let selected = app.labelling.selected;
+    let selected = st.selected;
     let mut cmds = Vec::new();
     ui.separator();
     let drafts = rows.iter().filter(|r| r.draft).count();
@@ -72,13 +74,13 @@ pub fn objects_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
             }
         });
     for c in cmds {
-        app.command(Command::Label(c));
+        out.push(Command::Label(c));
     }
 }
 
 /// Selects an object and, when it has no box in this frame, shows its first frame.
 pub fn pick(
-    clip: &mut crate::app::Clip,
+    clip: &mut Clip,
     st: &mut LabelState,
     id: u32,
     frame: usize,
@@ -101,7 +103,7 @@ pub fn pick(
 
 /// Shows the selected object's previous / next keyframe, or its first / last box.
 pub fn jump(
-    clip: &mut crate::app::Clip,
+    clip: &mut Clip,
     st: &LabelState,
     frame: usize,
     to: Jump,
@@ -129,7 +131,7 @@ const MAX_FOLLOW: usize = 500;
 /// F / Shift+F: the selected box follows its object `n` frames forward (back when negative),
 /// as estimates of a draft, until the object is lost.
 pub fn follow(
-    clip: &mut crate::app::Clip,
+    clip: &mut Clip,
     sel: Option<u32>,
     frame: usize,
     n: i64,

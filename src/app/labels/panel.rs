@@ -1,19 +1,17 @@
 //! Label mode: the side panel and the question window.
 
 use super::*;
-use crate::app::{theme, Clip, Command, TrafficscopeApp};
+use crate::app::clip::Clip;
+use crate::app::command::Command;
+use crate::app::theme;
 use trafficscope::ground_truth::store::{self};
 use trafficscope::ground_truth::{BoxKind, Label};
 
 /// The label mode's side panel: the file and its state, the class of new boxes, the selected
 /// object's tools, promotion from the pipeline, undo and redo. Pushes label commands.
-pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
+pub fn panel_ui(clip: &Clip, st: &mut LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     let mut cmds: Vec<LabelCmd> = Vec::new();
-    let Some(clip) = app.clip.as_ref() else {
-        return;
-    };
     let frame = clip.time.frame_idx + 1;
-    let st = &mut app.labelling;
     ui.heading("Labelling");
     file_status_ui(clip, frame, ui);
     new_label_ui(st, ui, &mut cmds);
@@ -28,10 +26,8 @@ pub fn panel_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
     if let Some(m) = &st.message {
         ui.weak(m.clone());
     }
-    for c in cmds {
-        app.command(Command::Label(c));
-    }
-    super::objects::objects_ui(app, ui);
+    out.extend(cmds.into_iter().map(Command::Label));
+    super::objects::objects_ui(clip, st, ui, out);
     ui.separator();
 }
 
@@ -277,8 +273,8 @@ fn undo_ui(clip: &Clip, ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
 }
 
 /// The question about the label file, when there is one.
-pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
-    let Some(q) = app.labelling.question.clone() else {
+pub fn question_ui(st: &LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    let Some(q) = st.question.clone() else {
         return;
     };
     let mut answer = None;
@@ -324,6 +320,6 @@ pub fn question_ui(app: &mut TrafficscopeApp, ui: &mut egui::Ui) {
         }
     });
     if let Some(a) = answer {
-        app.command(Command::Label(LabelCmd::Resolve(a)));
+        out.push(Command::Label(LabelCmd::Resolve(a)));
     }
 }

@@ -1,10 +1,10 @@
 //! Label mode: its keyboard shortcuts.
 
 use super::*;
-use crate::app::{Command, TrafficscopeApp};
+use crate::app::command::Command;
 use trafficscope::ground_truth::Label;
 
-pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec<Command>) {
+pub fn shortcuts(st: &LabelState, i: &mut egui::InputState, cmds: &mut Vec<Command>) {
     use egui::{Key, Modifiers};
     let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
     let mut push = |c: LabelCmd| cmds.push(Command::Label(c));
@@ -17,7 +17,7 @@ pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec
     if press(Modifiers::NONE, Key::A) {
         push(LabelCmd::ToggleMode);
     }
-    if !app.labelling.mode {
+    if !st.mode {
         return;
     }
     for (k, label) in [
@@ -52,10 +52,10 @@ pub fn shortcuts(app: &TrafficscopeApp, i: &mut egui::InputState, cmds: &mut Vec
     }
     if press(Modifiers::NONE, Key::C) {
         push(LabelCmd::CopyToNext {
-            all: app.labelling.selected.is_none(),
+            all: st.selected.is_none(),
         });
     }
-    let n = app.labelling.propagate_n;
+    let n = st.propagate_n;
     if press(Modifiers::SHIFT, Key::F) {
         push(LabelCmd::Propagate(-n));
     }

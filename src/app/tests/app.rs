@@ -543,7 +543,7 @@ fn the_evaluation_window_shows_the_a_l_table_as_eval_computes_it() {
     h.run_steps(3);
     assert!(h.state().eval.open);
     h.get_by_label("Export CSV…");
-    let report = crate::app::eval_panel::report(h.state_mut())
+    let report = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();

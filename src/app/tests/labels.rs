@@ -427,7 +427,7 @@ fn the_evaluation_window_is_chosen_on_the_timeline_and_the_table_exported() {
         b - a + 1
     );
     // A label change updates the table at once: delete every object in the window.
-    let before = crate::app::eval_panel::report(h.state_mut())
+    let before = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -444,7 +444,7 @@ fn the_evaluation_window_is_chosen_on_the_timeline_and_the_table_exported() {
             .command(Command::Label(LabelCmd::DeleteObject));
     }
     h.run_steps(2);
-    let after = crate::app::eval_panel::report(h.state_mut())
+    let after = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -465,7 +465,7 @@ fn jumps_to_the_next_false_positive_and_miss_and_they_agree_with_the_table() {
     analysed(&mut h);
     h.key_press(Key::E);
     h.run_steps(3);
-    let report = crate::app::eval_panel::report(h.state_mut())
+    let report = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();

@@ -151,9 +151,8 @@ fn lanes_show_every_track_mark_errors_select_jump_and_filter() {
     // The minimum length hides short tracks everywhere: lanes, object list, view.
     let short = tracks.iter().min_by_key(|l| l.len()).unwrap().clone();
     assert!(short.len() < longest.len());
-    let listed = |h: &egui_kittest::Harness<'static, TrafficscopeApp>| {
-        crate::app::panels::listed_ids(h.state())
-    };
+    let listed =
+        |h: &egui_kittest::Harness<'static, TrafficscopeApp>| super::support::listed_ids(h.state());
     assert!(listed(&h).contains(&short.id), "listed before");
     h.state_mut().lanes.filter.min_length = short.len() + 1;
     h.run_steps(3);

@@ -33,7 +33,7 @@ fn a_foreign_results_file_is_shown_and_scored() {
         .expect("ground_truth/highway.json loads");
     h.key_press(Key::E);
     h.run_steps(3);
-    let ours = crate::app::eval_panel::report(h.state_mut())
+    let ours = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -83,7 +83,7 @@ fn a_foreign_results_file_is_shown_and_scored() {
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     assert!(clip(&h).foreign.is_some());
     h.get_by_label_contains("Scoring the results");
-    let theirs = crate::app::eval_panel::report(h.state_mut())
+    let theirs = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();
@@ -137,7 +137,7 @@ fn a_foreign_results_file_is_shown_and_scored() {
         without.as_raw(),
         "the results' boxes are drawn"
     );
-    let back = crate::app::eval_panel::report(h.state_mut())
+    let back = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();

@@ -348,7 +348,7 @@ fn the_frame_window_takes_typing_and_never_scores_frames_without_ground_truth() 
     let (f, l, note) = crate::app::eval_panel::clip_to_annotated(101, 110, w);
     assert_eq!((f, l), (470, 700));
     assert!(note.unwrap().contains("have no ground truth"));
-    let r = crate::app::eval_panel::report(h.state_mut())
+    let r = super::support::report(h.state_mut())
         .cloned()
         .unwrap()
         .unwrap();

@@ -134,3 +134,13 @@ pub fn drag_pixels(h: &mut Harness<'static, TrafficscopeApp>, from: (f32, f32), 
     h.step();
     h.step();
 }
+
+/// The evaluation's report for the app's window (computed when due), as the panel shows it.
+pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<trafficscope::eval::Report, String>> {
+    crate::app::eval_panel::report(app.clip.as_ref(), &mut app.eval)
+}
+
+/// The objects the side panel lists.
+pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
+    crate::app::panels::listed_ids(app.clip.as_ref(), app.object_filter, &app.lanes.hidden)
+}

@@ -1,90 +1,13 @@
-//! What the user asked for, recorded while the frame is drawn and applied by one function at
-//! the end of the frame.
+//! The commands applied, in order, at the end of the frame: the one place that changes the app
+//! for what the user asked for.
 
-use super::chooser;
-use super::dialogs::Purpose;
-use super::*;
-
-/// Everything the user can ask for.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Command {
-    Open(PathBuf),
-    OpenFileDialog,
-    OpenFolderDialog,
-    LoadGroundTruth(PathBuf),
-    LoadGroundTruthDialog,
-    /// Review another tracker's results over the clip.
-    #[cfg_attr(not(test), allow(dead_code))]
-    OpenResults(PathBuf),
-    OpenResultsDialog,
-    CloseResults,
-    Time(TimeCommand),
-    /// Go to a 1-based frame typed by the user.
-    GoTo(usize),
-    Select(Option<u32>),
-    /// Select an object and show its first frame.
-    JumpToObject(u32),
-    ToggleOverlay(Overlay),
-    ToggleHelp,
-    /// Use these parameters (B): re-analyse from the earliest stage they change.
-    SetParams(Params),
-    LoadParamsDialog,
-    SaveParamsDialog,
-    LoadParams(PathBuf),
-    SaveParams(PathBuf),
-    /// Keep the current parameters and results as A.
-    PinA,
-    Unpin,
-    /// Show A or B in the view.
-    ToggleAB,
-    ToggleParamsPanel,
-    SweepSettings {
-        param: String,
-        from: f64,
-        to: f64,
-        step: f64,
-        score: sweep_panel::Score,
-    },
-    RunSweep,
-    TuneSettings {
-        score: trafficscope::experiment::tune::Score,
-        keys: String,
-        budget: usize,
-    },
-    RunTune,
-    StopTune,
-    ToggleEvaluation,
-    /// Export the evaluation table (a save dialog).
-    ExportEval(trafficscope::eval::ReportFormat),
-    /// Copy the evaluation table (Markdown) to the clipboard.
-    CopyEval,
-    /// Write the evaluation table to a file (what the export dialog does).
-    ExportEvalTo(PathBuf, trafficscope::eval::ReportFormat),
-    /// A labelling action.
-    Label(labels::LabelCmd),
-    /// A counting-line action.
-    Lines(lines::LineCmd),
-    /// A track-lanes action.
-    Lanes(lanes::LaneCmd),
-    /// A region-of-interest action.
-    Regions(regions::RegionCmd),
-    /// Go to the next (true) or previous frame of the evaluation window with this issue.
-    JumpToIssue(eval_panel::IssueKind, bool),
-    /// Put the keyboard focus in the "go to frame" field.
-    FocusGoTo,
-    ResetView,
-    DismissError,
-    DismissNotice,
-    /// The class of the objects of a ground-truth file that has none, remembered or not.
-    GroundTruthClass(PathBuf, trafficscope::class::Class, bool),
-    /// A file chosen (in a dialog) for this purpose.
-    Chosen(Purpose, PathBuf),
-    Quit,
-}
+use super::super::*;
+use super::{Command, LineCmd, RegionCmd};
+use crate::app::dialogs::Purpose;
 
 impl TrafficscopeApp {
     /// Applies the commands queued during the frame, in order.
-    pub(super) fn apply_commands(&mut self, ctx: &egui::Context) {
+    pub(crate) fn apply_commands(&mut self, ctx: &egui::Context) {
         let cmds = std::mem::take(&mut self.commands);
         if !cmds.is_empty() {
             // What they changed (a chooser opened, a question, a message) is drawn at once,
@@ -131,28 +54,35 @@ impl TrafficscopeApp {
                 step,
                 score,
             } => self.sweep_settings(param, from, to, step, score),
-            Command::RunSweep => sweep_panel::start(self),
+            Command::RunSweep => {
+                let (clip, ctx) = (self.clip.as_ref(), &self.egui_ctx);
+                sweep_panel::start(&mut self.sweep, clip, &mut self.error, ctx)
+            }
             Command::TuneSettings {
                 score,
                 keys,
                 budget,
             } => (self.tune.score, self.tune.keys, self.tune.budget) = (score, keys, budget),
-            Command::RunTune => tune_panel::start(self),
-            Command::StopTune => tune_panel::stop(self),
+            Command::RunTune => {
+                let (clip, ctx) = (self.clip.as_ref(), &self.egui_ctx);
+                tune_panel::start(&mut self.tune, clip, &mut self.error, ctx)
+            }
+            Command::StopTune => tune_panel::stop(&self.tune),
             Command::ToggleEvaluation => self.eval.open = !self.eval.open,
-            Command::ExportEval(f) => eval_panel::export(self, Some(f), ctx),
-            Command::CopyEval => eval_panel::export(self, None, ctx),
-            Command::ExportEvalTo(p, f) => eval_panel::export_to(self, &p, f),
-            Command::Label(c) => labels::apply(self, c),
-            Command::Lines(c) => lines::apply(self, c),
-            Command::Regions(c) => regions::apply(self, c),
-            Command::Lanes(c) => lanes::apply(self, c),
+            Command::ExportEval(f) => self.export_eval(Some(f), ctx),
+            Command::CopyEval => self.export_eval(None, ctx),
+            Command::ExportEvalTo(p, f) => self.export_eval_to(&p, f),
+            Command::Label(c) => self.apply_label(c),
+            Command::Lines(c) => self.line_command(c),
+            Command::Regions(c) => self.region_command(c),
+            Command::Lanes(c) => {
+                lanes::apply(&mut self.lanes, self.clip.as_mut(), &mut self.labelling, c)
+            }
             Command::FocusGoTo => self.focus_goto = true,
             Command::DismissError => self.error = None,
+            Command::ShowError(e) => self.error = Some(e),
             Command::DismissNotice => self.notice = None,
-            Command::GroundTruthClass(p, c, remember) => {
-                super::gt_class::answer(self, &p, c, remember)
-            }
+            Command::GroundTruthClass(p, c, remember) => self.answer_class(&p, c, remember),
             Command::Chosen(purpose, p) => {
                 let c = self.chosen(purpose, p);
                 self.apply_command(c, ctx);
@@ -165,12 +95,12 @@ impl TrafficscopeApp {
     fn file_command(&mut self, c: Command) {
         match c {
             Command::Open(p) => self.open(&p),
-            Command::OpenFileDialog => chooser::choose(self, Purpose::OpenVideo),
-            Command::OpenFolderDialog => chooser::choose(self, Purpose::OpenFolder),
+            Command::OpenFileDialog => self.choose(Purpose::OpenVideo),
+            Command::OpenFolderDialog => self.choose(Purpose::OpenFolder),
             Command::LoadGroundTruth(p) => self.load_ground_truth(&p),
-            Command::LoadGroundTruthDialog => chooser::choose(self, Purpose::LoadGroundTruth),
-            Command::LoadParamsDialog => chooser::choose(self, Purpose::LoadParams),
-            Command::SaveParamsDialog => chooser::choose(self, Purpose::SaveParams),
+            Command::LoadGroundTruthDialog => self.choose(Purpose::LoadGroundTruth),
+            Command::LoadParamsDialog => self.choose(Purpose::LoadParams),
+            Command::SaveParamsDialog => self.choose(Purpose::SaveParams),
             Command::LoadParams(p) => match Params::from_file(&p) {
                 Ok(params) => {
                     self.apply_params(params);
@@ -178,8 +108,8 @@ impl TrafficscopeApp {
                 }
                 Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
             },
-            Command::OpenResults(p) => foreign::open(self, &p),
-            Command::OpenResultsDialog => chooser::choose(self, Purpose::OpenResults),
+            Command::OpenResults(p) => self.open_results(&p),
+            Command::OpenResultsDialog => self.choose(Purpose::OpenResults),
             Command::CloseResults => {
                 if let Some(c) = self.clip.as_mut() {
                     c.foreign = None;
@@ -205,8 +135,6 @@ impl TrafficscopeApp {
     /// What a file chosen for `purpose` leads to.
     fn chosen(&self, purpose: Purpose, p: PathBuf) -> Command {
         use labels::LabelCmd as L;
-        use lines::LineCmd;
-        use regions::RegionCmd;
         use Purpose as P;
         match purpose {
             P::OpenVideo | P::OpenFolder => Command::Open(p),
@@ -315,5 +243,59 @@ impl TrafficscopeApp {
             }
             _ => {}
         }
+    }
+
+    /// A counting-lines command: the dialogs here, the rest in [`lines::apply`].
+    fn line_command(&mut self, c: LineCmd) {
+        match c {
+            LineCmd::LoadDialog => self.choose(Purpose::LoadLines),
+            LineCmd::SaveDialog => self.choose(Purpose::SaveLines),
+            LineCmd::ExportDialog => self.choose(Purpose::ExportLines),
+            c => lines::apply(&mut self.lines, self.clip.as_ref(), &mut self.error, c),
+        }
+    }
+
+    /// A regions command (none without a clip): the dialogs here, the rest in
+    /// [`regions::apply`].
+    fn region_command(&mut self, c: RegionCmd) {
+        if self.clip.is_none() {
+            return;
+        }
+        match c {
+            RegionCmd::LoadDialog => self.choose(Purpose::LoadRegions),
+            RegionCmd::SaveDialog => self.choose(Purpose::SaveRegions),
+            c => regions::apply(&mut self.regions, self.clip.as_mut(), &self.egui_ctx, c),
+        }
+    }
+
+    /// The sweep's settings; a new parameter gets a range around its current value.
+    fn sweep_settings(
+        &mut self,
+        param: String,
+        from: f64,
+        to: f64,
+        step: f64,
+        score: sweep_panel::Score,
+    ) {
+        use trafficscope::params::Kind;
+        let s = &mut self.sweep;
+        s.score = score;
+        if s.param == param {
+            (s.from, s.to, s.step) = (from, to, step);
+            return;
+        }
+        // A new parameter: a range around its current value, within its limits.
+        if let (Some(spec), Some(clip)) = (trafficscope::params::spec(&param), &self.clip) {
+            let v = clip.params.get(&param).unwrap_or(spec.min);
+            s.from = (v * 0.5).max(spec.min);
+            s.to = (v * 1.5).min(spec.max).max(s.from);
+            s.step = ((s.to - s.from) / 8.0).max(1e-6);
+            if spec.kind == Kind::Int {
+                s.from = s.from.round();
+                s.to = s.to.round().max(s.from);
+                s.step = s.step.round().max(1.0);
+            }
+        }
+        s.param = param;
     }
 }
