@@ -200,10 +200,10 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         }
         draw_ground_truth_tags(&c, gt_tags);
         if app.eval.open {
-            super::eval_panel::draw_highlights(&app.eval, &painter, &m, shown_idx + 1);
+            super::eval_panel::draw_highlights(app.eval, &painter, &m, shown_idx + 1);
         }
         if label_mode {
-            super::labels::draw(clip, &app.labelling, &painter, &m, shown_idx + 1);
+            super::labels::draw(clip, app.labelling, &painter, &m, shown_idx + 1);
         }
         if (label_mode || drawing_tool || regions || !app.lines.lines.is_empty()) && !blocked {
             label_input = Some((response.clone(), m));
