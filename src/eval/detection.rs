@@ -3,8 +3,8 @@
 //! They need no identities, so they are what ground truth without tracks (COCO boxes) can
 //! judge.
 
+use super::columns::Columns;
 use super::matching::Frame;
-use super::report::FrameRow;
 use crate::geometry::BBox;
 use serde::Serialize;
 
@@ -38,20 +38,21 @@ fn ratio(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The scores from the per-frame rows of the matching (TP, FP, FN per frame) and the frames.
+/// The scores from the per-frame columns of the matching (TP, FP, FN, J, K per frame) and the
+/// frames.
 pub fn scores(
-    rows: &[FrameRow],
+    rows: &[Columns<u64>],
     frames: &[Frame],
     scored: &[Vec<f64>],
     iou: f64,
 ) -> DetectionScores {
     let (mut tp, mut fp, mut fn_) = (0u64, 0u64, 0u64);
     let (mut err, mut abs) = (0.0, 0.0);
-    for r in rows {
-        tp += r.columns.tp;
-        fp += r.columns.fp;
-        fn_ += r.columns.fn_;
-        let d = r.columns.j as f64 - r.columns.k as f64;
+    for c in rows {
+        tp += c.tp;
+        fp += c.fp;
+        fn_ += c.fn_;
+        let d = c.j as f64 - c.k as f64;
         err += d;
         abs += d.abs();
     }

@@ -269,8 +269,9 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         per_class.insert(c.name().to_string(), cm);
         per_class_hota.insert(c.name().to_string(), hota::evaluate(&cf, &ci));
     }
+    let columns: Vec<Columns<u64>> = per_frame.iter().map(|r| r.columns).collect();
     let detection = detection::scores(
-        &per_frame,
+        &columns,
         &frames,
         &prediction_scores(pred, &frames),
         opts.iou_threshold,

@@ -121,8 +121,10 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "default",
         label: "Best measured",
-        doc: "the best configuration measured on both real clips: pixel sizes given at \
-              640x480 and scaled with the frame, cast-shadow suppression, a steadier \
+        doc: "the best configuration measured on the real clips: values checked against the \
+              clip's first frames (smaller, faster or darker objects relax the smallest blob, the \
+              morphology, the tracking times and shadow suppression; a shaking camera is \
+              stabilised), pixel sizes given at 640x480 and scaled with the frame, cast-shadow suppression, a steadier \
               foreground test (std floor 20), the background model in 16-bit floats, closing 3 and opening 2 px, components of at \
               least 400 px², a 60 px search window (all at 640x480); objects confirmed after 8 \
               detections in 12 frames, kept 10 missed frames, re-identified by colour for 60 \

@@ -61,7 +61,7 @@ pub const SPECS: &[ParamSpec] = &[
     ParamSpec { key: "background_model", stage: Background, kind: Choice(BACKGROUND_MODELS), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),
         doc: "background model: paper, mog2 (OpenCV MOG2) or knn (OpenCV KNN)" },
     ParamSpec { key: "stabilize", stage: Background, kind: Choice(STABILIZE_MODES), min: 0.0, max: 3.0, unit: "", paper: Some(0.0),
-        doc: "camera-shake compensation: off, translation or affine (frames registered to the background)" },
+        doc: "camera-shake compensation: off, translation, affine (frames registered to the background), or auto (affine when the first frames shake)" },
     ParamSpec { key: "shadows", stage: Background, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
         doc: "cast-shadow suppression: a darker copy of the background mean is background (paper model only)" },
     ParamSpec { key: "half_precision", stage: Background, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),

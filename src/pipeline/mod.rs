@@ -307,34 +307,19 @@ impl Pipeline {
         Ok(())
     }
 
-    /// `stabilize: auto`, with the initialisation frames buffered: their global motion
-    /// against the first is measured ([`stabilize::measure_shake`]); at
-    /// [`stabilize::SHAKE_PX`] or more the clip is registered (affine), otherwise not at all.
+    /// `stabilize: auto`, with the initialisation frames buffered: registered (affine) when
+    /// they shake, not at all otherwise ([`stabilize::decide`]).
     fn decide_stabilization(&mut self) -> Result<()> {
-        let Some(first) = self.init.first() else {
-            return Ok(());
-        };
-        let (width, height) = (first.width, first.height);
-        let shake_px = stabilize::measure_shake(&self.init)?;
-        let stabilize = shake_px >= stabilize::SHAKE_PX;
-        self.params.stabilize = if stabilize {
-            StabilizeKind::Affine
-        } else {
-            StabilizeKind::Off
-        };
-        if stabilize {
-            self.stabilizer = stabilize::Stabilizer::new(StabilizeKind::Affine, width, height)?;
+        let (mode, decision) = stabilize::decide(&self.init)?;
+        self.params.stabilize = mode;
+        if let Some(first) = self.init.first() {
+            self.stabilizer = stabilize::Stabilizer::new(mode, first.width, first.height)?;
         }
-        self.shake = Some(stabilize::ShakeDecision {
-            shake_px,
-            threshold_px: stabilize::SHAKE_PX,
-            stabilize: self.params.display_value("stabilize"),
-        });
+        self.shake = decision;
         Ok(())
     }
 
-    /// With `stabilize: auto`: the shake measured and what was decided (once the
-    /// initialisation frames are in).
+    /// With `stabilize: auto`: the shake measured and what was decided (after the init frames).
     pub fn shake(&self) -> Option<&stabilize::ShakeDecision> {
         self.shake.as_ref()
     }
@@ -360,8 +345,7 @@ impl Pipeline {
         Ok(())
     }
 
-    /// With `adapt_to_scene`: what the initialisation frames showed and what it changed (once
-    /// they have been buffered; `None` before, or without it).
+    /// With `adapt_to_scene`: what the initialisation frames showed and what it changed.
     pub fn scene(&self) -> Option<&scene::Adaptation> {
         self.scene.as_ref()
     }

@@ -35,10 +35,10 @@
 //! writes them to `scene.json`, `params --describe CLIP` prints them.
 
 use super::background::BackgroundModel;
+use super::blobs::Blob;
 use super::detect::{detect_packed, DetectScratch};
 use super::roi::Roi;
 use super::shadow::ShadowRule;
-use super::Blob;
 use crate::image::ColorImage;
 use crate::params::Params;
 use crate::Result;
@@ -295,6 +295,43 @@ pub fn probe(
 }
 
 impl SceneMeasure {
+    /// The closing and opening radii capped by the blob length (see [`CLOSE_PER_LENGTH`]).
+    fn cap_radii(&self, q: &mut Params, change: &mut impl FnMut(&'static str, f64, f64, String)) {
+        let Some(length) = self.median_length else {
+            return;
+        };
+        // Elements that would join neighbouring objects into one blob.
+        for (key, per) in [
+            ("close_radius", CLOSE_PER_LENGTH),
+            ("open_radius", OPEN_PER_LENGTH),
+        ] {
+            let cap = ((length / per).round() as u32).max(1);
+            let (x, y) = match key {
+                "close_radius" => (q.close_radius, q.radii_y().0),
+                _ => (q.open_radius, q.radii_y().1),
+            };
+            if x.max(y) > cap {
+                change(
+                    key,
+                    f64::from(x.max(y)),
+                    f64::from(cap),
+                    format!("1/{per} of the median blob length {length:.0} px"),
+                );
+                let clamp = |v: u32| v.min(cap);
+                match (key, q.frame_axes.as_mut()) {
+                    ("close_radius", Some(a)) => a.close_radius_y = clamp(a.close_radius_y),
+                    ("open_radius", Some(a)) => a.open_radius_y = clamp(a.open_radius_y),
+                    _ => {}
+                }
+                if key == "close_radius" {
+                    q.close_radius = clamp(q.close_radius);
+                } else {
+                    q.open_radius = clamp(q.open_radius);
+                }
+            }
+        }
+    }
+
     /// The parameters for this scene, from resolved parameters `p` (see the module docs),
     /// with the list of what changed.
     pub fn adapt(&self, p: &Params) -> (Params, Adaptation) {
@@ -317,38 +354,7 @@ impl SceneMeasure {
                 q.min_area = cap;
             }
         }
-        if let Some(length) = self.median_length {
-            // Elements that would join neighbouring objects into one blob.
-            for (key, per) in [
-                ("close_radius", CLOSE_PER_LENGTH),
-                ("open_radius", OPEN_PER_LENGTH),
-            ] {
-                let cap = ((length / per).round() as u32).max(1);
-                let (x, y) = match key {
-                    "close_radius" => (q.close_radius, q.radii_y().0),
-                    _ => (q.open_radius, q.radii_y().1),
-                };
-                if x.max(y) > cap {
-                    change(
-                        key,
-                        f64::from(x.max(y)),
-                        f64::from(cap),
-                        format!("1/{per} of the median blob length {length:.0} px"),
-                    );
-                    let clamp = |v: u32| v.min(cap);
-                    match (key, q.frame_axes.as_mut()) {
-                        ("close_radius", Some(a)) => a.close_radius_y = clamp(a.close_radius_y),
-                        ("open_radius", Some(a)) => a.open_radius_y = clamp(a.open_radius_y),
-                        _ => {}
-                    }
-                    if key == "close_radius" {
-                        q.close_radius = clamp(q.close_radius);
-                    } else {
-                        q.open_radius = clamp(q.open_radius);
-                    }
-                }
-            }
-        }
+        self.cap_radii(&mut q, &mut change);
         if let Some(speed) = self.median_speed {
             let reach = SPEED_REACH * speed;
             if reach > q.search_window {

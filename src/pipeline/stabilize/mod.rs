@@ -58,7 +58,7 @@ pub use warp::{
 pub const SHAKE_PX: f64 = 1.0;
 
 /// Frames of the initialisation sampled by [`measure_shake`].
-const SHAKE_SAMPLES: usize = 16;
+const SHAKE_SAMPLES: usize = 8;
 
 /// What `stabilize: auto` measured and decided.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -102,6 +102,31 @@ pub fn measure_shake(frames: &[crate::image::ColorImage]) -> crate::Result<f64> 
     }
     moved.sort_by(f64::total_cmp);
     Ok(moved[moved.len() / 2])
+}
+
+/// `stabilize: auto` on the initialisation frames: the shake measured ([`measure_shake`]) and
+/// the mode decided, affine at [`SHAKE_PX`] or more, else off (and no decision without frames).
+pub fn decide(
+    frames: &[crate::image::ColorImage],
+) -> crate::Result<(crate::params::StabilizeKind, Option<ShakeDecision>)> {
+    use crate::params::StabilizeKind;
+    if frames.is_empty() {
+        return Ok((StabilizeKind::Off, None));
+    }
+    let shake_px = measure_shake(frames)?;
+    let (mode, name) = if shake_px >= SHAKE_PX {
+        (StabilizeKind::Affine, "affine")
+    } else {
+        (StabilizeKind::Off, "off")
+    };
+    Ok((
+        mode,
+        Some(ShakeDecision {
+            shake_px,
+            threshold_px: SHAKE_PX,
+            stabilize: name.to_string(),
+        }),
+    ))
 }
 
 /// Motion is estimated on images whose larger side is at most this (larger frames are shrunk).

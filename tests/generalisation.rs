@@ -1,0 +1,243 @@
+//! Scenes the defaults were not tuned on, with exact ground truth (`examples/generalisation.rs`
+//! runs the whole suite; this keeps a regression test per kind of change):
+//! - the NGSIM US-101 freeway (cars of 26–40 px at about 3 frames per second, COCO boxes
+//!   without identities), read by `eval` directly: the default preset's per-frame detection F1
+//!   at IoU 0.5 holds its measured figure and stays far above the paper's;
+//! - variants of the real clips (a quarter of the frame rate, half the size, darker and
+//!   compressed): the default scores at least the paper's figure minus 0.02 and its own
+//!   measured figure minus 0.01;
+//! - `stabilize: auto` decides "off" on every fixed camera and "affine" on the shaken clip of
+//!   `examples/shaken_clip.rs`.
+
+use std::path::Path;
+use trafficscope::class::Class;
+use trafficscope::eval::{self, EvalOptions};
+use trafficscope::ground_truth::{self, FrameRange, GroundTruth, ReadOptions};
+use trafficscope::video::variant::{Variant, VariantSource};
+use trafficscope::video::{self, FrameSource};
+use trafficscope::Params;
+
+#[path = "common/data.rs"]
+mod shared;
+use shared::shared_data as data;
+
+/// Tracks `source` with the preset and scores it: (MOTA, IDF1, detection F1).
+fn scores(
+    source: Box<dyn FrameSource>,
+    preset: &str,
+    gt: &GroundTruth,
+    window: FrameRange,
+) -> (f64, f64, f64) {
+    let params = Params::preset(preset).unwrap();
+    let mut lines = String::new();
+    let s = trafficscope::analysis::run::run(source, &params, None, |r| {
+        trafficscope::analysis::output::mot_lines(r, &mut lines);
+        Ok(())
+    })
+    .unwrap();
+    let text = trafficscope::analysis::output::final_tracks(&lines, &s.objects);
+    let pred = ground_truth::mot::parse_predictions(Path::new("tracks.txt"), &text).unwrap();
+    let r = eval::evaluate(
+        gt,
+        &pred,
+        &EvalOptions {
+            window: Some(window),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    (r.clear.mota, r.clear.idf1, r.detection.f1)
+}
+
+fn variant(name: &str) -> Variant {
+    Variant::suite()
+        .into_iter()
+        .find(|v| v.name == name)
+        .unwrap()
+}
+
+#[test]
+fn ngsim_freeway_detection_f1_through_eval_and_against_the_paper() {
+    let Some(d) = data() else { return };
+    let d = d.join("ngsim-us101-seq1");
+    let out = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_trafficscope");
+    let mut f1 = Vec::new();
+    for preset in ["default", "paper"] {
+        let dir = out.path().join(preset);
+        let st = std::process::Command::new(bin)
+            .args(["track"])
+            .arg(d.join("images/test"))
+            .args(["--preset", preset, "-q", "--out"])
+            .arg(&dir)
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let o = std::process::Command::new(bin)
+            .args(["eval", "--gt"])
+            .arg(d.join("annotations/GT.json"))
+            .arg("--pred")
+            .arg(dir.join("tracks.txt"))
+            .arg("--clip")
+            .arg(d.join("images/test"))
+            .args(["--frames", "21..177", "--format", "json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let det = &v["detection"];
+        assert_eq!(det["iou_threshold"], 0.5);
+        let (tp, fp, fn_) = (
+            det["tp"].as_f64().unwrap(),
+            det["fp"].as_f64().unwrap(),
+            det["fn"].as_f64().unwrap(),
+        );
+        // 6,292 boxes in all, 157 frames scored: the truth is read whole.
+        assert!(tp + fn_ > 5000.0, "{det}");
+        let f = det["f1"].as_f64().unwrap();
+        assert!((f - 2.0 * tp / (2.0 * tp + fp + fn_)).abs() < 1e-12);
+        f1.push(f);
+        if preset == "default" {
+            // The scene measured and what it changed (scene.json): smaller blobs, shorter
+            // times, no shadow suppression on dark cars; no stabilisation.
+            let scene: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(dir.join("scene.json")).unwrap()).unwrap();
+            assert_eq!(scene["stabilize"]["stabilize"], "off", "{scene}");
+            let keys: Vec<&str> = scene["adapt"]["changes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c["key"].as_str().unwrap())
+                .collect();
+            for k in ["min_area", "confirm_hits", "shadows"] {
+                assert!(keys.contains(&k), "{k} not adapted: {keys:?}");
+            }
+        }
+    }
+    // Measured: default 0.841 (0.352 before it adapted to the scene), paper 0.733.
+    assert!(f1[0] >= 0.835, "default F1 {}", f1[0]);
+    assert!((f1[1] - 0.733).abs() < 0.005, "paper F1 {}", f1[1]);
+}
+
+#[test]
+fn variants_of_the_real_clips_hold_against_the_paper() {
+    let Some(d) = data() else { return };
+    let pets = ground_truth::read_ground_truth(
+        &d.join("pets2009-s2l1/gt.txt"),
+        &ReadOptions {
+            class: Some(Class::Pedestrian),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let highway = ground_truth::read_ground_truth(
+        &d.join("cdnet-highway/groundtruth"),
+        &ReadOptions {
+            class: Some(Class::Car),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let hw_window = highway.default_window().unwrap();
+    // (clip, source, truth, window, variant, the default's measured MOTA and F1)
+    let cases: [(
+        &str,
+        std::path::PathBuf,
+        &GroundTruth,
+        FrameRange,
+        &str,
+        f64,
+        f64,
+    ); 3] = [
+        (
+            "pets",
+            d.join("pets2009-s2l1/vtest.avi"),
+            &pets,
+            FrameRange::new(1, 400).unwrap(),
+            "quarter-rate",
+            0.570,
+            0.797,
+        ),
+        (
+            "highway",
+            d.join("cdnet-highway/input"),
+            &highway,
+            hw_window,
+            "half-size",
+            f64::NAN,
+            f64::NAN,
+        ),
+        (
+            "highway",
+            d.join("cdnet-highway/input"),
+            &highway,
+            hw_window,
+            "darker-jpeg-20-half-size",
+            f64::NAN,
+            f64::NAN,
+        ),
+    ];
+    for (clip, source, gt, window, name, mota_floor, f1_floor) in cases {
+        let v = variant(name);
+        let vgt = v.ground_truth(gt, clip);
+        let vw = FrameRange::new(
+            (window.first - 1).div_ceil(v.step) + 1,
+            (window.last - 1) / v.step + 1,
+        )
+        .unwrap();
+        let open = || -> Box<dyn FrameSource> {
+            Box::new(VariantSource::new(video::open(&source).unwrap(), v.clone()).unwrap())
+        };
+        let (dm, di, df) = scores(open(), "default", &vgt, vw);
+        let (pm, pi, pf) = scores(open(), "paper", &vgt, vw);
+        eprintln!("{clip} {name}: default MOTA {dm:.3} IDF1 {di:.3} F1 {df:.3}; paper {pm:.3} {pi:.3} {pf:.3}");
+        for (what, a, b) in [("MOTA", dm, pm), ("IDF1", di, pi), ("F1", df, pf)] {
+            assert!(
+                a >= b - 0.02,
+                "{clip} {name}: default {what} {a:.3} below the paper's {b:.3} − 0.02"
+            );
+        }
+        if mota_floor.is_finite() {
+            assert!(
+                dm >= mota_floor - 0.01 && df >= f1_floor - 0.01,
+                "{clip} {name}: {dm:.3} {df:.3}"
+            );
+        }
+    }
+}
+
+#[test]
+fn auto_stabilisation_decides_off_on_fixed_cameras_and_affine_on_the_shaken_clip() {
+    use trafficscope::params::StabilizeKind;
+    use trafficscope::pipeline::stabilize;
+    let Some(d) = data() else { return };
+    let first = |mut s: Box<dyn FrameSource>, n: usize| {
+        let mut v = Vec::new();
+        while v.len() < n {
+            match s.next_frame().unwrap() {
+                Some(f) => v.push(f),
+                None => break,
+            }
+        }
+        v
+    };
+    for clip in [
+        "pets2009-s2l1/vtest.avi",
+        "cdnet-highway/input",
+        "ngsim-us101-seq1/images/test",
+    ] {
+        let frames = first(video::open(&d.join(clip)).unwrap(), 100);
+        let (mode, decision) = stabilize::decide(&frames).unwrap();
+        let decision = decision.unwrap();
+        assert_eq!(mode, StabilizeKind::Off, "{clip}: {decision:?}");
+        assert!(decision.shake_px < 0.5, "{clip}: {decision:?}");
+    }
+    let shaken = video::shaken::ShakenSource::new(
+        video::open(&d.join("cdnet-highway/input")).unwrap(),
+        video::shaken::ShakeSpec::realistic(15),
+    )
+    .unwrap();
+    let frames = first(Box::new(shaken), 100);
+    let (mode, decision) = stabilize::decide(&frames).unwrap();
+    assert_eq!(mode, StabilizeKind::Affine, "{decision:?}");
+}
