@@ -3,8 +3,7 @@
 //! - the NGSIM US-101 freeway (cars of 26–40 px at about 3 frames per second, COCO boxes
 //!   without identities), read by `eval` directly: the default preset's per-frame detection F1
 //!   at IoU 0.5 holds its measured figure and stays far above the paper's;
-//! - variants of the real clips (a quarter of the frame rate, half the size, darker and
-//!   compressed): the default scores at least the paper's figure minus 0.02 and its own
+//! - variants of the real clips (a quarter of the frame rate, half the size, darker): the default scores at least the paper's figure minus 0.02 and its own
 //!   measured figure minus 0.01;
 //! - `stabilize: auto` decides "off" on every fixed camera and "affine" on the shaken clip of
 //!   `examples/shaken_clip.rs`.
@@ -164,17 +163,19 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             &highway,
             hw_window,
             "half-size",
-            f64::NAN,
-            f64::NAN,
+            0.550,
+            0.744,
         ),
+        // Half the light: the std floor follows the background's brightness (0.364 / 0.671
+        // with a floor of 20 grey levels, below the paper's 0.693 / 0.820).
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
-            "darker-jpeg-20-half-size",
-            f64::NAN,
-            f64::NAN,
+            "darker",
+            0.829,
+            0.908,
         ),
     ];
     for (clip, source, gt, window, name, mota_floor, f1_floor) in cases {

@@ -24,6 +24,8 @@
 //!      `split_wide_after`) in units of the frames an object takes to move its own length
 //!      (`length / speed`): below [`REFERENCE_FRAMES_PER_LENGTH`] they shrink in proportion
 //!      (an object in view for a dozen frames can not be asked for 8 detections in 12);
+//!    - `min_std` in proportion to the background's median grey below [`BRIGHTNESS_REFERENCE`]
+//!      (a darker exposure has smaller contrasts; the floor is in grey levels);
 //!    - the closing and opening radii at most a fraction of the blob length
 //!      ([`CLOSE_PER_LENGTH`], [`OPEN_PER_LENGTH`]): larger elements join neighbours;
 //!    - shadow suppression off when more than [`DARK_SHARE`] of the blobs would be erased
@@ -59,6 +61,10 @@ pub const CLOSE_PER_LENGTH: f64 = 14.0;
 pub const OPEN_PER_LENGTH: f64 = 28.0;
 /// Share of blobs erased whole by shadow suppression above which it is turned off.
 pub const DARK_SHARE: f64 = 0.25;
+/// The std floor (`min_std`, grey levels) holds at this median background grey or brighter
+/// (PETS 109, the highway 134, NGSIM 158); on a darker scene, whose contrasts are smaller in
+/// proportion, it is scaled down in proportion.
+pub const BRIGHTNESS_REFERENCE: f64 = 105.0;
 /// Shadow suppression is also turned off when the typical blob (the area-weighted median) has
 /// more than this share of shadow-like pixels: a cast shadow beside an object is a small part
 /// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
@@ -88,6 +94,8 @@ pub struct SceneMeasure {
     /// Share of blobs whose pixels are almost all shadow-like (`null` without shadow
     /// suppression).
     pub dark_share: Option<f64>,
+    /// Median grey level of the background (the model's mean, 0–255).
+    pub median_brightness: Option<f64>,
     /// Median over blobs, weighted by area, of the share of their pixels that are shadow-like
     /// (`null` without shadow suppression).
     pub median_shadow_share: Option<f64>,
@@ -120,6 +128,16 @@ fn median(v: &mut [f64]) -> Option<f64> {
     } else {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     })
+}
+
+/// The median grey level (0.114 B + 0.587 G + 0.299 R) of every 7th pixel of a BGR image.
+fn brightness(bgr: &[f32]) -> Option<f64> {
+    let mut grey: Vec<f64> = bgr
+        .chunks_exact(3)
+        .step_by(7)
+        .map(|p| 0.114 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.299 * f64::from(p[2]))
+        .collect();
+    median(&mut grey)
 }
 
 /// The value below which half of the total weight lies (`values` paired with weights).
@@ -291,6 +309,7 @@ pub fn probe(
         median_speed: median(&mut moved).filter(|_| moved.len() >= MIN_BLOBS),
         dark_share: (rule.is_some() && blobs > 0).then(|| dark as f64 / blobs as f64),
         median_shadow_share: weighted_median(&mut shadow_shares),
+        median_brightness: brightness(&model.mean()),
     })
 }
 
@@ -355,6 +374,20 @@ impl SceneMeasure {
             }
         }
         self.cap_radii(&mut q, &mut change);
+        if let Some(light) = self.median_brightness {
+            if light < BRIGHTNESS_REFERENCE && q.min_std > 0.0 {
+                let floor = (q.min_std * light / BRIGHTNESS_REFERENCE).max(1.0);
+                change(
+                    "min_std",
+                    q.min_std,
+                    floor,
+                    format!(
+                        "the background's median grey {light:.0} is below {BRIGHTNESS_REFERENCE}: contrasts are smaller"
+                    ),
+                );
+                q.min_std = floor;
+            }
+        }
         if let Some(speed) = self.median_speed {
             let reach = SPEED_REACH * speed;
             if reach > q.search_window {
@@ -471,6 +504,7 @@ mod tests {
             median_speed: Some(speed),
             dark_share: Some(dark),
             median_shadow_share: Some(dark),
+            median_brightness: Some(120.0),
         }
     }
 
