@@ -198,12 +198,10 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
                 "{clip} {name}: default {what} {a:.3} below the paper's {b:.3} − 0.02"
             );
         }
-        if mota_floor.is_finite() {
-            assert!(
-                dm >= mota_floor - 0.01 && df >= f1_floor - 0.01,
-                "{clip} {name}: {dm:.3} {df:.3}"
-            );
-        }
+        assert!(
+            dm >= mota_floor - 0.01 && df >= f1_floor - 0.01,
+            "{clip} {name}: MOTA {dm:.3} F1 {df:.3} below the measured {mota_floor} / {f1_floor} − 0.01"
+        );
     }
 }
 
