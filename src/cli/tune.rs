@@ -20,8 +20,8 @@ const DEFAULT_BUDGET: usize = 100;
 pub struct TuneArgs {
     /// A video file or a folder of numbered images.
     pub source: PathBuf,
-    /// Ground truth: boxes (project JSON, MOT, CVAT) for mota, idf1, hota and count, or a CDnet
-    /// `groundtruth/` folder for f.
+    /// Ground truth: boxes (project JSON, MOT, CVAT, COCO) for mota, idf1, hota, f1 and count,
+    /// or a CDnet `groundtruth/` folder for f.
     #[arg(long)]
     pub gt: PathBuf,
     /// Class of every object in ground truth that has none (MOT15).
@@ -31,7 +31,8 @@ pub struct TuneArgs {
     /// CDnet the temporal ROI).
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
-    /// What to maximise: mota, idf1, hota, f (CDnet F-measure) or count (counting accuracy).
+    /// What to maximise: mota, idf1, hota, f1 (per-frame detection F1 at IoU 0.5; boxes without
+    /// identities, COCO, will do), f (CDnet F-measure) or count (counting accuracy).
     #[arg(long)]
     pub score: String,
     /// The start point: a parameter file (over --preset, as for `track`).
