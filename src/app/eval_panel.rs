@@ -476,6 +476,11 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
                 "HOTA {:.3}  DetA {:.3}  AssA {:.3}  LocA {:.3}",
                 h.hota, h.deta, h.assa, h.loca
             ));
+            let d = &r.detection;
+            ui.label(format!(
+                "Detection at IoU {}: precision {:.3}  recall {:.3}  F1 {:.3}  count error {:+.2}/frame",
+                d.iou_threshold, d.precision, d.recall, d.f1, d.count_error_mean
+            ));
             counts_ui(ui, &r.counts);
         });
         ui.separator();

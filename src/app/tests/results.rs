@@ -114,6 +114,12 @@ fn a_foreign_results_file_is_shown_and_scored() {
     assert_ne!(theirs.clear, ours.clear);
     h.get_by_label_contains(&format!("MOTA {:.3}", theirs.clear.mota));
     h.get_by_label_contains(&format!("HOTA {:.3}", theirs.hota.hota));
+    // The detection scores beside them, the CLI's.
+    assert_eq!(cli.detection, theirs.detection);
+    h.get_by_label_contains(&format!(
+        "Detection at IoU 0.5: precision {:.3}  recall {:.3}  F1 {:.3}",
+        theirs.detection.precision, theirs.detection.recall, theirs.detection.f1
+    ));
     // The error navigation works on them: the one ID switch is a jump away.
     h.state_mut().command(Command::Time(
         trafficscope::viewer::playback::TimeCommand::Seek(0),
