@@ -1,5 +1,5 @@
 //! The bodies of the fuzz targets, as plain functions: the cargo-fuzz targets in
-//! `fuzz_targets/` call them (`scripts/fuzz.sh`), and `tests/fuzz_corpus.rs` runs the committed
+//! `fuzz_targets/` call them (`scripts/fuzz.sh`), and `tests/all/fuzz_corpus.rs` runs the committed
 //! corpus and a fixed set of mutations of it through the same functions on every `cargo test`.
 //! Each must return (with a result or an error) for any input: a panic is a finding.
 #![allow(dead_code)]
@@ -11,7 +11,7 @@ use trafficscope::ground_truth::{classes, cvat, detections, json, kitti, mot, Fr
 use trafficscope::Params;
 
 /// The largest window the `eval` body scores: bigger windows are refused by `evaluate` itself
-/// above its own limit, and below it only cost time (tests/fuzz_regressions.rs covers them).
+/// above its own limit, and below it only cost time (tests/all/fuzz_regressions.rs covers them).
 const EVAL_MAX_WINDOW: usize = 100_000;
 
 /// MOTChallenge text: ground truth (9 and 10 columns, with and without a class) and results.

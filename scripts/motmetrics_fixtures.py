@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generates the CLEAR-MOT / identity fixtures of tests/eval_motmetrics.rs, scored by py-motmetrics.
+"""Generates the CLEAR-MOT / identity fixtures of tests/all/eval_motmetrics.rs, scored by py-motmetrics.
 
 Run once (pip install motmetrics); commits nothing itself. Writes, under tests/fixtures/eval/motmetrics/:
   NAME.gt.txt    MOT16 ground truth, 9 columns (consider 1, class 1 pedestrian, visibility 1)

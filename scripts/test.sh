@@ -7,6 +7,8 @@ cargo fmt --version >/dev/null 2>&1 || rustup component add rustfmt
 cargo fmt --all -- --check
 scripts/setup.sh
 cargo test --all-targets "$@"
+# Doc-tests: `--all-targets` builds and runs every target but not the documentation's examples.
+cargo test --doc "$@"
 # The library has no GUI: it builds without the `gui` feature (no egui, eframe, wgpu, rfd).
 cargo check --lib --no-default-features
 # The layout: no file over 700 lines outside tests, no function over 120, no import cycle.

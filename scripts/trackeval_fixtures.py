@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generates the HOTA / CLEAR / identity fixtures of tests/eval_trackeval.rs, scored by TrackEval.
+"""Generates the HOTA / CLEAR / identity fixtures of tests/all/eval_trackeval.rs, scored by TrackEval.
 
 Needs the pip package `trackeval` (1.3; with numpy and scipy), e.g. in a venv:
     python3 -m venv /tmp/te && /tmp/te/bin/pip install trackeval

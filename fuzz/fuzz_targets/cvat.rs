@@ -1,4 +1,4 @@
-//! CVAT for video 1.1 XML. (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
+//! CVAT for video 1.1 XML. (The body is in `fuzz/bodies.rs`, shared with `tests/all/fuzz_corpus.rs`.)
 #![no_main]
 #[path = "../bodies.rs"]
 mod bodies;

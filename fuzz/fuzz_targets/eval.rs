@@ -1,4 +1,4 @@
-//! The evaluation on parsed MOT ground truth and predictions, over a frame window. (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
+//! The evaluation on parsed MOT ground truth and predictions, over a frame window. (The body is in `fuzz/bodies.rs`, shared with `tests/all/fuzz_corpus.rs`.)
 #![no_main]
 #[path = "../bodies.rs"]
 mod bodies;

@@ -1,4 +1,4 @@
-//! The frame-window parser. (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
+//! The frame-window parser. (The body is in `fuzz/bodies.rs`, shared with `tests/all/fuzz_corpus.rs`.)
 #![no_main]
 #[path = "../bodies.rs"]
 mod bodies;

@@ -1,4 +1,4 @@
-//! The project's ground-truth JSON. (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
+//! The project's ground-truth JSON. (The body is in `fuzz/bodies.rs`, shared with `tests/all/fuzz_corpus.rs`.)
 #![no_main]
 #[path = "../bodies.rs"]
 mod bodies;

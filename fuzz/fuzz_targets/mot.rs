@@ -1,4 +1,4 @@
-//! MOTChallenge text: ground truth and results. (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
+//! MOTChallenge text: ground truth and results. (The body is in `fuzz/bodies.rs`, shared with `tests/all/fuzz_corpus.rs`.)
 #![no_main]
 #[path = "../bodies.rs"]
 mod bodies;

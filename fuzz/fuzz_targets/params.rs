@@ -1,4 +1,4 @@
-//! Parameter files (JSON). (The body is in `fuzz/bodies.rs`, shared with `tests/fuzz_corpus.rs`.)
+//! Parameter files (JSON). (The body is in `fuzz/bodies.rs`, shared with `tests/all/fuzz_corpus.rs`.)
 #![no_main]
 #[path = "../bodies.rs"]
 mod bodies;

@@ -515,7 +515,17 @@ mod tests {
         };
         let h = AnalysisHandle::start_with_source(Box::new(spec.source()), params, || {});
         let mut store = AnalysisStore::default();
-        h.wait_into(&mut store).unwrap();
+        // The wait ends at the clip's end or, should the analysis hang, after 120 s.
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let timer = std::sync::Arc::clone(&stop);
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs(120));
+            timer.store(true, Ordering::Relaxed);
+        });
+        assert!(
+            h.wait_into_unless(&mut store, &stop).unwrap(),
+            "the analysis of the synthetic clip did not finish within 120 s"
+        );
         let t = store.totals;
         let last = store.frame_counts.last().unwrap().cumulative;
         assert_eq!(last, [t.car, t.bike, t.pedestrian]);
@@ -574,11 +584,15 @@ mod tests {
         }
         h.cancel();
         let done_at_cancel = h.frames_done();
-        let t = std::time::Instant::now();
         let frames = std::sync::Arc::clone(&h.frames_done);
-        h.join();
+        // Joined on another thread, so that a worker that never stops fails the test.
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            h.join();
+            let _ = tx.send(());
+        });
         assert!(
-            t.elapsed().as_secs() < 30,
+            rx.recv_timeout(std::time::Duration::from_secs(30)).is_ok(),
             "the worker stops soon after a cancel"
         );
         let done = frames.load(Ordering::Relaxed);

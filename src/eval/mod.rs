@@ -106,7 +106,7 @@ pub fn frame_columns(frame: &Frame, outcome: &clear::FrameOutcome) -> Columns<u6
 /// beyond it is refused rather than allocated (a stray frame number like 4294967295 in a file
 /// would otherwise ask for hundreds of gigabytes). Each frame of the window costs about 0.5 kB
 /// even without boxes, so a window at the limit (11 hours at 25 fps) peaks near 0.6 GB and
-/// fits the 2 GB address space `tests/memory_limits.rs` runs the binary in (10,000,000 did
+/// fits the 2 GB address space `tests/all/memory_limits.rs` runs the binary in (10,000,000 did
 /// not: 5 GB, an abort on allocation).
 pub const MAX_WINDOW_FRAMES: usize = 1_000_000;
 

@@ -140,7 +140,15 @@ mod tests {
         let h = AnalysisHandle::start_with_source(Box::new(spec.source()), params, || {});
         let mut store = AnalysisStore::default();
         let mut done = false;
+        // The 220-frame synthetic clip takes well under a second; a hung analysis fails the
+        // test with this message instead of blocking the whole run.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
         while !done {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the analysis of the synthetic clip did not finish within 120 s ({} frames done)",
+                store.frames_done()
+            );
             for e in h.drain() {
                 done |= matches!(e, AnalysisEvent::Finished { .. } | AnalysisEvent::Failed(_));
                 store.apply(e);

@@ -20,12 +20,18 @@
 //!   overwrite such a change ([`Error::LabelsChangedOnDisk`]) unless asked to
 //!   ([`LabelFile::save_overwriting`]; the overwritten version is still kept as the backup).
 //!
-//! ```no_run
-//! use trafficscope::ground_truth::store::LabelFile;
+//! ```
+//! use trafficscope::ground_truth::store::{self, LabelFile};
 //! # fn main() -> trafficscope::Result<()> {
-//! let (mut file, mut gt) = LabelFile::open("ground_truth/highway.json".as_ref())?;
+//! # // A copy of the bundled clip's labels in a temporary folder (the example saves).
+//! # let dir = tempfile::tempdir().unwrap();
+//! # let path = dir.path().join("highway.json");
+//! # std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/ground_truth/highway.json"), &path).unwrap();
+//! let (mut file, mut gt) = LabelFile::open(&path)?;
 //! gt.provenance = Some("checked by hand".into());
-//! file.save(&gt)?; // atomic, previous version in ground_truth/highway.json.bak
+//! file.save(&gt)?; // atomic, previous version in highway.json.bak
+//! # assert_eq!(store::load(&path)?.ground_truth.provenance.as_deref(), Some("checked by hand"));
+//! # assert_ne!(store::load_backup(&path)?.ground_truth, gt);
 //! # Ok(()) }
 //! ```
 

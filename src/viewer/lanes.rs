@@ -507,7 +507,13 @@ mod tests {
         );
         let mut store = AnalysisStore::default();
         let mut done = false;
+        // Well under a second; a hung analysis fails here instead of blocking the run.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
         while !done {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the analysis of the synthetic clip did not finish within 120 s"
+            );
             for e in h.drain() {
                 done |= matches!(e, AnalysisEvent::Finished { .. } | AnalysisEvent::Failed(_));
                 store.apply(e);

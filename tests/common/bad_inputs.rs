@@ -1,5 +1,5 @@
 //! Bad inputs made on the fly in a temporary folder, for the robustness tests of the CLI
-//! (tests/robustness.rs) and of the app (src/app/robust_tests.rs, which includes this file).
+//! (tests/all/robustness.rs) and of the app (src/app/robust_tests.rs, which includes this file).
 
 #![allow(dead_code)]
 

@@ -1,1 +1,3 @@
 pub mod bad_inputs;
+pub mod data;
+pub mod run;

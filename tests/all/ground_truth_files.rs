@@ -173,7 +173,7 @@ fn bad_cvat_names_line_and_attribute() {
     let (line, msg) = parse_error(cvat::parse(p, text).unwrap_err());
     assert_eq!(line, 3);
     assert!(msg.contains("xtl"), "{msg}");
-    // (truck, bus and van are read as car through the default label map: tests/cvat_labels.rs)
+    // (truck, bus and van are read as car through the default label map: tests/all/cvat_labels.rs)
     let text = "<annotations>\n<track id=\"0\" label=\"tram\">\n</track>\n</annotations>\n";
     let (line, msg) = parse_error(cvat::parse(p, text).unwrap_err());
     assert_eq!(line, 2);

@@ -98,7 +98,7 @@ fn json_numbers_survive_a_save_and_load_exactly() {
 
 #[test]
 fn cvat_many_long_gaps_are_refused_by_their_total() {
-    // Review (issue 19): each gap is within the per-gap limit, but 30 tracks of two boxes
+    // Each gap is within the per-gap limit, but 30 tracks of two boxes
     // 999,999 frames apart ask for 30 million interpolated boxes from 5 kB of XML.
     let mut xml = String::from("<annotations><version>1.1</version>");
     for id in 0..30 {

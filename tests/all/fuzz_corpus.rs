@@ -4,7 +4,7 @@
 //! 4294967295, u64::MAX, negative, NaN, 1e309). A panic in any of them fails the test. Longer,
 //! coverage-guided runs: `scripts/fuzz.sh SECONDS`.
 
-#[path = "../fuzz/bodies.rs"]
+#[path = "../../fuzz/bodies.rs"]
 mod bodies;
 
 use std::path::Path;

@@ -4,7 +4,8 @@
 //! the backup must read as a whole, earlier version.
 //!
 //! The child is this test binary itself, run with `TRAFFICSCOPE_SAVE_LOOP=<file>` on the test
-//! `save_loop_child` (which does nothing in a normal run).
+//! `crash_safety::save_loop_child` (which, in a normal run, checks the same save loop without
+//! kills).
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -52,16 +53,40 @@ fn version_of(gt: &GroundTruth) -> u64 {
     v
 }
 
-#[test]
-fn save_loop_child() {
-    let Some(path) = std::env::var_os(ENV) else {
-        return;
-    };
-    let path = Path::new(&path);
+/// The child's loop: from the version on disk, save the next one, forever (until killed).
+fn save_forever(path: &Path) -> ! {
     let mut v = version_of(&store::load(path).unwrap().ground_truth);
     loop {
         v += 1;
         store::save(path, &version(v)).unwrap();
+    }
+}
+
+/// With `TRAFFICSCOPE_SAVE_LOOP` set (by the test below, which runs this binary as its child):
+/// the endless save loop. Run on its own (no variable): the same loop, 40 saves in a temporary
+/// folder and no kill, where after every save the file must be exactly that version and the
+/// backup exactly the one before (so the test checks what the child relies on, and can fail).
+#[test]
+fn save_loop_child() {
+    if let Some(path) = std::env::var_os(ENV) {
+        save_forever(Path::new(&path));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("highway.json");
+    store::save(&path, &version(0)).unwrap();
+    assert!(
+        store::load_backup(&path).is_err(),
+        "no backup before a second save"
+    );
+    for v in 1..=40 {
+        store::save(&path, &version(v)).unwrap();
+        assert_eq!(version_of(&store::load(&path).unwrap().ground_truth), v);
+        let bak = store::load_backup(&path).unwrap();
+        assert_eq!(
+            version_of(&bak.ground_truth),
+            v - 1,
+            "the backup after save {v}"
+        );
     }
 }
 
@@ -100,7 +125,12 @@ fn killing_a_saving_process_never_leaves_a_broken_file() {
             window_us = (window_us * 2).min(2_000_000);
         }
         let mut child = Command::new(&exe)
-            .args(["--exact", "save_loop_child", "--test-threads=1", "--quiet"])
+            .args([
+                "--exact",
+                "crash_safety::save_loop_child",
+                "--test-threads=1",
+                "--quiet",
+            ])
             .env(ENV, &path)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -109,7 +139,7 @@ fn killing_a_saving_process_never_leaves_a_broken_file() {
         // The child starts in a few ms; kill anywhere from before its first save to dozens in.
         std::thread::sleep(Duration::from_micros(2_000 + rng.next() % window_us));
         child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        crate::common::run::wait_within(&mut child, Duration::from_secs(60), &"the killed child");
         kills += 1;
 
         let loaded =

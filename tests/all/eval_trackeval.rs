@@ -4,6 +4,7 @@
 //! exact ties and competing matches, and hand-made ties. Also our own tracks.txt of PETS S2L1,
 //! which TrackEval scored as it is (pets_expected.json).
 
+use crate::common::run::Bounded;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use trafficscope::eval::{evaluate, EvalOptions, Report};
@@ -122,7 +123,7 @@ fn trackeval_scores_our_pets_tracks_as_eval_does() {
                 "XDG_CACHE_HOME",
                 std::env::temp_dir().join("trafficscope-test-cache"),
             )
-            .output()
+            .output_bounded()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     };

@@ -3,6 +3,7 @@
 //! and combined rows agree with TrackEval's (bench_expected.json, scripts/trackeval_fixtures.py)
 //! to 1e-6.
 
+use crate::common::run::Bounded;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -13,7 +14,7 @@ fn fixtures() -> PathBuf {
 fn run(args: &[&str]) -> (bool, String, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_trafficscope"))
         .args(args)
-        .output()
+        .output_bounded()
         .unwrap();
     (
         o.status.success(),

@@ -1,5 +1,6 @@
 //! The `eval`, `eval-masks` and `convert` commands, run as the built binary.
 
+use crate::common::run::Bounded;
 use opencv::core::Vector;
 use opencv::prelude::*;
 use std::path::{Path, PathBuf};
@@ -16,7 +17,7 @@ fn fixtures() -> PathBuf {
 }
 
 fn run(args: &[&str]) -> (bool, String, String) {
-    let out = bin().args(args).output().unwrap();
+    let out = bin().args(args).output_bounded().unwrap();
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -385,7 +386,7 @@ fn huge_frame_numbers_and_windows_are_refused_not_allocated() {
             "1..4000000000",
         ],
     ] {
-        let out = bin().args(&args).output().unwrap();
+        let out = bin().args(&args).output_bounded().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
         let limit = format!("at most {}", trafficscope::eval::MAX_WINDOW_FRAMES);

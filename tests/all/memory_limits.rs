@@ -1,9 +1,12 @@
-//! Issue 19's bad inputs, run through the built binary under a virtual-memory limit
-//! (`ulimit -v`): each must exit with the CLI's error code 1 and a message naming the limit or
-//! the bad value, never a panic (exit 101) or an abort (a signal, e.g. SIGABRT from a failed
-//! allocation). A normal small evaluation under the same limit is the control: it shows the
-//! limit leaves room for the binary itself (it links OpenCV) and so is not why the others fail.
+//! Inputs that would ask for huge allocations (frame numbers up to u64::MAX, windows of
+//! billions of frames, CVAT gaps worth tens of GB of interpolated boxes), run through the built
+//! binary under a virtual-memory limit (`ulimit -v`): each must exit with the CLI's error code
+//! 1 and a message naming the limit or the bad value, never a panic (exit 101) or an abort (a
+//! signal, e.g. SIGABRT from a failed allocation). A normal small evaluation under the same
+//! limit is the control: it shows the limit leaves room for the binary itself (it links OpenCV)
+//! and so is not why the others fail.
 
+use crate::common::run::Bounded;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -23,7 +26,7 @@ fn run_limited(args: &[&str]) -> Output {
         .env("OPENCV_LOG_LEVEL", "ERROR")
         // rayon's threads each reserve stack address space: keep the count fixed.
         .env("RAYON_NUM_THREADS", "2")
-        .output()
+        .output_bounded()
         .unwrap()
 }
 

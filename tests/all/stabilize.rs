@@ -3,7 +3,7 @@
 //! Real: the CDnet highway frames, each cropped (280x200, a 20-px margin) at a seeded random
 //! offset, as a camera shaking by up to ±20 px would see them, with a few one-frame jerks; the
 //! ground truth and the ROI are cropped identically. The F-measure over frames 470–700 (as
-//! tests/cdnet.rs computes it) is compared between the centred crop (no shake), the shaken
+//! tests/all/cdnet.rs computes it) is compared between the centred crop (no shake), the shaken
 //! crop without compensation, and with translation and affine compensation.
 
 use std::path::{Path, PathBuf};

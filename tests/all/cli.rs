@@ -1,5 +1,6 @@
 //! The `trafficscope` binary, run as a user would, in temporary folders.
 
+use crate::common::run::Bounded;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -17,7 +18,7 @@ fn repo(p: &str) -> PathBuf {
 }
 
 fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the binary runs")
+    bin().args(args).output_bounded().expect("the binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -139,7 +140,7 @@ fn same_input_gives_byte_identical_outputs() {
                 "130",
                 "-q",
             ])
-            .output()
+            .output_bounded()
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
         texts.push((
@@ -156,7 +157,7 @@ fn source_defaults_to_the_bundled_clip_from_anywhere() {
     let o = bin()
         .current_dir(out.path())
         .args(["track", "--out", "o", "--max-frames", "110", "-q"])
-        .output()
+        .output_bounded()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.path().join("o/tracks.txt").exists());

@@ -3,9 +3,8 @@
 //! clip and parameters give byte-identical outputs, masks included, across runs and thread
 //! counts.
 
-mod common;
-
-use common::bad_inputs::*;
+use crate::common::bad_inputs::*;
+use crate::common::run::Bounded;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -19,7 +18,7 @@ fn bin() -> Command {
 }
 
 fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the binary runs")
+    bin().args(args).output_bounded().expect("the binary runs")
 }
 
 fn s(p: &Path) -> &str {
@@ -418,7 +417,7 @@ fn same_clip_and_params_give_byte_identical_tracks_counts_and_masks() {
             .env("RAYON_NUM_THREADS", threads)
             .args(["track", s(&highway()), "--out", s(&out), "--masks"])
             .args(["--max-frames", "180", "-q"])
-            .output()
+            .output_bounded()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         runs.push(outputs(&out));

@@ -106,12 +106,32 @@ fn the_continuity_rule_decides_on_the_competing_fixture() {
 
 #[test]
 fn fixtures_are_not_trivial() {
-    let e = expected();
-    let f = &e["fixtures"];
-    let total_idsw: u64 = ["easy", "switches", "crowded", "sparse", "competing"]
+    // The agreement above is worth something only if the sequences hold every kind of error.
+    // Checked on this crate's own scores of the fixture files (so a scorer that misses false
+    // positives, misses, switches or fragmentations fails here too), not on expected.json.
+    let names = ["easy", "switches", "crowded", "sparse", "competing"];
+    let scores: Vec<(&str, ClearMetrics)> = names
         .iter()
-        .map(|n| f[n]["idsw"].as_u64().unwrap())
-        .sum();
-    assert!(total_idsw >= 10, "the fixtures exercise id switches");
-    assert!(f["crowded"]["frag"].as_u64().unwrap() > 0 && f["sparse"]["pt"].as_u64().unwrap() > 0);
+        .map(|&n| (n, score(n, Continuity::LastMatch)))
+        .collect();
+    for (n, m) in &scores {
+        assert!(
+            m.mota < 1.0 && m.fp > 0 && m.fn_ > 0 && m.tp > 0,
+            "{n}: not a mix of matches, false positives and misses (tp {}, fp {}, fn {})",
+            m.tp,
+            m.fp,
+            m.fn_
+        );
+    }
+    let total = |f: fn(&ClearMetrics) -> u64| scores.iter().map(|(_, m)| f(m)).sum::<u64>();
+    assert!(total(|m| m.idsw) >= 10, "the fixtures exercise id switches");
+    assert!(total(|m| m.frag) > 0, "the fixtures exercise fragmentation");
+    assert!(
+        total(|m| m.mt) > 0 && total(|m| m.pt) > 0,
+        "mostly and partly tracked objects"
+    );
+    assert!(
+        scores.iter().any(|(_, m)| m.idsw == 0) && scores.iter().any(|(_, m)| m.idsw > 0),
+        "a sequence without and sequences with switches"
+    );
 }

@@ -5,6 +5,7 @@
 //! keeps the counts within 10 % and the tracking as good as natively (PETS IDF1 with the boxes
 //! scaled back). See the README's *Pixel sizes at any resolution*.
 
+use crate::common::run::Bounded;
 use opencv::core::Size;
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -12,9 +13,7 @@ use trafficscope::image::ColorImage;
 use trafficscope::video::{FrameSource, SourceInfo};
 use trafficscope::{video, Params};
 
-#[path = "common/data.rs"]
-mod shared;
-use shared::shared_data as data;
+use crate::common::data::shared_data as data;
 
 /// Another source's frames resized to `width × height` (bicubic).
 struct Resized {
@@ -138,7 +137,7 @@ fn run_scored(
             "--out",
         ])
         .arg(&report)
-        .status()
+        .status_bounded()
         .unwrap();
     assert!(status.success());
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
@@ -182,7 +181,8 @@ fn vtest_stretched_to_1920x1080_tracks_as_well_as_natively() {
         eprintln!("with scale_axes off: {c:?} {idf1:.3}");
     }
     assert!(axes[0] + axes[1] <= 1, "{axes:?}");
-    // Issue 14: within 10 % of the native count (measured 2026-12-22: 19 against 18).
+    // Upscaled to 1080p, the count stays within 10 % of the native one (measured 2026-12-22: 19
+    // against 18).
     assert!(
         axes[2].abs_diff(native[2]) * 10 <= native[2],
         "1920x1080: {} pedestrians against {} natively",

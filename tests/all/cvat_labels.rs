@@ -1,6 +1,7 @@
 //! CVAT: other label names through the label map (truck, bus, van → car by default; listed by
 //! `convert`), and exports that declare their box attributes in `<meta>`, so that CVAT keeps them.
 
+use crate::common::run::Bounded;
 use std::path::Path;
 use std::process::Command;
 use trafficscope::ground_truth::{cvat, label_map::LabelMap, Label};
@@ -76,7 +77,7 @@ fn convert_lists_the_names_it_mapped() {
     let out = dir.path().join("gt.json");
     let o = Command::new(env!("CARGO_BIN_EXE_trafficscope"))
         .args(["convert", input.to_str().unwrap(), out.to_str().unwrap()])
-        .output()
+        .output_bounded()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -92,7 +93,7 @@ fn convert_lists_the_names_it_mapped() {
             "--label-map",
             "truck=boat",
         ])
-        .output()
+        .output_bounded()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("boat"), "{err}");

@@ -1,5 +1,6 @@
 //! `trafficscope sweep`: one value per row, only the invalidated stages re-run.
 
+use crate::common::run::Bounded;
 use std::path::Path;
 use std::process::Command;
 
@@ -44,7 +45,7 @@ fn sweep_of_a_detection_parameter_reruns_detection_only_and_scores_each_value() 
             "--format",
             "csv",
         ])
-        .output()
+        .output_bounded()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -93,7 +94,7 @@ fn sweep_refuses_bad_arguments() {
             .arg("sweep")
             .arg(repo("assets/highway.mp4"))
             .args(&args)
-            .output()
+            .output_bounded()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?}");

@@ -7,6 +7,7 @@
 //! - every preset scores what the preset list (src/params/presets.rs, shown in the app and the
 //!   README) says, within 0.02, with the counts exact.
 
+use crate::common::run::Bounded;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -24,7 +25,7 @@ fn bin() -> Command {
 }
 
 fn run(args: &[&str]) {
-    let o = bin().args(args).output().expect("the binary runs");
+    let o = bin().args(args).output_bounded().expect("the binary runs");
     assert!(
         o.status.success(),
         "trafficscope {}: {}",
@@ -60,8 +61,9 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
         "-q",
     ]);
     let read = |name: &str| std::fs::read(out.path().join(name)).unwrap();
-    // tracks.txt in the MOTChallenge results layout (issue 16: columns 8–10 = −1, the classes
-    // in classes.csv). Before it, with the class in column 8, the hash was 0xfd26_338e_5d49_dd5f;
+    // tracks.txt in the MOTChallenge results layout (columns 8–10 = −1, the classes in
+    // classes.csv). In the earlier layout, with the class in column 8, the hash was
+    // 0xfd26_338e_5d49_dd5f;
     // what the file says (frame, id, box, class) is unchanged: see the parsed hash below.
     assert_eq!(
         fnv(&read("tracks.txt"), FNV_START),
@@ -89,14 +91,14 @@ fn paper_preset_is_byte_identical_to_the_tool_before_presets() {
     });
     assert_eq!(h, 0x8767_fae9_f9dc_a38c, "masks");
     // The tools' default is the `default` preset, not the paper's method.
-    let o = bin().args(["params"]).output().unwrap();
+    let o = bin().args(["params"]).output_bounded().unwrap();
     let d = bin()
         .args(["params", "--preset", "default"])
-        .output()
+        .output_bounded()
         .unwrap();
     let p = bin()
         .args(["params", "--preset", "paper"])
-        .output()
+        .output_bounded()
         .unwrap();
     assert_eq!(o.stdout, d.stdout);
     assert_ne!(o.stdout, p.stdout);
@@ -120,7 +122,7 @@ fn parsed_hash(tracks: &Path) -> u64 {
 }
 
 /// [`parsed_hash`] of the `paper` preset's tracks.txt on the bundled clip, the same for the
-/// file of main before issue 16 (class in column 8) and for tracks.txt + classes.csv after.
+/// file in the earlier layout (class in column 8) and for tracks.txt + classes.csv now.
 const PAPER_PARSED_HASH: u64 = 0x05fe_8f0a_a27d_b52d;
 
 /// With `TRAFFICSCOPE_BASELINE_BIN` set to a build from before the benchmark layout (e.g. main
@@ -164,7 +166,7 @@ fn tracks_read_the_same_as_the_old_layout() {
                 "--out",
             ])
             .arg(&old)
-            .output()
+            .output_bounded()
             .unwrap();
         assert!(o.status.success());
         run(&[
@@ -188,9 +190,7 @@ fn tracks_read_the_same_as_the_old_layout() {
     }
 }
 
-#[path = "common/data.rs"]
-mod shared;
-use shared::shared_data as data;
+use crate::common::data::shared_data as data;
 
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()

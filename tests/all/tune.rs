@@ -3,6 +3,7 @@
 //! refused with what is wrong; on real footage tuning helps the searched frames without hurting
 //! the held-out ones.
 
+use crate::common::run::Bounded;
 use std::path::Path;
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
@@ -296,7 +297,7 @@ fn the_cli_refuses_bad_inputs_before_any_analysis() {
         let o = bin()
             .args(["tune", &clip, "--gt", &gt, "--out", out])
             .args(&extra)
-            .output()
+            .output_bounded()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{extra:?} must fail");
@@ -326,7 +327,7 @@ fn the_cli_writes_a_params_file_and_a_trail() {
             "--trail",
             trail.to_str().unwrap(),
         ])
-        .output()
+        .output_bounded()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");

@@ -1,4 +1,4 @@
-//! Regression on real data for the tracking beyond the paper (issue 14): PETS S2L1 (frames
+//! Regression on real data for the tracking beyond the paper's method: PETS S2L1 (frames
 //! 1–400 against its ground truth, and the objects counted over the whole clip) and the
 //! bundled highway clip (against `ground_truth/highway.json`, and its counts), with the
 //! recommended tracking parameters over the Steadier detection (`c` 2.5, `min_std` 12,
