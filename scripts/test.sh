@@ -14,8 +14,8 @@ cargo check --lib --no-default-features
 # The layout: no file over 700 lines outside tests, no function over 120, no import cycle.
 python3 scripts/layout_check.py
 python3 scripts/import_cycles.py
-# No unwrap/expect on anything input can reach (src/lib.rs turns the lints on for the library).
+# Every target (app, CLI, tests, examples, benches): no clippy warning at all. This includes
+# no unwrap/expect on anything input can reach: src/lib.rs denies both in the library outside
+# its tests, so the library's own check here fails on one.
 cargo clippy --version >/dev/null 2>&1 || rustup component add clippy
-cargo clippy --lib -- -D clippy::unwrap_used -D clippy::expect_used
-# Every target (app, CLI, tests, examples, benches): no clippy warning at all.
 cargo clippy --all-targets -- -D warnings
