@@ -16,9 +16,8 @@ use trafficscope::video::variant::{Variant, VariantSource};
 use trafficscope::video::{self, FrameSource};
 use trafficscope::Params;
 
-#[path = "common/data.rs"]
-mod shared;
-use shared::shared_data as data;
+use crate::common::data::shared_data as data;
+use crate::common::run::Bounded;
 
 /// Tracks `source` with the preset and scores it: (MOTA, IDF1, detection F1).
 fn scores(
@@ -69,7 +68,7 @@ fn ngsim_freeway_detection_f1_through_eval_and_against_the_paper() {
             .arg(d.join("images/test"))
             .args(["--preset", preset, "-q", "--out"])
             .arg(&dir)
-            .status()
+            .status_bounded()
             .unwrap();
         assert!(st.success());
         let o = std::process::Command::new(bin)
@@ -80,7 +79,7 @@ fn ngsim_freeway_detection_f1_through_eval_and_against_the_paper() {
             .arg("--clip")
             .arg(d.join("images/test"))
             .args(["--frames", "21..177", "--format", "json"])
-            .output()
+            .output_bounded()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
