@@ -13,6 +13,8 @@ use std::path::Path;
 
 pub mod presets;
 pub mod scale;
+pub mod scene;
+pub use scene::SceneMeasure;
 pub use presets::{Preset, Scores, DEFAULT_PRESET, PRESETS};
 
 /// The pipeline stage a parameter belongs to (what a change of it invalidates).
@@ -229,6 +231,11 @@ pub struct Params {
     /// coordinates. Not a parameter (never read from or written to a file).
     #[serde(skip)]
     pub frame_axes: Option<FrameAxes>,
+    /// What a run measured of its clip's first frames (`adapt_to_scene`), given to the re-runs
+    /// of later stages so that [`Params::resolved`] applies the run's very changes. Not a
+    /// parameter (never read from or written to a file).
+    #[serde(skip)]
+    pub scene: Option<SceneMeasure>,
 }
 
 /// The per-axis geometry of a frame whose aspect ratio differs from the reference's
@@ -355,6 +362,7 @@ impl Params {
             scale_axes: false,
             adapt_to_scene: false,
             frame_axes: None,
+            scene: None,
         }
     }
 }
@@ -490,24 +498,22 @@ impl Params {
 
     /// The earliest stage a re-run from stored results must start from to go from `self` to
     /// `other`: [`Params::first_changed_stage`], except that while either stabilises
-    /// (`stabilize` not off) or adapts to the scene (`adapt_to_scene`) a change of detection or
-    /// tracking re-runs from the background too.
+    /// (`stabilize` not off; `auto` counts, unless it is replaced by the run's decision, see
+    /// [`crate::analysis::AnalysisStore::settle`]) a change of detection or tracking re-runs from
+    /// the background too.
     /// The stored masks and boxes are in the frames' coordinates, while detection and tracking
     /// work in the background's, so they cannot be re-run from what is stored.
     pub fn rerun_from(&self, other: &Params) -> Option<Stage> {
         let stage = self.first_changed_stage(other)?;
         let stabilized =
             self.stabilize != StabilizeKind::Off || other.stabilize != StabilizeKind::Off;
-        // Values adapted to the scene were resolved from the run's first frames, with the
-        // detection parameters of that run: a later stage re-runs with the run.
-        let adapted = self.adapt_to_scene || other.adapt_to_scene;
         // Re-identification needs each detection's colour histogram, made from the pixels in
         // the detection step: a detection re-run from stored masks has no pixels, and a run
         // without re-identification stored no histograms.
         let colours_missing =
             other.reid_frames > 0 && (self.reid_frames == 0 || stage == Detection);
         Some(match stage {
-            Detection | Tracking if stabilized || colours_missing || adapted => Background,
+            Detection | Tracking if stabilized || colours_missing => Background,
             s => s,
         })
     }

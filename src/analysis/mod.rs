@@ -92,6 +92,13 @@ pub enum AnalysisEvent {
     Model(Arc<BackgroundModel>),
     /// The results of one frame (frames arrive in order).
     Frame(FrameRecord),
+    /// What a run from the background decided from the clip's first frames: the scene it
+    /// measured (`adapt_to_scene`) and the stabilisation it chose for `stabilize: auto`. The
+    /// re-runs of later stages apply them ([`AnalysisStore::settle`]).
+    Scene {
+        measure: Option<crate::params::scene::SceneMeasure>,
+        stabilize: Option<crate::params::StabilizeKind>,
+    },
     /// The whole clip is done.
     Finished {
         objects: Vec<ObjectRecord>,
@@ -225,6 +232,16 @@ impl AnalysisHandle {
             if let Some(m) = model.borrow_mut().take() {
                 emit(AnalysisEvent::Model(m))?;
             }
+            emit(AnalysisEvent::Scene {
+                measure: summary.scene.as_ref().map(|a| a.measure),
+                stabilize: summary.shake.as_ref().map(|s| {
+                    if s.stabilize == "off" {
+                        crate::params::StabilizeKind::Off
+                    } else {
+                        crate::params::StabilizeKind::Affine
+                    }
+                }),
+            })?;
             Ok(AnalysisEvent::Finished {
                 objects: summary.objects,
                 counts: summary.counts,
@@ -412,7 +429,7 @@ fn started(
         params: params.clone(),
         from,
     })?;
-    Ok(params.at_frame_size(info.width, info.height))
+    Ok(params.resolved(info.width, info.height))
 }
 
 fn finished(tracker: Tracker, start: std::time::Instant, ran: StagesRan) -> AnalysisEvent {

@@ -48,11 +48,12 @@ pub fn preview_from(
 ) -> crate::Result<Option<Preview>> {
     let start = std::time::Instant::now();
     let record = store.record(frame_idx);
-    let stage = base.rerun_from(params);
+    let settled = store.settle(params);
+    let stage = store.settle(base).rerun_from(&settled);
     let sized = store
         .info
         .as_ref()
-        .map(|i| params.at_frame_size(i.width, i.height));
+        .map(|i| settled.resolved(i.width, i.height));
     let given = params;
     let params = sized.as_ref().unwrap_or(params);
     let classify = |d: &Blob| (*d, crate::pipeline::classify::classify(&d.bbox, params));
@@ -82,7 +83,7 @@ pub fn preview_from(
             // the frame, which only the run estimates.
             if params.background_model != crate::params::BackgroundModelKind::Paper
                 || params.stabilize != crate::params::StabilizeKind::Off
-                || base.stabilize != crate::params::StabilizeKind::Off
+                || store.settle(base).stabilize != crate::params::StabilizeKind::Off
             {
                 return Ok(None);
             }

@@ -27,7 +27,7 @@ pub fn plan(
     old: &Params,
     new: &Params,
 ) -> Option<Rerun> {
-    let mut stage = old.rerun_from(new)?;
+    let mut stage = store.settle(old).rerun_from(&store.settle(new))?;
     let running = !store.finished;
     if running {
         stage = stage.min(store.from.unwrap_or(Stage::Background));
@@ -69,30 +69,25 @@ pub fn start_in(
     notify: impl Fn() + Send + 'static,
 ) -> Option<AnalysisHandle> {
     let info = store.info.clone();
+    // Later stages re-run with the run's own decisions (its stabilisation, its scene).
+    let settled = store.settle(new);
     match (rerun, info) {
         (Rerun::Reclassify, _) => {
-            store.reclassify(new);
+            store.reclassify(&settled);
             None
         }
         (Rerun::Tracking, Some(info)) => {
             let detections = store.detections();
             store.begin(Stage::Tracking);
             Some(AnalysisHandle::rerun_tracking(
-                info,
-                detections,
-                new.clone(),
-                notify,
+                info, detections, settled, notify,
             ))
         }
         (Rerun::Detection, Some(info)) => {
             let raw = store.raw_masks().unwrap_or_default();
             store.begin(Stage::Detection);
             Some(AnalysisHandle::rerun_detection_in(
-                info,
-                raw,
-                new.clone(),
-                roi,
-                notify,
+                info, raw, settled, roi, notify,
             ))
         }
         _ => {

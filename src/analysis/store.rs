@@ -83,6 +83,11 @@ pub struct AnalysisStore {
     /// Ids of tentative objects re-identified as earlier ones, with the earlier one's id
     /// (known once the run has finished).
     pub aliases: BTreeMap<u32, u32>,
+    /// What the last run from the background measured of the clip's first frames
+    /// (`adapt_to_scene`), kept through re-runs of later stages.
+    pub scene: Option<crate::params::scene::SceneMeasure>,
+    /// The stabilisation the last run from the background chose for `stabilize: auto`.
+    pub decided_stabilize: Option<crate::params::StabilizeKind>,
     /// Frames of the current run received so far.
     fresh: usize,
 }
@@ -100,6 +105,10 @@ impl AnalysisStore {
                 // they say), instead of showing none.
             }
             AnalysisEvent::Model(m) => self.init_model = Some(m),
+            AnalysisEvent::Scene { measure, stabilize } => {
+                self.scene = measure;
+                self.decided_stabilize = stabilize;
+            }
             AnalysisEvent::Frame(r) => self.add_frame(r),
             AnalysisEvent::Finished {
                 objects,
@@ -166,6 +175,27 @@ impl AnalysisStore {
         self.totals = Counts::default();
         self.warnings.clear();
         self.aliases.clear();
+        if from == Stage::Background {
+            self.scene = None;
+            self.decided_stabilize = None;
+        }
+    }
+
+    /// `params` as the re-runs of later stages use them after the last run from the
+    /// background: `stabilize: auto` replaced by the mode that run chose, and with
+    /// `adapt_to_scene` the scene it measured (so [`Params::resolved`] makes its changes). A
+    /// change of a background parameter re-runs from the background, which decides again.
+    pub fn settle(&self, params: &Params) -> Params {
+        let mut p = params.clone();
+        if p.stabilize == crate::params::StabilizeKind::Auto {
+            if let Some(k) = self.decided_stabilize {
+                p.stabilize = k;
+            }
+        }
+        if p.adapt_to_scene {
+            p.scene = self.scene;
+        }
+        p
     }
 
     fn add_frame(&mut self, r: FrameRecord) {
@@ -272,7 +302,7 @@ impl AnalysisStore {
         let sized = self
             .info
             .as_ref()
-            .map(|i| params.at_frame_size(i.width, i.height));
+            .map(|i| params.resolved(i.width, i.height));
         let params = sized.as_ref().unwrap_or(params);
         // Each object's class at each frame, as the tracker decides it: its first box, then
         // (with `classify_after`) the median shape of its detections so far.

@@ -115,6 +115,17 @@ impl Params {
         p
     }
 
+    /// The parameters a re-run of later stages uses at a `width × height` frame:
+    /// [`Params::at_frame_size`], then, with `adapt_to_scene` and the run's [`Params::scene`],
+    /// the changes the run made from it ([`super::scene::SceneMeasure::adapt`]).
+    pub fn resolved(&self, width: usize, height: usize) -> Params {
+        let p = self.at_frame_size(width, height);
+        match (self.adapt_to_scene, self.scene) {
+            (true, Some(m)) => m.adapt(&p).0,
+            _ => p,
+        }
+    }
+
     /// The vertical radii of the closing and opening elements (the horizontal ones with
     /// elements that are circles).
     pub fn radii_y(&self) -> (u32, u32) {

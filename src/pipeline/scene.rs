@@ -16,7 +16,7 @@
 //!    nearest and unambiguous), the share of blobs the shadow rule would erase whole and the
 //!    share of shadow-like pixels in a typical blob. Medians of sizes are weighted by area
 //!    (the objects that make the foreground, not the specks of noise that are most blobs).
-//! 2. **Adapt** ([`SceneMeasure::adapt`]), each rule only ever relaxing a value, so a scene like
+//! 2. **Adapt** ([`SceneMeasure::adapt`], in [`crate::params::scene`]), each rule only ever relaxing a value, so a scene like
 //!    the two the defaults were tuned on keeps them:
 //!    - `min_area` at most [`AREA_SHARE`] of the median blob area;
 //!    - `search_window` at least [`SPEED_REACH`] times the median speed;
@@ -42,80 +42,16 @@ use super::detect::{detect_packed, DetectScratch};
 use super::roi::Roi;
 use super::shadow::ShadowRule;
 use crate::image::ColorImage;
+pub use crate::params::scene::*;
 use crate::params::Params;
 use crate::Result;
-use serde::Serialize;
 
 /// Pairs of consecutive frames probed (spread over the initialisation frames).
 pub const PROBE_PAIRS: usize = 10;
-/// The smallest area kept is at most this share of the median blob area.
-pub const AREA_SHARE: f64 = 0.3;
-/// The search window reaches at least this many times the median speed.
-pub const SPEED_REACH: f64 = 2.5;
-/// Frames an object takes to move its own length at or above which the time constants are
-/// kept as given.
-pub const REFERENCE_FRAMES_PER_LENGTH: f64 = 6.0;
-/// The closing radius is at most the median blob length over this (a larger element joins
-/// objects side by side), the opening radius at most the length over [`OPEN_PER_LENGTH`].
-pub const CLOSE_PER_LENGTH: f64 = 14.0;
-pub const OPEN_PER_LENGTH: f64 = 28.0;
-/// Share of blobs erased whole by shadow suppression above which it is turned off.
-pub const DARK_SHARE: f64 = 0.25;
-/// The std floor (`min_std`, grey levels) holds at this median background grey or brighter
-/// (PETS 109, the highway 134, NGSIM 158); on a darker scene, whose contrasts are smaller in
-/// proportion, it is scaled down in proportion.
-pub const BRIGHTNESS_REFERENCE: f64 = 105.0;
-/// Shadow suppression is also turned off when the typical blob (the area-weighted median) has
-/// more than this share of shadow-like pixels: a cast shadow beside an object is a small part
-/// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
-/// (21 % on the NGSIM freeway, whose cars the rule cuts into pieces).
-pub const SHADOW_LIKE_SHARE: f64 = 0.15;
 /// A blob is erased whole when at least this share of its pixels is shadow-like.
 const DARK_PIXELS: f64 = 0.85;
 /// Fewer blobs than this, or fewer speed matches, tell nothing (the values stay).
 const MIN_BLOBS: usize = 8;
-
-/// What the probe measured.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SceneMeasure {
-    /// Frames judged by the probe.
-    pub frames: usize,
-    /// Blobs found in them.
-    pub blobs: usize,
-    /// Median blob area (px²), weighted by area (half of the foreground's pixels are in blobs
-    /// at least this large), `null` with too few blobs.
-    pub median_area: Option<f64>,
-    /// Median blob length, the longer side of its box (px), weighted by area.
-    pub median_length: Option<f64>,
-    /// Blob displacements matched between consecutive frames.
-    pub speed_matches: usize,
-    /// Median speed of the matched blobs (px per frame).
-    pub median_speed: Option<f64>,
-    /// Share of blobs whose pixels are almost all shadow-like (`null` without shadow
-    /// suppression).
-    pub dark_share: Option<f64>,
-    /// Median grey level of the background (the model's mean, 0–255).
-    pub median_brightness: Option<f64>,
-    /// Median over blobs, weighted by area, of the share of their pixels that are shadow-like
-    /// (`null` without shadow suppression).
-    pub median_shadow_share: Option<f64>,
-}
-
-/// One value the scene changed.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Change {
-    pub key: &'static str,
-    pub from: f64,
-    pub to: f64,
-    pub why: String,
-}
-
-/// The measure and the changes made from it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Adaptation {
-    pub measure: SceneMeasure,
-    pub changes: Vec<Change>,
-}
 
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
@@ -313,159 +249,6 @@ pub fn probe(
     })
 }
 
-impl SceneMeasure {
-    /// The closing and opening radii capped by the blob length (see [`CLOSE_PER_LENGTH`]).
-    fn cap_radii(&self, q: &mut Params, change: &mut impl FnMut(&'static str, f64, f64, String)) {
-        let Some(length) = self.median_length else {
-            return;
-        };
-        // Elements that would join neighbouring objects into one blob.
-        for (key, per) in [
-            ("close_radius", CLOSE_PER_LENGTH),
-            ("open_radius", OPEN_PER_LENGTH),
-        ] {
-            let cap = ((length / per).round() as u32).max(1);
-            let (x, y) = match key {
-                "close_radius" => (q.close_radius, q.radii_y().0),
-                _ => (q.open_radius, q.radii_y().1),
-            };
-            if x.max(y) > cap {
-                change(
-                    key,
-                    f64::from(x.max(y)),
-                    f64::from(cap),
-                    format!("1/{per} of the median blob length {length:.0} px"),
-                );
-                let clamp = |v: u32| v.min(cap);
-                match (key, q.frame_axes.as_mut()) {
-                    ("close_radius", Some(a)) => a.close_radius_y = clamp(a.close_radius_y),
-                    ("open_radius", Some(a)) => a.open_radius_y = clamp(a.open_radius_y),
-                    _ => {}
-                }
-                if key == "close_radius" {
-                    q.close_radius = clamp(q.close_radius);
-                } else {
-                    q.open_radius = clamp(q.open_radius);
-                }
-            }
-        }
-    }
-
-    /// The parameters for this scene, from resolved parameters `p` (see the module docs),
-    /// with the list of what changed.
-    pub fn adapt(&self, p: &Params) -> (Params, Adaptation) {
-        let mut q = p.clone();
-        let mut changes = Vec::new();
-        let mut change = |key: &'static str, from: f64, to: f64, why: String| {
-            if from != to {
-                changes.push(Change { key, from, to, why });
-            }
-        };
-        if let Some(area) = self.median_area {
-            let cap = (AREA_SHARE * area).round().max(1.0) as u32;
-            if cap < q.min_area {
-                change(
-                    "min_area",
-                    f64::from(q.min_area),
-                    f64::from(cap),
-                    format!("{AREA_SHARE} of the median blob area {area:.0} px²"),
-                );
-                q.min_area = cap;
-            }
-        }
-        self.cap_radii(&mut q, &mut change);
-        if let Some(light) = self.median_brightness {
-            if light < BRIGHTNESS_REFERENCE && q.min_std > 0.0 {
-                let floor = (q.min_std * light / BRIGHTNESS_REFERENCE).max(1.0);
-                change(
-                    "min_std",
-                    q.min_std,
-                    floor,
-                    format!(
-                        "the background's median grey {light:.0} is below {BRIGHTNESS_REFERENCE}: contrasts are smaller"
-                    ),
-                );
-                q.min_std = floor;
-            }
-        }
-        if let Some(speed) = self.median_speed {
-            let reach = SPEED_REACH * speed;
-            if reach > q.search_window {
-                change(
-                    "search_window",
-                    q.search_window,
-                    reach,
-                    format!("{SPEED_REACH} times the median speed {speed:.1} px/frame"),
-                );
-                q.search_window = reach;
-            }
-        }
-        if let (Some(length), Some(speed)) = (self.median_length, self.median_speed) {
-            let per_length = length / speed.max(0.25);
-            let f = per_length / REFERENCE_FRAMES_PER_LENGTH;
-            if f < 1.0 {
-                let why = format!(
-                    "objects move their length ({length:.0} px) in {per_length:.1} frames (< {REFERENCE_FRAMES_PER_LENGTH})"
-                );
-                let scaled =
-                    |v: u32, floor: u32| ((f64::from(v) * f).round() as u32).max(floor).min(v);
-                let hits = scaled(q.confirm_hits, 2);
-                let window = scaled(q.confirm_window, hits + 1).max(hits);
-                let missed = scaled(q.max_missed, 2);
-                let reid = if q.reid_frames == 0 {
-                    0
-                } else {
-                    scaled(q.reid_frames, missed + 1)
-                };
-                let split = if q.split_wide_after == 0 {
-                    0
-                } else {
-                    scaled(q.split_wide_after, 2)
-                };
-                for (key, old, new) in [
-                    ("confirm_hits", q.confirm_hits, hits),
-                    ("confirm_window", q.confirm_window, window),
-                    ("max_missed", q.max_missed, missed),
-                    ("reid_frames", q.reid_frames, reid),
-                    ("split_wide_after", q.split_wide_after, split),
-                ] {
-                    change(key, f64::from(old), f64::from(new), why.clone());
-                }
-                q.confirm_hits = hits;
-                q.confirm_window = window;
-                q.max_missed = missed;
-                q.reid_frames = reid;
-                q.split_wide_after = split;
-            }
-        }
-        let whole = self.dark_share.filter(|&d| d > DARK_SHARE);
-        let typical = self.median_shadow_share.filter(|&d| d > SHADOW_LIKE_SHARE);
-        if q.shadows && (whole.is_some() || typical.is_some()) {
-            let why = match (whole, typical) {
-                (Some(d), _) => format!(
-                    "{:.0} % of the blobs are all shadow-like: dark objects, not shadows",
-                    100.0 * d
-                ),
-                (_, Some(t)) => format!(
-                    "a typical blob is {:.0} % shadow-like (more than {:.0} %): the objects are as dark as shadows",
-                    100.0 * t,
-                    100.0 * SHADOW_LIKE_SHARE
-                ),
-                _ => String::new(),
-            };
-            change("shadows", 1.0, 0.0, why);
-            q.shadows = false;
-        }
-        (
-            q,
-            Adaptation {
-                measure: *self,
-                changes,
-            },
-        )
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -492,46 +275,5 @@ mod tests {
         v.clear();
         speeds(&a, &b, &mut v);
         assert!(v.is_empty());
-    }
-
-    fn measure(area: f64, length: f64, speed: f64, dark: f64) -> SceneMeasure {
-        SceneMeasure {
-            frames: 20,
-            blobs: 100,
-            median_area: Some(area),
-            median_length: Some(length),
-            speed_matches: 50,
-            median_speed: Some(speed),
-            dark_share: Some(dark),
-            median_shadow_share: Some(dark),
-            median_brightness: Some(120.0),
-        }
-    }
-
-    #[test]
-    fn a_scene_like_the_tuned_ones_keeps_the_values() {
-        let p = Params::recommended().at_frame_size(640, 480);
-        // People of 2000 px², 80 px tall, walking 3 px a frame; few dark blobs.
-        let (q, a) = measure(2000.0, 80.0, 3.0, 0.05).adapt(&p);
-        assert_eq!(q, p);
-        assert!(a.changes.is_empty());
-    }
-
-    #[test]
-    fn small_fast_dark_objects_relax_the_values() {
-        let p = Params::recommended().at_frame_size(640, 480);
-        // Cars of 450 px², 30 px long, moving 28 px a frame, half of them all shadow-like.
-        let (q, a) = measure(450.0, 30.0, 28.0, 0.5).adapt(&p);
-        assert_eq!(q.min_area, 135);
-        assert!((q.search_window - 70.0).abs() < 1e-9);
-        assert_eq!(q.confirm_hits, 2);
-        assert!(q.confirm_window > q.confirm_hits);
-        assert!(q.max_missed >= 2 && q.max_missed < p.max_missed);
-        assert!(!q.shadows);
-        let keys: Vec<&str> = a.changes.iter().map(|c| c.key).collect();
-        assert!(
-            keys.contains(&"min_area") && keys.contains(&"shadows"),
-            "{keys:?}"
-        );
     }
 }
