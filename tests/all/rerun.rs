@@ -191,3 +191,49 @@ fn recognition_over_time_reclassifies_like_a_full_run() {
         assert_eq!(a.objects, b.objects, "frame {}", a.frame_idx + 1);
     }
 }
+
+/// With the default preset (`adapt_to_scene`, `stabilize: auto`) on a clip whose first frames
+/// change values (the NGSIM freeway: smaller blobs, shorter times, no shadow rule, no shake), a
+/// tracking change still re-runs tracking only, with the run's own decisions, and gives what a
+/// fresh run with the new parameters gives.
+#[test]
+fn with_the_scene_adapted_a_tracking_change_reruns_tracking_only_with_the_runs_decisions() {
+    use trafficscope::analysis::rerun::{plan, start, Rerun};
+    let Some(d) = crate::common::data::shared_data() else {
+        return;
+    };
+    let clip = d.join("ngsim-us101-seq1/images/test");
+    let run = |p: &Params| {
+        let mut store = AnalysisStore::default();
+        wait(AnalysisHandle::start(clip.clone(), p.clone(), || {}), &mut store);
+        store
+    };
+    let old = Params::recommended();
+    let mut store = run(&old);
+    let measure = store.scene.expect("the run measured the scene");
+    assert_eq!(
+        store.decided_stabilize,
+        Some(trafficscope::params::StabilizeKind::Off)
+    );
+    let info = store.info.clone().unwrap();
+    let resolved = store.settle(&old).resolved(info.width, info.height);
+    assert!(resolved.min_area < 200 && !resolved.shadows, "{measure:?}");
+    let new = Params {
+        search_window: 40.0,
+        ..old.clone()
+    };
+    let reference = run(&new);
+    assert!(differ(&store, &reference), "the change has an effect");
+    let n = info.frame_count;
+    assert_eq!(plan(&store, n, &old, &new), Some(Rerun::Tracking));
+    let h = start(Rerun::Tracking, &mut store, &new, |_| unreachable!(), || {}).unwrap();
+    wait(h, &mut store);
+    assert_eq!(store.ran.unwrap().background, 0);
+    same_results(&store, &reference);
+    // A background change re-runs everything, which decides again.
+    let brighter = Params {
+        c: 2.5,
+        ..old.clone()
+    };
+    assert_eq!(plan(&store, n, &old, &brighter), Some(Rerun::Background));
+}
