@@ -94,13 +94,7 @@ fn track(
     source: Box<dyn FrameSource>,
     params: &Params,
 ) -> Result<(ground_truth::Predictions, String)> {
-    let mut lines = String::new();
-    let summary = trafficscope::analysis::run::run(source, params, None, |r| {
-        trafficscope::analysis::output::mot_lines(r, &mut lines);
-        Ok(())
-    })?;
-    let text = trafficscope::analysis::output::final_tracks(&lines, &summary.objects);
-    let preds = ground_truth::mot::parse_predictions(Path::new("tracks.txt"), &text)?;
+    let (preds, summary) = trafficscope::analysis::run::run_to_predictions(source, params)?;
     let mut notes = Vec::new();
     if let Some(s) = &summary.shake {
         notes.push(format!("shake {:.2} px → {}", s.shake_px, s.stabilize));

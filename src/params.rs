@@ -14,8 +14,8 @@ use std::path::Path;
 pub mod presets;
 pub mod scale;
 pub mod scene;
-pub use scene::SceneMeasure;
 pub use presets::{Preset, Scores, DEFAULT_PRESET, PRESETS};
+pub use scene::SceneMeasure;
 
 /// The pipeline stage a parameter belongs to (what a change of it invalidates).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -231,9 +231,8 @@ pub struct Params {
     /// coordinates. Not a parameter (never read from or written to a file).
     #[serde(skip)]
     pub frame_axes: Option<FrameAxes>,
-    /// What a run measured of its clip's first frames (`adapt_to_scene`), given to the re-runs
-    /// of later stages so that [`Params::resolved`] applies the run's very changes. Not a
-    /// parameter (never read from or written to a file).
+    /// What a run measured of its clip's first frames, for the re-runs of later stages
+    /// ([`Params::resolved`]). Not a parameter (never read from or written to a file).
     #[serde(skip)]
     pub scene: Option<SceneMeasure>,
 }

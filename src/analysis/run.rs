@@ -155,3 +155,22 @@ pub fn run_observed(
         shake,
     })
 }
+
+/// Runs the pipeline over the whole of `source` and returns its final tracks as predictions
+/// (what `track` writes to `tracks.txt`: objects never confirmed dropped, re-identified ones
+/// under their first id, each with its final class), with the run's summary. For measuring
+/// a configuration on a clip in memory (the generalisation suite, tests).
+pub fn run_to_predictions(
+    source: Box<dyn FrameSource>,
+    params: &Params,
+) -> Result<(crate::ground_truth::Predictions, RunSummary)> {
+    let mut lines = String::new();
+    let summary = run(source, params, None, |r| {
+        super::output::mot_lines(r, &mut lines);
+        Ok(())
+    })?;
+    let text = super::output::final_tracks(&lines, &summary.objects);
+    let preds =
+        crate::ground_truth::mot::parse_predictions(std::path::Path::new("tracks.txt"), &text)?;
+    Ok((preds, summary))
+}

@@ -8,7 +8,6 @@
 //! - `stabilize: auto` decides "off" on every fixed camera and "affine" on the shaken clip of
 //!   `examples/shaken_clip.rs`.
 
-use std::path::Path;
 use trafficscope::class::Class;
 use trafficscope::eval::{self, EvalOptions};
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, ReadOptions};
@@ -27,14 +26,7 @@ fn scores(
     window: FrameRange,
 ) -> (f64, f64, f64) {
     let params = Params::preset(preset).unwrap();
-    let mut lines = String::new();
-    let s = trafficscope::analysis::run::run(source, &params, None, |r| {
-        trafficscope::analysis::output::mot_lines(r, &mut lines);
-        Ok(())
-    })
-    .unwrap();
-    let text = trafficscope::analysis::output::final_tracks(&lines, &s.objects);
-    let pred = ground_truth::mot::parse_predictions(Path::new("tracks.txt"), &text).unwrap();
+    let (pred, _) = trafficscope::analysis::run::run_to_predictions(source, &params).unwrap();
     let r = eval::evaluate(
         gt,
         &pred,

@@ -205,7 +205,10 @@ fn with_the_scene_adapted_a_tracking_change_reruns_tracking_only_with_the_runs_d
     let clip = d.join("ngsim-us101-seq1/images/test");
     let run = |p: &Params| {
         let mut store = AnalysisStore::default();
-        wait(AnalysisHandle::start(clip.clone(), p.clone(), || {}), &mut store);
+        wait(
+            AnalysisHandle::start(clip.clone(), p.clone(), || {}),
+            &mut store,
+        );
         store
     };
     let old = Params::recommended();
