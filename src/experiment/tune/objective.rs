@@ -349,6 +349,7 @@ mod tests {
         }
         assert_eq!(Score::parse("IDF1").unwrap(), Score::Idf1);
         let e = Score::parse("speed").unwrap_err().to_string();
-        assert!(e.contains("mota, idf1, hota, f, count"), "{e}");
+        assert!(e.contains("mota, idf1, hota, f1, f, count"), "{e}");
+        assert_eq!(Score::parse("f1").unwrap(), Score::F1);
     }
 }
