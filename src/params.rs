@@ -234,7 +234,7 @@ pub struct Params {
     /// What a run measured of its clip's first frames, for the re-runs of later stages
     /// ([`Params::resolved`]). Not a parameter (never read from or written to a file).
     #[serde(skip)]
-    pub scene: Option<SceneMeasure>,
+    pub scene: Option<Box<SceneMeasure>>,
 }
 
 /// The per-axis geometry of a frame whose aspect ratio differs from the reference's

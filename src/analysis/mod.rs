@@ -96,7 +96,7 @@ pub enum AnalysisEvent {
     /// measured (`adapt_to_scene`) and the stabilisation it chose for `stabilize: auto`. The
     /// re-runs of later stages apply them ([`AnalysisStore::settle`]).
     Scene {
-        measure: Option<crate::params::scene::SceneMeasure>,
+        measure: Option<Box<crate::params::scene::SceneMeasure>>,
         stabilize: Option<crate::params::StabilizeKind>,
     },
     /// The whole clip is done.
@@ -233,7 +233,7 @@ impl AnalysisHandle {
                 emit(AnalysisEvent::Model(m))?;
             }
             emit(AnalysisEvent::Scene {
-                measure: summary.scene.as_ref().map(|a| a.measure),
+                measure: summary.scene.as_ref().map(|a| Box::new(a.measure)),
                 stabilize: summary.shake.as_ref().map(|s| {
                     if s.stabilize == "off" {
                         crate::params::StabilizeKind::Off

@@ -106,7 +106,7 @@ impl AnalysisStore {
             }
             AnalysisEvent::Model(m) => self.init_model = Some(m),
             AnalysisEvent::Scene { measure, stabilize } => {
-                self.scene = measure;
+                self.scene = measure.map(|m| *m);
                 self.decided_stabilize = stabilize;
             }
             AnalysisEvent::Frame(r) => self.add_frame(r),
@@ -193,7 +193,7 @@ impl AnalysisStore {
             }
         }
         if p.adapt_to_scene {
-            p.scene = self.scene;
+            p.scene = self.scene.map(Box::new);
         }
         p
     }

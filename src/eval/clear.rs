@@ -203,7 +203,8 @@ fn identity_tp(potential: &HashMap<(u32, u32), u64>) -> u64 {
     // Each component's pairs, in a deterministic order.
     let mut pairs: Vec<((u32, u32), u64)> = potential.iter().map(|(&k, &v)| (k, v)).collect();
     pairs.sort_unstable();
-    let mut components: HashMap<usize, Vec<((u32, u32), u64)>> = HashMap::new();
+    type Pairs = Vec<((u32, u32), u64)>;
+    let mut components: HashMap<usize, Pairs> = HashMap::new();
     for (k, v) in pairs {
         let r = root(&mut parent, gi[&k.0]);
         components.entry(r).or_default().push((k, v));

@@ -204,7 +204,7 @@ pub fn read_set_for(path: &Path, files: Option<&[String]>) -> Result<CocoSet> {
             score: a.score,
         });
     }
-    boxes.sort_by(|a, b| a.frame.cmp(&b.frame));
+    boxes.sort_by_key(|b| b.frame);
     let first = coco.images.first().and_then(|i| i.width.zip(i.height));
     let size = first.filter(|s| {
         coco.images

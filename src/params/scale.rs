@@ -120,7 +120,7 @@ impl Params {
     /// the changes the run made from it ([`super::scene::SceneMeasure::adapt`]).
     pub fn resolved(&self, width: usize, height: usize) -> Params {
         let p = self.at_frame_size(width, height);
-        match (self.adapt_to_scene, self.scene) {
+        match (self.adapt_to_scene, &self.scene) {
             (true, Some(m)) => m.adapt(&p).0,
             _ => p,
         }

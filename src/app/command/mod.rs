@@ -17,6 +17,9 @@ use trafficscope::viewer::playback::TimeCommand;
 use trafficscope::Params;
 
 /// Everything the user can ask for.
+// A few commands a frame at most, each applied at once: `SetParams` holding its parameters
+// inline (272 bytes) costs nothing measurable, and boxing them would touch every caller.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
     Open(PathBuf),

@@ -1,4 +1,4 @@
-//! Issue 18, item 12: what the app shows while a re-run after a parameter change is under way —
+//! What the app shows while a re-run after a parameter change is under way —
 //! the previous results, marked as being updated (nothing drops to 0, nothing moves), and the
 //! approximate preview of the current frame until the re-run reaches it.
 

@@ -1,4 +1,4 @@
-//! Issue 18's scenarios: the rough edges a new user ran into, each driven as the user did.
+//! The rough edges a new user ran into, each driven as the user did.
 
 use super::support::*;
 use crate::app::*;
@@ -506,7 +506,7 @@ fn shift_drag_moves_a_slider_in_fine_steps() {
     assert!(after > before && after - before < 0.5, "{before} → {after}");
 }
 
-/// Item 7 (issue 11): at 800×500 with both panels open the frame is usable, the bottom bar is
+/// At 800×500 with both panels open the frame is usable, the bottom bar is
 /// whole, and a long banner wraps with its Dismiss button on screen.
 #[test]
 fn a_small_window_keeps_the_frame_the_bottom_bar_and_the_banner_usable() {
@@ -534,7 +534,7 @@ fn a_small_window_keeps_the_frame_the_bottom_bar_and_the_banner_usable() {
     assert!(h.state().error.is_none());
 }
 
-/// Item 7 (issue 12): "Save mine over it" that succeeded leaves no "not saved".
+/// "Save mine over it" that succeeded leaves no "not saved".
 #[test]
 fn saving_mine_over_a_changed_file_clears_not_saved() {
     let dir = tempfile::tempdir().unwrap();
@@ -568,7 +568,7 @@ fn saving_mine_over_a_changed_file_clears_not_saved() {
     assert!(h.query_by_label_contains("not saved").is_none());
 }
 
-/// Item 7 (issue 12): a press just beside a resize handle resizes; a tiny drag draws nothing;
+/// A press just beside a resize handle resizes; a tiny drag draws nothing;
 /// New boxes follow the clip's labels (pedestrians here).
 #[test]
 fn near_misses_do_not_draw_tiny_boxes_and_new_boxes_follow_the_labels() {
@@ -620,7 +620,7 @@ fn near_misses_do_not_draw_tiny_boxes_and_new_boxes_follow_the_labels() {
     assert_eq!(count(&h), n1);
 }
 
-/// Item 7 (issue 12): the click that closes a menu does not also select what is under it; the
+/// The click that closes a menu does not also select what is under it; the
 /// window's title names the clip; MOG2/KNN keys only show with their model.
 #[test]
 fn a_menu_closing_click_selects_nothing_and_the_title_names_the_clip() {
