@@ -84,9 +84,12 @@ fn clips(data: &Path, wanted: &[String]) -> Result<Vec<Clip>> {
 
 /// The variant's window: the frames kept of the clip's window.
 fn window_of(v: &Variant, w: FrameRange) -> Result<FrameRange> {
-    let first = (w.first - 1).div_ceil(v.step) + 1;
-    let last = (w.last - 1) / v.step + 1;
-    Ok(FrameRange::new(first, last)?)
+    v.window(w).with_context(|| {
+        format!(
+            "variant {} keeps no frame of {}..{}",
+            v.name, w.first, w.last
+        )
+    })
 }
 
 /// Tracks `source` with `params`; the final tracks as predictions, and the run's notes.

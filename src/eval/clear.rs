@@ -61,7 +61,8 @@ pub struct FrameOutcome {
     pub ignored: Vec<bool>,
 }
 
-fn ratio(a: f64, b: f64) -> f64 {
+/// `a / b`, or NaN (undefined) when `b` is 0.
+pub(crate) fn ratio(a: f64, b: f64) -> f64 {
     if b == 0.0 {
         f64::NAN
     } else {

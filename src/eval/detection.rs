@@ -3,6 +3,7 @@
 //! They need no identities, so they are what ground truth without tracks (COCO boxes) can
 //! judge.
 
+use super::clear::ratio;
 use super::columns::Columns;
 use super::matching::Frame;
 use crate::geometry::BBox;
@@ -28,14 +29,6 @@ pub struct DetectionScores {
     pub ap: Option<f64>,
     /// Average precision at IoU 0.5, under the same condition.
     pub ap50: Option<f64>,
-}
-
-fn ratio(a: f64, b: f64) -> f64 {
-    if b == 0.0 {
-        f64::NAN
-    } else {
-        a / b
-    }
 }
 
 /// The scores from the per-frame columns of the matching (TP, FP, FN, J, K per frame) and the

@@ -98,6 +98,14 @@ impl Variant {
         (k % self.step == 0).then_some(k / self.step + 1)
     }
 
+    /// The variant's frames of a clip's window: those the variant keeps (`None` when it keeps
+    /// none of them).
+    pub fn window(&self, w: FrameRange) -> Option<FrameRange> {
+        let first = (w.first - 1).div_ceil(self.step) + 1;
+        let last = (w.last - 1) / self.step + 1;
+        FrameRange::new(first, last).ok()
+    }
+
     /// The ground truth of the variant: boxes of dropped frames removed, frames renumbered,
     /// boxes scaled; the clip info and annotated range follow.
     pub fn ground_truth(&self, gt: &GroundTruth, name: &str) -> GroundTruth {
@@ -119,11 +127,7 @@ impl Variant {
                 .collect();
         }
         out.objects.retain(|o| !o.boxes.is_empty());
-        out.annotated = gt.annotated.and_then(|r| {
-            let first = (r.first - 1).div_ceil(self.step) + 1;
-            let last = (r.last - 1) / self.step + 1;
-            FrameRange::new(first, last).ok()
-        });
+        out.annotated = gt.annotated.and_then(|r| self.window(r));
         out.clip = gt.clip.as_ref().map(|c| {
             let (w, h) = self.size(c.width as usize, c.height as usize);
             ClipInfo {
@@ -276,6 +280,11 @@ mod tests {
         let c = g.clip.unwrap();
         assert_eq!((c.frame_count, c.width, c.height), (3, 50, 40));
         assert_eq!(v.frame_of(6), None);
+        assert_eq!(
+            v.window(FrameRange { first: 2, last: 9 }),
+            Some(FrameRange { first: 2, last: 3 })
+        );
+        assert_eq!(v.window(FrameRange { first: 2, last: 4 }), None);
         assert!(Variant {
             step: 0,
             ..v.clone()

@@ -172,11 +172,7 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
     for (clip, source, gt, window, name, mota_floor, f1_floor) in cases {
         let v = variant(name);
         let vgt = v.ground_truth(gt, clip);
-        let vw = FrameRange::new(
-            (window.first - 1).div_ceil(v.step) + 1,
-            (window.last - 1) / v.step + 1,
-        )
-        .unwrap();
+        let vw = v.window(window).unwrap();
         let open = || -> Box<dyn FrameSource> {
             Box::new(VariantSource::new(video::open(&source).unwrap(), v.clone()).unwrap())
         };
