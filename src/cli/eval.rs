@@ -226,6 +226,20 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
     )?;
     if let (Some(path), false) = (&args.clip, args.ignore_clip) {
         let here = ClipInfo::of_source(path)?;
+        // COCO names no clip, but its images state their size.
+        if ground_truth::detect_format(&args.gt).ok() == Some(Format::Coco) {
+            if let Some((w, h)) = ground_truth::coco::read_set(&args.gt)?.size {
+                if (w, h) != (here.width, here.height) {
+                    bail!(
+                        "ground truth {} has {w}x{h} images but the clip {} is {}x{}: it belongs to another clip; give --force to score it anyway",
+                        args.gt.display(),
+                        path.display(),
+                        here.width,
+                        here.height
+                    );
+                }
+            }
+        }
         gt.check_fits(&here).map_err(|e| {
             anyhow!(
                 "ground truth {} does not fit the clip {}: {e}; give --force to score it anyway",

@@ -104,6 +104,21 @@ fn ngsim_freeway_detection_f1_through_eval_and_against_the_paper() {
             }
         }
     }
+    // COCO names no clip, but its images' size does: another clip is refused.
+    let o = std::process::Command::new(bin)
+        .args(["eval", "--gt"])
+        .arg(d.join("annotations/GT.json"))
+        .arg("--pred")
+        .arg(out.path().join("default/tracks.txt"))
+        .arg("--clip")
+        .arg(d.parent().unwrap().join("pets2009-s2l1/vtest.avi"))
+        .output_bounded()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("640x480") && e.contains("768x576"),
+        "{e}"
+    );
     // Measured: default 0.841 (0.352 before it adapted to the scene), paper 0.733.
     assert!(f1[0] >= 0.835, "default F1 {}", f1[0]);
     assert!((f1[1] - 0.733).abs() < 0.005, "paper F1 {}", f1[1]);
