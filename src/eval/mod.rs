@@ -11,6 +11,8 @@
 //!   and per class (the detections of the class against the objects of the class, ignore
 //!   regions shared).
 //!
+//! - identity purity ([`purity`]): the real objects each predicted object was matched to.
+//!
 //! [`masks`] scores foreground masks against CDnet ground truth ([`pixel`]).
 
 pub mod assign;
@@ -23,6 +25,7 @@ pub mod hota;
 pub mod masks;
 pub mod matching;
 pub mod pixel;
+pub mod purity;
 pub mod report;
 pub mod summary;
 
@@ -293,6 +296,7 @@ pub fn evaluate(gt: &GroundTruth, pred: &Predictions, opts: &EvalOptions) -> Res
         per_class_hota,
         counts: counts::count_objects(gt, pred, window),
         detection,
+        purity: purity::purity(&frames, &outcomes),
     })
 }
 

@@ -11,7 +11,10 @@
 //! `bike`, `pedestrian`, `total`; `error`: predicted − actual per class and `total`, `abs` the
 //! sum of the per-class magnitudes, `relative` that over the actual total; see
 //! [`super::counts`]) and `detection` (`iou_threshold`, `tp`, `fp`, `fn`, `precision`, `recall`,
-//! `f1`, `count_error_mean`, `count_error_abs`, `ap`, `ap50`; see [`super::detection`]). Undefined ratios (zero denominators) are `null`.
+//! `f1`, `count_error_mean`, `count_error_abs`, `ap`, `ap50`; see [`super::detection`]) and
+//! `purity` (`purity`, `mixed`, `matched_objects`, `min_frames`, `objects`: per predicted
+//! object `id`, `frames`, `purity`, `mixed`, `matched` (each `gt`, `frames`, `first`) and
+//! `changes`; see [`super::purity`]). Undefined ratios (zero denominators) are `null`.
 
 use super::clear::ClearMetrics;
 use super::columns::{Columns, COLUMN_NAMES};
@@ -54,6 +57,8 @@ pub struct Report {
     pub counts: super::counts::CountReport,
     /// Detection scores (no identities needed): precision, recall, F1, count error, AP.
     pub detection: super::detection::DetectionScores,
+    /// Identity purity: the real objects each predicted object followed.
+    pub purity: super::purity::Purity,
 }
 
 /// An export format.
@@ -224,7 +229,63 @@ fn markdown(r: &Report) -> String {
             _ => String::new(),
         }
     );
+    let p = &r.purity;
+    let _ = writeln!(
+        s,
+        "\nIdentity purity (each predicted object's matched frames on its main real object, frame-weighted): {}; mixed objects (≥ {} frames on each of two or more real objects): {} of {}",
+        fmt_ratio(p.purity),
+        p.min_frames,
+        p.mixed,
+        p.matched_objects
+    );
+    for o in p.objects.iter().filter(|o| o.mixed) {
+        let on: Vec<String> = o
+            .matched
+            .iter()
+            .map(|m| format!("{} on {}", m.frames, m.gt))
+            .collect();
+        let _ = writeln!(
+            s,
+            "- object {}: frames {}; changes at frame {}",
+            o.id,
+            on.join(", "),
+            o.changes
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     s
+}
+
+/// The CSV lines of the purity: the summary and a row per predicted object.
+fn purity_csv(s: &mut String, p: &super::purity::Purity) {
+    let _ = writeln!(s, "\npurity,mixed,matched_objects,min_frames");
+    let _ = writeln!(
+        s,
+        "purity,{},{},{},{}",
+        p.purity, p.mixed, p.matched_objects, p.min_frames
+    );
+    let _ = writeln!(s, "\nobject,id,frames,purity,mixed,matched,changes");
+    for o in &p.objects {
+        let matched: Vec<String> = o
+            .matched
+            .iter()
+            .map(|m| format!("{}:{}", m.gt, m.frames))
+            .collect();
+        let changes: Vec<String> = o.changes.iter().map(usize::to_string).collect();
+        let _ = writeln!(
+            s,
+            "object,{},{},{},{},{},{}",
+            o.id,
+            o.frames,
+            o.purity,
+            o.mixed,
+            matched.join(" "),
+            changes.join(" ")
+        );
+    }
 }
 
 fn csv(r: &Report) -> String {
@@ -269,6 +330,7 @@ fn csv(r: &Report) -> String {
         opt(d.ap),
         opt(d.ap50)
     );
+    purity_csv(&mut s, &r.purity);
     s
 }
 
