@@ -186,6 +186,13 @@ fn describe_scene(src: &std::path::Path, params: &trafficscope::Params) -> anyho
                 ))
                 .unwrap_or_default()
         );
+        println!(
+            "  scene: background median grey {}, noise (median std) {}, objects' median contrast {}: exposure {}",
+            f(m.median_brightness, ""),
+            f(m.median_noise, ""),
+            f(m.median_contrast, ""),
+            m.exposure().map_or("not measured".into(), |e| format!("{e:.2}"))
+        );
         if a.changes.is_empty() {
             println!("  adapt_to_scene: every value kept");
         }

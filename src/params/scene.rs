@@ -19,10 +19,18 @@ pub const CLOSE_PER_LENGTH: f64 = 14.0;
 pub const OPEN_PER_LENGTH: f64 = 28.0;
 /// Share of blobs erased whole by shadow suppression above which it is turned off.
 pub const DARK_SHARE: f64 = 0.25;
-/// The std floor (`min_std`, grey levels) holds at this median background grey or brighter
-/// (PETS 109, the highway 134, NGSIM 158); on a darker scene, whose contrasts are smaller in
-/// proportion, it is scaled down in proportion.
-pub const BRIGHTNESS_REFERENCE: f64 = 105.0;
+/// The std floor (`min_std`, grey levels) holds when the scene's exposure — the geometric
+/// mean of its noise and of its objects' contrast ([`SceneMeasure::exposure`]) — is at least
+/// this (PETS 15.6, the highway 14.0, CDnet's highway 14.5, NGSIM 14.0); below it the floor is
+/// scaled down in proportion. Both the noise and the contrast scale with the light a camera
+/// gets: half the light halves them and the exposure, whatever the scene's colours (the
+/// background's brightness, tried first, depends on the road's colour as much as on the
+/// light: it kept the floor at ¾ on the NGSIM freeway at half the light).
+pub const EXPOSURE_REFERENCE: f64 = 13.5;
+/// The std floor is never lowered below this share of `min_std`: below it, what the exposure
+/// measures is compression flattening the noise, not the light (the highway at half the light,
+/// half the size and JPEG quality 20 measured an exposure of 3.2: a floor of 4.8 found blocks).
+pub const LEAST_FLOOR_SHARE: f64 = 0.5;
 /// Shadow suppression is also turned off when the typical blob (the area-weighted median) has
 /// more than this share of shadow-like pixels: a cast shadow beside an object is a small part
 /// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
@@ -53,6 +61,11 @@ pub struct SceneMeasure {
     /// Median over blobs, weighted by area, of the share of their pixels that are shadow-like
     /// (`null` without shadow suppression).
     pub median_shadow_share: Option<f64>,
+    /// Median over the blobs' pixels of their largest channel difference from the
+    /// background's mean (grey levels): how far the objects stand out.
+    pub median_contrast: Option<f64>,
+    /// Median of the background model's standard deviation (grey levels): the noise.
+    pub median_noise: Option<f64>,
 }
 
 /// One value the scene changed.
@@ -72,6 +85,24 @@ pub struct Adaptation {
 }
 
 impl SceneMeasure {
+    /// The geometric mean of the noise and the objects' contrast (grey levels), when both were
+    /// measured.
+    pub fn exposure(&self) -> Option<f64> {
+        Some((self.median_noise? * self.median_contrast?).max(0.0).sqrt())
+    }
+
+    /// The std floor for this scene's exposure, and the exposure, when it lowers `min_std`
+    /// ([`EXPOSURE_REFERENCE`]).
+    pub fn std_floor(&self, min_std: f64) -> Option<(f64, f64)> {
+        let e = self.exposure()?;
+        (e < EXPOSURE_REFERENCE && min_std > 0.0).then(|| {
+            (
+                (min_std * (e / EXPOSURE_REFERENCE).max(LEAST_FLOOR_SHARE)).max(1.0),
+                e,
+            )
+        })
+    }
+
     /// The closing and opening radii capped by the blob length (see [`CLOSE_PER_LENGTH`]).
     fn cap_radii(&self, q: &mut Params, change: &mut impl FnMut(&'static str, f64, f64, String)) {
         let Some(length) = self.median_length else {
@@ -132,19 +163,16 @@ impl SceneMeasure {
             }
         }
         self.cap_radii(&mut q, &mut change);
-        if let Some(light) = self.median_brightness {
-            if light < BRIGHTNESS_REFERENCE && q.min_std > 0.0 {
-                let floor = (q.min_std * light / BRIGHTNESS_REFERENCE).max(1.0);
-                change(
-                    "min_std",
-                    q.min_std,
-                    floor,
-                    format!(
-                        "the background's median grey {light:.0} is below {BRIGHTNESS_REFERENCE}: contrasts are smaller"
-                    ),
-                );
-                q.min_std = floor;
-            }
+        if let Some((floor, exposure)) = self.std_floor(q.min_std) {
+            change(
+                "min_std",
+                q.min_std,
+                floor,
+                format!(
+                    "the scene's exposure {exposure:.1} (√(noise × contrast)) is below {EXPOSURE_REFERENCE}: contrasts are smaller"
+                ),
+            );
+            q.min_std = floor;
         }
         if let Some(speed) = self.median_speed {
             let reach = SPEED_REACH * speed;
@@ -239,6 +267,8 @@ mod tests {
             dark_share: Some(dark),
             median_shadow_share: Some(dark),
             median_brightness: Some(120.0),
+            median_contrast: None,
+            median_noise: None,
         }
     }
 
@@ -267,5 +297,30 @@ mod tests {
             keys.contains(&"min_area") && keys.contains(&"shadows"),
             "{keys:?}"
         );
+    }
+
+    #[test]
+    fn less_light_lowers_the_std_floor_in_proportion_down_to_half() {
+        let p = Params::recommended().at_frame_size(640, 480);
+        let lit = |noise: f64, contrast: f64| SceneMeasure {
+            median_noise: Some(noise),
+            median_contrast: Some(contrast),
+            ..measure(2000.0, 80.0, 3.0, 0.05)
+        };
+        // The highway's exposure: √(1.7 × 115.5) = 14.0, kept.
+        let (q, a) = lit(1.7, 115.5).adapt(&p);
+        assert_eq!(q, p);
+        assert!(a.changes.is_empty());
+        // Half the light: noise and contrast halved, the exposure 7.0, the floor 20 × 7.0 / 13.5.
+        let (q, a) = lit(0.85, 57.75).adapt(&p);
+        let e = (0.85f64 * 57.75).sqrt();
+        assert!((q.min_std - p.min_std * e / EXPOSURE_REFERENCE).abs() < 1e-9);
+        assert_eq!(a.changes.len(), 1);
+        assert_eq!(a.changes[0].key, "min_std");
+        // Compression that flattens the noise does not take the floor below half.
+        let (q, _) = lit(0.1, 40.0).adapt(&p);
+        assert!((q.min_std - LEAST_FLOOR_SHARE * p.min_std).abs() < 1e-9);
+        // Not measured: kept.
+        assert_eq!(measure(2000.0, 80.0, 3.0, 0.05).adapt(&p).0, p);
     }
 }

@@ -14,7 +14,9 @@
 //!    area. Measured: the blobs' median area and length (the longer side of the box), their
 //!    median speed (each blob's displacement to the blob of the next frame that is the mutual
 //!    nearest and unambiguous), the share of blobs the shadow rule would erase whole and the
-//!    share of shadow-like pixels in a typical blob. Medians of sizes are weighted by area
+//!    share of shadow-like pixels in a typical blob; the background's median grey and noise
+//!    (the model's median std) and the objects' contrast (the median largest channel
+//!    difference of their pixels from the background). Medians of sizes are weighted by area
 //!    (the objects that make the foreground, not the specks of noise that are most blobs).
 //! 2. **Adapt** ([`SceneMeasure::adapt`], in [`crate::params::scene`]), each rule only ever relaxing a value, so a scene like
 //!    the two the defaults were tuned on keeps them:
@@ -24,8 +26,10 @@
 //!      `split_wide_after`) in units of the frames an object takes to move its own length
 //!      (`length / speed`): below [`REFERENCE_FRAMES_PER_LENGTH`] they shrink in proportion
 //!      (an object in view for a dozen frames can not be asked for 8 detections in 12);
-//!    - `min_std` in proportion to the background's median grey below [`BRIGHTNESS_REFERENCE`]
-//!      (a darker exposure has smaller contrasts; the floor is in grey levels);
+//!    - `min_std` in proportion to the scene's exposure (√(noise × the objects' contrast))
+//!      below [`EXPOSURE_REFERENCE`], never below [`LEAST_FLOOR_SHARE`] of it (less light
+//!      makes smaller contrasts; the floor is in grey levels); the blobs are then measured
+//!      again at the lowered floor;
 //!    - the closing and opening radii at most a fraction of the blob length
 //!      ([`CLOSE_PER_LENGTH`], [`OPEN_PER_LENGTH`]): larger elements join neighbours;
 //!    - shadow suppression off when more than [`DARK_SHARE`] of the blobs would be erased
@@ -133,6 +137,35 @@ fn shadow_share(
 /// Speeds of blobs matched between two consecutive frames: each blob of `b` to its nearest
 /// blob of `a` when that is mutual, closer than twice the blob's length, and the second
 /// nearest is at least 1.5 times as far.
+/// Appends, for every 3rd foreground pixel of `blobs`, its largest channel difference from the
+/// background's `mean`.
+fn contrast_of(
+    blobs: &[Blob],
+    mask: &crate::image::Mask,
+    frame: &ColorImage,
+    mean: &[f32],
+    out: &mut Vec<f64>,
+) {
+    for blob in blobs {
+        let b = blob.bbox;
+        let (x0, y0) = (b.x.max(0.0) as usize, b.y.max(0.0) as usize);
+        let x1 = ((b.x + b.w) as usize).min(mask.width);
+        let y1 = ((b.y + b.h) as usize).min(mask.height);
+        for y in y0..y1 {
+            for x in (x0..x1).step_by(3) {
+                let i = y * mask.width + x;
+                if mask.data[i] == 0 {
+                    continue;
+                }
+                let d = (0..3)
+                    .map(|c| (f32::from(frame.data[3 * i + c]) - mean[3 * i + c]).abs())
+                    .fold(0.0f32, f32::max);
+                out.push(f64::from(d));
+            }
+        }
+    }
+}
+
 fn speeds(a: &[Blob], b: &[Blob], out: &mut Vec<f64>) {
     let dist = |p: &Blob, q: &Blob| {
         let (dx, dy) = (p.centroid.0 - q.centroid.0, p.centroid.1 - q.centroid.1);
@@ -172,7 +205,36 @@ fn speeds(a: &[Blob], b: &[Blob], out: &mut Vec<f64>) {
 
 /// Measures the scene on pairs of consecutive frames of `frames` (the initialisation frames),
 /// against a copy of `model` (see the module docs). `params` are the resolved parameters.
+///
+/// The exposure is measured first: when it lowers the std floor
+/// ([`SceneMeasure::std_floor`]), the blobs are measured again with the lowered floor, as the
+/// run will judge them (at the full floor a dark scene's objects break into pieces, and the
+/// sizes and speeds would be those of the pieces).
 pub fn probe(
+    frames: &[ColorImage],
+    model: &BackgroundModel,
+    params: &Params,
+    roi: Option<&Roi>,
+) -> Result<SceneMeasure> {
+    let first = probe_at(frames, model, params, roi)?;
+    let Some((floor, _)) = first.std_floor(params.min_std) else {
+        return Ok(first);
+    };
+    let lowered = Params {
+        min_std: floor,
+        ..params.clone()
+    };
+    let second = probe_at(frames, model, &lowered, roi)?;
+    // The exposure stays the first pass's: the one the floor was lowered for.
+    Ok(SceneMeasure {
+        median_contrast: first.median_contrast,
+        median_noise: first.median_noise,
+        ..second
+    })
+}
+
+/// One pass of [`probe`] with the given parameters.
+fn probe_at(
     frames: &[ColorImage],
     model: &BackgroundModel,
     params: &Params,
@@ -187,6 +249,7 @@ pub fn probe(
     let mut scratch = DetectScratch::default();
     let (mut areas, mut lengths) = (Vec::new(), Vec::new());
     let mut shadow_shares = Vec::new();
+    let mut contrasts = Vec::new();
     let mut pairs_found: Vec<(Vec<Blob>, Vec<Blob>)> = Vec::new();
     let (mut judged, mut dark, mut blobs) = (0usize, 0usize, 0usize);
     let pairs = if n < 2 { 0 } else { PROBE_PAIRS.min(n - 1) };
@@ -198,8 +261,9 @@ pub fn probe(
             copy.apply_bits_shadowed(f, params, &mut scratch.bits, None)?;
             let (mask, found) = detect_packed(&mut scratch, &probe_params, roi)?;
             judged += 1;
+            let mean = copy.mean();
+            contrast_of(&found, &mask, f, &mean, &mut contrasts);
             if let Some(rule) = &rule {
-                let mean = copy.mean();
                 for b in &found {
                     let share = shadow_share(b, &mask, f, &mean, rule);
                     dark += usize::from(share >= DARK_PIXELS);
@@ -246,6 +310,15 @@ pub fn probe(
         dark_share: (rule.is_some() && blobs > 0).then(|| dark as f64 / blobs as f64),
         median_shadow_share: weighted_median(&mut shadow_shares),
         median_brightness: brightness(&model.mean()),
+        median_contrast: median(&mut contrasts).filter(|_| enough),
+        median_noise: median(
+            &mut model
+                .std()
+                .iter()
+                .step_by(7)
+                .map(|&v| f64::from(v))
+                .collect::<Vec<_>>(),
+        ),
     })
 }
 

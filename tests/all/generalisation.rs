@@ -169,19 +169,20 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             &highway,
             hw_window,
             "half-size",
-            0.550,
-            0.744,
+            0.575,
+            0.757,
         ),
-        // Half the light: the std floor follows the background's brightness (0.364 / 0.671
-        // with a floor of 20 grey levels, below the paper's 0.693 / 0.820).
+        // Half the light: the std floor follows the scene's exposure (0.364 / 0.671 with a
+        // floor of 20 grey levels, below the paper's 0.693 / 0.820; 0.829 / 0.908 when it
+        // followed the background's brightness).
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
             "darker",
-            0.829,
-            0.908,
+            0.844,
+            0.917,
         ),
     ];
     for (clip, source, gt, window, name, mota_floor, f1_floor) in cases {
