@@ -146,10 +146,10 @@ pub const PRESETS: &[Preset] = &[
         ],
         scores: Scores {
             pets_mota: Some(0.655),
-            pets_idf1: Some(0.594),
+            pets_idf1: Some(0.606),
             highway_mota: Some(0.818),
             cdnet_f: Some(0.907),
-            vtest_counts: Some([0, 0, 18]),
+            vtest_counts: Some([0, 0, 20]),
             highway_counts: Some([10, 0, 0]),
         },
     },
@@ -171,8 +171,8 @@ pub const PRESETS: &[Preset] = &[
             ],
         ],
         scores: Scores {
-            pets_mota: Some(0.476),
-            pets_idf1: Some(0.386),
+            pets_mota: Some(0.475),
+            pets_idf1: Some(0.394),
             highway_mota: Some(0.761),
             cdnet_f: Some(0.883),
             vtest_counts: Some([0, 0, 27]),

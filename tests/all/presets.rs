@@ -207,6 +207,9 @@ fn number(v: &serde_json::Value, pointer: &str) -> f64 {
 struct Figures {
     pets_mota: f64,
     pets_idf1: f64,
+    /// PETS 1–400: identity purity and the objects mixed (`eval`'s `purity`).
+    pets_purity: f64,
+    pets_mixed: u64,
     highway_mota: f64,
     cdnet_f: f64,
     /// Cars, bikes, pedestrians counted on the whole of vtest.avi and of the bundled clip.
@@ -282,6 +285,8 @@ fn measure(data: &Path, preset: Option<&str>, out: &Path) -> Figures {
     Figures {
         pets_mota: number(&pets, "/clear/mota"),
         pets_idf1: number(&pets, "/clear/idf1"),
+        pets_purity: number(&pets, "/purity/purity"),
+        pets_mixed: number(&pets, "/purity/mixed") as u64,
         highway_mota: number(&hw, "/clear/mota"),
         cdnet_f: number(&cd, "/total/f_measure"),
         vtest_counts: counts_of(&out.join("pets/counts.json")),
@@ -297,7 +302,8 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     let f = measure(&data, None, out.path());
     let figures = [
         ("PETS MOTA", f.pets_mota, 0.655),
-        ("PETS IDF1", f.pets_idf1, 0.594),
+        ("PETS IDF1", f.pets_idf1, 0.606),
+        ("PETS purity", f.pets_purity, 0.876),
         ("highway MOTA", f.highway_mota, 0.818),
         ("CDnet F", f.cdnet_f, 0.907),
     ];
@@ -308,6 +314,9 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
             "{name} {got:.4} fell more than 0.02 below {measured}"
         );
     }
+    // Tracks that take over another person: 3 of 12 on PETS 1–400 (4 of 10 before a lost
+    // object had to be within reach of where it was last seen).
+    assert!(f.pets_mixed <= 3, "{} mixed objects on PETS", f.pets_mixed);
     // The bundled highway clip has only cars: no pedestrian or bike counted there.
     let [_, bike, ped] = f.highway_counts;
     assert_eq!((bike, ped), (0, 0), "bikes and pedestrians on the highway");

@@ -39,7 +39,7 @@ impl Tracker {
             } else {
                 0.0
             };
-            self.reid_cost(&self.lost[r], &det.bbox, colour)
+            self.reid_cost(&self.lost[r], &det.bbox, colour, frame_idx)
         });
         let mut back: Vec<(usize, usize)> = pairs.into_iter().map(|(r, c)| (r, cols[c])).collect();
         back.sort_unstable_by_key(|p| std::cmp::Reverse(p.0));
@@ -70,9 +70,19 @@ impl Tracker {
                 } else {
                     l.appearance.distance(&t.appearance)
                 };
+                // Near where it is now; within reach of where it first appeared.
+                let appeared = t
+                    .record
+                    .trajectory
+                    .first()
+                    .map_or(t.bbox, |p| t.bbox.centered_at(p.x, p.y));
                 (l.record.last_frame_idx < first)
-                    .then(|| self.reid_cost(l, &t.bbox, colour))
+                    .then(|| self.reid_cost(l, &t.bbox, colour, t.record.last_frame_idx))
                     .flatten()
+                    .filter(|_| {
+                        let seen = l.record.trajectory.iter().rev().find(|p| p.detected);
+                        seen.is_none_or(|p| self.within_reach(l, p, &appeared, first))
+                    })
             };
             let lost = (0..self.lost.len())
                 .filter_map(|r| candidate(&self.lost[r]).map(|c| (c, Some(r), None)));
@@ -111,12 +121,20 @@ impl Tracker {
         }
     }
 
-    /// The cost of taking an earlier object `l` back in a box at `bbox` whose colours are
-    /// `colour` away from its own, or `None` when they do not match: near its prediction or its
-    /// last detected centre (its search window widened by three standard deviations of the
-    /// predicted position) and alike in colour (`reid_max_distance`). (A gate on the area was tried: on PETS it kept objects
-    /// that had come back from being re-identified, fragmenting the counts.)
-    pub(super) fn reid_cost(&self, l: &Track, bbox: &BBox, colour: f64) -> Option<f64> {
+    /// The cost of taking an earlier object `l` back in a box at `bbox` in frame `frame_idx`
+    /// whose colours are `colour` away from its own, or `None` when they do not match: near its
+    /// prediction or its last detected centre (its search window widened by three standard
+    /// deviations of the predicted position), alike in colour (`reid_max_distance`), and
+    /// within reach of where it was last detected ([`Tracker::within_reach`]). (A gate on the
+    /// area was tried: on PETS it kept objects that had come back from being re-identified,
+    /// fragmenting the counts.)
+    pub(super) fn reid_cost(
+        &self,
+        l: &Track,
+        bbox: &BBox,
+        colour: f64,
+        frame_idx: usize,
+    ) -> Option<f64> {
         let sd = l.est.covariance[(0, 0)]
             .max(l.est.covariance[(1, 1)])
             .max(0.0)
@@ -130,9 +148,37 @@ impl Tracker {
             dist((p.x, p.y), bbox.center()) / self.search_window
         });
         let near = from_prediction.min(from_seen);
-        (near <= 1.0 && colour <= self.params.reid_max_distance).then_some(colour + near)
+        let reach = seen.is_none_or(|p| self.within_reach(l, p, bbox, frame_idx));
+        (near <= 1.0 && reach && colour <= self.params.reid_max_distance).then_some(colour + near)
+    }
+
+    /// Whether an object last detected at `seen` can be at `bbox` in frame `frame_idx`: no
+    /// farther than its search window plus [`REID_REACH`] times its speed (at least the
+    /// search window over [`REID_LEAST_SPEED_FRAMES`]: a standing person may start walking)
+    /// for every frame since. A person does not cross the scene in a few frames; the widening
+    /// prediction alone (three standard deviations after 13 frames unseen) let one take over
+    /// another 240 px away on PETS.
+    fn within_reach(
+        &self,
+        l: &Track,
+        seen: &super::records::TrajectoryPoint,
+        bbox: &BBox,
+        frame_idx: usize,
+    ) -> bool {
+        let (vx, vy) = l.est.velocity();
+        let speed = vx
+            .hypot(vy)
+            .max(self.search_window / REID_LEAST_SPEED_FRAMES);
+        let frames = frame_idx.saturating_sub(seen.frame_idx).max(1) as f64;
+        dist((seen.x, seen.y), bbox.center()) <= self.search_window + REID_REACH * speed * frames
     }
 }
+
+/// How many times its own speed an object unseen can have moved per frame (see
+/// [`Tracker::within_reach`]).
+pub const REID_REACH: f64 = 1.5;
+/// The least speed assumed for an object unseen: its search window over this many frames.
+pub const REID_LEAST_SPEED_FRAMES: f64 = 12.0;
 
 /// The earlier object `l` takes in the new one `t` (see the module documentation).
 fn merge_into(l: &mut Track, t: Track) {
