@@ -481,11 +481,43 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
                 "Detection at IoU {}: precision {:.3}  recall {:.3}  F1 {:.3}  count error {:+.2}/frame",
                 d.iou_threshold, d.precision, d.recall, d.f1, d.count_error_mean
             ));
+            purity_ui(ui, &r.purity, cmds);
             counts_ui(ui, &r.counts);
         });
         ui.separator();
         ui.vertical(|ui| table_ui(ui, r, cmds));
     });
+}
+
+/// Identity purity, and for each mixed object the frames where the person it follows changes
+/// (a click selects the object and goes there).
+fn purity_ui(ui: &mut egui::Ui, p: &trafficscope::eval::purity::Purity, cmds: &mut Vec<Command>) {
+    ui.label(format!(
+        "Identity purity {:.3}: {} of {} objects follow two or more people ({}+ frames each)",
+        p.purity, p.mixed, p.matched_objects, p.min_frames
+    ))
+    .on_hover_text("The share of each object's matched frames on its main ground-truth object, weighted by frames");
+    for o in p.objects.iter().filter(|o| o.mixed) {
+        ui.horizontal_wrapped(|ui| {
+            let on: Vec<String> = o
+                .matched
+                .iter()
+                .take(3)
+                .map(|m| format!("{}×{}", m.gt, m.frames))
+                .collect();
+            ui.label(format!("#{} ({}): changes at", o.id, on.join(", ")));
+            for &f in o.changes.iter().take(8) {
+                if ui
+                    .small_button(f.to_string())
+                    .on_hover_text(format!("Select #{} and go to frame {f}", o.id))
+                    .clicked()
+                {
+                    cmds.push(Command::Select(Some(o.id)));
+                    cmds.push(Command::GoTo(f));
+                }
+            }
+        });
+    }
 }
 
 /// The A–L table, a row per frame; a click on a frame goes there.

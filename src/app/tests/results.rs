@@ -163,3 +163,87 @@ fn a_foreign_results_file_is_shown_and_scored() {
     assert!(e.contains("tracks.txt:2"), "{e}");
     assert!(clip(&h).foreign.is_none());
 }
+
+#[test]
+fn a_results_object_that_follows_two_people_is_shown_mixed_and_its_change_is_a_click_away() {
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::Vec2::new(1100.0, 720.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            TrafficscopeApp::new(
+                cc,
+                StartOptions {
+                    source: Some(bundled()),
+                    params: Some(trafficscope::Params::paper()),
+                    fresh_settings: true,
+                    ..Default::default()
+                },
+            )
+        });
+    analysed(&mut h);
+    let gt = clip(&h).ground_truth.clone().expect("highway.json loads");
+    // The two longest objects; id 777 follows the first until its middle frame, then the
+    // second from its middle frame on (each at least 10 frames).
+    let mut objects: Vec<_> = gt
+        .objects
+        .iter()
+        .filter(|o| o.label.class().is_some())
+        .collect();
+    objects.sort_by_key(|o| std::cmp::Reverse(o.boxes.len()));
+    let (a, b) = (objects[0], objects[1]);
+    let (a_mid, b_mid) = (
+        a.boxes[a.boxes.len() / 2].frame,
+        b.boxes[b.boxes.len() / 2].frame,
+    );
+    let mut rows = Vec::new();
+    for bx in a.boxes.iter().filter(|x| x.frame < a_mid) {
+        rows.push((bx.frame, 777u32, bx.bbox));
+    }
+    for bx in b.boxes.iter().filter(|x| x.frame >= b_mid.max(a_mid)) {
+        rows.push((bx.frame, 777u32, bx.bbox));
+    }
+    rows.sort_by_key(|r| r.0);
+    let change = rows.iter().find(|r| r.0 >= b_mid.max(a_mid)).unwrap().0;
+    let mut tracks = String::new();
+    for (f, id, bx) in &rows {
+        let _ = writeln!(
+            tracks,
+            "{f},{id},{},{},{},{},1,-1,-1,-1",
+            bx.x, bx.y, bx.w, bx.h
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tracks.txt");
+    std::fs::write(&path, tracks).unwrap();
+    std::fs::write(
+        dir.path().join("classes.csv"),
+        format!(
+            "id,class,first,last\n777,car,{},{}\n",
+            rows[0].0,
+            rows[rows.len() - 1].0
+        ),
+    )
+    .unwrap();
+    h.key_press(Key::E);
+    h.run_steps(3);
+    h.state_mut().command(Command::OpenResults(path));
+    h.run_steps(3);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let r = super::support::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        (r.purity.mixed, r.purity.matched_objects),
+        (1, 1),
+        "{:?}",
+        r.purity
+    );
+    assert_eq!(r.purity.objects[0].changes, vec![change]);
+    h.get_by_label_contains("1 of 1 objects follow two or more people");
+    h.get_by_label_contains("#777");
+    h.get_by_label(&change.to_string()).click();
+    h.run_steps(3);
+    assert_eq!(clip(&h).time.frame_no(), change);
+    assert_eq!(clip(&h).selected, Some(777));
+}
