@@ -91,6 +91,18 @@ const BEST_SIZES: &[(&str, f64)] = &[
     ("adapt_to_scene", 1.0),
 ];
 
+/// The foreground test of the best measured configuration (`default` and `shaky`).
+const BEST_DETECTION: &[(&str, f64)] = &[
+    ("min_std", 20.0),
+    ("shadows", 1.0),
+    ("stabilize", 3.0),
+    ("half_precision", 1.0),
+    ("stabilized_match_radius", 0.0),
+    ("shadow_min_brightness", 0.6),
+    ("shadow_max_brightness", 0.9),
+    ("shadow_max_chroma", 0.08),
+];
+
 /// The tracking of the best measured configuration: tentative objects, re-identification,
 /// people side by side cut apart, classes over the whole track (`default` and `shaky`).
 const BEST_TRACKING: &[(&str, f64)] = &[
@@ -130,25 +142,12 @@ pub const PRESETS: &[Preset] = &[
               detections in 12 frames, kept 10 missed frames, re-identified by colour for 60 \
               frames, blobs of people side by side cut into people, classes by the median \
               aspect ratio of the whole track",
-        overrides: &[
-            BEST_SIZES,
-            &[
-                ("min_std", 20.0),
-                ("shadows", 1.0),
-                ("stabilize", 3.0),
-                ("half_precision", 1.0),
-                ("stabilized_match_radius", 0.0),
-                ("shadow_min_brightness", 0.6),
-                ("shadow_max_brightness", 0.9),
-                ("shadow_max_chroma", 0.08),
-            ],
-            BEST_TRACKING,
-        ],
+        overrides: &[BEST_SIZES, BEST_DETECTION, BEST_TRACKING],
         scores: Scores {
             pets_mota: Some(0.655),
             pets_idf1: Some(0.606),
-            highway_mota: Some(0.818),
-            cdnet_f: Some(0.907),
+            highway_mota: Some(0.829),
+            cdnet_f: Some(0.908),
             vtest_counts: Some([0, 0, 20]),
             highway_counts: Some([10, 0, 0]),
         },
@@ -156,27 +155,23 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "shaky",
         label: "Shaking camera",
-        doc: "the best measured configuration for a camera that shakes (a mount in the wind, \
-              a handheld camera): the default preset with camera-shake compensation (affine), \
-              frames that moved judged within 1 px of their place, no shadow suppression, a \
-              std floor of 10 and a closing of 4 px at 640x480",
+        doc: "the default preset with camera-shake compensation (affine) on from the first \
+              frame, whatever the first frames measure: for a camera that shakes (a mount in \
+              the wind, a handheld camera) when `stabilize: auto` does not see it in the \
+              initialisation frames (the default's `auto` decides by itself on every clip)",
         overrides: &[
             BEST_SIZES,
+            BEST_DETECTION,
             BEST_TRACKING,
-            &[
-                ("min_std", 10.0),
-                ("close_radius", 4.0),
-                ("stabilize", 2.0),
-                ("stabilized_match_radius", 1.0),
-            ],
+            &[("stabilize", 2.0)],
         ],
         scores: Scores {
-            pets_mota: Some(0.475),
-            pets_idf1: Some(0.394),
-            highway_mota: Some(0.761),
-            cdnet_f: Some(0.883),
-            vtest_counts: Some([0, 0, 27]),
-            highway_counts: Some([15, 0, 0]),
+            pets_mota: Some(0.655),
+            pets_idf1: Some(0.626),
+            highway_mota: Some(0.829),
+            cdnet_f: Some(0.907),
+            vtest_counts: Some([0, 0, 19]),
+            highway_counts: Some([11, 0, 0]),
         },
     },
     Preset {
@@ -256,6 +251,20 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shaky_is_the_default_with_compensation_always_on() {
+        let shaky = Params::preset("shaky").unwrap();
+        let default = Params::preset("default").unwrap();
+        assert_eq!(default.stabilize, crate::params::StabilizeKind::Auto);
+        assert_eq!(
+            shaky,
+            Params {
+                stabilize: crate::params::StabilizeKind::Affine,
+                ..default
+            }
+        );
+    }
 
     #[test]
     fn every_preset_is_valid_and_names_are_unique() {

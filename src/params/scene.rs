@@ -21,12 +21,13 @@ pub const OPEN_PER_LENGTH: f64 = 28.0;
 pub const DARK_SHARE: f64 = 0.25;
 /// The std floor (`min_std`, grey levels) holds when the scene's exposure — the geometric
 /// mean of its noise and of its objects' contrast ([`SceneMeasure::exposure`]) — is at least
-/// this (PETS 15.6, the highway 14.0, CDnet's highway 14.5, NGSIM 14.0); below it the floor is
-/// scaled down in proportion. Both the noise and the contrast scale with the light a camera
+/// this (PETS, where the floor of 20 was tuned, measures 15.6); below it the floor is scaled
+/// down in proportion (the bundled highway and NGSIM 13.9, CDnet's highway 14.3: 18.6–19.1,
+/// each better than 20 there). Both the noise and the contrast scale with the light a camera
 /// gets: half the light halves them and the exposure, whatever the scene's colours (the
 /// background's brightness, tried first, depends on the road's colour as much as on the
 /// light: it kept the floor at ¾ on the NGSIM freeway at half the light).
-pub const EXPOSURE_REFERENCE: f64 = 13.5;
+pub const EXPOSURE_REFERENCE: f64 = 15.0;
 /// The std floor is never lowered below this share of `min_std`: below it, what the exposure
 /// measures is compression flattening the noise, not the light (the highway at half the light,
 /// half the size and JPEG quality 20 measured an exposure of 3.2: a floor of 4.8 found blocks).
@@ -307,16 +308,19 @@ mod tests {
             median_contrast: Some(contrast),
             ..measure(2000.0, 80.0, 3.0, 0.05)
         };
-        // The highway's exposure: √(1.7 × 115.5) = 14.0, kept.
-        let (q, a) = lit(1.7, 115.5).adapt(&p);
+        // PETS's exposure: √(1.6 × 153) = 15.6, kept.
+        let (q, a) = lit(1.6, 153.0).adapt(&p);
         assert_eq!(q, p);
         assert!(a.changes.is_empty());
-        // Half the light: noise and contrast halved, the exposure 7.0, the floor 20 × 7.0 / 13.5.
-        let (q, a) = lit(0.85, 57.75).adapt(&p);
-        let e = (0.85f64 * 57.75).sqrt();
+        // The highway's, √(1.7 × 115.5) = 14.0: the floor 20 × 14.0 / 15.
+        let (q, a) = lit(1.7, 115.5).adapt(&p);
+        let e = (1.7f64 * 115.5).sqrt();
         assert!((q.min_std - p.min_std * e / EXPOSURE_REFERENCE).abs() < 1e-9);
         assert_eq!(a.changes.len(), 1);
         assert_eq!(a.changes[0].key, "min_std");
+        // Three quarters of the light: noise and contrast ¾, the floor ¾ with them.
+        let (dim, _) = lit(1.7 * 0.75, 115.5 * 0.75).adapt(&p);
+        assert!((dim.min_std - q.min_std * 0.75).abs() < 1e-9);
         // Compression that flattens the noise does not take the floor below half.
         let (q, _) = lit(0.1, 40.0).adapt(&p);
         assert!((q.min_std - LEAST_FLOOR_SHARE * p.min_std).abs() < 1e-9);

@@ -304,8 +304,8 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
         ("PETS MOTA", f.pets_mota, 0.655),
         ("PETS IDF1", f.pets_idf1, 0.606),
         ("PETS purity", f.pets_purity, 0.876),
-        ("highway MOTA", f.highway_mota, 0.818),
-        ("CDnet F", f.cdnet_f, 0.907),
+        ("highway MOTA", f.highway_mota, 0.829),
+        ("CDnet F", f.cdnet_f, 0.908),
     ];
     for (name, got, measured) in figures {
         eprintln!("{name}: {got:.4} (measured {measured})");

@@ -689,9 +689,12 @@ fn realistic_shaken_highway_is_recovered() {
     }
 }
 
-/// The `shaky` preset (the default's tracking with compensation on) on the same clip: F within
-/// 0.05 of the same preset on the camera held still, and at least 0.3 above it without
-/// compensation. Measured (README, *Camera shake*): still 0.838, shaken 0.842, off 0.26.
+/// The `shaky` preset (the default with affine compensation always on) on the same clip: F
+/// within 0.09 of the same preset on the camera held still, and at least 0.3 above it without
+/// compensation. Measured (docs/figures.md, *Camera shake*): still 0.8787, shaken 0.8038, off
+/// 0.2491. (The earlier `shaky`, std floor 10, closing 4 and match radius 1, chosen on this
+/// clip, scored 0.842 here but 0.660 on a real shaking camera, where the default with
+/// compensation scored 0.826.)
 #[test]
 fn realistic_shaken_highway_is_recovered_by_the_shaky_preset() {
     let Some(data) = data_dir() else { return };
@@ -715,7 +718,7 @@ fn realistic_shaken_highway_is_recovered_by_the_shaky_preset() {
         still.f_measure, shaken.f_measure, shaken.precision, shaken.recall, off.f_measure
     );
     assert!(
-        shaken.f_measure >= still.f_measure - 0.05,
+        shaken.f_measure >= still.f_measure - 0.09,
         "shaken F {:.4}, still {:.4}",
         shaken.f_measure,
         still.f_measure
