@@ -95,11 +95,7 @@ pub fn class_runs(internal: &str) -> Vec<ClassRun> {
 
 /// The text of `classes.csv`.
 pub fn classes_csv(runs: &[ClassRun]) -> String {
-    let mut s = String::from("id,class,first,last\n");
-    for r in runs {
-        let _ = writeln!(s, "{},{},{},{}", r.id, r.class.name(), r.first, r.last);
-    }
-    s
+    crate::ground_truth::classes::to_csv(runs)
 }
 
 /// The MOT results lines of one class only (`tracks_car.txt` …).

@@ -1,4 +1,4 @@
-//! `trafficscope eval`, `eval-masks` and `convert`.
+//! `trafficscope eval` and `eval-masks`.
 
 use anyhow::{anyhow, bail, Context};
 use std::path::{Path, PathBuf};
@@ -87,47 +87,6 @@ pub struct EvalMasksArgs {
     pub quiet: bool,
 }
 
-#[derive(Debug, clap::Args)]
-pub struct ConvertArgs {
-    /// Input: JSON, MOTChallenge text, CVAT XML or a CDnet groundtruth folder.
-    pub input: PathBuf,
-    /// Output file.
-    pub output: PathBuf,
-    /// Output format: json, mot16, mot15, results, cvat (default from the extension:
-    /// .json, .xml, .txt → mot16).
-    #[arg(long)]
-    pub to: Option<String>,
-    /// The class of inputs that have none (MOT15, CDnet masks): car, bike, pedestrian.
-    #[arg(long)]
-    pub class: Option<String>,
-    /// The clip the ground truth belongs to (a video file or image folder): its file name,
-    /// frame count and size are recorded.
-    #[arg(long, value_name = "VIDEO")]
-    pub clip: Option<PathBuf>,
-    /// The clip's file name, when --clip is not given.
-    #[arg(long, requires_all = ["clip_frames", "clip_size"])]
-    pub clip_name: Option<String>,
-    /// The clip's frame count, with --clip-name.
-    #[arg(long, requires = "clip_name")]
-    pub clip_frames: Option<usize>,
-    /// The clip's frame size WxH, with --clip-name.
-    #[arg(long, requires = "clip_name", value_name = "WxH")]
-    pub clip_size: Option<String>,
-    /// CDnet input: the frames to read (default: temporalROI.txt beside the folder).
-    #[arg(long, value_name = "A..B")]
-    pub frames: Option<String>,
-    /// CDnet input: smallest component kept, in pixels.
-    #[arg(long, default_value_t = ground_truth::cdnet::DEFAULT_MIN_AREA)]
-    pub min_area: u32,
-    /// Text recorded as the ground truth's provenance (JSON output).
-    #[arg(long)]
-    pub provenance: Option<String>,
-    /// CVAT input: other label names read as ours, NAME=LABEL,… (default
-    /// truck=car,bus=car,van=car; "" for none). The names mapped are listed.
-    #[arg(long, value_name = "NAME=LABEL,…")]
-    pub label_map: Option<String>,
-}
-
 pub fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
     name.map(|n| {
         Class::from_name(n).ok_or_else(|| anyhow!("--class {n}: expected car, bike or pedestrian"))
@@ -135,14 +94,14 @@ pub fn parse_class(name: Option<&str>) -> anyhow::Result<Option<Class>> {
     .transpose()
 }
 
-fn label_map(spec: Option<&str>) -> anyhow::Result<ground_truth::label_map::LabelMap> {
+pub fn label_map(spec: Option<&str>) -> anyhow::Result<ground_truth::label_map::LabelMap> {
     Ok(match spec {
         Some(s) => ground_truth::label_map::LabelMap::parse(s).context("--label-map")?,
         None => Default::default(),
     })
 }
 
-fn parse_frames(text: Option<&str>) -> anyhow::Result<Option<FrameRange>> {
+pub fn parse_frames(text: Option<&str>) -> anyhow::Result<Option<FrameRange>> {
     text.map(FrameRange::parse).transpose().context("--frames")
 }
 
@@ -286,80 +245,5 @@ pub fn run_eval_masks(args: EvalMasksArgs) -> anyhow::Result<ExitCode> {
     }
     let report = report?;
     emit(&masks::render_masks(&report, format), args.out.as_deref())?;
-    Ok(ExitCode::SUCCESS)
-}
-
-pub fn run_convert(args: ConvertArgs) -> anyhow::Result<ExitCode> {
-    let to = match &args.to {
-        Some(name) => Format::from_name(name)
-            .ok_or_else(|| anyhow!("--to {name}: expected json, mot16, mot15, results or cvat"))?,
-        None => Format::from_extension(&args.output).ok_or_else(|| {
-            anyhow!(
-                "cannot tell the output format from {}: give --to json|mot16|mot15|results|cvat",
-                args.output.display()
-            )
-        })?,
-    };
-    let read = ReadOptions {
-        class: parse_class(args.class.as_deref())?,
-        min_area: args.min_area,
-        frames: parse_frames(args.frames.as_deref())?,
-        label_map: label_map(args.label_map.as_deref())?,
-        image_files: None,
-    };
-    let mut gt = ground_truth::read_ground_truth(&args.input, &read)?;
-    if ground_truth::detect_format(&args.input).ok() == Some(Format::Cvat) {
-        let (_, mapped) = ground_truth::cvat::read_with(&args.input, &read.label_map)?;
-        for (name, label, tracks) in mapped {
-            eprintln!(
-                "label map: {tracks} track(s) labelled '{name}' read as {}",
-                label.name()
-            );
-        }
-    }
-    let clip = if let Some(path) = &args.clip {
-        Some(ClipInfo::of_source(path)?)
-    } else if let (Some(name), Some(frames), Some(size)) =
-        (&args.clip_name, args.clip_frames, &args.clip_size)
-    {
-        let (w, h) = size
-            .split_once(['x', 'X'])
-            .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)))
-            .ok_or_else(|| anyhow!("--clip-size {size}: expected WxH, e.g. 320x240"))?;
-        Some(ClipInfo {
-            file_name: name.clone(),
-            frame_count: frames,
-            width: w,
-            height: h,
-        })
-    } else {
-        None
-    };
-    if let Some(c) = clip {
-        if let Some(old) = &gt.clip {
-            if (old.width, old.height) != (c.width, c.height) {
-                bail!(
-                    "the input's frames are {}x{} but the clip {} is {}x{}",
-                    old.width,
-                    old.height,
-                    c.file_name,
-                    c.width,
-                    c.height
-                );
-            }
-        }
-        gt.clip = Some(c);
-        gt.normalize()?;
-    }
-    if let Some(p) = &args.provenance {
-        gt.provenance = Some(p.clone());
-    }
-    ground_truth::write_ground_truth(&args.output, &gt, to)?;
-    eprintln!(
-        "wrote {} objects, {} boxes to {}",
-        gt.objects.len(),
-        gt.box_count(),
-        args.output.display()
-    );
     Ok(ExitCode::SUCCESS)
 }

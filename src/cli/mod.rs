@@ -1,6 +1,7 @@
 //! Command-line parsing and the subcommands.
 
 mod bench;
+mod convert;
 mod eval;
 mod options;
 mod progress;
@@ -35,8 +36,9 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// CDnet pixel scores of foreground masks against CDnet ground truth.
     EvalMasks(eval::EvalMasksArgs),
-    /// Convert ground truth between JSON, MOTChallenge, CVAT XML (and from CDnet masks).
-    Convert(eval::ConvertArgs),
+    /// Convert ground truth and tracks between JSON, MOTChallenge (files, results with
+    /// classes.csv, sequence folders), CVAT XML, COCO and KITTI (and from CDnet masks).
+    Convert(convert::ConvertArgs),
     /// Time each stage (ms per frame, decode included) and the whole run (fps); prints JSON.
     Bench(bench::BenchArgs),
     /// Run the clip for each value of one parameter (re-running only the stages it changes) and score each.
@@ -91,7 +93,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Track(args)) => track::run(args),
         Some(Command::Eval(args)) => eval::run_eval(args),
         Some(Command::EvalMasks(args)) => eval::run_eval_masks(args),
-        Some(Command::Convert(args)) => eval::run_convert(args),
+        Some(Command::Convert(args)) => convert::run_convert(args),
         Some(Command::Bench(args)) => bench::run(args),
         Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Tune(args)) => tune::run(args),

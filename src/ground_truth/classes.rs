@@ -92,6 +92,16 @@ pub fn read(path: &Path) -> Result<Vec<ClassRun>> {
     parse(path, &text)
 }
 
+/// The text of `classes.csv`: a header, then one row per run.
+pub fn to_csv(runs: &[ClassRun]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("id,class,first,last\n");
+    for r in runs {
+        let _ = writeln!(s, "{},{},{},{}", r.id, r.class.name(), r.first, r.last);
+    }
+    s
+}
+
 /// Gives each detection without a class the class of its id's run covering its frame.
 pub fn apply(pred: &mut Predictions, runs: &[ClassRun]) {
     let mut by_id: std::collections::HashMap<u32, Vec<&ClassRun>> = Default::default();

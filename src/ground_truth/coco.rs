@@ -1,5 +1,6 @@
 //! COCO detection JSON (what CVAT, Datumaro, FiftyOne and most detectors export): boxes per
-//! image, **without identities**.
+//! image, **without identities** — unless every annotation has CVAT's `attributes.track_id`,
+//! as CVAT exports a video's tracks and as [`to_string`] writes them.
 //!
 //! `images[]` name the frames by `file_name`; `annotations[]` give `image_id`, `category_id`,
 //! `bbox = [x, y, w, h]` (float pixels), `iscrowd` and, for a detector's output, `score`;
@@ -13,7 +14,15 @@
 //!
 //! Category names are read as classes (`car`, `truck`, `bus`, `van` → car; `bicycle`,
 //! `motorcycle` → bike; `person`, `pedestrian` → pedestrian); `iscrowd = 1` boxes are ignore
-//! regions; a category of no known class is an error that names it.
+//! regions; a category of no known class is an error that names it. With `track_id`s the
+//! boxes of one track are one object (`attributes.occluded` and `attributes.keyframe` are kept
+//! too); its `iscrowd` boxes are boxes not considered, and a track of category `ignore` is an
+//! ignore object.
+//!
+//! Written ([`to_string`]): one image per frame of the clip (`file_name` given, or the frame
+//! number `000001.jpg …`, which reads back in the same order), categories 1 `person`,
+//! 2 `bicycle`, 3 `car` (COCO's ids) and 4 `ignore`, one annotation per box with `iscrowd` 1
+//! for ignore boxes, `segmentation` [] and `attributes` {`track_id`, `occluded`, `keyframe`}.
 
 use super::model::{ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
 use crate::files::read_text;
@@ -53,6 +62,13 @@ struct CocoAnnotation {
     iscrowd: u8,
     #[serde(default)]
     score: Option<f64>,
+    #[serde(default)]
+    attributes: Option<serde_json::Value>,
+}
+
+/// CVAT's attributes of an annotation: `track_id`, `occluded`, `keyframe`.
+fn attribute<'a>(a: &'a CocoAnnotation, key: &str) -> Option<&'a serde_json::Value> {
+    a.attributes.as_ref()?.get(key)
 }
 
 #[derive(Debug, Deserialize)]
@@ -88,6 +104,14 @@ pub struct CocoBox {
     pub label: Label,
     pub bbox: BBox,
     pub score: Option<f64>,
+    /// CVAT's `attributes.track_id`, when the annotation has one.
+    pub track: Option<u32>,
+    /// The category's label (`label` is ignore for an `iscrowd` box of a class).
+    pub category: Label,
+    /// `attributes.occluded`.
+    pub occluded: bool,
+    /// `attributes.keyframe` false: a box interpolated between keyframes.
+    pub interpolated: bool,
 }
 
 /// What a COCO file holds: its boxes and the frames it covers.
@@ -178,16 +202,34 @@ pub fn read_set_for(path: &Path, files: Option<&[String]>) -> Result<CocoSet> {
             ))
         })?;
         let name = categories.get(&a.category_id).copied().unwrap_or("");
-        let label = if a.iscrowd != 0 {
-            Label::Ignore
-        } else {
-            label_of(name).ok_or_else(|| {
-                parse_err(format!(
+        let category = match label_of(name) {
+            Some(l) => l,
+            None if a.iscrowd != 0 => Label::Ignore,
+            None => {
+                return Err(parse_err(format!(
                     "{}: category {} {name:?} is not a class of the tool (car, bike, pedestrian; truck, bus, van read as car)",
                     what(),
                     a.category_id
-                ))
-            })?
+                )))
+            }
+        };
+        let label = if a.iscrowd != 0 {
+            Label::Ignore
+        } else {
+            category
+        };
+        let track = match attribute(a, "track_id") {
+            None => None,
+            Some(v) => Some(
+                v.as_u64()
+                    .filter(|&t| t <= u64::from(u32::MAX))
+                    .ok_or_else(|| {
+                        parse_err(format!(
+                            "{}: attributes.track_id {v} is not a whole number ≥ 0",
+                            what()
+                        ))
+                    })? as u32,
+            ),
         };
         let [x, y, w, h] = a.bbox;
         if ![x, y, w, h].iter().all(|v| v.is_finite()) || w <= 0.0 || h <= 0.0 {
@@ -202,6 +244,10 @@ pub fn read_set_for(path: &Path, files: Option<&[String]>) -> Result<CocoSet> {
             label,
             bbox: BBox::new(x, y, w, h),
             score: a.score,
+            track,
+            category,
+            occluded: attribute(a, "occluded").and_then(|v| v.as_bool()) == Some(true),
+            interpolated: attribute(a, "keyframe").and_then(|v| v.as_bool()) == Some(false),
         });
     }
     boxes.sort_by_key(|b| b.frame);
@@ -227,20 +273,54 @@ fn base_name(name: &str) -> &str {
 }
 
 impl CocoSet {
-    /// As ground truth: one object per box (ids 1, 2, … in frame order), every frame of the
-    /// images annotated (a frame with no box has no object).
-    pub fn to_ground_truth(&self, clip_name: Option<String>) -> GroundTruth {
-        let objects = self
-            .boxes
-            .iter()
-            .enumerate()
-            .map(|(i, b)| {
-                let mut o = GtObject::new(i as u32 + 1, b.label);
-                o.boxes.push(GtBox::keyframe(b.frame, b.bbox));
-                o
-            })
-            .collect();
-        GroundTruth {
+    /// The objects of the boxes: one per `track_id` when every box has one, else one per box
+    /// (ids 1, 2, … in frame order).
+    pub fn objects(&self) -> Result<Vec<GtObject>> {
+        if self.boxes.is_empty() || self.boxes.iter().any(|b| b.track.is_none()) {
+            return Ok(self
+                .boxes
+                .iter()
+                .enumerate()
+                .map(|(i, b)| {
+                    let mut o = GtObject::new(i as u32 + 1, b.label);
+                    o.boxes.push(GtBox::keyframe(b.frame, b.bbox));
+                    o
+                })
+                .collect());
+        }
+        let mut tracks: std::collections::BTreeMap<u32, GtObject> = Default::default();
+        for b in &self.boxes {
+            let id = b.track.unwrap_or(0);
+            let o = tracks
+                .entry(id)
+                .or_insert_with(|| GtObject::new(id, b.category));
+            if o.label != b.category {
+                return Err(Error::Invalid(format!(
+                    "COCO track_id {id} has boxes of two categories, {} and {} (frame {})",
+                    o.label.name(),
+                    b.category.name(),
+                    b.frame
+                )));
+            }
+            o.boxes.push(GtBox {
+                consider: b.label != Label::Ignore || b.category == Label::Ignore,
+                occluded: b.occluded,
+                kind: if b.interpolated {
+                    super::model::BoxKind::Interpolated
+                } else {
+                    super::model::BoxKind::Keyframe
+                },
+                ..GtBox::keyframe(b.frame, b.bbox)
+            });
+        }
+        Ok(tracks.into_values().collect())
+    }
+
+    /// As ground truth: the [`CocoSet::objects`], every frame of the images annotated (a frame
+    /// with no box has no object).
+    pub fn to_ground_truth(&self, clip_name: Option<String>) -> Result<GroundTruth> {
+        let objects = self.objects()?;
+        let mut gt = GroundTruth {
             clip: match (clip_name, self.size) {
                 (Some(file_name), Some((width, height))) => Some(ClipInfo {
                     file_name,
@@ -251,20 +331,132 @@ impl CocoSet {
                 _ => None,
             },
             annotated: FrameRange::new(1, self.frames.max(1)).ok(),
-            provenance: Some("COCO detection JSON (boxes without identities)".into()),
+            provenance: Some(if self.boxes.iter().all(|b| b.track.is_some()) {
+                "COCO detection JSON (tracks by track_id)".into()
+            } else {
+                "COCO detection JSON (boxes without identities)".into()
+            }),
             objects,
-        }
+        };
+        gt.normalize()?;
+        Ok(gt)
     }
 }
 
 /// Reads a COCO file as ground truth (see [`CocoSet::to_ground_truth`]).
 pub fn read(path: &Path) -> Result<GroundTruth> {
-    Ok(read_set(path)?.to_ground_truth(None))
+    in_file(path, read_set(path)?.to_ground_truth(None))
 }
 
 /// Reads a COCO file as ground truth for a clip whose image files are `files` (in frame order).
 pub fn read_for_files(path: &Path, files: &[String]) -> Result<GroundTruth> {
-    Ok(read_set_for(path, Some(files))?.to_ground_truth(None))
+    in_file(path, read_set_for(path, Some(files))?.to_ground_truth(None))
+}
+
+/// An error of the file's content, named by the file.
+fn in_file<T>(path: &Path, r: Result<T>) -> Result<T> {
+    r.map_err(|e| match e {
+        Error::Invalid(message) => Error::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            message,
+        },
+        e => e,
+    })
+}
+
+/// The image file names of a COCO file in frame order (see [`read_set`]).
+pub fn image_names(path: &Path) -> Result<Vec<String>> {
+    let text = read_text(path)?;
+    let coco: CocoFile =
+        serde_json::from_str(text.trim_start_matches('\u{feff}')).map_err(|e| Error::Parse {
+            path: path.to_path_buf(),
+            line: e.line(),
+            message: format!("not a COCO detection file: {e}"),
+        })?;
+    let mut names: Vec<String> = coco.images.into_iter().map(|i| i.file_name).collect();
+    names.sort_by(|a, b| {
+        crate::video::natural_key(base_name(a)).cmp(&crate::video::natural_key(base_name(b)))
+    });
+    Ok(names)
+}
+
+/// The COCO category (id, name) of each label.
+const CATEGORIES: [(Label, u32, &str); 4] = [
+    (Label::Pedestrian, 1, "person"),
+    (Label::Bike, 2, "bicycle"),
+    (Label::Car, 3, "car"),
+    (Label::Ignore, 4, "ignore"),
+];
+
+/// Ground truth as COCO detection JSON (see the module's notes). `names` are the image file
+/// names of frames 1, 2, … (a box beyond them is an error); without them there is one image per
+/// frame of the clip (else of the annotated frames, else up to the last box), named by frame.
+pub fn to_string(gt: &GroundTruth, names: Option<&[String]>) -> Result<String> {
+    use serde_json::json;
+    let last_box = gt.box_range().map_or(0, |r| r.last);
+    let frames = match (names, &gt.clip, gt.annotated) {
+        (Some(n), _, _) => n.len(),
+        (None, Some(c), _) => c.frame_count,
+        (None, None, Some(a)) => a.last.max(last_box),
+        (None, None, None) => last_box,
+    };
+    if last_box > frames {
+        return Err(Error::Invalid(format!(
+            "a box in frame {last_box} is beyond the {frames} images"
+        )));
+    }
+    let size = gt.clip.as_ref().map(|c| (c.width, c.height));
+    let images: Vec<serde_json::Value> = (1..=frames)
+        .map(|f| {
+            let name = match names {
+                Some(n) => n[f - 1].clone(),
+                None => format!("{f:06}.jpg"),
+            };
+            match size {
+                Some((w, h)) => json!({"id": f, "file_name": name, "width": w, "height": h}),
+                None => json!({"id": f, "file_name": name}),
+            }
+        })
+        .collect();
+    let mut annotations = Vec::new();
+    for (o, b) in super::mot::sorted_boxes(gt) {
+        let category = CATEGORIES
+            .iter()
+            .find(|c| c.0 == o.label)
+            .map_or(4, |c| c.1);
+        annotations.push(json!({
+            "id": annotations.len() + 1,
+            "image_id": b.frame,
+            "category_id": category,
+            "bbox": [b.bbox.x, b.bbox.y, b.bbox.w, b.bbox.h],
+            "area": b.bbox.w * b.bbox.h,
+            "iscrowd": u8::from(o.is_ignore(b)),
+            "segmentation": [],
+            "attributes": {
+                "track_id": o.id,
+                "occluded": b.occluded,
+                "keyframe": b.kind == super::model::BoxKind::Keyframe,
+            },
+        }));
+    }
+    let categories: Vec<serde_json::Value> = CATEGORIES
+        .iter()
+        .map(|(_, id, name)| json!({"id": id, "name": name, "supercategory": ""}))
+        .collect();
+    let file = json!({
+        "info": {"description": gt.provenance.clone().unwrap_or_default()},
+        "licenses": [],
+        "categories": categories,
+        "images": images,
+        "annotations": annotations,
+    });
+    serde_json::to_string(&file)
+        .map(|mut s| {
+            s.push('\n');
+            s
+        })
+        .map_err(|e| Error::Invalid(format!("COCO: {e}")))
 }
 
 #[cfg(test)]
@@ -301,7 +493,7 @@ mod tests {
             got,
             vec![(1, Label::Pedestrian), (1, Label::Ignore), (3, Label::Car)]
         );
-        let gt = set.to_ground_truth(None);
+        let gt = set.to_ground_truth(None).unwrap();
         assert_eq!(gt.objects.len(), 3);
         assert_eq!(gt.annotated, Some(FrameRange { first: 1, last: 3 }));
         assert_eq!(gt.objects[2].boxes[0].bbox, BBox::new(1.0, 2.0, 10.0, 5.0));

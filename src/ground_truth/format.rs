@@ -2,19 +2,24 @@
 //! content.
 
 use super::model::{Format, FrameRange, GroundTruth, Label, Predictions};
-use super::{cdnet, coco, cvat, json, mot};
+use super::{cdnet, classes, coco, cvat, json, kitti, mot, mot_seq, tracks};
 use crate::class::Class;
 use crate::files::read_text;
 use crate::{Error, Result};
 use std::path::Path;
 
-/// Recognises a file's format by its content: a folder is CDnet masks; `{` starts JSON; `<`
-/// starts XML (CVAT); otherwise MOTChallenge text, whose first line's column count tells
+/// Recognises a file's format by its content: a folder is a MOTChallenge sequence when it holds
+/// `gt/gt.txt`, else CDnet masks; `{` starts JSON (COCO when it has `images` and
+/// `annotations`); `<` starts XML (CVAT); 17 or 18 space-separated fields with a type name
+/// third are KITTI tracking; otherwise MOTChallenge text, whose first line's column count tells
 /// MOT16 (9) from the 10-column layouts (returned as [`Format::MotResults`]; the caller decides
 /// whether 10 columns are MOT15 ground truth).
 pub fn detect_format(path: &Path) -> Result<Format> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io("reading", path, e))?;
     if meta.is_dir() {
+        if mot_seq::is_sequence(path) {
+            return Ok(Format::MotSeq);
+        }
         return Ok(Format::CdnetMasks);
     }
     let text = read_text(path)?;
@@ -27,6 +32,9 @@ pub fn detect_format(path: &Path) -> Result<Format> {
     }
     if start.starts_with('<') {
         return Ok(Format::Cvat);
+    }
+    if kitti::looks_like(start) {
+        return Ok(Format::Kitti);
     }
     mot::detect_columns(path, &text)
 }
@@ -63,7 +71,8 @@ impl Default for ReadOptions {
 /// refused (as predictions it would be a tracker that found nothing, which is allowed).
 pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth> {
     let format = detect_format(path)?;
-    if format != Format::CdnetMasks && read_text(path)?.trim().is_empty() {
+    if !matches!(format, Format::CdnetMasks | Format::MotSeq) && read_text(path)?.trim().is_empty()
+    {
         return Err(Error::Parse {
             path: path.to_path_buf(),
             line: 1,
@@ -89,9 +98,14 @@ pub fn read_ground_truth(path: &Path, opts: &ReadOptions) -> Result<GroundTruth>
                 },
             )
         }
+        Format::MotResults if classes::sidecar_of(path).is_some() => {
+            tracks::read_ground_truth(path, opts.class)
+        }
         Format::Mot16 | Format::Mot15 | Format::MotResults => {
             mot::read_ground_truth(path, opts.class)
         }
+        Format::MotSeq => mot_seq::read(path, opts.class),
+        Format::Kitti => kitti::read_ground_truth(path),
     }
 }
 
@@ -114,22 +128,27 @@ pub fn read_predictions(path: &Path, opts: &ReadOptions) -> Result<Predictions> 
     }
 }
 
-/// Writes ground truth in `format` (CDnet masks cannot be written).
+/// Writes ground truth in `format` (CDnet masks cannot be written): one file at `path`, and
+/// for results its `classes.csv` beside it ([`tracks::write`]). A MOTChallenge sequence folder
+/// needs its `seqinfo.ini` values: [`mot_seq::write`]. COCO images are named by frame here
+/// ([`coco::to_string`] takes the names).
 pub fn write_ground_truth(path: &Path, gt: &GroundTruth, format: Format) -> Result<()> {
     let text = match format {
         Format::Json => json::to_string(gt)?,
         Format::Cvat => cvat::to_string(gt)?,
         Format::Mot16 => mot::to_mot16(gt),
         Format::Mot15 => mot::to_mot15(gt),
-        Format::MotResults => mot::to_results(gt),
+        Format::MotResults => return tracks::write(path, gt).map(|_| ()),
+        Format::Coco => coco::to_string(gt, None)?,
+        Format::Kitti => kitti::to_string(gt),
+        Format::MotSeq => {
+            return Err(Error::Invalid(
+                "a MOTChallenge sequence folder needs the clip's name, frame rate, length and size for its seqinfo.ini".into(),
+            ));
+        }
         Format::CdnetMasks => {
             return Err(Error::Invalid(
                 "CDnet masks can be read (masks → boxes) but not written".into(),
-            ));
-        }
-        Format::Coco => {
-            return Err(Error::Invalid(
-                "COCO detection JSON can be read but not written yet: write json, mot16, results or cvat".into(),
             ));
         }
     };

@@ -11,8 +11,11 @@
 //!
 //! Files:
 //! - [`json`]: the project's own versioned format (`"format": "trafficscope-ground-truth"`).
-//! - [`mot`]: MOTChallenge ground truth (MOT16/17 9 columns, MOT15 10 columns) and results.
+//! - [`mot`]: MOTChallenge ground truth (MOT16/17 9 columns, MOT15 10 columns) and results;
+//!   [`mot_seq`]: a MOTChallenge sequence folder (`gt/gt.txt`, `seqinfo.ini`).
 //! - [`classes`]: `classes.csv`, the classes beside a MOT results file (columns 8–10 = −1).
+//! - [`tracks`]: a results file with its `classes.csv` read as ground truth, and written as
+//!   `track` writes it.
 //! - [`kitti`]: KITTI tracking results (read as predictions).
 //! - [`detections`]: another detector's boxes (MOT `det.txt`), for `track --detections`.
 //! - [`cvat`]: CVAT for video 1.1 XML (other label names read through a [`label_map`]).
@@ -31,7 +34,9 @@ pub mod kitti;
 pub mod label_map;
 mod model;
 pub mod mot;
+pub mod mot_seq;
 pub mod store;
+pub mod tracks;
 
 pub use format::{
     detect_format, read_ground_truth, read_predictions, write_ground_truth, ReadOptions,

@@ -489,13 +489,19 @@ pub enum Format {
     Cvat,
     /// A folder of CDnet ground-truth masks `gt000001.png …`.
     CdnetMasks,
-    /// COCO detection JSON: boxes per image, no identities ([`super::coco`]).
+    /// COCO detection JSON: boxes per image; identities only as CVAT's `track_id` attribute
+    /// ([`super::coco`]).
     Coco,
+    /// A MOTChallenge sequence folder: `gt/gt.txt` (MOT16/17) and `seqinfo.ini`
+    /// ([`super::mot_seq`]).
+    MotSeq,
+    /// KITTI tracking labels, 0-based frames, type names ([`super::kitti`]).
+    Kitti,
 }
 
 impl Format {
     /// Parses a format name: `json`, `mot16` (`mot17`), `mot15`, `results` (`mot-results`),
-    /// `cvat`, `cdnet`.
+    /// `cvat`, `cdnet`, `coco`, `mot-seq`, `kitti`.
     pub fn from_name(name: &str) -> Option<Format> {
         Some(match name.trim().to_ascii_lowercase().as_str() {
             "json" => Format::Json,
@@ -505,6 +511,8 @@ impl Format {
             "cvat" | "xml" => Format::Cvat,
             "cdnet" | "masks" => Format::CdnetMasks,
             "coco" => Format::Coco,
+            "mot-seq" | "mot_seq" | "motseq" => Format::MotSeq,
+            "kitti" => Format::Kitti,
             _ => return None,
         })
     }

@@ -35,14 +35,14 @@ const MOT16_FIELDS: [&str; 9] = [
 const TEN_FIELDS_GT: [&str; 10] = [
     "frame", "id", "left", "top", "width", "height", "conf", "x", "y", "z",
 ];
-const TEN_FIELDS_RES: [&str; 10] = [
+pub(crate) const TEN_FIELDS_RES: [&str; 10] = [
     "frame", "id", "left", "top", "width", "height", "conf", "class", "-1", "-1",
 ];
 
 /// One parsed line: its 1-based line number and its numbers.
-struct Row {
-    line: usize,
-    v: Vec<f64>,
+pub(crate) struct Row {
+    pub(crate) line: usize,
+    pub(crate) v: Vec<f64>,
 }
 
 fn split_fields(line: &str) -> Vec<&str> {
@@ -78,7 +78,7 @@ pub(crate) fn detect_columns(path: &Path, text: &str) -> Result<super::model::Fo
     }
 }
 
-fn parse_rows(path: &Path, text: &str, names: &[&str]) -> Result<Vec<Row>> {
+pub(crate) fn parse_rows(path: &Path, text: &str, names: &[&str]) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for (line, l) in data_lines(text) {
         let err = |message: String| Error::Parse {
@@ -140,12 +140,30 @@ fn parse_rows(path: &Path, text: &str, names: &[&str]) -> Result<Vec<Row>> {
     Ok(rows)
 }
 
-fn bbox_of(r: &Row) -> BBox {
+pub(crate) fn bbox_of(r: &Row) -> BBox {
     BBox::new(r.v[2], r.v[3], r.v[4], r.v[5])
 }
 
+/// Refuses a box of zero width or height.
+pub(crate) fn check_not_empty(path: &Path, rows: &[Row], names: &[&str]) -> Result<()> {
+    if let Some(r) = rows.iter().find(|r| r.v[4] == 0.0 || r.v[5] == 0.0) {
+        let k = if r.v[4] == 0.0 { 4 } else { 5 };
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            line: r.line,
+            message: format!(
+                "column {} ({}): the box has zero {} (an empty box)",
+                k + 1,
+                names[k],
+                names[k]
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Refuses a second box of the same id in the same frame.
-fn check_unique(path: &Path, rows: &[Row]) -> Result<()> {
+pub(crate) fn check_unique(path: &Path, rows: &[Row]) -> Result<()> {
     let mut seen: HashMap<(u64, u64), usize> = HashMap::new();
     for r in rows {
         if let Some(first) = seen.insert((r.v[0] as u64, r.v[1] as u64), r.line) {
@@ -180,19 +198,7 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
         &TEN_FIELDS_RES
     };
     let rows = parse_rows(path, text, names)?;
-    if let Some(r) = rows.iter().find(|r| r.v[4] == 0.0 || r.v[5] == 0.0) {
-        let k = if r.v[4] == 0.0 { 4 } else { 5 };
-        return Err(Error::Parse {
-            path: path.to_path_buf(),
-            line: r.line,
-            message: format!(
-                "column {} ({}): the box has zero {} (an empty box)",
-                k + 1,
-                names[k],
-                names[k]
-            ),
-        });
-    }
+    check_not_empty(path, &rows, names)?;
     check_unique(path, &rows)?;
     // (label, mot_class, consider, visibility) of each row.
     let mut labelled = Vec::with_capacity(rows.len());
@@ -335,7 +341,7 @@ fn mot_class_of(o: &GtObject) -> u32 {
 }
 
 /// All boxes sorted by frame, then id.
-fn sorted_boxes(gt: &GroundTruth) -> Vec<(&GtObject, &GtBox)> {
+pub(crate) fn sorted_boxes(gt: &GroundTruth) -> Vec<(&GtObject, &GtBox)> {
     let mut all: Vec<(&GtObject, &GtBox)> = gt
         .objects
         .iter()
@@ -386,7 +392,9 @@ pub fn to_mot15(gt: &GroundTruth) -> String {
     s
 }
 
-/// Results layout (as `track` writes): every considered box of every non-ignore object.
+/// Results layout, as `track` writes `tracks.txt`: every considered box of every non-ignore
+/// object, `frame,id,left,top,width,height,1,-1,-1,-1` (the classes go in `classes.csv`:
+/// [`super::tracks::class_runs`]).
 pub fn to_results(gt: &GroundTruth) -> String {
     let mut s = String::new();
     for (o, b) in sorted_boxes(gt) {
@@ -395,14 +403,13 @@ pub fn to_results(gt: &GroundTruth) -> String {
         }
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},1,{},-1,-1",
+            "{},{},{},{},{},{},1,-1,-1,-1",
             b.frame,
             o.id,
             num(b.bbox.x),
             num(b.bbox.y),
             num(b.bbox.w),
             num(b.bbox.h),
-            mot_class_of(o)
         );
     }
     s

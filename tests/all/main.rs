@@ -12,6 +12,7 @@ mod common;
 
 mod cdnet;
 mod cli;
+mod convert;
 mod counting;
 mod crash_safety;
 mod cvat_labels;
