@@ -29,6 +29,21 @@ pub fn sidecar_of(results: &Path) -> Option<PathBuf> {
     candidates.into_iter().find(|p| p.is_file())
 }
 
+/// The sidecar a results file is written with: `classes.csv` beside `tracks.txt`,
+/// `NAME.classes.csv` beside any other `NAME.txt` (the names [`sidecar_of`] looks for).
+pub fn expected_sidecar(results: &Path) -> PathBuf {
+    let dir = results.parent().unwrap_or(Path::new(""));
+    let stem = results
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if stem == "tracks" {
+        dir.join("classes.csv")
+    } else {
+        dir.join(format!("{stem}.classes.csv"))
+    }
+}
+
 /// Parses `classes.csv`; errors name the file, the line and the field.
 pub fn parse(path: &Path, text: &str) -> Result<Vec<ClassRun>> {
     let mut runs = Vec::new();

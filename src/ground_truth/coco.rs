@@ -202,35 +202,9 @@ pub fn read_set_for(path: &Path, files: Option<&[String]>) -> Result<CocoSet> {
             ))
         })?;
         let name = categories.get(&a.category_id).copied().unwrap_or("");
-        let category = match label_of(name) {
-            Some(l) => l,
-            None if a.iscrowd != 0 => Label::Ignore,
-            None => {
-                return Err(parse_err(format!(
-                    "{}: category {} {name:?} is not a class of the tool (car, bike, pedestrian; truck, bus, van read as car)",
-                    what(),
-                    a.category_id
-                )))
-            }
-        };
-        let label = if a.iscrowd != 0 {
-            Label::Ignore
-        } else {
-            category
-        };
-        let track = match attribute(a, "track_id") {
-            None => None,
-            Some(v) => Some(
-                v.as_u64()
-                    .filter(|&t| t <= u64::from(u32::MAX))
-                    .ok_or_else(|| {
-                        parse_err(format!(
-                            "{}: attributes.track_id {v} is not a whole number ≥ 0",
-                            what()
-                        ))
-                    })? as u32,
-            ),
-        };
+        let (label, category) =
+            labels_of(a, name).map_err(|m| parse_err(format!("{}: {m}", what())))?;
+        let track = track_of(a).map_err(|m| parse_err(format!("{}: {m}", what())))?;
         let [x, y, w, h] = a.bbox;
         if ![x, y, w, h].iter().all(|v| v.is_finite()) || w <= 0.0 || h <= 0.0 {
             return Err(parse_err(format!(
@@ -266,6 +240,38 @@ pub fn read_set_for(path: &Path, files: Option<&[String]>) -> Result<CocoSet> {
         frames,
         size,
     })
+}
+
+/// The label of an annotation (ignore when `iscrowd`) and that of its category (`name`).
+fn labels_of(a: &CocoAnnotation, name: &str) -> std::result::Result<(Label, Label), String> {
+    let category = match label_of(name) {
+        Some(l) => l,
+        None if a.iscrowd != 0 => Label::Ignore,
+        None => {
+            return Err(format!(
+                "category {} {name:?} is not a class of the tool (car, bike, pedestrian; truck, bus, van read as car)",
+                a.category_id
+            ))
+        }
+    };
+    let label = if a.iscrowd != 0 {
+        Label::Ignore
+    } else {
+        category
+    };
+    Ok((label, category))
+}
+
+/// CVAT's `attributes.track_id` of an annotation, when it has one.
+fn track_of(a: &CocoAnnotation) -> std::result::Result<Option<u32>, String> {
+    match attribute(a, "track_id") {
+        None => Ok(None),
+        Some(v) => v
+            .as_u64()
+            .filter(|&t| t <= u64::from(u32::MAX))
+            .map(|t| Some(t as u32))
+            .ok_or_else(|| format!("attributes.track_id {v} is not a whole number ≥ 0")),
+    }
 }
 
 fn base_name(name: &str) -> &str {

@@ -233,9 +233,13 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
             match Class::from_mot_id(c as i64).filter(|_| c.fract() == 0.0) {
                 Some(k) => labelled.push((Label::from(k), (k.mot_id() as f64 != c).then_some(c as u32), true, None)),
                 None => {
-                    return Err(err(
-                        "10-column ground truth (MOT15 layout) has no class column: give the class of its objects with --class car|bike|pedestrian".into(),
-                    ))
+                    return Err(err(format!(
+                        "10-column ground truth (MOT15 layout) has no class column and there is no {} beside it (the classes of a results file such as tracks.txt): give the class of its objects with --class car|bike|pedestrian",
+                        super::classes::expected_sidecar(path)
+                            .file_name()
+                            .map(|n| n.to_string_lossy().into_owned())
+                            .unwrap_or_default()
+                    )))
                 }
             }
         }

@@ -29,7 +29,12 @@ pub fn read_ground_truth(path: &Path, fallback: Option<Class>) -> Result<GroundT
         Some(p) => classes::read(p)?,
         None => Vec::new(),
     };
-    parse_ground_truth(path, &text, side.as_deref().map(|p| (p, &runs[..])), fallback)
+    parse_ground_truth(
+        path,
+        &text,
+        side.as_deref().map(|p| (p, &runs[..])),
+        fallback,
+    )
 }
 
 /// [`read_ground_truth`] on text already read; `sidecar` is the classes file (its path, for
@@ -64,7 +69,7 @@ pub fn parse_ground_truth(
                 Some((p, _)) => format!("{} gives none for id {id} in frame {frame}", p.display()),
                 None => format!(
                     "there is no {} beside it",
-                    expected_sidecar(path).display()
+                    classes::expected_sidecar(path).display()
                 ),
             };
             Error::Parse {
@@ -119,21 +124,6 @@ pub fn changing_ids(runs: &[ClassRun]) -> Vec<u32> {
         .collect()
 }
 
-/// The sidecar a results file is written with: `classes.csv` beside `tracks.txt`,
-/// `NAME.classes.csv` beside any other `NAME.txt` (the names [`classes::sidecar_of`] looks for).
-pub fn expected_sidecar(results: &Path) -> PathBuf {
-    let dir = results.parent().unwrap_or(Path::new(""));
-    let stem = results
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    if stem == "tracks" {
-        dir.join("classes.csv")
-    } else {
-        dir.join(format!("{stem}.classes.csv"))
-    }
-}
-
 /// The rows of `classes.csv` for the ground truth written as results: one per non-ignore
 /// object with a considered box, from its first to its last considered box, by id.
 pub fn class_runs(gt: &GroundTruth) -> Vec<ClassRun> {
@@ -158,9 +148,9 @@ pub fn class_runs(gt: &GroundTruth) -> Vec<ClassRun> {
 }
 
 /// Writes the ground truth as `track` writes its results: the results file at `path`, its
-/// classes in [`expected_sidecar`] (each atomically; the classes first). Returns the sidecar.
+/// classes in [`classes::expected_sidecar`] (each atomically; the classes first). Returns the sidecar.
 pub fn write(path: &Path, gt: &GroundTruth) -> Result<PathBuf> {
-    let side = expected_sidecar(path);
+    let side = classes::expected_sidecar(path);
     crate::files::write_atomic(&side, classes::to_csv(&class_runs(gt)).as_bytes())?;
     crate::files::write_atomic(path, mot::to_results(gt).as_bytes())?;
     Ok(side)
@@ -214,16 +204,18 @@ mod tests {
             "id,class,first,last\n1,car,1,2\n2,pedestrian,1,1\n",
         )
         .unwrap();
-        let text = "1,1,10,20,30,40,1,-1,-1,-1\n1,2,5,5,10,30,1,-1,-1,-1\n2,1,11.5,20,30,40,1,-1,-1,-1\n";
-        let gt = parse_ground_truth(p, text, Some((Path::new("classes.csv"), &runs[..])), None).unwrap();
+        let text =
+            "1,1,10,20,30,40,1,-1,-1,-1\n1,2,5,5,10,30,1,-1,-1,-1\n2,1,11.5,20,30,40,1,-1,-1,-1\n";
+        let gt =
+            parse_ground_truth(p, text, Some((Path::new("classes.csv"), &runs[..])), None).unwrap();
         assert_eq!(mot::to_results(&gt), text);
         assert_eq!(class_runs(&gt), runs);
         assert_eq!(
-            expected_sidecar(Path::new("a/tracks.txt")),
+            classes::expected_sidecar(Path::new("a/tracks.txt")),
             Path::new("a/classes.csv")
         );
         assert_eq!(
-            expected_sidecar(Path::new("a/seq.txt")),
+            classes::expected_sidecar(Path::new("a/seq.txt")),
             Path::new("a/seq.classes.csv")
         );
     }

@@ -63,7 +63,12 @@ fn mixed_boxes() -> Vec<Rec> {
         .map(|l| {
             let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
             let id = f[1] as u32;
-            (f[0] as usize, id, class[&id].clone(), [f[2], f[3], f[4], f[5]])
+            (
+                f[0] as usize,
+                id,
+                class[&id].clone(),
+                [f[2], f[3], f[4], f[5]],
+            )
         })
         .collect();
     out.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
@@ -71,7 +76,11 @@ fn mixed_boxes() -> Vec<Rec> {
 }
 
 /// Tool records `[frame, id, label, x, y, w, h, ignore]` mapped to ours (no ignore box here).
-fn tool_boxes(v: &serde_json::Value, frame: impl Fn(&serde_json::Value) -> usize, id_offset: u32) -> Vec<Rec> {
+fn tool_boxes(
+    v: &serde_json::Value,
+    frame: impl Fn(&serde_json::Value) -> usize,
+    id_offset: u32,
+) -> Vec<Rec> {
     let mut out: Vec<Rec> = v
         .as_array()
         .unwrap()
@@ -100,7 +109,10 @@ fn assert_same_boxes(what: &str, got: &[Rec], want: &[Rec]) {
     assert_eq!(got.len(), want.len(), "{what}: box count");
     for (g, w) in got.iter().zip(want) {
         let close = g.3.iter().zip(&w.3).all(|(a, b)| (a - b).abs() < 1e-6);
-        assert!(g.0 == w.0 && g.1 == w.1 && g.2 == w.2 && close, "{what}: {g:?} != {w:?}");
+        assert!(
+            g.0 == w.0 && g.1 == w.1 && g.2 == w.2 && close,
+            "{what}: {g:?} != {w:?}"
+        );
     }
 }
 
@@ -134,7 +146,10 @@ fn tracks_convert_with_their_classes_csv_to_cvat_as_datumaro_reads_it() {
     std::fs::copy(&src, &alone).unwrap();
     let out = dir.path().join("alone.xml");
     let (ok, err) = run(&["convert", alone.to_str().unwrap(), out.to_str().unwrap()]);
-    assert!(!ok && err.contains("classes.csv") && err.contains("--class"), "{err}");
+    assert!(
+        !ok && err.contains("classes.csv") && err.contains("--class"),
+        "{err}"
+    );
     assert!(!out.exists(), "nothing written on an error");
     let (ok, err) = run(&[
         "convert",
@@ -220,7 +235,12 @@ fn mot16_to_a_folder_is_a_sequence_trackeval_and_datumaro_read() {
         );
     }
     let ini = read(&seq.join("seqinfo.ini"));
-    for line in ["name=HW-MIXED", "seqLength=700", "imWidth=320", "imHeight=240"] {
+    for line in [
+        "name=HW-MIXED",
+        "seqLength=700",
+        "imWidth=320",
+        "imHeight=240",
+    ] {
         assert!(ini.lines().any(|l| l == line), "{line} in\n{ini}");
     }
     assert!(ini.contains("frameRate="), "{ini}");
@@ -248,7 +268,13 @@ fn mot16_to_a_folder_is_a_sequence_trackeval_and_datumaro_read() {
     let (ok, err) = run(&["convert", seq.to_str().unwrap(), file.to_str().unwrap()]);
     assert!(ok, "{err}");
     assert_eq!(read(&file), read(&seq.join("gt/gt.txt")));
-    let (ok, err) = run(&["convert", file.to_str().unwrap(), dir.path().join("S").to_str().unwrap(), "--to", "mot-seq"]);
+    let (ok, err) = run(&[
+        "convert",
+        file.to_str().unwrap(),
+        dir.path().join("S").to_str().unwrap(),
+        "--to",
+        "mot-seq",
+    ]);
     assert!(!ok && err.contains("--clip"), "{err}");
     let (ok, err) = run(&[
         "convert",
@@ -264,7 +290,10 @@ fn mot16_to_a_folder_is_a_sequence_trackeval_and_datumaro_read() {
         "320x240",
     ]);
     assert!(!ok && err.contains("--frame-rate"), "{err}");
-    assert!(!dir.path().join("S").exists(), "nothing written on an error");
+    assert!(
+        !dir.path().join("S").exists(),
+        "nothing written on an error"
+    );
 }
 
 #[test]
@@ -310,7 +339,11 @@ fn canonical(gt: &GroundTruth) -> Vec<(usize, u32, &'static str, [i64; 4])> {
         .iter()
         .flat_map(|o| {
             o.boxes.iter().map(move |b| {
-                let label = if o.is_ignore(b) { "ignore" } else { o.label.name() };
+                let label = if o.is_ignore(b) {
+                    "ignore"
+                } else {
+                    o.label.name()
+                };
                 let r = b.bbox;
                 (b.frame, o.id, label, [q(r.x), q(r.y), q(r.w), q(r.h)])
             })
@@ -327,7 +360,10 @@ fn synthetic() -> GroundTruth {
         let mut o = GtObject::new(id, label);
         for &f in frames {
             let x = 10.25 + 3.5 * f as f64 + f64::from(id) * 20.0;
-            o.boxes.push(GtBox::keyframe(f, BBox::new(x, 5.125 * f64::from(id), 12.5, 30.0)));
+            o.boxes.push(GtBox::keyframe(
+                f,
+                BBox::new(x, 5.125 * f64::from(id), 12.5, 30.0),
+            ));
         }
         objects.push(o);
         objects.len() - 1
@@ -437,10 +473,7 @@ fn ngsim_coco_goes_to_json_and_back_box_for_box() {
         images.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    assert_eq!(
-        ground_truth::detect_format(&ours).unwrap(),
-        Format::Json
-    );
+    assert_eq!(ground_truth::detect_format(&ours).unwrap(), Format::Json);
     let back = dir.path().join("back.coco.json");
     let (ok, err) = run(&[
         "convert",
@@ -453,7 +486,12 @@ fn ngsim_coco_goes_to_json_and_back_box_for_box() {
     ]);
     assert!(ok, "{err}");
     let bbox = |a: &serde_json::Value| -> Vec<f64> {
-        a["bbox"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+        a["bbox"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
     };
     // Per image name, the sorted boxes with their category names.
     let boxes = |v: &serde_json::Value| {
@@ -461,13 +499,23 @@ fn ngsim_coco_goes_to_json_and_back_box_for_box() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|i| (i["id"].as_u64().unwrap(), i["file_name"].as_str().unwrap().to_string()))
+            .map(|i| {
+                (
+                    i["id"].as_u64().unwrap(),
+                    i["file_name"].as_str().unwrap().to_string(),
+                )
+            })
             .collect();
         let cats: BTreeMap<u64, String> = v["categories"]
             .as_array()
             .unwrap()
             .iter()
-            .map(|c| (c["id"].as_u64().unwrap(), c["name"].as_str().unwrap().to_string()))
+            .map(|c| {
+                (
+                    c["id"].as_u64().unwrap(),
+                    c["name"].as_str().unwrap().to_string(),
+                )
+            })
             .collect();
         let mut by_image: BTreeMap<String, Vec<(String, String)>> =
             names.values().map(|n| (n.clone(), Vec::new())).collect();
