@@ -163,6 +163,9 @@ pub fn parse_predictions(path: &Path, text: &str) -> Result<Predictions> {
     Ok(p)
 }
 
+/// The lines of one id: its class and the line that first gave it, its boxes.
+type Track = (Option<(Class, usize)>, Vec<GtBox>);
+
 /// Reads KITTI tracking labels as ground truth (see the module's notes).
 pub fn read_ground_truth(path: &Path) -> Result<GroundTruth> {
     let text = crate::files::read_text(path)?;
@@ -173,9 +176,7 @@ pub fn read_ground_truth(path: &Path) -> Result<GroundTruth> {
 pub fn parse_ground_truth(path: &Path, text: &str) -> Result<GroundTruth> {
     let rows = parse_rows(path, text, true)?;
     let mut next_id = rows.iter().map(|r| r.id).max().unwrap_or(0).max(0) as u32 + 1;
-    // id → (class and the line it was first given on, boxes).
-    let mut by_id: std::collections::BTreeMap<u32, (Option<(Class, usize)>, Vec<GtBox>)> =
-        Default::default();
+    let mut by_id: std::collections::BTreeMap<u32, Track> = Default::default();
     for r in &rows {
         let id = if r.id < 0 {
             next_id += 1;

@@ -134,7 +134,7 @@ pub fn class_runs(gt: &GroundTruth) -> Vec<ClassRun> {
             let class = o.label.class()?;
             let mut considered = o.boxes.iter().filter(|b| b.consider).map(|b| b.frame);
             let first = considered.next()?;
-            let last = considered.last().unwrap_or(first);
+            let last = considered.next_back().unwrap_or(first);
             Some(ClassRun {
                 id: o.id,
                 class,
