@@ -7,7 +7,9 @@
 use std::path::Path;
 use trafficscope::class::Class;
 use trafficscope::eval::{evaluate, EvalOptions};
-use trafficscope::ground_truth::{classes, cvat, detections, json, kitti, mot, FrameRange};
+use trafficscope::ground_truth::{
+    classes, coco, cvat, detections, json, kitti, mot, mot_seq, tracks, FrameRange,
+};
 use trafficscope::Params;
 
 /// The largest window the `eval` body scores: bigger windows are refused by `evaluate` itself
@@ -35,6 +37,19 @@ pub fn mot(data: &[u8]) {
     }
     let _ = kitti::parse_predictions(p, text);
     let _ = detections::parse(p, text);
+    // Read as ground truth: results with classes.csv, KITTI labels, seqinfo.ini; what was read
+    // writes out and reads back.
+    let runs = classes::parse(p, text).unwrap_or_default();
+    if let Ok(gt) = tracks::parse_ground_truth(p, text, Some((p, &runs[..])), Some(Class::Bike)) {
+        let again = tracks::parse_ground_truth(p, &mot::to_results(&gt), None, Some(Class::Car));
+        assert!(again.is_ok(), "{:?}", again.err());
+    }
+    if let Ok(gt) = kitti::parse_ground_truth(p, text) {
+        let again = kitti::parse_ground_truth(p, &kitti::to_string(&gt));
+        assert!(again.is_ok(), "{:?}", again.err());
+        let _ = coco::to_string(&gt, None);
+    }
+    let _ = mot_seq::parse_seqinfo(p, text);
 }
 
 /// CVAT for video 1.1 XML.

@@ -42,7 +42,8 @@ pub fn detect_format(path: &Path) -> Result<Format> {
 /// Options for reading ground truth.
 #[derive(Debug, Clone)]
 pub struct ReadOptions {
-    /// The class of every object in files that have none (MOT15, CDnet masks).
+    /// The class of every object in files that have none (MOT15, CDnet masks), and of the
+    /// lines of a results file that neither column 8 nor its `classes.csv` class.
     pub class: Option<Class>,
     /// CDnet masks: the smallest component kept, in pixels.
     pub min_area: u32,
