@@ -4,7 +4,7 @@ tools (Datumaro, TrackEval), and what those tools read in it.
 
 Needs the pip packages `datumaro` (1.13) and `trackeval` (1.3, with numpy and scipy), e.g.:
     python3 -m venv /tmp/dm && /tmp/dm/bin/pip install datumaro trackeval
-    /tmp/dm/bin/python scripts/interop_fixtures.py --bin target/debug/trafficscope
+    /tmp/dm/bin/python scripts/interop_fixtures.py --bin target/debug/trafficscope --data ../shared/data
 cargo test never needs them. Writes, under tests/fixtures/convert/:
   mixed/tracks.txt    `track --max-frames 250` on the bundled clip, as written
   mixed/classes.csv   its classes.csv with classes changed (the clip has cars only): ids 1, 4, 7…
@@ -19,7 +19,13 @@ cargo test never needs them. Writes, under tests/fixtures/convert/:
                       label, x, y, w, h, ignore]], "mot_seq": {"items", "size", "boxes": [[frame,
                       track_id, label, x, y, w, h, ignored]]}, "coco": {"images": [[id, w, h]],
                       "boxes": [[image id, track_id, label, x, y, w, h, is_crowd]]}}
-                      (boxes with outside set are left out: they only end a CVAT track)
+                      (boxes with outside set are left out: they only end a CVAT track);
+                      with --data, "ngsim": Datumaro's COCO import of the NGSIM view's GT.json
+                      converted to the project's JSON and back to COCO (`convert GT.json n.json
+                      --clip images/test`, `convert n.json n.coco.json --to coco --clip
+                      images/test`): {"items", "boxes", "names_fnv", "boxes_fnv"}, the FNV-1a
+                      hashes of its sorted item names and of its sorted boxes "name x y x+w y+h label"
+                      (the corners as Datumaro holds them, 32-bit floats, as their bits in hexadecimal)
   trackeval.json      TrackEval (MOT17 protocol, pedestrian class) on HW-MIXED as it is, the
                       sequence named by SEQ_INFO {HW-MIXED: None} so that its length comes from
                       seqinfo.ini: "pedestrians" scores the pedestrian tracks of mixed/tracks.txt,
@@ -80,7 +86,35 @@ def label_name(ds, ann):
     return ds.categories()[dm.AnnotationType.label][ann.label].name if ann.label is not None else None
 
 
-def datumaro_reads(tmp):
+def fnv(text):
+    h = 0xcbf29ce484222325
+    for b in text.encode():
+        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return "%016x" % h
+
+
+def ngsim(binary, data, tmp):
+    seq = os.path.join(os.path.abspath(data), "ngsim-us101-seq1")
+    images = os.path.join(seq, "images", "test")
+    ours = os.path.join(tmp, "ngsim.json")
+    run(binary, "convert", os.path.join(seq, "annotations", "GT.json"), ours, "--clip", images)
+    coco = os.path.join(tmp, "ngsim")
+    os.makedirs(os.path.join(coco, "images"))
+    os.makedirs(os.path.join(coco, "annotations"))
+    run(binary, "convert", ours, os.path.join(coco, "annotations", "instances_default.json"), "--to", "coco",
+        "--clip", images)
+    ds = dm.Dataset.import_from(coco, "coco_instances")
+    names = sorted(item.id for item in ds)
+    # Datumaro keeps a box as its corners, 32-bit floats (w, h are differences of them): the
+    # corners are hashed, as the floats' bits in hexadecimal.
+    bits = lambda v: "%08x" % int(np.float32(v).view(np.uint32))
+    boxes = sorted("%s %s %s %s %s %s" % (item.id, *map(bits, a.points), label_name(ds, a))
+                   for item in ds for a in item.annotations if a.type == dm.AnnotationType.bbox)
+    return {"items": len(names), "boxes": len(boxes), "names_fnv": fnv("\n".join(names)),
+            "boxes_fnv": fnv("\n".join(boxes))}
+
+
+def datumaro_reads(tmp, binary, data):
     out = {"version": dm.__version__}
     ds = dm.Dataset.import_from(os.path.join(OUT, "mixed.xml"), "cvat")
     boxes = []
@@ -113,6 +147,8 @@ def datumaro_reads(tmp):
             boxes.append([item.id, a.attributes.get("track_id"), label_name(ds, a), a.x, a.y, a.w, a.h,
                           bool(a.attributes.get("is_crowd"))])
     out["coco"] = {"images": sorted(images), "boxes": sorted(boxes)}
+    if data:
+        out["ngsim"] = ngsim(binary, data, tmp)
     write_records(os.path.join(OUT, "datumaro.json"), out)
 
 
@@ -182,6 +218,7 @@ def trackeval_reads(binary, tmp):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "debug", "trafficscope"))
+    ap.add_argument("--data", help="../shared/data, for the NGSIM check")
     ap.add_argument("--keep-tracks", action="store_true",
                     help="keep the committed mixed/ tracks instead of running track again")
     args = ap.parse_args()
@@ -190,7 +227,7 @@ def main():
         if not args.keep_tracks:
             mixed_tracks(binary, tmp)
         converted(binary)
-        datumaro_reads(tmp)
+        datumaro_reads(tmp, binary, args.data)
         trackeval_reads(binary, tmp)
 
 

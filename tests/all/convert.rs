@@ -532,9 +532,61 @@ fn ngsim_coco_goes_to_json_and_back_box_for_box() {
         }
         by_image
     };
-    let want = boxes(&json(&gt_json));
+    let source = json(&gt_json);
+    let want = boxes(&source);
     let got = boxes(&json(&back));
     assert_eq!(want.len(), 177);
     assert_eq!(want.values().map(Vec::len).sum::<usize>(), 6292);
     assert_eq!(got, want);
+
+    // Datumaro's COCO import of the same conversion (scripts/interop_fixtures.py --data) found
+    // GT.json's image names and boxes: its hashes are those of GT.json's own (boxes as their
+    // corners, which Datumaro keeps, as 32-bit floats).
+    let stem = |n: &str| n.rsplit_once('.').map_or(n, |(s, _)| s).to_string();
+    let names: BTreeMap<u64, String> = source["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| {
+            (
+                i["id"].as_u64().unwrap(),
+                stem(i["file_name"].as_str().unwrap()),
+            )
+        })
+        .collect();
+    let mut items: Vec<&String> = names.values().collect();
+    items.sort();
+    let mut lines: Vec<String> = source["annotations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| {
+            let b = bbox(a);
+            let name = &names[&a["image_id"].as_u64().unwrap()];
+            // Datumaro holds the corners as 32-bit floats: their bits, in hexadecimal.
+            let c = |v: f64| format!("{:08x}", (v as f32).to_bits());
+            format!(
+                "{name} {} {} {} {} car",
+                c(b[0]),
+                c(b[1]),
+                c(b[0] + b[2]),
+                c(b[1] + b[3])
+            )
+        })
+        .collect();
+    lines.sort();
+    let join = |v: Vec<String>| v.join("\n");
+    let dm = &json(&fixtures().join("datumaro.json"))["ngsim"];
+    assert_eq!(dm["items"], items.len());
+    assert_eq!(dm["boxes"], lines.len());
+    let items: Vec<String> = items.into_iter().cloned().collect();
+    assert_eq!(dm["names_fnv"], format!("{:016x}", fnv(&join(items))));
+    assert_eq!(dm["boxes_fnv"], format!("{:016x}", fnv(&join(lines))));
+}
+
+/// FNV-1a, 64 bits.
+fn fnv(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    })
 }
