@@ -10,9 +10,10 @@ use trafficscope::ground_truth::{self, ClipInfo, Format, FrameRange, ReadOptions
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
     /// Ground truth: the project's JSON, MOTChallenge text (MOT16/17 9 columns; MOT15 10
-    /// columns with --class), CVAT XML, COCO detection JSON (boxes without identities: frame k
-    /// is the k-th image, in the order of --clip's folder or of the image names) or a CDnet
-    /// groundtruth folder (recognised by content);
+    /// columns with --class; results such as tracks.txt with their classes.csv), CVAT XML, COCO detection JSON (boxes without identities: frame k
+    /// is the k-th image, in the order of --clip's folder or of the image names), KITTI
+    /// tracking labels, a MOTChallenge sequence folder (SEQ/gt/gt.txt) or a CDnet groundtruth
+    /// folder (recognised by content);
     /// or a MOTChallenge benchmark folder (SEQ/gt/gt.txt, SEQ/seqinfo.ini, seqmaps/): every
     /// sequence is scored, then all combined.
     #[arg(long)]
