@@ -73,12 +73,17 @@ pub struct Comparison {
 /// An open clip and everything derived from it.
 pub struct Clip {
     pub path: PathBuf,
+    /// The app's data folder (labels of clips in folders the user cannot write go there).
+    pub data_dir: Option<PathBuf>,
     pub info: SourceInfo,
     pub frames: FrameServer,
     pub analysis: Option<AnalysisHandle>,
     pub store: AnalysisStore,
     pub time: TimeControl,
     pub params: Params,
+    /// Where `params` came from (the clip's own, the default preset, …), as the parameters
+    /// panel says.
+    pub params_origin: String,
     /// The frame on screen (its index and pixels): overlays are drawn for this frame, which is
     /// the requested one as soon as it is decoded.
     pub shown: Option<(usize, Arc<ColorImage>)>,

@@ -46,6 +46,18 @@ pub struct EvalState {
     pub last_text: String,
     /// Why the window is not what was asked for (clipped to the annotated frames).
     pub note: Option<String>,
+    /// The window the user chose (typed or dragged), before it is clipped to the labelled
+    /// frames for scoring; `None`: the default window, which follows the labels as they grow.
+    pub asked: Option<(usize, usize)>,
+}
+
+impl EvalState {
+    /// The window as the user chose it (or the default one), not clipped to the labelled
+    /// frames: what promotion to drafts uses. `None` before any window is known.
+    pub fn window_asked(&self) -> Option<(usize, usize)> {
+        self.asked
+            .or((self.first > 0).then_some((self.first, self.last)))
+    }
 }
 
 /// The window `first..=last` within the ground truth's annotated frames `w`: clipped (with a
@@ -95,8 +107,12 @@ pub fn report<'a>(
 ) -> Option<&'a Result<Report, String>> {
     let clip = clip?;
     let cdnet = cdnet_truth_dir(&clip.path);
-    if st.first == 0 {
-        // The ground truth's annotated frames, else CDnet's temporalROI, else the whole clip.
+    let before = (st.first, st.last);
+    if let Some((a, b)) = st.asked {
+        (st.first, st.last) = (a, b);
+    } else {
+        // The ground truth's annotated frames (as they are now: the window follows the labels
+        // until one is chosen), else CDnet's temporalROI, else the whole clip.
         let w = clip
             .ground_truth
             .as_ref()
@@ -117,9 +133,11 @@ pub fn report<'a>(
     }
     if let Some(w) = clip.ground_truth.as_ref().and_then(|g| g.default_window()) {
         let (f, l, note) = clip_to_annotated(st.first, st.last, w);
-        if note.is_some() {
-            (st.first, st.last, st.note) = (f, l, note);
+        // Said when the window changes (a message about the last typing stays otherwise).
+        if note.is_some() && (f, l) != before {
+            st.note = note;
         }
+        (st.first, st.last) = (f, l);
     }
     let key = key_of(clip, st)?;
     if let Some(dir) = &cdnet {
@@ -310,6 +328,8 @@ pub fn window_strip_ui(clip: &Clip, st: &mut EvalState, ui: &mut egui::Ui, width
         if resp.dragged() || resp.drag_stopped() {
             let f = frame_at(p.x);
             (st.first, st.last) = (anchor.min(f), anchor.max(f));
+            st.asked = Some((st.first, st.last));
+            st.note = None;
         }
     }
     if resp.drag_stopped() {
@@ -317,7 +337,14 @@ pub fn window_strip_ui(clip: &Clip, st: &mut EvalState, ui: &mut egui::Ui, width
     }
 }
 
-pub fn eval_ui(clip: Option<&Clip>, st: &mut EvalState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+/// `max_h`: the most the dock may take (the frame above keeps its minimum size).
+pub fn eval_ui(
+    clip: Option<&Clip>,
+    st: &mut EvalState,
+    max_h: f32,
+    ui: &mut egui::Ui,
+    out: &mut Vec<Command>,
+) {
     let mut open = st.open;
     let mut cmds = Vec::new();
     let frame_count = clip.map(|c| c.info.frame_count).unwrap_or(1);
@@ -340,8 +367,8 @@ pub fn eval_ui(clip: Option<&Clip>, st: &mut EvalState, ui: &mut egui::Ui, out: 
     let mut typed = false;
     let note = st.note.clone();
     // Docked under the frame (never over it): resizable, its contents scroll.
-    let max_h = (ui.ctx().content_rect().height() * 0.45).max(120.0);
-    egui::Panel::bottom("eval_dock").resizable(true).default_size(240.0_f32.min(max_h)).size_range(90.0..=max_h).show(ui, |ui| {
+    let max_h = max_h.min(ui.ctx().content_rect().height() * 0.45);
+    egui::Panel::bottom("eval_dock").resizable(true).default_size(240.0_f32.min(max_h)).size_range(max_h.min(90.0)..=max_h).show(ui, |ui| {
         ui.horizontal(|ui| {
             ui.strong("Evaluation");
             if ui.small_button("Close").on_hover_text("E opens it again").clicked() {
@@ -426,6 +453,7 @@ pub fn eval_ui(clip: Option<&Clip>, st: &mut EvalState, ui: &mut egui::Ui, out: 
         ));
     } else if (first, last) != (st.first, st.last) {
         (st.first, st.last) = (first, last.max(first));
+        st.asked = Some((st.first, st.last));
     }
     out.extend(cmds);
 }

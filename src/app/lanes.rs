@@ -142,20 +142,23 @@ pub fn error_color(k: ErrorKind) -> Color32 {
 }
 
 /// The panel at the bottom, above the timeline.
+/// `(label_selected, max_h)`: the object selected for labelling, and the most height the panel
+/// may take.
 pub fn lanes_ui(
     st: &mut LanesState,
     clip: Option<&Clip>,
     eval: &mut EvalState,
-    label_selected: Option<u32>,
+    (label_selected, max_h): (Option<u32>, f32),
     ui: &mut egui::Ui,
     out: &mut Vec<Command>,
 ) {
     refresh(st, clip, eval);
     let mut cmds = Vec::new();
+    // At most `max_h`: the frame above keeps its minimum size.
     egui::Panel::bottom("lanes")
         .resizable(true)
-        .default_size(300.0)
-        .min_size(80.0)
+        .default_size(300.0_f32.min(max_h))
+        .size_range(max_h.min(80.0)..=max_h)
         .show(ui, |ui| {
             let Some(clip) = clip else {
                 return;

@@ -26,6 +26,12 @@ pub struct LinesState {
 }
 
 impl LinesState {
+    /// Whether the side panel shows the lines' section: the tool is on, there are lines, or
+    /// something was done with them (removing the last line keeps Load… at hand).
+    pub fn in_use(&self) -> bool {
+        self.tool || !self.lines.is_empty() || self.message.is_some()
+    }
+
     /// The counter over the analysed frames (brought up to date incrementally).
     pub fn counter(&mut self, clip: &Clip) -> &LineCounter {
         let key = (clip.generation, self.revision);
@@ -100,7 +106,7 @@ pub fn apply(st: &mut LinesState, clip: Option<&Clip>, error: &mut Option<String
         LineCmd::Clear => {
             st.lines.clear();
             st.changed();
-            Ok(None)
+            Ok(Some("removed every line".into()))
         }
         LineCmd::Load(_) | LineCmd::Save(_) | LineCmd::Export(_) => line_files(st, clip, size, cmd),
         LineCmd::LoadDialog | LineCmd::SaveDialog | LineCmd::ExportDialog => return,
@@ -112,6 +118,20 @@ pub fn apply(st: &mut LinesState, clip: Option<&Clip>, error: &mut Option<String
     }
 }
 
+/// The lines of a `lines.json` the app or `track --line` exported (its counts left aside), read
+/// as a lines file; `None` when it is not one.
+fn from_export(path: &std::path::Path) -> Option<Vec<CountingLine>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let report: counting::LinesReport = serde_json::from_str(&text).ok()?;
+    let lines: Vec<serde_json::Value> = report
+        .lines
+        .iter()
+        .map(|l| serde_json::json!({"name": l.name, "a": [l.a.0, l.a.1], "b": [l.b.0, l.b.1]}))
+        .collect();
+    let file = serde_json::json!({ "lines": lines }).to_string();
+    counting::parse_lines(&file, path).ok()
+}
+
 /// Lines files in and out: load and save the lines, export `lines.json` with the counts.
 fn line_files(
     st: &mut LinesState,
@@ -120,7 +140,7 @@ fn line_files(
     cmd: LineCmd,
 ) -> Result<Option<String>, String> {
     match cmd {
-        LineCmd::Load(p) => match counting::load_lines(&p) {
+        LineCmd::Load(p) => match counting::load_lines(&p).or_else(|e| from_export(&p).ok_or(e)) {
             Ok(lines) => {
                 let outside: Vec<&str> = match size {
                     Some((w, h)) => lines

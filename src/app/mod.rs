@@ -37,10 +37,8 @@ pub use clip::{ClassFilter, Clip, Pinned, ViewTransform};
 pub use command::Command;
 use settings::Settings;
 use std::path::{Path, PathBuf};
-use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
-use trafficscope::ground_truth;
-use trafficscope::viewer::frames::FrameServer;
-use trafficscope::viewer::playback::{TimeCommand, TimeControl};
+use trafficscope::analysis::AnalysisHandle;
+use trafficscope::viewer::playback::TimeCommand;
 use trafficscope::Params;
 
 const SETTINGS_KEY: &str = "trafficscope-settings";
@@ -112,9 +110,16 @@ pub struct TrafficscopeApp {
     pub regions: regions::RegionsState,
     pub lanes: lanes::LanesState,
     pub project: project::ProjectState,
+    /// The app's data folder: label files of clips in folders the user cannot write go to its
+    /// `labels/` (the folder of [`StartOptions::project_dir`] when given, else eframe's).
+    pub data_dir: Option<PathBuf>,
     /// The parameters given at the start win over a project's at the first open.
     start_params: bool,
+    /// What [`Self::default_params`] are, as the parameters panel names them.
+    default_origin: String,
     commands: Vec<Command>,
+    /// The parameters of a clip that has none of its own: those given at the start, else the
+    /// default preset. Never another clip's.
     default_params: Params,
     egui_ctx: egui::Context,
 }
@@ -165,7 +170,14 @@ impl TrafficscopeApp {
                     .or_else(|| (!start.fresh_settings).then(project::default_dir).flatten()),
                 ..Default::default()
             },
+            // The folder that holds the projects (tests give one), else eframe's.
+            data_dir: start
+                .project_dir
+                .as_ref()
+                .and_then(|d| d.parent().map(Path::to_path_buf))
+                .or_else(|| eframe::storage_dir("trafficscope")),
             start_params: start.params.is_some(),
+            default_origin: project::default_origin(start.params.as_ref()),
             commands: Vec::new(),
             default_params: start.params.clone().unwrap_or_else(Params::recommended),
             egui_ctx: cc.egui_ctx.clone(),
@@ -214,109 +226,6 @@ impl TrafficscopeApp {
         self.commands.push(c);
     }
 
-    /// Opens a clip: the viewer's frame server and the background analysis. On failure the
-    /// message is shown and the current clip stays.
-    pub fn open(&mut self, path: &Path) {
-        // Unsaved labels of the clip open now are saved first (or kept in a recovery file).
-        let rescued = self.rescue_labels();
-        let source = match trafficscope::video::open(path) {
-            Ok(s) => s,
-            Err(e) => {
-                self.error = Some(match rescued {
-                    Some(m) => format!("Cannot open the clip: {e}. {m}"),
-                    None => format!("Cannot open the clip: {e}"),
-                });
-                return;
-            }
-        };
-        let info = source.info().clone();
-        // What was set up on this clip before: its parameters, regions and lines now, its
-        // files once it is open.
-        let kept = project::load(&self.project, &mut self.error, path);
-        if let Some(p) = kept.as_ref().and_then(|k| k.params()) {
-            match p {
-                Ok(p) if !self.start_params => self.default_params = p,
-                Ok(_) => {}
-                Err(e) => self.error = Some(format!("The clip's project has bad parameters: {e}")),
-            }
-        }
-        self.start_params = false;
-        let ctx = self.egui_ctx.clone();
-        let frames = FrameServer::new(
-            source,
-            self.settings.frame_cache_mib * 1024 * 1024,
-            move || ctx.request_repaint(),
-        );
-        let params = self.default_params.clone();
-        let ctx = self.egui_ctx.clone();
-        self.regions = regions::RegionsState::for_clip(path, info.width, info.height);
-        if let Some(k) = &kept {
-            self.regions.file = k.regions.clone();
-        }
-        let roi = self.regions.roi(info.width, info.height).ok().flatten();
-        let analysis =
-            AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
-                ctx.request_repaint()
-            });
-        self.clip = Some(Clip {
-            path: path.to_path_buf(),
-            time: TimeControl::new(info.frame_count, info.fps),
-            info,
-            frames,
-            analysis: Some(analysis),
-            store: AnalysisStore::default(),
-            params,
-            shown: None,
-            texture: None,
-            texture_frame: None,
-            texture_picture: Default::default(),
-            mask_texture: None,
-            mask_frame: None,
-            selected: None,
-            hovered: None,
-            view: ViewTransform::default(),
-            image_rect: None,
-            ground_truth: None,
-            ground_truth_path: None,
-            labels: None,
-            labels_seen: 0,
-            labels_revision: 0,
-            preview: None,
-            pinned: None,
-            show_pinned: false,
-            comparison: None,
-            generation: 0,
-            tags_drawn: Vec::new(),
-            foreign: None,
-            settled: None,
-            preview_tried: None,
-        });
-        self.settings.remember(path);
-        self.error = rescued;
-        self.labelling.question = None;
-        self.labelling.selected = None;
-        self.labelling.gesture = None;
-        if let Some(k) = &kept {
-            self.lines.lines = k.lines.clone();
-        }
-        self.lines.changed();
-        // Ground truth kept next to the project for this clip, if any.
-        let found = self.clip.as_ref().and_then(|clip| {
-            trafficscope::labelling::session::find_ground_truth(&clip.path, &clip.info.file_name())
-        });
-        if let Some(candidate) = found {
-            self.load_ground_truth(&candidate);
-        }
-        match &kept {
-            Some(k) => self.restore_project_files(k),
-            // The state now counts as written (a clip just opened with no project).
-            None => {
-                self.project.last =
-                    project::snapshot(self.clip.as_ref(), &self.lines, &self.regions)
-            }
-        }
-    }
-
     /// Uses new parameters: re-runs the analysis from the earliest stage they change (and the
     /// stage a run still in progress started from), no further; previews the current frame.
     pub fn apply_params(&mut self, new: Params) {
@@ -354,101 +263,7 @@ impl TrafficscopeApp {
         clip.params = new.clone();
         // The current frame previewed at once, from the results as they are now.
         clip.update_preview();
-        self.default_params = new;
-    }
-
-    /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
-    /// The project's JSON becomes the clip's label file (edits are saved to it); other formats
-    /// are read, and edits to them saved to the clip's own label file.
-    pub fn load_ground_truth(&mut self, path: &Path) {
-        let class = gt_class::known_class(&self.settings, self.gt_class, path);
-        self.load_ground_truth_with(path, class);
-    }
-
-    /// [`Self::load_ground_truth`] with the class of objects in files that have none (MOT15);
-    /// without one, such a file is asked about.
-    pub fn load_ground_truth_with(
-        &mut self,
-        path: &Path,
-        class: Option<trafficscope::class::Class>,
-    ) {
-        if self.clip.is_none() {
-            self.error = Some("Open a clip before loading its ground truth.".into());
-            return;
-        }
-        // Unsaved edits of the labels open now are saved first (or kept in a recovery file).
-        if let Some(m) = self.rescue_labels() {
-            self.error = Some(m);
-        }
-        let is_json = ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json);
-        let gt = if is_json {
-            None
-        } else {
-            let opts = ground_truth::ReadOptions {
-                class,
-                ..Default::default()
-            };
-            match ground_truth::read_ground_truth(path, &opts) {
-                Ok(gt) => {
-                    if let Some(clip) = &self.clip {
-                        if let Err(e) = gt.check_fits(&labels::clip_info(clip)) {
-                            self.error = Some(format!(
-                                "Ground truth {} is for another clip: {e}",
-                                path.display()
-                            ));
-                            return;
-                        }
-                    }
-                    Some(gt)
-                }
-                Err(e) if gt_class::needs_class(path, class) => {
-                    self.gt_question = Some(gt_class::ClassQuestion {
-                        path: path.to_path_buf(),
-                        reason: e.to_string(),
-                        remember: true,
-                    });
-                    return;
-                }
-                Err(e) => {
-                    self.error = Some(format!("Cannot load ground truth: {e}"));
-                    return;
-                }
-            }
-        };
-        let (settings, st) = (&self.settings, &mut self.labelling);
-        match labels::open_label_file(self.clip.as_mut(), settings, st, path, gt) {
-            Err(e) => self.error = Some(e),
-            Ok(()) => labels::new_boxes_like_the_labels(self.clip.as_ref(), &mut self.labelling),
-        }
-    }
-
-    /// Labels are saved to `path` (loaded from it first when it exists).
-    pub fn use_label_file(&mut self, path: &Path) {
-        if path.exists() {
-            self.load_ground_truth(path);
-            if ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json) {
-                return;
-            }
-        }
-        let Some(clip) = self.clip.as_mut() else {
-            return;
-        };
-        // Labels imported from another format go to this file on the first edit.
-        let editor = match &clip.ground_truth {
-            Some(gt) => {
-                let mut gt = gt.clone();
-                gt.clip = Some(labels::clip_info(clip));
-                trafficscope::labelling::Editor::new(gt)
-            }
-            None => trafficscope::labelling::Editor::for_clip(labels::clip_info(clip)),
-        };
-        let l = labels::Labels::new(
-            editor,
-            trafficscope::ground_truth::store::LabelFile::new(path),
-        );
-        clip.labels_seen = l.editor.revision();
-        clip.labels = Some(l);
-        clip.ground_truth_path = Some(path.to_path_buf());
+        clip.params_origin = "changed in this session".into();
     }
 
     /// Drains the workers, advances playback, keeps the frame on screen up to date.
@@ -579,11 +394,13 @@ impl eframe::App for TrafficscopeApp {
             label_mode: self.labelling.mode,
         };
         panels::menu_bar_ui(&mut menu, ui, cmds);
+        // The banners lie over the frame's top, under the menu bar: they never move it.
+        let mut top = ui.available_rect_before_wrap().top();
         if let Some(msg) = &self.error {
-            panels::error_banner_ui(ui, msg, cmds);
+            top += panels::error_banner_ui(ui, top, msg, cmds);
         }
         if let Some(msg) = &self.notice {
-            panels::notice_banner_ui(ui, msg, cmds);
+            panels::notice_banner_ui(ui, top, msg, cmds);
         }
         let goto = timeline::GoTo {
             text: &mut self.goto_text,
@@ -591,12 +408,16 @@ impl eframe::App for TrafficscopeApp {
         };
         let (clip, show_plot) = (self.clip.as_ref(), self.settings.show_plot);
         timeline::timeline_ui(clip, show_plot, &mut self.eval, goto, ui, cmds);
+        // The docks under the frame share what is left above the frame's minimum height.
+        let docks = usize::from(self.eval.open) + usize::from(self.lanes.open);
         if self.eval.open {
-            eval_panel::eval_ui(clip, &mut self.eval, ui, cmds);
+            let max_h = view::dock_room(ui, docks);
+            eval_panel::eval_ui(clip, &mut self.eval, max_h, ui, cmds);
         }
         if self.lanes.open {
-            let selected = self.labelling.selected;
-            lanes::lanes_ui(&mut self.lanes, clip, &mut self.eval, selected, ui, cmds);
+            let (selected, max_h) = (self.labelling.selected, view::dock_room(ui, 1));
+            let lanes = &mut self.lanes;
+            lanes::lanes_ui(lanes, clip, &mut self.eval, (selected, max_h), ui, cmds);
         } else {
             lanes::refresh(&mut self.lanes, clip, &mut self.eval);
         }
@@ -606,6 +427,7 @@ impl eframe::App for TrafficscopeApp {
         if self.settings.show_side_panel {
             let mut side = panels::SideView {
                 clip,
+                eval_window: self.eval.window_asked(),
                 labelling: &mut self.labelling,
                 lines: &mut self.lines,
                 regions: &self.regions,

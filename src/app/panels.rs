@@ -24,6 +24,8 @@ pub struct MenuView<'a> {
 /// What the side panel shows and changes.
 pub struct SideView<'a> {
     pub clip: Option<&'a Clip>,
+    /// The evaluation window as chosen (what Shift+R promotes by default).
+    pub eval_window: Option<(usize, usize)>,
     pub labelling: &'a mut LabelState,
     pub lines: &'a mut LinesState,
     pub regions: &'a RegionsState,
@@ -246,7 +248,8 @@ fn edit_menu_ui(app: &MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) 
     }
 }
 
-pub fn error_banner_ui(ui: &mut egui::Ui, message: &str, cmds: &mut Vec<Command>) {
+/// The error banner, its top at `top` (under the menu bar); returns its height.
+pub fn error_banner_ui(ui: &mut egui::Ui, top: f32, message: &str, cmds: &mut Vec<Command>) -> f32 {
     // A message that already says what it is ("Warning: …") is not called an error.
     let text = if message.starts_with("Warning:") {
         message.to_string()
@@ -255,42 +258,54 @@ pub fn error_banner_ui(ui: &mut egui::Ui, message: &str, cmds: &mut Vec<Command>
     };
     banner_ui(
         ui,
+        top,
         "error_banner",
         theme::ERROR_BG,
         theme::ERROR_FG,
         &text,
         || cmds.push(Command::DismissError),
-    );
+    )
 }
 
-/// What the last file operation did (where it wrote).
-pub fn notice_banner_ui(ui: &mut egui::Ui, message: &str, cmds: &mut Vec<Command>) {
+/// What the last file operation did (where it wrote), its top at `top`.
+pub fn notice_banner_ui(ui: &mut egui::Ui, top: f32, message: &str, cmds: &mut Vec<Command>) {
     let fg = ui.visuals().text_color();
     let bg = ui.visuals().faint_bg_color;
-    banner_ui(ui, "notice_banner", bg, fg, message, || {
+    banner_ui(ui, top, "notice_banner", bg, fg, message, || {
         cmds.push(Command::DismissNotice)
     });
 }
 
-/// A banner across the window: the Dismiss button first (always reachable), the text wrapped.
+/// A banner across the window, over what is under the menu bar (it never pushes the frame
+/// down): the Dismiss button first (always reachable), the text wrapped. Returns its height.
 fn banner_ui(
     ui: &mut egui::Ui,
+    top: f32,
     id: &str,
     bg: egui::Color32,
     fg: egui::Color32,
     text: &str,
     dismiss: impl FnOnce(),
-) {
-    egui::Panel::top(id.to_string())
-        .frame(egui::Frame::default().fill(bg).inner_margin(6.0))
-        .show(ui, |ui| {
-            ui.horizontal(|ui| {
-                if ui.button("Dismiss").clicked() {
-                    dismiss();
-                }
-                ui.add(egui::Label::new(egui::RichText::new(text).color(fg)).wrap());
-            });
+) -> f32 {
+    let screen = ui.ctx().content_rect();
+    let r = egui::Area::new(egui::Id::unique(id))
+        .order(egui::Order::Foreground)
+        .fixed_pos(egui::pos2(screen.left(), top))
+        .show(ui.ctx(), |ui| {
+            egui::Frame::default()
+                .fill(bg)
+                .inner_margin(6.0)
+                .show(ui, |ui| {
+                    ui.set_width(screen.width() - 12.0);
+                    ui.horizontal(|ui| {
+                        if ui.button("Dismiss").clicked() {
+                            dismiss();
+                        }
+                        ui.add(egui::Label::new(egui::RichText::new(text).color(fg)).wrap());
+                    });
+                });
         });
+    r.response.rect.height()
 }
 
 /// A row of the counts; `stale`: greyed (a re-run is updating them).
@@ -345,9 +360,9 @@ fn side_contents_ui(
     {
         {
             if let (true, Some(clip)) = (app.labelling.mode, app.clip) {
-                super::labels::panel_ui(clip, app.labelling, ui, cmds);
+                super::labels::panel_ui(clip, app.labelling, app.eval_window, ui, cmds);
             }
-            if let (true, Some(clip)) = (app.lines.tool || !app.lines.lines.is_empty(), app.clip) {
+            if let (true, Some(clip)) = (app.lines.in_use(), app.clip) {
                 super::lines::panel_ui(app.lines, clip, ui, cmds);
             }
             let regions = app.regions;
@@ -513,7 +528,14 @@ fn objects_ui(
     list_h: f32,
     cmds: &mut Vec<Command>,
 ) {
-    ui.heading(format!("Objects ({})", clip.panel_store().0.objects.len()));
+    // The heading counts what the list shows (filtered), the whole beside it when it differs.
+    let all = clip.panel_store().0.objects.len();
+    let ids = listed_ids(Some(clip), *filter, hidden);
+    ui.heading(if ids.len() == all {
+        format!("Objects ({all})")
+    } else {
+        format!("Objects ({} of {all})", ids.len())
+    });
     ui.horizontal_wrapped(|ui| {
         for (label, f) in [
             ("All", ClassFilter::All),
@@ -526,6 +548,9 @@ fn objects_ui(
         }
     });
     let ids = listed_ids(Some(clip), *filter, hidden);
+    if ids.is_empty() {
+        ui.weak("None of this kind.");
+    }
     let row_height = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
     let mut jump = None;
     egui::ScrollArea::vertical()

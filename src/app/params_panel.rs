@@ -41,6 +41,39 @@ pub fn fine_drag(value: f64, delta_px: f32, lo: f64, hi: f64, width_px: f32) -> 
     (value + f64::from(delta_px) * per_px * 0.1).clamp(lo, hi)
 }
 
+/// A Shift+drag on a parameter's slider: the value from where the drag started (or Shift was
+/// pressed) plus a tenth of the pointer's motion since, linear or logarithmic as the slider
+/// is; `None` when it is not such a drag (the slider's own value applies).
+fn fine_steps(
+    ui: &egui::Ui,
+    r: &egui::Response,
+    spec: &params::ParamSpec,
+    value: f64,
+    log: bool,
+) -> Option<f64> {
+    let id = r.id.with("fine_drag");
+    let shift = ui.input(|i| i.modifiers.shift);
+    if !(shift && r.dragged()) {
+        ui.data_mut(|d| d.remove::<(f64, f32)>(id));
+        return None;
+    }
+    let (start, moved) = ui
+        .data(|d| d.get_temp::<(f64, f32)>(id))
+        .unwrap_or((value, 0.0));
+    let moved = moved + r.drag_delta().x;
+    ui.data_mut(|d| d.insert_temp(id, (start, moved)));
+    let (lo, hi) = (spec.min, slider_max(spec));
+    let w = ui.spacing().slider_width;
+    let fine = if log {
+        // In the slider's own (logarithmic) scale.
+        let l = |v: f64| v.max(1e-9).max(lo.max(1e-9)).ln();
+        fine_drag(l(start), moved, l(lo), l(hi), w).exp()
+    } else {
+        fine_drag(start, moved, lo, hi, w)
+    };
+    Some(fine.clamp(spec.min, spec.max))
+}
+
 fn stage_name(s: Stage) -> &'static str {
     match s {
         Stage::Background => "Background",
@@ -121,16 +154,20 @@ fn param_ui(
             Kind::Int => {
                 let mut v = value as i64;
                 let (lo, hi) = (spec.min as i64, slider_max(spec) as i64);
+                let log = hi > 1000;
                 let r = ui
                     .add(
                         egui::Slider::new(&mut v, lo..=hi)
                             .clamping(egui::SliderClamping::Never)
-                            .logarithmic(hi > 1000),
+                            .logarithmic(log),
                     )
-                    .labelled_by(label.id);
-                if r.changed() {
-                    out = Some((v as f64).clamp(spec.min, spec.max));
+                    .labelled_by(label.id)
+                    .on_hover_text("Shift+drag: fine steps");
+                out = match fine_steps(ui, &r, spec, value, log) {
+                    Some(fine) => Some(fine.round()),
+                    None => r.changed().then(|| (v as f64).clamp(spec.min, spec.max)),
                 }
+                .filter(|f| *f != value);
             }
             Kind::Float => {
                 let mut v = value;
@@ -144,16 +181,11 @@ fn param_ui(
                     )
                     .labelled_by(label.id)
                     .on_hover_text("Shift+drag: fine steps");
-                let shift = ui.input(|i| i.modifiers.shift);
-                if shift && r.dragged() && !log {
-                    // Fine: from the value before this frame, a tenth of the pointer's motion.
-                    let hi = slider_max(spec);
-                    let w = ui.spacing().slider_width;
-                    let fine = fine_drag(value, r.drag_delta().x, spec.min, hi, w);
-                    out = (fine != value).then_some(fine.clamp(spec.min, spec.max));
-                } else if r.changed() {
-                    out = Some(v.clamp(spec.min, spec.max));
+                out = match fine_steps(ui, &r, spec, value, log) {
+                    Some(fine) => Some(fine),
+                    None => r.changed().then(|| v.clamp(spec.min, spec.max)),
                 }
+                .filter(|f| *f != value);
             }
         }
         if !spec.unit.is_empty() {
@@ -278,7 +310,8 @@ pub fn params_panel_ui(
             // or starts a re-run, does not move the sliders under the pointer.
             let description = chosen.map_or("custom parameters", |(_, _, s)| s.as_str());
             let status = status.join("; ");
-            for text in [description, status.as_str()] {
+            let origin = format!("In use: {}", clip.params_origin);
+            for text in [origin.as_str(), description, status.as_str()] {
                 let label = egui::Label::new(egui::RichText::new(text).weak()).truncate();
                 let r = ui.add(label);
                 if !text.is_empty() {

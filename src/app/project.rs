@@ -31,10 +31,15 @@ pub fn snapshot(
     regions: &RegionsState,
 ) -> Option<ClipProject> {
     let clip = clip?;
-    let label_file = clip.labels.as_ref().map(|l| l.file.path().to_path_buf());
+    // Absolute paths: the project must not depend on the folder the app was started from.
+    let label_file = clip
+        .labels
+        .as_ref()
+        .map(|l| project::absolute(l.file.path()));
     let ground_truth = clip
         .ground_truth_path
-        .clone()
+        .as_deref()
+        .map(project::absolute)
         .filter(|g| Some(g) != label_file.as_ref());
     let params = (clip.params != trafficscope::Params::recommended())
         .then(|| serde_json::from_str(&clip.params.to_json_pretty()).ok())
@@ -88,5 +93,21 @@ pub fn load(st: &ProjectState, error: &mut Option<String>, clip: &Path) -> Optio
             ));
             None
         }
+    }
+}
+
+/// What the parameters of a clip with none of its own are: those given at the start (`start`),
+/// else the default preset.
+pub fn default_origin(start: Option<&trafficscope::Params>) -> String {
+    use trafficscope::params::{DEFAULT_PRESET, PRESETS};
+    match start {
+        None => format!("the default preset ({DEFAULT_PRESET}); the clip has none of its own"),
+        Some(p) => match PRESETS.iter().find(|k| k.params() == *p) {
+            Some(k) => format!(
+                "the preset given at the start ({}); the clip has none of its own",
+                k.label
+            ),
+            None => "the parameters given at the start; the clip has none of its own".into(),
+        },
     }
 }

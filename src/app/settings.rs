@@ -117,10 +117,13 @@ impl Default for Settings {
 pub const MAX_RECENT: usize = 10;
 
 impl Settings {
-    /// Puts `path` first in the recent list.
+    /// Puts `path` first in the recent list (absolute: the list does not depend on the folder
+    /// the app was started from; the same file by another path is one entry).
     pub fn remember(&mut self, path: &std::path::Path) {
-        let p = path.to_path_buf();
-        self.recent.retain(|r| r != &p);
+        use trafficscope::labelling::project::{absolute, clip_key};
+        let p = absolute(path);
+        let key = clip_key(&p);
+        self.recent.retain(|r| clip_key(r) != key);
         self.recent.insert(0, p.clone());
         self.recent.truncate(MAX_RECENT);
         if let Some(d) = path.parent() {

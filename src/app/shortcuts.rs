@@ -52,7 +52,8 @@ pub fn shortcuts(
     out: &mut Vec<Command>,
 ) {
     {
-        if ctx.egui_wants_keyboard_input() || asking {
+        // An open menu takes the keys (Escape closes it), not the shortcuts.
+        if ctx.egui_wants_keyboard_input() || asking || egui::Popup::is_any_open(ctx) {
             return;
         }
         use egui::{Key, Modifiers};

@@ -14,6 +14,16 @@ use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use trafficscope::analysis::{AnalysisStore, FrameRecord, RleMask};
 use trafficscope::image::ColorImage;
 
+/// The least height the frame view keeps, whatever is docked under it (points).
+pub const MIN_FRAME_H: f32 = 200.0;
+
+/// What a dock under the frame may take, shared with `sharing` docks still to lay out, so that
+/// the frame keeps [`MIN_FRAME_H`].
+pub fn dock_room(ui: &egui::Ui, sharing: usize) -> f32 {
+    let left = ui.available_rect_before_wrap().height() - MIN_FRAME_H;
+    (left / sharing.max(1) as f32).max(60.0)
+}
+
 /// BGR → an egui image (RGB, opaque).
 pub fn to_egui_image(img: &ColorImage) -> egui::ColorImage {
     let mut rgb = Vec::with_capacity(img.width * img.height * 3);

@@ -25,6 +25,17 @@ struct Edit {
     coalesce: Option<u64>,
 }
 
+/// What one candidate became in [`Editor::promote_into`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Promoted {
+    /// The pipeline's id.
+    pub source_id: u32,
+    /// The ground-truth object.
+    pub id: u32,
+    /// An existing draft was extended (else `id` is new).
+    pub extended: bool,
+}
+
 /// Ground truth being edited, with its undo and redo history.
 #[derive(Debug, Clone, Default)]
 pub struct Editor {
@@ -568,34 +579,70 @@ impl Editor {
     /// overlap a ground-truth box of the same frame (IoU ≥ [`PROMOTE_SKIP_IOU`]). Returns the
     /// new ids.
     pub fn promote(&mut self, candidates: &[Candidate]) -> Result<Vec<u32>> {
+        let linked = self.promote_into(candidates, &BTreeMap::new())?;
+        Ok(linked
+            .into_iter()
+            .filter(|l| !l.extended)
+            .map(|l| l.id)
+            .collect())
+    }
+
+    /// [`Editor::promote`], except that a candidate whose source id `into` maps to an existing
+    /// object (a draft promoted from it before, or the object selected) extends that object (its frames that have no box yet) instead of becoming a new
+    /// object: promoting a track frame by frame, or window by window, makes one object. One
+    /// undoable step; returns what each candidate that added a box became.
+    pub fn promote_into(
+        &mut self,
+        candidates: &[Candidate],
+        into: &BTreeMap<u32, u32>,
+    ) -> Result<Vec<Promoted>> {
         let mut next = self.next_id();
-        let mut after = Vec::new();
-        let mut ids = Vec::new();
+        let mut after: Vec<(u32, Option<GtObject>)> = Vec::new();
+        let mut out = Vec::new();
         for c in candidates {
-            let mut o = GtObject::new(next, c.label);
-            o.draft = true;
+            let existing = into
+                .get(&c.source_id)
+                .and_then(|id| self.objects.get(id))
+                .cloned();
+            let extended = existing.is_some();
+            let mut o = existing.unwrap_or_else(|| {
+                let mut o = GtObject::new(next, c.label);
+                o.draft = true;
+                o
+            });
+            let before = o.boxes.len();
             for &(frame, bbox) in &c.boxes {
                 self.check_frame(frame)?;
-                if check_bbox(&bbox).is_err() {
+                if check_bbox(&bbox).is_err() || o.box_at(frame).is_some() {
                     continue;
                 }
                 let taken = self.objects.values().any(|g| {
-                    g.box_at(frame)
-                        .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
+                    g.id != o.id
+                        && g.box_at(frame)
+                            .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
                 });
                 if !taken {
                     put_keyframe(&mut o, frame, bbox);
                 }
             }
-            if !o.boxes.is_empty() {
-                simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
-                ids.push(next);
-                after.push((next, Some(o)));
-                next += 1;
+            if o.boxes.len() > before {
+                // (an object already corrected keeps every keyframe it has)
+                if o.draft {
+                    simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
+                }
+                out.push(Promoted {
+                    source_id: c.source_id,
+                    id: o.id,
+                    extended,
+                });
+                if !extended {
+                    next += 1;
+                }
+                after.push((o.id, Some(o)));
             }
         }
         self.commit("promote the pipeline's results", after, None);
-        Ok(ids)
+        Ok(out)
     }
 
     /// Replaces all objects by those of `gt` (an import), as one undoable step; the clip stays.

@@ -24,7 +24,7 @@ pub mod project;
 mod promote;
 pub mod session;
 
-pub use editor::Editor;
+pub use editor::{Editor, Promoted};
 pub use keyframes::simplify_keyframes;
 pub use promote::{
     detection_candidates, track_candidates, Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU,

@@ -59,15 +59,51 @@ fn fnv(bytes: &[u8]) -> u64 {
 
 /// The clip's absolute path (canonical when it exists).
 pub fn clip_key(clip: &Path) -> PathBuf {
-    std::fs::canonicalize(clip).unwrap_or_else(|_| {
-        std::env::current_dir()
-            .map(|d| d.join(clip))
-            .unwrap_or_else(|_| clip.to_path_buf())
-    })
+    std::fs::canonicalize(clip).unwrap_or_else(|_| absolute(clip))
 }
 
-/// Where the project of `clip` is kept in `projects_dir`.
-pub fn project_path(projects_dir: &Path, clip: &Path) -> PathBuf {
+/// `path` made absolute against the working folder (not canonicalised): what is kept of a file
+/// must not depend on the folder the program was started from.
+pub fn absolute(path: &Path) -> PathBuf {
+    if path.is_absolute() {
+        return path.to_path_buf();
+    }
+    let joined = std::env::current_dir()
+        .map(|d| d.join(path))
+        .unwrap_or_else(|_| path.to_path_buf());
+    // `.` and `..` taken out (lexically): one file, one path.
+    let mut out = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                if !out.pop() {
+                    out.push(c);
+                }
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A file a project names, as a path to use now: absolute paths as they are; a relative one
+/// (written by an older version, relative to wherever it was started) beside the clip when it
+/// is there, else against the working folder.
+pub fn resolve(clip: &Path, file: &Path) -> PathBuf {
+    if file.is_absolute() {
+        return file.to_path_buf();
+    }
+    match clip.parent().map(|d| d.join(file)).filter(|p| p.exists()) {
+        Some(beside) => beside,
+        None => absolute(file),
+    }
+}
+
+/// The name of a file kept for `clip` in the data folder: `<clip stem>-<16 hex digits>`, the
+/// digits a hash of its absolute path, so that clips of the same name in different folders
+/// never share one (projects, label files).
+pub fn keyed_name(clip: &Path) -> String {
     let key = clip_key(clip);
     let stem = key
         .file_stem()
@@ -75,7 +111,12 @@ pub fn project_path(projects_dir: &Path, clip: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "clip".into());
     let hash = fnv(key.to_string_lossy().as_bytes());
-    projects_dir.join(format!("{stem}-{hash:016x}.json"))
+    format!("{stem}-{hash:016x}")
+}
+
+/// Where the project of `clip` is kept in `projects_dir`.
+pub fn project_path(projects_dir: &Path, clip: &Path) -> PathBuf {
+    projects_dir.join(format!("{}.json", keyed_name(clip)))
 }
 
 /// Reads the project of `clip`; `Ok(None)` when there is none.

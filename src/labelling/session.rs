@@ -33,19 +33,21 @@ pub fn default_label_path(clip_path: &Path, clip_file_name: &str) -> PathBuf {
     dir.join(format!("{stem}.json"))
 }
 
-/// Where labels go when the clip's folder cannot be written: `labels/<stem>.json` in the app's
-/// data folder `data_dir`.
-pub fn fallback_label_path(data_dir: Option<&Path>, clip_file_name: &str) -> Option<PathBuf> {
-    let stem = stem_of(clip_file_name)?;
-    data_dir.map(|d| d.join("labels").join(format!("{stem}.json")))
+/// Where labels go when the clip's folder cannot be written: `labels/<stem>-<hash>.json` in the
+/// app's data folder `data_dir`, keyed by the clip's full path as its project is
+/// ([`super::project::keyed_name`]): two clips of the same name in different folders never share
+/// a label file.
+pub fn fallback_label_path(data_dir: Option<&Path>, clip_path: &Path) -> Option<PathBuf> {
+    let name = super::project::keyed_name(clip_path);
+    data_dir.map(|d| d.join("labels").join(format!("{name}.json")))
 }
 
-/// Ground truth kept next to a project for a clip, if any: `ground_truth/<stem>.json` in the
-/// working folder, beside the clip, or one folder up (a clip in a project's `assets/`).
+/// Ground truth kept next to a project for a clip, if any: `ground_truth/<stem>.json` beside the
+/// clip, or one folder up (a clip in a project's `assets/`). Never the working folder's: a clip
+/// of the same name elsewhere would take (and save its labels into) another clip's file.
 pub fn find_ground_truth(clip_path: &Path, clip_file_name: &str) -> Option<PathBuf> {
     let stem = stem_of(clip_file_name).unwrap_or_else(|| clip_file_name.to_string());
     [
-        Some(PathBuf::from("ground_truth")),
         clip_path.parent().map(|p| p.join("ground_truth")),
         clip_path
             .parent()
@@ -246,11 +248,18 @@ mod tests {
             default_label_path(Path::new("/data/clips/a.mp4"), "a.mp4"),
             PathBuf::from("/data/clips/ground_truth/a.json")
         );
-        assert_eq!(
-            fallback_label_path(Some(Path::new("/home/u/.local/share/ts")), "vtest.avi"),
-            Some(PathBuf::from("/home/u/.local/share/ts/labels/vtest.json"))
+        let data = Path::new("/home/u/.local/share/ts");
+        let a = fallback_label_path(Some(data), Path::new("/data/a/vtest.avi")).unwrap();
+        let b = fallback_label_path(Some(data), Path::new("/data/b/vtest.avi")).unwrap();
+        assert!(a.starts_with(data.join("labels")), "{}", a.display());
+        let name = a.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            name.starts_with("vtest-") && name.ends_with(".json"),
+            "{name}"
         );
-        assert_eq!(fallback_label_path(None, "vtest.avi"), None);
+        // Two clips of one name in two folders: two label files.
+        assert_ne!(a, b);
+        assert_eq!(fallback_label_path(None, Path::new("vtest.avi")), None);
     }
 
     #[test]

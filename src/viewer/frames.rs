@@ -106,6 +106,50 @@ struct Request {
     ahead: usize,
 }
 
+/// Frames before the playhead the worker decodes into the cache once it is idle, so that
+/// stepping back is served from memory and never waits on decoding a whole group of frames
+/// from its keyframe; at most a quarter of the budget.
+pub const BEHIND: usize = 48;
+
+/// How many frames before the playhead are kept decoded with this budget and frame size.
+fn behind_for(budget_bytes: usize, frame_bytes: usize) -> usize {
+    (budget_bytes / 4 / frame_bytes.max(1)).min(BEHIND)
+}
+
+/// Once the requested frames are in: the [`BEHIND`] frames before `frame_idx` decoded into the
+/// cache (one seek, then in order), giving way at once to a new request, which is returned.
+/// Errors are left to a request for that frame to report.
+fn fill_behind(
+    source: &mut dyn FrameSource,
+    cache: &Mutex<FrameCache>,
+    rx: &Receiver<Request>,
+    frame_idx: usize,
+) -> Option<Request> {
+    let frame_bytes = source.info().width * source.info().height * 3;
+    let first_missing = {
+        let c = cache.lock().ok()?;
+        let from = frame_idx.saturating_sub(behind_for(c.budget_bytes, frame_bytes));
+        (from..frame_idx).find(|&k| !c.contains(k))?
+    };
+    for k in first_missing..frame_idx {
+        if let Ok(r) = rx.try_recv() {
+            return Some(r);
+        }
+        if cache.lock().map(|c| c.contains(k)).unwrap_or(true) {
+            continue;
+        }
+        match source.read_frame(k) {
+            Ok(img) => {
+                if let Ok(mut c) = cache.lock() {
+                    c.insert(k, Arc::new(img));
+                }
+            }
+            Err(_) => return None,
+        }
+    }
+    None
+}
+
 /// Serves frames of one source from a worker thread named `frames`.
 pub struct FrameServer {
     info: SourceInfo,
@@ -144,6 +188,7 @@ impl FrameServer {
                     req = r;
                 }
                 let end = (req.frame_idx + 1 + req.ahead).min(frame_count.max(req.frame_idx + 1));
+                let mut failed = false;
                 for k in req.frame_idx..end {
                     if k > req.frame_idx {
                         // Prefetching: give way to a newer request at once.
@@ -168,9 +213,13 @@ impl FrameServer {
                         Err(e) => {
                             let _ = etx.send((k, e.to_string()));
                             notify();
+                            failed = true;
                             break;
                         }
                     }
+                }
+                if pending.is_none() && !failed {
+                    pending = fill_behind(&mut *source, &c, &rx, req.frame_idx);
                 }
             }
         };
@@ -197,11 +246,15 @@ impl FrameServer {
     pub fn get(&mut self, frame_idx: usize, ahead: usize) -> Option<Arc<ColorImage>> {
         // One look at the cache: the frame, and whether the next ones (half of `ahead`) are in.
         let last = (frame_idx + ahead / 2).min(self.info.frame_count.saturating_sub(1));
+        let frame_bytes = self.info.width * self.info.height * 3;
         let (hit, need_prefetch) = match self.cache.lock() {
             Ok(mut c) => {
                 let hit = c.get(frame_idx);
                 let missing = ahead > 0 && !(frame_idx + 1..=last).all(|k| c.contains(k));
-                (hit, missing)
+                // Half the frames kept behind stepped through: the worker decodes more.
+                let back = frame_idx.saturating_sub(behind_for(c.budget_bytes, frame_bytes) / 2);
+                let behind = back < frame_idx && !c.contains(back);
+                (hit, missing || behind)
             }
             Err(_) => (None, false),
         };
@@ -274,6 +327,29 @@ mod tests {
             tiny.contains(5),
             "the newest frame stays even alone over budget"
         );
+    }
+
+    #[test]
+    fn the_frames_before_the_playhead_are_decoded_once_the_server_is_idle() {
+        let spec = crate::video::synth::three_objects_scene(None);
+        let mut server = FrameServer::new(Box::new(spec.source()), 400 * 320 * 240 * 3, || {});
+        let k = 150;
+        assert!(server.get_blocking(k, Duration::from_secs(20)).is_some());
+        // Without another request the worker fills the frames behind.
+        let start = Instant::now();
+        let all_in = |s: &FrameServer| {
+            let c = s.cache.lock().unwrap();
+            (k - BEHIND..k).all(|j| c.contains(j))
+        };
+        while !all_in(&server) {
+            assert!(start.elapsed() < Duration::from_secs(20), "not filled");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        // Stepping back: every frame there at once, and exact.
+        for j in (k - BEHIND..k).rev() {
+            let f = server.get(j, 0).expect("served from the cache");
+            assert!(*f == spec.frame(j), "frame {j}");
+        }
     }
 
     #[test]

@@ -1,16 +1,21 @@
-//! Files in and out that need more of the app than one panel's state: the file dialogs (native
-//! or the in-app chooser), another tracker's results, ground truth's class, the evaluation's
-//! export.
+//! Files in and out that need more of the app than one panel's state: opening a clip (with its
+//! project), ground truth and the label file, the file dialogs (native or the in-app chooser),
+//! another tracker's results, ground truth's class, the evaluation's export.
 
 use crate::app::command::Command;
 use crate::app::dialogs::{self, Mode, Purpose};
 use crate::app::foreign::ForeignResults;
 use crate::app::project;
 use crate::app::{chooser::Chooser, eval_panel, gt_class, TrafficscopeApp};
+use crate::app::{labels, regions, Clip, ViewTransform};
 use std::path::Path;
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
 use trafficscope::class::Class;
 use trafficscope::eval::report::{render, ReportFormat};
+use trafficscope::ground_truth;
 use trafficscope::labelling::project::ClipProject;
+use trafficscope::viewer::frames::FrameServer;
+use trafficscope::viewer::playback::TimeControl;
 
 impl TrafficscopeApp {
     /// Asks for a file for `purpose`: the native dialog when it can open, else the in-app chooser;
@@ -87,7 +92,11 @@ impl TrafficscopeApp {
             }
         };
         let Some(format) = format else {
+            let rows = text.lines().count();
             ctx.copy_text(text);
+            self.notice = Some(format!(
+                "Copied the evaluation table ({rows} lines of Markdown) to the clipboard."
+            ));
             return;
         };
         self.choose(Purpose::ExportEval(format));
@@ -115,11 +124,26 @@ impl TrafficscopeApp {
     /// Restores what [`project::load`] found, once the clip is open: the ground truth and the
     /// label file (the lines, regions and parameters were taken when the clip was opened).
     pub(crate) fn restore_project_files(&mut self, p: &ClipProject) {
-        if let Some(g) = p.ground_truth.as_ref().filter(|g| g.exists()) {
-            self.load_ground_truth(g);
+        use trafficscope::labelling::project::resolve;
+        let clip = p.clip.clone();
+        if let Some(g) = p.ground_truth.as_ref().map(|g| resolve(&clip, g)) {
+            if g.exists() {
+                self.load_ground_truth(&g);
+            } else {
+                self.error = Some(format!(
+                    "The clip's project names the ground truth {}, which is not there: load it again (File > Load ground truth…).",
+                    g.display()
+                ));
+            }
         }
-        if let Some(l) = &p.label_file {
-            self.use_label_file(l);
+        if let Some(l) = p.label_file.as_ref().map(|l| resolve(&clip, l)) {
+            if !l.exists() && p.label_file.as_ref().is_some_and(|f| f.is_relative()) {
+                self.error = Some(format!(
+                    "The clip's project names the label file {}, which is not there.",
+                    l.display()
+                ));
+            }
+            self.use_label_file(&l);
         }
         self.project.last = project::snapshot(self.clip.as_ref(), &self.lines, &self.regions);
     }
@@ -128,5 +152,243 @@ impl TrafficscopeApp {
     pub(crate) fn autosave_project(&mut self) {
         let clip = self.clip.as_ref();
         project::autosave(&mut self.project, clip, &self.lines, &self.regions);
+    }
+
+    /// Opens a clip: the viewer's frame server and the background analysis. On failure the
+    /// message is shown and the current clip stays.
+    pub fn open(&mut self, path: &Path) {
+        // Kept absolute: the project, Recent and the title do not depend on the folder the app
+        // was started from.
+        let path = &trafficscope::labelling::project::absolute(path);
+        // Unsaved labels of the clip open now are saved first (or kept in a recovery file).
+        let rescued = self.rescue_labels();
+        let source = match trafficscope::video::open(path) {
+            Ok(s) => s,
+            Err(e) => {
+                self.error = Some(match rescued {
+                    Some(m) => format!("Cannot open the clip: {e}. {m}"),
+                    None => format!("Cannot open the clip: {e}"),
+                });
+                return;
+            }
+        };
+        let info = source.info().clone();
+        // What was set up on this clip before: its parameters, regions and lines now, its
+        // files once it is open.
+        let mut problem = None;
+        let kept = project::load(&self.project, &mut problem, path);
+        let (params, params_origin) = self.params_for(kept.as_ref(), &mut problem);
+        let ctx = self.egui_ctx.clone();
+        let frames = FrameServer::new(
+            source,
+            self.settings.frame_cache_mib * 1024 * 1024,
+            move || ctx.request_repaint(),
+        );
+        let ctx = self.egui_ctx.clone();
+        self.regions = regions::RegionsState::for_clip(path, info.width, info.height);
+        if let Some(k) = &kept {
+            self.regions.file = k.regions.clone();
+        }
+        let roi = self.regions.roi(info.width, info.height).ok().flatten();
+        let analysis =
+            AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
+                ctx.request_repaint()
+            });
+        self.clip = Some(Clip {
+            path: path.to_path_buf(),
+            data_dir: self.data_dir.clone(),
+            time: TimeControl::new(info.frame_count, info.fps),
+            info,
+            frames,
+            analysis: Some(analysis),
+            store: AnalysisStore::default(),
+            params,
+            params_origin,
+            shown: None,
+            texture: None,
+            texture_frame: None,
+            texture_picture: Default::default(),
+            mask_texture: None,
+            mask_frame: None,
+            selected: None,
+            hovered: None,
+            view: ViewTransform::default(),
+            image_rect: None,
+            ground_truth: None,
+            ground_truth_path: None,
+            labels: None,
+            labels_seen: 0,
+            labels_revision: 0,
+            preview: None,
+            pinned: None,
+            show_pinned: false,
+            comparison: None,
+            generation: 0,
+            tags_drawn: Vec::new(),
+            foreign: None,
+            settled: None,
+            preview_tried: None,
+        });
+        self.settings.remember(path);
+        // Whatever went wrong with the project, and where unsaved labels of the last clip went.
+        self.error = match (problem, rescued) {
+            (Some(a), Some(b)) => Some(format!("{a} {b}")),
+            (a, b) => a.or(b),
+        };
+        self.labelling.question = None;
+        self.labelling.draft_sources.clear();
+        self.labelling.draft_window = None;
+        // The evaluation window follows the new clip's labels until one is chosen.
+        self.eval.asked = None;
+        self.labelling.selected = None;
+        self.labelling.gesture = None;
+        if let Some(k) = &kept {
+            self.lines.lines = k.lines.clone();
+        }
+        self.lines.changed();
+        // Ground truth kept next to the project for this clip, if any.
+        let found = self.clip.as_ref().and_then(|clip| {
+            trafficscope::labelling::session::find_ground_truth(&clip.path, &clip.info.file_name())
+        });
+        if let Some(candidate) = found {
+            self.load_ground_truth(&candidate);
+        }
+        match &kept {
+            Some(k) => self.restore_project_files(k),
+            // The state now counts as written (a clip just opened with no project).
+            None => {
+                self.project.last =
+                    project::snapshot(self.clip.as_ref(), &self.lines, &self.regions)
+            }
+        }
+    }
+
+    /// Loads ground truth for the open clip (refused, with a message, when made for another clip).
+    /// The project's JSON becomes the clip's label file (edits are saved to it); other formats
+    /// are read, and edits to them saved to the clip's own label file.
+    pub fn load_ground_truth(&mut self, path: &Path) {
+        let class = gt_class::known_class(&self.settings, self.gt_class, path);
+        self.load_ground_truth_with(path, class);
+    }
+
+    /// [`Self::load_ground_truth`] with the class of objects in files that have none (MOT15);
+    /// without one, such a file is asked about.
+    pub fn load_ground_truth_with(
+        &mut self,
+        path: &Path,
+        class: Option<trafficscope::class::Class>,
+    ) {
+        let path = &trafficscope::labelling::project::absolute(path);
+        if self.clip.is_none() {
+            self.error = Some("Open a clip before loading its ground truth.".into());
+            return;
+        }
+        // Unsaved edits of the labels open now are saved first (or kept in a recovery file).
+        if let Some(m) = self.rescue_labels() {
+            self.error = Some(m);
+        }
+        let is_json = ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json);
+        let gt = if is_json {
+            None
+        } else {
+            let opts = ground_truth::ReadOptions {
+                class,
+                ..Default::default()
+            };
+            match ground_truth::read_ground_truth(path, &opts) {
+                Ok(gt) => {
+                    if let Some(clip) = &self.clip {
+                        if let Err(e) = gt.check_fits(&labels::clip_info(clip)) {
+                            self.error = Some(format!(
+                                "Ground truth {} is for another clip: {e}",
+                                path.display()
+                            ));
+                            return;
+                        }
+                    }
+                    Some(gt)
+                }
+                Err(e) if gt_class::needs_class(path, class) => {
+                    self.gt_question = Some(gt_class::ClassQuestion {
+                        path: path.to_path_buf(),
+                        reason: e.to_string(),
+                        remember: true,
+                    });
+                    return;
+                }
+                Err(e) => {
+                    self.error = Some(format!("Cannot load ground truth: {e}"));
+                    return;
+                }
+            }
+        };
+        let (settings, st) = (&self.settings, &mut self.labelling);
+        match labels::open_label_file(self.clip.as_mut(), settings, st, path, gt) {
+            Err(e) => self.error = Some(e),
+            Ok(()) => labels::new_boxes_like_the_labels(self.clip.as_ref(), &mut self.labelling),
+        }
+    }
+
+    /// Labels are saved to `path` (loaded from it first when it exists).
+    pub fn use_label_file(&mut self, path: &Path) {
+        let path = &trafficscope::labelling::project::absolute(path);
+        if path.exists() {
+            self.load_ground_truth(path);
+            if ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json) {
+                return;
+            }
+        }
+        let Some(clip) = self.clip.as_mut() else {
+            return;
+        };
+        // Labels imported from another format go to this file on the first edit.
+        let editor = match &clip.ground_truth {
+            Some(gt) => {
+                let mut gt = gt.clone();
+                gt.clip = Some(labels::clip_info(clip));
+                trafficscope::labelling::Editor::new(gt)
+            }
+            None => trafficscope::labelling::Editor::for_clip(labels::clip_info(clip)),
+        };
+        let l = labels::Labels::new(
+            editor,
+            trafficscope::ground_truth::store::LabelFile::new(path),
+        );
+        clip.labels_seen = l.editor.revision();
+        clip.labels = Some(l);
+        clip.ground_truth_path = Some(path.to_path_buf());
+    }
+
+    /// The parameters a clip opens with, and what they are: those given at the start at the
+    /// first open, else the clip's own (its project), else the default ones — never the last
+    /// clip's. Says so when they differ from the clip open before.
+    fn params_for(
+        &mut self,
+        kept: Option<&ClipProject>,
+        problem: &mut Option<String>,
+    ) -> (trafficscope::Params, String) {
+        let first = std::mem::take(&mut self.start_params);
+        let own = match kept.and_then(|k| k.params()) {
+            Some(Ok(p)) => Some(p),
+            Some(Err(e)) => {
+                *problem = Some(format!(
+                    "The clip's project has bad parameters ({e}); it opens with {}.",
+                    self.default_origin
+                ));
+                None
+            }
+            None => None,
+        };
+        let (params, origin) = match own.filter(|_| !first) {
+            Some(p) => (p, "the clip's own, kept in its project".to_string()),
+            None => (self.default_params.clone(), self.default_origin.clone()),
+        };
+        if let Some(before) = self.clip.as_ref().filter(|c| c.params != params) {
+            self.notice = Some(format!(
+                "Parameters: {origin} (not those of {}).",
+                before.info.file_name()
+            ));
+        }
+        (params, origin)
     }
 }

@@ -41,7 +41,7 @@ impl TrafficscopeApp {
         };
         let frame = clip.time.frame_idx + 1;
         let st = &mut self.labelling;
-        let eval_window = (self.eval.first, self.eval.last);
+        let eval_window = self.eval.window_asked();
         use LabelCmd as C;
         let is_file = matches!(cmd, C::Import(_) | C::Export(..) | C::SaveAs(_));
         let result = match cmd {

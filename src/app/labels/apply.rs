@@ -17,6 +17,16 @@ pub fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: Label
     let err = |e: trafficscope::Error| e.to_string();
     match cmd {
         C::Draw { frame, bbox } => {
+            let unlabelled = clip
+                .ground_truth
+                .as_ref()
+                .is_none_or(|g| g.objects.is_empty());
+            if unlabelled && !st.class_chosen {
+                // Nothing labelled and no class picked: the class the pipeline sees most.
+                if let Some(c) = dominant_class(clip) {
+                    st.new_label = c;
+                }
+            }
             let label = st.new_label;
             let l = ensure_labels(clip);
             let id = l.editor.add_object(label, frame, bbox).map_err(err)?;
@@ -51,6 +61,7 @@ pub fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: Label
             }
             None => {
                 st.new_label = label;
+                st.class_chosen = true;
                 Ok(Some(format!("new boxes are {}", label.name())))
             }
         },
@@ -111,35 +122,14 @@ pub fn edit_objects(
     clip: &mut Clip,
     st: &mut LabelState,
     frame: usize,
-    eval_window: (usize, usize),
+    eval_window: Option<(usize, usize)>,
     cmd: LabelCmd,
 ) -> Outcome {
     use LabelCmd as C;
     let sel = st.selected;
     let err = |e: trafficscope::Error| e.to_string();
     match cmd {
-        C::PromoteTracks { window } => {
-            let w = if window {
-                let (a, b) = eval_window;
-                if a == 0 {
-                    return Err("choose the window in the evaluation panel (E) first".into());
-                }
-                FrameRange::new(a, b.max(a)).map_err(err)?
-            } else {
-                FrameRange::new(frame, frame).map_err(err)?
-            };
-            let cands = labelling::track_candidates(&clip.store, w);
-            if cands.is_empty() {
-                return Err(format!(
-                    "the pipeline has no tracked object in frames {w} (yet)"
-                ));
-            }
-            let ids = ensure_labels(clip).editor.promote(&cands).map_err(err)?;
-            Ok(Some(format!(
-                "promoted {} track(s) in frames {w} as drafts",
-                ids.len()
-            )))
-        }
+        C::PromoteTracks { window } => promote_tracks(clip, st, frame, window, eval_window),
         C::PromoteDetections => {
             let cands = labelling::detection_candidates(&clip.store, frame, &clip.params);
             if cands.is_empty() {
@@ -248,4 +238,104 @@ pub fn label_files(clip: &mut Clip, cmd: LabelCmd) -> Outcome {
         }
         _ => Ok(None),
     }
+}
+
+/// The pipeline's tracks as drafts: in this frame (R), or in the label panel's window (Shift+R;
+/// by default the evaluation window as chosen, labelled frames or not). A track promoted before
+/// extends its draft instead of making a new object; R with an object selected extends that
+/// object with its track's box here.
+fn promote_tracks(
+    clip: &mut Clip,
+    st: &mut LabelState,
+    frame: usize,
+    window: bool,
+    eval_window: Option<(usize, usize)>,
+) -> Outcome {
+    let err = |e: trafficscope::Error| e.to_string();
+    let (a, b) = if window {
+        st.draft_window.or(eval_window).unwrap_or((frame, frame))
+    } else {
+        (frame, frame)
+    };
+    let w = FrameRange::new(a.min(b), b.max(a)).map_err(err)?;
+    let mut cands = labelling::track_candidates(&clip.store, w);
+    if cands.is_empty() {
+        return Err(format!(
+            "the pipeline has no tracked object in frames {w} (yet)"
+        ));
+    }
+    let l = ensure_labels(clip);
+    // Drafts promoted before, by the track they came from.
+    let mut into: std::collections::BTreeMap<u32, u32> = st
+        .draft_sources
+        .iter()
+        .filter(|(_, id)| l.editor.object(**id).is_some_and(|o| o.draft))
+        .map(|(s, id)| (*s, *id))
+        .collect();
+    let selected = st.selected.and_then(|id| l.editor.object(id));
+    if let (false, Some(o)) = (window, selected) {
+        let src = into
+            .iter()
+            .find(|(_, id)| **id == o.id)
+            .map(|(s, _)| *s)
+            .or_else(|| closest_track(o, frame, &cands))
+            .ok_or_else(|| {
+                format!(
+                    "no track of the pipeline in frame {frame} is object {}'s",
+                    o.id
+                )
+            })?;
+        let id = o.id;
+        cands.retain(|c| c.source_id == src);
+        if cands.is_empty() {
+            return Err(format!(
+                "track {src} (object {id}'s) is not tracked in frame {frame}"
+            ));
+        }
+        into.insert(src, id);
+    }
+    let done = l.editor.promote_into(&cands, &into).map_err(err)?;
+    let extended = done.iter().filter(|p| p.extended).count();
+    for p in &done {
+        st.draft_sources.insert(p.source_id, p.id);
+    }
+    if done.is_empty() {
+        return Ok(Some(format!(
+            "nothing new to promote in frames {w}: every track there is labelled"
+        )));
+    }
+    Ok(Some(format!(
+        "promoted tracks in frames {w}: {} new draft(s), {extended} extended",
+        done.len() - extended
+    )))
+}
+
+/// The track in this frame whose box overlaps most the object's box nearest in time (at least a
+/// little): the track an object not promoted here most likely came from.
+fn closest_track(
+    o: &trafficscope::ground_truth::GtObject,
+    frame: usize,
+    cands: &[labelling::Candidate],
+) -> Option<u32> {
+    let near = o.boxes.iter().min_by_key(|b| b.frame.abs_diff(frame))?;
+    cands
+        .iter()
+        .filter_map(|c| {
+            let b = c.boxes.iter().find(|(f, _)| *f == frame)?.1;
+            Some((c.source_id, b.iou(&near.bbox)))
+        })
+        .filter(|(_, iou)| *iou > 0.1)
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+        .map(|(id, _)| id)
+}
+
+/// The class most of the pipeline's objects have (groups left out), if it found any.
+fn dominant_class(clip: &Clip) -> Option<ground_truth::Label> {
+    let mut n = [0usize; 3];
+    for o in clip.store.objects.values().filter(|o| !o.is_group) {
+        n[o.class as usize % 3] += 1;
+    }
+    let most = (0..3).max_by_key(|&i| (n[i], 3 - i))?;
+    let classes = trafficscope::class::Class::ALL;
+    (n[most] > 0).then(|| ground_truth::Label::from(classes[most]))
 }

@@ -239,4 +239,17 @@ impl crate::app::settings::Settings {
         let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         self.label_stamps.insert(key.display().to_string(), stamp);
     }
+
+    /// Whether the label file on disk is what the app itself saved there last (for another clip
+    /// or in another window): then a change on disk is not another program's.
+    pub fn saved_here_last(&self, path: &Path) -> bool {
+        let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        match (
+            self.label_stamps.get(&key.display().to_string()),
+            Stamp::of_file(path),
+        ) {
+            (Some(known), Ok(Some(now))) => *known == now,
+            _ => false,
+        }
+    }
 }

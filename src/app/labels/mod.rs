@@ -102,8 +102,10 @@ pub enum Resolution {
 /// A question about the label file, shown in a window until answered.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Question {
-    /// A save found that someone else changed the file since it was loaded or saved here.
-    ChangedWhileOpen { path: PathBuf },
+    /// A save found that the file changed since it was loaded or saved here: by another
+    /// program, or (`by_app`) by Trafficscope itself — what it saved there last for another clip
+    /// or in another window.
+    ChangedWhileOpen { path: PathBuf, by_app: bool },
     /// The file opened is not what Trafficscope saved there last.
     ChangedSinceLastSave { path: PathBuf, has_backup: bool },
     /// The file does not parse.
@@ -122,6 +124,9 @@ pub struct LabelState {
     pub selected: Option<u32>,
     /// The class of new boxes.
     pub new_label: Label,
+    /// The user picked the class of new boxes (else it follows the clip: its labels, or what
+    /// the pipeline sees most).
+    pub class_chosen: bool,
     /// How far F / Shift+F propagate.
     pub propagate_n: i64,
     pub gesture: Option<Gesture>,
@@ -131,6 +136,12 @@ pub struct LabelState {
     pub message: Option<String>,
     /// Text of the "change id" field.
     pub id_text: String,
+    /// The frames Shift+R promotes (1-based, inclusive), when chosen in the panel; else the
+    /// evaluation window as chosen.
+    pub draft_window: Option<(usize, usize)>,
+    /// Which draft each pipeline track was promoted into (track id → object id): promoting the
+    /// track again extends that draft.
+    pub draft_sources: std::collections::BTreeMap<u32, u32>,
 }
 
 impl Default for LabelState {
@@ -139,12 +150,15 @@ impl Default for LabelState {
             mode: false,
             selected: None,
             new_label: Label::Car,
+            class_chosen: false,
             propagate_n: 10,
             gesture: None,
             gesture_seq: 0,
             question: None,
             message: None,
             id_text: String::new(),
+            draft_window: None,
+            draft_sources: Default::default(),
         }
     }
 }
@@ -180,12 +194,10 @@ pub enum GestureKind {
 
 pub use session::default_label_path;
 
-/// Where labels go when the clip's folder cannot be written: the app's data folder.
-pub fn fallback_label_path(info_file_name: &str) -> Option<PathBuf> {
-    session::fallback_label_path(
-        eframe::storage_dir("trafficscope").as_deref(),
-        info_file_name,
-    )
+/// Where labels go when the clip's folder cannot be written: the app's data folder, in a file
+/// keyed by the clip's full path (two clips of one name never share it).
+pub fn fallback_label_path(clip: &Clip) -> Option<PathBuf> {
+    session::fallback_label_path(clip.data_dir.as_deref(), &clip.path)
 }
 
 /// Where a clip's own label file goes: `ground_truth/<stem>.json` beside the clip when the
@@ -198,7 +210,7 @@ pub fn label_path_for(clip: &Clip) -> PathBuf {
     if trafficscope::files::dir_writable_by_user(dir) {
         return beside;
     }
-    fallback_label_path(&name).unwrap_or(beside)
+    fallback_label_path(clip).unwrap_or(beside)
 }
 
 /// New boxes get the class most of the clip's labelled objects have (a pedestrian clip draws
@@ -285,7 +297,7 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
     let Some(clip) = clip else {
         return;
     };
-    let clip_name = clip.info.file_name();
+    let fallback = fallback_label_path(clip);
     let Some(l) = clip.labels.as_mut() else {
         return;
     };
@@ -300,7 +312,6 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
     if parts.st.question.is_some() {
         return;
     }
-    let fallback = fallback_label_path(&clip_name);
     match l.save_or_move(now, fallback) {
         SaveOutcome::Saved => {
             if let Some(s) = l.file.stamp() {
@@ -308,7 +319,12 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
             }
         }
         SaveOutcome::ChangedOnDisk(path) => {
-            parts.st.question = Some(Question::ChangedWhileOpen { path });
+            let by_app = parts.settings.saved_here_last(&path);
+            l.save_error = Some(format!(
+                "not saved: {} changed on disk since it was loaded (see the question)",
+                path.display()
+            ));
+            parts.st.question = Some(Question::ChangedWhileOpen { path, by_app });
         }
         SaveOutcome::Moved { from, to, error } => {
             clip.ground_truth_path = Some(to.clone());
@@ -336,9 +352,9 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
 pub fn rescue(mut clip: Option<&mut Clip>, parts: &mut SaveParts<'_>) -> Option<String> {
     autosave(clip.as_deref_mut(), parts, true);
     let clip = clip?;
-    let name = clip.info.file_name();
+    let fallback = fallback_label_path(clip);
     let l = clip.labels.as_mut()?;
-    match l.rescue(fallback_label_path(&name))? {
+    match l.rescue(fallback)? {
         Ok(p) => {
             parts.st.question = None;
             Some(format!(

@@ -9,7 +9,14 @@ use trafficscope::ground_truth::{BoxKind, Label};
 
 /// The label mode's side panel: the file and its state, the class of new boxes, the selected
 /// object's tools, promotion from the pipeline, undo and redo. Pushes label commands.
-pub fn panel_ui(clip: &Clip, st: &mut LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+/// `eval_window`: the evaluation window as chosen (the default frames Shift+R promotes).
+pub fn panel_ui(
+    clip: &Clip,
+    st: &mut LabelState,
+    eval_window: Option<(usize, usize)>,
+    ui: &mut egui::Ui,
+    out: &mut Vec<Command>,
+) {
     let mut cmds: Vec<LabelCmd> = Vec::new();
     let frame = clip.time.frame_idx + 1;
     ui.heading("Labelling");
@@ -21,7 +28,8 @@ pub fn panel_ui(clip: &Clip, st: &mut LabelState, ui: &mut egui::Ui, out: &mut V
     if let Some(o) = sel {
         selected_ui(o, frame, st, ui, &mut cmds);
     }
-    pipeline_ui(ui, &mut cmds);
+    let n = clip.info.frame_count.max(1);
+    pipeline_ui(st, eval_window, (frame, n), ui, &mut cmds);
     undo_ui(clip, ui, &mut cmds);
     if let Some(m) = &st.message {
         ui.weak(m.clone());
@@ -47,8 +55,10 @@ fn file_status_ui(clip: &Clip, frame: usize, ui: &mut egui::Ui) {
             ui.add(egui::Label::new(format!("File: {}", l.file.path().display())).wrap());
             // Said only of a file the app put in its data folder (not of one given elsewhere).
             let clip_dir = clip.path.parent().filter(|d| !d.as_os_str().is_empty());
-            let in_data =
-                crate::app::dialogs::data_dir().is_some_and(|d| l.file.path().starts_with(d));
+            let in_data = clip
+                .data_dir
+                .as_ref()
+                .is_some_and(|d| l.file.path().starts_with(d));
             if in_data && clip_dir.is_some_and(|d| !l.file.path().starts_with(d)) {
                 ui.add(
                     egui::Label::new(
@@ -204,16 +214,43 @@ fn selected_ui(
 }
 
 /// Promotion of the pipeline's results as drafts, and the whole-frame tools.
-fn pipeline_ui(ui: &mut egui::Ui, cmds: &mut Vec<LabelCmd>) {
+/// `(frame, frame count)`: the current frame and the clip's length.
+fn pipeline_ui(
+    st: &mut LabelState,
+    eval_window: Option<(usize, usize)>,
+    (frame, n): (usize, usize),
+    ui: &mut egui::Ui,
+    cmds: &mut Vec<LabelCmd>,
+) {
     ui.separator();
     ui.label("From the pipeline, as drafts to correct:");
+    // The frames Shift+R promotes: chosen here, else the evaluation window as chosen (labelled
+    // frames or not).
+    let (mut a, mut b) = st.draft_window.or(eval_window).unwrap_or((frame, frame));
+    ui.horizontal(|ui| {
+        let la = ui.label("Window: frames");
+        let ra = ui
+            .add(egui::DragValue::new(&mut a).range(1..=n))
+            .labelled_by(la.id);
+        let lb = ui.label("through");
+        let rb = ui
+            .add(egui::DragValue::new(&mut b).range(1..=n))
+            .labelled_by(lb.id);
+        if ra.changed() || rb.changed() {
+            st.draft_window = Some((a.min(b), a.max(b)));
+        }
+    });
     ui.horizontal_wrapped(|ui| {
-        if ui.button("Tracks here (R)").clicked() {
+        if ui
+            .button("Tracks here (R)")
+            .on_hover_text("with an object selected: its track's box here, added to it")
+            .clicked()
+        {
             cmds.push(LabelCmd::PromoteTracks { window: false });
         }
         if ui
-            .button("Tracks in window (Shift+R)")
-            .on_hover_text("the evaluation panel's window")
+            .button(format!("Tracks in {}–{} (Shift+R)", a.min(b), a.max(b)))
+            .on_hover_text("tracks promoted before extend their drafts")
             .clicked()
         {
             cmds.push(LabelCmd::PromoteTracks { window: true });
@@ -280,8 +317,12 @@ pub fn question_ui(st: &LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     let mut answer = None;
     egui::Window::new("Label file").collapsible(false).resizable(false).anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0]).show(ui.ctx(), |ui| {
         match &q {
-            Question::ChangedWhileOpen { path } => {
-                ui.label(format!("{} was changed on disk by another program since Trafficscope loaded or saved it.", path.display()));
+            Question::ChangedWhileOpen { path, by_app } => {
+                ui.label(if *by_app {
+                    format!("{} was saved by Trafficscope itself (for another clip, or in another window) since this clip's labels were loaded or saved.", path.display())
+                } else {
+                    format!("{} was changed on disk by another program since Trafficscope loaded or saved it.", path.display())
+                });
                 ui.label("Your labels are not saved until you choose:");
                 ui.horizontal(|ui| {
                     if ui.button("Save mine over it").on_hover_text("the version on disk is kept as the .bak backup").clicked() {

@@ -1,7 +1,10 @@
 //! The app's kittest scenarios (the real app, driven by pointer and key events, headless).
 
+mod apart;
 mod app;
+mod drafts;
 mod follow;
+mod frame_stays;
 mod labels;
 mod lanes;
 mod objects;
@@ -12,5 +15,6 @@ mod rerun_view;
 mod results;
 mod robust;
 mod rough;
+mod smaller;
 mod support;
 mod tune;

@@ -1,0 +1,126 @@
+//! Drafts anywhere: the pipeline's tracks promoted for any window of frames (labelled or not),
+//! R extending the selected draft instead of making unlinked objects, and the evaluation
+//! window following the labels as they grow until one is chosen.
+
+use super::support::{analysed, app_harness, bundled, clip, shown};
+use crate::app::labels::LabelCmd;
+use crate::app::*;
+use egui::{Key, Modifiers};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use trafficscope::geometry::BBox;
+
+fn go_to(h: &mut Harness<'static, TrafficscopeApp>, frame: usize) {
+    h.state_mut().command(Command::GoTo(frame));
+    h.step();
+    shown(h);
+    h.step();
+}
+
+fn objects(h: &Harness<'static, TrafficscopeApp>) -> Vec<trafficscope::ground_truth::GtObject> {
+    clip(h)
+        .labels
+        .as_ref()
+        .map(|l| l.editor.objects().cloned().collect())
+        .unwrap_or_default()
+}
+
+#[test]
+fn tracks_are_promoted_where_nothing_is_labelled_and_r_extends_the_selected_draft() {
+    // The clip alone in a folder: nothing labelled anywhere.
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("clip").join("highway.mp4");
+    std::fs::create_dir_all(copy.parent().unwrap()).unwrap();
+    std::fs::copy(bundled(), &copy).unwrap();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(copy),
+            label_file: Some(dir.path().join("labels.json")),
+            label_mode: true,
+            frame_no: Some(101),
+            ..Default::default()
+        },
+    );
+    analysed(&mut h);
+    shown(&mut h);
+    // One box at frame 101, the evaluation open, then boxes up to frame 110: the window follows
+    // the labels (101–110), not the first box alone.
+    let draw = |h: &mut Harness<'static, TrafficscopeApp>, frame: usize| {
+        h.state_mut().command(Command::Label(LabelCmd::Draw {
+            frame,
+            bbox: BBox::new(5.0, 5.0, 12.0, 12.0),
+        }));
+        h.step();
+    };
+    draw(&mut h, 101);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    assert_eq!((h.state().eval.first, h.state().eval.last), (101, 101));
+    for f in 102..=110 {
+        draw(&mut h, f);
+    }
+    h.run_steps(3);
+    assert_eq!((h.state().eval.first, h.state().eval.last), (101, 110));
+
+    // A window where nothing is labelled (the evaluation scores labelled frames only): Shift+R
+    // promotes the tracks of the frames asked for.
+    // (what the panel's "Window: frames A through B" fields set)
+    h.state_mut().labelling.draft_window = Some((301, 310));
+    h.run_steps(2);
+    h.get_by_label_contains("Tracks in 301–310");
+    go_to(&mut h, 305);
+    h.key_press_modifiers(Modifiers::SHIFT, Key::R);
+    h.run_steps(3);
+    let drafts: Vec<_> = objects(&h).into_iter().filter(|o| o.draft).collect();
+    assert!(!drafts.is_empty(), "{:?}", h.state().labelling.message);
+    for o in &drafts {
+        assert!(
+            o.boxes.iter().all(|b| (301..=310).contains(&b.frame)),
+            "object {} has boxes outside 301–310",
+            o.id
+        );
+    }
+
+    // A draft whose track goes on after frame 310, selected; R at frame 311 extends it.
+    let store = &clip(&h).store;
+    let (_, id) = h
+        .state()
+        .labelling
+        .draft_sources
+        .iter()
+        .map(|(s, i)| (*s, *i))
+        .find(|(s, _)| {
+            store.records[310]
+                .objects
+                .iter()
+                .any(|o| o.id == *s && o.detected && !o.is_group)
+        })
+        .expect("a promoted track still tracked at frame 311");
+    let before = objects(&h).len();
+    go_to(&mut h, 311);
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Select(Some(id))));
+    h.step();
+    h.key_press(Key::R);
+    h.run_steps(3);
+    assert_eq!(objects(&h).len(), before, "R made a new object");
+    let o = objects(&h).into_iter().find(|o| o.id == id).unwrap();
+    assert!(o.box_at(311).is_some(), "{:?}", h.state().labelling.message);
+
+    // R with nothing selected at frame 312: the tracks promoted before extend their drafts.
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Select(None)));
+    go_to(&mut h, 312);
+    h.key_press(Key::R);
+    h.run_steps(3);
+    let promoted: std::collections::BTreeSet<u32> = h
+        .state()
+        .labelling
+        .draft_sources
+        .values()
+        .copied()
+        .collect();
+    let drafts = objects(&h).iter().filter(|o| o.draft).count();
+    assert_eq!(drafts, promoted.len(), "one draft per track");
+}
