@@ -242,8 +242,8 @@ pub fn label_files(clip: &mut Clip, cmd: LabelCmd) -> Outcome {
 
 /// The pipeline's tracks as drafts: in this frame (R), or in the label panel's window (Shift+R;
 /// by default the evaluation window as chosen, labelled frames or not). A track promoted before
-/// extends its draft instead of making a new object; R with an object selected extends that
-/// object with its track's box here.
+/// extends its draft instead of making a new object; R with a draft selected extends that draft
+/// with its track's box here.
 fn promote_tracks(
     clip: &mut Clip,
     st: &mut LabelState,
@@ -272,7 +272,10 @@ fn promote_tracks(
         .filter(|(_, id)| l.editor.object(**id).is_some_and(|o| o.draft))
         .map(|(s, id)| (*s, *id))
         .collect();
-    let selected = st.selected.and_then(|id| l.editor.object(id));
+    let selected = st
+        .selected
+        .and_then(|id| l.editor.object(id))
+        .filter(|o| o.draft);
     if let (false, Some(o)) = (window, selected) {
         let src = into
             .iter()

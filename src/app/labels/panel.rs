@@ -243,7 +243,7 @@ fn pipeline_ui(
     ui.horizontal_wrapped(|ui| {
         if ui
             .button("Tracks here (R)")
-            .on_hover_text("with an object selected: its track's box here, added to it")
+            .on_hover_text("with a draft selected: its track's box here, added to it")
             .clicked()
         {
             cmds.push(LabelCmd::PromoteTracks { window: false });

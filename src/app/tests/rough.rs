@@ -191,8 +191,12 @@ fn labels_of_a_clip_in_a_read_only_folder_go_to_the_data_folder() {
     std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
     assert!(!path.starts_with(dir.path()), "{}", path.display());
     assert!(!dir.path().join("ground_truth").exists());
+    // Keyed by the clip's full path: `labels/<stem>-<hash>.json`.
+    let file_name = path.file_name().unwrap().to_string_lossy().into_owned();
     assert!(
-        path.ends_with(format!("labels/{name}.json")),
+        path.parent().is_some_and(|d| d.ends_with("labels"))
+            && file_name.starts_with(&format!("{name}-"))
+            && file_name.ends_with(".json"),
         "{}",
         path.display()
     );
