@@ -240,8 +240,22 @@ pub fn next_issue(st: &EvalState, kind: IssueKind, from: usize, forward: bool) -
 }
 
 /// Highlights the boxes behind this frame's false positives, misses, wrong classes and ID
-/// switches.
-pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, frame: usize) {
+/// switches. `results`: another tracker's results are scored (its ids are `R17`, as their tags
+/// say), else the pipeline's tracks.
+pub fn draw_highlights(
+    st: &EvalState,
+    painter: &egui::Painter,
+    m: &Mapping,
+    frame: usize,
+    results: bool,
+) {
+    let who = |id: &u32| {
+        if results {
+            format!("R{id}")
+        } else {
+            format!("track {id}")
+        }
+    };
     let Some((_, issues)) = st.issues.as_ref() else {
         return;
     };
@@ -261,7 +275,7 @@ pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, fra
         });
     };
     for (id, b) in &i.false_positives {
-        mark(b, theme::EVAL_FP, format!("FP: track {id}"));
+        mark(b, theme::EVAL_FP, format!("FP: {}", who(id)));
     }
     for (id, b) in &i.misses {
         mark(b, theme::EVAL_MISS, format!("missed: GT {id}"));
@@ -270,14 +284,14 @@ pub fn draw_highlights(st: &EvalState, painter: &egui::Painter, m: &Mapping, fra
         mark(
             b,
             theme::EVAL_CLASS,
-            format!("wrong class: GT {g} / track {p}"),
+            format!("wrong class: GT {g} / {}", who(p)),
         );
     }
     for (g, p, b) in &i.id_switches {
         mark(
             b,
             theme::EVAL_IDSW,
-            format!("ID switch: GT {g} now track {p}"),
+            format!("ID switch: GT {g} now {}", who(p)),
         );
     }
 }

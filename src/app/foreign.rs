@@ -85,11 +85,17 @@ pub fn draw(
         let rect = m.to_screen(&d.bbox);
         painter.rect_stroke(rect, 0.0, Stroke::new(2.0, colour), StrokeKind::Outside);
         let class = d.class.map_or("?", |c| c.name());
-        let style = TagStyle::on(colour, font.clone());
+        // A result's tag: a magenta pill with white text inside its box's bottom-left corner
+        // (bound to it), unlike the pipeline's tags and the labels'.
+        let style = TagStyle {
+            text: egui::Color32::WHITE,
+            rounding: 6.0,
+            ..TagStyle::on(colour, font.clone())
+        };
         tag(painter, format!("R{} {class}", d.id), &style, |size| {
             Pos2::new(
-                rect.left(),
-                rect.bottom().min(m.image_rect.bottom() - size.y),
+                rect.left() + 1.0,
+                (rect.bottom() - size.y - 1.0).max(rect.top()),
             )
         });
     }

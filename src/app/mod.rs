@@ -316,7 +316,10 @@ impl TrafficscopeApp {
             self.error = Some(format!("Warning: {}", w.join("; ")));
         }
         for (k, e) in clip.frames.take_errors() {
-            self.error = Some(format!("Cannot decode frame {}: {e}", k + 1));
+            // A frame past the end of a truncated file: the truncation warning says it all.
+            if k < clip.info.frame_count {
+                self.error = Some(format!("Cannot decode frame {}: {e}", k + 1));
+            }
         }
         // Advance only once the current frame is on screen, so no frame is skipped unseen.
         if clip.time.playing && clip.is_current_shown() {

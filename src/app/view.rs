@@ -210,7 +210,8 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         }
         draw_ground_truth_tags(&c, gt_tags);
         if app.eval.open {
-            super::eval_panel::draw_highlights(app.eval, &painter, &m, shown_idx + 1);
+            let results = clip.foreign.is_some();
+            super::eval_panel::draw_highlights(app.eval, &painter, &m, shown_idx + 1, results);
         }
         if label_mode {
             super::labels::draw(clip, app.labelling, &painter, &m, shown_idx + 1);

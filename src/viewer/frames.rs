@@ -352,6 +352,50 @@ mod tests {
         }
     }
 
+    /// Step-back latency on a real clip (PETS vtest.avi), as in the app: a frame shown after a
+    /// seek, a second to look at it, then Left pressed five times (100 ms apart); with a budget
+    /// too small to keep frames behind the playhead (as before they were kept) and with the
+    /// default one. A measurement: `cargo test --lib step_back_latency -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn step_back_latency() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/data/pets2009-s2l1/vtest.avi");
+        if !path.exists() {
+            eprintln!("skipped: {} is not here", path.display());
+            return;
+        }
+        for (name, budget) in [
+            ("none kept behind", 3 * 768 * 576 * 3),
+            ("default", 512 << 20),
+        ] {
+            let source = crate::video::open(&path).expect("vtest opens");
+            let mut server = FrameServer::new(source, budget, || {});
+            let mut times = Vec::new();
+            for k in [110usize, 250, 400, 600] {
+                server
+                    .get_blocking(k, Duration::from_secs(60))
+                    .expect("frame");
+                std::thread::sleep(Duration::from_millis(1000));
+                for j in 1..=5 {
+                    let t = Instant::now();
+                    server
+                        .get_blocking(k - j, Duration::from_secs(60))
+                        .expect("frame");
+                    times.push(t.elapsed().as_secs_f64() * 1000.0);
+                    std::thread::sleep(Duration::from_millis(100));
+                }
+            }
+            times.sort_by(|a, b| a.total_cmp(b));
+            println!(
+                "{{\"behind\": {name:?}, \"steps\": {}, \"median_ms\": {:.1}, \"max_ms\": {:.1}}}",
+                times.len(),
+                times[times.len() / 2],
+                times[times.len() - 1]
+            );
+        }
+    }
+
     #[test]
     fn server_gives_the_exact_frames_of_the_source() {
         let spec = crate::video::synth::three_objects_scene(None);

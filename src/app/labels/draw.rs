@@ -5,7 +5,7 @@ use super::*;
 use crate::app::clip::Clip;
 use crate::app::paint::{dashed_rect, tag, Mapping, TagStyle};
 use crate::app::theme;
-use egui::{Color32, Pos2, Rect, Stroke, StrokeKind, Vec2};
+use egui::{Color32, Rect, Stroke, StrokeKind, Vec2};
 use trafficscope::ground_truth::{self, BoxKind, Label};
 
 fn label_color(label: Label) -> Color32 {
@@ -61,15 +61,21 @@ pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, 
         if o.draft {
             painter.rect_filled(r, 0.0, theme::DRAFT.gamma_multiply(0.15));
         }
-        let mut text = format!("{} {}", o.id, o.label.name());
+        // A label's tag: `G<id>`, the class's colour on dark, inside its box's top-left corner
+        // (bound to it, never beside a neighbour's), unlike the pipeline's filled tags.
+        let mut text = format!("G{} {}", o.id, o.label.name());
         if b.kind == BoxKind::Interpolated {
             text.push_str(" interp.");
         }
         if o.draft {
             text.push_str(" draft");
         }
-        let style = TagStyle::on(tag_color, font.clone());
-        tag(painter, text, &style, |_| Pos2::new(r.left(), r.bottom()));
+        let style = TagStyle {
+            text: tag_color,
+            rounding: 3.0,
+            ..TagStyle::on(Color32::from_black_alpha(200), font.clone())
+        };
+        tag(painter, text, &style, |_| r.left_top() + Vec2::splat(1.0));
         if selected && gesture_id.is_none_or(|g| g == o.id) {
             for (h, _) in handles(r) {
                 painter.rect_filled(

@@ -105,6 +105,19 @@ fn a_truncated_video_opens_and_its_analysis_warns_where_decoding_stopped() {
     });
     let c = h.state().clip.as_ref().unwrap();
     assert_eq!(c.shown.as_ref().map(|(k, _)| *k), Some(done - 1));
+    // A frame past the end asked for (End pressed before the truncation was known): its
+    // decoding error does not replace the truncation warning.
+    if let Some(c) = h.state_mut().clip.as_mut() {
+        let _ = c.frames.get(done + 5, 0);
+    }
+    for _ in 0..100 {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        h.step();
+    }
+    error_of(
+        h.state(),
+        &["Warning:", &format!("decoding stopped after frame {done}")],
+    );
 }
 
 #[test]
