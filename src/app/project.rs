@@ -97,17 +97,20 @@ pub fn load(st: &ProjectState, error: &mut Option<String>, clip: &Path) -> Optio
 }
 
 /// What the parameters of a clip with none of its own are: those given at the start (`start`),
-/// else the default preset.
+/// else the default preset (named as the panel's preset menu names it).
 pub fn default_origin(start: Option<&trafficscope::Params>) -> String {
-    use trafficscope::params::{DEFAULT_PRESET, PRESETS};
+    use trafficscope::params::{presets::find, DEFAULT_PRESET, PRESETS};
     match start {
-        None => format!("the default preset ({DEFAULT_PRESET}); the clip has none of its own"),
+        None => {
+            let name = find(DEFAULT_PRESET).map_or(DEFAULT_PRESET, |p| p.label);
+            format!("the default preset, {name} (the clip has none of its own)")
+        }
         Some(p) => match PRESETS.iter().find(|k| k.params() == *p) {
             Some(k) => format!(
-                "the preset given at the start ({}); the clip has none of its own",
+                "the preset given at the start, {} (the clip has none of its own)",
                 k.label
             ),
-            None => "the parameters given at the start; the clip has none of its own".into(),
+            None => "the parameters given at the start (the clip has none of its own)".into(),
         },
     }
 }

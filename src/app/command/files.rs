@@ -385,7 +385,7 @@ impl TrafficscopeApp {
         };
         if let Some(before) = self.clip.as_ref().filter(|c| c.params != params) {
             self.notice = Some(format!(
-                "Parameters: {origin} (not those of {}).",
+                "Parameters: {origin}; the last clip, {}, had others.",
                 before.info.file_name()
             ));
         }

@@ -258,10 +258,11 @@ fn promote_tracks(
         (frame, frame)
     };
     let w = FrameRange::new(a.min(b), b.max(a)).map_err(err)?;
+    let frames = format!("{}–{}", w.first, w.last);
     let mut cands = labelling::track_candidates(&clip.store, w);
     if cands.is_empty() {
         return Err(format!(
-            "the pipeline has no tracked object in frames {w} (yet)"
+            "the pipeline has no tracked object in frames {frames} (yet)"
         ));
     }
     let l = ensure_labels(clip);
@@ -304,11 +305,11 @@ fn promote_tracks(
     }
     if done.is_empty() {
         return Ok(Some(format!(
-            "nothing new to promote in frames {w}: every track there is labelled"
+            "nothing new to promote in frames {frames}: every track there is labelled"
         )));
     }
     Ok(Some(format!(
-        "promoted tracks in frames {w}: {} new draft(s), {extended} extended",
+        "promoted tracks in frames {frames}: {} new draft(s), {extended} extended",
         done.len() - extended
     )))
 }
