@@ -178,7 +178,8 @@ fn settings_ui(s: &TuneState, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     }
 }
 
-fn result_ui(r: &TuneResult, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+/// `pinned`: a set is pinned as A already (Use as B keeps it).
+fn result_ui(r: &TuneResult, pinned: bool, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let h = |v: Option<f64>| v.map(|v| format!("{v:.3}")).unwrap_or_else(|| "–".into());
     egui::Grid::new("tune_result").striped(true).show(ui, |ui| {
         ui.label("");
@@ -222,12 +223,17 @@ fn result_ui(r: &TuneResult, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
         ui.weak("No change scored better than the start point.");
     } else if ui
         .button("Use as B")
-        .on_hover_text(
-            "Pin the current parameters as A and use the tuned ones (B); Save… keeps them",
-        )
+        .on_hover_text(if pinned {
+            "Use the tuned parameters (B); the pinned A stays; Save… keeps them"
+        } else {
+            "Pin the current parameters as A and use the tuned ones (B); Save… keeps them"
+        })
         .clicked()
     {
-        cmds.push(Command::PinA);
+        // A set pinned already stays A (it is not replaced without a word).
+        if !pinned {
+            cmds.push(Command::PinA);
+        }
         cmds.push(Command::SetParams(r.best.params.clone()));
     }
 }
@@ -272,7 +278,7 @@ pub fn tune_ui(clip: &Clip, s: &TuneState, ui: &mut egui::Ui, cmds: &mut Vec<Com
                 Some(Err(e)) => {
                     ui.colored_label(theme::ERROR_TEXT, format!("Tuning failed: {e}"));
                 }
-                Some(Ok(r)) => result_ui(&r, ui, cmds),
+                Some(Ok(r)) => result_ui(&r, clip.pinned.is_some(), ui, cmds),
                 None => {}
             }
         });
