@@ -73,7 +73,18 @@ fn tuning_runs_on_a_worker_and_its_result_lands_as_b() {
     assert_eq!(c.params, r.best.params, "B is the tuned set");
     assert_eq!(
         c.pinned.as_ref().map(|p| p.params.clone()),
-        Some(start),
+        Some(start.clone()),
         "A is the set the search started from"
     );
+    // Other parameters tried, then Use as B again: the pinned A stays (it is not replaced by
+    // whatever is in use without a word).
+    let mut other = r.best.params.clone();
+    other.set("c", 3.0).unwrap();
+    h.state_mut().command(Command::SetParams(other));
+    h.run_steps(2);
+    h.get_by_label("Use as B").click();
+    h.run_steps(2);
+    let c = clip(&h);
+    assert_eq!(c.params, r.best.params);
+    assert_eq!(c.pinned.as_ref().map(|p| p.params.clone()), Some(start));
 }
