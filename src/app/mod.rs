@@ -468,6 +468,12 @@ impl eframe::App for TrafficscopeApp {
         self.apply_commands(&ctx);
     }
 
+    /// Settings (and labels, projects) are written every few seconds, so that little is lost
+    /// when the app is killed rather than closed.
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(5)
+    }
+
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.autosave_labels(true);
         self.autosave_project();

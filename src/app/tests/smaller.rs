@@ -1,6 +1,6 @@
 //! The smaller rough edges: fine slider steps on every slider, an exported `lines.json` loaded
 //! back as lines, Escape closing a menu, new boxes of the clip's class, the object list's count,
-//! the Copy confirmation.
+//! the Copy confirmation, settings written every few seconds.
 
 use super::support::{analysed, app_harness, bundled, clip, shown};
 use crate::app::labels::LabelCmd;
@@ -171,4 +171,12 @@ fn copying_the_evaluation_table_says_so() {
     h.run_steps(3);
     let n = h.state().notice.clone().unwrap_or_default();
     assert!(n.contains("Copied the evaluation table"), "{n:?}");
+}
+
+#[test]
+fn settings_are_written_every_few_seconds_not_only_at_quit() {
+    let h = harness();
+    // eframe calls `save` at this interval: a kill loses at most that much.
+    let every = eframe::App::auto_save_interval(h.state());
+    assert!(every <= std::time::Duration::from_secs(5), "{every:?}");
 }
