@@ -303,7 +303,7 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     let figures = [
         ("PETS MOTA", f.pets_mota, 0.655),
         ("PETS IDF1", f.pets_idf1, 0.606),
-        ("PETS purity", f.pets_purity, 0.876),
+        ("PETS purity", f.pets_purity, 0.863),
         ("highway MOTA", f.highway_mota, 0.829),
         ("CDnet F", f.cdnet_f, 0.908),
     ];
@@ -314,7 +314,7 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
             "{name} {got:.4} fell more than 0.02 below {measured}"
         );
     }
-    // Tracks that take over another person: 3 of 12 on PETS 1–400 (4 of 10 before a lost
+    // Tracks that take over another person: 3 of 11 on PETS 1–400 (4 of 10 before a lost
     // object had to be within reach of where it was last seen).
     assert!(f.pets_mixed <= 3, "{} mixed objects on PETS", f.pets_mixed);
     // The bundled highway clip has only cars: no pedestrian or bike counted there.

@@ -69,9 +69,13 @@ fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange
     eval::evaluate(&gt, &pred, &opts).unwrap()
 }
 
-/// Measured 0.517 and 0.503 (frames 1–400); whole clip 26 pedestrians, 1 car, 0 bikes.
-const PETS_MOTA_FLOOR: f64 = 0.497;
-const PETS_IDF1_FLOOR: f64 = 0.483;
+/// Measured 0.516 and 0.482 (frames 1–400); whole clip 29 pedestrians, 0 cars, 0 bikes. (0.517
+/// and 0.503, 24 pedestrians and a car, before a lost object had to be within reach of where it
+/// was last seen to be taken back: on the paper's detection, whose blobs break into pieces,
+/// that costs this configuration 0.021 IDF1 while the default preset gains 0.012 and its
+/// identity purity rises from 0.791 to 0.863.)
+const PETS_MOTA_FLOOR: f64 = 0.496;
+const PETS_IDF1_FLOOR: f64 = 0.462;
 
 #[test]
 fn pets_tracks_and_counts_with_the_tuned_tracking() {

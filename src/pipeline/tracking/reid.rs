@@ -176,7 +176,7 @@ impl Tracker {
 
 /// How many times its own speed an object unseen can have moved per frame (see
 /// [`Tracker::within_reach`]).
-pub const REID_REACH: f64 = 1.5;
+pub const REID_REACH: f64 = 2.0;
 /// The least speed assumed for an object unseen: its search window over this many frames.
 pub const REID_LEAST_SPEED_FRAMES: f64 = 12.0;
 

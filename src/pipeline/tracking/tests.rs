@@ -628,11 +628,11 @@ fn an_object_back_where_it_was_last_seen_is_re_identified_though_its_prediction_
 
 #[test]
 fn a_lost_person_is_not_taken_for_someone_who_appears_beyond_their_reach() {
-    // A person walks right at 2 px a frame for 20 frames and is lost. 30 frames after their
-    // last detection someone appears 320 px below where they were last seen: inside the
-    // widened window around their prediction (three standard deviations after 30 frames), but
-    // beyond their reach (their search window of 60 plus 1.5 × their speed, at least 60/12 = 5
-    // px, per frame: 285 px): a new object, counted. The same person back 100 px on is taken
+    // A person walks right at 2 px a frame for 20 frames and is lost. 40 frames after their
+    // last detection someone appears 480 px below where they were last seen: inside the
+    // widened window around their prediction (three standard deviations after 40 frames), but
+    // beyond their reach (their search window of 60 plus 2 × their speed, at least 60/12 = 5
+    // px, per frame: 460 px): a new object, counted. The same person back 100 px on is taken
     // back.
     let p = Params {
         confirm_hits: 3,
@@ -645,10 +645,10 @@ fn a_lost_person_is_not_taken_for_someone_who_appears_beyond_their_reach() {
     let run = |x: f64, y: f64| {
         let mut t = Tracker::new(&p);
         let mut ids = Vec::new();
-        for k in 0..60usize {
+        for k in 0..70usize {
             let at = match k {
                 0..=19 => Some((100.0 + 2.0 * k as f64, 100.0)),
-                20..=48 => None,
+                20..=58 => None,
                 _ => Some((x, y)),
             };
             let dets: Vec<Blob> = at
@@ -665,7 +665,7 @@ fn a_lost_person_is_not_taken_for_someone_who_appears_beyond_their_reach() {
         ids.dedup();
         (ids, t.finish().1.total())
     };
-    let (ids, counted) = run(138.0, 420.0);
+    let (ids, counted) = run(138.0, 580.0);
     assert_eq!(ids, vec![1, 2], "another person: a new id");
     assert_eq!(counted, 2);
     let (ids, counted) = run(238.0, 100.0);
