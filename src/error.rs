@@ -30,13 +30,13 @@ pub enum Error {
     #[error("{0}")]
     Invalid(String),
 
-    /// An I/O error on a named file.
-    #[error("{action} {}: {source}", path.display())]
+    /// An I/O error on a named file. (The I/O error is in the message, not a `source`: a
+    /// chain printed in full, as the CLI prints errors, would say it twice.)
+    #[error("{action} {}: {error}", path.display())]
     Io {
         action: &'static str,
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
 
     /// A ground-truth file that does not parse: the file, the line (0 when not on one line),
@@ -78,7 +78,7 @@ impl Error {
         Error::Io {
             action,
             path: path.into(),
-            source,
+            error: source,
         }
     }
 }

@@ -268,6 +268,13 @@ fn bad_inputs_fail_with_a_message_and_no_panic() {
         &["/no/params.json"],
     );
     check(run(&["track", "--bogus"]), &["--bogus"]);
+    // A missing file is named once, with the system's reason once (not the reason again as
+    // the error's cause).
+    let o = run(&["convert", "/no/such/gt.txt", out_s, "--to", "cvat"]);
+    let e = stderr(&o);
+    assert_eq!(e.matches("/no/such/gt.txt").count(), 1, "{e}");
+    assert_eq!(e.matches("(os error 2)").count(), 1, "{e}");
+    check(o, &["reading /no/such/gt.txt"]);
 }
 
 #[test]
