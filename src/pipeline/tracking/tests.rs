@@ -12,6 +12,7 @@ fn blob(x: f64, y: f64, w: f64, h: f64) -> Blob {
 }
 
 /// A box moving at constant velocity, in frames `from..to`.
+#[derive(Clone, Copy)]
 struct Mover {
     x: f64,
     y: f64,
@@ -671,4 +672,105 @@ fn a_lost_person_is_not_taken_for_someone_who_appears_beyond_their_reach() {
     let (ids, counted) = run(238.0, 100.0);
     assert_eq!(ids, vec![1], "the same person back: the same id");
     assert_eq!(counted, 1);
+}
+
+/// Runs the tracker with each mover's colours (`bins[i]`: the colour bin all its pixels fall
+/// in): a blob's appearance is the area-weighted mix of its movers' colours. Returns, per
+/// mover, the ids of the confirmed detected objects whose box is its own box.
+fn run_coloured(
+    p: &Params,
+    movers: &[Mover],
+    bins: &[usize],
+    frames: usize,
+) -> (Vec<std::collections::BTreeSet<u32>>, Counts) {
+    use super::appearance::Appearance;
+    let mut t = Tracker::new(p);
+    let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
+    for k in 0..frames {
+        let present: Vec<(usize, BBox)> = movers
+            .iter()
+            .enumerate()
+            .filter_map(|(i, m)| m.at(k).map(|b| (i, b)))
+            .collect();
+        let boxes: Vec<BBox> = present.iter().map(|&(_, b)| b).collect();
+        let (blobs, alone) = blobs_of(&boxes);
+        let looks: Vec<Appearance> = blobs
+            .iter()
+            .map(|bl| {
+                let mut a = Appearance::default();
+                let inside: Vec<&(usize, BBox)> =
+                    present.iter().filter(|(_, b)| touch(b, &bl.bbox)).collect();
+                let total: f64 = inside.iter().map(|(_, b)| b.area()).sum();
+                for (i, b) in inside {
+                    a.hist[bins[*i]] += (b.area() / total) as f32;
+                }
+                a
+            })
+            .collect();
+        let obs = t.step_with(k, &blobs, &looks);
+        for (n, &(i, b)) in present.iter().enumerate() {
+            if alone[n] {
+                if let Some(o) = obs
+                    .iter()
+                    .find(|o| o.detected && o.confirmed && o.bbox == b)
+                {
+                    ids[i].insert(o.id);
+                }
+            }
+        }
+    }
+    (ids, t.finish().1)
+}
+
+/// The default preset's tracking, at 640×480.
+fn tuned_tracking() -> Params {
+    Params {
+        confirm_hits: 8,
+        confirm_window: 12,
+        max_missed: 10,
+        reid_frames: 60,
+        search_window: 60.0,
+        ..Params::paper()
+    }
+}
+
+#[test]
+fn one_person_leaves_and_another_enters_near_the_same_place_two_identities() {
+    // A (red) walks right and is gone at frame 30, at x ≈ 190; B (blue) steps out at frame 40
+    // 10 px on and walks back left: near where A was last seen and within A's reach, but
+    // another person by their colours.
+    let a = Mover {
+        to: 30,
+        ..Mover::ped(100.0, 100.0, 3.0, 0.0)
+    };
+    let b = Mover {
+        from: 40,
+        to: 90,
+        ..Mover::ped(200.0, 100.0, -3.0, 0.0)
+    };
+    let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 48], 90);
+    assert_eq!(ids[0].len(), 1, "A: {ids:?}");
+    assert_eq!(ids[1].len(), 1, "B: {ids:?}");
+    assert!(
+        ids[0].is_disjoint(&ids[1]),
+        "one identity lent to two people: {ids:?}"
+    );
+    assert_eq!(counts.total(), 2);
+    // The same person back (red again): taken back, one identity, counted once.
+    let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 3], 90);
+    assert_eq!(ids[0], ids[1], "{ids:?}");
+    assert_eq!(counts.total(), 1);
+}
+
+#[test]
+fn two_people_who_cross_and_part_keep_one_identity_each() {
+    // A (red) walks right, B (blue) left on the same line; their blobs are one for about 8
+    // frames as they pass, then part.
+    let a = Mover::ped(100.0, 100.0, 2.5, 0.0);
+    let b = Mover::ped(300.0, 100.0, -2.5, 0.0);
+    let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 48], 80);
+    assert_eq!(ids[0].len(), 1, "A: {ids:?}");
+    assert_eq!(ids[1].len(), 1, "B: {ids:?}");
+    assert!(ids[0].is_disjoint(&ids[1]), "{ids:?}");
+    assert_eq!(counts.total(), 2);
 }
