@@ -140,9 +140,22 @@ fn clear_rows(r: &Report) -> (Vec<String>, Vec<(&'static str, Vec<String>)>) {
         .iter()
         .map(|(name, get)| (*name, cols.iter().map(|c| get(c.1)).collect()))
         .collect();
-    let hota_rows = hota_specs
-        .iter()
-        .map(|(name, get)| (*name, cols.iter().map(|c| fmt_ratio(get(c.2))).collect()));
+    // A class with no object and no detection has no HOTA (TrackEval's 0 and LocA 1 stay in
+    // the JSON, which it is checked against; the tables say n/a, as for the CLEAR rows).
+    let empty = |m: &ClearMetrics| m.gt == 0 && m.detections == 0;
+    let hota_rows = hota_specs.iter().map(|(name, get)| {
+        let cells = cols
+            .iter()
+            .map(|c| {
+                if empty(c.1) {
+                    "n/a".to_string()
+                } else {
+                    fmt_ratio(get(c.2))
+                }
+            })
+            .collect();
+        (*name, cells)
+    });
     // HOTA rows after IDF1/IDP/IDR.
     let tail = rows.split_off(6);
     rows.extend(hota_rows);

@@ -396,3 +396,32 @@ fn frame_issues_name_the_boxes_behind_fp_fn_wrong_class_and_id_switches() {
         (r.clear.fp, r.clear.fn_, r.clear.idsw)
     );
 }
+
+#[test]
+fn the_tables_say_na_for_the_hota_of_a_class_with_no_object_and_no_detection() {
+    let boxes = [(1, b(0.0, 0.0, 10.0, 10.0)), (2, b(1.0, 0.0, 10.0, 10.0))];
+    let g = gt(&[(1, Label::Car, &boxes)]);
+    let p = pred(&[
+        (1, 7, Some(Class::Car), b(0.0, 0.0, 10.0, 10.0)),
+        (2, 7, Some(Class::Car), b(1.0, 0.0, 10.0, 10.0)),
+    ]);
+    let r = run(&g, &p, 1, 2);
+    // The JSON keeps TrackEval's values for the empty classes.
+    assert_eq!(r.per_class_hota["bike"].hota, 0.0);
+    let md = trafficscope::eval::report::render(&r, trafficscope::eval::ReportFormat::Markdown);
+    let row = |name: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no {name} row: {md}"))
+            .to_string()
+    };
+    // overall, car, bike, pedestrian
+    assert_eq!(row("HOTA"), "| HOTA | 1.0000 | 1.0000 | n/a | n/a |");
+    assert_eq!(row("LocA"), "| LocA | 1.0000 | 1.0000 | n/a | n/a |");
+    let csv = trafficscope::eval::report::render(&r, trafficscope::eval::ReportFormat::Csv);
+    let hota = csv.lines().find(|l| l.starts_with("HOTA,")).unwrap();
+    assert!(
+        hota.ends_with(",n/a,n/a") && !hota.contains(",0,"),
+        "{hota}"
+    );
+}
