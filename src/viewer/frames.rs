@@ -132,8 +132,11 @@ fn fill_behind(
         (from..frame_idx).find(|&k| !c.contains(k))?
     };
     for k in first_missing..frame_idx {
-        if let Ok(r) = rx.try_recv() {
-            return Some(r);
+        match rx.try_recv() {
+            Ok(r) => return Some(r),
+            // The server is gone: stop at once (no decoding past its life).
+            Err(mpsc::TryRecvError::Disconnected) => return None,
+            Err(mpsc::TryRecvError::Empty) => {}
         }
         if cache.lock().map(|c| c.contains(k)).unwrap_or(true) {
             continue;
@@ -157,6 +160,21 @@ pub struct FrameServer {
     tx: Sender<Request>,
     errors: Receiver<(usize, String)>,
     last_request: Option<usize>,
+    /// The worker, joined when the server is dropped: it finishes the frame it is decoding
+    /// and stops (a worker left decoding while the process exits can crash in the decoder's
+    /// teardown).
+    worker: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Drop for FrameServer {
+    fn drop(&mut self) {
+        // Disconnect the worker's channel, then wait for it.
+        let (closed, _) = mpsc::channel();
+        drop(std::mem::replace(&mut self.tx, closed));
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
+        }
+    }
 }
 
 impl FrameServer {
@@ -191,10 +209,15 @@ impl FrameServer {
                 let mut failed = false;
                 for k in req.frame_idx..end {
                     if k > req.frame_idx {
-                        // Prefetching: give way to a newer request at once.
-                        if let Ok(r) = rx.try_recv() {
-                            pending = Some(r);
-                            break;
+                        // Prefetching: give way to a newer request at once; stop when the
+                        // server is gone.
+                        match rx.try_recv() {
+                            Ok(r) => {
+                                pending = Some(r);
+                                break;
+                            }
+                            Err(mpsc::TryRecvError::Disconnected) => return,
+                            Err(mpsc::TryRecvError::Empty) => {}
                         }
                     }
                     let cached = c.lock().map(|c| c.contains(k)).unwrap_or(false);
@@ -225,15 +248,17 @@ impl FrameServer {
         };
         // If the thread cannot start, requests go nowhere and `errors` reports nothing; the
         // viewer then shows "loading": acceptable for a failure this rare.
-        let _ = std::thread::Builder::new()
+        let worker = std::thread::Builder::new()
             .name("frames".into())
-            .spawn(worker);
+            .spawn(worker)
+            .ok();
         Self {
             info,
             cache,
             tx,
             errors,
             last_request: None,
+            worker,
         }
     }
 
