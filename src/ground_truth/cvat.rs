@@ -322,18 +322,13 @@ impl Parser {
         for t in self.tracks {
             objects.push(build_object(path, t, frame_limit, &mut filled)?);
         }
-        let mut gt = GroundTruth {
+        GroundTruth {
             clip,
             annotated: None,
             provenance: None,
             objects,
-        };
-        gt.normalize().map_err(|e| Error::Parse {
-            path: path.to_path_buf(),
-            line: 0,
-            message: e.to_string(),
-        })?;
-        Ok(gt)
+        }
+        .normalized_from(path)
     }
 }
 

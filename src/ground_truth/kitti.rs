@@ -225,16 +225,11 @@ pub fn parse_ground_truth(path: &Path, text: &str) -> Result<GroundTruth> {
             o
         })
         .collect();
-    let mut gt = GroundTruth {
+    GroundTruth {
         objects,
         ..Default::default()
-    };
-    gt.normalize().map_err(|e| Error::Parse {
-        path: path.to_path_buf(),
-        line: 0,
-        message: e.to_string(),
-    })?;
-    Ok(gt)
+    }
+    .normalized_from(path)
 }
 
 /// KITTI's type name of a box of `o`: its class's, `DontCare` for ignore boxes.

@@ -365,6 +365,17 @@ impl GroundTruth {
         self.objects.iter().map(|o| o.boxes.len()).sum()
     }
 
+    /// This ground truth [`normalize`](Self::normalize)d, read from the file at `path`: a
+    /// broken invariant is a parse error of that file (no line).
+    pub fn normalized_from(mut self, path: &Path) -> Result<Self> {
+        self.normalize().map_err(|e| Error::Parse {
+            path: path.to_path_buf(),
+            line: 0,
+            message: e.to_string(),
+        })?;
+        Ok(self)
+    }
+
     /// Sorts objects by id and boxes by frame, then checks the invariants: unique object ids,
     /// at most one box per object and frame, frames ≥ 1 (and within the clip when it is known),
     /// finite coordinates and sizes greater than zero.

@@ -275,16 +275,11 @@ pub fn parse_ground_truth(path: &Path, text: &str, class: Option<Class>) -> Resu
             ..GtBox::keyframe(r.v[0] as usize, bbox_of(r))
         });
     }
-    let mut gt = GroundTruth {
+    GroundTruth {
         objects,
         ..Default::default()
-    };
-    gt.normalize().map_err(|e| Error::Parse {
-        path: path.to_path_buf(),
-        line: 0,
-        message: e.to_string(),
-    })?;
-    Ok(gt)
+    }
+    .normalized_from(path)
 }
 
 /// Reads MOTChallenge results (10 columns; column 8 a MOT16 class id as files before the

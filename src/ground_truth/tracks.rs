@@ -96,16 +96,11 @@ pub fn parse_ground_truth(
             o
         })
         .collect();
-    let mut gt = GroundTruth {
+    GroundTruth {
         objects,
         ..Default::default()
-    };
-    gt.normalize().map_err(|e| Error::Parse {
-        path: path.to_path_buf(),
-        line: 0,
-        message: e.to_string(),
-    })?;
-    Ok(gt)
+    }
+    .normalized_from(path)
 }
 
 /// The ids of `runs` that have more than one class.

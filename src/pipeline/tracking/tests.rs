@@ -108,6 +108,15 @@ fn blobs_of(boxes: &[BBox]) -> (Vec<Blob>, Vec<bool>) {
     (blobs, alone)
 }
 
+/// The movers in frame `k`: index and box.
+fn present_at(movers: &[Mover], k: usize) -> Vec<(usize, BBox)> {
+    movers
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| m.at(k).map(|b| (i, b)))
+        .collect()
+}
+
 /// Runs the tracker over the movers for `frames` frames; returns, for each mover, the ids
 /// of the visible objects whose box is exactly its box in frames where it is a blob of its
 /// own, and the tracker's records.
@@ -120,11 +129,7 @@ fn run_movers(
     let mut t = Tracker::new(p);
     let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
     for k in 0..frames {
-        let present: Vec<(usize, BBox)> = movers
-            .iter()
-            .enumerate()
-            .filter_map(|(i, m)| m.at(k).map(|b| (i, b)))
-            .collect();
+        let present = present_at(movers, k);
         let boxes: Vec<BBox> = present.iter().map(|&(_, b)| b).collect();
         let (blobs, alone) = blobs_of(&boxes);
         let obs = t.step(k, &blobs);
@@ -687,11 +692,7 @@ fn run_coloured(
     let mut t = Tracker::new(p);
     let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
     for k in 0..frames {
-        let present: Vec<(usize, BBox)> = movers
-            .iter()
-            .enumerate()
-            .filter_map(|(i, m)| m.at(k).map(|b| (i, b)))
-            .collect();
+        let present = present_at(movers, k);
         let boxes: Vec<BBox> = present.iter().map(|&(_, b)| b).collect();
         let (blobs, alone) = blobs_of(&boxes);
         let looks: Vec<Appearance> = blobs
