@@ -54,6 +54,10 @@ use crate::Result;
 pub const PROBE_PAIRS: usize = 10;
 /// A blob is erased whole when at least this share of its pixels is shadow-like.
 const DARK_PIXELS: f64 = 0.85;
+/// Passes of the probe at most, each at the floor the last one's exposure asked for.
+const FLOOR_PASSES: usize = 5;
+/// The floor is settled when a pass would move it by less than this (grey levels).
+const FLOOR_SETTLED: f64 = 0.25;
 /// Fewer blobs than this, or fewer speed matches, tell nothing (the values stay).
 const MIN_BLOBS: usize = 8;
 
@@ -209,28 +213,34 @@ fn speeds(a: &[Blob], b: &[Blob], out: &mut Vec<f64>) {
 /// The exposure is measured first: when it lowers the std floor
 /// ([`SceneMeasure::std_floor`]), the blobs are measured again with the lowered floor, as the
 /// run will judge them (at the full floor a dark scene's objects break into pieces, and the
-/// sizes and speeds would be those of the pieces).
+/// sizes and speeds would be those of the pieces). The objects' contrast is measured on the
+/// pixels the floor lets through, so a high floor hides the faint ones and overstates it: the
+/// floor is lowered again from the contrast measured at the lowered floor, until it moves less
+/// than [`FLOOR_SETTLED`] grey levels (at most [`FLOOR_PASSES`] passes; half the light then
+/// halves the floor, as the noise says, where one pass lowered it to 0.58).
 pub fn probe(
     frames: &[ColorImage],
     model: &BackgroundModel,
     params: &Params,
     roi: Option<&Roi>,
 ) -> Result<SceneMeasure> {
-    let first = probe_at(frames, model, params, roi)?;
-    let Some((floor, _)) = first.std_floor(params.min_std) else {
-        return Ok(first);
-    };
-    let lowered = Params {
-        min_std: floor,
-        ..params.clone()
-    };
-    let second = probe_at(frames, model, &lowered, roi)?;
-    // The exposure stays the first pass's: the one the floor was lowered for.
-    Ok(SceneMeasure {
-        median_contrast: first.median_contrast,
-        median_noise: first.median_noise,
-        ..second
-    })
+    let mut measure = probe_at(frames, model, params, roi)?;
+    let mut at = params.min_std;
+    for _ in 1..FLOOR_PASSES {
+        let Some((floor, _)) = measure.std_floor(params.min_std) else {
+            break;
+        };
+        if at - floor < FLOOR_SETTLED {
+            break;
+        }
+        at = floor;
+        let lowered = Params {
+            min_std: floor,
+            ..params.clone()
+        };
+        measure = probe_at(frames, model, &lowered, roi)?;
+    }
+    Ok(measure)
 }
 
 /// One pass of [`probe`] with the given parameters.

@@ -3,7 +3,8 @@
 //! - the NGSIM US-101 freeway (cars of 26–40 px at about 3 frames per second, COCO boxes
 //!   without identities), read by `eval` directly: the default preset's per-frame detection F1
 //!   at IoU 0.5 holds its measured figure and stays far above the paper's;
-//! - variants of the real clips (a quarter of the frame rate, half the size, darker): the default scores at least the paper's figure minus 0.02 and its own
+//! - variants of the real clips (a quarter of the frame rate, half the size, darker; the NGSIM
+//!   view darker): the default scores at least the paper's figure minus 0.02 and its own
 //!   measured figure minus 0.01;
 //! - `stabilize: auto` decides "off" on every fixed camera and "affine" on the shaken clip of
 //!   `examples/shaken_clip.rs`.
@@ -145,6 +146,11 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
     )
     .unwrap();
     let hw_window = highway.default_window().unwrap();
+    let ngsim = ground_truth::read_ground_truth(
+        &d.join("ngsim-us101-seq1/annotations/GT.json"),
+        &ReadOptions::default(),
+    )
+    .unwrap();
     // (clip, source, truth, window, variant, the default's measured MOTA and F1)
     let cases: [(
         &str,
@@ -154,7 +160,7 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         &str,
         f64,
         f64,
-    ); 3] = [
+    ); 4] = [
         (
             "pets",
             d.join("pets2009-s2l1/vtest.avi"),
@@ -185,6 +191,19 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             0.831,
             0.909,
         ),
+        // The NGSIM freeway at half the light (boxes without identities: F1 only). 0.600 when
+        // the floor was lowered once from the contrast measured at the full floor (11.6 grey
+        // levels: the faint half of each dark car stayed background); the floor settled over
+        // several passes is 10.
+        (
+            "ngsim",
+            d.join("ngsim-us101-seq1/images/test"),
+            &ngsim,
+            FrameRange::new(21, 177).unwrap(),
+            "darker",
+            0.689,
+            0.841,
+        ),
     ];
     for (clip, source, gt, window, name, mota_floor, f1_floor) in cases {
         let v = variant(name);
@@ -196,7 +215,13 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         let (dm, di, df) = scores(open(), "default", &vgt, vw);
         let (pm, pi, pf) = scores(open(), "paper", &vgt, vw);
         eprintln!("{clip} {name}: default MOTA {dm:.3} IDF1 {di:.3} F1 {df:.3}; paper {pm:.3} {pi:.3} {pf:.3}");
-        for (what, a, b) in [("MOTA", dm, pm), ("IDF1", di, pi), ("F1", df, pf)] {
+        // The NGSIM boxes carry no identities: its MOTA and IDF1 mean little.
+        let compared: &[(&str, f64, f64)] = if clip == "ngsim" {
+            &[("F1", df, pf)]
+        } else {
+            &[("MOTA", dm, pm), ("IDF1", di, pi), ("F1", df, pf)]
+        };
+        for &(what, a, b) in compared {
             assert!(
                 a >= b - 0.02,
                 "{clip} {name}: default {what} {a:.3} below the paper's {b:.3} − 0.02"
