@@ -12,7 +12,8 @@
 //!   and `E`, so that it does not depend on how bright the pixel is).
 //!
 //! A foreground pixel is shadow when `shadow_min_brightness ≤ a ≤ shadow_max_brightness` and
-//! the chromaticity distortion is at most `shadow_max_chroma`; it is then cleared from the
+//! the chromaticity distortion is at most `shadow_max_chroma`, over a background that is not
+//! clipped (below [`CLIPPED`] in every channel); it is then cleared from the
 //! raw mask (the background model itself is not changed: it saw the pixel as foreground).
 //! With `shadows` off (the paper) nothing is done.
 //!
@@ -24,6 +25,14 @@ use crate::image::ColorImage;
 use crate::params::Params;
 use crate::{Error, Result};
 use rayon::prelude::*;
+
+/// A background brighter than this in any channel (grey levels) is clipped, or nearly: how
+/// much a pixel over it is darkened cannot be told (the true value is above 255, so the
+/// ratio is overstated), and a grey object over a road burnt white has the ratio and the
+/// colour of a shadow. No pixel over it is judged shadow (on the CDnet highway at 1.6 times
+/// the light, a quarter of the background is clipped and two thirds of the pixels the rule
+/// cleared were over it: parts of cars).
+pub const CLIPPED: f32 = 250.0;
 
 /// The rule's thresholds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +59,9 @@ impl ShadowRule {
         let ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
         if ee < 1.0 {
             return false; // a black background has no shadow
+        }
+        if e[0].max(e[1]).max(e[2]) >= CLIPPED {
+            return false; // nor can a clipped one be told to have one
         }
         let a = (i0 * e[0] + i1 * e[1] + i2 * e[2]) / ee;
         if !(self.min_brightness..=self.max_brightness).contains(&a) || a <= 0.0 {
@@ -142,6 +154,11 @@ mod tests {
         assert!(!r.is_shadow([30, 36, 42], &e)); // 0.3: too dark (a dark object)
         assert!(!r.is_shadow([84, 72, 60], &e)); // as dark, but another hue
         assert!(!r.is_shadow([60, 72, 84], &[0.0, 0.0, 0.5]));
+        // Over a background burnt white the ratio cannot be told: never shadow, though 0.6
+        // of 249 is.
+        assert!(r.is_shadow([149, 149, 149], &[249.0, 249.0, 249.0]));
+        assert!(!r.is_shadow([150, 150, 150], &[250.0, 250.0, 250.0]));
+        assert!(!r.is_shadow([60, 72, 150], &[100.0, 120.0, 251.0]));
     }
 
     #[test]

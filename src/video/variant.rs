@@ -25,8 +25,12 @@ pub struct Variant {
     pub step: usize,
     /// The frame size factor (1: the clip's).
     pub scale: f64,
-    /// Pixel values multiplied by this (1: unchanged; 0.5: half as bright).
+    /// Pixel values multiplied by this (1: unchanged; 0.5: half as bright), then `offset`
+    /// added (values clamp at 0 and 255).
     pub gain: f64,
+    /// Added to every pixel value after the gain (0: none; haze is a gain below 1 with a
+    /// grey added: contrasts shrink, the brightness stays).
+    pub offset: f64,
     /// JPEG re-encoding quality (`None`: none).
     pub jpeg_quality: Option<i32>,
 }
@@ -39,6 +43,7 @@ impl Variant {
             step: 1,
             scale: 1.0,
             gain: 1.0,
+            offset: 0.0,
             jpeg_quality: None,
         }
     }
@@ -51,6 +56,7 @@ impl Variant {
             step,
             scale,
             gain,
+            offset: 0.0,
             jpeg_quality: q,
         };
         vec![
@@ -62,6 +68,13 @@ impl Variant {
             v("jpeg-20", 1, 1.0, 1.0, Some(20)),
             v("quarter-rate-half-size", 4, 0.5, 1.0, None),
             v("darker-jpeg-20-half-size", 1, 0.5, 0.5, Some(20)),
+            // Haze or fog: half the contrast around the same brightness.
+            Variant {
+                offset: 64.0,
+                ..v("hazy", 1, 1.0, 0.5, None)
+            },
+            // An exposure too long: 1.6 times the light, the bright parts clipped.
+            v("brighter", 1, 1.0, 1.6, None),
         ]
     }
 
@@ -73,6 +86,8 @@ impl Variant {
             && self.scale <= 4.0
             && self.gain.is_finite()
             && self.gain > 0.0
+            && self.offset.is_finite()
+            && self.offset.abs() <= 255.0
             && self.jpeg_quality.is_none_or(|q| (1..=100).contains(&q));
         if ok {
             Ok(())
@@ -158,9 +173,11 @@ impl Variant {
         } else {
             frame
         };
-        if self.gain != 1.0 {
+        if self.gain != 1.0 || self.offset != 0.0 {
             for v in &mut img.data {
-                *v = (f64::from(*v) * self.gain).round().min(255.0) as u8;
+                *v = (f64::from(*v) * self.gain + self.offset)
+                    .round()
+                    .clamp(0.0, 255.0) as u8;
             }
         }
         if let Some(q) = self.jpeg_quality {
@@ -269,6 +286,7 @@ mod tests {
             step: 4,
             scale: 0.5,
             gain: 1.0,
+            offset: 0.0,
             jpeg_quality: None,
         };
         let g = v.ground_truth(&gt, "a-t");

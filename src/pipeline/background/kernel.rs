@@ -322,10 +322,17 @@ mod avx2 {
         );
         let dist2 = add(add(mul(d0, d0), mul(d1, d1)), mul(d2, d2));
         let rhs = mul(mul(mul(r.chroma2, a), a), ee);
+        let unclipped = _mm256_cmp_ps::<_CMP_LT_OQ>(
+            _mm256_max_ps(_mm256_max_ps(e0, e1), e2),
+            _mm256_set1_ps(crate::pipeline::shadow::CLIPPED),
+        );
         let ok = _mm256_and_ps(
             _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GE_OQ>(ee, _mm256_set1_ps(1.0)),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(a, _mm256_setzero_ps()),
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(ee, _mm256_set1_ps(1.0)),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(a, _mm256_setzero_ps()),
+                ),
+                unclipped,
             ),
             _mm256_and_ps(
                 _mm256_and_ps(
