@@ -57,7 +57,7 @@ impl Interval {
             Interval::Seconds(s) => match fps.filter(|f| f.is_finite() && *f > 0.0) {
                 Some(f) => Ok(s * f),
                 None => Err(Error::Invalid(
-                    "--interval in seconds needs the clip's frame rate, which this source does not give: give it in frames".into(),
+                    "--interval in seconds needs the clip's frame rate, which this source does not give: give it in frames, or give the frame rate with --fps".into(),
                 )),
             },
         }

@@ -20,6 +20,43 @@ pub fn load_params(preset: Option<&str>, file: Option<&Path>) -> anyhow::Result<
     })
 }
 
+/// Opens the clip of a run at its frame rate: `--fps` when given (over what a video file
+/// says, with a note when they differ), else the file's own, else for an image folder the
+/// `frameRate` of a MOTChallenge `seqinfo.ini` in it or beside it; else none (what needs one,
+/// an interval in seconds, says so).
+pub fn open_source(
+    path: &Path,
+    fps: Option<f64>,
+    quiet: bool,
+) -> anyhow::Result<Box<dyn trafficscope::video::FrameSource>> {
+    use trafficscope::video;
+    let source = video::open(path)?;
+    let own = source.info().fps;
+    let rate = match fps {
+        Some(f) => {
+            if let Some(o) = own.filter(|o| (o - f).abs() > 1e-6 && !quiet) {
+                eprintln!(
+                    "note: --fps {f} over the {o:.3} fps {} says",
+                    path.display()
+                );
+            }
+            Some(f)
+        }
+        None if own.is_none() => {
+            let beside = trafficscope::ground_truth::mot_seq::frame_rate_of_images(path)?;
+            if let (Some((f, ini)), false) = (&beside, quiet) {
+                eprintln!("note: {f} fps from {}", ini.display());
+            }
+            beside.map(|(f, _)| f)
+        }
+        None => None,
+    };
+    Ok(match rate {
+        Some(f) => video::with_frame_rate(source, f).with_context(|| "--fps")?,
+        None => source,
+    })
+}
+
 /// The region of interest of a run: `--roi FILE` (a mask image or a polygons JSON), or else a
 /// CDnet folder's `ROI.bmp` beside `input/`; `None` for the whole frame (an all-inside mask
 /// changes nothing, and is dropped).

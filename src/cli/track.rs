@@ -93,6 +93,11 @@ pub struct TrackArgs {
     /// tracks_pedestrian.txt.
     #[arg(long)]
     pub per_class: bool,
+    /// The clip's frame rate (frames per second), for intervals in seconds, the rendered video
+    /// and counts.json: over what a video file says; an image folder says nothing (a
+    /// MOTChallenge seqinfo.ini in or beside it is read).
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    pub fps: Option<f64>,
 }
 
 /// The counting lines of `--lines FILE` then `--line …`, named and validated.
@@ -118,7 +123,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     };
     let lines = counting_lines(&args)?;
     let kitti = wants_kitti(&args)?;
-    let source = video::open(&source_path)?;
+    let source = super::options::open_source(&source_path, args.fps, args.quiet)?;
     let info = source.info().clone();
     check_lines_in_frame(&lines, &info, &source_path)?;
     let roi = super::options::load_roi(
@@ -266,10 +271,19 @@ fn exports(
     if let Some(iv) = interval {
         iv.frames(info.fps)?;
     }
+    if args.render.is_some() && info.fps.is_none() && !args.quiet {
+        eprintln!(
+            "note: the rendered video plays at 25 fps: {} gives no frame rate (--fps)",
+            source_path.display()
+        );
+    }
     let renderer = match &args.render {
         Some(p) => Some(
-            trafficscope::analysis::render::Renderer::create(video::open(source_path)?, p)?
-                .with_lines(lines),
+            trafficscope::analysis::render::Renderer::create(
+                super::options::open_source(source_path, args.fps, true)?,
+                p,
+            )?
+            .with_lines(lines),
         ),
         None => None,
     };

@@ -110,6 +110,22 @@ pub fn parse_seqinfo(path: &Path, text: &str) -> Result<SeqInfo> {
     Ok(info)
 }
 
+/// The frame rate a MOTChallenge sequence gives for its image folder `images` (`seqinfo.ini`
+/// in the folder or its parent, `frameRate` above 0), with the file it came from. A missing
+/// file is `Ok(None)`; a file that does not parse is its error (path and line).
+pub fn frame_rate_of_images(images: &Path) -> Result<Option<(f64, std::path::PathBuf)>> {
+    for dir in [Some(images), images.parent()].into_iter().flatten() {
+        let ini = dir.join("seqinfo.ini");
+        if !ini.is_file() {
+            continue;
+        }
+        let text = crate::files::read_text(&ini)?;
+        let info = parse_seqinfo(&ini, &text)?;
+        return Ok((info.frame_rate > 0.0).then_some((info.frame_rate, ini)));
+    }
+    Ok(None)
+}
+
 /// Reads a sequence folder's ground truth (`gt/gt.txt`; `class` for a 10-column one); with a
 /// `seqinfo.ini`, frames 1..=seqLength are the annotated frames and a box beyond is an error.
 pub fn read(dir: &Path, class: Option<Class>) -> Result<GroundTruth> {

@@ -97,6 +97,47 @@ pub fn open(path: &Path) -> Result<Box<dyn FrameSource>> {
     }
 }
 
+/// The highest frame rate a user can give a source (frames per second).
+pub const MAX_FRAME_RATE: f64 = 1000.0;
+
+/// `source` at `fps` frames per second, whatever it says itself (an image folder says
+/// nothing). Everything else is the source's. A rate that is not a number above 0 and at most
+/// [`MAX_FRAME_RATE`] is an error.
+pub fn with_frame_rate(source: Box<dyn FrameSource>, fps: f64) -> Result<Box<dyn FrameSource>> {
+    if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FRAME_RATE) {
+        return Err(Error::Invalid(format!(
+            "frame rate {fps}: expected frames per second above 0 and at most {MAX_FRAME_RATE}"
+        )));
+    }
+    let mut info = source.info().clone();
+    info.fps = Some(fps);
+    Ok(Box::new(AtFrameRate {
+        inner: source,
+        info,
+    }))
+}
+
+/// See [`with_frame_rate`].
+struct AtFrameRate {
+    inner: Box<dyn FrameSource>,
+    info: SourceInfo,
+}
+
+impl FrameSource for AtFrameRate {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next_frame(&mut self) -> Result<Option<ColorImage>> {
+        self.inner.next_frame()
+    }
+    fn read_frame(&mut self, frame_idx: usize) -> Result<ColorImage> {
+        self.inner.read_frame(frame_idx)
+    }
+    fn sequential_only(&mut self) {
+        self.inner.sequential_only()
+    }
+}
+
 fn check_size(path: &Path, width: usize, height: usize) -> Result<()> {
     if width == 0 || height == 0 {
         return Err(Error::Source {

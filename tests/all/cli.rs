@@ -912,3 +912,97 @@ fn bench_times_each_stage_beside_opencv_and_rejects_an_unknown_preset() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("unknown preset"), "{}", stderr(&o));
 }
+
+/// An image folder says no frame rate: `--interval` in seconds then asks for `--fps` (exit
+/// status non-zero, nothing half-written), works with `--fps`, and with a MOTChallenge
+/// `seqinfo.ini` beside the folder; a frame rate that is no rate is refused.
+#[test]
+fn an_image_folder_takes_its_frame_rate_from_fps_or_seqinfo() {
+    let tmp = tempfile::tempdir().unwrap();
+    let seq = tmp.path().join("seq");
+    let img = seq.join("img1");
+    std::fs::create_dir_all(&img).unwrap();
+    let mut src = trafficscope::video::open(&repo("assets/highway.mp4")).unwrap();
+    for k in 1..=30 {
+        let f = src.next_frame().unwrap().unwrap();
+        let m = f.as_mat().unwrap();
+        let p = img.join(format!("{k:06}.png"));
+        assert!(
+            opencv::imgcodecs::imwrite(p.to_str().unwrap(), &m, &opencv::core::Vector::new())
+                .unwrap()
+        );
+    }
+    let out = tmp.path().join("o");
+    let track = |extra: &[&str]| {
+        let mut args = vec![
+            "track",
+            img.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--interval",
+            "1s",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        run(&args)
+    };
+    // Rows of `objects` per interval: (first frame, last frame, start s).
+    let intervals = || -> Vec<(String, String, String)> {
+        std::fs::read_to_string(out.join("intervals.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .filter(|l| l.contains(",objects,"))
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                (c[1].into(), c[2].into(), c[3].into())
+            })
+            .collect()
+    };
+    let o = track(&[]);
+    assert!(!o.status.success(), "no frame rate, yet it ran");
+    assert!(stderr(&o).contains("--fps"), "{}", stderr(&o));
+    assert!(!out.join("intervals.csv").exists());
+
+    let o = track(&["--fps", "10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = intervals();
+    assert_eq!(
+        rows.len(),
+        3,
+        "30 frames at 10 fps in 1 s intervals: {rows:?}"
+    );
+    assert_eq!(rows[1], ("11".into(), "20".into(), "1.000".into()), "{rows:?}");
+
+    std::fs::write(
+        seq.join("seqinfo.ini"),
+        "[Sequence]\nname=seq\nimDir=img1\nframeRate=5\nseqLength=30\nimWidth=320\nimHeight=240\nimExt=.png\n",
+    )
+    .unwrap();
+    let o = run(&[
+        "track",
+        img.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--interval",
+        "1s",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("5 fps from"), "{}", stderr(&o));
+    let rows = intervals();
+    assert_eq!(rows.len(), 6, "30 frames at 5 fps: {rows:?}");
+    // --fps wins over seqinfo.ini.
+    let o = track(&["--fps", "15"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(intervals().len(), 2);
+
+    for bad in ["0", "-3", "nan", "5000"] {
+        let o = track(&["--fps", bad]);
+        assert!(!o.status.success(), "--fps {bad} was taken");
+        assert!(
+            stderr(&o).contains("fps") || stderr(&o).contains("frame rate"),
+            "{bad}: {}",
+            stderr(&o)
+        );
+    }
+}

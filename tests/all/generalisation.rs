@@ -160,7 +160,7 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         &str,
         f64,
         f64,
-    ); 4] = [
+    ); 5] = [
         (
             "pets",
             d.join("pets2009-s2l1/vtest.avi"),
@@ -190,6 +190,18 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             "darker",
             0.831,
             0.909,
+        ),
+        // 1.6 times the light, a quarter of the road burnt white: 0.134 / 0.531 when shadows
+        // were judged over the clipped background too (grey cars on a white road look like
+        // shadows); the MOG2 + SORT peer scores 0.364 / 0.588.
+        (
+            "highway",
+            d.join("cdnet-highway/input"),
+            &highway,
+            hw_window,
+            "brighter",
+            0.327,
+            0.643,
         ),
         // The NGSIM freeway at half the light (boxes without identities: F1 only). 0.600 when
         // the floor was lowered once from the contrast measured at the full floor (11.6 grey
