@@ -224,11 +224,13 @@ fn describe_scene(src: &std::path::Path, params: &trafficscope::Params) -> anyho
                 .unwrap_or_default()
         );
         println!(
-            "  scene: background median grey {}, noise (median std) {}, objects' median contrast {}: exposure {}",
+            "  scene: background median grey {}, noise (median std) {}, objects' median contrast {}: exposure {}; {} of the background clipped",
             f(m.median_brightness, ""),
             f(m.median_noise, ""),
             f(m.median_contrast, ""),
-            m.exposure().map_or("not measured".into(), |e| format!("{e:.2}"))
+            m.exposure().map_or("not measured".into(), |e| format!("{e:.2}")),
+            m.clipped_share
+                .map_or("none measured".into(), |c| format!("{:.1} %", 100.0 * c))
         );
         if a.changes.is_empty() {
             println!("  adapt_to_scene: every value kept");

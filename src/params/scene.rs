@@ -37,6 +37,13 @@ pub const LEAST_FLOOR_SHARE: f64 = 0.5;
 /// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
 /// (21 % on the NGSIM freeway, whose cars the rule cuts into pieces).
 pub const SHADOW_LIKE_SHARE: f64 = 0.15;
+/// Shadow suppression is also turned off when more than this share of the background is
+/// clipped ([`crate::pipeline::shadow::CLIPPED`] or brighter in a channel): an over-exposed
+/// scene, whose shadows cannot be told from grey objects (PETS has 1.5 % clipped, the highways
+/// and NGSIM under 0.1 %; at 1.6 times the light PETS has 33 %, the CDnet highway 24 %, and
+/// with suppression off their MOTA / IDF1 went from 0.638 / 0.482 to 0.641 / 0.651 and from
+/// 0.327 / 0.612 to 0.454 / 0.648).
+pub const CLIPPED_SHARE: f64 = 0.10;
 
 /// What the probe measured.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -67,6 +74,9 @@ pub struct SceneMeasure {
     pub median_contrast: Option<f64>,
     /// Median of the background model's standard deviation (grey levels): the noise.
     pub median_noise: Option<f64>,
+    /// Share of the background's pixels that are clipped (a channel of the model's mean at
+    /// [`crate::pipeline::shadow::CLIPPED`] or more).
+    pub clipped_share: Option<f64>,
 }
 
 /// One value the scene changed.
@@ -227,16 +237,22 @@ impl SceneMeasure {
         }
         let whole = self.dark_share.filter(|&d| d > DARK_SHARE);
         let typical = self.median_shadow_share.filter(|&d| d > SHADOW_LIKE_SHARE);
-        if q.shadows && (whole.is_some() || typical.is_some()) {
-            let why = match (whole, typical) {
-                (Some(d), _) => format!(
+        let clipped = self.clipped_share.filter(|&c| c > CLIPPED_SHARE);
+        if q.shadows && (whole.is_some() || typical.is_some() || clipped.is_some()) {
+            let why = match (whole, typical, clipped) {
+                (Some(d), _, _) => format!(
                     "{:.0} % of the blobs are all shadow-like: dark objects, not shadows",
                     100.0 * d
                 ),
-                (_, Some(t)) => format!(
+                (_, Some(t), _) => format!(
                     "a typical blob is {:.0} % shadow-like (more than {:.0} %): the objects are as dark as shadows",
                     100.0 * t,
                     100.0 * SHADOW_LIKE_SHARE
+                ),
+                (_, _, Some(c)) => format!(
+                    "{:.0} % of the background is clipped (more than {:.0} %): over-exposed, its shadows cannot be told from grey objects",
+                    100.0 * c,
+                    100.0 * CLIPPED_SHARE
                 ),
                 _ => String::new(),
             };
@@ -270,6 +286,7 @@ mod tests {
             median_brightness: Some(120.0),
             median_contrast: None,
             median_noise: None,
+            clipped_share: Some(0.0),
         }
     }
 
@@ -298,6 +315,24 @@ mod tests {
             keys.contains(&"min_area") && keys.contains(&"shadows"),
             "{keys:?}"
         );
+    }
+
+    #[test]
+    fn an_over_exposed_background_turns_shadow_suppression_off() {
+        let p = Params::recommended().at_frame_size(640, 480);
+        assert!(p.shadows);
+        let at = |clipped: f64| SceneMeasure {
+            clipped_share: Some(clipped),
+            ..measure(2000.0, 80.0, 3.0, 0.05)
+        };
+        // PETS: 1.5 % of its background clipped, suppression kept.
+        let (q, a) = at(0.015).adapt(&p);
+        assert!(q.shadows, "{:?}", a.changes);
+        // PETS at 1.6 times the light: a third clipped.
+        let (q, a) = at(0.33).adapt(&p);
+        assert!(!q.shadows);
+        let why = &a.changes.iter().find(|c| c.key == "shadows").unwrap().why;
+        assert!(why.contains("33 % of the background is clipped"), "{why}");
     }
 
     #[test]

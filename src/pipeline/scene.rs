@@ -35,7 +35,8 @@
 //!    - shadow suppression off when more than [`DARK_SHARE`] of the blobs would be erased
 //!      whole by it, or the typical blob is more than [`SHADOW_LIKE_SHARE`] shadow-like: a
 //!      cast shadow is attached to the object that casts it and is a small part of its blob;
-//!      a blob that is largely "shadow" is a dark object.
+//!      a blob that is largely "shadow" is a dark object; and when more than
+//!      [`CLIPPED_SHARE`] of the background is clipped (over-exposed: no shadow can be told).
 //!
 //! The measure and what it changed are kept ([`SceneMeasure`], [`Adaptation`]): `track`
 //! writes them to `scene.json`, `params --describe CLIP` prints them.
@@ -329,7 +330,19 @@ fn probe_at(
                 .map(|&v| f64::from(v))
                 .collect::<Vec<_>>(),
         ),
+        clipped_share: clipped_share(&model.mean()),
     })
+}
+
+/// The share of the pixels of a BGR image (every 7th) with a channel at
+/// [`super::shadow::CLIPPED`] or more.
+fn clipped_share(bgr: &[f32]) -> Option<f64> {
+    let (mut n, mut clipped) = (0usize, 0usize);
+    for p in bgr.chunks_exact(3).step_by(7) {
+        n += 1;
+        clipped += usize::from(p[0].max(p[1]).max(p[2]) >= super::shadow::CLIPPED);
+    }
+    (n > 0).then(|| clipped as f64 / n as f64)
 }
 
 #[cfg(test)]

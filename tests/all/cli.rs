@@ -972,7 +972,11 @@ fn an_image_folder_takes_its_frame_rate_from_fps_or_seqinfo() {
         3,
         "30 frames at 10 fps in 1 s intervals: {rows:?}"
     );
-    assert_eq!(rows[1], ("11".into(), "20".into(), "1.000".into()), "{rows:?}");
+    assert_eq!(
+        rows[1],
+        ("11".into(), "20".into(), "1.000".into()),
+        "{rows:?}"
+    );
 
     std::fs::write(
         seq.join("seqinfo.ini"),

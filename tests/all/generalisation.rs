@@ -193,15 +193,16 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         ),
         // 1.6 times the light, a quarter of the road burnt white: 0.134 / 0.531 when shadows
         // were judged over the clipped background too (grey cars on a white road look like
-        // shadows); the MOG2 + SORT peer scores 0.364 / 0.588.
+        // shadows), 0.327 / 0.643 when only the pixels over it were not; with suppression off
+        // for an over-exposed scene 0.454 / 0.709. The MOG2 + SORT peer scores 0.364 / 0.588.
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
             "brighter",
-            0.327,
-            0.643,
+            0.454,
+            0.709,
         ),
         // The NGSIM freeway at half the light (boxes without identities: F1 only). 0.600 when
         // the floor was lowered once from the contrast measured at the full floor (11.6 grey
