@@ -17,9 +17,12 @@
 //! the right, positive is downwards; for a vertical line with `a` at the top and `b` at the
 //! bottom, positive is leftwards. [`Direction::Negative`] is the other way.
 //!
-//! **Once per direction.** Each object is counted at most once per direction per line: an
-//! object going back and forth over a line counts once positive and once negative, however
-//! often it crosses.
+//! **Net crossings.** Each object counts at most once per line, in the direction of its net
+//! crossing: its crossings of the segment added up (+1 positive, −1 negative). An object that
+//! crosses and comes back counts nothing; one whose centre jitters over the line as it passes
+//! (positive, negative, positive) counts once, positive — not as a wrong-way object too. The
+//! crossing is dated at the frame of the crossing that made the net one (frame by frame, a
+//! count can therefore be taken back when the object crosses back).
 //!
 //! **Which points.** Only detected centres are used (not the Kalman predictions of frames an
 //! object was missed in): the step between two detections on either side of a gap is one step,
@@ -314,8 +317,8 @@ impl LineCounts {
 struct Side {
     /// The last detected centre strictly on one side of the line.
     last: (f64, f64),
-    counted_positive: bool,
-    counted_negative: bool,
+    /// The crossings of the segment so far, added up (+1 positive, −1 negative), within −1..=1.
+    net: i8,
 }
 
 /// Counts crossings of a set of lines, frame by frame.
@@ -381,19 +384,21 @@ impl LineCounter {
                     (li, id),
                     Side {
                         last: centre,
-                        counted_positive: false,
-                        counted_negative: false,
+                        net: 0,
                     },
                 );
                 continue;
             };
             if let Some(direction) = line.crossing(st.last, centre) {
-                let counted = match direction {
-                    Direction::Positive => &mut st.counted_positive,
-                    Direction::Negative => &mut st.counted_negative,
-                };
-                if !*counted {
-                    *counted = true;
+                st.net = (st.net
+                    + match direction {
+                        Direction::Positive => 1,
+                        Direction::Negative => -1,
+                    })
+                .clamp(-1, 1);
+                // The object's one crossing of this line follows its net.
+                self.events.retain(|e| !(e.line == li && e.id == id));
+                if st.net != 0 {
                     self.events.push(Crossing {
                         line: li,
                         id,
@@ -611,8 +616,9 @@ mod tests {
     }
 
     #[test]
-    fn back_and_forth_counts_once_per_direction() {
+    fn back_and_forth_counts_the_net_crossing_once() {
         let l = h_line();
+        // Jitter over the line as an object passes it: once, positive, at the last crossing.
         let zigzag = [
             (150.0, 90.0),
             (150.0, 110.0),
@@ -621,10 +627,29 @@ mod tests {
             (150.0, 90.0),
             (150.0, 110.0),
         ];
-        assert_eq!(
-            run(&l, &zigzag),
-            vec![(1, Direction::Positive), (2, Direction::Negative)]
-        );
+        assert_eq!(run(&l, &zigzag), vec![(5, Direction::Positive)]);
+        // Over and back: nothing.
+        assert_eq!(run(&l, &zigzag[..5]), vec![]);
+        // A car on a one-way road whose centre wobbles at the line: one positive, no wrong way.
+        let wobble = [
+            (150.0, 80.0),
+            (150.0, 99.0),
+            (150.0, 101.0),
+            (150.0, 99.5),
+            (150.0, 102.0),
+            (150.0, 120.0),
+        ];
+        assert_eq!(run(&l, &wobble), vec![(4, Direction::Positive)]);
+        // Through it, around its end and through it again the same way: once negative.
+        let around = [
+            (150.0, 110.0),
+            (150.0, 90.0),
+            (300.0, 90.0),
+            (300.0, 110.0),
+            (150.0, 110.0),
+            (150.0, 90.0),
+        ];
+        assert_eq!(run(&l, &around), vec![(5, Direction::Negative)], "{:?}", l);
     }
 
     #[test]
