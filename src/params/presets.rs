@@ -144,7 +144,7 @@ pub const PRESETS: &[Preset] = &[
               aspect ratio of the whole track",
         overrides: &[BEST_SIZES, BEST_DETECTION, BEST_TRACKING],
         scores: Scores {
-            pets_mota: Some(0.655),
+            pets_mota: Some(0.656),
             pets_idf1: Some(0.606),
             highway_mota: Some(0.829),
             cdnet_f: Some(0.908),
@@ -166,8 +166,8 @@ pub const PRESETS: &[Preset] = &[
             &[("stabilize", 2.0)],
         ],
         scores: Scores {
-            pets_mota: Some(0.655),
-            pets_idf1: Some(0.613),
+            pets_mota: Some(0.657),
+            pets_idf1: Some(0.614),
             highway_mota: Some(0.829),
             cdnet_f: Some(0.907),
             vtest_counts: Some([0, 0, 18]),

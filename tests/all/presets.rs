@@ -301,7 +301,7 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     // With no --preset: the default is the `default` preset.
     let f = measure(&data, None, out.path());
     let figures = [
-        ("PETS MOTA", f.pets_mota, 0.655),
+        ("PETS MOTA", f.pets_mota, 0.656),
         ("PETS IDF1", f.pets_idf1, 0.606),
         ("PETS purity", f.pets_purity, 0.863),
         ("highway MOTA", f.highway_mota, 0.829),
