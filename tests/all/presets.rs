@@ -5,7 +5,10 @@
 //! - `default` (the best measured, the tools' default) keeps its figures on both real clips (floors 0.02 below the
 //!   measured values in src/params/presets.rs);
 //! - every preset scores what the preset list (src/params/presets.rs, shown in the app and the
-//!   README) says, within 0.02, with the counts exact.
+//!   README) says, within 0.02, with the counts exact;
+//! - and exactly what the golden file `tests/golden/real_figures.json` holds (the pipeline is
+//!   deterministic: any change to a figure is a change of behaviour, shown as a diff;
+//!   `TRAFFICSCOPE_BLESS=1` writes the file anew after a change meant to move them).
 
 use crate::common::run::Bounded;
 use std::path::{Path, PathBuf};
@@ -217,6 +220,65 @@ struct Figures {
     highway_counts: [u32; 3],
 }
 
+impl Figures {
+    /// The figures as the golden file holds them (rounded to 6 decimals: exact for a
+    /// deterministic pipeline, readable in a diff).
+    fn golden(&self) -> serde_json::Value {
+        let r = |v: f64| (v * 1e6).round() / 1e6;
+        serde_json::json!({
+            "pets_mota": r(self.pets_mota),
+            "pets_idf1": r(self.pets_idf1),
+            "pets_purity": r(self.pets_purity),
+            "pets_mixed": self.pets_mixed,
+            "highway_mota": r(self.highway_mota),
+            "cdnet_f": r(self.cdnet_f),
+            "vtest_counts": self.vtest_counts,
+            "highway_counts": self.highway_counts,
+        })
+    }
+}
+
+/// Compares the figures of every preset with `tests/golden/real_figures.json`, or writes it
+/// with `TRAFFICSCOPE_BLESS=1`; a difference fails with every figure that moved.
+fn check_golden(now: &std::collections::BTreeMap<String, serde_json::Value>) {
+    let path = repo().join("tests/golden/real_figures.json");
+    let text = serde_json::to_string_pretty(now).unwrap() + "\n";
+    if std::env::var_os("TRAFFICSCOPE_BLESS").is_some() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, text).unwrap();
+        eprintln!("wrote {}", path.display());
+        return;
+    }
+    let was: std::collections::BTreeMap<String, serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut diff = Vec::new();
+    for preset in was
+        .keys()
+        .chain(now.keys())
+        .collect::<std::collections::BTreeSet<_>>()
+    {
+        let (a, b) = (was.get(preset), now.get(preset));
+        let keys: std::collections::BTreeSet<&String> = [a, b]
+            .into_iter()
+            .flatten()
+            .filter_map(|v| v.as_object())
+            .flat_map(|o| o.keys())
+            .collect();
+        for k in keys {
+            let (x, y) = (a.and_then(|v| v.get(k)), b.and_then(|v| v.get(k)));
+            if x != y {
+                diff.push(format!("  {preset}.{k}: golden {x:?}, now {y:?}"));
+            }
+        }
+    }
+    assert!(
+        diff.is_empty(),
+        "the real-clip figures moved from {}:\n{}\n(run with TRAFFICSCOPE_BLESS=1 to write them, if the change is meant)",
+        path.display(),
+        diff.join("\n")
+    );
+}
+
 fn counts_of(path: &Path) -> [u32; 3] {
     let c = json(path);
     ["car", "bike", "pedestrian"].map(|k| number(&c, &format!("/totals/{k}")) as u32)
@@ -332,9 +394,11 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
 #[test]
 fn every_preset_scores_what_the_preset_list_says() {
     let Some(data) = data() else { return };
+    let mut golden = std::collections::BTreeMap::new();
     for preset in trafficscope::params::presets::PRESETS {
         let out = tempfile::tempdir().unwrap();
         let f = measure(&data, Some(preset.name), out.path());
+        golden.insert(preset.name.to_string(), f.golden());
         let s = &preset.scores;
         let figures = [
             ("PETS MOTA", f.pets_mota, s.pets_mota),
@@ -364,4 +428,5 @@ fn every_preset_scores_what_the_preset_list_says() {
             preset.name
         );
     }
+    check_golden(&golden);
 }
