@@ -37,7 +37,7 @@ fn benches(c: &mut Criterion) {
     let n = source.info().frame_count;
     let mut server = FrameServer::new(source, 1 << 30, || {});
     let mut store = AnalysisStore::default();
-    AnalysisHandle::start_filling(path.clone(), Params::default(), server.cache(), || {})
+    AnalysisHandle::start_filling(path.clone(), Params::paper(), server.cache(), || {})
         .wait_into(&mut store)
         .expect("the clip is analysed");
     let name = path
@@ -68,14 +68,14 @@ fn benches(c: &mut Criterion) {
             "detection_min_area",
             Params {
                 min_area: 400,
-                ..Params::default()
+                ..Params::paper()
             },
         ),
         (
             "background_c",
             Params {
                 c: 3.0,
-                ..Params::default()
+                ..Params::paper()
             },
         ),
     ] {

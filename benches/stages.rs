@@ -48,7 +48,7 @@ fn quick() -> bool {
 }
 
 fn load(name: &str, source: &mut dyn FrameSource, video: Option<PathBuf>) -> Clip {
-    let mut params = Params::default();
+    let mut params = Params::paper();
     let extra = if quick() {
         params.init_frames = 10;
         5

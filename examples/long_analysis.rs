@@ -23,7 +23,7 @@ fn main() -> anyhow::Result<()> {
         .nth(1)
         .ok_or_else(|| anyhow::anyhow!("usage: long_analysis CLIP"))?;
     let start = Instant::now();
-    let handle = AnalysisHandle::start(path.into(), trafficscope::Params::default(), || {});
+    let handle = AnalysisHandle::start(path.into(), trafficscope::Params::paper(), || {});
     let mut store = AnalysisStore::default();
     let mut last_print = Instant::now();
     let mut peak = 0;

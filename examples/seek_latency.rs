@@ -21,7 +21,7 @@ fn main() -> anyhow::Result<()> {
     let mut server = FrameServer::new(source, budget_mib << 20, || {});
     let analysis = AnalysisHandle::start_filling(
         path.clone(),
-        trafficscope::Params::default(),
+        trafficscope::Params::paper(),
         server.cache(),
         || {},
     );

@@ -13,7 +13,7 @@ fn main() -> anyhow::Result<()> {
         None => trafficscope::video::sample::sample_clip_path()?,
     };
     let frame_no: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(400);
-    let base = Params::default();
+    let base = Params::paper();
     let t = Instant::now();
     let mut store = AnalysisStore::default();
     AnalysisHandle::start(path.clone(), base.clone(), || {}).wait_into(&mut store)?;

@@ -1,7 +1,8 @@
-//! Every tunable constant of the method, with its default, its range and its unit.
+//! Every tunable constant of the method, with its paper's value, its range and its unit.
 //!
 //! The same validated [`Params`] drives the CLI (`track --params FILE`) and the GUI. A parameter
-//! file is JSON: an object with any subset of the keys below; missing keys take their defaults,
+//! file is JSON: an object with any subset of the keys below; missing keys take the values of
+//! the base it is read over (a preset; [`Params::paper`] by default),
 //! unknown keys, wrong types and out-of-range values are refused with the key, the value and the
 //! allowed range in the message.
 //!
@@ -235,6 +236,13 @@ pub struct Params {
     /// ([`Params::resolved`]). Not a parameter (never read from or written to a file).
     #[serde(skip)]
     pub scene: Option<Box<SceneMeasure>>,
+    /// The frame size (width, height) the parameters were resolved for by
+    /// [`Params::at_frame_size`] (pixel sizes in that frame's pixels; through
+    /// [`Params::resolved`] also the scene's changes made): resolving them again returns them
+    /// as they are. `None`: the parameters as given. Not a parameter (never read from or
+    /// written to a file).
+    #[serde(skip)]
+    pub resolved_at: Option<(usize, usize)>,
 }
 
 /// The per-axis geometry of a frame whose aspect ratio differs from the reference's
@@ -250,66 +258,11 @@ pub struct FrameAxes {
     pub ny: f64,
 }
 
-fn one() -> u32 {
-    1
-}
-fn is_one(v: &u32) -> bool {
-    *v == 1
-}
-fn is_zero_f(v: &f64) -> bool {
-    *v == 0.0
-}
-fn is_zero_u(v: &u32) -> bool {
-    *v == 0
-}
-fn default_reid_max_distance() -> f64 {
-    0.35
-}
-fn is_default_reid(v: &f64) -> bool {
-    *v == default_reid_max_distance()
-}
+mod skip;
+use skip::{default_reid_max_distance, is_default_reid, is_false, is_one, is_zero_f, is_zero_u, off, one};
 
-fn is_false(b: &bool) -> bool {
-    !*b
-}
-
-/// The values of the parameters beyond the paper that keep the paper's method (what they
-/// deserialise to when left out).
-mod off {
-    macro_rules! value {
-        ($name:ident, $is:ident, $v:expr) => {
-            pub fn $name() -> f64 {
-                $v
-            }
-            pub fn $is(v: &f64) -> bool {
-                *v == $v
-            }
-        };
-    }
-    value!(shadow_min_brightness, is_shadow_min_brightness, 0.5);
-    value!(shadow_max_brightness, is_shadow_max_brightness, 0.9);
-    value!(shadow_max_chroma, is_shadow_max_chroma, 0.05);
-    pub fn scale_reference_width() -> u32 {
-        320
-    }
-    pub fn is_scale_reference_width(v: &u32) -> bool {
-        *v == 320
-    }
-    pub fn scale_reference_height() -> u32 {
-        240
-    }
-    pub fn is_scale_reference_height(v: &u32) -> bool {
-        *v == 240
-    }
-}
-
-impl Default for Params {
-    /// For now the paper's method ([`Params::paper`]); see [`Params::preset`] for the others.
-    fn default() -> Self {
-        Self::paper()
-    }
-}
-
+// No `Default`: the paper's method (`Params::paper`) and the tools' default (the `default`
+// preset, `Params::recommended`) differ, and each caller names the one it means.
 impl Params {
     /// The paper's method: its values wherever it gives one, and ours (documented) where it
     /// leaves one open; every mechanism beyond the paper off. The `paper` preset.
@@ -362,6 +315,7 @@ impl Params {
             adapt_to_scene: false,
             frame_axes: None,
             scene: None,
+            resolved_at: None,
         }
     }
 }
@@ -370,7 +324,7 @@ use Kind::*;
 use Stage::*;
 
 mod specs;
-pub use specs::{spec, SPECS};
+pub use specs::{known, spec, Key, SPECS};
 
 fn err(msg: String) -> crate::Error {
     crate::Error::Params(msg)
@@ -429,11 +383,26 @@ impl Params {
         })
     }
 
-    /// Sets a parameter from a number, validating its type and range.
+    /// Sets a parameter from a number, validating its key, type and range.
     pub fn set(&mut self, key: &str, value: f64) -> crate::Result<()> {
         let spec = spec(key).ok_or_else(|| unknown_key(key))?;
         check_value(spec, value)?;
-        let v = value;
+        self.assign(spec.key, value);
+        Ok(())
+    }
+
+    /// Sets the parameter of a checked [`Key`]: cannot fail. A value out of the key's range is
+    /// clamped to it and a whole-number kind's value rounded (NaN is the range's least value),
+    /// so the parameters stay valid.
+    pub fn put(&mut self, key: Key, value: f64) {
+        let s = key.spec();
+        let v = if value.is_nan() { s.min } else { value };
+        let v = if s.kind == Float { v } else { v.round() };
+        self.assign(s.key, v.clamp(s.min, s.max));
+    }
+
+    /// Stores a checked value under a key of [`SPECS`] (every key has its arm, see the tests).
+    fn assign(&mut self, key: &str, v: f64) {
         match key {
             "c" => self.c = v,
             "init_frames" => self.init_frames = v as u32,
@@ -480,9 +449,8 @@ impl Params {
             "scale_reference_height" => self.scale_reference_height = v as u32,
             "scale_axes" => self.scale_axes = v != 0.0,
             "adapt_to_scene" => self.adapt_to_scene = v != 0.0,
-            _ => return Err(unknown_key(key)),
+            _ => {}
         }
-        Ok(())
     }
 
     /// The earliest pipeline stage whose parameters differ between `self` and `other` (what a
@@ -555,9 +523,10 @@ impl Params {
         Ok(())
     }
 
-    /// Parses a JSON parameter set: any subset of the keys, the rest default.
+    /// Parses a JSON parameter set: any subset of the keys, the rest at the paper's values
+    /// ([`Params::paper`]; [`Params::from_json_str_over`] for another base).
     pub fn from_json_str(text: &str) -> crate::Result<Self> {
-        Self::from_json_str_over(Params::default(), text)
+        Self::from_json_str_over(Params::paper(), text)
     }
 
     /// Parses a JSON parameter set over `base`: the keys given replace `base`'s values (a
@@ -621,9 +590,10 @@ impl Params {
         Ok(p)
     }
 
-    /// Reads and validates a parameter file; errors name the file.
+    /// Reads and validates a parameter file over the paper's values ([`Params::paper`]); errors
+    /// name the file.
     pub fn from_file(path: &Path) -> crate::Result<Self> {
-        Self::from_file_over(Params::default(), path)
+        Self::from_file_over(Params::paper(), path)
     }
 
     /// [`Params::from_file`] over `base` (see [`Params::from_json_str_over`]).
@@ -704,7 +674,7 @@ mod tests {
 
     #[test]
     fn defaults_validate_and_every_spec_has_a_field() {
-        let p = Params::default();
+        let p = Params::paper();
         p.validate().unwrap();
         for s in SPECS {
             assert!(p.get(s.key).is_some(), "{}", s.key);
@@ -724,6 +694,29 @@ mod tests {
         for k in keys {
             assert!(spec(&k).is_some(), "{k}");
         }
+    }
+
+    #[test]
+    fn every_key_can_be_set_and_put_keeps_values_in_range() {
+        // Every key of the table has its arm in `assign`: a value set is the value read.
+        for s in SPECS {
+            let mut p = Params::paper();
+            let v = if s.max > s.min { s.min + 1.0 } else { s.min };
+            let v = if v > s.max { s.max } else { v };
+            p.set(s.key, v).unwrap();
+            assert_eq!(p.get(s.key), Some(v), "{}", s.key);
+        }
+        const MIN_AREA: Key = Key::new("min_area");
+        const C: Key = Key::new("c");
+        let mut p = Params::paper();
+        p.put(MIN_AREA, 12.6);
+        p.put(C, 1e9);
+        assert_eq!((p.min_area, p.c), (13, 20.0));
+        p.put(MIN_AREA, f64::NAN);
+        assert_eq!(p.min_area, 0);
+        p.validate().unwrap();
+        assert_eq!(known("c", 2.5), (C, 2.5));
+        assert_eq!(MIN_AREA.name(), "min_area");
     }
 
     #[test]
@@ -776,10 +769,10 @@ mod tests {
         assert_eq!(p.stabilize, StabilizeKind::Translation);
         let a = Params::from_json_str(r#"{"stabilize": "affine"}"#).unwrap();
         assert_eq!(a.stabilize, StabilizeKind::Affine);
-        assert_eq!(Params::default().stabilize, StabilizeKind::Off);
+        assert_eq!(Params::paper().stabilize, StabilizeKind::Off);
         assert_eq!(a.display_value("stabilize"), "affine");
         assert_eq!(
-            Params::default().first_changed_stage(&p),
+            Params::paper().first_changed_stage(&p),
             Some(Stage::Background)
         );
         let e = Params::from_json_str(r#"{"stabilize": "rotation"}"#)
@@ -809,14 +802,14 @@ mod tests {
         assert_eq!(p.rerun_from(&q), Some(Stage::Recognition));
         let d = Params {
             min_area: 300,
-            ..Params::default()
+            ..Params::paper()
         };
-        assert_eq!(Params::default().rerun_from(&d), Some(Stage::Detection));
+        assert_eq!(Params::paper().rerun_from(&d), Some(Stage::Detection));
     }
 
     #[test]
     fn tracking_beyond_the_paper_is_left_out_of_files_at_the_paper_values() {
-        let p = Params::default();
+        let p = Params::paper();
         assert!(p.paper_tracking());
         let v = serde_json::to_value(&p).unwrap();
         for key in [
@@ -831,7 +824,7 @@ mod tests {
         let q = Params {
             confirm_hits: 3,
             reid_frames: 20,
-            ..Params::default()
+            ..Params::paper()
         };
         assert!(!q.paper_tracking());
         let v = serde_json::to_value(&q).unwrap();
@@ -854,7 +847,7 @@ mod tests {
 
     #[test]
     fn round_trip_through_json() {
-        let mut p = Params::default();
+        let mut p = Params::paper();
         p.set("alpha", 0.01).unwrap();
         let back = Params::from_json_str(&p.to_json_pretty()).unwrap();
         assert_eq!(p, back);

@@ -32,7 +32,8 @@ pub fn preview(
     frame: Option<&crate::image::ColorImage>,
     params: &Params,
 ) -> crate::Result<Option<Preview>> {
-    let base = store.params.clone().unwrap_or_default();
+    // Nothing analysed yet: nothing stored to compare with but the paper's values.
+    let base = store.params.clone().unwrap_or_else(Params::paper);
     preview_from(store, &base, frame_idx, frame, params)
 }
 

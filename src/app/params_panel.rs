@@ -86,9 +86,7 @@ fn stage_name(s: Stage) -> &'static str {
 /// Beside a pixel size that scales with the frame: its value at the open clip's size (across ×
 /// down with `scale_axes` on another aspect), the whole description on hover.
 fn pixel_value_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec, size: (usize, usize)) {
-    let scaled = params::scale::PIXEL_KEYS
-        .iter()
-        .any(|(k, _)| *k == spec.key);
+    let scaled = params::scale::pixel_power(spec.key).is_some();
     if !p.scale_to_frame || !scaled {
         return;
     }
@@ -340,8 +338,10 @@ pub fn params_panel_ui(
                             for spec in SPECS.iter().filter(shown) {
                                 let size = (clip.info.width, clip.info.height);
                                 if let Some(v) = param_ui(ui, &new, spec, size) {
-                                    // The range comes from the validation: an out-of-range value is refused.
-                                    let _ = new.set(spec.key, v);
+                                    // A value typed out of the range is refused, and says so.
+                                    if let Err(e) = new.set(spec.key, v) {
+                                        cmds.push(Command::ShowError(e.to_string()));
+                                    }
                                 }
                             }
                         });

@@ -160,9 +160,9 @@ mod tests {
 
     #[test]
     fn a_b_differences_on_a_synthetic_clip() {
-        let a = analyse(Params::default());
+        let a = analyse(Params::paper());
         // Two independent runs with the same parameters agree (the analysis is deterministic).
-        let again = analyse(Params::default());
+        let again = analyse(Params::paper());
         assert!(
             differences(&a, &again, 0.5).is_empty(),
             "the same parameters agree with themselves"
@@ -172,7 +172,7 @@ mod tests {
         b.reclassify(&Params {
             car_max_ratio: 5.0,
             pedestrian_min_ratio: 6.0,
-            ..Params::default()
+            ..Params::paper()
         });
         let d = differences(&a, &b, 0.5);
         let classes: std::collections::BTreeSet<(Class, Class)> = d
@@ -192,7 +192,7 @@ mod tests {
         // B: a minimum area above the bike's (540 px) and the pedestrian's (432 px) sizes.
         let c = analyse(Params {
             min_area: 800,
-            ..Params::default()
+            ..Params::paper()
         });
         let d = differences(&a, &c, 0.5);
         let only_a: std::collections::BTreeSet<Class> = d
@@ -217,7 +217,7 @@ mod tests {
 
     #[test]
     fn predictions_are_one_based() {
-        let a = analyse(Params::default());
+        let a = analyse(Params::paper());
         let p = predictions(&a);
         assert!(p.detections.iter().all(|d| d.frame >= 1 && d.frame <= 220));
         assert_eq!(

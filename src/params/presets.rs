@@ -6,7 +6,7 @@
 //! --preset NAME`, the app's preset list. A parameter file given with a preset overrides it
 //! ([`Params::from_file_over`]).
 
-use super::Params;
+use super::{known, Key, Params};
 
 /// Scores measured with a preset (`None`: not measured).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -61,7 +61,7 @@ pub struct Preset {
     pub doc: &'static str,
     /// The values that differ from [`Params::paper`], in groups applied in order (a later
     /// value of a key wins).
-    pub overrides: &'static [&'static [(&'static str, f64)]],
+    pub overrides: &'static [&'static [(Key, f64)]],
     pub scores: Scores,
 }
 
@@ -69,9 +69,10 @@ impl Preset {
     /// Its parameters.
     pub fn params(&self) -> Params {
         let mut p = Params::paper();
+        // Every override is a known key with a value in its range, checked while compiling
+        // ([`known`]).
         for &(key, v) in self.overrides.iter().copied().flatten() {
-            // Checked by the tests: every override is a known key in range.
-            let _ = p.set(key, v);
+            p.put(key, v);
         }
         p
     }
@@ -79,39 +80,39 @@ impl Preset {
 
 /// The pixel sizes of the best measured configuration: values at 640x480, scaled with the
 /// frame (`default` and `shaky`).
-const BEST_SIZES: &[(&str, f64)] = &[
-    ("close_radius", 3.0),
-    ("open_radius", 2.0),
-    ("min_area", 400.0),
-    ("search_window", 60.0),
-    ("scale_to_frame", 1.0),
-    ("scale_reference_width", 640.0),
-    ("scale_reference_height", 480.0),
-    ("scale_axes", 1.0),
-    ("adapt_to_scene", 1.0),
+const BEST_SIZES: &[(Key, f64)] = &[
+    known("close_radius", 3.0),
+    known("open_radius", 2.0),
+    known("min_area", 400.0),
+    known("search_window", 60.0),
+    known("scale_to_frame", 1.0),
+    known("scale_reference_width", 640.0),
+    known("scale_reference_height", 480.0),
+    known("scale_axes", 1.0),
+    known("adapt_to_scene", 1.0),
 ];
 
 /// The foreground test of the best measured configuration (`default` and `shaky`).
-const BEST_DETECTION: &[(&str, f64)] = &[
-    ("min_std", 20.0),
-    ("shadows", 1.0),
-    ("stabilize", 3.0),
-    ("half_precision", 1.0),
-    ("stabilized_match_radius", 0.0),
-    ("shadow_min_brightness", 0.6),
-    ("shadow_max_brightness", 0.9),
-    ("shadow_max_chroma", 0.08),
+const BEST_DETECTION: &[(Key, f64)] = &[
+    known("min_std", 20.0),
+    known("shadows", 1.0),
+    known("stabilize", 3.0),
+    known("half_precision", 1.0),
+    known("stabilized_match_radius", 0.0),
+    known("shadow_min_brightness", 0.6),
+    known("shadow_max_brightness", 0.9),
+    known("shadow_max_chroma", 0.08),
 ];
 
 /// The tracking of the best measured configuration: tentative objects, re-identification,
 /// people side by side cut apart, classes over the whole track (`default` and `shaky`).
-const BEST_TRACKING: &[(&str, f64)] = &[
-    ("confirm_hits", 8.0),
-    ("confirm_window", 12.0),
-    ("max_missed", 10.0),
-    ("reid_frames", 60.0),
-    ("split_wide_after", 50.0),
-    ("classify_after", 1.0),
+const BEST_TRACKING: &[(Key, f64)] = &[
+    known("confirm_hits", 8.0),
+    known("confirm_window", 12.0),
+    known("max_missed", 10.0),
+    known("reid_frames", 60.0),
+    known("split_wide_after", 50.0),
+    known("classify_after", 1.0),
 ];
 
 /// Every preset, the paper's first.
@@ -163,7 +164,7 @@ pub const PRESETS: &[Preset] = &[
             BEST_SIZES,
             BEST_DETECTION,
             BEST_TRACKING,
-            &[("stabilize", 2.0)],
+            &[known("stabilize", 2.0)],
         ],
         scores: Scores {
             pets_mota: Some(0.655),
@@ -178,7 +179,7 @@ pub const PRESETS: &[Preset] = &[
         name: "steadier",
         label: "Steadier (c 2.5, std floor 12, close 3)",
         doc: "the paper's method with a steadier foreground test and a larger closing",
-        overrides: &[&[("c", 2.5), ("min_std", 12.0), ("close_radius", 3.0)]],
+        overrides: &[&[known("c", 2.5), known("min_std", 12.0), known("close_radius", 3.0)]],
         scores: Scores {
             pets_mota: Some(0.187),
             pets_idf1: Some(0.288),
@@ -192,7 +193,7 @@ pub const PRESETS: &[Preset] = &[
         name: "mog2",
         label: "OpenCV MOG2",
         doc: "OpenCV's MOG2 background model instead of the paper's",
-        overrides: &[&[("background_model", 1.0)]],
+        overrides: &[&[known("background_model", 1.0)]],
         scores: Scores {
             pets_mota: Some(-0.518),
             pets_idf1: Some(0.102),
@@ -206,7 +207,7 @@ pub const PRESETS: &[Preset] = &[
         name: "knn",
         label: "OpenCV KNN",
         doc: "OpenCV's KNN background model instead of the paper's",
-        overrides: &[&[("background_model", 2.0)]],
+        overrides: &[&[known("background_model", 2.0)]],
         scores: Scores {
             pets_mota: Some(-0.234),
             pets_idf1: Some(0.206),
@@ -228,7 +229,7 @@ pub fn find(name: &str) -> Option<&'static Preset> {
 
 impl Params {
     /// The tools' default configuration: the [`DEFAULT_PRESET`] preset, the best measured
-    /// (`Params::default()` is the paper's method, [`Params::paper`]).
+    /// (the paper's method is [`Params::paper`]).
     pub fn recommended() -> Params {
         find(DEFAULT_PRESET)
             .map(Preset::params)
@@ -271,7 +272,7 @@ mod tests {
         for (i, p) in PRESETS.iter().enumerate() {
             for &(key, v) in p.overrides.iter().copied().flatten() {
                 let mut q = Params::paper();
-                q.set(key, v)
+                q.set(key.name(), v)
                     .unwrap_or_else(|e| panic!("preset {}: {e}", p.name));
             }
             p.params().validate().unwrap();

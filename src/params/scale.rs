@@ -15,27 +15,42 @@
 //! 200 px² is taken as the value at 320×240 (the default reference). A larger reference gives
 //! the whole-pixel radii finer steps at common sizes.
 
-use super::{spec, FrameAxes, Params};
+use super::{spec, FrameAxes, Key, Params};
 
 /// The parameters that are pixel sizes, with the power of the scale they follow (1 for a
 /// length, 2 for an area).
-pub const PIXEL_KEYS: &[(&str, i32)] = &[
-    ("close_radius", 1),
-    ("open_radius", 1),
-    ("min_area", 2),
-    ("search_window", 1),
-    ("merge_distance", 1),
-    ("car_min_area", 2),
-    ("process_noise", 2),
-    ("measurement_noise", 2),
-    ("initial_velocity_variance", 2),
+pub const PIXEL_KEYS: &[(Key, i32)] = &[
+    (Key::new("close_radius"), 1),
+    (Key::new("open_radius"), 1),
+    (Key::new("min_area"), 2),
+    (Key::new("search_window"), 1),
+    (Key::new("merge_distance"), 1),
+    (Key::new("car_min_area"), 2),
+    (Key::new("process_noise"), 2),
+    (Key::new("measurement_noise"), 2),
+    (Key::new("initial_velocity_variance"), 2),
 ];
 
+/// The power of the scale a pixel-size parameter follows ([`PIXEL_KEYS`]), `None` for any
+/// other parameter.
+pub fn pixel_power(key: &str) -> Option<i32> {
+    PIXEL_KEYS
+        .iter()
+        .find(|(k, _)| k.name() == key)
+        .map(|&(_, power)| power)
+}
+
 impl Params {
-    /// The length scale at a `width × height` frame: 1 with `scale_to_frame` off, otherwise
-    /// `√(w·h / (W·H))` for the reference size `W × H`.
+    /// Whether the pixel sizes are values at the reference size, still to be scaled:
+    /// `scale_to_frame` on, and not resolved for a frame yet ([`Params::resolved_at`]).
+    fn scales(&self) -> bool {
+        self.scale_to_frame && self.resolved_at.is_none()
+    }
+
+    /// The length scale at a `width × height` frame: 1 with `scale_to_frame` off (or once
+    /// resolved), otherwise `√(w·h / (W·H))` for the reference size `W × H`.
     pub fn pixel_scale(&self, width: usize, height: usize) -> f64 {
-        if !self.scale_to_frame || width == 0 || height == 0 {
+        if !self.scales() || width == 0 || height == 0 {
             return 1.0;
         }
         let reference =
@@ -44,13 +59,13 @@ impl Params {
     }
 
     /// The value a pixel-size parameter takes at a `width × height` frame (the value itself
-    /// for any other parameter, or with `scale_to_frame` off).
+    /// for any other parameter, or with `scale_to_frame` off, or once resolved).
     pub fn pixel_value(&self, key: &str, width: usize, height: usize) -> Option<f64> {
         let v = self.get(key)?;
-        let Some(&(_, power)) = PIXEL_KEYS.iter().find(|(k, _)| *k == key) else {
+        let Some(power) = pixel_power(key) else {
             return Some(v);
         };
-        if !self.scale_to_frame {
+        if !self.scales() {
             return Some(v);
         }
         let s = spec(key)?;
@@ -70,7 +85,7 @@ impl Params {
     /// `h / H`; `None` without it, or when they are equal (then [`Params::pixel_scale`] is
     /// both).
     pub fn axis_scales(&self, width: usize, height: usize) -> Option<(f64, f64)> {
-        if !self.scale_to_frame || !self.scale_axes || width == 0 || height == 0 {
+        if !self.scales() || !self.scale_axes || width == 0 || height == 0 {
             return None;
         }
         let sx = width as f64 / f64::from(self.scale_reference_width.max(1));
@@ -84,15 +99,22 @@ impl Params {
     /// radii are `r·w/W` across and `r·h/H` down ([`FrameAxes`]), areas scale by the area
     /// ratio, and the tracker's lengths by its square root in coordinates where x is divided
     /// by `(w/W)/s` and y by `(h/H)/s`: there the stretched scene is the same along both axes.
+    ///
+    /// The result records the frame size ([`Params::resolved_at`]); resolving it again, at any
+    /// size, returns it as it is: its values are already those of its frame.
     pub fn at_frame_size(&self, width: usize, height: usize) -> Params {
         let mut p = self.clone();
+        if self.resolved_at.is_some() {
+            return p;
+        }
+        p.resolved_at = Some((width, height));
         if !self.scale_to_frame {
             return p;
         }
         for &(key, _) in PIXEL_KEYS {
-            if let Some(v) = self.pixel_value(key, width, height) {
-                // In range by construction (clamped to the spec's range).
-                let _ = p.set(key, v);
+            if let Some(v) = self.pixel_value(key.name(), width, height) {
+                // Already clamped to the key's range and rounded (`pixel_value`).
+                p.put(key, v);
             }
         }
         p.frame_axes = None;
@@ -117,8 +139,12 @@ impl Params {
 
     /// The parameters a re-run of later stages uses at a `width × height` frame:
     /// [`Params::at_frame_size`], then, with `adapt_to_scene` and the run's [`Params::scene`],
-    /// the changes the run made from it ([`super::scene::SceneMeasure::adapt`]).
+    /// the changes the run made from it ([`super::scene::SceneMeasure::adapt`]). Parameters
+    /// already resolved are returned as they are.
     pub fn resolved(&self, width: usize, height: usize) -> Params {
+        if self.resolved_at.is_some() {
+            return self.clone();
+        }
         let p = self.at_frame_size(width, height);
         match (self.adapt_to_scene, &self.scene) {
             (true, Some(m)) => m.adapt(&p).0,
@@ -141,7 +167,7 @@ impl Params {
     /// the tracker as it is in the frame.
     pub fn across_down(&self, key: &str, width: usize, height: usize) -> Option<(f64, f64)> {
         let (sx, sy) = self.axis_scales(width, height)?;
-        let &(_, power) = PIXEL_KEYS.iter().find(|(k, _)| *k == key)?;
+        let power = pixel_power(key)?;
         let at = self.at_frame_size(width, height);
         let (cy, oy) = at.radii_y();
         match key {
@@ -162,6 +188,7 @@ impl Params {
         PIXEL_KEYS
             .iter()
             .filter_map(|&(key, _)| {
+                let key = key.name();
                 let v = self.pixel_value(key, width, height)?;
                 let unit = spec(key).map_or("", |s| s.unit);
                 // With `scale_axes` on another aspect: what the value is in the frame's pixels
@@ -208,14 +235,65 @@ mod tests {
 
     #[test]
     fn off_changes_nothing_and_the_reference_size_is_identity() {
-        let p = Params::default();
-        assert_eq!(p.at_frame_size(1920, 1080), p);
+        // The same values, recorded as resolved for the frame.
+        let same = |a: &Params, (w, h): (usize, usize)| {
+            let r = a.at_frame_size(w, h);
+            assert_eq!(r.resolved_at, Some((w, h)));
+            assert_eq!(
+                Params {
+                    resolved_at: None,
+                    ..r
+                },
+                *a
+            );
+        };
+        let p = Params::paper();
+        same(&p, (1920, 1080));
         let q = Params {
             scale_to_frame: true,
-            ..Params::default()
+            ..Params::paper()
         };
-        assert_eq!(q.at_frame_size(320, 240), q);
+        same(&q, (320, 240));
         assert_eq!(q.pixel_scale(320, 240), 1.0);
+    }
+
+    #[test]
+    fn resolving_twice_is_resolving_once() {
+        let mut stretched = Params::recommended();
+        stretched.scale_reference_width = 320;
+        for p in [Params::paper(), Params::recommended(), stretched] {
+            for (w, h) in [(320, 240), (768, 576), (1920, 1080), (800, 240)] {
+                let once = p.at_frame_size(w, h);
+                assert_eq!(once.at_frame_size(w, h), once, "{w}x{h}");
+                // At another size too: the values are already the frame's.
+                assert_eq!(once.at_frame_size(w * 2, h), once, "{w}x{h}");
+                assert_eq!(once.pixel_scale(w * 2, h * 2), 1.0);
+                assert_eq!(once.axis_scales(w * 2, h), None);
+                assert_eq!(p.resolved(w, h).resolved(w, h), p.resolved(w, h));
+            }
+        }
+        // With the scene's changes: applied once (a second time would lower `min_std` again).
+        let measure = crate::params::SceneMeasure {
+            frames: 50,
+            blobs: 40,
+            median_area: Some(300.0),
+            median_length: Some(20.0),
+            speed_matches: 30,
+            median_speed: Some(8.0),
+            dark_share: None,
+            median_brightness: Some(120.0),
+            median_shadow_share: None,
+            median_contrast: Some(40.0),
+            median_noise: Some(2.0),
+        };
+        let p = Params {
+            scene: Some(Box::new(measure)),
+            ..Params::recommended()
+        };
+        let once = p.resolved(768, 576);
+        assert!(once.min_std < p.min_std, "the measure lowers the std floor");
+        assert_eq!(once.resolved(768, 576), once);
+        assert_eq!(once.at_frame_size(768, 576), once);
     }
 
     #[test]
@@ -227,7 +305,7 @@ mod tests {
             open_radius: 1,
             search_window: 30.0,
             merge_distance: 15.0,
-            ..Params::default()
+            ..Params::paper()
         };
         // 640x480: twice the length, four times the area.
         let r = q.at_frame_size(640, 480);
@@ -249,7 +327,7 @@ mod tests {
             scale_reference_height: 480,
             ..q.clone()
         };
-        assert_eq!(v.at_frame_size(640, 480), v);
+        assert_eq!(v.at_frame_size(640, 480).first_changed_stage(&v), None);
         assert_eq!(v.at_frame_size(320, 240).min_area, 50);
         assert_eq!(v.at_frame_size(320, 240).close_radius, 1);
         let lines = q.describe_pixels(640, 480);
@@ -275,7 +353,7 @@ mod tests {
             open_radius: 2,
             min_area: 400,
             search_window: 60.0,
-            ..Params::default()
+            ..Params::paper()
         };
         // 1920x1080: 3 across, 2.25 down.
         let r = q.at_frame_size(1920, 1080);

@@ -102,3 +102,76 @@ pub const SPECS: &[ParamSpec] = &[
 pub fn spec(key: &str) -> Option<&'static ParamSpec> {
     SPECS.iter().find(|s| s.key == key)
 }
+
+/// A parameter's key checked against [`SPECS`] while the program compiles: made by
+/// [`Key::new`] in a constant, where a key that is not in the table stops the compilation, so a
+/// misspelt key in a table of the code (the presets, the pixel sizes) cannot build. Set with
+/// [`Params::put`](super::Params::put), which cannot fail; keys read at run time (files, the
+/// command line) go through [`Params::set`](super::Params::set), which checks them.
+#[derive(Debug, Clone, Copy)]
+pub struct Key(&'static ParamSpec);
+
+impl Key {
+    /// The key `name`. Meant for constants (`const K: Key = Key::new("min_area")`): evaluated
+    /// there, an unknown name is a compile error; called at run time, it panics on one.
+    pub const fn new(name: &str) -> Key {
+        let mut i = 0;
+        while i < SPECS.len() {
+            if same(SPECS[i].key, name) {
+                return Key(&SPECS[i]);
+            }
+            i += 1;
+        }
+        panic!("not a parameter key: every key is in params::SPECS");
+    }
+
+    /// The JSON key.
+    pub fn name(self) -> &'static str {
+        self.0.key
+    }
+
+    /// Its entry in [`SPECS`].
+    pub fn spec(self) -> &'static ParamSpec {
+        self.0
+    }
+}
+
+impl PartialEq for Key {
+    fn eq(&self, other: &Key) -> bool {
+        self.0.key == other.0.key
+    }
+}
+
+impl Eq for Key {}
+
+/// A parameter's value known while the program compiles: the key checked as by [`Key::new`]
+/// and the value in the key's range (a whole number for whole-number kinds), or the
+/// compilation stops. For tables of values (the presets' overrides).
+pub const fn known(name: &str, value: f64) -> (Key, f64) {
+    let key = Key::new(name);
+    let s = key.0;
+    let whole = match s.kind {
+        Float => true,
+        _ => value == value as i64 as f64,
+    };
+    if !(value >= s.min && value <= s.max && whole) {
+        panic!("a parameter value out of its key's range (see params::SPECS)");
+    }
+    (key, value)
+}
+
+/// `a == b`, in a constant.
+const fn same(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}

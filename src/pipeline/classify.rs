@@ -75,7 +75,7 @@ mod tests {
 
     #[test]
     fn aspect_ratio_rule_at_the_paper_thresholds() {
-        let p = Params::default();
+        let p = Params::paper();
         let b = |w, h| BBox::new(0.0, 0.0, w, h);
         assert_eq!(classify(&b(40.0, 20.0), &p), Class::Car);
         assert_eq!(classify(&b(10.0, 11.9), &p), Class::Car);
@@ -90,7 +90,7 @@ mod tests {
     fn over_time_the_median_shape_decides() {
         let p = Params {
             classify_after: 3,
-            ..Params::default()
+            ..Params::paper()
         };
         let tall = Shape {
             ratio: 2.5,
@@ -115,14 +115,14 @@ mod tests {
             Some(Class::Car)
         );
         assert_eq!(
-            classify_over_time(&[tall; 5], &Params::default()),
+            classify_over_time(&[tall; 5], &Params::paper()),
             None,
             "0 keeps the paper's rule"
         );
         let prior = Params {
             classify_after: 3,
             car_min_area: 1000,
-            ..Params::default()
+            ..Params::paper()
         };
         let big_tall = Shape {
             ratio: 2.5,

@@ -116,7 +116,7 @@ mod tests {
                 close_radius: close,
                 open_radius: open,
                 min_area: 20,
-                ..Params::default()
+                ..Params::paper()
             };
             let a = detect(&m, &p).unwrap();
             let cleaned = morphology::close_open_opencv(&m, close, open).unwrap();
@@ -153,7 +153,7 @@ mod tests {
             close_radius: 0,
             open_radius: 0,
             min_area: 10,
-            ..Params::default()
+            ..Params::paper()
         };
         let (mask, blobs) = detect_in(&m, &p, Some(&roi), &mut DetectScratch::default()).unwrap();
         assert_eq!(blobs.len(), 1);
@@ -176,6 +176,6 @@ mod tests {
             height: 10,
             data: vec![0; 7],
         };
-        assert!(detect(&m, &Params::default()).is_err());
+        assert!(detect(&m, &Params::paper()).is_err());
     }
 }

@@ -75,7 +75,7 @@ mod tests {
         for kind in [BackgroundModelKind::Mog2, BackgroundModelKind::Knn] {
             let p = Params {
                 background_model: kind,
-                ..Params::default()
+                ..Params::paper()
             };
             let mut s = OpenCvSubtractor::from_params(&p).unwrap().unwrap();
             let mut last = Mask::new(1, 1);
@@ -93,7 +93,7 @@ mod tests {
             assert!(last.count() >= 90, "{kind:?}: {}", last.count());
             assert!(last.get(24, 15) && !last.get(60, 40), "{kind:?}");
         }
-        let p = Params::default();
+        let p = Params::paper();
         assert!(OpenCvSubtractor::from_params(&p).unwrap().is_none());
     }
 }

@@ -30,7 +30,7 @@ fn highway_f_measure_above_the_floor() {
     let roi = roi.data_bytes().unwrap().to_vec();
     let mut counts = PixelCounts::default();
     let mut scored = 0;
-    trafficscope::analysis::run::run(source, &Params::default(), None, |r| {
+    trafficscope::analysis::run::run(source, &Params::paper(), None, |r| {
         let k = r.frame_idx + 1;
         if (470..=700).contains(&k) {
             let gt_path = data.join(format!("groundtruth/gt{k:06}.png"));

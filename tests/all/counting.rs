@@ -22,7 +22,7 @@ fn crossings_of_the_standard_scene_per_class_and_direction() {
     let mut live = LineCounter::new(lines.clone());
     let mut live_counts = Vec::new();
     let summary =
-        trafficscope::analysis::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
+        trafficscope::analysis::run::run(Box::new(spec.source()), &Params::paper(), None, |r| {
             live.step(r.frame_idx, &r.objects);
             live_counts.push(live.counts());
             Ok(())

@@ -19,7 +19,7 @@ fn run(spec: &SceneSpec, params: &Params) -> (Vec<FrameResult>, Vec<ObjectRecord
 fn merge_split() -> Params {
     Params {
         merge_split: true,
-        ..Params::default()
+        ..Params::paper()
     }
 }
 
@@ -93,7 +93,7 @@ fn three_pedestrians_merge_into_one_blob_and_split_keeping_their_ids() {
     assert_eq!(counted, 3, "{objects:#?}");
 
     // Without merge_split the crossing costs identities (what the feature is for).
-    let (results, _) = run(&spec, &Params::default());
+    let (results, _) = run(&spec, &Params::paper());
     let switched = ids_when_apart(&spec, &results)
         .iter()
         .filter(|f| f.0.len() > 1)
@@ -155,7 +155,7 @@ fn a_newcomer_joins_a_pair_leaves_it_and_the_pair_stays_a_group() {
 #[test]
 fn without_merge_split_no_groups_are_made() {
     for spec in [three_crossing_scene(), newcomer_scene()] {
-        let (results, objects) = run(&spec, &Params::default());
+        let (results, objects) = run(&spec, &Params::paper());
         assert!(results
             .iter()
             .all(|r| r.objects.iter().all(|o| !o.is_group)));

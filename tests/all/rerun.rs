@@ -53,7 +53,7 @@ fn differ(a: &AnalysisStore, b: &AnalysisStore) -> bool {
 
 #[test]
 fn the_stage_of_each_parameter() {
-    let p = Params::default();
+    let p = Params::paper();
     let with = |key: &str, v: f64| {
         let mut q = p.clone();
         q.set(key, v).unwrap();
@@ -76,7 +76,7 @@ fn the_stage_of_each_parameter() {
 
 #[test]
 fn a_full_analysis_runs_every_stage() {
-    let store = full(&Params::default());
+    let store = full(&Params::paper());
     let n = store.records.len();
     assert_eq!(
         store.ran,
@@ -96,11 +96,11 @@ fn a_full_analysis_runs_every_stage() {
 
 #[test]
 fn a_detection_parameter_reruns_detection_and_tracking_only() {
-    let before = full(&Params::default());
+    let before = full(&Params::paper());
     let new = Params {
         min_area: 400,
         close_radius: 1,
-        ..Params::default()
+        ..Params::paper()
     };
     let reference = full(&new);
     assert!(
@@ -126,11 +126,11 @@ fn a_detection_parameter_reruns_detection_and_tracking_only() {
 
 #[test]
 fn a_tracking_parameter_reruns_tracking_only() {
-    let mut store = full(&Params::default());
+    let mut store = full(&Params::paper());
     let new = Params {
         search_window: 6.0,
         max_missed: 2,
-        ..Params::default()
+        ..Params::paper()
     };
     let reference = full(&new);
     assert!(
@@ -155,13 +155,13 @@ fn a_tracking_parameter_reruns_tracking_only() {
 
 #[test]
 fn a_recognition_threshold_reclassifies_and_recounts_only() {
-    let mut store = full(&Params::default());
+    let mut store = full(&Params::paper());
     let before = store.totals;
     // Every object a car: heights below 5 × width.
     let new = Params {
         car_max_ratio: 5.0,
         pedestrian_min_ratio: 6.0,
-        ..Params::default()
+        ..Params::paper()
     };
     store.reclassify(&new);
     let ran = store.ran.unwrap();
@@ -178,11 +178,11 @@ fn a_recognition_threshold_reclassifies_and_recounts_only() {
 
 #[test]
 fn recognition_over_time_reclassifies_like_a_full_run() {
-    let mut store = full(&Params::default());
+    let mut store = full(&Params::paper());
     let new = Params {
         classify_after: 5,
         car_min_area: 5000,
-        ..Params::default()
+        ..Params::paper()
     };
     store.reclassify(&new);
     let reference = full(&new);

@@ -149,7 +149,7 @@ fn run_highway(data: &Path, shakes: Vec<(i32, i32)>, stabilize: StabilizeKind) -
     let (cw, ch) = (source.info.width, source.info.height);
     let params = Params {
         stabilize,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut counts = PixelCounts::default();
     let mut motions = Vec::new();
@@ -269,7 +269,7 @@ fn synthetic_jerk_is_compensated_and_ids_are_kept() {
     for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
         let params = Params {
             stabilize: mode,
-            ..Params::default()
+            ..Params::paper()
         };
         let mut results = Vec::new();
         let summary =
@@ -353,7 +353,7 @@ fn synthetic_jerk_without_compensation_floods_the_frame() {
     use trafficscope::video::synth::three_objects_scene;
     let spec = three_objects_scene(Some((150, 14, -9)));
     let mut jerk_count = 0;
-    trafficscope::analysis::run::run(Box::new(spec.source()), &Params::default(), None, |r| {
+    trafficscope::analysis::run::run(Box::new(spec.source()), &Params::paper(), None, |r| {
         assert!(r.motion.is_none());
         if r.frame_idx == 150 {
             jerk_count = r.mask.count();
@@ -375,7 +375,7 @@ fn mog2_with_translation_compensation_finds_the_jerk() {
     let params = Params {
         stabilize: StabilizeKind::Translation,
         background_model: BackgroundModelKind::Mog2,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut jerk = None;
     let mut worst = 0.0f64;
@@ -417,7 +417,7 @@ fn a_fixed_camera_stays_fixed() {
     for stabilize in [StabilizeKind::Translation, StabilizeKind::Affine] {
         let params = Params {
             stabilize,
-            ..Params::default()
+            ..Params::paper()
         };
         let (w, h) = (768, 576);
         let mut worst = (0.0f64, 0usize);
@@ -480,7 +480,7 @@ fn hard_frames_never_break_the_stabiliser() {
             stabilize,
             background_model: model,
             init_frames: 10,
-            ..Params::default()
+            ..Params::paper()
         };
         let mut p = Pipeline::new(params).unwrap();
         let mut n = 0;
@@ -497,7 +497,7 @@ fn hard_frames_never_break_the_stabiliser() {
     // Too small to stabilise: refused with a message, not a panic.
     let mut p = Pipeline::new(Params {
         stabilize: StabilizeKind::Translation,
-        ..Params::default()
+        ..Params::paper()
     })
     .unwrap();
     let e = p.push(ColorImage::new(8, 8)).unwrap_err().to_string();
@@ -587,7 +587,7 @@ fn with(stabilize: StabilizeKind, match_radius: u32) -> Params {
         stabilize,
         match_radius,
         init_frames: 20,
-        ..Params::default()
+        ..Params::paper()
     }
 }
 
@@ -762,7 +762,7 @@ fn fixed_camera_highway_f_is_unchanged() {
     };
     // The paper's method and the default preset.
     for (name, base) in [
-        ("paper", Params::default()),
+        ("paper", Params::paper()),
         ("default", Params::recommended()),
         ("shaky", Params::preset("shaky").unwrap()),
     ] {
@@ -789,7 +789,7 @@ fn unreliable_frames_are_flagged_and_not_learnt() {
     let params = Params {
         stabilize: StabilizeKind::Translation,
         init_frames: 20,
-        ..Params::default()
+        ..Params::paper()
     };
     let blank = [60usize, 61, 62];
     let mut p = Pipeline::new(params.clone()).unwrap();

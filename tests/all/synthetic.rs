@@ -61,7 +61,7 @@ fn match_truth(spec: &SceneSpec, out: &Outcome) -> Matches {
 #[test]
 fn objects_are_found_keep_their_ids_get_their_class_and_are_counted_once() {
     let spec = three_objects_scene(None);
-    let out = run(&spec, &Params::default());
+    let out = run(&spec, &Params::paper());
     assert_eq!(
         out.results.len(),
         spec.frames,
@@ -115,7 +115,7 @@ fn objects_are_found_keep_their_ids_get_their_class_and_are_counted_once() {
 #[test]
 fn trajectories_follow_the_true_centres() {
     let spec = three_objects_scene(None);
-    let out = run(&spec, &Params::default());
+    let out = run(&spec, &Params::paper());
     let (ids, _) = match_truth(&spec, &out);
     let car_id = *ids[&0].iter().next().unwrap();
     let car = out.summary.objects.iter().find(|o| o.id == car_id).unwrap();
@@ -135,7 +135,7 @@ fn trajectories_follow_the_true_centres() {
 fn a_one_frame_camera_jerk_does_not_break_the_tracks() {
     let jerk_frame = 150;
     let spec = three_objects_scene(Some((jerk_frame, 6, -4)));
-    let out = run(&spec, &Params::default());
+    let out = run(&spec, &Params::paper());
     // The jerk makes the whole textured background foreground for that frame (the paper's
     // known weakness) ...
     let r = &out.results[jerk_frame];
@@ -160,7 +160,7 @@ fn a_one_frame_camera_jerk_does_not_break_the_tracks() {
         );
     }
     // The false objects of the jerk frame are gone max_missed frames later.
-    let p = Params::default();
+    let p = Params::paper();
     let later = &out.results[jerk_frame + p.max_missed as usize + 1];
     assert_eq!(
         later.objects.len(),
@@ -172,7 +172,7 @@ fn a_one_frame_camera_jerk_does_not_break_the_tracks() {
 fn a_clip_shorter_than_init_frames_still_gets_every_frame() {
     let mut spec = three_objects_scene(None);
     spec.frames = 40;
-    let out = run(&spec, &Params::default());
+    let out = run(&spec, &Params::paper());
     assert_eq!(out.results.len(), 40);
 }
 
@@ -185,7 +185,7 @@ fn results_do_not_depend_on_the_number_of_threads() {
             .build()
             .unwrap();
         pool.install(|| {
-            run(&spec, &Params::default())
+            run(&spec, &Params::paper())
                 .results
                 .into_iter()
                 .map(|r| r.mask.data)
@@ -214,12 +214,12 @@ fn recognition_over_time_fixes_an_object_entering_the_frame() {
         end_frame: 200,
         color: [20, 20, 230],
     }];
-    let paper = run(&spec, &Params::default());
+    let paper = run(&spec, &Params::paper());
     let over_time = run(
         &spec,
         &Params {
             classify_after: 8,
-            ..Params::default()
+            ..Params::paper()
         },
     );
     assert_eq!(
@@ -243,7 +243,7 @@ fn recognition_over_time_fixes_an_object_entering_the_frame() {
 fn overlapped_stages_give_the_results_of_one_frame_at_a_time() {
     use trafficscope::pipeline::Pipeline;
     let spec = three_objects_scene(Some((70, 6, -4)));
-    for params in [Params::default(), Params::recommended()] {
+    for params in [Params::paper(), Params::recommended()] {
         let go = |overlap: bool| {
             let mut p = Pipeline::new(params.clone()).expect("params");
             p.overlap_stages(overlap);

@@ -67,7 +67,7 @@ fn ids_of(spec: &SceneSpec, r: &Run, i: usize) -> BTreeSet<u32> {
 #[test]
 fn tentative_blips_are_neither_counted_nor_written() {
     let spec = blips_scene();
-    let paper = run(&spec, &Params::default());
+    let paper = run(&spec, &Params::paper());
     assert!(
         paper.total >= 6,
         "the paper counts the blips: {} objects",
@@ -76,7 +76,7 @@ fn tentative_blips_are_neither_counted_nor_written() {
     let p = Params {
         confirm_hits: 3,
         confirm_window: 5,
-        ..Params::default()
+        ..Params::paper()
     };
     let r = run(&spec, &p);
     assert_eq!(r.total, 1, "the walker only");
@@ -110,14 +110,14 @@ fn tentative_blips_are_neither_counted_nor_written() {
 fn reid() -> Params {
     Params {
         reid_frames: 40,
-        ..Params::default()
+        ..Params::paper()
     }
 }
 
 #[test]
 fn an_object_coming_out_of_an_occlusion_is_reidentified() {
     let spec = occlusion_scene(false);
-    let paper = run(&spec, &Params::default());
+    let paper = run(&spec, &Params::paper());
     assert_eq!(
         ids_of(&spec, &paper, 0).len(),
         2,
@@ -153,7 +153,7 @@ fn an_object_coming_out_of_an_occlusion_is_reidentified() {
 #[test]
 fn two_people_side_by_side_are_cut_into_two() {
     let spec = pair_scene();
-    let paper = run(&spec, &Params::default());
+    let paper = run(&spec, &Params::paper());
     for i in [1, 2] {
         assert!(
             ids_of(&spec, &paper, i).is_empty(),
@@ -164,7 +164,7 @@ fn two_people_side_by_side_are_cut_into_two() {
         &spec,
         &Params {
             split_wide_after: 20,
-            ..Params::default()
+            ..Params::paper()
         },
     );
     let (b, c) = (ids_of(&spec, &r, 1), ids_of(&spec, &r, 2));
@@ -214,7 +214,7 @@ fn a_group_is_written_as_its_children_not_as_one_box() {
     let spec = three_crossing_scene();
     let p = Params {
         merge_split: true,
-        ..Params::default()
+        ..Params::paper()
     };
     let r = run(&spec, &p);
     let groups: BTreeSet<u32> = r

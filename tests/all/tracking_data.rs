@@ -24,7 +24,7 @@ fn tuned() -> Params {
         confirm_window: 12,
         max_missed: 10,
         reid_frames: 60,
-        ..Params::default()
+        ..Params::paper()
     }
 }
 
@@ -117,7 +117,7 @@ fn pets_tracks_and_counts_with_the_tuned_tracking() {
         c: 2.5,
         min_std: 12.0,
         close_radius: 3,
-        ..Params::default()
+        ..Params::paper()
     };
     let (_, paper_counts) = track(&data.join("vtest.avi"), &paper, dir.path());
     assert!(

@@ -690,7 +690,7 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
     let source = trafficscope::video::open(&bundled()).unwrap();
     let summary = trafficscope::analysis::run::run(
         source,
-        &trafficscope::Params::default(),
+        &trafficscope::Params::paper(),
         None,
         |_| Ok(()),
     )

@@ -237,7 +237,7 @@ pub fn run(
         },
         best: Scored {
             params: if spec.score.needs_masks() {
-                restore(&best.params, original)
+                restore(&best.params, original)?
             } else {
                 best.params
             },
@@ -288,17 +288,17 @@ fn mask_only(tune: &TuneSpec) -> Result<(TuneSpec, Vec<String>)> {
 }
 
 /// `found` with the tracking and recognition values of `start` (see [`mask_only`]).
-fn restore(found: &Params, start: &Params) -> Params {
+fn restore(found: &Params, start: &Params) -> Result<Params> {
     let mut out = found.clone();
     for s in crate::params::SPECS
         .iter()
         .filter(|s| s.stage >= Stage::Tracking)
     {
         if let Some(v) = start.get(s.key) {
-            let _ = out.set(s.key, v);
+            out.set(s.key, v)?;
         }
     }
-    out
+    Ok(out)
 }
 
 fn check(tune: &TuneSpec) -> Result<()> {

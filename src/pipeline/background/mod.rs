@@ -611,7 +611,7 @@ mod tests {
         ] {
             let frames = random_frames(&mut rng, n, w, h);
             let (mean, std) = reference_model(&frames);
-            let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
+            let m = BackgroundModel::from_frames(&frames, &Params::paper()).unwrap();
             assert_eq!(
                 m.mean().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 mean.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
@@ -713,7 +713,7 @@ mod tests {
                 absorb_frames: absorb,
                 min_std: 4.0,
                 half_precision: half,
-                ..Params::default()
+                ..Params::paper()
             };
             let init = random_frames(&mut rng, 10, w, h);
             let model = BackgroundModel::from_frames(&init, &params).unwrap();
@@ -774,7 +774,7 @@ mod tests {
             let params = Params {
                 min_std: 2.0,
                 absorb_frames: 4,
-                ..Params::default()
+                ..Params::paper()
             };
             let init = random_frames(&mut rng, 9, w, h);
             let model = BackgroundModel::from_frames(&init, &params).unwrap();
@@ -839,7 +839,7 @@ mod tests {
             c: 2.0,
             min_std: 1.0,
             alpha: 0.5,
-            ..Params::default()
+            ..Params::paper()
         };
         let mut m = BackgroundModel::from_parts(4, 2, vec![0.0; 24], vec![1.0; 24], false);
         let before = m.clone();
@@ -874,12 +874,12 @@ mod tests {
             .iter()
             .map(|&v| grey(1, 1, &[v]))
             .collect();
-        let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
+        let m = BackgroundModel::from_frames(&frames, &Params::paper()).unwrap();
         assert_eq!(m.mean().to_vec(), vec![25.0; 3]);
         assert_eq!(m.std().to_vec(), vec![25.0; 3]);
         // Odd count: 1, 2, 9 → median 2, MAD (1+0+7)/3.
         let frames: Vec<_> = [9u8, 1, 2].iter().map(|&v| grey(1, 1, &[v])).collect();
-        let m = BackgroundModel::from_frames(&frames, &Params::default()).unwrap();
+        let m = BackgroundModel::from_frames(&frames, &Params::paper()).unwrap();
         assert_eq!(m.mean()[0], 2.0);
         assert!((m.std()[0] - 8.0 / 3.0).abs() < 1e-6);
     }
@@ -890,7 +890,7 @@ mod tests {
             c: 2.0,
             min_std: 0.0,
             alpha: 0.0,
-            ..Params::default()
+            ..Params::paper()
         };
         let mut m = BackgroundModel::from_parts(3, 1, vec![100.0; 9], vec![5.0; 9], false);
         let mut img = ColorImage::filled(3, 1, [100, 100, 100]);
@@ -907,7 +907,7 @@ mod tests {
             min_std: 1.0,
             alpha: 0.5,
             absorb_frames: 3,
-            ..Params::default()
+            ..Params::paper()
         };
         let mut m = BackgroundModel::from_parts(2, 1, vec![0.0; 6], vec![1.0; 6], false);
         let img = grey(2, 1, &[50, 1]);
@@ -933,7 +933,7 @@ mod tests {
         let frames: Vec<_> = (0..5).map(|_| grey(1, 1, &[80])).collect();
         let mut p = Params {
             min_std: 2.0,
-            ..Params::default()
+            ..Params::paper()
         };
         let mut m = BackgroundModel::from_frames(&frames, &p).unwrap();
         assert_eq!(m.std()[0], 0.0);

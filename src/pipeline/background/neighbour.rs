@@ -138,7 +138,7 @@ mod tests {
             c: 2.0,
             min_std: 5.0,
             alpha: 0.0,
-            ..Params::default()
+            ..Params::paper()
         };
         let (mut m, f) = edge(1);
         // Radius 0: the column that moved (x = 5) is foreground.
@@ -165,7 +165,7 @@ mod tests {
             alpha: 0.5,
             absorb_frames: 2,
             match_radius: 1,
-            ..Params::default()
+            ..Params::paper()
         };
         let (m, mut f) = edge(0);
         f.set_pixel(2, 2, [100, 100, 100]);

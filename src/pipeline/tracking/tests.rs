@@ -148,13 +148,13 @@ fn run_movers(
 fn merge_split_params() -> Params {
     Params {
         merge_split: true,
-        ..Params::default()
+        ..Params::paper()
     }
 }
 
 #[test]
 fn keeps_ids_while_moving_and_counts_once() {
-    let p = Params::default();
+    let p = Params::paper();
     let mut t = Tracker::new(&p);
     for k in 0..20 {
         let f = f64::from(k);
@@ -190,7 +190,7 @@ fn keeps_ids_while_moving_and_counts_once() {
 fn deleted_after_max_missed_and_recounted_when_back() {
     let p = Params {
         max_missed: 5,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut t = Tracker::new(&p);
     t.step(0, &[blob(100.0, 100.0, 30.0, 10.0)]);
@@ -228,7 +228,7 @@ fn deleted_after_max_missed_and_recounted_when_back() {
 fn detection_outside_the_search_window_starts_a_new_object() {
     let p = Params {
         search_window: 10.0,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut t = Tracker::new(&p);
     t.step(0, &[blob(0.0, 0.0, 20.0, 10.0)]);
@@ -252,7 +252,7 @@ fn two_merge_then_split_keep_their_ids() {
     let p = Params {
         merge_split: true,
         merge_distance: 15.0,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut t = Tracker::new(&p);
     // Two pedestrians walking towards each other.
@@ -449,7 +449,7 @@ fn crossed_by_distance(p: &Params) -> Vec<TrackObservation> {
 
 #[test]
 fn box_overlap_in_the_association_keeps_big_and_small_apart() {
-    let obs = crossed_by_distance(&Params::default());
+    let obs = crossed_by_distance(&Params::paper());
     let big = obs.iter().find(|o| o.bbox.w == 60.0).unwrap();
     assert_eq!(
         big.id, 2,
@@ -457,7 +457,7 @@ fn box_overlap_in_the_association_keeps_big_and_small_apart() {
     );
     let p = Params {
         iou_weight: 0.5,
-        ..Params::default()
+        ..Params::paper()
     };
     let obs = crossed_by_distance(&p);
     let big = obs.iter().find(|o| o.bbox.w == 60.0).unwrap();
@@ -473,11 +473,11 @@ fn an_overlapping_box_gates_in_beyond_the_search_window() {
         t.step(0, &[blob(0.0, 0.0, 100.0, 40.0)]);
         t.step(1, &[blob(40.0, 0.0, 100.0, 40.0)])
     };
-    let obs = run(&Params::default());
+    let obs = run(&Params::paper());
     assert!(obs.iter().any(|o| o.id == 2 && o.detected), "{obs:?}");
     let obs = run(&Params {
         gate_iou: 0.3,
-        ..Params::default()
+        ..Params::paper()
     });
     assert_eq!(obs.len(), 1, "{obs:?}");
     assert_eq!((obs[0].id, obs[0].detected), (1, true));
@@ -488,7 +488,7 @@ fn tentative_until_enough_detections_then_counted_once() {
     let p = Params {
         confirm_hits: 3,
         confirm_window: 4,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut t = Tracker::new(&p);
     // A one-frame blip and an object seen in frames 0, 1, 3 (3 detections within 4 frames).
@@ -518,7 +518,7 @@ fn tentative_until_enough_detections_then_counted_once() {
     let mut t = Tracker::new(&Params {
         confirm_hits: 3,
         confirm_window: 3,
-        ..Params::default()
+        ..Params::paper()
     });
     t.step(0, &[blob(0.0, 0.0, 10.0, 30.0)]);
     t.step(1, &[]);
@@ -531,7 +531,7 @@ fn a_lost_object_is_reidentified_near_its_prediction() {
     let p = Params {
         max_missed: 3,
         reid_frames: 20,
-        ..Params::default()
+        ..Params::paper()
     };
     let mut t = Tracker::new(&p);
     for k in 0..10 {
@@ -551,7 +551,7 @@ fn a_lost_object_is_reidentified_near_its_prediction() {
     // Without re-identification: a new object, counted again.
     let mut t = Tracker::new(&Params {
         max_missed: 3,
-        ..Params::default()
+        ..Params::paper()
     });
     for k in 0..10 {
         t.step(k, &[blob(10.0 + 3.0 * k as f64, 50.0, 10.0, 30.0)]);
