@@ -13,6 +13,9 @@
 //!   are on for the library (tests may unwrap). Check with `cargo clippy --lib -- -D warnings`.
 
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+// Inside an `unsafe fn` (the AVX2 kernels), each unsafe operation is in an `unsafe` block with
+// the reason it holds; each `unsafe fn` says in `# Safety` what its caller must guarantee.
+#![deny(unsafe_op_in_unsafe_fn)]
 
 // In the order data flows: shared types, then video → pipeline → analysis → ground truth and
 // evaluation → experiments → labelling → viewer.

@@ -189,6 +189,11 @@ mod avx2 {
     /// std + α(|I − mean| − std) where the pixel is background (`fg` lanes keep their values).
     /// `fg` has one lane per pixel; `spread[r]` picks, for each lane of register `r`, the
     /// pixel its channel value belongs to.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]), and `mp` and `sp` must each be
+    /// valid for writes of 24 cells.
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn learn<C: Cell>(
@@ -204,43 +209,70 @@ mod avx2 {
             let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
             let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
             // A 16-bit cell rounds the new value; the old one, stored back, is exact in it.
-            store::<C>(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));
-            store::<C>(sp.add(8 * r), _mm256_blendv_ps(ns, l.t[r], e));
+            // SAFETY: cells 8r..8r + 8 of the 24 at `mp` and at `sp` (r < 3; the contract).
+            unsafe {
+                store::<C>(mp.add(8 * r), _mm256_blendv_ps(nm, l.m[r], e));
+                store::<C>(sp.add(8 * r), _mm256_blendv_ps(ns, l.t[r], e));
+            }
         }
     }
 
     /// 8 cells from `p`, as f32.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]), and `p` must be valid for reads of
+    /// 8 cells (16 bytes of half floats or 32 of floats; unaligned is fine).
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn load<C: Cell>(p: *const C) -> __m256 {
-        if C::HALF {
-            _mm256_cvtph_ps(_mm_loadu_si128(p.cast()))
-        } else {
-            _mm256_loadu_ps(p.cast())
+        // SAFETY: the 8 cells at `p` are readable (the contract); the loads are unaligned.
+        unsafe {
+            if C::HALF {
+                _mm256_cvtph_ps(_mm_loadu_si128(p.cast()))
+            } else {
+                _mm256_loadu_ps(p.cast())
+            }
         }
     }
 
     /// 8 values into the cells at `p` (rounded to the cell's precision).
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]), and `p` must be valid for writes
+    /// of 8 cells (unaligned is fine).
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn store<C: Cell>(p: *mut C, v: __m256) {
-        if C::HALF {
-            _mm_storeu_si128(p.cast(), _mm256_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(v));
-        } else {
-            _mm256_storeu_ps(p.cast(), v);
+        // SAFETY: the 8 cells at `p` are writable (the contract); the stores are unaligned.
+        unsafe {
+            if C::HALF {
+                _mm_storeu_si128(p.cast(), _mm256_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(v));
+            } else {
+                _mm256_storeu_ps(p.cast(), v);
+            }
         }
     }
 
     /// [`learn`] with every pixel background: mean + α(I − mean), std + α(|I − mean| − std)
     /// stored for all 24 values.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]), and `mp` and `sp` must each be
+    /// valid for writes of 24 cells.
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn learn_all<C: Cell>(alpha: __m256, l: &Lanes, mp: *mut C, sp: *mut C) {
         for r in 0..3 {
             let nm = _mm256_add_ps(l.m[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.v[r], l.m[r])));
             let ns = _mm256_add_ps(l.t[r], _mm256_mul_ps(alpha, _mm256_sub_ps(l.d[r], l.t[r])));
-            store::<C>(mp.add(8 * r), nm);
-            store::<C>(sp.add(8 * r), ns);
+            // SAFETY: cells 8r..8r + 8 of the 24 at `mp` and at `sp` (r < 3; the contract).
+            unsafe {
+                store::<C>(mp.add(8 * r), nm);
+                store::<C>(sp.add(8 * r), ns);
+            }
         }
     }
 
@@ -252,6 +284,11 @@ mod avx2 {
     }
 
     impl ShadowLanes {
+        /// The thresholds of `r`, each in every lane.
+        ///
+        /// # Safety
+        ///
+        /// The CPU must have AVX2 and F16C ([`super::super::has_avx2`]).
         #[target_feature(enable = "avx2,f16c")]
         pub(super) unsafe fn new(r: ShadowRule) -> Self {
             Self {
@@ -264,6 +301,10 @@ mod avx2 {
 
     /// Channel `C` of the 8 pixels whose 24 interleaved values are in `r` (pixel p's value
     /// is element 3p + C: register (3p + C) / 8, lane (3p + C) % 8).
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]).
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn channel<const C: usize>(r: [__m256; 3]) -> __m256 {
@@ -306,11 +347,24 @@ mod avx2 {
 
     /// Per pixel lane: whether the pixel (frame values `v`, mean `m`, interleaved) is shadow
     /// by [`ShadowRule::is_shadow`], the same operations in the same order.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]).
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn shadow_lanes(r: &ShadowLanes, v: [__m256; 3], m: [__m256; 3]) -> __m256i {
-        let (i0, i1, i2) = (channel::<0>(v), channel::<1>(v), channel::<2>(v));
-        let (e0, e1, e2) = (channel::<0>(m), channel::<1>(m), channel::<2>(m));
+        // SAFETY: AVX2 and F16C are there (the contract), all `channel` needs.
+        let (i0, i1, i2, e0, e1, e2) = unsafe {
+            (
+                channel::<0>(v),
+                channel::<1>(v),
+                channel::<2>(v),
+                channel::<0>(m),
+                channel::<1>(m),
+                channel::<2>(m),
+            )
+        };
         let mul = |a, b| _mm256_mul_ps(a, b);
         let add = |a, b| _mm256_add_ps(a, b);
         let ee = add(add(mul(e0, e0), mul(e1, e1)), mul(e2, e2));
@@ -339,6 +393,10 @@ mod avx2 {
     }
 
     /// `fg` with the shadow pixels cleared (when any pixel is foreground at all).
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]).
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn without_shadow(
@@ -350,25 +408,38 @@ mod avx2 {
         if _mm256_movemask_ps(_mm256_castsi256_ps(fg)) == 0 {
             return fg;
         }
-        _mm256_andnot_si256(shadow_lanes(rule, v, m), fg)
+        // SAFETY: AVX2 and F16C are there (the contract), all `shadow_lanes` needs.
+        _mm256_andnot_si256(unsafe { shadow_lanes(rule, v, m) }, fg)
     }
 
     /// Step `s`'s 8 mask values from the pixel lanes `fg`: one byte of bits, or 8 bytes.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]); with `bits`, `kp` must be valid
+    /// for a write of byte `s`, otherwise of the 8 bytes from `8·s`.
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn write_mask(kp: *mut u8, s: usize, bits: bool, fg: __m256i) {
         if bits {
-            *kp.add(s) = _mm256_movemask_ps(_mm256_castsi256_ps(fg)) as u8;
+            // SAFETY: byte `s` at `kp` is writable (the contract).
+            unsafe { *kp.add(s) = _mm256_movemask_ps(_mm256_castsi256_ps(fg)) as u8 };
         } else {
             let m16 = _mm256_packs_epi32(fg, fg);
             let m16 = _mm256_permute4x64_epi64::<0b1000>(m16);
             let m8 = _mm_packs_epi16(_mm256_castsi256_si128(m16), _mm256_castsi256_si128(m16));
-            _mm_storel_epi64(kp.add(s * 8).cast(), m8);
+            // SAFETY: bytes 8·s..8·s + 8 at `kp` are writable (the contract); unaligned store.
+            unsafe { _mm_storel_epi64(kp.add(s * 8).cast(), m8) };
         }
     }
 
     /// The 24 values of the 8 pixels from `ip` (frame), `mp` (mean) and `sp` (std), with
     /// |frame − mean|.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]), `ip` must be valid for reads of
+    /// 24 bytes and `mp` and `sp` for reads of 24 cells each.
     #[target_feature(enable = "avx2,f16c")]
     #[inline]
     unsafe fn load_lanes<C: Cell>(
@@ -377,15 +448,21 @@ mod avx2 {
         sp: *const C,
         abs_mask: __m256,
     ) -> Lanes {
-        let lo = _mm_loadu_si128(ip.cast());
-        let hi = _mm_loadl_epi64(ip.add(16).cast());
+        // SAFETY: bytes 0..16 and 16..24 at `ip`, cells 0..24 at `mp` and at `sp`, all
+        // readable (the contract); unaligned loads.
+        let (lo, hi, m, t) = unsafe {
+            (
+                _mm_loadu_si128(ip.cast()),
+                _mm_loadl_epi64(ip.add(16).cast()),
+                [load(mp), load(mp.add(8)), load(mp.add(16))],
+                [load(sp), load(sp.add(8)), load(sp.add(16))],
+            )
+        };
         let v = [
             _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(lo)),
             _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(lo, 8))),
             _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(hi)),
         ];
-        let m = [load(mp), load(mp.add(8)), load(mp.add(16))];
-        let t = [load(sp), load(sp.add(8)), load(sp.add(16))];
         let d = [
             _mm256_and_ps(_mm256_sub_ps(v[0], m[0]), abs_mask),
             _mm256_and_ps(_mm256_sub_ps(v[1], m[1]), abs_mask),
@@ -396,6 +473,11 @@ mod avx2 {
 
     /// Processes `counter.len()` pixels; the same operations as `kernel::pixel`. With
     /// `Out::Bits` the run must start at bit 0 of the row's first word.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2 and F16C ([`super::has_avx2`]). Nothing else: the slices'
+    /// lengths are checked here (a mismatch panics), and every pointer below stays inside them.
     #[target_feature(enable = "avx2,f16c")]
     pub unsafe fn pixels<C: Cell>(
         k: &Consts,
@@ -422,7 +504,8 @@ mod avx2 {
         let min_std = _mm256_set1_ps(k.min_std);
         let alpha = _mm256_set1_ps(k.alpha);
         let update = k.alpha > 0.0;
-        let shadow = k.shadow.map(|r| ShadowLanes::new(r));
+        // SAFETY: AVX2 and F16C are there (the contract).
+        let shadow = k.shadow.map(|r| unsafe { ShadowLanes::new(r) });
         let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
         let absorb = _mm256_set1_epi32(i32::from(k.absorb));
         let sat = _mm256_set1_epi32(i32::from(u16::MAX));
@@ -442,6 +525,13 @@ mod avx2 {
         let mp = mean.as_mut_ptr();
         let sp = std.as_mut_ptr();
         let cp = counter.as_mut_ptr();
+        // SAFETY (the loop): AVX2 and F16C are there (the contract). Step s < n / 8 reads and
+        // writes elements 24s..24s + 24 ≤ 3n of the frame, the mean and the std (each 3n long,
+        // asserted above), counters 8s..8s + 8 ≤ n (n long), and mask byte s < n / 8 of the
+        // words (at least n / 8 bytes) or mask bytes 8s..8s + 8 ≤ n (at least n long); the
+        // pointers come from those slices, borrowed for the whole call, and every load and
+        // store is unaligned.
+        unsafe {
         for s in 0..steps {
             let e = s * 24;
             let lanes = load_lanes(ip.add(e), mp.add(e), sp.add(e), abs_mask);
@@ -491,6 +581,7 @@ mod avx2 {
             if update {
                 learn(alpha, fg, spread, &lanes, mp.add(e), sp.add(e));
             }
+        }
         }
         let done = steps * 8;
         pixels_scalar(

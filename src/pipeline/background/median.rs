@@ -129,6 +129,11 @@ pub(super) fn median_range(frames: &[&[u8]], base: usize, mean: &mut [f32], std:
 /// integer selection and sums written out in intrinsics (the compiler's own vectorisation of
 /// [`median_block`] takes about seven times the instructions), so the results are the same
 /// bits. Up to 255 frames (counts stay bytes); more go to [`median_range`].
+///
+/// # Safety
+///
+/// The CPU must have AVX2 (`is_x86_feature_detected!("avx2")`). Nothing else: the lengths are
+/// checked here (frames shorter than `base + mean.len()` go to [`median_range`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn median_range_avx2(
@@ -147,7 +152,9 @@ pub(super) unsafe fn median_range_avx2(
     }
     let mut i = 0;
     while i + 32 <= len {
-        let (m, d) = avx2_median::block32(frames, base + i);
+        // SAFETY: AVX2 is there (this function's contract); there are 1 to 255 frames, each
+        // holding `base + len` ≥ `base + i + 32` bytes (checked above).
+        let (m, d) = unsafe { avx2_median::block32(frames, base + i) };
         for l in 0..32 {
             mean[i + l] = f32::from(m[l]) * 0.5;
             std[i + l] = d[l] as f32 * 0.5 / n as f32;
@@ -162,6 +169,10 @@ mod avx2_median {
     use std::arch::x86_64::*;
 
     /// Unsigned byte `a ≤ b` in every lane.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn le_u8(a: __m256i, b: __m256i) -> __m256i {
@@ -169,9 +180,18 @@ mod avx2_median {
     }
 
     /// Twice the median (a + b of the two middle values) and Σ|2v − (a + b)| of the 32
-    /// channel values at `off` of every frame (1 to 255 frames, each holding `off + 32`).
+    /// channel values at `off` of every frame.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must have AVX2, there must be 1 to 255 frames, and every frame must hold at
+    /// least `off + 32` bytes (32 bytes are read at `off` of each).
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn block32(frames: &[&[u8]], off: usize) -> ([u16; 32], [u32; 32]) {
+        // SAFETY (the whole body): AVX2 is there, and every load reads the 32 bytes at `off`
+        // of a frame, which holds them (the contract above); each store writes 16 lanes into
+        // the first or the second half of a local array of 32; `le_u8` needs AVX2 only.
+        unsafe {
         let n = frames.len();
         let k = ((n - 1) / 2) as u8;
         let load = |f: &&[u8]| _mm256_loadu_si256(f.as_ptr().add(off).cast());
@@ -234,5 +254,6 @@ mod avx2_median {
         _mm256_storeu_si256(twice.as_mut_ptr().cast(), t0);
         _mm256_storeu_si256(twice.as_mut_ptr().add(16).cast(), t1);
         (twice, dev)
+        }
     }
 }
