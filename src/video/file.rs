@@ -41,6 +41,9 @@ pub struct SeekStats {
     pub rewinds: usize,
     /// Frames decoded in all.
     pub decoded_frames: usize,
+    /// Of those, the frames OpenCV decoded straight into the image's pixels (the others were
+    /// copied out of its own buffer).
+    pub in_place_frames: usize,
 }
 
 fn hash(img: &ColorImage) -> u64 {
@@ -165,6 +168,7 @@ impl VideoFileSource {
                 && m.typ() == CV_8UC3
                 && m.is_continuous();
             if in_place {
+                self.stats.in_place_frames += 1;
                 None
             } else {
                 Some(ColorImage::from_mat(&m)?)

@@ -106,6 +106,62 @@ fn a_sequential_run_keeps_no_index_and_stays_exact() {
     }
 }
 
+/// Every frame of `path` as `VideoFileSource` decodes it (into the image's own pixels, in
+/// place) against OpenCV's plain `VideoCapture::read` into a fresh `Mat`, byte for byte, and the
+/// same number of frames. Returns the number of frames.
+fn decodes_as_opencv_reads(path: &Path) -> usize {
+    use opencv::prelude::*;
+    use opencv::videoio::{VideoCapture, CAP_FFMPEG};
+    let mut ours = VideoFileSource::open(path).unwrap();
+    let mut cap = VideoCapture::from_file(path.to_str().unwrap(), CAP_FFMPEG).unwrap();
+    assert!(cap.is_opened().unwrap());
+    let mut k = 0;
+    loop {
+        let mut m = opencv::core::Mat::default();
+        let read = cap.read(&mut m).unwrap() && !m.empty();
+        match (ours.next_frame().unwrap(), read) {
+            (None, false) => break,
+            (Some(f), true) => {
+                assert_eq!(m.typ(), opencv::core::CV_8UC3, "frame {}", k + 1);
+                assert_eq!(
+                    (f.width, f.height),
+                    (m.cols() as usize, m.rows() as usize),
+                    "frame {}",
+                    k + 1
+                );
+                let plain = m.data_bytes().unwrap();
+                assert!(f.data == plain, "frame {} differs from OpenCV's read", k + 1);
+            }
+            (ours, read) => panic!(
+                "frame {}: the source {} a frame, OpenCV's read {}",
+                k + 1,
+                if ours.is_some() { "gave" } else { "gave no" },
+                if read { "one" } else { "none" }
+            ),
+        }
+        k += 1;
+    }
+    let stats = ours.seek_stats();
+    // Every frame in place (the frame decoded at opening, before the size was known, is not
+    // counted: the source reopens the file after it): the path under test was taken, not
+    // the copy.
+    assert!(stats.in_place_frames == k && k > 1, "{k} frames, {stats:?}");
+    k
+}
+
+#[test]
+fn the_in_place_decode_is_opencvs_read_on_the_bundled_clip() {
+    assert_eq!(decodes_as_opencv_reads(&repo("assets/highway.mp4")), 700);
+}
+
+#[test]
+fn the_in_place_decode_is_opencvs_read_on_vtest() {
+    let Some(path) = shared("pets2009-s2l1/vtest.avi") else {
+        return;
+    };
+    assert_eq!(decodes_as_opencv_reads(&path), 795);
+}
+
 #[test]
 fn image_folder_in_numeric_order() {
     let dir = tempfile::tempdir().unwrap();
