@@ -32,7 +32,7 @@ use crate::pipeline::{Roi, Tracker};
 use crate::video::{FrameSource, SourceInfo};
 use crate::{Error, Params};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{self, Receiver};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
@@ -107,8 +107,9 @@ pub enum AnalysisEvent {
         warnings: Vec<String>,
         ran: StagesRan,
     },
-    /// The clip could not be analysed.
-    Failed(String),
+    /// The clip could not be analysed: the library's error, as the worker met it (shared, so
+    /// that events and stores can be cloned).
+    Failed(Arc<Error>),
 }
 
 /// A running (or finished) analysis or re-run.
@@ -364,7 +365,7 @@ impl AnalysisHandle {
             let last = match work(&params, &mut emit) {
                 Ok(e) => e,
                 Err(Error::Cancelled) => return,
-                Err(e) => AnalysisEvent::Failed(e.to_string()),
+                Err(e) => AnalysisEvent::Failed(Arc::new(e)),
             };
             let _ = emit(last);
         };
@@ -381,9 +382,9 @@ impl AnalysisHandle {
             Err(e) => {
                 // Could not start a thread: say so through a channel of our own.
                 let (tx, rx) = mpsc::channel();
-                let _ = tx.send(AnalysisEvent::Failed(format!(
+                let _ = tx.send(AnalysisEvent::Failed(Arc::new(Error::Invalid(format!(
                     "cannot start the analysis thread: {e}"
-                )));
+                )))));
                 Self {
                     rx,
                     cancel,
@@ -397,6 +398,23 @@ impl AnalysisHandle {
     /// The events that arrived since the last call.
     pub fn drain(&self) -> Vec<AnalysisEvent> {
         self.rx.try_iter().collect()
+    }
+
+    /// Waits at most `timeout` for the next event: `Ok(None)` when none came in that time. An
+    /// error once the worker has ended without a last event (`Finished` or `Failed`): it was
+    /// cancelled ([`Error::Cancelled`]) or it panicked, so that a caller waiting for the end
+    /// never waits for an event that cannot come.
+    pub fn next_event(&self, timeout: std::time::Duration) -> crate::Result<Option<AnalysisEvent>> {
+        match self.rx.recv_timeout(timeout) {
+            Ok(e) => Ok(Some(e)),
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) if self.cancel.load(Ordering::Relaxed) => {
+                Err(Error::Cancelled)
+            }
+            Err(RecvTimeoutError::Disconnected) => Err(Error::Invalid(
+                "the analysis stopped without a result (its worker thread panicked)".into(),
+            )),
+        }
     }
 
     /// Frames processed so far.
@@ -488,7 +506,7 @@ mod tests {
     fn analysis_of_a_synthetic_clip_fills_the_store() {
         let spec = crate::video::synth::three_objects_scene(None);
         let h =
-            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});
+            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
         let mut store = AnalysisStore::default();
         let start = std::time::Instant::now();
         while !store.finished {
@@ -571,7 +589,7 @@ mod tests {
 
     #[test]
     fn a_missing_clip_fails_with_its_name() {
-        let h = AnalysisHandle::start("/no/such/clip.avi".into(), Params::default(), || {});
+        let h = AnalysisHandle::start("/no/such/clip.avi".into(), Params::paper(), || {});
         let t = std::time::Instant::now();
         loop {
             let events = h.drain();
@@ -579,7 +597,11 @@ mod tests {
                 .into_iter()
                 .find(|e| matches!(e, AnalysisEvent::Failed(_)))
             {
-                assert!(e.contains("/no/such/clip.avi"), "{e}");
+                assert!(
+                    matches!(&*e, Error::Source { path, .. } if path.ends_with("clip.avi")),
+                    "{e:?}"
+                );
+                assert!(e.to_string().contains("/no/such/clip.avi"), "{e}");
                 break;
             }
             assert!(t.elapsed().as_secs() < 10);
@@ -593,7 +615,7 @@ mod tests {
         let mut spec = crate::video::synth::three_objects_scene(None);
         spec.frames = 1_000_000;
         let h =
-            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::default(), || {});
+            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
         let t = std::time::Instant::now();
         while h.frames_done() < 5 {
             assert!(t.elapsed().as_secs() < 60, "the analysis starts");

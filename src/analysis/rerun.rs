@@ -111,22 +111,28 @@ impl AnalysisHandle {
         store: &mut AnalysisStore,
         stop: &std::sync::atomic::AtomicBool,
     ) -> Result<bool> {
+        // Every event that has come, then `stop`, then a millisecond's wait for more; a
+        // worker gone without its last event is an error (`next_event`), not a wait forever.
         loop {
-            for e in self.drain() {
-                let end = matches!(e, AnalysisEvent::Finished { .. });
-                if let AnalysisEvent::Failed(msg) = &e {
-                    return Err(Error::Invalid(msg.clone()));
+            match self.next_event(std::time::Duration::from_millis(1))? {
+                // The error itself (this is its only holder once the worker has sent it).
+                Some(AnalysisEvent::Failed(e)) => {
+                    return Err(std::sync::Arc::try_unwrap(e)
+                        .unwrap_or_else(|shared| Error::Invalid(shared.to_string())))
                 }
-                store.apply(e);
-                if end {
-                    return Ok(true);
+                Some(e) => {
+                    let end = matches!(e, AnalysisEvent::Finished { .. });
+                    store.apply(e);
+                    if end {
+                        return Ok(true);
+                    }
                 }
+                None if stop.load(std::sync::atomic::Ordering::Relaxed) => {
+                    self.cancel();
+                    return Ok(false);
+                }
+                None => {}
             }
-            if stop.load(std::sync::atomic::Ordering::Relaxed) {
-                self.cancel();
-                return Ok(false);
-            }
-            std::thread::sleep(std::time::Duration::from_millis(1));
         }
     }
 }

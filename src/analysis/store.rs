@@ -70,7 +70,8 @@ pub struct AnalysisStore {
     pub objects: BTreeMap<u32, ObjectSummary>,
     pub totals: Counts,
     pub finished: bool,
-    pub error: Option<String>,
+    /// Why the run failed ([`AnalysisEvent::Failed`]): the library's error.
+    pub error: Option<std::sync::Arc<crate::Error>>,
     pub warnings: Vec<String>,
     pub seconds: f64,
     /// Where the current run started from (a full analysis starts from the background).

@@ -159,20 +159,30 @@ fn run_with_progress(
     let mut base = AnalysisStore::default();
     let total = frame_count as u64;
     let mut bar = Progress::new(total, "base analysis: frame", "frames", 100, quiet);
-    'run: loop {
-        for e in handle.drain() {
-            let end = matches!(e, AnalysisEvent::Finished { .. });
-            if let AnalysisEvent::Failed(msg) = &e {
+    loop {
+        // A worker gone without its last event is an error, not a wait forever.
+        let next = handle.next_event(std::time::Duration::from_millis(5));
+        let e = match next {
+            Ok(Some(e)) => e,
+            Ok(None) => {
+                bar.set(base.frames_done() as u64, "");
+                continue;
+            }
+            Err(e) => {
                 bar.finish();
-                anyhow::bail!("{msg}");
+                return Err(e.into());
             }
-            base.apply(e);
-            if end {
-                break 'run;
-            }
+        };
+        let end = matches!(e, AnalysisEvent::Finished { .. });
+        if let AnalysisEvent::Failed(msg) = &e {
+            bar.finish();
+            anyhow::bail!("{msg}");
+        }
+        base.apply(e);
+        if end {
+            break;
         }
         bar.set(base.frames_done() as u64, "");
-        std::thread::sleep(std::time::Duration::from_millis(5));
     }
     bar.set(base.frames_done() as u64, "");
     bar.finish();
