@@ -15,7 +15,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 // Inside an `unsafe fn` (the AVX2 kernels), each unsafe operation is in an `unsafe` block with
 // the reason it holds; each `unsafe fn` says in `# Safety` what its caller must guarantee.
-#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 // In the order data flows: shared types, then video → pipeline → analysis → ground truth and
 // evaluation → experiments → labelling → viewer.
