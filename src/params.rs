@@ -259,7 +259,9 @@ pub struct FrameAxes {
 }
 
 mod skip;
-use skip::{default_reid_max_distance, is_default_reid, is_false, is_one, is_zero_f, is_zero_u, off, one};
+use skip::{
+    default_reid_max_distance, is_default_reid, is_false, is_one, is_zero_f, is_zero_u, off, one,
+};
 
 // No `Default`: the paper's method (`Params::paper`) and the tools' default (the `default`
 // preset, `Params::recommended`) differ, and each caller names the one it means.

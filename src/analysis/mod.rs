@@ -505,8 +505,7 @@ mod tests {
     #[test]
     fn analysis_of_a_synthetic_clip_fills_the_store() {
         let spec = crate::video::synth::three_objects_scene(None);
-        let h =
-            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
+        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
         let mut store = AnalysisStore::default();
         let start = std::time::Instant::now();
         while !store.finished {
@@ -614,8 +613,7 @@ mod tests {
         // A clip far longer than the time limit allows to analyse: only a cancel ends it.
         let mut spec = crate::video::synth::three_objects_scene(None);
         spec.frames = 1_000_000;
-        let h =
-            AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
+        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
         let t = std::time::Instant::now();
         while h.frames_done() < 5 {
             assert!(t.elapsed().as_secs() < 60, "the analysis starts");

@@ -180,5 +180,8 @@ fn pixel_sizes_scale_with_the_frame() {
         scale_to_frame: false,
         ..params.clone()
     };
-    assert_eq!(fixed.at_frame_size(640, 480).first_changed_stage(&fixed), None);
+    assert_eq!(
+        fixed.at_frame_size(640, 480).first_changed_stage(&fixed),
+        None
+    );
 }

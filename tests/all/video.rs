@@ -130,7 +130,11 @@ fn decodes_as_opencv_reads(path: &Path) -> usize {
                     k + 1
                 );
                 let plain = m.data_bytes().unwrap();
-                assert!(f.data == plain, "frame {} differs from OpenCV's read", k + 1);
+                assert!(
+                    f.data == plain,
+                    "frame {} differs from OpenCV's read",
+                    k + 1
+                );
             }
             (ours, read) => panic!(
                 "frame {}: the source {} a frame, OpenCV's read {}",

@@ -688,13 +688,9 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
     h.run_steps(2);
     // What `track --line` counts on the same clip (its whole-result counter).
     let source = trafficscope::video::open(&bundled()).unwrap();
-    let summary = trafficscope::analysis::run::run(
-        source,
-        &trafficscope::Params::paper(),
-        None,
-        |_| Ok(()),
-    )
-    .unwrap();
+    let summary =
+        trafficscope::analysis::run::run(source, &trafficscope::Params::paper(), None, |_| Ok(()))
+            .unwrap();
     let line = CountingLine::new(l.name.clone(), l.a, l.b);
     let expected = count_objects(&[line], &summary.objects);
     let app_counts = {

@@ -525,63 +525,63 @@ mod avx2 {
         let mp = mean.as_mut_ptr();
         let sp = std.as_mut_ptr();
         let cp = counter.as_mut_ptr();
-        // SAFETY (the loop): AVX2 and F16C are there (the contract). Step s < n / 8 reads and
-        // writes elements 24s..24s + 24 ≤ 3n of the frame, the mean and the std (each 3n long,
-        // asserted above), counters 8s..8s + 8 ≤ n (n long), and mask byte s < n / 8 of the
-        // words (at least n / 8 bytes) or mask bytes 8s..8s + 8 ≤ n (at least n long); the
-        // pointers come from those slices, borrowed for the whole call, and every load and
-        // store is unaligned.
+        // SAFETY: for the whole loop. AVX2 and F16C are there (the contract). Step s < n / 8
+        // reads and writes elements 24s..24s + 24 ≤ 3n of the frame, the mean and the std
+        // (each 3n long, asserted above), counters 8s..8s + 8 ≤ n (n long), and mask byte
+        // s < n / 8 of the words (at least n / 8 bytes) or mask bytes 8s..8s + 8 ≤ n (at least
+        // n long); the pointers come from those slices, borrowed for the whole call, and every
+        // load and store is unaligned.
         unsafe {
-        for s in 0..steps {
-            let e = s * 24;
-            let lanes = load_lanes(ip.add(e), mp.add(e), sp.add(e), abs_mask);
-            // The 24 comparison bits (bit e: element e is foreground).
-            let mut m = 0u32;
-            for r in 0..3 {
-                // max(std, min_std): std is never NaN, so the operand order does not matter.
-                let f = _mm256_cmp_ps::<_CMP_GT_OQ>(
-                    lanes.d[r],
-                    _mm256_mul_ps(c, _mm256_max_ps(lanes.t[r], min_std)),
+            for s in 0..steps {
+                let e = s * 24;
+                let lanes = load_lanes(ip.add(e), mp.add(e), sp.add(e), abs_mask);
+                // The 24 comparison bits (bit e: element e is foreground).
+                let mut m = 0u32;
+                for r in 0..3 {
+                    // max(std, min_std): std is never NaN, so the operand order does not matter.
+                    let f = _mm256_cmp_ps::<_CMP_GT_OQ>(
+                        lanes.d[r],
+                        _mm256_mul_ps(c, _mm256_max_ps(lanes.t[r], min_std)),
+                    );
+                    m |= (_mm256_movemask_ps(f) as u32) << (8 * r);
+                }
+                if m == 0 {
+                    // All 8 pixels background (most steps): the same values as the general path
+                    // below with `fg` all zero — counters 0, mask 0, every lane updated — without
+                    // its per-pixel selection.
+                    let cnt = _mm_loadu_si128(cp.add(s * 8).cast());
+                    if _mm_testz_si128(cnt, cnt) == 0 {
+                        _mm_storeu_si128(cp.add(s * 8).cast(), _mm_setzero_si128());
+                    }
+                    write_mask(kp, s, bits, _mm256_setzero_si256());
+                    if update {
+                        learn_all(alpha, &lanes, mp.add(e), sp.add(e));
+                    }
+                    continue;
+                }
+                let any = u32::from(ANY4[(m & 0xfff) as usize])
+                    | u32::from(ANY4[(m >> 12) as usize]) << 4;
+                let fg = _mm256_cmpeq_epi32(
+                    _mm256_and_si256(_mm256_set1_epi32(any as i32), pixel_bits),
+                    pixel_bits,
                 );
-                m |= (_mm256_movemask_ps(f) as u32) << (8 * r);
-            }
-            if m == 0 {
-                // All 8 pixels background (most steps): the same values as the general path
-                // below with `fg` all zero — counters 0, mask 0, every lane updated — without
-                // its per-pixel selection.
-                let cnt = _mm_loadu_si128(cp.add(s * 8).cast());
-                if _mm_testz_si128(cnt, cnt) == 0 {
-                    _mm_storeu_si128(cp.add(s * 8).cast(), _mm_setzero_si128());
-                }
-                write_mask(kp, s, bits, _mm256_setzero_si256());
+                // Counter: +1 (saturating) where foreground, else 0.
+                let cnt = _mm256_cvtepu16_epi32(_mm_loadu_si128(cp.add(s * 8).cast()));
+                let cnt = _mm256_and_si256(fg, _mm256_min_epi32(_mm256_add_epi32(cnt, one), sat));
+                let packed = _mm256_packus_epi32(cnt, cnt); // lanes 0-3 | 0-3, 4-7 | 4-7
+                let packed = _mm256_permute4x64_epi64::<0b1000>(packed);
+                _mm_storeu_si128(cp.add(s * 8).cast(), _mm256_castsi256_si128(packed));
+                // Still foreground after absorption: counter ≤ absorb.
+                let fg = _mm256_andnot_si256(_mm256_cmpgt_epi32(cnt, absorb), fg);
+                let shown = match &shadow {
+                    Some(rule) => without_shadow(rule, fg, lanes.v, lanes.m),
+                    None => fg,
+                };
+                write_mask(kp, s, bits, shown);
                 if update {
-                    learn_all(alpha, &lanes, mp.add(e), sp.add(e));
+                    learn(alpha, fg, spread, &lanes, mp.add(e), sp.add(e));
                 }
-                continue;
             }
-            let any =
-                u32::from(ANY4[(m & 0xfff) as usize]) | u32::from(ANY4[(m >> 12) as usize]) << 4;
-            let fg = _mm256_cmpeq_epi32(
-                _mm256_and_si256(_mm256_set1_epi32(any as i32), pixel_bits),
-                pixel_bits,
-            );
-            // Counter: +1 (saturating) where foreground, else 0.
-            let cnt = _mm256_cvtepu16_epi32(_mm_loadu_si128(cp.add(s * 8).cast()));
-            let cnt = _mm256_and_si256(fg, _mm256_min_epi32(_mm256_add_epi32(cnt, one), sat));
-            let packed = _mm256_packus_epi32(cnt, cnt); // lanes 0-3 | 0-3, 4-7 | 4-7
-            let packed = _mm256_permute4x64_epi64::<0b1000>(packed);
-            _mm_storeu_si128(cp.add(s * 8).cast(), _mm256_castsi256_si128(packed));
-            // Still foreground after absorption: counter ≤ absorb.
-            let fg = _mm256_andnot_si256(_mm256_cmpgt_epi32(cnt, absorb), fg);
-            let shown = match &shadow {
-                Some(rule) => without_shadow(rule, fg, lanes.v, lanes.m),
-                None => fg,
-            };
-            write_mask(kp, s, bits, shown);
-            if update {
-                learn(alpha, fg, spread, &lanes, mp.add(e), sp.add(e));
-            }
-        }
         }
         let done = steps * 8;
         pixels_scalar(

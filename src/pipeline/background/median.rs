@@ -188,72 +188,72 @@ mod avx2_median {
     /// least `off + 32` bytes (32 bytes are read at `off` of each).
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn block32(frames: &[&[u8]], off: usize) -> ([u16; 32], [u32; 32]) {
-        // SAFETY (the whole body): AVX2 is there, and every load reads the 32 bytes at `off`
+        // SAFETY: for the whole body. AVX2 is there, and every load reads the 32 bytes at `off`
         // of a frame, which holds them (the contract above); each store writes 16 lanes into
         // the first or the second half of a local array of 32; `le_u8` needs AVX2 only.
         unsafe {
-        let n = frames.len();
-        let k = ((n - 1) / 2) as u8;
-        let load = |f: &&[u8]| _mm256_loadu_si256(f.as_ptr().add(off).cast());
-        let ones = _mm256_set1_epi8(-1);
-        let kv = _mm256_set1_epi8(k as i8);
-        // The k-th smallest: the largest t with #(v < t) ≤ k, bit by bit from the top.
-        let mut cand = _mm256_setzero_si256();
-        for bit in (0..8).rev() {
-            let trial = _mm256_or_si256(cand, _mm256_set1_epi8((1u8 << bit) as i8));
-            let mut cnt = _mm256_setzero_si256();
-            for f in frames {
-                // v < trial ⇔ not (trial ≤ v)
-                let ge = le_u8(trial, load(f));
-                cnt = _mm256_sub_epi8(cnt, _mm256_xor_si256(ge, ones));
+            let n = frames.len();
+            let k = ((n - 1) / 2) as u8;
+            let load = |f: &&[u8]| _mm256_loadu_si256(f.as_ptr().add(off).cast());
+            let ones = _mm256_set1_epi8(-1);
+            let kv = _mm256_set1_epi8(k as i8);
+            // The k-th smallest: the largest t with #(v < t) ≤ k, bit by bit from the top.
+            let mut cand = _mm256_setzero_si256();
+            for bit in (0..8).rev() {
+                let trial = _mm256_or_si256(cand, _mm256_set1_epi8((1u8 << bit) as i8));
+                let mut cnt = _mm256_setzero_si256();
+                for f in frames {
+                    // v < trial ⇔ not (trial ≤ v)
+                    let ge = le_u8(trial, load(f));
+                    cnt = _mm256_sub_epi8(cnt, _mm256_xor_si256(ge, ones));
+                }
+                cand = _mm256_blendv_epi8(cand, trial, le_u8(cnt, kv));
             }
-            cand = _mm256_blendv_epi8(cand, trial, le_u8(cnt, kv));
-        }
-        let mut second = cand;
-        if n % 2 == 0 {
-            let mut le = _mm256_setzero_si256();
-            let mut min_gt = ones; // 255
-            for f in frames {
-                let v = load(f);
-                let not_gt = le_u8(v, cand);
-                le = _mm256_sub_epi8(le, not_gt);
-                min_gt = _mm256_min_epu8(min_gt, _mm256_or_si256(v, not_gt));
+            let mut second = cand;
+            if n % 2 == 0 {
+                let mut le = _mm256_setzero_si256();
+                let mut min_gt = ones; // 255
+                for f in frames {
+                    let v = load(f);
+                    let not_gt = le_u8(v, cand);
+                    le = _mm256_sub_epi8(le, not_gt);
+                    min_gt = _mm256_min_epu8(min_gt, _mm256_or_si256(v, not_gt));
+                }
+                let k1 = _mm256_set1_epi8((k + 1) as i8);
+                second = _mm256_blendv_epi8(cand, min_gt, le_u8(le, k1));
             }
-            let k1 = _mm256_set1_epi8((k + 1) as i8);
-            second = _mm256_blendv_epi8(cand, min_gt, le_u8(le, k1));
-        }
-        let widen = |v: __m256i| {
-            (
-                _mm256_cvtepu8_epi16(_mm256_castsi256_si128(v)),
-                _mm256_cvtepu8_epi16(_mm256_extracti128_si256::<1>(v)),
-            )
-        };
-        let (c0, c1) = widen(cand);
-        let (s0, s1) = widen(second);
-        let (t0, t1) = (_mm256_add_epi16(c0, s0), _mm256_add_epi16(c1, s1));
-        // Σ|2v − t|: each term ≤ 510, so 128 frames fit a u16 lane; summed in u32 after.
-        let mut dev = [0u32; 32];
-        for chunk in frames.chunks(128) {
-            let (mut d0, mut d1) = (_mm256_setzero_si256(), _mm256_setzero_si256());
-            for f in chunk {
-                let (v0, v1) = widen(load(f));
-                let (v0, v1) = (_mm256_add_epi16(v0, v0), _mm256_add_epi16(v1, v1));
-                let a0 = _mm256_sub_epi16(_mm256_max_epu16(v0, t0), _mm256_min_epu16(v0, t0));
-                let a1 = _mm256_sub_epi16(_mm256_max_epu16(v1, t1), _mm256_min_epu16(v1, t1));
-                d0 = _mm256_add_epi16(d0, a0);
-                d1 = _mm256_add_epi16(d1, a1);
+            let widen = |v: __m256i| {
+                (
+                    _mm256_cvtepu8_epi16(_mm256_castsi256_si128(v)),
+                    _mm256_cvtepu8_epi16(_mm256_extracti128_si256::<1>(v)),
+                )
+            };
+            let (c0, c1) = widen(cand);
+            let (s0, s1) = widen(second);
+            let (t0, t1) = (_mm256_add_epi16(c0, s0), _mm256_add_epi16(c1, s1));
+            // Σ|2v − t|: each term ≤ 510, so 128 frames fit a u16 lane; summed in u32 after.
+            let mut dev = [0u32; 32];
+            for chunk in frames.chunks(128) {
+                let (mut d0, mut d1) = (_mm256_setzero_si256(), _mm256_setzero_si256());
+                for f in chunk {
+                    let (v0, v1) = widen(load(f));
+                    let (v0, v1) = (_mm256_add_epi16(v0, v0), _mm256_add_epi16(v1, v1));
+                    let a0 = _mm256_sub_epi16(_mm256_max_epu16(v0, t0), _mm256_min_epu16(v0, t0));
+                    let a1 = _mm256_sub_epi16(_mm256_max_epu16(v1, t1), _mm256_min_epu16(v1, t1));
+                    d0 = _mm256_add_epi16(d0, a0);
+                    d1 = _mm256_add_epi16(d1, a1);
+                }
+                let mut part = [0u16; 32];
+                _mm256_storeu_si256(part.as_mut_ptr().cast(), d0);
+                _mm256_storeu_si256(part.as_mut_ptr().add(16).cast(), d1);
+                for (d, p) in dev.iter_mut().zip(part) {
+                    *d += u32::from(p);
+                }
             }
-            let mut part = [0u16; 32];
-            _mm256_storeu_si256(part.as_mut_ptr().cast(), d0);
-            _mm256_storeu_si256(part.as_mut_ptr().add(16).cast(), d1);
-            for (d, p) in dev.iter_mut().zip(part) {
-                *d += u32::from(p);
-            }
-        }
-        let mut twice = [0u16; 32];
-        _mm256_storeu_si256(twice.as_mut_ptr().cast(), t0);
-        _mm256_storeu_si256(twice.as_mut_ptr().add(16).cast(), t1);
-        (twice, dev)
+            let mut twice = [0u16; 32];
+            _mm256_storeu_si256(twice.as_mut_ptr().cast(), t0);
+            _mm256_storeu_si256(twice.as_mut_ptr().add(16).cast(), t1);
+            (twice, dev)
         }
     }
 }
