@@ -108,6 +108,29 @@ pub fn spec(key: &str) -> Option<&'static ParamSpec> {
 /// misspelt key in a table of the code (the presets, the pixel sizes) cannot build. Set with
 /// [`Params::put`](super::Params::put), which cannot fail; keys read at run time (files, the
 /// command line) go through [`Params::set`](super::Params::set), which checks them.
+///
+/// ```
+/// use trafficscope::params::{Key, Params};
+/// const MIN_AREA: Key = Key::new("min_area");
+/// let mut p = Params::paper();
+/// p.put(MIN_AREA, 300.0);
+/// assert_eq!(p.min_area, 300);
+/// ```
+///
+/// A misspelt key does not compile:
+///
+/// ```compile_fail
+/// use trafficscope::params::Key;
+/// const MIN_AREA: Key = Key::new("min_aera");
+/// let _ = MIN_AREA;
+/// ```
+///
+/// nor does a value out of its key's range in a table ([`known`]):
+///
+/// ```compile_fail
+/// const TOO_LARGE: (trafficscope::params::Key, f64) = trafficscope::params::known("c", 50.0);
+/// let _ = TOO_LARGE;
+/// ```
 #[derive(Debug, Clone, Copy)]
 pub struct Key(&'static ParamSpec);
 
