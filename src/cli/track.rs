@@ -167,7 +167,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         done += 1;
         match &bar {
             Some(b) => b.set_position(done),
-            None if !quiet && done % 100 == 0 => eprintln!("frame {done}/{total}"),
+            None if !quiet && done.is_multiple_of(100) => eprintln!("frame {done}/{total}"),
             None => {}
         }
         Ok(())

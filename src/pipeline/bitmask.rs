@@ -378,7 +378,11 @@ mod tests {
                 seed = seed
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
-                *v = if (seed >> 33) % 11 == 0 { 255 } else { 0 };
+                *v = if (seed >> 33).is_multiple_of(11) {
+                    255
+                } else {
+                    0
+                };
             }
             img.pack(&mask);
             let n = img.words;

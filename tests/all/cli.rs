@@ -567,7 +567,7 @@ fn track_on_another_detectors_boxes() {
             det += &format!("{},-1,{},{},{},{},0.9\n", f[0], f[2], f[3], f[4], f[5]);
         }
         let frame: usize = f[0].parse().unwrap();
-        if frame % 5 == 0 && corner.insert(frame) {
+        if frame.is_multiple_of(5) && corner.insert(frame) {
             det += &format!("{frame},-1,10,10,40,80,0.1\n");
         }
     }

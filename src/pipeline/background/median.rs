@@ -51,7 +51,7 @@ fn median_block<const L: usize>(frames: &[&[u8]], off: usize, mean: &mut [f32], 
     }
     // The second middle value (equal to the first for an odd count).
     let mut second = cand;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         let mut le = [0u32; L];
         let mut min_gt = [255u8; L];
         for chunk in frames.chunks(255) {
@@ -210,7 +210,7 @@ mod avx2_median {
                 cand = _mm256_blendv_epi8(cand, trial, le_u8(cnt, kv));
             }
             let mut second = cand;
-            if n % 2 == 0 {
+            if n.is_multiple_of(2) {
                 let mut le = _mm256_setzero_si256();
                 let mut min_gt = ones; // 255
                 for f in frames {
