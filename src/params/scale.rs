@@ -285,6 +285,7 @@ mod tests {
             median_shadow_share: None,
             median_contrast: Some(40.0),
             median_noise: Some(2.0),
+            clipped_share: Some(0.0),
         };
         let p = Params {
             scene: Some(Box::new(measure)),
