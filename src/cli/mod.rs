@@ -1,5 +1,6 @@
 //! Command-line parsing and the subcommands.
 
+mod batch;
 mod bench;
 mod convert;
 mod eval;
@@ -30,6 +31,9 @@ pub enum Command {
     Open(OpenArgs),
     /// Run the method on a clip: tracks.txt, counts.json and optionally the masks.
     Track(track::TrackArgs),
+    /// Run `track` on every clip of a folder or a manifest, skipping the clips already done;
+    /// a summary of all clips (--shard I/N for many machines).
+    Batch(batch::BatchArgs),
     /// Print the default parameters (or a preset's) as JSON (a file for --params may give any subset).
     Params(options::ParamsArgs),
     /// Score tracks against ground truth: the A–L table, CLEAR MOT and identity scores.
@@ -91,6 +95,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
     match cli.command {
         Some(Command::Open(args)) => open(args),
         Some(Command::Track(args)) => track::run(args),
+        Some(Command::Batch(args)) => batch::run(args),
         Some(Command::Eval(args)) => eval::run_eval(args),
         Some(Command::EvalMasks(args)) => eval::run_eval_masks(args),
         Some(Command::Convert(args)) => convert::run_convert(args),

@@ -116,14 +116,52 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
         Some(p) => p.clone(),
         None => trafficscope::video::sample::sample_clip_path()?,
     };
-    let lines = counting_lines(&args)?;
-    let kitti = wants_kitti(&args)?;
-    let source = video::open(&source_path)?;
+    let Tracked {
+        summary,
+        lines_report,
+    } = track_clip(&args, &params, &source_path)?;
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
+    // Outputs of a run that stopped early (a truncated video, a bad image in a folder) are
+    // written for the frames that decoded, and the exit status says they are partial.
+    let partial = !summary.warnings.is_empty();
+    let mut err = std::io::stderr().lock();
+    print_summary(&mut err, &summary, lines_report.as_ref(), &args.out)?;
+    if partial {
+        writeln!(
+            err,
+            "error: the outputs cover only the frames that decoded (see the warnings above)"
+        )?;
+        return Ok(ExitCode::from(2));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What [`track_clip`] ran: the run's summary (with its warnings: decoding that stopped early)
+/// and the counting lines' report.
+pub struct Tracked {
+    pub summary: trafficscope::analysis::run::RunSummary,
+    pub lines_report: Option<LinesReport>,
+}
+
+/// The work of `track` on one clip, shared with `batch`: the options of `args` (its `source`
+/// and `preset`/`params` are not read: `params` and `source_path` are given), every output
+/// file written into `args.out`. Progress and what the run decided go to standard error
+/// unless `args.quiet`; the final summary and the warnings are the caller's to print.
+pub fn track_clip(
+    args: &TrackArgs,
+    params: &trafficscope::Params,
+    source_path: &std::path::Path,
+) -> anyhow::Result<Tracked> {
+    let lines = counting_lines(args)?;
+    let kitti = wants_kitti(args)?;
+    let source = video::open(source_path)?;
     let info = source.info().clone();
-    check_lines_in_frame(&lines, &info, &source_path)?;
+    check_lines_in_frame(&lines, &info, source_path)?;
     let roi = super::options::load_roi(
         args.roi.as_deref(),
-        &source_path,
+        source_path,
         info.width,
         info.height,
         args.quiet,
@@ -153,8 +191,8 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let external = external_detections(&args)?;
-    let (interval, mut renderer) = exports(&args, &source_path, &lines, &info)?;
+    let external = external_detections(args)?;
+    let (interval, mut renderer) = exports(args, source_path, &lines, &info)?;
     let on_result = |r: &trafficscope::pipeline::FrameResult| {
         output::mot_lines(r, &mut tracks);
         motions.add(r);
@@ -175,14 +213,14 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     let summary = match &external {
         Some((dets, min)) => trafficscope::analysis::external::run_on_detections(
             source,
-            &params,
+            params,
             dets,
             *min,
             args.max_frames,
             on_result,
         ),
         None => {
-            trafficscope::analysis::run::run_in(source, &params, roi, args.max_frames, on_result)
+            trafficscope::analysis::run::run_in(source, params, roi, args.max_frames, on_result)
         }
     }
     .with_context(|| format!("tracking {}", source_path.display()));
@@ -194,33 +232,21 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     }
     let tracks = output::final_tracks(&tracks, &summary.objects);
     write_results(&args.out, &tracks, kitti, args.per_class)?;
-    motions.write(&args.out, &params, args.quiet)?;
-    let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
+    motions.write(&args.out, params, args.quiet)?;
+    let lines_report = write_counts(&args.out, &info, &summary, params, &lines)?;
     write_scene(&args.out, &summary, args.quiet)?;
     write_exports(
-        &args,
+        args,
         interval,
         renderer,
         &summary,
         lines_report.as_ref(),
         info.fps,
     )?;
-    for w in &summary.warnings {
-        eprintln!("warning: {w}");
-    }
-    // Outputs of a run that stopped early (a truncated video, a bad image in a folder) are
-    // written for the frames that decoded, and the exit status says they are partial.
-    let partial = !summary.warnings.is_empty();
-    let mut err = std::io::stderr().lock();
-    print_summary(&mut err, &summary, lines_report.as_ref(), &args.out)?;
-    if partial {
-        writeln!(
-            err,
-            "error: the outputs cover only the frames that decoded (see the warnings above)"
-        )?;
-        return Ok(ExitCode::from(2));
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(Tracked {
+        summary,
+        lines_report,
+    })
 }
 
 /// `--format`: whether the KITTI layout is asked for too.

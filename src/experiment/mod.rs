@@ -1,7 +1,8 @@
 //! Experiments over whole analyses: A/B comparison of two parameter sets ([`compare`]),
 //! parameter sweeps ([`sweep`]), searches for the best parameters ([`tune`]) and stage timings
-//! ([`bench`]).
+//! ([`bench`]), and many clips in one run ([`batch`]).
 
+pub mod batch;
 pub mod bench;
 pub mod compare;
 pub mod sweep;

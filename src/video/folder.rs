@@ -11,6 +11,13 @@ const EXTENSIONS: &[&str] = &[
     "jpg", "jpeg", "png", "bmp", "tif", "tiff", "webp", "pgm", "ppm",
 ];
 
+/// Whether the file's extension is one of an image folder's (jpg, png, bmp, …).
+pub fn is_image_file(path: &Path) -> bool {
+    path.extension().is_some_and(|x| {
+        EXTENSIONS.contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
+    })
+}
+
 /// Image files of a folder, in the order of the number in their names (then by name).
 pub struct ImageFolderSource {
     info: SourceInfo,
@@ -45,14 +52,7 @@ impl ImageFolderSource {
         let entries = std::fs::read_dir(dir).map_err(|e| Error::io("listing", dir, e))?;
         let mut files: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.is_file()
-                    && p.extension()
-                        .map(|x| {
-                            EXTENSIONS.contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
-                        })
-                        .unwrap_or(false)
-            })
+            .filter(|p| p.is_file() && is_image_file(p))
             .collect();
         if files.is_empty() {
             return Err(Error::Source {

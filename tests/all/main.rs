@@ -10,6 +10,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod batch;
 mod cdnet;
 mod cli;
 mod convert;
