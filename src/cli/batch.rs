@@ -18,8 +18,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 use trafficscope::experiment::batch::marker::{self, ClassCounts, Inputs, LineCrossings, Scores};
 use trafficscope::experiment::batch::summary::{self, Row, Status};
-use trafficscope::experiment::batch::{clips, Clip, ClipResult, Done, Failed, Fingerprint, Shard};
 use trafficscope::experiment::batch::State;
+use trafficscope::experiment::batch::{clips, Clip, ClipResult, Done, Failed, Fingerprint, Shard};
 use trafficscope::Params;
 
 #[derive(Debug, clap::Args)]
@@ -263,7 +263,7 @@ fn process(clip: &Clip, a: &BatchArgs, tag: &str) -> Status {
         return fail(error, Some(hash), Some(result));
     }
     let done = Done {
-        source,
+        source: source.clone(),
         fingerprint: hash.clone(),
         inputs: p.fingerprint.inputs,
         result: result.clone(),
@@ -382,7 +382,9 @@ fn score(gt: &Path, source: &Path, tracks: &Path, frames: usize) -> anyhow::Resu
         .ok_or_else(|| anyhow::anyhow!("the ground truth has no annotated frame"))?;
     let last = window.last.min(frames);
     if window.first > last {
-        anyhow::bail!("the ground truth's frames {window} lie beyond the {frames} frames processed");
+        anyhow::bail!(
+            "the ground truth's frames {window} lie beyond the {frames} frames processed"
+        );
     }
     let opts = trafficscope::eval::EvalOptions {
         window: Some(FrameRange {

@@ -13,9 +13,8 @@ const EXTENSIONS: &[&str] = &[
 
 /// Whether the file's extension is one of an image folder's (jpg, png, bmp, …).
 pub fn is_image_file(path: &Path) -> bool {
-    path.extension().is_some_and(|x| {
-        EXTENSIONS.contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
-    })
+    path.extension()
+        .is_some_and(|x| EXTENSIONS.contains(&x.to_string_lossy().to_ascii_lowercase().as_str()))
 }
 
 /// Image files of a folder, in the order of the number in their names (then by name).

@@ -167,7 +167,10 @@ fn batch_runs_a_folder_skips_what_is_done_reruns_on_a_change_and_survives_a_bad_
     changed.extend(["--params", s(&params), "-q"]);
     let o = run(&changed);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("random: failed"), "failures are reported with -q");
+    assert!(
+        stderr(&o).contains("random: failed"),
+        "failures are reported with -q"
+    );
     assert!(!stderr(&o).contains("[1/3] cam1"), "no progress with -q");
     assert_eq!(
         statuses(&out),
@@ -209,11 +212,21 @@ fn batch_shards_cover_every_clip_exactly_once_and_the_summary_sees_them_all() {
         stderr(&o)
             .lines()
             .filter(|l| l.starts_with('[') && l.contains(": ok,"))
-            .map(|l| l.split_whitespace().nth(1).unwrap().trim_end_matches(':').to_string())
+            .map(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .unwrap()
+                    .trim_end_matches(':')
+                    .to_string()
+            })
             .collect::<Vec<_>>()
     };
     let first = shard("1/2");
-    assert_eq!(first, ["a", "c"], "every 2nd clip from the 1st, in name order");
+    assert_eq!(
+        first,
+        ["a", "c"],
+        "every 2nd clip from the 1st, in name order"
+    );
     assert_eq!(
         statuses(&out),
         status_map(&[("a", "ok"), ("b", "pending"), ("c", "ok")])
@@ -276,7 +289,10 @@ fn batch_manifest_with_ground_truth_lines_and_clips_sharing_a_file_name() {
     assert!(mota > 0.0 && idf1 > 0.0 && f1 > 0.0, "{north:?}");
     assert!(err.contains("frames 470..520"), "{err}");
     let crossings: u32 = north["line:mid"].parse().unwrap();
-    assert!(crossings > 0, "cars cross the middle of the highway: {north:?}");
+    assert!(
+        crossings > 0,
+        "cars cross the middle of the highway: {north:?}"
+    );
     assert!(out.join("north__highway/lines.json").is_file());
     let south = &rows["south__highway"];
     assert_eq!(south["mota"], "", "no ground truth, no scores");

@@ -156,7 +156,10 @@ fn from_manifest(path: &Path) -> Result<Listed> {
         .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
         .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     let Some((header_line, header)) = rows.next() else {
-        return Err(err(0, "the manifest is empty (a header row `clip,…` is needed)".into()));
+        return Err(err(
+            0,
+            "the manifest is empty (a header row `clip,…` is needed)".into(),
+        ));
     };
     let columns: Vec<String> = split_csv(header)
         .map_err(|m| err(header_line, m))?
@@ -382,7 +385,10 @@ mod tests {
             ["a.mp4", " b, c.json ", "x\"y"]
         );
         assert!(split_csv(r#""open"#).is_err());
-        assert_eq!(relative_name(Path::new("a/b/clip.mp4"), false), "a__b__clip");
+        assert_eq!(
+            relative_name(Path::new("a/b/clip.mp4"), false),
+            "a__b__clip"
+        );
         assert_eq!(relative_name(Path::new("../x/clip.mp4"), false), "clip");
         assert_eq!(relative_name(Path::new("/abs/in.d"), true), "in.d");
         assert_eq!(sanitize(".hidden clip"), "_hidden_clip");

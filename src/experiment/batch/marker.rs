@@ -87,7 +87,10 @@ fn clip_stamp(source: &Path) -> Result<serde_json::Value> {
     let mut text = String::new();
     for f in &files {
         let (size, mtime) = stamp(f)?;
-        let name = f.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
+        let name = f
+            .file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default();
         text.push_str(&format!("{name}\t{size}\t{mtime}\n"));
     }
     Ok(serde_json::json!({
@@ -226,8 +229,8 @@ pub fn finish_failed(out: &Path, name: &str, temp: &Path, failed: &Failed) -> Re
 }
 
 fn finish(out: &Path, name: &str, temp: &Path, file: &str, marker: &impl Serialize) -> Result<()> {
-    let text = serde_json::to_string_pretty(marker)
-        .map_err(|e| Error::Invalid(format!("{file}: {e}")))?;
+    let text =
+        serde_json::to_string_pretty(marker).map_err(|e| Error::Invalid(format!("{file}: {e}")))?;
     write_atomic(&temp.join(file), format!("{text}\n").as_bytes())?;
     let place = out.join(name);
     if place.exists() {

@@ -202,7 +202,10 @@ mod tests {
             lines.next().unwrap(),
             "clip,source,status,error,frames,seconds,car,bike,pedestrian,objects,line:mid,mota,idf1,detection_f1"
         );
-        assert_eq!(lines.next().unwrap(), "a,a.mp4,ok,,10,1.23,2,0,1,3,2,,,0.5000");
+        assert_eq!(
+            lines.next().unwrap(),
+            "a,a.mp4,ok,,10,1.23,2,0,1,3,2,,,0.5000"
+        );
         assert_eq!(
             lines.next().unwrap(),
             "b,b.mp4,failed,\"bad, \"\"really\"\"\",,,,,,,,,,"
