@@ -262,7 +262,7 @@ fn batch_manifest_with_ground_truth_lines_and_clips_sharing_a_file_name() {
     std::fs::write(
         &manifest,
         format!(
-            "clip,gt,lines,preset\nnorth/highway.mp4,{},lines.json,paper\nsouth/highway.mp4,,,\n",
+            "clip,gt,lines,preset\nnorth/highway.mp4,{},lines.json,\nsouth/highway.mp4,,,paper\n",
             s(&gt)
         ),
     )
@@ -274,7 +274,7 @@ fn batch_manifest_with_ground_truth_lines_and_clips_sharing_a_file_name() {
         "--out",
         s(&out),
         "--max-frames",
-        "520",
+        "600",
     ]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
@@ -287,7 +287,7 @@ fn batch_manifest_with_ground_truth_lines_and_clips_sharing_a_file_name() {
     let idf1: f64 = north["idf1"].parse().unwrap();
     let f1: f64 = north["detection_f1"].parse().unwrap();
     assert!(mota > 0.0 && idf1 > 0.0 && f1 > 0.0, "{north:?}");
-    assert!(err.contains("frames 470..520"), "{err}");
+    assert!(err.contains("frames 470..600"), "{err}");
     let crossings: u32 = north["line:mid"].parse().unwrap();
     assert!(
         crossings > 0,
@@ -307,7 +307,7 @@ fn batch_manifest_with_ground_truth_lines_and_clips_sharing_a_file_name() {
         "--pred",
         s(&out.join("north__highway/tracks.txt")),
         "--frames",
-        "470..520",
+        "470..600",
         "--format",
         "json",
         "--force",
