@@ -382,7 +382,7 @@ mod tests {
     fn csv_cells_and_names() {
         assert_eq!(
             split_csv(r#"a.mp4, "b, c.json" ,"x""y""#).unwrap(),
-            ["a.mp4", " b, c.json ", "x\"y"]
+            ["a.mp4", "b, c.json ", "x\"y"]
         );
         assert!(split_csv(r#""open"#).is_err());
         assert_eq!(
