@@ -360,18 +360,7 @@ fn run_clip(
 /// that were processed.
 fn score(gt: &Path, source: &Path, tracks: &Path, frames: usize) -> anyhow::Result<Scores> {
     use trafficscope::ground_truth::{self, FrameRange, ReadOptions};
-    let image_files = if source.is_dir() {
-        let folder = trafficscope::video::ImageFolderSource::open(source)?;
-        Some(
-            folder
-                .files()
-                .iter()
-                .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
-                .collect(),
-        )
-    } else {
-        None
-    };
+    let image_files = trafficscope::video::frame_file_names(source)?;
     let read = ReadOptions {
         image_files,
         ..Default::default()

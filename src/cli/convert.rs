@@ -80,17 +80,7 @@ fn parse_size(size: &str) -> anyhow::Result<(u32, u32)> {
 fn clip_of_source(path: &Path) -> anyhow::Result<Clip> {
     let source = trafficscope::video::open(path)?;
     let info = source.info();
-    let image_files = if path.is_dir() {
-        Some(
-            trafficscope::video::ImageFolderSource::open(path)?
-                .files()
-                .iter()
-                .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
-                .collect(),
-        )
-    } else {
-        None
-    };
+    let image_files = trafficscope::video::frame_file_names(path)?;
     Ok(Clip {
         info: Some(ClipInfo::of_source(path)?),
         frame_rate: info.fps.filter(|f| f.is_finite() && *f > 0.0),

@@ -160,14 +160,8 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<ExitCode> {
     }
     // An image folder's files, in frame order: COCO ground truth names its frames by them.
     let image_files = match &args.clip {
-        Some(p) if p.is_dir() => Some(
-            trafficscope::video::ImageFolderSource::open(p)?
-                .files()
-                .iter()
-                .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
-                .collect(),
-        ),
-        _ => None,
+        Some(p) => trafficscope::video::frame_file_names(p)?,
+        None => None,
     };
     let read = ReadOptions {
         class: parse_class(args.class.as_deref())?,

@@ -85,6 +85,21 @@ impl ImageFolderSource {
     }
 }
 
+/// The file names of an image folder's frames, in frame order, when `path` is a folder (COCO
+/// ground truth names its frames by them); `None` for a video file.
+pub fn frame_file_names(path: &Path) -> Result<Option<Vec<String>>> {
+    if !path.is_dir() {
+        return Ok(None);
+    }
+    Ok(Some(
+        ImageFolderSource::open(path)?
+            .files()
+            .iter()
+            .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .collect(),
+    ))
+}
+
 fn read_image(path: &Path) -> Result<ColorImage> {
     let mat = imgcodecs::imread(path, imgcodecs::IMREAD_COLOR)?;
     if mat.empty() {

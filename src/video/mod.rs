@@ -16,7 +16,7 @@ pub mod synth;
 pub mod variant;
 
 pub use file::{SeekStats, VideoFileSource};
-pub use folder::{is_image_file, natural_key, ImageFolderSource};
+pub use folder::{frame_file_names, is_image_file, natural_key, ImageFolderSource};
 pub use prefix::FirstFrames;
 
 use crate::image::ColorImage;
