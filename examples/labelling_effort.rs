@@ -54,6 +54,7 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use trafficscope::analysis::smooth::SmoothParams;
 use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
@@ -650,6 +651,19 @@ fn make_object(
     id
 }
 
+/// DRAFTS=raw: the drafts as they were before smoothing and spreading: raw boxes, not marked
+/// as estimates (so that a correction moves no other box, and promoted or followed boxes are
+/// corrected one by one).
+fn no_estimates(e: &mut Editor) {
+    let mut gt = e.ground_truth();
+    for o in &mut gt.objects {
+        for b in &mut o.boxes {
+            b.estimate = false;
+        }
+    }
+    *e = Editor::new(gt);
+}
+
 fn promote_and_correct(
     truth: &Truth,
     store: &AnalysisStore,
@@ -664,8 +678,16 @@ fn promote_and_correct(
         0,
         2,
     );
-    let cands = labelling::track_candidates(store, w);
+    let raw = std::env::var("DRAFTS").is_ok_and(|v| v == "raw");
+    let cands = if raw {
+        labelling::track_candidates(store, w)
+    } else {
+        labelling::smoothed_track_candidates(store, w, &SmoothParams::default())
+    };
     let promoted = s.e.promote(&cands).unwrap();
+    if raw {
+        no_estimates(&mut s.e);
+    }
     let (mut of_truth, stray) = assign(&s.e, &promoted, truth);
     for d in stray {
         s.delete_object(d);
@@ -771,6 +793,8 @@ fn add(a: &mut Actions, b: &Actions) {
 enum Follow {
     Template,
     Detections,
+    /// The app's F: the detections, then the template where they lose the object.
+    App,
 }
 
 /// Boxes of the object from its box `b` in frame `f` to the window's end.
@@ -810,6 +834,12 @@ fn follow_from(
         Follow::Detections => {
             labelling::follow::follow_detections(store, f, b, w.last - f, false, &p)
         }
+        Follow::App => labelling::follow::follow_object(store, f, b, w.last - f, false, &p, |g| {
+            g.checked_sub(w.first)
+                .and_then(|i| frames.get(i))
+                .map(|img| std::sync::Arc::new(img.clone()))
+        })
+        .unwrap(),
     }
 }
 
@@ -835,6 +865,9 @@ fn propagate_and_correct(
             s.key_on(id, "follow (F)");
             let followed = follow_from(how, frames, store, w, f0, b0);
             s.e.place_followed(id, &followed).unwrap();
+            if std::env::var("DRAFTS").is_ok_and(|v| v == "raw") {
+                no_estimates(&mut s.e);
+            }
         }
         ids.insert(tid, id);
     }
@@ -904,13 +937,25 @@ fn main() -> anyhow::Result<()> {
     let first: usize = arg(2, "101").parse()?;
     let len: usize = arg(3, "10").parse()?;
     let out = args.get(4).map(PathBuf::from);
-    let w = FrameRange::new(first, first + len - 1)?;
+    // WINDOWS=FIRST:COUNT,FIRST:COUNT,…: several windows on one analysis of the clip.
+    let windows: Vec<FrameRange> = match std::env::var("WINDOWS") {
+        Ok(list) => list
+            .split(',')
+            .map(|w| {
+                let (a, n) = w
+                    .split_once(':')
+                    .ok_or_else(|| anyhow::anyhow!("WINDOWS: {w} is not FIRST:COUNT"))?;
+                let (a, n): (usize, usize) = (a.trim().parse()?, n.trim().parse()?);
+                Ok(FrameRange::new(a, a + n.max(1) - 1)?)
+            })
+            .collect::<anyhow::Result<_>>()?,
+        Err(_) => vec![FrameRange::new(first, first + len.max(1) - 1)?],
+    };
     let opts = ground_truth::ReadOptions {
         class: Some(trafficscope::class::Class::Pedestrian),
         ..Default::default()
     };
     let gt = ground_truth::read_ground_truth(&gt_path, &opts)?;
-    let truth = truth_of(&gt, w);
     let clip = ground_truth::ClipInfo::of_source(&video)?;
 
     // The drafts come from the pipeline with the app's default parameters (the `default`
@@ -930,61 +975,86 @@ fn main() -> anyhow::Result<()> {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    let mut failed = Vec::new();
+    for w in windows {
+        failed.extend(one_window(&video, &gt, &store, &clip, w, out.as_deref())?);
+    }
+    if !failed.is_empty() {
+        anyhow::bail!("some strategies did not reproduce the truth: {}", failed.join("; "));
+    }
+    Ok(())
+}
 
+/// Labels window `w` every way, prints the table; returns the ways that did not reproduce the
+/// truth (the others are still measured and printed).
+fn one_window(
+    video: &std::path::Path,
+    gt: &GroundTruth,
+    store: &AnalysisStore,
+    clip: &ground_truth::ClipInfo,
+    w: FrameRange,
+    out: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<String>> {
+    let truth = truth_of(gt, w);
     let boxes: usize = truth.values().map(|(_, b)| b.len()).sum();
     println!(
         "window {w} of {}: {} objects, {boxes} boxes in the truth (IoU tolerance {TOLERANCE})",
         video.display(),
         truth.len()
     );
-    let (e1, a1) = scratch(&truth, clip.clone(), w);
-    check(&e1, &truth, w).map_err(|m| anyhow::anyhow!("from scratch: {m}"))?;
-    let (e2, a2, promoted) = promote_and_correct(&truth, &store, clip.clone(), w, false);
-    let (e5, a5, _) = promote_and_correct(&truth, &store, clip.clone(), w, true);
-    check(&e5, &truth, w).map_err(|m| anyhow::anyhow!("promote, straighten all: {m}"))?;
-    check(&e2, &truth, w).map_err(|m| anyhow::anyhow!("promote-and-correct: {m}"))?;
-    let mut src = trafficscope::video::open(&video)?;
+    let mut src = trafficscope::video::open(video)?;
     let frames = w
         .frames()
         .map(|f| src.read_frame(f - 1))
         .collect::<trafficscope::Result<Vec<_>>>()?;
-    let (e3, a3) =
-        propagate_and_correct(Follow::Template, &truth, &frames, &store, clip.clone(), w);
-    check(&e3, &truth, w).map_err(|m| anyhow::anyhow!("propagate (template): {m}"))?;
-    let (e4, a4) = propagate_and_correct(Follow::Detections, &truth, &frames, &store, clip, w);
-    check(&e4, &truth, w).map_err(|m| anyhow::anyhow!("propagate (detections): {m}"))?;
-    println!("| strategy | drags | clicks | keys | actions | est. time |");
-    println!("|---|---:|---:|---:|---:|---:|");
+    let (e1, a1) = scratch(&truth, clip.clone(), w);
+    let (e2, a2, promoted) = promote_and_correct(&truth, store, clip.clone(), w, false);
+    let (e5, a5, _) = promote_and_correct(&truth, store, clip.clone(), w, true);
+    let (e3, a3) = propagate_and_correct(Follow::Template, &truth, &frames, store, clip.clone(), w);
+    let (e4, a4) =
+        propagate_and_correct(Follow::Detections, &truth, &frames, store, clip.clone(), w);
+    let (e6, a6) = propagate_and_correct(Follow::App, &truth, &frames, store, clip.clone(), w);
     let rows = [
-        ("from scratch", a1),
-        ("promote-and-correct", a2),
-        ("promote, straighten all (Ctrl+Shift+I), correct", a5),
-        ("propagate-and-correct (template)", a3),
-        ("propagate-and-correct (detections; not in the app)", a4),
+        ("from scratch", a1, e1),
+        ("promote-and-correct", a2, e2),
+        ("promote, straighten all (Ctrl+Shift+I), correct", a5, e5),
+        ("propagate-and-correct (template only)", a3, e3),
+        ("propagate-and-correct (detections only)", a4, e4),
+        ("propagate-and-correct (the app's F: detections, then template)", a6, e6),
     ];
-    for (name, a) in &rows {
+    let mut failed = Vec::new();
+    let scratch_s = rows[0].1.seconds();
+    println!("| strategy | drags | clicks | keys | actions | est. time | × from scratch |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for (name, a, e) in &rows {
+        let ok = check(e, &truth, w);
+        if let Err(m) = &ok {
+            failed.push(format!("{w} {name}: {m}"));
+        }
         println!(
-            "| {name} | {} | {} | {} | {} | {:.0} s |",
+            "| {name}{} | {} | {} | {} | {} | {:.0} s | {:.2} |",
+            ok.as_ref().err().map_or(String::new(), |m| format!(" (FAILED: {m})")),
             a.drags,
             a.clicks,
             a.keys,
             a.total(),
-            a.seconds()
+            a.seconds(),
+            a.seconds() / scratch_s.max(1e-9)
         );
     }
     println!("({promoted} tracks promoted; time at 2.5 s per drag, 0.6 s per click or key)");
-    for (name, a) in &rows {
+    for (name, a, _) in &rows {
         let kinds: Vec<String> = a.kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
         println!("{name}: {}", kinds.join(", "));
     }
     if let Some(p) = out {
-        let mut labelled = e2.ground_truth();
+        let mut labelled = rows[1].2.ground_truth();
         labelled.annotated = Some(w);
         labelled.provenance = Some(format!(
             "PETS 2009 S2L1 frames {w}, labelled by promote-and-correct (examples/labelling_effort.rs)"
         ));
-        ground_truth::json::write(&p, &labelled)?;
+        ground_truth::json::write(p, &labelled)?;
         println!("wrote {}", p.display());
     }
-    Ok(())
+    Ok(failed)
 }

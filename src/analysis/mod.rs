@@ -17,6 +17,7 @@ pub mod rerun;
 pub mod results;
 mod rle;
 pub mod run;
+pub mod smooth;
 mod store;
 
 pub use predictions::predictions;

@@ -122,6 +122,8 @@ pub fn apply(
             clip.time.apply(TimeCommand::Pause);
             clip.time.apply(TimeCommand::Seek(frame.saturating_sub(1)));
         }
+        // (lanes_ui hands these on as labelling commands)
+        LaneCmd::Label(_) => {}
     }
 }
 
@@ -181,12 +183,16 @@ pub fn lanes_ui(
                             LaneSource::Track => selected.0 == Some(lane.id),
                             LaneSource::Truth => selected.1 == Some(lane.id),
                         };
+                        let sel = (sel, selected.1);
                         lane_row_ui(ui, lane, &mut axis, width, frame, sel, &mut cmds);
                     }
                 });
             st.axis = Some(axis);
         });
-    out.extend(cmds.into_iter().map(Command::Lanes));
+    out.extend(cmds.into_iter().map(|c| match c {
+        LaneCmd::Label(l) => Command::Label(l),
+        c => Command::Lanes(c),
+    }));
 }
 
 /// Sources, classes, minimum length, error kind; how many lanes are shown.
@@ -338,14 +344,16 @@ fn stretch_color(lane: &Lane, kind: StretchKind) -> Option<Color32> {
 
 /// One lane: its name (a click selects the object and shows its first frame) and its bar (a
 /// click selects it and shows the frame under the pointer; a drag pans, the wheel zooms with
-/// Ctrl).
+/// Ctrl); a ground-truth lane's menu (right click) edits the object as a whole
+/// ([`truth_menu`]). `(selected, label_selected)`: this lane is selected; the ground-truth
+/// object selected.
 fn lane_row_ui(
     ui: &mut egui::Ui,
     lane: &Lane,
     axis: &mut LaneAxis,
     width: f32,
     frame: usize,
-    selected: bool,
+    (selected, label_selected): (bool, Option<u32>),
     cmds: &mut Vec<LaneCmd>,
 ) {
     let name = lane_name(lane);
@@ -449,8 +457,47 @@ fn lane_row_ui(
             });
         }
     }
+    if lane.source == LaneSource::Truth {
+        for r in [&head, &bar] {
+            r.context_menu(|ui| truth_menu(ui, lane, frame, label_selected, cmds));
+        }
+    }
     let r = bar.on_hover_ui(|ui| hover_ui(ui, lane, axis, bars));
     let _ = r;
+}
+
+/// A ground-truth lane's menu: accept its draft, cut it at the frame showing (`frame`,
+/// 1-based), join it into the object selected (its boxes taken for that one).
+fn truth_menu(
+    ui: &mut egui::Ui,
+    lane: &Lane,
+    frame: usize,
+    label_selected: Option<u32>,
+    cmds: &mut Vec<LaneCmd>,
+) {
+    use super::labels::LabelCmd as L;
+    let id = lane.id;
+    let mut pick = |cmds: &mut Vec<LaneCmd>, then: L| {
+        cmds.push(LaneCmd::Label(L::Select(Some(id))));
+        cmds.push(LaneCmd::Label(then));
+    };
+    if lane.draft && ui.button(format!("Accept draft #{id}")).clicked() {
+        pick(cmds, L::Accept { all: false });
+        ui.close();
+    }
+    if ui.button(format!("Cut #{id} at frame {frame}")).clicked() {
+        pick(cmds, L::Split);
+        ui.close();
+    }
+    if let Some(keep) = label_selected.filter(|k| *k != id) {
+        if ui
+            .button(format!("Join #{id} into #{keep} (its boxes for #{keep})"))
+            .clicked()
+        {
+            cmds.push(LaneCmd::Label(L::Join(id)));
+            ui.close();
+        }
+    }
 }
 
 /// What the pointer is over: the lane, the frame, its stretch and errors there.

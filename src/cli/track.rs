@@ -93,6 +93,11 @@ pub struct TrackArgs {
     /// tracks_pedestrian.txt.
     #[arg(long)]
     pub per_class: bool,
+    /// Also write DIR/tracks_smooth.txt: tracks.txt with each track's boxes smoothed over time
+    /// (a person's box rather than the blob's, as drafts are promoted; the other outputs keep
+    /// the raw boxes).
+    #[arg(long)]
+    pub smooth: bool,
 }
 
 /// The counting lines of `--lines FILE` then `--line …`, named and validated.
@@ -194,6 +199,14 @@ pub fn run(args: TrackArgs) -> anyhow::Result<ExitCode> {
     }
     let tracks = output::final_tracks(&tracks, &summary.objects);
     write_results(&args.out, &tracks, kitti, args.per_class)?;
+    if args.smooth {
+        let smooth = trafficscope::analysis::smooth::SmoothParams::default();
+        let smoothed = trafficscope::analysis::smooth::smooth_mot_lines(&tracks, &smooth);
+        output::write_atomic(
+            &args.out.join("tracks_smooth.txt"),
+            trafficscope::analysis::results::mot_results(&smoothed).as_bytes(),
+        )?;
+    }
     motions.write(&args.out, &params, args.quiet)?;
     let lines_report = write_counts(&args.out, &info, &summary, &params, &lines)?;
     write_scene(&args.out, &summary, args.quiet)?;

@@ -375,6 +375,7 @@ fn parse_box(attrs: &BTreeMap<String, String>, at: &At) -> Result<RawBox> {
         consider: true,
         occluded,
         visibility: None,
+        estimate: false,
     };
     Ok(RawBox {
         frame,

@@ -16,7 +16,9 @@
 //! ```
 //!
 //! `class` is `car`, `bike`, `pedestrian` or `ignore`. Optional per box: `consider` (default
-//! true; false makes the box an ignore region), `occluded` (default false), `visibility`.
+//! true; false makes the box an ignore region), `occluded` (default false), `visibility`,
+//! `estimate` (default false; true: placed by the pipeline or by following and not checked by a
+//! person since, so that a correction of the object moves it too).
 //! Optional per object: `mot_class` (the MOTChallenge class id it was imported with) and
 //! `draft` (true: promoted from the pipeline's results and not yet checked by a person).
 //! `annotated` (optional) is the range of labelled frames. Frames are 1-based. A file of
@@ -61,6 +63,8 @@ struct BoxRepr {
     occluded: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     visibility: Option<f64>,
+    #[serde(default, skip_serializing_if = "is_false")]
+    estimate: bool,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -94,6 +98,7 @@ impl TryFrom<ObjectRepr> for CheckedObject {
                 consider: b.consider,
                 occluded: b.occluded,
                 visibility: b.visibility,
+                estimate: b.estimate,
             })
             .collect();
         for b in &boxes {
@@ -267,6 +272,7 @@ pub fn to_string(gt: &GroundTruth) -> Result<String> {
                     consider: b.consider,
                     occluded: b.occluded,
                     visibility: b.visibility,
+                    estimate: b.estimate,
                 })
                 .collect(),
         })

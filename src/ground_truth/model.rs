@@ -81,6 +81,10 @@ pub struct GtBox {
     pub occluded: bool,
     /// MOT16 visibility ratio, when the source had one.
     pub visibility: Option<f64>,
+    /// Placed by the pipeline (a promoted draft) or by following, and not checked by a person
+    /// since: a correction of the object spreads to these boxes (see
+    /// [`crate::labelling::Editor::set_box`]). Kept in the project's JSON only.
+    pub estimate: bool,
 }
 
 impl GtBox {
@@ -93,6 +97,7 @@ impl GtBox {
             consider: true,
             occluded: false,
             visibility: None,
+            estimate: false,
         }
     }
 }

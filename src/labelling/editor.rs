@@ -250,9 +250,14 @@ impl Editor {
         Ok(id)
     }
 
-    /// Places (moves, resizes) the box of object `id` in `frame` as a keyframe, and recomputes
-    /// the interpolated boxes next to it. Steps with the same `coalesce` key in a row are one
-    /// undo step.
+    /// Places (moves, resizes) the box of object `id` in `frame` as a keyframe, checked, and
+    /// recomputes the interpolated boxes next to it. When the object has estimates (boxes of a
+    /// draft or of following, [`GtBox::estimate`]) and a box in `frame` to correct, the
+    /// correction spreads to them ([`spread_correction`]): between the nearest checked boxes on
+    /// either side it fades linearly to nothing at them, and beyond the last checked box on a
+    /// side it fades with time ([`SPREAD_FRAMES`]); so correcting a draft at two or three
+    /// frames corrects it all. Steps with the same `coalesce` key in a row are one undo step
+    /// (the spread included).
     pub fn set_box(
         &mut self,
         id: u32,
@@ -263,7 +268,11 @@ impl Editor {
         self.check_frame(frame)?;
         check_bbox(&bbox)?;
         let mut o = self.get(id)?.clone();
+        let before = o.box_at(frame).map(|b| b.bbox);
         put_keyframe(&mut o, frame, bbox);
+        if let Some(before) = before {
+            spread_correction(&mut o, frame, &before, &bbox);
+        }
         reinterpolate_around(&mut o, frame);
         o.draft = false;
         self.commit("move or resize a box", vec![(id, Some(o))], coalesce);
@@ -338,6 +347,10 @@ impl Editor {
         for &id in ids {
             let mut o = self.get(id)?.clone();
             o.draft = false;
+            // Checked: a later correction no longer moves its other boxes.
+            for b in &mut o.boxes {
+                b.estimate = false;
+            }
             after.push((id, Some(o)));
         }
         self.commit("accept", after, None);
@@ -363,7 +376,11 @@ impl Editor {
     }
 
     /// Joins object `other` into `keep`: its boxes become `keep`'s; in a frame where both have
-    /// one, a keyframe wins over an interpolated box, and `keep`'s wins otherwise.
+    /// one, a box a person checked wins over an estimate ([`GtBox::estimate`]), then a
+    /// keyframe over an interpolated box, and `keep`'s wins otherwise. So a draft's boxes can be
+    /// taken for an object already labelled (`keep`): they fill its frames without a box and
+    /// replace its estimates, never what was checked, and stay estimates (a correction spreads
+    /// to them).
     pub fn join(&mut self, keep: u32, other: u32) -> Result<()> {
         if keep == other {
             return invalid("cannot join an object with itself");
@@ -373,7 +390,8 @@ impl Editor {
         for b in o.boxes {
             match k.boxes.binary_search_by_key(&b.frame, |x| x.frame) {
                 Ok(i) => {
-                    if k.boxes[i].kind == BoxKind::Interpolated && b.kind == BoxKind::Keyframe {
+                    let rank = |x: &GtBox| (!x.estimate, x.kind == BoxKind::Keyframe);
+                    if rank(&b) > rank(&k.boxes[i]) {
                         k.boxes[i] = b;
                     }
                 }
@@ -504,10 +522,14 @@ impl Editor {
             }
             match o.boxes.binary_search_by_key(&f, |x| x.frame) {
                 Ok(i) if o.boxes[i].kind == BoxKind::Keyframe => {}
-                Ok(i) => o.boxes[i].bbox = b,
+                Ok(i) => {
+                    o.boxes[i].bbox = b;
+                    o.boxes[i].estimate = true;
+                }
                 Err(i) => {
                     let mut g = GtBox::keyframe(f, b);
                     g.kind = BoxKind::Interpolated;
+                    g.estimate = true;
                     o.boxes.insert(i, g);
                 }
             }
@@ -623,6 +645,9 @@ impl Editor {
                 });
                 if !taken {
                     put_keyframe(&mut o, frame, bbox);
+                    if let Some(b) = o.boxes.iter_mut().find(|b| b.frame == frame) {
+                        b.estimate = o.draft;
+                    }
                 }
             }
             if o.boxes.len() > before {
@@ -671,6 +696,68 @@ impl Editor {
             annotated: Some((before, range)),
             coalesce: None,
         });
+    }
+}
+
+/// How far in time (frames) a correction spreads beyond the last checked box of a draft: its
+/// weight there is `exp(-d / SPREAD_FRAMES)` at `d` frames from the correction.
+pub const SPREAD_FRAMES: f64 = 30.0;
+
+/// Moves the estimates of `o` (boxes with [`GtBox::estimate`]) by the correction of its box in
+/// `frame` from `before` to `after`: the centre shifted and the size scaled as that box's were,
+/// times a weight that is 1 at `frame` and falls linearly to 0 at the nearest checked keyframe
+/// on either side (so the boxes checked stay, and two corrections re-fit the draft between
+/// them), or, with no checked keyframe on that side, as `exp(-d / SPREAD_FRAMES)`. The box in
+/// `frame` becomes checked.
+fn spread_correction(o: &mut GtObject, frame: usize, before: &BBox, after: &BBox) {
+    let checked = |b: &GtBox| b.kind == BoxKind::Keyframe && !b.estimate && b.frame != frame;
+    let prev = o
+        .boxes
+        .iter()
+        .filter(|b| b.frame < frame && checked(*b))
+        .map(|b| b.frame)
+        .max();
+    let next = o
+        .boxes
+        .iter()
+        .filter(|b| b.frame > frame && checked(*b))
+        .map(|b| b.frame)
+        .min();
+    let (c0, c1) = (before.center(), after.center());
+    let (dx, dy) = (c1.0 - c0.0, c1.1 - c0.1);
+    let (sw, sh) = ((after.w / before.w).ln(), (after.h / before.h).ln());
+    if ![dx, dy, sw, sh].iter().all(|v| v.is_finite()) {
+        return;
+    }
+    for b in o.boxes.iter_mut() {
+        if b.frame == frame {
+            b.estimate = false;
+            continue;
+        }
+        if !b.estimate {
+            continue;
+        }
+        let anchor = if b.frame < frame { prev } else { next };
+        let d = b.frame.abs_diff(frame) as f64;
+        let weight = match anchor {
+            Some(a) if (b.frame < frame && b.frame <= a) || (b.frame > frame && b.frame >= a) => {
+                0.0
+            }
+            Some(a) => 1.0 - d / a.abs_diff(frame) as f64,
+            None => (-d / SPREAD_FRAMES).exp(),
+        };
+        if weight <= 0.0 {
+            continue;
+        }
+        let (cx, cy) = b.bbox.center();
+        let w = b.bbox.w * (weight * sw).exp();
+        let h = b.bbox.h * (weight * sh).exp();
+        b.bbox = BBox::new(
+            cx + weight * dx - w / 2.0,
+            cy + weight * dy - h / 2.0,
+            w,
+            h,
+        );
     }
 }
 
@@ -981,8 +1068,8 @@ mod tests {
         for (a, b) in o.boxes.iter().zip(&before.boxes) {
             assert!(a.bbox.iou(&b.bbox) >= 0.9, "{a:?} {b:?}");
         }
-        // Through the editor: promoted drafts are simplified, and moving a keyframe moves the
-        // interpolated boxes next to it.
+        // Through the editor: promoted drafts are simplified, and correcting a box spreads the
+        // correction to the estimates, fading with time when nothing on that side is checked.
         let mut e = Editor::for_clip(clip());
         let cand = Candidate {
             source_id: 3,
@@ -992,17 +1079,108 @@ mod tests {
         let id = e.promote(&[cand]).unwrap()[0];
         let o = e.object(id).unwrap().clone();
         assert_eq!(o.box_at(5).unwrap().kind, BoxKind::Interpolated);
-        let k = o
-            .boxes
-            .iter()
-            .find(|b| b.frame > 1 && b.kind == BoxKind::Keyframe)
-            .unwrap()
-            .frame;
+        assert!(o.boxes.iter().all(|b| b.estimate));
         e.set_box(id, 1, BBox::new(0.0, 10.0, 20.0, 20.0), None)
             .unwrap();
-        let x5 = e.object(id).unwrap().box_at(5).unwrap().bbox.x;
-        let want = 5.0 * k as f64 * 4.0 / (k - 1) as f64;
+        let o = e.object(id).unwrap();
+        let want = 25.0 - 5.0 * (-4.0 / SPREAD_FRAMES).exp();
+        let x5 = o.box_at(5).unwrap().bbox.x;
         assert!((x5 - want).abs() < 1e-9, "{x5} {want}");
+        assert!(!o.box_at(1).unwrap().estimate);
+        assert!(o.box_at(5).unwrap().estimate);
+    }
+
+    #[test]
+    fn a_correction_spreads_to_the_estimates_and_undoes_in_one_step() {
+        let mut e = Editor::for_clip(clip());
+        // A draft 30 px too far right and 20 % too wide all along (a blob with its shadow),
+        // jittering by a pixel from frame to frame.
+        let truth = |f: usize| BBox::new(2.0 * f as f64, 50.0, 20.0, 40.0);
+        let blob = |f: usize| {
+            let t = truth(f);
+            let jitter = if f % 2 == 0 { 1.0 } else { -1.0 };
+            BBox::new(t.x + 28.0 + jitter, t.y, t.w * 1.2, t.h)
+        };
+        let cand = Candidate {
+            source_id: 1,
+            label: Label::Pedestrian,
+            boxes: (10..=30).map(|f| (f, blob(f))).collect(),
+        };
+        let id = e.promote(&[cand]).unwrap()[0];
+        let steps = e.undo_len();
+        let original = e.object(id).unwrap().clone();
+        // Correct the first box: the next ones move nearly as much (nothing checked after).
+        assert!(original.box_at(12).unwrap().bbox.iou(&truth(12)) < 0.2);
+        e.set_box(id, 10, truth(10), None).unwrap();
+        let o = e.object(id).unwrap();
+        assert!(o.box_at(12).unwrap().bbox.iou(&truth(12)) > 0.7);
+        // Correct the last: between the two checked boxes every estimate is right.
+        e.set_box(id, 30, truth(30), None).unwrap();
+        let o = e.object(id).unwrap();
+        for f in 10..=30 {
+            let iou = o.box_at(f).unwrap().bbox.iou(&truth(f));
+            assert!(iou > 0.85, "frame {f}: IoU {iou}");
+        }
+        for f in [10, 30] {
+            assert!(!o.box_at(f).unwrap().estimate);
+            assert_eq!(o.box_at(f).unwrap().bbox, truth(f));
+        }
+        // A checked box stays where it was put when another is corrected.
+        e.set_box(id, 20, truth(20), None).unwrap();
+        assert_eq!(e.object(id).unwrap().box_at(10).unwrap().bbox, truth(10));
+        // Each correction is one step, its spread with it.
+        assert_eq!(e.undo_len(), steps + 3);
+        e.undo();
+        e.undo();
+        e.undo();
+        assert_eq!(e.object(id), Some(&original));
+        // A drag is one step too, and spreads as its end would at once.
+        for k in 1..=10 {
+            let t = truth(10);
+            let b = blob(10);
+            let at = k as f64 / 10.0;
+            let mid = BBox::new(
+                b.x + (t.x - b.x) * at,
+                b.y,
+                b.w + (t.w - b.w) * at,
+                b.h,
+            );
+            e.set_box(id, 10, mid, Some(7)).unwrap();
+        }
+        assert_eq!(e.undo_len(), steps + 1);
+        let dragged = e.object(id).unwrap().box_at(20).unwrap().bbox;
+        e.undo();
+        e.set_box(id, 10, truth(10), None).unwrap();
+        let once = e.object(id).unwrap().box_at(20).unwrap().bbox;
+        assert!(dragged.iou(&once) > 0.999, "{dragged:?} {once:?}");
+    }
+
+    #[test]
+    fn accepted_drafts_and_boxes_drawn_by_hand_do_not_spread() {
+        let mut e = Editor::for_clip(clip());
+        let cand = Candidate {
+            source_id: 1,
+            label: Label::Car,
+            boxes: (1..=5)
+                .map(|f| (f, b(f as f64 * 7.0 + (f % 2) as f64 * 3.0)))
+                .collect(),
+        };
+        let id = e.promote(&[cand]).unwrap()[0];
+        e.accept(&[id]).unwrap();
+        let before = e.object(id).unwrap().clone();
+        e.set_box(id, 3, b(100.0), None).unwrap();
+        let o = e.object(id).unwrap();
+        for f in [1, 5] {
+            assert_eq!(o.box_at(f), before.box_at(f));
+        }
+        // Drawn by hand: keyframes and interpolation as before.
+        let mine = e.add_object(Label::Car, 10, b(0.0)).unwrap();
+        e.set_box(mine, 20, b(100.0), None).unwrap();
+        e.interpolate(&[mine]).unwrap();
+        e.set_box(mine, 10, b(50.0), None).unwrap();
+        let o = e.object(mine).unwrap();
+        assert_eq!(o.box_at(20).unwrap().bbox, b(100.0));
+        assert!((o.box_at(15).unwrap().bbox.x - 75.0).abs() < 1e-9);
     }
 
     #[test]

@@ -246,6 +246,44 @@ pub fn follow_detections(
     out
 }
 
+/// How the app's F follows: the pipeline's detections as far as they hold the object
+/// ([`follow_detections`], measured the better of the two by `examples/labelling_effort.rs`),
+/// then, from the last box found that way (or from `start` when the analysis has nothing
+/// there yet), the template ([`follow_template`]) on the frames `frame_at` gives (1-based;
+/// `None` ends the following). Returns (frame, box) pairs for up to `n` frames after `frame`
+/// (before it when `back`), in the order followed.
+pub fn follow_object(
+    store: &AnalysisStore,
+    frame: usize,
+    start: BBox,
+    n: usize,
+    back: bool,
+    p: &FollowParams,
+    mut frame_at: impl FnMut(usize) -> Option<std::sync::Arc<ColorImage>>,
+) -> Result<Vec<(usize, BBox)>> {
+    let mut out = follow_detections(store, frame, start, n, back, p);
+    if out.len() >= n {
+        return Ok(out);
+    }
+    let (f0, b0) = out.last().copied().unwrap_or((frame, start));
+    let step = |f: usize, i: usize| if back { f.checked_sub(i) } else { Some(f + i) };
+    let mut images = Vec::new();
+    for i in 0..=(n - out.len()) {
+        let Some(img) = step(f0, i).filter(|f| *f >= 1).and_then(&mut frame_at) else {
+            break;
+        };
+        images.push(img);
+    }
+    let refs: Vec<&ColorImage> = images.iter().map(|a| a.as_ref()).collect();
+    let more = follow_template(&refs, b0, p)?;
+    for (i, b) in more.into_iter().enumerate() {
+        if let Some(f) = step(f0, i + 1) {
+            out.push((f, b));
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -91,10 +91,10 @@ pub(super) fn reinterpolate_around(o: &mut GtObject, frame: usize) {
         segments.push((frame, keys[k + 1]));
     }
     for (a, b) in segments {
-        if o.boxes
-            .iter()
-            .any(|x| x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated)
-        {
+        // (estimates between have been moved by the correction: they keep their shape)
+        if o.boxes.iter().any(|x| {
+            x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated && !x.estimate
+        }) {
             fill_segment(o, a, b);
         }
     }
@@ -121,6 +121,9 @@ pub(super) fn fill_segment(o: &mut GtObject, a: usize, b: usize) {
                     lerp(ka.bbox.h, kb.bbox.h),
                 ),
                 kind: BoxKind::Interpolated,
+                // Between a draft's estimates (or one of them and a checked box) they are
+                // estimates too.
+                estimate: ka.estimate || kb.estimate,
                 ..ka
             }
         })

@@ -27,5 +27,5 @@ pub mod session;
 pub use editor::{Editor, Promoted};
 pub use keyframes::simplify_keyframes;
 pub use promote::{
-    detection_candidates, track_candidates, Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU,
+    detection_candidates, smoothed_track_candidates, track_candidates, Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU,
 };

@@ -1,5 +1,6 @@
 //! What the pipeline found, as candidates to promote into ground truth (drafts).
 
+use crate::analysis::smooth::{smooth_track, SmoothParams, TrackBox};
 use crate::analysis::AnalysisStore;
 use crate::geometry::BBox;
 use crate::ground_truth::{FrameRange, Label};
@@ -28,7 +29,64 @@ pub const PROMOTE_KEYFRAME_IOU: f64 = 0.9;
 /// The pipeline's tracked objects in `window` (1-based frames) as candidates: the frames where
 /// each was detected, with its final class; groups (boxes of several objects) are left out.
 pub fn track_candidates(store: &AnalysisStore, window: FrameRange) -> Vec<Candidate> {
-    let mut by_id: BTreeMap<u32, Candidate> = BTreeMap::new();
+    track_candidates_with(store, window, false)
+        .into_iter()
+        .map(|c| c.candidate())
+        .collect()
+}
+
+/// [`track_candidates`] shaped like a labeller's boxes: each track smoothed over every frame
+/// the analysis has of it (before and after `window`, a whole-clip analysis knows the track's
+/// future; see [`crate::analysis::smooth`]), then cut to `window`. The analysis keeps its raw
+/// boxes; these are for drafts.
+pub fn smoothed_track_candidates(
+    store: &AnalysisStore,
+    window: FrameRange,
+    p: &SmoothParams,
+) -> Vec<Candidate> {
+    let all = FrameRange {
+        first: 1,
+        last: usize::MAX,
+    };
+    let mut out = track_candidates_with(store, all, true);
+    for c in &mut out {
+        let smoothed = smooth_track(&c.track, p);
+        c.boxes = c
+            .track
+            .iter()
+            .zip(smoothed)
+            .filter(|(b, _)| window.contains(b.frame))
+            .map(|(b, s)| (b.frame, s))
+            .collect();
+    }
+    out.retain(|c| !c.boxes.is_empty());
+    out.into_iter().map(|c| c.candidate()).collect()
+}
+
+/// A candidate with its track's boxes and their blobs' centroids.
+struct TrackCandidate {
+    source_id: u32,
+    label: Label,
+    boxes: Vec<(usize, BBox)>,
+    track: Vec<TrackBox>,
+}
+
+impl TrackCandidate {
+    fn candidate(self) -> Candidate {
+        Candidate {
+            source_id: self.source_id,
+            label: self.label,
+            boxes: self.boxes,
+        }
+    }
+}
+
+fn track_candidates_with(
+    store: &AnalysisStore,
+    window: FrameRange,
+    centroids: bool,
+) -> Vec<TrackCandidate> {
+    let mut by_id: BTreeMap<u32, TrackCandidate> = BTreeMap::new();
     let done = store.frames_done().min(store.records.len());
     for r in &store.records[..done] {
         let frame = r.frame_idx + 1;
@@ -37,15 +95,28 @@ pub fn track_candidates(store: &AnalysisStore, window: FrameRange) -> Vec<Candid
         }
         for o in r.objects.iter().filter(|o| o.detected && !o.is_group) {
             let class = store.objects.get(&o.id).map_or(o.class, |s| s.class);
-            by_id
-                .entry(o.id)
-                .or_insert_with(|| Candidate {
-                    source_id: o.id,
-                    label: Label::from(class),
-                    boxes: Vec::new(),
-                })
-                .boxes
-                .push((frame, o.bbox));
+            let c = by_id.entry(o.id).or_insert_with(|| TrackCandidate {
+                source_id: o.id,
+                label: Label::from(class),
+                boxes: Vec::new(),
+                track: Vec::new(),
+            });
+            c.boxes.push((frame, o.bbox));
+            if centroids {
+                // The blob the box is (the tracker may have cut it): the one it overlaps most.
+                let centroid = r
+                    .detections
+                    .iter()
+                    .map(|d| (d.bbox.iou(&o.bbox), d.centroid))
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+                    .filter(|(iou, _)| *iou >= 0.9)
+                    .map(|(_, c)| c);
+                c.track.push(TrackBox {
+                    frame,
+                    bbox: o.bbox,
+                    centroid,
+                });
+            }
         }
     }
     by_id.into_values().collect()

@@ -149,6 +149,8 @@ pub enum LaneCmd {
         id: u32,
         frame: usize,
     },
+    /// A labelling command from a lane's menu (the panel passes it on as `Command::Label`).
+    Label(super::labels::LabelCmd),
 }
 
 /// What to jump to.

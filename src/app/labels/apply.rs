@@ -259,7 +259,9 @@ fn promote_tracks(
     };
     let w = FrameRange::new(a.min(b), b.max(a)).map_err(err)?;
     let frames = format!("{}–{}", w.first, w.last);
-    let mut cands = labelling::track_candidates(&clip.store, w);
+    // Shaped like a labeller's boxes: each track smoothed over all the frames analysed.
+    let smooth = trafficscope::analysis::smooth::SmoothParams::default();
+    let mut cands = labelling::smoothed_track_candidates(&clip.store, w, &smooth);
     if cands.is_empty() {
         return Err(format!(
             "the pipeline has no tracked object in frames {frames} (yet)"

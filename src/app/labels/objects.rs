@@ -16,6 +16,7 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
     };
     let rows = object_rows(l.editor.objects());
     let selected = st.selected;
+    let frame = clip.time.frame_idx + 1;
     let mut cmds = Vec::new();
     ui.separator();
     let drafts = rows.iter().filter(|r| r.draft).count();
@@ -65,6 +66,26 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
                     if r.draft && ui.small_button(format!("Accept #{}", r.id)).clicked() {
                         cmds.push(LabelCmd::Select(Some(r.id)));
                         cmds.push(LabelCmd::Accept { all: false });
+                    }
+                    // Track-level edits: its boxes for the object selected; cut it here.
+                    if let Some(keep) = selected.filter(|k| *k != r.id) {
+                        if ui
+                            .small_button(format!("Join into #{keep}"))
+                            .on_hover_text(format!(
+                                "#{}'s boxes become #{keep}'s (where #{keep} has a checked box, it stays)",
+                                r.id
+                            ))
+                            .clicked()
+                        {
+                            cmds.push(LabelCmd::Join(r.id));
+                        }
+                    }
+                    let inside = r.first < frame && frame <= r.last;
+                    if selected == Some(r.id)
+                        && inside
+                        && ui.small_button(format!("Cut at {frame}")).clicked()
+                    {
+                        cmds.push(LabelCmd::Split);
                     }
                     if ui.small_button(format!("Delete #{}", r.id)).clicked() {
                         cmds.push(LabelCmd::Select(Some(r.id)));
@@ -136,7 +157,7 @@ pub fn follow(
     frame: usize,
     n: i64,
 ) -> Result<Option<String>, String> {
-    use trafficscope::labelling::follow::{follow_template, FollowParams};
+    use trafficscope::labelling::follow::{follow_object, FollowParams};
     let id = sel.ok_or("select a box first")?;
     let start = clip
         .labels
@@ -158,18 +179,18 @@ pub fn follow(
         })
         .collect();
     let wait = std::time::Duration::from_secs(5);
-    let mut images = Vec::new();
-    for f in std::iter::once(frame).chain(targets.iter().copied()) {
-        match clip.frames.get_blocking(f - 1, wait) {
-            Some(img) => images.push(img),
-            None => break,
-        }
-    }
-    let refs: Vec<&trafficscope::image::ColorImage> = images.iter().map(|a| a.as_ref()).collect();
-    let boxes =
-        follow_template(&refs, start, &FollowParams::default()).map_err(|e| e.to_string())?;
-    let placed: Vec<(usize, trafficscope::geometry::BBox)> =
-        targets.iter().copied().zip(boxes).collect();
+    let count = targets.len();
+    let frames = &mut clip.frames;
+    let placed = follow_object(
+        &clip.store,
+        frame,
+        start,
+        count,
+        n < 0,
+        &FollowParams::default(),
+        |f| frames.get_blocking(f - 1, wait),
+    )
+    .map_err(|e| e.to_string())?;
     let k = super::ensure_labels(clip)
         .editor
         .place_followed(id, &placed)

@@ -290,12 +290,20 @@ fn promote_tracks_as_drafts_correct_one_and_accept_the_rest() {
         })
         .unwrap()
         .frame_idx;
-    let expected: Vec<_> = clip(&h).store.records[k]
+    // The tracks' boxes there, each track smoothed over the clip (as drafts are promoted).
+    let w = trafficscope::ground_truth::FrameRange::new(k + 1, k + 1).unwrap();
+    let smooth = trafficscope::analysis::smooth::SmoothParams::default();
+    let expected: Vec<_> =
+        trafficscope::labelling::smoothed_track_candidates(&clip(&h).store, w, &smooth)
+            .into_iter()
+            .flat_map(|c| c.boxes.into_iter().map(|(_, b)| b))
+            .collect();
+    let raw = clip(&h).store.records[k]
         .objects
         .iter()
         .filter(|o| o.detected && !o.is_group)
-        .map(|o| o.bbox)
-        .collect();
+        .count();
+    assert_eq!(expected.len(), raw);
     assert!(expected.len() >= 2, "{expected:?}");
     h.state_mut().command(Command::Time(
         trafficscope::viewer::playback::TimeCommand::Seek(k),
@@ -847,4 +855,55 @@ fn labels_that_cannot_be_saved_are_kept_in_a_recovery_file_when_another_clip_ope
     let e = h.state().error.clone().unwrap_or_default();
     assert!(e.contains("highway.json.unsaved.json"), "{e}");
     assert!(h.state().labelling.question.is_none());
+}
+
+#[test]
+fn correcting_a_draft_moves_its_other_boxes_and_one_undo_takes_it_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path().join("highway.json"), 200);
+    shown(&mut h);
+    // A draft as promoting a track gives: 30 px left of where the object is, all along.
+    let boxes: Vec<_> = (195..=215)
+        .map(|f| {
+            let jitter = if f % 2 == 0 { 2.0 } else { -2.0 };
+            (f, BBox::new(100.0 + 3.0 * (f - 195) as f64 + jitter, 120.0, 40.0, 30.0))
+        })
+        .collect();
+    let cand = trafficscope::labelling::Candidate {
+        source_id: 7,
+        label: Label::Car,
+        boxes,
+    };
+    // (a box of the user's first, far from it: the labels exist)
+    drag(&mut h, (250.0, 20.0), (280.0, 40.0), false);
+    let e = &mut h
+        .state_mut()
+        .clip
+        .as_mut()
+        .unwrap()
+        .labels
+        .as_mut()
+        .unwrap()
+        .editor;
+    let draft = e.promote(&[cand]).unwrap()[0];
+    h.run_steps(2);
+    let before = editor(&h).object(draft).unwrap().clone();
+    let steps = editor(&h).undo_len();
+    // Drag its box in frame 200 30 px right.
+    let b = before.box_at(200).unwrap().bbox;
+    let c = ((b.x + b.w / 2.0) as f32, (b.y + b.h / 2.0) as f32);
+    drag(&mut h, c, (c.0 + 30.0, c.1), false);
+    let o = editor(&h).object(draft).unwrap().clone();
+    assert!(near(o.box_at(200).unwrap().bbox.x, b.x + 30.0), "{o:?}");
+    // Its neighbours, not touched, moved nearly as much; the far end too, less.
+    for f in [198, 199, 201, 203] {
+        let moved = o.box_at(f).unwrap().bbox.x - before.box_at(f).unwrap().bbox.x;
+        assert!(moved > 25.0 && moved < 30.5, "frame {f}: moved {moved}");
+    }
+    let far = o.box_at(215).unwrap().bbox.x - before.box_at(215).unwrap().bbox.x;
+    assert!(far > 5.0 && far < 25.0, "{far}");
+    assert_eq!(editor(&h).undo_len(), steps + 1, "the drag and its spread: one step");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(editor(&h).object(draft), Some(&before));
 }

@@ -17,4 +17,5 @@ mod robust;
 mod rough;
 mod smaller;
 mod support;
+mod track_edits;
 mod tune;
