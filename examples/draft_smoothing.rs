@@ -32,10 +32,9 @@ fn score(truth: &BTreeMap<usize, Vec<BBox>>, drafts: &[Candidate]) -> (usize, f6
     let (mut matched, mut good, mut sum) = (0usize, 0usize, 0.0);
     for (f, t) in truth {
         let Some(d) = by_frame.get(f) else { continue };
-        let pairs =
-            trafficscope::eval::assign::max_score_assignment(t.len(), d.len(), |i, j| {
-                t[i].iou(&d[j])
-            });
+        let pairs = trafficscope::eval::assign::max_score_assignment(t.len(), d.len(), |i, j| {
+            t[i].iou(&d[j])
+        });
         for (i, j) in pairs {
             let iou = t[i].iou(&d[j]);
             if iou >= 0.5 {

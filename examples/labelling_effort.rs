@@ -36,14 +36,20 @@
 //!   `trafficscope::labelling::follow`): per object in its first frame, draw its box (1 drag)
 //!   and follow it to the end of the window (F: the boxes land as estimates of a draft); then
 //!   in each object's last frame correct its box (the estimates before it re-fit), interpolate
-//!   where the following lost it (I); the check pass; Shift+Enter. The app's F follows by
-//!   template; following the detections is the library's only (`follow_detections`), not in
-//!   the app: its row is a measurement, not something a user can do. The following is cut at
-//!   the window's end (the app's F goes N frames, 10 by default; boxes beyond the window are
-//!   outside the labelled frames and not counted).
+//!   where the following lost it (I); the check pass; Shift+Enter. A row per way of
+//!   following: the template alone, the detections alone (`follow_detections`), and the app's
+//!   F (`follow_object`: the detections, then the template where they lose the object). The
+//!   following is cut at the window's end (the app's F goes N frames, 10 by default; boxes
+//!   beyond the window are outside the labelled frames and not counted).
+//!
+//! Promoted drafts are the tracks smoothed over time (`labelling::smoothed_track_candidates`)
+//! and a correction spreads to a draft's estimates (`Editor::set_box`); DRAFTS=raw measures the
+//! raw drafts with no spreading (as the app was before), SPREAD=N sets how far corrections
+//! spread (frames; 0: not at all). WINDOWS=FIRST:COUNT,… labels several windows on one analysis.
 //!
 //! The result is checked against the truth (every box within TOLERANCE, one id per truth
-//! object, classes right, no extra boxes) and written as the project's JSON, so that
+//! object, classes right, no extra boxes; a way that fails is marked FAILED in its row and the
+//! others are still measured) and written as the project's JSON, so that
 //! `trafficscope eval` can score the pipeline on it. TRACE=1 prints every action.
 //!
 //! ```text
@@ -141,8 +147,13 @@ struct Session {
 
 impl Session {
     fn new(clip: ground_truth::ClipInfo, at: usize) -> Self {
+        let mut e = Editor::for_clip(clip);
+        // SPREAD=N: how far corrections of a draft spread (frames; 0: not at all).
+        if let Some(v) = std::env::var("SPREAD").ok().and_then(|v| v.parse().ok()) {
+            e.set_spread(v);
+        }
         Session {
-            e: Editor::for_clip(clip),
+            e,
             a: Actions {
                 trace: std::env::var("TRACE").is_ok(),
                 ..Default::default()
@@ -662,6 +673,7 @@ fn no_estimates(e: &mut Editor) {
         }
     }
     *e = Editor::new(gt);
+    e.set_spread(0.0);
 }
 
 fn promote_and_correct(
@@ -902,21 +914,32 @@ fn propagate_and_correct(
 }
 
 /// The labels reproduce the truth: every box within TOLERANCE, one id per truth object, the
-/// classes right, no extra boxes.
+/// classes right, no extra boxes. Per frame the truth boxes and the labels are paired by the
+/// optimal assignment on IoU (two people side by side may both overlap one box by 0.8).
 fn check(e: &Editor, truth: &Truth, w: FrameRange) -> Result<(), String> {
     let mut ids = BTreeMap::new();
     let mut n = 0;
-    for (tid, (label, boxes)) in truth {
-        for (&f, t) in boxes {
-            let hit = e
-                .boxes_at(f)
-                .into_iter()
-                .find(|(_, b)| b.bbox.iou(t) >= TOLERANCE)
+    for f in w.frames() {
+        let here: Vec<(u32, &Label, &BBox)> = truth
+            .iter()
+            .filter_map(|(tid, (label, bx))| bx.get(&f).map(|b| (*tid, label, b)))
+            .collect();
+        let mine = e.boxes_at(f);
+        let pairs =
+            trafficscope::eval::assign::max_score_assignment(here.len(), mine.len(), |i, j| {
+                here[i].2.iou(&mine[j].1.bbox)
+            });
+        for (i, &(tid, label, t)) in here.iter().enumerate() {
+            let hit = pairs
+                .iter()
+                .find(|(a, _)| *a == i)
+                .map(|(_, j)| &mine[*j])
+                .filter(|(_, b)| b.bbox.iou(t) >= TOLERANCE)
                 .ok_or(format!("truth {tid} frame {f}: no box"))?;
             if hit.0.label != *label {
                 return Err(format!("truth {tid}: class {:?}", hit.0.label));
             }
-            if *ids.entry(*tid).or_insert(hit.0.id) != hit.0.id {
+            if *ids.entry(tid).or_insert(hit.0.id) != hit.0.id {
                 return Err(format!("truth {tid}: two ids"));
             }
             n += 1;
@@ -980,7 +1003,10 @@ fn main() -> anyhow::Result<()> {
         failed.extend(one_window(&video, &gt, &store, &clip, w, out.as_deref())?);
     }
     if !failed.is_empty() {
-        anyhow::bail!("some strategies did not reproduce the truth: {}", failed.join("; "));
+        anyhow::bail!(
+            "some strategies did not reproduce the truth: {}",
+            failed.join("; ")
+        );
     }
     Ok(())
 }
@@ -1020,7 +1046,11 @@ fn one_window(
         ("promote, straighten all (Ctrl+Shift+I), correct", a5, e5),
         ("propagate-and-correct (template only)", a3, e3),
         ("propagate-and-correct (detections only)", a4, e4),
-        ("propagate-and-correct (the app's F: detections, then template)", a6, e6),
+        (
+            "propagate-and-correct (the app's F: detections, then template)",
+            a6,
+            e6,
+        ),
     ];
     let mut failed = Vec::new();
     let scratch_s = rows[0].1.seconds();
@@ -1033,7 +1063,9 @@ fn one_window(
         }
         println!(
             "| {name}{} | {} | {} | {} | {} | {:.0} s | {:.2} |",
-            ok.as_ref().err().map_or(String::new(), |m| format!(" (FAILED: {m})")),
+            ok.as_ref()
+                .err()
+                .map_or(String::new(), |m| format!(" (FAILED: {m})")),
             a.drags,
             a.clicks,
             a.keys,

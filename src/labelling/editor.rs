@@ -1,7 +1,11 @@
 //! The [`Editor`]: ground truth under edit, every operation one undoable step.
 
-use super::keyframes::{fill_segment, put_keyframe, reinterpolate_around, simplify_keyframes};
-use super::{Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU};
+use super::keyframes::{
+    fill_segment, put_keyframe, reinterpolate_around, spread_correction, straighten_object,
+    SPREAD_FRAMES,
+};
+use super::promote::Promoted;
+use super::Candidate;
 use crate::geometry::BBox;
 use crate::ground_truth::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
 use crate::{Error, Result};
@@ -25,17 +29,6 @@ struct Edit {
     coalesce: Option<u64>,
 }
 
-/// What one candidate became in [`Editor::promote_into`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Promoted {
-    /// The pipeline's id.
-    pub source_id: u32,
-    /// The ground-truth object.
-    pub id: u32,
-    /// An existing draft was extended (else `id` is new).
-    pub extended: bool,
-}
-
 /// Ground truth being edited, with its undo and redo history.
 #[derive(Debug, Clone, Default)]
 pub struct Editor {
@@ -46,6 +39,18 @@ pub struct Editor {
     undo: Vec<Edit>,
     redo: Vec<Edit>,
     revision: u64,
+    /// How far corrections spread (frames; see [`Editor::set_spread`]).
+    spread: Spread,
+}
+
+/// How far in time a correction of a draft spreads ([`Editor::set_spread`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Spread(f64);
+
+impl Default for Spread {
+    fn default() -> Self {
+        Spread(SPREAD_FRAMES)
+    }
 }
 
 fn invalid<T>(msg: impl Into<String>) -> Result<T> {
@@ -137,6 +142,17 @@ impl Editor {
 
     pub fn undo_len(&self) -> usize {
         self.undo.len()
+    }
+
+    /// How far a correction of a draft spreads to its estimates: its weight at `d` frames is
+    /// `exp(-d / frames)` (times the linear fall to the nearest checked box); infinite: no
+    /// fading but at checked boxes; 0 (or less, or not a number): no spreading.
+    pub fn set_spread(&mut self, frames: f64) {
+        self.spread = Spread(if frames.is_nan() {
+            0.0
+        } else {
+            frames.max(0.0)
+        });
     }
 
     fn check_frame(&self, frame: usize) -> Result<()> {
@@ -251,13 +267,13 @@ impl Editor {
     }
 
     /// Places (moves, resizes) the box of object `id` in `frame` as a keyframe, checked, and
-    /// recomputes the interpolated boxes next to it. When the object has estimates (boxes of a
-    /// draft or of following, [`GtBox::estimate`]) and a box in `frame` to correct, the
-    /// correction spreads to them ([`spread_correction`]): between the nearest checked boxes on
-    /// either side it fades linearly to nothing at them, and beyond the last checked box on a
-    /// side it fades with time ([`SPREAD_FRAMES`]); so correcting a draft at two or three
-    /// frames corrects it all. Steps with the same `coalesce` key in a row are one undo step
-    /// (the spread included).
+    /// recomputes the interpolated boxes next to it. When the object has estimates (the boxes
+    /// of a promoted draft, [`GtBox::estimate`]) and a box in `frame` to correct, the correction
+    /// spreads to them ([`spread_correction`]): it falls linearly to nothing at the nearest
+    /// checked box on either side and fades with time ([`Editor::set_spread`], by default
+    /// [`SPREAD_FRAMES`]); so correcting a draft at a few frames corrects the frames around
+    /// them. Steps with the same `coalesce` key in a row are one undo step (the spread
+    /// included).
     pub fn set_box(
         &mut self,
         id: u32,
@@ -271,7 +287,7 @@ impl Editor {
         let before = o.box_at(frame).map(|b| b.bbox);
         put_keyframe(&mut o, frame, bbox);
         if let Some(before) = before {
-            spread_correction(&mut o, frame, &before, &bbox);
+            spread_correction(&mut o, frame, (&before, &bbox), self.spread.0);
         }
         reinterpolate_around(&mut o, frame);
         o.draft = false;
@@ -522,14 +538,13 @@ impl Editor {
             }
             match o.boxes.binary_search_by_key(&f, |x| x.frame) {
                 Ok(i) if o.boxes[i].kind == BoxKind::Keyframe => {}
-                Ok(i) => {
-                    o.boxes[i].bbox = b;
-                    o.boxes[i].estimate = true;
-                }
+                Ok(i) => o.boxes[i].bbox = b,
                 Err(i) => {
+                    // (not marked as estimates: a correction of a followed box re-fits the
+                    // boxes since the keyframe before it, which `labelling_effort` measured
+                    // better than spreading it)
                     let mut g = GtBox::keyframe(f, b);
                     g.kind = BoxKind::Interpolated;
-                    g.estimate = true;
                     o.boxes.insert(i, g);
                 }
             }
@@ -618,54 +633,14 @@ impl Editor {
         candidates: &[Candidate],
         into: &BTreeMap<u32, u32>,
     ) -> Result<Vec<Promoted>> {
-        let mut next = self.next_id();
-        let mut after: Vec<(u32, Option<GtObject>)> = Vec::new();
-        let mut out = Vec::new();
-        for c in candidates {
-            let existing = into
-                .get(&c.source_id)
-                .and_then(|id| self.objects.get(id))
-                .cloned();
-            let extended = existing.is_some();
-            let mut o = existing.unwrap_or_else(|| {
-                let mut o = GtObject::new(next, c.label);
-                o.draft = true;
-                o
-            });
-            let before = o.boxes.len();
-            for &(frame, bbox) in &c.boxes {
-                self.check_frame(frame)?;
-                if check_bbox(&bbox).is_err() || o.box_at(frame).is_some() {
-                    continue;
-                }
-                let taken = self.objects.values().any(|g| {
-                    g.id != o.id
-                        && g.box_at(frame)
-                            .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
-                });
-                if !taken {
-                    put_keyframe(&mut o, frame, bbox);
-                    if let Some(b) = o.boxes.iter_mut().find(|b| b.frame == frame) {
-                        b.estimate = o.draft;
-                    }
-                }
-            }
-            if o.boxes.len() > before {
-                // (an object already corrected keeps every keyframe it has)
-                if o.draft {
-                    simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
-                }
-                out.push(Promoted {
-                    source_id: c.source_id,
-                    id: o.id,
-                    extended,
-                });
-                if !extended {
-                    next += 1;
-                }
-                after.push((o.id, Some(o)));
-            }
-        }
+        let frames = self.clip.as_ref().map(|c| c.frame_count);
+        let (after, out) = super::promote::promote_objects(
+            &self.objects,
+            frames,
+            self.next_id(),
+            candidates,
+            into,
+        )?;
         self.commit("promote the pipeline's results", after, None);
         Ok(out)
     }
@@ -697,84 +672,6 @@ impl Editor {
             coalesce: None,
         });
     }
-}
-
-/// How far in time (frames) a correction spreads beyond the last checked box of a draft: its
-/// weight there is `exp(-d / SPREAD_FRAMES)` at `d` frames from the correction.
-pub const SPREAD_FRAMES: f64 = 30.0;
-
-/// Moves the estimates of `o` (boxes with [`GtBox::estimate`]) by the correction of its box in
-/// `frame` from `before` to `after`: the centre shifted and the size scaled as that box's were,
-/// times a weight that is 1 at `frame` and falls linearly to 0 at the nearest checked keyframe
-/// on either side (so the boxes checked stay, and two corrections re-fit the draft between
-/// them), or, with no checked keyframe on that side, as `exp(-d / SPREAD_FRAMES)`. The box in
-/// `frame` becomes checked.
-fn spread_correction(o: &mut GtObject, frame: usize, before: &BBox, after: &BBox) {
-    let checked = |b: &GtBox| b.kind == BoxKind::Keyframe && !b.estimate && b.frame != frame;
-    let prev = o
-        .boxes
-        .iter()
-        .filter(|b| b.frame < frame && checked(*b))
-        .map(|b| b.frame)
-        .max();
-    let next = o
-        .boxes
-        .iter()
-        .filter(|b| b.frame > frame && checked(*b))
-        .map(|b| b.frame)
-        .min();
-    let (c0, c1) = (before.center(), after.center());
-    let (dx, dy) = (c1.0 - c0.0, c1.1 - c0.1);
-    let (sw, sh) = ((after.w / before.w).ln(), (after.h / before.h).ln());
-    if ![dx, dy, sw, sh].iter().all(|v| v.is_finite()) {
-        return;
-    }
-    for b in o.boxes.iter_mut() {
-        if b.frame == frame {
-            b.estimate = false;
-            continue;
-        }
-        if !b.estimate {
-            continue;
-        }
-        let anchor = if b.frame < frame { prev } else { next };
-        let d = b.frame.abs_diff(frame) as f64;
-        let weight = match anchor {
-            Some(a) if (b.frame < frame && b.frame <= a) || (b.frame > frame && b.frame >= a) => {
-                0.0
-            }
-            Some(a) => 1.0 - d / a.abs_diff(frame) as f64,
-            None => (-d / SPREAD_FRAMES).exp(),
-        };
-        if weight <= 0.0 {
-            continue;
-        }
-        let (cx, cy) = b.bbox.center();
-        let w = b.bbox.w * (weight * sw).exp();
-        let h = b.bbox.h * (weight * sh).exp();
-        b.bbox = BBox::new(
-            cx + weight * dx - w / 2.0,
-            cy + weight * dy - h / 2.0,
-            w,
-            h,
-        );
-    }
-}
-
-/// Makes `o` a straight line from its first to its last box (both keyframes, every frame
-/// between interpolated). Returns the number of boxes between.
-fn straighten_object(o: &mut GtObject) -> usize {
-    let (Some(a), Some(b)) = (o.boxes.first().copied(), o.boxes.last().copied()) else {
-        return 0;
-    };
-    if b.frame <= a.frame + 1 {
-        return 0;
-    }
-    for i in [0, o.boxes.len() - 1] {
-        o.boxes[i].kind = BoxKind::Keyframe;
-    }
-    fill_segment(o, a.frame, b.frame);
-    b.frame - a.frame - 1
 }
 
 #[cfg(test)]
@@ -1093,6 +990,8 @@ mod tests {
     #[test]
     fn a_correction_spreads_to_the_estimates_and_undoes_in_one_step() {
         let mut e = Editor::for_clip(clip());
+        // Not fading with time: the draft re-fitted between the boxes corrected.
+        e.set_spread(f64::INFINITY);
         // A draft 30 px too far right and 20 % too wide all along (a blob with its shadow),
         // jittering by a pixel from frame to frame.
         let truth = |f: usize| BBox::new(2.0 * f as f64, 50.0, 20.0, 40.0);
@@ -1106,7 +1005,7 @@ mod tests {
             label: Label::Pedestrian,
             boxes: (10..=30).map(|f| (f, blob(f))).collect(),
         };
-        let id = e.promote(&[cand]).unwrap()[0];
+        let id = e.promote(&[cand.clone()]).unwrap()[0];
         let steps = e.undo_len();
         let original = e.object(id).unwrap().clone();
         // Correct the first box: the next ones move nearly as much (nothing checked after).
@@ -1119,7 +1018,7 @@ mod tests {
         let o = e.object(id).unwrap();
         for f in 10..=30 {
             let iou = o.box_at(f).unwrap().bbox.iou(&truth(f));
-            assert!(iou > 0.85, "frame {f}: IoU {iou}");
+            assert!(iou > 0.8, "frame {f}: IoU {iou}");
         }
         for f in [10, 30] {
             assert!(!o.box_at(f).unwrap().estimate);
@@ -1139,12 +1038,7 @@ mod tests {
             let t = truth(10);
             let b = blob(10);
             let at = k as f64 / 10.0;
-            let mid = BBox::new(
-                b.x + (t.x - b.x) * at,
-                b.y,
-                b.w + (t.w - b.w) * at,
-                b.h,
-            );
+            let mid = BBox::new(b.x + (t.x - b.x) * at, b.y, b.w + (t.w - b.w) * at, b.h);
             e.set_box(id, 10, mid, Some(7)).unwrap();
         }
         assert_eq!(e.undo_len(), steps + 1);
@@ -1153,6 +1047,21 @@ mod tests {
         e.set_box(id, 10, truth(10), None).unwrap();
         let once = e.object(id).unwrap().box_at(20).unwrap().bbox;
         assert!(dragged.iou(&once) > 0.999, "{dragged:?} {once:?}");
+        // By default the correction fades with time: exp(-d / SPREAD_FRAMES) at d frames.
+        let mut e = Editor::for_clip(clip());
+        let id = e.promote(&[cand]).unwrap()[0];
+        let x = |e: &Editor, f: usize| e.object(id).unwrap().box_at(f).unwrap().bbox.center().0;
+        let (x11, x30) = (x(&e, 11), x(&e, 30));
+        let shift = truth(10).center().0 - blob(10).center().0;
+        e.set_box(id, 10, truth(10), None).unwrap();
+        for (f, before) in [(11, x11), (30, x30)] {
+            let want = shift * (-((f - 10) as f64) / SPREAD_FRAMES).exp();
+            assert!((x(&e, f) - before - want).abs() < 1e-6, "frame {f}");
+        }
+        e.set_spread(0.0);
+        let x12 = x(&e, 12);
+        e.set_box(id, 11, truth(11), None).unwrap();
+        assert_eq!(x(&e, 12), x12, "no spreading");
     }
 
     #[test]

@@ -92,9 +92,10 @@ pub(super) fn reinterpolate_around(o: &mut GtObject, frame: usize) {
     }
     for (a, b) in segments {
         // (estimates between have been moved by the correction: they keep their shape)
-        if o.boxes.iter().any(|x| {
-            x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated && !x.estimate
-        }) {
+        if o.boxes
+            .iter()
+            .any(|x| x.frame > a && x.frame < b && x.kind == BoxKind::Interpolated && !x.estimate)
+        {
             fill_segment(o, a, b);
         }
     }
@@ -129,4 +130,87 @@ pub(super) fn fill_segment(o: &mut GtObject, a: usize, b: usize) {
         })
         .collect();
     o.boxes.splice(at..at, new);
+}
+
+/// How far in time (frames) a correction of a draft spreads by default: its weight at `d`
+/// frames from the correction is `exp(-d / SPREAD_FRAMES)` (times the linear fall to the
+/// nearest checked box).
+pub const SPREAD_FRAMES: f64 = 10.0;
+
+/// Moves the estimates of `o` (boxes with [`GtBox::estimate`]) by the correction of its box in
+/// `frame` from `before` to `after`: the centre shifted and the size scaled as that box's were,
+/// times a weight that is 1 at `frame`, falls linearly to 0 at the nearest checked keyframe on
+/// either side (so the boxes checked stay, and corrections re-fit the draft between them), and
+/// fades as `exp(-d / fade)` at `d` frames. The box in `frame` becomes checked.
+pub(super) fn spread_correction(
+    o: &mut GtObject,
+    frame: usize,
+    (before, after): (&BBox, &BBox),
+    fade: f64,
+) {
+    let checked = |b: &GtBox| b.kind == BoxKind::Keyframe && !b.estimate && b.frame != frame;
+    let prev = o
+        .boxes
+        .iter()
+        .filter(|b| b.frame < frame && checked(*b))
+        .map(|b| b.frame)
+        .max();
+    let next = o
+        .boxes
+        .iter()
+        .filter(|b| b.frame > frame && checked(*b))
+        .map(|b| b.frame)
+        .min();
+    let (c0, c1) = (before.center(), after.center());
+    let (dx, dy) = (c1.0 - c0.0, c1.1 - c0.1);
+    let (sw, sh) = ((after.w / before.w).ln(), (after.h / before.h).ln());
+    if ![dx, dy, sw, sh].iter().all(|v| v.is_finite()) {
+        return;
+    }
+    for b in o.boxes.iter_mut() {
+        if b.frame == frame {
+            b.estimate = false;
+            continue;
+        }
+        if !b.estimate {
+            continue;
+        }
+        let anchor = if b.frame < frame { prev } else { next };
+        let d = b.frame.abs_diff(frame) as f64;
+        let linear = match anchor {
+            Some(a) if (b.frame < frame && b.frame <= a) || (b.frame > frame && b.frame >= a) => {
+                0.0
+            }
+            Some(a) => 1.0 - d / a.abs_diff(frame) as f64,
+            None => 1.0,
+        };
+        let weight = if fade > 0.0 {
+            linear * (-d / fade).exp()
+        } else {
+            0.0
+        };
+        if weight <= 0.0 {
+            continue;
+        }
+        let (cx, cy) = b.bbox.center();
+        let w = b.bbox.w * (weight * sw).exp();
+        let h = b.bbox.h * (weight * sh).exp();
+        b.bbox = BBox::new(cx + weight * dx - w / 2.0, cy + weight * dy - h / 2.0, w, h);
+    }
+}
+
+/// Makes `o` a straight line from its first to its last box (both keyframes, every frame
+/// between interpolated). Returns the number of boxes between.
+pub(super) fn straighten_object(o: &mut GtObject) -> usize {
+    let (Some(a), Some(b)) = (o.boxes.first().copied(), o.boxes.last().copied()) else {
+        return 0;
+    };
+    if b.frame <= a.frame + 1 {
+        return 0;
+    }
+    for i in [0, o.boxes.len() - 1] {
+        o.boxes[i].kind = BoxKind::Keyframe;
+    }
+    fill_segment(o, a.frame, b.frame);
+    b.frame - a.frame - 1
 }

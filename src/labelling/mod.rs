@@ -24,8 +24,10 @@ pub mod project;
 mod promote;
 pub mod session;
 
-pub use editor::{Editor, Promoted};
+pub use editor::Editor;
 pub use keyframes::simplify_keyframes;
+pub use keyframes::SPREAD_FRAMES;
 pub use promote::{
-    detection_candidates, smoothed_track_candidates, track_candidates, Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU,
+    detection_candidates, smoothed_track_candidates, track_candidates, Candidate, Promoted,
+    PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU,
 };

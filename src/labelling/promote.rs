@@ -1,10 +1,12 @@
 //! What the pipeline found, as candidates to promote into ground truth (drafts).
 
+use super::keyframes::{put_keyframe, simplify_keyframes};
 use crate::analysis::smooth::{smooth_track, SmoothParams, TrackBox};
 use crate::analysis::AnalysisStore;
 use crate::geometry::BBox;
-use crate::ground_truth::{FrameRange, Label};
+use crate::ground_truth::{FrameRange, GtObject, Label};
 use crate::params::Params;
+use crate::{Error, Result};
 use std::collections::BTreeMap;
 
 /// A box the pipeline found, to promote into ground truth.
@@ -120,6 +122,85 @@ fn track_candidates_with(
         }
     }
     by_id.into_values().collect()
+}
+
+/// What one candidate became in [`Editor::promote_into`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Promoted {
+    /// The pipeline's id.
+    pub source_id: u32,
+    /// The ground-truth object.
+    pub id: u32,
+    /// An existing draft was extended (else `id` is new).
+    pub extended: bool,
+}
+
+/// What promoting `candidates` changes in `objects` (see [`crate::labelling::Editor::promote_into`]):
+/// the new or extended objects, and what each candidate became. `frames`: the clip's frame
+/// count; `next`: the id of the first new object.
+pub(super) fn promote_objects(
+    objects: &BTreeMap<u32, GtObject>,
+    frames: Option<usize>,
+    next: u32,
+    candidates: &[Candidate],
+    into: &BTreeMap<u32, u32>,
+) -> Result<(Vec<(u32, Option<GtObject>)>, Vec<Promoted>)> {
+    let usable =
+        |b: &BBox| [b.x, b.y, b.w, b.h].iter().all(|v| v.is_finite()) && b.w > 0.0 && b.h > 0.0;
+    let mut next = next;
+    let mut after: Vec<(u32, Option<GtObject>)> = Vec::new();
+    let mut out = Vec::new();
+    for c in candidates {
+        let existing = into
+            .get(&c.source_id)
+            .and_then(|id| objects.get(id))
+            .cloned();
+        let extended = existing.is_some();
+        let mut o = existing.unwrap_or_else(|| {
+            let mut o = GtObject::new(next, c.label);
+            o.draft = true;
+            o
+        });
+        let before = o.boxes.len();
+        for &(frame, bbox) in &c.boxes {
+            if frame == 0 || frames.is_some_and(|n| frame > n) {
+                return Err(Error::Invalid(format!(
+                    "track {}: frame {frame} is outside the clip",
+                    c.source_id
+                )));
+            }
+            if !usable(&bbox) || o.box_at(frame).is_some() {
+                continue;
+            }
+            let taken = objects.values().any(|g| {
+                g.id != o.id
+                    && g.box_at(frame)
+                        .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
+            });
+            if !taken {
+                put_keyframe(&mut o, frame, bbox);
+                if let Some(b) = o.boxes.iter_mut().find(|b| b.frame == frame) {
+                    b.estimate = o.draft;
+                }
+            }
+        }
+        if o.boxes.len() > before {
+            // (an object already corrected keeps every keyframe it has)
+            if o.draft {
+                simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
+            }
+            out.push(Promoted {
+                source_id: c.source_id,
+                id: o.id,
+                extended,
+            });
+            if !extended {
+                next += 1;
+            }
+            after.push((o.id, Some(o)));
+        }
+    }
+    Ok((after, out))
 }
 
 /// The pipeline's detections (components after the area filter) in `frame` (1-based), each its

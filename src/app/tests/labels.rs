@@ -866,7 +866,10 @@ fn correcting_a_draft_moves_its_other_boxes_and_one_undo_takes_it_back() {
     let boxes: Vec<_> = (195..=215)
         .map(|f| {
             let jitter = if f % 2 == 0 { 2.0 } else { -2.0 };
-            (f, BBox::new(100.0 + 3.0 * (f - 195) as f64 + jitter, 120.0, 40.0, 30.0))
+            (
+                f,
+                BBox::new(100.0 + 3.0 * (f - 195) as f64 + jitter, 120.0, 40.0, 30.0),
+            )
         })
         .collect();
     let cand = trafficscope::labelling::Candidate {
@@ -895,14 +898,23 @@ fn correcting_a_draft_moves_its_other_boxes_and_one_undo_takes_it_back() {
     drag(&mut h, c, (c.0 + 30.0, c.1), false);
     let o = editor(&h).object(draft).unwrap().clone();
     assert!(near(o.box_at(200).unwrap().bbox.x, b.x + 30.0), "{o:?}");
-    // Its neighbours, not touched, moved nearly as much; the far end too, less.
-    for f in [198, 199, 201, 203] {
+    // Its neighbours, not touched, moved nearly as much, less and less with time.
+    let fade = trafficscope::labelling::SPREAD_FRAMES;
+    let moved_by = (o.box_at(200).unwrap().bbox.x - b.x) as f64;
+    for f in [195, 198, 199, 201, 203, 215] {
         let moved = o.box_at(f).unwrap().bbox.x - before.box_at(f).unwrap().bbox.x;
-        assert!(moved > 25.0 && moved < 30.5, "frame {f}: moved {moved}");
+        let want = moved_by * (-(f.abs_diff(200) as f64) / fade).exp();
+        assert!(
+            (moved - want).abs() < 0.5,
+            "frame {f}: moved {moved}, not {want}"
+        );
     }
-    let far = o.box_at(215).unwrap().bbox.x - before.box_at(215).unwrap().bbox.x;
-    assert!(far > 5.0 && far < 25.0, "{far}");
-    assert_eq!(editor(&h).undo_len(), steps + 1, "the drag and its spread: one step");
+    assert!(o.box_at(201).unwrap().bbox.x - before.box_at(201).unwrap().bbox.x > 20.0);
+    assert_eq!(
+        editor(&h).undo_len(),
+        steps + 1,
+        "the drag and its spread: one step"
+    );
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
     assert_eq!(editor(&h).object(draft), Some(&before));

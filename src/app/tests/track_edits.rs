@@ -104,7 +104,10 @@ fn a_drafts_boxes_are_taken_for_a_labelled_object_from_the_list() {
     }
     for f in 201..=215 {
         let x = o.box_at(f).unwrap_or_else(|| panic!("frame {f}"));
-        assert!(x.estimate && (x.bbox.x - b(f).x - 3.0).abs() < 1e-9, "{x:?}");
+        assert!(
+            x.estimate && (x.bbox.x - b(f).x - 3.0).abs() < 1e-9,
+            "{x:?}"
+        );
     }
     assert_eq!(editor(&h).undo_len(), steps + 1);
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
@@ -133,7 +136,8 @@ fn a_draft_is_cut_and_accepted_from_its_lane() {
     let name = crate::app::lanes::lane_name(&lane);
     h.get_by_label(&name).click_secondary();
     h.run_steps(2);
-    h.get_by_label(&format!("Cut #{other} at frame 240")).click();
+    h.get_by_label(&format!("Cut #{other} at frame 240"))
+        .click();
     h.run_steps(3);
     let rest = editor(&h).next_id() - 1;
     assert_ne!(rest, other);
