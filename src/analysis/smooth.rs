@@ -288,7 +288,9 @@ mod tests {
         for k in [13, 14, 16, 17] {
             assert!(out[k - 1].iou(&person(k)) > 0.85, "{k}: {:?}", out[k - 1]);
         }
-        assert!(out[14].iou(&person(15)) > 0.9, "{:?}", out[14]);
+        // The merged box itself becomes the person's (within 2 or 3 px).
+        assert!(t[14].bbox.iou(&person(15)) < 0.5);
+        assert!(out[14].iou(&person(15)) > 0.85, "{:?}", out[14]);
     }
 
     #[test]

@@ -477,7 +477,7 @@ fn truth_menu(
 ) {
     use super::labels::LabelCmd as L;
     let id = lane.id;
-    let mut pick = |cmds: &mut Vec<LaneCmd>, then: L| {
+    let pick = |cmds: &mut Vec<LaneCmd>, then: L| {
         cmds.push(LaneCmd::Label(L::Select(Some(id))));
         cmds.push(LaneCmd::Label(then));
     };

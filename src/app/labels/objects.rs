@@ -70,7 +70,7 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
                     // Track-level edits: its boxes for the object selected; cut it here.
                     if let Some(keep) = selected.filter(|k| *k != r.id) {
                         if ui
-                            .small_button(format!("Join into #{keep}"))
+                            .small_button(format!("Join into #{keep} (#{})", r.id))
                             .on_hover_text(format!(
                                 "#{}'s boxes become #{keep}'s (where #{keep} has a checked box, it stays)",
                                 r.id

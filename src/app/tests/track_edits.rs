@@ -93,9 +93,16 @@ fn a_drafts_boxes_are_taken_for_a_labelled_object_from_the_list() {
     h.state_mut()
         .command(Command::Label(LabelCmd::Select(Some(mine))));
     h.run_steps(2);
-    h.get_by_label(&format!("Join into #{mine}")).click();
+    let join = format!("Join into #{mine} (#{draft})");
+    h.get_by_label(&join).scroll_to_me();
     h.run_steps(2);
-    assert!(editor(&h).object(draft).is_none(), "the draft is gone");
+    h.get_by_label(&join).click();
+    h.run_steps(2);
+    assert!(
+        editor(&h).object(draft).is_none(),
+        "the draft is gone: {:?}",
+        h.state().labelling.message
+    );
     let o = editor(&h).object(mine).unwrap().clone();
     // Its own boxes (checked, and interpolated between them) stay; the draft's fill the rest,
     // as estimates (a correction spreads to them).
@@ -120,6 +127,8 @@ fn a_drafts_boxes_are_taken_for_a_labelled_object_from_the_list() {
 fn a_draft_is_cut_and_accepted_from_its_lane() {
     let (mut h, _dir, (_, _, other)) = setup();
     h.state_mut().command(Command::Lanes(LaneCmd::Toggle));
+    // (the ground-truth lanes only: all in view)
+    h.state_mut().lanes.filter.tracks = false;
     h.state_mut().command(Command::GoTo(240));
     h.run_steps(3);
     shown(&mut h);
