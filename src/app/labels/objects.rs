@@ -60,32 +60,15 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
                     );
                     let text =
                         egui::RichText::new(text).color(if r.draft { theme::DRAFT } else { color });
-                    if ui.selectable_label(selected == Some(r.id), text).clicked() {
+                    let row = ui.selectable_label(selected == Some(r.id), text);
+                    if row.clicked() {
                         cmds.push(LabelCmd::Pick(r.id));
                     }
+                    // Track-level edits (right click): accept, cut here, join into the selected.
+                    row.context_menu(|ui| row_menu(ui, r, selected, frame, &mut cmds));
                     if r.draft && ui.small_button(format!("Accept #{}", r.id)).clicked() {
                         cmds.push(LabelCmd::Select(Some(r.id)));
                         cmds.push(LabelCmd::Accept { all: false });
-                    }
-                    // Track-level edits: its boxes for the object selected; cut it here.
-                    if let Some(keep) = selected.filter(|k| *k != r.id) {
-                        if ui
-                            .small_button(format!("Join into #{keep} (#{})", r.id))
-                            .on_hover_text(format!(
-                                "#{}'s boxes become #{keep}'s (where #{keep} has a checked box, it stays)",
-                                r.id
-                            ))
-                            .clicked()
-                        {
-                            cmds.push(LabelCmd::Join(r.id));
-                        }
-                    }
-                    let inside = r.first < frame && frame <= r.last;
-                    if selected == Some(r.id)
-                        && inside
-                        && ui.small_button(format!("Cut at {frame}")).clicked()
-                    {
-                        cmds.push(LabelCmd::Split);
                     }
                     if ui.small_button(format!("Delete #{}", r.id)).clicked() {
                         cmds.push(LabelCmd::Select(Some(r.id)));
@@ -96,6 +79,38 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
         });
     for c in cmds {
         out.push(Command::Label(c));
+    }
+}
+
+/// An object's menu in the list: accept its draft, cut it at the frame showing (`frame`,
+/// 1-based), join it into the object selected (its boxes taken for that one).
+fn row_menu(
+    ui: &mut egui::Ui,
+    r: &trafficscope::labelling::objects::ObjectRow,
+    selected: Option<u32>,
+    frame: usize,
+    cmds: &mut Vec<LabelCmd>,
+) {
+    let id = r.id;
+    if r.draft && ui.button(format!("Accept draft #{id}")).clicked() {
+        cmds.extend([LabelCmd::Select(Some(id)), LabelCmd::Accept { all: false }]);
+        ui.close();
+    }
+    if r.first < frame
+        && frame <= r.last
+        && ui.button(format!("Cut #{id} at frame {frame}")).clicked()
+    {
+        cmds.extend([LabelCmd::Select(Some(id)), LabelCmd::Split]);
+        ui.close();
+    }
+    if let Some(keep) = selected.filter(|k| *k != id) {
+        if ui
+            .button(format!("Join #{id} into #{keep} (its boxes for #{keep})"))
+            .clicked()
+        {
+            cmds.push(LabelCmd::Join(id));
+            ui.close();
+        }
     }
 }
 

@@ -1,5 +1,5 @@
-//! Track-level edits of drafts in few actions, from the objects list and the track lanes: a
-//! draft's boxes taken for an object already labelled (Join into), a draft cut where its
+//! Track-level edits of drafts in few actions, from the objects list's and the track lanes'
+//! menus (right click): a draft's boxes taken for an object already labelled (Join), a draft cut where its
 //! identity changes and accepted from its lane's menu; each one undoable step.
 
 use super::support::{analysed, app_harness, bundled, clip, shown};
@@ -93,10 +93,14 @@ fn a_drafts_boxes_are_taken_for_a_labelled_object_from_the_list() {
     h.state_mut()
         .command(Command::Label(LabelCmd::Select(Some(mine))));
     h.run_steps(2);
-    let join = format!("Join into #{mine} (#{draft})");
-    h.get_by_label(&join).scroll_to_me();
+    // A right click on the draft's row in the list, then its menu.
+    h.get_by_label_contains(&format!("#{draft} car"))
+        .click_secondary();
     h.run_steps(2);
-    h.get_by_label(&join).click();
+    h.get_by_label(&format!(
+        "Join #{draft} into #{mine} (its boxes for #{mine})"
+    ))
+    .click();
     h.run_steps(2);
     assert!(
         editor(&h).object(draft).is_none(),
