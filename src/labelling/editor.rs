@@ -1005,7 +1005,7 @@ mod tests {
             label: Label::Pedestrian,
             boxes: (10..=30).map(|f| (f, blob(f))).collect(),
         };
-        let id = e.promote(&[cand.clone()]).unwrap()[0];
+        let id = e.promote(std::slice::from_ref(&cand)).unwrap()[0];
         let steps = e.undo_len();
         let original = e.object(id).unwrap().clone();
         // Correct the first box: the next ones move nearly as much (nothing checked after).

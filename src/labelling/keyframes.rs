@@ -152,13 +152,13 @@ pub(super) fn spread_correction(
     let prev = o
         .boxes
         .iter()
-        .filter(|b| b.frame < frame && checked(*b))
+        .filter(|b| b.frame < frame && checked(b))
         .map(|b| b.frame)
         .max();
     let next = o
         .boxes
         .iter()
-        .filter(|b| b.frame > frame && checked(*b))
+        .filter(|b| b.frame > frame && checked(b))
         .map(|b| b.frame)
         .min();
     let (c0, c1) = (before.center(), after.center());

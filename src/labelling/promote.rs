@@ -135,6 +135,9 @@ pub struct Promoted {
     pub extended: bool,
 }
 
+/// New versions of objects (`None`: removed), by id.
+pub(super) type Changed = Vec<(u32, Option<GtObject>)>;
+
 /// What promoting `candidates` changes in `objects` (see [`crate::labelling::Editor::promote_into`]):
 /// the new or extended objects, and what each candidate became. `frames`: the clip's frame
 /// count; `next`: the id of the first new object.
@@ -144,7 +147,7 @@ pub(super) fn promote_objects(
     next: u32,
     candidates: &[Candidate],
     into: &BTreeMap<u32, u32>,
-) -> Result<(Vec<(u32, Option<GtObject>)>, Vec<Promoted>)> {
+) -> Result<(Changed, Vec<Promoted>)> {
     let usable =
         |b: &BBox| [b.x, b.y, b.w, b.h].iter().all(|v| v.is_finite()) && b.w > 0.0 && b.h > 0.0;
     let mut next = next;
