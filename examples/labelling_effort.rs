@@ -36,14 +36,20 @@
 //!   `trafficscope::labelling::follow`): per object in its first frame, draw its box (1 drag)
 //!   and follow it to the end of the window (F: the boxes land as estimates of a draft); then
 //!   in each object's last frame correct its box (the estimates before it re-fit), interpolate
-//!   where the following lost it (I); the check pass; Shift+Enter. The app's F follows by
-//!   template; following the detections is the library's only (`follow_detections`), not in
-//!   the app: its row is a measurement, not something a user can do. The following is cut at
-//!   the window's end (the app's F goes N frames, 10 by default; boxes beyond the window are
-//!   outside the labelled frames and not counted).
+//!   where the following lost it (I); the check pass; Shift+Enter. A row per way of
+//!   following: the template alone, the detections alone (`follow_detections`), and the app's
+//!   F (`follow_object`: the detections, then the template where they lose the object). The
+//!   following is cut at the window's end (the app's F goes N frames, 10 by default; boxes
+//!   beyond the window are outside the labelled frames and not counted).
+//!
+//! Promoted drafts are the tracks smoothed over time (`labelling::smoothed_track_candidates`)
+//! and a correction spreads to a draft's estimates (`Editor::set_box`); DRAFTS=raw measures the
+//! raw drafts with no spreading (as the app was before), SPREAD=N sets how far corrections
+//! spread (frames; 0: not at all). WINDOWS=FIRST:COUNT,… labels several windows on one analysis.
 //!
 //! The result is checked against the truth (every box within TOLERANCE, one id per truth
-//! object, classes right, no extra boxes) and written as the project's JSON, so that
+//! object, classes right, no extra boxes; a way that fails is marked FAILED in its row and the
+//! others are still measured) and written as the project's JSON, so that
 //! `trafficscope eval` can score the pipeline on it. TRACE=1 prints every action.
 //!
 //! ```text
@@ -54,6 +60,7 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use trafficscope::analysis::smooth::SmoothParams;
 use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
@@ -140,8 +147,13 @@ struct Session {
 
 impl Session {
     fn new(clip: ground_truth::ClipInfo, at: usize) -> Self {
+        let mut e = Editor::for_clip(clip);
+        // SPREAD=N: how far corrections of a draft spread (frames; 0: not at all).
+        if let Some(v) = std::env::var("SPREAD").ok().and_then(|v| v.parse().ok()) {
+            e.set_spread(v);
+        }
         Session {
-            e: Editor::for_clip(clip),
+            e,
             a: Actions {
                 trace: std::env::var("TRACE").is_ok(),
                 ..Default::default()
@@ -650,6 +662,20 @@ fn make_object(
     id
 }
 
+/// DRAFTS=raw: the drafts as they were before smoothing and spreading: raw boxes, not marked
+/// as estimates (so that a correction moves no other box, and promoted or followed boxes are
+/// corrected one by one).
+fn no_estimates(e: &mut Editor) {
+    let mut gt = e.ground_truth();
+    for o in &mut gt.objects {
+        for b in &mut o.boxes {
+            b.estimate = false;
+        }
+    }
+    *e = Editor::new(gt);
+    e.set_spread(0.0);
+}
+
 fn promote_and_correct(
     truth: &Truth,
     store: &AnalysisStore,
@@ -664,8 +690,16 @@ fn promote_and_correct(
         0,
         2,
     );
-    let cands = labelling::track_candidates(store, w);
+    let raw = std::env::var("DRAFTS").is_ok_and(|v| v == "raw");
+    let cands = if raw {
+        labelling::track_candidates(store, w)
+    } else {
+        labelling::smoothed_track_candidates(store, w, &SmoothParams::default())
+    };
     let promoted = s.e.promote(&cands).unwrap();
+    if raw {
+        no_estimates(&mut s.e);
+    }
     let (mut of_truth, stray) = assign(&s.e, &promoted, truth);
     for d in stray {
         s.delete_object(d);
@@ -771,6 +805,8 @@ fn add(a: &mut Actions, b: &Actions) {
 enum Follow {
     Template,
     Detections,
+    /// The app's F: the detections, then the template where they lose the object.
+    App,
 }
 
 /// Boxes of the object from its box `b` in frame `f` to the window's end.
@@ -810,6 +846,12 @@ fn follow_from(
         Follow::Detections => {
             labelling::follow::follow_detections(store, f, b, w.last - f, false, &p)
         }
+        Follow::App => labelling::follow::follow_object(store, f, b, w.last - f, false, &p, |g| {
+            g.checked_sub(w.first)
+                .and_then(|i| frames.get(i))
+                .map(|img| std::sync::Arc::new(img.clone()))
+        })
+        .unwrap(),
     }
 }
 
@@ -835,6 +877,9 @@ fn propagate_and_correct(
             s.key_on(id, "follow (F)");
             let followed = follow_from(how, frames, store, w, f0, b0);
             s.e.place_followed(id, &followed).unwrap();
+            if std::env::var("DRAFTS").is_ok_and(|v| v == "raw") {
+                no_estimates(&mut s.e);
+            }
         }
         ids.insert(tid, id);
     }
@@ -869,21 +914,32 @@ fn propagate_and_correct(
 }
 
 /// The labels reproduce the truth: every box within TOLERANCE, one id per truth object, the
-/// classes right, no extra boxes.
+/// classes right, no extra boxes. Per frame the truth boxes and the labels are paired by the
+/// optimal assignment on IoU (two people side by side may both overlap one box by 0.8).
 fn check(e: &Editor, truth: &Truth, w: FrameRange) -> Result<(), String> {
     let mut ids = BTreeMap::new();
     let mut n = 0;
-    for (tid, (label, boxes)) in truth {
-        for (&f, t) in boxes {
-            let hit = e
-                .boxes_at(f)
-                .into_iter()
-                .find(|(_, b)| b.bbox.iou(t) >= TOLERANCE)
+    for f in w.frames() {
+        let here: Vec<(u32, &Label, &BBox)> = truth
+            .iter()
+            .filter_map(|(tid, (label, bx))| bx.get(&f).map(|b| (*tid, label, b)))
+            .collect();
+        let mine = e.boxes_at(f);
+        let pairs =
+            trafficscope::eval::assign::max_score_assignment(here.len(), mine.len(), |i, j| {
+                here[i].2.iou(&mine[j].1.bbox)
+            });
+        for (i, &(tid, label, t)) in here.iter().enumerate() {
+            let hit = pairs
+                .iter()
+                .find(|(a, _)| *a == i)
+                .map(|(_, j)| &mine[*j])
+                .filter(|(_, b)| b.bbox.iou(t) >= TOLERANCE)
                 .ok_or(format!("truth {tid} frame {f}: no box"))?;
             if hit.0.label != *label {
                 return Err(format!("truth {tid}: class {:?}", hit.0.label));
             }
-            if *ids.entry(*tid).or_insert(hit.0.id) != hit.0.id {
+            if *ids.entry(tid).or_insert(hit.0.id) != hit.0.id {
                 return Err(format!("truth {tid}: two ids"));
             }
             n += 1;
@@ -904,13 +960,25 @@ fn main() -> anyhow::Result<()> {
     let first: usize = arg(2, "101").parse()?;
     let len: usize = arg(3, "10").parse()?;
     let out = args.get(4).map(PathBuf::from);
-    let w = FrameRange::new(first, first + len - 1)?;
+    // WINDOWS=FIRST:COUNT,FIRST:COUNT,…: several windows on one analysis of the clip.
+    let windows: Vec<FrameRange> = match std::env::var("WINDOWS") {
+        Ok(list) => list
+            .split(',')
+            .map(|w| {
+                let (a, n) = w
+                    .split_once(':')
+                    .ok_or_else(|| anyhow::anyhow!("WINDOWS: {w} is not FIRST:COUNT"))?;
+                let (a, n): (usize, usize) = (a.trim().parse()?, n.trim().parse()?);
+                Ok(FrameRange::new(a, a + n.max(1) - 1)?)
+            })
+            .collect::<anyhow::Result<_>>()?,
+        Err(_) => vec![FrameRange::new(first, first + len.max(1) - 1)?],
+    };
     let opts = ground_truth::ReadOptions {
         class: Some(trafficscope::class::Class::Pedestrian),
         ..Default::default()
     };
     let gt = ground_truth::read_ground_truth(&gt_path, &opts)?;
-    let truth = truth_of(&gt, w);
     let clip = ground_truth::ClipInfo::of_source(&video)?;
 
     // The drafts come from the pipeline with the app's default parameters (the `default`
@@ -930,61 +998,95 @@ fn main() -> anyhow::Result<()> {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    let mut failed = Vec::new();
+    for w in windows {
+        failed.extend(one_window(&video, &gt, &store, &clip, w, out.as_deref())?);
+    }
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "some strategies did not reproduce the truth: {}",
+            failed.join("; ")
+        );
+    }
+    Ok(())
+}
 
+/// Labels window `w` every way, prints the table; returns the ways that did not reproduce the
+/// truth (the others are still measured and printed).
+fn one_window(
+    video: &std::path::Path,
+    gt: &GroundTruth,
+    store: &AnalysisStore,
+    clip: &ground_truth::ClipInfo,
+    w: FrameRange,
+    out: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<String>> {
+    let truth = truth_of(gt, w);
     let boxes: usize = truth.values().map(|(_, b)| b.len()).sum();
     println!(
         "window {w} of {}: {} objects, {boxes} boxes in the truth (IoU tolerance {TOLERANCE})",
         video.display(),
         truth.len()
     );
-    let (e1, a1) = scratch(&truth, clip.clone(), w);
-    check(&e1, &truth, w).map_err(|m| anyhow::anyhow!("from scratch: {m}"))?;
-    let (e2, a2, promoted) = promote_and_correct(&truth, &store, clip.clone(), w, false);
-    let (e5, a5, _) = promote_and_correct(&truth, &store, clip.clone(), w, true);
-    check(&e5, &truth, w).map_err(|m| anyhow::anyhow!("promote, straighten all: {m}"))?;
-    check(&e2, &truth, w).map_err(|m| anyhow::anyhow!("promote-and-correct: {m}"))?;
-    let mut src = trafficscope::video::open(&video)?;
+    let mut src = trafficscope::video::open(video)?;
     let frames = w
         .frames()
         .map(|f| src.read_frame(f - 1))
         .collect::<trafficscope::Result<Vec<_>>>()?;
-    let (e3, a3) =
-        propagate_and_correct(Follow::Template, &truth, &frames, &store, clip.clone(), w);
-    check(&e3, &truth, w).map_err(|m| anyhow::anyhow!("propagate (template): {m}"))?;
-    let (e4, a4) = propagate_and_correct(Follow::Detections, &truth, &frames, &store, clip, w);
-    check(&e4, &truth, w).map_err(|m| anyhow::anyhow!("propagate (detections): {m}"))?;
-    println!("| strategy | drags | clicks | keys | actions | est. time |");
-    println!("|---|---:|---:|---:|---:|---:|");
+    let (e1, a1) = scratch(&truth, clip.clone(), w);
+    let (e2, a2, promoted) = promote_and_correct(&truth, store, clip.clone(), w, false);
+    let (e5, a5, _) = promote_and_correct(&truth, store, clip.clone(), w, true);
+    let (e3, a3) = propagate_and_correct(Follow::Template, &truth, &frames, store, clip.clone(), w);
+    let (e4, a4) =
+        propagate_and_correct(Follow::Detections, &truth, &frames, store, clip.clone(), w);
+    let (e6, a6) = propagate_and_correct(Follow::App, &truth, &frames, store, clip.clone(), w);
     let rows = [
-        ("from scratch", a1),
-        ("promote-and-correct", a2),
-        ("promote, straighten all (Ctrl+Shift+I), correct", a5),
-        ("propagate-and-correct (template)", a3),
-        ("propagate-and-correct (detections; not in the app)", a4),
+        ("from scratch", a1, e1),
+        ("promote-and-correct", a2, e2),
+        ("promote, straighten all (Ctrl+Shift+I), correct", a5, e5),
+        ("propagate-and-correct (template only)", a3, e3),
+        ("propagate-and-correct (detections only)", a4, e4),
+        (
+            "propagate-and-correct (the app's F: detections, then template)",
+            a6,
+            e6,
+        ),
     ];
-    for (name, a) in &rows {
+    let mut failed = Vec::new();
+    let scratch_s = rows[0].1.seconds();
+    println!("| strategy | drags | clicks | keys | actions | est. time | × from scratch |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for (name, a, e) in &rows {
+        let ok = check(e, &truth, w);
+        if let Err(m) = &ok {
+            failed.push(format!("{w} {name}: {m}"));
+        }
         println!(
-            "| {name} | {} | {} | {} | {} | {:.0} s |",
+            "| {name}{} | {} | {} | {} | {} | {:.0} s | {:.2} |",
+            ok.as_ref()
+                .err()
+                .map_or(String::new(), |m| format!(" (FAILED: {m})")),
             a.drags,
             a.clicks,
             a.keys,
             a.total(),
-            a.seconds()
+            a.seconds(),
+            a.seconds() / scratch_s.max(1e-9)
         );
     }
     println!("({promoted} tracks promoted; time at 2.5 s per drag, 0.6 s per click or key)");
-    for (name, a) in &rows {
+    for (name, a, _) in &rows {
         let kinds: Vec<String> = a.kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
         println!("{name}: {}", kinds.join(", "));
     }
     if let Some(p) = out {
-        let mut labelled = e2.ground_truth();
+        let mut labelled = rows[1].2.ground_truth();
         labelled.annotated = Some(w);
         labelled.provenance = Some(format!(
             "PETS 2009 S2L1 frames {w}, labelled by promote-and-correct (examples/labelling_effort.rs)"
         ));
-        ground_truth::json::write(&p, &labelled)?;
+        ground_truth::json::write(p, &labelled)?;
         println!("wrote {}", p.display());
     }
-    Ok(())
+    Ok(failed)
 }

@@ -322,6 +322,7 @@ fn run_clip(
         interval: a.interval.clone(),
         per_class: a.per_class,
         fps: None,
+        smooth: false,
     };
     let t = track::track_clip(&args, &p.params, &clip.source)?;
     let s = &t.summary;

@@ -1,7 +1,11 @@
 //! The [`Editor`]: ground truth under edit, every operation one undoable step.
 
-use super::keyframes::{fill_segment, put_keyframe, reinterpolate_around, simplify_keyframes};
-use super::{Candidate, PROMOTE_KEYFRAME_IOU, PROMOTE_SKIP_IOU};
+use super::keyframes::{
+    fill_segment, put_keyframe, reinterpolate_around, spread_correction, straighten_object,
+    SPREAD_FRAMES,
+};
+use super::promote::Promoted;
+use super::Candidate;
 use crate::geometry::BBox;
 use crate::ground_truth::{BoxKind, ClipInfo, FrameRange, GroundTruth, GtBox, GtObject, Label};
 use crate::{Error, Result};
@@ -25,17 +29,6 @@ struct Edit {
     coalesce: Option<u64>,
 }
 
-/// What one candidate became in [`Editor::promote_into`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Promoted {
-    /// The pipeline's id.
-    pub source_id: u32,
-    /// The ground-truth object.
-    pub id: u32,
-    /// An existing draft was extended (else `id` is new).
-    pub extended: bool,
-}
-
 /// Ground truth being edited, with its undo and redo history.
 #[derive(Debug, Clone, Default)]
 pub struct Editor {
@@ -46,6 +39,18 @@ pub struct Editor {
     undo: Vec<Edit>,
     redo: Vec<Edit>,
     revision: u64,
+    /// How far corrections spread (frames; see [`Editor::set_spread`]).
+    spread: Spread,
+}
+
+/// How far in time a correction of a draft spreads ([`Editor::set_spread`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Spread(f64);
+
+impl Default for Spread {
+    fn default() -> Self {
+        Spread(SPREAD_FRAMES)
+    }
 }
 
 fn invalid<T>(msg: impl Into<String>) -> Result<T> {
@@ -137,6 +142,17 @@ impl Editor {
 
     pub fn undo_len(&self) -> usize {
         self.undo.len()
+    }
+
+    /// How far a correction of a draft spreads to its estimates: its weight at `d` frames is
+    /// `exp(-d / frames)` (times the linear fall to the nearest checked box); infinite: no
+    /// fading but at checked boxes; 0 (or less, or not a number): no spreading.
+    pub fn set_spread(&mut self, frames: f64) {
+        self.spread = Spread(if frames.is_nan() {
+            0.0
+        } else {
+            frames.max(0.0)
+        });
     }
 
     fn check_frame(&self, frame: usize) -> Result<()> {
@@ -250,9 +266,14 @@ impl Editor {
         Ok(id)
     }
 
-    /// Places (moves, resizes) the box of object `id` in `frame` as a keyframe, and recomputes
-    /// the interpolated boxes next to it. Steps with the same `coalesce` key in a row are one
-    /// undo step.
+    /// Places (moves, resizes) the box of object `id` in `frame` as a keyframe, checked, and
+    /// recomputes the interpolated boxes next to it. When the object has estimates (the boxes
+    /// of a promoted draft, [`GtBox::estimate`]) and a box in `frame` to correct, the correction
+    /// spreads to them ([`spread_correction`]): it falls linearly to nothing at the nearest
+    /// checked box on either side and fades with time ([`Editor::set_spread`], by default
+    /// [`SPREAD_FRAMES`]); so correcting a draft at a few frames corrects the frames around
+    /// them. Steps with the same `coalesce` key in a row are one undo step (the spread
+    /// included).
     pub fn set_box(
         &mut self,
         id: u32,
@@ -263,7 +284,11 @@ impl Editor {
         self.check_frame(frame)?;
         check_bbox(&bbox)?;
         let mut o = self.get(id)?.clone();
+        let before = o.box_at(frame).map(|b| b.bbox);
         put_keyframe(&mut o, frame, bbox);
+        if let Some(before) = before {
+            spread_correction(&mut o, frame, (&before, &bbox), self.spread.0);
+        }
         reinterpolate_around(&mut o, frame);
         o.draft = false;
         self.commit("move or resize a box", vec![(id, Some(o))], coalesce);
@@ -338,6 +363,10 @@ impl Editor {
         for &id in ids {
             let mut o = self.get(id)?.clone();
             o.draft = false;
+            // Checked: a later correction no longer moves its other boxes.
+            for b in &mut o.boxes {
+                b.estimate = false;
+            }
             after.push((id, Some(o)));
         }
         self.commit("accept", after, None);
@@ -363,7 +392,11 @@ impl Editor {
     }
 
     /// Joins object `other` into `keep`: its boxes become `keep`'s; in a frame where both have
-    /// one, a keyframe wins over an interpolated box, and `keep`'s wins otherwise.
+    /// one, a box a person checked wins over an estimate ([`GtBox::estimate`]), then a
+    /// keyframe over an interpolated box, and `keep`'s wins otherwise. So a draft's boxes can be
+    /// taken for an object already labelled (`keep`): they fill its frames without a box and
+    /// replace its estimates, never what was checked, and stay estimates (a correction spreads
+    /// to them).
     pub fn join(&mut self, keep: u32, other: u32) -> Result<()> {
         if keep == other {
             return invalid("cannot join an object with itself");
@@ -373,7 +406,8 @@ impl Editor {
         for b in o.boxes {
             match k.boxes.binary_search_by_key(&b.frame, |x| x.frame) {
                 Ok(i) => {
-                    if k.boxes[i].kind == BoxKind::Interpolated && b.kind == BoxKind::Keyframe {
+                    let rank = |x: &GtBox| (!x.estimate, x.kind == BoxKind::Keyframe);
+                    if rank(&b) > rank(&k.boxes[i]) {
                         k.boxes[i] = b;
                     }
                 }
@@ -506,6 +540,9 @@ impl Editor {
                 Ok(i) if o.boxes[i].kind == BoxKind::Keyframe => {}
                 Ok(i) => o.boxes[i].bbox = b,
                 Err(i) => {
+                    // (not marked as estimates: a correction of a followed box re-fits the
+                    // boxes since the keyframe before it, which `labelling_effort` measured
+                    // better than spreading it)
                     let mut g = GtBox::keyframe(f, b);
                     g.kind = BoxKind::Interpolated;
                     o.boxes.insert(i, g);
@@ -596,51 +633,14 @@ impl Editor {
         candidates: &[Candidate],
         into: &BTreeMap<u32, u32>,
     ) -> Result<Vec<Promoted>> {
-        let mut next = self.next_id();
-        let mut after: Vec<(u32, Option<GtObject>)> = Vec::new();
-        let mut out = Vec::new();
-        for c in candidates {
-            let existing = into
-                .get(&c.source_id)
-                .and_then(|id| self.objects.get(id))
-                .cloned();
-            let extended = existing.is_some();
-            let mut o = existing.unwrap_or_else(|| {
-                let mut o = GtObject::new(next, c.label);
-                o.draft = true;
-                o
-            });
-            let before = o.boxes.len();
-            for &(frame, bbox) in &c.boxes {
-                self.check_frame(frame)?;
-                if check_bbox(&bbox).is_err() || o.box_at(frame).is_some() {
-                    continue;
-                }
-                let taken = self.objects.values().any(|g| {
-                    g.id != o.id
-                        && g.box_at(frame)
-                            .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
-                });
-                if !taken {
-                    put_keyframe(&mut o, frame, bbox);
-                }
-            }
-            if o.boxes.len() > before {
-                // (an object already corrected keeps every keyframe it has)
-                if o.draft {
-                    simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
-                }
-                out.push(Promoted {
-                    source_id: c.source_id,
-                    id: o.id,
-                    extended,
-                });
-                if !extended {
-                    next += 1;
-                }
-                after.push((o.id, Some(o)));
-            }
-        }
+        let frames = self.clip.as_ref().map(|c| c.frame_count);
+        let (after, out) = super::promote::promote_objects(
+            &self.objects,
+            frames,
+            self.next_id(),
+            candidates,
+            into,
+        )?;
         self.commit("promote the pipeline's results", after, None);
         Ok(out)
     }
@@ -672,22 +672,6 @@ impl Editor {
             coalesce: None,
         });
     }
-}
-
-/// Makes `o` a straight line from its first to its last box (both keyframes, every frame
-/// between interpolated). Returns the number of boxes between.
-fn straighten_object(o: &mut GtObject) -> usize {
-    let (Some(a), Some(b)) = (o.boxes.first().copied(), o.boxes.last().copied()) else {
-        return 0;
-    };
-    if b.frame <= a.frame + 1 {
-        return 0;
-    }
-    for i in [0, o.boxes.len() - 1] {
-        o.boxes[i].kind = BoxKind::Keyframe;
-    }
-    fill_segment(o, a.frame, b.frame);
-    b.frame - a.frame - 1
 }
 
 #[cfg(test)]
@@ -981,8 +965,8 @@ mod tests {
         for (a, b) in o.boxes.iter().zip(&before.boxes) {
             assert!(a.bbox.iou(&b.bbox) >= 0.9, "{a:?} {b:?}");
         }
-        // Through the editor: promoted drafts are simplified, and moving a keyframe moves the
-        // interpolated boxes next to it.
+        // Through the editor: promoted drafts are simplified, and correcting a box spreads the
+        // correction to the estimates, fading with time when nothing on that side is checked.
         let mut e = Editor::for_clip(clip());
         let cand = Candidate {
             source_id: 3,
@@ -992,17 +976,120 @@ mod tests {
         let id = e.promote(&[cand]).unwrap()[0];
         let o = e.object(id).unwrap().clone();
         assert_eq!(o.box_at(5).unwrap().kind, BoxKind::Interpolated);
-        let k = o
-            .boxes
-            .iter()
-            .find(|b| b.frame > 1 && b.kind == BoxKind::Keyframe)
-            .unwrap()
-            .frame;
+        assert!(o.boxes.iter().all(|b| b.estimate));
         e.set_box(id, 1, BBox::new(0.0, 10.0, 20.0, 20.0), None)
             .unwrap();
-        let x5 = e.object(id).unwrap().box_at(5).unwrap().bbox.x;
-        let want = 5.0 * k as f64 * 4.0 / (k - 1) as f64;
+        let o = e.object(id).unwrap();
+        let want = 25.0 - 5.0 * (-4.0 / SPREAD_FRAMES).exp();
+        let x5 = o.box_at(5).unwrap().bbox.x;
         assert!((x5 - want).abs() < 1e-9, "{x5} {want}");
+        assert!(!o.box_at(1).unwrap().estimate);
+        assert!(o.box_at(5).unwrap().estimate);
+    }
+
+    #[test]
+    fn a_correction_spreads_to_the_estimates_and_undoes_in_one_step() {
+        let mut e = Editor::for_clip(clip());
+        // Not fading with time: the draft re-fitted between the boxes corrected.
+        e.set_spread(f64::INFINITY);
+        // A draft 30 px too far right and 20 % too wide all along (a blob with its shadow),
+        // jittering by a pixel from frame to frame.
+        let truth = |f: usize| BBox::new(2.0 * f as f64, 50.0, 20.0, 40.0);
+        let blob = |f: usize| {
+            let t = truth(f);
+            let jitter = if f % 2 == 0 { 1.0 } else { -1.0 };
+            BBox::new(t.x + 28.0 + jitter, t.y, t.w * 1.2, t.h)
+        };
+        let cand = Candidate {
+            source_id: 1,
+            label: Label::Pedestrian,
+            boxes: (10..=30).map(|f| (f, blob(f))).collect(),
+        };
+        let id = e.promote(std::slice::from_ref(&cand)).unwrap()[0];
+        let steps = e.undo_len();
+        let original = e.object(id).unwrap().clone();
+        // Correct the first box: the next ones move nearly as much (nothing checked after).
+        assert!(original.box_at(12).unwrap().bbox.iou(&truth(12)) < 0.2);
+        e.set_box(id, 10, truth(10), None).unwrap();
+        let o = e.object(id).unwrap();
+        assert!(o.box_at(12).unwrap().bbox.iou(&truth(12)) > 0.7);
+        // Correct the last: between the two checked boxes every estimate is right.
+        e.set_box(id, 30, truth(30), None).unwrap();
+        let o = e.object(id).unwrap();
+        for f in 10..=30 {
+            let iou = o.box_at(f).unwrap().bbox.iou(&truth(f));
+            assert!(iou > 0.8, "frame {f}: IoU {iou}");
+        }
+        for f in [10, 30] {
+            assert!(!o.box_at(f).unwrap().estimate);
+            assert_eq!(o.box_at(f).unwrap().bbox, truth(f));
+        }
+        // A checked box stays where it was put when another is corrected.
+        e.set_box(id, 20, truth(20), None).unwrap();
+        assert_eq!(e.object(id).unwrap().box_at(10).unwrap().bbox, truth(10));
+        // Each correction is one step, its spread with it.
+        assert_eq!(e.undo_len(), steps + 3);
+        e.undo();
+        e.undo();
+        e.undo();
+        assert_eq!(e.object(id), Some(&original));
+        // A drag is one step too, and spreads as its end would at once.
+        for k in 1..=10 {
+            let t = truth(10);
+            let b = blob(10);
+            let at = k as f64 / 10.0;
+            let mid = BBox::new(b.x + (t.x - b.x) * at, b.y, b.w + (t.w - b.w) * at, b.h);
+            e.set_box(id, 10, mid, Some(7)).unwrap();
+        }
+        assert_eq!(e.undo_len(), steps + 1);
+        let dragged = e.object(id).unwrap().box_at(20).unwrap().bbox;
+        e.undo();
+        e.set_box(id, 10, truth(10), None).unwrap();
+        let once = e.object(id).unwrap().box_at(20).unwrap().bbox;
+        assert!(dragged.iou(&once) > 0.999, "{dragged:?} {once:?}");
+        // By default the correction fades with time: exp(-d / SPREAD_FRAMES) at d frames.
+        let mut e = Editor::for_clip(clip());
+        let id = e.promote(&[cand]).unwrap()[0];
+        let x = |e: &Editor, f: usize| e.object(id).unwrap().box_at(f).unwrap().bbox.center().0;
+        let (x11, x30) = (x(&e, 11), x(&e, 30));
+        let shift = truth(10).center().0 - blob(10).center().0;
+        e.set_box(id, 10, truth(10), None).unwrap();
+        for (f, before) in [(11, x11), (30, x30)] {
+            let want = shift * (-((f - 10) as f64) / SPREAD_FRAMES).exp();
+            assert!((x(&e, f) - before - want).abs() < 1e-6, "frame {f}");
+        }
+        e.set_spread(0.0);
+        let x12 = x(&e, 12);
+        e.set_box(id, 11, truth(11), None).unwrap();
+        assert_eq!(x(&e, 12), x12, "no spreading");
+    }
+
+    #[test]
+    fn accepted_drafts_and_boxes_drawn_by_hand_do_not_spread() {
+        let mut e = Editor::for_clip(clip());
+        let cand = Candidate {
+            source_id: 1,
+            label: Label::Car,
+            boxes: (1..=5)
+                .map(|f| (f, b(f as f64 * 7.0 + (f % 2) as f64 * 3.0)))
+                .collect(),
+        };
+        let id = e.promote(&[cand]).unwrap()[0];
+        e.accept(&[id]).unwrap();
+        let before = e.object(id).unwrap().clone();
+        e.set_box(id, 3, b(100.0), None).unwrap();
+        let o = e.object(id).unwrap();
+        for f in [1, 5] {
+            assert_eq!(o.box_at(f), before.box_at(f));
+        }
+        // Drawn by hand: keyframes and interpolation as before.
+        let mine = e.add_object(Label::Car, 10, b(0.0)).unwrap();
+        e.set_box(mine, 20, b(100.0), None).unwrap();
+        e.interpolate(&[mine]).unwrap();
+        e.set_box(mine, 10, b(50.0), None).unwrap();
+        let o = e.object(mine).unwrap();
+        assert_eq!(o.box_at(20).unwrap().bbox, b(100.0));
+        assert!((o.box_at(15).unwrap().bbox.x - 75.0).abs() < 1e-9);
     }
 
     #[test]

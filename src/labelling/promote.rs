@@ -1,9 +1,12 @@
 //! What the pipeline found, as candidates to promote into ground truth (drafts).
 
+use super::keyframes::{put_keyframe, simplify_keyframes};
+use crate::analysis::smooth::{smooth_track, SmoothParams, TrackBox};
 use crate::analysis::AnalysisStore;
 use crate::geometry::BBox;
-use crate::ground_truth::{FrameRange, Label};
+use crate::ground_truth::{FrameRange, GtObject, Label};
 use crate::params::Params;
+use crate::{Error, Result};
 use std::collections::BTreeMap;
 
 /// A box the pipeline found, to promote into ground truth.
@@ -28,7 +31,64 @@ pub const PROMOTE_KEYFRAME_IOU: f64 = 0.9;
 /// The pipeline's tracked objects in `window` (1-based frames) as candidates: the frames where
 /// each was detected, with its final class; groups (boxes of several objects) are left out.
 pub fn track_candidates(store: &AnalysisStore, window: FrameRange) -> Vec<Candidate> {
-    let mut by_id: BTreeMap<u32, Candidate> = BTreeMap::new();
+    track_candidates_with(store, window, false)
+        .into_iter()
+        .map(|c| c.candidate())
+        .collect()
+}
+
+/// [`track_candidates`] shaped like a labeller's boxes: each track smoothed over every frame
+/// the analysis has of it (before and after `window`, a whole-clip analysis knows the track's
+/// future; see [`crate::analysis::smooth`]), then cut to `window`. The analysis keeps its raw
+/// boxes; these are for drafts.
+pub fn smoothed_track_candidates(
+    store: &AnalysisStore,
+    window: FrameRange,
+    p: &SmoothParams,
+) -> Vec<Candidate> {
+    let all = FrameRange {
+        first: 1,
+        last: usize::MAX,
+    };
+    let mut out = track_candidates_with(store, all, true);
+    for c in &mut out {
+        let smoothed = smooth_track(&c.track, p);
+        c.boxes = c
+            .track
+            .iter()
+            .zip(smoothed)
+            .filter(|(b, _)| window.contains(b.frame))
+            .map(|(b, s)| (b.frame, s))
+            .collect();
+    }
+    out.retain(|c| !c.boxes.is_empty());
+    out.into_iter().map(|c| c.candidate()).collect()
+}
+
+/// A candidate with its track's boxes and their blobs' centroids.
+struct TrackCandidate {
+    source_id: u32,
+    label: Label,
+    boxes: Vec<(usize, BBox)>,
+    track: Vec<TrackBox>,
+}
+
+impl TrackCandidate {
+    fn candidate(self) -> Candidate {
+        Candidate {
+            source_id: self.source_id,
+            label: self.label,
+            boxes: self.boxes,
+        }
+    }
+}
+
+fn track_candidates_with(
+    store: &AnalysisStore,
+    window: FrameRange,
+    centroids: bool,
+) -> Vec<TrackCandidate> {
+    let mut by_id: BTreeMap<u32, TrackCandidate> = BTreeMap::new();
     let done = store.frames_done().min(store.records.len());
     for r in &store.records[..done] {
         let frame = r.frame_idx + 1;
@@ -37,18 +97,113 @@ pub fn track_candidates(store: &AnalysisStore, window: FrameRange) -> Vec<Candid
         }
         for o in r.objects.iter().filter(|o| o.detected && !o.is_group) {
             let class = store.objects.get(&o.id).map_or(o.class, |s| s.class);
-            by_id
-                .entry(o.id)
-                .or_insert_with(|| Candidate {
-                    source_id: o.id,
-                    label: Label::from(class),
-                    boxes: Vec::new(),
-                })
-                .boxes
-                .push((frame, o.bbox));
+            let c = by_id.entry(o.id).or_insert_with(|| TrackCandidate {
+                source_id: o.id,
+                label: Label::from(class),
+                boxes: Vec::new(),
+                track: Vec::new(),
+            });
+            c.boxes.push((frame, o.bbox));
+            if centroids {
+                // The blob the box is (the tracker may have cut it): the one it overlaps most.
+                let centroid = r
+                    .detections
+                    .iter()
+                    .map(|d| (d.bbox.iou(&o.bbox), d.centroid))
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+                    .filter(|(iou, _)| *iou >= 0.9)
+                    .map(|(_, c)| c);
+                c.track.push(TrackBox {
+                    frame,
+                    bbox: o.bbox,
+                    centroid,
+                });
+            }
         }
     }
     by_id.into_values().collect()
+}
+
+/// What one candidate became in [`Editor::promote_into`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Promoted {
+    /// The pipeline's id.
+    pub source_id: u32,
+    /// The ground-truth object.
+    pub id: u32,
+    /// An existing draft was extended (else `id` is new).
+    pub extended: bool,
+}
+
+/// New versions of objects (`None`: removed), by id.
+pub(super) type Changed = Vec<(u32, Option<GtObject>)>;
+
+/// What promoting `candidates` changes in `objects` (see [`crate::labelling::Editor::promote_into`]):
+/// the new or extended objects, and what each candidate became. `frames`: the clip's frame
+/// count; `next`: the id of the first new object.
+pub(super) fn promote_objects(
+    objects: &BTreeMap<u32, GtObject>,
+    frames: Option<usize>,
+    next: u32,
+    candidates: &[Candidate],
+    into: &BTreeMap<u32, u32>,
+) -> Result<(Changed, Vec<Promoted>)> {
+    let usable =
+        |b: &BBox| [b.x, b.y, b.w, b.h].iter().all(|v| v.is_finite()) && b.w > 0.0 && b.h > 0.0;
+    let mut next = next;
+    let mut after: Vec<(u32, Option<GtObject>)> = Vec::new();
+    let mut out = Vec::new();
+    for c in candidates {
+        let existing = into
+            .get(&c.source_id)
+            .and_then(|id| objects.get(id))
+            .cloned();
+        let extended = existing.is_some();
+        let mut o = existing.unwrap_or_else(|| {
+            let mut o = GtObject::new(next, c.label);
+            o.draft = true;
+            o
+        });
+        let before = o.boxes.len();
+        for &(frame, bbox) in &c.boxes {
+            if frame == 0 || frames.is_some_and(|n| frame > n) {
+                return Err(Error::Invalid(format!(
+                    "track {}: frame {frame} is outside the clip",
+                    c.source_id
+                )));
+            }
+            if !usable(&bbox) || o.box_at(frame).is_some() {
+                continue;
+            }
+            let taken = objects.values().any(|g| {
+                g.id != o.id
+                    && g.box_at(frame)
+                        .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
+            });
+            if !taken {
+                put_keyframe(&mut o, frame, bbox);
+                if let Some(b) = o.boxes.iter_mut().find(|b| b.frame == frame) {
+                    b.estimate = o.draft;
+                }
+            }
+        }
+        if o.boxes.len() > before {
+            // (an object already corrected keeps every keyframe it has)
+            if o.draft {
+                simplify_keyframes(&mut o, PROMOTE_KEYFRAME_IOU);
+            }
+            out.push(Promoted {
+                source_id: c.source_id,
+                id: o.id,
+                extended,
+            });
+            if !extended {
+                next += 1;
+            }
+            after.push((o.id, Some(o)));
+        }
+    }
+    Ok((after, out))
 }
 
 /// The pipeline's detections (components after the area filter) in `frame` (1-based), each its

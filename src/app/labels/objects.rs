@@ -16,6 +16,7 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
     };
     let rows = object_rows(l.editor.objects());
     let selected = st.selected;
+    let frame = clip.time.frame_idx + 1;
     let mut cmds = Vec::new();
     ui.separator();
     let drafts = rows.iter().filter(|r| r.draft).count();
@@ -59,9 +60,12 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
                     );
                     let text =
                         egui::RichText::new(text).color(if r.draft { theme::DRAFT } else { color });
-                    if ui.selectable_label(selected == Some(r.id), text).clicked() {
+                    let row = ui.selectable_label(selected == Some(r.id), text);
+                    if row.clicked() {
                         cmds.push(LabelCmd::Pick(r.id));
                     }
+                    // Track-level edits (right click): accept, cut here, join into the selected.
+                    row.context_menu(|ui| row_menu(ui, r, selected, frame, &mut cmds));
                     if r.draft && ui.small_button(format!("Accept #{}", r.id)).clicked() {
                         cmds.push(LabelCmd::Select(Some(r.id)));
                         cmds.push(LabelCmd::Accept { all: false });
@@ -75,6 +79,38 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
         });
     for c in cmds {
         out.push(Command::Label(c));
+    }
+}
+
+/// An object's menu in the list: accept its draft, cut it at the frame showing (`frame`,
+/// 1-based), join it into the object selected (its boxes taken for that one).
+fn row_menu(
+    ui: &mut egui::Ui,
+    r: &trafficscope::labelling::objects::ObjectRow,
+    selected: Option<u32>,
+    frame: usize,
+    cmds: &mut Vec<LabelCmd>,
+) {
+    let id = r.id;
+    if r.draft && ui.button(format!("Accept draft #{id}")).clicked() {
+        cmds.extend([LabelCmd::Select(Some(id)), LabelCmd::Accept { all: false }]);
+        ui.close();
+    }
+    if r.first < frame
+        && frame <= r.last
+        && ui.button(format!("Cut #{id} at frame {frame}")).clicked()
+    {
+        cmds.extend([LabelCmd::Select(Some(id)), LabelCmd::Split]);
+        ui.close();
+    }
+    if let Some(keep) = selected.filter(|k| *k != id) {
+        if ui
+            .button(format!("Join #{id} into #{keep} (its boxes for #{keep})"))
+            .clicked()
+        {
+            cmds.push(LabelCmd::Join(id));
+            ui.close();
+        }
     }
 }
 
@@ -136,7 +172,7 @@ pub fn follow(
     frame: usize,
     n: i64,
 ) -> Result<Option<String>, String> {
-    use trafficscope::labelling::follow::{follow_template, FollowParams};
+    use trafficscope::labelling::follow::{follow_object, FollowParams};
     let id = sel.ok_or("select a box first")?;
     let start = clip
         .labels
@@ -158,18 +194,18 @@ pub fn follow(
         })
         .collect();
     let wait = std::time::Duration::from_secs(5);
-    let mut images = Vec::new();
-    for f in std::iter::once(frame).chain(targets.iter().copied()) {
-        match clip.frames.get_blocking(f - 1, wait) {
-            Some(img) => images.push(img),
-            None => break,
-        }
-    }
-    let refs: Vec<&trafficscope::image::ColorImage> = images.iter().map(|a| a.as_ref()).collect();
-    let boxes =
-        follow_template(&refs, start, &FollowParams::default()).map_err(|e| e.to_string())?;
-    let placed: Vec<(usize, trafficscope::geometry::BBox)> =
-        targets.iter().copied().zip(boxes).collect();
+    let count = targets.len();
+    let frames = &mut clip.frames;
+    let placed = follow_object(
+        &clip.store,
+        frame,
+        start,
+        count,
+        n < 0,
+        &FollowParams::default(),
+        |f| frames.get_blocking(f - 1, wait),
+    )
+    .map_err(|e| e.to_string())?;
     let k = super::ensure_labels(clip)
         .editor
         .place_followed(id, &placed)
