@@ -692,14 +692,29 @@ fn the_frame_stays_put_when_the_first_counts_arrive() {
             ..Default::default()
         },
     );
-    shown(&mut h);
-    h.run_steps(2);
-    assert!(
-        clip(&h).store.frame_counts.is_empty(),
-        "no counts yet (the first 100 frames build the background)"
-    );
-    let before = clip(&h).image_rect.expect("drawn");
+    // Deterministic whatever the analysis's speed (it used to be asserted that no counts had
+    // arrived yet, which a fast run broke): the whole clip analysed, its counts taken away
+    // (the placeholder, as before the first counts), then given back.
     analysed(&mut h);
+    shown(&mut h);
+    let counts = std::mem::take(
+        &mut h
+            .state_mut()
+            .clip
+            .as_mut()
+            .expect("a clip is open")
+            .store
+            .frame_counts,
+    );
+    assert!(!counts.is_empty(), "the analysis counted");
+    h.run_steps(3);
+    let before = clip(&h).image_rect.expect("drawn");
+    h.state_mut()
+        .clip
+        .as_mut()
+        .expect("a clip is open")
+        .store
+        .frame_counts = counts;
     h.run_steps(3);
     assert!(!clip(&h).store.frame_counts.is_empty());
     assert_eq!(clip(&h).image_rect, Some(before), "the frame moved");
