@@ -462,9 +462,24 @@ fn finished(tracker: Tracker, start: std::time::Instant, ran: StagesRan) -> Anal
     }
 }
 
+/// How long dropping a handle waits for its cancelled worker to end (it stops at its next
+/// event, a frame's work away; a worker still at it after this is left to end by itself).
+const DROP_WAIT: std::time::Duration = std::time::Duration::from_millis(500);
+
 impl Drop for AnalysisHandle {
     fn drop(&mut self) {
         self.cancel.store(true, Ordering::Relaxed);
+        // A worker left decoding while the process exits can crash in the video library's
+        // teardown (a test binary did, at exit): wait for it, briefly.
+        if let Some(t) = self.thread.take() {
+            let start = std::time::Instant::now();
+            while !t.is_finished() && start.elapsed() < DROP_WAIT {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            if t.is_finished() {
+                let _ = t.join();
+            }
+        }
     }
 }
 
