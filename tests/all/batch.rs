@@ -80,6 +80,9 @@ fn batch_runs_a_folder_skips_what_is_done_reruns_on_a_change_and_survives_a_bad_
     let clips = dir.path().join("clips");
     std::fs::create_dir_all(&clips).unwrap();
     std::fs::copy(highway(), clips.join("cam1.mp4")).unwrap();
+    // A camera per folder: found in its subfolder, named by its path.
+    std::fs::create_dir_all(clips.join("north")).unwrap();
+    std::fs::copy(highway(), clips.join("north/cam1.mp4")).unwrap();
     image_folder(&clips, "frames", 30);
     random_mp4(&clips);
     std::fs::write(clips.join("notes.txt"), "not a clip").unwrap();
@@ -98,10 +101,15 @@ fn batch_runs_a_folder_skips_what_is_done_reruns_on_a_change_and_survives_a_bad_
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "a clip failed: {err}");
     assert!(err.contains("random: failed"), "{err}");
-    assert!(err.contains("[3/3]"), "progress per clip: {err}");
+    assert!(err.contains("[4/4]"), "progress per clip: {err}");
     assert_eq!(
         statuses(&out),
-        status_map(&[("cam1", "ok"), ("frames", "ok"), ("random", "failed")])
+        status_map(&[
+            ("cam1", "ok"),
+            ("frames", "ok"),
+            ("north__cam1", "ok"),
+            ("random", "failed")
+        ])
     );
     let rows = summary(&out);
     assert_eq!(rows["cam1"]["frames"], "30");
@@ -154,6 +162,7 @@ fn batch_runs_a_folder_skips_what_is_done_reruns_on_a_change_and_survives_a_bad_
         status_map(&[
             ("cam1", "skipped"),
             ("frames", "skipped"),
+            ("north__cam1", "skipped"),
             ("random", "failed")
         ])
     );
@@ -171,10 +180,15 @@ fn batch_runs_a_folder_skips_what_is_done_reruns_on_a_change_and_survives_a_bad_
         stderr(&o).contains("random: failed"),
         "failures are reported with -q"
     );
-    assert!(!stderr(&o).contains("[1/3] cam1"), "no progress with -q");
+    assert!(!stderr(&o).contains("[1/4] cam1"), "no progress with -q");
     assert_eq!(
         statuses(&out),
-        status_map(&[("cam1", "ok"), ("frames", "ok"), ("random", "failed")])
+        status_map(&[
+            ("cam1", "ok"),
+            ("frames", "ok"),
+            ("north__cam1", "ok"),
+            ("random", "failed")
+        ])
     );
     let counts = std::fs::read_to_string(out.join("cam1/counts.json")).unwrap();
     assert!(counts.contains("\"min_area\": 150"), "{counts}");

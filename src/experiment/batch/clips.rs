@@ -79,11 +79,28 @@ pub fn discover(path: &Path) -> Result<Vec<Clip>> {
 /// A clip with the path it is named by, and the text its name's hash is taken of.
 type Listed = (Vec<(Clip, String)>, Vec<String>);
 
+/// How deep [`from_folder`] looks into folders that are not clips themselves.
+const MAX_DEPTH: usize = 8;
+
+/// The clips of a folder: its video files and image folders (a folder of images, or a CDnet
+/// folder with `input/`), and those of its other subfolders, down to [`MAX_DEPTH`] (a camera
+/// per folder: `north/highway.mp4` is named `north__highway`).
 fn from_folder(dir: &Path) -> Result<Listed> {
+    let (mut clips, mut keys) = (Vec::new(), Vec::new());
+    walk(dir, dir, 0, &mut clips, &mut keys)?;
+    Ok((clips, keys))
+}
+
+fn walk(
+    root: &Path,
+    dir: &Path,
+    depth: usize,
+    clips: &mut Vec<(Clip, String)>,
+    keys: &mut Vec<String>,
+) -> Result<()> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io("listing", dir, e))?;
     let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
     paths.sort();
-    let (mut clips, mut keys) = (Vec::new(), Vec::new());
     for p in paths {
         let Some(file_name) = p.file_name().map(|n| n.to_string_lossy().into_owned()) else {
             continue;
@@ -91,12 +108,16 @@ fn from_folder(dir: &Path) -> Result<Listed> {
         if file_name.starts_with('.') {
             continue;
         }
+        let rel_path = p.strip_prefix(root).unwrap_or(&p).to_path_buf();
         let source = if p.is_dir() {
             if holds_images(&p) {
                 p.clone()
             } else if holds_images(&p.join("input")) {
                 p.join("input")
             } else {
+                if depth + 1 < MAX_DEPTH {
+                    walk(root, &p, depth + 1, clips, keys)?;
+                }
                 continue;
             }
         } else if is_video_file(&p) {
@@ -104,15 +125,14 @@ fn from_folder(dir: &Path) -> Result<Listed> {
         } else {
             continue;
         };
-        let rel = if p.is_dir() {
-            file_name.clone()
-        } else {
-            stem(&p)
-        };
-        clips.push((Clip::new(source, file_name.clone()), rel));
-        keys.push(file_name);
+        let key = rel_path.to_string_lossy().into_owned();
+        clips.push((
+            Clip::new(source, key.clone()),
+            relative_name(&rel_path, p.is_dir()),
+        ));
+        keys.push(key);
     }
-    Ok((clips, keys))
+    Ok(())
 }
 
 /// Whether `path` is a file with one of [`VIDEO_EXTENSIONS`].
