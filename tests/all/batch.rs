@@ -337,3 +337,139 @@ fn batch_manifest_with_ground_truth_lines_and_clips_sharing_a_file_name() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("colour"), "{}", stderr(&o));
 }
+
+/// Every file of every clip folder of a batch's output (`done.json` without its result's
+/// `seconds`, the one value that depends on the run), by clip and file name.
+fn outputs(out: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    for e in std::fs::read_dir(out).unwrap() {
+        let clip = e.unwrap().path();
+        if !clip.is_dir() {
+            continue;
+        }
+        let name = clip.file_name().unwrap().to_string_lossy().into_owned();
+        for f in std::fs::read_dir(&clip).unwrap() {
+            let f = f.unwrap().path();
+            let file = f.file_name().unwrap().to_string_lossy().into_owned();
+            let mut bytes = std::fs::read(&f).unwrap();
+            if file == "done.json" {
+                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                v["result"]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("seconds")
+                    .unwrap();
+                bytes = serde_json::to_vec(&v).unwrap();
+            }
+            files.insert(format!("{name}/{file}"), bytes);
+        }
+    }
+    files
+}
+
+/// Asserts two batches' outputs are the same files with the same bytes, naming what differs.
+fn assert_same_outputs(a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u8>>, what: &str) {
+    let names = |m: &BTreeMap<String, Vec<u8>>| m.keys().cloned().collect::<Vec<_>>();
+    assert_eq!(names(a), names(b), "{what}: the same files");
+    for (name, bytes) in a {
+        if *bytes != b[name] {
+            let (x, y) = (
+                String::from_utf8_lossy(bytes),
+                String::from_utf8_lossy(&b[name]),
+            );
+            let line = x.lines().zip(y.lines()).find(|(p, q)| p != q);
+            panic!("{what}: {name} differs, first at {line:?}");
+        }
+    }
+}
+
+fn done_clips(out: &Path) -> usize {
+    std::fs::read_dir(out)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+                .filter(|e| e.path().join("done.json").is_file())
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_batch_killed_half_way_and_restarted_or_run_in_concurrent_shards_writes_what_one_run_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let clips = dir.path().join("clips");
+    std::fs::create_dir_all(&clips).unwrap();
+    for n in ["a.mp4", "b.mp4", "c.mp4", "d.mp4"] {
+        std::fs::copy(highway(), clips.join(n)).unwrap();
+    }
+    image_folder(&clips, "e", 60);
+    image_folder(&clips, "f", 40);
+    let batch = |out: &Path, extra: &[&str]| {
+        let mut c = bin();
+        c.args([
+            "batch",
+            s(&clips),
+            "--out",
+            s(out),
+            "--max-frames",
+            "150",
+            "-q",
+        ])
+        .args(extra);
+        c
+    };
+    // One uninterrupted run.
+    let whole = dir.path().join("whole");
+    let o = batch(&whole, &[]).output_bounded().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference = outputs(&whole);
+    assert_eq!(done_clips(&whole), 6);
+    assert!(reference.contains_key("a/tracks.txt") && reference.contains_key("f/counts.json"));
+
+    // Killed once two clips are done, then started again.
+    let killed = dir.path().join("killed");
+    let mut child = batch(&killed, &[]).spawn().unwrap();
+    let start = std::time::Instant::now();
+    while done_clips(&killed) < 2 {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(300),
+            "two clips in five minutes"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at_kill = done_clips(&killed);
+    assert!(at_kill < 6, "killed half-way: {at_kill} of 6 done");
+    let o = batch(&killed, &[]).output_bounded().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let st = statuses(&killed);
+    assert_eq!(
+        st.values().filter(|s| *s == "skipped").count(),
+        at_kill,
+        "what was done is skipped: {st:?}"
+    );
+    assert_same_outputs(&outputs(&killed), &reference, "killed and restarted");
+    let leftovers: Vec<String> = std::fs::read_dir(&killed)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+
+    // Two shards at once into one folder (what GNU parallel or a job array does).
+    let sharded = dir.path().join("sharded");
+    let mut one = batch(&sharded, &["--shard", "1/2"]).spawn().unwrap();
+    let mut two = batch(&sharded, &["--shard", "2/2"]).spawn().unwrap();
+    assert!(one.wait().unwrap().success() && two.wait().unwrap().success());
+    assert_same_outputs(&outputs(&sharded), &reference, "two concurrent shards");
+    let o = batch(&sharded, &["--summary-only"])
+        .output_bounded()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(statuses(&sharded).len(), 6);
+    assert!(statuses(&sharded)
+        .values()
+        .all(|s| s == "ok" || s == "skipped"));
+}
