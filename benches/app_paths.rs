@@ -13,7 +13,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
-use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore, Request};
 use trafficscope::viewer::frames::FrameServer;
 use trafficscope::Params;
 
@@ -37,9 +37,13 @@ fn benches(c: &mut Criterion) {
     let n = source.info().frame_count;
     let mut server = FrameServer::new(source, 1 << 30, || {});
     let mut store = AnalysisStore::default();
-    AnalysisHandle::start_filling(path.clone(), Params::paper(), server.cache(), || {})
-        .wait_into(&mut store)
-        .expect("the clip is analysed");
+    AnalysisHandle::start(
+        Request::clip(path.clone()).filling(server.cache()),
+        Params::paper(),
+        || {},
+    )
+    .wait_into(&mut store)
+    .expect("the clip is analysed");
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -16,7 +16,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use trafficscope::analysis::smooth::SmoothParams;
-use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, Request};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange};
 use trafficscope::labelling::{self, Candidate};
@@ -69,7 +69,7 @@ fn main() -> anyhow::Result<()> {
     }
     let preset = std::env::var("PRESET").unwrap_or_else(|_| "default".into());
     let params = trafficscope::Params::preset(&preset)?;
-    let h = AnalysisHandle::start(video.clone(), params, || {});
+    let h = AnalysisHandle::start(Request::clip(video.clone()), params, || {});
     let mut store = AnalysisStore::default();
     let mut done = false;
     while !done {

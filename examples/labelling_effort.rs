@@ -61,7 +61,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use trafficscope::analysis::smooth::SmoothParams;
-use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, Request};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
 use trafficscope::labelling::{self, Editor};
@@ -985,7 +985,7 @@ fn main() -> anyhow::Result<()> {
     // preset), or another preset: PRESET=paper.
     let preset = std::env::var("PRESET").unwrap_or_else(|_| "default".into());
     let params = trafficscope::Params::preset(&preset)?;
-    let h = AnalysisHandle::start(video.clone(), params, || {});
+    let h = AnalysisHandle::start(Request::clip(video.clone()), params, || {});
     let mut store = AnalysisStore::default();
     let mut done = false;
     while !done {

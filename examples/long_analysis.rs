@@ -5,7 +5,7 @@
 //!     cargo run --example long_analysis -- CLIP
 
 use std::time::{Duration, Instant};
-use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 
 fn rss_kib() -> u64 {
     std::fs::read_to_string("/proc/self/status")
@@ -23,7 +23,7 @@ fn main() -> anyhow::Result<()> {
         .nth(1)
         .ok_or_else(|| anyhow::anyhow!("usage: long_analysis CLIP"))?;
     let start = Instant::now();
-    let handle = AnalysisHandle::start(path.into(), trafficscope::Params::paper(), || {});
+    let handle = AnalysisHandle::start(Request::clip(path), trafficscope::Params::paper(), || {});
     let mut store = AnalysisStore::default();
     let mut last_print = Instant::now();
     let mut peak = 0;

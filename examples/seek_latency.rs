@@ -5,7 +5,7 @@
 //!
 //!     cargo run --release --example seek_latency -- [SOURCE] [SEEKS] [CACHE_MIB]
 use std::time::{Duration, Instant};
-use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 use trafficscope::viewer::frames::FrameServer;
 
 fn main() -> anyhow::Result<()> {
@@ -19,12 +19,8 @@ fn main() -> anyhow::Result<()> {
     let source = trafficscope::video::open(&path)?;
     let n = source.info().frame_count;
     let mut server = FrameServer::new(source, budget_mib << 20, || {});
-    let analysis = AnalysisHandle::start_filling(
-        path.clone(),
-        trafficscope::Params::paper(),
-        server.cache(),
-        || {},
-    );
+    let request = Request::clip(path.clone()).filling(server.cache());
+    let analysis = AnalysisHandle::start(request, trafficscope::Params::paper(), || {});
     let mut store = AnalysisStore::default();
     while !store.finished {
         for e in analysis.drain() {

@@ -3,7 +3,7 @@
 //!
 //!     cargo run --release --example tuning_latency -- [SOURCE] [FRAME]
 use std::time::Instant;
-use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{preview, AnalysisHandle, AnalysisStore, Request};
 use trafficscope::Params;
 
 fn main() -> anyhow::Result<()> {
@@ -16,7 +16,8 @@ fn main() -> anyhow::Result<()> {
     let base = Params::paper();
     let t = Instant::now();
     let mut store = AnalysisStore::default();
-    AnalysisHandle::start(path.clone(), base.clone(), || {}).wait_into(&mut store)?;
+    AnalysisHandle::start(Request::clip(path.clone()), base.clone(), || {})
+        .wait_into(&mut store)?;
     let full_s = t.elapsed().as_secs_f64();
     let info = store.info.clone().unwrap();
     let frame = trafficscope::video::open(&path)?.read_frame(frame_no - 1)?;
@@ -81,9 +82,8 @@ fn main() -> anyhow::Result<()> {
     };
     let det = time(&mut || {
         let mut s = store.clone();
-        AnalysisHandle::rerun_detection(
-            info.clone(),
-            store.raw_masks().unwrap(),
+        AnalysisHandle::start(
+            Request::masks(info.clone(), store.raw_masks().unwrap()),
             Params {
                 min_area: 400,
                 ..base.clone()
@@ -95,9 +95,8 @@ fn main() -> anyhow::Result<()> {
     })?;
     let trk = time(&mut || {
         let mut s = store.clone();
-        AnalysisHandle::rerun_tracking(
-            info.clone(),
-            store.detections(),
+        AnalysisHandle::start(
+            Request::detections(info.clone(), store.detections()),
             Params {
                 search_window: 15.0,
                 ..base.clone()

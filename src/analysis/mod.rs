@@ -123,72 +123,122 @@ pub struct AnalysisHandle {
 
 type Emit<'a> = &'a mut dyn FnMut(AnalysisEvent) -> crate::Result<()>;
 
-impl AnalysisHandle {
-    /// Opens `path` on a worker thread named `analysis` and analyses the whole clip.
-    pub fn start(
-        path: std::path::PathBuf,
-        params: Params,
-        notify: impl Fn() + Send + 'static,
-    ) -> Self {
-        Self::start_in(path, params, None, notify)
+/// Opens a clip's frames on the worker thread.
+type Open = Box<dyn FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send>;
+
+/// What an analysis works on: a clip to analyse from its first frame, or the stored results of
+/// one to re-run from a later stage ([`rerun::start`] chooses which).
+enum Input {
+    /// Opened on the worker, decoded and analysed from the background model on.
+    Frames(Open),
+    /// The raw foreground masks of every frame: detection and what follows re-run.
+    Masks {
+        info: SourceInfo,
+        raw: Vec<Arc<RleMask>>,
+    },
+    /// The detections of every frame: tracking and what follows re-run.
+    Detections {
+        info: SourceInfo,
+        frames: Vec<StoredDetections>,
+    },
+}
+
+/// One analysis to start ([`AnalysisHandle::start`]): its input, and where detection looks.
+pub struct Request {
+    input: Input,
+    roi: Option<Arc<Roi>>,
+    cache: Option<Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>>,
+}
+
+impl Request {
+    /// The whole clip at `path` (a video file or an image folder), opened on the worker.
+    pub fn clip(path: impl Into<std::path::PathBuf>) -> Self {
+        let path = path.into();
+        Self::open(move || crate::video::open(&path))
     }
 
-    /// [`AnalysisHandle::start`] with detection restricted to a region of interest.
-    pub fn start_in(
-        path: std::path::PathBuf,
-        params: Params,
-        roi: Option<Arc<Roi>>,
-        notify: impl Fn() + Send + 'static,
-    ) -> Self {
-        Self::start_source(move || crate::video::open(&path), params, roi, notify)
+    /// An already opened source (tests, synthetic clips).
+    pub fn source(source: Box<dyn FrameSource>) -> Self {
+        Self::open(move || Ok(source))
     }
 
-    /// Like [`AnalysisHandle::start`], and every decoded frame is also offered to `cache` (the
-    /// viewer's), which keeps it while it has room: the analysis decodes every frame anyway.
-    pub fn start_filling(
-        path: std::path::PathBuf,
-        params: Params,
-        cache: Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>,
-        notify: impl Fn() + Send + 'static,
-    ) -> Self {
-        Self::start_filling_in(path, params, None, cache, notify)
-    }
-
-    /// [`AnalysisHandle::start_filling`] with detection restricted to a region of interest.
-    pub fn start_filling_in(
-        path: std::path::PathBuf,
-        params: Params,
-        roi: Option<Arc<Roi>>,
-        cache: Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>,
-        notify: impl Fn() + Send + 'static,
-    ) -> Self {
-        let open = move || {
-            crate::video::open(&path).map(|s| {
-                Box::new(TeeSource {
-                    inner: s,
-                    cache,
-                    next: 0,
-                    full: false,
-                }) as Box<dyn FrameSource>
-            })
-        };
-        Self::start_source(open, params, roi, notify)
-    }
-
-    /// Analyses an already opened source (tests, synthetic clips).
-    pub fn start_with_source(
-        source: Box<dyn FrameSource>,
-        params: Params,
-        notify: impl Fn() + Send + 'static,
-    ) -> Self {
-        Self::start_source(move || Ok(source), params, None, notify)
-    }
-
-    /// Opens a source with `open` on the worker thread and analyses it (within `roi`): what
-    /// every `start` above does, for callers with a source of their own (a clip's first
-    /// frames, a synthetic scene) and a region of interest.
-    pub fn start_source(
+    /// A source that `open` opens on the worker thread (a clip's first frames, a variant).
+    pub fn open(
         open: impl FnOnce() -> crate::Result<Box<dyn FrameSource>> + Send + 'static,
+    ) -> Self {
+        Self::from(Input::Frames(Box::new(open)))
+    }
+
+    /// Detection, tracking, recognition and counting again on a run's stored raw masks
+    /// ([`AnalysisStore::raw_masks`]): what a change of a detection parameter invalidates.
+    pub fn masks(info: SourceInfo, raw: Vec<Arc<RleMask>>) -> Self {
+        Self::from(Input::Masks { info, raw })
+    }
+
+    /// Tracking, recognition and counting again on a run's stored detections
+    /// ([`AnalysisStore::detections`]): what a change of a tracking parameter invalidates. A
+    /// region of interest has no effect: the detections were made within it.
+    pub fn detections(info: SourceInfo, frames: Vec<StoredDetections>) -> Self {
+        Self::from(Input::Detections { info, frames })
+    }
+
+    /// Detection restricted to `roi` (none: the whole frame).
+    pub fn within(mut self, roi: Option<Arc<Roi>>) -> Self {
+        self.roi = roi;
+        self
+    }
+
+    /// Every frame decoded is also offered to `cache` (the viewer's), which keeps it while it
+    /// has room: the analysis decodes every frame anyway. Re-runs decode none.
+    pub fn filling(
+        mut self,
+        cache: Arc<std::sync::Mutex<crate::viewer::frames::FrameCache>>,
+    ) -> Self {
+        self.cache = Some(cache);
+        self
+    }
+
+    fn from(input: Input) -> Self {
+        Self {
+            input,
+            roi: None,
+            cache: None,
+        }
+    }
+}
+
+impl AnalysisHandle {
+    /// Starts `request` with `params` on a worker thread named `analysis`; `notify` is called
+    /// after every event sent.
+    pub fn start(request: Request, params: Params, notify: impl Fn() + Send + 'static) -> Self {
+        let Request { input, roi, cache } = request;
+        match input {
+            Input::Frames(open) => {
+                let open: Open = match cache {
+                    None => open,
+                    Some(cache) => Box::new(move || {
+                        open().map(|inner| {
+                            Box::new(TeeSource {
+                                inner,
+                                cache,
+                                next: 0,
+                                full: false,
+                            }) as Box<dyn FrameSource>
+                        })
+                    }),
+                };
+                Self::analyse(open, params, roi, notify)
+            }
+            Input::Masks { info, raw } => Self::rerun_detection(info, raw, params, roi, notify),
+            Input::Detections { info, frames } => {
+                Self::rerun_tracking(info, frames, params, notify)
+            }
+        }
+    }
+
+    /// Opens a source with `open` on the worker thread and analyses it (within `roi`).
+    fn analyse(
+        open: Open,
         params: Params,
         roi: Option<Arc<Roi>>,
         notify: impl Fn() + Send + 'static,
@@ -260,18 +310,8 @@ impl AnalysisHandle {
     }
 
     /// Re-runs detection and tracking (and recognition and counting with them) on stored raw
-    /// masks: what a change of a detection parameter invalidates.
-    pub fn rerun_detection(
-        info: SourceInfo,
-        raw: Vec<Arc<RleMask>>,
-        params: Params,
-        notify: impl Fn() + Send + 'static,
-    ) -> Self {
-        Self::rerun_detection_in(info, raw, params, None, notify)
-    }
-
-    /// [`AnalysisHandle::rerun_detection`] within a region of interest.
-    pub fn rerun_detection_in(
+    /// masks, within `roi`.
+    fn rerun_detection(
         info: SourceInfo,
         raw: Vec<Arc<RleMask>>,
         params: Params,
@@ -309,9 +349,8 @@ impl AnalysisHandle {
         })
     }
 
-    /// Re-runs tracking (and recognition and counting with it) on stored detections: what a
-    /// change of a tracking parameter invalidates.
-    pub fn rerun_tracking(
+    /// Re-runs tracking (and recognition and counting with it) on stored detections.
+    fn rerun_tracking(
         info: SourceInfo,
         frames: Vec<StoredDetections>,
         params: Params,
@@ -521,7 +560,11 @@ mod tests {
     #[test]
     fn analysis_of_a_synthetic_clip_fills_the_store() {
         let spec = crate::video::synth::three_objects_scene(None);
-        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
+        let h = AnalysisHandle::start(
+            Request::source(Box::new(spec.source())),
+            Params::paper(),
+            || {},
+        );
         let mut store = AnalysisStore::default();
         let start = std::time::Instant::now();
         while !store.finished {
@@ -563,7 +606,7 @@ mod tests {
             classify_after: 1,
             ..Params::paper()
         };
-        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), params, || {});
+        let h = AnalysisHandle::start(Request::source(Box::new(spec.source())), params, || {});
         let mut store = AnalysisStore::default();
         // The wait ends at the clip's end or, should the analysis hang, after 120 s.
         let stop = std::sync::Arc::new(AtomicBool::new(false));
@@ -604,7 +647,7 @@ mod tests {
 
     #[test]
     fn a_missing_clip_fails_with_its_name() {
-        let h = AnalysisHandle::start("/no/such/clip.avi".into(), Params::paper(), || {});
+        let h = AnalysisHandle::start(Request::clip("/no/such/clip.avi"), Params::paper(), || {});
         let t = std::time::Instant::now();
         loop {
             let events = h.drain();
@@ -629,7 +672,11 @@ mod tests {
         // A clip far longer than the time limit allows to analyse: only a cancel ends it.
         let mut spec = crate::video::synth::three_objects_scene(None);
         spec.frames = 1_000_000;
-        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), Params::paper(), || {});
+        let h = AnalysisHandle::start(
+            Request::source(Box::new(spec.source())),
+            Params::paper(),
+            || {},
+        );
         let t = std::time::Instant::now();
         while h.frames_done() < 5 {
             assert!(t.elapsed().as_secs() < 60, "the analysis starts");

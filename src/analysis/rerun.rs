@@ -1,7 +1,7 @@
 //! The one re-run policy: after a parameter change, which stored results stay valid and which
 //! stage the clip is re-analysed from. The app's tuning and `sweep` both go through it.
 
-use super::{AnalysisEvent, AnalysisHandle, AnalysisStore};
+use super::{AnalysisEvent, AnalysisHandle, AnalysisStore, Request};
 use crate::params::Stage;
 use crate::{Error, Params, Result};
 
@@ -46,21 +46,11 @@ pub fn plan(
     })
 }
 
-/// Starts `rerun` with `new` on `store` (which is told at once that a new run is under way).
-/// `full` starts a whole analysis of the clip (the caller knows its source). `None` when the
-/// change was applied in place (a reclassification).
+/// Starts `rerun` with `new` on `store` (which is told at once that a new run is under way),
+/// detection within `roi`. `full` starts a whole analysis of the clip (the caller knows its
+/// source; it must use `roi` too). `None` when the change was applied in place (a
+/// reclassification).
 pub fn start(
-    rerun: Rerun,
-    store: &mut AnalysisStore,
-    new: &Params,
-    full: impl FnOnce(Params) -> AnalysisHandle,
-    notify: impl Fn() + Send + 'static,
-) -> Option<AnalysisHandle> {
-    start_in(rerun, store, new, None, full, notify)
-}
-
-/// [`start`] with detection restricted to a region of interest (`full` must use it too).
-pub fn start_in(
     rerun: Rerun,
     store: &mut AnalysisStore,
     new: &Params,
@@ -79,16 +69,14 @@ pub fn start_in(
         (Rerun::Tracking, Some(info)) => {
             let detections = store.detections();
             store.begin(Stage::Tracking);
-            Some(AnalysisHandle::rerun_tracking(
-                info, detections, settled, notify,
-            ))
+            let request = Request::detections(info, detections);
+            Some(AnalysisHandle::start(request, settled, notify))
         }
         (Rerun::Detection, Some(info)) => {
             let raw = store.raw_masks().unwrap_or_default();
             store.begin(Stage::Detection);
-            Some(AnalysisHandle::rerun_detection_in(
-                info, raw, settled, roi, notify,
-            ))
+            let request = Request::masks(info, raw).within(roi);
+            Some(AnalysisHandle::start(request, settled, notify))
         }
         _ => {
             store.begin(Stage::Background);

@@ -275,12 +275,12 @@ impl AnalysisStore {
         self.finished && self.records.iter().all(|r| r.raw.is_some())
     }
 
-    /// The raw masks of every frame, for [`AnalysisHandle::rerun_detection`].
+    /// The raw masks of every frame, for [`Request::masks`](super::Request::masks).
     pub fn raw_masks(&self) -> Option<Vec<Arc<RleMask>>> {
         self.records.iter().map(|r| r.raw.clone()).collect()
     }
 
-    /// The detections of every frame, for [`AnalysisHandle::rerun_tracking`].
+    /// The detections of every frame, for [`Request::detections`](super::Request::detections).
     pub fn detections(&self) -> Vec<super::StoredDetections> {
         self.records
             .iter()

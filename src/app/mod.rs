@@ -37,7 +37,7 @@ pub use clip::{ClassFilter, Clip, Pinned, ViewTransform};
 pub use command::Command;
 use settings::Settings;
 use std::path::{Path, PathBuf};
-use trafficscope::analysis::AnalysisHandle;
+use trafficscope::analysis::{AnalysisHandle, Request};
 use trafficscope::viewer::playback::TimeCommand;
 use trafficscope::Params;
 
@@ -258,8 +258,14 @@ impl TrafficscopeApp {
             .ok()
             .flatten();
         let r = roi.clone();
-        let full = |p: Params| AnalysisHandle::start_filling_in(path, p, r, cache, notify.clone());
-        clip.analysis = rerun::start_in(plan, &mut clip.store, &new, roi, full, notify.clone());
+        let full = |p: Params| {
+            AnalysisHandle::start(
+                Request::clip(path).within(r).filling(cache),
+                p,
+                notify.clone(),
+            )
+        };
+        clip.analysis = rerun::start(plan, &mut clip.store, &new, roi, full, notify.clone());
         clip.params = new.clone();
         // The current frame previewed at once, from the results as they are now.
         clip.update_preview();

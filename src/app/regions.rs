@@ -12,7 +12,7 @@ use super::theme;
 use egui::{Color32, Pos2, Stroke, Vec2};
 use std::sync::Arc;
 use trafficscope::analysis::rerun::{self, Rerun};
-use trafficscope::analysis::AnalysisHandle;
+use trafficscope::analysis::{AnalysisHandle, Request};
 use trafficscope::pipeline::roi::{self, Polygon, Roi, RoiFile};
 
 /// The regions of the open clip and the tool state.
@@ -152,9 +152,9 @@ pub fn rerun_with_regions(st: &RegionsState, clip: &mut Clip, ctx: &egui::Contex
     let (path, cache) = (clip.path.clone(), clip.frames.cache());
     let r = roi.clone();
     let n = notify.clone();
-    let full = move |p| AnalysisHandle::start_filling_in(path, p, r, cache, n);
+    let full = move |p| AnalysisHandle::start(Request::clip(path).within(r).filling(cache), p, n);
     let params = clip.params.clone();
-    clip.analysis = rerun::start_in(plan, &mut clip.store, &params, roi, full, notify);
+    clip.analysis = rerun::start(plan, &mut clip.store, &params, roi, full, notify);
 }
 
 /// Pointer input of the region tool: a drag draws a rectangle.

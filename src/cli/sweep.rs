@@ -143,19 +143,15 @@ fn run_with_progress(
     frame_count: usize,
     quiet: bool,
 ) -> anyhow::Result<Vec<sweep::SweepRow>> {
-    use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore};
+    use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, Request};
     // Refuse bad values before the analysis, not after.
     for &v in &spec.values {
         let mut p = spec.base.clone();
         p.set(&spec.param, v)?;
         p.validate()?;
     }
-    let handle = AnalysisHandle::start_in(
-        spec.source.clone(),
-        spec.base.clone(),
-        spec.roi.clone(),
-        || {},
-    );
+    let request = Request::clip(spec.source.clone()).within(spec.roi.clone());
+    let handle = AnalysisHandle::start(request, spec.base.clone(), || {});
     let mut base = AnalysisStore::default();
     let total = frame_count as u64;
     let mut bar = Progress::new(total, "base analysis: frame", "frames", 100, quiet);

@@ -132,12 +132,12 @@ pub use crate::analysis::predictions;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::{AnalysisEvent, AnalysisHandle};
+    use crate::analysis::{AnalysisEvent, AnalysisHandle, Request};
     use crate::Params;
 
     fn analyse(params: Params) -> AnalysisStore {
         let spec = crate::video::synth::three_objects_scene(None);
-        let h = AnalysisHandle::start_with_source(Box::new(spec.source()), params, || {});
+        let h = AnalysisHandle::start(Request::source(Box::new(spec.source())), params, || {});
         let mut store = AnalysisStore::default();
         let mut done = false;
         // The 220-frame synthetic clip takes well under a second; a hung analysis fails the

@@ -1,7 +1,7 @@
 //! Parameter sweeps: the clip analysed once, then again for each value of one parameter,
 //! re-running only the stages that parameter invalidates, with a score per value.
 
-use crate::analysis::{rerun, AnalysisHandle, AnalysisStore, StagesRan};
+use crate::analysis::{rerun, AnalysisHandle, AnalysisStore, Request, StagesRan};
 use crate::eval::pixel::PixelCounts;
 use crate::eval::Summary;
 use crate::ground_truth::GroundTruth;
@@ -134,13 +134,8 @@ pub fn run(spec: &SweepSpec, progress: impl FnMut(usize, usize)) -> Result<Vec<S
     }
     // The base analysis, kept; each value re-runs from the stage its parameter invalidates.
     let mut base = AnalysisStore::default();
-    AnalysisHandle::start_in(
-        spec.source.clone(),
-        spec.base.clone(),
-        spec.roi.clone(),
-        || {},
-    )
-    .wait_into(&mut base)?;
+    let request = Request::clip(spec.source.clone()).within(spec.roi.clone());
+    AnalysisHandle::start(request, spec.base.clone(), || {}).wait_into(&mut base)?;
     run_with_base(spec, &base, progress)
 }
 
@@ -169,9 +164,13 @@ pub fn run_with_base(
         let plan = rerun::plan(base, info.frame_count, &spec.base, p);
         if let Some(plan) = plan {
             let full = |p: Params| {
-                AnalysisHandle::start_in(spec.source.clone(), p, spec.roi.clone(), || {})
+                AnalysisHandle::start(
+                    Request::clip(spec.source.clone()).within(spec.roi.clone()),
+                    p,
+                    || {},
+                )
             };
-            if let Some(h) = rerun::start_in(plan, &mut store, p, spec.roi.clone(), full, || {}) {
+            if let Some(h) = rerun::start(plan, &mut store, p, spec.roi.clone(), full, || {}) {
                 h.wait_into(&mut store)?;
             }
         }

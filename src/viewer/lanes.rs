@@ -500,11 +500,8 @@ mod tests {
     fn track_lanes_follow_detections_predictions_and_groups() {
         use crate::analysis::{AnalysisEvent, AnalysisHandle};
         let spec = crate::video::synth::three_objects_scene(None);
-        let h = AnalysisHandle::start_with_source(
-            Box::new(spec.source()),
-            crate::Params::paper(),
-            || {},
-        );
+        let request = crate::analysis::Request::source(Box::new(spec.source()));
+        let h = AnalysisHandle::start(request, crate::Params::paper(), || {});
         let mut store = AnalysisStore::default();
         let mut done = false;
         // Well under a second; a hung analysis fails here instead of blocking the run.

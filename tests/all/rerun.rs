@@ -1,7 +1,7 @@
 //! A parameter change re-runs exactly the stages it invalidates, and the result is the same as
 //! a whole new analysis with the new parameters.
 
-use trafficscope::analysis::{AnalysisHandle, AnalysisStore, StagesRan};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request, StagesRan};
 use trafficscope::params::Stage;
 use trafficscope::video::synth::three_objects_scene;
 use trafficscope::Params;
@@ -25,7 +25,11 @@ fn full(params: &Params) -> AnalysisStore {
     let spec = three_objects_scene(None);
     let mut store = AnalysisStore::default();
     wait(
-        AnalysisHandle::start_with_source(Box::new(spec.source()), params.clone(), || {}),
+        AnalysisHandle::start(
+            Request::source(Box::new(spec.source())),
+            params.clone(),
+            || {},
+        ),
         &mut store,
     );
     store
@@ -109,7 +113,11 @@ fn a_detection_parameter_reruns_detection_and_tracking_only() {
     );
     let mut store = before;
     let info = store.info.clone().unwrap();
-    let h = AnalysisHandle::rerun_detection(info, store.raw_masks().unwrap(), new.clone(), || {});
+    let h = AnalysisHandle::start(
+        Request::masks(info, store.raw_masks().unwrap()),
+        new.clone(),
+        || {},
+    );
     wait(h, &mut store);
     let n = store.records.len();
     assert_eq!(
@@ -138,7 +146,11 @@ fn a_tracking_parameter_reruns_tracking_only() {
         "the new parameters change the results"
     );
     let info = store.info.clone().unwrap();
-    let h = AnalysisHandle::rerun_tracking(info, store.detections(), new.clone(), || {});
+    let h = AnalysisHandle::start(
+        Request::detections(info, store.detections()),
+        new.clone(),
+        || {},
+    );
     wait(h, &mut store);
     let n = store.records.len();
     assert_eq!(
@@ -206,7 +218,7 @@ fn with_the_scene_adapted_a_tracking_change_reruns_tracking_only_with_the_runs_d
     let run = |p: &Params| {
         let mut store = AnalysisStore::default();
         wait(
-            AnalysisHandle::start(clip.clone(), p.clone(), || {}),
+            AnalysisHandle::start(Request::clip(clip.clone()), p.clone(), || {}),
             &mut store,
         );
         store
@@ -229,7 +241,15 @@ fn with_the_scene_adapted_a_tracking_change_reruns_tracking_only_with_the_runs_d
     assert!(differ(&store, &reference), "the change has an effect");
     let n = info.frame_count;
     assert_eq!(plan(&store, n, &old, &new), Some(Rerun::Tracking));
-    let h = start(Rerun::Tracking, &mut store, &new, |_| unreachable!(), || {}).unwrap();
+    let h = start(
+        Rerun::Tracking,
+        &mut store,
+        &new,
+        None,
+        |_| unreachable!(),
+        || {},
+    )
+    .unwrap();
     wait(h, &mut store);
     assert_eq!(store.ran.unwrap().background, 0);
     same_results(&store, &reference);

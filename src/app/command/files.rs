@@ -9,7 +9,7 @@ use crate::app::project;
 use crate::app::{chooser::Chooser, eval_panel, gt_class, TrafficscopeApp};
 use crate::app::{labels, regions, Clip, ViewTransform};
 use std::path::Path;
-use trafficscope::analysis::{AnalysisHandle, AnalysisStore};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 use trafficscope::class::Class;
 use trafficscope::eval::report::{render, ReportFormat};
 use trafficscope::ground_truth;
@@ -191,7 +191,7 @@ impl TrafficscopeApp {
         }
         let roi = self.regions.roi(info.width, info.height).ok().flatten();
         let analysis =
-            AnalysisHandle::start_in(path.to_path_buf(), params.clone(), roi, move || {
+            AnalysisHandle::start(Request::clip(path).within(roi), params.clone(), move || {
                 ctx.request_repaint()
             });
         self.clip = Some(Clip {

@@ -26,7 +26,7 @@ pub use objective::{FrameSet, Holdout, Objective, Score, Truth};
 pub use trail::{trail_csv, TrailRow};
 
 use crate::analysis::rerun::{self, Rerun};
-use crate::analysis::{AnalysisHandle, AnalysisStore};
+use crate::analysis::{AnalysisHandle, AnalysisStore, Request};
 use crate::ground_truth::FrameRange;
 use crate::params::{spec, Stage};
 use crate::pipeline::Roi;
@@ -390,12 +390,8 @@ impl<P: FnMut(&Progress<'_>)> Search<'_, P> {
         let t = Instant::now();
         let params = self.spec.start.clone();
         let open = self.prefix.clone();
-        let h = AnalysisHandle::start_source(
-            move || open(),
-            params.clone(),
-            self.spec.roi.clone(),
-            || {},
-        );
+        let request = Request::open(move || open()).within(self.spec.roi.clone());
+        let h = AnalysisHandle::start(request, params.clone(), || {});
         let mut store = AnalysisStore::default();
         if !h.wait_into_unless(&mut store, self.stop)? {
             self.stopped = Some(Stop::Interrupted);
@@ -423,8 +419,10 @@ impl<P: FnMut(&Progress<'_>)> Search<'_, P> {
         if let Some(plan) = rerun::plan(&best.store, frames, &best.params, &params) {
             let open = self.prefix.clone();
             let roi = self.spec.roi.clone();
-            let full = move |p: Params| AnalysisHandle::start_source(move || open(), p, roi, || {});
-            let h = rerun::start_in(
+            let full = move |p: Params| {
+                AnalysisHandle::start(Request::open(move || open()).within(roi), p, || {})
+            };
+            let h = rerun::start(
                 plan,
                 &mut store,
                 &params,
