@@ -28,6 +28,8 @@ pub enum Purpose {
     SaveRegions,
     /// Another tracker's results to review.
     OpenResults,
+    /// A batch's output folder, to review clip by clip.
+    OpenBatch,
 }
 
 /// Open an existing file, save to a (new) file, or pick a folder.
@@ -47,7 +49,7 @@ impl Purpose {
     pub fn mode(&self) -> Mode {
         use Purpose as P;
         match self {
-            P::OpenFolder => Mode::Folder,
+            P::OpenFolder | P::OpenBatch => Mode::Folder,
             P::OpenVideo | P::LoadGroundTruth | P::LoadParams | P::ImportLabels => Mode::Open,
             P::LoadLines | P::LoadRegions | P::OpenResults => Mode::Open,
             _ => Mode::Save,
@@ -72,6 +74,7 @@ impl Purpose {
             P::LoadRegions => "Load regions".into(),
             P::SaveRegions => "Save regions".into(),
             P::OpenResults => "Open tracking results".into(),
+            P::OpenBatch => "Open batch results (the folder of batch --out)".into(),
         }
     }
 
@@ -81,7 +84,7 @@ impl Purpose {
         let one = |name: &str, exts: &[&'static str]| vec![(name.to_string(), exts.to_vec())];
         let mut f = match self {
             P::OpenVideo => one("Video", VIDEO),
-            P::OpenFolder => Vec::new(),
+            P::OpenFolder | P::OpenBatch => Vec::new(),
             P::LoadGroundTruth | P::ImportLabels => one("Ground truth", GROUND_TRUTH),
             P::OpenResults => one("Tracking results", GROUND_TRUTH),
             P::ExportLabels(Format::Cvat) => one("CVAT XML", &["xml"]),

@@ -21,6 +21,7 @@ mod paint;
 pub(crate) mod panels;
 mod params_panel;
 pub mod project;
+mod queue;
 pub(crate) mod regions;
 pub mod settings;
 mod shortcuts;
@@ -72,6 +73,8 @@ pub struct StartOptions {
     pub gt_class: Option<trafficscope::class::Class>,
     /// Another tracker's results to review over the clip.
     pub results_file: Option<PathBuf>,
+    /// A batch's output folder to review, clip by clip (instead of `source`).
+    pub batch: Option<PathBuf>,
 }
 
 /// The application.
@@ -110,6 +113,11 @@ pub struct TrafficscopeApp {
     pub regions: regions::RegionsState,
     pub lanes: lanes::LanesState,
     pub project: project::ProjectState,
+    /// A batch's results under review, clip by clip.
+    pub queue: queue::QueueState,
+    /// The parameters the next clip opened takes, and what they are (a batch's clip: those it
+    /// was run with).
+    pub(crate) open_with: Option<(Params, String)>,
     /// The app's data folder: label files of clips in folders the user cannot write go to its
     /// `labels/` (the folder of [`StartOptions::project_dir`] when given, else eframe's).
     pub data_dir: Option<PathBuf>,
@@ -170,6 +178,8 @@ impl TrafficscopeApp {
                     .or_else(|| (!start.fresh_settings).then(project::default_dir).flatten()),
                 ..Default::default()
             },
+            queue: queue::QueueState::default(),
+            open_with: None,
             // The folder that holds the projects (tests give one), else eframe's.
             data_dir: start
                 .project_dir
@@ -182,9 +192,13 @@ impl TrafficscopeApp {
             default_params: start.params.clone().unwrap_or_else(Params::recommended),
             egui_ctx: cc.egui_ctx.clone(),
         };
-        let source = match start.source {
-            Some(p) => Some(p),
-            None => match trafficscope::video::sample::sample_clip_path() {
+        let source = match (start.source, &start.batch) {
+            (_, Some(b)) => {
+                app.open_batch(b);
+                None
+            }
+            (Some(p), None) => Some(p),
+            (None, None) => match trafficscope::video::sample::sample_clip_path() {
                 Ok(p) => Some(p),
                 Err(e) => {
                     app.error = Some(format!("The bundled clip is not available: {e}"));
@@ -395,6 +409,7 @@ impl eframe::App for TrafficscopeApp {
             region_tool: self.regions.tool,
             lanes_open: &mut self.lanes.open,
             label_mode: self.labelling.mode,
+            queue: self.queue.review.as_ref().map(|_| self.queue.open),
         };
         panels::menu_bar_ui(&mut menu, ui, cmds);
         // The banners lie over the frame's top, under the menu bar: they never move it.
@@ -427,6 +442,7 @@ impl eframe::App for TrafficscopeApp {
         if self.settings.show_params_panel {
             params_panel::params_panel_ui(clip, &self.sweep, &self.tune, ui, cmds);
         }
+        queue::queue_ui(&self.queue, clip.map(|c| c.path.as_path()), ui, cmds);
         if self.settings.show_side_panel {
             let mut side = panels::SideView {
                 clip,

@@ -19,6 +19,8 @@ pub struct MenuView<'a> {
     pub region_tool: bool,
     pub lanes_open: &'a mut bool,
     pub label_mode: bool,
+    /// A batch is under review, and its queue is shown.
+    pub queue: Option<bool>,
 }
 
 /// What the side panel shows and changes.
@@ -102,6 +104,19 @@ fn file_menu_ui(app: &MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) 
     if app.clip.is_some_and(|c| c.foreign.is_some()) && ui.button("Close results").clicked() {
         cmds.push(Command::CloseResults);
     }
+    use super::command::QueueCmd;
+    if ui
+        .button("Open batch results…")
+        .on_hover_text(
+            "the folder `trafficscope batch --out DIR` wrote: its clips as a review queue",
+        )
+        .clicked()
+    {
+        cmds.push(Command::Queue(QueueCmd::OpenBatchDialog));
+    }
+    if app.queue.is_some() && ui.button("Close review queue").clicked() {
+        cmds.push(Command::Queue(QueueCmd::Close));
+    }
     ui.separator();
     use super::labels::LabelCmd;
     use trafficscope::ground_truth::Format;
@@ -169,6 +184,11 @@ fn view_menu_ui(app: &mut MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comman
         cmds.push(Command::Regions(super::regions::RegionCmd::ToggleTool));
     }
     ui.checkbox(app.lanes_open, "Track lanes (N)");
+    if let Some(shown) = app.queue {
+        if ui.selectable_label(shown, "Review queue (Q)").clicked() {
+            cmds.push(Command::Queue(super::command::QueueCmd::TogglePanel));
+        }
+    }
     ui.separator();
     ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
     ui.checkbox(&mut app.settings.show_plot, "Counts plot");

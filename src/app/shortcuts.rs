@@ -1,6 +1,6 @@
 //! The app's keyboard shortcuts (label mode adds its own, see `labels::shortcuts`).
 
-use super::command::{Command, LaneCmd, LineCmd};
+use super::command::{Command, LaneCmd, LineCmd, QueueCmd};
 use super::labels::{self, LabelState};
 use super::settings::Overlay;
 use trafficscope::viewer::playback::TimeCommand;
@@ -31,6 +31,11 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "N",
         "track lanes: every track and ground-truth object over the clip",
     ),
+    (
+        "Page Down / Page Up",
+        "review queue: next / previous clip of the batch",
+    ),
+    ("Q", "review queue panel (a batch open)"),
     ("0", "reset zoom and pan"),
     (
         "Mouse wheel / drag",
@@ -133,6 +138,15 @@ pub fn shortcuts(
             }
             if press(Modifiers::NONE, Key::V) {
                 cmds.push(Command::ToggleAB);
+            }
+            if press(Modifiers::NONE, Key::PageDown) {
+                cmds.push(Command::Queue(QueueCmd::Step(true)));
+            }
+            if press(Modifiers::NONE, Key::PageUp) {
+                cmds.push(Command::Queue(QueueCmd::Step(false)));
+            }
+            if press(Modifiers::NONE, Key::Q) {
+                cmds.push(Command::Queue(QueueCmd::TogglePanel));
             }
             if press(Modifiers::NONE, Key::Num0) {
                 cmds.push(Command::ResetView);

@@ -19,7 +19,8 @@ use std::time::Instant;
 use trafficscope::experiment::batch::marker::{self, ClassCounts, Inputs, LineCrossings, Scores};
 use trafficscope::experiment::batch::summary::{self, Row, Status};
 use trafficscope::experiment::batch::State;
-use trafficscope::experiment::batch::{clips, Clip, ClipResult, Done, Failed, Fingerprint, Shard};
+use trafficscope::experiment::batch::{clips, Clip, ClipResult, Done, Failed, Fingerprint};
+use trafficscope::experiment::batch::{RunFiles, Shard};
 use trafficscope::Params;
 
 #[derive(Debug, clap::Args)]
@@ -217,6 +218,7 @@ fn prepare(clip: &Clip, a: &BatchArgs) -> anyhow::Result<Prepared> {
 /// One clip of the run: skipped when up to date, else tracked into its folder; reported.
 fn process(clip: &Clip, a: &BatchArgs, tag: &str) -> Status {
     let source = clip.source.display().to_string();
+    let files = run_files(clip, a);
     let fail = |error: String, fingerprint: Option<String>, result: Option<ClipResult>| {
         eprintln!("{tag} {}: failed: {error}", clip.name);
         let failed = Failed {
@@ -224,6 +226,7 @@ fn process(clip: &Clip, a: &BatchArgs, tag: &str) -> Status {
             fingerprint,
             error,
             result,
+            files: Some(files.clone()),
         };
         if let Err(e) = marker::start(&a.out, &clip.name)
             .and_then(|t| marker::finish_failed(&a.out, &clip.name, &t, &failed))
@@ -267,6 +270,7 @@ fn process(clip: &Clip, a: &BatchArgs, tag: &str) -> Status {
         fingerprint: hash.clone(),
         inputs: p.fingerprint.inputs,
         result: result.clone(),
+        files: Some(files.clone()),
     };
     if let Err(e) = marker::finish_done(&a.out, &clip.name, &temp, &done) {
         return fail(e.to_string(), Some(hash), Some(result));
@@ -275,6 +279,24 @@ fn process(clip: &Clip, a: &BatchArgs, tag: &str) -> Status {
         eprintln!("{tag} {}: ok, {}", clip.name, describe(&result));
     }
     Status::Ok
+}
+
+/// The files the clip is run with, absolute (for the app's review queue).
+fn run_files(clip: &Clip, a: &BatchArgs) -> RunFiles {
+    let abs = |p: &Path| {
+        std::path::absolute(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .display()
+            .to_string()
+    };
+    let lines = clip.lines.as_deref().or(a.lines_file.as_deref());
+    let roi = clip.roi.as_deref().or(a.roi.as_deref());
+    RunFiles {
+        source: abs(&clip.source),
+        gt: clip.gt.as_deref().map(abs),
+        lines: lines.map(abs),
+        roi: roi.map(abs),
+    }
 }
 
 /// "N frames in S s; C cars, B bikes, P pedestrians; MOTA …".

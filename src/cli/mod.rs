@@ -1,6 +1,6 @@
 //! Command-line parsing and the subcommands.
 
-mod batch;
+pub(crate) mod batch;
 mod bench;
 mod convert;
 mod eval;
@@ -10,6 +10,7 @@ mod sweep;
 mod track;
 mod tune;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -20,7 +21,8 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
-    /// `trafficscope CLIP` is `trafficscope open CLIP` (a video file or an image folder).
+    /// `trafficscope CLIP` is `trafficscope open CLIP` (a video file, an image folder, or a
+    /// batch's output folder: its review queue).
     #[arg(value_name = "CLIP")]
     pub source: Option<std::path::PathBuf>,
 }
@@ -53,8 +55,14 @@ pub enum Command {
 
 #[derive(Debug, clap::Args)]
 pub struct OpenArgs {
-    /// A video file or a folder of numbered images (default: the bundled highway clip).
+    /// A video file or a folder of numbered images (default: the bundled highway clip); a
+    /// batch's output folder opens its review queue (as --batch).
     pub source: Option<std::path::PathBuf>,
+    /// A batch's output folder (what `trafficscope batch --out DIR` wrote: summary.csv and a
+    /// folder per clip): its clips as a review queue, each opened with its results, ground
+    /// truth and lines.
+    #[arg(long, value_name = "DIR", conflicts_with = "source")]
+    pub batch: Option<std::path::PathBuf>,
     /// Ground truth to show (project JSON, MOTChallenge text or CVAT XML).
     #[arg(long)]
     pub gt: Option<std::path::PathBuf>,
@@ -105,6 +113,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Params(args)) => options::run_params(args),
         None => open(OpenArgs {
             source: cli.source,
+            batch: None,
             gt: None,
             class: None,
             params: None,
@@ -119,7 +128,19 @@ pub fn run() -> anyhow::Result<ExitCode> {
     }
 }
 
-fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
+fn open(mut args: OpenArgs) -> anyhow::Result<ExitCode> {
+    use trafficscope::experiment::batch::review;
+    // A batch's output folder given as the clip is its review queue.
+    if let Some(s) = args.source.take() {
+        match review::is_batch_output(&s) {
+            true => args.batch = Some(s),
+            false => args.source = Some(s),
+        }
+    }
+    // Checked here, so that a folder that is no batch is an error before any window opens.
+    if let Some(b) = &args.batch {
+        review::read(b).with_context(|| format!("opening the batch {}", b.display()))?;
+    }
     let params = if args.params.is_some() || args.preset.is_some() {
         Some(options::load_params(
             args.preset.as_deref(),
@@ -140,6 +161,7 @@ fn open(args: OpenArgs) -> anyhow::Result<ExitCode> {
 fn run_app(args: OpenArgs, params: Option<trafficscope::Params>) -> anyhow::Result<ExitCode> {
     crate::app::run(crate::app::StartOptions {
         source: args.source,
+        batch: args.batch,
         ground_truth: args.gt,
         params,
         frame_no: args.frame,

@@ -4,6 +4,7 @@
 use super::super::*;
 use super::{Command, LineCmd, RegionCmd};
 use crate::app::dialogs::Purpose;
+use trafficscope::experiment::batch::review;
 
 impl TrafficscopeApp {
     /// Applies the commands queued during the frame, in order.
@@ -75,6 +76,7 @@ impl TrafficscopeApp {
             Command::Label(c) => self.apply_label(c),
             Command::Lines(c) => self.line_command(c),
             Command::Regions(c) => self.region_command(c),
+            Command::Queue(c) => self.queue_command(c),
             Command::Lanes(c) => {
                 lanes::apply(&mut self.lanes, self.clip.as_mut(), &mut self.labelling, c)
             }
@@ -94,6 +96,8 @@ impl TrafficscopeApp {
     /// Files in and out: clips, ground truth, parameters (native dialogs or given paths).
     fn file_command(&mut self, c: Command) {
         match c {
+            // A batch's output folder (File > Open image folder…, Recent, a drop) is reviewed.
+            Command::Open(p) if review::is_batch_output(&p) => self.open_batch(&p),
             Command::Open(p) => self.open(&p),
             Command::OpenFileDialog => self.choose(Purpose::OpenVideo),
             Command::OpenFolderDialog => self.choose(Purpose::OpenFolder),
@@ -151,6 +155,7 @@ impl TrafficscopeApp {
             P::LoadRegions => Command::Regions(RegionCmd::Load(p)),
             P::SaveRegions => Command::Regions(RegionCmd::Save(p)),
             P::OpenResults => Command::OpenResults(p),
+            P::OpenBatch => Command::Queue(super::QueueCmd::OpenBatch(p)),
         }
     }
 

@@ -379,9 +379,11 @@ impl TrafficscopeApp {
             }
             None => None,
         };
-        let (params, origin) = match own.filter(|_| !first) {
-            Some(p) => (p, "the clip's own, kept in its project".to_string()),
-            None => (self.default_params.clone(), self.default_origin.clone()),
+        let (params, origin) = match (self.open_with.take(), own.filter(|_| !first)) {
+            // A batch's clip: the parameters it was run with.
+            (Some(with), _) => with,
+            (None, Some(p)) => (p, "the clip's own, kept in its project".to_string()),
+            (None, None) => (self.default_params.clone(), self.default_origin.clone()),
         };
         if let Some(before) = self.clip.as_ref().filter(|c| c.params != params) {
             self.notice = Some(format!(

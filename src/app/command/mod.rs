@@ -5,6 +5,7 @@
 mod apply;
 mod files;
 mod labelling;
+mod queue;
 
 use super::dialogs::Purpose;
 use super::labels::LabelCmd;
@@ -82,6 +83,8 @@ pub enum Command {
     Lanes(LaneCmd),
     /// A region-of-interest action.
     Regions(RegionCmd),
+    /// A review-queue action (a batch's results, clip by clip).
+    Queue(QueueCmd),
     /// Go to the next (true) or previous frame of the evaluation window with this issue.
     JumpToIssue(IssueKind, bool),
     /// Put the keyboard focus in the "go to frame" field.
@@ -137,6 +140,21 @@ pub enum RegionCmd {
     LoadDialog,
     Save(PathBuf),
     SaveDialog,
+}
+
+/// What the user can do with a batch's review queue.
+#[derive(Debug, Clone, PartialEq)]
+pub enum QueueCmd {
+    /// Read a batch's output folder and open its first clip (or the clip folder named).
+    OpenBatch(PathBuf),
+    OpenBatchDialog,
+    /// The next (true) or previous clip (failed ones passed over when they are skipped).
+    Step(bool),
+    /// Open the clip at this position.
+    Go(usize),
+    SkipFailed(bool),
+    TogglePanel,
+    Close,
 }
 
 /// What the lanes panel asks for.

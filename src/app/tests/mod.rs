@@ -10,6 +10,7 @@ mod lanes;
 mod objects;
 mod picture;
 mod project;
+mod queue;
 mod regions;
 mod rerun_view;
 mod results;

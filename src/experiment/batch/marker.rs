@@ -154,6 +154,19 @@ pub struct ClipResult {
     pub scores: Option<Scores>,
 }
 
+/// The files a clip was run with, as absolute paths (what the app's review queue opens).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunFiles {
+    /// The video file or image folder.
+    pub source: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gt: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lines: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roi: Option<String>,
+}
+
 /// `done.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Done {
@@ -161,6 +174,9 @@ pub struct Done {
     pub fingerprint: String,
     pub inputs: serde_json::Value,
     pub result: ClipResult,
+    /// The files it was run with (absent in markers written before they were recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub files: Option<RunFiles>,
 }
 
 /// `failed.json`.
@@ -173,6 +189,9 @@ pub struct Failed {
     /// What the run gave before it failed (a clip whose decoding stopped early).
     #[serde(default)]
     pub result: Option<ClipResult>,
+    /// The files it was run with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub files: Option<RunFiles>,
 }
 
 /// What a clip's folder holds.
@@ -263,6 +282,7 @@ mod tests {
                 lines: vec![],
                 scores: None,
             },
+            files: None,
         }
     }
 
@@ -283,6 +303,7 @@ mod tests {
             fingerprint: None,
             error: "bad".into(),
             result: None,
+            files: None,
         };
         finish_failed(out.path(), "a", &t, &failed).unwrap();
         assert_eq!(read_state(out.path(), "a"), State::Failed(failed));

@@ -1,6 +1,7 @@
 //! Many clips in one run (`trafficscope batch`): which clips a folder or a manifest names
 //! ([`clips`]), each clip's output folder with its completion marker and the fingerprint of its
-//! inputs ([`marker`]), and the summary of all clips ([`summary`]).
+//! inputs ([`marker`]), the summary of all clips ([`summary`]), and a batch's outputs read back
+//! for review ([`review`]: the app's review queue).
 //!
 //! The per-clip work is `track`'s; what lives here is the policy around it: the clips in a
 //! stable order, every N-th of them for a shard ([`Shard`]), a folder name per clip that is
@@ -10,7 +11,8 @@
 
 pub mod clips;
 pub mod marker;
+pub mod review;
 pub mod summary;
 
 pub use clips::{Clip, Shard};
-pub use marker::{ClipResult, Done, Failed, Fingerprint, State};
+pub use marker::{ClipResult, Done, Failed, Fingerprint, RunFiles, State};
