@@ -124,7 +124,7 @@ fn queue_contents_ui(
     ui.horizontal(|ui| {
         ui.heading("Review queue");
         if ui
-            .small_button("✕")
+            .small_button("Close")
             .on_hover_text("close the review queue")
             .clicked()
         {
@@ -145,14 +145,14 @@ fn queue_contents_ui(
     ui.horizontal(|ui| {
         let prev = st.step(false);
         let next = st.step(true);
-        let b = ui.add_enabled(prev.is_some(), egui::Button::new("◀ Previous"));
+        let b = ui.add_enabled(prev.is_some(), egui::Button::new("< Previous"));
         if b.on_hover_text("the previous clip (Page Up)").clicked() {
             push(cmds, QueueCmd::Step(false));
         }
         if let Some(k) = st.current {
             ui.label(format!("{} of {}", k + 1, review.clips.len()));
         }
-        let b = ui.add_enabled(next.is_some(), egui::Button::new("Next ▶"));
+        let b = ui.add_enabled(next.is_some(), egui::Button::new("Next >"));
         if b.on_hover_text("the next clip (Page Down)").clicked() {
             push(cmds, QueueCmd::Step(true));
         }
@@ -213,7 +213,7 @@ fn current_ui(c: &ReviewClip, clip_path: Option<&Path>, ui: &mut egui::Ui) {
         ));
         for l in &r.lines {
             ui.label(format!(
-                "line {}: {} crossings ({} +, {} −)",
+                "line {}: {} crossings ({} +, {} -)",
                 l.name, l.total, l.positive, l.negative
             ));
         }

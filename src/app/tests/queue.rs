@@ -158,7 +158,11 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     assert_eq!(c.ground_truth_path, Some(d.join("south-gt.txt")));
     assert!(c.ground_truth.as_ref().is_some_and(|g| g.objects.len() > 2));
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
-    h.get_by_label_contains("MOTA ");
+    // Its row shows its score, as the summary has it.
+    let scores = h.state().queue.clip(1).and_then(|c| c.result.as_ref()?.scores);
+    let mota = scores.and_then(|s| s.mota).expect("south was scored");
+    assert!(summary.contains(&format!("{mota:.4}")), "{summary}");
+    h.get_by_label(&format!("MOTA {mota:.3}"));
 
     // Page Down again: the failed clip is skipped, so this is the last one.
     h.key_press(Key::PageDown);
