@@ -68,14 +68,14 @@ impl QueueState {
     }
 }
 
-/// "12 objects", "MOTA 0.612" (else the detection F1), for a row.
+/// "12" (objects), "0.612" (MOTA; else "F1 0.850", the detection F1), for a row.
 fn counts_and_score(c: &ReviewClip) -> (String, String) {
     let Some(r) = &c.result else {
         return (String::new(), String::new());
     };
     let score = match r.scores {
         Some(s) => match s.mota {
-            Some(m) => format!("MOTA {m:.3}"),
+            Some(m) => format!("{m:.3}"),
             None => format!("F1 {:.3}", s.detection_f1),
         },
         None => String::new(),
@@ -169,7 +169,7 @@ fn queue_contents_ui(
             ui.strong("clip");
             ui.strong("status");
             ui.strong("objects");
-            ui.strong("score");
+            ui.strong("MOTA");
             ui.end_row();
             for (i, c) in review.clips.iter().enumerate() {
                 let here = st.current == Some(i);

@@ -36,18 +36,11 @@ impl TrafficscopeApp {
     pub(crate) fn open_batch(&mut self, path: &Path) {
         match review::read(path) {
             Ok((r, at)) => {
-                let n = r.clips.len();
                 self.queue.review = Some(r);
                 self.queue.current = None;
                 self.queue.open = true;
                 if let Some(i) = at.or_else(|| self.queue.first()) {
                     self.open_queue_clip(i);
-                }
-                if self.error.is_none() {
-                    self.notice = Some(format!(
-                        "Reviewing the batch {} ({n} clips): Page Down / Page Up for the next / previous clip.",
-                        path.display()
-                    ));
                 }
             }
             Err(e) => self.error = Some(format!("Cannot open the batch: {e}")),
@@ -119,15 +112,6 @@ impl TrafficscopeApp {
         self.load_batch_files(&c, &mut problems);
         problems.extend(failed);
         self.error = (!problems.is_empty()).then(|| problems.join(" "));
-        if self.error.is_none() {
-            let n = self.queue.review.as_ref().map_or(0, |r| r.clips.len());
-            self.notice = Some(format!(
-                "Clip {} of {n} of the batch: {} ({}); its results in magenta.",
-                i + 1,
-                c.name,
-                c.status.name()
-            ));
-        }
     }
 
     /// The clip's ground truth, lines and results from the batch, onto the clip just opened.
@@ -156,6 +140,11 @@ impl TrafficscopeApp {
             )),
         }
         problems.extend(self.error.take());
+        // The evaluation window the batch scored (its ground truth's frames it processed), so
+        // that the evaluation window gives the summary's scores.
+        if let Some(s) = c.result.as_ref().and_then(|r| r.scores) {
+            self.eval.asked = Some((s.first, s.last));
+        }
     }
 
     /// No clip open (its unsaved labels saved first, or kept in a recovery file).

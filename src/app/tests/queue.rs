@@ -159,10 +159,28 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     assert!(c.ground_truth.as_ref().is_some_and(|g| g.objects.len() > 2));
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     // Its row shows its score, as the summary has it.
-    let scores = h.state().queue.clip(1).and_then(|c| c.result.as_ref()?.scores);
+    let scores = h
+        .state()
+        .queue
+        .clip(1)
+        .and_then(|c| c.result.as_ref()?.scores);
     let mota = scores.and_then(|s| s.mota).expect("south was scored");
     assert!(summary.contains(&format!("{mota:.4}")), "{summary}");
-    h.get_by_label(&format!("MOTA {mota:.3}"));
+    h.get_by_label(&format!("{mota:.3}"));
+    // The evaluation window scores the batch's results as the batch did.
+    h.key_press(Key::E);
+    h.run_steps(3);
+    h.get_by_label_contains("Scoring the results");
+    let r = super::support::report(h.state_mut())
+        .cloned()
+        .unwrap()
+        .unwrap();
+    assert!(
+        (r.clear.mota - mota).abs() < 1e-9,
+        "{} vs {mota}",
+        r.clear.mota
+    );
+    h.key_press(Key::E);
 
     // Page Down again: the failed clip is skipped, so this is the last one.
     h.key_press(Key::PageDown);
