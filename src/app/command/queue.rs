@@ -93,6 +93,9 @@ impl TrafficscopeApp {
             .clone()
             .map(|p| (p, format!("the batch's, from {}", done_json.display())));
         self.error = None;
+        // No lines of the clip before: the clip's own (its project's), then the batch's.
+        self.lines.lines.clear();
+        self.lines.changed();
         self.open(&c.source);
         self.open_with = None;
         let opened = self

@@ -157,6 +157,10 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     );
     assert_eq!(c.ground_truth_path, Some(d.join("south-gt.txt")));
     assert!(c.ground_truth.as_ref().is_some_and(|g| g.objects.len() > 2));
+    assert!(
+        h.state().lines.lines.is_empty(),
+        "no lines of the clip before"
+    );
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     // Its row shows its score, as the summary has it.
     let scores = h
