@@ -159,9 +159,12 @@ fn summary_rows(path: &Path, text: &str) -> Result<Vec<SummaryRow>> {
     Ok(rows)
 }
 
+/// A CSV record: the line it starts on, its cells.
+type Record = (usize, Vec<String>);
+
 /// The records of a CSV text with the line each starts on (quotes as RFC 4180, a quoted cell
 /// may hold line breaks); blank lines skipped.
-fn csv_records(text: &str) -> std::result::Result<Vec<(usize, Vec<String>)>, (usize, String)> {
+fn csv_records(text: &str) -> std::result::Result<Vec<Record>, (usize, String)> {
     let mut out = Vec::new();
     let (mut cells, mut cell) = (Vec::new(), String::new());
     let (mut quoted, mut line, mut start) = (false, 1, 1);
