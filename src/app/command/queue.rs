@@ -105,9 +105,13 @@ impl TrafficscopeApp {
         if !opened {
             let e = self.error.take().unwrap_or_default();
             self.close_clip();
-            self.error = Some(match failed {
-                Some(f) => format!("{f}. {e}"),
-                None => format!("{}: {e}", c.name),
+            // A clip that failed in the batch says why once (its opening fails alike).
+            self.error = Some(match c.status {
+                Status::Failed => format!(
+                    "{} failed in the batch, and does not open here: {}",
+                    c.name, c.error
+                ),
+                _ => format!("{}: {e}", c.name),
             });
             return;
         }
