@@ -209,6 +209,12 @@ mod tests {
             Some(Command::Open(a)) => assert_eq!(a.class.as_deref(), Some("pedestrian")),
             other => panic!("{other:?}"),
         }
+        // A batch's results: --batch DIR, not with a clip.
+        match Cli::try_parse_from(["trafficscope", "open", "--batch", "out"]).map(|c| c.command) {
+            Ok(Some(Command::Open(a))) => assert_eq!(a.batch, Some("out".into())),
+            other => panic!("{other:?}"),
+        }
+        assert!(Cli::try_parse_from(["trafficscope", "open", "v.avi", "--batch", "out"]).is_err());
         // Subcommands still work.
         assert!(matches!(
             Cli::try_parse_from(["trafficscope", "params"])
