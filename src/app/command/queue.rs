@@ -95,6 +95,7 @@ impl TrafficscopeApp {
         self.error = None;
         // No lines of the clip before: the clip's own (its project's), then the batch's.
         self.lines.lines.clear();
+        self.lines.message = None;
         self.lines.changed();
         self.open(&c.source);
         self.open_with = None;
