@@ -4,6 +4,7 @@
 //!
 //!     cargo run --release --example generalisation -- [--data DIR] [--presets default,paper]
 //!         [--variants NAME,…] [--clips pets,highway,ngsim] [--json OUT.json] [--write-variants DIR]
+//!         [--set KEY=VALUE,…]
 //!
 //! Clips and scores: PETS S2L1 (`vtest.avi`, `gt.txt` frames 1–400: MOTA, IDF1, detection F1),
 //! the CDnet highway (`input/`, boxes of the `groundtruth/` masks over `temporalROI.txt`:
@@ -165,6 +166,12 @@ fn main() -> Result<()> {
         .filter(|v| wanted_variants.is_empty() || wanted_variants.contains(&v.name))
         .collect();
     let clips = clips(&data, &list("--clips"))?;
+    // `--set key=value,…`: numeric parameters over every preset (trying a change).
+    let mut sets: Vec<(String, f64)> = Vec::new();
+    for kv in list("--set") {
+        let (k, v) = kv.split_once('=').context("--set takes key=value")?;
+        sets.push((k.to_string(), v.parse().context("--set: a number")?));
+    }
     let write_dir = opt("--write-variants").map(PathBuf::from);
     let mut table: BTreeMap<String, serde_json::Value> = BTreeMap::new();
     println!("| clip | variant | preset | MOTA | IDF1 | F1 | precision | recall | notes |");
@@ -177,7 +184,10 @@ fn main() -> Result<()> {
             let gt = v.ground_truth(&clip.gt, clip.name);
             let window = window_of(v, clip.window)?;
             for preset in &presets {
-                let params = Params::preset(preset)?;
+                let mut params = Params::preset(preset)?;
+                for (k, v) in &sets {
+                    params.set(k, *v)?;
+                }
                 let source = VariantSource::new(video::open(&clip.source)?, v.clone())?;
                 let (preds, notes) = track(Box::new(source), &params)
                     .with_context(|| format!("{} {} {preset}", clip.name, v.name))?;

@@ -14,7 +14,9 @@ pub const SPEED_REACH: f64 = 2.5;
 /// kept as given.
 pub const REFERENCE_FRAMES_PER_LENGTH: f64 = 6.0;
 /// The closing radius is at most the median blob length over this (a larger element joins
-/// objects side by side), the opening radius at most the length over [`OPEN_PER_LENGTH`].
+/// objects side by side), the opening radius at most the length over [`OPEN_PER_LENGTH`],
+/// rounded down: objects under twice that long are not opened (their masks are thin and
+/// broken, and a 3×3 opening cut far cars down to their lower part).
 pub const CLOSE_PER_LENGTH: f64 = 14.0;
 pub const OPEN_PER_LENGTH: f64 = 28.0;
 /// Share of blobs erased whole by shadow suppression above which it is turned off.
@@ -124,7 +126,13 @@ impl SceneMeasure {
             ("close_radius", CLOSE_PER_LENGTH),
             ("open_radius", OPEN_PER_LENGTH),
         ] {
-            let cap = ((length / per).round() as u32).max(1);
+            // An opening erases what is thinner than its element: objects under twice
+            // OPEN_PER_LENGTH long are not opened at all (their masks are thin and broken).
+            let cap = if key == "open_radius" {
+                (length / per).floor() as u32
+            } else {
+                ((length / per).round() as u32).max(1)
+            };
             let (x, y) = match key {
                 "close_radius" => (q.close_radius, q.radii_y().0),
                 _ => (q.open_radius, q.radii_y().1),
@@ -297,6 +305,24 @@ mod tests {
         let (q, a) = measure(2000.0, 80.0, 3.0, 0.05).adapt(&p);
         assert_eq!(q, p);
         assert!(a.changes.is_empty());
+    }
+
+    #[test]
+    fn objects_shorter_than_twice_the_open_share_are_not_opened() {
+        let p = Params::recommended().at_frame_size(160, 120);
+        assert_eq!(p.open_radius, 1);
+        // Cars of 112 px², 15 px long (the CDnet highway at half the size): no opening.
+        let (q, a) = measure(112.0, 15.0, 0.5, 0.0).adapt(&p);
+        assert_eq!(q.open_radius, 0);
+        assert!(a
+            .changes
+            .iter()
+            .any(|c| c.key == "open_radius" && c.to == 0.0));
+        assert!(q.close_radius >= 1, "closing stays");
+        // 30 px long at 640×480 (NGSIM): opened with radius 1, not 0.
+        let p = Params::recommended().at_frame_size(640, 480);
+        let (q, _) = measure(450.0, 30.0, 3.0, 0.0).adapt(&p);
+        assert_eq!(q.open_radius, 1);
     }
 
     #[test]

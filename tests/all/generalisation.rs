@@ -3,8 +3,9 @@
 //! - the NGSIM US-101 freeway (cars of 26–40 px at about 3 frames per second, COCO boxes
 //!   without identities), read by `eval` directly: the default preset's per-frame detection F1
 //!   at IoU 0.5 holds its measured figure and stays far above the paper's;
-//! - variants of the real clips (a quarter of the frame rate, half the size, darker; the NGSIM
-//!   view darker): the default scores at least the paper's figure minus 0.02 and its own
+//! - variants of the real clips (a quarter of the frame rate, half the size, darker, 1.6 times
+//!   the light, darker with JPEG 20 at half the size; the NGSIM view darker, and darker with
+//!   JPEG 20 at half the size): the default scores at least the paper's figure minus 0.02 and its own
 //!   measured figure minus 0.01;
 //! - `stabilize: auto` decides "off" on every fixed camera and "affine" on the shaken clip of
 //!   `examples/shaken_clip.rs`.
@@ -160,7 +161,7 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         &str,
         f64,
         f64,
-    ); 5] = [
+    ); 7] = [
         (
             "pets",
             d.join("pets2009-s2l1/vtest.avi"),
@@ -176,8 +177,21 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             &highway,
             hw_window,
             "half-size",
-            0.557,
-            0.752,
+            0.706,
+            0.845,
+        ),
+        // Half the light, JPEG 20 and half the size: cars of 10×6 px whose masks are thin and
+        // broken. 0.022 / 0.415 (below the paper's MOTA 0.169) when they were opened with a
+        // 3×3 element: it cut each far car down to its lower part; objects under 56 px long
+        // are no longer opened.
+        (
+            "highway",
+            d.join("cdnet-highway/input"),
+            &highway,
+            hw_window,
+            "darker-jpeg-20-half-size",
+            0.211,
+            0.554,
         ),
         // Half the light: the std floor follows the scene's exposure (0.364 / 0.671 with a
         // floor of 20 grey levels, below the paper's 0.693 / 0.820; 0.829 / 0.908 when it
@@ -216,6 +230,16 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             "darker",
             0.689,
             0.841,
+        ),
+        // The three together: 0.476 when the blobs of its 15 px cars were opened.
+        (
+            "ngsim",
+            d.join("ngsim-us101-seq1/images/test"),
+            &ngsim,
+            FrameRange::new(21, 177).unwrap(),
+            "darker-jpeg-20-half-size",
+            0.293,
+            0.597,
         ),
     ];
     for (clip, source, gt, window, name, mota_floor, f1_floor) in cases {
