@@ -1,11 +1,10 @@
 //! The in-app file chooser, used where the native dialog cannot open: a path field with
 //! completion (Tab, or a click on a suggestion), the recent folders, and a listing of the folder
-//! filtered by extension. One path field holds everything: a path ending in `/` lists that
-//! folder, otherwise its parent with the name as typed.
+//! filtered by extension, and a new folder made in it. One path field holds everything: a path
+//! ending in `/` lists that folder, otherwise its parent with the name as typed.
 
 use super::command::Command;
 use super::dialogs::{Mode, Purpose};
-use super::settings::remember_dir;
 use std::path::{Path, PathBuf};
 
 /// Suggestions shown under the path field.
@@ -31,6 +30,8 @@ pub struct Chooser {
     pub error: Option<String>,
     /// Put the keyboard focus in the path field (when opened, after a completion).
     focus: bool,
+    /// The name field of "New folder", while it is open.
+    pub new_folder: Option<String>,
 }
 
 fn dir_text(p: &Path) -> String {
@@ -67,7 +68,52 @@ impl Chooser {
             listed: None,
             error: None,
             focus: true,
+            new_folder: None,
         }
+    }
+
+    /// Makes the folder named in the "New folder" field inside the folder listed and goes into
+    /// it (keeping the file name typed, for a save); or says why not.
+    pub fn create_folder(&mut self) {
+        let name = self.new_folder.as_deref().unwrap_or("").trim().to_string();
+        let (dir, partial) = self.split();
+        let bad = name.is_empty()
+            || name == "."
+            || name == ".."
+            || name.contains('/')
+            || name.contains(std::path::MAIN_SEPARATOR);
+        let path = dir.join(&name);
+        let refused = if bad {
+            Some("Type a name for the new folder (without /).".to_string())
+        } else if path.exists() {
+            let what = if path.is_dir() { "a folder" } else { "a file" };
+            Some(format!(
+                "There is already {what} named \"{name}\" in {}.",
+                dir.display()
+            ))
+        } else if !trafficscope::files::dir_writable_by_user(&dir) || !dir.is_dir() {
+            Some(format!(
+                "Cannot make a folder in {}: you cannot write there.",
+                dir.display()
+            ))
+        } else {
+            std::fs::create_dir(&path)
+                .err()
+                .map(|e| format!("Cannot make the folder {}: {e}", path.display()))
+        };
+        if let Some(e) = refused {
+            self.error = Some(e);
+            return;
+        }
+        self.text = if self.purpose.mode() == Mode::Save && !partial.is_empty() {
+            path.join(partial).display().to_string()
+        } else {
+            dir_text(&path)
+        };
+        self.listed = None;
+        self.new_folder = None;
+        self.error = None;
+        self.focus = true;
     }
 
     /// The folder listed and the start of a name typed in it.
@@ -218,27 +264,49 @@ fn read_dir(dir: &Path) -> Result<Vec<Entry>, String> {
     Ok(v)
 }
 
-/// The folders offered as shortcuts: recent ones, the clip's, the working folder, home.
-fn shortcut_dirs(recent_dirs: &[PathBuf], clip_path: Option<&Path>) -> Vec<PathBuf> {
+/// The folders offered as shortcuts: recent ones, the clip's, the working folder, home; each
+/// once (a folder reached by two paths is one: they are compared, and shown, canonical), and
+/// only those still there.
+pub fn shortcut_dirs(recent_dirs: &[PathBuf], clip_path: Option<&Path>) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = recent_dirs.to_vec();
     if let Some(d) = clip_path.and_then(|p| p.parent()) {
         v.push(d.to_path_buf());
     }
     v.extend(std::env::current_dir().ok());
     v.extend(std::env::var_os("HOME").map(PathBuf::from));
-    let mut seen = Vec::new();
-    v.retain(|d| {
-        let fresh = !d.as_os_str().is_empty() && !seen.contains(d);
-        seen.push(d.clone());
-        fresh
-    });
-    v
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for d in v {
+        let d = if d.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            d
+        };
+        if let Ok(c) = std::fs::canonicalize(&d) {
+            if c.is_dir() && !seen.contains(&c) {
+                seen.push(c);
+            }
+        }
+    }
+    seen
+}
+
+/// A shortcut's name: the folder's, with its parent's when another shortcut has the same name.
+fn chip_name(d: &Path, dirs: &[PathBuf]) -> String {
+    let name = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned());
+    let Some(n) = name(d) else {
+        return d.display().to_string();
+    };
+    let clash = dirs.iter().filter(|o| name(o).as_ref() == Some(&n)).count() > 1;
+    match d.parent().and_then(name).filter(|_| clash) {
+        Some(parent) => format!("{parent}/{n}"),
+        None => n,
+    }
 }
 
 /// Shows the chooser while one is open; a path accepted queues its command.
 pub fn chooser_ui(
     chooser: &mut Option<Chooser>,
-    recent_dirs: &mut Vec<PathBuf>,
+    recent_dirs: &[PathBuf],
     clip_path: Option<&Path>,
     ui: &mut egui::Ui,
     cmds: &mut Vec<Command>,
@@ -260,15 +328,8 @@ pub fn chooser_ui(
         outcome = Some(None);
     }
     match outcome {
-        Some(Some(p)) => {
-            let dir = if p.is_dir() {
-                p.clone()
-            } else {
-                p.parent().map(Path::to_path_buf).unwrap_or_default()
-            };
-            remember_dir(recent_dirs, dir);
-            cmds.push(Command::Chosen(ch.purpose, p));
-        }
+        // Its folder is remembered where the command is applied (as for the native dialog).
+        Some(Some(p)) => cmds.push(Command::Chosen(ch.purpose, p)),
         Some(None) => {}
         None => *chooser = Some(ch),
     }
@@ -304,10 +365,7 @@ fn body_ui(ch: &mut Chooser, dirs: &[PathBuf], ui: &mut egui::Ui) -> Option<Opti
     ui.horizontal_wrapped(|ui| {
         ui.label("Folders:");
         for d in dirs {
-            let name = d
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| d.display().to_string());
+            let name = chip_name(d, dirs);
             if ui
                 .small_button(name)
                 .on_hover_text(d.display().to_string())
@@ -395,6 +453,7 @@ fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
     let (dir, partial) = ch.split();
     let entries = ch.entries();
     let mut chosen = None;
+    let mut opened = false;
     ui.horizontal(|ui| {
         ui.strong(dir.display().to_string());
         if let Some(up) = std::fs::canonicalize(&dir)
@@ -405,7 +464,12 @@ fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
                 ch.text = dir_text(&up);
             }
         }
+        if ch.new_folder.is_none() && ui.small_button("New folder").clicked() {
+            ch.new_folder = Some(String::new());
+            opened = true;
+        }
     });
+    new_folder_ui(ch, opened, ui);
     let h = (ui.ctx().content_rect().height() * 0.45).clamp(80.0, 320.0);
     egui::ScrollArea::vertical()
         .id_salt("chooser-listing")
@@ -436,4 +500,30 @@ fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
             }
         });
     chosen
+}
+
+/// The "New folder" row: a name, Create (or Enter) and Cancel.
+fn new_folder_ui(ch: &mut Chooser, opened: bool, ui: &mut egui::Ui) {
+    let Some(mut name) = ch.new_folder.take() else {
+        return;
+    };
+    let mut keep = true;
+    ui.horizontal(|ui| {
+        let label = ui.label("Folder name:");
+        let r = ui
+            .add(egui::TextEdit::singleline(&mut name).desired_width(200.0))
+            .labelled_by(label.id);
+        if opened {
+            r.request_focus();
+        }
+        let enter = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        let create = ui.button("Create").clicked() || enter;
+        if ui.button("Cancel").clicked() {
+            keep = false;
+        }
+        ch.new_folder = keep.then(|| name.clone());
+        if create {
+            ch.create_folder();
+        }
+    });
 }

@@ -129,9 +129,16 @@ pub fn data_dir() -> Option<PathBuf> {
     eframe::storage_dir("trafficscope")
 }
 
-/// Where a file is proposed first: beside the clip when the user can write there (for a save),
-/// else the app's data folder (`exports/`); for opening, the clip's folder.
-pub fn start_dir(clip_path: Option<&Path>, purpose: &Purpose) -> PathBuf {
+/// Where a dialog starts: the folder used last (`last_dir`) while it is there (and, for a save,
+/// writable), else the clip's folder; a save the user cannot write there goes to the app's data
+/// folder (`exports/`).
+pub fn start_dir(clip_path: Option<&Path>, last_dir: Option<&Path>, purpose: &Purpose) -> PathBuf {
+    let save = purpose.mode() == Mode::Save;
+    if let Some(d) =
+        last_dir.filter(|d| d.is_dir() && (!save || trafficscope::files::dir_writable_by_user(d)))
+    {
+        return d.to_path_buf();
+    }
     let clip_dir = clip_path
         .and_then(|p| p.parent().map(Path::to_path_buf))
         .filter(|d| !d.as_os_str().is_empty())
@@ -146,8 +153,12 @@ pub fn start_dir(clip_path: Option<&Path>, purpose: &Purpose) -> PathBuf {
 }
 
 /// The path proposed for `purpose`: a folder (opening) or a file in it (saving).
-pub fn proposed_path(clip_path: Option<&Path>, purpose: &Purpose) -> PathBuf {
-    let dir = start_dir(clip_path, purpose);
+pub fn proposed_path(
+    clip_path: Option<&Path>,
+    last_dir: Option<&Path>,
+    purpose: &Purpose,
+) -> PathBuf {
+    let dir = start_dir(clip_path, last_dir, purpose);
     let stem = clip_path
         .and_then(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
         .unwrap_or_else(|| "trafficscope".into());

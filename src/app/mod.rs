@@ -20,6 +20,7 @@ mod motion_plot;
 mod paint;
 pub(crate) mod panels;
 mod params_panel;
+mod popup_guard;
 pub mod project;
 pub(crate) mod regions;
 pub mod settings;
@@ -399,6 +400,7 @@ impl eframe::App for TrafficscopeApp {
         panels::menu_bar_ui(&mut menu, ui, cmds);
         // The banners lie over the frame's top, under the menu bar: they never move it.
         let mut top = ui.available_rect_before_wrap().top();
+        let under_menu_bar = ui.ctx().content_rect().with_min_y(top);
         if let Some(msg) = &self.error {
             top += panels::error_banner_ui(ui, top, msg, cmds);
         }
@@ -456,7 +458,7 @@ impl eframe::App for TrafficscopeApp {
         labels::question_ui(&self.labelling, ui, cmds);
         gt_class::question_ui(&mut self.gt_question, ui, cmds);
         let clip_path = self.clip.as_ref().map(|c| c.path.as_path());
-        let recent_dirs = &mut self.settings.recent_dirs;
+        let recent_dirs = &self.settings.recent_dirs;
         chooser::chooser_ui(&mut self.chooser, recent_dirs, clip_path, ui, cmds);
         if self.chooser.is_some() || self.gt_question.is_some() {
             // A window that opened at the end of a pass shows without waiting for input.
@@ -464,6 +466,7 @@ impl eframe::App for TrafficscopeApp {
                 .request_repaint_after(std::time::Duration::from_millis(150));
         }
         let ctx = ui.ctx().clone();
+        popup_guard::guard_ui(&ctx, under_menu_bar);
         self.popup_was_open = egui::Popup::is_any_open(&ctx);
         self.apply_commands(&ctx);
     }

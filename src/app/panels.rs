@@ -589,44 +589,60 @@ fn objects_ui(
     }
 }
 
+/// The help window's id.
+pub const HELP_WINDOW: &str = "help-window";
+
 pub fn help_ui(ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let mut open = true;
+    // Never larger than the window: what does not fit scrolls (both tables side by side only
+    // where they fit, else one under the other).
+    let room = ui.ctx().content_rect().size() - egui::vec2(24.0, 24.0);
+    let room = room.max(egui::vec2(160.0, 120.0));
+    let side_by_side = room.x >= 1100.0;
     egui::Window::new("Keyboard shortcuts")
+        .id(egui::Id::unique(HELP_WINDOW))
         .open(&mut open)
         .collapsible(false)
         .resizable(false)
         .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+        .max_size(room)
+        .scroll([true, true])
         .show(ui.ctx(), |ui| {
-            ui.horizontal_top(|ui| {
-                egui::Grid::new("shortcuts")
-                    .num_columns(2)
-                    .striped(true)
-                    .show(ui, |ui| {
-                        for (k, what) in SHORTCUTS {
-                            ui.monospace(*k);
-                            ui.label(*what);
-                            ui.end_row();
-                        }
-                    });
-                ui.separator();
+            ui.label("Overlays can also be switched in the View menu.");
+            let labelling = |ui: &mut egui::Ui| {
                 ui.vertical(|ui| {
                     ui.strong("Labelling");
-                    egui::Grid::new("label_shortcuts")
-                        .num_columns(2)
-                        .striped(true)
-                        .show(ui, |ui| {
-                            for (k, what) in super::labels::LABEL_SHORTCUTS {
-                                ui.monospace(*k);
-                                ui.label(*what);
-                                ui.end_row();
-                            }
-                        });
+                    shortcut_grid(ui, "label_shortcuts", super::labels::LABEL_SHORTCUTS);
                 });
-            });
-            ui.label("Overlays can also be switched in the View menu.");
+            };
+            if side_by_side {
+                ui.horizontal_top(|ui| {
+                    shortcut_grid(ui, "shortcuts", SHORTCUTS);
+                    ui.separator();
+                    labelling(ui);
+                });
+            } else {
+                shortcut_grid(ui, "shortcuts", SHORTCUTS);
+                ui.separator();
+                labelling(ui);
+            }
         });
     if !open {
         cmds.push(Command::ToggleHelp);
     }
     let _ = Overlay::Mask;
+}
+
+/// One table of shortcuts: the keys, what they do.
+fn shortcut_grid(ui: &mut egui::Ui, id: &str, rows: &[(&str, &str)]) {
+    egui::Grid::new(id)
+        .num_columns(2)
+        .striped(true)
+        .show(ui, |ui| {
+            for (k, what) in rows {
+                ui.monospace(*k);
+                ui.label(*what);
+                ui.end_row();
+            }
+        });
 }

@@ -83,6 +83,9 @@ pub struct Settings {
     pub recent: Vec<PathBuf>,
     /// Folders files were last chosen in (the in-app chooser's shortcuts), most recent first.
     pub recent_dirs: Vec<PathBuf>,
+    /// The folder of the last file (or the folder) chosen in a file dialog: where the next one
+    /// starts.
+    pub last_dir: Option<PathBuf>,
     pub show_side_panel: bool,
     pub show_params_panel: bool,
     pub show_plot: bool,
@@ -103,6 +106,7 @@ impl Default for Settings {
             last_clip: None,
             recent: Vec::new(),
             recent_dirs: Vec::new(),
+            last_dir: None,
             show_side_panel: true,
             show_params_panel: false,
             show_plot: true,
@@ -131,17 +135,36 @@ impl Settings {
         }
         self.last_clip = Some(p);
     }
+
+    /// A file (or a folder) chosen in a file dialog: its folder is where the next dialog starts,
+    /// and first among the recent folders.
+    pub fn remember_chosen(&mut self, chosen: &std::path::Path) {
+        let dir = if chosen.is_dir() {
+            Some(chosen)
+        } else {
+            chosen.parent()
+        };
+        let Some(dir) = dir.filter(|d| !d.as_os_str().is_empty()) else {
+            return;
+        };
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        self.last_dir = Some(dir.clone());
+        remember_dir(&mut self.recent_dirs, dir);
+    }
 }
 
 /// Recent folders kept.
 pub const MAX_RECENT_DIRS: usize = 8;
 
-/// Puts `dir` first among the recent folders (the in-app chooser's shortcuts).
+/// Puts `dir` first among the recent folders (the in-app chooser's shortcuts), canonical: the
+/// same folder reached by another path is the same entry.
 pub fn remember_dir(recent: &mut Vec<PathBuf>, dir: PathBuf) {
     if dir.as_os_str().is_empty() {
         return;
     }
-    recent.retain(|d| d != &dir);
+    let canonical = |d: &PathBuf| std::fs::canonicalize(d).unwrap_or_else(|_| d.clone());
+    let dir = canonical(&dir);
+    recent.retain(|d| canonical(d) != dir);
     recent.insert(0, dir);
     recent.truncate(MAX_RECENT_DIRS);
 }

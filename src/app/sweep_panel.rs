@@ -211,7 +211,9 @@ fn plot_ui(
         .x_axis_label(s.param.clone())
         .y_axis_label(s.score.name())
         .show(ui, |p| {
-            if let Some(c) = p.pointer_coordinate() {
+            // The pointer's last position is known wherever it is: only over the plot is a
+            // point hovered.
+            if let Some(c) = p.pointer_coordinate().filter(|_| p.response().hovered()) {
                 hover = nearest(c.x).map(|r| (r.value, s.score.of(r)));
             }
             p.line(egui_plot::Line::new(s.score.name(), points.clone()));
@@ -226,15 +228,23 @@ fn plot_ui(
                 }
             }
         });
-    // The readout of the value under the pointer (else the current one).
-    let readout = hover.or_else(|| nearest(current).map(|r| (r.value, s.score.of(r))));
+    // The readout of the value under the pointer, else the current value's (when it was swept).
+    let at_current = || {
+        nearest(current)
+            .filter(|r| (r.value - current).abs() <= 1e-9 * current.abs().max(1.0))
+            .map(|r| (r.value, s.score.of(r)))
+    };
+    let (readout, what) = match hover {
+        Some(h) => (Some(h), ""),
+        None => (at_current(), "current: "),
+    };
     if let Some((v, Some(y))) = readout {
         let y = if y.fract() == 0.0 {
             format!("{y:.0}")
         } else {
             format!("{y:.3}")
         };
-        ui.label(format!("{} = {v}: {} {y}", s.param, s.score.name()));
+        ui.label(format!("{what}{} = {v}: {} {y}", s.param, s.score.name()));
     }
     ui.weak("Click the plot to use the nearest value.");
     if let Some(v) = pick {

@@ -183,8 +183,8 @@ fn counts_plot_ui(
             .collect()
     };
     // The legend is a line of text above (never over the first frames); the plot is as wide as
-    // the slider below, with no y axis and no side margins, so that a frame is where the
-    // slider has it.
+    // the slider below, with no y axis beside it and no side margins, so that a frame is where
+    // the slider has it; its whole counts are written inside, at the left edge.
     let color = |c: Class| {
         let col = theme::class_color(c);
         if stale {
@@ -211,7 +211,11 @@ fn counts_plot_ui(
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
-        .show_axes([true, false]);
+        .show_axes([true, false])
+        // Whole counts only: the grid's lines at integers, labelled inside the plot (below).
+        .y_grid_spacer(count_marks)
+        .show_x(false)
+        .show_y(false);
     let resp = plot.show(ui, |p| {
         for (i, c) in Class::ALL.iter().enumerate() {
             p.line(egui_plot::Line::new(format!("{c}s in frame"), series(i)).color(color(*c)));
@@ -221,11 +225,74 @@ fn counts_plot_ui(
             seek = p.pointer_coordinate().map(|c| c.x);
         }
     });
-    let _ = resp;
+    count_labels(ui, &resp.transform);
+    // The counts of the frame under the pointer.
+    if let Some(pos) = resp.response.hover_pos() {
+        let k = resp.transform.value_from_position(pos).x.round().max(1.0) as usize;
+        if let Some(fc) = store.frame_counts.get(k - 1) {
+            let n = |i: usize, one: &str| {
+                let v = fc.visible[i];
+                format!("{v} {one}{}", if v == 1 { "" } else { "s" })
+            };
+            let text = format!(
+                "frame {k}: {}, {}, {}",
+                n(0, "car"),
+                n(1, "bike"),
+                n(2, "pedestrian")
+            );
+            resp.response.on_hover_text_at_pointer(text);
+        }
+    }
     if let Some(x) = seek {
         cmds.push(Command::GoTo(
             (x.round().max(1.0) as usize).min(frame_count),
         ));
+    }
+}
+
+/// The counts plot's grid: whole counts, a step of 1, 2, 5, 10, … so that at most four lines
+/// show.
+fn count_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let top = input.bounds.1.max(1.0);
+    let step = [1.0, 2.0, 5.0]
+        .into_iter()
+        .flat_map(|m| (0..6).map(move |e| m * 10f64.powi(e)))
+        .filter(|s| top / s <= 4.0)
+        .fold(f64::INFINITY, f64::min);
+    let step = if step.is_finite() { step } else { top };
+    (0..)
+        .map(|i| f64::from(i) * step)
+        .take_while(|v| *v <= top)
+        .map(|value| egui_plot::GridMark {
+            value,
+            step_size: step,
+        })
+        .collect()
+}
+
+/// The y values of the grid, written inside the plot at its left edge (a y axis beside the plot
+/// would move it off the slider's frames).
+fn count_labels(ui: &egui::Ui, t: &egui_plot::PlotTransform) {
+    let (frame, b) = (*t.frame(), t.bounds());
+    let input = egui_plot::GridInput {
+        bounds: (b.min()[1], b.max()[1]),
+        base_step_size: 1.0,
+    };
+    let painter = ui.painter().with_clip_rect(frame);
+    let font = egui::FontId::proportional(10.0);
+    for m in count_marks(input) {
+        let y = t.position_from_point_y(m.value);
+        if y < frame.top() + 5.0 || y > frame.bottom() - 2.0 {
+            continue;
+        }
+        let pos = egui::pos2(frame.left() + 2.0, y);
+        painter.text(
+            pos,
+            egui::Align2::LEFT_CENTER,
+            format!("{}", m.value),
+            font.clone(),
+            theme::MUTED,
+        );
     }
 }
 

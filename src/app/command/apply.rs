@@ -84,6 +84,7 @@ impl TrafficscopeApp {
             Command::DismissNotice => self.notice = None,
             Command::GroundTruthClass(p, c, remember) => self.answer_class(&p, c, remember),
             Command::Chosen(purpose, p) => {
+                self.settings.remember_chosen(&p);
                 let c = self.chosen(purpose, p);
                 self.apply_command(c, ctx);
             }

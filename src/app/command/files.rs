@@ -22,7 +22,8 @@ impl TrafficscopeApp {
     /// the command it leads to is queued once one is chosen.
     pub(crate) fn choose(&mut self, purpose: Purpose) {
         let clip_path = self.clip.as_ref().map(|c| c.path.as_path());
-        let proposed = dialogs::proposed_path(clip_path, &purpose);
+        let last_dir = self.settings.last_dir.as_deref();
+        let proposed = dialogs::proposed_path(clip_path, last_dir, &purpose);
         if !self.builtin_file_dialog {
             match dialogs::native_choice(&purpose, &proposed) {
                 Ok(Some(p)) => return self.command(Command::Chosen(purpose, p)),

@@ -7,6 +7,7 @@ mod follow;
 mod frame_stays;
 mod labels;
 mod lanes;
+mod last_edges;
 mod objects;
 mod picture;
 mod project;
