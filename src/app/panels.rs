@@ -599,6 +599,8 @@ pub fn help_ui(ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
     let room = ui.ctx().content_rect().size() - egui::vec2(24.0, 24.0);
     let room = room.max(egui::vec2(160.0, 120.0));
     let side_by_side = room.x >= 1100.0;
+    // As wide as the tables want (their descriptions wrap in a narrower window).
+    let width = room.x.min(if side_by_side { 1100.0 } else { 760.0 });
     egui::Window::new("Keyboard shortcuts")
         .id(egui::Id::unique(HELP_WINDOW))
         .open(&mut open)
@@ -606,7 +608,8 @@ pub fn help_ui(ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
         .resizable(false)
         .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
         .max_size(room)
-        .scroll([true, true])
+        .min_width(width)
+        .scroll([false, true])
         .show(ui.ctx(), |ui| {
             ui.label("Overlays can also be switched in the View menu.");
             let labelling = |ui: &mut egui::Ui| {
@@ -641,7 +644,7 @@ fn shortcut_grid(ui: &mut egui::Ui, id: &str, rows: &[(&str, &str)]) {
         .show(ui, |ui| {
             for (k, what) in rows {
                 ui.monospace(*k);
-                ui.label(*what);
+                ui.add(egui::Label::new(*what).wrap());
                 ui.end_row();
             }
         });

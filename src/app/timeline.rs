@@ -280,19 +280,18 @@ fn count_labels(ui: &egui::Ui, t: &egui_plot::PlotTransform) {
     };
     let painter = ui.painter().with_clip_rect(frame);
     let font = egui::FontId::proportional(10.0);
-    for m in count_marks(input) {
+    // Zero is the plot's floor; the values above it are labelled, each on a dark chip so that
+    // it reads over the lines.
+    for m in count_marks(input).into_iter().filter(|m| m.value > 0.0) {
         let y = t.position_from_point_y(m.value);
-        if y < frame.top() + 5.0 || y > frame.bottom() - 2.0 {
+        if y < frame.top() + 5.0 || y > frame.bottom() - 5.0 {
             continue;
         }
-        let pos = egui::pos2(frame.left() + 2.0, y);
-        painter.text(
-            pos,
-            egui::Align2::LEFT_CENTER,
-            format!("{}", m.value),
-            font.clone(),
-            theme::MUTED,
-        );
+        let galley = painter.layout_no_wrap(format!("{}", m.value), font.clone(), theme::MUTED);
+        let at = egui::pos2(frame.left() + 2.0, y - galley.size().y / 2.0);
+        let chip = egui::Rect::from_min_size(at, galley.size()).expand(1.0);
+        painter.rect_filled(chip, 2.0, theme::STATUS_BG);
+        painter.galley(at, galley, theme::MUTED);
     }
 }
 

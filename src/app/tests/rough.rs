@@ -435,7 +435,8 @@ fn the_sweep_plot_reads_out_the_value_under_the_pointer() {
     h.hover_at(egui::pos2(r.min.x + 50.0, r.min.y - 80.0));
     h.run_steps(3);
     h.get_by_label_contains("car_max_ratio = 0.6: objects counted");
-    h.hover_at(egui::pos2(r.min.x + 330.0, r.min.y - 80.0));
+    // (Inside the plot: off it, the readout goes back to the current value.)
+    h.hover_at(egui::pos2(r.min.x + 300.0, r.min.y - 80.0));
     h.run_steps(3);
     h.get_by_label_contains("car_max_ratio = 1.4: objects counted");
 }
