@@ -259,7 +259,11 @@ mod tests {
         let blob = |k: usize| {
             let p = person(k);
             let extra = [0.0, 6.0, 12.0][k % 3];
-            let x = if k % 2 == 0 { p.x - extra } else { p.x };
+            let x = if k.is_multiple_of(2) {
+                p.x - extra
+            } else {
+                p.x
+            };
             BBox::new(x, p.y, p.w + extra, p.h)
         };
         let p = SmoothParams {

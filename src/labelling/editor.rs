@@ -997,7 +997,7 @@ mod tests {
         let truth = |f: usize| BBox::new(2.0 * f as f64, 50.0, 20.0, 40.0);
         let blob = |f: usize| {
             let t = truth(f);
-            let jitter = if f % 2 == 0 { 1.0 } else { -1.0 };
+            let jitter = if f.is_multiple_of(2) { 1.0 } else { -1.0 };
             BBox::new(t.x + 28.0 + jitter, t.y, t.w * 1.2, t.h)
         };
         let cand = Candidate {
