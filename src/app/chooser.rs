@@ -324,7 +324,8 @@ pub fn chooser_ui(
     });
     // Closed by Cancel or Escape, not by a click beside it.
     let escape = modal.is_top_modal && ui.input(|i| i.key_pressed(egui::Key::Escape));
-    if escape && outcome.is_none() {
+    // Escape closes the "New folder" field first, then the chooser.
+    if escape && outcome.is_none() && ch.new_folder.take().is_none() {
         outcome = Some(None);
     }
     match outcome {

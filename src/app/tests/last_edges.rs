@@ -243,6 +243,11 @@ fn the_chooser_makes_a_new_folder_and_says_why_it_cannot() {
         "{error:?}"
     );
     assert!(!ro.join("sub").exists());
+    // Escape closes the name field, not the chooser.
+    h.key_press(Key::Escape);
+    h.run_steps(2);
+    assert!(h.query_by_label("Folder name:").is_none());
+    assert!(h.state().chooser.is_some(), "the chooser stays");
     // Into the new folder, and saved there.
     retype(&mut h, "Path:", &made.join("p.json").display().to_string());
     h.get_by_label("Save").click();
