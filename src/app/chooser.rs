@@ -325,8 +325,12 @@ pub fn chooser_ui(
     // Closed by Cancel or Escape, not by a click beside it.
     let escape = modal.is_top_modal && ui.input(|i| i.key_pressed(egui::Key::Escape));
     // Escape closes the "New folder" field first, then the chooser.
-    if escape && outcome.is_none() && ch.new_folder.take().is_none() {
-        outcome = Some(None);
+    if escape && outcome.is_none() {
+        if ch.new_folder.take().is_some() {
+            ch.error = None;
+        } else {
+            outcome = Some(None);
+        }
     }
     match outcome {
         // Its folder is remembered where the command is applied (as for the native dialog).
@@ -521,6 +525,7 @@ fn new_folder_ui(ch: &mut Chooser, opened: bool, ui: &mut egui::Ui) {
         let create = ui.button("Create").clicked() || enter;
         if ui.button("Cancel").clicked() {
             keep = false;
+            ch.error = None;
         }
         ch.new_folder = keep.then(|| name.clone());
         if create {

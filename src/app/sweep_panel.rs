@@ -245,6 +245,10 @@ fn plot_ui(
             format!("{y:.3}")
         };
         ui.label(format!("{what}{} = {v}: {} {y}", s.param, s.score.name()));
+    } else {
+        // The readout's line is kept, so that what is below does not jump as the pointer
+        // comes and goes.
+        ui.weak("Point at the plot to read a value.");
     }
     ui.weak("Click the plot to use the nearest value.");
     if let Some(v) = pick {

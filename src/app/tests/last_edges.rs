@@ -96,9 +96,11 @@ fn the_sweep_readout_follows_the_pointer_and_lets_go_when_it_leaves() {
     let hovered = labels_starting(&h, &format!("c = {}: ", c + 0.5));
     assert_eq!(hovered.len(), 1, "the hovered point: {hovered:?}");
     assert!(hovered[0].ends_with(" 30"), "{hovered:?}");
-    // Out of the plot, to its left (over the frame): back to the current value.
+    // Out of the plot, to its left (over the frame): back to the current value, on the same
+    // line (nothing below moves).
     h.hover_at(egui::pos2(200.0, 300.0));
     h.run_steps(3);
+    assert_eq!(h.get_by_label_contains("Click the plot").rect(), hint);
     assert!(labels_starting(&h, &format!("c = {}: ", c - 0.5)).is_empty());
     assert_eq!(
         labels_starting(&h, &current).len(),
@@ -243,11 +245,15 @@ fn the_chooser_makes_a_new_folder_and_says_why_it_cannot() {
         "{error:?}"
     );
     assert!(!ro.join("sub").exists());
-    // Escape closes the name field, not the chooser.
+    // Escape closes the name field (and its message), not the chooser.
     h.key_press(Key::Escape);
     h.run_steps(2);
     assert!(h.query_by_label("Folder name:").is_none());
     assert!(h.state().chooser.is_some(), "the chooser stays");
+    assert_eq!(
+        h.state().chooser.as_ref().and_then(|c| c.error.clone()),
+        None
+    );
     // Into the new folder, and saved there.
     retype(&mut h, "Path:", &made.join("p.json").display().to_string());
     h.get_by_label("Save").click();
