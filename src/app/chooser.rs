@@ -267,7 +267,7 @@ fn read_dir(dir: &Path) -> Result<Vec<Entry>, String> {
 /// The folders offered as shortcuts: recent ones, the clip's, the working folder, home; each
 /// once (a folder reached by two paths is one: they are compared, and shown, canonical), and
 /// only those still there.
-pub fn shortcut_dirs(recent_dirs: &[PathBuf], clip_path: Option<&Path>) -> Vec<PathBuf> {
+fn shortcut_dirs(recent_dirs: &[PathBuf], clip_path: Option<&Path>) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = recent_dirs.to_vec();
     if let Some(d) = clip_path.and_then(|p| p.parent()) {
         v.push(d.to_path_buf());
