@@ -306,3 +306,90 @@ fn auto_stabilisation_decides_off_on_fixed_cameras_and_affine_on_the_shaken_clip
     let (mode, decision) = stabilize::decide(&frames).unwrap();
     assert_eq!(mode, StabilizeKind::Affine, "{decision:?}");
 }
+
+/// A synthetic freeway seen from high above, with exact truth: small (16×8 px at 320×240), fast
+/// (8 px a frame: their own length in 2 frames) dark-grey cars in four lanes, both ways, arriving
+/// all through the clip (on the road during the initialisation too).
+fn small_fast_dark_cars() -> trafficscope::video::synth::SceneSpec {
+    use trafficscope::video::synth::{SceneSpec, SynthObject};
+    let mut objects = Vec::new();
+    for (lane, &(y, vx)) in [(60.0, 8.0), (84.0, 8.0), (150.0, -8.0), (174.0, -8.0)]
+        .iter()
+        .enumerate()
+    {
+        // A car every 9–14 frames per lane, 44 frames to cross the view.
+        let mut start = lane * 3;
+        while start < 260 {
+            let x = if vx > 0.0 { -16.0 } else { 320.0 };
+            objects.push(SynthObject {
+                x,
+                y,
+                w: 16.0,
+                h: 8.0,
+                vx,
+                vy: 0.0,
+                start_frame: start,
+                end_frame: start + 44,
+                color: [58, 62, 66],
+            });
+            start += 9 + (start * 7 + lane * 5) % 6;
+        }
+    }
+    SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 260,
+        objects,
+        noise: 4,
+        seed: 23,
+        jerk: None,
+    }
+}
+
+#[test]
+fn small_fast_dark_cars_are_found_by_the_default_measuring_the_scene() {
+    use trafficscope::ground_truth::{GtBox, GtObject, Label};
+    let spec = small_fast_dark_cars();
+    let mut gt = GroundTruth {
+        clip: None,
+        annotated: Some(FrameRange::new(1, spec.frames).unwrap()),
+        provenance: Some("synthetic".into()),
+        objects: Vec::new(),
+    };
+    for (i, _) in spec.objects.iter().enumerate() {
+        gt.objects.push(GtObject::new(i as u32 + 1, Label::Car));
+    }
+    for k in 0..spec.frames {
+        for (i, b) in spec.truth(k) {
+            gt.objects[i].boxes.push(GtBox::keyframe(k + 1, b));
+        }
+    }
+    gt.objects.retain(|o| !o.boxes.is_empty());
+    gt.normalize().unwrap();
+    // Scored after the paper's 100 initialisation frames.
+    let window = FrameRange::new(121, spec.frames).unwrap();
+    let (dm, di, df) = scores(Box::new(spec.source()), "default", &gt, window);
+    let (pm, pi, pf) = scores(Box::new(spec.source()), "paper", &gt, window);
+    eprintln!("small fast dark cars: default MOTA {dm:.3} IDF1 {di:.3} F1 {df:.3}; paper {pm:.3} {pi:.3} {pf:.3}");
+    assert!(df >= 0.9 && dm >= 0.7, "default MOTA {dm:.3} F1 {df:.3}");
+    for (what, a, b) in [("MOTA", dm, pm), ("IDF1", di, pi), ("F1", df, pf)] {
+        assert!(
+            a >= b - 0.02,
+            "default {what} {a:.3} below the paper's {b:.3} − 0.02"
+        );
+    }
+    // What the scene told the default: smaller blobs, no opening, shorter times (cars cross
+    // their own length in 2 frames). The paper's method finds none of them (its smallest blob
+    // is 200 px², these cars 128 px²).
+    let params = Params::preset("default").unwrap();
+    let (_, summary) =
+        trafficscope::analysis::run::run_to_predictions(Box::new(spec.source()), &params).unwrap();
+    let changes = &summary
+        .scene
+        .expect("the default measures the scene")
+        .changes;
+    let keys: Vec<&str> = changes.iter().map(|c| c.key).collect();
+    for key in ["min_area", "open_radius", "confirm_hits", "max_missed"] {
+        assert!(keys.contains(&key), "{key} not adapted: {keys:?}");
+    }
+}
