@@ -84,19 +84,48 @@ pub fn draw(
         }
         let rect = m.to_screen(&d.bbox);
         painter.rect_stroke(rect, 0.0, Stroke::new(2.0, colour), StrokeKind::Outside);
-        let class = d.class.map_or("?", |c| c.name());
-        // A result's tag: a magenta pill with white text inside its box's bottom-left corner
-        // (bound to it), unlike the pipeline's tags and the labels'.
-        let style = TagStyle {
-            text: egui::Color32::WHITE,
-            rounding: 6.0,
-            ..TagStyle::on(colour, font.clone())
-        };
-        tag(painter, format!("R{} {class}", d.id), &style, |size| {
-            Pos2::new(
-                rect.left() + 1.0,
-                (rect.bottom() - size.y - 1.0).max(rect.top()),
-            )
+        tag(painter, tag_text(d), &tag_style(font), |size| {
+            tag_spot(rect, size)
         });
     }
+}
+
+/// The tags [`draw`] puts on the boxes of a 1-based frame, as id and rectangle: the view
+/// reserves them before it places the pipeline's tags, which then keep clear of them.
+pub fn tag_rects(
+    painter: &Painter,
+    m: &Mapping,
+    f: &ForeignResults,
+    frame: usize,
+    font: &egui::FontId,
+) -> Vec<(u32, egui::Rect)> {
+    let style = tag_style(font);
+    f.at(frame)
+        .map(|d| {
+            let size = super::paint::tag_size(painter, &tag_text(d), &style);
+            let spot = tag_spot(m.to_screen(&d.bbox), size);
+            (d.id, egui::Rect::from_min_size(spot, size))
+        })
+        .collect()
+}
+
+fn tag_text(d: &ground_truth::Detection) -> String {
+    format!("R{} {}", d.id, d.class.map_or("?", |c| c.name()))
+}
+
+/// A result's tag: a magenta pill with white text inside its box's bottom-left corner (bound
+/// to it), unlike the pipeline's tags and the labels'.
+fn tag_style(font: &egui::FontId) -> TagStyle {
+    TagStyle {
+        text: egui::Color32::WHITE,
+        rounding: 6.0,
+        ..TagStyle::on(theme::FOREIGN, font.clone())
+    }
+}
+
+fn tag_spot(rect: egui::Rect, size: egui::Vec2) -> Pos2 {
+    Pos2::new(
+        rect.left() + 1.0,
+        (rect.bottom() - size.y - 1.0).max(rect.top()),
+    )
 }

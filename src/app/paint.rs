@@ -110,6 +110,12 @@ impl TagPlacer {
         }
     }
 
+    /// Takes `rect` for a tag drawn where it must be (bound inside its box): the tags placed
+    /// after it keep clear of it.
+    pub fn reserve(&mut self, id: u32, rect: Rect) {
+        self.placed.push((id, rect));
+    }
+
     /// The top-left corner for a tag of `size` naming `id` by `anchor` (its box on screen), or
     /// `None` when every spot is taken (and `force` is false).
     pub fn place(&mut self, id: u32, anchor: Rect, size: Vec2, force: bool) -> Option<Pos2> {

@@ -134,12 +134,7 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
     let frame = egui::Frame::NONE.fill(theme::VIEW_BG);
     egui::CentralPanel::default().frame(frame).show(ui, |ui| {
         let Some(clip) = app.clip.as_deref_mut() else {
-            ui.centered_and_justified(|ui| {
-                ui.label(
-                    "No clip open. File > Open video…, or drop a video or an image folder here.",
-                );
-            });
-            return;
+            return draw_no_clip(ui);
         };
         update_textures(clip, ui.ctx(), &overlays);
         let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
@@ -188,6 +183,9 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         let blocked = app.press_blocked;
         if response.clicked() && !label_mode && !drawing_tool && !blocked {
             clicked = Some(hovered);
+        }
+        if let (Some(f), true) = (&clip.foreign, overlays.boxes) {
+            reserve_result_tags(&c, f, shown_idx);
         }
         if let Some(r) = record {
             // In label mode only the label's selection is highlighted (never two at once).
@@ -252,6 +250,24 @@ fn draw_loading(painter: &egui::Painter, area: Rect) {
         egui::FontId::proportional(18.0),
         theme::MUTED,
     );
+}
+
+/// The id a result's tag is reserved under among the frame's tags (not an object of ours).
+pub const RESULT_TAG: u32 = u32::MAX - 1;
+
+/// What the view says with no clip open.
+fn draw_no_clip(ui: &mut egui::Ui) {
+    ui.centered_and_justified(|ui| {
+        ui.label("No clip open. File > Open video…, or drop a video or an image folder here.");
+    });
+}
+
+/// The results' tags are bound inside their boxes: reserved before the pipeline's are placed,
+/// which then keep clear of them.
+fn reserve_result_tags(c: &Canvas, f: &super::foreign::ForeignResults, shown_idx: usize) {
+    for (_, r) in super::foreign::tag_rects(c.painter, &c.m, f, shown_idx + 1, &c.font) {
+        c.tags.borrow_mut().reserve(RESULT_TAG, r);
+    }
 }
 
 /// Another tracker's boxes (and trails, with the trajectories overlay).

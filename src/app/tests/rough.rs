@@ -477,6 +477,68 @@ fn tags_never_overlap_and_the_selected_one_shows() {
     );
 }
 
+/// Tags bound to their boxes: another tracker's results drawn over the pipeline's (here the
+/// pipeline's own tracks written out as results, so every result box lies on a pipeline box)
+/// keep their tags inside their boxes, and the pipeline's tags keep clear of them.
+#[test]
+fn the_pipelines_tags_keep_clear_of_the_results_tags() {
+    use std::fmt::Write as _;
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    let (k, n, lines) = {
+        let c = clip(&h);
+        let mut lines = String::new();
+        let mut best = (0, 0);
+        for k in 0..c.info.frame_count {
+            let Some(r) = c.store.record(k) else { continue };
+            for o in &r.objects {
+                let b = o.bbox;
+                let _ = writeln!(
+                    lines,
+                    "{},{},{},{},{},{},1,-1,-1,-1",
+                    k + 1,
+                    o.id,
+                    b.x,
+                    b.y,
+                    b.w,
+                    b.h
+                );
+            }
+            if r.objects.len() > best.1 {
+                best = (k, r.objects.len());
+            }
+        }
+        (best.0, best.1, lines)
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tracks.txt");
+    std::fs::write(&path, lines).unwrap();
+    std::fs::write(dir.path().join("classes.csv"), "id,class,first,last\n").unwrap();
+    h.state_mut().command(Command::OpenResults(path));
+    h.state_mut().command(Command::Time(TimeCommand::Seek(k)));
+    h.step();
+    shown(&mut h);
+    h.run_steps(2);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let tags = clip(&h).tags_drawn.clone();
+    let results: Vec<_> = tags
+        .iter()
+        .filter(|(id, _)| *id == crate::app::view::RESULT_TAG)
+        .collect();
+    assert_eq!(results.len(), n, "every result's tag is reserved: {tags:?}");
+    for (id, a) in tags
+        .iter()
+        .filter(|(id, _)| *id != crate::app::view::RESULT_TAG)
+    {
+        for (_, r) in &results {
+            assert!(
+                !a.shrink(0.5).intersects(r.shrink(0.5)),
+                "the tag of {id} at {a:?} overlaps a result's at {r:?}"
+            );
+        }
+    }
+}
+
 /// Item 6: Shift+drag on a slider moves it in fine steps (a tenth of the pointer's motion).
 #[test]
 fn shift_drag_moves_a_slider_in_fine_steps() {
