@@ -7,7 +7,7 @@
 use super::clip::Clip;
 use super::command::Command;
 pub use super::command::IssueKind;
-use super::paint::{tag, Mapping, TagStyle};
+use super::paint::{tag, tag_size, Mapping, TagPlacer, TagStyle};
 use super::theme;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use std::collections::HashMap;
@@ -239,15 +239,19 @@ pub fn next_issue(st: &EvalState, kind: IssueKind, from: usize, forward: bool) -
     }
 }
 
+/// The id an evaluation outline's tag is placed under among the frame's tags.
+pub const OUTLINE_TAG: u32 = u32::MAX - 2;
+
 /// Highlights the boxes behind this frame's false positives, misses, wrong classes and ID
 /// switches. `results`: another tracker's results are scored (its ids are `R17`, as their tags
-/// say), else the pipeline's tracks.
+/// say), else the pipeline's tracks. Their tags are placed among the frame's others (`tags`).
 pub fn draw_highlights(
     st: &EvalState,
     painter: &egui::Painter,
     m: &Mapping,
     frame: usize,
     results: bool,
+    tags: &std::cell::RefCell<TagPlacer>,
 ) {
     let who = |id: &u32| {
         if results {
@@ -270,9 +274,12 @@ pub fn draw_highlights(
             rounding: 2.0,
             ..TagStyle::on(color, font.clone())
         };
-        tag(painter, text, &style, |_| {
-            Pos2::new(r.left(), r.bottom() + 2.0)
-        });
+        // Placed clear of the frame's other tags (below the outline where it is free), always
+        // shown: an error must not hide behind a tag.
+        let size = tag_size(painter, &text, &style);
+        let spot = tags.borrow_mut().place(OUTLINE_TAG, r, size, true);
+        let below = Pos2::new(r.left(), r.bottom() + 2.0);
+        tag(painter, text, &style, |_| spot.unwrap_or(below));
     };
     for (id, b) in &i.false_positives {
         mark(b, theme::EVAL_FP, format!("FP: {}", who(id)));

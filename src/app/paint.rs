@@ -137,21 +137,38 @@ impl TagPlacer {
                     .iter()
                     .any(|(_, q)| q.shrink(0.5).intersects(rect.shrink(0.5)))
         };
-        let spot = spots.iter().copied().find(free).or_else(|| {
-            force.then(|| {
-                let p = spots[0];
-                Pos2::new(
-                    p.x.clamp(
-                        self.bounds.left(),
-                        (self.bounds.right() - size.x).max(self.bounds.left()),
-                    ),
-                    p.y.clamp(
-                        self.bounds.top(),
-                        (self.bounds.bottom() - size.y).max(self.bounds.top()),
-                    ),
-                )
+        // A tag that must show and has no free spot by its box: the nearest free place above or
+        // below its first spot, stepping by its height (a leader is not drawn: it stays within
+        // a few rows of its box); only then over another tag.
+        let stacked = || {
+            (1..=8).find_map(|k| {
+                let dy = size.y * k as f32;
+                [spots[0].y - dy + size.y, spots[1].y + dy - size.y]
+                    .into_iter()
+                    .map(|y| Pos2::new(spots[0].x, y))
+                    .find(free)
             })
-        })?;
+        };
+        let spot = spots
+            .iter()
+            .copied()
+            .find(free)
+            .or_else(|| force.then(stacked).flatten())
+            .or_else(|| {
+                force.then(|| {
+                    let p = spots[0];
+                    Pos2::new(
+                        p.x.clamp(
+                            self.bounds.left(),
+                            (self.bounds.right() - size.x).max(self.bounds.left()),
+                        ),
+                        p.y.clamp(
+                            self.bounds.top(),
+                            (self.bounds.bottom() - size.y).max(self.bounds.top()),
+                        ),
+                    )
+                })
+            })?;
         self.placed.push((id, Rect::from_min_size(spot, size)));
         Some(spot)
     }

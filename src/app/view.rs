@@ -208,8 +208,8 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         }
         draw_ground_truth_tags(&c, gt_tags);
         if app.eval.open {
-            let results = clip.foreign.is_some();
-            super::eval_panel::draw_highlights(app.eval, &painter, &m, shown_idx + 1, results);
+            let (frame, results) = (shown_idx + 1, clip.foreign.is_some());
+            super::eval_panel::draw_highlights(app.eval, c.painter, &m, frame, results, &c.tags);
         }
         if label_mode {
             super::labels::draw(clip, app.labelling, &painter, &m, shown_idx + 1);
@@ -217,12 +217,8 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         if (label_mode || drawing_tool || regions || !app.lines.lines.is_empty()) && !blocked {
             label_input = Some((response.clone(), m));
         }
-        let status = status_text(
-            clip,
-            shown_idx,
-            label_mode.then_some(app.labelling.new_label),
-        );
-        draw_status(&painter, status, area);
+        let new_label = label_mode.then_some(app.labelling.new_label);
+        draw_status(&painter, status_text(clip, shown_idx, new_label), area);
         clip.hovered = hovered;
         clip.tags_drawn = std::mem::take(&mut c.tags.borrow_mut().placed);
     });

@@ -539,6 +539,52 @@ fn the_pipelines_tags_keep_clear_of_the_results_tags() {
     }
 }
 
+/// Tags bound to their boxes: the evaluation's outline tags ("FP: track 4", "missed: GT 7") are
+/// placed among the frame's other tags, never over one of them.
+#[test]
+fn the_evaluation_outline_tags_keep_clear_of_the_other_tags() {
+    let mut h = harness(bundled(), (1280.0, 800.0));
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    // The frame with the most errors (the bundled clip's ground truth covers 470-700).
+    let issue = {
+        let issues = &h.state().eval.issues.as_ref().expect("issues").1;
+        let n = |i: &trafficscope::eval::FrameIssues| {
+            i.false_positives.len() + i.misses.len() + i.wrong_class.len() + i.id_switches.len()
+        };
+        issues
+            .iter()
+            .max_by_key(|i| n(i))
+            .cloned()
+            .expect("an error")
+    };
+    let errors = issue.false_positives.len()
+        + issue.misses.len()
+        + issue.wrong_class.len()
+        + issue.id_switches.len();
+    h.state_mut()
+        .command(Command::Time(TimeCommand::Seek(issue.frame - 1)));
+    h.step();
+    shown(&mut h);
+    h.run_steps(2);
+    let tags = clip(&h).tags_drawn.clone();
+    let outline = crate::app::eval_panel::OUTLINE_TAG;
+    assert_eq!(
+        tags.iter().filter(|(id, _)| *id == outline).count(),
+        errors,
+        "every outline's tag is placed: {tags:?}"
+    );
+    for (i, (p, a)) in tags.iter().enumerate() {
+        for (q, b) in &tags[i + 1..] {
+            assert!(
+                !a.shrink(0.5).intersects(b.shrink(0.5)),
+                "{p}'s tag {a:?} overlaps {q}'s {b:?}"
+            );
+        }
+    }
+}
+
 /// Item 6: Shift+drag on a slider moves it in fine steps (a tenth of the pointer's motion).
 #[test]
 fn shift_drag_moves_a_slider_in_fine_steps() {
