@@ -4,7 +4,7 @@
 //!
 //!     cargo run --release --example generalisation -- [--data DIR] [--presets default,paper]
 //!         [--variants NAME,…] [--clips pets,highway,ngsim] [--json OUT.json] [--write-variants DIR]
-//!         [--set KEY=VALUE,…]
+//!         [--set KEY=VALUE,…] [--extra STEP:SCALE:GAIN:OFFSET:JPEG,…]
 //!
 //! Clips and scores: PETS S2L1 (`vtest.avi`, `gt.txt` frames 1–400: MOTA, IDF1, detection F1),
 //! the CDnet highway (`input/`, boxes of the `groundtruth/` masks over `temporalROI.txt`:
@@ -161,10 +161,29 @@ fn main() -> Result<()> {
         presets = vec!["default".into(), "paper".into()];
     }
     let wanted_variants = list("--variants");
-    let variants: Vec<Variant> = Variant::suite()
+    let mut variants: Vec<Variant> = Variant::suite()
         .into_iter()
         .filter(|v| wanted_variants.is_empty() || wanted_variants.contains(&v.name))
         .collect();
+    // `--extra STEP:SCALE:GAIN:OFFSET:JPEG,…` (JPEG 0 = none): variants beyond the suite's.
+    for spec in list("--extra") {
+        let f: Vec<&str> = spec.split(':').collect();
+        anyhow::ensure!(
+            f.len() == 5,
+            "--extra takes STEP:SCALE:GAIN:OFFSET:JPEG, not {spec}"
+        );
+        let q: i32 = f[4].parse()?;
+        let v = Variant {
+            name: spec.clone(),
+            step: f[0].parse()?,
+            scale: f[1].parse()?,
+            gain: f[2].parse()?,
+            offset: f[3].parse()?,
+            jpeg_quality: (q > 0).then_some(q),
+        };
+        v.check()?;
+        variants.push(v);
+    }
     let clips = clips(&data, &list("--clips"))?;
     // `--set key=value,…`: numeric parameters over every preset (trying a change).
     let mut sets: Vec<(String, f64)> = Vec::new();
