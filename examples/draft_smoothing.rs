@@ -16,7 +16,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use trafficscope::analysis::smooth::SmoothParams;
-use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, Request};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange};
 use trafficscope::labelling::{self, Candidate};
@@ -71,17 +71,8 @@ fn main() -> anyhow::Result<()> {
     let params = trafficscope::Params::preset(&preset)?;
     let h = AnalysisHandle::start(Request::clip(video.clone()), params, || {});
     let mut store = AnalysisStore::default();
-    let mut done = false;
-    while !done {
-        for ev in h.drain() {
-            if let AnalysisEvent::Failed(e) = &ev {
-                anyhow::bail!("analysis failed: {e}");
-            }
-            done |= matches!(ev, AnalysisEvent::Finished { .. });
-            store.apply(ev);
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    h.wait_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("analysis failed: {e}"))?;
     let n: usize = truth.values().map(Vec::len).sum();
     println!(
         "frames {w} of {} ({preset} preset): {n} truth boxes",

@@ -61,7 +61,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use trafficscope::analysis::smooth::SmoothParams;
-use trafficscope::analysis::{AnalysisEvent, AnalysisHandle, AnalysisStore, Request};
+use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
 use trafficscope::labelling::{self, Editor};
@@ -987,17 +987,8 @@ fn main() -> anyhow::Result<()> {
     let params = trafficscope::Params::preset(&preset)?;
     let h = AnalysisHandle::start(Request::clip(video.clone()), params, || {});
     let mut store = AnalysisStore::default();
-    let mut done = false;
-    while !done {
-        for ev in h.drain() {
-            if let AnalysisEvent::Failed(e) = &ev {
-                anyhow::bail!("analysis failed: {e}");
-            }
-            done |= matches!(ev, AnalysisEvent::Finished { .. });
-            store.apply(ev);
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    h.wait_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("analysis failed: {e}"))?;
     let mut failed = Vec::new();
     for w in windows {
         failed.extend(one_window(&video, &gt, &store, &clip, w, out.as_deref())?);

@@ -123,12 +123,7 @@ fn batch_runs_a_folder_skips_what_is_done_reruns_on_a_change_and_survives_a_bad_
     assert!(out.join("random/failed.json").is_file());
     assert!(!out.join("random/done.json").exists());
     assert!(out.join("summary.md").is_file());
-    let leftovers: Vec<String> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
-    assert!(leftovers.is_empty(), "{leftovers:?}");
+    assert_no_leftovers(&out);
 
     // The per-clip outputs are track's, byte for byte.
     let single = dir.path().join("single");
@@ -383,6 +378,16 @@ fn assert_same_outputs(a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u
     }
 }
 
+/// No staging folder (`.NAME.partial`) or other hidden file is left in a batch's output.
+fn assert_no_leftovers(out: &Path) {
+    let leftovers: Vec<String> = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
 fn done_clips(out: &Path) -> usize {
     std::fs::read_dir(out)
         .map(|d| {
@@ -451,12 +456,7 @@ fn a_batch_killed_half_way_and_restarted_or_run_in_concurrent_shards_writes_what
         "what was done is skipped: {st:?}"
     );
     assert_same_outputs(&outputs(&killed), &reference, "killed and restarted");
-    let leftovers: Vec<String> = std::fs::read_dir(&killed)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
-    assert!(leftovers.is_empty(), "{leftovers:?}");
+    assert_no_leftovers(&killed);
 
     // Two shards at once into one folder (what GNU parallel or a job array does).
     let sharded = dir.path().join("sharded");

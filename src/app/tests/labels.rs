@@ -2,7 +2,7 @@
 //! the bundled clip with pointer and key events and asserts on the resulting ground truth, the
 //! label file on disk, or the exported table.
 
-use super::support::{analysed, app_harness, bundled, clip, step_until};
+use super::support::{analysed, app_harness, bundled, clip, editor, editor_mut, step_until};
 use crate::app::eval_panel::IssueKind;
 use crate::app::labels::{LabelCmd, Resolution};
 use crate::app::*;
@@ -70,10 +70,6 @@ fn drag(h: &mut Harness<'static, TrafficscopeApp>, from: (f32, f32), to: (f32, f
         h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
     }
     h.step();
-}
-
-fn editor<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h trafficscope::labelling::Editor {
-    &clip(h).labels.as_ref().expect("labels").editor
 }
 
 fn near(a: f64, b: f64) -> bool {
@@ -221,15 +217,7 @@ fn ctrl_shift_i_straightens_every_draft_and_leaves_them_drafts() {
     // An object of the user's, with a keyframe off the line between its ends.
     drag(&mut h, (20.0, 100.0), (60.0, 130.0), false);
     let mine = h.state().labelling.selected.unwrap();
-    let e = &mut h
-        .state_mut()
-        .clip
-        .as_mut()
-        .unwrap()
-        .labels
-        .as_mut()
-        .unwrap()
-        .editor;
+    let e = editor_mut(&mut h);
     e.set_box(mine, 202, BBox::new(80.0, 100.0, 40.0, 30.0), None)
         .unwrap();
     e.set_box(mine, 204, BBox::new(30.0, 100.0, 40.0, 30.0), None)
@@ -875,15 +863,7 @@ fn correcting_a_draft_moves_its_other_boxes_and_one_undo_takes_it_back() {
     };
     // (a box of the user's first, far from it: the labels exist)
     drag(&mut h, (250.0, 20.0), (280.0, 40.0), false);
-    let e = &mut h
-        .state_mut()
-        .clip
-        .as_mut()
-        .unwrap()
-        .labels
-        .as_mut()
-        .unwrap()
-        .editor;
+    let e = editor_mut(&mut h);
     let draft = e.promote(&[cand]).unwrap()[0];
     h.run_steps(2);
     let before = editor(&h).object(draft).unwrap().clone();

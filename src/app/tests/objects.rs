@@ -2,7 +2,7 @@
 //! class, span, keyframes and draft state; selected, re-classed, re-id'd, accepted and deleted
 //! from the list; Ctrl+Left/Right and Ctrl+Home/End go to its keyframes and its ends.
 
-use super::support::{analysed, app_harness, bundled, clip};
+use super::support::{analysed, app_harness, bundled, clip, editor};
 use crate::app::labels::LabelCmd;
 use crate::app::*;
 use egui::{Key, Modifiers};
@@ -10,10 +10,6 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::Label;
-
-fn editor<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h trafficscope::labelling::Editor {
-    &clip(h).labels.as_ref().expect("labels").editor
-}
 
 fn frame(h: &Harness<'static, TrafficscopeApp>) -> usize {
     clip(h).time.frame_idx + 1

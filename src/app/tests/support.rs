@@ -71,6 +71,19 @@ pub fn clip<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h Clip {
     h.state().clip.as_ref().expect("a clip is open")
 }
 
+/// The open clip's label editor (labels open).
+pub fn editor<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h trafficscope::labelling::Editor {
+    &clip(h).labels.as_ref().expect("labels are open").editor
+}
+
+/// [`editor`], to change.
+pub fn editor_mut<'h>(
+    h: &'h mut Harness<'static, TrafficscopeApp>,
+) -> &'h mut trafficscope::labelling::Editor {
+    let clip = h.state_mut().clip.as_mut().expect("a clip is open");
+    &mut clip.labels.as_mut().expect("labels are open").editor
+}
+
 /// Until the whole clip is analysed.
 pub fn analysed(h: &mut Harness<'static, TrafficscopeApp>) {
     step_until(h, "the analysis", |a| {

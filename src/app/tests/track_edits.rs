@@ -2,7 +2,7 @@
 //! menus (right click): a draft's boxes taken for an object already labelled (Join), a draft cut where its
 //! identity changes and accepted from its lane's menu; each one undoable step.
 
-use super::support::{analysed, app_harness, bundled, clip, shown};
+use super::support::{analysed, app_harness, bundled, editor, editor_mut, shown};
 use crate::app::command::LaneCmd;
 use crate::app::labels::LabelCmd;
 use crate::app::*;
@@ -13,10 +13,6 @@ use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::Label;
 use trafficscope::labelling::Candidate;
 use trafficscope::viewer::lanes::LaneSource;
-
-fn editor<'h>(h: &'h Harness<'static, TrafficscopeApp>) -> &'h trafficscope::labelling::Editor {
-    &clip(h).labels.as_ref().expect("labels").editor
-}
 
 fn b(f: usize) -> BBox {
     BBox::new(20.0 + 2.0 * (f as f64 - 180.0), 150.0, 30.0, 20.0)
@@ -68,15 +64,7 @@ fn setup() -> (
             .map(|f| (f, BBox::new(b(f).x + 3.0, b(f).y + dy, 33.0, 21.0)))
             .collect(),
     };
-    let e = &mut h
-        .state_mut()
-        .clip
-        .as_mut()
-        .unwrap()
-        .labels
-        .as_mut()
-        .unwrap()
-        .editor;
+    let e = editor_mut(&mut h);
     let ids = e
         .promote(&[cand(1, 195..=215, 12.0), cand(2, 230..=250, 40.0)])
         .unwrap();
