@@ -95,10 +95,12 @@ pub fn preview_from(
             // values rounded or widened).
             let mut model = model.with_precision(params.half_precision);
             let mut scratch = crate::pipeline::DetectScratch::default();
-            model.apply_bits(frame, params, &mut scratch.bits)?;
-            if let Some(rule) = crate::pipeline::shadow::ShadowRule::of(params) {
-                crate::pipeline::shadow::suppress(&mut scratch.bits, frame, &model.mean(), &rule)?;
-            }
+            model.apply_bits_shadowed(
+                frame,
+                params,
+                &mut scratch.bits,
+                crate::pipeline::shadow::ShadowRule::of(params).as_ref(),
+            )?;
             let (mask, dets) = crate::pipeline::detect_packed(&mut scratch, params, None)?;
             (
                 RleMask::encode(&mask),

@@ -27,13 +27,23 @@ pub const DARK_SHARE: f64 = 0.25;
 /// down in proportion (the bundled highway and NGSIM 13.9, CDnet's highway 14.3: 18.6–19.1,
 /// each better than 20 there). Both the noise and the contrast scale with the light a camera
 /// gets: half the light halves them and the exposure, whatever the scene's colours (the
-/// background's brightness, tried first, depends on the road's colour as much as on the
-/// light: it kept the floor at ¾ on the NGSIM freeway at half the light).
+/// background's brightness alone depends on the road's colour as much as on the light: it
+/// kept the floor at ¾ on the NGSIM freeway at half the light; it is now a second measure,
+/// the lower of the two deciding, [`BRIGHTNESS_REFERENCE`]).
 pub const EXPOSURE_REFERENCE: f64 = 15.0;
 /// The std floor is never lowered below this share of `min_std`: below it, what the exposure
 /// measures is compression flattening the noise, not the light (the highway at half the light,
 /// half the size and JPEG quality 20 measured an exposure of 3.2: a floor of 4.8 found blocks).
 pub const LEAST_FLOOR_SHARE: f64 = 0.5;
+/// The background's median grey level at or above which the light is taken as full: PETS's
+/// (110), where the floor of 20 was tuned. Below it the floor is scaled down in proportion
+/// when the exposure does not lower it more ([`SceneMeasure::light`]): the CDnet highway at
+/// half the light every 4th frame (grey 67) measures an exposure of 13.2 — its noise, the
+/// model's std over 400 frames of traffic, is 3.7 times what it is at every frame — and scored
+/// MOTA 0.777 with the floor at 17.6, 0.929 at 12.2. Mid grey (128) as the reference lowered
+/// PETS's own floor to 17.2 and cost its variants up to 0.016 MOTA, and counted 22 people
+/// instead of 20 on vtest.avi at 1920×1080.
+pub const BRIGHTNESS_REFERENCE: f64 = 110.0;
 /// Shadow suppression is also turned off when the typical blob (the area-weighted median) has
 /// more than this share of shadow-like pixels: a cast shadow beside an object is a small part
 /// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
@@ -104,16 +114,26 @@ impl SceneMeasure {
         Some((self.median_noise? * self.median_contrast?).max(0.0).sqrt())
     }
 
-    /// The std floor for this scene's exposure, and the exposure, when it lowers `min_std`
-    /// ([`EXPOSURE_REFERENCE`]).
+    /// The share of the light a camera exposed as the scenes the floor was tuned on gets, as
+    /// two measures tell it: the exposure over [`EXPOSURE_REFERENCE`] and the background's
+    /// brightness over [`BRIGHTNESS_REFERENCE`], the lower of the two (each can be fooled: the
+    /// noise of the exposure is inflated where traffic passes over the pixels while the model
+    /// is built, a road's brightness is as much its colour as the light).
+    pub fn light(&self) -> Option<f64> {
+        let exposure = self.exposure().map(|e| e / EXPOSURE_REFERENCE);
+        let brightness = self.median_brightness.map(|b| b / BRIGHTNESS_REFERENCE);
+        match (exposure, brightness) {
+            (Some(e), Some(b)) => Some(e.min(b)),
+            (e, b) => e.or(b),
+        }
+    }
+
+    /// The std floor for this scene's light ([`Self::light`]), and the light, when it lowers
+    /// `min_std`.
     pub fn std_floor(&self, min_std: f64) -> Option<(f64, f64)> {
-        let e = self.exposure()?;
-        (e < EXPOSURE_REFERENCE && min_std > 0.0).then(|| {
-            (
-                (min_std * (e / EXPOSURE_REFERENCE).max(LEAST_FLOOR_SHARE)).max(1.0),
-                e,
-            )
-        })
+        let light = self.light()?;
+        (light < 1.0 && min_std > 0.0)
+            .then(|| ((min_std * light.max(LEAST_FLOOR_SHARE)).max(1.0), light))
     }
 
     /// The closing and opening radii capped by the blob length (see [`CLOSE_PER_LENGTH`]).
@@ -182,13 +202,16 @@ impl SceneMeasure {
             }
         }
         self.cap_radii(&mut q, &mut change);
-        if let Some((floor, exposure)) = self.std_floor(q.min_std) {
+        if let Some((floor, light)) = self.std_floor(q.min_std) {
+            let exposure = self.exposure().unwrap_or(f64::NAN);
+            let grey = self.median_brightness.unwrap_or(f64::NAN);
             change(
                 "min_std",
                 q.min_std,
                 floor,
                 format!(
-                    "the scene's exposure {exposure:.1} (√(noise × contrast)) is below {EXPOSURE_REFERENCE}: contrasts are smaller"
+                    "the scene gets {:.0} % of the light (its exposure {exposure:.1} = √(noise × contrast) against {EXPOSURE_REFERENCE}, its background's grey {grey:.0} against {BRIGHTNESS_REFERENCE}, the lower): contrasts are smaller",
+                    100.0 * light
                 ),
             );
             q.min_std = floor;
@@ -291,7 +314,7 @@ mod tests {
             median_speed: Some(speed),
             dark_share: Some(dark),
             median_shadow_share: Some(dark),
-            median_brightness: Some(120.0),
+            median_brightness: Some(140.0),
             median_contrast: None,
             median_noise: None,
             clipped_share: Some(0.0),
@@ -387,5 +410,38 @@ mod tests {
         assert!((q.min_std - LEAST_FLOOR_SHARE * p.min_std).abs() < 1e-9);
         // Not measured: kept.
         assert_eq!(measure(2000.0, 80.0, 3.0, 0.05).adapt(&p).0, p);
+    }
+
+    #[test]
+    fn a_dark_background_lowers_the_std_floor_where_the_exposure_does_not() {
+        let p = Params::recommended().at_frame_size(640, 480);
+        let at = |noise: f64, contrast: f64, grey: f64| SceneMeasure {
+            median_noise: Some(noise),
+            median_contrast: Some(contrast),
+            median_brightness: Some(grey),
+            ..measure(2000.0, 80.0, 3.0, 0.05)
+        };
+        // A well lit scene: kept.
+        assert_eq!(at(1.6, 153.0, BRIGHTNESS_REFERENCE).adapt(&p).0, p);
+        // The highway at half the light, every 4th frame: the noise of 400 frames of traffic
+        // (3.3) keeps the exposure at 13.2, the background's grey 67 says half the light.
+        let (q, a) = at(3.3, 53.0, 67.4).adapt(&p);
+        assert!((q.min_std - p.min_std * 67.4 / BRIGHTNESS_REFERENCE).abs() < 1e-9);
+        let why = &a.changes.iter().find(|c| c.key == "min_std").unwrap().why;
+        let share = format!("{:.0} % of the light", 100.0 * 67.4 / BRIGHTNESS_REFERENCE);
+        assert!(why.contains(&share), "{why}");
+        // Where the exposure is the lower, it decides.
+        let (q, _) = at(1.2, 58.0, 120.0).adapt(&p);
+        let e = (1.2f64 * 58.0).sqrt();
+        assert!((q.min_std - p.min_std * e / EXPOSURE_REFERENCE).abs() < 1e-9);
+        // Never below half, however dark.
+        let (q, _) = at(1.6, 153.0, 20.0).adapt(&p);
+        assert!((q.min_std - LEAST_FLOOR_SHARE * p.min_std).abs() < 1e-9);
+        // The brightness alone (no blobs to measure the contrast on) still tells.
+        let only = SceneMeasure {
+            median_brightness: Some(0.5 * BRIGHTNESS_REFERENCE),
+            ..measure(2000.0, 80.0, 3.0, 0.05)
+        };
+        assert!((only.adapt(&p).0.min_std - p.min_std * 0.5).abs() < 1e-9);
     }
 }

@@ -26,10 +26,11 @@
 //!      `split_wide_after`) in units of the frames an object takes to move its own length
 //!      (`length / speed`): below [`REFERENCE_FRAMES_PER_LENGTH`] they shrink in proportion
 //!      (an object in view for a dozen frames can not be asked for 8 detections in 12);
-//!    - `min_std` in proportion to the scene's exposure (√(noise × the objects' contrast))
-//!      below [`EXPOSURE_REFERENCE`], never below [`LEAST_FLOOR_SHARE`] of it (less light
-//!      makes smaller contrasts; the floor is in grey levels); the blobs are then measured
-//!      again at the lowered floor;
+//!    - `min_std` in proportion to the light the scene gets: the lower of its exposure
+//!      (√(noise × the objects' contrast)) over [`EXPOSURE_REFERENCE`] and its background's
+//!      median grey over [`BRIGHTNESS_REFERENCE`], never below [`LEAST_FLOOR_SHARE`] of it
+//!      (less light makes smaller contrasts; the floor is in grey levels); the blobs are then
+//!      measured again at the lowered floor;
 //!    - the closing and opening radii at most a fraction of the blob length
 //!      ([`CLOSE_PER_LENGTH`], [`OPEN_PER_LENGTH`]): larger elements join neighbours;
 //!    - shadow suppression off when more than [`DARK_SHARE`] of the blobs would be erased

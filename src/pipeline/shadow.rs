@@ -15,6 +15,8 @@
 //! the chromaticity distortion is at most `shadow_max_chroma`, over a background that is not
 //! clipped (below [`CLIPPED`] in every channel); it is then cleared from the
 //! raw mask (the background model itself is not changed: it saw the pixel as foreground).
+//! Shadow-like pixels that a closing of what remains covers are then given back
+//! ([`fill_enclosed`]): a cast shadow lies beside its object, never inside it.
 //! With `shadows` off (the paper) nothing is done.
 //!
 //! The mean of a foreground pixel is the one it was judged against (the model updates only
@@ -72,6 +74,17 @@ impl ShadowRule {
         dist2 <= self.max_chroma * self.max_chroma * a * a * ee
     }
 }
+
+/// The radius (pixels, at any frame size) of the closing within which shadow-like pixels are
+/// given back to the object around them ([`fill_enclosed`]). Chosen on the scene variants of
+/// the generalisation suite (2, 4, 5 and 6 tried). At 4: the CDnet highway at ¾ of the size,
+/// 0.7 of the light and JPEG quality 30 went from MOTA 0.491 to 0.770 at a floor of 14.6 (a
+/// truck's grey side was erased and the truck cut in two), at half the size from 0.706 to
+/// 0.763, at half the light, half the size and JPEG 20 from 0.211 to 0.294; PETS stayed at
+/// 0.660. 5 and 6 gained more on the highway but cost PETS (MOTA 0.648 and 0.650, IDF1 0.445
+/// at 6): a person's shadow at their feet is taken in with them. A size in pixels, not scaled
+/// with the frame.
+pub const FILL_RADIUS: u32 = 4;
 
 /// Rows per parallel work item.
 const ROWS_PER_TASK: usize = 16;
@@ -132,6 +145,61 @@ pub fn suppress(
     Ok(cleared)
 }
 
+/// Gives back to the mask `bits` (shadow-suppressed) the pixels the shadow rule cleared that a
+/// closing of radius `radius` of what remains covers: dark parts inside an object (a grey
+/// truck's side, a windscreen, a dark car's roof between its lit edges) are the object's, as a
+/// cast shadow lies on the ground beside the object that casts it, never within it. A pixel
+/// was foreground before the rule when its consecutive-foreground `counter` (the model's, after
+/// the frame) is between 1 and `absorb` (a pixel absorbed into the background is not
+/// foreground). Returns how many pixels were given back.
+pub fn fill_enclosed(
+    bits: &mut BitImage,
+    counter: &[u16],
+    absorb: u16,
+    radius: u32,
+    scratch: &mut crate::pipeline::morphology::MorphScratch,
+    closed: &mut BitImage,
+) -> Result<u64> {
+    let (w, h) = (bits.width, bits.height);
+    if counter.len() != w * h {
+        return Err(Error::Invalid(format!(
+            "shadow filling: {} counters for a {w}x{h} mask",
+            counter.len()
+        )));
+    }
+    if radius == 0 || w == 0 || h == 0 {
+        return Ok(0);
+    }
+    closed.clone_from(bits);
+    if !crate::pipeline::morphology::close_open_bits_xy(closed, (radius, radius), (0, 0), scratch)?
+    {
+        return Ok(0);
+    }
+    let words = bits.words;
+    let mut n = 0u64;
+    for (y, (row, crow)) in bits
+        .data
+        .chunks_exact_mut(words)
+        .zip(closed.data.chunks_exact(words))
+        .enumerate()
+    {
+        let counter = &counter[y * w..(y + 1) * w];
+        for (k, (word, &c)) in row.iter_mut().zip(crow).enumerate() {
+            let mut set = c & !*word;
+            while set != 0 {
+                let b = set.trailing_zeros() as usize;
+                set &= set - 1;
+                let x = k * 64 + b;
+                if x < w && (1..=absorb).contains(&counter[x]) {
+                    *word |= 1u64 << b;
+                    n += 1;
+                }
+            }
+        }
+    }
+    Ok(n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +227,76 @@ mod tests {
         assert!(r.is_shadow([149, 149, 149], &[249.0, 249.0, 249.0]));
         assert!(!r.is_shadow([150, 150, 150], &[250.0, 250.0, 250.0]));
         assert!(!r.is_shadow([60, 72, 150], &[100.0, 120.0, 251.0]));
+    }
+
+    #[test]
+    fn shadow_enclosed_by_the_object_is_given_back_shadow_beside_it_is_not() {
+        // A 30×12 object at x 10..40, y 4..16 whose rows 9..12 were cleared as shadow (a dark
+        // band across it), and its cast shadow beside it at x 40..52 (cleared too).
+        let (w, h) = (70, 20);
+        let mut m = Mask::new(w, h);
+        let mut counter = vec![0u16; w * h];
+        for y in 4..16 {
+            for x in 10..52 {
+                counter[y * w + x] = 3; // foreground before the rule
+                if x < 40 && !(9..12).contains(&y) {
+                    m.data[y * w + x] = 255;
+                }
+            }
+        }
+        // Inside the band: a pixel that was background, and one absorbed long ago.
+        counter[10 * w + 20] = 0;
+        counter[10 * w + 30] = 500;
+        let mut bits = BitImage::from_mask(&m);
+        let before = bits.clone();
+        let n = fill_enclosed(
+            &mut bits,
+            &counter,
+            100,
+            FILL_RADIUS,
+            &mut Default::default(),
+            &mut BitImage::default(),
+        )
+        .unwrap();
+        for y in 0..h {
+            for x in 0..w {
+                let band = (9..12).contains(&y) && (10..40).contains(&x);
+                if before.get(x, y) {
+                    assert!(bits.get(x, y), "({x}, {y}) was cleared");
+                } else if !band || (y == 10 && (x == 20 || x == 30)) {
+                    // Beside the object, background, absorbed: not given back.
+                    assert!(!bits.get(x, y), "({x}, {y}) was given back");
+                } else if (10 + FILL_RADIUS as usize..40 - FILL_RADIUS as usize).contains(&x) {
+                    // The band, but for its ends (a closing rounds the ends of a gap).
+                    assert!(bits.get(x, y), "({x}, {y}) in the band stayed cleared");
+                }
+            }
+        }
+        assert!(
+            (3 * (30 - 2 * FILL_RADIUS as u64) - 2..=3 * 30 - 2).contains(&n),
+            "{n}"
+        );
+        // Radius 0 gives nothing back; counters of another size are refused.
+        let mut same = before.clone();
+        let none = fill_enclosed(
+            &mut same,
+            &counter,
+            100,
+            0,
+            &mut Default::default(),
+            &mut BitImage::default(),
+        );
+        assert_eq!(none.unwrap(), 0);
+        assert!(same == before);
+        assert!(fill_enclosed(
+            &mut same,
+            &counter[1..],
+            100,
+            4,
+            &mut Default::default(),
+            &mut BitImage::default()
+        )
+        .is_err());
     }
 
     #[test]

@@ -41,11 +41,25 @@ fn scores(
     (r.clear.mota, r.clear.idf1, r.detection.f1)
 }
 
+/// A variant of the suite by name, or one beyond it given as `STEP:SCALE:GAIN:OFFSET:JPEG`
+/// (JPEG 0 = none; as the generalisation example's `--extra`).
 fn variant(name: &str) -> Variant {
-    Variant::suite()
-        .into_iter()
-        .find(|v| v.name == name)
-        .unwrap()
+    if let Some(v) = Variant::suite().into_iter().find(|v| v.name == name) {
+        return v;
+    }
+    let f: Vec<&str> = name.split(':').collect();
+    assert_eq!(f.len(), 5, "no variant {name}");
+    let q: i32 = f[4].parse().unwrap();
+    let v = Variant {
+        name: name.to_string(),
+        step: f[0].parse().unwrap(),
+        scale: f[1].parse().unwrap(),
+        gain: f[2].parse().unwrap(),
+        offset: f[3].parse().unwrap(),
+        jpeg_quality: (q > 0).then_some(q),
+    };
+    v.check().unwrap();
+    v
 }
 
 #[test]
@@ -161,13 +175,15 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         &str,
         f64,
         f64,
-    ); 7] = [
+    ); 9] = [
         (
             "pets",
             d.join("pets2009-s2l1/vtest.avi"),
             &pets,
             FrameRange::new(1, 400).unwrap(),
             "quarter-rate",
+            // 0.554 / 0.790 with the brightness's reference at mid grey, 128 (PETS's 110 took
+            // its floor to 17.2).
             0.570,
             0.797,
         ),
@@ -177,21 +193,49 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             &highway,
             hw_window,
             "half-size",
-            0.706,
-            0.845,
+            0.763,
+            0.871,
         ),
         // Half the light, JPEG 20 and half the size: cars of 10×6 px whose masks are thin and
         // broken. 0.022 / 0.415 (below the paper's MOTA 0.169) when they were opened with a
         // 3×3 element: it cut each far car down to its lower part; objects under 56 px long
-        // are no longer opened.
+        // are no longer opened. 0.211 / 0.554 before the shadow-like pixels inside what
+        // remains of an object were given back to it.
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
             "darker-jpeg-20-half-size",
-            0.211,
-            0.554,
+            0.294,
+            0.601,
+        ),
+        // Beyond the suite, never tuned on: every 4th frame at half the light. 0.777 / 0.882
+        // (below the paper's 0.804) when the floor followed the exposure alone: over 400
+        // frames of traffic the model's std, the exposure's noise, is inflated 3.7 times; the
+        // background's brightness says half the light.
+        (
+            "highway",
+            d.join("cdnet-highway/input"),
+            &highway,
+            hw_window,
+            "4:1:0.5:0:0",
+            0.929,
+            0.963,
+        ),
+        // Every 2nd frame, ¾ of the size, 0.7 of the light, JPEG 30: 0.310 / 0.649 (paper
+        // 0.588 / 0.745) when the floor followed the exposure alone (19.6) and shadow
+        // suppression cut a grey truck's side out of it (two boxes, neither matched). With the
+        // shadow-like pixels inside an object given back, 0.655 / 0.827 at the floor of 17.0
+        // the brightness now gives (0.770 / 0.886 at 14.6, with mid grey as its reference).
+        (
+            "highway",
+            d.join("cdnet-highway/input"),
+            &highway,
+            hw_window,
+            "2:0.75:0.7:0:30",
+            0.655,
+            0.827,
         ),
         // Half the light: the std floor follows the scene's exposure (0.364 / 0.671 with a
         // floor of 20 grey levels, below the paper's 0.693 / 0.820; 0.829 / 0.908 when it

@@ -333,7 +333,8 @@ impl BackgroundModel {
 
     /// [`BackgroundModel::apply_bits`], then cast-shadow suppression by `shadow` on the mask
     /// (the same as [`crate::pipeline::shadow::suppress`] after it, done in the same pass over
-    /// the pixels when the per-pixel kernel runs).
+    /// the pixels when the per-pixel kernel runs), then the shadow-like pixels enclosed by what
+    /// remains given back ([`crate::pipeline::shadow::fill_enclosed`]).
     pub fn apply_bits_shadowed(
         &mut self,
         frame: &ColorImage,
@@ -357,6 +358,7 @@ impl BackgroundModel {
             bits.pack(&mask);
             if let Some(rule) = shadow {
                 crate::pipeline::shadow::suppress(bits, frame, &self.mean(), rule)?;
+                self.fill_enclosed_shadow(bits, params)?;
             }
             return Ok(());
         }
@@ -382,7 +384,24 @@ impl BackgroundModel {
                     }
                 })
         });
+        if shadow.is_some() {
+            self.fill_enclosed_shadow(bits, params)?;
+        }
         Ok(())
+    }
+
+    /// [`crate::pipeline::shadow::fill_enclosed`] on a mask this model has just written (its
+    /// counters tell which pixels were foreground before the shadow rule).
+    fn fill_enclosed_shadow(&self, bits: &mut BitImage, params: &Params) -> Result<u64> {
+        let absorb = params.absorb_frames.min(u32::from(u16::MAX - 1)) as u16;
+        crate::pipeline::shadow::fill_enclosed(
+            bits,
+            &self.counter,
+            absorb,
+            crate::pipeline::shadow::FILL_RADIUS,
+            &mut Default::default(),
+            &mut BitImage::default(),
+        )
     }
 
     /// [`BackgroundModel::apply_bits`] on a frame of which only the pixels in `spans` have data
@@ -760,10 +779,11 @@ mod tests {
     }
 
     /// The shadow rule inside the kernel (vector lanes and the scalar tail) clears exactly the
-    /// pixels `shadow::suppress` clears after the plain test, and leaves the model as it is.
+    /// pixels `shadow::suppress` clears after the plain test (then gives back those
+    /// `shadow::fill_enclosed` gives back), and leaves the model as it is.
     #[test]
     fn shadow_in_the_kernel_is_suppression_after_it_bit_for_bit() {
-        use crate::pipeline::shadow::{suppress, ShadowRule};
+        use crate::pipeline::shadow::{fill_enclosed, suppress, ShadowRule, FILL_RADIUS};
         let mut rng = Rng(777);
         let rule = ShadowRule {
             min_brightness: 0.5,
@@ -804,11 +824,22 @@ mod tests {
                 }
                 a.apply_bits(&f, &params, &mut want).unwrap();
                 cleared += suppress(&mut want, &f, &a.mean(), &rule).unwrap();
+                // What the rule cleared inside what remains is given back afterwards.
+                let mut filled = want.clone();
+                fill_enclosed(
+                    &mut filled,
+                    &a.counter,
+                    4,
+                    FILL_RADIUS,
+                    &mut Default::default(),
+                    &mut BitImage::default(),
+                )
+                .unwrap();
                 b.apply_bits_shadowed(&f, &params, &mut got, Some(&rule))
                     .unwrap();
                 assert_eq!(
                     got.to_mask().data,
-                    want.to_mask().data,
+                    filled.to_mask().data,
                     "{w}x{h}, frame {t}"
                 );
                 kept += want.to_mask().data.iter().filter(|&&v| v != 0).count();
