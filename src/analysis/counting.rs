@@ -706,6 +706,7 @@ mod tests {
                 links: vec![],
                 confirmed: true,
                 aliases: vec![],
+                linked: vec![],
             };
         let objects = vec![
             // Crosses during a gap: the predicted point is ignored, counted at frame 3.

@@ -61,6 +61,7 @@
 pub mod appearance;
 pub mod assignment;
 mod axes;
+pub mod fragments;
 mod groups;
 pub mod kalman;
 pub mod records;
@@ -73,6 +74,7 @@ pub mod tracker;
 pub use assignment::assign;
 pub use groups::{MAX_SPLIT_AREA_RATIO, MIN_DETECTIONS_TO_GROUP};
 pub use records::{
-    links_at, Counts, GroupLink, HiddenObject, ObjectRecord, TrackObservation, TrajectoryPoint,
+    links_at, Counts, FragmentLink, GroupLink, HiddenObject, ObjectRecord, TrackObservation,
+    TrajectoryPoint,
 };
 pub use tracker::Tracker;

@@ -134,6 +134,34 @@ pub struct ObjectRecord {
     /// lines in tracks.txt are written with this id).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub aliases: Vec<u32>,
+    /// The later fragments of this object linked to it once the clip was over (with
+    /// `reid_frames`; see [`crate::pipeline::tracking::fragments`]), in order: their ids are
+    /// among its aliases.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub linked: Vec<FragmentLink>,
+}
+
+/// A later fragment linked to an earlier object once the clip was over, and why: the gap,
+/// and how far apart they are in place, colour and size (each within its limit, see
+/// [`crate::pipeline::tracking::fragments`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FragmentLink {
+    /// The fragment's id (an alias of the object now).
+    pub id: u32,
+    /// 0-based frames: the earlier part's last detection, the fragment's first.
+    pub after: usize,
+    pub from: usize,
+    /// Hellinger distance of their colour histograms.
+    pub colour: f64,
+    /// Pixels from the earlier part's last detected centre to the fragment's first, and the
+    /// most it could have moved in the gap.
+    pub distance: f64,
+    pub reach: f64,
+    /// Ratio of their median detected areas (≥ 1).
+    pub area_ratio: f64,
+    /// How much cheaper the link was than the next best either side could make (`None`:
+    /// there was no other).
+    pub margin: Option<f64>,
 }
 
 impl ObjectRecord {

@@ -70,6 +70,10 @@ impl Tracker {
                 } else {
                     l.appearance.distance(&t.appearance)
                 };
+                // Gone through the frame's edge: whoever enters afterwards is someone else.
+                if self.left_the_frame(l) {
+                    return None;
+                }
                 // Near where it is now; within reach of where it first appeared.
                 let appeared = t
                     .record
@@ -173,6 +177,33 @@ impl Tracker {
         dist((seen.x, seen.y), bbox.center()) <= self.search_window + REID_REACH * speed * frames
     }
 }
+
+impl Tracker {
+    /// Whether the lost object `l` left through the frame's edge: its last detected box
+    /// within [`EDGE_MARGIN`] of an edge of the frame, moving out through it (its prediction
+    /// alone says nothing: one occluded for long drifts out). It is gone: a detection entering afterwards, there or
+    /// elsewhere, is someone else. (Unknown frame size: never.)
+    pub(super) fn left_the_frame(&self, l: &Track) -> bool {
+        let Some((w, h)) = self.params.resolved_at else {
+            return false;
+        };
+        let Some(seen) = l.record.trajectory.iter().rev().find(|p| p.detected) else {
+            return false;
+        };
+        let b = super::axes::frame_box(self.params.frame_axes, &l.bbox.centered_at(seen.x, seen.y));
+        let (w, h) = (w as f64, h as f64);
+        let m = EDGE_MARGIN * w.max(h);
+        let (vx, vy) = l.est.velocity();
+        (b.x <= m && vx < 0.0)
+            || (b.y <= m && vy < 0.0)
+            || (b.x + b.w >= w - m && vx > 0.0)
+            || (b.y + b.h >= h - m && vy > 0.0)
+    }
+}
+
+/// How near an edge of the frame (a share of its longer side) a box touches it, for
+/// [`Tracker::left_the_frame`].
+pub const EDGE_MARGIN: f64 = 0.015;
 
 /// How many times its own speed an object unseen can have moved per frame (see
 /// [`Tracker::within_reach`]).

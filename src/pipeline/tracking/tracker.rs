@@ -77,6 +77,8 @@ pub struct Tracker {
     pub(super) pending_reid: Vec<u32>,
     /// One pedestrian's size across the frame, learnt (`split_wide_after`).
     pub(super) sizes: super::sizes::SizeModel,
+    /// What each object that ended looked like, for linking fragments (`reid_frames`).
+    pub(super) endings: std::collections::HashMap<u32, super::fragments::Ending>,
 }
 
 /// Weight of a new detection in an object's running colour histogram.
@@ -101,6 +103,7 @@ impl Tracker {
             appearances: Vec::new(),
             sizes: Default::default(),
             pending_reid: Vec::new(),
+            endings: Default::default(),
         }
     }
 
@@ -154,9 +157,16 @@ impl Tracker {
         let (split, sliced) = self.split_wide(detections);
         let detections: &[Blob] = split.as_deref().unwrap_or(detections);
         self.appearances.clear();
-        if appearances.len() == sliced.len() {
-            self.appearances
-                .extend(sliced.iter().map(|&(j, _)| appearances[j]));
+        if !sliced.is_empty() && sliced.iter().all(|&(j, _)| j < appearances.len()) {
+            // A slice of a blob of several people has no colours of its own (the blob's are
+            // all of theirs): unknown, and the object's running histogram keeps its own.
+            self.appearances.extend(sliced.iter().map(|&(j, slice)| {
+                if slice {
+                    Appearance::default()
+                } else {
+                    appearances[j]
+                }
+            }));
         } else if appearances.len() == detections.len() {
             self.appearances.extend_from_slice(appearances);
         }
@@ -351,7 +361,7 @@ impl Tracker {
                 if self.params.reid_frames > 0 && t.confirmed && !t.record.is_group {
                     self.lost.push(t);
                 } else {
-                    self.finished.push(finish_record(t));
+                    self.retire(t);
                 }
             } else {
                 i += 1;
@@ -366,7 +376,7 @@ impl Tracker {
                     if t.record.is_group {
                         deleted_groups.push(t.id());
                     }
-                    self.finished.push(finish_record(t));
+                    self.retire(t);
                 } else {
                     i += 1;
                 }
@@ -381,7 +391,7 @@ impl Tracker {
         while i < self.lost.len() {
             if frame_idx - self.lost[i].record.last_frame_idx.min(frame_idx) > limit {
                 let t = self.lost.remove(i);
-                self.finished.push(finish_record(t));
+                self.retire(t);
                 continue;
             }
             let t = &mut self.lost[i];
@@ -444,6 +454,7 @@ impl Tracker {
                 links: Vec::new(),
                 confirmed: true,
                 aliases: Vec::new(),
+                linked: Vec::new(),
             },
             est,
             predicted: (cx, cy),
@@ -553,15 +564,30 @@ impl Tracker {
     /// Every object, finished or live, sorted by id, with the counts.
     pub fn finish(mut self) -> (Vec<ObjectRecord>, Counts) {
         let lost = std::mem::take(&mut self.lost);
-        for t in self.live.drain(..).chain(lost) {
-            self.finished.push(finish_record(t));
+        let live = std::mem::take(&mut self.live);
+        for t in live.into_iter().chain(lost) {
+            self.retire(t);
         }
         self.finished.sort_by_key(|r| r.id);
+        if self.params.reid_frames > 0 {
+            self.link_fragments();
+        }
         if let Some(a) = self.params.frame_axes {
             let axes = super::axes::Axes::of(&a);
             self.finished.iter_mut().for_each(|r| axes.record_out(r));
         }
         (self.finished, self.counts)
+    }
+}
+
+impl Tracker {
+    /// An object ends: its record goes to the list of all objects (with `reid_frames`, what
+    /// it looked like is kept for linking fragments).
+    fn retire(&mut self, t: Track) {
+        if self.params.reid_frames > 0 {
+            self.note_ending(&t);
+        }
+        self.finished.push(finish_record(t));
     }
 }
 
