@@ -133,6 +133,29 @@ pub struct ObjectOut {
     /// the file stays as the paper's method always wrote it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub counted: Option<bool>,
+    /// The later fragments linked to this object once the clip was over, and why (with
+    /// re-identification; left out when none was): each is counted once, as this object,
+    /// and its lines in tracks.txt carry this id.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub linked: Vec<LinkedOut>,
+}
+
+/// A fragment linked to an object in `counts.json` (1-based frames): the object was last
+/// detected in frame `after`, the fragment first in frame `from`; its first detection was
+/// `distance` px from the object's last (at most `reach` in that gap), their colours
+/// `colour` apart (Hellinger, 0–1), their median areas a factor `area_ratio` apart, and the
+/// link was `margin` cheaper than the next best either could make (absent: there was none).
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct LinkedOut {
+    pub id: u32,
+    pub after: usize,
+    pub from: usize,
+    pub distance: f64,
+    pub reach: f64,
+    pub colour: f64,
+    pub area_ratio: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
 }
 
 /// One stay of a child in a group in `counts.json` (1-based frames): merged in frame
@@ -196,6 +219,20 @@ impl CountsFile {
                     })
                     .collect(),
                 counted: (!params.paper_tracking()).then(|| r.counted()),
+                linked: r
+                    .linked
+                    .iter()
+                    .map(|l| LinkedOut {
+                        id: l.id,
+                        after: l.after + 1,
+                        from: l.from + 1,
+                        distance: round2(l.distance),
+                        reach: round2(l.reach),
+                        colour: l.colour,
+                        area_ratio: l.area_ratio,
+                        margin: l.margin,
+                    })
+                    .collect(),
             })
             .collect();
         Self {

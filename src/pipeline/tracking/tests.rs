@@ -688,6 +688,21 @@ fn run_coloured(
     bins: &[usize],
     frames: usize,
 ) -> (Vec<std::collections::BTreeSet<u32>>, Counts) {
+    let (ids, _, counts) = run_coloured_records(p, movers, bins, frames);
+    (ids, counts)
+}
+
+/// [`run_coloured`], with the tracker's records.
+fn run_coloured_records(
+    p: &Params,
+    movers: &[Mover],
+    bins: &[usize],
+    frames: usize,
+) -> (
+    Vec<std::collections::BTreeSet<u32>>,
+    Vec<ObjectRecord>,
+    Counts,
+) {
     use super::appearance::Appearance;
     let mut t = Tracker::new(p);
     let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
@@ -720,7 +735,23 @@ fn run_coloured(
             }
         }
     }
-    (ids, t.finish().1)
+    let (records, counts) = t.finish();
+    (ids, records, counts)
+}
+
+/// The final identity of each id seen: the object whose id or alias it is.
+fn final_ids(records: &[ObjectRecord], ids: &std::collections::BTreeSet<u32>) -> Vec<u32> {
+    let mut out: Vec<u32> = ids
+        .iter()
+        .filter_map(|&id| {
+            records
+                .iter()
+                .find(|r| r.id == id || r.aliases.contains(&id))
+                .map(|r| r.id)
+        })
+        .collect();
+    out.dedup();
+    out
 }
 
 /// The default preset's tracking, at 640×480.
@@ -773,5 +804,83 @@ fn two_people_who_cross_and_part_keep_one_identity_each() {
     assert_eq!(ids[0].len(), 1, "A: {ids:?}");
     assert_eq!(ids[1].len(), 1, "B: {ids:?}");
     assert!(ids[0].is_disjoint(&ids[1]), "{ids:?}");
+    assert_eq!(counts.total(), 2);
+}
+
+#[test]
+fn one_who_left_through_the_frames_edge_is_not_the_one_entering_there() {
+    // A 320×240 frame. A (red) walks out through the right edge at frame 20; B, dressed
+    // alike, steps in there at frame 35 and walks back left: near where A was last seen, in
+    // time, alike in colour and size, but A is gone.
+    let p = Params {
+        resolved_at: Some((320, 240)),
+        ..tuned_tracking()
+    };
+    let a = Mover {
+        to: 21,
+        ..Mover::ped(250.0, 100.0, 3.0, 0.0)
+    };
+    let b = Mover {
+        from: 35,
+        to: 90,
+        ..Mover::ped(308.0, 104.0, -3.0, 0.0)
+    };
+    let (ids, records, counts) = run_coloured_records(&p, &[a, b], &[3, 3], 90);
+    let (fa, fb) = (final_ids(&records, &ids[0]), final_ids(&records, &ids[1]));
+    assert_eq!((fa.len(), fb.len()), (1, 1), "{ids:?} {fa:?} {fb:?}");
+    assert_ne!(fa, fb, "{records:?}");
+    assert_eq!(counts.total(), 2);
+    // The same scene in the middle of the frame (A hidden, not gone): one person.
+    let p = Params {
+        resolved_at: Some((640, 480)),
+        ..p
+    };
+    let (ids, records, counts) = run_coloured_records(&p, &[a, b], &[3, 3], 90);
+    assert_eq!(
+        final_ids(&records, &ids[0]),
+        final_ids(&records, &ids[1]),
+        "{ids:?}"
+    );
+    assert_eq!(counts.total(), 1);
+}
+
+#[test]
+fn a_person_back_after_re_identification_gave_up_is_linked_once_the_clip_is_over() {
+    // A (red) walks right until frame 29 and comes out 65 frames later 40 px below, walking
+    // down: its new object is confirmed after A's wait for re-identification ran out (70
+    // frames), so it is a new object while tracking; within reach of where A was last seen,
+    // alike in colour and size, it is linked to A at the end and counted once, the link
+    // saying why. Dressed otherwise (blue), it is someone else.
+    let a = Mover {
+        to: 30,
+        ..Mover::ped(100.0, 100.0, 3.0, 0.0)
+    };
+    let back = Mover {
+        from: 94,
+        to: 150,
+        ..Mover::ped(185.0, 140.0, 0.0, 3.0)
+    };
+    let p = tuned_tracking();
+    let (ids, records, counts) = run_coloured_records(&p, &[a, back], &[3, 3], 150);
+    let (fa, fb) = (final_ids(&records, &ids[0]), final_ids(&records, &ids[1]));
+    assert_eq!(fa.len(), 1, "{ids:?}");
+    assert_eq!(fa, fb, "{ids:?} {records:?}");
+    assert!(
+        ids[0].is_disjoint(&ids[1]),
+        "two objects while tracking: {ids:?}"
+    );
+    assert_eq!(counts.total(), 1);
+    let r = records.iter().find(|r| r.id == fa[0]).unwrap();
+    let link = &r.linked[..];
+    assert_eq!(link.len(), 1, "{r:?}");
+    assert_eq!((link[0].after, link[0].from), (29, 94));
+    assert!(
+        link[0].distance <= link[0].reach && link[0].colour < 0.01,
+        "{link:?}"
+    );
+    assert!(r.aliases.contains(&link[0].id));
+    let (ids, records, counts) = run_coloured_records(&p, &[a, back], &[3, 48], 150);
+    assert_ne!(final_ids(&records, &ids[0]), final_ids(&records, &ids[1]));
+    assert!(records.iter().all(|r| r.linked.is_empty()));
     assert_eq!(counts.total(), 2);
 }
