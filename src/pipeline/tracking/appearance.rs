@@ -1,19 +1,14 @@
 //! What an object looks like, for re-identification after an occlusion (`reid_frames`): a
-//! joint colour histogram of its foreground pixels, 4 levels per channel (64 bins), for the
-//! upper and the lower half of its box apart (128 bins: a person's top and trousers, which
-//! one histogram of the whole box mixes up), computed in the detection step from the frame's
-//! pixels under each blob's box and the final mask.
+//! joint colour histogram of its foreground pixels, 4 levels per channel (64 bins), computed in
+//! the detection step from the frame's pixels under each blob's box and the final mask.
 
 use crate::image::{ColorImage, Mask};
 use crate::pipeline::blobs::Blob;
 
-/// Bins of one half's histogram: 4 levels of each of B, G, R.
-pub const HALF_BINS: usize = 64;
-/// Bins of the histogram: the upper half's, then the lower half's.
-pub const BINS: usize = 2 * HALF_BINS;
+/// Bins of the histogram: 4 levels of each of B, G, R.
+pub const BINS: usize = 64;
 
-/// A normalised colour histogram (the bins sum to 1, each half's to its share of the
-/// pixels; all 0 when there were no pixels).
+/// A normalised colour histogram (the bins sum to 1; all 0 when there were no pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Appearance {
     pub hist: [f32; BINS],
@@ -82,9 +77,7 @@ fn of_blob(frame: &ColorImage, mask: &Mask, blob: &Blob) -> Appearance {
     let y1 = ((b.y + b.h).ceil().max(0.0) as usize).min(h);
     let mut n = 0u32;
     let mut counts = [0u32; BINS];
-    let mid = (b.y + b.h / 2.0).max(0.0);
     for y in y0..y1 {
-        let half = if (y as f64 + 0.5) < mid { 0 } else { HALF_BINS };
         let mrow = &mask.data[y * mask.width..y * mask.width + mask.width];
         let frow = &frame.data[y * frame.width * 3..(y + 1) * frame.width * 3];
         for x in x0..x1 {
@@ -92,10 +85,8 @@ fn of_blob(frame: &ColorImage, mask: &Mask, blob: &Blob) -> Appearance {
                 continue;
             }
             let p = &frow[x * 3..x * 3 + 3];
-            let bin = half
-                + usize::from(p[0] >> 6) * 16
-                + usize::from(p[1] >> 6) * 4
-                + usize::from(p[2] >> 6);
+            let bin =
+                usize::from(p[0] >> 6) * 16 + usize::from(p[1] >> 6) * 4 + usize::from(p[2] >> 6);
             counts[bin] += 1;
             n += 1;
         }
@@ -148,8 +139,7 @@ mod tests {
             centroid: (5.0, 5.0),
         };
         let a = of_blobs(&frame, &mask, &[blob])[0];
-        // All red (B 0, G 0, R 3): half of the pixels in the upper half, half in the lower.
-        assert_eq!((a.hist[3], a.hist[HALF_BINS + 3]), (0.5, 0.5));
+        assert_eq!(a.hist[3], 1.0, "all red: B 0, G 0, R 3");
         let blue = Blob {
             bbox: BBox::new(10.0, 0.0, 10.0, 10.0),
             ..blob
@@ -159,27 +149,7 @@ mod tests {
             ..mask.clone()
         };
         let b = of_blobs(&frame, &full, &[blue])[0];
-        assert_eq!((b.hist[48], b.hist[HALF_BINS + 48]), (0.5, 0.5));
-        // Red above blue is not blue above red.
-        let stripes = image(10, 10, |_, y| if y < 5 { [0, 0, 255] } else { [255, 0, 0] });
-        let flipped = image(10, 10, |_, y| if y < 5 { [255, 0, 0] } else { [0, 0, 255] });
-        let (full10, box10) = (
-            Mask {
-                width: 10,
-                height: 10,
-                data: vec![255; 100],
-            },
-            Blob {
-                area: 100,
-                bbox: BBox::new(0.0, 0.0, 10.0, 10.0),
-                centroid: (5.0, 5.0),
-            },
-        );
-        let (s, f) = (
-            of_blobs(&stripes, &full10, &[box10])[0],
-            of_blobs(&flipped, &full10, &[box10])[0],
-        );
-        assert!((s.distance(&f) - 1.0).abs() < 1e-6, "{}", s.distance(&f));
+        assert_eq!(b.hist[48], 1.0);
         assert!((a.distance(&b) - 1.0).abs() < 1e-9, "disjoint colours");
         assert!(a.distance(&a) < 1e-6);
         let half = a.blend(&b, 0.5);

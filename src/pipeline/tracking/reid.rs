@@ -70,10 +70,6 @@ impl Tracker {
                 } else {
                     l.appearance.distance(&t.appearance)
                 };
-                // Gone through the frame's edge: whoever enters afterwards is someone else.
-                if self.left_the_frame(l) {
-                    return None;
-                }
                 // Near where it is now; within reach of where it first appeared.
                 let appeared = t
                     .record

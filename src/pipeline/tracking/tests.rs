@@ -808,43 +808,6 @@ fn two_people_who_cross_and_part_keep_one_identity_each() {
 }
 
 #[test]
-fn one_who_left_through_the_frames_edge_is_not_the_one_entering_there() {
-    // A 320×240 frame. A (red) walks out through the right edge at frame 20; B, dressed
-    // alike, steps in there at frame 35 and walks back left: near where A was last seen, in
-    // time, alike in colour and size, but A is gone.
-    let p = Params {
-        resolved_at: Some((320, 240)),
-        ..tuned_tracking()
-    };
-    let a = Mover {
-        to: 21,
-        ..Mover::ped(250.0, 100.0, 3.0, 0.0)
-    };
-    let b = Mover {
-        from: 35,
-        to: 90,
-        ..Mover::ped(308.0, 104.0, -3.0, 0.0)
-    };
-    let (ids, records, counts) = run_coloured_records(&p, &[a, b], &[3, 3], 90);
-    let (fa, fb) = (final_ids(&records, &ids[0]), final_ids(&records, &ids[1]));
-    assert_eq!((fa.len(), fb.len()), (1, 1), "{ids:?} {fa:?} {fb:?}");
-    assert_ne!(fa, fb, "{records:?}");
-    assert_eq!(counts.total(), 2);
-    // The same scene in the middle of the frame (A hidden, not gone): one person.
-    let p = Params {
-        resolved_at: Some((640, 480)),
-        ..p
-    };
-    let (ids, records, counts) = run_coloured_records(&p, &[a, b], &[3, 3], 90);
-    assert_eq!(
-        final_ids(&records, &ids[0]),
-        final_ids(&records, &ids[1]),
-        "{ids:?}"
-    );
-    assert_eq!(counts.total(), 1);
-}
-
-#[test]
 fn a_person_back_after_re_identification_gave_up_is_linked_once_the_clip_is_over() {
     // A (red) walks right until frame 29 and comes out 65 frames later 40 px below, walking
     // down: its new object is confirmed after A's wait for re-identification ran out (70

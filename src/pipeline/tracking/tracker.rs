@@ -157,16 +157,9 @@ impl Tracker {
         let (split, sliced) = self.split_wide(detections);
         let detections: &[Blob] = split.as_deref().unwrap_or(detections);
         self.appearances.clear();
-        if !sliced.is_empty() && sliced.iter().all(|&(j, _)| j < appearances.len()) {
-            // A slice of a blob of several people has no colours of its own (the blob's are
-            // all of theirs): unknown, and the object's running histogram keeps its own.
-            self.appearances.extend(sliced.iter().map(|&(j, slice)| {
-                if slice {
-                    Appearance::default()
-                } else {
-                    appearances[j]
-                }
-            }));
+        if appearances.len() == sliced.len() {
+            self.appearances
+                .extend(sliced.iter().map(|&(j, _)| appearances[j]));
         } else if appearances.len() == detections.len() {
             self.appearances.extend_from_slice(appearances);
         }
