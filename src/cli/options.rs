@@ -232,6 +232,12 @@ fn describe_scene(src: &std::path::Path, params: &trafficscope::Params) -> anyho
             m.clipped_share
                 .map_or("none measured".into(), |c| format!("{:.1} %", 100.0 * c))
         );
+        if let Some(l) = m.shadow_lost_share {
+            println!(
+                "  scene: the shadow rule would lose {:.1} % of the objects' area",
+                100.0 * l
+            );
+        }
         if a.changes.is_empty() {
             println!("  adapt_to_scene: every value kept");
         }

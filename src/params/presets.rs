@@ -147,8 +147,8 @@ pub const PRESETS: &[Preset] = &[
         scores: Scores {
             pets_mota: Some(0.656),
             pets_idf1: Some(0.606),
-            highway_mota: Some(0.829),
-            cdnet_f: Some(0.908),
+            highway_mota: Some(0.825),
+            cdnet_f: Some(0.913),
             vtest_counts: Some([0, 0, 19]),
             highway_counts: Some([10, 0, 0]),
         },

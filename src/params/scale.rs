@@ -286,6 +286,7 @@ mod tests {
             median_contrast: Some(40.0),
             median_noise: Some(2.0),
             clipped_share: Some(0.0),
+            shadow_lost_share: None,
         };
         let p = Params {
             scene: Some(Box::new(measure)),

@@ -49,6 +49,14 @@ pub const BRIGHTNESS_REFERENCE: f64 = 110.0;
 /// of its blob (5–8 % on the highway and at PETS), the body of a dark car on a grey road is not
 /// (21 % on the NGSIM freeway, whose cars the rule cuts into pieces).
 pub const SHADOW_LIKE_SHARE: f64 = 0.15;
+/// Shadow suppression is also turned off when it would lose more than this share of the
+/// objects' area in the probed frames ([`SceneMeasure::shadow_lost_share`]): what the rule
+/// erases whole or breaks is not a shadow. The NGSIM freeway and its variants lose 12–17 %
+/// (their dark cars), PETS and its variants up to 6 %, the highways up to 4 % (every variant
+/// of the suite, and the freeway at 3/4 size, 0.7 of the light and JPEG 30, whose typical blob
+/// is only 12 % shadow-like, under [`SHADOW_LIKE_SHARE`]: F1 0.654 with suppression, 0.792
+/// without).
+pub const LOST_SHARE: f64 = 0.10;
 /// Shadow suppression is also turned off when more than this share of the background is
 /// clipped ([`crate::pipeline::shadow::CLIPPED`] or brighter in a channel): an over-exposed
 /// scene, whose shadows cannot be told from grey objects (PETS has 1.5 % clipped, the highways
@@ -89,6 +97,12 @@ pub struct SceneMeasure {
     /// Share of the background's pixels that are clipped (a channel of the model's mean at
     /// [`crate::pipeline::shadow::CLIPPED`] or more).
     pub clipped_share: Option<f64>,
+    /// Share of the objects' area (blobs of at least a quarter of the median area) that the
+    /// shadow rule would lose: blobs found without it that no blob found with it (and the
+    /// shadow inside objects given back) matches at IoU 0.5 (`null` without shadow
+    /// suppression, or with too few blobs).
+    #[serde(default)]
+    pub shadow_lost_share: Option<f64>,
 }
 
 /// One value the scene changed.
@@ -269,21 +283,29 @@ impl SceneMeasure {
         let whole = self.dark_share.filter(|&d| d > DARK_SHARE);
         let typical = self.median_shadow_share.filter(|&d| d > SHADOW_LIKE_SHARE);
         let clipped = self.clipped_share.filter(|&c| c > CLIPPED_SHARE);
-        if q.shadows && (whole.is_some() || typical.is_some() || clipped.is_some()) {
-            let why = match (whole, typical, clipped) {
-                (Some(d), _, _) => format!(
+        let lost = self.shadow_lost_share.filter(|&l| l > LOST_SHARE);
+        if q.shadows
+            && (whole.is_some() || typical.is_some() || clipped.is_some() || lost.is_some())
+        {
+            let why = match (whole, typical, clipped, lost) {
+                (Some(d), _, _, _) => format!(
                     "{:.0} % of the blobs are all shadow-like: dark objects, not shadows",
                     100.0 * d
                 ),
-                (_, Some(t), _) => format!(
+                (_, Some(t), _, _) => format!(
                     "a typical blob is {:.0} % shadow-like (more than {:.0} %): the objects are as dark as shadows",
                     100.0 * t,
                     100.0 * SHADOW_LIKE_SHARE
                 ),
-                (_, _, Some(c)) => format!(
+                (_, _, Some(c), _) => format!(
                     "{:.0} % of the background is clipped (more than {:.0} %): over-exposed, its shadows cannot be told from grey objects",
                     100.0 * c,
                     100.0 * CLIPPED_SHARE
+                ),
+                (_, _, _, Some(l)) => format!(
+                    "the shadow rule would lose {:.0} % of the objects' area (more than {:.0} %): what it erases or breaks are objects as dark as shadows",
+                    100.0 * l,
+                    100.0 * LOST_SHARE
                 ),
                 _ => String::new(),
             };
@@ -318,6 +340,7 @@ mod tests {
             median_contrast: None,
             median_noise: None,
             clipped_share: Some(0.0),
+            shadow_lost_share: Some(0.0),
         }
     }
 
@@ -410,6 +433,24 @@ mod tests {
         assert!((q.min_std - LEAST_FLOOR_SHARE * p.min_std).abs() < 1e-9);
         // Not measured: kept.
         assert_eq!(measure(2000.0, 80.0, 3.0, 0.05).adapt(&p).0, p);
+    }
+
+    #[test]
+    fn shadow_suppression_that_would_lose_objects_is_turned_off() {
+        let p = Params::recommended().at_frame_size(640, 480);
+        let at = |lost: f64| SceneMeasure {
+            shadow_lost_share: Some(lost),
+            ..measure(450.0, 30.0, 3.0, 0.12)
+        };
+        // PETS with JPEG 20: 6 % of the people's area would be lost; kept.
+        let (q, a) = at(0.06).adapt(&p);
+        assert!(q.shadows, "{:?}", a.changes);
+        // The freeway at 3/4 size, 0.7 of the light, JPEG 30: 12 %, though the typical blob
+        // is only 12 % shadow-like.
+        let (q, a) = at(0.117).adapt(&p);
+        assert!(!q.shadows);
+        let why = &a.changes.iter().find(|c| c.key == "shadows").unwrap().why;
+        assert!(why.contains("lose 12 % of the objects' area"), "{why}");
     }
 
     #[test]

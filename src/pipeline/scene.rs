@@ -36,8 +36,11 @@
 //!    - shadow suppression off when more than [`DARK_SHARE`] of the blobs would be erased
 //!      whole by it, or the typical blob is more than [`SHADOW_LIKE_SHARE`] shadow-like: a
 //!      cast shadow is attached to the object that casts it and is a small part of its blob;
-//!      a blob that is largely "shadow" is a dark object; and when more than
-//!      [`CLIPPED_SHARE`] of the background is clipped (over-exposed: no shadow can be told).
+//!      a blob that is largely "shadow" is a dark object; when it would lose more than
+//!      [`LOST_SHARE`] of the objects' area (each probed frame is also judged with the rule,
+//!      as the run would: a blob found without it that no blob found with it matches at IoU
+//!      0.5 is lost); and when more than [`CLIPPED_SHARE`] of the background is clipped
+//!      (over-exposed: no shadow can be told).
 //!
 //! The measure and what it changed are kept ([`SceneMeasure`], [`Adaptation`]): `track`
 //! writes them to `scene.json`, `params --describe CLIP` prints them.
@@ -259,6 +262,8 @@ fn probe_at(
         ..params.clone()
     };
     let mut scratch = DetectScratch::default();
+    let mut shadowed = DetectScratch::default();
+    let mut with_and_without: Vec<(Vec<Blob>, Vec<Blob>)> = Vec::new();
     let (mut areas, mut lengths) = (Vec::new(), Vec::new());
     let mut shadow_shares = Vec::new();
     let mut contrasts = Vec::new();
@@ -271,7 +276,18 @@ fn probe_at(
         let mut pair = Vec::with_capacity(2);
         for f in &frames[start..start + 2] {
             copy.apply_bits_shadowed(f, params, &mut scratch.bits, None)?;
+            if let Some(rule) = &rule {
+                // The same frame as the run would judge it: the shadow rule, then the shadow
+                // inside objects given back.
+                shadowed.bits.clone_from(&scratch.bits);
+                super::shadow::suppress(&mut shadowed.bits, f, &copy.mean(), rule)?;
+                copy.fill_enclosed_shadow(&mut shadowed.bits, params)?;
+            }
             let (mask, found) = detect_packed(&mut scratch, &probe_params, roi)?;
+            if rule.is_some() {
+                let (_, kept) = detect_packed(&mut shadowed, &probe_params, roi)?;
+                with_and_without.push((found.clone(), kept));
+            }
             judged += 1;
             let mean = copy.mean();
             contrast_of(&found, &mask, f, &mean, &mut contrasts);
@@ -302,6 +318,16 @@ fn probe_at(
     let median_area = weighted_median(&mut areas).filter(|_| enough);
     // Speeds of the blobs of at least a quarter of the typical object's area.
     let floor = median_area.map_or(0.0, |a| 0.25 * a);
+    // The objects' area the shadow rule would lose (see `SceneMeasure::shadow_lost_share`).
+    let (mut objects, mut lost) = (0.0, 0.0);
+    for (raw, kept) in &with_and_without {
+        for b in raw.iter().filter(|b| f64::from(b.area) >= floor) {
+            objects += f64::from(b.area);
+            if !kept.iter().any(|k| k.bbox.iou(&b.bbox) >= 0.5) {
+                lost += f64::from(b.area);
+            }
+        }
+    }
     let mut moved = Vec::new();
     for (a, b) in &pairs_found {
         let big = |v: &[Blob]| -> Vec<Blob> {
@@ -332,6 +358,7 @@ fn probe_at(
                 .collect::<Vec<_>>(),
         ),
         clipped_share: clipped_share(&model.mean()),
+        shadow_lost_share: (enough && objects > 0.0).then(|| lost / objects),
     })
 }
 

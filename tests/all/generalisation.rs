@@ -175,7 +175,7 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
         &str,
         f64,
         f64,
-    ); 9] = [
+    ); 10] = [
         (
             "pets",
             d.join("pets2009-s2l1/vtest.avi"),
@@ -274,6 +274,20 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             "darker",
             0.689,
             0.841,
+        ),
+        // Beyond the suite: every 2nd frame, ¾ of the size, 0.7 of the light, JPEG 30. Its
+        // typical blob is 12 % shadow-like, under the share that turns suppression off, and
+        // the rule erased its dark cars: F1 0.625 (paper 0.701); shadow suppression is now off
+        // when it would lose more than a tenth of the objects' area in the probed frames
+        // (this one: 12 %).
+        (
+            "ngsim",
+            d.join("ngsim-us101-seq1/images/test"),
+            &ngsim,
+            FrameRange::new(21, 177).unwrap(),
+            "2:0.75:0.7:0:30",
+            0.605,
+            0.792,
         ),
         // The three together: 0.476 when the blobs of its 15 px cars were opened.
         (

@@ -392,7 +392,7 @@ impl BackgroundModel {
 
     /// [`crate::pipeline::shadow::fill_enclosed`] on a mask this model has just written (its
     /// counters tell which pixels were foreground before the shadow rule).
-    fn fill_enclosed_shadow(&self, bits: &mut BitImage, params: &Params) -> Result<u64> {
+    pub fn fill_enclosed_shadow(&self, bits: &mut BitImage, params: &Params) -> Result<u64> {
         let absorb = params.absorb_frames.min(u32::from(u16::MAX - 1)) as u16;
         crate::pipeline::shadow::fill_enclosed(
             bits,
