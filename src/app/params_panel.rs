@@ -124,6 +124,7 @@ fn param_ui(
     p: &Params,
     spec: &params::ParamSpec,
     size: (usize, usize),
+    scene: Option<&params::scene::Change>,
 ) -> Option<f64> {
     let value = p.get(spec.key)?;
     let mut out = None;
@@ -190,6 +191,15 @@ fn param_ui(
             ui.weak(spec.unit);
         }
         pixel_value_ui(ui, p, spec, size);
+        if let Some(c) = scene {
+            let to = format!("{:.2}", c.to);
+            let to = to.trim_end_matches('0').trim_end_matches('.');
+            ui.colored_label(theme::SCENE_VALUE, format!("-> {to} (the scene)"))
+                .on_hover_text(format!(
+                    "adapt_to_scene: the run used {to} at this clip's frame size: {}",
+                    c.why
+                ));
+        }
         if let Some(paper) = spec.paper {
             let text = match spec.kind {
                 Kind::Choice(n) => n.get(paper as usize).copied().unwrap_or("?").to_string(),
@@ -323,6 +333,7 @@ pub fn params_panel_ui(
                 ui.separator();
                 // Tuning's results can be long: they scroll with the parameters.
                 super::tune_panel::tune_ui(clip, tune, ui, cmds);
+                let scene = scene_ui(clip, &current, ui);
                 for stage in [
                     Stage::Background,
                     Stage::Detection,
@@ -337,7 +348,8 @@ pub fn params_panel_ui(
                             };
                             for spec in SPECS.iter().filter(shown) {
                                 let size = (clip.info.width, clip.info.height);
-                                if let Some(v) = param_ui(ui, &new, spec, size) {
+                                let change = scene.iter().find(|c| c.key == spec.key);
+                                if let Some(v) = param_ui(ui, &new, spec, size, change) {
                                     // A value typed out of the range is refused, and says so.
                                     if let Err(e) = new.set(spec.key, v) {
                                         cmds.push(Command::ShowError(e.to_string()));
@@ -351,6 +363,34 @@ pub fn params_panel_ui(
                 cmds.push(Command::SetParams(new));
             }
         });
+}
+
+/// What the last run from the background measured of the clip and what it changed
+/// (`adapt_to_scene`), as `params --describe` prints it.
+fn scene_ui(clip: &Clip, current: &Params, ui: &mut egui::Ui) -> Vec<params::scene::Change> {
+    if !current.adapt_to_scene {
+        return Vec::new();
+    }
+    let Some(m) = clip.store.scene else {
+        return Vec::new();
+    };
+    let (_, a) = m.adapt(&current.at_frame_size(clip.info.width, clip.info.height));
+    let changed = a.changes.len();
+    let title = if changed == 0 {
+        "The clip's scene: every value kept".to_string()
+    } else {
+        format!("The clip's scene: {changed} values relaxed")
+    };
+    egui::CollapsingHeader::new(title)
+        .id_salt("scene_measure")
+        .default_open(false)
+        .show(ui, |ui| {
+            ui.weak("Measured on the initialisation frames (adapt_to_scene); the sliders show the values given, the run uses these:");
+            for line in a.describe() {
+                ui.label(line);
+            }
+        });
+    a.changes
 }
 
 fn ab_ui(clip: &Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {

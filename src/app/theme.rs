@@ -52,6 +52,8 @@ pub const MOTION_X: Color32 = Color32::from_rgb(90, 170, 255);
 pub const MOTION_Y: Color32 = Color32::from_rgb(255, 170, 60);
 /// The paper's value marked beside a parameter.
 pub const PAPER_VALUE: Color32 = Color32::from_rgb(120, 200, 120);
+/// A value the clip's scene changed for the run (`adapt_to_scene`), beside its slider.
+pub const SCENE_VALUE: Color32 = Color32::from_rgb(230, 180, 90);
 /// Text of an error shown in a panel.
 pub const ERROR_TEXT: Color32 = Color32::LIGHT_RED;
 /// Text on the error banner.

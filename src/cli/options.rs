@@ -201,51 +201,8 @@ fn describe_scene(src: &std::path::Path, params: &trafficscope::Params) -> anyho
         );
     }
     if let Some(a) = &summary.scene {
-        let m = &a.measure;
-        let f = |v: Option<f64>, unit: &str| {
-            v.map(|v| format!("{v:.1} {unit}"))
-                .unwrap_or_else(|| "not measured (too few blobs)".into())
-        };
-        println!(
-            "  scene: {} blobs in {} frames; median area {}, length {}, speed {} ({} matches){}",
-            m.blobs,
-            m.frames,
-            f(m.median_area, "px²"),
-            f(m.median_length, "px"),
-            f(m.median_speed, "px/frame"),
-            m.speed_matches,
-            m.dark_share
-                .zip(m.median_shadow_share)
-                .map(|(d, s)| format!(
-                    "; {:.0} % of the blobs all shadow-like, median shadow-like share {:.0} %",
-                    100.0 * d,
-                    100.0 * s
-                ))
-                .unwrap_or_default()
-        );
-        println!(
-            "  scene: background median grey {}, noise (median std) {}, objects' median contrast {}: exposure {}; {} of the background clipped",
-            f(m.median_brightness, ""),
-            f(m.median_noise, ""),
-            f(m.median_contrast, ""),
-            m.exposure().map_or("not measured".into(), |e| format!("{e:.2}")),
-            m.clipped_share
-                .map_or("none measured".into(), |c| format!("{:.1} %", 100.0 * c))
-        );
-        if let Some(l) = m.shadow_lost_share {
-            println!(
-                "  scene: the shadow rule would lose {:.1} % of the objects' area",
-                100.0 * l
-            );
-        }
-        if a.changes.is_empty() {
-            println!("  adapt_to_scene: every value kept");
-        }
-        for c in &a.changes {
-            println!(
-                "  adapt_to_scene: {} {} -> {} ({})",
-                c.key, c.from, c.to, c.why
-            );
+        for line in a.describe() {
+            println!("  {line}");
         }
     }
     Ok(())

@@ -121,6 +121,73 @@ pub struct Adaptation {
     pub changes: Vec<Change>,
 }
 
+impl Adaptation {
+    /// What was measured and what it changed, one line each, as `params --describe` prints
+    /// them and the app's parameters panel shows them.
+    pub fn describe(&self) -> Vec<String> {
+        let m = &self.measure;
+        let f = |v: Option<f64>, unit: &str| {
+            v.map(|v| format!("{v:.1} {unit}").trim_end().to_string())
+                .unwrap_or_else(|| "not measured (too few blobs)".into())
+        };
+        let mut out = vec![format!(
+            "scene: {} blobs in {} frames; median area {}, length {}, speed {} ({} matches){}",
+            m.blobs,
+            m.frames,
+            f(m.median_area, "px²"),
+            f(m.median_length, "px"),
+            f(m.median_speed, "px/frame"),
+            m.speed_matches,
+            m.dark_share
+                .zip(m.median_shadow_share)
+                .map(|(d, s)| format!(
+                    "; {:.0} % of the blobs all shadow-like, median shadow-like share {:.0} %",
+                    100.0 * d,
+                    100.0 * s
+                ))
+                .unwrap_or_default()
+        )];
+        out.push(format!(
+            "scene: background median grey {}, noise (median std) {}, objects' median contrast {}: exposure {}; {} of the background clipped",
+            f(m.median_brightness, ""),
+            f(m.median_noise, ""),
+            f(m.median_contrast, ""),
+            m.exposure().map_or("not measured".into(), |e| format!("{e:.2}")),
+            m.clipped_share
+                .map_or("none measured".into(), |c| format!("{:.1} %", 100.0 * c))
+        ));
+        if let Some(l) = m.light() {
+            out.push(format!(
+                "scene: {:.0} % of the light the floor was tuned for (the lower of exposure / {EXPOSURE_REFERENCE} and grey / {BRIGHTNESS_REFERENCE})",
+                100.0 * l.min(1.0)
+            ));
+        }
+        if let Some(l) = m.shadow_lost_share {
+            out.push(format!(
+                "scene: the shadow rule would lose {:.1} % of the objects' area",
+                100.0 * l
+            ));
+        }
+        if self.changes.is_empty() {
+            out.push("adapt_to_scene: every value kept".into());
+        }
+        let num = |v: f64| {
+            let s = format!("{v:.2}");
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        };
+        for c in &self.changes {
+            out.push(format!(
+                "adapt_to_scene: {} {} -> {} ({})",
+                c.key,
+                num(c.from),
+                num(c.to),
+                c.why
+            ));
+        }
+        out
+    }
+}
+
 impl SceneMeasure {
     /// The geometric mean of the noise and the objects' contrast (grey levels), when both were
     /// measured.

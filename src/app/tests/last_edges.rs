@@ -370,3 +370,40 @@ fn the_help_fits_a_small_window_and_scrolls() {
         "scrolled into the window: {after:?} in {window:?}"
     );
 }
+
+/// With the default preset, the parameters panel says what the clip's scene measured and which
+/// values the run used instead of the sliders' (issue 30: show what was measured and chosen).
+#[test]
+fn the_parameters_panel_shows_what_the_scene_measured_and_changed() {
+    // Tall enough for the Background sliders to be drawn below the sweep and tuning.
+    let mut h = app_harness(
+        (1100.0, 2400.0),
+        StartOptions {
+            source: Some(bundled()),
+            params: Some(Params::recommended()),
+            show_params_panel: true,
+            ..Default::default()
+        },
+    );
+    analysed(&mut h);
+    h.run_steps(3);
+    // The bundled clip is darker than PETS in its exposure: the std floor is lowered.
+    let m = clip(&h).store.scene.expect("the run measured the scene");
+    let p = clip(&h).params.clone();
+    let (_, a) = m.adapt(&p.at_frame_size(clip(&h).info.width, clip(&h).info.height));
+    let floor = a
+        .changes
+        .iter()
+        .find(|c| c.key == "min_std")
+        .expect("the bundled clip's floor is lowered");
+    let beside = format!("-> {:.2} (the scene)", floor.to);
+    assert!(
+        h.query_by_label(&beside).is_some(),
+        "no {beside:?} beside the min_std slider"
+    );
+    let header = format!("The clip's scene: {} values relaxed", a.changes.len());
+    h.get_by_label(&header).click();
+    h.run_steps(3);
+    h.get_by_label_contains("background median grey");
+    h.get_by_label_contains("adapt_to_scene: min_std 20 ->");
+}
