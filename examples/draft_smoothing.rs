@@ -15,7 +15,7 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use trafficscope::analysis::smooth::SmoothParams;
+use trafficscope::analysis::smooth::{Centre, SmoothParams};
 use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange};
@@ -90,16 +90,19 @@ fn main() -> anyhow::Result<()> {
         &format!("smoothed ({base:?})"),
         &labelling::smoothed_track_candidates(&store, w, &base),
     );
+    if let Ok(path) = std::env::var("DUMP") {
+        dump(&store, &truth, &path)?;
+    }
     if std::env::var("GRID").is_ok() {
         for size_window in [5, 10, 20] {
             for centre_window in [2, 3, 5, 8] {
                 for aspect_quantile in [0.25, 0.35, 0.5] {
-                    for centroid in [false, true] {
+                    for centre in [Centre::BoxMiddle, Centre::Centroid, Centre::UpperMedian] {
                         let p = SmoothParams {
                             size_window,
                             centre_window,
                             aspect_quantile,
-                            centroid,
+                            centre,
                         };
                         row(
                             &format!("{p:?}"),
@@ -110,5 +113,67 @@ fn main() -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+/// DUMP=PATH: every track's raw boxes (all frames) with the final mask's pixels in the box
+/// widened by half its width on each side and a tenth of its height above and below, and the
+/// truth boxes, as lines of text (for prototyping a smoothing outside Rust):
+/// `T frame x y w h` (truth), `B id frame x y w h px py pw ph ROWS` (ROWS: the patch's rows of
+/// 0/1 joined by `/`).
+fn dump(
+    store: &AnalysisStore,
+    truth: &BTreeMap<usize, Vec<BBox>>,
+    path: &str,
+) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    for (f, bs) in truth {
+        for b in bs {
+            writeln!(out, "T {f} {} {} {} {}", b.x, b.y, b.w, b.h)?;
+        }
+    }
+    let all = FrameRange {
+        first: 1,
+        last: usize::MAX,
+    };
+    let cands = labelling::track_candidates(store, all);
+    let mut masks: BTreeMap<usize, trafficscope::image::Mask> = BTreeMap::new();
+    for c in &cands {
+        for (f, b) in &c.boxes {
+            let m = masks
+                .entry(*f)
+                .or_insert_with(|| store.records[*f - 1].mask.decode());
+            let x0 = (b.x - 0.5 * b.w).floor().max(0.0) as usize;
+            let x1 = ((b.x + 1.5 * b.w).ceil() as usize).min(m.width);
+            let y0 = (b.y - 0.1 * b.h).floor().max(0.0) as usize;
+            let y1 = ((b.y + 1.1 * b.h).ceil() as usize).min(m.height);
+            write!(
+                out,
+                "B {} {f} {} {} {} {} {x0} {y0} {} {} ",
+                c.source_id,
+                b.x,
+                b.y,
+                b.w,
+                b.h,
+                x1 - x0,
+                y1 - y0
+            )?;
+            for y in y0..y1 {
+                if y > y0 {
+                    out.push('/');
+                }
+                for x in x0..x1 {
+                    out.push(if m.data[y * m.width + x] != 0 {
+                        '1'
+                    } else {
+                        '0'
+                    });
+                }
+            }
+            out.push('\n');
+        }
+    }
+    std::fs::write(path, out)?;
     Ok(())
 }

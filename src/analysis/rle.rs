@@ -44,6 +44,44 @@ impl RleMask {
         self.runs.iter().map(|&(_, l)| u64::from(l)).sum()
     }
 
+    /// The foreground pixels of each column `x0..x1` within the rows `y0..y1` (clamped to the
+    /// mask), straight from the runs.
+    pub fn column_counts(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> Vec<u32> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (x1, y1) = (x1.min(w), y1.min(h));
+        let mut counts = vec![0u32; x1.saturating_sub(x0)];
+        if x0 >= x1 || y0 >= y1 {
+            return counts;
+        }
+        let (first, last) = (y0 * w + x0, (y1 - 1) * w + x1);
+        // The first run that ends after `first` (runs are in increasing order).
+        let from = self
+            .runs
+            .partition_point(|&(s, l)| (s + l) as usize <= first);
+        for &(s, l) in &self.runs[from..] {
+            let (s, e) = (s as usize, (s + l) as usize);
+            if s >= last {
+                break;
+            }
+            // A run may go on over the end of its row.
+            let mut i = s.max(first);
+            while i < e.min(last) {
+                let (y, x) = (i / w, i % w);
+                let row_end = (y * w + w).min(e);
+                if y >= y0 && y < y1 {
+                    let (a, b) = (x.max(x0), (row_end - y * w).min(x1));
+                    if a < b {
+                        for c in &mut counts[a - x0..b - x0] {
+                            *c += 1;
+                        }
+                    }
+                }
+                i = row_end;
+            }
+        }
+        counts
+    }
+
     /// Bytes used on the heap.
     pub fn heap_bytes(&self) -> usize {
         self.runs.capacity() * std::mem::size_of::<(u32, u32)>()
@@ -96,6 +134,38 @@ mod tests {
             runs.push((s, mask.data.len() as u32 - s));
         }
         runs
+    }
+
+    #[test]
+    fn column_counts_are_those_of_the_decoded_mask() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut m = Mask::new(13, 9);
+        for v in &mut m.data {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            if x % 100 < 60 {
+                *v = 255;
+            }
+        }
+        let r = RleMask::encode(&m);
+        for &(x0, x1, y0, y1) in &[
+            (0, 13, 0, 9),
+            (3, 8, 2, 6),
+            (12, 13, 8, 9),
+            (5, 20, 4, 30),
+            (4, 4, 0, 9),
+            (0, 13, 5, 5),
+        ] {
+            let want: Vec<u32> = (x0..x1.min(13))
+                .map(|c| (y0..y1.min(9)).filter(|&y| m.data[y * 13 + c] != 0).count() as u32)
+                .collect();
+            assert_eq!(
+                r.column_counts(x0, x1, y0, y1),
+                want,
+                "{x0}..{x1} x {y0}..{y1}"
+            );
+        }
     }
 
     #[test]

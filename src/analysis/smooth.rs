@@ -10,12 +10,13 @@
 //!   least-squares line through the frames within [`SmoothParams::size_window`], tricube
 //!   weights, refitted with bisquare weights on the residuals so that a frame where the blob
 //!   merged with a neighbour or lost its feet does not pull the fit);
-//! - its **width** is the height times the track's aspect ratio, one per track: a low quantile
-//!   ([`SmoothParams::aspect_quantile`]) of the blob's width over height, the blob at its
-//!   narrowest, legs together, being the person;
+//! - its **width** is the height times the track's aspect ratio, one per track: a quantile
+//!   ([`SmoothParams::aspect_quantile`]) of the blob's width over height;
 //! - its **centre** is a robust local linear fit (within [`SmoothParams::centre_window`]) of
-//!   the blob's centre, or of the centroid of its pixels when known (less moved by a leg
-//!   stretched out than the box's centre is).
+//!   where the object is across ([`Centre`]): by default the median column of the blob's
+//!   pixels in the upper half of its box (head and trunk: a leg stretched out, a foot's
+//!   shadow, do not move it, and an arm out moves it less than it moves the box's middle),
+//!   the box's middle where no mask is known (`track --smooth`); its height is the box's.
 
 use crate::geometry::BBox;
 
@@ -28,8 +29,21 @@ pub struct SmoothParams {
     pub centre_window: usize,
     /// The track's aspect ratio (width over height) is this quantile of its blobs' (0..1).
     pub aspect_quantile: f64,
-    /// Fit the centroid of the blob's pixels (when known) rather than its box's centre.
-    pub centroid: bool,
+    /// Which point of each box is fitted as the object's centre across.
+    pub centre: Centre,
+}
+
+/// The point of a box whose motion [`smooth_track`] fits as the object's centre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Centre {
+    /// The middle of the box.
+    BoxMiddle,
+    /// The centroid of the blob's pixels ([`TrackBox::centroid`]), the box put back where it
+    /// is, on average over the track, from it.
+    Centroid,
+    /// The median column of the blob's pixels in the upper half of the box
+    /// ([`TrackBox::upper_median_x`], see [`upper_median_x`]): the head and trunk's axis.
+    UpperMedian,
 }
 
 impl Default for SmoothParams {
@@ -38,18 +52,48 @@ impl Default for SmoothParams {
             size_window: 10,
             centre_window: 5,
             aspect_quantile: 0.5,
-            centroid: false,
+            centre: Centre::UpperMedian,
         }
     }
 }
 
 /// One box of a track to smooth: its 1-based frame, its box and, when known, the centroid of
-/// its blob's pixels.
+/// its blob's pixels and the median column of the mask's pixels in its upper half.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackBox {
     pub frame: usize,
     pub bbox: BBox,
     pub centroid: Option<(f64, f64)>,
+    pub upper_median_x: Option<f64>,
+}
+
+/// The median column (its middle, in the image's coordinates) of `mask`'s pixels in the upper
+/// half of `bbox` (rounded to whole pixels), `None` when there are none. Walking legs spread
+/// the blob's lower half and an arm swings beside it; the head and trunk, above the hips,
+/// stand on the person's axis, and most of the upper half's pixels are theirs.
+pub fn upper_median_x(mask: &crate::analysis::RleMask, bbox: &BBox) -> Option<f64> {
+    if ![bbox.x, bbox.y, bbox.w, bbox.h]
+        .iter()
+        .all(|v| v.is_finite())
+    {
+        return None;
+    }
+    let x0 = bbox.x.round().max(0.0) as usize;
+    let x1 = (bbox.x + bbox.w).round().max(0.0) as usize;
+    let y0 = bbox.y.round().max(0.0) as usize;
+    let rows = ((bbox.y + bbox.h).round().max(0.0) as usize).saturating_sub(y0);
+    let counts = mask.column_counts(x0, x1, y0, y0 + (rows / 2).max(1));
+    let total: u64 = counts.iter().map(|&c| u64::from(c)).sum();
+    if total == 0 {
+        return None;
+    }
+    // The first column at which half the pixels are reached.
+    let mut sum = 0u64;
+    let k = counts.iter().position(|&c| {
+        sum += u64::from(c);
+        2 * sum >= total
+    })?;
+    Some((x0 + k) as f64 + 0.5)
 }
 
 /// The smoothed boxes of one track, in the order of `boxes` (which must be sorted by frame,
@@ -63,13 +107,17 @@ pub fn smooth_track(boxes: &[TrackBox], p: &SmoothParams) -> Vec<BBox> {
     }
     let t: Vec<f64> = boxes.iter().map(|b| b.frame as f64).collect();
     let h: Vec<f64> = boxes.iter().map(|b| b.bbox.h).collect();
-    let centre = |b: &TrackBox| match (p.centroid, b.centroid) {
-        (true, Some(c)) if c.0.is_finite() && c.1.is_finite() => c,
+    let centre = |b: &TrackBox| match (p.centre, b.centroid, b.upper_median_x) {
+        (Centre::Centroid, Some(c), _) if c.0.is_finite() && c.1.is_finite() => c,
+        (Centre::UpperMedian, _, Some(x)) if x.is_finite() => (x, b.bbox.center().1),
         _ => b.bbox.center(),
     };
     // The centroid sits apart from the box's centre by the object's shape: fit the centroid's
-    // motion, then put the box's centre back where it is, on average, from the centroid.
-    let (dx, dy) = {
+    // motion, then put the box's centre back where it is, on average, from the centroid. (The
+    // upper half's median column is where the person's axis is: no offset.)
+    let (dx, dy) = if p.centre != Centre::Centroid {
+        (0.0, 0.0)
+    } else {
         let mut ox: Vec<f64> = boxes
             .iter()
             .map(|b| b.bbox.center().0 - centre(b).0)
@@ -118,6 +166,7 @@ pub fn smooth_mot_lines(text: &str, p: &SmoothParams) -> String {
                     frame,
                     bbox,
                     centroid: None,
+                    upper_median_x: None,
                 },
             ));
         }
@@ -244,6 +293,7 @@ mod tests {
                 frame: k,
                 bbox: f(k),
                 centroid: None,
+                upper_median_x: None,
             })
             .collect()
     }
@@ -279,6 +329,84 @@ mod tests {
         let clean = smooth_track(&track(person, 40), &SmoothParams::default());
         for (k, b) in clean.iter().enumerate() {
             assert!(b.iou(&person(k + 1)) > 0.99, "{k}: {b:?}");
+        }
+    }
+
+    #[test]
+    fn the_upper_halfs_median_column_centres_a_box_whose_width_jitters() {
+        // A person 30x90 px walking right at 2 px/frame; the blob is 0 to 16 px wider than the
+        // person on one side or the other (an arm or a leg out), its mask's upper half on the
+        // person's axis but for the arm (a few pixels on the wide side).
+        let person = |k: usize| BBox::new(100.0 + 2.0 * k as f64, 50.0, 30.0, 90.0);
+        let mut t = track(
+            |k| {
+                let p = person(k);
+                let extra = [0.0, 8.0, 16.0, 4.0, 12.0][k % 5];
+                let x = if k % 3 == 0 { p.x - extra } else { p.x };
+                BBox::new(x, p.y, p.w + extra, p.h)
+            },
+            40,
+        );
+        let mut mask = crate::image::Mask::new(400, 200);
+        for b in &mut t {
+            let k = b.frame;
+            let p = person(k);
+            mask.data.fill(0);
+            // The trunk, and the arm: 3 px wide, half the upper half, at the blob's far edge.
+            let (x0, x1) = (b.bbox.x as usize, (b.bbox.x + b.bbox.w) as usize);
+            for y in 50..140 {
+                for x in p.x as usize..(p.x + p.w) as usize {
+                    mask.data[y * 400 + x] = 255;
+                }
+                if y < 72 && b.bbox.w > p.w {
+                    let arm = if b.bbox.x < p.x {
+                        x0..x0 + 3
+                    } else {
+                        x1 - 3..x1
+                    };
+                    for x in arm {
+                        mask.data[y * 400 + x] = 255;
+                    }
+                }
+            }
+            let rle = crate::analysis::RleMask::encode(&mask);
+            b.upper_median_x = upper_median_x(&rle, &b.bbox);
+            let c = b.upper_median_x.unwrap();
+            assert!((c - p.center().0).abs() <= 2.0, "{k}: {c} vs {:?}", p);
+        }
+        let p = SmoothParams {
+            aspect_quantile: 0.0,
+            ..Default::default()
+        };
+        let with = smooth_track(&t, &p);
+        let without = smooth_track(
+            &t,
+            &SmoothParams {
+                centre: Centre::BoxMiddle,
+                ..p
+            },
+        );
+        let mean = |out: &[BBox]| (1..=40).map(|k| out[k - 1].iou(&person(k))).sum::<f64>() / 40.0;
+        let worst = |out: &[BBox]| {
+            (1..=40)
+                .map(|k| out[k - 1].iou(&person(k)))
+                .fold(1.0, f64::min)
+        };
+        assert!(
+            worst(&with) > 0.85,
+            "{} (box middle: {})",
+            worst(&with),
+            worst(&without)
+        );
+        assert!(
+            mean(&with) > mean(&without) + 0.02,
+            "{} vs {}",
+            mean(&with),
+            mean(&without)
+        );
+        // The width is the person's: steady, whatever the blob's.
+        for b in &with {
+            assert!((b.w - 30.0).abs() < 1.5, "{b:?}");
         }
     }
 

@@ -1,7 +1,7 @@
 //! What the pipeline found, as candidates to promote into ground truth (drafts).
 
 use super::keyframes::{put_keyframe, simplify_keyframes};
-use crate::analysis::smooth::{smooth_track, SmoothParams, TrackBox};
+use crate::analysis::smooth::{smooth_track, upper_median_x, SmoothParams, TrackBox};
 use crate::analysis::AnalysisStore;
 use crate::geometry::BBox;
 use crate::ground_truth::{FrameRange, GtObject, Label};
@@ -117,6 +117,7 @@ fn track_candidates_with(
                     frame,
                     bbox: o.bbox,
                     centroid,
+                    upper_median_x: upper_median_x(&r.mask, &o.bbox),
                 });
             }
         }
