@@ -11,6 +11,8 @@
 //! cargo run --release --example draft_smoothing -- VIDEO GROUND_TRUTH FIRST LAST
 //! cargo run --release --example draft_smoothing -- ../shared/data/pets2009-s2l1/vtest.avi \
 //!     ../shared/data/pets2009-s2l1/gt.txt 1 400
+//! CLASS=any cargo run --release --example draft_smoothing -- assets/highway.mp4 \
+//!     ground_truth/highway.json 1 100000
 //! ```
 
 use std::collections::BTreeMap;
@@ -54,8 +56,10 @@ fn main() -> anyhow::Result<()> {
     let video = PathBuf::from(arg(0, "../shared/data/pets2009-s2l1/vtest.avi"));
     let gt_path = PathBuf::from(arg(1, "../shared/data/pets2009-s2l1/gt.txt"));
     let w = FrameRange::new(arg(2, "1").parse()?, arg(3, "400").parse()?)?;
+    // CLASS=any: every truth box (the bundled highway's cars), else the pedestrians.
+    let any = std::env::var("CLASS").is_ok_and(|c| c == "any");
     let opts = ground_truth::ReadOptions {
-        class: Some(trafficscope::class::Class::Pedestrian),
+        class: (!any).then_some(trafficscope::class::Class::Pedestrian),
         ..Default::default()
     };
     let gt = ground_truth::read_ground_truth(&gt_path, &opts)?;

@@ -16,7 +16,8 @@
 //!   where the object is across ([`Centre`]): by default the median column of the blob's
 //!   pixels in the upper half of its box (head and trunk: a leg stretched out, a foot's
 //!   shadow, do not move it, and an arm out moves it less than it moves the box's middle),
-//!   the box's middle where no mask is known (`track --smooth`); its height is the box's.
+//!   the box's middle where no mask is known (`track --smooth`) and for anything but
+//!   pedestrians (drafts: a car's upper half is its roof); its height is the box's.
 
 use crate::geometry::BBox;
 

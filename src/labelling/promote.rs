@@ -117,7 +117,11 @@ fn track_candidates_with(
                     frame,
                     bbox: o.bbox,
                     centroid,
-                    upper_median_x: upper_median_x(&r.mask, &o.bbox),
+                    // A person's head and trunk (a car's upper half is its roof, which a
+                    // perspective view puts apart from its middle).
+                    upper_median_x: (class == crate::class::Class::Pedestrian)
+                        .then(|| upper_median_x(&r.mask, &o.bbox))
+                        .flatten(),
                 });
             }
         }
