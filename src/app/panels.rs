@@ -190,6 +190,7 @@ fn view_menu_ui(app: &mut MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comman
         }
     }
     ui.separator();
+    ui.checkbox(&mut app.settings.show_params_panel, "Parameters (P)");
     ui.checkbox(&mut app.settings.show_side_panel, "Side panel");
     ui.checkbox(&mut app.settings.show_plot, "Counts plot");
     ui.horizontal(|ui| {

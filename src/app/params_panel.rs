@@ -192,9 +192,14 @@ fn param_ui(
         }
         pixel_value_ui(ui, p, spec, size);
         if let Some(c) = scene {
-            let to = format!("{:.2}", c.to);
-            let to = to.trim_end_matches('0').trim_end_matches('.');
-            ui.colored_label(theme::SCENE_VALUE, format!("-> {to} (the scene)"))
+            let to = match spec.kind {
+                Kind::Bool => if c.to != 0.0 { "on" } else { "off" }.to_string(),
+                _ => {
+                    let t = format!("{:.2}", c.to);
+                    t.trim_end_matches('0').trim_end_matches('.').to_string()
+                }
+            };
+            ui.colored_label(theme::SCENE_VALUE, format!("-> {to}"))
                 .on_hover_text(format!(
                     "adapt_to_scene: the run used {to} at this clip's frame size: {}",
                     c.why
@@ -376,10 +381,10 @@ fn scene_ui(clip: &Clip, current: &Params, ui: &mut egui::Ui) -> Vec<params::sce
     };
     let (_, a) = m.adapt(&current.at_frame_size(clip.info.width, clip.info.height));
     let changed = a.changes.len();
-    let title = if changed == 0 {
-        "The clip's scene: every value kept".to_string()
-    } else {
-        format!("The clip's scene: {changed} values relaxed")
+    let title = match changed {
+        0 => "The clip's scene: every value kept".to_string(),
+        1 => "The clip's scene: 1 value relaxed".to_string(),
+        n => format!("The clip's scene: {n} values relaxed"),
     };
     egui::CollapsingHeader::new(title)
         .id_salt("scene_measure")

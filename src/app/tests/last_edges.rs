@@ -396,12 +396,15 @@ fn the_parameters_panel_shows_what_the_scene_measured_and_changed() {
         .iter()
         .find(|c| c.key == "min_std")
         .expect("the bundled clip's floor is lowered");
-    let beside = format!("-> {:.2} (the scene)", floor.to);
+    let beside = format!("-> {:.2}", floor.to);
     assert!(
         h.query_by_label(&beside).is_some(),
         "no {beside:?} beside the min_std slider"
     );
-    let header = format!("The clip's scene: {} values relaxed", a.changes.len());
+    let header = match a.changes.len() {
+        1 => "The clip's scene: 1 value relaxed".to_string(),
+        n => format!("The clip's scene: {n} values relaxed"),
+    };
     h.get_by_label(&header).click();
     h.run_steps(3);
     h.get_by_label_contains("background median grey");
