@@ -260,6 +260,36 @@ impl SceneMeasure {
         }
     }
 
+    /// Why shadow suppression should be off for this scene (see [`Self::adapt`]), or `None`.
+    fn shadows_off(&self) -> Option<String> {
+        let whole = self.dark_share.filter(|&d| d > DARK_SHARE);
+        let typical = self.median_shadow_share.filter(|&d| d > SHADOW_LIKE_SHARE);
+        let clipped = self.clipped_share.filter(|&c| c > CLIPPED_SHARE);
+        let lost = self.shadow_lost_share.filter(|&l| l > LOST_SHARE);
+        match (whole, typical, clipped, lost) {
+            (Some(d), _, _, _) => Some(format!(
+                "{:.0} % of the blobs are all shadow-like: dark objects, not shadows",
+                100.0 * d
+            )),
+            (_, Some(t), _, _) => Some(format!(
+                "a typical blob is {:.0} % shadow-like (more than {:.0} %): the objects are as dark as shadows",
+                100.0 * t,
+                100.0 * SHADOW_LIKE_SHARE
+            )),
+            (_, _, Some(c), _) => Some(format!(
+                "{:.0} % of the background is clipped (more than {:.0} %): over-exposed, its shadows cannot be told from grey objects",
+                100.0 * c,
+                100.0 * CLIPPED_SHARE
+            )),
+            (_, _, _, Some(l)) => Some(format!(
+                "the shadow rule would lose {:.0} % of the objects' area (more than {:.0} %): what it erases or breaks are objects as dark as shadows",
+                100.0 * l,
+                100.0 * LOST_SHARE
+            )),
+            _ => None,
+        }
+    }
+
     /// The parameters for this scene, from resolved parameters `p` (see the module docs),
     /// with the list of what changed.
     pub fn adapt(&self, p: &Params) -> (Params, Adaptation) {
@@ -347,37 +377,11 @@ impl SceneMeasure {
                 q.split_wide_after = split;
             }
         }
-        let whole = self.dark_share.filter(|&d| d > DARK_SHARE);
-        let typical = self.median_shadow_share.filter(|&d| d > SHADOW_LIKE_SHARE);
-        let clipped = self.clipped_share.filter(|&c| c > CLIPPED_SHARE);
-        let lost = self.shadow_lost_share.filter(|&l| l > LOST_SHARE);
-        if q.shadows
-            && (whole.is_some() || typical.is_some() || clipped.is_some() || lost.is_some())
-        {
-            let why = match (whole, typical, clipped, lost) {
-                (Some(d), _, _, _) => format!(
-                    "{:.0} % of the blobs are all shadow-like: dark objects, not shadows",
-                    100.0 * d
-                ),
-                (_, Some(t), _, _) => format!(
-                    "a typical blob is {:.0} % shadow-like (more than {:.0} %): the objects are as dark as shadows",
-                    100.0 * t,
-                    100.0 * SHADOW_LIKE_SHARE
-                ),
-                (_, _, Some(c), _) => format!(
-                    "{:.0} % of the background is clipped (more than {:.0} %): over-exposed, its shadows cannot be told from grey objects",
-                    100.0 * c,
-                    100.0 * CLIPPED_SHARE
-                ),
-                (_, _, _, Some(l)) => format!(
-                    "the shadow rule would lose {:.0} % of the objects' area (more than {:.0} %): what it erases or breaks are objects as dark as shadows",
-                    100.0 * l,
-                    100.0 * LOST_SHARE
-                ),
-                _ => String::new(),
-            };
-            change("shadows", 1.0, 0.0, why);
-            q.shadows = false;
+        if q.shadows {
+            if let Some(why) = self.shadows_off() {
+                change("shadows", 1.0, 0.0, why);
+                q.shadows = false;
+            }
         }
         (
             q,
