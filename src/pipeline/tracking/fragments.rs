@@ -25,9 +25,8 @@
 //! the earlier id), the counts lose it, and the link with its reasons is kept in
 //! [`ObjectRecord::linked`].
 
-use super::appearance::Appearance;
 use super::assignment::{assign, dist};
-use super::records::{FragmentLink, ObjectRecord, TrajectoryPoint};
+use super::records::{Ending, FragmentLink, ObjectRecord, TrajectoryPoint};
 use super::tracker::{Track, Tracker};
 use std::collections::HashMap;
 
@@ -37,16 +36,6 @@ pub const LINK_MAX_COLOUR: f64 = 0.35;
 pub const LINK_MAX_AREA_RATIO: f64 = 1.8;
 /// How much cheaper a link must be than any other either fragment could make.
 pub const LINK_MARGIN: f64 = 0.3;
-
-/// What a fragment looked like when it ended, kept for the linking.
-#[derive(Debug, Clone)]
-pub(super) struct Ending {
-    pub(super) appearance: Appearance,
-    /// Median detected area.
-    pub(super) area: f64,
-    /// Whether it left through the frame's edge.
-    pub(super) left: bool,
-}
 
 impl Tracker {
     /// Keeps what the linking needs of an object that ends (not a group).

@@ -3,6 +3,7 @@
 
 use crate::class::Class;
 use crate::pipeline::blobs::BBox;
+use crate::pipeline::tracking::appearance::Appearance;
 use serde::{Deserialize, Serialize};
 
 /// One object as seen in one frame.
@@ -239,4 +240,15 @@ impl Counts {
     pub fn total(&self) -> u32 {
         self.car + self.bike + self.pedestrian
     }
+}
+
+/// What a fragment looked like when it ended, kept for linking fragments once the clip is over
+/// ([`super::fragments`]).
+#[derive(Debug, Clone)]
+pub(super) struct Ending {
+    pub(super) appearance: Appearance,
+    /// Median detected area.
+    pub(super) area: f64,
+    /// Whether it left through the frame's edge.
+    pub(super) left: bool,
 }

@@ -78,7 +78,7 @@ pub struct Tracker {
     /// One pedestrian's size across the frame, learnt (`split_wide_after`).
     pub(super) sizes: super::sizes::SizeModel,
     /// What each object that ended looked like, for linking fragments (`reid_frames`).
-    pub(super) endings: std::collections::HashMap<u32, super::fragments::Ending>,
+    pub(super) endings: std::collections::HashMap<u32, super::records::Ending>,
 }
 
 /// Weight of a new detection in an object's running colour histogram.
