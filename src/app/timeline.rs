@@ -295,6 +295,15 @@ fn count_labels(ui: &egui::Ui, t: &egui_plot::PlotTransform) {
     }
 }
 
+/// The width of `text` in the body font.
+fn text_width(ui: &egui::Ui, text: &str) -> f32 {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    ui.painter()
+        .layout_no_wrap(text.to_string(), font, egui::Color32::WHITE)
+        .size()
+        .x
+}
+
 /// Playing, speed, looping, frame number (1-based) and time of the timeline.
 type TimeState = (bool, f64, bool, usize, f64);
 
@@ -318,7 +327,11 @@ fn controls_ui(
         if ui.button("-1").clicked() {
             cmds.push(Command::Time(TimeCommand::Step(-1)));
         }
-        if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
+        // As wide as "Pause" either way: the controls after it do not move when play starts.
+        let pause = text_width(ui, "Pause") + 2.0 * ui.spacing().button_padding.x;
+        let size = [pause, ui.spacing().interact_size.y];
+        let label = if playing { "Pause" } else { "Play" };
+        if ui.add_sized(size, egui::Button::new(label)).clicked() {
             cmds.push(Command::Time(TimeCommand::TogglePlay));
         }
         if ui.button("+1").clicked() {
@@ -331,10 +344,18 @@ fn controls_ui(
             cmds.push(Command::Time(TimeCommand::Last));
         }
         ui.separator();
-        ui.label(format!(
-            "frame {frame_no} / {frame_count}   {}",
-            format_time(time_secs)
-        ));
+        // A fixed width (that of the last frame's number, every digit an 8): the controls
+        // after it stay put as the frame number grows a digit.
+        let time = format_time(time_secs);
+        let widest: String = format!("frame {frame_count} / {frame_count}   {time}")
+            .chars()
+            .map(|c| if c.is_ascii_digit() { '8' } else { c })
+            .collect();
+        let size = [text_width(ui, &widest), ui.spacing().interact_size.y];
+        ui.add_sized(
+            size,
+            egui::Label::new(format!("frame {frame_no} / {frame_count}   {time}")),
+        );
         ui.separator();
         let goto_label = ui.label("Go to:");
         let field = ui

@@ -410,3 +410,26 @@ fn the_parameters_panel_shows_what_the_scene_measured_and_changed() {
     h.get_by_label_contains("background median grey");
     h.get_by_label_contains("adapt_to_scene: min_std 20 ->");
 }
+
+/// The controls after the frame number stay put: neither a frame number a digit longer nor
+/// "Pause" in place of "Play" moves them (a second trial found "Go to:" jumping sideways).
+#[test]
+fn the_playback_controls_stay_put_as_the_frame_number_grows_and_play_starts() {
+    let mut h = harness((1280.0, 800.0));
+    analysed(&mut h);
+    h.run_steps(2);
+    let at = |h: &Harness<'static, TrafficscopeApp>| h.get_by_label("Go to:").rect();
+    let first = at(&h);
+    h.get_by_label("Last").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("frame 700 / 700").is_some());
+    assert_eq!(at(&h), first, "a longer frame number moved the controls");
+    h.get_by_label("First").click();
+    h.run_steps(2);
+    h.get_by_label("Play").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("Pause").is_some());
+    assert_eq!(at(&h), first, "Pause in place of Play moved the controls");
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+}
