@@ -21,10 +21,10 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
-    /// `trafficscope CLIP` is `trafficscope open CLIP` (a video file, an image folder, or a
-    /// batch's output folder: its review queue).
-    #[arg(value_name = "CLIP")]
-    pub source: Option<std::path::PathBuf>,
+    /// `trafficscope CLIP [OPTIONS]` is `trafficscope open CLIP [OPTIONS]` (a video file, an
+    /// image folder, or a batch's output folder: its review queue).
+    #[command(flatten)]
+    pub open: OpenArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -111,20 +111,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Tune(args)) => tune::run(args),
         Some(Command::Params(args)) => options::run_params(args),
-        None => open(OpenArgs {
-            source: cli.source,
-            batch: None,
-            gt: None,
-            class: None,
-            params: None,
-            preset: None,
-            frame: None,
-            tune: false,
-            labels: None,
-            label: false,
-            lines: None,
-            results: None,
-        }),
+        None => open(cli.open),
     }
 }
 
@@ -194,7 +181,13 @@ mod tests {
     fn a_clip_alone_opens_the_app_on_it_and_open_takes_a_class() {
         let cli = Cli::try_parse_from(["trafficscope", "clip.mp4"]).unwrap();
         assert!(cli.command.is_none());
-        assert_eq!(cli.source, Some(std::path::PathBuf::from("clip.mp4")));
+        assert_eq!(cli.open.source, Some(std::path::PathBuf::from("clip.mp4")));
+        // The app's options without `open` (a user types `trafficscope CLIP --gt FILE`).
+        let cli =
+            Cli::try_parse_from(["trafficscope", "v.avi", "--gt", "gt.txt", "--label"]).unwrap();
+        assert!(cli.command.is_none());
+        assert_eq!(cli.open.gt, Some(std::path::PathBuf::from("gt.txt")));
+        assert!(cli.open.label);
         let cli = Cli::try_parse_from([
             "trafficscope",
             "open",
