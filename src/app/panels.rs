@@ -410,6 +410,19 @@ fn side_contents_ui(
             let (counts, updating) = clip.panel_store();
             let fc = counts.frame_counts.get(k).copied().unwrap_or_default();
             let t = counts.totals;
+            // Short words in a narrow panel: the table fits it rather than scroll sideways
+            // (and widen what is below it: the filter buttons ran off the panel at 800 px).
+            let narrow = ui.available_width() < 280.0;
+            let [this, so_far, whole, peds] = if narrow {
+                ["this frame", "so far", "whole clip", "peds"]
+            } else {
+                [
+                    "in this frame",
+                    "counted so far",
+                    "whole clip",
+                    "pedestrians",
+                ]
+            };
             egui::Grid::new("counts")
                 .num_columns(4)
                 .striped(true)
@@ -417,11 +430,11 @@ fn side_contents_ui(
                     ui.label("");
                     ui.label("cars");
                     ui.label("bikes");
-                    ui.label("pedestrians");
+                    ui.label(peds).on_hover_text("pedestrians");
                     ui.end_row();
-                    class_row(ui, "in this frame", fc.visible, updating);
-                    class_row(ui, "counted so far", fc.cumulative, updating);
-                    class_row(ui, "whole clip", [t.car, t.bike, t.pedestrian], updating);
+                    class_row(ui, this, fc.visible, updating);
+                    class_row(ui, so_far, fc.cumulative, updating);
+                    class_row(ui, whole, [t.car, t.bike, t.pedestrian], updating);
                 });
             // With `stabilize` on: this frame's estimated camera motion and its fit.
             if let Some(r) = clip.shown_store().record(k) {

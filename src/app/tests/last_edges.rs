@@ -433,3 +433,29 @@ fn the_playback_controls_stay_put_as_the_frame_number_grows_and_play_starts() {
     h.get_by_label("Pause").click();
     h.run_steps(2);
 }
+
+/// At 800×500 the side panel's table and filter buttons fit the panel (the counts table's
+/// long words had widened its contents: "pedestrians" and the Pedestrians filter ran off the
+/// window's right edge).
+#[test]
+fn the_side_panel_fits_a_small_window() {
+    let mut h = harness((800.0, 500.0));
+    analysed(&mut h);
+    h.run_steps(3);
+    let right = |h: &Harness<'static, TrafficscopeApp>, label: &str| {
+        h.get_all_by_label(label)
+            .map(|n| n.rect().right())
+            .fold(f32::MIN, f32::max)
+    };
+    for label in ["Pedestrians", "Groups", "bikes"] {
+        let r = right(&h, label);
+        assert!(r <= 800.0, "{label} ends at x {r}, beyond the window");
+    }
+    assert!(h.query_by_label("peds").is_some());
+    // A wide window keeps the whole words.
+    let mut wide = harness((1400.0, 800.0));
+    analysed(&mut wide);
+    wide.run_steps(3);
+    assert!(wide.query_by_label("pedestrians").is_some());
+    assert!(wide.query_by_label("counted so far").is_some());
+}
