@@ -64,15 +64,20 @@ pub fn motion_plot_ui(
             .and(r.motion.map(|m| m.shift().0))
     });
     let mut seek = None;
+    // Laid out as the counts plot is, so that a frame is at the same x in both and on the
+    // timeline's slider below them: the slider's width, no x margin, no y axis beside it (the
+    // values show under the pointer).
     egui_plot::Plot::new("motion_plot")
         .height(80.0)
+        .width(super::timeline::slider_width(ui))
         .include_x(1.0)
         .include_x(frame_count as f64)
         .include_y(0.0)
+        .set_margin_fraction(egui::Vec2::new(0.0, 0.1))
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
-        .show_axes([true, true])
+        .show_axes([true, false])
         .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
         .show(ui, |p| {
             p.line(egui_plot::Line::new("camera shift x (px)", dx).color(theme::MOTION_X));

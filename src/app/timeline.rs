@@ -14,7 +14,7 @@ fn plot_height(ui: &egui::Ui) -> f32 {
 }
 
 /// The slider's width (the counts plot is as wide).
-fn slider_width(ui: &egui::Ui) -> f32 {
+pub(super) fn slider_width(ui: &egui::Ui) -> f32 {
     (ui.available_width() - 140.0).max(100.0)
 }
 

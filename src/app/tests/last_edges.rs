@@ -459,3 +459,41 @@ fn the_side_panel_fits_a_small_window() {
     assert!(wide.query_by_label("pedestrians").is_some());
     assert!(wide.query_by_label("counted so far").is_some());
 }
+
+/// The camera-motion plot of a stabilised clip lines up with the timeline's slider: a click on
+/// it above a point of the slider goes to that point's frame (it had a y axis and margins of
+/// its own, and a click at frame 350 of the slider went some 30 frames off).
+#[test]
+fn the_motion_plot_lines_up_with_the_timeline() {
+    use trafficscope::params::StabilizeKind;
+    let mut h = harness((1280.0, 900.0));
+    analysed(&mut h);
+    let p = Params {
+        stabilize: StabilizeKind::Translation,
+        ..clip(&h).params.clone()
+    };
+    h.state_mut().command(Command::SetParams(p));
+    h.step();
+    step_until(&mut h, "the stabilised run", |app| {
+        app.clip
+            .as_ref()
+            .is_some_and(|c| c.store.finished && c.store.ran.is_some_and(|r| r.background > 0))
+    });
+    h.run_steps(3);
+    let n = clip(&h).info.frame_count;
+    let slider = frame_slider(&h);
+    let legend = h.get_by_label("camera shift x (px)").rect();
+    for target in [100usize, 350, 600] {
+        // The slider's handle travels its width less the handle's own.
+        let r = slider.height() / 2.0;
+        let x =
+            slider.left() + r + (target - 1) as f32 / (n - 1) as f32 * (slider.width() - 2.0 * r);
+        click_at(&mut h, egui::pos2(x, legend.bottom() + 25.0));
+        h.run_steps(2);
+        let at = clip(&h).time.frame_idx + 1;
+        assert!(
+            at.abs_diff(target) <= 4,
+            "a click on the motion plot above frame {target} of the slider went to frame {at}"
+        );
+    }
+}
