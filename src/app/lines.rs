@@ -73,7 +73,12 @@ fn next_name(lines: &[CountingLine]) -> String {
 }
 
 /// Applies one command (the dialogs aside: they are asked for by the command module).
-pub fn apply(st: &mut LinesState, clip: Option<&Clip>, error: &mut Option<String>, cmd: LineCmd) {
+pub fn apply(
+    st: &mut LinesState,
+    clip: Option<&Clip>,
+    notices: &mut crate::app::notices::Notices,
+    cmd: LineCmd,
+) {
     let size = clip.map(|c| (c.info.width, c.info.height));
     let result: Result<Option<String>, String> = match cmd {
         LineCmd::ToggleTool => {
@@ -114,7 +119,7 @@ pub fn apply(st: &mut LinesState, clip: Option<&Clip>, error: &mut Option<String
     match result {
         Ok(Some(m)) => st.message = Some(m),
         Ok(None) => {}
-        Err(e) => *error = Some(format!("Counting lines: {e}")),
+        Err(e) => notices.error("lines", format!("Counting lines: {e}")),
     }
 }
 

@@ -5,6 +5,7 @@
 //! the frame view last. UI code records what the user asked for as [`Command`]s, applied by one
 //! function at the end of the frame.
 
+mod banners;
 mod chooser;
 mod clip;
 mod command;
@@ -17,6 +18,7 @@ pub mod labels;
 pub mod lanes;
 mod lines;
 mod motion_plot;
+pub mod notices;
 mod paint;
 pub(crate) mod panels;
 mod params_panel;
@@ -82,10 +84,9 @@ pub struct StartOptions {
 pub struct TrafficscopeApp {
     pub settings: Settings,
     pub clip: Option<Clip>,
-    /// The message shown in the error banner.
-    pub error: Option<String>,
-    /// What the last file operation did (where it wrote), shown under the menu bar.
-    pub notice: Option<String>,
+    /// The messages for the user (errors, warnings, what was done), shown as banners under
+    /// the menu bar.
+    pub notices: notices::Notices,
     /// The in-app file chooser, while open.
     pub chooser: Option<chooser::Chooser>,
     /// The native file dialog is not used (asked for, or it could not open).
@@ -148,8 +149,7 @@ impl TrafficscopeApp {
         let mut app = Self {
             settings,
             clip: None,
-            error: None,
-            notice: None,
+            notices: notices::Notices::default(),
             chooser: None,
             builtin_file_dialog: start.builtin_file_dialog
                 || std::env::var("TRAFFICSCOPE_FILE_DIALOG").is_ok_and(|v| v == "builtin"),
@@ -202,7 +202,8 @@ impl TrafficscopeApp {
             (None, None) => match trafficscope::video::sample::sample_clip_path() {
                 Ok(p) => Some(p),
                 Err(e) => {
-                    app.error = Some(format!("The bundled clip is not available: {e}"));
+                    app.notices
+                        .error("clip", format!("The bundled clip is not available: {e}"));
                     None
                 }
             },
@@ -218,22 +219,38 @@ impl TrafficscopeApp {
         }
         if let Some(f) = start.lines_file {
             let load = lines::LineCmd::Load(f);
-            lines::apply(&mut app.lines, app.clip.as_ref(), &mut app.error, load);
+            lines::apply(&mut app.lines, app.clip.as_ref(), &mut app.notices, load);
         }
         if let Some(f) = start.results_file {
             app.open_results(&f);
         }
         if let (Some(k), Some(clip)) = (start.frame_no, app.clip.as_mut()) {
             if k == 0 || k > clip.info.frame_count {
-                app.error = Some(format!(
-                    "There is no frame {k}: the clip has frames 1 to {}.",
-                    clip.info.frame_count
-                ));
+                app.notices.error(
+                    "clip",
+                    format!(
+                        "There is no frame {k}: the clip has frames 1 to {}.",
+                        clip.info.frame_count
+                    ),
+                );
             } else {
                 clip.time.apply(TimeCommand::Seek(k - 1));
             }
         }
         app
+    }
+
+    /// The errors and warnings shown (oldest first, in one text), `None` when there is none.
+    #[cfg(test)]
+    pub fn error_text(&self) -> Option<String> {
+        self.notices.errors_text()
+    }
+
+    /// The newest notice of what was done, if one is shown.
+    #[cfg(test)]
+    pub fn notice_text(&self) -> Option<String> {
+        let n = self.notices.latest(notices::Level::Info);
+        n.map(|n| n.text.clone())
     }
 
     /// Queues a command (applied at the end of the frame).
@@ -245,7 +262,8 @@ impl TrafficscopeApp {
     /// stage a run still in progress started from), no further; previews the current frame.
     pub fn apply_params(&mut self, new: Params) {
         if let Err(e) = new.validate() {
-            self.error = Some(format!("Parameters refused: {e}"));
+            self.notices
+                .error("parameters", format!("Parameters refused: {e}"));
             return;
         }
         let Some(clip) = self.clip.as_mut() else {
@@ -318,7 +336,8 @@ impl TrafficscopeApp {
             clip.settled = None;
         }
         if let Some(e) = clip.store.error.take() {
-            self.error = Some(format!("Analysis failed: {e}"));
+            self.notices
+                .error("analysis", format!("Analysis failed: {e}"));
         }
         // A truncated file ends before the frame count its header gave: the clip is the frames
         // that decoded (the timeline, playback and the evaluation window stop there).
@@ -334,12 +353,14 @@ impl TrafficscopeApp {
         if clip.store.finished && !clip.store.warnings.is_empty() {
             // For example a truncated video: the frames that decoded are analysed.
             let w = std::mem::take(&mut clip.store.warnings);
-            self.error = Some(format!("Warning: {}", w.join("; ")));
+            self.notices
+                .error("analysis", format!("Warning: {}", w.join("; ")));
         }
         for (k, e) in clip.frames.take_errors() {
             // A frame past the end of a truncated file: the truncation warning says it all.
             if k < clip.info.frame_count {
-                self.error = Some(format!("Cannot decode frame {}: {e}", k + 1));
+                self.notices
+                    .error("analysis", format!("Cannot decode frame {}: {e}", k + 1));
             }
         }
         // Advance only once the current frame is on screen, so no frame is skipped unseen.
@@ -420,14 +441,9 @@ impl eframe::App for TrafficscopeApp {
         };
         panels::menu_bar_ui(&mut menu, ui, cmds);
         // The banners lie over the frame's top, under the menu bar: they never move it.
-        let mut top = ui.available_rect_before_wrap().top();
+        let top = ui.available_rect_before_wrap().top();
         let under_menu_bar = ui.ctx().content_rect().with_min_y(top);
-        if let Some(msg) = &self.error {
-            top += panels::error_banner_ui(ui, top, msg, cmds);
-        }
-        if let Some(msg) = &self.notice {
-            panels::notice_banner_ui(ui, top, msg, cmds);
-        }
+        banners::banners_ui(ui, top, &mut self.notices, cmds);
         let goto = timeline::GoTo {
             text: &mut self.goto_text,
             focus: &mut self.focus_goto,

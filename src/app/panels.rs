@@ -269,66 +269,6 @@ fn edit_menu_ui(app: &MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) 
     }
 }
 
-/// The error banner, its top at `top` (under the menu bar); returns its height.
-pub fn error_banner_ui(ui: &mut egui::Ui, top: f32, message: &str, cmds: &mut Vec<Command>) -> f32 {
-    // A message that already says what it is ("Warning: …") is not called an error.
-    let text = if message.starts_with("Warning:") {
-        message.to_string()
-    } else {
-        format!("Error: {message}")
-    };
-    banner_ui(
-        ui,
-        top,
-        "error_banner",
-        theme::ERROR_BG,
-        theme::ERROR_FG,
-        &text,
-        || cmds.push(Command::DismissError),
-    )
-}
-
-/// What the last file operation did (where it wrote), its top at `top`.
-pub fn notice_banner_ui(ui: &mut egui::Ui, top: f32, message: &str, cmds: &mut Vec<Command>) {
-    let fg = ui.visuals().text_color();
-    let bg = ui.visuals().faint_bg_color;
-    banner_ui(ui, top, "notice_banner", bg, fg, message, || {
-        cmds.push(Command::DismissNotice)
-    });
-}
-
-/// A banner across the window, over what is under the menu bar (it never pushes the frame
-/// down): the Dismiss button first (always reachable), the text wrapped. Returns its height.
-fn banner_ui(
-    ui: &mut egui::Ui,
-    top: f32,
-    id: &str,
-    bg: egui::Color32,
-    fg: egui::Color32,
-    text: &str,
-    dismiss: impl FnOnce(),
-) -> f32 {
-    let screen = ui.ctx().content_rect();
-    let r = egui::Area::new(egui::Id::unique(id))
-        .order(egui::Order::Foreground)
-        .fixed_pos(egui::pos2(screen.left(), top))
-        .show(ui.ctx(), |ui| {
-            egui::Frame::default()
-                .fill(bg)
-                .inner_margin(6.0)
-                .show(ui, |ui| {
-                    ui.set_width(screen.width() - 12.0);
-                    ui.horizontal(|ui| {
-                        if ui.button("Dismiss").clicked() {
-                            dismiss();
-                        }
-                        ui.add(egui::Label::new(egui::RichText::new(text).color(fg)).wrap());
-                    });
-                });
-        });
-    r.response.rect.height()
-}
-
 /// A row of the counts; `stale`: greyed (a re-run is updating them).
 fn class_row(ui: &mut egui::Ui, name: &str, values: [u32; 3], stale: bool) {
     ui.label(name);

@@ -45,7 +45,7 @@ impl Default for SweepState {
 pub fn start(
     s: &mut SweepState,
     clip: Option<&Clip>,
-    error: &mut Option<String>,
+    notices: &mut crate::app::notices::Notices,
     ctx: &egui::Context,
 ) {
     let Some(clip) = clip else {
@@ -54,7 +54,7 @@ pub fn start(
     let values = match trafficscope::experiment::sweep::values(s.from, s.to, s.step) {
         Ok(v) => v,
         Err(e) => {
-            *error = Some(format!("Sweep: {e}"));
+            notices.error("sweep", format!("Sweep: {e}"));
             return;
         }
     };
@@ -95,7 +95,7 @@ pub fn start(
         .spawn(work)
         .is_err()
     {
-        *error = Some("Sweep: cannot start a thread".into());
+        notices.error("sweep", "Sweep: cannot start a thread");
         s.running = false;
     }
 }

@@ -41,6 +41,8 @@ pub const REGION_INCLUDE: Color32 = Color32::from_rgb(120, 255, 160);
 pub const REGION_EXCLUDE: Color32 = Color32::from_rgb(255, 90, 90);
 /// Error banner.
 pub const ERROR_BG: Color32 = Color32::from_rgb(120, 20, 20);
+/// The background of a warning's banner.
+pub const WARNING_BG: Color32 = Color32::from_rgb(110, 75, 0);
 /// Behind the frame view.
 pub const VIEW_BG: Color32 = Color32::from_gray(24);
 /// Behind the status text over the frame.

@@ -83,13 +83,13 @@ fn spec_of(clip: Option<&Clip>, s: &TuneState) -> Result<TuneSpec, String> {
 pub fn start(
     s: &mut TuneState,
     clip: Option<&Clip>,
-    error: &mut Option<String>,
+    notices: &mut crate::app::notices::Notices,
     ctx: &egui::Context,
 ) {
     let spec = match spec_of(clip, s) {
         Ok(s) => s,
         Err(e) => {
-            *error = Some(format!("Tune: {e}"));
+            notices.error("tune", format!("Tune: {e}"));
             return;
         }
     };
@@ -129,7 +129,7 @@ pub fn start(
         .spawn(work)
         .is_err()
     {
-        *error = Some("Tune: cannot start a thread".into());
+        notices.error("tune", "Tune: cannot start a thread");
         s.running = false;
     }
 }

@@ -57,7 +57,7 @@ impl TrafficscopeApp {
             } => self.sweep_settings(param, from, to, step, score),
             Command::RunSweep => {
                 let (clip, ctx) = (self.clip.as_ref(), &self.egui_ctx);
-                sweep_panel::start(&mut self.sweep, clip, &mut self.error, ctx)
+                sweep_panel::start(&mut self.sweep, clip, &mut self.notices, ctx)
             }
             Command::TuneSettings {
                 score,
@@ -66,7 +66,7 @@ impl TrafficscopeApp {
             } => (self.tune.score, self.tune.keys, self.tune.budget) = (score, keys, budget),
             Command::RunTune => {
                 let (clip, ctx) = (self.clip.as_ref(), &self.egui_ctx);
-                tune_panel::start(&mut self.tune, clip, &mut self.error, ctx)
+                tune_panel::start(&mut self.tune, clip, &mut self.notices, ctx)
             }
             Command::StopTune => tune_panel::stop(&self.tune),
             Command::ToggleEvaluation => self.eval.open = !self.eval.open,
@@ -81,9 +81,9 @@ impl TrafficscopeApp {
                 lanes::apply(&mut self.lanes, self.clip.as_mut(), &mut self.labelling, c)
             }
             Command::FocusGoTo => self.focus_goto = true,
-            Command::DismissError => self.error = None,
-            Command::ShowError(e) => self.error = Some(e),
-            Command::DismissNotice => self.notice = None,
+            Command::DismissNotice(id) => self.notices.dismiss(id),
+            Command::DismissNotices => self.notices.dismiss_all(),
+            Command::ShowError(e) => self.notices.error("app", e),
             Command::GroundTruthClass(p, c, remember) => self.answer_class(&p, c, remember),
             Command::Chosen(purpose, p) => {
                 self.settings.remember_chosen(&p);
@@ -109,9 +109,14 @@ impl TrafficscopeApp {
             Command::LoadParams(p) => match Params::from_file(&p) {
                 Ok(params) => {
                     self.apply_params(params);
-                    self.notice = Some(format!("Loaded the parameters of {}", p.display()));
+                    self.notices.info(
+                        "parameters",
+                        format!("Loaded the parameters of {}", p.display()),
+                    );
                 }
-                Err(e) => self.error = Some(format!("Cannot load parameters: {e}")),
+                Err(e) => self
+                    .notices
+                    .error("parameters", format!("Cannot load parameters: {e}")),
             },
             Command::OpenResults(p) => self.open_results(&p),
             Command::OpenResultsDialog => self.choose(Purpose::OpenResults),
@@ -126,10 +131,13 @@ impl TrafficscopeApp {
                         &p,
                         clip.params.to_json_pretty().as_bytes(),
                     ) {
-                        Ok(()) => {
-                            self.notice = Some(format!("Saved the parameters to {}", p.display()))
-                        }
-                        Err(e) => self.error = Some(format!("Cannot save parameters: {e}")),
+                        Ok(()) => self.notices.info(
+                            "parameters",
+                            format!("Saved the parameters to {}", p.display()),
+                        ),
+                        Err(e) => self
+                            .notices
+                            .error("parameters", format!("Cannot save parameters: {e}")),
                     }
                 }
             }
@@ -171,10 +179,13 @@ impl TrafficscopeApp {
             Command::GoTo(n) => {
                 if let Some(clip) = self.clip.as_mut() {
                     if n == 0 || n > clip.info.frame_count {
-                        self.error = Some(format!(
-                            "There is no frame {n}: the clip has frames 1 to {}.",
-                            clip.info.frame_count
-                        ));
+                        self.notices.error(
+                            "app",
+                            format!(
+                                "There is no frame {n}: the clip has frames 1 to {}.",
+                                clip.info.frame_count
+                            ),
+                        );
                     } else {
                         clip.time.apply(TimeCommand::Seek(n - 1));
                     }
@@ -257,7 +268,7 @@ impl TrafficscopeApp {
             LineCmd::LoadDialog => self.choose(Purpose::LoadLines),
             LineCmd::SaveDialog => self.choose(Purpose::SaveLines),
             LineCmd::ExportDialog => self.choose(Purpose::ExportLines),
-            c => lines::apply(&mut self.lines, self.clip.as_ref(), &mut self.error, c),
+            c => lines::apply(&mut self.lines, self.clip.as_ref(), &mut self.notices, c),
         }
     }
 

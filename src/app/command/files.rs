@@ -43,7 +43,10 @@ impl TrafficscopeApp {
     /// Loads `path` as the clip's foreign results (a message in the window when it cannot).
     pub(crate) fn open_results(&mut self, path: &Path) {
         let Some(clip) = self.clip.as_mut() else {
-            self.error = Some("Open a clip before opening results to review over it.".into());
+            self.notices.error(
+                "files",
+                "Open a clip before opening results to review over it.",
+            );
             return;
         };
         let revision = clip.foreign.as_ref().map_or(1, |f| f.revision + 1);
@@ -51,7 +54,7 @@ impl TrafficscopeApp {
             Ok(f) => {
                 if let Some(last) = f.predictions.last_frame() {
                     if last > clip.info.frame_count {
-                        self.error = Some(format!(
+                        self.notices.error("files", format!(
                         "The results {} reach frame {last}, but the clip has {} frames: they belong to another clip.",
                         path.display(),
                         clip.info.frame_count
@@ -61,7 +64,7 @@ impl TrafficscopeApp {
                 }
                 clip.foreign = Some(f);
             }
-            Err(e) => self.error = Some(e),
+            Err(e) => self.notices.error("files", e),
         }
     }
 
@@ -84,20 +87,22 @@ impl TrafficscopeApp {
                 format,
             ),
             Some(Err(e)) => {
-                self.error = Some(format!("Cannot evaluate: {e}"));
+                self.notices.error("files", format!("Cannot evaluate: {e}"));
                 return;
             }
             None => {
-                self.error = Some("Load ground truth to evaluate.".into());
+                self.notices
+                    .error("files", "Load ground truth to evaluate.");
                 return;
             }
         };
         let Some(format) = format else {
             let rows = text.lines().count();
             ctx.copy_text(text);
-            self.notice = Some(format!(
-                "Copied the evaluation table ({rows} lines of Markdown) to the clipboard."
-            ));
+            self.notices.info(
+                "files",
+                format!("Copied the evaluation table ({rows} lines of Markdown) to the clipboard."),
+            );
             return;
         };
         self.choose(Purpose::ExportEval(format));
@@ -108,17 +113,23 @@ impl TrafficscopeApp {
         let text = match eval_panel::report(self.clip.as_ref(), &mut self.eval) {
             Some(Ok(r)) => eval_panel::with_pixel_rows(render(r, format), &self.eval, Some(format)),
             Some(Err(e)) => {
-                self.error = Some(format!("Cannot evaluate: {e}"));
+                self.notices.error("files", format!("Cannot evaluate: {e}"));
                 return;
             }
             None => {
-                self.error = Some("Load ground truth to evaluate.".into());
+                self.notices
+                    .error("files", "Load ground truth to evaluate.");
                 return;
             }
         };
         match trafficscope::files::write_atomic(path, text.as_bytes()) {
-            Ok(()) => self.notice = Some(format!("Wrote the evaluation to {}", path.display())),
-            Err(e) => self.error = Some(format!("Cannot export the table: {e}")),
+            Ok(()) => self.notices.info(
+                "files",
+                format!("Wrote the evaluation to {}", path.display()),
+            ),
+            Err(e) => self
+                .notices
+                .error("files", format!("Cannot export the table: {e}")),
         }
     }
 
@@ -131,7 +142,7 @@ impl TrafficscopeApp {
             if g.exists() {
                 self.load_ground_truth(&g);
             } else {
-                self.error = Some(format!(
+                self.notices.error("files", format!(
                     "The clip's project names the ground truth {}, which is not there: load it again (File > Load ground truth…).",
                     g.display()
                 ));
@@ -139,10 +150,13 @@ impl TrafficscopeApp {
         }
         if let Some(l) = p.label_file.as_ref().map(|l| resolve(&clip, l)) {
             if !l.exists() && p.label_file.as_ref().is_some_and(|f| f.is_relative()) {
-                self.error = Some(format!(
-                    "The clip's project names the label file {}, which is not there.",
-                    l.display()
-                ));
+                self.notices.error(
+                    "files",
+                    format!(
+                        "The clip's project names the label file {}, which is not there.",
+                        l.display()
+                    ),
+                );
             }
             self.use_label_file(&l);
         }
@@ -166,10 +180,13 @@ impl TrafficscopeApp {
         let source = match trafficscope::video::open(path) {
             Ok(s) => s,
             Err(e) => {
-                self.error = Some(match rescued {
-                    Some(m) => format!("Cannot open the clip: {e}. {m}"),
-                    None => format!("Cannot open the clip: {e}"),
-                });
+                self.notices.error(
+                    "files",
+                    match rescued {
+                        Some(m) => format!("Cannot open the clip: {e}. {m}"),
+                        None => format!("Cannot open the clip: {e}"),
+                    },
+                );
                 return;
             }
         };
@@ -232,10 +249,13 @@ impl TrafficscopeApp {
         });
         self.settings.remember(path);
         // Whatever went wrong with the project, and where unsaved labels of the last clip went.
-        self.error = match (problem, rescued) {
-            (Some(a), Some(b)) => Some(format!("{a} {b}")),
-            (a, b) => a.or(b),
-        };
+        // What the last clip's analysis said is about it.
+        self.notices.dismiss_what("analysis");
+        match (problem, rescued) {
+            (Some(a), Some(b)) => self.notices.error("files", format!("{a} {b}")),
+            (Some(m), None) | (None, Some(m)) => self.notices.error("files", m),
+            (None, None) => {}
+        }
         self.labelling.question = None;
         self.labelling.draft_sources.clear();
         self.labelling.draft_window = None;
@@ -281,12 +301,13 @@ impl TrafficscopeApp {
     ) {
         let path = &trafficscope::labelling::project::absolute(path);
         if self.clip.is_none() {
-            self.error = Some("Open a clip before loading its ground truth.".into());
+            self.notices
+                .error("files", "Open a clip before loading its ground truth.");
             return;
         }
         // Unsaved edits of the labels open now are saved first (or kept in a recovery file).
         if let Some(m) = self.rescue_labels() {
-            self.error = Some(m);
+            self.notices.error("files", m);
         }
         let is_json = ground_truth::detect_format(path).ok() == Some(ground_truth::Format::Json);
         let gt = if is_json {
@@ -300,10 +321,10 @@ impl TrafficscopeApp {
                 Ok(gt) => {
                     if let Some(clip) = &self.clip {
                         if let Err(e) = gt.check_fits(&labels::clip_info(clip)) {
-                            self.error = Some(format!(
-                                "Ground truth {} is for another clip: {e}",
-                                path.display()
-                            ));
+                            self.notices.error(
+                                "files",
+                                format!("Ground truth {} is for another clip: {e}", path.display()),
+                            );
                             return;
                         }
                     }
@@ -318,14 +339,15 @@ impl TrafficscopeApp {
                     return;
                 }
                 Err(e) => {
-                    self.error = Some(format!("Cannot load ground truth: {e}"));
+                    self.notices
+                        .error("files", format!("Cannot load ground truth: {e}"));
                     return;
                 }
             }
         };
         let (settings, st) = (&self.settings, &mut self.labelling);
         match labels::open_label_file(self.clip.as_mut(), settings, st, path, gt) {
-            Err(e) => self.error = Some(e),
+            Err(e) => self.notices.error("files", e),
             Ok(()) => labels::new_boxes_like_the_labels(self.clip.as_ref(), &mut self.labelling),
         }
     }
@@ -387,10 +409,13 @@ impl TrafficscopeApp {
             (None, None) => (self.default_params.clone(), self.default_origin.clone()),
         };
         if let Some(before) = self.clip.as_ref().filter(|c| c.params != params) {
-            self.notice = Some(format!(
-                "Parameters: {origin}; the last clip, {}, had others.",
-                before.info.file_name()
-            ));
+            self.notices.info(
+                "files",
+                format!(
+                    "Parameters: {origin}; the last clip, {}, had others.",
+                    before.info.file_name()
+                ),
+            );
         }
         (params, origin)
     }

@@ -11,7 +11,7 @@ impl TrafficscopeApp {
         let parts = labels::SaveParts {
             st: &mut self.labelling,
             settings: &mut self.settings,
-            error: &mut self.error,
+            notices: &mut self.notices,
             ctx: &self.egui_ctx,
         };
         (self.clip.as_mut(), parts)
@@ -36,7 +36,7 @@ impl TrafficscopeApp {
             return;
         };
         let Some(clip) = self.clip.as_mut() else {
-            self.error = Some("Open a clip to label it.".into());
+            self.notices.error("labels", "Open a clip to label it.");
             return;
         };
         let frame = clip.time.frame_idx + 1;
@@ -58,8 +58,8 @@ impl TrafficscopeApp {
         };
         match result {
             Ok(msg) => {
-                if is_file {
-                    self.notice = msg.clone();
+                if let Some(m) = msg.clone().filter(|_| is_file) {
+                    self.notices.info("labels", m);
                 }
                 if msg.is_some() {
                     st.message = msg;
@@ -67,7 +67,7 @@ impl TrafficscopeApp {
             }
             Err(e) => {
                 if is_file {
-                    self.error = Some(format!("Labels file: {e}"));
+                    self.notices.error("labels", format!("Labels file: {e}"));
                 }
                 st.message = Some(format!("Not done: {e}"));
             }
@@ -108,7 +108,12 @@ impl TrafficscopeApp {
                 return None;
             }
             C::Resolve(r) => {
-                labels::resolve(self.clip.as_mut(), &mut self.labelling, &mut self.error, r);
+                labels::resolve(
+                    self.clip.as_mut(),
+                    &mut self.labelling,
+                    &mut self.notices,
+                    r,
+                );
                 return None;
             }
             _ => {}

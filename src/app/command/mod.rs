@@ -90,10 +90,12 @@ pub enum Command {
     /// Put the keyboard focus in the "go to frame" field.
     FocusGoTo,
     ResetView,
-    DismissError,
-    /// Show this message in the error banner.
+    /// Show this message in a banner, as an error (a warning when it starts "Warning:").
     ShowError(String),
-    DismissNotice,
+    /// Dismiss this banner ([`crate::app::notices::Notice::id`]).
+    DismissNotice(u64),
+    /// Dismiss every banner.
+    DismissNotices,
     /// The class of the objects of a ground-truth file that has none, remembered or not.
     GroundTruthClass(PathBuf, trafficscope::class::Class, bool),
     /// A file chosen (in a dialog) for this purpose.

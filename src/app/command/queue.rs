@@ -43,13 +43,16 @@ impl TrafficscopeApp {
                     self.open_queue_clip(i);
                 }
             }
-            Err(e) => self.error = Some(format!("Cannot open the batch: {e}")),
+            Err(e) => self
+                .notices
+                .error("queue", format!("Cannot open the batch: {e}")),
         }
     }
 
     fn step_queue(&mut self, forward: bool) {
         if self.queue.review.is_none() {
-            self.notice = Some("No batch open: File > Open batch results…".into());
+            self.notices
+                .info("queue", "No batch open: File > Open batch results…");
             return;
         }
         match self.queue.step(forward) {
@@ -61,7 +64,10 @@ impl TrafficscopeApp {
                     ""
                 };
                 let which = if forward { "after" } else { "before" };
-                self.notice = Some(format!("No clip {which} this one in the batch{skipped}."));
+                self.notices.info(
+                    "queue",
+                    format!("No clip {which} this one in the batch{skipped}."),
+                );
             }
         }
     }
@@ -74,12 +80,13 @@ impl TrafficscopeApp {
             return;
         };
         self.queue.current = Some(i);
-        self.notice = None;
+        // What was said about the batch's last clip is about it.
+        self.notices.dismiss_what("queue");
         let failed = (c.status == Status::Failed)
             .then(|| format!("{} failed in the batch: {}", c.name, c.error));
         if c.source_missing() {
             self.close_clip();
-            self.error = Some(format!(
+            self.notices.error("queue", format!(
                 "The source of {} is missing: {} is not there (moved or deleted?). Its results are in {}.",
                 c.name,
                 c.source.display(),
@@ -92,7 +99,8 @@ impl TrafficscopeApp {
             .params
             .clone()
             .map(|p| (p, format!("the batch's, from {}", done_json.display())));
-        self.error = None;
+        // What goes wrong from here is said as one message about the clip.
+        let mark = self.notices.mark();
         // No lines of the clip before: the clip's own (its project's), then the batch's.
         self.lines.lines.clear();
         self.lines.message = None;
@@ -104,22 +112,29 @@ impl TrafficscopeApp {
             .as_ref()
             .is_some_and(|k| k.path == absolute(&c.source));
         if !opened {
-            let e = self.error.take().unwrap_or_default();
+            let e = self.notices.take_since(mark).join(" ");
             self.close_clip();
             // A clip that failed in the batch says why once (its opening fails alike).
-            self.error = Some(match c.status {
-                Status::Failed => format!(
-                    "{} failed in the batch, and does not open here: {}",
-                    c.name, c.error
-                ),
-                _ => format!("{}: {e}", c.name),
-            });
+            self.notices.error(
+                "queue",
+                match c.status {
+                    Status::Failed => format!(
+                        "{} failed in the batch, and does not open here: {}",
+                        c.name, c.error
+                    ),
+                    _ => format!("{}: {e}", c.name),
+                },
+            );
             return;
         }
-        let mut problems: Vec<String> = self.error.take().into_iter().collect();
+        let mut problems = self.notices.take_since(mark);
         self.load_batch_files(&c, &mut problems);
+        // What loading its files said.
+        problems.extend(self.notices.take_since(mark));
         problems.extend(failed);
-        self.error = (!problems.is_empty()).then(|| problems.join(" "));
+        if !problems.is_empty() {
+            self.notices.error("queue", problems.join(" "));
+        }
     }
 
     /// The clip's ground truth, lines and results from the batch, onto the clip just opened.
@@ -137,7 +152,7 @@ impl TrafficscopeApp {
         }
         if let Some(l) = &c.lines {
             let load = LineCmd::Load(l.clone());
-            lines::apply(&mut self.lines, self.clip.as_ref(), &mut self.error, load);
+            lines::apply(&mut self.lines, self.clip.as_ref(), &mut self.notices, load);
         }
         match &c.tracks {
             Some(t) => self.open_results(t),
@@ -147,7 +162,6 @@ impl TrafficscopeApp {
                 c.folder.display()
             )),
         }
-        problems.extend(self.error.take());
         // The evaluation window the batch scored (its ground truth's frames it processed), so
         // that the evaluation window gives the summary's scores.
         if let Some(s) = c.result.as_ref().and_then(|r| r.scores) {
@@ -163,7 +177,7 @@ impl TrafficscopeApp {
         self.labelling.gesture = None;
         self.eval.asked = None;
         if let Some(m) = rescued {
-            self.error = Some(m);
+            self.notices.error("queue", m);
         }
     }
 }

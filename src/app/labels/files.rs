@@ -13,7 +13,7 @@ use trafficscope::labelling::Editor;
 pub fn resolve(
     clip: Option<&mut Clip>,
     st: &mut LabelState,
-    error: &mut Option<String>,
+    notices: &mut crate::app::notices::Notices,
     r: Resolution,
 ) {
     let Some(q) = st.question.take() else {
@@ -95,7 +95,7 @@ pub fn resolve(
                 st.message = Some(m);
             }
         }
-        Err(e) => *error = Some(format!("Labels: {e}")),
+        Err(e) => notices.error("labels", format!("Labels: {e}")),
     }
     if let Some(l) = clip.labels.as_ref() {
         clip.labels_seen = l.editor.revision();

@@ -288,7 +288,7 @@ pub fn labels_changed(clip: &mut Clip) {
 pub struct SaveParts<'a> {
     pub st: &'a mut LabelState,
     pub settings: &'a mut Settings,
-    pub error: &'a mut Option<String>,
+    pub notices: &'a mut crate::app::notices::Notices,
     pub ctx: &'a egui::Context,
 }
 
@@ -331,14 +331,14 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
             if let Some(s) = l.file.stamp() {
                 parts.settings.remember_labels(&to, s);
             }
-            *parts.error = Some(format!(
+            parts.notices.error("labels", format!(
                 "Cannot save the labels to {} ({error}); they are saved to {} instead (File > Save labels as… to choose).",
                 from.display(),
                 to.display()
             ));
         }
         SaveOutcome::Failed(e) => {
-            *parts.error = Some(format!(
+            parts.notices.error("labels", format!(
                 "Cannot save the labels: {e}. They are kept in memory and saving is tried again; File > Save labels as… saves them elsewhere."
             ));
         }

@@ -190,7 +190,7 @@ fn every_clip_opens_with_its_own_parameters_or_the_default_ones_and_says_which()
         "the last clip's parameters carried over"
     );
     assert!(clip(&h).params_origin.contains("default preset"));
-    let notice = h.state().notice.clone().unwrap_or_default();
+    let notice = h.state().notice_text().unwrap_or_default();
     assert!(notice.contains("default preset"), "{notice}");
     h.run_steps(2);
     {

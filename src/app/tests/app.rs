@@ -206,7 +206,7 @@ fn selecting_an_object_by_click_and_from_the_list() {
 fn a_clip_that_cannot_be_opened_shows_an_error_and_the_app_keeps_running() {
     let mut h = harness(PathBuf::from("/no/such/clip.mp4"));
     h.step();
-    let err = h.state().error.clone().expect("an error is shown");
+    let err = h.state().error_text().expect("an error is shown");
     assert!(err.contains("/no/such/clip.mp4"), "{err}");
     h.get_by_label_contains("no such file");
     assert!(h.state().clip.is_none());
@@ -217,17 +217,24 @@ fn a_clip_that_cannot_be_opened_shows_an_error_and_the_app_keeps_running() {
     h.state_mut().command(Command::Open(junk));
     h.step();
     h.step();
-    assert!(h.state().error.as_ref().unwrap().contains("notes.mp4"));
-    h.get_by_label("Dismiss").click();
+    assert!(h
+        .state()
+        .error_text()
+        .as_ref()
+        .unwrap()
+        .contains("notes.mp4"));
+    // Both errors are shown (the second does not replace the first).
+    h.get_by_label_contains("no such file");
+    h.get_by_label("Dismiss all").click();
     h.step();
     h.step();
-    assert!(h.state().error.is_none());
+    assert!(h.state().error_text().is_none());
     // And a good clip still opens afterwards.
     h.state_mut().command(Command::Open(bundled()));
     h.step();
     h.step();
     assert!(h.state().clip.is_some());
-    assert!(h.state().error.is_none());
+    assert!(h.state().error_text().is_none());
 }
 
 #[test]
@@ -238,7 +245,7 @@ fn going_to_a_frame_outside_the_clip_is_refused() {
     h.step();
     assert!(h
         .state()
-        .error
+        .error_text()
         .as_ref()
         .unwrap()
         .contains("frames 1 to 700"));
@@ -276,7 +283,11 @@ fn snapshot_of_the_view_with_overlays() {
         // The analysis time varies from run to run; the picture should not.
         app.clip.as_mut().unwrap().store.seconds = 0.0;
     }
-    assert!(clip(&h).ground_truth.is_some(), "{:?}", h.state().error);
+    assert!(
+        clip(&h).ground_truth.is_some(),
+        "{:?}",
+        h.state().error_text()
+    );
     h.run_steps(3);
     h.snapshot("view_frame_630_overlays");
     h.key_press(Key::F1);
@@ -380,7 +391,7 @@ fn parameter_changes_rerun_only_their_stages_and_preview_at_once() {
     };
     h.state_mut().command(Command::SetParams(bad));
     h.step();
-    assert!(h.state().error.as_ref().unwrap().contains("`c`"));
+    assert!(h.state().error_text().as_ref().unwrap().contains("`c`"));
     assert_eq!(clip(&h).params.c, 3.0);
 }
 

@@ -20,7 +20,9 @@ fn banners_do_not_move_the_frame_and_the_docks_leave_it_its_minimum_size() {
     h.state_mut()
         .command(Command::ShowError("something went wrong".into()));
     h.run_steps(3);
-    h.state_mut().notice = Some("wrote something somewhere".into());
+    h.state_mut()
+        .notices
+        .info("test", "wrote something somewhere");
     h.run_steps(3);
     {
         use egui_kittest::kittest::Queryable;
@@ -29,7 +31,7 @@ fn banners_do_not_move_the_frame_and_the_docks_leave_it_its_minimum_size() {
     }
     let with = clip(&h).image_rect.unwrap();
     assert_eq!(before, with, "a banner moved the frame");
-    h.state_mut().command(Command::DismissError);
+    h.state_mut().command(Command::DismissNotices);
     h.run_steps(3);
     assert_eq!(clip(&h).image_rect.unwrap(), before);
 

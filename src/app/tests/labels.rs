@@ -780,7 +780,7 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
             bad.clone(),
         )));
     h.run_steps(2);
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("lines.json:2") && e.contains("`b`"), "{e}");
     assert!(h.state().lines.lines.is_empty());
     // A line entirely outside the frame is refused too.
@@ -792,7 +792,7 @@ fn bad_counting_line_files_and_lines_are_refused_with_a_message() {
     h.state_mut()
         .command(Command::Lines(crate::app::lines::LineCmd::Load(bad)));
     h.run_steps(2);
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("far") && e.contains("outside"), "{e}");
     assert!(h.state().lines.lines.is_empty());
     // A good one loads.
@@ -836,7 +836,7 @@ fn labels_that_cannot_be_saved_are_kept_in_a_recovery_file_when_another_clip_ope
         theirs,
         "theirs untouched"
     );
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("highway.json.unsaved.json"), "{e}");
     assert!(h.state().labelling.question.is_none());
 }

@@ -258,7 +258,11 @@ fn the_chooser_makes_a_new_folder_and_says_why_it_cannot() {
     retype(&mut h, "Path:", &made.join("p.json").display().to_string());
     h.get_by_label("Save").click();
     h.run_steps(3);
-    assert!(made.join("p.json").is_file(), "{:?}", h.state().error);
+    assert!(
+        made.join("p.json").is_file(),
+        "{:?}",
+        h.state().error_text()
+    );
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
 }
 

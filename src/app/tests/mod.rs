@@ -8,6 +8,7 @@ mod frame_stays;
 mod labels;
 mod lanes;
 mod last_edges;
+mod notices;
 mod objects;
 mod picture;
 mod project;

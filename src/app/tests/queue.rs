@@ -143,7 +143,11 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
         .map(|l| l.name.as_str())
         .collect();
     assert_eq!(lines, ["mid"]);
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(
+        h.state().error_text().is_none(),
+        "{:?}",
+        h.state().error_text()
+    );
 
     // Page Down: the next clip, with its results and its ground truth.
     h.key_press(Key::PageDown);
@@ -161,7 +165,11 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
         h.state().lines.lines.is_empty(),
         "no lines of the clip before"
     );
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(
+        h.state().error_text().is_none(),
+        "{:?}",
+        h.state().error_text()
+    );
     // Its row shows its score, as the summary has it.
     let scores = h
         .state()
@@ -192,7 +200,7 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     assert_eq!(h.state().queue.current, Some(1));
     assert!(h
         .state()
-        .notice
+        .notice_text()
         .as_deref()
         .unwrap_or("")
         .contains("No clip after"));
@@ -203,7 +211,7 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     h.key_press(Key::PageDown);
     h.run_steps(2);
     assert_eq!(h.state().queue.current, Some(2));
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("zbroken failed in the batch"), "{e}");
     assert!(h.state().clip.is_none());
     h.get_by_label_contains("Failed: ");
@@ -220,7 +228,7 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     std::fs::rename(d.join("south"), d.join("south-moved")).unwrap();
     h.get_by_label("south").click();
     h.run_steps(2);
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("The source of south is missing"), "{e}");
     assert!(h.state().clip.is_none());
     h.get_by_label("The source is missing.");
@@ -229,7 +237,7 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     h.state_mut()
         .command(Command::Queue(QueueCmd::OpenBatch(d.join("north"))));
     h.run_steps(2);
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("is not a batch's results"), "{e}");
     assert!(h.state().queue.review.is_some());
     step_until(&mut h, "the last analysis to end", |a| {

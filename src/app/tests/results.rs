@@ -80,7 +80,11 @@ fn a_foreign_results_file_is_shown_and_scored() {
     std::fs::write(dir.path().join("classes.csv"), classes).unwrap();
     h.state_mut().command(Command::OpenResults(path.clone()));
     h.run_steps(3);
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(
+        h.state().error_text().is_none(),
+        "{:?}",
+        h.state().error_text()
+    );
     assert!(clip(&h).foreign.is_some());
     h.get_by_label_contains("Scoring the results");
     let theirs = super::support::report(h.state_mut())
@@ -159,7 +163,7 @@ fn a_foreign_results_file_is_shown_and_scored() {
     .unwrap();
     h.state_mut().command(Command::OpenResults(path.clone()));
     h.run_steps(2);
-    let e = h.state().error.clone().unwrap_or_default();
+    let e = h.state().error_text().unwrap_or_default();
     assert!(e.contains("tracks.txt:2"), "{e}");
     assert!(clip(&h).foreign.is_none());
 }
@@ -228,7 +232,11 @@ fn a_results_object_that_follows_two_people_is_shown_mixed_and_its_change_is_a_c
     h.run_steps(3);
     h.state_mut().command(Command::OpenResults(path));
     h.run_steps(3);
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(
+        h.state().error_text().is_none(),
+        "{:?}",
+        h.state().error_text()
+    );
     let r = super::support::report(h.state_mut())
         .cloned()
         .unwrap()

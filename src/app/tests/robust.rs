@@ -24,7 +24,7 @@ fn harness(source: Option<PathBuf>, frame_no: Option<usize>) -> Harness<'static,
 
 #[track_caller]
 fn error_of(app: &TrafficscopeApp, needles: &[&str]) {
-    let e = app.error.clone().unwrap_or_default();
+    let e = app.error_text().unwrap_or_default();
     for n in needles {
         assert!(e.contains(n), "banner lacks {n:?}: {e:?}");
     }
@@ -64,7 +64,7 @@ fn bad_clips_are_refused_with_a_message_and_the_open_clip_stays() {
         let app = h.state();
         error_of(app, &needles);
         assert!(app
-            .error
+            .error_text()
             .as_deref()
             .unwrap()
             .starts_with("Cannot open the clip"));
@@ -78,7 +78,7 @@ fn a_truncated_video_opens_and_its_analysis_warns_where_decoding_stopped() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(Some(truncated_avi(dir.path(), 60)), None);
     step_until(&mut h, "the analysis", |a| {
-        a.clip.as_ref().is_some_and(|c| c.store.finished) && a.error.is_some()
+        a.clip.as_ref().is_some_and(|c| c.store.finished) && a.error_text().is_some()
     });
     let app = h.state();
     let done = app.clip.as_ref().unwrap().store.frames_done();
@@ -125,7 +125,7 @@ fn an_image_folder_with_a_bad_frame_is_analysed_up_to_it() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(Some(mixed_sizes_folder(dir.path())), None);
     step_until(&mut h, "the analysis", |a| {
-        a.clip.as_ref().is_some_and(|c| c.store.finished) && a.error.is_some()
+        a.clip.as_ref().is_some_and(|c| c.store.finished) && a.error_text().is_some()
     });
     let app = h.state();
     assert_eq!(app.clip.as_ref().unwrap().store.frames_done(), 3);
@@ -221,13 +221,13 @@ fn bad_ground_truth_is_refused_on_import_with_file_line_and_field() {
             clip.ground_truth_path.as_deref() != Some(p.as_path()),
             "{name} was not loaded"
         );
-        h.state_mut().error = None;
+        h.state_mut().notices.dismiss_all();
     }
     // A good file still loads afterwards.
     let good = d.join("good.json");
     std::fs::write(&good, hw(&one)).unwrap();
     h.state_mut().load_ground_truth(&good);
-    assert_eq!(h.state().error, None);
+    assert_eq!(h.state().error_text(), None);
     assert_eq!(
         h.state()
             .clip
@@ -265,9 +265,9 @@ fn a_damaged_label_file_says_so_and_names_its_backup() {
     );
     // Restoring the backup makes it load.
     store::restore_backup(&p).unwrap();
-    h.state_mut().error = None;
+    h.state_mut().notices.dismiss_all();
     h.state_mut().load_ground_truth(&p);
-    assert_eq!(h.state().error, None);
+    assert_eq!(h.state().error_text(), None);
     assert_eq!(
         h.state().clip.as_ref().unwrap().ground_truth.as_ref(),
         Some(&v1)

@@ -61,7 +61,7 @@ fn the_in_app_chooser_opens_a_clip_and_writes_an_export_beside_it() {
     h.run_steps(3);
     let csv = std::fs::read_to_string(&proposed).expect("the export is written");
     assert!(csv.contains("MOTA") || csv.lines().count() > 2, "{csv}");
-    let notice = h.state().notice.clone().unwrap_or_default();
+    let notice = h.state().notice_text().unwrap_or_default();
     assert!(notice.contains(&proposed.display().to_string()), "{notice}");
     h.get_by_label_contains("Wrote the evaluation to");
 }
@@ -111,7 +111,7 @@ fn mot15_ground_truth_asks_for_its_class_once_and_loads() {
         .command(Command::LoadGroundTruth(dir.path().join("missing.txt")));
     h.run_steps(2);
     assert!(h.query_by_label_contains("GT:").is_none());
-    h.state_mut().command(Command::DismissError);
+    h.state_mut().command(Command::DismissNotices);
     h.state_mut().command(Command::LoadGroundTruth(gt.clone()));
     h.run_steps(3);
     assert!(h.state().gt_question.is_some(), "the class is asked for");
@@ -130,7 +130,11 @@ fn mot15_ground_truth_asks_for_its_class_once_and_loads() {
     h.state_mut().command(Command::LoadGroundTruth(gt.clone()));
     h.run_steps(2);
     assert!(h.state().gt_question.is_none());
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(
+        h.state().error_text().is_none(),
+        "{:?}",
+        h.state().error_text()
+    );
 }
 
 /// Item 2: `open --class` answers in advance.
@@ -519,7 +523,11 @@ fn the_pipelines_tags_keep_clear_of_the_results_tags() {
     h.step();
     shown(&mut h);
     h.run_steps(2);
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(
+        h.state().error_text().is_none(),
+        "{:?}",
+        h.state().error_text()
+    );
     let tags = clip(&h).tags_drawn.clone();
     let results: Vec<_> = tags
         .iter()
@@ -634,7 +642,9 @@ fn a_small_window_keeps_the_frame_the_bottom_bar_and_the_banner_usable() {
         let r = h.query_all_by_label(b).last().expect(b).rect();
         assert!(r.max.x <= 800.0 && r.max.y <= 500.0, "{b} cut off: {r:?}");
     }
-    h.state_mut().error = Some(format!("Warning: {}", "a long message ".repeat(30)));
+    h.state_mut()
+        .notices
+        .error("test", format!("Warning: {}", "a long message ".repeat(30)));
     h.run_steps(3);
     let d = h.get_by_label("Dismiss").rect();
     assert!(d.max.x <= 800.0 && d.min.x >= 0.0, "{d:?}");
@@ -644,7 +654,7 @@ fn a_small_window_keeps_the_frame_the_bottom_bar_and_the_banner_usable() {
     );
     h.get_by_label("Dismiss").click();
     h.run_steps(2);
-    assert!(h.state().error.is_none());
+    assert!(h.state().error_text().is_none());
 }
 
 /// "Save mine over it" that succeeded leaves no "not saved".

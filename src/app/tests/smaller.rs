@@ -103,7 +103,7 @@ fn an_exported_lines_json_loads_back_as_lines_and_load_stays_after_the_last_line
     h.get_by_label("Load…");
     h.state_mut().command(Command::Lines(LineCmd::Load(out)));
     h.run_steps(2);
-    assert_eq!(h.state().error, None);
+    assert_eq!(h.state().error_text(), None);
     assert_eq!(h.state().lines.lines, lines);
 }
 
@@ -169,7 +169,7 @@ fn copying_the_evaluation_table_says_so() {
     h.run_steps(3);
     h.get_by_label("Copy").click();
     h.run_steps(3);
-    let n = h.state().notice.clone().unwrap_or_default();
+    let n = h.state().notice_text().unwrap_or_default();
     assert!(n.contains("Copied the evaluation table"), "{n:?}");
 }
 
