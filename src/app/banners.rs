@@ -3,8 +3,9 @@
 //! done, each with its own Dismiss button; under two or more, a row with "Dismiss all" and,
 //! beyond the first few, "+N more" (which lists the rest).
 
+use super::command::Command;
 use super::notices::{Level, Notice, Notices};
-use super::{theme, Command};
+use super::theme;
 
 /// How many banners are shown before "+N more".
 pub const FIRST: usize = 3;

@@ -359,8 +359,10 @@ impl TrafficscopeApp {
         for (k, e) in clip.frames.take_errors() {
             // A frame past the end of a truncated file: the truncation warning says it all.
             if k < clip.info.frame_count {
-                self.notices
-                    .error("analysis", format!("Cannot decode frame {}: {e}", k + 1));
+                // The newest such error only: a damaged file does not fill the queue.
+                self.notices.dismiss_what("decode");
+                let e = format!("Cannot decode frame {}: {e}", k + 1);
+                self.notices.error("decode", e);
             }
         }
         // Advance only once the current frame is on screen, so no frame is skipped unseen.

@@ -18,7 +18,7 @@ pub enum Level {
 /// One message.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Notice {
-    /// Names it for [`Command::DismissNotice`](super::Command::DismissNotice).
+    /// Names it for [`Command::DismissNotice`](super::command::Command::DismissNotice).
     pub id: u64,
     pub level: Level,
     pub text: String,

@@ -251,6 +251,7 @@ impl TrafficscopeApp {
         // Whatever went wrong with the project, and where unsaved labels of the last clip went.
         // What the last clip's analysis said is about it.
         self.notices.dismiss_what("analysis");
+        self.notices.dismiss_what("decode");
         match (problem, rescued) {
             (Some(a), Some(b)) => self.notices.error("files", format!("{a} {b}")),
             (Some(m), None) | (None, Some(m)) => self.notices.error("files", m),
