@@ -10,14 +10,8 @@ use super::theme;
 /// How many banners are shown before "+N more".
 pub const FIRST: usize = 3;
 
-/// Draws the queue's banners from `top` down (and lets expired notices go).
-pub fn banners_ui(ui: &mut egui::Ui, top: f32, notices: &mut Notices, cmds: &mut Vec<Command>) {
-    let now = ui.input(|i| i.time);
-    if notices.tick(now) {
-        // A notice goes without waiting for input.
-        ui.ctx()
-            .request_repaint_after(std::time::Duration::from_millis(250));
-    }
+/// Draws the queue's banners from `top` down.
+pub fn banners_ui(ui: &mut egui::Ui, top: f32, notices: &Notices, cmds: &mut Vec<Command>) {
     let shown = notices.shown();
     let bottom = ui.ctx().content_rect().bottom();
     let mut top = top;
@@ -27,7 +21,8 @@ pub fn banners_ui(ui: &mut egui::Ui, top: f32, notices: &mut Notices, cmds: &mut
         if (!notices.expanded && drawn == FIRST) || top > bottom - 60.0 {
             break;
         }
-        top += notice_ui(ui, top, n, cmds);
+        // A thin gap tells one banner from the next.
+        top += notice_ui(ui, top, n, cmds) + 2.0;
         drawn += 1;
     }
     let (rest, expanded) = (shown.len() - drawn, notices.expanded);
@@ -45,10 +40,10 @@ pub fn banners_ui(ui: &mut egui::Ui, top: f32, notices: &mut Notices, cmds: &mut
                 .show(ui, |ui| {
                     ui.horizontal(|ui| {
                         if rest > 0 && ui.button(format!("+{rest} more")).clicked() {
-                            notices.expanded = true;
+                            cmds.push(Command::ExpandNotices(true));
                         }
                         if expanded && ui.button("Fewer").clicked() {
-                            notices.expanded = false;
+                            cmds.push(Command::ExpandNotices(false));
                         }
                         if ui.button("Dismiss all").clicked() {
                             cmds.push(Command::DismissNotices);

@@ -426,6 +426,10 @@ impl eframe::App for TrafficscopeApp {
             self.title = title;
         }
         self.update_clip(ctx);
+        // Notices of what was done go after a while, without waiting for input.
+        if self.notices.tick(ctx.input(|i| i.time)) {
+            ctx.request_repaint_after(std::time::Duration::from_millis(250));
+        }
         self.autosave_labels(false);
         self.autosave_project();
     }
@@ -445,7 +449,7 @@ impl eframe::App for TrafficscopeApp {
         // The banners lie over the frame's top, under the menu bar: they never move it.
         let top = ui.available_rect_before_wrap().top();
         let under_menu_bar = ui.ctx().content_rect().with_min_y(top);
-        banners::banners_ui(ui, top, &mut self.notices, cmds);
+        banners::banners_ui(ui, top, &self.notices, cmds);
         let goto = timeline::GoTo {
             text: &mut self.goto_text,
             focus: &mut self.focus_goto,

@@ -15,7 +15,7 @@ pub struct ProjectState {
     /// `None`: projects are not kept (tests that do not ask for it).
     pub dir: Option<PathBuf>,
     pub(crate) last: Option<ClipProject>,
-    /// Where the last project was written or what went wrong.
+    /// Where the last project was written (what went wrong is an error in the notice queue).
     pub message: Option<String>,
 }
 
@@ -54,32 +54,36 @@ pub fn snapshot(
     })
 }
 
-/// Writes the open clip's project when it changed since it was last written or read.
+/// Writes the open clip's project when it changed since it was last written or read; returns
+/// whether it was written (`None`: nothing to write) or what went wrong.
 pub fn autosave(
     st: &mut ProjectState,
     clip: Option<&Clip>,
     lines: &LinesState,
     regions: &RegionsState,
-) {
-    let Some(dir) = st.dir.clone() else {
-        return;
-    };
-    let Some(now) = snapshot(clip, lines, regions) else {
-        return;
-    };
+) -> Option<Result<(), String>> {
+    let dir = st.dir.clone()?;
+    let now = snapshot(clip, lines, regions)?;
     if st.last.as_ref() == Some(&now) {
-        return;
+        return None;
     }
     let exists = project::project_path(&dir, &now.clip).exists();
     if now.is_empty() && !exists {
         st.last = Some(now);
-        return;
+        return None;
     }
-    st.message = Some(match project::save(&dir, &now) {
-        Ok(p) => format!("project saved to {}", p.display()),
-        Err(e) => format!("the clip's project could not be saved: {e}"),
-    });
+    let saved = project::save(&dir, &now);
     st.last = Some(now);
+    Some(match saved {
+        Ok(p) => {
+            st.message = Some(format!("project saved to {}", p.display()));
+            Ok(())
+        }
+        Err(e) => {
+            st.message = None;
+            Err(format!("The clip's project could not be saved: {e}"))
+        }
+    })
 }
 
 /// The project kept for `clip`, if any (a damaged one is reported and ignored).

@@ -83,6 +83,7 @@ impl TrafficscopeApp {
             Command::FocusGoTo => self.focus_goto = true,
             Command::DismissNotice(id) => self.notices.dismiss(id),
             Command::DismissNotices => self.notices.dismiss_all(),
+            Command::ExpandNotices(all) => self.notices.expanded = all,
             Command::ShowError(e) => self.notices.error("app", e),
             Command::GroundTruthClass(p, c, remember) => self.answer_class(&p, c, remember),
             Command::Chosen(purpose, p) => {

@@ -166,7 +166,12 @@ impl TrafficscopeApp {
     /// Writes the open clip's project when it changed since it was last written or read.
     pub(crate) fn autosave_project(&mut self) {
         let clip = self.clip.as_ref();
-        project::autosave(&mut self.project, clip, &self.lines, &self.regions);
+        match project::autosave(&mut self.project, clip, &self.lines, &self.regions) {
+            Some(Err(e)) => self.notices.error("project", e),
+            // Written: an earlier failure no longer holds.
+            Some(Ok(())) => self.notices.dismiss_what("project"),
+            None => {}
+        }
     }
 
     /// Opens a clip: the viewer's frame server and the background analysis. On failure the

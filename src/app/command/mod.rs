@@ -96,6 +96,8 @@ pub enum Command {
     DismissNotice(u64),
     /// Dismiss every banner.
     DismissNotices,
+    /// List every banner (true, "+N more") or only the first few.
+    ExpandNotices(bool),
     /// The class of the objects of a ground-truth file that has none, remembered or not.
     GroundTruthClass(PathBuf, trafficscope::class::Class, bool),
     /// A file chosen (in a dialog) for this purpose.

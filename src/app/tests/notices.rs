@@ -126,10 +126,44 @@ fn notices_appearing_and_listed_do_not_move_the_frame() {
         before,
         "banners moved the frame"
     );
+    h.get_by_label("Fewer").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("error number 0").is_none());
+    h.get_by_label("+3 more");
 
     h.get_by_label("Dismiss all").click();
     h.run_steps(3);
     assert!(h.query_by_label("Dismiss").is_none());
     assert!(h.state().notices.is_empty());
     assert_eq!(clip(&h).image_rect.unwrap(), before);
+}
+
+/// The project that cannot be written was a message nobody saw: it is an error banner now,
+/// shown with the error that came before it.
+#[test]
+fn a_project_that_cannot_be_saved_is_an_error_beside_the_others() {
+    let dir = tempfile::tempdir().unwrap();
+    // A file where the projects' folder should be: nothing can be written in it.
+    let blocked = dir.path().join("not-a-folder");
+    std::fs::write(&blocked, b"a file").unwrap();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(bundled()),
+            project_dir: Some(blocked.join("projects")),
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.state_mut().command(Command::ShowError(
+        "Cannot load ground truth: damaged".into(),
+    ));
+    h.state_mut()
+        .command(Command::Lines(crate::app::lines::LineCmd::Add {
+            a: (0.0, 120.0),
+            b: (320.0, 120.0),
+        }));
+    h.run_steps(4);
+    h.get_by_label_contains("The clip's project could not be saved");
+    h.get_by_label_contains("Cannot load ground truth: damaged");
 }
