@@ -169,12 +169,12 @@ impl Notices {
         self.next_id
     }
 
-    /// Takes the errors and warnings pushed after `mark` (their texts, oldest first), to say
-    /// them as one.
+    /// Takes the errors and warnings first pushed after `mark` (their texts, oldest first), to
+    /// say them as one (one shown before it and pushed again stays).
     pub fn take_since(&mut self, mark: u64) -> Vec<String> {
         let (taken, kept) = std::mem::take(&mut self.items)
             .into_iter()
-            .partition(|n| n.id >= mark && n.level != Level::Info && n.repeats == 0);
+            .partition(|n| n.id >= mark && n.level != Level::Info);
         self.items = kept;
         let taken: Vec<Notice> = taken;
         taken.into_iter().map(|n| n.pushed_text()).collect()
