@@ -199,7 +199,8 @@ fn selected_ui(
             cmds.push(LabelCmd::DeleteObject);
         }
     });
-    ui.horizontal(|ui| {
+    // Wrapped: in a side panel of the smallest width "forward (F)" ran off its edge.
+    ui.horizontal_wrapped(|ui| {
         let l = ui.label("Propagate");
         ui.add(egui::DragValue::new(&mut st.propagate_n).range(1..=10_000))
             .labelled_by(l.id);

@@ -501,3 +501,24 @@ fn the_motion_plot_lines_up_with_the_timeline() {
         );
     }
 }
+
+/// The selected label's Propagate row wraps inside the side panel (at 1280×800 "forward (F)"
+/// ran past the window's right edge).
+#[test]
+fn the_propagate_buttons_stay_inside_the_side_panel() {
+    let (_dir, copy) = clip_in_tempdir();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(copy),
+            label_mode: true,
+            ..Default::default()
+        },
+    );
+    shown(&mut h);
+    h.step();
+    drag_pixels(&mut h, (100.0, 100.0), (160.0, 150.0));
+    h.run_steps(3);
+    let r = h.get_by_label("forward (F)").rect();
+    assert!(r.right() <= 1280.0, "forward (F) ends at x {}", r.right());
+}
