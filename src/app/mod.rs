@@ -33,6 +33,7 @@ mod theme;
 mod timeline;
 mod tune_panel;
 mod view;
+mod widths;
 
 #[cfg(test)]
 mod tests;

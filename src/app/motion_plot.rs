@@ -69,7 +69,7 @@ pub fn motion_plot_ui(
     // values show under the pointer).
     egui_plot::Plot::new("motion_plot")
         .height(80.0)
-        .width(super::timeline::slider_width(ui))
+        .width(super::widths::slider_width(ui))
         .include_x(1.0)
         .include_x(frame_count as f64)
         .include_y(0.0)

@@ -13,11 +13,6 @@ fn plot_height(ui: &egui::Ui) -> f32 {
     (ui.ctx().content_rect().height() * 0.1).clamp(40.0, 80.0)
 }
 
-/// The slider's width (the counts plot is as wide).
-pub(super) fn slider_width(ui: &egui::Ui) -> f32 {
-    (ui.available_width() - 140.0).max(100.0)
-}
-
 /// The "go to frame" field: its text, and whether it takes the keyboard focus.
 pub struct GoTo<'a> {
     pub text: &'a mut String,
@@ -81,7 +76,7 @@ pub fn timeline_ui(
                     }
                 });
                 let (r, _) = ui.allocate_exact_size(
-                    egui::vec2(slider_width(ui), plot_height(ui)),
+                    egui::vec2(super::widths::slider_width(ui), plot_height(ui)),
                     egui::Sense::hover(),
                 );
                 ui.painter().text(
@@ -100,7 +95,7 @@ pub fn timeline_ui(
 
             // The timeline slider, 1-based.
             let mut slider_value = frame_no;
-            ui.spacing_mut().slider_width = slider_width(ui);
+            ui.spacing_mut().slider_width = super::widths::slider_width(ui);
             let r = ui.add(
                 egui::Slider::new(&mut slider_value, 1..=frame_count)
                     .text("Frame")
@@ -203,7 +198,7 @@ fn counts_plot_ui(
     });
     let plot = egui_plot::Plot::new("counts_plot")
         .height(plot_height(ui))
-        .width(slider_width(ui))
+        .width(super::widths::slider_width(ui))
         .include_x(1.0)
         .include_x(frame_count as f64)
         .include_y(0.0)

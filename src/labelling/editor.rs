@@ -935,6 +935,42 @@ mod tests {
     }
 
     #[test]
+    fn a_track_over_an_object_labelled_by_hand_extends_it() {
+        let mut e = Editor::for_clip(clip());
+        // A car boxed by hand in frame 1; its track over frames 1–3, and another car's.
+        e.add_object(Label::Car, 1, b(0.0)).unwrap();
+        let cands = vec![
+            Candidate {
+                source_id: 7,
+                label: Label::Car,
+                boxes: vec![(1, b(1.0)), (2, b(2.0)), (3, b(3.0))],
+            },
+            Candidate {
+                source_id: 8,
+                label: Label::Car,
+                boxes: vec![(1, b(150.0)), (2, b(151.0))],
+            },
+        ];
+        let got = e.promote_into(&cands, &BTreeMap::new()).unwrap();
+        assert_eq!(got.len(), 2);
+        assert_eq!((got[0].id, got[0].extended), (1, true), "{got:?}");
+        assert_eq!((got[1].id, got[1].extended), (2, false), "{got:?}");
+        let o = e.object(1).unwrap();
+        assert!(!o.draft, "the object stays the labeller's");
+        assert_eq!(o.boxes.len(), 3);
+        let hand = o.box_at(1).unwrap();
+        assert!(
+            !hand.estimate && hand.bbox == b(0.0),
+            "the hand-drawn box stays"
+        );
+        assert!(o.box_at(2).unwrap().estimate && o.box_at(3).unwrap().estimate);
+        // One undo takes the whole promotion back.
+        e.undo();
+        assert_eq!(e.objects().count(), 1);
+        assert_eq!(e.object(1).unwrap().boxes.len(), 1);
+    }
+
+    #[test]
     fn promoted_tracks_keep_keyframes_only_where_interpolation_is_off() {
         let mut o = GtObject::new(1, Label::Car);
         // Straight for frames 1..=10, a turn at 10, straight again to 20; a gap, then 30..=32.

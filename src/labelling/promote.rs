@@ -158,11 +158,21 @@ pub(super) fn promote_objects(
     let mut next = next;
     let mut after: Vec<(u32, Option<GtObject>)> = Vec::new();
     let mut out = Vec::new();
+    // Objects that a source id extends already, or that one of these candidates took.
+    let mut claimed: std::collections::BTreeSet<u32> = into.values().copied().collect();
     for c in candidates {
-        let existing = into
-            .get(&c.source_id)
-            .and_then(|id| objects.get(id))
-            .cloned();
+        let mapped = into.get(&c.source_id).and_then(|id| objects.get(id));
+        // A track that is an object labelled already (its box over the object's, the same
+        // label, in a frame both have) extends that object rather than start another: a car
+        // boxed by hand in frame 1 and its track promoted over 1–100 are one object.
+        let adopted = match mapped {
+            Some(_) => None,
+            None => same_object(objects, c, &claimed),
+        };
+        if let Some(id) = adopted {
+            claimed.insert(id);
+        }
+        let existing = mapped.or(adopted.and_then(|id| objects.get(&id))).cloned();
         let extended = existing.is_some();
         let mut o = existing.unwrap_or_else(|| {
             let mut o = GtObject::new(next, c.label);
@@ -188,7 +198,9 @@ pub(super) fn promote_objects(
             if !taken {
                 put_keyframe(&mut o, frame, bbox);
                 if let Some(b) = o.boxes.iter_mut().find(|b| b.frame == frame) {
-                    b.estimate = o.draft;
+                    // The pipeline's box, not checked by a person: an estimate, also in an
+                    // object labelled by hand that it extends.
+                    b.estimate = o.draft || adopted.is_some();
                 }
             }
         }
@@ -209,6 +221,28 @@ pub(super) fn promote_objects(
         }
     }
     Ok((after, out))
+}
+
+/// The object of `objects` (not `claimed`) that candidate `c` is: one with the same label whose
+/// box in a frame of the candidate's overlaps the candidate's there (IoU ≥
+/// [`PROMOTE_SKIP_IOU`]), the earliest such frame deciding.
+fn same_object(
+    objects: &BTreeMap<u32, GtObject>,
+    c: &Candidate,
+    claimed: &std::collections::BTreeSet<u32>,
+) -> Option<u32> {
+    let mut boxes: Vec<&(usize, BBox)> = c.boxes.iter().collect();
+    boxes.sort_by_key(|(f, _)| *f);
+    boxes.into_iter().find_map(|&(frame, bbox)| {
+        objects
+            .values()
+            .filter(|g| g.label == c.label && !claimed.contains(&g.id))
+            .find(|g| {
+                g.box_at(frame)
+                    .is_some_and(|b| b.bbox.iou(&bbox) >= PROMOTE_SKIP_IOU)
+            })
+            .map(|g| g.id)
+    })
 }
 
 /// The pipeline's detections (components after the area filter) in `frame` (1-based), each its

@@ -124,3 +124,58 @@ fn tracks_are_promoted_where_nothing_is_labelled_and_r_extends_the_selected_draf
     let drafts = objects(&h).iter().filter(|o| o.draft).count();
     assert_eq!(drafts, promoted.len(), "one draft per track");
 }
+
+/// A car boxed by hand in frame 1, then its track promoted over frames 1–100 (Shift+R): the
+/// track's boxes extend the labeller's object (as estimates), rather than start a second object
+/// for the same car from frame 2 (the real-window trial saw "4 new draft(s), 0 extended").
+#[test]
+fn a_track_promoted_over_an_object_labelled_by_hand_extends_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("highway.mp4");
+    std::fs::copy(bundled(), &copy).unwrap();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(copy),
+            label_mode: true,
+            params: Some(trafficscope::params::Params::recommended()),
+            ..Default::default()
+        },
+    );
+    analysed(&mut h);
+    shown(&mut h);
+    // The box of a track that is detected in frame 1 and goes on, drawn as the labeller would.
+    let store = &clip(&h).store;
+    let (track, bbox) = store.records[0]
+        .objects
+        .iter()
+        .find(|o| {
+            o.detected && !o.is_group && store.records[50].objects.iter().any(|p| p.id == o.id)
+        })
+        .map(|o| (o.id, o.bbox))
+        .expect("a track in frames 1 and 51");
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Draw { frame: 1, bbox }));
+    h.step();
+    let hand = objects(&h)[0].id;
+    h.state_mut().labelling.draft_window = Some((1, 100));
+    h.run_steps(2);
+    h.key_press_modifiers(Modifiers::SHIFT, Key::R);
+    h.run_steps(3);
+    let o = objects(&h)
+        .into_iter()
+        .find(|o| o.id == hand)
+        .expect("the hand-made object");
+    assert!(
+        o.boxes.len() > 40,
+        "track {track} did not extend it: {:?}",
+        h.state().labelling.message
+    );
+    assert!(
+        !o.box_at(1).unwrap().estimate,
+        "the labeller's box stays theirs"
+    );
+    assert!(o.box_at(51).is_some_and(|b| b.estimate));
+    let msg = h.state().labelling.message.clone().unwrap_or_default();
+    assert!(!msg.contains("0 extended"), "{msg}");
+}
