@@ -111,6 +111,21 @@ impl Notices {
         self.push(Level::Info, what, text);
     }
 
+    /// What came of an action: a notice of `done` when it worked, else the error after
+    /// `failed` ("Cannot save …: the reason").
+    pub fn report<E: std::fmt::Display>(
+        &mut self,
+        what: &'static str,
+        result: Result<(), E>,
+        done: impl FnOnce() -> String,
+        failed: &str,
+    ) {
+        match result {
+            Ok(()) => self.info(what, done()),
+            Err(e) => self.error(what, format!("{failed}: {e}")),
+        }
+    }
+
     pub fn dismiss(&mut self, id: u64) {
         self.items.retain(|n| n.id != id);
     }

@@ -194,10 +194,7 @@ fn param_ui(
         if let Some(c) = scene {
             let to = match spec.kind {
                 Kind::Bool => if c.to != 0.0 { "on" } else { "off" }.to_string(),
-                _ => {
-                    let t = format!("{:.2}", c.to);
-                    t.trim_end_matches('0').trim_end_matches('.').to_string()
-                }
+                _ => params::scene::short_number(c.to),
             };
             ui.colored_label(theme::SCENE_VALUE, format!("-> {to}"))
                 .on_hover_text(format!(

@@ -121,6 +121,13 @@ pub struct Adaptation {
     pub changes: Vec<Change>,
 }
 
+/// A value as the scene's changes show it: at most two decimals, without trailing zeros
+/// (`18.53`, `2`).
+pub fn short_number(v: f64) -> String {
+    let s = format!("{v:.2}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 impl Adaptation {
     /// What was measured and what it changed, one line each, as `params --describe` prints
     /// them and the app's parameters panel shows them.
@@ -171,16 +178,12 @@ impl Adaptation {
         if self.changes.is_empty() {
             out.push("adapt_to_scene: every value kept".into());
         }
-        let num = |v: f64| {
-            let s = format!("{v:.2}");
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        };
         for c in &self.changes {
             out.push(format!(
                 "adapt_to_scene: {} {} -> {} ({})",
                 c.key,
-                num(c.from),
-                num(c.to),
+                short_number(c.from),
+                short_number(c.to),
                 c.why
             ));
         }

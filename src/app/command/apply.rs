@@ -128,18 +128,16 @@ impl TrafficscopeApp {
             }
             Command::SaveParams(p) => {
                 if let Some(clip) = &self.clip {
-                    match trafficscope::files::write_atomic(
+                    let written = trafficscope::files::write_atomic(
                         &p,
                         clip.params.to_json_pretty().as_bytes(),
-                    ) {
-                        Ok(()) => self.notices.info(
-                            "parameters",
-                            format!("Saved the parameters to {}", p.display()),
-                        ),
-                        Err(e) => self
-                            .notices
-                            .error("parameters", format!("Cannot save parameters: {e}")),
-                    }
+                    );
+                    self.notices.report(
+                        "parameters",
+                        written,
+                        || format!("Saved the parameters to {}", p.display()),
+                        "Cannot save parameters",
+                    );
                 }
             }
             _ => {}

@@ -122,15 +122,12 @@ impl TrafficscopeApp {
                 return;
             }
         };
-        match trafficscope::files::write_atomic(path, text.as_bytes()) {
-            Ok(()) => self.notices.info(
-                "files",
-                format!("Wrote the evaluation to {}", path.display()),
-            ),
-            Err(e) => self
-                .notices
-                .error("files", format!("Cannot export the table: {e}")),
-        }
+        self.notices.report(
+            "files",
+            trafficscope::files::write_atomic(path, text.as_bytes()),
+            || format!("Wrote the evaluation to {}", path.display()),
+            "Cannot export the table",
+        );
     }
 
     /// Restores what [`project::load`] found, once the clip is open: the ground truth and the
