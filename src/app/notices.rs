@@ -1,4 +1,4 @@
-//! The app's one queue of messages for the user (issue 29): errors, warnings and notices of
+//! The app's one queue of messages for the user: errors, warnings and notices of
 //! what was done, shown as banners stacked under the menu bar. A second message no longer
 //! replaces the first: each stays until dismissed (errors, warnings) or for
 //! [`INFO_SECS`] (notices of what was done). A message already shown is not shown twice.

@@ -1,4 +1,4 @@
-//! The last rough edges of the hands-on trial (issue 32): the sweep's readout letting go of the
+//! The last rough edges of the hands-on trial: the sweep's readout letting go of the
 //! plot, the chooser's folders (each once, the last one used first, a new one made), a click
 //! that closes a menu doing nothing else, the counts plot's values, the help in a small window.
 
@@ -376,7 +376,7 @@ fn the_help_fits_a_small_window_and_scrolls() {
 }
 
 /// With the default preset, the parameters panel says what the clip's scene measured and which
-/// values the run used instead of the sliders' (issue 30: show what was measured and chosen).
+/// values the run used instead of the sliders'.
 #[test]
 fn the_parameters_panel_shows_what_the_scene_measured_and_changed() {
     // Tall enough for the Background sliders to be drawn below the sweep and tuning.

@@ -1,4 +1,4 @@
-//! One notice queue (issue 29): a second message does not replace the first, the same message
+//! One notice queue: a second message does not replace the first, the same message
 //! is shown once, notices of what was done go after a few seconds while errors stay, and the
 //! banners lie over the frame without moving it.
 
