@@ -17,6 +17,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use trafficscope::image::{ColorImage, Mask};
+use trafficscope::params::Resolved;
 use trafficscope::pipeline::{
     self, background::BackgroundModel, blobs, classify::classify, morphology, Blob, Tracker,
 };
@@ -29,7 +30,8 @@ struct Clip {
     name: String,
     /// The video file, for the decoding benchmarks (None for folders and synthetic scenes).
     video: Option<PathBuf>,
-    params: Params,
+    /// At the clip's frame size, as the pipeline uses them.
+    params: Resolved,
     init: Vec<ColorImage>,
     frames: Vec<ColorImage>,
     model: BackgroundModel,
@@ -66,6 +68,7 @@ fn load(name: &str, source: &mut dyn FrameSource, video: Option<PathBuf>) -> Cli
     assert!(all.len() > n_init, "{name}: too few frames");
     let frames = all.split_off(n_init);
     let init = all;
+    let params = params.at_frame_size(init[0].width, init[0].height);
     let model = BackgroundModel::from_frames(&init, &params).unwrap();
     // Masks and detections from a model that has seen the frames in order, as in a run.
     let mut m = model.clone();

@@ -13,9 +13,11 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub mod presets;
+pub mod resolved;
 pub mod scale;
 pub mod scene;
 pub use presets::{Preset, Scores, DEFAULT_PRESET, PRESETS};
+pub use resolved::Resolved;
 pub use scene::SceneMeasure;
 
 /// The pipeline stage a parameter belongs to (what a change of it invalidates).
@@ -236,13 +238,6 @@ pub struct Params {
     /// ([`Params::resolved`]). Not a parameter (never read from or written to a file).
     #[serde(skip)]
     pub scene: Option<Box<SceneMeasure>>,
-    /// The frame size (width, height) the parameters were resolved for by
-    /// [`Params::at_frame_size`] (pixel sizes in that frame's pixels; through
-    /// [`Params::resolved`] also the scene's changes made): resolving them again returns them
-    /// as they are. `None`: the parameters as given. Not a parameter (never read from or
-    /// written to a file).
-    #[serde(skip)]
-    pub resolved_at: Option<(usize, usize)>,
 }
 
 /// The per-axis geometry of a frame whose aspect ratio differs from the reference's
@@ -317,7 +312,6 @@ impl Params {
             adapt_to_scene: false,
             frame_axes: None,
             scene: None,
-            resolved_at: None,
         }
     }
 }

@@ -58,11 +58,12 @@ pub fn run_on_detections(
     params.validate()?;
     let start = Instant::now();
     let info = source.info().clone();
-    let params = if params.scale_to_frame {
-        params.at_frame_size(info.width, info.height)
+    let (w, h) = if params.scale_to_frame {
+        (info.width, info.height)
     } else {
-        params.clone()
+        (0, 0)
     };
+    let params = params.clone().at_frame_size(w, h);
     let mut tracker = Tracker::new(&params);
     let limit = max_frames.unwrap_or(usize::MAX);
     let mut warnings = Vec::new();

@@ -481,13 +481,13 @@ fn started(
     info: &SourceInfo,
     params: &Params,
     from: Stage,
-) -> crate::Result<Params> {
+) -> crate::Result<crate::params::Resolved> {
     emit(AnalysisEvent::Started {
         info: info.clone(),
         params: params.clone(),
         from,
     })?;
-    Ok(params.resolved(info.width, info.height))
+    Ok(params.clone().resolved(info.width, info.height))
 }
 
 fn finished(tracker: Tracker, start: std::time::Instant, ran: StagesRan) -> AnalysisEvent {

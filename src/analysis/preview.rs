@@ -51,12 +51,10 @@ pub fn preview_from(
     let record = store.record(frame_idx);
     let settled = store.settle(params);
     let stage = store.settle(base).rerun_from(&settled);
-    let sized = store
-        .info
-        .as_ref()
-        .map(|i| settled.resolved(i.width, i.height));
+    // At no size before anything was analysed (the values as given).
+    let (w, h) = store.info.as_ref().map_or((0, 0), |i| (i.width, i.height));
     let given = params;
-    let params = sized.as_ref().unwrap_or(params);
+    let params = &settled.resolved(w, h);
     let classify = |d: &Blob| (*d, crate::pipeline::classify::classify(&d.bbox, params));
     let (mask, detections, exact) = match stage {
         None => return Ok(None),

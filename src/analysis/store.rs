@@ -300,11 +300,9 @@ impl AnalysisStore {
     pub fn reclassify(&mut self, params: &Params) {
         use crate::pipeline::classify::{classify, classify_over_time, Shape};
         let given = params;
-        let sized = self
-            .info
-            .as_ref()
-            .map(|i| params.resolved(i.width, i.height));
-        let params = sized.as_ref().unwrap_or(params);
+        // At no size before anything was analysed (the values as given).
+        let (w, h) = self.info.as_ref().map_or((0, 0), |i| (i.width, i.height));
+        let params = &params.clone().resolved(w, h);
         // Each object's class at each frame, as the tracker decides it: its first box, then
         // (with `classify_after`) the median shape of its detections so far.
         let mut state: BTreeMap<u32, (Class, Vec<Shape>)> = BTreeMap::new();

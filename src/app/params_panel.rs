@@ -376,7 +376,11 @@ fn scene_ui(clip: &Clip, current: &Params, ui: &mut egui::Ui) -> Vec<params::sce
     let Some(m) = clip.store.scene else {
         return Vec::new();
     };
-    let (_, a) = m.adapt(&current.at_frame_size(clip.info.width, clip.info.height));
+    let (_, a) = m.adapt(
+        &current
+            .clone()
+            .at_frame_size(clip.info.width, clip.info.height),
+    );
     let changed = a.changes.len();
     let title = match changed {
         0 => "The clip's scene: every value kept".to_string(),

@@ -161,7 +161,7 @@ fn stage_pass(
     let limit = max_frames.unwrap_or(usize::MAX);
     let info = source.info().clone();
     // The pixel sizes at this frame size, as the pipeline uses them.
-    let scaled = params.at_frame_size(info.width, info.height);
+    let scaled = params.clone().at_frame_size(info.width, info.height);
     let params = &scaled;
     let mut cv = [Duration::ZERO; 2];
     let mut cv_same = true;

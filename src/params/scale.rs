@@ -15,7 +15,7 @@
 //! 200 px² is taken as the value at 320×240 (the default reference). A larger reference gives
 //! the whole-pixel radii finer steps at common sizes.
 
-use super::{spec, FrameAxes, Key, Params};
+use super::{spec, FrameAxes, Key, Params, Resolved};
 
 /// The parameters that are pixel sizes, with the power of the scale they follow (1 for a
 /// length, 2 for an area).
@@ -41,14 +41,15 @@ pub fn pixel_power(key: &str) -> Option<i32> {
 }
 
 impl Params {
-    /// Whether the pixel sizes are values at the reference size, still to be scaled:
-    /// `scale_to_frame` on, and not resolved for a frame yet ([`Params::resolved_at`]).
+    /// Whether the pixel sizes are values at the reference size, to be scaled at a frame:
+    /// `scale_to_frame` on. (The queries below are of the parameters as given; a
+    /// [`Resolved`]'s values are already its frame's.)
     fn scales(&self) -> bool {
-        self.scale_to_frame && self.resolved_at.is_none()
+        self.scale_to_frame
     }
 
-    /// The length scale at a `width × height` frame: 1 with `scale_to_frame` off (or once
-    /// resolved), otherwise `√(w·h / (W·H))` for the reference size `W × H`.
+    /// The length scale at a `width × height` frame: 1 with `scale_to_frame` off, otherwise
+    /// `√(w·h / (W·H))` for the reference size `W × H`.
     pub fn pixel_scale(&self, width: usize, height: usize) -> f64 {
         if !self.scales() || width == 0 || height == 0 {
             return 1.0;
@@ -59,7 +60,7 @@ impl Params {
     }
 
     /// The value a pixel-size parameter takes at a `width × height` frame (the value itself
-    /// for any other parameter, or with `scale_to_frame` off, or once resolved).
+    /// for any other parameter, or with `scale_to_frame` off).
     pub fn pixel_value(&self, key: &str, width: usize, height: usize) -> Option<f64> {
         let v = self.get(key)?;
         let Some(power) = pixel_power(key) else {
@@ -94,23 +95,24 @@ impl Params {
     }
 
     /// The parameters the pipeline uses at a `width × height` frame: with `scale_to_frame` on,
-    /// each pixel size in [`PIXEL_KEYS`] scaled ([`Params::pixel_value`]); otherwise `self`.
-    /// With `scale_axes` on a frame of another aspect than the reference's, the morphology
-    /// radii are `r·w/W` across and `r·h/H` down ([`FrameAxes`]), areas scale by the area
-    /// ratio, and the tracker's lengths by its square root in coordinates where x is divided
-    /// by `(w/W)/s` and y by `(h/H)/s`: there the stretched scene is the same along both axes.
+    /// each pixel size in [`PIXEL_KEYS`] scaled ([`Params::pixel_value`]); otherwise the
+    /// values as they are. With `scale_axes` on a frame of another aspect than the reference's,
+    /// the morphology radii are `r·w/W` across and `r·h/H` down ([`FrameAxes`]), areas scale by
+    /// the area ratio, and the tracker's lengths by its square root in coordinates where x is
+    /// divided by `(w/W)/s` and y by `(h/H)/s`: there the stretched scene is the same along both
+    /// axes.
     ///
-    /// The result records the frame size ([`Params::resolved_at`]); resolving it again, at any
-    /// size, returns it as it is: its values are already those of its frame.
-    pub fn at_frame_size(&self, width: usize, height: usize) -> Params {
-        let mut p = self.clone();
-        if self.resolved_at.is_some() {
-            return p;
-        }
-        p.resolved_at = Some((width, height));
+    /// The result records the frame size ([`Resolved::frame`]) and cannot be resolved again
+    /// (this takes the parameters as given, by value; see [`super::resolved`]).
+    pub fn at_frame_size(self, width: usize, height: usize) -> Resolved {
+        let frame = (width, height);
         if !self.scale_to_frame {
-            return p;
+            return Resolved {
+                params: self,
+                frame,
+            };
         }
+        let mut p = self.clone();
         for &(key, _) in PIXEL_KEYS {
             if let Some(v) = self.pixel_value(key.name(), width, height) {
                 // Already clamped to the key's range and rounded (`pixel_value`).
@@ -134,19 +136,15 @@ impl Params {
                 ny: s / sy,
             });
         }
-        p
+        Resolved { params: p, frame }
     }
 
     /// The parameters a re-run of later stages uses at a `width × height` frame:
     /// [`Params::at_frame_size`], then, with `adapt_to_scene` and the run's [`Params::scene`],
-    /// the changes the run made from it ([`super::scene::SceneMeasure::adapt`]). Parameters
-    /// already resolved are returned as they are.
-    pub fn resolved(&self, width: usize, height: usize) -> Params {
-        if self.resolved_at.is_some() {
-            return self.clone();
-        }
+    /// the changes the run made from it ([`super::scene::SceneMeasure::adapt`]).
+    pub fn resolved(self, width: usize, height: usize) -> Resolved {
         let p = self.at_frame_size(width, height);
-        match (self.adapt_to_scene, &self.scene) {
+        match (p.adapt_to_scene, &p.scene) {
             (true, Some(m)) => m.adapt(&p).0,
             _ => p,
         }
@@ -168,7 +166,7 @@ impl Params {
     pub fn across_down(&self, key: &str, width: usize, height: usize) -> Option<(f64, f64)> {
         let (sx, sy) = self.axis_scales(width, height)?;
         let power = pixel_power(key)?;
-        let at = self.at_frame_size(width, height);
+        let at = self.clone().at_frame_size(width, height);
         let (cy, oy) = at.radii_y();
         match key {
             "min_area" | "car_min_area" => None,
@@ -184,7 +182,7 @@ impl Params {
     /// Lines describing the pixel value of each pixel-size parameter at a frame size (for
     /// `params --describe` and the app).
     pub fn describe_pixels(&self, width: usize, height: usize) -> Vec<String> {
-        let at = self.at_frame_size(width, height);
+        let at = self.clone().at_frame_size(width, height);
         PIXEL_KEYS
             .iter()
             .filter_map(|&(key, _)| {
@@ -237,15 +235,9 @@ mod tests {
     fn off_changes_nothing_and_the_reference_size_is_identity() {
         // The same values, recorded as resolved for the frame.
         let same = |a: &Params, (w, h): (usize, usize)| {
-            let r = a.at_frame_size(w, h);
-            assert_eq!(r.resolved_at, Some((w, h)));
-            assert_eq!(
-                Params {
-                    resolved_at: None,
-                    ..r
-                },
-                *a
-            );
+            let r = a.clone().at_frame_size(w, h);
+            assert_eq!(r.frame(), (w, h));
+            assert_eq!(*r, *a);
         };
         let p = Params::paper();
         same(&p, (1920, 1080));
@@ -258,21 +250,22 @@ mod tests {
     }
 
     #[test]
-    fn resolving_twice_is_resolving_once() {
-        let mut stretched = Params::recommended();
-        stretched.scale_reference_width = 320;
-        for p in [Params::paper(), Params::recommended(), stretched] {
+    fn resolving_gives_the_values_at_the_frame_and_the_scene_changes_once() {
+        for p in [Params::paper(), Params::recommended()] {
             for (w, h) in [(320, 240), (768, 576), (1920, 1080), (800, 240)] {
-                let once = p.at_frame_size(w, h);
-                assert_eq!(once.at_frame_size(w, h), once, "{w}x{h}");
-                // At another size too: the values are already the frame's.
-                assert_eq!(once.at_frame_size(w * 2, h), once, "{w}x{h}");
-                assert_eq!(once.pixel_scale(w * 2, h * 2), 1.0);
-                assert_eq!(once.axis_scales(w * 2, h), None);
-                assert_eq!(p.resolved(w, h).resolved(w, h), p.resolved(w, h));
+                let once = p.clone().at_frame_size(w, h);
+                assert_eq!(once.frame(), (w, h));
+                for &(key, _) in PIXEL_KEYS {
+                    let key = key.name();
+                    let scaled = p.pixel_value(key, w, h);
+                    if p.axis_scales(w, h).is_none() {
+                        assert_eq!(once.get(key), scaled, "{key} at {w}x{h}");
+                    }
+                }
+                assert_eq!(p.clone().resolved(w, h), once, "no scene measure: {w}x{h}");
             }
         }
-        // With the scene's changes: applied once (a second time would lower `min_std` again).
+        // With the scene's changes: applied once, on the values at the frame size.
         let measure = crate::params::SceneMeasure {
             frames: 50,
             blobs: 40,
@@ -292,10 +285,11 @@ mod tests {
             scene: Some(Box::new(measure)),
             ..Params::recommended()
         };
-        let once = p.resolved(768, 576);
+        let once = p.clone().resolved(768, 576);
         assert!(once.min_std < p.min_std, "the measure lowers the std floor");
-        assert_eq!(once.resolved(768, 576), once);
-        assert_eq!(once.at_frame_size(768, 576), once);
+        assert_eq!(once.frame(), (768, 576));
+        assert_eq!(p.clone().resolved(768, 576), once);
+        assert_eq!(measure.adapt(&p.clone().at_frame_size(768, 576)).0, once);
     }
 
     #[test]
@@ -310,13 +304,13 @@ mod tests {
             ..Params::paper()
         };
         // 640x480: twice the length, four times the area.
-        let r = q.at_frame_size(640, 480);
+        let r = q.clone().at_frame_size(640, 480);
         assert_eq!(r.min_area, 800);
         assert_eq!((r.close_radius, r.open_radius), (4, 2));
         assert_eq!((r.search_window, r.merge_distance), (60.0, 30.0));
         // 768x576 → 1920x1080: the area grows by the frames' area ratio.
-        let a = q.at_frame_size(768, 576);
-        let b = q.at_frame_size(1920, 1080);
+        let a = q.clone().at_frame_size(768, 576);
+        let b = q.clone().at_frame_size(1920, 1080);
         let ratio = f64::from(b.min_area) / f64::from(a.min_area);
         assert!(
             (ratio - (1920.0 * 1080.0) / (768.0 * 576.0)).abs() < 0.01,
@@ -329,9 +323,12 @@ mod tests {
             scale_reference_height: 480,
             ..q.clone()
         };
-        assert_eq!(v.at_frame_size(640, 480).first_changed_stage(&v), None);
-        assert_eq!(v.at_frame_size(320, 240).min_area, 50);
-        assert_eq!(v.at_frame_size(320, 240).close_radius, 1);
+        assert_eq!(
+            v.clone().at_frame_size(640, 480).first_changed_stage(&v),
+            None
+        );
+        assert_eq!(v.clone().at_frame_size(320, 240).min_area, 50);
+        assert_eq!(v.clone().at_frame_size(320, 240).close_radius, 1);
         let lines = q.describe_pixels(640, 480);
         assert!(
             lines
@@ -340,7 +337,7 @@ mod tests {
             "{lines:?}"
         );
         // A tiny frame keeps values in range.
-        let t = q.at_frame_size(8, 6);
+        let t = q.clone().at_frame_size(8, 6);
         assert!(t.search_window >= 1.0 && t.validate().is_ok());
     }
 
@@ -358,7 +355,7 @@ mod tests {
             ..Params::paper()
         };
         // 1920x1080: 3 across, 2.25 down.
-        let r = q.at_frame_size(1920, 1080);
+        let r = q.clone().at_frame_size(1920, 1080);
         let a = r.frame_axes.expect("1920x1080 is not 4:3");
         assert_eq!((r.close_radius, a.close_radius_y), (9, 7));
         assert_eq!((r.open_radius, a.open_radius_y), (6, 5));
@@ -369,7 +366,7 @@ mod tests {
         assert_eq!(r.min_area, (400.0f64 * 6.75).round() as u32);
         assert!((r.search_window - 60.0 * s).abs() < 1e-9);
         // The reference's aspect: circles, as without scale_axes.
-        let same = q.at_frame_size(1280, 960);
+        let same = q.clone().at_frame_size(1280, 960);
         assert_eq!(same.frame_axes, None);
         assert_eq!(
             same,
@@ -384,9 +381,9 @@ mod tests {
             scale_axes: false,
             ..q.clone()
         };
-        assert_eq!(off.at_frame_size(1920, 1080).frame_axes, None);
+        assert_eq!(off.clone().at_frame_size(1920, 1080).frame_axes, None);
         assert_eq!(
-            off.at_frame_size(1920, 1080).close_radius,
+            off.clone().at_frame_size(1920, 1080).close_radius,
             (3.0 * s).round() as u32
         );
         // What `params --describe` and the app show.

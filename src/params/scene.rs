@@ -3,7 +3,7 @@
 //! parameters in, adapted parameters and the list of changes out, so that the app's re-runs of
 //! later stages apply the very changes the run made ([`Params::resolved`]).
 
-use super::Params;
+use super::{Params, Resolved};
 use serde::Serialize;
 
 /// The smallest area kept is at most this share of the median blob area.
@@ -293,10 +293,10 @@ impl SceneMeasure {
         }
     }
 
-    /// The parameters for this scene, from resolved parameters `p` (see the module docs),
-    /// with the list of what changed.
-    pub fn adapt(&self, p: &Params) -> (Params, Adaptation) {
-        let mut q = p.clone();
+    /// The parameters for this scene, from parameters `p` resolved at the clip's frame size
+    /// (see the module docs), at the same size, with the list of what changed.
+    pub fn adapt(&self, p: &Resolved) -> (Resolved, Adaptation) {
+        let mut q = p.params.clone();
         let mut changes = Vec::new();
         let mut change = |key: &'static str, from: f64, to: f64, why: String| {
             if from != to {
@@ -386,6 +386,10 @@ impl SceneMeasure {
                 q.shadows = false;
             }
         }
+        let q = Resolved {
+            params: q,
+            frame: p.frame,
+        };
         (
             q,
             Adaptation {

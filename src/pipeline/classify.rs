@@ -4,10 +4,10 @@
 //! otherwise → bike. The paper decides once, from the object's box when it is first detected.
 
 use crate::class::Class;
-use crate::params::Params;
+use crate::params::{Params, Resolved};
 use crate::pipeline::BBox;
 
-/// The class of a box of this width and height.
+/// The class of a box of this width and height (its aspect ratio: the same at any frame size).
 pub fn classify(bbox: &BBox, params: &Params) -> Class {
     if bbox.h < params.car_max_ratio * bbox.w {
         Class::Car
@@ -49,8 +49,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Recognition over time (beyond the paper, its §8): once an object has `classify_after`
 /// detections, its class is decided from the median aspect ratio of all of them (and, with
 /// `car_min_area`, a median area that large makes it a car); before that, and when
-/// `classify_after` is 0, `None` (the paper's first-box rule stands).
-pub fn classify_over_time(shapes: &[Shape], params: &Params) -> Option<Class> {
+/// `classify_after` is 0, `None` (the paper's first-box rule stands). `car_min_area` is in the
+/// frame's pixels: the parameters are resolved at its size.
+pub fn classify_over_time(shapes: &[Shape], params: &Resolved) -> Option<Class> {
     let n = params.classify_after as usize;
     if n == 0 || shapes.len() < n {
         return None;
@@ -91,7 +92,8 @@ mod tests {
         let p = Params {
             classify_after: 3,
             ..Params::paper()
-        };
+        }
+        .at_frame_size(320, 240);
         let tall = Shape {
             ratio: 2.5,
             area: 400,
@@ -115,7 +117,7 @@ mod tests {
             Some(Class::Car)
         );
         assert_eq!(
-            classify_over_time(&[tall; 5], &Params::paper()),
+            classify_over_time(&[tall; 5], &Params::paper().at_frame_size(320, 240)),
             None,
             "0 keeps the paper's rule"
         );
@@ -123,7 +125,8 @@ mod tests {
             classify_after: 3,
             car_min_area: 1000,
             ..Params::paper()
-        };
+        }
+        .at_frame_size(320, 240);
         let big_tall = Shape {
             ratio: 2.5,
             area: 5000,

@@ -14,7 +14,7 @@ use super::blobs::{self, Blob};
 use super::morphology;
 use super::roi::Roi;
 use crate::image::Mask;
-use crate::params::Params;
+use crate::params::Resolved;
 use crate::Result;
 
 /// Reusable buffers of detection (a stream of frames then allocates almost nothing).
@@ -26,16 +26,17 @@ pub struct DetectScratch {
     comp: blobs::ComponentScratch,
 }
 
-/// Detection of one frame from its raw background-subtraction mask. Pure; reused by the
-/// pipeline and by re-runs of later stages.
-pub fn detect(raw: &Mask, params: &Params) -> Result<(Mask, Vec<Blob>)> {
+/// Detection of one frame from its raw background-subtraction mask, with parameters resolved
+/// at the frame's size (pixel sizes in its pixels). Pure; reused by the pipeline and by
+/// re-runs of later stages.
+pub fn detect(raw: &Mask, params: &Resolved) -> Result<(Mask, Vec<Blob>)> {
     detect_with(raw, params, &mut DetectScratch::default())
 }
 
 /// [`detect`] with reusable buffers.
 pub fn detect_with(
     raw: &Mask,
-    params: &Params,
+    params: &Resolved,
     scratch: &mut DetectScratch,
 ) -> Result<(Mask, Vec<Blob>)> {
     detect_in(raw, params, None, scratch)
@@ -44,7 +45,7 @@ pub fn detect_with(
 /// [`detect_with`] within a region of interest (`None`: the whole frame).
 pub fn detect_in(
     raw: &Mask,
-    params: &Params,
+    params: &Resolved,
     roi: Option<&Roi>,
     scratch: &mut DetectScratch,
 ) -> Result<(Mask, Vec<Blob>)> {
@@ -62,7 +63,7 @@ pub fn detect_in(
 /// interest. Returns the final mask and the components, in OpenCV's label order.
 pub fn detect_packed(
     scratch: &mut DetectScratch,
-    params: &Params,
+    params: &Resolved,
     roi: Option<&Roi>,
 ) -> Result<(Mask, Vec<Blob>)> {
     if let Some(roi) = roi {
@@ -92,6 +93,7 @@ pub fn detect_packed(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::Params;
 
     fn noisy_mask(w: usize, h: usize) -> Mask {
         let mut m = Mask::new(w, h);
@@ -117,7 +119,8 @@ mod tests {
                 open_radius: open,
                 min_area: 20,
                 ..Params::paper()
-            };
+            }
+            .at_frame_size(m.width, m.height);
             let a = detect(&m, &p).unwrap();
             let cleaned = morphology::close_open_opencv(&m, close, open).unwrap();
             let b = blobs::components_opencv(&cleaned, 20).unwrap();
@@ -154,7 +157,8 @@ mod tests {
             open_radius: 0,
             min_area: 10,
             ..Params::paper()
-        };
+        }
+        .at_frame_size(100, 40);
         let (mask, blobs) = detect_in(&m, &p, Some(&roi), &mut DetectScratch::default()).unwrap();
         assert_eq!(blobs.len(), 1);
         assert_eq!(blobs[0].area, 200, "kept whole");
@@ -176,6 +180,6 @@ mod tests {
             height: 10,
             data: vec![0; 7],
         };
-        assert!(detect(&m, &Params::paper()).is_err());
+        assert!(detect(&m, &Params::paper().at_frame_size(10, 10)).is_err());
     }
 }

@@ -20,7 +20,7 @@ pub mod subtractor;
 pub mod tracking;
 
 use crate::image::{ColorImage, Mask};
-use crate::params::{Params, StabilizeKind};
+use crate::params::{Params, Resolved, StabilizeKind};
 use crate::Result;
 use bitmask::BitImage;
 pub use blobs::{BBox, Blob};
@@ -81,7 +81,11 @@ fn release_freed_memory() {
 /// for the first `init_frames − 1` frames, then all of them at once, then one per frame;
 /// [`Pipeline::finish`] flushes a clip shorter than `init_frames`.
 pub struct Pipeline {
-    params: Params,
+    /// The parameters as given (validated), resolved into `params` at the first frame's size
+    /// with `scale_to_frame` (`sized`; at no size, `(0, 0)`, before it and without
+    /// `scale_to_frame`: the values as given), then adapted to the scene with the model.
+    given: Params,
+    params: Resolved,
     init: Vec<ColorImage>,
     model: Option<background::BackgroundModel>,
     /// MOG2 or KNN instead of the paper's model (they need no initialisation frames).
@@ -99,7 +103,7 @@ pub struct Pipeline {
     roi: Option<Arc<Roi>>,
     /// Shadow suppression (with the paper's model), from the parameters.
     shadow: Option<shadow::ShadowRule>,
-    /// Whether the pixel sizes have been resolved at the frame size (at the first frame).
+    /// Whether the parameters have been resolved at the frame size (at the first frame).
     sized: bool,
     /// Judge frame k + 1 against the background while detecting and tracking frame k
     /// ([`Pipeline::overlap_stages`]).
@@ -127,11 +131,13 @@ impl Pipeline {
     pub fn new(params: Params) -> Result<Self> {
         params.validate()?;
         let shadow = shadow::ShadowRule::of(&params);
+        let at_no_size = params.clone().at_frame_size(0, 0);
         Ok(Self {
-            tracker: Tracker::new(&params),
+            tracker: Tracker::new(&at_no_size),
             opencv_bg: subtractor::OpenCvSubtractor::from_params(&params)?,
             keep_raw: false,
-            params,
+            given: params,
+            params: at_no_size,
             init: Vec::new(),
             model: None,
             next_idx: 0,
@@ -171,10 +177,10 @@ impl Pipeline {
         self.overlap = on;
     }
 
-    /// The parameters in use: once the first frame is in, with the pixel sizes at its size
-    /// ([`Params::at_frame_size`]).
-    pub fn params(&self) -> &Params {
-        &self.params
+    /// The parameters in use, once the first frame is in: resolved at its size
+    /// ([`Params::at_frame_size`]), adapted to the scene once the model is built.
+    pub fn params(&self) -> Option<&Resolved> {
+        self.sized.then_some(&self.params)
     }
 
     /// Feeds the next frame; returns the results that became available.
@@ -210,8 +216,8 @@ impl Pipeline {
         }
         if !self.sized {
             self.sized = true;
-            if self.params.scale_to_frame {
-                self.params = self.params.at_frame_size(frame.width, frame.height);
+            if self.given.scale_to_frame {
+                self.params = self.given.clone().at_frame_size(frame.width, frame.height);
                 self.tracker = Tracker::new(&self.params);
             }
         }
@@ -311,7 +317,7 @@ impl Pipeline {
     /// they shake, not at all otherwise ([`stabilize::decide`]).
     fn decide_stabilization(&mut self) -> Result<()> {
         let (mode, decision) = stabilize::decide(&self.init)?;
-        self.params.stabilize = mode;
+        self.params = self.params.changed(|p| p.stabilize = mode);
         if let Some(first) = self.init.first() {
             self.stabilizer = stabilize::Stabilizer::new(mode, first.width, first.height)?;
         }
@@ -389,7 +395,7 @@ impl Pipeline {
         };
         // A motion under half a pixel at every corner is a fixed camera's estimation noise:
         // applied as none (warping would only blur the frame).
-        let motion = if moved_px(&estimate.motion, frame) < WARPED_PX {
+        let motion = if stabilize::moved_px(&estimate.motion, frame) < stabilize::WARPED_PX {
             Motion::IDENTITY
         } else {
             estimate.motion
@@ -424,7 +430,8 @@ impl Pipeline {
                 .model
                 .as_mut()
                 .ok_or_else(|| crate::Error::Invalid("no background model".into()))?;
-            let params = warped_params(&self.params, &motion, warped.width, warped.height);
+            let params =
+                stabilize::warped_params(&self.params, &motion, warped.width, warped.height);
             model.apply_bits_within(warped, &params, &mut s.bits, &spans, fit.reliable)?;
             if let Some(rule) = &self.shadow {
                 shadow::suppress(&mut s.bits, warped, &model.mean(), rule)?;
@@ -622,7 +629,7 @@ fn judge_background(
 fn detect_and_track_in(
     frame: &ColorImage,
     raw: Option<Mask>,
-    params: &Params,
+    params: &Resolved,
     scratch: &mut DetectScratch,
     roi: Option<&Roi>,
     tracker: &mut Tracker,
@@ -647,35 +654,6 @@ fn detect_and_track_in(
         motion_fit: None,
         appearances,
     })
-}
-
-/// How far a frame corner must move for the frame to count as moved (px): below it the
-/// estimate is applied as no motion, and the frame keeps `match_radius`.
-const WARPED_PX: f64 = 0.5;
-
-/// The largest displacement of a frame corner under `motion` (px).
-fn moved_px(motion: &Motion, frame: &ColorImage) -> f64 {
-    motion.max_corner_distance(&Motion::IDENTITY, frame.width, frame.height)
-}
-
-/// The parameters the background judges a stabilised frame with: a frame that `motion` moved
-/// by [`WARPED_PX`] or more at a corner uses a match radius of at least
-/// `stabilized_match_radius`.
-fn warped_params<'a>(
-    params: &'a Params,
-    motion: &Motion,
-    width: usize,
-    height: usize,
-) -> std::borrow::Cow<'a, Params> {
-    let moved = motion.max_corner_distance(&Motion::IDENTITY, width, height);
-    if moved >= WARPED_PX && params.stabilized_match_radius > params.match_radius {
-        std::borrow::Cow::Owned(Params {
-            match_radius: params.stabilized_match_radius,
-            ..params.clone()
-        })
-    } else {
-        std::borrow::Cow::Borrowed(params)
-    }
 }
 
 /// A detection in the background's coordinates, in the frame's.

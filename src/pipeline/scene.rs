@@ -52,7 +52,7 @@ use super::roi::Roi;
 use super::shadow::ShadowRule;
 use crate::image::ColorImage;
 pub use crate::params::scene::*;
-use crate::params::Params;
+use crate::params::Resolved;
 use crate::Result;
 
 /// Pairs of consecutive frames probed (spread over the initialisation frames).
@@ -226,7 +226,7 @@ fn speeds(a: &[Blob], b: &[Blob], out: &mut Vec<f64>) {
 pub fn probe(
     frames: &[ColorImage],
     model: &BackgroundModel,
-    params: &Params,
+    params: &Resolved,
     roi: Option<&Roi>,
 ) -> Result<SceneMeasure> {
     let mut measure = probe_at(frames, model, params, roi)?;
@@ -239,10 +239,7 @@ pub fn probe(
             break;
         }
         at = floor;
-        let lowered = Params {
-            min_std: floor,
-            ..params.clone()
-        };
+        let lowered = params.changed(|p| p.min_std = floor);
         measure = probe_at(frames, model, &lowered, roi)?;
     }
     Ok(measure)
@@ -252,15 +249,12 @@ pub fn probe(
 fn probe_at(
     frames: &[ColorImage],
     model: &BackgroundModel,
-    params: &Params,
+    params: &Resolved,
     roi: Option<&Roi>,
 ) -> Result<SceneMeasure> {
     let n = frames.len();
     let rule = ShadowRule::of(params);
-    let probe_params = Params {
-        min_area: (params.min_area / 10).max(4),
-        ..params.clone()
-    };
+    let probe_params = params.changed(|p| p.min_area = (p.min_area / 10).max(4));
     let mut scratch = DetectScratch::default();
     let mut shadowed = DetectScratch::default();
     let mut with_and_without: Vec<(Vec<Blob>, Vec<Blob>)> = Vec::new();

@@ -171,7 +171,9 @@ fn pixel_sizes_scale_with_the_frame() {
     eprintln!("counts (car, bike, pedestrian): native {at_native:?}, 2× {at_double:?}");
     assert_eq!(at_native, at_double);
     // The pixel values really were scaled (4× the area at twice the size).
-    let p = params.at_frame_size(double.scene.width, double.scene.height);
+    let p = params
+        .clone()
+        .at_frame_size(double.scene.width, double.scene.height);
     assert_eq!(p.min_area, 480);
     assert_eq!((p.close_radius, p.open_radius), (4, 2));
     // Without scaling, the same pixel sizes at twice the size are not the same method: the
@@ -181,7 +183,10 @@ fn pixel_sizes_scale_with_the_frame() {
         ..params.clone()
     };
     assert_eq!(
-        fixed.at_frame_size(640, 480).first_changed_stage(&fixed),
+        fixed
+            .clone()
+            .at_frame_size(640, 480)
+            .first_changed_stage(&fixed),
         None
     );
 }

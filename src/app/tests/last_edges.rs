@@ -394,7 +394,10 @@ fn the_parameters_panel_shows_what_the_scene_measured_and_changed() {
     // The bundled clip is darker than PETS in its exposure: the std floor is lowered.
     let m = clip(&h).store.scene.expect("the run measured the scene");
     let p = clip(&h).params.clone();
-    let (_, a) = m.adapt(&p.at_frame_size(clip(&h).info.width, clip(&h).info.height));
+    let (_, a) = m.adapt(
+        &p.clone()
+            .at_frame_size(clip(&h).info.width, clip(&h).info.height),
+    );
     let floor = a
         .changes
         .iter()

@@ -49,7 +49,8 @@ pub use estimate::{Estimate, MotionFit, Stabilizer};
 pub use motion::Motion;
 pub use reference::{register_init, Registered};
 pub use warp::{
-    check_grey, clear_outside, grey_of, grey_of_f32, mask_to_frame, valid_spans, warp_to_background,
+    check_grey, clear_outside, grey_of, grey_of_f32, mask_to_frame, moved_px, valid_spans,
+    warp_to_background, warped_params, WARPED_PX,
 };
 
 /// `stabilize: auto` registers a clip whose initialisation frames move this much or more

@@ -3,10 +3,12 @@
 
 use super::Motion;
 use crate::image::{ColorImage, Mask};
+use crate::params::Params;
 use crate::{Error, Result};
 use opencv::core::{self, Mat, Scalar, Size, CV_8U};
 use opencv::imgproc;
 use opencv::prelude::*;
+use std::borrow::Cow;
 
 /// For each row of a `width`×`height` background image, the pixels `[x0, x1)` the frame covers
 /// under `motion` (with a bilinear warp, the frame's point must lie within its pixel centres).
@@ -132,6 +134,35 @@ pub fn check_grey(m: &Mat) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// How far a frame corner must move for the frame to count as moved (px): below it the
+/// estimate is applied as no motion, and the frame keeps `match_radius`.
+pub const WARPED_PX: f64 = 0.5;
+
+/// The largest displacement of a frame corner under `motion` (px).
+pub fn moved_px(motion: &Motion, frame: &ColorImage) -> f64 {
+    motion.max_corner_distance(&Motion::IDENTITY, frame.width, frame.height)
+}
+
+/// The parameters the background judges a stabilised frame with: a frame that `motion` moved
+/// by [`WARPED_PX`] or more at a corner uses a match radius of at least
+/// `stabilized_match_radius`.
+pub fn warped_params<'a>(
+    params: &'a Params,
+    motion: &Motion,
+    width: usize,
+    height: usize,
+) -> Cow<'a, Params> {
+    let moved = motion.max_corner_distance(&Motion::IDENTITY, width, height);
+    if moved >= WARPED_PX && params.stabilized_match_radius > params.match_radius {
+        Cow::Owned(Params {
+            match_radius: params.stabilized_match_radius,
+            ..params.clone()
+        })
+    } else {
+        Cow::Borrowed(params)
+    }
 }
 
 #[cfg(test)]

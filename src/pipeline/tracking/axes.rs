@@ -98,7 +98,7 @@ mod tests {
     }
 
     /// Per frame: the ids seen and the boxes.
-    fn track(p: &Params, blobs: &[Blob]) -> Vec<(Vec<u32>, Vec<BBox>)> {
+    fn track(p: &crate::params::Resolved, blobs: &[Blob]) -> Vec<(Vec<u32>, Vec<BBox>)> {
         let mut t = Tracker::new(p);
         blobs
             .iter()

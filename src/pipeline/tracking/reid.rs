@@ -178,11 +178,13 @@ impl Tracker {
     /// Whether the lost object `l` left through the frame's edge: its last detected box
     /// within [`EDGE_MARGIN`] of an edge of the frame, moving out through it (its prediction
     /// alone says nothing: one occluded for long drifts out). It is gone: a detection entering afterwards, there or
-    /// elsewhere, is someone else. (Unknown frame size: never.)
+    /// elsewhere, is someone else. (No frame size, `(0, 0)` in
+    /// [`crate::params::Resolved::frame`]: never.)
     pub(super) fn left_the_frame(&self, l: &Track) -> bool {
-        let Some((w, h)) = self.params.resolved_at else {
+        let (w, h) = self.params.frame();
+        if w == 0 || h == 0 {
             return false;
-        };
+        }
         let Some(seen) = l.record.trajectory.iter().rev().find(|p| p.detected) else {
             return false;
         };

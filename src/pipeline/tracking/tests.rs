@@ -3,6 +3,11 @@ use crate::class::Class;
 use crate::params::Params;
 use crate::pipeline::blobs::{BBox, Blob};
 
+/// A tracker with `p` at no frame size (`(0, 0)`: these scenes have no edge to leave by).
+fn tracker(p: &Params) -> Tracker {
+    Tracker::new(&p.clone().at_frame_size(0, 0))
+}
+
 fn blob(x: f64, y: f64, w: f64, h: f64) -> Blob {
     Blob {
         area: (w * h) as u32,
@@ -126,7 +131,7 @@ fn run_movers(
     frames: usize,
     mut each: impl FnMut(usize, &[TrackObservation]),
 ) -> (Vec<std::collections::BTreeSet<u32>>, Vec<ObjectRecord>) {
-    let mut t = Tracker::new(p);
+    let mut t = tracker(p);
     let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
     for k in 0..frames {
         let present = present_at(movers, k);
@@ -155,7 +160,7 @@ fn merge_split_params() -> Params {
 #[test]
 fn keeps_ids_while_moving_and_counts_once() {
     let p = Params::paper();
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     for k in 0..20 {
         let f = f64::from(k);
         let obs = t.step(
@@ -192,7 +197,7 @@ fn deleted_after_max_missed_and_recounted_when_back() {
         max_missed: 5,
         ..Params::paper()
     };
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     t.step(0, &[blob(100.0, 100.0, 30.0, 10.0)]);
     for k in 1..=4 {
         let obs = t.step(k, &[]);
@@ -230,7 +235,7 @@ fn detection_outside_the_search_window_starts_a_new_object() {
         search_window: 10.0,
         ..Params::paper()
     };
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     t.step(0, &[blob(0.0, 0.0, 20.0, 10.0)]);
     let obs = t.step(1, &[blob(11.0, 0.0, 20.0, 10.0)]);
     assert!(obs.iter().any(|o| o.id == 2 && o.detected));
@@ -254,7 +259,7 @@ fn two_merge_then_split_keep_their_ids() {
         merge_distance: 15.0,
         ..Params::paper()
     };
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     // Two pedestrians walking towards each other.
     for k in 0..5 {
         let f = f64::from(k);
@@ -432,7 +437,7 @@ fn a_group_absorbs_a_group_and_both_come_out_whole() {
 /// Two objects standing still, one big and one small, beside each other; then detections a
 /// few pixels off each, placed so that centroid distance alone pairs them crossed.
 fn crossed_by_distance(p: &Params) -> Vec<TrackObservation> {
-    let mut t = Tracker::new(p);
+    let mut t = tracker(p);
     for k in 0..10 {
         // A: 60x30 centred on (100, 100); B: 10x30 centred on (110, 100).
         t.step(
@@ -469,7 +474,7 @@ fn box_overlap_in_the_association_keeps_big_and_small_apart() {
 fn an_overlapping_box_gates_in_beyond_the_search_window() {
     // A 100-px-wide object jumps 40 px (more than the 30-px window) but still overlaps.
     let run = |p: &Params| {
-        let mut t = Tracker::new(p);
+        let mut t = tracker(p);
         t.step(0, &[blob(0.0, 0.0, 100.0, 40.0)]);
         t.step(1, &[blob(40.0, 0.0, 100.0, 40.0)])
     };
@@ -490,7 +495,7 @@ fn tentative_until_enough_detections_then_counted_once() {
         confirm_window: 4,
         ..Params::paper()
     };
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     // A one-frame blip and an object seen in frames 0, 1, 3 (3 detections within 4 frames).
     let obs = t.step(
         0,
@@ -515,7 +520,7 @@ fn tentative_until_enough_detections_then_counted_once() {
     assert!(!blip.confirmed && !blip.counted());
     assert!(records.iter().find(|r| r.id == 1).unwrap().counted());
     // Detected in frames 0 and 2 only of a 3-frame window: never confirmed.
-    let mut t = Tracker::new(&Params {
+    let mut t = tracker(&Params {
         confirm_hits: 3,
         confirm_window: 3,
         ..Params::paper()
@@ -533,7 +538,7 @@ fn a_lost_object_is_reidentified_near_its_prediction() {
         reid_frames: 20,
         ..Params::paper()
     };
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     for k in 0..10 {
         t.step(k, &[blob(10.0 + 3.0 * k as f64, 50.0, 10.0, 30.0)]);
     }
@@ -549,7 +554,7 @@ fn a_lost_object_is_reidentified_near_its_prediction() {
     assert_eq!(obs[0].id, 1, "re-identified");
     assert_eq!(t.counts().total(), 1);
     // Without re-identification: a new object, counted again.
-    let mut t = Tracker::new(&Params {
+    let mut t = tracker(&Params {
         max_missed: 3,
         ..Params::paper()
     });
@@ -578,7 +583,7 @@ fn a_class_revised_as_the_object_is_confirmed_is_counted_once() {
         ..Params::paper()
     };
     let boxes = [(30.0, 10.0), (20.0, 26.0), (10.0, 40.0)];
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     for (k, &(w, h)) in boxes.iter().enumerate() {
         t.step(k, &[blob(100.0 - w / 2.0, 100.0 - h / 2.0, w, h)]);
     }
@@ -604,7 +609,7 @@ fn an_object_back_where_it_was_last_seen_is_re_identified_though_its_prediction_
         search_window: 30.0,
         ..Params::paper()
     };
-    let mut t = Tracker::new(&p);
+    let mut t = tracker(&p);
     let mut ids = Vec::new();
     for k in 0..40usize {
         let x = match k {
@@ -649,7 +654,7 @@ fn a_lost_person_is_not_taken_for_someone_who_appears_beyond_their_reach() {
         ..Params::paper()
     };
     let run = |x: f64, y: f64| {
-        let mut t = Tracker::new(&p);
+        let mut t = tracker(&p);
         let mut ids = Vec::new();
         for k in 0..70usize {
             let at = match k {
@@ -704,7 +709,7 @@ fn run_coloured_records(
     Counts,
 ) {
     use super::appearance::Appearance;
-    let mut t = Tracker::new(p);
+    let mut t = tracker(p);
     let mut ids = vec![std::collections::BTreeSet::new(); movers.len()];
     for k in 0..frames {
         let present = present_at(movers, k);

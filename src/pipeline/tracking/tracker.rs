@@ -7,7 +7,7 @@ use super::axes::frame_box;
 use super::kalman::{Estimate, KalmanModel};
 use super::records::{Counts, ObjectRecord, TrackObservation, TrajectoryPoint};
 use crate::class::Class;
-use crate::params::Params;
+use crate::params::Resolved;
 use crate::pipeline::blobs::{BBox, Blob};
 use crate::pipeline::classify::{classify, classify_over_time, Shape};
 
@@ -62,7 +62,7 @@ pub struct Tracker {
     pub(super) max_missed: u32,
     pub(super) merge_split: bool,
     pub(super) merge_distance: f64,
-    pub(super) params: Params,
+    pub(super) params: Resolved,
     pub(super) next_id: u32,
     pub(super) live: Vec<Track>,
     pub(super) finished: Vec<ObjectRecord>,
@@ -85,8 +85,9 @@ pub struct Tracker {
 const APPEARANCE_RATE: f32 = 0.3;
 
 impl Tracker {
-    /// A tracker with no objects.
-    pub fn new(params: &Params) -> Self {
+    /// A tracker with no objects, with parameters resolved at the frames' size (its lengths
+    /// in their pixels; an object through the frame's edge is gone for re-identification).
+    pub fn new(params: &Resolved) -> Self {
         Self {
             model: KalmanModel::from_params(params),
             search_window: params.search_window,
