@@ -7,7 +7,8 @@
 use super::clip::Clip;
 use super::command::Command;
 pub use super::command::IssueKind;
-use super::paint::{tag, tag_size, Mapping, TagPlacer, TagStyle};
+use super::paint::Mapping;
+use super::tags::{outline_style, priority, TagLayer, OUTLINE_TAG};
 use super::theme;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use std::collections::HashMap;
@@ -239,19 +240,17 @@ pub fn next_issue(st: &EvalState, kind: IssueKind, from: usize, forward: bool) -
     }
 }
 
-/// The id an evaluation outline's tag is placed under among the frame's tags.
-pub const OUTLINE_TAG: u32 = u32::MAX - 2;
-
 /// Highlights the boxes behind this frame's false positives, misses, wrong classes and ID
-/// switches. `results`: another tracker's results are scored (its ids are `R17`, as their tags
-/// say), else the pipeline's tracks. Their tags are placed among the frame's others (`tags`).
+/// switches, each outlined in its error's colour (a second outline on the same box around the
+/// first) with a tag saying what is wrong, in `tags`. `results`: another tracker's results are
+/// scored (its ids are `R17`, as their tags say), else the pipeline's tracks (`track 17`); the
+/// ground truth's objects are `G7`, as theirs say.
 pub fn draw_highlights(
     st: &EvalState,
     painter: &egui::Painter,
     m: &Mapping,
-    frame: usize,
-    results: bool,
-    tags: &std::cell::RefCell<TagPlacer>,
+    (frame, results): (usize, bool),
+    tags: &mut TagLayer,
 ) {
     let who = |id: &u32| {
         if results {
@@ -266,40 +265,36 @@ pub fn draw_highlights(
     let Some(i) = issues.iter().find(|i| i.frame == frame) else {
         return;
     };
-    let font = egui::FontId::proportional(13.0);
-    let mark = |b: &trafficscope::geometry::BBox, color: Color32, text: String| {
-        let r = m.to_screen(b).expand(3.0);
+    let mut outlined: Vec<[u64; 4]> = Vec::new();
+    let mut mark = |b: &trafficscope::geometry::BBox, color: Color32, text: String, short: &str| {
+        let key = [b.x, b.y, b.w, b.h].map(f64::to_bits);
+        let nth = outlined.iter().filter(|k| **k == key).count();
+        outlined.push(key);
+        let r = m.to_screen(b).expand(3.0 + 4.0 * nth as f32);
         painter.rect_stroke(r, 2.0, Stroke::new(3.0, color), StrokeKind::Outside);
-        let style = TagStyle {
-            rounding: 2.0,
-            ..TagStyle::on(color, font.clone())
-        };
-        // Placed clear of the frame's other tags (below the outline where it is free), always
-        // shown: an error must not hide behind a tag.
-        let size = tag_size(painter, &text, &style);
-        let spot = tags.borrow_mut().place(OUTLINE_TAG, r, size, true);
-        let below = Pos2::new(r.left(), r.bottom() + 2.0);
-        tag(painter, text, &style, |_| spot.unwrap_or(below));
+        // An error must not hide behind a tag: placed before the others but the selection's.
+        let text = (text, short.to_string());
+        tags.push_at(
+            OUTLINE_TAG,
+            r,
+            text,
+            outline_style(color),
+            priority::OUTLINE,
+        );
     };
     for (id, b) in &i.false_positives {
-        mark(b, theme::EVAL_FP, format!("FP: {}", who(id)));
+        mark(b, theme::EVAL_FP, format!("FP: {}", who(id)), "FP");
     }
     for (id, b) in &i.misses {
-        mark(b, theme::EVAL_MISS, format!("missed: GT {id}"));
+        mark(b, theme::EVAL_MISS, format!("missed: G{id}"), "missed");
     }
     for (g, p, b) in &i.wrong_class {
-        mark(
-            b,
-            theme::EVAL_CLASS,
-            format!("wrong class: GT {g} / {}", who(p)),
-        );
+        let text = format!("wrong class: G{g} / {}", who(p));
+        mark(b, theme::EVAL_CLASS, text, "class");
     }
     for (g, p, b) in &i.id_switches {
-        mark(
-            b,
-            theme::EVAL_IDSW,
-            format!("ID switch: GT {g} now {}", who(p)),
-        );
+        let text = format!("ID switch: G{g} now {}", who(p));
+        mark(b, theme::EVAL_IDSW, text, "ID sw.");
     }
 }
 

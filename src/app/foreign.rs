@@ -4,9 +4,10 @@
 //! their own, trajectories), the pipeline's boxes dimmed under them, and the evaluation
 //! window scores them instead of the pipeline's results (its error navigation included).
 
-use super::paint::{tag, Mapping, TagStyle};
+use super::paint::{bracket_rect, Mapping};
+use super::tags::{priority, result_style, TagLayer, RESULT_TAG};
 use super::theme;
-use egui::{Painter, Pos2, Stroke, StrokeKind};
+use egui::{Painter, Pos2, Stroke};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use trafficscope::ground_truth::{self, Predictions};
@@ -58,14 +59,15 @@ impl ForeignResults {
     }
 }
 
-/// The foreign boxes of a 1-based frame, with their trajectories over the last `trail` frames.
+/// The foreign boxes of a 1-based frame (thin outlines with corner brackets), with their
+/// trajectories over the last `trail` frames; their tags (`R17 car`, a pill) go to `tags`.
 pub fn draw(
     painter: &Painter,
     m: &Mapping,
     f: &ForeignResults,
-    frame: usize,
-    trail: usize,
+    (frame, trail): (usize, usize),
     font: &egui::FontId,
+    tags: &mut TagLayer,
 ) {
     let colour = theme::FOREIGN;
     let mut paths: BTreeMap<u32, Vec<Pos2>> = BTreeMap::new();
@@ -83,49 +85,17 @@ pub fn draw(
             painter.line(p.clone(), Stroke::new(1.5, colour));
         }
         let rect = m.to_screen(&d.bbox);
-        painter.rect_stroke(rect, 0.0, Stroke::new(2.0, colour), StrokeKind::Outside);
-        tag(painter, tag_text(d), &tag_style(font), |size| {
-            tag_spot(rect, size)
-        });
+        bracket_rect(painter, rect, Stroke::new(2.5, colour));
+        let text = (
+            format!("R{} {}", d.id, d.class.map_or("?", |c| c.name())),
+            format!("R{}", d.id),
+        );
+        tags.push_at(
+            RESULT_TAG,
+            rect,
+            text,
+            result_style(font),
+            priority::FOREGROUND,
+        );
     }
-}
-
-/// The tags [`draw`] puts on the boxes of a 1-based frame, as id and rectangle: the view
-/// reserves them before it places the pipeline's tags, which then keep clear of them.
-pub fn tag_rects(
-    painter: &Painter,
-    m: &Mapping,
-    f: &ForeignResults,
-    frame: usize,
-    font: &egui::FontId,
-) -> Vec<(u32, egui::Rect)> {
-    let style = tag_style(font);
-    f.at(frame)
-        .map(|d| {
-            let size = super::paint::tag_size(painter, &tag_text(d), &style);
-            let spot = tag_spot(m.to_screen(&d.bbox), size);
-            (d.id, egui::Rect::from_min_size(spot, size))
-        })
-        .collect()
-}
-
-fn tag_text(d: &ground_truth::Detection) -> String {
-    format!("R{} {}", d.id, d.class.map_or("?", |c| c.name()))
-}
-
-/// A result's tag: a magenta pill with white text inside its box's bottom-left corner (bound
-/// to it), unlike the pipeline's tags and the labels'.
-fn tag_style(font: &egui::FontId) -> TagStyle {
-    TagStyle {
-        text: egui::Color32::WHITE,
-        rounding: 6.0,
-        ..TagStyle::on(theme::FOREIGN, font.clone())
-    }
-}
-
-fn tag_spot(rect: egui::Rect, size: egui::Vec2) -> Pos2 {
-    Pos2::new(
-        rect.left() + 1.0,
-        (rect.bottom() - size.y - 1.0).max(rect.top()),
-    )
 }

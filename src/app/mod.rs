@@ -29,6 +29,8 @@ pub(crate) mod regions;
 pub mod settings;
 mod shortcuts;
 mod sweep_panel;
+mod tag_layout;
+mod tags;
 mod theme;
 mod timeline;
 mod tune_panel;

@@ -1,5 +1,5 @@
-//! Drawing helpers shared by every overlay: the one image ↔ screen mapping, dashed rectangles
-//! and text tags on a filled background.
+//! Drawing helpers shared by every overlay: the one image ↔ screen mapping, dashed and
+//! bracketed rectangles and text tags on a filled background.
 
 use egui::{Color32, Painter, Pos2, Rect, Stroke, Vec2};
 use trafficscope::geometry::BBox;
@@ -51,6 +51,28 @@ pub fn dashed_rect(painter: &Painter, r: Rect, stroke: Stroke) {
     }
 }
 
+/// A rectangle drawn as a thin outline with thick corner brackets (another tracker's results,
+/// apart from the pipeline's solid boxes and the ground truth's dashed ones).
+pub fn bracket_rect(painter: &Painter, r: Rect, stroke: Stroke) {
+    let thin = Stroke::new(1.0, stroke.color);
+    painter.rect_stroke(r, 0.0, thin, egui::StrokeKind::Middle);
+    let arm = (r.width().min(r.height()) / 3.0).clamp(2.0, 10.0);
+    let corners = [
+        (r.left_top(), Vec2::new(1.0, 1.0)),
+        (r.right_top(), Vec2::new(-1.0, 1.0)),
+        (r.right_bottom(), Vec2::new(-1.0, -1.0)),
+        (r.left_bottom(), Vec2::new(1.0, -1.0)),
+    ];
+    for (c, d) in corners {
+        let pts = vec![
+            c + Vec2::new(d.x * arm, 0.0),
+            c,
+            c + Vec2::new(0.0, d.y * arm),
+        ];
+        painter.add(egui::Shape::line(pts, stroke));
+    }
+}
+
 /// How a text tag looks.
 #[derive(Debug, Clone)]
 pub struct TagStyle {
@@ -60,10 +82,12 @@ pub struct TagStyle {
     pub rounding: f32,
     /// Added to the text's size; the text sits in the middle.
     pub pad: Vec2,
+    /// An outline inside the tag's edge (none: `Stroke::NONE`).
+    pub stroke: Stroke,
 }
 
 impl TagStyle {
-    /// Black monospace-free text on `fill`, padded 2 px left and right.
+    /// Black text on `fill`, padded 2 px left and right, square, no outline.
     pub fn on(fill: Color32, font: egui::FontId) -> Self {
         Self {
             font,
@@ -71,6 +95,7 @@ impl TagStyle {
             text: Color32::BLACK,
             rounding: 0.0,
             pad: Vec2::new(4.0, 0.0),
+            stroke: Stroke::NONE,
         }
     }
 }
@@ -87,91 +112,11 @@ pub fn tag(
     let size = galley.size() + style.pad;
     let bg = Rect::from_min_size(place(size), size);
     painter.rect_filled(bg, style.rounding, style.fill);
+    if style.stroke.width > 0.0 {
+        painter.rect_stroke(bg, style.rounding, style.stroke, egui::StrokeKind::Inside);
+    }
     painter.galley(bg.min + style.pad * 0.5, galley, style.text);
     bg
-}
-
-/// Places the tags of one frame so that none overlaps another: each tag takes the first free
-/// spot around its box (above, below, inside, to either side); a tag with no free spot is left
-/// out, except the ones that must show (the selected and hovered objects'), which are placed
-/// first so that the others make room for them.
-#[derive(Debug)]
-pub struct TagPlacer {
-    bounds: Rect,
-    /// The tags placed so far, with the object they name.
-    pub placed: Vec<(u32, Rect)>,
-}
-
-impl TagPlacer {
-    pub fn new(bounds: Rect) -> Self {
-        Self {
-            bounds,
-            placed: Vec::new(),
-        }
-    }
-
-    /// Takes `rect` for a tag drawn where it must be (bound inside its box): the tags placed
-    /// after it keep clear of it.
-    pub fn reserve(&mut self, id: u32, rect: Rect) {
-        self.placed.push((id, rect));
-    }
-
-    /// The top-left corner for a tag of `size` naming `id` by `anchor` (its box on screen), or
-    /// `None` when every spot is taken (and `force` is false).
-    pub fn place(&mut self, id: u32, anchor: Rect, size: Vec2, force: bool) -> Option<Pos2> {
-        let (l, t, r, b) = (anchor.left(), anchor.top(), anchor.right(), anchor.bottom());
-        let spots = [
-            Pos2::new(l, t - size.y),
-            Pos2::new(l, b),
-            Pos2::new(l, t),
-            Pos2::new(r - size.x, t - size.y),
-            Pos2::new(r - size.x, b),
-            Pos2::new(r, t),
-            Pos2::new(l - size.x, t),
-        ];
-        let free = |p: &Pos2| {
-            let rect = Rect::from_min_size(*p, size);
-            self.bounds.contains_rect(rect)
-                && !self
-                    .placed
-                    .iter()
-                    .any(|(_, q)| q.shrink(0.5).intersects(rect.shrink(0.5)))
-        };
-        // A tag that must show and has no free spot by its box: the nearest free place above or
-        // below its first spot, stepping by its height (a leader is not drawn: it stays within
-        // a few rows of its box); only then over another tag.
-        let stacked = || {
-            (1..=8).find_map(|k| {
-                let dy = size.y * k as f32;
-                [spots[0].y - dy + size.y, spots[1].y + dy - size.y]
-                    .into_iter()
-                    .map(|y| Pos2::new(spots[0].x, y))
-                    .find(free)
-            })
-        };
-        let spot = spots
-            .iter()
-            .copied()
-            .find(free)
-            .or_else(|| force.then(stacked).flatten())
-            .or_else(|| {
-                force.then(|| {
-                    let p = spots[0];
-                    Pos2::new(
-                        p.x.clamp(
-                            self.bounds.left(),
-                            (self.bounds.right() - size.x).max(self.bounds.left()),
-                        ),
-                        p.y.clamp(
-                            self.bounds.top(),
-                            (self.bounds.bottom() - size.y).max(self.bounds.top()),
-                        ),
-                    )
-                })
-            })?;
-        self.placed.push((id, Rect::from_min_size(spot, size)));
-        Some(spot)
-    }
 }
 
 /// A tag's size in `style`.

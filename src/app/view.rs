@@ -6,9 +6,10 @@ use super::eval_panel::EvalState;
 use super::labels::LabelState;
 use super::lanes::LanesState;
 use super::lines::LinesState;
-use super::paint::{dashed_rect, tag, tag_size, Mapping, TagPlacer, TagStyle};
+use super::paint::{dashed_rect, tag, tag_size, Mapping, TagStyle};
 use super::regions::RegionsState;
 use super::settings::Overlays;
+use super::tags::{self, priority, TagLayer};
 use super::theme;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 use trafficscope::analysis::{AnalysisStore, FrameRecord, RleMask};
@@ -103,8 +104,8 @@ struct Canvas<'a> {
     painter: &'a egui::Painter,
     m: Mapping,
     font: egui::FontId,
-    /// The frame's tags, placed so that none overlaps another.
-    tags: std::cell::RefCell<TagPlacer>,
+    /// The frame's tags, placed at the end so that none overlaps another.
+    tags: std::cell::RefCell<TagLayer>,
 }
 
 /// What the frame view shows and changes: the clip (its textures, view, hovered object), the
@@ -145,7 +146,7 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
             painter: &painter,
             m,
             font: egui::FontId::monospace(12.0),
-            tags: std::cell::RefCell::new(TagPlacer::new(area)),
+            tags: std::cell::RefCell::new(TagLayer::default()),
         };
         let Some(texture) = &clip.texture else {
             return draw_loading(&painter, area);
@@ -170,10 +171,9 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
                 painter.image(t.id(), m.image_rect, uv, Color32::WHITE);
             }
         }
-        let gt_tags = match (&clip.ground_truth, overlays.ground_truth && !label_mode) {
-            (Some(gt), true) => draw_ground_truth(&c, gt, shown_idx + 1),
-            _ => Vec::new(),
-        };
+        if let (Some(gt), true) = (&clip.ground_truth, overlays.ground_truth && !label_mode) {
+            draw_ground_truth(&c, gt, shown_idx + 1);
+        }
         let hovered = response
             .hover_pos()
             .map(|p| m.to_image(p))
@@ -183,9 +183,6 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         let blocked = app.press_blocked;
         if response.clicked() && !label_mode && !drawing_tool && !blocked {
             clicked = Some(hovered);
-        }
-        if let (Some(f), true) = (&clip.foreign, overlays.boxes) {
-            reserve_result_tags(&c, f, shown_idx);
         }
         if let Some(r) = record {
             // In label mode only the label's selection is highlighted (never two at once).
@@ -206,21 +203,29 @@ pub fn central_ui(mut app: ViewParts<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Comm
         if let (Some(p), true) = (preview, overlays.boxes) {
             draw_preview(&c, p);
         }
-        draw_ground_truth_tags(&c, gt_tags);
         if app.eval.open {
-            let (frame, results) = (shown_idx + 1, clip.foreign.is_some());
-            super::eval_panel::draw_highlights(app.eval, c.painter, &m, frame, results, &c.tags);
+            let at = (shown_idx + 1, clip.foreign.is_some());
+            super::eval_panel::draw_highlights(
+                app.eval,
+                c.painter,
+                &m,
+                at,
+                &mut c.tags.borrow_mut(),
+            );
         }
         if label_mode {
-            super::labels::draw(clip, app.labelling, &painter, &m, shown_idx + 1);
+            let at = (&m, shown_idx + 1);
+            super::labels::draw(clip, app.labelling, &painter, at, &mut c.tags.borrow_mut());
         }
         if (label_mode || drawing_tool || regions || !app.lines.lines.is_empty()) && !blocked {
             label_input = Some((response.clone(), m));
         }
         let new_label = label_mode.then_some(app.labelling.new_label);
-        draw_status(&painter, status_text(clip, shown_idx, new_label), area);
+        let status = status_text(clip, shown_idx, new_label);
+        let drawn = finish_tags(c, &status, area, response.hover_pos());
+        draw_status(&painter, with_hidden(status, drawn.hidden), area);
         clip.hovered = hovered;
-        clip.tags_drawn = std::mem::take(&mut c.tags.borrow_mut().placed);
+        clip.tags_drawn = drawn.placed;
     });
     if let Some(sel) = clicked {
         cmds.push(Command::Select(sel));
@@ -248,22 +253,11 @@ fn draw_loading(painter: &egui::Painter, area: Rect) {
     );
 }
 
-/// The id a result's tag is reserved under among the frame's tags (not an object of ours).
-pub const RESULT_TAG: u32 = u32::MAX - 1;
-
 /// What the view says with no clip open.
 fn draw_no_clip(ui: &mut egui::Ui) {
     ui.centered_and_justified(|ui| {
         ui.label("No clip open. File > Open video…, or drop a video or an image folder here.");
     });
-}
-
-/// The results' tags are bound inside their boxes: reserved before the pipeline's are placed,
-/// which then keep clear of them.
-fn reserve_result_tags(c: &Canvas, f: &super::foreign::ForeignResults, shown_idx: usize) {
-    for (_, r) in super::foreign::tag_rects(c.painter, &c.m, f, shown_idx + 1, &c.font) {
-        c.tags.borrow_mut().reserve(RESULT_TAG, r);
-    }
 }
 
 /// Another tracker's boxes (and trails, with the trajectories overlay).
@@ -278,21 +272,48 @@ fn draw_foreign(
     } else {
         0
     };
-    super::foreign::draw(c.painter, &c.m, f, shown_idx + 1, trail, &c.font);
+    let at = (shown_idx + 1, trail);
+    super::foreign::draw(c.painter, &c.m, f, at, &c.font, &mut c.tags.borrow_mut());
 }
 
-/// The status tag in the top-left corner of the view.
-fn draw_status(painter: &egui::Painter, status: String, area: Rect) {
-    let style = TagStyle {
+/// The status tag's look.
+fn status_style() -> TagStyle {
+    TagStyle {
         font: egui::FontId::proportional(14.0),
         fill: theme::STATUS_BG,
         text: Color32::WHITE,
         rounding: 3.0,
         pad: Vec2::splat(6.0),
-    };
-    tag(painter, status, &style, |_| {
-        area.left_top() + Vec2::new(5.0, 3.0)
-    });
+        stroke: Stroke::NONE,
+    }
+}
+
+/// Where the status tag goes: the top-left corner of the view.
+fn status_corner(area: Rect) -> Pos2 {
+    area.left_top() + Vec2::new(5.0, 3.0)
+}
+
+/// The status tag in the top-left corner of the view.
+fn draw_status(painter: &egui::Painter, status: String, area: Rect) {
+    tag(painter, status, &status_style(), |_| status_corner(area));
+}
+
+/// The status with the count of tags left out for want of room.
+fn with_hidden(status: String, hidden: usize) -> String {
+    match hidden {
+        0 => status,
+        n => format!("{status}   {n} tags hidden: point at a box"),
+    }
+}
+
+/// Places and paints the frame's tags (the boxes' under the pointer first), clear of the
+/// status tag — with room for the count of hidden tags it may get.
+fn finish_tags(c: Canvas, status: &str, area: Rect, pointer: Option<Pos2>) -> tags::Drawn {
+    let room = with_hidden(status.to_string(), 999);
+    let size = tag_size(c.painter, &room, &status_style());
+    let mut layer = c.tags.into_inner();
+    layer.keep_clear(Rect::from_min_size(status_corner(area), size));
+    layer.finish(c.painter, area, pointer)
 }
 
 /// The mapping of the frame as the view shows it in this frame; then zoom around the pointer
@@ -339,13 +360,9 @@ fn navigate(clip: &mut Clip, ui: &egui::Ui, response: &egui::Response, tool: boo
     }
 }
 
-/// Ground truth's boxes, dashed, under the detections; returns their tags (drawn last).
-fn draw_ground_truth(
-    c: &Canvas,
-    gt: &trafficscope::ground_truth::GroundTruth,
-    frame_no: usize,
-) -> Vec<(Rect, String, Color32)> {
-    let mut labels = Vec::new();
+/// Ground truth's boxes, dashed, under the detections, with their tags (`G7 car`, dark and
+/// outlined in the box's colour).
+fn draw_ground_truth(c: &Canvas, gt: &trafficscope::ground_truth::GroundTruth, frame_no: usize) {
     for o in &gt.objects {
         if let Some(b) = o.box_at(frame_no) {
             let color = if o.is_ignore(b) {
@@ -355,24 +372,14 @@ fn draw_ground_truth(
             };
             let r = c.m.to_screen(&b.bbox);
             dashed_rect(c.painter, r, Stroke::new(1.5, color));
-            labels.push((r, format!("GT {} {}", o.id, o.label.name()), color));
-        }
-    }
-    labels
-}
-
-/// The ground truth's tags, placed after the pipeline's (clear of them; in a crowd the ones
-/// with no room are left out).
-fn draw_ground_truth_tags(c: &Canvas, labels: Vec<(Rect, String, Color32)>) {
-    for (r, text, color) in labels {
-        let style = TagStyle {
-            text: color,
-            ..TagStyle::on(Color32::from_black_alpha(170), c.font.clone())
-        };
-        let size = tag_size(c.painter, &text, &style);
-        let spot = c.tags.borrow_mut().place(u32::MAX, r, size, false);
-        if let Some(p) = spot {
-            tag(c.painter, text, &style, |_| p);
+            let text = (
+                format!("G{} {}", o.id, o.label.name()),
+                format!("G{}", o.id),
+            );
+            let style = tags::label_style(color, color, &c.font);
+            c.tags
+                .borrow_mut()
+                .push(tags::GROUND_TRUTH_TAG, r, text, style);
         }
     }
 }
@@ -453,14 +460,12 @@ fn draw_links(c: &Canvas, store: &AnalysisStore, r: &FrameRecord, shown_idx: usi
                 Stroke::new(1.0, theme::class_color(hdn.class).gamma_multiply(0.7)),
             );
             c.painter.circle_stroke(hr.center(), 4.0, link);
-            let text = format!("{} in {}", hdn.id, o.id);
-            c.painter.text(
-                hr.center() + Vec2::new(5.0, -5.0),
-                egui::Align2::LEFT_BOTTOM,
-                text,
-                c.font.clone(),
-                theme::GROUP,
-            );
+            let text = (format!("{} in {}", hdn.id, o.id), hdn.id.to_string());
+            let style = tags::label_style(theme::GROUP, theme::GROUP, &c.font);
+            let rank = priority::MEMBER;
+            c.tags
+                .borrow_mut()
+                .push_at(tags::MEMBER_TAG, hr, text, style, rank);
         }
         for child in o.children.iter().filter(|_| o.hidden.is_empty()) {
             let last = store
@@ -487,7 +492,6 @@ fn draw_boxes(
     label_mode: bool,
     hidden: &std::collections::HashSet<u32>,
 ) {
-    let mut tags = Vec::new();
     for o in r.objects.iter().filter(|o| !hidden.contains(&o.id)) {
         let rect = c.m.to_screen(&o.bbox);
         let (color, width) = match highlight(o.id) {
@@ -523,17 +527,16 @@ fn draw_boxes(
             (false, true) => format!("{} {}", o.id, o.class),
             (false, false) => format!("{} {} (tentative)", o.id, o.class),
         };
-        tags.push((highlight(o.id).is_some(), o.id, rect, label, color));
-    }
-    // The selected and hovered objects' tags first: always shown, the others around them.
-    tags.sort_by_key(|t| !t.0);
-    for (must, id, rect, label, color) in tags {
-        let style = TagStyle::on(color, c.font.clone());
-        let size = tag_size(c.painter, &label, &style);
-        let spot = c.tags.borrow_mut().place(id, rect, size, must);
-        if let Some(p) = spot {
-            tag(c.painter, label, &style, |_| p);
-        }
+        // The selected and hovered objects' tags first, the others around them; under labels
+        // or results, after theirs.
+        let rank = match (highlight(o.id), label_mode) {
+            (Some(_), _) => priority::SELECTED,
+            (None, true) => priority::DIMMED,
+            (None, false) => priority::OBJECT,
+        };
+        let style = tags::track_style(color, &c.font);
+        let text = (label, o.id.to_string());
+        c.tags.borrow_mut().push_at(o.id, rect, text, style, rank);
     }
 }
 
@@ -646,12 +649,10 @@ fn draw_preview(c: &Canvas, p: &trafficscope::analysis::Preview) {
         let color = theme::class_color(*class);
         dashed_rect(c.painter, rect, Stroke::new(2.0, color));
         // On a background like every other tag, placed clear of the others.
-        let style = TagStyle::on(color, c.font.clone());
-        let text = format!("preview {class}");
-        let size = tag_size(c.painter, &text, &style);
-        let spot = c.tags.borrow_mut().place(0, rect, size, false);
-        if let Some(p) = spot {
-            tag(c.painter, text, &style, |_| p);
-        }
+        let style = tags::track_style(color, &c.font);
+        let text = (format!("preview {class}"), "preview".to_string());
+        c.tags
+            .borrow_mut()
+            .push(tags::PREVIEW_TAG, rect, text, style);
     }
 }

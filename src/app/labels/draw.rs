@@ -3,7 +3,8 @@
 use super::input::{handles, HANDLE};
 use super::*;
 use crate::app::clip::Clip;
-use crate::app::paint::{dashed_rect, tag, Mapping, TagStyle};
+use crate::app::paint::{dashed_rect, Mapping};
+use crate::app::tags::{label_style, priority, TagLayer, LABEL_TAG};
 use crate::app::theme;
 use egui::{Color32, Rect, Stroke, StrokeKind, Vec2};
 use trafficscope::ground_truth::{self, BoxKind, Label};
@@ -16,8 +17,15 @@ fn label_color(label: Label) -> Color32 {
 }
 
 /// Draws the ground truth of the frame in label mode: solid keyframes, dashed interpolated boxes,
-/// drafts marked, the selection with its handles, and the gesture under way.
-pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, frame: usize) {
+/// drafts marked, the selection with its handles (kept clear of tags), and the gesture under
+/// way; the labels' tags go to `tags`.
+pub fn draw(
+    clip: &Clip,
+    st: &LabelState,
+    painter: &egui::Painter,
+    (m, frame): (&Mapping, usize),
+    tags: &mut TagLayer,
+) {
     let font = egui::FontId::monospace(12.0);
     let objs: Vec<(&ground_truth::GtObject, &ground_truth::GtBox)> =
         match (&clip.labels, &clip.ground_truth) {
@@ -61,8 +69,8 @@ pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, 
         if o.draft {
             painter.rect_filled(r, 0.0, theme::DRAFT.gamma_multiply(0.15));
         }
-        // A label's tag: `G<id>`, the class's colour on dark, inside its box's top-left corner
-        // (bound to it, never beside a neighbour's), unlike the pipeline's filled tags.
+        // A label's tag: `G<id>`, dark, outlined in its box's colour (written in the class's
+        // while it is plain ground truth), unlike the pipeline's filled tags.
         let mut text = format!("G{} {}", o.id, o.label.name());
         if b.kind == BoxKind::Interpolated {
             text.push_str(" interp.");
@@ -70,14 +78,27 @@ pub fn draw(clip: &Clip, st: &LabelState, painter: &egui::Painter, m: &Mapping, 
         if o.draft {
             text.push_str(" draft");
         }
-        let style = TagStyle {
-            text: tag_color,
-            rounding: 3.0,
-            ..TagStyle::on(Color32::from_black_alpha(200), font.clone())
+        let text_color = if color == theme::GROUND_TRUTH {
+            tag_color
+        } else {
+            color
         };
-        tag(painter, text, &style, |_| r.left_top() + Vec2::splat(1.0));
+        let rank = if selected {
+            priority::SELECTED
+        } else {
+            priority::FOREGROUND
+        };
+        let text = (text, format!("G{}", o.id));
+        tags.push_at(
+            LABEL_TAG,
+            r,
+            text,
+            label_style(color, text_color, &font),
+            rank,
+        );
         if selected && gesture_id.is_none_or(|g| g == o.id) {
             for (h, _) in handles(r) {
+                tags.keep_clear(Rect::from_center_size(h, Vec2::splat(HANDLE + 2.0)));
                 painter.rect_filled(
                     Rect::from_center_size(h, Vec2::splat(HANDLE)),
                     1.0,

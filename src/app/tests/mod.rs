@@ -20,5 +20,6 @@ mod robust;
 mod rough;
 mod smaller;
 mod support;
+mod tags;
 mod track_edits;
 mod tune;

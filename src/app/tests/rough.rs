@@ -531,12 +531,12 @@ fn the_pipelines_tags_keep_clear_of_the_results_tags() {
     let tags = clip(&h).tags_drawn.clone();
     let results: Vec<_> = tags
         .iter()
-        .filter(|(id, _)| *id == crate::app::view::RESULT_TAG)
+        .filter(|(id, _)| *id == crate::app::tags::RESULT_TAG)
         .collect();
     assert_eq!(results.len(), n, "every result's tag is reserved: {tags:?}");
     for (id, a) in tags
         .iter()
-        .filter(|(id, _)| *id != crate::app::view::RESULT_TAG)
+        .filter(|(id, _)| *id != crate::app::tags::RESULT_TAG)
     {
         for (_, r) in &results {
             assert!(
@@ -577,7 +577,7 @@ fn the_evaluation_outline_tags_keep_clear_of_the_other_tags() {
     shown(&mut h);
     h.run_steps(2);
     let tags = clip(&h).tags_drawn.clone();
-    let outline = crate::app::eval_panel::OUTLINE_TAG;
+    let outline = crate::app::tags::OUTLINE_TAG;
     assert_eq!(
         tags.iter().filter(|(id, _)| *id == outline).count(),
         errors,
