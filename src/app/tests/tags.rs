@@ -368,3 +368,41 @@ fn crowd_scene() -> SceneSpec {
         jerk: None,
     }
 }
+
+/// PETS 2009 S2.L1 (`../shared/data`, skipped where it is not) with its ground truth in a
+/// window of 1280×800, the evaluation open (the frame view about 450 points wide): on the most
+/// crowded frames no painted tag overlaps another and each track's touches its box.
+#[test]
+fn on_pets_with_the_evaluation_open_tags_stay_apart() {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/pets2009-s2l1");
+    if !data.is_dir() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
+        eprintln!("skipped: {} is not there", data.display());
+        return;
+    }
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(data.join("vtest.avi")),
+            ground_truth: Some(data.join("gt.txt")),
+            gt_class: Some(trafficscope::class::Class::Pedestrian),
+            ..Default::default()
+        },
+    );
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    let width = clip(&h).image_rect.expect("drawn").width();
+    assert!(width < 600.0, "the frame view is small: {width}");
+    let mut most = 0;
+    for k in crowded_frames(&h, 40) {
+        show(&mut h, k);
+        most = most.max(assert_apart(&painted_tags(&h), &format!("frame {}", k + 1)));
+        assert_bound(&h, k);
+    }
+    assert!(most >= 8, "the most crowded frame shows {most} tags");
+}
