@@ -1,8 +1,8 @@
 //! Where the frame's tags go: each by its own box and touching it, none over another. Pure:
 //! screen rectangles in, screen rectangles out (the drawing is in `tags.rs`).
 //!
-//! A greedy layout: the tags are taken in order — those whose box is under the pointer first,
-//! then by priority (the selection, the evaluation's errors, …), then the smaller box first (it
+//! A greedy layout: the tags are taken in order — those whose box is under the pointer first
+//! (the innermost box first), then by priority (the selection, the evaluation's errors, …), then the smaller box first (it
 //! has the fewer spots) — and each takes the first free spot of its box: above it, below it,
 //! beside it, inside it, preferring a spot clear of its neighbours' boxes, where it would read
 //! as theirs. A tag with no free spot is shortened to its id; one
@@ -35,7 +35,7 @@ pub struct Placed {
 /// the result or label on the same car): a tag over a neighbour's box would read as its.
 const SAME_OBJECT_IOU: f32 = 0.3;
 
-/// The space kept between two tags, so that two never read as one.
+/// The space kept between two tags side by side, so that two never read as one.
 const GAP: f32 = 1.0;
 
 /// Where each request's tag goes, in the order of `requests` (`None`: left out). `bounds`: where
@@ -49,12 +49,19 @@ pub fn layout(
 ) -> Vec<Option<Placed>> {
     let under = |r: &TagRequest| pointer.is_some_and(|p| r.anchor.contains(p));
     let mut order: Vec<usize> = (0..requests.len()).collect();
+    // Under the pointer, the innermost box first (the one pointed at), whatever its priority.
     order.sort_by(|&a, &b| {
         let (ra, rb) = (&requests[a], &requests[b]);
-        under(rb)
-            .cmp(&under(ra))
+        let area = ra.anchor.area().total_cmp(&rb.anchor.area());
+        let (ua, ub) = (under(ra), under(rb));
+        ub.cmp(&ua)
+            .then(if ua && ub {
+                area
+            } else {
+                std::cmp::Ordering::Equal
+            })
             .then(rb.priority.cmp(&ra.priority))
-            .then(ra.anchor.area().total_cmp(&rb.anchor.area()))
+            .then(area)
             .then(a.cmp(&b))
     });
     let mut placed: Vec<Rect> = taken.to_vec();
@@ -69,7 +76,7 @@ pub fn layout(
             .collect();
         let free = |rect: &Rect, clear: bool| {
             bounds.contains_rect(*rect)
-                && !placed.iter().any(|q| overlaps(rect.expand(GAP), *q))
+                && !placed.iter().any(|q| clash(*rect, *q))
                 && !(clear && neighbours.iter().any(|q| overlaps(*rect, *q)))
         };
         // The whole tag clear of the neighbours, the short one clear of them, then either over
@@ -93,8 +100,9 @@ pub fn layout(
 }
 
 /// The spots of a tag of `size` by `anchor`, each touching it: above and below it (left-, then
-/// right-aligned), then — where the tag is no taller than the box — beside it and inside it.
-/// Moved sideways into `bounds` where the tag still touches its box.
+/// right-aligned), beside it, then inside it where the tag is no taller than the box.
+/// Moved into `bounds` where the tag still touches its box (sideways, then, for a box the
+/// view's edge cuts, up or down).
 pub fn spots(anchor: Rect, size: Vec2, bounds: Rect) -> Vec<Rect> {
     let (l, t, r, b) = (anchor.left(), anchor.top(), anchor.right(), anchor.bottom());
     let mut corners = vec![
@@ -102,14 +110,14 @@ pub fn spots(anchor: Rect, size: Vec2, bounds: Rect) -> Vec<Rect> {
         Pos2::new(l, b),
         Pos2::new(r - size.x, t - size.y),
         Pos2::new(r - size.x, b),
+        // Beside it, against its side at the top or the bottom.
+        Pos2::new(r, t),
+        Pos2::new(l - size.x, t),
+        Pos2::new(r, b - size.y),
+        Pos2::new(l - size.x, b - size.y),
     ];
     if size.y <= anchor.height() {
         corners.extend([
-            // Beside it, against its side at the top or the bottom.
-            Pos2::new(r, t),
-            Pos2::new(l - size.x, t),
-            Pos2::new(r, b - size.y),
-            Pos2::new(l - size.x, b - size.y),
             // Inside it.
             Pos2::new(l, t),
             Pos2::new(l, b - size.y),
@@ -117,17 +125,32 @@ pub fn spots(anchor: Rect, size: Vec2, bounds: Rect) -> Vec<Rect> {
             Pos2::new(r - size.x, b - size.y),
         ]);
     }
-    let mut out: Vec<Rect> = Vec::with_capacity(corners.len());
-    for p in corners {
-        let x =
-            p.x.clamp(bounds.left(), (bounds.right() - size.x).max(bounds.left()));
-        let rect = Rect::from_min_size(Pos2::new(x, p.y), size);
-        let spans = rect.left() <= r && rect.right() >= l;
-        if spans && !out.contains(&rect) {
-            out.push(rect);
+    // Moved sideways into the view first; then also up or down into it (a box cut by the
+    // view's edge), last.
+    let mut out: Vec<Rect> = Vec::with_capacity(2 * corners.len());
+    for vertical in [false, true] {
+        for p in &corners {
+            let x =
+                p.x.clamp(bounds.left(), (bounds.right() - size.x).max(bounds.left()));
+            let y = if vertical {
+                p.y.clamp(bounds.top(), (bounds.bottom() - size.y).max(bounds.top()))
+            } else {
+                p.y
+            };
+            let rect = Rect::from_min_size(Pos2::new(x, y), size);
+            if rect.intersects(anchor) && !out.contains(&rect) {
+                out.push(rect);
+            }
         }
     }
     out
+}
+
+/// Two tags collide: they overlap, or sit side by side on one row with less than [`GAP`]
+/// between them (reading as one tag).
+fn clash(a: Rect, b: Rect) -> bool {
+    let row = a.expand2(Vec2::new(GAP, 0.0)).intersect(b);
+    overlaps(a, b) || (row.width() > 0.0 && row.height() > 0.5 * a.height().min(b.height()))
 }
 
 /// Two rectangles share some area (touching edges do not).
@@ -234,11 +257,17 @@ mod tests {
         ];
         let out = layout(&reqs, BOUNDS, &[], None);
         apart(&out);
+        // The whole tag beside it, clear of both.
         let p = out[0].expect("placed");
-        assert!(touches(p.rect, lower));
-        // The long tag above or below it would lie over a neighbour's box: shortened to its id,
-        // which fits beside them (right-aligned above, its box being wider than it).
-        assert!(p.short, "{p:?}");
+        assert_eq!(p.rect, rect(180.0, 100.0, 60.0, 14.0));
+        assert!(!p.short);
+        // With its sides taken too, shortened to its id, which fits above it clear of them
+        // (right-aligned, its box being wider than the neighbour over it).
+        let sides = [rect(30.0, 95.0, 70.0, 30.0), rect(182.0, 95.0, 70.0, 30.0)];
+        let out = layout(&reqs, BOUNDS, &sides, None);
+        apart(&out);
+        let p = out[0].expect("placed");
+        assert!(p.short && touches(p.rect, lower), "{p:?}");
         for n in [upper, under] {
             assert!(!overlaps(p.rect, n.shrink(1.0)), "{p:?} over {n:?}");
         }
@@ -284,6 +313,23 @@ mod tests {
         let out = layout(&[req(a, 60.0, 0), req(b, 60.0, 2)], BOUNDS, &[], p);
         assert_eq!(out[0].unwrap().rect.min, Pos2::new(100.0, 86.0));
         apart(&out);
+        // On a box inside another: the inner one's first, whatever the priorities.
+        let outer = rect(100.0, 100.0, 60.0, 60.0);
+        let inner = rect(110.0, 110.0, 20.0, 20.0);
+        let p = Some(Pos2::new(120.0, 120.0));
+        let out = layout(&[req(outer, 60.0, 5), req(inner, 60.0, 0)], BOUNDS, &[], p);
+        assert_eq!(out[1].unwrap().rect.min, Pos2::new(110.0, 96.0));
+        apart(&out);
+    }
+
+    #[test]
+    fn tags_flush_on_one_row_clash_others_touching_do_not() {
+        let a = rect(100.0, 100.0, 60.0, 14.0);
+        assert!(clash(a, rect(160.0, 100.0, 60.0, 14.0)), "would read as one");
+        assert!(clash(a, rect(160.5, 102.0, 60.0, 14.0)));
+        assert!(!clash(a, rect(161.5, 100.0, 60.0, 14.0)));
+        assert!(!clash(a, rect(100.0, 114.0, 60.0, 14.0)), "one over the other");
+        assert!(!clash(a, rect(160.0, 111.0, 60.0, 14.0)), "corner to corner");
     }
 
     #[test]
@@ -315,11 +361,22 @@ mod tests {
     fn spots_touch_the_box_and_inside_ones_only_fit_its_height() {
         let a = rect(100.0, 100.0, 40.0, 10.0);
         let s = spots(a, Vec2::new(30.0, 14.0), BOUNDS);
-        assert_eq!(s.len(), 4, "above and below only: {s:?}");
+        assert_eq!(s.len(), 8, "above, below and beside only: {s:?}");
         assert!(s.iter().all(|r| touches(*r, a)));
         let tall = rect(100.0, 100.0, 40.0, 60.0);
         let s = spots(tall, Vec2::new(30.0, 14.0), BOUNDS);
         assert_eq!(s.len(), 12);
         assert!(s.iter().all(|r| touches(*r, tall)));
+    }
+
+    #[test]
+    fn a_box_cut_by_the_views_edge_gets_a_tag_on_what_shows_of_it() {
+        // 8 points of it show: no room below, nor beside or inside it; above it is taken.
+        let a = rect(100.0, 292.0, 40.0, 30.0);
+        let above = rect(90.0, 264.0, 120.0, 20.0);
+        let out = layout(&[req(a, 60.0, 0)], BOUNDS, &[above], None);
+        let p = out[0].expect("placed").rect;
+        assert!(BOUNDS.contains_rect(p) && touches(p, a), "{p:?}");
+        assert_eq!(p.bottom(), BOUNDS.bottom());
     }
 }

@@ -302,6 +302,7 @@ fn draw_status(painter: &egui::Painter, status: String, area: Rect) {
 fn with_hidden(status: String, hidden: usize) -> String {
     match hidden {
         0 => status,
+        1 => format!("{status}   1 tag hidden: point at a box"),
         n => format!("{status}   {n} tags hidden: point at a box"),
     }
 }
