@@ -85,7 +85,7 @@ pub fn draw(
             painter.line(p.clone(), Stroke::new(1.5, colour));
         }
         let rect = m.to_screen(&d.bbox);
-        bracket_rect(painter, rect, Stroke::new(2.5, colour));
+        bracket_rect(painter, rect, Stroke::new(3.0, colour));
         let text = (
             format!("R{} {}", d.id, d.class.map_or("?", |c| c.name())),
             format!("R{}", d.id),

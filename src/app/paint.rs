@@ -56,7 +56,7 @@ pub fn dashed_rect(painter: &Painter, r: Rect, stroke: Stroke) {
 pub fn bracket_rect(painter: &Painter, r: Rect, stroke: Stroke) {
     let thin = Stroke::new(1.0, stroke.color);
     painter.rect_stroke(r, 0.0, thin, egui::StrokeKind::Middle);
-    let arm = (r.width().min(r.height()) / 3.0).clamp(2.0, 10.0);
+    let arm = (r.width().min(r.height()) / 3.0).clamp(3.0, 14.0);
     let corners = [
         (r.left_top(), Vec2::new(1.0, 1.0)),
         (r.right_top(), Vec2::new(-1.0, 1.0)),

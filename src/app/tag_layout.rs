@@ -80,12 +80,14 @@ pub fn layout(
                 && !(clear && neighbours.iter().any(|q| overlaps(*rect, *q)))
         };
         // The whole tag clear of the neighbours, the short one clear of them, then either over
-        // a neighbour's box.
-        let tries = [(r.full, false, true), (r.short, true, true)];
-        let tries = tries
-            .into_iter()
-            .chain([(r.full, false, false), (r.short, true, false)]);
-        let spot = tries.into_iter().find_map(|(size, short, clear)| {
+        // a neighbour's box; the whole tag first wherever it fits for a box pointed at.
+        let (full, short) = ((r.full, false), (r.short, true));
+        let tries = if under(r) {
+            [(full, true), (full, false), (short, true), (short, false)]
+        } else {
+            [(full, true), (short, true), (full, false), (short, false)]
+        };
+        let spot = tries.into_iter().find_map(|((size, short), clear)| {
             spots(r.anchor, size, bounds)
                 .into_iter()
                 .find(|s| free(s, clear))
@@ -271,6 +273,10 @@ mod tests {
         for n in [upper, under] {
             assert!(!overlaps(p.rect, n.shrink(1.0)), "{p:?} over {n:?}");
         }
+        // Pointed at, the whole tag, over a neighbour's box.
+        let at = Some(Pos2::new(170.0, 105.0));
+        let p = layout(&reqs, BOUNDS, &sides, at)[0].expect("placed");
+        assert!(!p.short && touches(p.rect, lower), "{p:?}");
     }
 
     #[test]
@@ -325,11 +331,20 @@ mod tests {
     #[test]
     fn tags_flush_on_one_row_clash_others_touching_do_not() {
         let a = rect(100.0, 100.0, 60.0, 14.0);
-        assert!(clash(a, rect(160.0, 100.0, 60.0, 14.0)), "would read as one");
+        assert!(
+            clash(a, rect(160.0, 100.0, 60.0, 14.0)),
+            "would read as one"
+        );
         assert!(clash(a, rect(160.5, 102.0, 60.0, 14.0)));
         assert!(!clash(a, rect(161.5, 100.0, 60.0, 14.0)));
-        assert!(!clash(a, rect(100.0, 114.0, 60.0, 14.0)), "one over the other");
-        assert!(!clash(a, rect(160.0, 111.0, 60.0, 14.0)), "corner to corner");
+        assert!(
+            !clash(a, rect(100.0, 114.0, 60.0, 14.0)),
+            "one over the other"
+        );
+        assert!(
+            !clash(a, rect(160.0, 111.0, 60.0, 14.0)),
+            "corner to corner"
+        );
     }
 
     #[test]
