@@ -183,6 +183,15 @@ pub struct Params {
     /// each stored value rounded): half the memory the per-pixel pass reads and writes.
     #[serde(default, skip_serializing_if = "is_false")]
     pub half_precision: bool,
+    /// The paper's model judges frames at their size (1, the paper's) or at half their width
+    /// and height (2: each model pixel a 2×2 block's mean, the mask brought back to the
+    /// frame's size; a quarter of the model's memory traffic). 0 chooses with
+    /// `adapt_to_scene`: half size on frames of at least
+    /// [`crate::pipeline::HALVED_MIN_PIXELS`] pixels whose objects are at least
+    /// [`crate::pipeline::HALVED_MIN_LENGTH`] px long, else full size (full size without the
+    /// measure, and with stabilisation). Left out of the JSON at 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub model_scale: u32,
     /// Shadow: the least brightness ratio I/mean (darker is an object, not a shadow).
     #[serde(
         default = "off::shadow_min_brightness",
@@ -302,6 +311,7 @@ impl Params {
             split_wide_after: 0,
             shadows: false,
             half_precision: false,
+            model_scale: 1,
             shadow_min_brightness: off::shadow_min_brightness(),
             shadow_max_brightness: off::shadow_max_brightness(),
             shadow_max_chroma: off::shadow_max_chroma(),
@@ -367,6 +377,7 @@ impl Params {
             "split_wide_after" => self.split_wide_after as f64,
             "shadows" => f64::from(u8::from(self.shadows)),
             "half_precision" => f64::from(u8::from(self.half_precision)),
+            "model_scale" => f64::from(self.model_scale),
             "shadow_min_brightness" => self.shadow_min_brightness,
             "shadow_max_brightness" => self.shadow_max_brightness,
             "shadow_max_chroma" => self.shadow_max_chroma,
@@ -437,6 +448,7 @@ impl Params {
             "split_wide_after" => self.split_wide_after = v as u32,
             "shadows" => self.shadows = v != 0.0,
             "half_precision" => self.half_precision = v != 0.0,
+            "model_scale" => self.model_scale = v as u32,
             "shadow_min_brightness" => self.shadow_min_brightness = v,
             "shadow_max_brightness" => self.shadow_max_brightness = v,
             "shadow_max_chroma" => self.shadow_max_chroma = v,

@@ -66,6 +66,8 @@ pub const SPECS: &[ParamSpec] = &[
         doc: "cast-shadow suppression: a darker copy of the background mean is background (paper model only)" },
     ParamSpec { key: "half_precision", stage: Background, kind: Bool, min: 0.0, max: 1.0, unit: "", paper: Some(0.0),
         doc: "mean and std kept as 16-bit floats: half the memory traffic, values rounded to 11 significant bits (paper model only)" },
+    ParamSpec { key: "model_scale", stage: Background, kind: Int, min: 0.0, max: 2.0, unit: "", paper: Some(1.0),
+        doc: "the model judges frames at full size (1) or half their width and height (2: a quarter of the memory traffic); 0 = half on high-resolution frames with large objects (adapt_to_scene) (paper model only)" },
     ParamSpec { key: "shadow_min_brightness", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "I/mean", paper: None,
         doc: "shadow: least brightness ratio (darker is an object)" },
     ParamSpec { key: "shadow_max_brightness", stage: Background, kind: Float, min: 0.0, max: 1.0, unit: "I/mean", paper: None,

@@ -27,11 +27,12 @@
 mod kernel;
 mod median;
 pub mod neighbour;
+pub mod reduced;
 
 use super::bitmask::BitImage;
 use crate::image::{ColorImage, Mask};
 use crate::params::Params;
-use crate::pipeline::shadow::ShadowRule;
+use crate::pipeline::shadow::{ShadowRule, FILL_RADIUS};
 use crate::{Error, Result};
 pub use kernel::{has_avx2, F16};
 use kernel::{pixels, pixels_scalar, Cell, Consts, Out};
@@ -53,6 +54,9 @@ pub struct BackgroundModel {
     state: State,
     /// Consecutive foreground frames per pixel.
     pub counter: Vec<u16>,
+    /// With `model_scale` 2: frames are judged at half their size ([`reduced`]); `width` and
+    /// `height` are the model's, this the frames'.
+    reduced: Option<Box<reduced::Reduced>>,
 }
 
 /// The mean image (`height * width * 3`, BGR) and the std-dev image (mean absolute deviation,
@@ -180,7 +184,50 @@ impl BackgroundModel {
             height,
             state,
             counter: vec![0; width * height],
+            reduced: None,
         }
+    }
+
+    /// [`BackgroundModel::from_frames`] on the frames at half their width and height
+    /// ([`reduced`]): a model that judges frames of their size at half of it. Frames under 2
+    /// pixels wide or high: a model at their size.
+    pub fn from_frames_halved(frames: &[ColorImage], params: &Params) -> Result<Self> {
+        let Some(first) = frames.first() else {
+            return Self::from_frames(frames, params);
+        };
+        let (width, height) = (first.width, first.height);
+        if width < 2
+            || height < 2
+            || frames
+                .iter()
+                .any(|f| (f.width, f.height) != (width, height))
+        {
+            return Self::from_frames(frames, params);
+        }
+        let small: Vec<ColorImage> = frames
+            .iter()
+            .map(|f| {
+                let mut s = ColorImage::new(width / 2, height / 2);
+                reduced::halve_into(f, &mut s).map(|()| s)
+            })
+            .collect::<Result<_>>()?;
+        let mut m = Self::from_frames(&small, params)?;
+        m.reduced = Some(Box::new(reduced::Reduced::new(width, height)));
+        Ok(m)
+    }
+
+    /// The size of the frames this model judges (its own, or twice it with
+    /// [`BackgroundModel::from_frames_halved`]).
+    pub fn frame_size(&self) -> (usize, usize) {
+        match &self.reduced {
+            Some(r) => (r.width, r.height),
+            None => (self.width, self.height),
+        }
+    }
+
+    /// Whether it judges frames at half their size.
+    pub fn is_halved(&self) -> bool {
+        self.reduced.is_some()
     }
 
     /// Whether the mean and std are kept as 16-bit floats.
@@ -202,6 +249,7 @@ impl BackgroundModel {
             half,
         );
         m.counter = self.counter.clone();
+        m.reduced = self.reduced.clone();
         m
     }
 
@@ -342,6 +390,35 @@ impl BackgroundModel {
         bits: &mut BitImage,
         shadow: Option<&ShadowRule>,
     ) -> Result<()> {
+        let Some(mut r) = self.reduced.take() else {
+            return self.judge_bits(frame, params, bits, shadow, FILL_RADIUS);
+        };
+        let out = if (frame.width, frame.height) != (r.width, r.height) {
+            Err(Error::Invalid(format!(
+                "frame is {}x{}, the background model judges {}x{}",
+                frame.width, frame.height, r.width, r.height
+            )))
+        } else {
+            // The filling's element at the frame's scale, as at full size.
+            let radius = (FILL_RADIUS / 2).max(1);
+            let judged = reduced::halve_into(frame, &mut r.frame)
+                .and_then(|()| self.judge_bits(&r.frame, params, &mut r.bits, shadow, radius));
+            judged.map(|()| reduced::double_into(&r.bits, r.width, r.height, bits))
+        };
+        self.reduced = Some(r);
+        out
+    }
+
+    /// [`BackgroundModel::apply_bits_shadowed`] on a frame of the model's own size, the
+    /// enclosed shadow filled with an element of radius `fill_radius`.
+    fn judge_bits(
+        &mut self,
+        frame: &ColorImage,
+        params: &Params,
+        bits: &mut BitImage,
+        shadow: Option<&ShadowRule>,
+        fill_radius: u32,
+    ) -> Result<()> {
         self.check_frame(frame)?;
         let (w, h) = (self.width, self.height);
         bits.reset(w, h);
@@ -358,7 +435,7 @@ impl BackgroundModel {
             bits.pack(&mask);
             if let Some(rule) = shadow {
                 crate::pipeline::shadow::suppress(bits, frame, &self.mean(), rule)?;
-                self.fill_enclosed_shadow(bits, params)?;
+                self.fill_enclosed_with(bits, params, fill_radius)?;
             }
             return Ok(());
         }
@@ -385,7 +462,7 @@ impl BackgroundModel {
                 })
         });
         if shadow.is_some() {
-            self.fill_enclosed_shadow(bits, params)?;
+            self.fill_enclosed_with(bits, params, fill_radius)?;
         }
         Ok(())
     }
@@ -393,12 +470,16 @@ impl BackgroundModel {
     /// [`crate::pipeline::shadow::fill_enclosed`] on a mask this model has just written (its
     /// counters tell which pixels were foreground before the shadow rule).
     pub fn fill_enclosed_shadow(&self, bits: &mut BitImage, params: &Params) -> Result<u64> {
+        self.fill_enclosed_with(bits, params, FILL_RADIUS)
+    }
+
+    fn fill_enclosed_with(&self, bits: &mut BitImage, params: &Params, radius: u32) -> Result<u64> {
         let absorb = params.absorb_frames.min(u32::from(u16::MAX - 1)) as u16;
         crate::pipeline::shadow::fill_enclosed(
             bits,
             &self.counter,
             absorb,
-            crate::pipeline::shadow::FILL_RADIUS,
+            radius,
             &mut Default::default(),
             &mut BitImage::default(),
         )

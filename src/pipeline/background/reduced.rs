@@ -1,0 +1,217 @@
+//! A model that judges frames at half their width and height (`model_scale` 2): each model
+//! pixel is the mean of a 2×2 block of the frame's, and the mask it finds is brought back to
+//! the frame's size (each model pixel's verdict for its four pixels) before the detection, so
+//! everything after the background test — morphology, blobs, tracking, the masks written —
+//! works at the frame's size as before. The model reads and writes a quarter of the memory
+//! per frame: at 1920×1080 that pass, not decoding, was what bounded the analysis.
+//!
+//! A frame of odd width or height: the last column or row is not in any block and takes the
+//! verdict of the block beside it.
+
+use crate::image::ColorImage;
+use crate::pipeline::bitmask::BitImage;
+use rayon::prelude::*;
+
+/// The frame's size and the buffers of a model judging at half size (the reduced frame and
+/// its mask, kept between frames).
+#[derive(Clone, Debug)]
+pub(super) struct Reduced {
+    pub(super) width: usize,
+    pub(super) height: usize,
+    pub(super) frame: ColorImage,
+    pub(super) bits: BitImage,
+}
+
+impl Reduced {
+    /// For frames of `width` × `height` (each at least 2).
+    pub(super) fn new(width: usize, height: usize) -> Self {
+        Self {
+            width,
+            height,
+            frame: ColorImage::new(width / 2, height / 2),
+            bits: BitImage::default(),
+        }
+    }
+}
+
+/// `frame` at half its width and height into `out` (sized to `frame.width / 2` ×
+/// `frame.height / 2`): each pixel and channel the rounded mean of its 2×2 block,
+/// `(a + b + c + d + 2) / 4` (OpenCV's area resize at exactly half size, its vector code; the
+/// frame's even part when a side is odd).
+pub fn halve_into(frame: &ColorImage, out: &mut ColorImage) -> crate::Result<()> {
+    use opencv::core::{Mat, Size, CV_8UC3};
+    use opencv::prelude::*;
+    let (w, h) = (frame.width / 2, frame.height / 2);
+    if out.width != w || out.height != h || out.data.len() != w * h * 3 {
+        *out = ColorImage::new(w, h);
+    }
+    if w == 0 || h == 0 {
+        return Ok(());
+    }
+    if frame.data.len() < frame.width * frame.height * 3 {
+        return Err(crate::Error::Invalid(format!(
+            "a {}x{} frame of {} bytes",
+            frame.width,
+            frame.height,
+            frame.data.len()
+        )));
+    }
+    // SAFETY: the header reads 2h rows of 2w pixels (6w bytes) `frame.width * 3` bytes apart
+    // from the start of `frame.data`, all inside it (checked above: 2h ≤ height, 2w ≤ width);
+    // it is only read, and dropped before this function returns, while `frame` is borrowed.
+    let src = unsafe {
+        Mat::new_rows_cols_with_data_unsafe(
+            (2 * h) as i32,
+            (2 * w) as i32,
+            CV_8UC3,
+            frame.data.as_ptr().cast_mut().cast(),
+            frame.width * 3,
+        )?
+    };
+    // SAFETY: the header covers exactly `out.data` (h rows of w pixels, CV_8UC3, contiguous),
+    // whose length was set above; it is dropped before `out` is touched again, and OpenCV
+    // writes into it in place or into a buffer of its own (then copied below).
+    let mut dst = unsafe {
+        Mat::new_rows_cols_with_data_unsafe(
+            h as i32,
+            w as i32,
+            CV_8UC3,
+            out.data.as_mut_ptr().cast(),
+            opencv::core::Mat_AUTO_STEP,
+        )?
+    };
+    let ptr = dst.data();
+    opencv::imgproc::resize(
+        &src,
+        &mut dst,
+        Size::new(w as i32, h as i32),
+        0.0,
+        0.0,
+        opencv::imgproc::INTER_AREA,
+    )?;
+    if dst.data() != ptr {
+        // OpenCV wrote a buffer of its own (it does not, for a header of the right size and
+        // type): copy it over.
+        let img = ColorImage::from_mat(&dst)?;
+        drop(dst);
+        *out = img;
+    }
+    Ok(())
+}
+
+/// The 32 bits of `x` each twice, bit `i` of `x` at bits `2i` and `2i + 1`.
+#[inline]
+fn doubled(x: u32) -> u64 {
+    let mut v = u64::from(x);
+    v = (v | v << 16) & 0x0000_ffff_0000_ffff;
+    v = (v | v << 8) & 0x00ff_00ff_00ff_00ff;
+    v = (v | v << 4) & 0x0f0f_0f0f_0f0f_0f0f;
+    v = (v | v << 2) & 0x3333_3333_3333_3333;
+    v = (v | v << 1) & 0x5555_5555_5555_5555;
+    v | v << 1
+}
+
+/// `small` brought to `width` × `height` in `out`: pixel (x, y) takes the verdict of
+/// `small`'s pixel (min(x / 2, w − 1), min(y / 2, h − 1)).
+pub fn double_into(small: &BitImage, width: usize, height: usize, out: &mut BitImage) {
+    out.reset(width, height);
+    let (sw, sh) = (small.width, small.height);
+    if sw == 0 || sh == 0 || width == 0 || height == 0 {
+        return;
+    }
+    let words = out.words;
+    let last_valid = match width % 64 {
+        0 => u64::MAX,
+        r => (1u64 << r) - 1,
+    };
+    out.data
+        .par_chunks_mut(words)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let sy = (y / 2).min(sh - 1);
+            let src = &small.data[sy * small.words..(sy + 1) * small.words];
+            for (k, word) in row.iter_mut().enumerate() {
+                let s = src.get(k / 2).copied().unwrap_or(0);
+                let half = if k % 2 == 0 {
+                    s as u32
+                } else {
+                    (s >> 32) as u32
+                };
+                *word = doubled(half);
+            }
+            if width > 2 * sw {
+                // The odd last column: the verdict of the last block.
+                let x = width - 1;
+                if src[(sw - 1) / 64] >> ((sw - 1) % 64) & 1 != 0 {
+                    row[x / 64] |= 1 << (x % 64);
+                }
+            }
+            if let Some(last) = row.last_mut() {
+                *last &= last_valid;
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::Mask;
+
+    #[test]
+    fn a_halved_frame_is_the_rounded_mean_of_each_block() {
+        // Small and odd sizes, and rows long enough for OpenCV's vector code.
+        for (w, h) in [(7, 5), (2, 2), (101, 9), (1920, 6)] {
+            let mut f = ColorImage::new(w, h);
+            for (i, v) in f.data.iter_mut().enumerate() {
+                *v = ((i * 37 + i / 5 + i * i / 7) % 256) as u8;
+            }
+            let mut out = ColorImage::new(0, 0);
+            halve_into(&f, &mut out).unwrap();
+            let (sw, sh) = (w / 2, h / 2);
+            assert_eq!((out.width, out.height), (sw, sh));
+            for y in 0..sh {
+                for x in 0..sw {
+                    for c in 0..3 {
+                        let at = |xx: usize, yy: usize| u32::from(f.data[(yy * w + xx) * 3 + c]);
+                        let sum = at(2 * x, 2 * y)
+                            + at(2 * x + 1, 2 * y)
+                            + at(2 * x, 2 * y + 1)
+                            + at(2 * x + 1, 2 * y + 1);
+                        let got = u32::from(out.data[(y * sw + x) * 3 + c]);
+                        assert_eq!(got, (sum + 2) / 4, "{w}x{h} at ({x}, {y}) channel {c}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_doubled_mask_gives_each_verdict_to_its_block_and_the_odd_edges_to_their_neighbour() {
+        for (sw, sh, w, h) in [
+            (3, 2, 7, 5),
+            (40, 3, 80, 6),
+            (64, 2, 129, 4),
+            (33, 4, 66, 9),
+        ] {
+            let mut m = Mask::new(sw, sh);
+            for (i, v) in m.data.iter_mut().enumerate() {
+                *v = if (i * 7 + i / 3) % 3 == 0 { 255 } else { 0 };
+            }
+            let small = BitImage::from_mask(&m);
+            let mut out = BitImage::default();
+            double_into(&small, w, h, &mut out);
+            assert_eq!((out.width, out.height), (w, h));
+            for y in 0..h {
+                for x in 0..w {
+                    let expect = small.get((x / 2).min(sw - 1), (y / 2).min(sh - 1));
+                    assert_eq!(out.get(x, y), expect, "{sw}x{sh} -> {w}x{h} at ({x}, {y})");
+                }
+                // Nothing beyond the width.
+                let last = out.data[(y + 1) * out.words - 1];
+                if w % 64 != 0 {
+                    assert_eq!(last >> (w % 64), 0);
+                }
+            }
+        }
+    }
+}
