@@ -98,7 +98,6 @@ const BEST_DETECTION: &[(Key, f64)] = &[
     known("shadows", 1.0),
     known("stabilize", 3.0),
     known("half_precision", 1.0),
-    known("model_scale", 0.0),
     known("stabilized_match_radius", 0.0),
     known("shadow_min_brightness", 0.6),
     known("shadow_max_brightness", 0.9),

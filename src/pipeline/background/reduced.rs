@@ -214,4 +214,60 @@ mod tests {
             }
         }
     }
+
+    /// A model at half size finds a bright object where the full-size model does: exactly,
+    /// for an object on the 2×2 grid; to within a pixel of its border otherwise.
+    #[test]
+    fn a_halved_model_finds_what_the_full_one_does() {
+        use crate::pipeline::background::BackgroundModel;
+        let (w, h) = (64, 48);
+        let background = |k: usize| {
+            let mut f = ColorImage::new(w, h);
+            for (i, v) in f.data.iter_mut().enumerate() {
+                *v = 100 + ((i * 7 + k * 3) % 5) as u8;
+            }
+            f
+        };
+        let init: Vec<ColorImage> = (0..9).map(background).collect();
+        let params = crate::params::Params::paper();
+        for (x0, y0) in [(20, 10), (21, 13)] {
+            let mut frame = background(3);
+            for y in y0..y0 + 12 {
+                for x in x0..x0 + 16 {
+                    frame.data[(y * w + x) * 3..(y * w + x) * 3 + 3]
+                        .copy_from_slice(&[230, 40, 40]);
+                }
+            }
+            let mut full = BackgroundModel::from_frames(&init, &params).unwrap();
+            let mut half = BackgroundModel::from_frames_halved(&init, &params).unwrap();
+            assert!(half.is_halved() && half.frame_size() == (w, h) && half.width == w / 2);
+            let (mut a, mut b) = (BitImage::default(), BitImage::default());
+            full.apply_bits(&frame, &params, &mut a).unwrap();
+            half.apply_bits(&frame, &params, &mut b).unwrap();
+            assert_eq!((b.width, b.height), (w, h));
+            let inside =
+                |x: usize, y: usize| (x0..x0 + 16).contains(&x) && (y0..y0 + 12).contains(&y);
+            for y in 0..h {
+                for x in 0..w {
+                    assert_eq!(a.get(x, y), inside(x, y), "full model at ({x}, {y})");
+                    let near_edge = (x0.saturating_sub(1)..=x0 + 16).contains(&x)
+                        && (y0.saturating_sub(1)..=y0 + 12).contains(&y)
+                        && !((x0 + 1..x0 + 15).contains(&x) && (y0 + 1..y0 + 11).contains(&y));
+                    if x0 % 2 == 0 && y0 % 2 == 0 || !near_edge {
+                        assert_eq!(
+                            b.get(x, y),
+                            a.get(x, y),
+                            "object at ({x0}, {y0}): ({x}, {y})"
+                        );
+                    }
+                }
+            }
+        }
+        // A frame of another size is refused, not judged.
+        let mut half = BackgroundModel::from_frames_halved(&init, &params).unwrap();
+        let mut b = BitImage::default();
+        assert!(half
+            .apply_bits(&ColorImage::new(w / 2, h / 2), &params, &mut b)
+            .is_err());
+    }
 }
