@@ -282,13 +282,7 @@ impl Pipeline {
         )?);
         let frames = std::mem::take(&mut self.init);
         self.adapt_to_scene(&frames)?;
-        self.choose_model_scale(&frames);
-        if self.params.model_scale == 2 && self.opencv_bg.is_none() {
-            self.model = Some(background::BackgroundModel::from_frames_halved(
-                &frames,
-                &self.params,
-            )?);
-        }
+        self.choose_model_scale(&frames)?;
         // Each frame is dropped right after it has been judged.
         for f in frames {
             self.process_owned(f, on_result)?;
@@ -358,29 +352,23 @@ impl Pipeline {
         Ok(())
     }
 
-    /// `model_scale` 0: half size on frames of at least [`HALVED_MIN_PIXELS`] pixels whose
-    /// objects the scene measured at least [`HALVED_MIN_LENGTH`] px long, else full size;
-    /// the choice is listed with the scene's changes.
-    fn choose_model_scale(&mut self, frames: &[ColorImage]) {
-        if self.params.model_scale != 0 {
-            return;
+    /// `model_scale` 0 decided ([`background::reduced::choose`], the choice listed with the
+    /// scene's changes); at 2 the model made again from the frames at half size.
+    fn choose_model_scale(&mut self, frames: &[ColorImage]) -> Result<()> {
+        if self.params.model_scale == 0 {
+            let pixels = frames.first().map_or(0, |f| f.width * f.height);
+            let length = self.scene.as_ref().and_then(|a| a.measure.median_length);
+            let (scale, change) = background::reduced::choose(pixels, length);
+            self.params = self.params.changed(|p| p.model_scale = scale);
+            if let (Some(c), Some(a)) = (change, self.scene.as_mut()) {
+                a.changes.push(c);
+            }
         }
-        let pixels = frames.first().map_or(0, |f| f.width * f.height);
-        let length = self.scene.as_ref().and_then(|a| a.measure.median_length);
-        let halve = pixels >= HALVED_MIN_PIXELS && length.is_some_and(|l| l >= HALVED_MIN_LENGTH);
-        let scale = if halve { 2 } else { 1 };
-        self.params = self.params.changed(|p| p.model_scale = scale);
-        if let (true, Some(a), Some(l)) = (halve, self.scene.as_mut(), length) {
-            a.changes.push(crate::params::scene::Change {
-                key: "model_scale",
-                from: 0.0,
-                to: 2.0,
-                why: format!(
-                    "frames of {:.1} Mpx whose objects are {l:.0} px long (at least {HALVED_MIN_LENGTH}): judged at half size",
-                    pixels as f64 / 1e6
-                ),
-            });
+        if self.params.model_scale == 2 && self.opencv_bg.is_none() {
+            let halved = background::BackgroundModel::from_frames_halved(frames, &self.params)?;
+            self.model = Some(halved);
         }
+        Ok(())
     }
 
     /// With `adapt_to_scene`: what the initialisation frames showed and what it changed.
@@ -688,13 +676,7 @@ fn detect_and_track_in(
     })
 }
 
-/// `model_scale` 0 judges at half size frames of at least this many pixels (1920×1080 has 2.07
-/// million; 1280×720, 0.92)…
-pub const HALVED_MIN_PIXELS: usize = 1_500_000;
-/// …whose objects are at least this long (px, the median blob length the scene measured):
-/// 56 px at half size, the length under which objects are too thin to be opened
-/// (twice [`crate::params::scene::OPEN_PER_LENGTH`]).
-pub const HALVED_MIN_LENGTH: f64 = 4.0 * crate::params::scene::OPEN_PER_LENGTH;
+pub use background::reduced::{HALVED_MIN_LENGTH, HALVED_MIN_PIXELS};
 
 /// A detection in the background's coordinates, in the frame's.
 fn map_blob(b: &Blob, m: &Motion) -> Blob {

@@ -12,6 +12,35 @@ use crate::image::ColorImage;
 use crate::pipeline::bitmask::BitImage;
 use rayon::prelude::*;
 
+/// `model_scale` 0 judges at half size frames of at least this many pixels (1920×1080 has 2.07
+/// million; 1280×720, 0.92)…
+pub const HALVED_MIN_PIXELS: usize = 1_500_000;
+/// …whose objects are at least this long (px, the median blob length the scene measured):
+/// 56 px at half size, the length under which objects are too thin to be opened
+/// (twice [`crate::params::scene::OPEN_PER_LENGTH`]).
+pub const HALVED_MIN_LENGTH: f64 = 4.0 * crate::params::scene::OPEN_PER_LENGTH;
+
+/// `model_scale` 0 for frames of `pixels` pixels whose objects the scene measured `length`
+/// px long (`None`: not measured): 2 on frames of at least [`HALVED_MIN_PIXELS`] pixels with
+/// objects at least [`HALVED_MIN_LENGTH`] long, with the change that says so; else 1.
+pub fn choose(pixels: usize, length: Option<f64>) -> (u32, Option<crate::params::scene::Change>) {
+    match length {
+        Some(l) if pixels >= HALVED_MIN_PIXELS && l >= HALVED_MIN_LENGTH => {
+            let change = crate::params::scene::Change {
+                key: "model_scale",
+                from: 0.0,
+                to: 2.0,
+                why: format!(
+                    "frames of {:.1} Mpx whose objects are {l:.0} px long (at least {HALVED_MIN_LENGTH}): judged at half size",
+                    pixels as f64 / 1e6
+                ),
+            };
+            (2, Some(change))
+        }
+        _ => (1, None),
+    }
+}
+
 /// The frame's size and the buffers of a model judging at half size (the reduced frame and
 /// its mask, kept between frames).
 #[derive(Clone, Debug)]
@@ -156,6 +185,15 @@ pub fn double_into(small: &BitImage, width: usize, height: usize, out: &mut BitI
 mod tests {
     use super::*;
     use crate::image::Mask;
+
+    #[test]
+    fn half_size_is_chosen_for_large_frames_with_large_objects_only() {
+        assert_eq!(choose(1920 * 1080, Some(166.0)).0, 2);
+        assert!(choose(1920 * 1080, Some(166.0)).1.is_some());
+        assert_eq!(choose(1920 * 1080, Some(90.0)), (1, None));
+        assert_eq!(choose(768 * 576, Some(166.0)), (1, None));
+        assert_eq!(choose(1920 * 1080, None), (1, None));
+    }
 
     #[test]
     fn a_halved_frame_is_the_rounded_mean_of_each_block() {
