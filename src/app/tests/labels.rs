@@ -724,17 +724,9 @@ fn a_counting_line_drawn_on_the_view_counts_as_track_does() {
 
 #[test]
 fn a_cdnet_folder_gets_its_pixel_scores_in_the_evaluation_window() {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/cdnet-highway");
-    if !data.is_dir() {
-        // CI has ../shared; a user's clone may not: this scenario needs the CDnet clip.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{} is missing on CI",
-            data.display()
-        );
-        eprintln!("skipped: {} is not there", data.display());
+    let Some(data) = super::support::shared_data("cdnet-highway") else {
         return;
-    }
+    };
     let mut h = Harness::builder()
         .with_size(egui::Vec2::new(1200.0, 800.0))
         .build_eframe(move |cc| {

@@ -7,6 +7,24 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use trafficscope::Params;
 
+/// A clip of `../shared/data` (its folder, e.g. `pets2009-s2l1`), or `None` where it is not
+/// there (a user's clone): CI has `../shared`, so there its absence fails the test.
+pub fn shared_data(name: &str) -> Option<PathBuf> {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(name);
+    if data.is_dir() {
+        return Some(data);
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{} is missing on CI",
+        data.display()
+    );
+    eprintln!("skipped: {} is not there", data.display());
+    None
+}
+
 /// The bundled clip in the repository.
 pub fn bundled() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")

@@ -374,16 +374,9 @@ fn crowd_scene() -> SceneSpec {
 /// crowded frames no painted tag overlaps another and each track's touches its box.
 #[test]
 fn on_pets_with_the_evaluation_open_tags_stay_apart() {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/pets2009-s2l1");
-    if !data.is_dir() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{} is missing on CI",
-            data.display()
-        );
-        eprintln!("skipped: {} is not there", data.display());
+    let Some(data) = super::support::shared_data("pets2009-s2l1") else {
         return;
-    }
+    };
     let mut h = app_harness(
         (1280.0, 800.0),
         StartOptions {
