@@ -233,7 +233,7 @@ fn stage_pass(
                 init.push(frame);
                 if init.len() >= params.init_frames as usize {
                     let s = Instant::now();
-                    let mut m = BackgroundModel::from_frames(&init, params)?;
+                    let mut m = bench_model(&init, params)?;
                     init_median = s.elapsed();
                     init_frames = init.len();
                     for f in std::mem::take(&mut init) {
@@ -246,7 +246,7 @@ fn stage_pass(
     }
     if model.is_none() && !init.is_empty() {
         let s = Instant::now();
-        let mut m = BackgroundModel::from_frames(&init, params)?;
+        let mut m = bench_model(&init, params)?;
         init_median = s.elapsed();
         init_frames = init.len();
         for f in std::mem::take(&mut init) {
@@ -325,5 +325,15 @@ fn report(
             seconds: summary.seconds,
             fps: summary.fps(),
         },
+    }
+}
+
+/// The model the bench times: at half size with `model_scale` 2, as the pipeline makes it
+/// (0, chosen from the scene in a run, is timed at full size).
+fn bench_model(init: &[ColorImage], params: &Params) -> Result<BackgroundModel> {
+    if params.model_scale == 2 {
+        BackgroundModel::from_frames_halved(init, params)
+    } else {
+        BackgroundModel::from_frames(init, params)
     }
 }
