@@ -1,19 +1,13 @@
 //! The frame stays put: a banner lies over the view instead of pushing it down, and the docks
 //! under it (evaluation, track lanes) never squeeze it below its minimum size.
 
-use super::support::{analysed, app_harness, bundled, clip, shown};
+use super::support::{analysed, bundled_harness, clip, shown};
 use crate::app::*;
 use egui::Key;
 
 #[test]
 fn banners_do_not_move_the_frame_and_the_docks_leave_it_its_minimum_size() {
-    let mut h = app_harness(
-        (1280.0, 800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1280.0, 800.0));
     shown(&mut h);
     h.run_steps(3);
     let before = clip(&h).image_rect.expect("the frame drawn");

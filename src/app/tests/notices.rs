@@ -2,20 +2,14 @@
 //! is shown once, notices of what was done go after a few seconds while errors stay, and the
 //! banners lie over the frame without moving it.
 
-use super::support::{app_harness, bundled, clip, shown};
+use super::support::{app_harness, bundled, bundled_harness, clip, shown};
 use crate::app::notices::INFO_SECS;
 use crate::app::*;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 
 fn harness() -> Harness<'static, TrafficscopeApp> {
-    let mut h = app_harness(
-        (1280.0, 800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1280.0, 800.0));
     shown(&mut h);
     h.run_steps(3);
     h

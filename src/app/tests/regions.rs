@@ -1,20 +1,14 @@
 //! Regions of interest in the app: a drawn region re-runs detection only, and nothing outside
 //! it is detected; bad region files are refused with a message.
 
-use super::support::{analysed, app_harness, bundled, clip};
+use super::support::{analysed, bundled_harness, clip};
 use crate::app::regions::RegionCmd;
-use crate::app::{Command, StartOptions};
+use crate::app::Command;
 
 #[test]
 fn a_region_re_runs_detection_and_keeps_only_what_lies_inside() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = app_harness(
-        (1200.0, 800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1200.0, 800.0));
     analysed(&mut h);
     let before: usize = clip(&h)
         .store

@@ -2,7 +2,7 @@
 //! back as lines, Escape closing a menu, new boxes of the clip's class, the object list's count,
 //! the Copy confirmation, settings written every few seconds.
 
-use super::support::{analysed, app_harness, bundled, clip, shown};
+use super::support::{analysed, app_harness, bundled, bundled_harness, clip, shown};
 use crate::app::labels::LabelCmd;
 use crate::app::lines::LineCmd;
 use crate::app::*;
@@ -12,13 +12,7 @@ use egui_kittest::Harness;
 use trafficscope::geometry::BBox;
 
 fn harness() -> Harness<'static, TrafficscopeApp> {
-    app_harness(
-        (1280.0, 800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    )
+    bundled_harness((1280.0, 800.0))
 }
 
 /// Drags `label`'s slider by `dx` points, with Shift held or not; the value after.
@@ -55,13 +49,7 @@ fn drag_slider(
 #[test]
 fn shift_drag_moves_an_integer_logarithmic_slider_in_fine_steps() {
     // Tall enough for the detection parameters to show without scrolling.
-    let mut h = app_harness(
-        (1280.0, 1800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1280.0, 1800.0));
     h.key_press(Key::P);
     h.run_steps(3);
     let before = clip(&h).params.get("min_area").unwrap();

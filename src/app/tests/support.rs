@@ -25,6 +25,17 @@ pub fn shared_data(name: &str) -> Option<PathBuf> {
     None
 }
 
+/// The app on the bundled clip, with nothing else given, in a window of `size`.
+pub fn bundled_harness(size: (f32, f32)) -> Harness<'static, TrafficscopeApp> {
+    app_harness(
+        size,
+        StartOptions {
+            source: Some(bundled()),
+            ..Default::default()
+        },
+    )
+}
+
 /// The bundled clip in the repository.
 pub fn bundled() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/highway.mp4")

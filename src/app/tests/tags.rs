@@ -3,7 +3,7 @@
 //! overlaps another — read from the shapes the frame painted, whatever drew them — and the
 //! outlines name a result by its id (`FP: R4`).
 
-use super::support::{analysed, app_harness, bundled, clip, shown};
+use super::support::{analysed, app_harness, bundled_harness, clip, shown};
 use crate::app::tags::RESULT_TAG;
 use crate::app::*;
 use egui::{Key, Rect, Shape};
@@ -158,13 +158,7 @@ fn tracks_as_results(h: &Harness<'static, TrafficscopeApp>, dir: &std::path::Pat
 /// points wide): on its most crowded frames no painted tag overlaps another.
 #[test]
 fn with_the_evaluation_open_no_painted_tag_overlaps_another() {
-    let mut h = app_harness(
-        (1280.0, 800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1280.0, 800.0));
     analysed(&mut h);
     h.key_press(Key::E);
     h.run_steps(3);
@@ -183,13 +177,7 @@ fn with_the_evaluation_open_no_painted_tag_overlaps_another() {
 /// results by the same ids (`FP: R4`, never `track 4`).
 #[test]
 fn with_results_loaded_tags_stay_apart_and_outlines_name_the_results() {
-    let mut h = app_harness(
-        (1280.0, 800.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1280.0, 800.0));
     analysed(&mut h);
     let dir = tempfile::tempdir().unwrap();
     let path = tracks_as_results(&h, dir.path());

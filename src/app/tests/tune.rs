@@ -8,13 +8,7 @@ use egui_kittest::kittest::Queryable;
 
 #[test]
 fn tuning_runs_on_a_worker_and_its_result_lands_as_b() {
-    let mut h = app_harness(
-        (1100.0, 900.0),
-        StartOptions {
-            source: Some(bundled()),
-            ..Default::default()
-        },
-    );
+    let mut h = bundled_harness((1100.0, 900.0));
     analysed(&mut h);
     assert!(
         clip(&h).ground_truth.is_some(),
