@@ -486,38 +486,19 @@ fn tags_never_overlap_and_the_selected_one_shows() {
 /// keep their tags inside their boxes, and the pipeline's tags keep clear of them.
 #[test]
 fn the_pipelines_tags_keep_clear_of_the_results_tags() {
-    use std::fmt::Write as _;
     let mut h = harness(bundled(), (1280.0, 800.0));
     analysed(&mut h);
-    let (k, n, lines) = {
+    let (k, n) = {
         let c = clip(&h);
-        let mut lines = String::new();
-        let mut best = (0, 0);
-        for k in 0..c.info.frame_count {
-            let Some(r) = c.store.record(k) else { continue };
-            for o in &r.objects {
-                let b = o.bbox;
-                let _ = writeln!(
-                    lines,
-                    "{},{},{},{},{},{},1,-1,-1,-1",
-                    k + 1,
-                    o.id,
-                    b.x,
-                    b.y,
-                    b.w,
-                    b.h
-                );
-            }
-            if r.objects.len() > best.1 {
-                best = (k, r.objects.len());
-            }
-        }
-        (best.0, best.1, lines)
+        (0..c.info.frame_count)
+            .filter_map(|k| c.store.record(k).map(|r| (k, r.objects.len())))
+            .fold(
+                (0, 0),
+                |best, (k, n)| if n > best.1 { (k, n) } else { best },
+            )
     };
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("tracks.txt");
-    std::fs::write(&path, lines).unwrap();
-    std::fs::write(dir.path().join("classes.csv"), "id,class,first,last\n").unwrap();
+    let path = tracks_as_results(&h, dir.path(), 0.0);
     h.state_mut().command(Command::OpenResults(path));
     h.state_mut().command(Command::Time(TimeCommand::Seek(k)));
     h.step();

@@ -186,3 +186,35 @@ pub fn report(app: &mut TrafficscopeApp) -> Option<&Result<trafficscope::eval::R
 pub fn listed_ids(app: &TrafficscopeApp) -> Vec<u32> {
     crate::app::panels::listed_ids(app.clip.as_ref(), app.object_filter, &app.lanes.hidden)
 }
+
+/// The pipeline's tracks written as another tracker's results (`tracks.txt` and its
+/// `classes.csv`), shifted by `dx` pixels: every result box lies on a pipeline box.
+pub fn tracks_as_results(
+    h: &Harness<'static, TrafficscopeApp>,
+    dir: &std::path::Path,
+    dx: f64,
+) -> PathBuf {
+    use std::fmt::Write as _;
+    let c = clip(h);
+    let mut lines = String::new();
+    for k in 0..c.info.frame_count {
+        let Some(r) = c.store.record(k) else { continue };
+        for o in &r.objects {
+            let b = o.bbox;
+            let _ = writeln!(
+                lines,
+                "{},{},{},{},{},{},1,-1,-1,-1",
+                k + 1,
+                o.id,
+                b.x + dx,
+                b.y,
+                b.w,
+                b.h
+            );
+        }
+    }
+    let path = dir.join("tracks.txt");
+    std::fs::write(&path, lines).unwrap();
+    std::fs::write(dir.join("classes.csv"), "id,class,first,last\n").unwrap();
+    path
+}

@@ -3,13 +3,12 @@
 //! overlaps another — read from the shapes the frame painted, whatever drew them — and the
 //! outlines name a result by its id (`FP: R4`).
 
-use super::support::{analysed, app_harness, bundled_harness, clip, shown};
+use super::support::{analysed, app_harness, bundled_harness, clip, shown, tracks_as_results};
 use crate::app::tags::RESULT_TAG;
 use crate::app::*;
 use egui::{Key, Rect, Shape};
 use egui_kittest::Harness;
 use std::fmt::Write as _;
-use std::path::PathBuf;
 use trafficscope::video::synth::{SceneSpec, SynthObject};
 
 /// The tags painted over the frame view in the last frame: each text painted there, with the
@@ -127,33 +126,6 @@ fn crowded_frames(h: &Harness<'static, TrafficscopeApp>, n: usize) -> Vec<usize>
     frames.into_iter().take(n).map(|(k, _)| k).collect()
 }
 
-/// The pipeline's tracks written as another tracker's results (`tracks.txt` and its
-/// `classes.csv`), shifted by `dx` pixels: every result box lies on a pipeline box.
-fn tracks_as_results(h: &Harness<'static, TrafficscopeApp>, dir: &std::path::Path) -> PathBuf {
-    let c = clip(h);
-    let mut lines = String::new();
-    for k in 0..c.info.frame_count {
-        let Some(r) = c.store.record(k) else { continue };
-        for o in &r.objects {
-            let b = o.bbox;
-            let _ = writeln!(
-                lines,
-                "{},{},{},{},{},{},1,-1,-1,-1",
-                k + 1,
-                o.id,
-                b.x + 2.0,
-                b.y,
-                b.w,
-                b.h
-            );
-        }
-    }
-    let path = dir.join("tracks.txt");
-    std::fs::write(&path, lines).unwrap();
-    std::fs::write(dir.join("classes.csv"), "id,class,first,last\n").unwrap();
-    path
-}
-
 /// The bundled clip at 1280×800 with the evaluation panel open (the frame view about 450
 /// points wide): on its most crowded frames no painted tag overlaps another.
 #[test]
@@ -180,7 +152,7 @@ fn with_results_loaded_tags_stay_apart_and_outlines_name_the_results() {
     let mut h = bundled_harness((1280.0, 800.0));
     analysed(&mut h);
     let dir = tempfile::tempdir().unwrap();
-    let path = tracks_as_results(&h, dir.path());
+    let path = tracks_as_results(&h, dir.path(), 2.0);
     h.state_mut().command(Command::OpenResults(path));
     h.run_steps(2);
     assert!(
