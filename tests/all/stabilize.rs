@@ -735,24 +735,26 @@ fn realistic_shaken_highway_is_recovered_by_the_shaky_preset() {
 #[test]
 fn fixed_camera_highway_f_is_unchanged() {
     let Some(data) = data_dir() else { return };
+    let (roi, _) = grey(&data.join("ROI.bmp"));
+    // The truth of the scored frames, read once for the six runs.
+    let truth: Vec<Vec<u8>> = (470..=700)
+        .map(|k| grey(&data.join(format!("groundtruth/gt{k:06}.png"))).0)
+        .collect();
     let f = |base: &Params, stabilize| {
         let params = Params {
             stabilize,
             ..base.clone()
         };
-        let (roi, _) = grey(&data.join("ROI.bmp"));
         let mut counts = PixelCounts::default();
         let mut unreliable = 0;
         trafficscope::analysis::run::run(
             video::open(&data.join("input")).unwrap(),
             &params,
-            None,
+            Some(700),
             |r| {
                 unreliable += usize::from(r.motion_fit.is_some_and(|f| !f.reliable));
-                let k = r.frame_idx + 1;
-                if (470..=700).contains(&k) {
-                    let (gt, _) = grey(&data.join(format!("groundtruth/gt{k:06}.png")));
-                    counts.add_frame(&r.mask.data, &gt, Some(&roi));
+                if let Some(gt) = r.frame_idx.checked_sub(469).and_then(|i| truth.get(i)) {
+                    counts.add_frame(&r.mask.data, gt, Some(&roi));
                 }
                 Ok(())
             },
@@ -760,11 +762,25 @@ fn fixed_camera_highway_f_is_unchanged() {
         .unwrap();
         (counts.scores().f_measure, unreliable)
     };
+    // The `shaky` preset is the default with the stabilisation set: with it set here, its runs
+    // would be the default's again.
+    let shaky = Params::preset("shaky").unwrap();
+    for mode in [StabilizeKind::Off, StabilizeKind::Translation] {
+        assert_eq!(
+            Params {
+                stabilize: mode,
+                ..shaky.clone()
+            },
+            Params {
+                stabilize: mode,
+                ..Params::recommended()
+            }
+        );
+    }
     // The paper's method and the default preset.
     for (name, base) in [
         ("paper", Params::paper()),
         ("default", Params::recommended()),
-        ("shaky", Params::preset("shaky").unwrap()),
     ] {
         let (off, _) = f(&base, StabilizeKind::Off);
         for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
