@@ -72,7 +72,7 @@ fn labels_starting(h: &Harness<'static, TrafficscopeApp>, prefix: &str) -> Vec<S
         .collect()
 }
 
-/// Item 1: the readout names the point under the pointer while it is over the plot, and the
+/// The readout names the point under the pointer while it is over the plot, and the
 /// current value's once it leaves (it used to keep the point nearest the pointer's last x).
 #[test]
 fn the_sweep_readout_follows_the_pointer_and_lets_go_when_it_leaves() {
@@ -119,7 +119,7 @@ fn canonical(p: &Path) -> PathBuf {
     std::fs::canonicalize(p).unwrap()
 }
 
-/// Item 2: a folder reached by several paths (`..`, a link) is one shortcut.
+/// A folder reached by several paths (`..`, a link) is one shortcut.
 #[test]
 fn the_chooser_shows_each_folder_once_however_it_was_reached() {
     let dir = tempfile::tempdir().unwrap();
@@ -151,7 +151,7 @@ fn the_chooser_shows_each_folder_once_however_it_was_reached() {
     assert_eq!(text, Some(format!("{}/", canonical(&clips).display())));
 }
 
-/// Item 2: every dialog starts in the folder a file was last chosen in (kept in the settings),
+/// Every dialog starts in the folder a file was last chosen in (kept in the settings),
 /// not the clip's.
 #[test]
 fn the_chooser_starts_in_the_folder_used_last() {
@@ -184,7 +184,7 @@ fn the_chooser_starts_in_the_folder_used_last() {
     assert_eq!(text, Some(format!("{start}highway-params.json")));
 }
 
-/// Item 2: "New folder" makes a folder where the chooser is and goes into it (a save keeps its
+/// "New folder" makes a folder where the chooser is and goes into it (a save keeps its
 /// file name); an existing name and a folder that cannot be written are refused with a message.
 #[test]
 fn the_chooser_makes_a_new_folder_and_says_why_it_cannot() {
@@ -266,7 +266,7 @@ fn the_chooser_makes_a_new_folder_and_says_why_it_cannot() {
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
 }
 
-/// Item 3: the click that closes a menu (pressed outside it) does nothing to what is beneath:
+/// The click that closes a menu (pressed outside it) does nothing to what is beneath:
 /// no seek on the timeline, no button pressed; the next click does.
 #[test]
 fn a_click_that_closes_a_menu_does_nothing_beneath() {
@@ -299,7 +299,7 @@ fn a_click_that_closes_a_menu_does_nothing_beneath() {
     assert!(clip(&h).time.frame_idx > 100, "the slider seeks");
 }
 
-/// Item 4: the counts plot writes its whole counts (the grid's values, inside the plot at its
+/// The counts plot writes its whole counts (the grid's values, inside the plot at its
 /// left edge) and reads out the counts of the frame under the pointer.
 #[test]
 fn the_counts_plot_shows_its_counts_and_reads_out_the_frame_under_the_pointer() {
@@ -336,7 +336,7 @@ fn the_counts_plot_shows_its_counts_and_reads_out_the_frame_under_the_pointer() 
     assert!(readout[0].contains("bike") && readout[0].contains("pedestrian"));
 }
 
-/// Item 5: the help fits a small window (800×500) and scrolls to its last line.
+/// The help fits a small window (800×500) and scrolls to its last line.
 #[test]
 fn the_help_fits_a_small_window_and_scrolls() {
     let mut h = harness((800.0, 500.0));

@@ -18,7 +18,7 @@ fn harness(source: PathBuf, size: (f32, f32)) -> Harness<'static, TrafficscopeAp
     )
 }
 
-/// Item 1: with no native dialog, Ctrl+O opens the in-app chooser; a typed folder, Tab
+/// With no native dialog, Ctrl+O opens the in-app chooser; a typed folder, Tab
 /// completion and Open load the clip; an evaluation export is proposed beside the clip and the
 /// app says where it wrote it.
 #[test]
@@ -66,7 +66,7 @@ fn the_in_app_chooser_opens_a_clip_and_writes_an_export_beside_it() {
     h.get_by_label_contains("Wrote the evaluation to");
 }
 
-/// Item 1: a path that does not exist is refused in the chooser with a message, not silently.
+/// A path that does not exist is refused in the chooser with a message, not silently.
 #[test]
 fn the_chooser_refuses_a_missing_file_and_cancels() {
     let mut h = harness(bundled(), (1100.0, 720.0));
@@ -95,7 +95,7 @@ fn mot15_of_bundled(dir: &std::path::Path) -> PathBuf {
     p
 }
 
-/// Item 2: a MOT15 file loads in the app: a small window asks for the class of its objects, the
+/// A MOT15 file loads in the app: a small window asks for the class of its objects, the
 /// answer is remembered for the file; the title names only ground truth that loaded.
 #[test]
 fn mot15_ground_truth_asks_for_its_class_once_and_loads() {
@@ -137,7 +137,7 @@ fn mot15_ground_truth_asks_for_its_class_once_and_loads() {
     );
 }
 
-/// Item 2: `open --class` answers in advance.
+/// `open --class` answers in advance.
 #[test]
 fn open_with_a_class_loads_mot15_without_asking() {
     let dir = tempfile::tempdir().unwrap();
@@ -160,7 +160,7 @@ fn open_with_a_class_loads_mot15_without_asking() {
         .all(|o| o.label == trafficscope::ground_truth::Label::Pedestrian));
 }
 
-/// Item 3: a clip in a folder the user cannot write (as root: its bits say read-only) gets its
+/// A clip in a folder the user cannot write (as root: its bits say read-only) gets its
 /// labels in the app's data folder, and the panel says so; nothing is created beside the clip.
 #[test]
 fn labels_of_a_clip_in_a_read_only_folder_go_to_the_data_folder() {
@@ -218,7 +218,7 @@ fn finished_rerun(h: &mut Harness<'static, TrafficscopeApp>, from: trafficscope:
     });
 }
 
-/// Item 4: in label mode, drawing a box and selecting it does not move the frame: the side
+/// In label mode, drawing a box and selecting it does not move the frame: the side
 /// panel keeps its width, the image its place and scale.
 #[test]
 fn the_frame_stays_put_while_labelling() {
@@ -259,7 +259,7 @@ fn the_frame_stays_put_while_labelling() {
     );
 }
 
-/// Item 4 (and 10): the evaluation is docked under the frame, never over it.
+/// The evaluation is docked under the frame, never over it.
 #[test]
 fn the_evaluation_is_docked_under_the_frame() {
     let mut h = harness(bundled(), (1280.0, 800.0));
@@ -278,7 +278,7 @@ fn the_evaluation_is_docked_under_the_frame() {
     assert!(play.max.y <= 800.0 && play.min.y >= title.max.y, "{play:?}");
 }
 
-/// Item 3 of the issue: after Pin as A, the disagreement list is a bounded, collapsible
+/// After Pin as A, the disagreement list is a bounded, collapsible
 /// section: the sweep and the parameters stay in reach.
 #[test]
 fn a_long_disagreement_list_leaves_the_sweep_in_reach() {
@@ -329,7 +329,7 @@ fn type_frame(h: &mut Harness<'static, TrafficscopeApp>, label: &str, text: &str
     h.run_steps(3);
 }
 
-/// Item 5: the evaluation window's fields take typing (applied on Enter, not clamped at each
+/// The evaluation window's fields take typing (applied on Enter, not clamped at each
 /// keystroke), and a window beyond the ground truth's annotated frames (470–700 on the bundled
 /// clip) is clipped with a message or refused — frames without ground truth are never scored.
 #[test]
@@ -378,7 +378,7 @@ fn pinned_and_changed(h: &mut Harness<'static, TrafficscopeApp>) {
     h.run_steps(3);
 }
 
-/// Item 6 (issue item 7): V shows A everywhere: the counts, the object list, the plot's data and
+/// V shows A everywhere: the counts, the object list, the plot's data and
 /// the status, not only the picture.
 #[test]
 fn v_shows_a_in_the_counts_the_list_and_the_status() {
@@ -404,7 +404,7 @@ fn v_shows_a_in_the_counts_the_list_and_the_status() {
     h.get_by_label(&format!("Objects ({b})"));
 }
 
-/// Item 6 (issue item 8): the sweep plot has a y axis and a readout of the value under the
+/// The sweep plot has a y axis and a readout of the value under the
 /// pointer.
 #[test]
 fn the_sweep_plot_reads_out_the_value_under_the_pointer() {
@@ -445,7 +445,7 @@ fn the_sweep_plot_reads_out_the_value_under_the_pointer() {
     h.get_by_label_contains("car_max_ratio = 1.4: objects counted");
 }
 
-/// Item 6 (issue item 9): in a crowded frame no two tags overlap; the selected object's tag is
+/// In a crowded frame no two tags overlap; the selected object's tag is
 /// always shown.
 #[test]
 fn tags_never_overlap_and_the_selected_one_shows() {
@@ -574,7 +574,7 @@ fn the_evaluation_outline_tags_keep_clear_of_the_other_tags() {
     }
 }
 
-/// Item 6: Shift+drag on a slider moves it in fine steps (a tenth of the pointer's motion).
+/// Shift+drag on a slider moves it in fine steps (a tenth of the pointer's motion).
 #[test]
 fn shift_drag_moves_a_slider_in_fine_steps() {
     let v = crate::app::params_panel::fine_drag(2.1, 15.0, 0.1, 20.0, 100.0);

@@ -1,4 +1,4 @@
-//! Tags bound to their boxes (issue 32, item 5): with the evaluation panel open (the frame view
+//! Tags bound to their boxes: with the evaluation panel open (the frame view
 //! small), another tracker's results loaded, or in label mode, no tag painted over the frame
 //! overlaps another — read from the shapes the frame painted, whatever drew them — and the
 //! outlines name a result by its id (`FP: R4`).
