@@ -142,6 +142,9 @@ struct Outcome {
     motions: Vec<(Option<Motion>, (f64, f64))>,
 }
 
+/// The highway frames scored (1-based), those of the CDnet temporal ROI used here.
+const SCORED: std::ops::RangeInclusive<usize> = 470..=700;
+
 /// Runs the pipeline on the highway frames shaken by `shakes`, scoring frames 470–700.
 fn run_highway(data: &Path, shakes: Vec<(i32, i32)>, stabilize: StabilizeKind) -> Outcome {
     let (roi, w) = grey(&data.join("ROI.bmp"));
@@ -158,7 +161,7 @@ fn run_highway(data: &Path, shakes: Vec<(i32, i32)>, stabilize: StabilizeKind) -
         let k = r.frame_idx;
         let d = shakes[k];
         motions.push((r.motion, (f64::from(d.0 - d0.0), f64::from(d.1 - d0.1))));
-        if (470..=700).contains(&(k + 1)) {
+        if SCORED.contains(&(k + 1)) {
             let (gt, _) = grey(&data.join(format!("groundtruth/gt{:06}.png", k + 1)));
             let at = window(d);
             counts.add_frame(
@@ -533,7 +536,7 @@ fn run_shaken(data: &Path, spec: &ShakeSpec, params: &Params) -> ShakenOutcome {
     trafficscope::analysis::run::run(Box::new(source), params, None, |r: &FrameResult| {
         let k = r.frame_idx;
         motions.push((r.motion, r.motion_fit, labels.truth(k)));
-        if (470..=700).contains(&(k + 1)) {
+        if SCORED.contains(&(k + 1)) {
             let (gt, _) = grey(&data.join(format!("groundtruth/gt{:06}.png", k + 1)));
             counts.add_frame(
                 &r.mask.data,
@@ -737,7 +740,7 @@ fn fixed_camera_highway_f_is_unchanged() {
     let Some(data) = data_dir() else { return };
     let (roi, _) = grey(&data.join("ROI.bmp"));
     // The truth of the scored frames, read once for the six runs.
-    let truth: Vec<Vec<u8>> = (470..=700)
+    let truth: Vec<Vec<u8>> = SCORED
         .map(|k| grey(&data.join(format!("groundtruth/gt{k:06}.png"))).0)
         .collect();
     let f = |base: &Params, stabilize| {
@@ -750,10 +753,13 @@ fn fixed_camera_highway_f_is_unchanged() {
         trafficscope::analysis::run::run(
             video::open(&data.join("input")).unwrap(),
             &params,
-            Some(700),
+            Some(*SCORED.end()),
             |r| {
                 unreliable += usize::from(r.motion_fit.is_some_and(|f| !f.reliable));
-                if let Some(gt) = r.frame_idx.checked_sub(469).and_then(|i| truth.get(i)) {
+                if let Some(gt) = (r.frame_idx + 1)
+                    .checked_sub(*SCORED.start())
+                    .and_then(|i| truth.get(i))
+                {
                     counts.add_frame(&r.mask.data, gt, Some(&roi));
                 }
                 Ok(())
@@ -765,18 +771,16 @@ fn fixed_camera_highway_f_is_unchanged() {
     // The `shaky` preset is the default with the stabilisation set: with it set here, its runs
     // would be the default's again.
     let shaky = Params::preset("shaky").unwrap();
-    for mode in [StabilizeKind::Off, StabilizeKind::Translation] {
-        assert_eq!(
-            Params {
-                stabilize: mode,
-                ..shaky.clone()
-            },
-            Params {
-                stabilize: mode,
-                ..Params::recommended()
-            }
-        );
-    }
+    assert_eq!(
+        Params {
+            stabilize: StabilizeKind::Off,
+            ..shaky
+        },
+        Params {
+            stabilize: StabilizeKind::Off,
+            ..Params::recommended()
+        }
+    );
     // The paper's method and the default preset.
     for (name, base) in [
         ("paper", Params::paper()),
