@@ -155,3 +155,75 @@ fn highway_tracks_and_counts_with_the_tuned_tracking() {
     );
     assert!((8..=13).contains(&counts.car), "{counts:?}");
 }
+
+/// With `merge_split` on, an object that ends hidden in a group is written (its estimated box)
+/// until the group ends. A later fragment linked to it must start after that, or tracks.txt
+/// holds two boxes of one id in a frame, which no reader accepts (on vtest.avi it did: a
+/// fragment from frame 536 was linked to an object hidden in a group from 475 to 742).
+#[test]
+fn groups_and_linked_fragments_write_one_box_per_id_and_frame() {
+    let data = manifest().join("../shared/data/pets2009-s2l1");
+    if !data.exists() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{} is missing on CI",
+            data.display()
+        );
+        eprintln!("skipped: {} is not here", data.display());
+        return;
+    }
+    let params = Params {
+        merge_split: true,
+        ..Params::recommended()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut lines = String::new();
+    let summary = trafficscope::analysis::run::run(
+        video::open(&data.join("vtest.avi")).unwrap(),
+        &params,
+        None,
+        |r| {
+            mot_lines(r, &mut lines);
+            Ok(())
+        },
+    )
+    .unwrap();
+    let hidden = summary
+        .objects
+        .iter()
+        .filter(|o| !o.links.is_empty())
+        .count();
+    let linked: usize = summary.objects.iter().map(|o| o.linked.len()).sum();
+    assert!(
+        hidden > 0 && linked > 0,
+        "groups {hidden}, linked fragments {linked}"
+    );
+    let text = final_tracks(&lines, &summary.objects);
+    let mut seen = std::collections::HashSet::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut f = line.split(',');
+        let key = (f.next().unwrap().to_owned(), f.next().unwrap().to_owned());
+        assert!(
+            seen.insert(key.clone()),
+            "line {}: frame {}, id {} twice",
+            n + 1,
+            key.0,
+            key.1
+        );
+    }
+    let path = dir.path().join("tracks.txt");
+    std::fs::write(&path, &text).unwrap();
+    let r = score(
+        &data.join("gt.txt"),
+        Some(Class::Pedestrian),
+        &path,
+        Some(FrameRange {
+            first: 1,
+            last: 400,
+        }),
+    );
+    eprintln!(
+        "merge_split: MOTA {:.4}, IDF1 {:.4}",
+        r.clear.mota, r.clear.idf1
+    );
+}

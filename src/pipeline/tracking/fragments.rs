@@ -6,7 +6,8 @@
 //! the one that continues it when everything agrees:
 //!
 //! - **timing**: the later one starts after the earlier one's last detection, within
-//!   `max_missed + reid_frames` frames;
+//!   `max_missed + reid_frames` frames, and after the last frame the earlier one is written in
+//!   `tracks.txt` (an object that ended hidden in a group has boxes until the group ends);
 //! - **place**: the later one's first detection is within reach of where the earlier one was
 //!   last detected (its search window plus [`LINK_REACH`] times its walking speed per frame since,
 //!   the speed measured over its last detections and kept between [`LINK_LEAST_SPEED_FRAMES`]
@@ -48,10 +49,22 @@ impl Tracker {
         let area = areas
             .get(areas.len() / 2)
             .map_or(f64::from(t.area), |&a| f64::from(a));
+        // Hidden in a group when it ended: written until its last (estimated) point.
+        let hidden_at_end = t
+            .record
+            .links
+            .iter()
+            .any(|l| l.child == t.record.id && l.split_frame_idx.is_none());
+        let last_point = t.record.trajectory.last().map_or(0, |p| p.frame_idx);
         let ending = Ending {
             appearance: t.appearance,
             area,
             left: self.left_the_frame(t),
+            written_until: if hidden_at_end {
+                last_point.max(t.record.last_frame_idx)
+            } else {
+                t.record.last_frame_idx
+            },
         };
         self.endings.insert(t.record.id, ending);
     }
@@ -145,6 +158,10 @@ impl Tracker {
             return None;
         }
         let (ea, eb) = (self.endings.get(&a.id)?, self.endings.get(&b.id)?);
+        // Still written (hidden in a group) when the later one starts: not the same object.
+        if b.first_frame_idx <= ea.written_until {
+            return None;
+        }
         let seen = a.trajectory.iter().rev().find(|p| p.detected)?;
         let start = b.trajectory.iter().find(|p| p.detected)?;
         let moved = dist((seen.x, seen.y), (start.x, start.y));

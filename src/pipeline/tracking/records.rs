@@ -251,4 +251,8 @@ pub(super) struct Ending {
     pub(super) area: f64,
     /// Whether it left through the frame's edge.
     pub(super) left: bool,
+    /// The last frame it has a box in `tracks.txt`: its last detection, or later when it
+    /// ended hidden in a group (a group's hidden objects are written with their estimated
+    /// boxes until the group ends).
+    pub(super) written_until: usize,
 }
