@@ -229,7 +229,8 @@ pub fn probe(
     params: &Resolved,
     roi: Option<&Roi>,
 ) -> Result<SceneMeasure> {
-    let mut measure = probe_at(frames, model, params, roi)?;
+    let still = Still::of(model);
+    let mut measure = probe_at(frames, model, &still, params, roi)?;
     let mut at = params.min_std;
     for _ in 1..FLOOR_PASSES {
         let Some((floor, _)) = measure.std_floor(params.min_std) else {
@@ -240,15 +241,41 @@ pub fn probe(
         }
         at = floor;
         let lowered = params.changed(|p| p.min_std = floor);
-        measure = probe_at(frames, model, &lowered, roi)?;
+        measure = probe_at(frames, model, &still, &lowered, roi)?;
     }
     Ok(measure)
+}
+
+/// What the probe measures of the model itself (the same in every pass).
+struct Still {
+    brightness: Option<f64>,
+    noise: Option<f64>,
+    clipped: Option<f64>,
+}
+
+impl Still {
+    fn of(model: &BackgroundModel) -> Self {
+        let mean = model.mean();
+        Self {
+            brightness: brightness(&mean),
+            noise: median(
+                &mut model
+                    .std()
+                    .iter()
+                    .step_by(7)
+                    .map(|&v| f64::from(v))
+                    .collect::<Vec<_>>(),
+            ),
+            clipped: clipped_share(&mean),
+        }
+    }
 }
 
 /// One pass of [`probe`] with the given parameters.
 fn probe_at(
     frames: &[ColorImage],
     model: &BackgroundModel,
+    still: &Still,
     params: &Resolved,
     roi: Option<&Roi>,
 ) -> Result<SceneMeasure> {
@@ -264,17 +291,24 @@ fn probe_at(
     let mut pairs_found: Vec<(Vec<Blob>, Vec<Blob>)> = Vec::new();
     let (mut judged, mut dark, mut blobs) = (0usize, 0usize, 0usize);
     let pairs = if n < 2 { 0 } else { PROBE_PAIRS.min(n - 1) };
+    // One copy of the model and one widened mean, their buffers reused from pair to pair.
+    let mut copy = model.clone();
+    let mut mean = Vec::new();
     for k in 0..pairs {
         let start = k * (n - 1) / pairs;
-        let mut copy = model.clone();
+        if k > 0 {
+            copy.copy_from(model);
+        }
         let mut pair = Vec::with_capacity(2);
         for f in &frames[start..start + 2] {
             copy.apply_bits_shadowed(f, params, &mut scratch.bits, None)?;
+            // The model's mean after this frame (the shadow rule's and the contrast's).
+            copy.mean_into(&mut mean);
             if let Some(rule) = &rule {
                 // The same frame as the run would judge it: the shadow rule, then the shadow
                 // inside objects given back.
                 shadowed.bits.clone_from(&scratch.bits);
-                super::shadow::suppress(&mut shadowed.bits, f, &copy.mean(), rule)?;
+                super::shadow::suppress(&mut shadowed.bits, f, &mean, rule)?;
                 copy.fill_enclosed_shadow(&mut shadowed.bits, params)?;
             }
             let (mask, found) = detect_packed(&mut scratch, &probe_params, roi)?;
@@ -283,7 +317,6 @@ fn probe_at(
                 with_and_without.push((found.clone(), kept));
             }
             judged += 1;
-            let mean = copy.mean();
             contrast_of(&found, &mask, f, &mean, &mut contrasts);
             if let Some(rule) = &rule {
                 for b in &found {
@@ -341,17 +374,10 @@ fn probe_at(
         median_speed: median(&mut moved).filter(|_| moved.len() >= MIN_BLOBS),
         dark_share: (rule.is_some() && blobs > 0).then(|| dark as f64 / blobs as f64),
         median_shadow_share: weighted_median(&mut shadow_shares),
-        median_brightness: brightness(&model.mean()),
+        median_brightness: still.brightness,
         median_contrast: median(&mut contrasts).filter(|_| enough),
-        median_noise: median(
-            &mut model
-                .std()
-                .iter()
-                .step_by(7)
-                .map(|&v| f64::from(v))
-                .collect::<Vec<_>>(),
-        ),
-        clipped_share: clipped_share(&model.mean()),
+        median_noise: still.noise,
+        clipped_share: still.clipped,
         shadow_lost_share: (enough && objects > 0.0).then(|| lost / objects),
     })
 }

@@ -261,6 +261,36 @@ impl BackgroundModel {
         }
     }
 
+    /// [`BackgroundModel::mean`] into `out` (its allocation reused: no new buffer to fault in).
+    pub fn mean_into(&self, out: &mut Vec<f32>) {
+        match &self.state {
+            State::F32 { mean, .. } => out.clone_from(mean),
+            State::F16 { mean, .. } => {
+                out.resize(mean.len(), 0.0);
+                widen_into(mean, out);
+            }
+        }
+    }
+
+    /// This model becomes a copy of `other` (as `clone`, its buffers reused).
+    pub fn copy_from(&mut self, other: &Self) {
+        self.width = other.width;
+        self.height = other.height;
+        match (&mut self.state, &other.state) {
+            (State::F32 { mean, std }, State::F32 { mean: m, std: s }) => {
+                mean.clone_from(m);
+                std.clone_from(s);
+            }
+            (State::F16 { mean, std }, State::F16 { mean: m, std: s }) => {
+                mean.clone_from(m);
+                std.clone_from(s);
+            }
+            (state, other) => *state = other.clone(),
+        }
+        self.counter.clone_from(&other.counter);
+        self.reduced.clone_from(&other.reduced);
+    }
+
     /// The std-dev image as f32 (same layout).
     pub fn std(&self) -> Cow<'_, [f32]> {
         match &self.state {
@@ -595,7 +625,25 @@ impl BackgroundModel {
 
 /// 16-bit cells as f32.
 fn widen(v: &[F16]) -> Vec<f32> {
-    v.par_iter().map(|c| c.get()).collect()
+    let mut out = vec![0.0; v.len()];
+    widen_into(v, &mut out);
+    out
+}
+
+/// `src` as f32 into `out` (the same length), in parallel blocks, each converted by `half`'s
+/// slice conversion (F16C's vector instructions where the processor has them). Exact: every
+/// binary16 value is an f32.
+fn widen_into(src: &[F16], out: &mut [f32]) {
+    const BLOCK: usize = 1 << 14;
+    out.par_chunks_mut(BLOCK)
+        .zip(src.par_chunks(BLOCK))
+        .for_each(|(o, s)| {
+            // SAFETY: `F16` is `repr(transparent)` over `u16`, as `half::f16` is: the two
+            // slices have the same layout; `s` is only read while borrowed here.
+            let halves: &[half::f16] =
+                unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<half::f16>(), s.len()) };
+            half::slice::HalfFloatSliceExt::convert_to_f32_slice(halves, o);
+        });
 }
 
 /// Saved pixel state of [`BackgroundModel::save_pixels`].
@@ -1052,5 +1100,53 @@ mod tests {
         assert_eq!(m.apply(&grey(1, 1, &[83]), &p).unwrap().data[0], 0); // 3 < 2.1·2
         p.min_std = 0.0;
         assert_eq!(m.apply(&grey(1, 1, &[81]), &p).unwrap().data[0], 255);
+    }
+
+    #[test]
+    fn widened_mean_and_reused_copies_are_the_model_exactly() {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        // Wider than one conversion block (16384 cells), with a partial last block.
+        let (w, h) = (181, 37);
+        let frames = random_frames(&mut rng, 9, w, h);
+        let p = Params::paper();
+        for half in [false, true] {
+            let model = BackgroundModel::from_frames(&frames, &p)
+                .unwrap()
+                .with_precision(half);
+            // The mean widened into a buffer of another length: bit for bit the cells'.
+            let mut into = vec![7.0; 5];
+            model.mean_into(&mut into);
+            let want: Vec<u32> = model.mean().iter().map(|v| v.to_bits()).collect();
+            let got: Vec<u32> = into.iter().map(|v| v.to_bits()).collect();
+            assert_eq!(got, want, "half {half}");
+            if let State::F16 { mean, .. } = &model.state {
+                let each: Vec<u32> = mean.iter().map(|c| c.get().to_bits()).collect();
+                assert_eq!(got, each);
+            }
+            // A copy made over a model that has judged other frames judges as a clone does.
+            let mut reused = model.clone();
+            for f in &frames[..3] {
+                reused.apply(f, &p).unwrap();
+            }
+            reused.copy_from(&model);
+            let mut fresh = model.clone();
+            for f in &frames[3..] {
+                assert_eq!(reused.apply(f, &p).unwrap(), fresh.apply(f, &p).unwrap());
+            }
+            assert_eq!(reused.counter, fresh.counter);
+            let bits = |m: &BackgroundModel| -> Vec<u32> {
+                m.mean()
+                    .iter()
+                    .chain(m.std().iter())
+                    .map(|v| v.to_bits())
+                    .collect()
+            };
+            assert_eq!(bits(&reused), bits(&fresh));
+            // Across precisions, copying takes the other's precision.
+            let mut other = model.with_precision(!half);
+            other.copy_from(&model);
+            assert_eq!(other.is_half(), half);
+            assert_eq!(bits(&other), bits(&model));
+        }
     }
 }
