@@ -255,6 +255,34 @@ impl Stabilizer {
                 self.costs.pop_front();
             }
         }
+        Ok(Estimate {
+            motion: self.full_size(&small),
+            fit,
+        })
+    }
+
+    /// The motion of `frame` against the reference, as [`Stabilizer::estimate`] finds it, but
+    /// without recording its fit (the history that judges the reliability of later fits is left
+    /// as it was), so that several frames can be measured at once.
+    pub fn motion_of(&self, frame: &ColorImage) -> Result<Motion> {
+        if frame.width != self.width || frame.height != self.height {
+            return Err(Error::Invalid(format!(
+                "frame is {}x{}, the stabiliser's {}x{}",
+                frame.width, frame.height, self.width, self.height
+            )));
+        }
+        let grey = self.shrink(&grey_of(frame)?)?;
+        check_grey(&grey)?;
+        let Some(tpl) = self.template.as_ref() else {
+            return Err(Error::Invalid("no reference to stabilise against".into()));
+        };
+        let (small, _, _) = self.estimate_small(tpl, &grey)?;
+        Ok(self.full_size(&small))
+    }
+
+    /// A motion found on the estimation images, for the full-size frames (translation only
+    /// in that mode).
+    fn full_size(&self, small: &Motion) -> Motion {
         let mut motion = small.scaled(1.0 / self.scale);
         if self.mode == StabilizeKind::Translation {
             motion.m[0] = 1.0;
@@ -262,7 +290,7 @@ impl Stabilizer {
             motion.m[3] = 0.0;
             motion.m[4] = 1.0;
         }
-        Ok(Estimate { motion, fit })
+        motion
     }
 
     /// The dense fit's view of the stabiliser.

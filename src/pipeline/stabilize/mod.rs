@@ -92,15 +92,15 @@ pub fn measure_shake(frames: &[crate::image::ColorImage]) -> crate::Result<f64> 
     };
     stab.set_reference(&grey_of(first)?)?;
     let samples = SHAKE_SAMPLES.min(n - 1);
-    let mut moved = Vec::with_capacity(samples);
-    for k in 1..=samples {
-        let f = &frames[k * (n - 1) / samples];
-        let e = stab.estimate(f)?;
-        moved.push(
-            e.motion
-                .max_corner_distance(&Motion::IDENTITY, first.width, first.height),
-        );
-    }
+    // Each sample against the first frame alone: measured in parallel.
+    use rayon::prelude::*;
+    let mut moved = (1..=samples)
+        .into_par_iter()
+        .map(|k| {
+            let m = stab.motion_of(&frames[k * (n - 1) / samples])?;
+            Ok(m.max_corner_distance(&Motion::IDENTITY, first.width, first.height))
+        })
+        .collect::<crate::Result<Vec<f64>>>()?;
     moved.sort_by(f64::total_cmp);
     Ok(moved[moved.len() / 2])
 }
@@ -294,5 +294,42 @@ mod tests {
         assert!(s
             .set_reference(&grey_of(&ColorImage::new(16, 32)).unwrap())
             .is_err());
+    }
+
+    #[test]
+    fn motion_of_finds_what_estimate_finds_and_the_shake_is_the_median_sample() {
+        let (w, h) = (320usize, 200usize);
+        let shifts = [
+            (0.0, 0.0),
+            (3.0, -2.0),
+            (-1.5, 0.5),
+            (6.0, 4.0),
+            (-4.0, -3.0),
+            (0.75, 0.25),
+            (2.0, 2.0),
+            (-2.5, 1.0),
+            (5.0, -5.0),
+        ];
+        let frames: Vec<ColorImage> = shifts
+            .iter()
+            .map(|&(dx, dy)| render(w, h, &Motion::translation(dx, dy), Some((60, 70))))
+            .collect();
+        for mode in [StabilizeKind::Translation, StabilizeKind::Affine] {
+            let mut s = Stabilizer::new(mode, w, h).unwrap().unwrap();
+            s.set_reference(&grey_of(&frames[0]).unwrap()).unwrap();
+            let mut distances = Vec::new();
+            for f in &frames[1..] {
+                let m = s.motion_of(f).unwrap();
+                // `estimate` records the fit; the motion it finds is the same, bit for bit.
+                assert_eq!(s.estimate(f).unwrap().motion.m, m.m, "{mode:?}");
+                distances.push(m.max_corner_distance(&Motion::IDENTITY, w, h));
+            }
+            distances.sort_by(f64::total_cmp);
+            if mode == StabilizeKind::Translation {
+                let shake = measure_shake(&frames).unwrap();
+                assert_eq!(shake, distances[distances.len() / 2]);
+                assert!(shake > 2.0, "{shake}");
+            }
+        }
     }
 }
