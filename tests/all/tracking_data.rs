@@ -34,6 +34,14 @@ fn manifest() -> PathBuf {
 
 /// Tracks `source` with `params`: tracks.txt (as `track` writes it, in `dir`) and the counts.
 fn track(source: &Path, params: &Params, dir: &Path) -> (PathBuf, Counts) {
+    let (text, summary) = tracks_of(source, params);
+    let path = dir.join("tracks.txt");
+    std::fs::write(&path, text).unwrap();
+    (path, summary.counts)
+}
+
+/// The text of tracks.txt as `track` writes it, and the run's summary.
+fn tracks_of(source: &Path, params: &Params) -> (String, trafficscope::analysis::run::RunSummary) {
     let mut lines = String::new();
     let summary =
         trafficscope::analysis::run::run(video::open(source).unwrap(), params, None, |r| {
@@ -41,9 +49,7 @@ fn track(source: &Path, params: &Params, dir: &Path) -> (PathBuf, Counts) {
             Ok(())
         })
         .unwrap();
-    let path = dir.join("tracks.txt");
-    std::fs::write(&path, final_tracks(&lines, &summary.objects)).unwrap();
-    (path, summary.counts)
+    (final_tracks(&lines, &summary.objects), summary)
 }
 
 fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange>) -> eval::Report {
@@ -162,32 +168,16 @@ fn highway_tracks_and_counts_with_the_tuned_tracking() {
 /// fragment from frame 536 was linked to an object hidden in a group from 475 to 742).
 #[test]
 fn groups_and_linked_fragments_write_one_box_per_id_and_frame() {
-    let data = manifest().join("../shared/data/pets2009-s2l1");
-    if !data.exists() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{} is missing on CI",
-            data.display()
-        );
-        eprintln!("skipped: {} is not here", data.display());
+    let Some(data) = crate::common::data::shared_data() else {
         return;
-    }
+    };
+    let data = data.join("pets2009-s2l1");
     let params = Params {
         merge_split: true,
         ..Params::recommended()
     };
     let dir = tempfile::tempdir().unwrap();
-    let mut lines = String::new();
-    let summary = trafficscope::analysis::run::run(
-        video::open(&data.join("vtest.avi")).unwrap(),
-        &params,
-        None,
-        |r| {
-            mot_lines(r, &mut lines);
-            Ok(())
-        },
-    )
-    .unwrap();
+    let (text, summary) = tracks_of(&data.join("vtest.avi"), &params);
     let hidden = summary
         .objects
         .iter()
@@ -198,7 +188,6 @@ fn groups_and_linked_fragments_write_one_box_per_id_and_frame() {
         hidden > 0 && linked > 0,
         "groups {hidden}, linked fragments {linked}"
     );
-    let text = final_tracks(&lines, &summary.objects);
     let mut seen = std::collections::HashSet::new();
     for (n, line) in text.lines().enumerate() {
         let mut f = line.split(',');
