@@ -220,14 +220,19 @@ impl Stabilizer {
     /// alone. Never fails on a hard image: a frame whose motion cannot be found gets the best
     /// guess there is (the identity when nothing fits better), marked unreliable.
     pub fn estimate(&mut self, frame: &ColorImage) -> Result<Estimate> {
+        let grey = self.small_grey(frame)?;
+        self.estimate_grey_small(&grey)
+    }
+
+    /// `frame` (full size, BGR) in grey at the estimation size.
+    fn small_grey(&self, frame: &ColorImage) -> Result<Mat> {
         if frame.width != self.width || frame.height != self.height {
             return Err(Error::Invalid(format!(
                 "frame is {}x{}, the stabiliser's {}x{}",
                 frame.width, frame.height, self.width, self.height
             )));
         }
-        let grey = self.shrink(&grey_of(frame)?)?;
-        self.estimate_grey_small(&grey)
+        self.shrink(&grey_of(frame)?)
     }
 
     /// The estimation size, and the scale from full-size images to it.
@@ -238,14 +243,7 @@ impl Stabilizer {
     /// [`Stabilizer::estimate`] of a grey image already at the estimation size (the motion is
     /// still that of the full-size frame).
     pub fn estimate_grey_small(&mut self, grey: &Mat) -> Result<Estimate> {
-        check_grey(grey)?;
-        if grey.cols() != self.small.width || grey.rows() != self.small.height {
-            return Err(Error::Invalid("grey image size mismatch".into()));
-        }
-        let Some(tpl) = self.template.as_ref() else {
-            return Err(Error::Invalid("no reference to stabilise against".into()));
-        };
-        let (small, mut fit, determined) = self.estimate_small(tpl, grey)?;
+        let (small, mut fit, determined) = self.fit_grey_small(grey)?;
         let typical = self.typical_cost();
         let cost_ok = typical.is_none_or(|t| fit.residual <= COST_FACTOR * t + COST_SLACK);
         fit.reliable = determined && cost_ok && fit.residual.is_finite();
@@ -265,19 +263,21 @@ impl Stabilizer {
     /// without recording its fit (the history that judges the reliability of later fits is left
     /// as it was), so that several frames can be measured at once.
     pub fn motion_of(&self, frame: &ColorImage) -> Result<Motion> {
-        if frame.width != self.width || frame.height != self.height {
-            return Err(Error::Invalid(format!(
-                "frame is {}x{}, the stabiliser's {}x{}",
-                frame.width, frame.height, self.width, self.height
-            )));
+        let (small, _, _) = self.fit_grey_small(&self.small_grey(frame)?)?;
+        Ok(self.full_size(&small))
+    }
+
+    /// [`Stabilizer::estimate_small`] of a grey image at the estimation size, checked, against
+    /// the reference.
+    fn fit_grey_small(&self, grey: &Mat) -> Result<(Motion, MotionFit, bool)> {
+        check_grey(grey)?;
+        if grey.cols() != self.small.width || grey.rows() != self.small.height {
+            return Err(Error::Invalid("grey image size mismatch".into()));
         }
-        let grey = self.shrink(&grey_of(frame)?)?;
-        check_grey(&grey)?;
         let Some(tpl) = self.template.as_ref() else {
             return Err(Error::Invalid("no reference to stabilise against".into()));
         };
-        let (small, _, _) = self.estimate_small(tpl, &grey)?;
-        Ok(self.full_size(&small))
+        self.estimate_small(tpl, grey)
     }
 
     /// A motion found on the estimation images, for the full-size frames (translation only
