@@ -37,7 +37,8 @@ pub fn mot_lines(result: &FrameResult, out: &mut String) {
 /// The lines of [`mot_lines`] over a whole run, once every object's fate is known: the lines
 /// of objects never confirmed are dropped, each line takes its object's final class (its
 /// class at the end of the run, after recognition over time), and the lines of an object
-/// re-identified as an earlier one take that one's id. With the paper's parameters
+/// re-identified as an earlier one take that one's id; the boxes a linked fragment's take
+/// the place of ([`crate::pipeline::tracker::superseded_boxes`]) are dropped. With the paper's parameters
 /// every object is confirmed and keeps its class, and the text is returned unchanged.
 pub fn final_tracks(lines: &str, objects: &[ObjectRecord]) -> String {
     // id → (confirmed, final class, the id written: an alias takes its object's).
@@ -49,9 +50,19 @@ pub fn final_tracks(lines: &str, objects: &[ObjectRecord]) -> String {
             fate.insert(a, (r.confirmed, r.class, r.id));
         }
     }
+    let superseded = crate::pipeline::tracker::superseded_boxes(objects);
     let mut out = String::with_capacity(lines.len());
     for line in lines.lines() {
         let fields: Vec<&str> = line.split(',').collect();
+        if !superseded.is_empty() {
+            let frame = fields.first().and_then(|f| f.parse::<usize>().ok());
+            let id = fields.get(1).and_then(|id| id.parse::<u32>().ok());
+            if let (Some(frame), Some(id)) = (frame, id) {
+                if superseded.contains(&(frame.saturating_sub(1), id)) {
+                    continue;
+                }
+            }
+        }
         let Some((confirmed, class, written_id)) = fields
             .get(1)
             .and_then(|id| id.parse::<u32>().ok())
@@ -145,6 +156,9 @@ pub struct ObjectOut {
 /// `distance` px from the object's last (at most `reach` in that gap), their colours
 /// `colour` apart (Hellinger, 0–1), their median areas a factor `area_ratio` apart, and the
 /// link was `margin` cheaper than the next best either could make (absent: there was none).
+/// `supersedes`, when the fragment started before the object's last detection (`from` ≤
+/// `after`: one person's blob split in two, one half ending soon after): the id whose boxes of
+/// frames `from`–`after` were dropped for the fragment's.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct LinkedOut {
     pub id: u32,
@@ -156,6 +170,8 @@ pub struct LinkedOut {
     pub area_ratio: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supersedes: Option<u32>,
 }
 
 /// One stay of a child in a group in `counts.json` (1-based frames): merged in frame
@@ -231,6 +247,7 @@ impl CountsFile {
                         colour: l.colour,
                         area_ratio: l.area_ratio,
                         margin: l.margin,
+                        supersedes: l.supersedes,
                     })
                     .collect(),
             })

@@ -122,6 +122,12 @@ impl AnalysisStore {
                     .iter()
                     .flat_map(|r| r.aliases.iter().map(|&a| (a, r.id)))
                     .collect();
+                // The boxes a linked fragment's took the place of are not shown or scored.
+                for (f, id) in crate::pipeline::tracker::superseded_boxes(&objects) {
+                    if let Some(r) = self.records.get_mut(f).filter(|r| r.frame_idx == f) {
+                        r.objects.retain(|o| o.id != id);
+                    }
+                }
                 self.totals = counts;
                 // A tentative object is listed from the frame it was confirmed in; once the run
                 // is over its span starts where tracks.txt and counts.json start it: its first

@@ -150,20 +150,38 @@ impl Tracker {
         b: &ObjectRecord,
         max_gap: usize,
     ) -> Option<(f64, FragmentLink)> {
-        if b.first_frame_idx <= a.last_frame_idx || a.class != b.class {
+        if a.class != b.class || b.first_frame_idx <= a.first_frame_idx {
             return None;
         }
-        let gap = b.first_frame_idx - a.last_frame_idx;
+        // Frames both were detected in (the later one born on a split half of the earlier
+        // one's blob, the earlier one ending a frame or two later).
+        let overlap = (a.last_frame_idx + 1).saturating_sub(b.first_frame_idx);
+        if overlap > LINK_MAX_OVERLAP {
+            return None;
+        }
+        let gap = b.first_frame_idx.saturating_sub(a.last_frame_idx);
         if gap > max_gap {
             return None;
         }
         let (ea, eb) = (self.endings.get(&a.id)?, self.endings.get(&b.id)?);
         // Still written (hidden in a group) when the later one starts: not the same object.
-        if b.first_frame_idx <= ea.written_until {
+        if overlap == 0 && b.first_frame_idx <= ea.written_until {
             return None;
         }
-        let seen = a.trajectory.iter().rev().find(|p| p.detected)?;
+        if overlap > 0 && ea.written_until != a.last_frame_idx {
+            return None;
+        }
         let start = b.trajectory.iter().find(|p| p.detected)?;
+        // Where the earlier one was last seen before the later one's start (in an overlap,
+        // in the same frame).
+        let seen = a
+            .trajectory
+            .iter()
+            .rev()
+            .find(|p| p.detected && p.frame_idx <= start.frame_idx)?;
+        if overlap > 0 && seen.frame_idx != start.frame_idx {
+            return None;
+        }
         let moved = dist((seen.x, seen.y), (start.x, start.y));
         // Gone through the frame's edge: whoever enters afterwards is someone else.
         if ea.left {
@@ -185,7 +203,12 @@ impl Tracker {
         // filter's velocity of the moment (thrown by the last blobs of a fragment).
         let speed = pace(a.trajectory.iter().rev())
             .clamp(w / LINK_LEAST_SPEED_FRAMES, w / LINK_MOST_SPEED_FRAMES);
-        let reach = w + LINK_REACH * speed * gap as f64;
+        // Halves of one blob: within one body of each other (the square root of its area).
+        let reach = if overlap > 0 {
+            ea.area.max(eb.area).sqrt()
+        } else {
+            w + LINK_REACH * speed * gap as f64
+        };
         if moved > reach {
             return None;
         }
@@ -201,6 +224,8 @@ impl Tracker {
                 reach: round3(reach),
                 area_ratio: round3(ratio),
                 margin: None,
+                // Set when merged (the id the earlier part's last boxes have then).
+                supersedes: (overlap > 0).then_some(a.id),
             },
         ))
     }
@@ -231,6 +256,10 @@ pub const LINK_LEAST_SPEED_FRAMES: f64 = 30.0;
 pub const LINK_MOST_SPEED_FRAMES: f64 = 15.0;
 /// How many times its speed a fragment can have moved per frame of the gap.
 pub const LINK_REACH: f64 = 1.5;
+/// The most frames a later fragment can have been detected in while the earlier one still
+/// was (a blob split in two, one half ending soon after: on PETS a person passing the lamp
+/// post, 2 frames).
+pub const LINK_MAX_OVERLAP: usize = 3;
 
 fn round3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
@@ -238,7 +267,16 @@ fn round3(v: f64) -> f64 {
 
 /// The earlier fragment `a` takes in the later `b`: `b`'s id (and aliases) become aliases, its
 /// trajectory follows `a`'s (the gap as undetected points on the straight line between).
-fn merge_record(a: &mut ObjectRecord, b: ObjectRecord, link: FragmentLink) {
+fn merge_record(a: &mut ObjectRecord, b: ObjectRecord, mut link: FragmentLink) {
+    if link.supersedes.is_some() {
+        // Overlapping: the earlier part's last boxes give way to the fragment's; they were
+        // written with the id of its last part (the head's, or its last linked fragment's).
+        link.supersedes = Some(a.linked.last().map_or(a.id, |l| l.id));
+        a.trajectory.retain(|p| p.frame_idx < b.first_frame_idx);
+        if let Some(p) = a.trajectory.iter().rev().find(|p| p.detected) {
+            a.last_frame_idx = p.frame_idx;
+        }
+    }
     let (from, to) = (
         a.trajectory.iter().rev().find(|p| p.detected).copied(),
         b.trajectory.first().copied(),

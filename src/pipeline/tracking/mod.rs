@@ -74,7 +74,7 @@ pub mod tracker;
 pub use assignment::assign;
 pub use groups::{MAX_SPLIT_AREA_RATIO, MIN_DETECTIONS_TO_GROUP};
 pub use records::{
-    links_at, Counts, FragmentLink, GroupLink, HiddenObject, ObjectRecord, TrackObservation,
-    TrajectoryPoint,
+    links_at, superseded_boxes, Counts, FragmentLink, GroupLink, HiddenObject, ObjectRecord,
+    TrackObservation, TrajectoryPoint,
 };
 pub use tracker::Tracker;

@@ -163,6 +163,23 @@ pub struct FragmentLink {
     /// How much cheaper the link was than the next best either side could make (`None`:
     /// there was no other).
     pub margin: Option<f64>,
+    /// When the fragment started while the earlier part was still detected (a person's blob
+    /// split in two, by a post or a limb, and the earlier part's half ended a frame or two
+    /// later; `from` ≤ `after`): the id the earlier part was written with, whose boxes in
+    /// frames `from..=after` are not written — the fragment's are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supersedes: Option<u32>,
+}
+
+/// The boxes not written because a linked fragment's take their place (see
+/// [`FragmentLink::supersedes`]): (0-based frame, id the box was observed with).
+pub fn superseded_boxes(objects: &[ObjectRecord]) -> std::collections::HashSet<(usize, u32)> {
+    objects
+        .iter()
+        .flat_map(|r| &r.linked)
+        .filter_map(|l| l.supersedes.map(|id| (l, id)))
+        .flat_map(|(l, id)| (l.from..=l.after).map(move |f| (f, id)))
+        .collect()
 }
 
 impl ObjectRecord {

@@ -135,6 +135,9 @@ impl Tracker {
         colour: f64,
         frame_idx: usize,
     ) -> Option<f64> {
+        if self.left_the_frame(l) {
+            return None;
+        }
         let sd = l.est.covariance[(0, 0)]
             .max(l.est.covariance[(1, 1)])
             .max(0.0)

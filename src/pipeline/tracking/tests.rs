@@ -852,3 +852,122 @@ fn a_person_back_after_re_identification_gave_up_is_linked_once_the_clip_is_over
     assert!(records.iter().all(|r| r.linked.is_empty()));
     assert_eq!(counts.total(), 2);
 }
+
+/// One colour (bin 3) for every blob of a frame.
+fn plain_looks(blobs: &[Blob]) -> Vec<super::appearance::Appearance> {
+    let mut a = super::appearance::Appearance::default();
+    a.hist[3] = 1.0;
+    vec![a; blobs.len()]
+}
+
+#[test]
+fn a_person_gone_through_the_frames_edge_is_not_taken_back_by_one_entering_there() {
+    // A walks right and out through the right edge of a 640×480 frame (its last box touches
+    // it in frame 21); B, dressed alike and of A's size, steps in there 10 frames later, 15 px
+    // lower, walking back left: near where A was last seen, within A's reach, alike in colour
+    // and size — all a re-identification asks — but A left the frame: B is someone else.
+    let a = Mover {
+        to: 22,
+        ..Mover::ped(560.0, 100.0, 3.0, 0.0)
+    };
+    let b = Mover {
+        from: 32,
+        to: 90,
+        ..Mover::ped(622.0, 115.0, -3.0, 0.0)
+    };
+    let p = tuned_tracking();
+    let run = |frame: (usize, usize)| {
+        let mut t = Tracker::new(&p.clone().at_frame_size(frame.0, frame.1));
+        let mut ids = vec![std::collections::BTreeSet::new(); 2];
+        for k in 0..90 {
+            for (i, m) in [a, b].iter().enumerate() {
+                let Some(bx) = m.at(k) else { continue };
+                let blobs = vec![blob(bx.x, bx.y, bx.w, bx.h)];
+                let looks = plain_looks(&blobs);
+                for o in t.step_with(k, &blobs, &looks) {
+                    if o.detected && o.confirmed {
+                        ids[i].insert(o.id);
+                    }
+                }
+            }
+            if a.at(k).is_none() && b.at(k).is_none() {
+                t.step_with(k, &[], &[]);
+            }
+        }
+        let (records, counts) = t.finish();
+        let f: Vec<Vec<u32>> = ids.iter().map(|s| final_ids(&records, s)).collect();
+        (f, counts)
+    };
+    let (ids, counts) = run((640, 480));
+    assert_eq!(ids[0].len(), 1, "{ids:?}");
+    assert_eq!(ids[1].len(), 1, "{ids:?}");
+    assert_ne!(
+        ids[0], ids[1],
+        "an identity lent across the frame's edge: {ids:?}"
+    );
+    assert_eq!(counts.total(), 2);
+    // With no frame to leave (no frame size), the same scene is one person back.
+    let (ids, counts) = run((0, 0));
+    assert_eq!(ids[0], ids[1], "{ids:?}");
+    assert_eq!(counts.total(), 1);
+}
+
+#[test]
+fn a_person_whose_blob_splits_in_two_for_two_frames_stays_one_object_once_the_clip_is_over() {
+    // A walks right; in frames 40 and 41 its blob is cut in two (a post in front of it): a
+    // narrow left half, on which A stays, and a right half, on which a new object starts.
+    // From frame 42 only the right half's object goes on (A's half is gone): the same person,
+    // linked once the clip is over, the new object's boxes taking the place of A's in the
+    // two frames both were detected in — one box per object and frame.
+    let p = tuned_tracking();
+    let mut t = tracker(&p);
+    let mut seen: Vec<(usize, u32, BBox)> = Vec::new();
+    for k in 0..100usize {
+        let x = 100.0 + 3.0 * k as f64;
+        let blobs = match k {
+            0..=39 => vec![blob(x, 100.0, 10.0, 30.0)],
+            40 | 41 => vec![
+                blob(x - 2.0, 100.0, 5.0, 30.0),
+                blob(x + 5.0, 100.0, 10.0, 30.0),
+            ],
+            _ => vec![blob(x + 5.0, 100.0, 10.0, 30.0)],
+        };
+        let looks = plain_looks(&blobs);
+        for o in t.step_with(k, &blobs, &looks) {
+            if o.detected {
+                seen.push((k, o.id, o.bbox));
+            }
+        }
+    }
+    let (records, counts) = t.finish();
+    assert_eq!(counts.total(), 1, "{records:?}");
+    let head = records.iter().find(|r| r.counted()).unwrap();
+    assert_eq!(head.linked.len(), 1, "{head:?}");
+    let link = &head.linked[0];
+    assert_eq!((link.from, link.after), (40, 41), "{link:?}");
+    assert_eq!(link.supersedes, Some(head.id), "{link:?}");
+    assert_eq!(head.last_frame_idx, 99);
+    // What is written: every confirmed object's boxes under its final id, less the superseded.
+    let gone = superseded_boxes(&records);
+    assert_eq!(gone.len(), 2, "{gone:?}");
+    let mut written = std::collections::BTreeMap::new();
+    for &(k, id, b) in &seen {
+        let Some(r) = records
+            .iter()
+            .find(|r| r.id == id || r.aliases.contains(&id))
+        else {
+            continue;
+        };
+        if !r.confirmed || gone.contains(&(k, id)) {
+            continue;
+        }
+        assert!(
+            written.insert((k, r.id), b).is_none(),
+            "frame {k}: two boxes for object {}",
+            r.id
+        );
+    }
+    assert_eq!(written.len(), 100, "one box per frame");
+    // In the split frames the box written is the right half, the one that went on.
+    assert_eq!(written[&(40, head.id)].x, 100.0 + 120.0 + 5.0);
+}
