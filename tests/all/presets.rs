@@ -364,8 +364,8 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     let f = measure(&data, None, out.path());
     let figures = [
         ("PETS MOTA", f.pets_mota, 0.656),
-        ("PETS IDF1", f.pets_idf1, 0.606),
-        ("PETS purity", f.pets_purity, 0.863),
+        ("PETS IDF1", f.pets_idf1, 0.735),
+        ("PETS purity", f.pets_purity, 0.906),
         ("highway MOTA", f.highway_mota, 0.829),
         ("CDnet F", f.cdnet_f, 0.908),
     ];
