@@ -145,11 +145,11 @@ pub const PRESETS: &[Preset] = &[
               aspect ratio of the whole track",
         overrides: &[BEST_SIZES, BEST_DETECTION, BEST_TRACKING],
         scores: Scores {
-            pets_mota: Some(0.658),
+            pets_mota: Some(0.659),
             pets_idf1: Some(0.735),
             highway_mota: Some(0.825),
             cdnet_f: Some(0.913),
-            vtest_counts: Some([0, 0, 23]),
+            vtest_counts: Some([0, 0, 22]),
             highway_counts: Some([10, 0, 0]),
         },
     },

@@ -971,3 +971,25 @@ fn a_person_whose_blob_splits_in_two_for_two_frames_stays_one_object_once_the_cl
     // In the split frames the box written is the right half, the one that went on.
     assert_eq!(written[&(40, head.id)].x, 100.0 + 120.0 + 5.0);
 }
+
+#[test]
+fn slices_of_a_blob_have_its_colours() {
+    use super::appearance::Appearance;
+    use super::tracker::detection_appearances;
+    let look = |bin: usize| {
+        let mut a = Appearance::default();
+        a.hist[bin] = 1.0;
+        a
+    };
+    let blobs = [look(3), look(48)];
+    // Blob 1 cut into three slices: four detections, each with its blob's colours.
+    let sliced = [(0, false), (1, true), (1, true), (1, true)];
+    let got = detection_appearances(&blobs, &sliced, 4);
+    assert_eq!(got, vec![look(3), look(48), look(48), look(48)]);
+    // Nothing cut: one per blob, as given.
+    assert_eq!(detection_appearances(&blobs, &[], 2), blobs.to_vec());
+    // Colours unknown, or not one per blob: none.
+    assert!(detection_appearances(&[], &sliced, 4).is_empty());
+    assert!(detection_appearances(&blobs, &[], 3).is_empty());
+    assert!(detection_appearances(&blobs[..1], &sliced, 4).is_empty());
+}

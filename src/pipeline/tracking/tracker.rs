@@ -157,13 +157,7 @@ impl Tracker {
     ) -> Vec<TrackObservation> {
         let (split, sliced) = self.split_wide(detections);
         let detections: &[Blob] = split.as_deref().unwrap_or(detections);
-        self.appearances.clear();
-        if appearances.len() == sliced.len() {
-            self.appearances
-                .extend(sliced.iter().map(|&(j, _)| appearances[j]));
-        } else if appearances.len() == detections.len() {
-            self.appearances.extend_from_slice(appearances);
-        }
+        self.appearances = detection_appearances(appearances, &sliced, detections.len());
         for t in &mut self.live {
             t.est = self.model.predict(&t.est);
             t.predicted = t.est.position();
@@ -582,6 +576,30 @@ impl Tracker {
             self.note_ending(&t);
         }
         self.finished.push(finish_record(t));
+    }
+}
+
+/// The appearance of each detection from those of the blobs (`appearances`, one per blob, or
+/// none when unknown): with blobs cut into slices (`sliced`: each detection's blob and whether
+/// it is a slice, empty when none was cut), each slice has its blob's. Empty when unknown or
+/// when the counts do not agree. (Before 2026-12-25 any frame with a blob cut into slices had
+/// no colours at all: re-identification there went by place alone and no object's running
+/// histogram learnt from it — on PETS, the frames of the people standing side by side.)
+pub(super) fn detection_appearances(
+    appearances: &[Appearance],
+    sliced: &[(usize, bool)],
+    detections: usize,
+) -> Vec<Appearance> {
+    if !sliced.is_empty() {
+        if sliced.len() == detections && sliced.iter().all(|&(j, _)| j < appearances.len()) {
+            return sliced.iter().map(|&(j, _)| appearances[j]).collect();
+        }
+        return Vec::new();
+    }
+    if appearances.len() == detections {
+        appearances.to_vec()
+    } else {
+        Vec::new()
     }
 }
 
