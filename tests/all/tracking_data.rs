@@ -216,3 +216,77 @@ fn groups_and_linked_fragments_write_one_box_per_id_and_frame() {
         r.clear.mota, r.clear.idf1
     );
 }
+
+/// The default preset on vtest.avi links fragments born on a split half of a person's blob
+/// (`supersedes`); the app's results (its analysis store) and `tracks.txt` then hold the same
+/// boxes, one per object and frame, without the earlier part's boxes of the overlap.
+#[test]
+fn split_blob_links_leave_one_box_per_object_and_frame_in_the_file_and_the_app() {
+    use trafficscope::analysis::{predictions, AnalysisHandle, AnalysisStore, Request};
+    let Some(data) = crate::common::data::shared_data() else {
+        return;
+    };
+    let clip = data.join("pets2009-s2l1/vtest.avi");
+    let params = Params::recommended();
+    let (text, summary) = tracks_of(&clip, &params);
+    let overlaps: Vec<_> = summary
+        .objects
+        .iter()
+        .flat_map(|o| o.linked.iter().map(move |l| (o.id, l)))
+        .filter(|(_, l)| l.supersedes.is_some())
+        .collect();
+    assert!(!overlaps.is_empty(), "no split-blob link on vtest.avi");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tracks.txt");
+    std::fs::write(&path, &text).unwrap();
+    let file = trafficscope::ground_truth::mot::read_predictions(&path).unwrap();
+    let key = |d: &trafficscope::ground_truth::Detection| {
+        // tracks.txt has 2 decimals.
+        let r = |v: f64| (v * 100.0).round() as i64;
+        (
+            d.frame,
+            d.id,
+            r(d.bbox.x),
+            r(d.bbox.y),
+            r(d.bbox.w),
+            r(d.bbox.h),
+        )
+    };
+    let mut seen = std::collections::HashSet::new();
+    for d in &file.detections {
+        assert!(
+            seen.insert((d.frame, d.id)),
+            "frame {}: id {} twice",
+            d.frame,
+            d.id
+        );
+    }
+    // In each overlap the object keeps a box in every frame (the fragment's where it was
+    // detected, the earlier part's where not).
+    for (id, l) in &overlaps {
+        for f in l.from..=l.after {
+            assert!(
+                seen.contains(&(f + 1, *id)),
+                "object {id} has no box in frame {} of its overlap",
+                f + 1
+            );
+        }
+    }
+    let mut store = AnalysisStore::default();
+    AnalysisHandle::start(Request::clip(clip), params, || {})
+        .wait_into(&mut store)
+        .unwrap();
+    let app = predictions(&store);
+    let mut a: Vec<_> = app.detections.iter().map(key).collect();
+    let mut b: Vec<_> = file.detections.iter().map(key).collect();
+    a.sort_unstable();
+    b.sort_unstable();
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "boxes: app {}, tracks.txt {}",
+        a.len(),
+        b.len()
+    );
+    assert!(a == b, "the app's boxes differ from tracks.txt");
+}

@@ -172,14 +172,22 @@ pub struct FragmentLink {
 }
 
 /// The boxes not written because a linked fragment's take their place (see
-/// [`FragmentLink::supersedes`]): (0-based frame, id the box was observed with).
+/// [`FragmentLink::supersedes`]): (0-based frame, id the box was observed with), in the frames
+/// of the overlap the fragment was detected in (where it was not, the earlier part's box stays).
 pub fn superseded_boxes(objects: &[ObjectRecord]) -> std::collections::HashSet<(usize, u32)> {
-    objects
-        .iter()
-        .flat_map(|r| &r.linked)
-        .filter_map(|l| l.supersedes.map(|id| (l, id)))
-        .flat_map(|(l, id)| (l.from..=l.after).map(move |f| (f, id)))
-        .collect()
+    let mut out = std::collections::HashSet::new();
+    for r in objects {
+        for l in &r.linked {
+            let Some(id) = l.supersedes else { continue };
+            out.extend(
+                r.trajectory
+                    .iter()
+                    .filter(|p| p.detected && (l.from..=l.after).contains(&p.frame_idx))
+                    .map(|p| (p.frame_idx, id)),
+            );
+        }
+    }
+    out
 }
 
 impl ObjectRecord {
