@@ -123,10 +123,37 @@ impl AnalysisStore {
                     .flat_map(|r| r.aliases.iter().map(|&a| (a, r.id)))
                     .collect();
                 // The boxes a linked fragment's took the place of are not shown or scored.
-                for (f, id) in crate::pipeline::tracker::superseded_boxes(&objects) {
+                let superseded = crate::pipeline::tracker::superseded_boxes(&objects);
+                for &(f, id) in &superseded {
                     if let Some(r) = self.records.get_mut(f).filter(|r| r.frame_idx == f) {
                         r.objects.retain(|o| o.id != id);
                     }
+                    if let Some(s) = self.objects.get_mut(&id) {
+                        s.path.retain(|p| p.frame_idx != f);
+                    }
+                }
+                // A fragment linked to an earlier object (or a tentative one re-identified as
+                // it) is shown and listed as that object, as tracks.txt writes it.
+                for r in &mut self.records {
+                    for o in &mut r.objects {
+                        if let Some(&head) = self.aliases.get(&o.id) {
+                            o.id = head;
+                        }
+                    }
+                }
+                for (&alias, &head) in &self.aliases {
+                    let Some(part) = self.objects.remove(&alias) else {
+                        continue;
+                    };
+                    let s = self.objects.entry(head).or_insert_with(|| ObjectSummary {
+                        id: head,
+                        path: Vec::new(),
+                        ..part.clone()
+                    });
+                    s.first_frame_idx = s.first_frame_idx.min(part.first_frame_idx);
+                    s.last_frame_idx = s.last_frame_idx.max(part.last_frame_idx);
+                    s.path.extend(part.path);
+                    s.path.sort_by_key(|p| p.frame_idx);
                 }
                 self.totals = counts;
                 // A tentative object is listed from the frame it was confirmed in; once the run

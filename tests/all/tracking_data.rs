@@ -276,6 +276,18 @@ fn split_blob_links_leave_one_box_per_object_and_frame_in_the_file_and_the_app()
     AnalysisHandle::start(Request::clip(clip), params, || {})
         .wait_into(&mut store)
         .unwrap();
+    // The app shows and lists each linked fragment as its object: no box and no row under
+    // an alias, one row per object of counts.json.
+    assert!(store
+        .records
+        .iter()
+        .all(|r| r.objects.iter().all(|o| !store.aliases.contains_key(&o.id))));
+    assert!(store
+        .objects
+        .keys()
+        .all(|id| !store.aliases.contains_key(id)));
+    let confirmed = summary.objects.iter().filter(|o| o.confirmed).count();
+    assert_eq!(store.objects.len(), confirmed, "rows in the objects list");
     let app = predictions(&store);
     let mut a: Vec<_> = app.detections.iter().map(key).collect();
     let mut b: Vec<_> = file.detections.iter().map(key).collect();
