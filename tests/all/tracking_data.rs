@@ -79,7 +79,10 @@ fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange
 /// and 0.503, 24 pedestrians and a car, before a lost object had to be within reach of where it
 /// was last seen to be taken back: on the paper's detection, whose blobs break into pieces,
 /// that costs this configuration 0.021 IDF1 while the default preset gains 0.012 and its
-/// identity purity rises from 0.791 to 0.863.)
+/// identity purity rises from 0.791 to 0.863.) 0.516 and 0.491, 32 pedestrians, a car and a bike
+/// since 2026-12-25: an object gone through the frame's edge is no longer taken back by one
+/// who enters later (the ground truth's ids never come back either), so people who walk out
+/// and in again are counted again.
 const PETS_MOTA_FLOOR: f64 = 0.496;
 const PETS_IDF1_FLOOR: f64 = 0.462;
 
@@ -112,9 +115,9 @@ fn pets_tracks_and_counts_with_the_tuned_tracking() {
     );
     assert!(r.clear.mota >= PETS_MOTA_FLOOR, "MOTA {:.4}", r.clear.mota);
     assert!(r.clear.idf1 >= PETS_IDF1_FLOOR, "IDF1 {:.4}", r.clear.idf1);
-    // 19 people walk through the clip.
+    // 19 people walk through the clip, some of them out and in again.
     assert!(
-        (19..=29).contains(&counts.pedestrian),
+        (19..=34).contains(&counts.pedestrian),
         "pedestrians counted: {counts:?}"
     );
     assert!(counts.car + counts.bike <= 2, "cars and bikes: {counts:?}");
