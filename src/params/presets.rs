@@ -145,8 +145,8 @@ pub const PRESETS: &[Preset] = &[
               aspect ratio of the whole track",
         overrides: &[BEST_SIZES, BEST_DETECTION, BEST_TRACKING],
         scores: Scores {
-            pets_mota: Some(0.659),
-            pets_idf1: Some(0.736),
+            pets_mota: Some(0.661),
+            pets_idf1: Some(0.788),
             highway_mota: Some(0.825),
             cdnet_f: Some(0.913),
             vtest_counts: Some([0, 0, 22]),
@@ -167,8 +167,8 @@ pub const PRESETS: &[Preset] = &[
             &[known("stabilize", 2.0)],
         ],
         scores: Scores {
-            pets_mota: Some(0.659),
-            pets_idf1: Some(0.735),
+            pets_mota: Some(0.660),
+            pets_idf1: Some(0.787),
             highway_mota: Some(0.829),
             cdnet_f: Some(0.907),
             vtest_counts: Some([0, 0, 22]),

@@ -364,8 +364,8 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
     let f = measure(&data, None, out.path());
     let figures = [
         ("PETS MOTA", f.pets_mota, 0.656),
-        ("PETS IDF1", f.pets_idf1, 0.735),
-        ("PETS purity", f.pets_purity, 0.898),
+        ("PETS IDF1", f.pets_idf1, 0.788),
+        ("PETS purity", f.pets_purity, 0.955),
         ("highway MOTA", f.highway_mota, 0.829),
         ("CDnet F", f.cdnet_f, 0.908),
     ];
@@ -376,11 +376,11 @@ fn default_preset_keeps_its_figures_on_the_real_clips() {
             "{name} {got:.4} fell more than 0.02 below {measured}"
         );
     }
-    // Tracks that take over another person on PETS 1–400: 4 (4 of 10 before a lost object had
-    // to be within reach of where it was last seen, 3 of 11 after; 4 since the colours of the
-    // blobs cut into people are known, 2026-12-25 — the same crowd of people 9, 15, 16 and 19
-    // shared out differently, purity 0.906 → 0.898, IDF1 0.735 either way).
-    assert!(f.pets_mixed <= 4, "{} mixed objects on PETS", f.pets_mixed);
+    // Tracks that take over another person on PETS 1–400: 2 of 10 (4 of 10 before a lost object
+    // had to be within reach of where it was last seen, 3 of 11 after; 2 since, 2026-12-25, no
+    // object goes through the frame's edge and back, the colours of the blobs cut into people are
+    // known and a person does not take a detection dressed otherwise).
+    assert!(f.pets_mixed <= 2, "{} mixed objects on PETS", f.pets_mixed);
     // The bundled highway clip has only cars: no pedestrian or bike counted there.
     let [_, bike, ped] = f.highway_counts;
     assert_eq!((bike, ped), (0, 0), "bikes and pedestrians on the highway");

@@ -82,7 +82,8 @@ fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange
 /// identity purity rises from 0.791 to 0.863.) 0.516 and 0.491, 32 pedestrians, a car and a bike
 /// since 2026-12-25: an object gone through the frame's edge is no longer taken back by one
 /// who enters later (the ground truth's ids never come back either), so people who walk out
-/// and in again are counted again.
+/// and in again are counted again; 0.523 and 0.488, 31 pedestrians, a car and two bikes with
+/// the colour gate of the association.
 const PETS_MOTA_FLOOR: f64 = 0.496;
 const PETS_IDF1_FLOOR: f64 = 0.462;
 
@@ -120,7 +121,9 @@ fn pets_tracks_and_counts_with_the_tuned_tracking() {
         (19..=34).contains(&counts.pedestrian),
         "pedestrians counted: {counts:?}"
     );
-    assert!(counts.car + counts.bike <= 2, "cars and bikes: {counts:?}");
+    // 0 cars and bikes measured, then 1 and 1, then (2026-12-25, a person not taking a
+    // detection dressed otherwise: an object coasts and a new one starts) 1 and 2.
+    assert!(counts.car + counts.bike <= 3, "cars and bikes: {counts:?}");
     // The paper's tracking on the same detection counts several times more.
     let paper = Params {
         c: 2.5,

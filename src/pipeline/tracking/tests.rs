@@ -993,3 +993,28 @@ fn slices_of_a_blob_have_its_colours() {
     assert!(detection_appearances(&blobs, &[], 3).is_empty());
     assert!(detection_appearances(&blobs[..1], &sliced, 4).is_empty());
 }
+
+#[test]
+fn a_person_hidden_is_not_continued_by_someone_dressed_otherwise_who_steps_out_there() {
+    // A (red) walks right and is hidden from frame 30 on (behind a post); in that frame B
+    // steps out 5 px beyond where A would be, walking on as A did: by place and motion alone
+    // A's object takes B on. Dressed otherwise (blue), B is someone else: A's object coasts
+    // and ends, B gets an object of its own. Dressed alike, B is taken for A.
+    let a = Mover {
+        to: 30,
+        ..Mover::ped(100.0, 100.0, 3.0, 0.0)
+    };
+    let b = Mover {
+        from: 30,
+        to: 90,
+        ..Mover::ped(195.0, 100.0, 3.0, 0.0)
+    };
+    let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 48], 90);
+    assert_eq!(ids[0].len(), 1, "A: {ids:?}");
+    assert_eq!(ids[1].len(), 1, "B: {ids:?}");
+    assert!(ids[0].is_disjoint(&ids[1]), "A's identity lent to B: {ids:?}");
+    assert_eq!(counts.total(), 2);
+    let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 3], 90);
+    assert_eq!(ids[0], ids[1], "{ids:?}");
+    assert_eq!(counts.total(), 1);
+}

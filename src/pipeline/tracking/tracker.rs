@@ -275,6 +275,9 @@ impl Tracker {
         let paper = iou_weight == 0.0 && gate_iou == 0.0;
         let pairs = assign(rows.len(), cols.len(), |r, c| {
             let t = &self.live[rows[r]];
+            if !self.colours_agree(t, cols[c]) {
+                return None;
+            }
             let p = t.predicted;
             let det = &detections[cols[c]];
             let d = det.bbox.center();
@@ -293,6 +296,26 @@ impl Tracker {
             self.observe_appearance(i, j);
             detected_ids.push(self.live[i].id());
         }
+    }
+
+    /// Whether confirmed pedestrian `t` may take detection `j` by their colours (with
+    /// `reid_frames`, colours known on both sides): no farther apart than a linked fragment
+    /// may be ([`super::fragments::LINK_MAX_COLOUR`]). A person does not turn into someone
+    /// dressed otherwise from one frame to the next; without this, on PETS, a passer-by took
+    /// over the track of one of two people standing together (see docs/figures.md,
+    /// "Identities"). Cars are left out: seen far apart in time (every 4th frame of the NGSIM
+    /// freeway) their colours change with the light across the road.
+    fn colours_agree(&self, t: &Track, j: usize) -> bool {
+        if self.params.reid_frames == 0
+            || !t.confirmed
+            || t.record.class != Class::Pedestrian
+            || t.appearance.is_empty()
+        {
+            return true;
+        }
+        self.appearances.get(j).is_none_or(|a| {
+            a.is_empty() || t.appearance.distance(a) <= super::fragments::LINK_MAX_COLOUR
+        })
     }
 
     /// Objects not detected coast on their prediction; every visible object's observation.
