@@ -1012,7 +1012,10 @@ fn a_person_hidden_is_not_continued_by_someone_dressed_otherwise_who_steps_out_t
     let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 48], 90);
     assert_eq!(ids[0].len(), 1, "A: {ids:?}");
     assert_eq!(ids[1].len(), 1, "B: {ids:?}");
-    assert!(ids[0].is_disjoint(&ids[1]), "A's identity lent to B: {ids:?}");
+    assert!(
+        ids[0].is_disjoint(&ids[1]),
+        "A's identity lent to B: {ids:?}"
+    );
     assert_eq!(counts.total(), 2);
     let (ids, counts) = run_coloured(&tuned_tracking(), &[a, b], &[3, 3], 90);
     assert_eq!(ids[0], ids[1], "{ids:?}");
