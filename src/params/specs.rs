@@ -55,7 +55,7 @@ pub const SPECS: &[ParamSpec] = &[
     ParamSpec { key: "reid_frames", stage: Tracking, kind: Int, min: 0.0, max: 100_000.0, unit: "frames", paper: Some(0.0),
         doc: "a lost object can be re-identified this many frames after its deletion (0 = off)" },
     ParamSpec { key: "reid_max_distance", stage: Tracking, kind: Float, min: 0.0, max: 1.0, unit: "", paper: None,
-        doc: "largest colour-histogram distance for a re-identification" },
+        doc: "largest colour-histogram distance for a re-identification, and between a pedestrian and a detection it takes" },
     ParamSpec { key: "split_wide_after", stage: Tracking, kind: Int, min: 0.0, max: 1_000_000.0, unit: "boxes", paper: Some(0.0),
         doc: "cut blobs of people side by side into people after learning a person's size from this many boxes (0 = off)" },
     ParamSpec { key: "background_model", stage: Background, kind: Choice(BACKGROUND_MODELS), min: 0.0, max: 2.0, unit: "", paper: Some(0.0),

@@ -299,8 +299,9 @@ impl Tracker {
     }
 
     /// Whether confirmed pedestrian `t` may take detection `j` by their colours (with
-    /// `reid_frames`, colours known on both sides): no farther apart than a linked fragment
-    /// may be ([`super::fragments::LINK_MAX_COLOUR`]). A person does not turn into someone
+    /// `reid_frames`, colours known on both sides): no farther apart than a re-identification
+    /// allows (`reid_max_distance`; its default, 0.35, is as far as a linked fragment may be,
+    /// [`super::fragments::LINK_MAX_COLOUR`]; 1 accepts any colours). A person does not turn into someone
     /// dressed otherwise from one frame to the next; without this, on PETS, a passer-by took
     /// over the track of one of two people standing together (see docs/figures.md,
     /// "Identities"). Cars are left out: seen far apart in time (every 4th frame of the NGSIM
@@ -314,7 +315,7 @@ impl Tracker {
             return true;
         }
         self.appearances.get(j).is_none_or(|a| {
-            a.is_empty() || t.appearance.distance(a) <= super::fragments::LINK_MAX_COLOUR
+            a.is_empty() || t.appearance.distance(a) <= self.params.reid_max_distance
         })
     }
 
