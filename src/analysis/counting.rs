@@ -707,6 +707,8 @@ mod tests {
                 confirmed: true,
                 aliases: vec![],
                 linked: vec![],
+                same_blob_as: None,
+                blob_mates: vec![],
             };
         let objects = vec![
             // Crosses during a gap: the predicted point is ignored, counted at frame 3.

@@ -149,6 +149,11 @@ pub struct ObjectOut {
     /// and its lines in tracks.txt carry this id.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub linked: Vec<LinkedOut>,
+    /// The object this one is counted as (then `counted` is false): the two were only ever
+    /// slices of one blob cut as wide enough for two people, born together and never detected
+    /// apart (left out otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub same_blob_as: Option<u32>,
 }
 
 /// A fragment linked to an object in `counts.json` (1-based frames): the object was last
@@ -235,6 +240,7 @@ impl CountsFile {
                     })
                     .collect(),
                 counted: (!params.paper_tracking()).then(|| r.counted()),
+                same_blob_as: r.same_blob_as,
                 linked: r
                     .linked
                     .iter()

@@ -140,6 +140,16 @@ pub struct ObjectRecord {
     /// among its aliases.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub linked: Vec<FragmentLink>,
+    /// The object this one is counted as, when the two were only ever slices of one blob
+    /// (cut by `split_wide_after`: born in one frame from one blob, and in every frame after
+    /// either both slices of one blob or both undetected, to the end): one thing judged wide
+    /// enough for two, never seen apart — a person with the open boot of a car, not two people.
+    /// Not counted itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub same_blob_as: Option<u32>,
+    /// While tracking: the objects born with it from slices of its blob and never seen apart.
+    #[serde(skip)]
+    pub(crate) blob_mates: Vec<u32>,
 }
 
 /// A later fragment linked to an earlier object once the clip was over, and why: the gap,
@@ -191,9 +201,10 @@ pub fn superseded_boxes(objects: &[ObjectRecord]) -> std::collections::HashSet<(
 }
 
 impl ObjectRecord {
-    /// Whether the object is counted: confirmed, and not a group.
+    /// Whether the object is counted: confirmed, not a group, and not counted as another
+    /// ([`ObjectRecord::same_blob_as`]).
     pub fn counted(&self) -> bool {
-        self.confirmed && !self.is_group
+        self.confirmed && !self.is_group && self.same_blob_as.is_none()
     }
 
     /// A group's children in frame `frame_idx` (0-based), from its links.

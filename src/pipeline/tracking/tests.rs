@@ -1021,3 +1021,54 @@ fn a_person_hidden_is_not_continued_by_someone_dressed_otherwise_who_steps_out_t
     assert_eq!(ids[0], ids[1], "{ids:?}");
     assert_eq!(counts.total(), 1);
 }
+
+#[test]
+fn one_wide_thing_cut_in_two_and_never_apart_is_counted_once_two_who_part_twice() {
+    // P walks alone and teaches the tracker a person's size (10 × 30). From frame 40, W, a
+    // box twice a person's width (a person by an open car boot), is cut into two slices that
+    // are born together and never detected apart: counted once. A and B, two people side by
+    // side in frame 40, are cut the same way but part from the next frame on: counted twice.
+    let p = Params {
+        split_wide_after: 20,
+        ..tuned_tracking()
+    };
+    let walker = Mover::ped(20.0, 100.0, 2.0, 0.0);
+    let wide = Mover {
+        w: 20.0,
+        from: 40,
+        to: 80,
+        ..Mover::ped(400.0, 100.0, 0.2, 0.0)
+    };
+    let (_, records, counts) = run_coloured_records(&p, &[walker, wide], &[3, 48], 80);
+    assert_eq!(counts.pedestrian, 2, "{records:#?}");
+    let slices: Vec<&ObjectRecord> = records
+        .iter()
+        .filter(|r| r.confirmed && r.first_frame_idx == 40)
+        .collect();
+    assert_eq!(slices.len(), 2, "W is cut in two: {records:#?}");
+    assert_eq!(slices[0].same_blob_as, None);
+    assert_eq!(slices[1].same_blob_as, Some(slices[0].id));
+    assert!(slices[0].counted() && !slices[1].counted());
+
+    let a = Mover {
+        from: 40,
+        to: 80,
+        ..Mover::ped(400.0, 100.0, 0.0, 0.0)
+    };
+    let b = Mover {
+        from: 40,
+        to: 80,
+        ..Mover::ped(410.0, 100.0, 0.5, 0.0)
+    };
+    let (_, records, counts) = run_coloured_records(&p, &[walker, a, b], &[3, 48, 12], 80);
+    assert_eq!(counts.pedestrian, 3, "{records:#?}");
+    assert!(records.iter().all(|r| r.same_blob_as.is_none()));
+    assert_eq!(
+        records
+            .iter()
+            .filter(|r| r.confirmed && r.first_frame_idx == 40)
+            .count(),
+        2,
+        "A and B are cut apart in their first frame: {records:#?}"
+    );
+}
