@@ -147,10 +147,10 @@ pub const PRESETS: &[Preset] = &[
         scores: Scores {
             pets_mota: Some(0.661),
             pets_idf1: Some(0.788),
-            highway_mota: Some(0.825),
-            cdnet_f: Some(0.913),
+            highway_mota: Some(0.930),
+            cdnet_f: Some(0.974),
             vtest_counts: Some([0, 0, 21]),
-            highway_counts: Some([10, 0, 0]),
+            highway_counts: Some([9, 0, 0]),
         },
     },
     Preset {
@@ -169,10 +169,10 @@ pub const PRESETS: &[Preset] = &[
         scores: Scores {
             pets_mota: Some(0.660),
             pets_idf1: Some(0.787),
-            highway_mota: Some(0.829),
-            cdnet_f: Some(0.907),
+            highway_mota: Some(0.925),
+            cdnet_f: Some(0.969),
             vtest_counts: Some([0, 0, 21]),
-            highway_counts: Some([11, 0, 0]),
+            highway_counts: Some([10, 0, 0]),
         },
     },
     Preset {

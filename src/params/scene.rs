@@ -13,6 +13,15 @@ pub const SPEED_REACH: f64 = 2.5;
 /// Frames an object takes to move its own length at or above which the time constants are
 /// kept as given.
 pub const REFERENCE_FRAMES_PER_LENGTH: f64 = 6.0;
+/// `absorb_frames` is raised to the frames an object takes to move its own length (a pixel
+/// inside a moving object stays foreground about that long; absorbed sooner, slow objects are
+/// eaten from the inside and break up), at most this many times the value given (a ghost, an
+/// object gone from where the background was learnt, still clears). On the CDnet highway
+/// (cars 29 px long moving 0.8 px per frame in the initialisation frames: 37 frames per
+/// length) it took MOTA over frames 470–1700 from 0.825 to 0.925 and the mask's F-measure
+/// over 470–700 from 0.913 to 0.974; PETS (14 frames per length) and the NGSIM freeway (1) keep
+/// the paper's 15.
+pub const ABSORB_MOST: f64 = 4.0;
 /// The closing radius is at most the median blob length over this (a larger element joins
 /// objects side by side), the opening radius at most the length over [`OPEN_PER_LENGTH`],
 /// rounded down: objects under twice that long are not opened (their masks are thin and
@@ -380,6 +389,22 @@ impl SceneMeasure {
                 q.split_wide_after = split;
             }
         }
+        if let (Some(length), Some(speed)) = (self.median_length, self.median_speed) {
+            let per_length = length / speed.max(0.25);
+            let most = (ABSORB_MOST * f64::from(q.absorb_frames)).round();
+            let absorb = (per_length.ceil()).min(most) as u32;
+            if absorb > q.absorb_frames {
+                change(
+                    "absorb_frames",
+                    f64::from(q.absorb_frames),
+                    f64::from(absorb),
+                    format!(
+                        "objects move their length ({length:.0} px) in {per_length:.1} frames: a pixel they cover stays foreground that long"
+                    ),
+                );
+                q.absorb_frames = absorb;
+            }
+        }
         if q.shadows {
             if let Some(why) = self.shadows_off() {
                 change("shadows", 1.0, 0.0, why);
@@ -425,10 +450,30 @@ mod tests {
     #[test]
     fn a_scene_like_the_tuned_ones_keeps_the_values() {
         let p = Params::recommended().at_frame_size(640, 480);
-        // People of 2000 px², 80 px tall, walking 3 px a frame; few dark blobs.
-        let (q, a) = measure(2000.0, 80.0, 3.0, 0.05).adapt(&p);
+        // People of 2000 px², 80 px tall, walking 6 px a frame (PETS measures 89 px and 6.3);
+        // few dark blobs.
+        let (q, a) = measure(2000.0, 80.0, 6.0, 0.05).adapt(&p);
         assert_eq!(q, p);
-        assert!(a.changes.is_empty());
+        assert!(a.changes.is_empty(), "{:?}", a.changes);
+    }
+
+    #[test]
+    fn slow_objects_are_not_absorbed_while_they_cover_a_pixel() {
+        let p = Params::recommended().at_frame_size(320, 240);
+        assert_eq!(p.absorb_frames, 15);
+        // The CDnet highway's cars: 29 px long, 0.8 px a frame: 36.25 frames per length.
+        let (q, a) = measure(510.0, 29.0, 0.8, 0.0).adapt(&p);
+        assert_eq!(q.absorb_frames, 37);
+        assert!(a
+            .changes
+            .iter()
+            .any(|c| c.key == "absorb_frames" && c.to == 37.0));
+        // Objects that move their length in fewer frames than given: kept.
+        let (q, _) = measure(510.0, 29.0, 2.5, 0.0).adapt(&p);
+        assert_eq!(q.absorb_frames, 15);
+        // Hardly moving: at most four times the value given.
+        let (q, _) = measure(510.0, 29.0, 0.1, 0.0).adapt(&p);
+        assert_eq!(q.absorb_frames, 60);
     }
 
     #[test]
@@ -473,7 +518,7 @@ mod tests {
         assert!(p.shadows);
         let at = |clipped: f64| SceneMeasure {
             clipped_share: Some(clipped),
-            ..measure(2000.0, 80.0, 3.0, 0.05)
+            ..measure(2000.0, 80.0, 6.0, 0.05)
         };
         // PETS: 1.5 % of its background clipped, suppression kept.
         let (q, a) = at(0.015).adapt(&p);
@@ -491,7 +536,7 @@ mod tests {
         let lit = |noise: f64, contrast: f64| SceneMeasure {
             median_noise: Some(noise),
             median_contrast: Some(contrast),
-            ..measure(2000.0, 80.0, 3.0, 0.05)
+            ..measure(2000.0, 80.0, 6.0, 0.05)
         };
         // PETS's exposure: √(1.6 × 153) = 15.6, kept.
         let (q, a) = lit(1.6, 153.0).adapt(&p);
@@ -510,7 +555,7 @@ mod tests {
         let (q, _) = lit(0.1, 40.0).adapt(&p);
         assert!((q.min_std - LEAST_FLOOR_SHARE * p.min_std).abs() < 1e-9);
         // Not measured: kept.
-        assert_eq!(measure(2000.0, 80.0, 3.0, 0.05).adapt(&p).0, p);
+        assert_eq!(measure(2000.0, 80.0, 6.0, 0.05).adapt(&p).0, p);
     }
 
     #[test]
@@ -538,7 +583,7 @@ mod tests {
             median_noise: Some(noise),
             median_contrast: Some(contrast),
             median_brightness: Some(grey),
-            ..measure(2000.0, 80.0, 3.0, 0.05)
+            ..measure(2000.0, 80.0, 6.0, 0.05)
         };
         // A well lit scene: kept.
         assert_eq!(at(1.6, 153.0, BRIGHTNESS_REFERENCE).adapt(&p).0, p);
@@ -559,7 +604,7 @@ mod tests {
         // The brightness alone (no blobs to measure the contrast on) still tells.
         let only = SceneMeasure {
             median_brightness: Some(0.5 * BRIGHTNESS_REFERENCE),
-            ..measure(2000.0, 80.0, 3.0, 0.05)
+            ..measure(2000.0, 80.0, 6.0, 0.05)
         };
         assert!((only.adapt(&p).0.min_std - p.min_std * 0.5).abs() < 1e-9);
     }

@@ -18,14 +18,18 @@
 //!    (the model's median std) and the objects' contrast (the median largest channel
 //!    difference of their pixels from the background). Medians of sizes are weighted by area
 //!    (the objects that make the foreground, not the specks of noise that are most blobs).
-//! 2. **Adapt** ([`SceneMeasure::adapt`], in [`crate::params::scene`]), each rule only ever relaxing a value, so a scene like
-//!    the two the defaults were tuned on keeps them:
+//! 2. **Adapt** ([`SceneMeasure::adapt`], in [`crate::params::scene`]), each rule only ever
+//!    relaxing a value, so a scene like the two the defaults were tuned on keeps them (but
+//!    for `absorb_frames` on the highway, whose slow cars the paper's 15 frames ate):
 //!    - `min_area` at most [`AREA_SHARE`] of the median blob area;
 //!    - `search_window` at least [`SPEED_REACH`] times the median speed;
 //!    - the time constants (`confirm_hits`, `confirm_window`, `max_missed`, `reid_frames`,
 //!      `split_wide_after`) in units of the frames an object takes to move its own length
 //!      (`length / speed`): below [`REFERENCE_FRAMES_PER_LENGTH`] they shrink in proportion
 //!      (an object in view for a dozen frames can not be asked for 8 detections in 12);
+//!    - `absorb_frames` at least those frames (a pixel inside a moving object stays
+//!      foreground that long; absorbed sooner, a slow object is eaten from the inside), at most
+//!      [`ABSORB_MOST`] times the value given;
 //!    - `min_std` in proportion to the light the scene gets: the lower of its exposure
 //!      (√(noise × the objects' contrast)) over [`EXPOSURE_REFERENCE`] and its background's
 //!      median grey over [`BRIGHTNESS_REFERENCE`], never below [`LEAST_FLOOR_SHARE`] of it
