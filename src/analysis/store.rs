@@ -30,6 +30,9 @@ pub struct ObjectSummary {
     pub first_frame_idx: usize,
     pub last_frame_idx: usize,
     pub path: Vec<PathPoint>,
+    /// Once the run is over: the object it is counted as, when the two were only ever slices
+    /// of one blob ([`crate::pipeline::ObjectRecord::same_blob_as`]).
+    pub counted_as: Option<u32>,
 }
 
 impl ObjectSummary {
@@ -162,9 +165,10 @@ impl AnalysisStore {
                 for o in &objects {
                     if let Some(s) = self.objects.get_mut(&o.id) {
                         s.first_frame_idx = s.first_frame_idx.min(o.first_frame_idx);
+                        s.counted_as = o.same_blob_as;
                     }
                 }
-                let counted = objects.iter().filter(|o| o.confirmed && !o.is_group);
+                let counted = objects.iter().filter(|o| o.counted());
                 self.recount_so_far(counted.map(|o| (o.first_frame_idx, o.class)));
                 self.finished = true;
                 self.seconds = seconds;
@@ -260,6 +264,7 @@ impl AnalysisStore {
                     first_frame_idx: k,
                     last_frame_idx: k,
                     path: Vec::new(),
+                    counted_as: None,
                 }
             });
             entry.class = o.class;

@@ -436,6 +436,15 @@ fn selection_ui(clip: &Clip, ui: &mut egui::Ui, id: u32, k: usize) {
         ui.label("last frame");
         ui.label((summary.last_frame_idx + 1).to_string());
         ui.end_row();
+        if let Some(head) = summary.counted_as {
+            ui.label("counted");
+            ui.label(format!("as #{head} (one blob)")).on_hover_text(
+                "Born in one frame from slices of one blob cut as wide enough for two, \
+                     and never detected apart: one thing (a person by an open car boot), \
+                     counted once",
+            );
+            ui.end_row();
+        }
         match obs {
             Some(o) => {
                 ui.label("area");
@@ -541,11 +550,14 @@ fn objects_ui(
                 } else {
                     o.class.to_string()
                 };
-                let text = format!(
+                let mut text = format!(
                     "#{id} {kind}  frames {}–{}",
                     o.first_frame_idx + 1,
                     o.last_frame_idx + 1
                 );
+                if let Some(head) = o.counted_as {
+                    text.push_str(&format!("  (counted as #{head})"));
+                }
                 let selected = clip.selected == Some(*id);
                 if ui
                     .selectable_label(

@@ -308,3 +308,47 @@ fn split_blob_links_leave_one_box_per_object_and_frame_in_the_file_and_the_app()
     );
     assert!(a == b, "the app's boxes differ from tracks.txt");
 }
+
+/// On vtest.avi the default counts the man at the parked car's open boot (frames 746–765) once:
+/// his blob, twice a person's width there, is cut into two slices that are never seen apart.
+/// `counts.json`'s objects, the totals and the app's objects list and running count agree.
+#[test]
+fn slices_never_apart_are_one_object_in_the_counts_and_the_app() {
+    use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
+    let Some(data) = crate::common::data::shared_data() else {
+        return;
+    };
+    let clip = data.join("pets2009-s2l1/vtest.avi");
+    let params = Params::recommended();
+    let (_, summary) = tracks_of(&clip, &params);
+    let one: Vec<_> = summary
+        .objects
+        .iter()
+        .filter_map(|o| o.same_blob_as.map(|h| (o.id, h)))
+        .collect();
+    assert_eq!(one.len(), 1, "{one:?}");
+    let (id, head) = one[0];
+    let o = summary.objects.iter().find(|o| o.id == id).unwrap();
+    let h = summary.objects.iter().find(|o| o.id == head).unwrap();
+    assert!(!o.counted() && h.counted());
+    assert_eq!(
+        (o.first_frame_idx, o.last_frame_idx),
+        (h.first_frame_idx, h.last_frame_idx),
+        "born and ended together"
+    );
+    assert!(o.first_frame_idx > 700, "the man at the car: {o:?}");
+    let counted = summary.objects.iter().filter(|o| o.counted()).count() as u32;
+    assert_eq!(counted, summary.counts.total());
+    let mut store = AnalysisStore::default();
+    AnalysisHandle::start(Request::clip(clip), params, || {})
+        .wait_into(&mut store)
+        .unwrap();
+    assert_eq!(store.objects[&id].counted_as, Some(head));
+    assert_eq!(store.objects[&head].counted_as, None);
+    let last = store.frame_counts.last().unwrap().cumulative;
+    assert_eq!(
+        last,
+        [store.totals.car, store.totals.bike, store.totals.pedestrian],
+        "the running count ends at the totals"
+    );
+}
