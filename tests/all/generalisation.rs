@@ -193,22 +193,23 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             &highway,
             hw_window,
             "half-size",
-            0.763,
-            0.871,
+            0.917,
+            0.957,
         ),
         // Half the light, JPEG 20 and half the size: cars of 10×6 px whose masks are thin and
         // broken. 0.022 / 0.415 (below the paper's MOTA 0.169) when they were opened with a
         // 3×3 element: it cut each far car down to its lower part; objects under 56 px long
         // are no longer opened. 0.211 / 0.554 before the shadow-like pixels inside what
-        // remains of an object were given back to it.
+        // remains of an object were given back to it. 0.294 / 0.601 before `absorb_frames`
+        // followed the frames a car takes to move its own length (15 → 49 here).
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
             "darker-jpeg-20-half-size",
-            0.294,
-            0.601,
+            0.700,
+            0.848,
         ),
         // Beyond the suite, never tuned on: every 4th frame at half the light. 0.777 / 0.882
         // (below the paper's 0.804) when the floor followed the exposure alone: over 400
@@ -234,33 +235,35 @@ fn variants_of_the_real_clips_hold_against_the_paper() {
             &highway,
             hw_window,
             "2:0.75:0.7:0:30",
-            0.655,
-            0.827,
+            0.677,
+            0.837,
         ),
         // Half the light: the std floor follows the scene's exposure (0.364 / 0.671 with a
         // floor of 20 grey levels, below the paper's 0.693 / 0.820; 0.829 / 0.908 when it
-        // followed the background's brightness).
+        // followed the background's brightness; 0.831 / 0.909 before `absorb_frames` followed
+        // the scene).
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
             "darker",
-            0.831,
-            0.909,
+            0.925,
+            0.961,
         ),
         // 1.6 times the light, a quarter of the road burnt white: 0.134 / 0.531 when shadows
         // were judged over the clipped background too (grey cars on a white road look like
         // shadows), 0.327 / 0.643 when only the pixels over it were not; with suppression off
-        // for an over-exposed scene 0.454 / 0.709. The MOG2 + SORT peer scores 0.364 / 0.588.
+        // for an over-exposed scene 0.454 / 0.709, and 0.888 / 0.942 once `absorb_frames`
+        // followed the scene. The MOG2 + SORT peer scores 0.364 / 0.588.
         (
             "highway",
             d.join("cdnet-highway/input"),
             &highway,
             hw_window,
             "brighter",
-            0.454,
-            0.709,
+            0.888,
+            0.942,
         ),
         // The NGSIM freeway at half the light (boxes without identities: F1 only). 0.600 when
         // the floor was lowered once from the contrast measured at the full floor (11.6 grey
