@@ -55,12 +55,14 @@
 //! # Layout
 //!
 //! [`records`] the values a run produces (observations, records, links, counts);
-//! [`tracker`] the [`Tracker`] and its frame step; [`groups`] merges and splits;
+//! [`tracker`] the [`Tracker`] and its frame step; [`groups`] merges and splits; `blob_mates`
+//! slices of one blob never seen apart, counted once;
 //! [`assignment`] the optimal assignment and distances; [`kalman`] the filter.
 
 pub mod appearance;
 pub mod assignment;
 mod axes;
+mod blob_mates;
 pub mod fragments;
 mod groups;
 pub mod kalman;

@@ -10,7 +10,6 @@ use crate::class::Class;
 use crate::params::Resolved;
 use crate::pipeline::blobs::{BBox, Blob};
 use crate::pipeline::classify::{classify, classify_over_time, Shape};
-use std::collections::HashMap;
 
 #[derive(Debug, Clone)]
 pub(super) struct Track {
@@ -245,92 +244,6 @@ impl Tracker {
             return (None, Vec::new());
         }
         (Some(out), from)
-    }
-
-    /// Objects born in this frame from slices of one blob (`born`: id and blob) become blob
-    /// mates; mates stay so while, in every frame, both are slices of one blob or neither is
-    /// detected ([`ObjectRecord::same_blob_as`]).
-    fn follow_blob_mates(
-        &mut self,
-        detections: &[Blob],
-        sliced: &[(usize, bool)],
-        born: &[(u32, usize)],
-    ) {
-        for &(id, blob) in born {
-            let mates: Vec<u32> = born
-                .iter()
-                .filter(|&&(o, b)| b == blob && o != id)
-                .map(|&(o, _)| o)
-                .collect();
-            if let Some(t) = self.live.iter_mut().find(|t| t.record.id == id) {
-                t.record.blob_mates = mates;
-            }
-        }
-        if self.live.iter().all(|t| t.record.blob_mates.is_empty()) {
-            return;
-        }
-        // Where each live object is this frame: not detected (None), detected whole
-        // (Some(None)) or a slice of blob b (Some(Some(b))).
-        let piece = |t: &Track| -> Option<Option<usize>> {
-            if t.missed > 0 {
-                return None;
-            }
-            let j = detections.iter().position(|d| d.bbox == t.bbox);
-            Some(j.and_then(|j| sliced.get(j)).filter(|s| s.1).map(|s| s.0))
-        };
-        let pieces: HashMap<u32, Option<Option<usize>>> =
-            self.live.iter().map(|t| (t.record.id, piece(t))).collect();
-        let mut apart: Vec<(u32, u32)> = Vec::new();
-        for t in self.live.iter().filter(|t| !t.record.blob_mates.is_empty()) {
-            let mine = pieces[&t.record.id];
-            for &m in &t.record.blob_mates {
-                let theirs = pieces.get(&m).copied().flatten();
-                let together = match (mine, theirs) {
-                    (None, None) => true,
-                    (Some(Some(a)), Some(Some(b))) => a == b,
-                    _ => false,
-                };
-                if !together {
-                    apart.push((t.record.id, m));
-                }
-            }
-        }
-        for (a, b) in apart {
-            for t in self.live.iter_mut() {
-                if t.record.id == a {
-                    t.record.blob_mates.retain(|&m| m != b);
-                } else if t.record.id == b {
-                    t.record.blob_mates.retain(|&m| m != a);
-                }
-            }
-        }
-    }
-
-    /// Once the clip is over: of objects that were blob mates to the end, each counts as the
-    /// first of them ([`ObjectRecord::same_blob_as`]).
-    fn count_blob_mates_once(&mut self) {
-        let finished: HashMap<u32, Vec<u32>> = self
-            .finished
-            .iter()
-            .filter(|r| r.counted())
-            .map(|r| (r.id, r.blob_mates.clone()))
-            .collect();
-        for r in &mut self.finished {
-            let mutual = |m: &u32| {
-                finished.contains_key(&r.id)
-                    && finished.get(m).is_some_and(|theirs| theirs.contains(&r.id))
-            };
-            let Some(&head) = r.blob_mates.iter().filter(|m| mutual(m)).min() else {
-                continue;
-            };
-            if head < r.id {
-                r.same_blob_as = Some(head);
-                self.counts.remove(r.class);
-            }
-        }
-        for r in &mut self.finished {
-            r.blob_mates.clear();
-        }
     }
 
     /// One person's size where each confirmed pedestrian detected whole in this frame stands.
