@@ -17,8 +17,8 @@ pub const REFERENCE_FRAMES_PER_LENGTH: f64 = 6.0;
 /// inside a moving object stays foreground about that long; absorbed sooner, slow objects are
 /// eaten from the inside and break up), at most this many times the value given (a ghost, an
 /// object gone from where the background was learnt, still clears). On the CDnet highway
-/// (cars 29 px long moving 0.8 px per frame in the initialisation frames: 37 frames per
-/// length) it took MOTA over frames 470–1700 from 0.825 to 0.925 and the mask's F-measure
+/// (cars 29 px long moving 0.8 px per frame in the initialisation frames: 36–37 frames
+/// per length) it took MOTA over frames 470–1700 from 0.825 to 0.925 and the mask's F-measure
 /// over 470–700 from 0.913 to 0.974; PETS (14 frames per length) and the NGSIM freeway (1) keep
 /// the paper's 15.
 pub const ABSORB_MOST: f64 = 4.0;
