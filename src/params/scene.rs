@@ -388,11 +388,8 @@ impl SceneMeasure {
                 q.reid_frames = reid;
                 q.split_wide_after = split;
             }
-        }
-        if let (Some(length), Some(speed)) = (self.median_length, self.median_speed) {
-            let per_length = length / speed.max(0.25);
             let most = (ABSORB_MOST * f64::from(q.absorb_frames)).round();
-            let absorb = (per_length.ceil()).min(most) as u32;
+            let absorb = per_length.ceil().min(most) as u32;
             if absorb > q.absorb_frames {
                 change(
                     "absorb_frames",

@@ -52,6 +52,16 @@ fn tracks_of(source: &Path, params: &Params) -> (String, trafficscope::analysis:
     (final_tracks(&lines, &summary.objects), summary)
 }
 
+/// The app's results for `clip`: its analysis store once a run with `params` is over.
+fn app_store(clip: std::path::PathBuf, params: Params) -> trafficscope::analysis::AnalysisStore {
+    use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
+    let mut store = AnalysisStore::default();
+    AnalysisHandle::start(Request::clip(clip), params, || {})
+        .wait_into(&mut store)
+        .unwrap();
+    store
+}
+
 fn score(gt: &Path, class: Option<Class>, pred: &Path, window: Option<FrameRange>) -> eval::Report {
     let read = ReadOptions {
         class,
@@ -228,7 +238,7 @@ fn groups_and_linked_fragments_write_one_box_per_id_and_frame() {
 /// boxes, one per object and frame, without the earlier part's boxes of the overlap.
 #[test]
 fn split_blob_links_leave_one_box_per_object_and_frame_in_the_file_and_the_app() {
-    use trafficscope::analysis::{predictions, AnalysisHandle, AnalysisStore, Request};
+    use trafficscope::analysis::predictions;
     let Some(data) = crate::common::data::shared_data() else {
         return;
     };
@@ -278,10 +288,7 @@ fn split_blob_links_leave_one_box_per_object_and_frame_in_the_file_and_the_app()
             );
         }
     }
-    let mut store = AnalysisStore::default();
-    AnalysisHandle::start(Request::clip(clip), params, || {})
-        .wait_into(&mut store)
-        .unwrap();
+    let store = app_store(clip, params);
     // The app shows and lists each linked fragment as its object: no box and no row under
     // an alias, one row per object of counts.json.
     assert!(store
@@ -314,7 +321,6 @@ fn split_blob_links_leave_one_box_per_object_and_frame_in_the_file_and_the_app()
 /// `counts.json`'s objects, the totals and the app's objects list and running count agree.
 #[test]
 fn slices_never_apart_are_one_object_in_the_counts_and_the_app() {
-    use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
     let Some(data) = crate::common::data::shared_data() else {
         return;
     };
@@ -339,10 +345,7 @@ fn slices_never_apart_are_one_object_in_the_counts_and_the_app() {
     assert!(o.first_frame_idx > 700, "the man at the car: {o:?}");
     let counted = summary.objects.iter().filter(|o| o.counted()).count() as u32;
     assert_eq!(counted, summary.counts.total());
-    let mut store = AnalysisStore::default();
-    AnalysisHandle::start(Request::clip(clip), params, || {})
-        .wait_into(&mut store)
-        .unwrap();
+    let store = app_store(clip, params);
     assert_eq!(store.objects[&id].counted_as, Some(head));
     assert_eq!(store.objects[&head].counted_as, None);
     let last = store.frame_counts.last().unwrap().cumulative;

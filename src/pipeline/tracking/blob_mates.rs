@@ -44,29 +44,22 @@ impl Tracker {
         };
         let pieces: HashMap<u32, Option<Option<usize>>> =
             self.live.iter().map(|t| (t.record.id, piece(t))).collect();
-        let mut apart: Vec<(u32, u32)> = Vec::new();
-        for t in self.live.iter().filter(|t| !t.record.blob_mates.is_empty()) {
+        // The test is symmetric: each mate drops the other in the same frame (a mate that has
+        // ended keeps this one in its record, and a link must be mutual to count).
+        for t in self
+            .live
+            .iter_mut()
+            .filter(|t| !t.record.blob_mates.is_empty())
+        {
             let mine = pieces[&t.record.id];
-            for &m in &t.record.blob_mates {
-                let theirs = pieces.get(&m).copied().flatten();
-                let together = match (mine, theirs) {
+            t.record.blob_mates.retain(|m| {
+                let theirs = pieces.get(m).copied().flatten();
+                match (mine, theirs) {
                     (None, None) => true,
                     (Some(Some(a)), Some(Some(b))) => a == b,
                     _ => false,
-                };
-                if !together {
-                    apart.push((t.record.id, m));
                 }
-            }
-        }
-        for (a, b) in apart {
-            for t in self.live.iter_mut() {
-                if t.record.id == a {
-                    t.record.blob_mates.retain(|&m| m != b);
-                } else if t.record.id == b {
-                    t.record.blob_mates.retain(|&m| m != a);
-                }
-            }
+            });
         }
     }
 
@@ -80,10 +73,10 @@ impl Tracker {
             .map(|r| (r.id, r.blob_mates.clone()))
             .collect();
         for r in &mut self.finished {
-            let mutual = |m: &u32| {
-                finished.contains_key(&r.id)
-                    && finished.get(m).is_some_and(|theirs| theirs.contains(&r.id))
-            };
+            if !finished.contains_key(&r.id) {
+                continue;
+            }
+            let mutual = |m: &u32| finished.get(m).is_some_and(|theirs| theirs.contains(&r.id));
             let Some(&head) = r.blob_mates.iter().filter(|m| mutual(m)).min() else {
                 continue;
             };
