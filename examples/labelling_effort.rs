@@ -19,8 +19,11 @@
 //! - **from scratch**: per object (each time the one with an end nearest the frame showing),
 //!   draw its box at that end (1 drag), go to its other end and Shift+drag its box there (it is
 //!   still selected); then Shift+I interpolates every object, and the check pass corrects.
-//! - **promote-and-correct**: open the evaluation panel (E), drag the window on its strip,
-//!   promote its tracks (Shift+R). Each draft is given to a truth object (pairs by IoU summed
+//! - **promote-and-correct**: promote the window's tracks — Ctrl+R in its first frame (the next
+//!   N frames: N is the panel's *Propagate N frames*, 10 as the app starts, typed first for
+//!   another length), or the evaluation panel (E), the window dragged on its strip and Shift+R,
+//!   whichever costs less. Then each draft that follows one truth object and then another
+//!   (three boxes or more on each) is cut where it changes (S). Each draft is given to a truth object (pairs by IoU summed
 //!   over the frames, greatest first, one draft per object; then each draft left to the object
 //!   it overlaps most, as a fragment); a draft overlapping no object is deleted (Shift+Delete).
 //!   Per truth object the labeller takes whichever costs fewest actions (then seconds), the
@@ -65,6 +68,9 @@ use trafficscope::analysis::{AnalysisHandle, AnalysisStore, Request};
 use trafficscope::geometry::BBox;
 use trafficscope::ground_truth::{self, FrameRange, GroundTruth, Label};
 use trafficscope::labelling::{self, Editor};
+
+/// The app's *Propagate N frames* as it starts (what F and Ctrl+R go by).
+const PROPAGATE_N: usize = 10;
 
 /// A box counts as right when its IoU with the truth is at least this.
 const TOLERANCE: f64 = 0.8;
@@ -497,6 +503,61 @@ fn scratch(truth: &Truth, clip: ground_truth::ClipInfo, w: FrameRange) -> (Edito
 /// greatest first, one draft per truth object; then each draft left to the truth object it
 /// overlaps most (a fragment, to join). Returns the drafts per truth object, best first, and
 /// the drafts that overlap no truth object.
+/// Least run of frames on one truth object, on each side, for the labeller to cut a draft
+/// where its identity changes.
+const CUT_LEAST_RUN: usize = 3;
+
+/// Cuts every draft that follows one truth object and then another (each for at least
+/// [`CUT_LEAST_RUN`] of its boxes, IoU ≥ 0.5) where it changes (S at the first box on the
+/// next object); returns the drafts, the pieces included.
+fn cut_mixed(s: &mut Session, promoted: Vec<u32>, truth: &Truth) -> Vec<u32> {
+    let mut out = Vec::new();
+    let mut todo = promoted;
+    while let Some(d) = todo.pop() {
+        out.push(d);
+        let Some(o) = s.e.object(d) else { continue };
+        // Per box in order, the truth object it is on.
+        let on: Vec<(usize, Option<u32>)> = o
+            .boxes
+            .iter()
+            .map(|b| {
+                let best = truth
+                    .iter()
+                    .filter_map(|(tid, (_, bx))| bx.get(&b.frame).map(|t| (t.iou(&b.bbox), *tid)))
+                    .filter(|(iou, _)| *iou >= 0.5)
+                    .max_by(|x, y| x.0.total_cmp(&y.0));
+                (b.frame, best.map(|x| x.1))
+            })
+            .collect();
+        // Runs of one truth object (boxes on none do not break a run).
+        let mut runs: Vec<(u32, usize, usize)> = Vec::new(); // (truth, first frame, boxes)
+        for &(f, t) in &on {
+            let Some(t) = t else { continue };
+            match runs.last_mut() {
+                Some(r) if r.0 == t => r.2 += 1,
+                _ => runs.push((t, f, 1)),
+            }
+        }
+        let cut = runs
+            .windows(2)
+            .find(|w| w[0].0 != w[1].0 && w[0].2 >= CUT_LEAST_RUN && w[1].2 >= CUT_LEAST_RUN)
+            .map(|w| w[1].1);
+        if let Some(f) = cut {
+            s.goto(f);
+            s.key_on(d, "cut a draft where its person changes (S)");
+            if let Ok(rest) = s.e.split(d, f) {
+                s.sel = Some(rest);
+                todo.push(rest);
+                // `d` may change again before `f`: look at it again.
+                out.pop();
+                todo.push(d);
+            }
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
 fn assign(e: &Editor, promoted: &[u32], truth: &Truth) -> (BTreeMap<u32, Vec<u32>>, Vec<u32>) {
     let mut pairs: Vec<(f64, u32, u32)> = Vec::new();
     for &d in promoted {
@@ -543,7 +604,7 @@ fn assign(e: &Editor, promoted: &[u32], truth: &Truth) -> (BTreeMap<u32, Vec<u32
 }
 
 /// How the labeller makes a truth object out of its drafts.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy, PartialEq, Debug)]
 enum Way {
     /// Deletes them all and draws the object.
     Draw,
@@ -554,7 +615,7 @@ enum Way {
 }
 
 /// How a kept draft's ends are corrected.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy, PartialEq, Debug)]
 enum Ends {
     /// Only when off, and moved when that is enough ([`Session::fix`]).
     Fixed,
@@ -684,12 +745,28 @@ fn promote_and_correct(
     straighten_all: bool,
 ) -> (Editor, Actions, usize) {
     let mut s = Session::new(clip, w.first);
-    s.a.count(
-        "evaluation panel (E), drag the window on its strip, promote (Shift+R)",
-        1,
-        0,
-        2,
-    );
+    // From the window's first frame: Ctrl+R promotes the next N frames (N the panel's
+    // Propagate N, 10 unless typed: a click on it, the digits, Enter), or the evaluation panel's
+    // window dragged on its strip and Shift+R; whichever costs less.
+    let len = w.last - w.first + 1;
+    let typed = 1 + len.to_string().len() as u32 + 1; // digits, Enter, Ctrl+R
+    if len == PROPAGATE_N {
+        s.a.count("promote the next N frames (Ctrl+R)", 0, 0, 1);
+    } else if 0.6 * f64::from(1 + typed) < 2.5 + 0.6 * 2.0 {
+        s.a.count(
+            "type N in Propagate N frames, promote the next N frames (Ctrl+R)",
+            0,
+            1,
+            typed,
+        );
+    } else {
+        s.a.count(
+            "evaluation panel (E), drag the window on its strip, promote (Shift+R)",
+            1,
+            0,
+            2,
+        );
+    }
     let raw = std::env::var("DRAFTS").is_ok_and(|v| v == "raw");
     let cands = if raw {
         labelling::track_candidates(store, w)
@@ -700,6 +777,7 @@ fn promote_and_correct(
     if raw {
         no_estimates(&mut s.e);
     }
+    let promoted = cut_mixed(&mut s, promoted, truth);
     let (mut of_truth, stray) = assign(&s.e, &promoted, truth);
     for d in stray {
         s.delete_object(d);
@@ -743,6 +821,13 @@ fn promote_and_correct(
             if best.is_none_or(|b| key < b.0) {
                 best = Some((key, way));
             }
+        }
+        if s.a.trace {
+            eprintln!(
+                "plan truth {tid}: drafts {ds:?} way {:?} cost {:?}",
+                best.unwrap().1,
+                best.unwrap().0
+            );
         }
         plan.push((tid, ds, best.unwrap().1));
     }

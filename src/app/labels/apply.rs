@@ -129,7 +129,20 @@ pub fn edit_objects(
     let sel = st.selected;
     let err = |e: trafficscope::Error| e.to_string();
     match cmd {
-        C::PromoteTracks { window } => promote_tracks(clip, st, frame, window, eval_window),
+        C::PromoteTracks { frames } => {
+            let window = match frames {
+                Promote::Here => None,
+                Promote::Window => Some(st.draft_window.or(eval_window).unwrap_or((frame, frame))),
+                Promote::Ahead => {
+                    let last = clip.info.frame_count.max(frame);
+                    Some((
+                        frame,
+                        (frame + st.propagate_n.max(1) as usize - 1).min(last),
+                    ))
+                }
+            };
+            promote_tracks(clip, st, frame, window)
+        }
         C::PromoteDetections => {
             let cands = labelling::detection_candidates(&clip.store, frame, &clip.params);
             if cands.is_empty() {
@@ -240,23 +253,20 @@ pub fn label_files(clip: &mut Clip, cmd: LabelCmd) -> Outcome {
     }
 }
 
-/// The pipeline's tracks as drafts: in this frame (R), or in the label panel's window (Shift+R;
-/// by default the evaluation window as chosen, labelled frames or not). A track promoted before
-/// extends its draft instead of making a new object; R with a draft selected extends that draft
-/// with its track's box here.
+/// The pipeline's tracks as drafts: in this frame (R, `window` none), or in the frames `window`
+/// (Shift+R: the label panel's window, by default the evaluation window as chosen, labelled
+/// frames or not; Ctrl+R: the next frames from this one). A track promoted before extends its
+/// draft instead of making a new object; R with a draft selected extends that draft with its
+/// track's box here.
 fn promote_tracks(
     clip: &mut Clip,
     st: &mut LabelState,
     frame: usize,
-    window: bool,
-    eval_window: Option<(usize, usize)>,
+    window: Option<(usize, usize)>,
 ) -> Outcome {
     let err = |e: trafficscope::Error| e.to_string();
-    let (a, b) = if window {
-        st.draft_window.or(eval_window).unwrap_or((frame, frame))
-    } else {
-        (frame, frame)
-    };
+    let (a, b) = window.unwrap_or((frame, frame));
+    let window = window.is_some();
     let w = FrameRange::new(a.min(b), b.max(a)).map_err(err)?;
     let frames = format!("{}–{}", w.first, w.last);
     // Shaped like a labeller's boxes: each track smoothed over all the frames analysed.

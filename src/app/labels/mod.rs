@@ -59,9 +59,10 @@ pub enum LabelCmd {
     Straighten,
     /// Every draft as a straight line between its first and last box (they stay drafts).
     StraightenDrafts,
-    /// The pipeline's tracks on this frame (or in the evaluation window) as drafts.
+    /// The pipeline's tracks as drafts: on this frame, in the label panel's window, or in the
+    /// next frames from this one.
     PromoteTracks {
-        window: bool,
+        frames: Promote,
     },
     /// The pipeline's detections on this frame as drafts.
     PromoteDetections,
@@ -82,6 +83,18 @@ pub enum LabelCmd {
     SaveAsDialog,
     SaveAs(PathBuf),
     Resolve(Resolution),
+}
+
+/// Which frames' tracks [`LabelCmd::PromoteTracks`] promotes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Promote {
+    /// This frame (R); with a draft selected, its track's box here, added to it.
+    Here,
+    /// The label panel's window (Shift+R; by default the evaluation window as chosen).
+    Window,
+    /// The panel's *Propagate N frames* from this one on (Ctrl+R): drafts for the frames about
+    /// to be labelled, with no window to set.
+    Ahead,
 }
 
 /// Answers to the questions about the label file.

@@ -247,14 +247,28 @@ fn pipeline_ui(
             .on_hover_text("with a draft selected: its track's box here, added to it")
             .clicked()
         {
-            cmds.push(LabelCmd::PromoteTracks { window: false });
+            cmds.push(LabelCmd::PromoteTracks {
+                frames: Promote::Here,
+            });
         }
         if ui
             .button(format!("Tracks in {}–{} (Shift+R)", a.min(b), a.max(b)))
             .on_hover_text("tracks promoted before extend their drafts")
             .clicked()
         {
-            cmds.push(LabelCmd::PromoteTracks { window: true });
+            cmds.push(LabelCmd::PromoteTracks {
+                frames: Promote::Window,
+            });
+        }
+        let ahead = (frame + st.propagate_n.max(1) as usize - 1).min(n.max(frame));
+        if ui
+            .button(format!("Tracks in {frame}–{ahead} (Ctrl+R)"))
+            .on_hover_text("the next Propagate-N frames from this one")
+            .clicked()
+        {
+            cmds.push(LabelCmd::PromoteTracks {
+                frames: Promote::Ahead,
+            });
         }
         if ui.button("Detections here (D)").clicked() {
             cmds.push(LabelCmd::PromoteDetections);

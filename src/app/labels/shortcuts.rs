@@ -74,11 +74,20 @@ pub fn shortcuts(st: &LabelState, i: &mut egui::InputState, cmds: &mut Vec<Comma
     if press(Modifiers::NONE, Key::I) {
         push(LabelCmd::Interpolate { all: false });
     }
+    if press(Modifiers::COMMAND, Key::R) {
+        push(LabelCmd::PromoteTracks {
+            frames: Promote::Ahead,
+        });
+    }
     if press(Modifiers::SHIFT, Key::R) {
-        push(LabelCmd::PromoteTracks { window: true });
+        push(LabelCmd::PromoteTracks {
+            frames: Promote::Window,
+        });
     }
     if press(Modifiers::NONE, Key::R) {
-        push(LabelCmd::PromoteTracks { window: false });
+        push(LabelCmd::PromoteTracks {
+            frames: Promote::Here,
+        });
     }
     if press(Modifiers::NONE, Key::D) {
         push(LabelCmd::PromoteDetections);
@@ -143,8 +152,8 @@ pub const LABEL_SHORTCUTS: &[(&str, &str)] = &[
         "straighten every draft (they stay drafts, to correct at their ends)",
     ),
     (
-        "R / Shift+R",
-        "promote the pipeline's tracks: this frame / the evaluation window",
+        "R / Shift+R / Ctrl+R",
+        "promote the pipeline's tracks: this frame / the panel's window / the next N frames",
     ),
     ("D", "promote the pipeline's detections on this frame"),
     (

@@ -123,6 +123,31 @@ fn tracks_are_promoted_where_nothing_is_labelled_and_r_extends_the_selected_draf
         .collect();
     let drafts = objects(&h).iter().filter(|o| o.draft).count();
     assert_eq!(drafts, promoted.len(), "one draft per track");
+
+    // Ctrl+R at frame 401 with Propagate 5 frames: drafts for 401–405, nothing else, no window
+    // set; one undo step takes them all back.
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Select(None)));
+    h.state_mut().labelling.propagate_n = 5;
+    go_to(&mut h, 401);
+    h.get_by_label_contains("Tracks in 401–405 (Ctrl+R)");
+    let before: Vec<_> = objects(&h);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::R);
+    h.run_steps(3);
+    let after = objects(&h);
+    let added: Vec<_> = after
+        .iter()
+        .flat_map(|o| o.boxes.iter().map(move |b| (o.id, b.frame)))
+        .filter(|(id, f)| !before.iter().any(|o| o.id == *id && o.box_at(*f).is_some()))
+        .collect();
+    assert!(!added.is_empty(), "{:?}", h.state().labelling.message);
+    assert!(
+        added.iter().all(|(_, f)| (401..=405).contains(f)),
+        "boxes outside 401–405: {added:?}"
+    );
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(objects(&h), before, "one undo takes the promotion back");
 }
 
 /// A car boxed by hand in frame 1, then its track promoted over frames 1–100 (Shift+R): the

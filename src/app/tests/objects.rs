@@ -97,7 +97,9 @@ fn the_object_list_selects_edits_and_navigates_keyframes() {
     // Drafts from the pipeline's tracks of frame 100: accepted and deleted from their rows.
     h.state_mut().command(Command::GoTo(100));
     h.state_mut()
-        .command(Command::Label(LabelCmd::PromoteTracks { window: false }));
+        .command(Command::Label(LabelCmd::PromoteTracks {
+            frames: crate::app::labels::Promote::Here,
+        }));
     h.run_steps(3);
     let drafts: Vec<u32> = editor(&h)
         .objects()
