@@ -10,8 +10,8 @@
 //! it; the labeller moves a box when its size is right and moving it onto the truth is
 //! enough); Shift+drag draws the *selected* object's box in this frame; a key acts on the
 //! selected object. Selecting costs a click: on the object's box, or, when it has none in this
-//! frame, on its row in the objects list — which shows its first frame, so the labeller has to
-//! come back. Going to another frame costs Left/Right (one frame) and Shift+Left/Right (ten).
+//! frame, on its row in the objects list — which shows its first frame when none of its boxes
+//! is within the panel's Propagate N frames (10), so the labeller has to come back. Going to another frame costs Left/Right (one frame) and Shift+Left/Right (ten).
 //! Every strategy ends with a check pass: every frame changed since the labeller last saw it
 //! is looked at (sweeping from the nearer end), its boxes corrected, boxes where the object is
 //! not deleted; then any frame a correction changed that is still wrong is gone back to.
@@ -205,7 +205,14 @@ impl Session {
         }
         self.a.count("select (click)", 0, 1, 0);
         self.sel = Some(id);
-        if self.box_of(id, self.at).is_none() {
+        // The list shows the object's first frame unless one of its boxes is within the
+        // panel's Propagate N frames of this one.
+        let near = self.e.object(id).is_some_and(|o| {
+            o.boxes
+                .iter()
+                .any(|b| b.frame.abs_diff(self.at) <= PROPAGATE_N)
+        });
+        if !near {
             let here = self.at;
             if let Some(f0) = self.first_frame(id) {
                 self.at = f0;

@@ -37,7 +37,8 @@ pub enum LabelCmd {
         coalesce: Option<u64>,
     },
     Select(Option<u32>),
-    /// Select an object from the list (showing its first frame when it has no box here).
+    /// Select an object from the list (showing its first frame when it has no box here nor
+    /// within the panel's Propagate N frames, see [`objects::pick`]).
     Pick(u32),
     /// The selected object's previous / next keyframe, or its start / end.
     Jump(trafficscope::labelling::objects::Jump),

@@ -114,7 +114,10 @@ fn row_menu(
     }
 }
 
-/// Selects an object and, when it has no box in this frame, shows its first frame.
+/// Selects an object. When it has no box in this frame: if one of its boxes is near (within
+/// the panel's *Propagate N frames*) it stays here — the labeller is about to draw its box here
+/// (Shift+drag), extending it — and says where its nearest box is; else it shows its first
+/// frame.
 pub fn pick(
     clip: &mut Clip,
     st: &mut LabelState,
@@ -128,11 +131,22 @@ pub fn pick(
         .ok_or_else(|| format!("there is no object {id}"))?;
     st.selected = Some(id);
     st.id_text = id.to_string();
-    if o.box_at(frame).is_none() {
-        if let Some(f) = jump_target(o, frame, Jump::Start) {
-            clip.time.apply(TimeCommand::Pause);
-            clip.time.apply(TimeCommand::Seek(f - 1));
-        }
+    if o.box_at(frame).is_some() {
+        return Ok(None);
+    }
+    let nearest = o
+        .boxes
+        .iter()
+        .map(|b| b.frame)
+        .min_by_key(|f| f.abs_diff(frame));
+    if let Some(f) = nearest.filter(|f| f.abs_diff(frame) <= st.propagate_n.max(1) as usize) {
+        return Ok(Some(format!(
+            "#{id} has no box in frame {frame} (its nearest is in frame {f}): Shift+drag draws it here"
+        )));
+    }
+    if let Some(f) = jump_target(o, frame, Jump::Start) {
+        clip.time.apply(TimeCommand::Pause);
+        clip.time.apply(TimeCommand::Seek(f - 1));
     }
     Ok(None)
 }

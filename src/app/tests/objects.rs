@@ -83,6 +83,18 @@ fn the_object_list_selects_edits_and_navigates_keyframes() {
     h.run_steps(2);
     assert_eq!(h.state().labelling.selected, Some(3));
     assert_eq!(frame(&h), 480);
+    // Five frames before its first box (within Propagate N, 10): the click selects it and
+    // stays, to draw its box here (Shift+drag), and says where its nearest box is.
+    h.state_mut().command(Command::GoTo(475));
+    h.state_mut()
+        .command(Command::Label(LabelCmd::Select(None)));
+    h.run_steps(2);
+    h.get_by_label_contains("#3 car  480-700").click();
+    h.run_steps(2);
+    assert_eq!(h.state().labelling.selected, Some(3));
+    assert_eq!(frame(&h), 475);
+    let said = h.state().labelling.message.clone().unwrap_or_default();
+    assert!(said.contains("nearest is in frame 480"), "{said}");
     // Its class (a key) and its id (the panel) change.
     h.key_press(Key::Num2);
     h.run_steps(2);
