@@ -11,9 +11,11 @@
 //! enough); Shift+drag draws the *selected* object's box in this frame; a key acts on the
 //! selected object. Selecting costs a click: on the object's box, or, when it has none in this
 //! frame, on its row in the objects list — which shows its first frame when none of its boxes
-//! is within the panel's Propagate N frames (10), so the labeller has to come back. Going to another frame costs Left/Right (one frame) and Shift+Left/Right (ten).
+//! is within the panel's Propagate N frames (10), so the labeller has to come back. Going to
+//! another frame costs the fewest keys of Left/Right (one frame), Shift+Left/Right (ten), Home
+//! (frame 1) and Ctrl+G with the frame's number and Enter.
 //! Every strategy ends with a check pass: every frame changed since the labeller last saw it
-//! is looked at (sweeping from the nearer end), its boxes corrected, boxes where the object is
+//! is looked at (sweeping from whichever end costs less), its boxes corrected, boxes where the object is
 //! not deleted; then any frame a correction changed that is still wrong is gone back to.
 //!
 //! - **from scratch**: per object (each time the one with an end nearest the frame showing),
@@ -125,12 +127,19 @@ fn truth_of(gt: &GroundTruth, w: FrameRange) -> Truth {
 }
 
 /// Going to another frame.
-const NAV: &str = "go to a frame (Left/Right, Shift+Left/Right)";
+const NAV: &str = "go to a frame (Left/Right, Shift+Left/Right, Home, Ctrl+G)";
 
-/// Keys from frame `a` to frame `b`: Left/Right step one frame, Shift+Left/Right ten.
+/// Keys from frame `a` to frame `b`, the fewest of: Left/Right step one frame,
+/// Shift+Left/Right ten; Home (frame 1); Ctrl+G, the frame's number, Enter.
 fn hop(a: usize, b: usize) -> u32 {
+    if a == b {
+        return 0;
+    }
     let d = a.abs_diff(b) as u32;
-    (d / 10 + d % 10).min(d / 10 + 1 + (10 - d % 10))
+    let steps = (d / 10 + d % 10).min(d / 10 + 1 + (10 - d % 10));
+    let typed = 2 + b.to_string().len() as u32;
+    let home = if b == 1 { 1 } else { u32::MAX };
+    steps.min(typed).min(home)
 }
 
 /// The labeller at work in the app's label mode: the labels, the actions so far, the object
@@ -384,18 +393,27 @@ impl Session {
         o.boxes.iter().filter(|b| b.frame >= f).count()
     }
     /// Looks at every frame of the window that changed since the labeller last saw it (or
-    /// was never seen), sweeping from the end nearer to the frame showing, making its boxes
-    /// right; then goes back to any frame a fix changed that is still wrong.
+    /// was never seen), sweeping from whichever end costs less in all (a correction re-fits
+    /// the frames after it in the sweep), making its boxes right; then goes back to any frame a
+    /// fix changed that is still wrong.
     fn check_pass(&mut self, truth: &Truth, ids: &BTreeMap<u32, u32>, w: FrameRange) {
+        let cost = |backward: bool| {
+            let mut t = self.clone();
+            t.a.trace = false;
+            t.sweep(truth, ids, w, backward);
+            t.a.seconds()
+        };
+        let backward = cost(true) < cost(false);
+        self.sweep(truth, ids, w, backward);
+    }
+    fn sweep(&mut self, truth: &Truth, ids: &BTreeMap<u32, u32>, w: FrameRange, backward: bool) {
         self.seen.insert(self.at, self.shown(self.at));
         let mut order: Vec<usize> = w
             .frames()
             .filter(|f| self.seen.get(f) != Some(&self.shown(*f)))
             .collect();
-        if let (Some(&a), Some(&b)) = (order.first(), order.last()) {
-            if hop(self.at, b) < hop(self.at, a) {
-                order.reverse();
-            }
+        if backward {
+            order.reverse();
         }
         for f in order {
             self.goto(f);
