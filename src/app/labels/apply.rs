@@ -346,7 +346,7 @@ fn closest_track(
 }
 
 /// The class most of the pipeline's objects have (groups left out), if it found any.
-fn dominant_class(clip: &Clip) -> Option<ground_truth::Label> {
+pub(super) fn dominant_class(clip: &Clip) -> Option<ground_truth::Label> {
     let mut n = [0usize; 3];
     for o in clip.store.objects.values().filter(|o| !o.is_group) {
         n[o.class as usize % 3] += 1;

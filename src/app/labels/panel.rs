@@ -21,6 +21,17 @@ pub fn panel_ui(
     let frame = clip.time.frame_idx + 1;
     ui.heading("Labelling");
     file_status_ui(clip, frame, ui);
+    // Nothing labelled and no class picked: new boxes get the class the pipeline sees most
+    // (as a drag draws them), shown as such here and in the status line, not the starting car.
+    let unlabelled = clip
+        .ground_truth
+        .as_ref()
+        .is_none_or(|g| g.objects.is_empty());
+    if unlabelled && !st.class_chosen {
+        if let Some(c) = super::apply::dominant_class(clip) {
+            st.new_label = c;
+        }
+    }
     new_label_ui(st, ui, &mut cmds);
     let sel = st
         .selected

@@ -204,3 +204,75 @@ fn a_track_promoted_over_an_object_labelled_by_hand_extends_it() {
     let msg = h.state().labelling.message.clone().unwrap_or_default();
     assert!(!msg.contains("0 extended"), "{msg}");
 }
+
+/// A pedestrian clip with nothing labelled: before anything is drawn, the class of new boxes
+/// shown (the panel and the status line) is the one a drag would give — pedestrian, the class
+/// the pipeline sees most —, not the car the app starts with (the real window said "new
+/// boxes: car" on vtest.avi, then drew a pedestrian).
+#[test]
+fn on_a_pedestrian_clip_new_boxes_are_shown_as_pedestrians_before_the_first_box() {
+    use trafficscope::ground_truth::Label;
+    use trafficscope::video::synth::{SceneSpec, SynthObject};
+    let walkers = (0..4)
+        .map(|i| SynthObject {
+            x: 20.0 + 60.0 * i as f64,
+            y: 60.0 + 30.0 * (i % 2) as f64,
+            w: 16.0,
+            h: 40.0,
+            vx: if i % 2 == 0 { 1.5 } else { -1.5 },
+            vy: 0.0,
+            start_frame: 0,
+            end_frame: 140,
+            color: [30 + 50 * i as u8, 60, 220 - 50 * i as u8],
+        })
+        .collect();
+    let spec = SceneSpec {
+        width: 320,
+        height: 240,
+        frames: 140,
+        objects: walkers,
+        noise: 3,
+        seed: 7,
+        jerk: None,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    for k in 0..spec.frames {
+        let name = frames.join(format!("in{:06}.png", k + 1));
+        assert!(opencv::imgcodecs::imwrite(
+            name.to_str().unwrap(),
+            &spec.frame(k).as_mat().unwrap(),
+            &opencv::core::Vector::new()
+        )
+        .unwrap());
+    }
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(frames),
+            label_file: Some(dir.path().join("labels.json")),
+            label_mode: true,
+            frame_no: Some(120),
+            ..Default::default()
+        },
+    );
+    analysed(&mut h);
+    shown(&mut h);
+    h.run_steps(2);
+    let peds = clip(&h)
+        .store
+        .objects
+        .values()
+        .filter(|o| o.class == trafficscope::class::Class::Pedestrian)
+        .count();
+    assert!(peds >= 2, "the scene's walkers are pedestrians ({peds})");
+    assert_eq!(h.state().labelling.new_label, Label::Pedestrian);
+    // And a box drawn now is one.
+    h.state_mut().command(Command::Label(LabelCmd::Draw {
+        frame: 120,
+        bbox: BBox::new(5.0, 5.0, 12.0, 30.0),
+    }));
+    h.step();
+    assert!(objects(&h).iter().all(|o| o.label == Label::Pedestrian));
+}
