@@ -17,16 +17,7 @@ pub fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: Label
     let err = |e: trafficscope::Error| e.to_string();
     match cmd {
         C::Draw { frame, bbox } => {
-            let unlabelled = clip
-                .ground_truth
-                .as_ref()
-                .is_none_or(|g| g.objects.is_empty());
-            if unlabelled && !st.class_chosen {
-                // Nothing labelled and no class picked: the class the pipeline sees most.
-                if let Some(c) = dominant_class(clip) {
-                    st.new_label = c;
-                }
-            }
+            settle_new_label(clip, st);
             let label = st.new_label;
             let l = ensure_labels(clip);
             let id = l.editor.add_object(label, frame, bbox).map_err(err)?;
@@ -133,13 +124,7 @@ pub fn edit_objects(
             let window = match frames {
                 Promote::Here => None,
                 Promote::Window => Some(st.draft_window.or(eval_window).unwrap_or((frame, frame))),
-                Promote::Ahead => {
-                    let last = clip.info.frame_count.max(frame);
-                    Some((
-                        frame,
-                        (frame + st.propagate_n.max(1) as usize - 1).min(last),
-                    ))
-                }
+                Promote::Ahead => Some(st.ahead(frame, clip.info.frame_count)),
             };
             promote_tracks(clip, st, frame, window)
         }
@@ -345,8 +330,22 @@ fn closest_track(
         .map(|(id, _)| id)
 }
 
+/// Nothing labelled and no class picked: new boxes get the class the pipeline sees most (what
+/// a drag draws, and what the panel and the status line show).
+pub(super) fn settle_new_label(clip: &Clip, st: &mut LabelState) {
+    let unlabelled = clip
+        .ground_truth
+        .as_ref()
+        .is_none_or(|g| g.objects.is_empty());
+    if unlabelled && !st.class_chosen {
+        if let Some(c) = dominant_class(clip) {
+            st.new_label = c;
+        }
+    }
+}
+
 /// The class most of the pipeline's objects have (groups left out), if it found any.
-pub(super) fn dominant_class(clip: &Clip) -> Option<ground_truth::Label> {
+fn dominant_class(clip: &Clip) -> Option<ground_truth::Label> {
     let mut n = [0usize; 3];
     for o in clip.store.objects.values().filter(|o| !o.is_group) {
         n[o.class as usize % 3] += 1;

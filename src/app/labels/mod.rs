@@ -252,6 +252,15 @@ pub fn new_boxes_like_the_labels(clip: Option<&Clip>, st: &mut LabelState) {
     }
 }
 
+impl LabelState {
+    /// The frames Ctrl+R promotes from 1-based `frame`: the next Propagate N, at most to the
+    /// clip's last frame `count`.
+    pub fn ahead(&self, frame: usize, count: usize) -> (usize, usize) {
+        let n = self.propagate_n.max(1) as usize;
+        (frame, (frame + n - 1).min(count.max(frame)))
+    }
+}
+
 pub fn clip_info(clip: &Clip) -> ClipInfo {
     ClipInfo {
         file_name: clip.info.file_name(),

@@ -21,17 +21,8 @@ pub fn panel_ui(
     let frame = clip.time.frame_idx + 1;
     ui.heading("Labelling");
     file_status_ui(clip, frame, ui);
-    // Nothing labelled and no class picked: new boxes get the class the pipeline sees most
-    // (as a drag draws them), shown as such here and in the status line, not the starting car.
-    let unlabelled = clip
-        .ground_truth
-        .as_ref()
-        .is_none_or(|g| g.objects.is_empty());
-    if unlabelled && !st.class_chosen {
-        if let Some(c) = super::apply::dominant_class(clip) {
-            st.new_label = c;
-        }
-    }
+    // Shown as a drag would draw them, not the starting car.
+    super::apply::settle_new_label(clip, st);
     new_label_ui(st, ui, &mut cmds);
     let sel = st
         .selected
@@ -271,7 +262,7 @@ fn pipeline_ui(
                 frames: Promote::Window,
             });
         }
-        let ahead = (frame + st.propagate_n.max(1) as usize - 1).min(n.max(frame));
+        let (_, ahead) = st.ahead(frame, n);
         if ui
             .button(format!("Tracks in {frame}–{ahead} (Ctrl+R)"))
             .on_hover_text("the next Propagate-N frames from this one")
