@@ -524,65 +524,69 @@ fn scratch(truth: &Truth, clip: ground_truth::ClipInfo, w: FrameRange) -> (Edito
     (s.e, s.a)
 }
 
-/// Which truth object each draft is of: pairs by overlap (IoU summed over the frames),
-/// greatest first, one draft per truth object; then each draft left to the truth object it
-/// overlaps most (a fragment, to join). Returns the drafts per truth object, best first, and
-/// the drafts that overlap no truth object.
 /// Least run of frames on one truth object, on each side, for the labeller to cut a draft
 /// where its identity changes.
 const CUT_LEAST_RUN: usize = 3;
 
-/// Cuts every draft that follows one truth object and then another (each for at least
-/// [`CUT_LEAST_RUN`] of its boxes, IoU ≥ 0.5) where it changes (S at the first box on the
-/// next object); returns the drafts, the pieces included.
-fn cut_mixed(s: &mut Session, promoted: Vec<u32>, truth: &Truth) -> Vec<u32> {
-    let mut out = Vec::new();
-    let mut todo = promoted;
-    while let Some(d) = todo.pop() {
-        out.push(d);
-        let Some(o) = s.e.object(d) else { continue };
-        // Per box in order, the truth object it is on.
-        let on: Vec<(usize, Option<u32>)> = o
-            .boxes
-            .iter()
-            .map(|b| {
-                let best = truth
-                    .iter()
-                    .filter_map(|(tid, (_, bx))| bx.get(&b.frame).map(|t| (t.iou(&b.bbox), *tid)))
-                    .filter(|(iou, _)| *iou >= 0.5)
-                    .max_by(|x, y| x.0.total_cmp(&y.0));
-                (b.frame, best.map(|x| x.1))
-            })
-            .collect();
-        // Runs of one truth object (boxes on none do not break a run).
-        let mut runs: Vec<(u32, usize, usize)> = Vec::new(); // (truth, first frame, boxes)
-        for &(f, t) in &on {
-            let Some(t) = t else { continue };
+/// Where each draft follows one truth object and then another (each for at least
+/// [`CUT_LEAST_RUN`] of its boxes, IoU ≥ 0.5): (draft, the first frame on the next object).
+fn mixed_at(e: &Editor, promoted: &[u32], truth: &Truth) -> Vec<(u32, usize)> {
+    let mut cuts = Vec::new();
+    for &d in promoted {
+        let Some(o) = e.object(d) else { continue };
+        // Runs of one truth object (boxes on none do not break a run): (truth, first frame,
+        // boxes).
+        let mut runs: Vec<(u32, usize, usize)> = Vec::new();
+        for b in &o.boxes {
+            let on = truth
+                .iter()
+                .filter_map(|(tid, (_, bx))| bx.get(&b.frame).map(|t| (t.iou(&b.bbox), *tid)))
+                .filter(|(iou, _)| *iou >= 0.5)
+                .max_by(|x, y| x.0.total_cmp(&y.0));
+            let Some((_, t)) = on else { continue };
             match runs.last_mut() {
                 Some(r) if r.0 == t => r.2 += 1,
-                _ => runs.push((t, f, 1)),
+                _ => runs.push((t, b.frame, 1)),
             }
         }
-        let cut = runs
-            .windows(2)
-            .find(|w| w[0].0 != w[1].0 && w[0].2 >= CUT_LEAST_RUN && w[1].2 >= CUT_LEAST_RUN)
-            .map(|w| w[1].1);
-        if let Some(f) = cut {
-            s.goto(f);
-            s.key_on(d, "cut a draft where its person changes (S)");
-            if let Ok(rest) = s.e.split(d, f) {
-                s.sel = Some(rest);
-                todo.push(rest);
-                // `d` may change again before `f`: look at it again.
-                out.pop();
-                todo.push(d);
+        // Runs too short to cut at are left in the one before.
+        let mut long: Vec<(u32, usize, usize)> = Vec::new();
+        for r in runs {
+            match long.last_mut() {
+                Some(l) if l.0 == r.0 || r.2 < CUT_LEAST_RUN => l.2 += r.2,
+                _ => long.push(r),
             }
         }
+        cuts.extend(
+            long.windows(2)
+                .filter(|w| w[0].2 >= CUT_LEAST_RUN)
+                .map(|w| (d, w[1].1)),
+        );
     }
-    out.sort_unstable();
-    out
+    cuts
 }
 
+/// Makes the cuts `cuts` (S on the draft at the frame), the later ones of a draft first (the
+/// draft keeps its first part); returns the drafts, the pieces included.
+fn cut_drafts(s: &mut Session, mut promoted: Vec<u32>, cuts: &[(u32, usize)]) -> Vec<u32> {
+    let mut cuts = cuts.to_vec();
+    cuts.sort_by_key(|&(d, f)| (d, std::cmp::Reverse(f)));
+    for (d, f) in cuts {
+        s.goto(f);
+        s.key_on(d, "cut a draft where its person changes (S)");
+        if let Ok(rest) = s.e.split(d, f) {
+            s.sel = Some(rest);
+            promoted.push(rest);
+        }
+    }
+    promoted.sort_unstable();
+    promoted
+}
+
+/// Which truth object each draft is of: pairs by overlap (IoU summed over the frames),
+/// greatest first, one draft per truth object; then each draft left to the truth object it
+/// overlaps most (a fragment, to join). Returns the drafts per truth object, best first, and
+/// the drafts that overlap no truth object.
 fn assign(e: &Editor, promoted: &[u32], truth: &Truth) -> (BTreeMap<u32, Vec<u32>>, Vec<u32>) {
     let mut pairs: Vec<(f64, u32, u32)> = Vec::new();
     for &d in promoted {
@@ -802,7 +806,9 @@ fn promote_and_correct(
     if raw {
         no_estimates(&mut s.e);
     }
-    let promoted = cut_mixed(&mut s, promoted, truth);
+    let n_promoted = promoted.len();
+    let cuts = mixed_at(&s.e, &promoted, truth);
+    let promoted = cut_drafts(&mut s, promoted, &cuts);
     let (mut of_truth, stray) = assign(&s.e, &promoted, truth);
     for d in stray {
         s.delete_object(d);
@@ -899,7 +905,7 @@ fn promote_and_correct(
         let drafts: Vec<u32> = s.e.objects().filter(|o| o.draft).map(|o| o.id).collect();
         s.e.accept(&drafts).unwrap();
     }
-    (s.e, s.a, promoted.len())
+    (s.e, s.a, n_promoted)
 }
 
 fn add(a: &mut Actions, b: &Actions) {
