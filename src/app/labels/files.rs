@@ -89,8 +89,13 @@ pub fn resolve(
         }
         _ => Ok(String::new()),
     };
+    let damaged = matches!(q, Question::Damaged { .. }) && r != Resolution::Dismiss;
     match outcome {
         Ok(m) => {
+            if damaged {
+                // Answered: the error that said the file could not be loaded is stale.
+                notices.dismiss_what("files");
+            }
             if !m.is_empty() {
                 st.message = Some(m);
             }

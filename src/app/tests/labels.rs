@@ -558,9 +558,21 @@ fn a_damaged_label_file_offers_its_backup_and_restores_it() {
         })
     ));
     h.get_by_label_contains("Restore the backup");
+    let said = |h: &Harness<'static, TrafficscopeApp>| h.state().notices.errors_text();
+    assert!(
+        said(&h).is_some_and(|t| t.contains("Cannot load ground truth")),
+        "{:?}",
+        said(&h)
+    );
     h.state_mut()
         .command(Command::Label(LabelCmd::Resolve(Resolution::UseBackup)));
     h.run_steps(2);
+    // Answered: the error saying it could not be loaded is gone.
+    assert!(
+        !said(&h).is_some_and(|t| t.contains("Cannot load ground truth")),
+        "{:?}",
+        said(&h)
+    );
     assert_eq!(clip(&h).ground_truth.as_ref(), Some(&good));
     assert_eq!(store::load(&file).unwrap().ground_truth, good);
     let kept = dir.path().join("highway.json.damaged");
