@@ -114,10 +114,7 @@ pub fn apply(
             };
             match source {
                 LaneSource::Track => clip.selected = Some(id),
-                LaneSource::Truth => {
-                    labelling.selected = Some(id);
-                    labelling.id_text = id.to_string();
-                }
+                LaneSource::Truth => labelling.selected = Some(id),
             }
             clip.time.apply(TimeCommand::Pause);
             clip.time.apply(TimeCommand::Seek(frame.saturating_sub(1)));

@@ -39,7 +39,6 @@ pub fn edit_boxes(clip: &mut Clip, st: &mut LabelState, frame: usize, cmd: Label
         C::Jump(to) => objects::jump(clip, st, frame, to),
         C::Select(id) => {
             st.selected = id;
-            st.id_text = id.map(|i| i.to_string()).unwrap_or_default();
             Ok(None)
         }
         C::SetLabel(label) => match sel {

@@ -150,6 +150,10 @@ pub struct LabelState {
     pub message: Option<String>,
     /// Text of the "change id" field.
     pub id_text: String,
+    /// The object `id_text` was filled in for: the field starts as the selected object's id
+    /// whenever the selection changes, however it was made (a click on the frame, a drag, the
+    /// list, a lane, a split).
+    pub id_text_of: Option<u32>,
     /// The frames Shift+R promotes (1-based, inclusive), when chosen in the panel; else the
     /// evaluation window as chosen.
     pub draft_window: Option<(usize, usize)>,
@@ -171,6 +175,7 @@ impl Default for LabelState {
             question: None,
             message: None,
             id_text: String::new(),
+            id_text_of: None,
             draft_window: None,
             draft_sources: Default::default(),
         }

@@ -130,7 +130,6 @@ pub fn pick(
         .and_then(|l| l.editor.object(id))
         .ok_or_else(|| format!("there is no object {id}"))?;
     st.selected = Some(id);
-    st.id_text = id.to_string();
     if o.box_at(frame).is_some() {
         return Ok(None);
     }

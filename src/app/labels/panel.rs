@@ -152,6 +152,10 @@ fn selected_ui(
             }
         }
     });
+    if st.id_text_of != st.selected {
+        st.id_text = st.selected.map(|i| i.to_string()).unwrap_or_default();
+        st.id_text_of = st.selected;
+    }
     ui.horizontal(|ui| {
         let l = ui.label("Id");
         ui.add(egui::TextEdit::singleline(&mut st.id_text).desired_width(50.0))

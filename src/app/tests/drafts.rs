@@ -275,4 +275,9 @@ fn on_a_pedestrian_clip_new_boxes_are_shown_as_pedestrians_before_the_first_box(
     }));
     h.step();
     assert!(objects(&h).iter().all(|o| o.label == Label::Pedestrian));
+    // The new box is selected, and the panel's id field holds its id (ready to change).
+    h.run_steps(2);
+    let st = &h.state().labelling;
+    let id = st.selected.expect("the new object is selected");
+    assert_eq!(st.id_text, id.to_string());
 }
