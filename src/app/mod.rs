@@ -214,10 +214,14 @@ impl TrafficscopeApp {
         if let Some(p) = source {
             app.open(&p);
         }
+        let gt_given = start.ground_truth.is_some();
         if let Some(gt) = start.ground_truth {
             app.load_ground_truth(&gt);
         }
         if let Some(f) = start.label_file {
+            if !gt_given && !f.exists() {
+                app.forget_projects_labels();
+            }
             app.use_label_file(&f);
         }
         if let Some(f) = start.lines_file {

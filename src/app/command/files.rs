@@ -355,6 +355,21 @@ impl TrafficscopeApp {
         }
     }
 
+    /// A new label file named on the command line (`--labels NEW.json`, no `--gt`) starts empty:
+    /// the command line wins over the project, whose labels stay in their own file rather than
+    /// being copied into the new one on the first edit. (`--gt FILE --labels NEW.json` still
+    /// imports FILE into NEW.json.)
+    pub fn forget_projects_labels(&mut self) {
+        if let Some(clip) = self.clip.as_mut() {
+            if clip.labels.as_ref().is_some_and(|l| l.is_saved()) {
+                clip.labels = None;
+                clip.ground_truth = None;
+                clip.ground_truth_path = None;
+                clip.labels_revision += 1;
+            }
+        }
+    }
+
     /// Labels are saved to `path` (loaded from it first when it exists).
     pub fn use_label_file(&mut self, path: &Path) {
         let path = &trafficscope::labelling::project::absolute(path);

@@ -115,3 +115,67 @@ impl egui::DroppedFile for Dropped {
         std::fs::read(&self.0).map_err(|e| e.to_string())
     }
 }
+
+/// A restart with `--labels NEW.json` (a file not there yet, no `--gt`) on a clip whose project
+/// has labels in another file: the new file starts empty, and the project's file is untouched
+/// (the real window copied the project's labels into the new file on the first edit).
+#[test]
+fn a_new_label_file_on_the_command_line_starts_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let projects = dir.path().join("projects");
+    let first = dir.path().join("first.json");
+    let start = |labels: &std::path::Path| StartOptions {
+        source: Some(bundled()),
+        project_dir: Some(projects.clone()),
+        label_file: Some(labels.to_path_buf()),
+        label_mode: true,
+        ..Default::default()
+    };
+    let mut h = app_harness((1100.0, 720.0), start(&first));
+    analysed(&mut h);
+    h.state_mut().command(Command::Label(LabelCmd::Draw {
+        frame: 5,
+        bbox: BBox::new(10.0, 10.0, 20.0, 20.0),
+    }));
+    step_until(&mut h, "the labels saved and the project written", |a| {
+        let saved = a
+            .clip
+            .as_ref()
+            .and_then(|c| c.labels.as_ref())
+            .is_some_and(|l| l.is_saved() && l.editor.objects().count() == 1);
+        let project = a.project.dir.as_ref().and_then(|d| {
+            trafficscope::labelling::project::load(d, &bundled())
+                .ok()
+                .flatten()
+        });
+        saved && project.is_some_and(|k| k.label_file.is_some())
+    });
+    drop(h);
+    let before = std::fs::read(&first).unwrap();
+
+    let second = dir.path().join("second.json");
+    let mut h = app_harness((1100.0, 720.0), start(&second));
+    h.run_steps(2);
+    let l = clip(&h).labels.as_ref().expect("label mode has labels");
+    assert_eq!(l.file.path(), second.as_path());
+    assert_eq!(l.editor.objects().count(), 0, "the new file starts empty");
+    h.state_mut().command(Command::Label(LabelCmd::Draw {
+        frame: 7,
+        bbox: BBox::new(30.0, 30.0, 20.0, 20.0),
+    }));
+    step_until(&mut h, "the new labels saved", |a| {
+        a.clip
+            .as_ref()
+            .and_then(|c| c.labels.as_ref())
+            .is_some_and(|l| l.is_saved() && l.editor.objects().count() > 0)
+    });
+    let saved = trafficscope::ground_truth::store::load(&second)
+        .unwrap()
+        .ground_truth;
+    assert_eq!(saved.objects.len(), 1, "only the box drawn in this session");
+    assert_eq!(
+        std::fs::read(&first).unwrap(),
+        before,
+        "the project's file is untouched"
+    );
+}
