@@ -525,7 +525,7 @@ impl eframe::App for TrafficscopeApp {
     /// Settings (and labels, projects) are written every few seconds, so that little is lost
     /// when the app is killed rather than closed.
     fn auto_save_interval(&self) -> std::time::Duration {
-        AUTOSAVE_EVERY
+        settings::AUTOSAVE_EVERY
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
@@ -540,9 +540,6 @@ impl eframe::App for TrafficscopeApp {
         }
     }
 }
-
-/// How often eframe writes the settings (and the app autosaves labels and projects).
-pub const AUTOSAVE_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// Runs the app in a native window.
 pub fn run(start: StartOptions) -> anyhow::Result<()> {

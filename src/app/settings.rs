@@ -3,6 +3,9 @@
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
+/// How often eframe writes the settings (and the app autosaves labels and projects).
+pub const AUTOSAVE_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
 /// Which overlays are drawn over the frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

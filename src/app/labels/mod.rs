@@ -258,12 +258,13 @@ pub fn new_boxes_like_the_labels(clip: Option<&Clip>, st: &mut LabelState) {
 }
 
 /// After a label file is saved, a frame this much later: the settings, with the file's stamp
-/// just remembered, are written by eframe's autosave (every [`crate::app::AUTOSAVE_EVERY`]),
+/// just remembered, are written by eframe's autosave (every [`super::settings::AUTOSAVE_EVERY`]),
 /// which runs only in a frame. Without it an app left idle after an edit and then killed
 /// forgot the stamp, and the next start said the file had "changed on disk since Trafficscope
 /// saved it last".
 pub const SETTINGS_WRITTEN_AFTER: std::time::Duration = std::time::Duration::from_secs(6);
-const _: () = assert!(SETTINGS_WRITTEN_AFTER.as_millis() > crate::app::AUTOSAVE_EVERY.as_millis());
+const _: () =
+    assert!(SETTINGS_WRITTEN_AFTER.as_millis() > super::settings::AUTOSAVE_EVERY.as_millis());
 
 impl LabelState {
     /// The frames Ctrl+R promotes from 1-based `frame`: the next Propagate N, at most to the
