@@ -17,6 +17,9 @@ pub struct ProjectState {
     pub(crate) last: Option<ClipProject>,
     /// Where the last project was written (what went wrong is an error in the notice queue).
     pub message: Option<String>,
+    /// The label file the open clip's project brought back, if any (see
+    /// `TrafficscopeApp::forget_projects_labels`).
+    pub(crate) restored_labels: Option<PathBuf>,
 }
 
 /// The default folder: `projects/` in the app's data folder.

@@ -135,6 +135,7 @@ impl TrafficscopeApp {
     pub(crate) fn restore_project_files(&mut self, p: &ClipProject) {
         use trafficscope::labelling::project::resolve;
         let clip = p.clip.clone();
+        self.project.restored_labels = p.label_file.as_ref().map(|l| resolve(&clip, l));
         if let Some(g) = p.ground_truth.as_ref().map(|g| resolve(&clip, g)) {
             if g.exists() {
                 self.load_ground_truth(&g);
@@ -281,6 +282,7 @@ impl TrafficscopeApp {
             Some(k) => self.restore_project_files(k),
             // The state now counts as written (a clip just opened with no project).
             None => {
+                self.project.restored_labels = None;
                 self.project.last =
                     project::snapshot(self.clip.as_ref(), &self.lines, &self.regions)
             }
@@ -360,8 +362,15 @@ impl TrafficscopeApp {
     /// being copied into the new one on the first edit. (`--gt FILE --labels NEW.json` still
     /// imports FILE into NEW.json.)
     pub fn forget_projects_labels(&mut self) {
+        let Some(from) = self.project.restored_labels.clone() else {
+            return;
+        };
         if let Some(clip) = self.clip.as_mut() {
-            if clip.labels.as_ref().is_some_and(|l| l.is_saved()) {
+            let theirs = clip
+                .labels
+                .as_ref()
+                .is_some_and(|l| l.is_saved() && same_file(l.file.path(), &from));
+            if theirs {
                 clip.labels = None;
                 clip.ground_truth = None;
                 clip.ground_truth_path = None;
@@ -436,5 +445,13 @@ impl TrafficscopeApp {
             );
         }
         (params, origin)
+    }
+}
+
+/// Whether two paths name one file (as they resolve, else as written).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
     }
 }

@@ -118,7 +118,8 @@ impl egui::DroppedFile for Dropped {
 
 /// A restart with `--labels NEW.json` (a file not there yet, no `--gt`) on a clip whose project
 /// has labels in another file: the new file starts empty, and the project's file is untouched
-/// (the real window copied the project's labels into the new file on the first edit).
+/// (the real window copied the project's labels into the new file on the first edit). The
+/// first start, with no project, still imports the ground truth found beside the clip.
 #[test]
 fn a_new_label_file_on_the_command_line_starts_empty() {
     let dir = tempfile::tempdir().unwrap();
@@ -142,7 +143,7 @@ fn a_new_label_file_on_the_command_line_starts_empty() {
             .clip
             .as_ref()
             .and_then(|c| c.labels.as_ref())
-            .is_some_and(|l| l.is_saved() && l.editor.objects().count() == 1);
+            .is_some_and(|l| l.is_saved() && l.file.path().exists());
         let project = a.project.dir.as_ref().and_then(|d| {
             trafficscope::labelling::project::load(d, &bundled())
                 .ok()
@@ -173,6 +174,11 @@ fn a_new_label_file_on_the_command_line_starts_empty() {
         .unwrap()
         .ground_truth;
     assert_eq!(saved.objects.len(), 1, "only the box drawn in this session");
+    let firsts = trafficscope::ground_truth::store::load(&first).unwrap();
+    assert!(
+        firsts.ground_truth.objects.len() > 1,
+        "the first file has the ground truth found beside the clip (imported) and the box"
+    );
     assert_eq!(
         std::fs::read(&first).unwrap(),
         before,
