@@ -628,21 +628,30 @@ mod tests {
             assert!(fc.cumulative.iter().zip(&last).all(|(a, b)| a <= b));
         }
         // The listed spans start at each object's first detection, as in tracks.txt, not at
-        // the frame it was confirmed in.
-        let firsts: Vec<usize> = store.objects.values().map(|o| o.first_frame_idx).collect();
-        let first_seen = |id: u32| {
-            store
-                .records
-                .iter()
-                .position(|r| r.objects.iter().any(|o| o.id == id && o.confirmed))
-        };
-        assert!(
-            store
+        // the frame it was confirmed in (3 detections later); so do its boxes shown as
+        // confirmed, its trajectory and the counts in its frames.
+        let confirmed_at = |k: usize, id: u32| {
+            store.records[k]
                 .objects
-                .values()
-                .any(|o| first_seen(o.id).is_some_and(|k| o.first_frame_idx < k)),
-            "confirmed after their first frame, listed from it: {firsts:?}"
-        );
+                .iter()
+                .any(|o| o.id == id && o.confirmed)
+        };
+        for o in store.objects.values().filter(|o| !o.is_group) {
+            let k = o.first_frame_idx;
+            assert!(
+                confirmed_at(k, o.id),
+                "#{} not shown in its first frame {k}",
+                o.id
+            );
+            assert_eq!(o.path.first().map(|p| p.frame_idx), Some(k), "#{}", o.id);
+        }
+        for (r, fc) in store.records.iter().zip(&store.frame_counts) {
+            let shown = r
+                .objects
+                .iter()
+                .filter(|o| o.confirmed && o.detected && !o.is_group);
+            assert_eq!(fc.visible.iter().sum::<u32>() as usize, shown.count());
+        }
     }
 
     #[test]

@@ -158,6 +158,7 @@ impl AnalysisStore {
                     s.path.extend(part.path);
                     s.path.sort_by_key(|p| p.frame_idx);
                 }
+                self.show_confirmed_from_the_start(&objects);
                 self.totals = counts;
                 // A tentative object is listed from the frame it was confirmed in; once the run
                 // is over its span starts where tracks.txt and counts.json start it: its first
@@ -176,6 +177,56 @@ impl AnalysisStore {
                 self.ran = Some(ran);
             }
             AnalysisEvent::Failed(e) => self.error = Some(e),
+        }
+    }
+
+    /// Once the run is over, an object confirmed after its first detections is shown as
+    /// tracks.txt writes it, from its first detection: its observations of before (tentative
+    /// while it ran) become confirmed, count in their frames and join its trajectory. Objects
+    /// never confirmed stay tentative (faint, "(tentative)", not written). (A frame where the
+    /// object already has a confirmed observation — an earlier object coasting while the one
+    /// re-identified as it was tentative — keeps that one alone as confirmed.)
+    fn show_confirmed_from_the_start(&mut self, objects: &[crate::pipeline::ObjectRecord]) {
+        let confirmed: std::collections::HashSet<u32> = objects
+            .iter()
+            .filter(|o| o.confirmed)
+            .map(|o| o.id)
+            .collect();
+        let mut touched = std::collections::BTreeSet::new();
+        for r in &mut self.records {
+            let k = r.frame_idx;
+            let shown: Vec<u32> = r
+                .objects
+                .iter()
+                .filter(|o| o.confirmed)
+                .map(|o| o.id)
+                .collect();
+            for o in &mut r.objects {
+                if o.confirmed || !confirmed.contains(&o.id) || shown.contains(&o.id) {
+                    continue;
+                }
+                o.confirmed = true;
+                if o.detected && !o.is_group {
+                    if let Some(fc) = self.frame_counts.get_mut(k) {
+                        fc.visible[class_index(o.class)] += 1;
+                    }
+                }
+                if let Some(s) = self.objects.get_mut(&o.id) {
+                    let (x, y) = o.bbox.center();
+                    s.path.push(PathPoint {
+                        frame_idx: k,
+                        x,
+                        y,
+                        detected: o.detected,
+                    });
+                    touched.insert(o.id);
+                }
+            }
+        }
+        for id in touched {
+            if let Some(s) = self.objects.get_mut(&id) {
+                s.path.sort_by_key(|p| p.frame_idx);
+            }
         }
     }
 
