@@ -20,6 +20,19 @@ pub struct PathPoint {
     pub detected: bool,
 }
 
+impl PathPoint {
+    /// The point of observation `o` in frame `frame_idx`: its box's centre.
+    fn of(frame_idx: usize, o: &TrackObservation) -> Self {
+        let (x, y) = o.bbox.center();
+        PathPoint {
+            frame_idx,
+            x,
+            y,
+            detected: o.detected,
+        }
+    }
+}
+
 /// An object as known so far.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectSummary {
@@ -212,13 +225,7 @@ impl AnalysisStore {
                     }
                 }
                 if let Some(s) = self.objects.get_mut(&o.id) {
-                    let (x, y) = o.bbox.center();
-                    s.path.push(PathPoint {
-                        frame_idx: k,
-                        x,
-                        y,
-                        detected: o.detected,
-                    });
+                    s.path.push(PathPoint::of(k, o));
                     touched.insert(o.id);
                 }
             }
@@ -319,19 +326,13 @@ impl AnalysisStore {
                 }
             });
             entry.class = o.class;
-            let (cx, cy) = o.bbox.center();
             if o.detected {
                 entry.last_frame_idx = k;
                 if !o.is_group {
                     counts.visible[class_index(o.class)] += 1;
                 }
             }
-            entry.path.push(PathPoint {
-                frame_idx: k,
-                x: cx,
-                y: cy,
-                detected: o.detected,
-            });
+            entry.path.push(PathPoint::of(k, o));
         }
         self.frame_counts.truncate(k);
         self.frame_counts.push(counts);
