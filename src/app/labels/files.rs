@@ -24,6 +24,10 @@ pub fn resolve(
     };
     let here = clip_info(clip);
     let outcome: Result<String, String> = match (&q, r) {
+        (Question::Damaged { path, editing, .. }, Resolution::Dismiss) => Ok(match editing {
+            Some(e) => format!("{} left as it is; the labels open are still {}", path.display(), e.display()),
+            None => format!("{} left as it is; no labels are open", path.display()),
+        }),
         (_, Resolution::Dismiss) => Ok(String::new()),
         (Question::ChangedWhileOpen { .. }, Resolution::Overwrite) => match clip.labels.as_mut() {
             Some(l) => {
@@ -89,12 +93,16 @@ pub fn resolve(
         }
         _ => Ok(String::new()),
     };
-    let damaged = matches!(q, Question::Damaged { .. }) && r != Resolution::Dismiss;
+    let damaged = matches!(q, Question::Damaged { .. });
     match outcome {
         Ok(m) => {
             if damaged {
-                // Answered: the error that said the file could not be loaded is stale.
+                // Answered: the error that said the file could not be loaded is stale. Left
+                // as it is, a notice says which labels are open (in any mode).
                 notices.dismiss_what("files");
+                if r == Resolution::Dismiss {
+                    notices.info("labels", m.clone());
+                }
             }
             if !m.is_empty() {
                 st.message = Some(m);
@@ -226,10 +234,16 @@ pub fn open_label_file(
                 ..
             } = &e
             {
+                let editing = clip
+                    .labels
+                    .as_ref()
+                    .map(|l| l.file.path().to_path_buf())
+                    .filter(|p| p != path);
                 st.question = Some(Question::Damaged {
                     path: path.clone(),
                     message: format!("line {line}: {message}"),
                     backup_ok: *backup_ok,
+                    editing,
                 });
             }
             Err(format!("Cannot load ground truth: {e}"))

@@ -122,11 +122,13 @@ pub enum Question {
     ChangedWhileOpen { path: PathBuf, by_app: bool },
     /// The file opened is not what Trafficscope saved there last.
     ChangedSinceLastSave { path: PathBuf, has_backup: bool },
-    /// The file does not parse.
+    /// The file does not parse. `editing`: the label file the clip had open when it was asked
+    /// for (another one, which "Leave it" keeps editing), if any.
     Damaged {
         path: PathBuf,
         message: String,
         backup_ok: bool,
+        editing: Option<PathBuf>,
     },
 }
 

@@ -365,8 +365,12 @@ pub fn question_ui(st: &LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                     }
                 });
             }
-            Question::Damaged { path, message, backup_ok } => {
+            Question::Damaged { path, message, backup_ok, editing } => {
                 ui.colored_label(theme::ERROR_TEXT, format!("{} is damaged: {message}", path.display()));
+                ui.label(match editing {
+                    Some(e) => format!("It is not loaded: the labels open are still those of {}.", e.display()),
+                    None => "It is not loaded: no labels are open.".to_owned(),
+                });
                 ui.horizontal(|ui| {
                     if *backup_ok && ui.button(format!("Restore the backup {}", store::backup_path(path).display())).on_hover_text("the damaged file is kept as .damaged").clicked() {
                         answer = Some(Resolution::UseBackup);
@@ -374,7 +378,11 @@ pub fn question_ui(st: &LabelState, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                     if ui.button("Start with no labels").on_hover_text("the damaged file is kept as .damaged").clicked() {
                         answer = Some(Resolution::StartEmpty);
                     }
-                    if ui.button("Leave it").clicked() {
+                    let leave = match editing {
+                        Some(e) => format!("leave the damaged file as it is and go on with {}", e.display()),
+                        None => "leave the damaged file as it is, with no labels open".to_owned(),
+                    };
+                    if ui.button("Leave it").on_hover_text(leave).clicked() {
                         answer = Some(Resolution::Dismiss);
                     }
                 });

@@ -583,6 +583,47 @@ fn a_damaged_label_file_offers_its_backup_and_restores_it() {
 }
 
 #[test]
+fn leaving_a_damaged_label_file_says_which_labels_stay_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let good_file = dir.path().join("mine.json");
+    let hw = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ground_truth/highway.json");
+    let good = store::load(&hw).unwrap().ground_truth;
+    store::save(&good_file, &good).unwrap();
+    let broken = dir.path().join("broken.json");
+    let text = std::fs::read_to_string(&good_file).unwrap();
+    std::fs::write(&broken, &text[..text.len() / 3]).unwrap();
+    let mut h = harness(good_file.clone(), 100);
+    shown(&mut h);
+    h.state_mut().command(Command::LoadGroundTruth(broken.clone()));
+    h.run_steps(2);
+    assert!(matches!(
+        &h.state().labelling.question,
+        Some(crate::app::labels::Question::Damaged { editing: Some(e), .. }) if *e == good_file
+    ));
+    // The window says the damaged file is not loaded, and which labels are still open.
+    h.get_by_label_contains("the labels open are still those of");
+    h.get_by_label("Leave it").click();
+    h.run_steps(3);
+    assert!(h.state().labelling.question.is_none());
+    let message = h.state().labelling.message.clone().unwrap_or_default();
+    assert!(
+        message.contains("broken.json left as it is") && message.contains("mine.json"),
+        "{message}"
+    );
+    // The error banner gives way to a notice saying the same, in any mode.
+    let notices: Vec<String> = h.state().notices.shown().iter().map(|n| n.banner_text()).collect();
+    let notices = notices.join(" | ");
+    assert!(!notices.contains("Cannot load ground truth"), "{notices}");
+    assert!(notices.contains("the labels open are still"), "{notices}");
+    let open = clip(&h).labels.as_ref().map(|l| l.file.path().to_path_buf());
+    assert_eq!(open.as_deref(), Some(good_file.as_path()));
+    assert_eq!(clip(&h).ground_truth.as_ref(), Some(&good));
+    // Neither file changed.
+    assert_eq!(std::fs::read_to_string(&broken).unwrap(), &text[..text.len() / 3]);
+    assert_eq!(store::load(&good_file).unwrap().ground_truth, good);
+}
+
+#[test]
 fn autosave_is_due_within_two_seconds_of_an_edit() {
     use crate::app::labels::Labels;
     use trafficscope::ground_truth::store::LabelFile;
