@@ -650,8 +650,71 @@ mod tests {
                 .objects
                 .iter()
                 .filter(|o| o.confirmed && o.detected && !o.is_group);
-            assert_eq!(fc.visible.iter().sum::<u32>() as usize, shown.count());
+            assert_eq!(fc.visible.iter().sum::<u32>() as usize, shown.clone().count());
+            // By class: each box with its object's final class, as listed and written.
+            let mut by_class = [0u32; 3];
+            for o in shown {
+                assert_eq!(Some(o.class), store.objects.get(&o.id).map(|s| s.class), "#{}", o.id);
+                by_class[store::class_index(o.class)] += 1;
+            }
+            assert_eq!(fc.visible, by_class);
         }
+    }
+
+    #[test]
+    fn a_track_is_shown_with_its_final_class_in_every_frame() {
+        // Two people side by side part: their first blobs are one wide box (a car's shape), so
+        // the track born there is a car for its first frames and a pedestrian once most of its
+        // boxes are a person's. Once the run is over it is a pedestrian in every frame: its
+        // tags, the list and "in this frame" agree with tracks.txt's class.
+        use crate::video::synth::{SceneSpec, SynthObject};
+        let person = |x: f64, vx: f64, color: [u8; 3]| SynthObject {
+            x,
+            y: 100.0,
+            w: 16.0,
+            h: 34.0,
+            vx,
+            vy: 0.0,
+            start_frame: 100,
+            end_frame: 150,
+            color,
+        };
+        let spec = SceneSpec {
+            width: 320,
+            height: 240,
+            frames: 150,
+            objects: vec![
+                person(140.0, -2.5, [250, 250, 250]),
+                person(156.0, 2.5, [240, 240, 240]),
+            ],
+            noise: 3,
+            seed: 7,
+            jerk: None,
+        };
+        let params = Params {
+            confirm_hits: 3,
+            confirm_window: 5,
+            classify_after: 1,
+            ..Params::paper()
+        };
+        let h = AnalysisHandle::start(Request::source(Box::new(spec.source())), params, || {});
+        let mut store = AnalysisStore::default();
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        assert!(h.wait_into_unless(&mut store, &stop).unwrap());
+        assert_eq!(store.totals.pedestrian, 2, "{:?}", store.totals);
+        assert_eq!(store.totals.car, 0, "{:?}", store.totals);
+        for r in &store.records {
+            for o in r.objects.iter().filter(|o| o.confirmed && !o.is_group) {
+                assert_eq!(
+                    o.class,
+                    Class::Pedestrian,
+                    "#{} in frame {}",
+                    o.id,
+                    r.frame_idx + 1
+                );
+            }
+        }
+        assert!(store.frame_counts.iter().all(|fc| fc.visible[0] == 0));
     }
 
     #[test]

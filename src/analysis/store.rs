@@ -66,7 +66,7 @@ pub struct FrameCounts {
     pub cumulative: [u32; 3],
 }
 
-fn class_index(c: Class) -> usize {
+pub(crate) fn class_index(c: Class) -> usize {
     match c {
         Class::Car => 0,
         Class::Bike => 1,
@@ -171,7 +171,7 @@ impl AnalysisStore {
                     s.path.extend(part.path);
                     s.path.sort_by_key(|p| p.frame_idx);
                 }
-                self.show_confirmed_from_the_start(&objects);
+                self.show_as_written(&objects);
                 self.totals = counts;
                 // A tentative object is listed from the frame it was confirmed in; once the run
                 // is over its span starts where tracks.txt and counts.json start it: its first
@@ -193,13 +193,22 @@ impl AnalysisStore {
         }
     }
 
-    /// Once the run is over, an object confirmed after its first detections is shown as
-    /// tracks.txt writes it, from its first detection: its observations of before (tentative
-    /// while it ran) become confirmed, count in their frames and join its trajectory. Objects
-    /// never confirmed stay tentative (faint, "(tentative)", not written). (A frame where the
-    /// object already has a confirmed observation — an earlier object coasting while the one
-    /// re-identified as it was tentative — keeps that one alone as confirmed.)
-    fn show_confirmed_from_the_start(&mut self, objects: &[crate::pipeline::ObjectRecord]) {
+    /// Once the run is over, every object is shown as tracks.txt and classes.csv write it:
+    /// - an object confirmed after its first detections from its first detection: its
+    ///   observations of before (tentative while it ran) become confirmed and join its
+    ///   trajectory. Objects never confirmed stay tentative (faint, "(tentative)", not written).
+    ///   (A frame where the object already has a confirmed observation — an earlier object
+    ///   coasting while the one re-identified as it was tentative — keeps that one alone as
+    ///   confirmed.)
+    /// - with its final class in every frame (while it ran, a pedestrian whose blob merged with
+    ///   others for a while could be a car there), so that its tag, the list and the counts
+    ///   agree; the counts "in this frame" are those of the boxes shown.
+    fn show_as_written(&mut self, objects: &[crate::pipeline::ObjectRecord]) {
+        let final_class: std::collections::HashMap<u32, Class> = objects
+            .iter()
+            .filter(|o| !o.is_group)
+            .map(|o| (o.id, o.class))
+            .collect();
         let confirmed: std::collections::HashSet<u32> = objects
             .iter()
             .filter(|o| o.confirmed)
@@ -215,19 +224,28 @@ impl AnalysisStore {
                 .map(|o| o.id)
                 .collect();
             for o in &mut r.objects {
+                if let Some(&c) = final_class.get(&o.id) {
+                    o.class = c;
+                }
                 if o.confirmed || !confirmed.contains(&o.id) || shown.contains(&o.id) {
                     continue;
                 }
                 o.confirmed = true;
-                if o.detected && !o.is_group {
-                    if let Some(fc) = self.frame_counts.get_mut(k) {
-                        fc.visible[class_index(o.class)] += 1;
-                    }
-                }
                 if let Some(s) = self.objects.get_mut(&o.id) {
                     s.path.push(PathPoint::of(k, o));
                     touched.insert(o.id);
                 }
+            }
+            if let Some(fc) = self.frame_counts.get_mut(k) {
+                fc.visible = [0; 3];
+                for o in r.objects.iter().filter(|o| o.confirmed && o.detected && !o.is_group) {
+                    fc.visible[class_index(o.class)] += 1;
+                }
+            }
+        }
+        for (&id, &c) in &final_class {
+            if let Some(s) = self.objects.get_mut(&id) {
+                s.class = c;
             }
         }
         for id in touched {
