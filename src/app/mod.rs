@@ -48,7 +48,7 @@ use trafficscope::analysis::{AnalysisHandle, Request};
 use trafficscope::viewer::playback::TimeCommand;
 use trafficscope::Params;
 
-const SETTINGS_KEY: &str = "trafficscope-settings";
+pub(crate) const SETTINGS_KEY: &str = "trafficscope-settings";
 
 /// How the app is started.
 #[derive(Debug, Clone, Default)]
@@ -103,6 +103,13 @@ pub struct TrafficscopeApp {
     /// Whether a menu or popup was open in the previous frame (its closing click is not a click
     /// on the frame).
     pub popup_was_open: bool,
+    /// The label files' stamps as the settings last written to disk hold them: while
+    /// `settings.label_stamps` differs (a label file was just saved), the settings are written
+    /// in this very frame ([`eframe::App::auto_save_interval`] 0), not up to
+    /// [`settings::AUTOSAVE_EVERY`] later. An app killed in between forgot the stamp, and the next
+    /// start said the file had "changed on disk since Trafficscope saved it last", offering its
+    /// backup (the version before the last edits) in its place.
+    pub persisted_stamps: std::collections::BTreeMap<String, trafficscope::ground_truth::store::Stamp>,
     /// The pointer went down while a menu was open: that press (and its drag) closes the menu
     /// and does nothing on the frame.
     pub press_blocked: bool,
@@ -150,6 +157,7 @@ impl TrafficscopeApp {
         let mut settings = settings;
         settings.show_params_panel |= start.show_params_panel;
         let mut app = Self {
+            persisted_stamps: settings.label_stamps.clone(),
             settings,
             clip: None,
             notices: notices::Notices::default(),
@@ -525,13 +533,18 @@ impl eframe::App for TrafficscopeApp {
     /// Settings (and labels, projects) are written every few seconds, so that little is lost
     /// when the app is killed rather than closed.
     fn auto_save_interval(&self) -> std::time::Duration {
-        settings::AUTOSAVE_EVERY
+        if self.settings.label_stamps != self.persisted_stamps {
+            std::time::Duration::ZERO
+        } else {
+            settings::AUTOSAVE_EVERY
+        }
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.autosave_labels(true);
         self.autosave_project();
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
+        self.persisted_stamps = self.settings.label_stamps.clone();
     }
 
     fn on_exit(&mut self) {

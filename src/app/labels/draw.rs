@@ -89,14 +89,22 @@ pub fn draw(
             priority::FOREGROUND
         };
         let text = (text, format!("G{}", o.id));
+        let handled = selected && gesture_id.is_none_or(|g| g == o.id);
+        // The selected box's tag goes just outside its handles (which no tag may cover: every
+        // spot touching a narrow box would, and its tag was always left out).
+        let anchor = if handled {
+            r.expand(HANDLE / 2.0 + 2.0)
+        } else {
+            r
+        };
         tags.push_at(
             LABEL_TAG,
-            r,
+            anchor,
             text,
             label_style(color, text_color, &font),
             rank,
         );
-        if selected && gesture_id.is_none_or(|g| g == o.id) {
+        if handled {
             for (h, _) in handles(r) {
                 tags.keep_clear(Rect::from_center_size(h, Vec2::splat(HANDLE + 2.0)));
                 painter.rect_filled(

@@ -259,15 +259,6 @@ pub fn new_boxes_like_the_labels(clip: Option<&Clip>, st: &mut LabelState) {
     }
 }
 
-/// After a label file is saved, a frame this much later: the settings, with the file's stamp
-/// just remembered, are written by eframe's autosave (every [`super::settings::AUTOSAVE_EVERY`]),
-/// which runs only in a frame. Without it an app left idle after an edit and then killed
-/// forgot the stamp, and the next start said the file had "changed on disk since Trafficscope
-/// saved it last".
-pub const SETTINGS_WRITTEN_AFTER: std::time::Duration = std::time::Duration::from_secs(6);
-const _: () =
-    assert!(SETTINGS_WRITTEN_AFTER.as_millis() > super::settings::AUTOSAVE_EVERY.as_millis());
-
 impl LabelState {
     /// The frames Ctrl+R promotes from 1-based `frame`: the next Propagate N, at most to the
     /// clip's last frame `count`.
@@ -355,7 +346,7 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
         SaveOutcome::Saved => {
             if let Some(s) = l.file.stamp() {
                 parts.settings.remember_labels(l.file.path(), s);
-                parts.ctx.request_repaint_after(SETTINGS_WRITTEN_AFTER);
+                parts.ctx.request_repaint();
             }
         }
         SaveOutcome::ChangedOnDisk(path) => {
@@ -370,7 +361,7 @@ pub fn autosave(clip: Option<&mut Clip>, parts: &mut SaveParts<'_>, force: bool)
             clip.ground_truth_path = Some(to.clone());
             if let Some(s) = l.file.stamp() {
                 parts.settings.remember_labels(&to, s);
-                parts.ctx.request_repaint_after(SETTINGS_WRITTEN_AFTER);
+                parts.ctx.request_repaint();
             }
             parts.notices.error("labels", format!(
                 "Cannot save the labels to {} ({error}); they are saved to {} instead (File > Save labels as… to choose).",

@@ -20,7 +20,7 @@ pub fn panel_ui(
     let mut cmds: Vec<LabelCmd> = Vec::new();
     let frame = clip.time.frame_idx + 1;
     ui.heading("Labelling");
-    file_status_ui(clip, frame, ui);
+    file_status_ui(clip, frame, st.question.is_some(), ui);
     // Shown as a drag would draw them, not the starting car.
     super::apply::settle_new_label(clip, st);
     new_label_ui(st, ui, &mut cmds);
@@ -41,12 +41,16 @@ pub fn panel_ui(
     ui.separator();
 }
 
-/// The label file and whether it is saved; how much is labelled.
-fn file_status_ui(clip: &Clip, frame: usize, ui: &mut egui::Ui) {
+/// The label file and whether it is saved (`asking`: a question about the file is open, which
+/// holds the saves); how much is labelled.
+fn file_status_ui(clip: &Clip, frame: usize, asking: bool, ui: &mut egui::Ui) {
     match &clip.labels {
         Some(l) => {
             let status = if let Some(e) = &l.save_error {
                 format!("not saved: {e}")
+            } else if !l.is_saved() && asking {
+                "unsaved changes: not saved until the question about the label file is answered"
+                    .to_string()
             } else if !l.is_saved() {
                 "unsaved changes (saving…)".to_string()
             } else if let Some(t) = l.last_saved {

@@ -664,6 +664,48 @@ fn autosave_is_due_within_two_seconds_of_an_edit() {
     assert!(l.due(t0 + Duration::from_secs(3)));
 }
 
+/// eframe's storage, in memory (what `App::save` writes).
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+#[test]
+fn a_label_file_saved_has_its_stamp_written_to_the_settings_at_once() {
+    use eframe::App;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("new.json");
+    let mut h = harness(file.clone(), 100);
+    shown(&mut h);
+    assert_eq!(h.state().auto_save_interval(), crate::app::settings::AUTOSAVE_EVERY);
+    drag(&mut h, (100.0, 100.0), (140.0, 160.0), false);
+    saved(&mut h);
+    // Saved: eframe is asked to write the settings now (a zero interval), so that an app killed
+    // right after an edit does not take its own file for one changed elsewhere next time.
+    assert_eq!(h.state().auto_save_interval(), Duration::ZERO);
+    let mut storage = MemoryStorage::default();
+    h.state_mut().save(&mut storage);
+    assert_eq!(h.state().auto_save_interval(), crate::app::settings::AUTOSAVE_EVERY);
+    let written: crate::app::settings::Settings =
+        eframe::get_value(&storage, crate::app::SETTINGS_KEY).expect("the settings are written");
+    let key = file.canonicalize().unwrap().display().to_string();
+    assert_eq!(
+        written.label_stamps.get(&key).copied(),
+        trafficscope::ground_truth::store::Stamp::of_file(&file).unwrap()
+    );
+}
+
 #[test]
 fn opening_labels_changed_since_the_app_saved_them_offers_the_backup() {
     let dir = tempfile::tempdir().unwrap();

@@ -359,3 +359,30 @@ fn on_pets_with_the_evaluation_open_tags_stay_apart() {
     }
     assert!(most >= 8, "the most crowded frame shows {most} tags");
 }
+
+/// The selected label's tag is shown, just outside its handles (which no tag may cover): with
+/// every spot touching a narrow box over a handle, a person's selected box had no tag.
+#[test]
+fn the_selected_labels_tag_is_shown_beside_its_handles() {
+    let (_dir, source) = super::support::clip_in_tempdir();
+    let mut h = app_harness(
+        (1280.0, 800.0),
+        StartOptions {
+            source: Some(source),
+            label_mode: true,
+            ..Default::default()
+        },
+    );
+    analysed(&mut h);
+    // A person-sized box on the grass, drawn (and so selected).
+    super::support::drag_pixels(&mut h, (40.0, 200.0), (48.0, 225.0));
+    let id = h.state().labelling.selected.expect("the box drawn is selected");
+    h.hover_at(egui::Pos2::new(5.0, 790.0));
+    h.run_steps(2);
+    let tags = painted_tags(&h);
+    assert!(
+        tags.iter().any(|(t, _)| t.starts_with(&format!("G{id} "))),
+        "no tag for the selected G{id}: {tags:?}"
+    );
+    assert_apart(&tags, "with a label selected");
+}
