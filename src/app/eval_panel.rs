@@ -50,6 +50,17 @@ pub struct EvalState {
     /// The window the user chose (typed or dragged), before it is clipped to the labelled
     /// frames for scoring; `None`: the default window, which follows the labels as they grow.
     pub asked: Option<(usize, usize)>,
+    /// How the A–L table follows the frame shown (see [`table_ui`]).
+    pub table: TableFollow,
+}
+
+/// The frame the A–L table last followed (1-based) and the rows it showed last: when the frame
+/// shown changes to one whose row is out of sight, the table scrolls to it; left where the user
+/// scrolls it until then.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TableFollow {
+    pub frame: usize,
+    pub rows: std::ops::Range<usize>,
 }
 
 impl EvalState {
@@ -382,6 +393,8 @@ pub fn eval_ui(
     let (mut first_text, mut last_text) = (st.first_text.clone(), st.last_text.clone());
     let mut typed = false;
     let note = st.note.clone();
+    let current = clip.map_or(0, |c| c.time.frame_no());
+    let mut followed = st.table.clone();
     // Docked under the frame (never over it): resizable, its contents scroll.
     let max_h = max_h.min(ui.ctx().content_rect().height() * 0.45);
     egui::Panel::bottom("eval_dock").resizable(true).default_size(240.0_f32.min(max_h)).size_range(max_h.min(90.0)..=max_h).show(ui, |ui| {
@@ -453,11 +466,12 @@ pub fn eval_ui(
             Some(Err(e)) => {
                 ui.colored_label(theme::ERROR_TEXT, e);
             }
-            Some(Ok(r)) => report_ui(ui, r, &mut cmds),
+            Some(Ok(r)) => report_ui(ui, r, (current, &mut followed), &mut cmds),
         }
         });
     });
     st.open = open;
+    st.table = followed;
     (st.first_text, st.last_text) = (first_text, last_text);
     if typed {
         st.note = None;
@@ -502,7 +516,13 @@ fn frame_field_ui(
 }
 
 /// The scores, the counts and the A–L table of a report; a click on a frame goes there.
-fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<Command>) {
+/// `at`: the frame shown and the one the table last scrolled to (see [`table_ui`]).
+fn report_ui(
+    ui: &mut egui::Ui,
+    r: &trafficscope::eval::Report,
+    at: (usize, &mut TableFollow),
+    cmds: &mut Vec<Command>,
+) {
     let c = &r.clear;
     // The scores and counts beside the table (the dock is wide, not tall).
     ui.horizontal_top(|ui| {
@@ -529,7 +549,7 @@ fn report_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<C
             counts_ui(ui, &r.counts);
         });
         ui.separator();
-        ui.vertical(|ui| table_ui(ui, r, cmds));
+        ui.vertical(|ui| table_ui(ui, r, at, cmds));
     });
 }
 
@@ -564,8 +584,15 @@ fn purity_ui(ui: &mut egui::Ui, p: &trafficscope::eval::purity::Purity, cmds: &m
     }
 }
 
-/// The A–L table, a row per frame; a click on a frame goes there.
-fn table_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<Command>) {
+/// The A–L table, a row per frame; a click on a frame goes there. The row of the frame shown
+/// (`current`, 1-based) is highlighted, and when that frame changes (a jump to the next error,
+/// playback, a click on the timeline) to one whose row is out of sight, the table scrolls to it.
+fn table_ui(
+    ui: &mut egui::Ui,
+    r: &trafficscope::eval::Report,
+    (current, followed): (usize, &mut TableFollow),
+    cmds: &mut Vec<Command>,
+) {
     let names = [
         "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "TP", "FP", "FN",
     ];
@@ -588,25 +615,47 @@ fn table_ui(ui: &mut egui::Ui, r: &trafficscope::eval::Report, cmds: &mut Vec<Co
     });
     let mut goto = None;
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
-    egui::ScrollArea::vertical()
+    let mut area = egui::ScrollArea::vertical()
         .id_salt("al_rows")
-        .max_height(ui.available_height().clamp(80.0, 400.0))
-        .show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
-            egui::Grid::new("al_rows_grid")
-                .num_columns(16)
-                .striped(true)
-                .show(ui, |ui| {
-                    for row in &r.per_frame[range] {
-                        if ui.link(row.frame.to_string()).clicked() {
-                            goto = Some(row.frame);
-                        }
-                        for v in row.columns.values() {
+        .max_height(ui.available_height().clamp(80.0, 400.0));
+    let row = r.per_frame.iter().position(|row| row.frame == current);
+    if current != followed.frame {
+        // Out of sight (a row cut by the edge counts as out): two rows above it in view.
+        let seen = followed.rows.start + 1..followed.rows.end.saturating_sub(1);
+        if let Some(k) = row.filter(|k| !seen.contains(k)) {
+            let step = row_h + ui.spacing().item_spacing.y;
+            area = area.vertical_scroll_offset(k.saturating_sub(2) as f32 * step);
+        }
+        followed.frame = current;
+    }
+    area.show_rows(ui, row_h, r.per_frame.len(), |ui, range| {
+        followed.rows = range.clone();
+        egui::Grid::new("al_rows_grid")
+            .num_columns(16)
+            .striped(true)
+            .show(ui, |ui| {
+                for row in &r.per_frame[range] {
+                    let here = row.frame == current;
+                    let text = egui::RichText::new(row.frame.to_string());
+                    let text = if here {
+                        text.strong().color(theme::SELECTED)
+                    } else {
+                        text
+                    };
+                    if ui.link(text).clicked() {
+                        goto = Some(row.frame);
+                    }
+                    for v in row.columns.values() {
+                        if here {
+                            ui.strong(v.to_string());
+                        } else {
                             ui.label(v.to_string());
                         }
-                        ui.end_row();
                     }
-                });
-        });
+                    ui.end_row();
+                }
+            });
+    });
     if let Some(n) = goto {
         cmds.push(Command::GoTo(n));
     }

@@ -611,3 +611,23 @@ fn the_evaluation_window_shows_the_a_l_table_as_eval_computes_it() {
     h.run_steps(2);
     assert_eq!(clip(&h).time.frame_no(), 472);
 }
+
+#[test]
+fn the_a_l_table_scrolls_to_the_frame_shown() {
+    let mut h = harness(bundled());
+    analysed(&mut h);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    // The window is frames 470–700: row k is frame 470 + k.
+    let rows = |h: &Harness<'static, TrafficscopeApp>| h.state().eval.table.rows.clone();
+    assert!(rows(&h).contains(&0), "{:?}", rows(&h));
+    for frame in [650, 480, 700] {
+        h.state_mut().command(Command::GoTo(frame));
+        h.run_steps(3);
+        assert!(
+            rows(&h).contains(&(frame - 470)),
+            "frame {frame}: rows {:?} shown",
+            rows(&h)
+        );
+    }
+}
