@@ -12,6 +12,7 @@ mod command;
 mod compare;
 mod dialogs;
 mod eval_panel;
+mod eval_report;
 mod foreign;
 mod gt_class;
 pub mod labels;
