@@ -34,6 +34,20 @@ pub fn mot_lines(result: &FrameResult, out: &mut String) {
     }
 }
 
+/// Each object's fate once the run is over, as [`final_tracks`] writes its lines and
+/// `track --render` draws its boxes: id → (confirmed, final class, the id written: an alias
+/// takes its object's).
+pub fn fates(objects: &[ObjectRecord]) -> std::collections::HashMap<u32, (bool, Class, u32)> {
+    let mut fate = std::collections::HashMap::new();
+    for r in objects {
+        fate.insert(r.id, (r.confirmed, r.class, r.id));
+        for &a in &r.aliases {
+            fate.insert(a, (r.confirmed, r.class, r.id));
+        }
+    }
+    fate
+}
+
 /// The lines of [`mot_lines`] over a whole run, once every object's fate is known: the lines
 /// of objects never confirmed are dropped, each line takes its object's final class (its
 /// class at the end of the run, after recognition over time), and the lines of an object
@@ -42,14 +56,7 @@ pub fn mot_lines(result: &FrameResult, out: &mut String) {
 /// every object is confirmed and keeps its class, and the text is returned unchanged.
 pub fn final_tracks(lines: &str, objects: &[ObjectRecord]) -> String {
     // id → (confirmed, final class, the id written: an alias takes its object's).
-    let mut fate: std::collections::HashMap<u32, (bool, Class, u32)> =
-        std::collections::HashMap::new();
-    for r in objects {
-        fate.insert(r.id, (r.confirmed, r.class, r.id));
-        for &a in &r.aliases {
-            fate.insert(a, (r.confirmed, r.class, r.id));
-        }
-    }
+    let fate = fates(objects);
     let superseded = crate::pipeline::tracker::superseded_boxes(objects);
     let mut out = String::with_capacity(lines.len());
     for line in lines.lines() {

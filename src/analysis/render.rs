@@ -4,6 +4,13 @@
 //! predicted (missed) ones with a thin box; the frame number in the corner. Written by OpenCV's
 //! `VideoWriter` (FFmpeg): `mp4v` for .mp4 / .mov / .m4v, `MJPG` for .avi, `VP80` for .webm,
 //! at the source's frame rate (25 when it has none).
+//!
+//! The frames' objects are kept while the clip is tracked and drawn once the run is over, as
+//! `tracks.txt` writes them ([`as_written`]): an object re-identified or linked as an earlier one
+//! under that one's id, every object in its final class, one confirmed after its first
+//! detections drawn as confirmed from the first, the boxes a linked fragment's take the place of
+//! left out. (Drawn while the clip ran, the video showed ids that tracks.txt does not have and
+//! pedestrians tagged "car" where their blob merged with others.)
 
 use crate::class::Class;
 use crate::pipeline::FrameResult;
@@ -36,7 +43,18 @@ fn text(mat: &mut Mat, s: &str, at: Point, scale: f64, colour: Scalar) -> Result
     Ok(())
 }
 
-/// Writes the rendered video frame by frame, as the results come.
+/// One object's box in a frame, as drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drawn {
+    pub id: u32,
+    pub class: Class,
+    pub bbox: crate::geometry::BBox,
+    pub detected: bool,
+    pub confirmed: bool,
+}
+
+/// Keeps each frame's objects as the results come, and writes the video once the run is over
+/// ([`Renderer::finish`]).
 pub struct Renderer {
     source: Box<dyn FrameSource>,
     writer: videoio::VideoWriter,
@@ -45,7 +63,41 @@ pub struct Renderer {
     written: usize,
     /// Counting lines to draw: name, a, b.
     lines: Vec<(String, Point, Point)>,
+    /// Each frame's objects (0-based frame index, objects), in order.
+    frames: Vec<(usize, Vec<Drawn>)>,
 }
+
+/// The objects of one frame as `tracks.txt` writes them once the run is over (see the module
+/// documentation); `frame_idx` is 0-based. Objects no record knows (none, after a whole run)
+/// are drawn as they were.
+pub fn as_written(
+    frame_idx: usize,
+    drawn: &[Drawn],
+    fate: &HashMap<u32, (bool, Class, u32)>,
+    superseded: &std::collections::HashSet<(usize, u32)>,
+) -> Vec<Drawn> {
+    let mut out: Vec<Drawn> = Vec::with_capacity(drawn.len());
+    for d in drawn {
+        if superseded.contains(&(frame_idx, d.id)) {
+            continue;
+        }
+        let mut d = *d;
+        if let Some(&(confirmed, class, id)) = fate.get(&d.id) {
+            d.id = id;
+            d.class = class;
+            d.confirmed = confirmed;
+        }
+        // An earlier object coasting while the one re-identified as it was tentative: one box
+        // per id, the detected one.
+        match out.iter_mut().find(|o| o.id == d.id) {
+            Some(o) if d.detected && !o.detected => *o = d,
+            Some(_) => {}
+            None => out.push(d),
+        }
+    }
+    out
+}
+
 
 fn fourcc_of(path: &Path) -> Result<i32> {
     let ext = path
@@ -94,6 +146,7 @@ impl Renderer {
             path: path.to_path_buf(),
             written: 0,
             lines: Vec::new(),
+            frames: Vec::new(),
         })
     }
 
@@ -107,27 +160,51 @@ impl Renderer {
         self
     }
 
-    /// Draws the overlays of `r` over the next frame of the source and writes it.
+    /// Keeps the objects of `r` (drawn by [`Renderer::finish`]).
     pub fn frame(&mut self, r: &FrameResult) -> Result<()> {
-        let Some(img) = self.source.next_frame()? else {
-            return Err(Error::Invalid(format!(
-                "rendering {}: the clip ended before frame {}",
-                self.path.display(),
-                r.frame_idx + 1
-            )));
-        };
-        let mut mat = Mat::default();
-        img.as_mat()?.copy_to(&mut mat)?;
-        self.draw(&mut mat, r)?;
-        self.writer.write(&mat)?;
-        self.written += 1;
+        let drawn = r
+            .objects
+            .iter()
+            .map(|o| Drawn {
+                id: o.id,
+                class: o.class,
+                bbox: o.bbox,
+                detected: o.detected,
+                confirmed: o.confirmed,
+            })
+            .collect();
+        self.frames.push((r.frame_idx, drawn));
         Ok(())
     }
 
-    fn draw(&mut self, mat: &mut Mat, r: &FrameResult) -> Result<()> {
-        let live: std::collections::HashSet<u32> = r.objects.iter().map(|o| o.id).collect();
+    /// Draws every frame kept over the source's frames, as `tracks.txt` writes the run's
+    /// `objects` ([`as_written`]), and closes the file; returns the number of frames written.
+    pub fn finish(mut self, objects: &[crate::pipeline::ObjectRecord]) -> Result<usize> {
+        let fate = super::output::fates(objects);
+        let superseded = crate::pipeline::tracker::superseded_boxes(objects);
+        for (frame_idx, drawn) in std::mem::take(&mut self.frames) {
+            let Some(img) = self.source.next_frame()? else {
+                return Err(Error::Invalid(format!(
+                    "rendering {}: the clip ended before frame {}",
+                    self.path.display(),
+                    frame_idx + 1
+                )));
+            };
+            let mut mat = Mat::default();
+            img.as_mat()?.copy_to(&mut mat)?;
+            let shown = as_written(frame_idx, &drawn, &fate, &superseded);
+            self.draw(&mut mat, frame_idx, &shown)?;
+            self.writer.write(&mat)?;
+            self.written += 1;
+        }
+        self.writer.release()?;
+        Ok(self.written)
+    }
+
+    fn draw(&mut self, mat: &mut Mat, frame_idx: usize, objects: &[Drawn]) -> Result<()> {
+        let live: std::collections::HashSet<u32> = objects.iter().map(|o| o.id).collect();
         self.trails.retain(|id, _| live.contains(id));
-        for o in &r.objects {
+        for o in objects {
             let colour = class_colour(o.class);
             let b = o.bbox;
             let centre = Point::new(
@@ -169,17 +246,55 @@ impl Renderer {
         }
         text(
             mat,
-            &format!("frame {}", r.frame_idx + 1),
+            &format!("frame {}", frame_idx + 1),
             Point::new(6, 16),
             0.5,
             white,
         )?;
         Ok(())
     }
+}
 
-    /// Closes the file; returns the number of frames written.
-    pub fn finish(mut self) -> Result<usize> {
-        self.writer.release()?;
-        Ok(self.written)
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::BBox;
+
+    fn d(id: u32, class: Class, detected: bool, confirmed: bool) -> Drawn {
+        Drawn {
+            id,
+            class,
+            bbox: BBox::new(f64::from(id) * 10.0, 0.0, 8.0, 20.0),
+            detected,
+            confirmed,
+        }
+    }
+
+    #[test]
+    fn a_frame_is_drawn_as_tracks_txt_writes_it() {
+        // 8 was re-identified as 1 (a pedestrian in the end, a car in this frame, tentative
+        // then); 1 was coasting here; 5 was never confirmed; 7's box here was taken over by a
+        // linked fragment's.
+        let fate: HashMap<u32, (bool, Class, u32)> = [
+            (1, (true, Class::Pedestrian, 1)),
+            (8, (true, Class::Pedestrian, 1)),
+            (5, (false, Class::Pedestrian, 5)),
+            (7, (true, Class::Car, 7)),
+        ]
+        .into_iter()
+        .collect();
+        let superseded = [(3usize, 7u32)].into_iter().collect();
+        let frame = [
+            d(1, Class::Pedestrian, false, true),
+            d(8, Class::Car, true, false),
+            d(5, Class::Pedestrian, true, false),
+            d(7, Class::Car, true, true),
+        ];
+        let shown = as_written(3, &frame, &fate, &superseded);
+        let mut want_1 = d(8, Class::Pedestrian, true, true);
+        want_1.id = 1;
+        assert_eq!(shown, vec![want_1, d(5, Class::Pedestrian, true, false)]);
+        // In another frame 7's box is its own.
+        assert_eq!(as_written(4, &frame[3..], &fate, &superseded), vec![frame[3]]);
     }
 }

@@ -349,7 +349,7 @@ fn write_exports(
         output::write_atomic(&args.out.join("intervals.csv"), csv.as_bytes())?;
     }
     if let (Some(v), Some(p)) = (renderer, &args.render) {
-        let n = v.finish()?;
+        let n = v.finish(&summary.objects)?;
         if !args.quiet {
             eprintln!("rendered {n} frames with the overlays into {}", p.display());
         }
