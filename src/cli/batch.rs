@@ -59,7 +59,7 @@ pub struct BatchArgs {
     #[arg(long)]
     pub masks: bool,
     /// Process only the first N frames of each clip.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::options::at_least_one)]
     pub max_frames: Option<usize>,
     /// Also write tracks_kitti.txt (kitti), as for track.
     #[arg(long, value_name = "mot|kitti", default_value = "mot")]

@@ -221,3 +221,13 @@ mod tests {
         }
     }
 }
+
+/// A count of frames that must be at least 1 (`--max-frames 0` would track nothing and write
+/// empty results).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (0 frames would track nothing)".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
+}

@@ -46,7 +46,7 @@ pub struct TrackArgs {
     #[arg(long)]
     pub masks: bool,
     /// Process only the first N frames.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::options::at_least_one)]
     pub max_frames: Option<usize>,
     /// No progress output.
     #[arg(long, short)]

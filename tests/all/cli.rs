@@ -238,6 +238,19 @@ fn bad_inputs_fail_with_a_message_and_no_panic() {
         run(&["track", "/no/such/clip.mp4", "--out", out_s]),
         &["/no/such/clip.mp4", "no such file"],
     );
+    // No frames to track is refused, not an empty result.
+    check(
+        run(&[
+            "track",
+            repo("assets/highway.mp4").to_str().unwrap(),
+            "--out",
+            out_s,
+            "--max-frames",
+            "0",
+        ]),
+        &["--max-frames", "at least 1"],
+    );
+    assert!(!out.join("tracks.txt").exists(), "nothing written");
     let junk = dir.path().join("random.mp4");
     std::fs::write(&junk, vec![0x5au8; 4096]).unwrap();
     check(
