@@ -208,6 +208,16 @@ fn describe_scene(src: &std::path::Path, params: &trafficscope::Params) -> anyho
     Ok(())
 }
 
+/// A count of frames that must be at least 1 (`--max-frames 0` would track nothing and write
+/// empty results).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (0 frames would track nothing)".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,15 +229,5 @@ mod tests {
         for bad in ["1920", "0x10", "ax3", "10x"] {
             assert!(parse_size(bad).is_err(), "{bad}");
         }
-    }
-}
-
-/// A count of frames that must be at least 1 (`--max-frames 0` would track nothing and write
-/// empty results).
-pub fn at_least_one(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(0) => Err("must be at least 1 (0 frames would track nothing)".into()),
-        Ok(n) => Ok(n),
-        Err(e) => Err(format!("not a whole number: {e}")),
     }
 }
