@@ -337,6 +337,23 @@ fn err(msg: String) -> crate::Error {
 }
 
 impl Params {
+    /// The parameters where `other` differs from these, each as `key: this -> other`, in the
+    /// order of [`specs::SPECS`].
+    pub fn differences(&self, other: &Params) -> Vec<String> {
+        specs::SPECS
+            .iter()
+            .filter(|s| self.get(s.key) != other.get(s.key))
+            .map(|s| {
+                format!(
+                    "{}: {} -> {}",
+                    s.key,
+                    self.display_value(s.key),
+                    other.display_value(s.key)
+                )
+            })
+            .collect()
+    }
+
     /// The value of a parameter as a number (booleans: 0 or 1).
     pub fn get(&self, key: &str) -> Option<f64> {
         Some(match key {

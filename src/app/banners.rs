@@ -35,7 +35,7 @@ pub fn banners_ui(ui: &mut egui::Ui, top: f32, notices: &Notices, cmds: &mut Vec
         .fixed_pos(egui::pos2(screen.left(), top))
         .show(ui.ctx(), |ui| {
             egui::Frame::default()
-                .fill(ui.visuals().faint_bg_color)
+                .fill(ui.visuals().window_fill())
                 .inner_margin(4.0)
                 .show(ui, |ui| {
                     ui.horizontal(|ui| {
@@ -58,7 +58,9 @@ fn notice_ui(ui: &mut egui::Ui, top: f32, n: &Notice, cmds: &mut Vec<Command>) -
     let (bg, fg) = match n.level {
         Level::Error => (theme::ERROR_BG, theme::ERROR_FG),
         Level::Warning => (theme::WARNING_BG, theme::ERROR_FG),
-        Level::Info => (ui.visuals().faint_bg_color, ui.visuals().text_color()),
+        // Opaque: the dark theme's faint background is additive (see-through), and a notice
+        // over the panels' text could not be read.
+        Level::Info => (ui.visuals().window_fill(), ui.visuals().text_color()),
     };
     let mut text = n.banner_text();
     if n.repeats > 0 {

@@ -46,18 +46,7 @@ pub fn compare_ui(clip: &Clip, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
         ui.label("Comparison when both analyses have finished…");
         return;
     }
-    let changed: Vec<String> = trafficscope::params::SPECS
-        .iter()
-        .filter(|s| pinned.params.get(s.key) != clip.params.get(s.key))
-        .map(|s| {
-            format!(
-                "{}: {} -> {}",
-                s.key,
-                pinned.params.display_value(s.key),
-                clip.params.display_value(s.key)
-            )
-        })
-        .collect();
+    let changed = pinned.params.differences(&clip.params);
     ui.label(if changed.is_empty() {
         "A and B have the same parameters.".to_string()
     } else {

@@ -435,6 +435,19 @@ impl TrafficscopeApp {
             (None, Some(p)) => (p, "the clip's own, kept in its project".to_string()),
             (None, None) => (self.default_params.clone(), self.default_origin.clone()),
         };
+        // Its own parameters, tuned in an earlier session: said, or its counts would differ
+        // from the preset's with nothing on screen to say why.
+        let changed = self.default_params.differences(&params);
+        if origin.starts_with("the clip's own") && !changed.is_empty() {
+            self.notices.info(
+                "files",
+                format!(
+                    "Parameters: the clip's own, kept in its project; unlike {} in {} (P shows them, its Preset menu resets them).",
+                    self.default_origin.split(" (").next().unwrap_or_default(),
+                    changed.join(", ")
+                ),
+            );
+        }
         if let Some(before) = self.clip.as_ref().filter(|c| c.params != params) {
             self.notices.info(
                 "files",

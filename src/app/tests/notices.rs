@@ -161,3 +161,27 @@ fn a_project_that_cannot_be_saved_is_an_error_beside_the_others() {
     h.get_by_label_contains("The clip's project could not be saved");
     h.get_by_label_contains("Cannot load ground truth: damaged");
 }
+
+/// A notice of what was done lies over the panels on an opaque background, its text readable
+/// over theirs (the dark theme's faint background is see-through).
+#[test]
+fn a_notice_is_drawn_on_an_opaque_background() {
+    let mut h = harness();
+    h.state_mut().notices.info("files", "something was done, said over the panels");
+    h.run_steps(2);
+    let text = h.get_by_label_contains("something was done").rect();
+    // The banner: the smallest rectangle across the window behind the text.
+    let banner = h
+        .output()
+        .shapes
+        .iter()
+        .filter_map(|s| match &s.shape {
+            egui::Shape::Rect(r) if r.rect.contains_rect(text) && r.rect.width() > 1200.0 => {
+                Some((r.rect, r.fill))
+            }
+            _ => None,
+        })
+        .min_by(|a, b| a.0.area().total_cmp(&b.0.area()))
+        .expect("a banner behind the text");
+    assert_eq!(banner.1.a(), 255, "the banner's fill {:?}", banner.1);
+}
