@@ -338,9 +338,9 @@ fn err(msg: String) -> crate::Error {
 
 impl Params {
     /// The parameters where `other` differs from these, each as `key: this -> other`, in the
-    /// order of [`specs::SPECS`].
+    /// order of [`SPECS`].
     pub fn differences(&self, other: &Params) -> Vec<String> {
-        specs::SPECS
+        SPECS
             .iter()
             .filter(|s| self.get(s.key) != other.get(s.key))
             .map(|s| {

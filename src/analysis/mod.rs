@@ -650,11 +650,19 @@ mod tests {
                 .objects
                 .iter()
                 .filter(|o| o.confirmed && o.detected && !o.is_group);
-            assert_eq!(fc.visible.iter().sum::<u32>() as usize, shown.clone().count());
+            assert_eq!(
+                fc.visible.iter().sum::<u32>() as usize,
+                shown.clone().count()
+            );
             // By class: each box with its object's final class, as listed and written.
             let mut by_class = [0u32; 3];
             for o in shown {
-                assert_eq!(Some(o.class), store.objects.get(&o.id).map(|s| s.class), "#{}", o.id);
+                assert_eq!(
+                    Some(o.class),
+                    store.objects.get(&o.id).map(|s| s.class),
+                    "#{}",
+                    o.id
+                );
                 by_class[store::class_index(o.class)] += 1;
             }
             assert_eq!(fc.visible, by_class);

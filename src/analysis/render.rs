@@ -98,7 +98,6 @@ pub fn as_written(
     out
 }
 
-
 fn fourcc_of(path: &Path) -> Result<i32> {
     let ext = path
         .extension()
@@ -295,6 +294,9 @@ mod tests {
         want_1.id = 1;
         assert_eq!(shown, vec![want_1, d(5, Class::Pedestrian, true, false)]);
         // In another frame 7's box is its own.
-        assert_eq!(as_written(4, &frame[3..], &fate, &superseded), vec![frame[3]]);
+        assert_eq!(
+            as_written(4, &frame[3..], &fate, &superseded),
+            vec![frame[3]]
+        );
     }
 }

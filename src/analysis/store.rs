@@ -238,7 +238,11 @@ impl AnalysisStore {
             }
             if let Some(fc) = self.frame_counts.get_mut(k) {
                 fc.visible = [0; 3];
-                for o in r.objects.iter().filter(|o| o.confirmed && o.detected && !o.is_group) {
+                for o in r
+                    .objects
+                    .iter()
+                    .filter(|o| o.confirmed && o.detected && !o.is_group)
+                {
                     fc.visible[class_index(o.class)] += 1;
                 }
             }

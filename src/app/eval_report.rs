@@ -216,4 +216,3 @@ fn counts_ui(ui: &mut egui::Ui, c: &trafficscope::eval::counts::CountReport) {
             }
         });
 }
-

@@ -110,7 +110,8 @@ pub struct TrafficscopeApp {
     /// [`settings::AUTOSAVE_EVERY`] later. An app killed in between forgot the stamp, and the next
     /// start said the file had "changed on disk since Trafficscope saved it last", offering its
     /// backup (the version before the last edits) in its place.
-    pub persisted_stamps: std::collections::BTreeMap<String, trafficscope::ground_truth::store::Stamp>,
+    pub persisted_stamps:
+        std::collections::BTreeMap<String, trafficscope::ground_truth::store::Stamp>,
     /// The pointer went down while a menu was open: that press (and its drag) closes the menu
     /// and does nothing on the frame.
     pub press_blocked: bool,

@@ -66,6 +66,19 @@ pub fn shortcuts(
         let label_mode = labelling.mode;
         ctx.input_mut(|i| {
             labels::shortcuts(labelling, i, &mut cmds);
+            // Frame steps count every press: two taps that reach one frame (a slow frame, a
+            // fast labeller) are two frames, not one.
+            for (m, k, step) in [
+                (Modifiers::SHIFT, Key::ArrowRight, 10),
+                (Modifiers::SHIFT, Key::ArrowLeft, -10),
+                (Modifiers::NONE, Key::ArrowRight, 1),
+                (Modifiers::NONE, Key::ArrowLeft, -1),
+            ] {
+                let n = i.count_and_consume_key(m, k);
+                if n > 0 {
+                    cmds.push(Command::Time(TimeCommand::Step(step * n as i64)));
+                }
+            }
             let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
             if press(Modifiers::COMMAND, Key::G) {
                 cmds.push(Command::FocusGoTo);
@@ -75,18 +88,6 @@ pub fn shortcuts(
             }
             if press(Modifiers::NONE, Key::Space) {
                 cmds.push(Command::Time(TimeCommand::TogglePlay));
-            }
-            if press(Modifiers::SHIFT, Key::ArrowRight) {
-                cmds.push(Command::Time(TimeCommand::Step(10)));
-            }
-            if press(Modifiers::SHIFT, Key::ArrowLeft) {
-                cmds.push(Command::Time(TimeCommand::Step(-10)));
-            }
-            if press(Modifiers::NONE, Key::ArrowRight) {
-                cmds.push(Command::Time(TimeCommand::Step(1)));
-            }
-            if press(Modifiers::NONE, Key::ArrowLeft) {
-                cmds.push(Command::Time(TimeCommand::Step(-1)));
             }
             if press(Modifiers::NONE, Key::Home) {
                 cmds.push(Command::Time(TimeCommand::First));

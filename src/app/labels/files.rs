@@ -25,7 +25,11 @@ pub fn resolve(
     let here = clip_info(clip);
     let outcome: Result<String, String> = match (&q, r) {
         (Question::Damaged { path, editing, .. }, Resolution::Dismiss) => Ok(match editing {
-            Some(e) => format!("{} left as it is; the labels open are still {}", path.display(), e.display()),
+            Some(e) => format!(
+                "{} left as it is; the labels open are still {}",
+                path.display(),
+                e.display()
+            ),
             None => format!("{} left as it is; no labels are open", path.display()),
         }),
         (_, Resolution::Dismiss) => Ok(String::new()),

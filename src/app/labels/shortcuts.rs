@@ -6,15 +6,29 @@ use trafficscope::ground_truth::Label;
 
 pub fn shortcuts(st: &LabelState, i: &mut egui::InputState, cmds: &mut Vec<Command>) {
     use egui::{Key, Modifiers};
-    let mut press = |m: Modifiers, k: Key| i.consume_key(m, k);
+    // Macros, not closures: both take the input mutably, in turn.
+    macro_rules! press {
+        ($m:expr, $k:expr) => {
+            i.consume_key($m, $k)
+        };
+    }
+    // Steps a user repeats (undo, the next keyframe, copy to the next frame) count every press
+    // that reaches one frame.
+    macro_rules! presses {
+        ($m:expr, $k:expr) => {
+            i.count_and_consume_key($m, $k)
+        };
+    }
     let mut push = |c: LabelCmd| cmds.push(Command::Label(c));
-    if press(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z) || press(Modifiers::COMMAND, Key::Y) {
+    let redo = presses!(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z)
+        + presses!(Modifiers::COMMAND, Key::Y);
+    for _ in 0..redo {
         push(LabelCmd::Redo);
     }
-    if press(Modifiers::COMMAND, Key::Z) {
+    for _ in 0..presses!(Modifiers::COMMAND, Key::Z) {
         push(LabelCmd::Undo);
     }
-    if press(Modifiers::NONE, Key::A) {
+    if press!(Modifiers::NONE, Key::A) {
         push(LabelCmd::ToggleMode);
     }
     if !st.mode {
@@ -26,7 +40,7 @@ pub fn shortcuts(st: &LabelState, i: &mut egui::InputState, cmds: &mut Vec<Comma
         (Key::Num3, Label::Pedestrian),
         (Key::Num4, Label::Ignore),
     ] {
-        if press(Modifiers::NONE, k) {
+        if press!(Modifiers::NONE, k) {
             push(LabelCmd::SetLabel(label));
         }
     }
@@ -37,68 +51,68 @@ pub fn shortcuts(st: &LabelState, i: &mut egui::InputState, cmds: &mut Vec<Comma
         (Key::Home, Jump::Start),
         (Key::End, Jump::End),
     ] {
-        if press(Modifiers::COMMAND, k) {
+        for _ in 0..presses!(Modifiers::COMMAND, k) {
             push(LabelCmd::Jump(to));
         }
     }
-    if press(Modifiers::SHIFT, Key::Delete) || press(Modifiers::SHIFT, Key::Backspace) {
+    if press!(Modifiers::SHIFT, Key::Delete) || press!(Modifiers::SHIFT, Key::Backspace) {
         push(LabelCmd::DeleteObject);
     }
-    if press(Modifiers::NONE, Key::Delete) || press(Modifiers::NONE, Key::Backspace) {
+    if press!(Modifiers::NONE, Key::Delete) || press!(Modifiers::NONE, Key::Backspace) {
         push(LabelCmd::DeleteBox);
     }
-    if press(Modifiers::SHIFT, Key::C) {
+    for _ in 0..presses!(Modifiers::SHIFT, Key::C) {
         push(LabelCmd::CopyToNext { all: true });
     }
-    if press(Modifiers::NONE, Key::C) {
+    for _ in 0..presses!(Modifiers::NONE, Key::C) {
         push(LabelCmd::CopyToNext {
             all: st.selected.is_none(),
         });
     }
     let n = st.propagate_n;
-    if press(Modifiers::SHIFT, Key::F) {
+    if press!(Modifiers::SHIFT, Key::F) {
         push(LabelCmd::Propagate(-n));
     }
-    if press(Modifiers::NONE, Key::F) {
+    if press!(Modifiers::NONE, Key::F) {
         push(LabelCmd::Propagate(n));
     }
-    if press(Modifiers::COMMAND | Modifiers::SHIFT, Key::I) {
+    if press!(Modifiers::COMMAND | Modifiers::SHIFT, Key::I) {
         push(LabelCmd::StraightenDrafts);
     }
-    if press(Modifiers::COMMAND, Key::I) {
+    if press!(Modifiers::COMMAND, Key::I) {
         push(LabelCmd::Straighten);
     }
-    if press(Modifiers::SHIFT, Key::I) {
+    if press!(Modifiers::SHIFT, Key::I) {
         push(LabelCmd::Interpolate { all: true });
     }
-    if press(Modifiers::NONE, Key::I) {
+    if press!(Modifiers::NONE, Key::I) {
         push(LabelCmd::Interpolate { all: false });
     }
-    if press(Modifiers::COMMAND, Key::R) {
+    if press!(Modifiers::COMMAND, Key::R) {
         push(LabelCmd::PromoteTracks {
             frames: Promote::Ahead,
         });
     }
-    if press(Modifiers::SHIFT, Key::R) {
+    if press!(Modifiers::SHIFT, Key::R) {
         push(LabelCmd::PromoteTracks {
             frames: Promote::Window,
         });
     }
-    if press(Modifiers::NONE, Key::R) {
+    if press!(Modifiers::NONE, Key::R) {
         push(LabelCmd::PromoteTracks {
             frames: Promote::Here,
         });
     }
-    if press(Modifiers::NONE, Key::D) {
+    if press!(Modifiers::NONE, Key::D) {
         push(LabelCmd::PromoteDetections);
     }
-    if press(Modifiers::NONE, Key::S) {
+    if press!(Modifiers::NONE, Key::S) {
         push(LabelCmd::Split);
     }
-    if press(Modifiers::SHIFT, Key::Enter) {
+    if press!(Modifiers::SHIFT, Key::Enter) {
         push(LabelCmd::Accept { all: true });
     }
-    if press(Modifiers::NONE, Key::Enter) {
+    if press!(Modifiers::NONE, Key::Enter) {
         push(LabelCmd::Accept { all: false });
     }
 }

@@ -76,6 +76,32 @@ fn play_pause_step_and_scrub_are_frame_exact() {
     h.get_by_label("+10").click();
     h.step();
     assert_eq!(clip(&h).time.frame_idx, k + 20);
+    // Presses that reach one frame (a slow frame, quick taps) each count: three Right and two
+    // Shift+Left in one frame's input.
+    let press = |key: Key, modifiers: Modifiers| egui::Event::Key {
+        key,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers,
+    };
+    let events = &mut h.input_mut().events;
+    events.extend(std::iter::repeat_n(
+        press(Key::ArrowRight, Modifiers::NONE),
+        3,
+    ));
+    events.extend(std::iter::repeat_n(
+        press(Key::ArrowLeft, Modifiers::SHIFT),
+        2,
+    ));
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, k + 3);
+    h.input_mut().events.extend(std::iter::repeat_n(
+        press(Key::ArrowRight, Modifiers::NONE),
+        17,
+    ));
+    h.step();
+    assert_eq!(clip(&h).time.frame_idx, k + 20);
     h.key_press(Key::End);
     h.step();
     assert_eq!(clip(&h).time.frame_no(), 700);

@@ -123,9 +123,15 @@ fn label_a_box_move_resize_change_its_class_undo_redo_and_find_it_saved() {
     h.run_steps(2);
     let b = editor(&h).object(id).unwrap().box_at(100).unwrap().bbox;
     assert!(near(b.w, 40.0) && near(b.h, 40.0), "{b:?}");
-    // Redo both.
-    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
-    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    // Redo both, two presses reaching one frame (a slow frame, quick taps): each counts.
+    let redo = egui::Event::Key {
+        key: Key::Z,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::COMMAND | Modifiers::SHIFT,
+    };
+    h.input_mut().events.extend([redo.clone(), redo]);
     h.run_steps(2);
     let o = editor(&h).object(id).unwrap().clone();
     assert_eq!(o.label, Label::Pedestrian);
@@ -594,7 +600,8 @@ fn leaving_a_damaged_label_file_says_which_labels_stay_open() {
     std::fs::write(&broken, &text[..text.len() / 3]).unwrap();
     let mut h = harness(good_file.clone(), 100);
     shown(&mut h);
-    h.state_mut().command(Command::LoadGroundTruth(broken.clone()));
+    h.state_mut()
+        .command(Command::LoadGroundTruth(broken.clone()));
     h.run_steps(2);
     assert!(matches!(
         &h.state().labelling.question,
@@ -611,15 +618,27 @@ fn leaving_a_damaged_label_file_says_which_labels_stay_open() {
         "{message}"
     );
     // The error banner gives way to a notice saying the same, in any mode.
-    let notices: Vec<String> = h.state().notices.shown().iter().map(|n| n.banner_text()).collect();
+    let notices: Vec<String> = h
+        .state()
+        .notices
+        .shown()
+        .iter()
+        .map(|n| n.banner_text())
+        .collect();
     let notices = notices.join(" | ");
     assert!(!notices.contains("Cannot load ground truth"), "{notices}");
     assert!(notices.contains("the labels open are still"), "{notices}");
-    let open = clip(&h).labels.as_ref().map(|l| l.file.path().to_path_buf());
+    let open = clip(&h)
+        .labels
+        .as_ref()
+        .map(|l| l.file.path().to_path_buf());
     assert_eq!(open.as_deref(), Some(good_file.as_path()));
     assert_eq!(clip(&h).ground_truth.as_ref(), Some(&good));
     // Neither file changed.
-    assert_eq!(std::fs::read_to_string(&broken).unwrap(), &text[..text.len() / 3]);
+    assert_eq!(
+        std::fs::read_to_string(&broken).unwrap(),
+        &text[..text.len() / 3]
+    );
     assert_eq!(store::load(&good_file).unwrap().ground_truth, good);
 }
 
@@ -688,7 +707,10 @@ fn a_label_file_saved_has_its_stamp_written_to_the_settings_at_once() {
     let file = dir.path().join("new.json");
     let mut h = harness(file.clone(), 100);
     shown(&mut h);
-    assert_eq!(h.state().auto_save_interval(), crate::app::settings::AUTOSAVE_EVERY);
+    assert_eq!(
+        h.state().auto_save_interval(),
+        crate::app::settings::AUTOSAVE_EVERY
+    );
     drag(&mut h, (100.0, 100.0), (140.0, 160.0), false);
     saved(&mut h);
     // Saved: eframe is asked to write the settings now (a zero interval), so that an app killed
@@ -696,7 +718,10 @@ fn a_label_file_saved_has_its_stamp_written_to_the_settings_at_once() {
     assert_eq!(h.state().auto_save_interval(), Duration::ZERO);
     let mut storage = MemoryStorage::default();
     h.state_mut().save(&mut storage);
-    assert_eq!(h.state().auto_save_interval(), crate::app::settings::AUTOSAVE_EVERY);
+    assert_eq!(
+        h.state().auto_save_interval(),
+        crate::app::settings::AUTOSAVE_EVERY
+    );
     let written: crate::app::settings::Settings =
         eframe::get_value(&storage, crate::app::SETTINGS_KEY).expect("the settings are written");
     let key = file.canonicalize().unwrap().display().to_string();

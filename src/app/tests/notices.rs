@@ -167,7 +167,9 @@ fn a_project_that_cannot_be_saved_is_an_error_beside_the_others() {
 #[test]
 fn a_notice_is_drawn_on_an_opaque_background() {
     let mut h = harness();
-    h.state_mut().notices.info("files", "something was done, said over the panels");
+    h.state_mut()
+        .notices
+        .info("files", "something was done, said over the panels");
     h.run_steps(2);
     let text = h.get_by_label_contains("something was done").rect();
     // The banner: the smallest rectangle across the window behind the text.

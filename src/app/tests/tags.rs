@@ -376,7 +376,11 @@ fn the_selected_labels_tag_is_shown_beside_its_handles() {
     analysed(&mut h);
     // A person-sized box on the grass, drawn (and so selected).
     super::support::drag_pixels(&mut h, (40.0, 200.0), (48.0, 225.0));
-    let id = h.state().labelling.selected.expect("the box drawn is selected");
+    let id = h
+        .state()
+        .labelling
+        .selected
+        .expect("the box drawn is selected");
     h.hover_at(egui::Pos2::new(5.0, 790.0));
     h.run_steps(2);
     let tags = painted_tags(&h);
