@@ -595,11 +595,10 @@ mod tests {
         assert!(!ped.path_between(110, 120).is_empty());
     }
 
-    #[test]
-    fn the_running_counts_end_at_the_whole_clips_by_final_class() {
-        // Objects confirmed after a few detections, classes decided over the whole track: the
-        // last frame's count so far is the whole clip's count, class by class.
-        let spec = crate::video::synth::three_objects_scene(None);
+    /// The whole analysis of a synthetic clip, objects confirmed after 3 detections and classed
+    /// over their whole track, into a store as the app keeps it. The wait ends at the clip's end
+    /// or, should the analysis hang, after 120 s.
+    fn analysed_with_tentative_objects(spec: &crate::video::synth::SceneSpec) -> AnalysisStore {
         let params = Params {
             confirm_hits: 3,
             confirm_window: 5,
@@ -608,7 +607,6 @@ mod tests {
         };
         let h = AnalysisHandle::start(Request::source(Box::new(spec.source())), params, || {});
         let mut store = AnalysisStore::default();
-        // The wait ends at the clip's end or, should the analysis hang, after 120 s.
         let stop = std::sync::Arc::new(AtomicBool::new(false));
         let timer = std::sync::Arc::clone(&stop);
         std::thread::spawn(move || {
@@ -619,6 +617,15 @@ mod tests {
             h.wait_into_unless(&mut store, &stop).unwrap(),
             "the analysis of the synthetic clip did not finish within 120 s"
         );
+        store
+    }
+
+    #[test]
+    fn the_running_counts_end_at_the_whole_clips_by_final_class() {
+        // Objects confirmed after a few detections, classes decided over the whole track: the
+        // last frame's count so far is the whole clip's count, class by class.
+        let store =
+            analysed_with_tentative_objects(&crate::video::synth::three_objects_scene(None));
         let t = store.totals;
         let last = store.frame_counts.last().unwrap().cumulative;
         assert_eq!(last, [t.car, t.bike, t.pedestrian]);
@@ -699,16 +706,7 @@ mod tests {
             seed: 7,
             jerk: None,
         };
-        let params = Params {
-            confirm_hits: 3,
-            confirm_window: 5,
-            classify_after: 1,
-            ..Params::paper()
-        };
-        let h = AnalysisHandle::start(Request::source(Box::new(spec.source())), params, || {});
-        let mut store = AnalysisStore::default();
-        let stop = std::sync::Arc::new(AtomicBool::new(false));
-        assert!(h.wait_into_unless(&mut store, &stop).unwrap());
+        let store = analysed_with_tentative_objects(&spec);
         assert_eq!(store.totals.pedestrian, 2, "{:?}", store.totals);
         assert_eq!(store.totals.car, 0, "{:?}", store.totals);
         for r in &store.records {

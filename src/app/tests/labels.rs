@@ -618,14 +618,7 @@ fn leaving_a_damaged_label_file_says_which_labels_stay_open() {
         "{message}"
     );
     // The error banner gives way to a notice saying the same, in any mode.
-    let notices: Vec<String> = h
-        .state()
-        .notices
-        .shown()
-        .iter()
-        .map(|n| n.banner_text())
-        .collect();
-    let notices = notices.join(" | ");
+    let notices = super::support::notice_texts(&h).join(" | ");
     assert!(!notices.contains("Cannot load ground truth"), "{notices}");
     assert!(notices.contains("the labels open are still"), "{notices}");
     let open = clip(&h)

@@ -89,13 +89,7 @@ fn lines_regions_parameters_and_labels_come_back_by_every_route() {
     assert_eq!(clip(&h).params.get("c"), Some(3.0));
     assert_eq!(h.state().lines.lines, lines);
     // A notice says so (the counts differ from the preset's), and in what.
-    let said: Vec<String> = h
-        .state()
-        .notices
-        .shown()
-        .iter()
-        .map(|n| n.banner_text())
-        .collect();
+    let said = super::support::notice_texts(&h);
     assert!(
         said.iter().any(|t| t.contains("the clip's own, kept in its project") && t.contains("c: 2.1 -> 3")),
         "{said:?}"

@@ -218,3 +218,13 @@ pub fn tracks_as_results(
     std::fs::write(dir.join("classes.csv"), "id,class,first,last\n").unwrap();
     path
 }
+
+/// The texts of the notices shown (banners), newest first.
+pub fn notice_texts(h: &Harness<'static, TrafficscopeApp>) -> Vec<String> {
+    h.state()
+        .notices
+        .shown()
+        .iter()
+        .map(|n| n.banner_text())
+        .collect()
+}

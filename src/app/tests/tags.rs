@@ -192,11 +192,10 @@ fn with_results_loaded_tags_stay_apart_and_outlines_name_the_results() {
     assert!(most >= 4, "the most crowded frame shows {most} tags");
 }
 
-/// Label mode over the bundled clip's ground truth with the evaluation open: the labels' tags
-/// are placed like the others, none over another.
-#[test]
-fn in_label_mode_no_painted_tag_overlaps_another() {
-    let (_dir, source) = super::support::clip_in_tempdir();
+/// The app in label mode on a copy of the bundled clip (its ground truth beside it), analysed;
+/// the folder lives as long as the first value.
+fn label_mode_harness() -> (tempfile::TempDir, Harness<'static, TrafficscopeApp>) {
+    let (dir, source) = super::support::clip_in_tempdir();
     let mut h = app_harness(
         (1280.0, 800.0),
         StartOptions {
@@ -206,6 +205,14 @@ fn in_label_mode_no_painted_tag_overlaps_another() {
         },
     );
     analysed(&mut h);
+    (dir, h)
+}
+
+/// Label mode over the bundled clip's ground truth with the evaluation open: the labels' tags
+/// are placed like the others, none over another.
+#[test]
+fn in_label_mode_no_painted_tag_overlaps_another() {
+    let (_dir, mut h) = label_mode_harness();
     h.key_press(Key::E);
     h.run_steps(3);
     let mut most = 0;
@@ -364,16 +371,7 @@ fn on_pets_with_the_evaluation_open_tags_stay_apart() {
 /// every spot touching a narrow box over a handle, a person's selected box had no tag.
 #[test]
 fn the_selected_labels_tag_is_shown_beside_its_handles() {
-    let (_dir, source) = super::support::clip_in_tempdir();
-    let mut h = app_harness(
-        (1280.0, 800.0),
-        StartOptions {
-            source: Some(source),
-            label_mode: true,
-            ..Default::default()
-        },
-    );
-    analysed(&mut h);
+    let (_dir, mut h) = label_mode_harness();
     // A person-sized box on the grass, drawn (and so selected).
     super::support::drag_pixels(&mut h, (40.0, 200.0), (48.0, 225.0));
     let id = h
