@@ -43,6 +43,28 @@ fn text(mat: &mut Mat, s: &str, at: Point, scale: f64, colour: Scalar) -> Result
     Ok(())
 }
 
+/// The size of the tags' text.
+const TAG_SCALE: f64 = 0.4;
+
+/// Where a tag of `size` goes by its box `rect`: touching it above (left-aligned), below, then
+/// above and below right-aligned, the first inside `bounds` that overlaps none of `placed`.
+pub fn tag_spot(rect: Rect, size: Size, placed: &[Rect], bounds: Rect) -> Option<Rect> {
+    let (w, h) = (size.width, size.height);
+    let candidates = [
+        (rect.x, rect.y - h),
+        (rect.x, rect.y + rect.height),
+        (rect.x + rect.width - w, rect.y - h),
+        (rect.x + rect.width - w, rect.y + rect.height),
+    ];
+    candidates.into_iter().find_map(|(x, y)| {
+        let x = x.clamp(bounds.x, (bounds.x + bounds.width - w).max(bounds.x));
+        let r = Rect::new(x, y, w, h);
+        let inside = r.y >= bounds.y && r.y + r.height <= bounds.y + bounds.height;
+        let free = placed.iter().all(|p| (*p & r).area() == 0);
+        (inside && free).then_some(r)
+    })
+}
+
 /// One object's box in a frame, as drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Drawn {
@@ -201,6 +223,7 @@ impl Renderer {
     }
 
     fn draw(&mut self, mat: &mut Mat, frame_idx: usize, objects: &[Drawn]) -> Result<()> {
+        let mut tags = Vec::with_capacity(objects.len());
         let live: std::collections::HashSet<u32> = objects.iter().map(|o| o.id).collect();
         self.trails.retain(|id, _| live.contains(id));
         for o in objects {
@@ -230,13 +253,33 @@ impl Renderer {
             if !o.confirmed {
                 label.push_str(" (tentative)");
             }
-            text(
-                mat,
-                &label,
-                Point::new(rect.x, (rect.y - 3).max(10)),
-                0.4,
-                colour,
-            )?;
+            tags.push((rect, label, o.id.to_string(), colour));
+        }
+        // The tags after the boxes, each where it overlaps no tag placed before it (above its
+        // box, else below, else its id alone; left out when even that has no room).
+        let mut placed: Vec<Rect> = Vec::new();
+        let bounds = Rect::new(0, 0, mat.cols(), mat.rows());
+        for (rect, full, short, colour) in tags {
+            let size = |s: &str| -> Result<Size> {
+                let mut base = 0;
+                let z = imgproc::get_text_size(
+                    s,
+                    imgproc::FONT_HERSHEY_SIMPLEX,
+                    TAG_SCALE,
+                    3,
+                    &mut base,
+                )?;
+                Ok(Size::new(z.width, z.height + base))
+            };
+            let spot = match tag_spot(rect, size(&full)?, &placed, bounds) {
+                Some(r) => Some((r, full)),
+                None => tag_spot(rect, size(&short)?, &placed, bounds).map(|r| (r, short)),
+            };
+            if let Some((r, label)) = spot {
+                let base = r.y + r.height - 3;
+                text(mat, &label, Point::new(r.x, base), TAG_SCALE, colour)?;
+                placed.push(r);
+            }
         }
         let white = Scalar::new(255.0, 255.0, 255.0, 0.0);
         for (name, a, b) in &self.lines {
@@ -267,6 +310,30 @@ mod tests {
             detected,
             confirmed,
         }
+    }
+
+    #[test]
+    fn tags_take_a_free_spot_by_their_box() {
+        let bounds = Rect::new(0, 0, 320, 240);
+        let size = Size::new(60, 12);
+        let a = Rect::new(100, 100, 20, 40);
+        // Alone: above it.
+        let first = tag_spot(a, size, &[], bounds).unwrap();
+        assert_eq!(first, Rect::new(100, 88, 60, 12));
+        // Above it taken (a neighbour's tag): below it.
+        assert_eq!(
+            tag_spot(a, size, &[first], bounds),
+            Some(Rect::new(100, 140, 60, 12))
+        );
+        // At the top of the frame: below; at its right edge: moved in.
+        let top = Rect::new(290, 2, 20, 40);
+        assert_eq!(
+            tag_spot(top, size, &[], bounds),
+            Some(Rect::new(260, 42, 60, 12))
+        );
+        // No room anywhere: none.
+        let all = [Rect::new(0, 0, 320, 240)];
+        assert_eq!(tag_spot(a, size, &all, bounds), None);
     }
 
     #[test]
