@@ -215,14 +215,19 @@ fn filter_ui(st: &mut LanesState, ui: &mut egui::Ui) {
             .labelled_by(l.id)
             .on_hover_text("frames; shorter tracks are hidden everywhere (view, object list)");
         ui.separator();
-        egui::ComboBox::from_label("Errors")
-            .selected_text(f.error.map_or("any lane", |k| k.name()))
+        // "Show [lanes with an ID switch] 15 of 32 lanes": the label before the choice, which
+        // says what it filters (after it, "Errors 32 of 32 lanes" read as if every lane had one).
+        let l = ui.label("Show");
+        egui::ComboBox::from_id_salt("lane_errors")
+            .selected_text(error_filter_name(f.error))
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut f.error, None, "any lane");
+                ui.selectable_value(&mut f.error, None, error_filter_name(None));
                 for k in ErrorKind::ALL {
-                    ui.selectable_value(&mut f.error, Some(k), k.name());
+                    ui.selectable_value(&mut f.error, Some(k), error_filter_name(Some(k)));
                 }
-            });
+            })
+            .response
+            .labelled_by(l.id);
         ui.label(format!("{shown} of {total} lanes"));
         if let Some(a) = st.axis.as_mut() {
             if ui.button("Zoom in").clicked() {
@@ -236,6 +241,15 @@ fn filter_ui(st: &mut LanesState, ui: &mut egui::Ui) {
             }
         }
     });
+}
+
+/// The lanes the error filter `kind` shows, as its choice reads.
+pub fn error_filter_name(kind: Option<ErrorKind>) -> String {
+    match kind {
+        None => "all lanes".into(),
+        Some(ErrorKind::IdSwitch) => "lanes with an ID switch".into(),
+        Some(k) => format!("lanes with a {}", k.name()),
+    }
 }
 
 /// Zoom (wheel) and pan (drag) on the axis over `rect`'s lane area.
@@ -497,6 +511,35 @@ fn truth_menu(
     }
 }
 
+/// A lane's name and frames, as the object list has them: a track's from its first detection
+/// to its last, and the frames it was only predicted in after that (it coasts `max_missed`
+/// frames before it is dropped) said apart. ("T 4 pedestrian: frames 1-159" beside the list's
+/// "#4 pedestrian frames 1–149" looked like two different objects.)
+pub fn span_text(lane: &Lane) -> String {
+    let draft = if lane.draft { ", draft" } else { "" };
+    let name = lane_name(lane);
+    let detected = lane
+        .stretches
+        .iter()
+        .rev()
+        .find(|s| s.kind == StretchKind::Detected)
+        .map(|s| s.last);
+    match detected {
+        Some(d) if lane.source == LaneSource::Track && d < lane.last => format!(
+            "{name}: frames {}–{d} ({} frames){draft}, then predicted only to {}",
+            lane.first,
+            d + 1 - lane.first,
+            lane.last
+        ),
+        _ => format!(
+            "{name}: frames {}–{} ({} frames){draft}",
+            lane.first,
+            lane.last,
+            lane.len()
+        ),
+    }
+}
+
 /// What the pointer is over: the lane, the frame, its stretch and errors there.
 fn hover_ui(ui: &mut egui::Ui, lane: &Lane, axis: &LaneAxis, bars: Rect) {
     let Some(p) = ui.ctx().pointer_hover_pos() else {
@@ -511,14 +554,7 @@ fn hover_ui(ui: &mut egui::Ui, lane: &Lane, axis: &LaneAxis, bars: Rect) {
         StretchKind::Interpolated => "interpolated",
         StretchKind::Missing => "missing",
     });
-    ui.label(format!(
-        "{}: frames {}-{} ({} frames){}",
-        lane_name(lane),
-        lane.first,
-        lane.last,
-        lane.len(),
-        if lane.draft { ", draft" } else { "" }
-    ));
+    ui.label(span_text(lane));
     ui.label(format!("frame {f}: {what}"));
     let errs: Vec<&str> = lane
         .errors

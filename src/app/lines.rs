@@ -256,9 +256,7 @@ pub fn draw(
             pad: Vec2::new(6.0, 2.0),
             ..TagStyle::on(theme::LINE, font.clone())
         };
-        tag(painter, text, &style, |size| {
-            mid - right * 14.0 - (size - style.pad) * 0.5
-        });
+        tag(painter, text, &style, |size| label_spot(mid, right, size));
     }
     if let Some((a, b)) = st.drawing {
         let (a, b) = (
@@ -268,6 +266,19 @@ pub fn draw(
         painter.line_segment([a, b], Stroke::new(2.0, theme::SELECTED));
     }
 }
+
+/// Where a line's name and counts go (the top-left corner of a tag of `size`): wholly on its
+/// negative side, `LABEL_GAP` points from the line, its middle opposite the line's middle
+/// `mid` (`right` the unit normal towards the `+` side). Centred on a point beside the line, a
+/// tag wider than that gap covered the line and its `+` (a vertical line hid both).
+fn label_spot(mid: Pos2, right: Vec2, size: Vec2) -> Pos2 {
+    // How far the tag reaches along `right` from its centre.
+    let reach = (right.x.abs() * size.x + right.y.abs() * size.y) * 0.5;
+    mid - right * (LABEL_GAP + reach) - size * 0.5
+}
+
+/// The gap between a line and its tag, in points.
+const LABEL_GAP: f32 = 6.0;
 
 fn counts_row(ui: &mut egui::Ui, name: &str, c: &trafficscope::pipeline::Counts) {
     ui.label(name);
@@ -354,4 +365,47 @@ pub fn panel_ui(st: &mut LinesState, clip: &Clip, ui: &mut egui::Ui, out: &mut V
     }
     ui.separator();
     out.extend(cmds.into_iter().map(Command::Lines));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use egui::Rect;
+
+    /// The tag of a line drawn in any direction leaves the line and its `+` in sight.
+    #[test]
+    fn a_lines_tag_covers_neither_the_line_nor_its_plus() {
+        let size = Vec2::new(230.0, 18.0);
+        for deg in (0..360).step_by(15) {
+            let t = (deg as f32).to_radians();
+            let (a, b) = (
+                Pos2::new(400.0, 300.0),
+                Pos2::new(400.0, 300.0) + Vec2::angled(t) * 200.0,
+            );
+            let mid = a + (b - a) * 0.5;
+            let d = (b - a).normalized();
+            let right = Vec2::new(-d.y, d.x);
+            let r = Rect::from_min_size(label_spot(mid, right, size), size);
+            assert!(!r.contains(mid + right * 16.0), "{deg}°: the + is covered");
+            for k in 0..=100 {
+                let p = a + (b - a) * (k as f32 / 100.0);
+                assert!(!r.contains(p), "{deg}°: the line is covered at {p:?}");
+            }
+            // Opposite the line's middle, and near it.
+            assert!((r.center() - mid).dot(d).abs() < 0.5, "{deg}°: {r:?}");
+            let nearest = [
+                r.left_top(),
+                r.right_top(),
+                r.left_bottom(),
+                r.right_bottom(),
+            ]
+            .into_iter()
+            .map(|c| (c - mid).dot(-right))
+            .fold(f32::INFINITY, f32::min);
+            assert!(
+                (nearest - LABEL_GAP).abs() < 0.5,
+                "{deg}°: {nearest} from the line"
+            );
+        }
+    }
 }

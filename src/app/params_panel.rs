@@ -128,7 +128,9 @@ fn param_ui(
 ) -> Option<f64> {
     let value = p.get(spec.key)?;
     let mut out = None;
-    ui.horizontal(|ui| {
+    // Wrapped: what does not fit the panel's width (the unit, the paper's value, `reset`) goes
+    // on under the slider rather than past the panel's edge, out of sight and out of reach.
+    ui.horizontal_wrapped(|ui| {
         let label = ui.label(spec.key).on_hover_text(spec.doc);
         match spec.kind {
             Kind::Bool => {

@@ -40,6 +40,25 @@ fn lanes_show_every_track_mark_errors_select_jump_and_filter() {
         "one lane per track"
     );
 
+    // Each track lane's frames read as the object list's (its detections), the frames it was
+    // predicted in after its last detection said apart.
+    let mut coasting = 0;
+    for l in &tracks {
+        let o = &clip(&h).store.objects[&l.id];
+        let (first, last) = (o.first_frame_idx + 1, o.last_frame_idx + 1);
+        let text = crate::app::lanes::span_text(l);
+        let frames = format!("frames {first}–{last} (");
+        assert!(text.contains(&frames), "{text:?}: {frames:?}");
+        if l.last > last {
+            coasting += 1;
+            assert!(
+                text.ends_with(&format!("then predicted only to {}", l.last)),
+                "{text:?}"
+            );
+        }
+    }
+    assert!(coasting > 0, "some track coasts after its last detection");
+
     // A click on the longest lane's bar selects it and shows the frame under the pointer.
     // (of those in view: the panel draws only the rows that it shows)
     let bar_name =
@@ -135,6 +154,21 @@ fn lanes_show_every_track_mark_errors_select_jump_and_filter() {
         .filter(|l| h.state().lanes.filter.shows(l))
         .count();
     assert_eq!(shown, fp_ids.len());
+    // It says what it shows: "Show [lanes with a false positive] N of M lanes" (not "Errors N
+    // of M lanes", which read as if N lanes had errors whatever the choice).
+    assert!(h.query_by_label("Show").is_some());
+    assert!(h.query_by_label("Errors").is_none());
+    h.get_by_label(&format!("{shown} of {} lanes", lanes.len()));
+    assert_eq!(
+        crate::app::lanes::error_filter_name(Some(ErrorKind::FalsePositive)),
+        "lanes with a false positive"
+    );
+    assert!(
+        h.query_by_label_contains("lanes with a false positive")
+            .is_some()
+            || h.query_by_value("lanes with a false positive").is_some(),
+        "the choice shown"
+    );
     h.state_mut().lanes.filter.error = None;
     // Tracks off (the checkbox): only the ground truth's lane.
     h.get_by_label("Tracks").click();

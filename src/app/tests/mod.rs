@@ -10,6 +10,7 @@ mod lanes;
 mod last_edges;
 mod notices;
 mod objects;
+mod panel_edges;
 mod picture;
 mod project;
 mod queue;
