@@ -149,6 +149,7 @@ pub struct TrafficscopeApp {
 impl TrafficscopeApp {
     /// Creates the app and opens the start clip.
     pub fn new(cc: &eframe::CreationContext<'_>, start: StartOptions) -> Self {
+        cc.egui_ctx.set_fonts(theme::fonts());
         let settings = if start.fresh_settings {
             Settings::default()
         } else {

@@ -62,3 +62,21 @@ pub const ERROR_TEXT: Color32 = Color32::LIGHT_RED;
 pub const ERROR_FG: Color32 = Color32::WHITE;
 /// Behind the evaluation-window strip under the timeline.
 pub const STRIP_BG: Color32 = Color32::from_gray(45);
+
+/// The app's fonts: egui's own, the proportional text falling back on its monospace font
+/// (Hack) for the glyphs Ubuntu Light lacks — the arrows (→ ⇒ ←) of the parameters' help, the
+/// label maps and the motion plot were drawn as empty boxes.
+pub fn fonts() -> egui::FontDefinitions {
+    let mut f = egui::FontDefinitions::default();
+    let mono = f
+        .families
+        .get(&egui::FontFamily::Monospace)
+        .and_then(|m| m.first())
+        .cloned();
+    if let (Some(mono), Some(p)) = (mono, f.families.get_mut(&egui::FontFamily::Proportional)) {
+        if !p.contains(&mono) {
+            p.push(mono);
+        }
+    }
+    f
+}

@@ -5,6 +5,7 @@ mod app;
 mod drafts;
 mod follow;
 mod frame_stays;
+mod glyphs;
 mod labels;
 mod lanes;
 mod last_edges;
