@@ -103,17 +103,18 @@ fn pixel_value_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec, size:
     };
     if let Some(v) = shown {
         // The whole description only while hovered (it scales every pixel size).
-        ui.weak(format!("= {v} {} at {}x{}", spec.unit, size.0, size.1))
-            .on_hover_ui(|ui| {
-                let detail = p
-                    .describe_pixels(size.0, size.1)
-                    .into_iter()
-                    .find(|l| l.starts_with(&format!("{} =", spec.key)))
-                    .unwrap_or_default();
-                ui.label(format!(
-                    "the value used at this clip's frame size (scale_to_frame): {detail}"
-                ));
-            });
+        let text = format!("= {v} {} at {}x{}", spec.unit, size.0, size.1);
+        wrap_unless_fits(ui, &text, 0.0);
+        ui.weak(text).on_hover_ui(|ui| {
+            let detail = p
+                .describe_pixels(size.0, size.1)
+                .into_iter()
+                .find(|l| l.starts_with(&format!("{} =", spec.key)))
+                .unwrap_or_default();
+            ui.label(format!(
+                "the value used at this clip's frame size (scale_to_frame): {detail}"
+            ));
+        });
     }
 }
 
@@ -131,6 +132,8 @@ fn param_ui(
     // Wrapped: what does not fit the panel's width (the unit, the paper's value, `reset`) goes
     // on under the slider rather than past the panel's edge, out of sight and out of reach.
     ui.horizontal_wrapped(|ui| {
+        // Each piece whole on one row ("= paper" was cut into "=" and "paper" on two).
+        ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
         let label = ui.label(spec.key).on_hover_text(spec.doc);
         match spec.kind {
             Kind::Bool => {
@@ -153,6 +156,7 @@ fn param_ui(
                 }
             }
             Kind::Int => {
+                wrap_unless_slider_fits(ui);
                 let mut v = value as i64;
                 let (lo, hi) = (spec.min as i64, slider_max(spec) as i64);
                 let log = hi > 1000;
@@ -171,6 +175,7 @@ fn param_ui(
                 .filter(|f| *f != value);
             }
             Kind::Float => {
+                wrap_unless_slider_fits(ui);
                 let mut v = value;
                 let log = spec.min > 0.0 && spec.max / spec.min > 1e3;
                 let r = ui
@@ -189,44 +194,97 @@ fn param_ui(
                 .filter(|f| *f != value);
             }
         }
-        if !spec.unit.is_empty() {
-            ui.weak(spec.unit);
-        }
-        pixel_value_ui(ui, p, spec, size);
-        if let Some(c) = scene {
-            let to = match spec.kind {
-                Kind::Bool => if c.to != 0.0 { "on" } else { "off" }.to_string(),
-                _ => params::scene::short_number(c.to),
-            };
-            ui.colored_label(theme::SCENE_VALUE, format!("-> {to}"))
-                .on_hover_text(format!(
-                    "adapt_to_scene: the run used {to} at this clip's frame size: {}",
-                    c.why
-                ));
-        }
-        if let Some(paper) = spec.paper {
-            let text = match spec.kind {
-                Kind::Choice(n) => n.get(paper as usize).copied().unwrap_or("?").to_string(),
-                Kind::Bool => (paper != 0.0).to_string(),
-                _ => format!("{paper}"),
-            };
-            if value == paper {
-                ui.colored_label(theme::PAPER_VALUE, "= paper");
-            } else {
-                ui.weak(format!("paper {text}"));
-            }
-        }
-        let default = Params::recommended().get(spec.key);
-        if default != Some(value)
-            && ui
-                .small_button("reset")
-                .on_hover_text("back to the default (the best measured preset)")
-                .clicked()
-        {
-            out = default;
+        if let Some(v) = notes_ui(ui, spec, value, (p, size), scene) {
+            out = Some(v);
         }
     });
     out
+}
+
+/// After a parameter's widget: its unit, its value at the clip's size, what the scene made of
+/// it, the paper's value, and `reset` (returns the default when clicked).
+fn notes_ui(
+    ui: &mut egui::Ui,
+    spec: &params::ParamSpec,
+    value: f64,
+    (p, size): (&Params, (usize, usize)),
+    scene: Option<&params::scene::Change>,
+) -> Option<f64> {
+    if !spec.unit.is_empty() {
+        wrap_unless_fits(ui, spec.unit, 0.0);
+        ui.weak(spec.unit);
+    }
+    pixel_value_ui(ui, p, spec, size);
+    if let Some(c) = scene {
+        let to = match spec.kind {
+            Kind::Bool => if c.to != 0.0 { "on" } else { "off" }.to_string(),
+            _ => params::scene::short_number(c.to),
+        };
+        wrap_unless_fits(ui, &format!("-> {to}"), 0.0);
+        ui.colored_label(theme::SCENE_VALUE, format!("-> {to}"))
+            .on_hover_text(format!(
+                "adapt_to_scene: the run used {to} at this clip's frame size: {}",
+                c.why
+            ));
+    }
+    if let Some(paper) = spec.paper {
+        let text = match spec.kind {
+            Kind::Choice(n) => n.get(paper as usize).copied().unwrap_or("?").to_string(),
+            Kind::Bool => (paper != 0.0).to_string(),
+            _ => format!("{paper}"),
+        };
+        if value == paper {
+            wrap_unless_fits(ui, "= paper", 0.0);
+            ui.colored_label(theme::PAPER_VALUE, "= paper");
+        } else {
+            let text = format!("paper {text}");
+            wrap_unless_fits(ui, &text, 0.0);
+            ui.weak(text);
+        }
+    }
+    let default = Params::recommended().get(spec.key);
+    if default != Some(value) {
+        wrap_unless_fits(ui, "reset", 2.0 * ui.spacing().button_padding.x);
+    }
+    if default != Some(value)
+        && ui
+            .small_button("reset")
+            .on_hover_text("back to the default (the best measured preset)")
+            .clicked()
+    {
+        return default;
+    }
+    None
+}
+
+/// The room left on this row, up to what is in sight: a wrapped row's `available_width` is a
+/// whole row's, and the scrolled area is as wide as anything that ever went past the panel.
+fn room(ui: &egui::Ui) -> f32 {
+    ui.clip_rect().right().min(ui.max_rect().right()) - ui.cursor().min.x
+}
+
+/// A new row unless `text` (and `extra` points, a button's padding) fits on this one.
+fn wrap_unless_fits(ui: &mut egui::Ui, text: &str, extra: f32) {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let w = ui
+        .painter()
+        .layout_no_wrap(text.to_string(), font, egui::Color32::WHITE)
+        .size()
+        .x;
+    if room(ui) < w + extra {
+        ui.end_row();
+    }
+}
+
+/// A new row unless a slider and its value box fit beside the name: egui lays a slider out in
+/// a horizontal of its own, which a wrapped row does not move down whole (at a narrow panel the
+/// value box was cut off at its edge).
+fn wrap_unless_slider_fits(ui: &mut egui::Ui) {
+    let s = ui.spacing();
+    let need = s.slider_width + s.interact_size.x + 2.0 * s.item_spacing.x;
+    if room(ui) < need {
+        ui.end_row();
+    }
 }
 
 /// The slider's upper end: the allowed maximum, or a practical one for huge ranges (typed

@@ -9,8 +9,13 @@ use egui_kittest::kittest::{NodeT, Queryable};
 
 #[test]
 fn every_parameter_row_fits_the_panel() {
+    rows_fit((1280.0, 800.0));
+    rows_fit((900.0, 600.0));
+}
+
+fn rows_fit(size: (f32, f32)) {
     let mut h = app_harness(
-        (1280.0, 800.0),
+        size,
         StartOptions {
             source: Some(bundled()),
             show_params_panel: true,
@@ -30,7 +35,7 @@ fn every_parameter_row_fits_the_panel() {
     }
     h.state_mut().command(Command::SetParams(p));
     h.run_steps(4);
-    let right = crate::app::params_panel::params_width(1280.0);
+    let right = crate::app::params_panel::params_width(size.0);
     let resets: Vec<egui::Rect> = h.get_all_by_label("reset").map(|n| n.rect()).collect();
     assert!(resets.len() >= 4, "{} reset buttons", resets.len());
     for r in &resets {
