@@ -65,7 +65,7 @@ impl Purpose {
             P::LoadParams => "Load parameters".into(),
             P::SaveParams => "Save parameters".into(),
             P::ImportLabels => "Import labels".into(),
-            P::ExportLabels(f) => format!("Export labels ({f:?})"),
+            P::ExportLabels(f) => format!("Export labels ({})", f.display_name()),
             P::SaveLabelsAs => "Save labels as".into(),
             P::ExportEval(_) => "Export the evaluation".into(),
             P::LoadLines => "Load counting lines".into(),

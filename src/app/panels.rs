@@ -130,13 +130,13 @@ fn file_menu_ui(app: &MenuView<'_>, ui: &mut egui::Ui, cmds: &mut Vec<Command>) 
         cmds.push(Command::Label(LabelCmd::ImportDialog));
     }
     ui.menu_button("Export labels", |ui| {
-        for (name, f) in [
-            ("Trafficscope JSON…", Format::Json),
-            ("MOTChallenge ground truth (MOT16/17)…", Format::Mot16),
-            ("MOT results (10 columns)…", Format::MotResults),
-            ("CVAT for video 1.1 XML…", Format::Cvat),
+        for f in [
+            Format::Json,
+            Format::Mot16,
+            Format::MotResults,
+            Format::Cvat,
         ] {
-            if ui.button(name).clicked() {
+            if ui.button(format!("{}…", f.display_name())).clicked() {
                 cmds.push(Command::Label(LabelCmd::ExportDialog(f)));
             }
         }

@@ -533,6 +533,21 @@ impl Format {
         })
     }
 
+    /// The format as people call it: `CVAT for video 1.1 XML`, `MOT results (10 columns)`…
+    pub fn display_name(self) -> &'static str {
+        match self {
+            Format::Json => "Trafficscope JSON",
+            Format::Mot16 => "MOTChallenge ground truth (MOT16/17)",
+            Format::Mot15 => "MOTChallenge 2015 ground truth (MOT15)",
+            Format::MotResults => "MOT results (10 columns)",
+            Format::Cvat => "CVAT for video 1.1 XML",
+            Format::CdnetMasks => "CDnet ground-truth masks",
+            Format::Coco => "COCO detection JSON",
+            Format::MotSeq => "MOTChallenge sequence folder",
+            Format::Kitti => "KITTI tracking labels",
+        }
+    }
+
     /// The format an output path implies by its extension (`.json`, `.xml`, `.txt` → MOT16).
     pub fn from_extension(path: &Path) -> Option<Format> {
         match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {

@@ -49,18 +49,32 @@ pub fn objects_ui(clip: &Clip, st: &LabelState, ui: &mut egui::Ui, out: &mut Vec
                         Some(c) => theme::class_color(c),
                         None => theme::GROUND_TRUTH_IGNORE,
                     };
+                    // Short, so that its buttons stay in the panel; the keyframes in words on
+                    // hover ("2 kf" said nothing).
                     let text = format!(
-                        "#{} {}  {}-{}  {} kf{}",
+                        "#{} {}  {}–{}{}",
                         r.id,
                         r.label.name(),
                         r.first,
                         r.last,
-                        r.keyframes,
                         if r.draft { "  draft" } else { "" }
                     );
                     let text =
                         egui::RichText::new(text).color(if r.draft { theme::DRAFT } else { color });
-                    let row = ui.selectable_label(selected == Some(r.id), text);
+                    let row = ui
+                        .selectable_label(selected == Some(r.id), text)
+                        .on_hover_text(format!(
+                            "frames {}–{}, {} keyframe{}{}",
+                            r.first,
+                            r.last,
+                            r.keyframes,
+                            if r.keyframes == 1 { "" } else { "s" },
+                            if r.draft {
+                                ": a draft from the pipeline, not checked yet"
+                            } else {
+                                ""
+                            }
+                        ));
                     if row.clicked() {
                         cmds.push(LabelCmd::Pick(r.id));
                     }

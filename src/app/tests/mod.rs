@@ -9,6 +9,7 @@ mod glyphs;
 mod labels;
 mod lanes;
 mod last_edges;
+mod names;
 mod notices;
 mod objects;
 mod panel_edges;

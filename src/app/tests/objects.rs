@@ -58,7 +58,7 @@ fn the_object_list_selects_edits_and_navigates_keyframes() {
     h.state_mut()
         .command(Command::Label(LabelCmd::Interpolate { all: false }));
     h.run_steps(3);
-    let row = format!("#{id} car  100-120  3 kf");
+    let row = format!("#{id} car  100–120");
     assert!(h.query_by_label(&row).is_some(), "listed: {row}");
     // Keyframe navigation from frame 100.
     for (m, k, expect) in [
@@ -79,7 +79,7 @@ fn the_object_list_selects_edits_and_navigates_keyframes() {
     assert_eq!(frame(&h), 110);
 
     // Selecting another object from the list shows its first frame (it has no box here).
-    h.get_by_label_contains("#3 car  480-700").click();
+    h.get_by_label_contains("#3 car  480–700").click();
     h.run_steps(2);
     assert_eq!(h.state().labelling.selected, Some(3));
     assert_eq!(frame(&h), 480);
@@ -89,7 +89,7 @@ fn the_object_list_selects_edits_and_navigates_keyframes() {
     h.state_mut()
         .command(Command::Label(LabelCmd::Select(None)));
     h.run_steps(2);
-    h.get_by_label_contains("#3 car  480-700").click();
+    h.get_by_label_contains("#3 car  480–700").click();
     h.run_steps(2);
     assert_eq!(h.state().labelling.selected, Some(3));
     assert_eq!(frame(&h), 475);
@@ -104,7 +104,7 @@ fn the_object_list_selects_edits_and_navigates_keyframes() {
     h.run_steps(2);
     assert!(editor(&h).object(3).is_none());
     assert_eq!(editor(&h).object(55).unwrap().label, Label::Bike);
-    assert!(h.query_by_label_contains("#55 bike  480-700").is_some());
+    assert!(h.query_by_label_contains("#55 bike  480–700").is_some());
 
     // Drafts from the pipeline's tracks of frame 100: accepted and deleted from their rows.
     h.state_mut().command(Command::GoTo(100));
