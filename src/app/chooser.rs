@@ -32,6 +32,9 @@ pub struct Chooser {
     focus: bool,
     /// The name field of "New folder", while it is open.
     pub new_folder: Option<String>,
+    /// When a click last entered a folder (the input's time): the second click of a double
+    /// click on a folder lands on whatever is listed there next, and is not a pick.
+    entered_at: Option<f64>,
 }
 
 fn dir_text(p: &Path) -> String {
@@ -69,6 +72,7 @@ impl Chooser {
             error: None,
             focus: true,
             new_folder: None,
+            entered_at: None,
         }
     }
 
@@ -495,11 +499,19 @@ fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
                         e.name.clone()
                     };
                     let r = ui.selectable_label(!e.is_dir && e.name == partial, text);
-                    if r.double_clicked() && !e.is_dir {
+                    let now = ui.input(|i| i.time);
+                    let delay = ui.ctx().options(|o| o.input_options.max_double_click_delay);
+                    let just_entered = ch.entered_at.is_some_and(|t| now - t <= delay);
+                    if just_entered {
+                        // The rest of a double click on the folder: nothing picked in it.
+                    } else if r.double_clicked() && !e.is_dir {
                         ch.pick(&e);
                         chosen = ch.accept();
                     } else if r.clicked() {
                         ch.pick(&e);
+                        if e.is_dir {
+                            ch.entered_at = Some(now);
+                        }
                     }
                 }
             }

@@ -2,6 +2,7 @@
 
 mod apart;
 mod app;
+mod chooser_clicks;
 mod drafts;
 mod follow;
 mod frame_stays;
