@@ -83,8 +83,18 @@ fn counts_and_score(c: &ReviewClip) -> (String, String) {
     (r.counts.total().to_string(), score)
 }
 
+/// A clip's status as the panel's count says it: a clip the last `batch` left as it was (up
+/// to date, "skipped" in `summary.csv`) is done, like one it ran ("skipped" beside the panel's
+/// "2 done" and its "Skip failed clips" read as if it had been left out).
+pub fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Ok | Status::Skipped => "done",
+        s => s.name(),
+    }
+}
+
 fn status_text(c: &ReviewClip) -> egui::RichText {
-    let t = egui::RichText::new(c.status.name());
+    let t = egui::RichText::new(status_name(c.status));
     match c.status {
         Status::Failed => t.color(theme::ERROR_TEXT).strong(),
         Status::Pending => t.color(theme::MUTED),
@@ -180,7 +190,10 @@ fn queue_contents_ui(
                 if row.clicked() && !here {
                     push(cmds, QueueCmd::Go(i));
                 }
-                ui.label(status_text(c));
+                let r = ui.label(status_text(c));
+                if c.status == Status::Skipped {
+                    r.on_hover_text("up to date: the last batch run kept its results");
+                }
                 let (objects, score) = counts_and_score(c);
                 ui.label(objects);
                 ui.label(score);

@@ -118,6 +118,18 @@ fn a_batch_opens_as_a_review_queue_clip_by_clip() {
     }
     h.get_by_label("failed");
     h.get_by_label_contains("3 clips: 2 done, 1 failed");
+    // Each clip's status as the count says it: "done" (run now, or kept up to date).
+    assert_eq!(h.query_all_by_label("done").count(), 2);
+    assert!(h.query_by_label("ok").is_none());
+    use trafficscope::experiment::batch::summary::Status;
+    for (s, name) in [
+        (Status::Ok, "done"),
+        (Status::Skipped, "done"),
+        (Status::Failed, "failed"),
+        (Status::Pending, "pending"),
+    ] {
+        assert_eq!(crate::app::queue::status_name(s), name);
+    }
     // The first clip is open with the batch's results and lines, and the parameters it was
     // run with.
     assert_eq!(on_screen(&h), Some(d.join("north")));
