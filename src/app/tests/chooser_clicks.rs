@@ -7,15 +7,6 @@ use crate::app::*;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 
-fn click_at(h: &mut Harness<'static, TrafficscopeApp>, pos: egui::Pos2) {
-    h.hover_at(pos);
-    h.step();
-    h.drag_at(pos);
-    h.step();
-    h.drop_at(pos);
-    h.step();
-}
-
 #[test]
 fn a_double_click_on_a_folder_enters_it_and_picks_nothing() {
     let dir = tempfile::tempdir().unwrap();

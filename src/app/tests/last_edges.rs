@@ -28,16 +28,6 @@ fn frame_slider(h: &Harness<'static, TrafficscopeApp>) -> egui::Rect {
         .unwrap()
 }
 
-/// A press and a release at `pos`, the pointer resting there first.
-fn click_at(h: &mut Harness<'static, TrafficscopeApp>, pos: egui::Pos2) {
-    h.hover_at(pos);
-    h.step();
-    h.drag_at(pos);
-    h.step();
-    h.drop_at(pos);
-    h.run_steps(2);
-}
-
 fn row(value: f64, total: u32) -> SweepRow {
     SweepRow {
         value,

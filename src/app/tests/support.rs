@@ -228,3 +228,13 @@ pub fn notice_texts(h: &Harness<'static, TrafficscopeApp>) -> Vec<String> {
         .map(|n| n.banner_text())
         .collect()
 }
+
+/// A press and a release at `pos`, the pointer resting there first.
+pub fn click_at(h: &mut Harness<'static, TrafficscopeApp>, pos: egui::Pos2) {
+    h.hover_at(pos);
+    h.step();
+    h.drag_at(pos);
+    h.step();
+    h.drop_at(pos);
+    h.run_steps(2);
+}
