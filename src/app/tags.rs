@@ -94,7 +94,10 @@ impl TagLayer {
 
     /// Places every tag inside `bounds` and paints the placed ones; the tags of the boxes under
     /// `pointer` go first.
-    pub fn finish(self, painter: &Painter, bounds: Rect, pointer: Option<Pos2>) -> Drawn {
+    pub fn finish(mut self, painter: &Painter, bounds: Rect, pointer: Option<Pos2>) -> Drawn {
+        // A box out of the view (zoomed in, panned) has no tag to place: it is not one left
+        // out for want of room ("5 tags hidden: point at a box" with one box in sight).
+        self.items.retain(|it| it.anchor.intersects(bounds));
         let requests: Vec<TagRequest> = self
             .items
             .iter()

@@ -388,3 +388,55 @@ fn the_selected_labels_tag_is_shown_beside_its_handles() {
     );
     assert_apart(&tags, "with a label selected");
 }
+
+/// Zoomed in on one car, the boxes out of the view are not counted as tags left out for want of
+/// room: the status said "10 tags hidden: point at a box" with one car and its tag in sight.
+#[test]
+fn boxes_out_of_the_zoomed_view_are_not_counted_as_hidden_tags() {
+    let mut h = bundled_harness((1100.0, 720.0));
+    analysed(&mut h);
+    // A frame with several cars.
+    let k = (0..clip(&h).store.records.len())
+        .max_by_key(|&k| clip(&h).store.records[k].objects.len())
+        .unwrap();
+    let n = clip(&h).store.records[k].objects.len();
+    assert!(n >= 3, "{n} cars in frame {}", k + 1);
+    show(&mut h, k);
+    let image = clip(&h).image_rect.expect("drawn");
+    let fit = image.width() / clip(&h).info.width as f32;
+    // Zoom 8 centred on the first car's box.
+    let b = clip(&h).store.records[k].objects[0].bbox;
+    let (w, hh) = (clip(&h).info.width as f32, clip(&h).info.height as f32);
+    let zoom = 8.0;
+    let (cx, cy) = (b.x + b.w / 2.0, b.y + b.h / 2.0);
+    let scale = fit * zoom;
+    h.state_mut().clip.as_mut().unwrap().view = crate::app::clip::ViewTransform {
+        zoom,
+        pan: egui::Vec2::new(
+            (w / 2.0 - cx as f32) * scale,
+            (hh / 2.0 - cy as f32) * scale,
+        ),
+    };
+    h.run_steps(3);
+    // The texts painted: the status ("frame N…") and the car's tag.
+    let texts: Vec<String> = h
+        .output()
+        .shapes
+        .iter()
+        .filter_map(|s| match &s.shape {
+            Shape::Text(t) => Some(t.galley.text().to_string()),
+            _ => None,
+        })
+        .collect();
+    // The view's status ("frame 187", not the timeline's "frame 187 / 700").
+    let status = texts
+        .iter()
+        .find(|t| t.starts_with("frame ") && !t.contains(" / "))
+        .cloned()
+        .expect("the status");
+    assert!(
+        texts.iter().any(|t| t.contains(" car")),
+        "the car's tag: {texts:?}"
+    );
+    assert!(!status.contains("hidden"), "{status:?}");
+}
