@@ -332,7 +332,7 @@ pub fn window_strip_ui(clip: &Clip, st: &mut EvalState, ui: &mut egui::Ui, width
     painter.text(
         rect.left_center() + Vec2::new(4.0, 0.0),
         egui::Align2::LEFT_CENTER,
-        format!("evaluation window {a}-{b}: drag here to choose"),
+        format!("evaluation window {a}–{b}: drag here to choose"),
         egui::FontId::proportional(11.0),
         Color32::WHITE,
     );

@@ -129,7 +129,7 @@ fn selected_ui(
         if o.draft { ", draft" } else { "" }
     ));
     ui.label(format!(
-        "frames {}-{}, {} boxes ({} keyframes); here: {}",
+        "frames {}–{}, {} boxes ({} keyframes); here: {}",
         o.boxes.first().map_or(0, |b| b.frame),
         o.boxes.last().map_or(0, |b| b.frame),
         o.boxes.len(),
