@@ -492,6 +492,9 @@ fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
                 ui.weak("(nothing here matches)");
             }
             Ok(list) => {
+                let now = ui.input(|i| i.time);
+                let delay = ui.ctx().options(|o| o.input_options.max_double_click_delay);
+                let just_entered = ch.entered_at.is_some_and(|t| now - t <= delay);
                 for e in list {
                     let text = if e.is_dir {
                         format!("{}/", e.name)
@@ -499,9 +502,6 @@ fn listing_ui(ch: &mut Chooser, ui: &mut egui::Ui) -> Option<PathBuf> {
                         e.name.clone()
                     };
                     let r = ui.selectable_label(!e.is_dir && e.name == partial, text);
-                    let now = ui.input(|i| i.time);
-                    let delay = ui.ctx().options(|o| o.input_options.max_double_click_delay);
-                    let just_entered = ch.entered_at.is_some_and(|t| now - t <= delay);
                     if just_entered {
                         // The rest of a double click on the folder: nothing picked in it.
                     } else if r.double_clicked() && !e.is_dir {

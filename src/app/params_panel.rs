@@ -104,8 +104,7 @@ fn pixel_value_ui(ui: &mut egui::Ui, p: &Params, spec: &params::ParamSpec, size:
     if let Some(v) = shown {
         // The whole description only while hovered (it scales every pixel size).
         let text = format!("= {v} {} at {}x{}", spec.unit, size.0, size.1);
-        wrap_unless_fits(ui, &text, 0.0);
-        ui.weak(text).on_hover_ui(|ui| {
+        fitted(ui, egui::RichText::new(text).weak()).on_hover_ui(|ui| {
             let detail = p
                 .describe_pixels(size.0, size.1)
                 .into_iter()
@@ -211,8 +210,7 @@ fn notes_ui(
     scene: Option<&params::scene::Change>,
 ) -> Option<f64> {
     if !spec.unit.is_empty() {
-        wrap_unless_fits(ui, spec.unit, 0.0);
-        ui.weak(spec.unit);
+        fitted(ui, egui::RichText::new(spec.unit).weak());
     }
     pixel_value_ui(ui, p, spec, size);
     if let Some(c) = scene {
@@ -220,12 +218,11 @@ fn notes_ui(
             Kind::Bool => if c.to != 0.0 { "on" } else { "off" }.to_string(),
             _ => params::scene::short_number(c.to),
         };
-        wrap_unless_fits(ui, &format!("-> {to}"), 0.0);
-        ui.colored_label(theme::SCENE_VALUE, format!("-> {to}"))
-            .on_hover_text(format!(
-                "adapt_to_scene: the run used {to} at this clip's frame size: {}",
-                c.why
-            ));
+        let text = egui::RichText::new(format!("-> {to}")).color(theme::SCENE_VALUE);
+        fitted(ui, text).on_hover_text(format!(
+            "adapt_to_scene: the run used {to} at this clip's frame size: {}",
+            c.why
+        ));
     }
     if let Some(paper) = spec.paper {
         let text = match spec.kind {
@@ -234,27 +231,27 @@ fn notes_ui(
             _ => format!("{paper}"),
         };
         if value == paper {
-            wrap_unless_fits(ui, "= paper", 0.0);
-            ui.colored_label(theme::PAPER_VALUE, "= paper");
+            fitted(ui, egui::RichText::new("= paper").color(theme::PAPER_VALUE));
         } else {
-            let text = format!("paper {text}");
-            wrap_unless_fits(ui, &text, 0.0);
-            ui.weak(text);
+            fitted(ui, egui::RichText::new(format!("paper {text}")).weak());
         }
     }
     let default = Params::recommended().get(spec.key);
-    if default != Some(value) {
-        wrap_unless_fits(ui, "reset", 2.0 * ui.spacing().button_padding.x);
+    if default == Some(value) {
+        return None;
     }
-    if default != Some(value)
-        && ui
-            .small_button("reset")
-            .on_hover_text("back to the default (the best measured preset)")
-            .clicked()
-    {
-        return default;
-    }
-    None
+    wrap_unless_fits(ui, "reset", 2.0 * ui.spacing().button_padding.x);
+    ui.small_button("reset")
+        .on_hover_text("back to the default (the best measured preset)")
+        .clicked()
+        .then_some(default)
+        .flatten()
+}
+
+/// A label, on a new row unless it fits on this one.
+fn fitted(ui: &mut egui::Ui, text: egui::RichText) -> egui::Response {
+    wrap_unless_fits(ui, text.text(), 0.0);
+    ui.label(text)
 }
 
 /// The room left on this row, up to what is in sight: a wrapped row's `available_width` is a
